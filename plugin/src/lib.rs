@@ -1,0 +1,95 @@
+//! # Antumbra: lighting and shadows for bevy_ecs + wgpu games
+//!
+//! Light components live in the game's `World`; the plugin's systems turn them each frame into
+//! plain-data resources (`ExtractedView`, `FrameLights`, `FrameDraws`), and a [`render::Renderer`]
+//! the game owns draws those into a texture view the game provides.
+//!
+//! ```text
+//! components ──▶ AntumbraSystems (validate → propagate → bounds → view → cull/collect, draws)
+//!            ──▶ FrameLights / FrameDraws / ExtractedView ──▶ Renderer::render ──▶ image
+//! ```
+//!
+//! A game writes:
+//! ```no_run
+//! use bevy_ecs::prelude::*;
+//! let mut world = World::new();
+//! let mut schedule = Schedule::default();
+//! antumbra::add_plugin(&mut world, &mut schedule);
+//! // spawn lights, meshes and a camera, then each frame:
+//! schedule.run(&mut world);
+//! // renderer.render_world(&mut world, &target_view)?;
+//! ```
+
+pub mod camera;
+pub mod draws;
+pub mod gpu_types;
+pub mod light;
+pub mod mesh;
+pub mod render;
+pub mod scene;
+pub mod shading;
+pub mod stats;
+pub mod transform;
+
+use bevy_ecs::prelude::*;
+
+pub mod prelude {
+    pub use crate::camera::{Camera, Exposure, ExtractedView, ViewportSize};
+    pub use crate::draws::FrameDraws;
+    pub use crate::light::{
+        AmbientLight, DirectionalLight, FrameLights, InvalidLight, LuminousIntensity, PointLight, SpotLight,
+        SpotMode,
+    };
+    pub use crate::mesh::{Material, Mesh3d, MeshData, MeshStore, TextureStore};
+    pub use crate::stats::FrameStats;
+    pub use crate::transform::{GlobalTransform, Transform};
+    pub use crate::{AntumbraSystems, add_plugin};
+}
+
+/// The plugin's system sets, in order. Each is named by what holds after it has run.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum AntumbraSystems {
+    /// After this set, every inserted or changed light has been validated: refused lights carry
+    /// `InvalidLight` (with the reason) and are left out of the frame.
+    LightsValidated,
+    /// After this set, every `GlobalTransform` matches its `Transform` and parent chain.
+    TransformsPropagated,
+    /// After this set, every punctual light has current world-space `LightBounds`, and
+    /// `ExtractedView` describes the active camera.
+    BoundsAndViewReady,
+    /// After this set, `FrameLights` holds exactly the valid lights that can affect the view and
+    /// `FrameDraws` every drawable: the renderer can run.
+    FramePrepared,
+}
+
+/// Registers the plugin's resources in `world` and its systems in `schedule` (the game's
+/// per-frame update schedule). Game systems that move lights should run before
+/// [`AntumbraSystems::LightsValidated`]; systems that read `FrameLights` after
+/// [`AntumbraSystems::FramePrepared`].
+pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
+    world.init_resource::<camera::ViewportSize>();
+    world.init_resource::<camera::ExtractedView>();
+    world.init_resource::<light::FrameLights>();
+    world.init_resource::<draws::FrameDraws>();
+    world.init_resource::<mesh::MeshStore>();
+    world.init_resource::<mesh::TextureStore>();
+    world.init_resource::<stats::FrameStats>();
+    schedule.configure_sets(
+        (
+            AntumbraSystems::LightsValidated,
+            AntumbraSystems::TransformsPropagated,
+            AntumbraSystems::BoundsAndViewReady,
+            AntumbraSystems::FramePrepared,
+        )
+            .chain(),
+    );
+    schedule.add_systems((
+        light::validate_lights.in_set(AntumbraSystems::LightsValidated),
+        transform::propagate_transforms.in_set(AntumbraSystems::TransformsPropagated),
+        (light::compute_light_bounds, camera::prepare_view).in_set(AntumbraSystems::BoundsAndViewReady),
+        (light::cull_and_collect_lights, draws::prepare_frame_draws).in_set(AntumbraSystems::FramePrepared),
+    ));
+}
+
+#[cfg(test)]
+mod tests;

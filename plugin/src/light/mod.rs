@@ -1,0 +1,207 @@
+//! Lights: components, validation, bounds, culling and the per-frame light list.
+//!
+//! Consumes light components (+ `GlobalTransform`) and the `ExtractedView`; produces
+//! `LightBounds` on each punctual light and the `FrameLights` resource: GPU-ready structs for
+//! exactly the valid lights that can affect the view. When no light, transform or the view
+//! changed, `FrameLights` is left untouched (its change tick does not move).
+
+mod bounds;
+mod components;
+
+pub use bounds::spot_bounding_sphere;
+pub use components::*;
+
+use bevy_ecs::prelude::*;
+use glam::Vec3;
+
+use crate::camera::ExtractedView;
+use crate::gpu_types::*;
+use crate::stats::FrameStats;
+use crate::transform::GlobalTransform;
+
+/// Which kinds of light a frame contains: the renderer builds shader permutations from it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct LightKinds {
+    pub ambient: bool,
+    pub directional: bool,
+    pub point: bool,
+    pub spot: bool,
+}
+
+/// The lights of this frame, ready to upload.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct FrameLights {
+    /// Visible lights, directional first, then point, then spot; each group in entity order.
+    pub lights: Vec<GpuLight>,
+    /// Entity of each entry of `lights`.
+    pub entities: Vec<Entity>,
+    /// Sum of ambient lights, nits.
+    pub ambient_nits: Vec3,
+    pub kinds: LightKinds,
+    /// Valid lights in the world (ambient excluded).
+    pub total: u32,
+    /// Valid lights outside the view.
+    pub culled: u32,
+    /// Lights refused by validation.
+    pub invalid: u32,
+}
+
+/// Validates every inserted or changed light, marking refused ones with `InvalidLight`.
+pub fn validate_lights(
+    mut commands: Commands,
+    ambient: Query<(Entity, &AmbientLight, Has<InvalidLight>), Changed<AmbientLight>>,
+    directional: Query<(Entity, &DirectionalLight, Has<InvalidLight>), Changed<DirectionalLight>>,
+    point: Query<(Entity, &PointLight, Has<InvalidLight>), Changed<PointLight>>,
+    spot: Query<(Entity, &SpotLight, Has<InvalidLight>), Changed<SpotLight>>,
+) {
+    let mut apply = |e: Entity, result: Result<(), LightError>, was_invalid: bool| match result {
+        Ok(()) if was_invalid => {
+            commands.entity(e).remove::<InvalidLight>();
+        }
+        Ok(()) => {}
+        Err(error) => {
+            log::error!("light {e}: refused, {error}");
+            commands.entity(e).insert(InvalidLight(error));
+        }
+    };
+    for (e, l, bad) in &ambient {
+        apply(e, l.validate(), bad);
+    }
+    for (e, l, bad) in &directional {
+        apply(e, l.validate(), bad);
+    }
+    for (e, l, bad) in &point {
+        apply(e, l.validate(), bad);
+    }
+    for (e, l, bad) in &spot {
+        apply(e, l.validate(), bad);
+    }
+}
+
+/// Keeps each punctual light's world-space bounding sphere current.
+pub fn compute_light_bounds(
+    mut point: Query<(&PointLight, &GlobalTransform, &mut LightBounds), Or<(Changed<PointLight>, Changed<GlobalTransform>)>>,
+    mut spot: Query<
+        (&SpotLight, &GlobalTransform, &mut LightBounds),
+        (Or<(Changed<SpotLight>, Changed<GlobalTransform>)>, Without<PointLight>),
+    >,
+) {
+    for (light, transform, mut bounds) in &mut point {
+        bounds.set_if_neq(LightBounds { center: transform.translation(), radius: light.range_m });
+    }
+    for (light, transform, mut bounds) in &mut spot {
+        let (center, radius) =
+            spot_bounding_sphere(transform.translation(), transform.forward(), light.range_m, light.outer_angle_rad);
+        bounds.set_if_neq(LightBounds { center, radius });
+    }
+}
+
+type LightChanged = Or<(
+    Changed<AmbientLight>,
+    Changed<DirectionalLight>,
+    Changed<PointLight>,
+    Changed<SpotLight>,
+    Changed<GlobalTransform>,
+    Changed<LightBounds>,
+    Changed<InvalidLight>,
+)>;
+
+/// Light-set queries used by [`cull_and_collect_lights`].
+type Lights<'w, 's, L> = Query<'w, 's, (Entity, &'static L, &'static GlobalTransform), Without<InvalidLight>>;
+
+/// Culls punctual lights against the view frustum and packs the survivors into `FrameLights`.
+/// Skipped entirely when nothing that affects the result changed.
+#[allow(clippy::too_many_arguments)]
+pub fn cull_and_collect_lights(
+    changed: Query<(), LightChanged>,
+    mut removed_invalid: RemovedComponents<InvalidLight>,
+    mut removed_lights: (
+        RemovedComponents<AmbientLight>,
+        RemovedComponents<DirectionalLight>,
+        RemovedComponents<PointLight>,
+        RemovedComponents<SpotLight>,
+    ),
+    view: Res<ExtractedView>,
+    ambient: Query<&AmbientLight, Without<InvalidLight>>,
+    directional: Lights<DirectionalLight>,
+    point: Query<(Entity, &PointLight, &GlobalTransform, &LightBounds), Without<InvalidLight>>,
+    spot: Query<(Entity, &SpotLight, &GlobalTransform, &LightBounds), Without<InvalidLight>>,
+    invalid: Query<(), With<InvalidLight>>,
+    mut frame: ResMut<FrameLights>,
+    mut stats: ResMut<FrameStats>,
+) {
+    let removed = removed_invalid.read().count()
+        + removed_lights.0.read().count()
+        + removed_lights.1.read().count()
+        + removed_lights.2.read().count()
+        + removed_lights.3.read().count();
+    if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() {
+        return;
+    }
+    let start = std::time::Instant::now();
+    let mut next = FrameLights::default();
+    for a in &ambient {
+        next.ambient_nits += a.color * a.intensity_nits;
+        next.kinds.ambient = true;
+    }
+    let mut dirs: Vec<_> = directional.iter().collect();
+    dirs.sort_by_key(|(e, _, _)| *e);
+    for (e, light, transform) in dirs {
+        next.total += 1;
+        next.kinds.directional = true;
+        next.entities.push(e);
+        next.lights.push(GpuLight {
+            direction: transform.forward().to_array(),
+            kind: LIGHT_DIRECTIONAL,
+            intensity: (light.color * light.illuminance_lux).to_array(),
+            ..Default::default()
+        });
+    }
+    let mut points: Vec<_> = point.iter().collect();
+    points.sort_by_key(|(e, ..)| *e);
+    for (e, light, transform, bounds) in points {
+        next.total += 1;
+        if !view.sphere_visible(bounds.center, bounds.radius) {
+            next.culled += 1;
+            continue;
+        }
+        next.kinds.point = true;
+        next.entities.push(e);
+        next.lights.push(GpuLight {
+            position: transform.translation().to_array(),
+            range: light.range_m,
+            kind: LIGHT_POINT,
+            intensity: (light.color * light.intensity.candela()).to_array(),
+            radius: light.radius_m,
+            ..Default::default()
+        });
+    }
+    let mut spots: Vec<_> = spot.iter().collect();
+    spots.sort_by_key(|(e, ..)| *e);
+    for (e, light, transform, bounds) in spots {
+        next.total += 1;
+        if !view.sphere_visible(bounds.center, bounds.radius) {
+            next.culled += 1;
+            continue;
+        }
+        next.kinds.spot = true;
+        next.entities.push(e);
+        let hard = light.mode == SpotMode::Hard;
+        next.lights.push(GpuLight {
+            position: transform.translation().to_array(),
+            range: light.range_m,
+            direction: transform.forward().to_array(),
+            kind: LIGHT_SPOT,
+            intensity: (light.color * light.intensity.candela()).to_array(),
+            spot_cos_outer: light.outer_angle_rad.cos(),
+            spot_cos_inner: if hard { light.outer_angle_rad.cos() } else { light.inner_angle_rad.cos() },
+            radius: light.radius_m,
+            flags: if hard { LIGHT_FLAG_SPOT_HARD } else { 0 },
+            ..Default::default()
+        });
+    }
+    next.invalid = invalid.iter().count() as u32;
+    frame.set_if_neq(next);
+    stats.light_list_rebuilds += 1;
+    stats.record_cpu("cull_and_collect_lights", start.elapsed());
+}

@@ -1,0 +1,1 @@
+//! Scenes: RON format, glTF import.

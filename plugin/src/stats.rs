@@ -1,0 +1,59 @@
+//! `FrameStats`: what the plugin and renderer did this frame, for HUDs, tests and benchmarks.
+
+use std::time::Duration;
+
+use bevy_ecs::prelude::*;
+
+/// Counters and timings of the most recent frame (cumulative counters say so in their doc).
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    pub frame: u64,
+    pub lights_total: u32,
+    pub lights_visible: u32,
+    pub lights_culled: u32,
+    pub lights_invalid: u32,
+    pub draw_calls: u32,
+    pub passes: u32,
+    /// Human-readable key of the main pipeline permutation used.
+    pub pipeline_key: String,
+    /// Cumulative: how often the light list was rebuilt on the CPU.
+    pub light_list_rebuilds: u64,
+    /// Cumulative: how often the light buffer was uploaded to the GPU.
+    pub light_uploads: u64,
+    /// Cumulative: how often the draw list was rebuilt.
+    pub draw_list_rebuilds: u64,
+    /// CPU time per stage this frame, milliseconds.
+    pub cpu_ms: Vec<(&'static str, f64)>,
+    /// GPU time per pass, milliseconds (from timestamp queries; empty where unsupported).
+    /// These lag the frame by one when read back asynchronously.
+    pub gpu_ms: Vec<(String, f64)>,
+}
+
+impl FrameStats {
+    pub fn record_cpu(&mut self, stage: &'static str, elapsed: Duration) {
+        let ms = elapsed.as_secs_f64() * 1e3;
+        match self.cpu_ms.iter_mut().find(|(s, _)| *s == stage) {
+            Some(entry) => entry.1 = ms,
+            None => self.cpu_ms.push((stage, ms)),
+        }
+    }
+
+    /// One line for logs: `frame=… lights=v/t (culled c) draws=… passes=… key=…`.
+    pub fn summary(&self) -> String {
+        let gpu: f64 = self.gpu_ms.iter().map(|(_, ms)| ms).sum();
+        format!(
+            "frame={} lights={}/{} culled={} invalid={} draws={} passes={} key={} gpu_ms={:.3} rebuilds={} uploads={}",
+            self.frame,
+            self.lights_visible,
+            self.lights_total,
+            self.lights_culled,
+            self.lights_invalid,
+            self.draw_calls,
+            self.passes,
+            self.pipeline_key,
+            gpu,
+            self.light_list_rebuilds,
+            self.light_uploads
+        )
+    }
+}

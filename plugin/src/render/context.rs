@@ -1,0 +1,72 @@
+//! Creating a wgpu device when the game has none (headless renders, tests, tools).
+//!
+//! Consumes nothing; produces a `GpuContext` (instance, adapter, device, queue) with the
+//! optional features Antumbra can use (timestamp queries) enabled when the adapter has them.
+//! Fails with a message that says how to install a driver when no adapter exists.
+
+use std::sync::{Arc, Mutex};
+
+/// What to do when there is no GPU adapter (the message tests and tools print).
+pub const NO_ADAPTER_HELP: &str = "no wgpu adapter found. Antumbra needs a Vulkan (or Metal/DX12) \
+driver. On machines without a GPU install Mesa's software Vulkan driver (lavapipe): \
+`sudo apt-get install -y mesa-vulkan-drivers libvulkan1`";
+
+#[derive(Debug, thiserror::Error)]
+pub enum ContextError {
+    #[error("{NO_ADAPTER_HELP} ({0})")]
+    NoAdapter(String),
+    #[error("could not create a wgpu device: {0}")]
+    Device(String),
+}
+
+/// A device and queue created by Antumbra, with an error sink that counts validation errors.
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// Uncaptured wgpu errors (validation, out-of-memory) seen since creation.
+    pub errors: Arc<Mutex<Vec<String>>>,
+}
+
+impl GpuContext {
+    /// Creates a headless context on the best available adapter (`WGPU_BACKEND` and
+    /// `WGPU_ADAPTER_NAME` are honoured).
+    pub fn new_headless() -> Result<Self, ContextError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        Self::from_instance(instance, None)
+    }
+
+    /// Creates a context whose adapter can present to `surface`.
+    pub fn from_instance(instance: wgpu::Instance, surface: Option<&wgpu::Surface<'_>>) -> Result<Self, ContextError> {
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: surface,
+            ..Default::default()
+        }))
+        .map_err(|e| ContextError::NoAdapter(e.to_string()))?;
+        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let required_features = adapter.features() & wanted;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("antumbra device"),
+            required_features,
+            required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| ContextError::Device(e.to_string()))?;
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            log::error!("wgpu: {e}");
+            if let Ok(mut v) = sink.lock() {
+                v.push(e.to_string());
+            }
+        }));
+        Ok(Self { instance, adapter, device, queue, errors })
+    }
+
+    pub fn error_count(&self) -> usize {
+        self.errors.lock().map(|v| v.len()).unwrap_or(0)
+    }
+}

@@ -1,0 +1,29 @@
+//! The embedded WGSL sources and permutation composition.
+//!
+//! Consumes a shader name and a feature set; produces preprocessed WGSL (see
+//! [`super::preprocess`]). Every shader and include is compiled into the binary, so renderers
+//! need no asset files at run time.
+
+use std::collections::BTreeSet;
+
+pub const TYPES: &str = include_str!("types.inc.wgsl");
+pub const LIGHTING: &str = include_str!("lighting.inc.wgsl");
+pub const TONEMAP_INC: &str = include_str!("../tonemap/tonemap.inc.wgsl");
+pub const FORWARD: &str = include_str!("../forward/forward.wgsl");
+pub const TONEMAP: &str = include_str!("../tonemap/tonemap.wgsl");
+
+/// Include files by the name used in `#include "…"`.
+pub fn include(name: &str) -> Option<&'static str> {
+    match name {
+        "types.inc.wgsl" => Some(TYPES),
+        "lighting.inc.wgsl" => Some(LIGHTING),
+        "tonemap.inc.wgsl" => Some(TONEMAP_INC),
+        _ => None,
+    }
+}
+
+/// Preprocesses `source` with `features`. The sources are ours, so failure is a bug: it
+/// panics with the reason (and the naga tests catch it in `cargo test`).
+pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+    super::preprocess::preprocess(source, features, &include).unwrap_or_else(|e| panic!("shader preprocess: {e}"))
+}

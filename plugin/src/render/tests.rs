@@ -1,0 +1,91 @@
+//! Shader safety net without a GPU: every permutation parses and validates with naga, and every
+//! `Gpu*` struct matches naga's layout of its WGSL twin.
+
+use std::collections::BTreeSet;
+
+use crate::gpu_types::*;
+use crate::render::{forward::ForwardKey, shaders, tonemap};
+
+fn validate(label: &str, source: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
+    module
+}
+
+#[test]
+fn every_forward_permutation_validates() {
+    for key in ForwardKey::all() {
+        validate(&key.label(), &key.source());
+    }
+}
+
+#[test]
+fn tonemap_permutations_validate() {
+    validate("tonemap", &tonemap::source(false));
+    validate("tonemap+srgb", &tonemap::source(true));
+}
+
+#[test]
+fn absent_features_leave_no_trace_in_the_shader() {
+    let plain = ForwardKey::default().source();
+    assert!(!plain.contains("base_color_texture"), "untextured permutation binds no texture");
+    assert!(!plain.contains("+= shade_spot("), "no spot branch without spot lights");
+    let full = ForwardKey::all().into_iter().last().unwrap().source();
+    assert!(full.contains("base_color_texture") && full.contains("+= shade_spot("));
+}
+
+/// (field name, Rust offset) for each field, checked against naga's member offsets.
+macro_rules! check_layout {
+    ($module:expr, $ty:ident, [$($field:ident),* $(,)?]) => {{
+        let module = &$module;
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(stringify!($ty)))
+            .expect(concat!(stringify!($ty), " not found in WGSL"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
+        assert_eq!(*span as usize, std::mem::size_of::<$ty>(), "{} size", stringify!($ty));
+        assert_eq!(layouter[handle].size as usize, std::mem::size_of::<$ty>());
+        let rust: Vec<(&str, usize)> = vec![$((stringify!($field), std::mem::offset_of!($ty, $field))),*];
+        assert_eq!(members.len(), rust.len(), "{} field count", stringify!($ty));
+        for (m, (name, offset)) in members.iter().zip(rust) {
+            assert_eq!(m.name.as_deref(), Some(name), "{} field order", stringify!($ty));
+            assert_eq!(m.offset as usize, offset, "{}.{} offset", stringify!($ty), name);
+        }
+    }};
+}
+
+#[test]
+fn gpu_structs_match_wgsl_layout() {
+    let src = shaders::compose(shaders::TYPES, &BTreeSet::new());
+    let module = validate("types", &src);
+    check_layout!(
+        module,
+        GpuLight,
+        [position, range, direction, kind, intensity, spot_cos_outer, spot_cos_inner, radius, flags, _pad]
+    );
+    check_layout!(
+        module,
+        GpuView,
+        [clip_from_world, world_from_clip, camera_position, exposure, ambient, light_count, viewport]
+    );
+    check_layout!(
+        module,
+        GpuDraw,
+        [world_from_local, normal_from_local, base_color, emissive, metallic, perceptual_roughness, reflectance, _pad]
+    );
+}
+
+#[test]
+fn vertex_layout_matches_vertex_struct() {
+    use crate::mesh::Vertex;
+    let attrs = super::forward::VERTEX_ATTRIBUTES;
+    assert_eq!(attrs[0].offset as usize, std::mem::offset_of!(Vertex, position));
+    assert_eq!(attrs[1].offset as usize, std::mem::offset_of!(Vertex, normal));
+    assert_eq!(attrs[2].offset as usize, std::mem::offset_of!(Vertex, uv));
+}

@@ -1,0 +1,123 @@
+//! GPU pass timings from timestamp queries (where the adapter has TIMESTAMP_QUERY).
+//!
+//! Consumes pass begin/end timestamps written by render passes; produces milliseconds per pass
+//! name. Results are read back asynchronously, so they describe an earlier frame; `collect`
+//! with `wait = true` (used by benchmarks) blocks until the latest frame's values are in.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+const MAX_PASSES: u32 = 16;
+
+pub struct GpuTimer {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    period_ns: f32,
+    names: Vec<String>,
+    /// Names of the passes whose values are in `staging` (in flight).
+    pending: Option<Vec<String>>,
+    ready: Arc<AtomicBool>,
+    pub last: Vec<(String, f64)>,
+}
+
+impl GpuTimer {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
+        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        let size = (MAX_PASSES * 2 * 8) as u64;
+        Some(Self {
+            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("antumbra pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: MAX_PASSES * 2,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra timestamp resolve"),
+                size,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            staging: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra timestamp staging"),
+                size,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            }),
+            period_ns: queue.get_timestamp_period(),
+            names: Vec::new(),
+            pending: None,
+            ready: Arc::new(AtomicBool::new(false)),
+            last: Vec::new(),
+        })
+    }
+
+    /// Starts a frame's bookkeeping.
+    pub fn begin_frame(&mut self) {
+        self.names.clear();
+    }
+
+    /// Timestamp writes for a pass called `name`, or `None` when out of slots or when the
+    /// previous frame's values are still being read.
+    pub fn pass(&mut self, name: &str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        if self.pending.is_some() || self.names.len() as u32 >= MAX_PASSES {
+            return None;
+        }
+        let i = self.names.len() as u32;
+        self.names.push(name.to_string());
+        Some(wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(2 * i),
+            end_of_pass_write_index: Some(2 * i + 1),
+        })
+    }
+
+    /// Records the resolve and copy at the end of the frame's encoder.
+    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        if self.pending.is_some() || self.names.is_empty() {
+            return;
+        }
+        let n = self.names.len() as u32 * 2;
+        encoder.resolve_query_set(&self.queries, 0..n, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.staging, 0, (n * 8) as u64);
+        self.pending = Some(std::mem::take(&mut self.names));
+    }
+
+    /// Call after submit: starts mapping the staging buffer.
+    pub fn after_submit(&mut self) {
+        if self.pending.is_some() && !self.ready.load(Ordering::Acquire) {
+            let ready = self.ready.clone();
+            // The callback only flags completion; `collect` reads the values.
+            self.staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                if r.is_ok() {
+                    ready.store(true, Ordering::Release);
+                }
+            });
+        }
+    }
+
+    /// Reads finished timings into `last`.
+    pub fn collect(&mut self, device: &wgpu::Device, wait: bool) {
+        let Some(names) = &self.pending else { return };
+        let poll = if wait { wgpu::PollType::Wait { submission_index: None, timeout: None } } else { wgpu::PollType::Poll };
+        let _ = device.poll(poll);
+        if !self.ready.load(Ordering::Acquire) {
+            return;
+        }
+        if let Ok(view) = self.staging.slice(..).get_mapped_range() {
+            let stamps: &[u64] = bytemuck::cast_slice(&view[..names.len() * 16]);
+            self.last = names
+                .iter()
+                .enumerate()
+                .map(|(i, name)| {
+                    let dt = stamps[2 * i + 1].saturating_sub(stamps[2 * i]);
+                    (name.clone(), dt as f64 * self.period_ns as f64 * 1e-6)
+                })
+                .collect();
+        }
+        self.staging.unmap();
+        self.ready.store(false, Ordering::Release);
+        self.pending = None;
+    }
+}

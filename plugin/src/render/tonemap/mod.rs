@@ -1,0 +1,88 @@
+//! Tonemapping: exposed HDR radiance → Khronos PBR Neutral → the game's display target.
+//!
+//! Consumes the HDR target; produces display colour in the target format. For `*Srgb` targets
+//! the hardware encodes; for others the `SRGB_ENCODE` permutation applies the sRGB OETF.
+//! Pipelines are cached per output format.
+
+use std::collections::{BTreeSet, HashMap};
+
+use crate::render::shaders;
+
+pub struct TonemapPass {
+    layout: wgpu::BindGroupLayout,
+    pipelines: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
+}
+
+/// The shader source for a target format.
+pub fn source(srgb_encode: bool) -> String {
+    let features: BTreeSet<&str> = if srgb_encode { ["SRGB_ENCODE"].into() } else { BTreeSet::new() };
+    shaders::compose(shaders::TONEMAP, &features)
+}
+
+impl TonemapPass {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("antumbra tonemap layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        Self { layout, pipelines: HashMap::new() }
+    }
+
+    pub fn bind_group(&self, device: &wgpu::Device, hdr: &wgpu::TextureView) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("antumbra tonemap bind group"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr) }],
+        })
+    }
+
+    pub fn pipeline(&mut self, device: &wgpu::Device, format: wgpu::TextureFormat) -> &wgpu::RenderPipeline {
+        let layout = &self.layout;
+        self.pipelines.entry(format).or_insert_with(|| {
+            let label = format!("tonemap[{format:?}]");
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&label),
+                source: wgpu::ShaderSource::Wgsl(source(!format.is_srgb()).into()),
+            });
+            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(&label),
+                bind_group_layouts: &[Some(layout)],
+                immediate_size: 0,
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&label),
+                layout: Some(&pl),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })
+    }
+}

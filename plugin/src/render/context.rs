@@ -11,6 +11,13 @@ pub const NO_ADAPTER_HELP: &str = "no wgpu adapter found. Antumbra needs a Vulka
 driver. On machines without a GPU install Mesa's software Vulkan driver (lavapipe): \
 `sudo apt-get install -y mesa-vulkan-drivers libvulkan1`";
 
+/// Instance flags: the build's defaults without `DEBUG` (debug labels), then the `WGPU_*`
+/// environment variables. Mesa 22.3's lavapipe crashes inside vkCmdBeginDebugUtilsLabelEXT, so
+/// pass labels and debug groups reach the driver only when `WGPU_DEBUG=1` asks for them.
+pub fn instance_flags() -> wgpu::InstanceFlags {
+    (wgpu::InstanceFlags::default() - wgpu::InstanceFlags::DEBUG).with_env()
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum ContextError {
     #[error("{NO_ADAPTER_HELP} ({0})")]
@@ -33,7 +40,10 @@ impl GpuContext {
     /// Creates a headless context on the best available adapter (`WGPU_BACKEND` and
     /// `WGPU_ADAPTER_NAME` are honoured).
     pub fn new_headless() -> Result<Self, ContextError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.flags = instance_flags();
+        desc.backends = wgpu::Backends::from_env().unwrap_or_default();
+        let instance = wgpu::Instance::new(desc);
         Self::from_instance(instance, None)
     }
 

@@ -96,8 +96,9 @@ pub struct Renderer {
     sampler: wgpu::Sampler,
     timer: Option<timing::GpuTimer>,
     last_exposure: f32,
-    lights_tick: Option<bevy_ecs::change_detection::Tick>,
-    draws_tick: Option<bevy_ecs::change_detection::Tick>,
+    /// Change ticks of the last uploaded `FrameLights` / `FrameDraws`, with their world.
+    lights_tick: Option<(bevy_ecs::world::WorldId, bevy_ecs::change_detection::Tick)>,
+    draws_tick: Option<(bevy_ecs::world::WorldId, bevy_ecs::change_detection::Tick)>,
     /// The offscreen target used by `render_world_to_image`.
     offscreen: Option<wgpu::Texture>,
 }
@@ -293,8 +294,8 @@ impl Renderer {
         let start = std::time::Instant::now();
         let lights = world.get_resource_ref::<FrameLights>().ok_or(RenderError::MissingResource("FrameLights"))?;
         let draws = world.get_resource_ref::<FrameDraws>().ok_or(RenderError::MissingResource("FrameDraws"))?;
-        let lights_tick = lights.last_changed();
-        let draws_tick = draws.last_changed();
+        let lights_tick = (world.id(), lights.last_changed());
+        let draws_tick = (world.id(), draws.last_changed());
         let input = FrameInput {
             view: world.get_resource::<ExtractedView>().ok_or(RenderError::MissingResource("ExtractedView"))?,
             lights: &lights,

@@ -1,0 +1,168 @@
+//! Analytic checks of the GPU forward path, read back from the linear HDR target:
+//! irradiance from each light kind on a Lambertian plane against closed-form values.
+//!
+//! Tolerances: 1% (the HDR target is f16: 2⁻¹¹ ≈ 0.05% relative rounding, plus interpolation
+//! of positions across the plane's two triangles, measured ≤ 0.1%).
+
+use antumbra::mesh::primitives;
+use antumbra::prelude::*;
+use antumbra::shading;
+use antumbra_tests::*;
+use glam::{UVec2, Vec3};
+use std::f32::consts::PI;
+
+const SIZE: UVec2 = UVec2::new(64, 64);
+const ALBEDO: f32 = 0.5;
+
+/// A 40 m Lambertian floor seen from 10 m straight above with a 90° field of view.
+fn floor_scene() -> (bevy_ecs::world::World, bevy_ecs::schedule::Schedule) {
+    let (mut world, schedule) = world(SIZE);
+    spawn_mesh(&mut world, primitives::plane(40.0, 40.0), lambert(ALBEDO), Transform::default());
+    world.spawn((
+        Camera { fov_y_rad: 90f32.to_radians(), near_m: 0.1, exposure: Exposure::Multiplier(1.0), active: true },
+        Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+    ));
+    (world, schedule)
+}
+
+fn point_light(world: &mut bevy_ecs::world::World, pos: Vec3, cd: f32, range: f32) {
+    world.spawn((
+        PointLight { color: Vec3::ONE, intensity: LuminousIntensity::Candela(cd), range_m: range, radius_m: 0.0 },
+        Transform::from_translation(pos),
+    ));
+}
+
+#[test]
+fn lambertian_plane_under_point_light_matches_e_albedo_over_pi() {
+    let (mut world, mut schedule) = floor_scene();
+    let light = Vec3::new(1.0, 3.0, -2.0);
+    let (cd, range) = (500.0, 1000.0);
+    point_light(&mut world, light, cd, range);
+    let img = render_hdr(&mut world, &mut schedule);
+    let view = world.resource::<ExtractedView>().clone();
+    let mut worst = 0.0f32;
+    for (x, y) in [(32, 32), (40, 20), (10, 50), (55, 5), (20, 30)] {
+        let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
+        let to = light - p;
+        let e = cd / to.length_squared() * (to.normalize().y) * shading::range_window(to.length_squared(), range);
+        let expected = e * ALBEDO / PI;
+        let got = img.at(x, y)[0];
+        worst = worst.max(rel(got, expected));
+        assert!(rel(got, expected) < 0.01, "pixel ({x},{y}) at {p}: got {got}, expected {expected}");
+    }
+    println!("worst relative error {worst:.5}");
+}
+
+#[test]
+fn doubling_distance_quarters_irradiance() {
+    // Light straight above the pixel centre of (32, 32), at h and 2h: E must drop to exactly 1/4.
+    let (mut world, mut schedule) = floor_scene();
+    schedule.run(&mut world);
+    let view = world.resource::<ExtractedView>().clone();
+    let p = pixel_on_plane(&view, 32, 32, 0.0).unwrap();
+    let mut values = Vec::new();
+    for h in [2.0f32, 4.0] {
+        let (mut world, mut schedule) = floor_scene();
+        point_light(&mut world, p + Vec3::new(0.0, h, 0.0), 100.0, 1e5);
+        let img = render_hdr(&mut world, &mut schedule);
+        values.push(img.at(32, 32)[0]);
+    }
+    let ratio = values[0] / values[1];
+    assert!(rel(ratio, 4.0) < 0.01, "ratio {ratio}");
+}
+
+#[test]
+fn range_window_is_exactly_zero_beyond_range() {
+    let (mut world, mut schedule) = floor_scene();
+    let (light, range) = (Vec3::new(0.0, 1.0, 0.0), 4.0);
+    point_light(&mut world, light, 1000.0, range);
+    let img = render_hdr(&mut world, &mut schedule);
+    let view = world.resource::<ExtractedView>().clone();
+    let (mut outside, mut inside_lit) = (0, 0);
+    for y in 0..SIZE.y {
+        for x in 0..SIZE.x {
+            let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
+            let r = (light - p).length();
+            let v = img.at(x, y)[0];
+            if r >= range {
+                outside += 1;
+                assert_eq!(v, 0.0, "pixel ({x},{y}) at r = {r} m beyond range {range} m has {v}");
+            } else if r < range * 0.9 {
+                inside_lit += (v > 0.0) as u32;
+                assert!(v > 0.0, "pixel ({x},{y}) at r = {r} m inside range is dark");
+            }
+        }
+    }
+    assert!(outside > 100 && inside_lit > 100, "{outside} outside, {inside_lit} inside");
+}
+
+#[test]
+fn hard_spot_lit_disc_has_radius_tan_theta_h() {
+    let (mut world, mut schedule) = floor_scene();
+    let (h, theta) = (4.0f32, 25f32.to_radians());
+    world.spawn((
+        SpotLight {
+            intensity: LuminousIntensity::Candela(1000.0),
+            range_m: 100.0,
+            inner_angle_rad: 0.0,
+            outer_angle_rad: theta,
+            mode: SpotMode::Hard,
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, h, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+    ));
+    let img = render_hdr(&mut world, &mut schedule);
+    let view = world.resource::<ExtractedView>().clone();
+    // Pixels per metre on the floor: 64 px span 2·10·tan(45°) = 20 m.
+    let px_per_m = SIZE.x as f32 / 20.0;
+    let expected_px = theta.tan() * h * px_per_m;
+    // Lit extent along the centre row, from the image centre outward (both directions).
+    let y = SIZE.y / 2;
+    let lit: Vec<u32> = (0..SIZE.x).filter(|&x| img.at(x, y)[0] > 0.0).collect();
+    let (first, last) = (*lit.first().unwrap() as f32, *lit.last().unwrap() as f32);
+    let measured_px = (last - first + 1.0) * 0.5;
+    assert!((measured_px - expected_px).abs() <= 1.0, "lit radius {measured_px} px, expected {expected_px} px");
+    // And each lit pixel is really inside the cone, each dark one outside (geometry check).
+    for x in 0..SIZE.x {
+        let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
+        let inside = p.length() < theta.tan() * h;
+        let lit = img.at(x, y)[0] > 0.0;
+        let margin = (p.length() - theta.tan() * h).abs() * px_per_m;
+        assert!(inside == lit || margin < 0.5, "pixel {x}: inside {inside} lit {lit}");
+    }
+}
+
+#[test]
+fn directional_light_matches_e_cos_theta_albedo_over_pi() {
+    let (mut world, mut schedule) = floor_scene();
+    let lux = 2000.0;
+    let incidence = 60f32.to_radians();
+    let dir = Vec3::new(incidence.sin(), -incidence.cos(), 0.0);
+    world.spawn((
+        DirectionalLight { illuminance_lux: lux, ..Default::default() },
+        Transform::looking_at(Vec3::ZERO, dir, Vec3::Y),
+    ));
+    let img = render_hdr(&mut world, &mut schedule);
+    let expected = lux * incidence.cos() * ALBEDO / PI;
+    for (x, y) in [(5, 5), (32, 32), (60, 40)] {
+        let got = img.at(x, y)[0];
+        assert!(rel(got, expected) < 0.01, "pixel ({x},{y}): got {got}, expected {expected}");
+    }
+}
+
+#[test]
+fn a_moving_light_shows_in_consecutive_frames() {
+    let (mut world, mut schedule) = floor_scene();
+    let light = world
+        .spawn((
+            PointLight { intensity: LuminousIntensity::Candela(500.0), range_m: 100.0, ..Default::default() },
+            Transform::from_translation(Vec3::new(-5.0, 2.0, 0.0)),
+        ))
+        .id();
+    let a = render_hdr(&mut world, &mut schedule);
+    world.get_mut::<Transform>(light).unwrap().translation.x = 5.0;
+    let b = render_hdr(&mut world, &mut schedule);
+    // Column 16 is x = −5 m, column 48 is x = +5 m on the floor.
+    assert!(a.at(16, 32)[0] > 10.0 * a.at(48, 32)[0]);
+    assert!(b.at(48, 32)[0] > 10.0 * b.at(16, 32)[0]);
+}

@@ -118,7 +118,11 @@ pub fn brdf_times_n_dot_l(surface: &SurfaceParams, n: Vec3, v: Vec3, l: Vec3) ->
     }
     // Grazing views: keep N·V away from 0 so V_smith stays finite (Filament's 1e-4 clamp).
     let n_dot_v = n.dot(v).abs().max(1e-4);
-    let h = (v + l).normalize_or(n);
+    // Written as hv / |hv| (not hv · (1/|hv|)) to round exactly like the WGSL mirror: GGX at
+    // low roughness amplifies a one-ulp difference in h by ~1/α².
+    let hv = v + l;
+    let hl = hv.length();
+    let h = if hl > 0.0 { hv / hl } else { n };
     let n_dot_h = n.dot(h).clamp(0.0, 1.0);
     let v_dot_h = v.dot(h).clamp(0.0, 1.0);
     let alpha = surface.alpha();

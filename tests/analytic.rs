@@ -17,9 +17,19 @@ const ALBEDO: f32 = 0.5;
 /// A 40 m Lambertian floor seen from 10 m straight above with a 90° field of view.
 fn floor_scene() -> (bevy_ecs::world::World, bevy_ecs::schedule::Schedule) {
     let (mut world, schedule) = world(SIZE);
-    spawn_mesh(&mut world, primitives::plane(40.0, 40.0), lambert(ALBEDO), Transform::default());
+    spawn_mesh(
+        &mut world,
+        primitives::plane(40.0, 40.0),
+        lambert(ALBEDO),
+        Transform::default(),
+    );
     world.spawn((
-        Camera { fov_y_rad: 90f32.to_radians(), near_m: 0.1, exposure: Exposure::Multiplier(1.0), active: true },
+        Camera {
+            fov_y_rad: 90f32.to_radians(),
+            near_m: 0.1,
+            exposure: Exposure::Multiplier(1.0),
+            active: true,
+        },
         Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
     ));
     (world, schedule)
@@ -27,7 +37,12 @@ fn floor_scene() -> (bevy_ecs::world::World, bevy_ecs::schedule::Schedule) {
 
 fn point_light(world: &mut bevy_ecs::world::World, pos: Vec3, cd: f32, range: f32) {
     world.spawn((
-        PointLight { color: Vec3::ONE, intensity: LuminousIntensity::Candela(cd), range_m: range, radius_m: 0.0 },
+        PointLight {
+            color: Vec3::ONE,
+            intensity: LuminousIntensity::Candela(cd),
+            range_m: range,
+            radius_m: 0.0,
+        },
         Transform::from_translation(pos),
     ));
 }
@@ -44,11 +59,16 @@ fn lambertian_plane_under_point_light_matches_e_albedo_over_pi() {
     for (x, y) in [(32, 32), (40, 20), (10, 50), (55, 5), (20, 30)] {
         let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
         let to = light - p;
-        let e = cd / to.length_squared() * (to.normalize().y) * shading::range_window(to.length_squared(), range);
+        let e = cd / to.length_squared()
+            * (to.normalize().y)
+            * shading::range_window(to.length_squared(), range);
         let expected = e * ALBEDO / PI;
         let got = img.at(x, y)[0];
         worst = worst.max(rel(got, expected));
-        assert!(rel(got, expected) < 0.01, "pixel ({x},{y}) at {p}: got {got}, expected {expected}");
+        assert!(
+            rel(got, expected) < 0.01,
+            "pixel ({x},{y}) at {p}: got {got}, expected {expected}"
+        );
     }
     println!("worst relative error {worst:.5}");
 }
@@ -86,14 +106,20 @@ fn range_window_is_exactly_zero_beyond_range() {
             let v = img.at(x, y)[0];
             if r >= range {
                 outside += 1;
-                assert_eq!(v, 0.0, "pixel ({x},{y}) at r = {r} m beyond range {range} m has {v}");
+                assert_eq!(
+                    v, 0.0,
+                    "pixel ({x},{y}) at r = {r} m beyond range {range} m has {v}"
+                );
             } else if r < range * 0.9 {
                 inside_lit += (v > 0.0) as u32;
                 assert!(v > 0.0, "pixel ({x},{y}) at r = {r} m inside range is dark");
             }
         }
     }
-    assert!(outside > 100 && inside_lit > 100, "{outside} outside, {inside_lit} inside");
+    assert!(
+        outside > 100 && inside_lit > 100,
+        "{outside} outside, {inside_lit} inside"
+    );
 }
 
 #[test]
@@ -121,14 +147,20 @@ fn hard_spot_lit_disc_has_radius_tan_theta_h() {
     let lit: Vec<u32> = (0..SIZE.x).filter(|&x| img.at(x, y)[0] > 0.0).collect();
     let (first, last) = (*lit.first().unwrap() as f32, *lit.last().unwrap() as f32);
     let measured_px = (last - first + 1.0) * 0.5;
-    assert!((measured_px - expected_px).abs() <= 1.0, "lit radius {measured_px} px, expected {expected_px} px");
+    assert!(
+        (measured_px - expected_px).abs() <= 1.0,
+        "lit radius {measured_px} px, expected {expected_px} px"
+    );
     // And each lit pixel is really inside the cone, each dark one outside (geometry check).
     for x in 0..SIZE.x {
         let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
         let inside = p.length() < theta.tan() * h;
         let lit = img.at(x, y)[0] > 0.0;
         let margin = (p.length() - theta.tan() * h).abs() * px_per_m;
-        assert!(inside == lit || margin < 0.5, "pixel {x}: inside {inside} lit {lit}");
+        assert!(
+            inside == lit || margin < 0.5,
+            "pixel {x}: inside {inside} lit {lit}"
+        );
     }
 }
 
@@ -139,14 +171,20 @@ fn directional_light_matches_e_cos_theta_albedo_over_pi() {
     let incidence = 60f32.to_radians();
     let dir = Vec3::new(incidence.sin(), -incidence.cos(), 0.0);
     world.spawn((
-        DirectionalLight { illuminance_lux: lux, ..Default::default() },
+        DirectionalLight {
+            illuminance_lux: lux,
+            ..Default::default()
+        },
         Transform::looking_at(Vec3::ZERO, dir, Vec3::Y),
     ));
     let img = render_hdr(&mut world, &mut schedule);
     let expected = lux * incidence.cos() * ALBEDO / PI;
     for (x, y) in [(5, 5), (32, 32), (60, 40)] {
         let got = img.at(x, y)[0];
-        assert!(rel(got, expected) < 0.01, "pixel ({x},{y}): got {got}, expected {expected}");
+        assert!(
+            rel(got, expected) < 0.01,
+            "pixel ({x},{y}): got {got}, expected {expected}"
+        );
     }
 }
 
@@ -155,7 +193,11 @@ fn a_moving_light_shows_in_consecutive_frames() {
     let (mut world, mut schedule) = floor_scene();
     let light = world
         .spawn((
-            PointLight { intensity: LuminousIntensity::Candela(500.0), range_m: 100.0, ..Default::default() },
+            PointLight {
+                intensity: LuminousIntensity::Candela(500.0),
+                range_m: 100.0,
+                ..Default::default()
+            },
             Transform::from_translation(Vec3::new(-5.0, 2.0, 0.0)),
         ))
         .id();

@@ -35,7 +35,11 @@ impl Rng {
     }
     fn unit(&mut self) -> Vec3 {
         loop {
-            let v = Vec3::new(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
+            let v = Vec3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
             if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
                 return v.normalize();
             }
@@ -70,7 +74,9 @@ fn samples() -> Vec<Sample> {
             2 => rng.range(0.0, 0.06),
             _ => rng.next(),
         };
-        let alpha = roughness.clamp(shading::MIN_PERCEPTUAL_ROUGHNESS, 1.0).powi(2);
+        let alpha = roughness
+            .clamp(shading::MIN_PERCEPTUAL_ROUGHNESS, 1.0)
+            .powi(2);
         let n = rng.unit();
         let mut v = rng.unit();
         let mut l = rng.unit();
@@ -87,11 +93,27 @@ fn samples() -> Vec<Sample> {
         let base = Vec3::new(rng.next(), rng.next(), rng.next());
         let metallic = if i % 2 == 0 { rng.next() } else { 0.0 };
         let reflectance = if i % 6 == 0 { 0.0 } else { rng.next() };
-        let tone = Vec3::new(rng.range(0.0, 20.0), rng.range(0.0, 2.0), rng.range(0.0, 0.1));
+        let tone = Vec3::new(
+            rng.range(0.0, 20.0),
+            rng.range(0.0, 2.0),
+            rng.range(0.0, 0.1),
+        );
         out.push(Sample([
             [d * d, range, radius, cd],
-            [co, ci, rng.range(0.0, 1.0).sqrt().max(if i % 8 == 0 { 0.9999 } else { 0.0 }), alpha],
-            [rng.range(1e-4, 1.0), rng.range(1e-4, 1.0), rng.next(), roughness],
+            [
+                co,
+                ci,
+                rng.range(0.0, 1.0)
+                    .sqrt()
+                    .max(if i % 8 == 0 { 0.9999 } else { 0.0 }),
+                alpha,
+            ],
+            [
+                rng.range(1e-4, 1.0),
+                rng.range(1e-4, 1.0),
+                rng.next(),
+                roughness,
+            ],
             [base.x, base.y, base.z, metallic],
             [n.x, n.y, n.z, reflectance],
             [v.x, v.y, v.z, rng.next()],
@@ -171,13 +193,22 @@ fn gpu(samples: &[Sample]) -> Vec<Output> {
         label: Some("mirror group"),
         layout: &pipeline.get_bind_group_layout(0),
         entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: input.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: output.as_entire_binding(),
+            },
         ],
     });
     let mut enc = device.create_command_encoder(&Default::default());
     {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("mirror"), timestamp_writes: None });
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("mirror"),
+            timestamp_writes: None,
+        });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &group, &[]);
         pass.dispatch_workgroups((samples.len() as u32).div_ceil(64), 1, 1);
@@ -186,7 +217,12 @@ fn gpu(samples: &[Sample]) -> Vec<Output> {
     queue.submit([enc.finish()]);
     let slice = staging.slice(..);
     slice.map_async(wgpu::MapMode::Read, |_| {});
-    device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None }).unwrap();
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .unwrap();
     let data = slice.get_mapped_range().unwrap();
     bytemuck::cast_slice(&data).to_vec()
 }
@@ -221,15 +257,25 @@ fn wgsl_light_math_matches_rust() {
             let c = cpu(s).0[vec][lane];
             let gv = g.0[vec][lane];
             let err = (gv - c).abs() / c.abs().max(floor);
-            if !(err <= worst.0) {
+            if err.is_nan() || err > worst.0 {
                 worst = (if err.is_nan() { f32::INFINITY } else { err }, i);
             }
         }
-        println!("{name:<22} max rel diff {:.3e} (sample {})", worst.0, worst.1);
+        println!(
+            "{name:<22} max rel diff {:.3e} (sample {})",
+            worst.0, worst.1
+        );
         if worst.0 > 1e-4 {
             let c = cpu(&samples[worst.1]).0[vec][lane];
-            failures.push(format!("{name}: {:.3e} at sample {} (cpu {c}, gpu {}) {:?}", worst.0, worst.1, results[worst.1].0[vec][lane], samples[worst.1]));
+            failures.push(format!(
+                "{name}: {:.3e} at sample {} (cpu {c}, gpu {}) {:?}",
+                worst.0, worst.1, results[worst.1].0[vec][lane], samples[worst.1]
+            ));
         }
     }
-    assert!(failures.is_empty(), "WGSL and Rust disagree:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "WGSL and Rust disagree:\n{}",
+        failures.join("\n")
+    );
 }

@@ -1,1 +1,39 @@
-fn main(){}
+//! Antumbra's example game: a window with a fly/orbit camera over the showcase scene when a
+//! display exists, otherwise a headless render to PNG; plus the `bench` tool.
+//!
+//! Usage: `example_game [bench] [--scene PATH] [--headless] [--out PNG] [--frames N] [--size WxH]`
+
+mod args;
+mod bench;
+mod headless;
+mod setup;
+mod window;
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let args = match args::Args::parse(std::env::args().skip(1)) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}\n\n{}", args::USAGE);
+            std::process::exit(2);
+        }
+    };
+    let result = match args.command {
+        args::Command::Run => {
+            if args.headless || !window::display_available() {
+                headless::run(&args)
+            } else {
+                window::run(&args)
+            }
+        }
+        args::Command::Bench => bench::run(&args),
+        args::Command::Help => {
+            println!("{}", args::USAGE);
+            Ok(())
+        }
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}

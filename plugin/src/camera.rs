@@ -64,15 +64,26 @@ impl Default for Camera {
 
 impl Camera {
     pub fn validate(&self) -> Result<(), String> {
-        if !(self.fov_y_rad.is_finite() && self.fov_y_rad > 0.0 && self.fov_y_rad < std::f32::consts::PI) {
-            return Err(format!("fov_y must be in (0°, 180°), got {} rad", self.fov_y_rad));
+        if !(self.fov_y_rad.is_finite()
+            && self.fov_y_rad > 0.0
+            && self.fov_y_rad < std::f32::consts::PI)
+        {
+            return Err(format!(
+                "fov_y must be in (0°, 180°), got {} rad",
+                self.fov_y_rad
+            ));
         }
         if !(self.near_m.is_finite() && self.near_m > 0.0) {
-            return Err(format!("near must be finite and > 0 m, got {}", self.near_m));
+            return Err(format!(
+                "near must be finite and > 0 m, got {}",
+                self.near_m
+            ));
         }
         let s = self.exposure.scale();
         if !(s.is_finite() && s > 0.0) {
-            return Err(format!("exposure must give a finite positive scale, got {s}"));
+            return Err(format!(
+                "exposure must give a finite positive scale, got {s}"
+            ));
         }
         Ok(())
     }
@@ -119,14 +130,19 @@ pub struct ExtractedView {
 
 impl Default for ExtractedView {
     fn default() -> Self {
-        Self::new(&Camera::default(), &GlobalTransform::default(), UVec2::new(1, 1))
+        Self::new(
+            &Camera::default(),
+            &GlobalTransform::default(),
+            UVec2::new(1, 1),
+        )
     }
 }
 
 impl ExtractedView {
     pub fn new(camera: &Camera, transform: &GlobalTransform, viewport: UVec2) -> Self {
         let aspect = viewport.x.max(1) as f32 / viewport.y.max(1) as f32;
-        let clip_from_view = perspective_infinite_reverse_rh(camera.fov_y_rad, aspect, camera.near_m);
+        let clip_from_view =
+            perspective_infinite_reverse_rh(camera.fov_y_rad, aspect, camera.near_m);
         // Cameras ignore scale: rebuild an orthonormal world_from_view.
         let (_, rotation, translation) = transform.0.to_scale_rotation_translation();
         let world_from_view = Mat4::from_rotation_translation(rotation.normalize(), translation);
@@ -149,7 +165,9 @@ impl ExtractedView {
 
     /// Is a sphere at least partly inside the view frustum?
     pub fn sphere_visible(&self, center: Vec3, radius: f32) -> bool {
-        self.frustum.iter().all(|p| p.signed_distance(center) >= -radius)
+        self.frustum
+            .iter()
+            .all(|p| p.signed_distance(center) >= -radius)
     }
 }
 
@@ -174,7 +192,13 @@ fn frustum_planes(clip_from_world: &Mat4) -> [Plane; 5] {
         Plane(if l > 0.0 { v / l } else { v })
     };
     // Reverse-Z: near plane is z_clip ≤ w_clip, i.e. (r3 − r2)·p ≥ 0.
-    [norm(r3 + r0), norm(r3 - r0), norm(r3 + r1), norm(r3 - r1), norm(r3 - r2)]
+    [
+        norm(r3 + r0),
+        norm(r3 - r0),
+        norm(r3 + r1),
+        norm(r3 - r1),
+        norm(r3 - r2),
+    ]
 }
 
 /// Writes `ExtractedView` from the first active, valid camera.
@@ -183,7 +207,10 @@ pub fn prepare_view(
     viewport: Res<ViewportSize>,
     mut view: ResMut<ExtractedView>,
 ) {
-    let mut active: Vec<_> = cameras.iter().filter(|(_, c, _)| c.active && c.validate().is_ok()).collect();
+    let mut active: Vec<_> = cameras
+        .iter()
+        .filter(|(_, c, _)| c.active && c.validate().is_ok())
+        .collect();
     active.sort_by_key(|(e, _, _)| *e);
     let next = match active.first() {
         Some((_, camera, transform)) => ExtractedView::new(camera, transform, viewport.0),
@@ -202,7 +229,9 @@ mod tests {
     #[test]
     fn frustum_contains_points_in_front_only() {
         let cam = Camera::default();
-        let t = GlobalTransform(Transform::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y).to_affine());
+        let t = GlobalTransform(
+            Transform::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y).to_affine(),
+        );
         let v = ExtractedView::new(&cam, &t, UVec2::new(16, 9));
         assert!(v.sphere_visible(Vec3::ZERO, 0.1));
         assert!(v.sphere_visible(Vec3::new(0.0, 0.0, -1e5), 0.1));

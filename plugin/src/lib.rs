@@ -20,11 +20,16 @@
 //! // renderer.render_world(&mut world, &target_view)?;
 //! ```
 
+// ECS queries with filters are naturally long types; naming each one would hide what it reads.
+#![allow(clippy::type_complexity)]
+
 pub mod camera;
 pub mod draws;
 pub mod gpu_types;
 pub mod light;
 pub mod mesh;
+pub mod metrics;
+pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shading;
@@ -37,8 +42,8 @@ pub mod prelude {
     pub use crate::camera::{Camera, Exposure, ExtractedView, ViewportSize};
     pub use crate::draws::FrameDraws;
     pub use crate::light::{
-        AmbientLight, DirectionalLight, FrameLights, InvalidLight, LuminousIntensity, PointLight, SpotLight,
-        SpotMode,
+        AmbientLight, DirectionalLight, FrameLights, InvalidLight, LuminousIntensity, PointLight,
+        SpotLight, SpotMode,
     };
     pub use crate::mesh::{Material, Mesh3d, MeshData, MeshStore, TextureStore};
     pub use crate::stats::FrameStats;
@@ -86,8 +91,10 @@ pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
     schedule.add_systems((
         light::validate_lights.in_set(AntumbraSystems::LightsValidated),
         transform::propagate_transforms.in_set(AntumbraSystems::TransformsPropagated),
-        (light::compute_light_bounds, camera::prepare_view).in_set(AntumbraSystems::BoundsAndViewReady),
-        (light::cull_and_collect_lights, draws::prepare_frame_draws).in_set(AntumbraSystems::FramePrepared),
+        (light::compute_light_bounds, camera::prepare_view)
+            .in_set(AntumbraSystems::BoundsAndViewReady),
+        (light::cull_and_collect_lights, draws::prepare_frame_draws)
+            .in_set(AntumbraSystems::FramePrepared),
     ));
 }
 

@@ -41,14 +41,19 @@ impl MeshData {
             lo = lo.min(p);
             hi = hi.max(p);
         }
-        if self.vertices.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { (lo, hi) }
+        if self.vertices.is_empty() {
+            (Vec3::ZERO, Vec3::ZERO)
+        } else {
+            (lo, hi)
+        }
     }
 
     /// Replaces normals by area-weighted face normals (for meshes that come without them).
     pub fn compute_normals(&mut self) {
         let mut acc = vec![Vec3::ZERO; self.vertices.len()];
         for tri in self.indices.chunks_exact(3) {
-            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from_array(self.vertices[i as usize].position));
+            let [a, b, c] = [tri[0], tri[1], tri[2]]
+                .map(|i| Vec3::from_array(self.vertices[i as usize].position));
             let n = (b - a).cross(c - a);
             for &i in tri {
                 acc[i as usize] += n;
@@ -162,16 +167,29 @@ impl Default for Material {
 
 impl Material {
     pub fn validate(&self) -> Result<(), String> {
-        if !self.base_color.is_finite() || self.base_color.min_element() < 0.0 || self.base_color.w > 1.0 {
-            return Err(format!("base_color must be finite, ≥ 0, alpha ≤ 1; got {}", self.base_color));
+        if !self.base_color.is_finite()
+            || self.base_color.min_element() < 0.0
+            || self.base_color.w > 1.0
+        {
+            return Err(format!(
+                "base_color must be finite, ≥ 0, alpha ≤ 1; got {}",
+                self.base_color
+            ));
         }
-        for (name, v) in [("metallic", self.metallic), ("roughness", self.roughness), ("reflectance", self.reflectance)] {
+        for (name, v) in [
+            ("metallic", self.metallic),
+            ("roughness", self.roughness),
+            ("reflectance", self.reflectance),
+        ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(format!("{name} must be in [0, 1], got {v}"));
             }
         }
         if !self.emissive_nits.is_finite() || self.emissive_nits.min_element() < 0.0 {
-            return Err(format!("emissive_nits must be finite and ≥ 0, got {}", self.emissive_nits));
+            return Err(format!(
+                "emissive_nits must be finite and ≥ 0, got {}",
+                self.emissive_nits
+            ));
         }
         Ok(())
     }
@@ -182,7 +200,11 @@ pub mod primitives {
     use super::*;
 
     fn v(p: Vec3, n: Vec3, uv: Vec2) -> Vertex {
-        Vertex { position: p.to_array(), normal: n.to_array(), uv: uv.to_array() }
+        Vertex {
+            position: p.to_array(),
+            normal: n.to_array(),
+            uv: uv.to_array(),
+        }
     }
 
     /// A `size_x × size_z` plane at y = 0 facing +Y.
@@ -194,7 +216,11 @@ pub mod primitives {
             v(Vec3::new(hx, 0.0, hz), Vec3::Y, Vec2::new(1.0, 1.0)),
             v(Vec3::new(hx, 0.0, -hz), Vec3::Y, Vec2::new(1.0, 0.0)),
         ];
-        MeshData { name: "plane".into(), vertices, indices: vec![0, 1, 2, 0, 2, 3] }
+        MeshData {
+            name: "plane".into(),
+            vertices,
+            indices: vec![0, 1, 2, 0, 2, 3],
+        }
     }
 
     /// An axis-aligned box with the given full extents.
@@ -219,7 +245,11 @@ pub mod primitives {
             vertices.push(v(c - du + dw, n, Vec2::new(0.0, 0.0)));
             indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
         }
-        MeshData { name: "cube".into(), vertices, indices }
+        MeshData {
+            name: "cube".into(),
+            vertices,
+            indices,
+        }
     }
 
     /// A UV sphere of `radius` with `sectors` around and `stacks` from pole to pole.
@@ -231,7 +261,11 @@ pub mod primitives {
             for j in 0..=sectors {
                 let theta = std::f32::consts::TAU * j as f32 / sectors as f32;
                 let n = Vec3::new(phi.sin() * theta.cos(), phi.cos(), -phi.sin() * theta.sin());
-                vertices.push(v(n * radius, n, Vec2::new(j as f32 / sectors as f32, i as f32 / stacks as f32)));
+                vertices.push(v(
+                    n * radius,
+                    n,
+                    Vec2::new(j as f32 / sectors as f32, i as f32 / stacks as f32),
+                ));
             }
         }
         let mut indices = Vec::new();
@@ -248,7 +282,11 @@ pub mod primitives {
                 }
             }
         }
-        MeshData { name: "sphere".into(), vertices, indices }
+        MeshData {
+            name: "sphere".into(),
+            vertices,
+            indices,
+        }
     }
 
     #[cfg(test)]
@@ -257,12 +295,17 @@ pub mod primitives {
 
         fn assert_ccw_outward(m: &MeshData) {
             for tri in m.indices.chunks_exact(3) {
-                let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from_array(m.vertices[i as usize].position));
+                let [a, b, c] = [tri[0], tri[1], tri[2]]
+                    .map(|i| Vec3::from_array(m.vertices[i as usize].position));
                 let face = (b - a).cross(c - a);
                 let n = Vec3::from_array(m.vertices[tri[0] as usize].normal)
                     + Vec3::from_array(m.vertices[tri[1] as usize].normal)
                     + Vec3::from_array(m.vertices[tri[2] as usize].normal);
-                assert!(face.dot(n) > 0.0, "{}: triangle {tri:?} winds inward", m.name);
+                assert!(
+                    face.dot(n) > 0.0,
+                    "{}: triangle {tri:?} winds inward",
+                    m.name
+                );
             }
         }
 

@@ -46,7 +46,11 @@ impl Transform {
         let forward = (target - eye).normalize_or(Vec3::NEG_Z);
         // Pick another up when forward ∥ up, so the basis never degenerates.
         let up = if forward.cross(up).length_squared() < 1e-8 {
-            if forward.y.abs() < 0.9 { Vec3::Y } else { Vec3::X }
+            if forward.y.abs() < 0.9 {
+                Vec3::Y
+            } else {
+                Vec3::X
+            }
         } else {
             up
         };

@@ -30,9 +30,16 @@ pub fn world(size: UVec2) -> (World, Schedule) {
 }
 
 /// Spawns a mesh with a material.
-pub fn spawn_mesh(world: &mut World, mesh: MeshData, material: Material, transform: Transform) -> Entity {
+pub fn spawn_mesh(
+    world: &mut World,
+    mesh: MeshData,
+    material: Material,
+    transform: Transform,
+) -> Entity {
     let id = world.resource_mut::<MeshStore>().add(mesh);
-    world.spawn((antumbra::mesh::Mesh3d(id), material, transform)).id()
+    world
+        .spawn((antumbra::mesh::Mesh3d(id), material, transform))
+        .id()
 }
 
 /// A Lambertian (reflectance 0) grey material.
@@ -51,7 +58,8 @@ pub fn render_hdr(world: &mut World, schedule: &mut Schedule) -> HdrImage {
     schedule.run(world);
     let size = world.resource::<ViewportSize>().0;
     let mut r = renderer();
-    r.render_world_to_image(world, size.x, size.y).expect("render");
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
     r.read_hdr().expect("hdr readback")
 }
 
@@ -74,4 +82,76 @@ pub fn pixel_on_plane(view: &ExtractedView, x: u32, y: u32, plane_y: f32) -> Opt
 /// Luminance-free check helper: relative difference.
 pub fn rel(a: f32, b: f32) -> f32 {
     (a - b).abs() / b.abs().max(1e-12)
+}
+
+/// The project's assets folder.
+pub fn assets_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+/// Loads a RON scene from `assets/scenes/` into a fresh world with the plugin.
+pub fn load_scene(name: &str, size: UVec2) -> (World, Schedule) {
+    let (mut world, schedule) = world(size);
+    let path = assets_dir().join("scenes").join(name);
+    let desc = antumbra::scene::load_scene_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    antumbra::scene::spawn_scene(&mut world, &desc, &assets_dir())
+        .unwrap_or_else(|e| panic!("{e}"));
+    (world, schedule)
+}
+
+/// FLIP mean of `actual` against `tests/golden/<name>.png`. On failure (or with
+/// `ANTUMBRA_BLESS=1`, which rewrites the golden) writes `<name>-actual.png` and
+/// `<name>-difference.png` (the FLIP map, magma) next to the golden.
+pub fn check_golden(name: &str, actual: &image::RgbaImage, max_flip_mean: f32) -> f32 {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("golden");
+    let golden_path = dir.join(format!("{name}.png"));
+    if std::env::var("ANTUMBRA_BLESS").is_ok_and(|v| v == "1") {
+        actual.save(&golden_path).expect("write golden");
+    }
+    let golden = image::open(&golden_path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (run with ANTUMBRA_BLESS=1 to create it from this run)",
+                golden_path.display()
+            )
+        })
+        .to_rgba8();
+    assert_eq!(
+        golden.dimensions(),
+        actual.dimensions(),
+        "{name}: golden size differs"
+    );
+    let (w, h) = actual.dimensions();
+    let error = flip_map(&golden, actual);
+    let mean = nv_flip::FlipPool::from_image(&error).mean();
+    if mean > max_flip_mean {
+        actual.save(dir.join(format!("{name}-actual.png"))).ok();
+        let diff = error.apply_color_lut(&nv_flip::magma_lut());
+        image::RgbImage::from_raw(w, h, diff.to_vec())
+            .map(|d| d.save(dir.join(format!("{name}-difference.png"))));
+        panic!(
+            "{name}: FLIP mean {mean:.5} > {max_flip_mean} (wrote {name}-actual.png and {name}-difference.png in tests/golden)"
+        );
+    }
+    mean
+}
+
+/// FLIP error map of `test` against `reference` (same size, sRGB 8-bit).
+pub fn flip_map(reference: &image::RgbaImage, test: &image::RgbaImage) -> nv_flip::FlipImageFloat {
+    let rgb = |img: &image::RgbaImage| {
+        img.pixels()
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect::<Vec<u8>>()
+    };
+    let (w, h) = reference.dimensions();
+    nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    )
+}
+
+/// Mean FLIP of `test` against `reference`.
+pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
+    nv_flip::FlipPool::from_image(&flip_map(reference, test)).mean()
 }

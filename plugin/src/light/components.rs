@@ -23,7 +23,10 @@ pub struct AmbientLight {
 
 impl Default for AmbientLight {
     fn default() -> Self {
-        Self { color: Vec3::ONE, intensity_nits: 0.0 }
+        Self {
+            color: Vec3::ONE,
+            intensity_nits: 0.0,
+        }
     }
 }
 
@@ -41,7 +44,11 @@ pub struct DirectionalLight {
 
 impl Default for DirectionalLight {
     fn default() -> Self {
-        Self { color: Vec3::ONE, illuminance_lux: 10_000.0, angular_diameter_rad: 0.0093 }
+        Self {
+            color: Vec3::ONE,
+            illuminance_lux: 10_000.0,
+            angular_diameter_rad: 0.0093,
+        }
     }
 }
 
@@ -147,26 +154,38 @@ pub struct LightError {
 }
 
 fn err(field: &'static str, reason: impl Into<String>) -> LightError {
-    LightError { field, reason: reason.into() }
+    LightError {
+        field,
+        reason: reason.into(),
+    }
 }
 
 pub(crate) fn check_color(c: Vec3) -> Result<(), LightError> {
     if !c.is_finite() || c.min_element() < 0.0 {
-        return Err(err("color", format!("must be finite and ≥ 0 in every channel, got {c}")));
+        return Err(err(
+            "color",
+            format!("must be finite and ≥ 0 in every channel, got {c}"),
+        ));
     }
     Ok(())
 }
 
 fn check_non_negative(field: &'static str, unit: &str, v: f32) -> Result<(), LightError> {
     if !v.is_finite() || v < 0.0 {
-        return Err(err(field, format!("must be finite and ≥ 0 {unit}, got {v}")));
+        return Err(err(
+            field,
+            format!("must be finite and ≥ 0 {unit}, got {v}"),
+        ));
     }
     Ok(())
 }
 
 fn check_positive(field: &'static str, unit: &str, v: f32) -> Result<(), LightError> {
     if !v.is_finite() || v <= 0.0 {
-        return Err(err(field, format!("must be finite and > 0 {unit}, got {v}")));
+        return Err(err(
+            field,
+            format!("must be finite and > 0 {unit}, got {v}"),
+        ));
     }
     Ok(())
 }
@@ -210,16 +229,26 @@ impl SpotLight {
         check_non_negative("radius_m", "m", self.radius_m)?;
         let o = self.outer_angle_rad;
         if !o.is_finite() || o <= 0.0 || o >= std::f32::consts::FRAC_PI_2 {
-            return Err(err("outer_angle", format!("must be in (0°, 90°), got {:.4}°", o.to_degrees())));
+            return Err(err(
+                "outer_angle",
+                format!("must be in (0°, 90°), got {:.4}°", o.to_degrees()),
+            ));
         }
         let i = self.inner_angle_rad;
         if !i.is_finite() || i < 0.0 {
-            return Err(err("inner_angle", format!("must be finite and ≥ 0°, got {:.4}°", i.to_degrees())));
+            return Err(err(
+                "inner_angle",
+                format!("must be finite and ≥ 0°, got {:.4}°", i.to_degrees()),
+            ));
         }
         if i > o {
             return Err(err(
                 "inner_angle",
-                format!("inner angle {:.4}° is greater than outer angle {:.4}°", i.to_degrees(), o.to_degrees()),
+                format!(
+                    "inner angle {:.4}° is greater than outer angle {:.4}°",
+                    i.to_degrees(),
+                    o.to_degrees()
+                ),
             ));
         }
         Ok(())

@@ -80,18 +80,31 @@ pub fn validate_lights(
 
 /// Keeps each punctual light's world-space bounding sphere current.
 pub fn compute_light_bounds(
-    mut point: Query<(&PointLight, &GlobalTransform, &mut LightBounds), Or<(Changed<PointLight>, Changed<GlobalTransform>)>>,
+    mut point: Query<
+        (&PointLight, &GlobalTransform, &mut LightBounds),
+        Or<(Changed<PointLight>, Changed<GlobalTransform>)>,
+    >,
     mut spot: Query<
         (&SpotLight, &GlobalTransform, &mut LightBounds),
-        (Or<(Changed<SpotLight>, Changed<GlobalTransform>)>, Without<PointLight>),
+        (
+            Or<(Changed<SpotLight>, Changed<GlobalTransform>)>,
+            Without<PointLight>,
+        ),
     >,
 ) {
     for (light, transform, mut bounds) in &mut point {
-        bounds.set_if_neq(LightBounds { center: transform.translation(), radius: light.range_m });
+        bounds.set_if_neq(LightBounds {
+            center: transform.translation(),
+            radius: light.range_m,
+        });
     }
     for (light, transform, mut bounds) in &mut spot {
-        let (center, radius) =
-            spot_bounding_sphere(transform.translation(), transform.forward(), light.range_m, light.outer_angle_rad);
+        let (center, radius) = spot_bounding_sphere(
+            transform.translation(),
+            transform.forward(),
+            light.range_m,
+            light.outer_angle_rad,
+        );
         bounds.set_if_neq(LightBounds { center, radius });
     }
 }
@@ -107,7 +120,8 @@ type LightChanged = Or<(
 )>;
 
 /// Light-set queries used by [`cull_and_collect_lights`].
-type Lights<'w, 's, L> = Query<'w, 's, (Entity, &'static L, &'static GlobalTransform), Without<InvalidLight>>;
+type Lights<'w, 's, L> =
+    Query<'w, 's, (Entity, &'static L, &'static GlobalTransform), Without<InvalidLight>>;
 
 /// Culls punctual lights against the view frustum and packs the survivors into `FrameLights`.
 /// Skipped entirely when nothing that affects the result changed.
@@ -194,7 +208,11 @@ pub fn cull_and_collect_lights(
             kind: LIGHT_SPOT,
             intensity: (light.color * light.intensity.candela()).to_array(),
             spot_cos_outer: light.outer_angle_rad.cos(),
-            spot_cos_inner: if hard { light.outer_angle_rad.cos() } else { light.inner_angle_rad.cos() },
+            spot_cos_inner: if hard {
+                light.outer_angle_rad.cos()
+            } else {
+                light.inner_angle_rad.cos()
+            },
             radius: light.radius_m,
             flags: if hard { LIGHT_FLAG_SPOT_HARD } else { 0 },
             ..Default::default()

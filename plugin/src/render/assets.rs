@@ -4,6 +4,7 @@
 //! Stores are append-only, so an uploaded id never goes stale.
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 
 use wgpu::util::DeviceExt;
 
@@ -23,8 +24,13 @@ pub struct GpuAssets {
 
 impl GpuAssets {
     /// The GPU mesh for `id`, uploading it if needed; `None` for unknown or empty meshes.
-    pub fn mesh(&mut self, device: &wgpu::Device, store: &MeshStore, id: MeshId) -> Option<&GpuMesh> {
-        if !self.meshes.contains_key(&id) {
+    pub fn mesh(
+        &mut self,
+        device: &wgpu::Device,
+        store: &MeshStore,
+        id: MeshId,
+    ) -> Option<&GpuMesh> {
+        if let Entry::Vacant(slot) = self.meshes.entry(id) {
             let data = store.get(id)?;
             if data.indices.is_empty() || data.vertices.is_empty() {
                 return None;
@@ -39,7 +45,11 @@ impl GpuAssets {
                 contents: bytemuck::cast_slice(&data.indices),
                 usage: wgpu::BufferUsages::INDEX,
             });
-            self.meshes.insert(id, GpuMesh { vertices, indices, index_count: data.indices.len() as u32 });
+            slot.insert(GpuMesh {
+                vertices,
+                indices,
+                index_count: data.indices.len() as u32,
+            });
         }
         self.meshes.get(&id)
     }
@@ -64,18 +74,28 @@ impl GpuAssets {
         sampler: &wgpu::Sampler,
         id: TextureId,
     ) -> Option<&wgpu::BindGroup> {
-        if !self.textures.contains_key(&id) {
+        if let Entry::Vacant(slot) = self.textures.entry(id) {
             let data = store.get(id)?;
-            if data.width == 0 || data.height == 0 || data.rgba8.len() != (data.width * data.height * 4) as usize {
+            if data.width == 0
+                || data.height == 0
+                || data.rgba8.len() != (data.width * data.height * 4) as usize
+            {
                 return None;
             }
-            let format =
-                if data.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
+            let format = if data.srgb {
+                wgpu::TextureFormat::Rgba8UnormSrgb
+            } else {
+                wgpu::TextureFormat::Rgba8Unorm
+            };
             let texture = device.create_texture_with_data(
                 queue,
                 &wgpu::TextureDescriptor {
                     label: Some(&format!("texture {}", data.name)),
-                    size: wgpu::Extent3d { width: data.width, height: data.height, depth_or_array_layers: 1 },
+                    size: wgpu::Extent3d {
+                        width: data.width,
+                        height: data.height,
+                        depth_or_array_layers: 1,
+                    },
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
@@ -91,11 +111,17 @@ impl GpuAssets {
                 label: Some(&format!("texture {} bind group", data.name)),
                 layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(sampler),
+                    },
                 ],
             });
-            self.textures.insert(id, group);
+            slot.insert(group);
         }
         self.textures.get(&id)
     }

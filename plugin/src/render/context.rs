@@ -42,13 +42,16 @@ impl GpuContext {
     pub fn new_headless() -> Result<Self, ContextError> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.flags = instance_flags();
-        desc.backends = wgpu::Backends::from_env().unwrap_or_default();
+        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
         let instance = wgpu::Instance::new(desc);
         Self::from_instance(instance, None)
     }
 
     /// Creates a context whose adapter can present to `surface`.
-    pub fn from_instance(instance: wgpu::Instance, surface: Option<&wgpu::Surface<'_>>) -> Result<Self, ContextError> {
+    pub fn from_instance(
+        instance: wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<Self, ContextError> {
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             force_fallback_adapter: false,
@@ -56,7 +59,8 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| ContextError::NoAdapter(e.to_string()))?;
-        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let wanted =
+            wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("antumbra device"),
@@ -73,7 +77,13 @@ impl GpuContext {
                 v.push(e.to_string());
             }
         }));
-        Ok(Self { instance, adapter, device, queue, errors })
+        Ok(Self {
+            instance,
+            adapter,
+            device,
+            queue,
+            errors,
+        })
     }
 
     pub fn error_count(&self) -> usize {

@@ -105,7 +105,11 @@ pub struct Renderer {
 
 impl Renderer {
     /// A renderer on the game's device, drawing into targets of `output_format`.
-    pub fn new(device: wgpu::Device, queue: wgpu::Queue, output_format: wgpu::TextureFormat) -> Self {
+    pub fn new(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        output_format: wgpu::TextureFormat,
+    ) -> Self {
         let forward = forward::ForwardPipelines::new(&device);
         let frame = upload::FrameBuffers::new(&device, forward.frame_layout());
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -138,7 +142,11 @@ impl Renderer {
     /// A renderer on its own headless device, drawing into `Rgba8UnormSrgb` targets.
     pub fn headless() -> Result<Self, RenderError> {
         let context = GpuContext::new_headless()?;
-        let mut r = Self::new(context.device.clone(), context.queue.clone(), wgpu::TextureFormat::Rgba8UnormSrgb);
+        let mut r = Self::new(
+            context.device.clone(),
+            context.queue.clone(),
+            wgpu::TextureFormat::Rgba8UnormSrgb,
+        );
         r.context = Some(context);
         Ok(r)
     }
@@ -149,12 +157,18 @@ impl Renderer {
 
     /// Adapter name, when the renderer created its own device.
     pub fn adapter_name(&self) -> String {
-        self.context.as_ref().map(|c| c.adapter.get_info().name).unwrap_or_else(|| "external".into())
+        self.context
+            .as_ref()
+            .map(|c| c.adapter.get_info().name)
+            .unwrap_or_else(|| "external".into())
     }
 
     /// wgpu errors caught since creation (only for renderers with their own device).
     pub fn validation_errors(&self) -> Arc<Mutex<Vec<String>>> {
-        self.context.as_ref().map(|c| c.errors.clone()).unwrap_or_default()
+        self.context
+            .as_ref()
+            .map(|c| c.errors.clone())
+            .unwrap_or_default()
     }
 
     fn ensure_targets(&mut self, width: u32, height: u32) {
@@ -165,7 +179,13 @@ impl Renderer {
 
     /// Records and submits one frame into `target` (which must be `output_format` and
     /// `width × height`).
-    pub fn render(&mut self, input: &FrameInput, target: &wgpu::TextureView, width: u32, height: u32) -> RenderReport {
+    pub fn render(
+        &mut self,
+        input: &FrameInput,
+        target: &wgpu::TextureView,
+        width: u32,
+        height: u32,
+    ) -> RenderReport {
         self.ensure_targets(width, height);
         if let Some(timer) = &mut self.timer {
             timer.collect(&self.device, false);
@@ -173,11 +193,20 @@ impl Renderer {
         }
         let mut report = RenderReport::default();
         self.last_exposure = input.view.exposure;
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("antumbra frame") });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("antumbra frame"),
+            });
 
         // 1. Upload: view always, lights and draws when they changed.
-        report.lights_uploaded =
-            self.frame.upload(&self.device, &self.queue, self.forward.frame_layout(), input, (width, height));
+        report.lights_uploaded = self.frame.upload(
+            &self.device,
+            &self.queue,
+            self.forward.frame_layout(),
+            input,
+            (width, height),
+        );
         // 2. Forward: opaque geometry, every visible light per fragment, into the HDR target.
         self.record_forward_pass(&mut encoder, input, &mut report);
         // 3. Tonemap: exposed HDR → the game's target.
@@ -193,18 +222,43 @@ impl Renderer {
         report
     }
 
-    fn record_forward_pass(&mut self, encoder: &mut wgpu::CommandEncoder, input: &FrameInput, report: &mut RenderReport) {
-        let targets = self.targets.as_ref().expect("targets exist after ensure_targets");
+    fn record_forward_pass(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        input: &FrameInput,
+        report: &mut RenderReport,
+    ) {
+        let targets = self
+            .targets
+            .as_ref()
+            .expect("targets exist after ensure_targets");
         // Upload every mesh/texture first: the pass borrows them immutably afterwards.
         for item in &input.draws.items {
             self.assets.mesh(&self.device, input.meshes, item.mesh);
             if let Some(t) = item.base_color_texture {
-                self.assets.texture(&self.device, &self.queue, input.textures, self.forward.texture_layout(), &self.sampler, t);
+                self.assets.texture(
+                    &self.device,
+                    &self.queue,
+                    input.textures,
+                    self.forward.texture_layout(),
+                    &self.sampler,
+                    t,
+                );
             }
         }
-        let base_key = forward::ForwardKey { kinds: input.lights.kinds, base_color_texture: false };
-        let tex_key = forward::ForwardKey { base_color_texture: true, ..base_key };
-        let any_textured = input.draws.items.iter().any(|d| d.base_color_texture.is_some());
+        let base_key = forward::ForwardKey {
+            kinds: input.lights.kinds,
+            base_color_texture: false,
+        };
+        let tex_key = forward::ForwardKey {
+            base_color_texture: true,
+            ..base_key
+        };
+        let any_textured = input
+            .draws
+            .items
+            .iter()
+            .any(|d| d.base_color_texture.is_some());
         let base_pipeline = self.forward.get(&self.device, base_key).clone();
         let tex_pipeline = any_textured.then(|| self.forward.get(&self.device, tex_key).clone());
         report.pipeline_key = base_key.label();
@@ -216,11 +270,17 @@ impl Renderer {
                 view: &targets.hdr_view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0.0),
+                    store: wgpu::StoreOp::Store,
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes: timestamps,
@@ -230,8 +290,12 @@ impl Renderer {
         pass.set_bind_group(0, self.frame.bind_group(), &[]);
         let mut current: Option<bool> = None;
         for (i, item) in input.draws.items.iter().enumerate() {
-            let Some(mesh) = self.assets.uploaded_mesh(item.mesh) else { continue };
-            let texture = item.base_color_texture.and_then(|t| self.assets.uploaded_texture(t));
+            let Some(mesh) = self.assets.uploaded_mesh(item.mesh) else {
+                continue;
+            };
+            let texture = item
+                .base_color_texture
+                .and_then(|t| self.assets.uploaded_texture(t));
             let textured = texture.is_some();
             if current != Some(textured) {
                 let pipeline = match (&tex_pipeline, textured) {
@@ -254,10 +318,21 @@ impl Renderer {
         report.passes += 1;
     }
 
-    fn record_tonemap_pass(&mut self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, report: &mut RenderReport) {
-        let targets = self.targets.as_ref().expect("targets exist after ensure_targets");
+    fn record_tonemap_pass(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        report: &mut RenderReport,
+    ) {
+        let targets = self
+            .targets
+            .as_ref()
+            .expect("targets exist after ensure_targets");
         let group = self.tonemap.bind_group(&self.device, &targets.hdr_view);
-        let pipeline = self.tonemap.pipeline(&self.device, self.output_format).clone();
+        let pipeline = self
+            .tonemap
+            .pipeline(&self.device, self.output_format)
+            .clone();
         let timestamps = self.timer.as_mut().and_then(|t| t.pass("tonemap"));
         encoder.push_debug_group("tonemap");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -266,7 +341,10 @@ impl Renderer {
                 view: target,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
             })],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps,
@@ -292,27 +370,53 @@ impl Renderer {
         height: u32,
     ) -> Result<RenderReport, RenderError> {
         let start = std::time::Instant::now();
-        let lights = world.get_resource_ref::<FrameLights>().ok_or(RenderError::MissingResource("FrameLights"))?;
-        let draws = world.get_resource_ref::<FrameDraws>().ok_or(RenderError::MissingResource("FrameDraws"))?;
+        let lights = world
+            .get_resource_ref::<FrameLights>()
+            .ok_or(RenderError::MissingResource("FrameLights"))?;
+        let draws = world
+            .get_resource_ref::<FrameDraws>()
+            .ok_or(RenderError::MissingResource("FrameDraws"))?;
         let lights_tick = (world.id(), lights.last_changed());
         let draws_tick = (world.id(), draws.last_changed());
         let input = FrameInput {
-            view: world.get_resource::<ExtractedView>().ok_or(RenderError::MissingResource("ExtractedView"))?,
+            view: world
+                .get_resource::<ExtractedView>()
+                .ok_or(RenderError::MissingResource("ExtractedView"))?,
             lights: &lights,
             draws: &draws,
-            meshes: world.get_resource::<MeshStore>().ok_or(RenderError::MissingResource("MeshStore"))?,
-            textures: world.get_resource::<TextureStore>().ok_or(RenderError::MissingResource("TextureStore"))?,
+            meshes: world
+                .get_resource::<MeshStore>()
+                .ok_or(RenderError::MissingResource("MeshStore"))?,
+            textures: world
+                .get_resource::<TextureStore>()
+                .ok_or(RenderError::MissingResource("TextureStore"))?,
             lights_changed: self.lights_tick != Some(lights_tick),
             draws_changed: self.draws_tick != Some(draws_tick),
         };
         let report = self.render(&input, target, width, height);
         self.lights_tick = Some(lights_tick);
         self.draws_tick = Some(draws_tick);
-        let summary = (input.lights.total, input.lights.lights.len() as u32, input.lights.culled, input.lights.invalid);
-        let gpu = self.timer.as_ref().map(|t| t.last.clone()).unwrap_or_default();
-        let mut stats = world.get_resource_mut::<FrameStats>().ok_or(RenderError::MissingResource("FrameStats"))?;
+        let summary = (
+            input.lights.total,
+            input.lights.lights.len() as u32,
+            input.lights.culled,
+            input.lights.invalid,
+        );
+        let gpu = self
+            .timer
+            .as_ref()
+            .map(|t| t.last.clone())
+            .unwrap_or_default();
+        let mut stats = world
+            .get_resource_mut::<FrameStats>()
+            .ok_or(RenderError::MissingResource("FrameStats"))?;
         stats.frame += 1;
-        (stats.lights_total, stats.lights_visible, stats.lights_culled, stats.lights_invalid) = summary;
+        (
+            stats.lights_total,
+            stats.lights_visible,
+            stats.lights_culled,
+            stats.lights_invalid,
+        ) = summary;
         stats.draw_calls = report.draw_calls;
         stats.passes = report.passes;
         stats.pipeline_key = report.pipeline_key.clone();
@@ -324,12 +428,21 @@ impl Renderer {
 
     /// Renders into an internal `width × height` offscreen target (`Rgba8UnormSrgb` renderers
     /// only) and returns it as an image: headless runs, tests, tools.
-    pub fn render_world_to_image(&mut self, world: &mut World, width: u32, height: u32) -> Result<image::RgbaImage, RenderError> {
+    pub fn render_world_to_image(
+        &mut self,
+        world: &mut World,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbaImage, RenderError> {
         let (width, height) = (width.max(1), height.max(1));
         if self.offscreen.as_ref().map(|t| (t.width(), t.height())) != Some((width, height)) {
             self.offscreen = Some(self.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("antumbra offscreen output"),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -338,12 +451,20 @@ impl Renderer {
                 view_formats: &[],
             }));
         }
-        let texture = self.offscreen.clone().expect("offscreen target was just created");
+        let texture = self
+            .offscreen
+            .clone()
+            .expect("offscreen target was just created");
         let view = texture.create_view(&Default::default());
         self.render_world(world, &view, width, height)?;
-        let bytes = readback::read_texture(&self.device, &self.queue, &texture, 4).map_err(RenderError::Readback)?;
-        let mut img = image::RgbaImage::from_raw(width, height, bytes).ok_or(RenderError::Readback("size".into()))?;
-        if matches!(self.output_format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb) {
+        let bytes = readback::read_texture(&self.device, &self.queue, &texture, 4)
+            .map_err(RenderError::Readback)?;
+        let mut img = image::RgbaImage::from_raw(width, height, bytes)
+            .ok_or(RenderError::Readback("size".into()))?;
+        if matches!(
+            self.output_format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        ) {
             for p in img.pixels_mut() {
                 p.0.swap(0, 2);
             }
@@ -353,17 +474,37 @@ impl Renderer {
 
     /// Reads the last frame's HDR target back as linear radiance in nits (exposure removed).
     pub fn read_hdr(&self) -> Result<HdrImage, RenderError> {
-        let targets = self.targets.as_ref().ok_or(RenderError::Readback("nothing rendered yet".into()))?;
-        let bytes = readback::read_texture(&self.device, &self.queue, &targets.hdr, 8).map_err(RenderError::Readback)?;
+        let targets = self
+            .targets
+            .as_ref()
+            .ok_or(RenderError::Readback("nothing rendered yet".into()))?;
+        let bytes = readback::read_texture(&self.device, &self.queue, &targets.hdr, 8)
+            .map_err(RenderError::Readback)?;
         let halfs: &[half::f16] = bytemuck::cast_slice(&bytes);
         let inv = 1.0 / self.last_exposure;
-        let rgb = halfs.chunks_exact(4).map(|p| [p[0].to_f32() * inv, p[1].to_f32() * inv, p[2].to_f32() * inv]).collect();
-        Ok(HdrImage { width: targets.size.0, height: targets.size.1, rgb })
+        let rgb = halfs
+            .chunks_exact(4)
+            .map(|p| {
+                [
+                    p[0].to_f32() * inv,
+                    p[1].to_f32() * inv,
+                    p[2].to_f32() * inv,
+                ]
+            })
+            .collect();
+        Ok(HdrImage {
+            width: targets.size.0,
+            height: targets.size.1,
+            rgb,
+        })
     }
 
     /// Blocks until the GPU is idle and the latest pass timings are read (benchmarks).
     pub fn wait_idle(&mut self) -> Vec<(String, f64)> {
-        let _ = self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None });
+        let _ = self.device.poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        });
         match &mut self.timer {
             Some(t) => {
                 t.collect(&self.device, true);

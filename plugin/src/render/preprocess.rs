@@ -41,11 +41,15 @@ fn expand(
             };
             stack.push((value, value));
         } else if t == "#else" {
-            let top = stack.last_mut().ok_or(format!("line {}: #else without #if", n + 1))?;
+            let top = stack
+                .last_mut()
+                .ok_or(format!("line {}: #else without #if", n + 1))?;
             top.0 = !top.1;
             top.1 = true;
         } else if t == "#endif" {
-            stack.pop().ok_or(format!("line {}: #endif without #if", n + 1))?;
+            stack
+                .pop()
+                .ok_or(format!("line {}: #endif without #if", n + 1))?;
         } else if let Some(name) = t.strip_prefix("#include ") {
             if active(&stack) {
                 let name = name.trim().trim_matches('"');
@@ -73,7 +77,10 @@ mod tests {
         let lookup = |n: &str| if n == "inc" { Some("e") } else { None };
         let on: BTreeSet<&str> = ["X"].into();
         assert_eq!(preprocess(src, &on, &lookup).unwrap(), "a\nb\ne\n");
-        assert_eq!(preprocess(src, &BTreeSet::new(), &lookup).unwrap(), "a\nc\nd\ne\n");
+        assert_eq!(
+            preprocess(src, &BTreeSet::new(), &lookup).unwrap(),
+            "a\nc\nd\ne\n"
+        );
         assert!(preprocess("#if X\n", &on, &lookup).is_err());
         assert!(preprocess("#include \"nope\"\n", &on, &lookup).is_err());
     }

@@ -11,19 +11,26 @@ pub fn read_texture(
 ) -> Result<Vec<u8>, String> {
     let (w, h) = (texture.width(), texture.height());
     let unpadded = w * bytes_per_pixel;
-    let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded =
+        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("antumbra readback"),
         size: (padded * h) as u64,
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("readback"),
+    });
     encoder.copy_texture_to_buffer(
         texture.as_image_copy(),
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(h),
+            },
         },
         texture.size(),
     );
@@ -34,10 +41,17 @@ pub fn read_texture(
         let _ = tx.send(r);
     });
     device
-        .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
         .map_err(|e| format!("poll: {e}"))?;
-    rx.recv().map_err(|e| e.to_string())?.map_err(|e| format!("map: {e}"))?;
-    let data = slice.get_mapped_range().map_err(|e| format!("mapped range: {e:?}"))?;
+    rx.recv()
+        .map_err(|e| e.to_string())?
+        .map_err(|e| format!("map: {e}"))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| format!("mapped range: {e:?}"))?;
     let mut out = Vec::with_capacity((unpadded * h) as usize);
     for row in data.chunks(padded as usize) {
         out.extend_from_slice(&row[..unpadded as usize]);

@@ -9,9 +9,12 @@ use crate::render::{forward::ForwardKey, shaders, tonemap};
 fn validate(label: &str, source: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(source)
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
     module
 }
 
@@ -31,8 +34,14 @@ fn tonemap_permutations_validate() {
 #[test]
 fn absent_features_leave_no_trace_in_the_shader() {
     let plain = ForwardKey::default().source();
-    assert!(!plain.contains("base_color_texture"), "untextured permutation binds no texture");
-    assert!(!plain.contains("+= shade_spot("), "no spot branch without spot lights");
+    assert!(
+        !plain.contains("base_color_texture"),
+        "untextured permutation binds no texture"
+    );
+    assert!(
+        !plain.contains("+= shade_spot("),
+        "no spot branch without spot lights"
+    );
     let full = ForwardKey::all().into_iter().last().unwrap().source();
     assert!(full.contains("base_color_texture") && full.contains("+= shade_spot("));
 }
@@ -67,17 +76,45 @@ fn gpu_structs_match_wgsl_layout() {
     check_layout!(
         module,
         GpuLight,
-        [position, range, direction, kind, intensity, spot_cos_outer, spot_cos_inner, radius, flags, _pad]
+        [
+            position,
+            range,
+            direction,
+            kind,
+            intensity,
+            spot_cos_outer,
+            spot_cos_inner,
+            radius,
+            flags,
+            _pad
+        ]
     );
     check_layout!(
         module,
         GpuView,
-        [clip_from_world, world_from_clip, camera_position, exposure, ambient, light_count, viewport]
+        [
+            clip_from_world,
+            world_from_clip,
+            camera_position,
+            exposure,
+            ambient,
+            light_count,
+            viewport
+        ]
     );
     check_layout!(
         module,
         GpuDraw,
-        [world_from_local, normal_from_local, base_color, emissive, metallic, perceptual_roughness, reflectance, _pad]
+        [
+            world_from_local,
+            normal_from_local,
+            base_color,
+            emissive,
+            metallic,
+            perceptual_roughness,
+            reflectance,
+            _pad
+        ]
     );
 }
 
@@ -85,7 +122,13 @@ fn gpu_structs_match_wgsl_layout() {
 fn vertex_layout_matches_vertex_struct() {
     use crate::mesh::Vertex;
     let attrs = super::forward::VERTEX_ATTRIBUTES;
-    assert_eq!(attrs[0].offset as usize, std::mem::offset_of!(Vertex, position));
-    assert_eq!(attrs[1].offset as usize, std::mem::offset_of!(Vertex, normal));
+    assert_eq!(
+        attrs[0].offset as usize,
+        std::mem::offset_of!(Vertex, position)
+    );
+    assert_eq!(
+        attrs[1].offset as usize,
+        std::mem::offset_of!(Vertex, normal)
+    );
     assert_eq!(attrs[2].offset as usize, std::mem::offset_of!(Vertex, uv));
 }

@@ -89,18 +89,27 @@ impl GpuTimer {
         if self.pending.is_some() && !self.ready.load(Ordering::Acquire) {
             let ready = self.ready.clone();
             // The callback only flags completion; `collect` reads the values.
-            self.staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-                if r.is_ok() {
-                    ready.store(true, Ordering::Release);
-                }
-            });
+            self.staging
+                .slice(..)
+                .map_async(wgpu::MapMode::Read, move |r| {
+                    if r.is_ok() {
+                        ready.store(true, Ordering::Release);
+                    }
+                });
         }
     }
 
     /// Reads finished timings into `last`.
     pub fn collect(&mut self, device: &wgpu::Device, wait: bool) {
         let Some(names) = &self.pending else { return };
-        let poll = if wait { wgpu::PollType::Wait { submission_index: None, timeout: None } } else { wgpu::PollType::Poll };
+        let poll = if wait {
+            wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            }
+        } else {
+            wgpu::PollType::Poll
+        };
         let _ = device.poll(poll);
         if !self.ready.load(Ordering::Acquire) {
             return;

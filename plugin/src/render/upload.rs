@@ -33,10 +33,24 @@ impl FrameBuffers {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let lights = storage(device, "antumbra lights", 64 * std::mem::size_of::<GpuLight>() as u64);
-        let draws = storage(device, "antumbra draws", 64 * std::mem::size_of::<GpuDraw>() as u64);
+        let lights = storage(
+            device,
+            "antumbra lights",
+            64 * std::mem::size_of::<GpuLight>() as u64,
+        );
+        let draws = storage(
+            device,
+            "antumbra draws",
+            64 * std::mem::size_of::<GpuDraw>() as u64,
+        );
         let bind_group = Self::make_group(device, layout, &view, &lights, &draws);
-        Self { view, lights, draws, bind_group, stale: true }
+        Self {
+            view,
+            lights,
+            draws,
+            bind_group,
+            stale: true,
+        }
     }
 
     fn make_group(
@@ -50,9 +64,18 @@ impl FrameBuffers {
             label: Some("antumbra frame bind group"),
             layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: view.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: draws.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: view.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: lights.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: draws.as_entire_binding(),
+                },
             ],
         })
     }
@@ -82,7 +105,8 @@ impl FrameBuffers {
             regroup = true;
         }
         if regroup {
-            self.bind_group = Self::make_group(device, layout, &self.view, &self.lights, &self.draws);
+            self.bind_group =
+                Self::make_group(device, layout, &self.view, &self.lights, &self.draws);
             self.stale = true;
         }
         let v = input.view;

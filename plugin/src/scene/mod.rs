@@ -1,1 +1,266 @@
-//! Scenes: RON format, glTF import.
+//! Scenes: a RON scene format, its loader, glTF import and the benchmark scene generator.
+//!
+//! Consumes RON text (or a file) plus an assets root; produces a validated [`SceneDesc`], and
+//! from it entities and store entries in a `World` ([`spawn_scene`] → [`SpawnedScene`]).
+//!
+//! ```text
+//! showcase.ron ──load_scene_str──▶ SceneDesc (parsed, validated, assets exist)
+//!              ──spawn_scene────▶ glTF/images loaded ──▶ MeshStore, TextureStore, entities
+//! ```
+//!
+//! # Format
+//!
+//! A scene is one `SceneDesc` struct (the outer name is optional). Units are in the field
+//! names: metres (`_m`), degrees (`_deg`), lux, lumens/candela, nits. Colours are linear RGB,
+//! not sRGB. Vectors are tuples `(x, y, z)`; +Y is up, cameras and lights face −Z. Numbers may
+//! be written without a decimal point. Every field has a default (listed on the types in
+//! [`mod@format`]) except `camera` and an object's `mesh`; unknown fields are errors.
+//!
+//! The loader enables two RON extensions, so no `#![enable(...)]` line is needed:
+//! `unwrap_variant_newtypes` (write `Point(name: "a", ...)`, not `Point((name: "a", ...))`)
+//! and `implicit_some` (write `ambient: (...)` or `node: "Shaft"`, not `Some(...)`).
+//!
+//! - `camera`: `position`, `look_at` (≠ `position`), `fov_y_deg`, `near_m`, `exposure:
+//!   Ev100(f)` (scale = 1/(1.2·2^EV100)) or `Multiplier(f)`.
+//! - `ambient`: `color`, `intensity_nits`.
+//! - `lights`: `Directional(...)` (`illuminance_lux`, `angular_diameter_deg`), `Point(...)`
+//!   and `Spot(...)` (`intensity: Lumens(f)` with cd = lm/4π, or `Candela(f)`; `range_m`,
+//!   `radius_m`; spots also `inner_angle_deg` ≤ `outer_angle_deg` < 90 and `mode: Hard|Smooth`).
+//!   All have `name`, `color`, `position`; directional and spot lights an `orientation`.
+//! - `orientation` (lights and objects): `LookAt(x, y, z)` (a target point), `Direction(x, y,
+//!   z)` or `YawPitchRollDeg(yaw, pitch, roll)`; see [`Orientation`]. Default: facing −Z.
+//! - `objects`: `name`, `mesh`, `material`, `position`, `orientation`, `scale`. `mesh` is
+//!   `Plane(size_x_m, size_z_m)`, `Cube(x_m, y_m, z_m)`, `Sphere(radius_m)` or
+//!   `Gltf(path: "models/x.glb", node: "Name", import_lights: false)`. `material` has
+//!   `base_color`, `metallic`, `roughness`, `reflectance` (all in [0, 1]), `emissive_nits` and
+//!   `base_color_texture: "textures/x.png"`; a `Gltf` object without one keeps the file's.
+//!
+//! Paths are relative to the assets root. Errors carry `file:line:column` for syntax and
+//! unknown fields, and the entity (`lights[2] "lamp"`) and field for bad values.
+//!
+//! ```ron
+//! (
+//!     camera: (position: (0, 4, 11), look_at: (0, 1, 0), fov_y_deg: 60, exposure: Ev100(12)),
+//!     ambient: (color: (0.6, 0.7, 1.0), intensity_nits: 300),
+//!     lights: [
+//!         Directional(name: "sun", orientation: Direction(-0.6, -0.35, -0.7), illuminance_lux: 20000),
+//!         Point(name: "lamp", position: (2, 1.5, 0), color: (1, 0.6, 0.3),
+//!               intensity: Lumens(3000), range_m: 6, radius_m: 0.05),
+//!         Spot(name: "spot", position: (0, 4, 2), orientation: LookAt(0, 0, 0),
+//!              intensity: Candela(4000), range_m: 8, inner_angle_deg: 15, outer_angle_deg: 25,
+//!              mode: Hard),
+//!     ],
+//!     objects: [
+//!         (name: "floor", mesh: Plane(12, 12), material: (base_color: (0.5, 0.5, 0.5), roughness: 0.9)),
+//!         (name: "ball", mesh: Sphere(0.5), position: (0, 0.5, 0),
+//!          material: (base_color: (0.9, 0.6, 0.2), metallic: 1, roughness: 0.3)),
+//!         (name: "pillar", mesh: Gltf(path: "models/pillar.glb"), position: (-3, 0, -2),
+//!          orientation: YawPitchRollDeg(45, 0, 0)),
+//!     ],
+//! )
+//! ```
+
+pub mod format;
+pub mod gltf;
+mod many_lights;
+mod spawn;
+mod validate;
+
+#[cfg(test)]
+mod glb_writer;
+#[cfg(test)]
+mod pillar;
+#[cfg(test)]
+mod tests;
+
+use std::fmt;
+use std::path::Path;
+
+use ron::extensions::Extensions;
+
+pub use format::*;
+pub use many_lights::{MANY_LIGHTS_EV100, many_lights_scene};
+pub use spawn::{SpawnedScene, despawn_scene, spawn_scene};
+pub use validate::validate_scene;
+
+/// Why a scene could not be loaded or spawned. `origin` (the scene file name) is empty for
+/// errors from [`spawn_scene`], which sees only the `SceneDesc`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneError {
+    /// The scene file could not be read.
+    Io { path: String, message: String },
+    /// Bad RON: syntax, a wrong type, an unknown or missing field (1-based line and column).
+    Syntax {
+        origin: String,
+        line: usize,
+        column: usize,
+        field: Option<String>,
+        message: String,
+    },
+    /// A value that parses but cannot be spawned: `entity` is `camera`, `ambient`,
+    /// `lights[i] "name"` or `objects[i] "name"`, `field` the scene-format field.
+    Invalid {
+        origin: String,
+        entity: String,
+        field: String,
+        reason: String,
+    },
+    /// A referenced glTF file or image is missing or malformed.
+    Asset {
+        origin: String,
+        entity: String,
+        path: String,
+        problem: String,
+    },
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let prefix = |f: &mut fmt::Formatter<'_>, origin: &str| {
+            if origin.is_empty() {
+                Ok(())
+            } else {
+                write!(f, "{origin}: ")
+            }
+        };
+        match self {
+            SceneError::Io { path, message } => write!(f, "{path}: cannot read scene: {message}"),
+            SceneError::Syntax {
+                origin,
+                line,
+                column,
+                message,
+                ..
+            } => write!(f, "{origin}:{line}:{column}: {message}"),
+            SceneError::Invalid {
+                origin,
+                entity,
+                field,
+                reason,
+            } => {
+                prefix(f, origin)?;
+                write!(f, "{entity}: {field}: {reason}")
+            }
+            SceneError::Asset {
+                origin,
+                entity,
+                path,
+                problem,
+            } => {
+                prefix(f, origin)?;
+                write!(f, "{entity}: {path}: {problem}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn ron_options() -> ron::Options {
+    ron::Options::default()
+        .with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME)
+}
+
+/// Parses and validates a scene. `origin` names the text in messages (`showcase.ron:12:5: ...`);
+/// asset paths are checked to exist under `assets_root` (they are decoded by [`spawn_scene`]).
+pub fn load_scene_str(
+    text: &str,
+    origin: &str,
+    assets_root: &Path,
+) -> Result<SceneDesc, SceneError> {
+    let scene: SceneDesc = ron_options()
+        .from_str(text)
+        .map_err(|e| syntax_error(origin, e))?;
+    validate_scene(&scene, origin)?;
+    spawn::check_assets_exist(&scene, origin, assets_root)?;
+    Ok(scene)
+}
+
+/// [`load_scene_str`] on a file, with the assets root taken as the parent of the file's
+/// directory (the layout `assets/scenes/x.ron` + `assets/models/...`).
+pub fn load_scene_file(path: impl AsRef<Path>) -> Result<SceneDesc, SceneError> {
+    let path = path.as_ref();
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let root = dir.parent().unwrap_or(Path::new("."));
+    load_scene_file_in(path, root)
+}
+
+/// [`load_scene_str`] on a file with an explicit assets root.
+pub fn load_scene_file_in(
+    path: impl AsRef<Path>,
+    assets_root: &Path,
+) -> Result<SceneDesc, SceneError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    load_scene_str(&text, &path.display().to_string(), assets_root)
+}
+
+/// Writes `scene` in the format [`load_scene_str`] reads (same extensions, no header).
+pub fn scene_to_ron(scene: &SceneDesc) -> Result<String, ron::Error> {
+    let pretty = ron::ser::PrettyConfig::new()
+        .indentor("    ")
+        .separate_tuple_members(false);
+    ron_options().to_string_pretty(scene, pretty)
+}
+
+/// Rewords ron's errors for people editing scene files, keeping the position.
+fn syntax_error(origin: &str, e: ron::error::SpannedError) -> SceneError {
+    use ron::Error as E;
+    let list = |alts: &[&str]| {
+        alts.iter()
+            .map(|a| format!("`{a}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let inside = |outer: &Option<String>| {
+        outer
+            .as_ref()
+            .map(|o| format!(" in `{o}`"))
+            .unwrap_or_default()
+    };
+    let (field, message) = match &e.code {
+        E::NoSuchStructField {
+            expected,
+            found,
+            outer,
+        } => (
+            Some(found.clone()),
+            format!(
+                "unknown field `{found}`{}, expected one of {}",
+                inside(outer),
+                list(expected)
+            ),
+        ),
+        E::MissingStructField { field, outer } => (
+            Some(field.to_string()),
+            format!("missing field `{field}`{}", inside(outer)),
+        ),
+        E::DuplicateStructField { field, outer } => (
+            Some(field.to_string()),
+            format!("duplicate field `{field}`{}", inside(outer)),
+        ),
+        E::NoSuchEnumVariant {
+            expected,
+            found,
+            outer,
+        } => (
+            None,
+            format!(
+                "unknown variant `{found}`{}, expected one of {}",
+                inside(outer),
+                list(expected)
+            ),
+        ),
+        other => (None, other.to_string()),
+    };
+    SceneError::Syntax {
+        origin: origin.to_owned(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        field,
+        message,
+    }
+}

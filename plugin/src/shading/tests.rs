@@ -48,7 +48,10 @@ fn reflectance_zero_is_pure_lambert() {
     let n = Vec3::Y;
     for (v, l) in [
         (Vec3::Y, Vec3::Y),
-        (Vec3::new(0.9, 0.1, 0.0).normalize(), Vec3::new(-0.3, 0.7, 0.1).normalize()),
+        (
+            Vec3::new(0.9, 0.1, 0.0).normalize(),
+            Vec3::new(-0.3, 0.7, 0.1).normalize(),
+        ),
     ] {
         let f = brdf_times_n_dot_l(&s, n, v, l);
         let expected = 0.5 / std::f32::consts::PI * n.dot(l);
@@ -83,7 +86,12 @@ fn brdf_is_finite_at_extremes() {
             reflectance: 0.5,
         };
         let grazing = Vec3::new(1.0, 1e-7, 0.0).normalize();
-        for (v, l) in [(Vec3::Y, Vec3::Y), (grazing, Vec3::Y), (Vec3::Y, grazing), (grazing, grazing)] {
+        for (v, l) in [
+            (Vec3::Y, Vec3::Y),
+            (grazing, Vec3::Y),
+            (Vec3::Y, grazing),
+            (grazing, grazing),
+        ] {
             assert!(brdf_times_n_dot_l(&s, Vec3::Y, v, l).is_finite());
         }
     }

@@ -54,7 +54,11 @@ impl ForwardKey {
 
     pub fn label(&self) -> String {
         let f: Vec<_> = self.features().into_iter().collect();
-        if f.is_empty() { "forward[]".into() } else { format!("forward[{}]", f.join(",")) }
+        if f.is_empty() {
+            "forward[]".into()
+        } else {
+            format!("forward[{}]", f.join(","))
+        }
     }
 
     pub fn source(&self) -> String {

@@ -25,5 +25,6 @@ pub fn include(name: &str) -> Option<&'static str> {
 /// Preprocesses `source` with `features`. The sources are ours, so failure is a bug: it
 /// panics with the reason (and the naga tests catch it in `cargo test`).
 pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
-    super::preprocess::preprocess(source, features, &include).unwrap_or_else(|e| panic!("shader preprocess: {e}"))
+    super::preprocess::preprocess(source, features, &include)
+        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
 }

@@ -15,7 +15,11 @@ pub struct TonemapPass {
 
 /// The shader source for a target format.
 pub fn source(srgb_encode: bool) -> String {
-    let features: BTreeSet<&str> = if srgb_encode { ["SRGB_ENCODE"].into() } else { BTreeSet::new() };
+    let features: BTreeSet<&str> = if srgb_encode {
+        ["SRGB_ENCODE"].into()
+    } else {
+        BTreeSet::new()
+    };
     shaders::compose(shaders::TONEMAP, &features)
 }
 
@@ -34,18 +38,28 @@ impl TonemapPass {
                 count: None,
             }],
         });
-        Self { layout, pipelines: HashMap::new() }
+        Self {
+            layout,
+            pipelines: HashMap::new(),
+        }
     }
 
     pub fn bind_group(&self, device: &wgpu::Device, hdr: &wgpu::TextureView) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("antumbra tonemap bind group"),
             layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr) }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(hdr),
+            }],
         })
     }
 
-    pub fn pipeline(&mut self, device: &wgpu::Device, format: wgpu::TextureFormat) -> &wgpu::RenderPipeline {
+    pub fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+    ) -> &wgpu::RenderPipeline {
         let layout = &self.layout;
         self.pipelines.entry(format).or_insert_with(|| {
             let label = format!("tonemap[{format:?}]");

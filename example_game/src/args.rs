@@ -1,0 +1,86 @@
+//! Command-line arguments (hand-parsed: a handful of flags needs no parser crate).
+
+use std::path::PathBuf;
+
+use glam::UVec2;
+
+pub const USAGE: &str = "\
+usage: example_game [COMMAND] [FLAGS]
+
+commands:
+  (none)   open a window (or render headless when there is no display)
+  bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540
+  help     this text
+
+flags:
+  --scene PATH    RON scene to load (default assets/scenes/showcase.ron)
+  --headless      render offscreen even when a display exists
+  --out PATH      PNG to write in headless mode (default showcase.png)
+  --frames N      frames to render headless (default 1; the light animates at 60 Hz)
+  --size WxH      image size (default 1280x720; bench uses 960x540)
+  --csv PATH      bench: CSV to write (default bench.csv)";
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Command {
+    Run,
+    Bench,
+    Help,
+}
+
+#[derive(Clone, Debug)]
+pub struct Args {
+    pub command: Command,
+    pub scene: PathBuf,
+    pub headless: bool,
+    pub out: PathBuf,
+    pub frames: u32,
+    pub size: Option<UVec2>,
+    pub csv: PathBuf,
+}
+
+fn parse_size(s: &str) -> Result<UVec2, String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or(format!("--size wants WxH, got {s}"))?;
+    let w: u32 = w.parse().map_err(|_| format!("bad width in {s}"))?;
+    let h: u32 = h.parse().map_err(|_| format!("bad height in {s}"))?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("--size must be 1..=16384 in each axis, got {s}"));
+    }
+    Ok(UVec2::new(w, h))
+}
+
+impl Args {
+    pub fn parse(mut it: impl Iterator<Item = String>) -> Result<Self, String> {
+        let mut a = Args {
+            command: Command::Run,
+            scene: PathBuf::from(crate::setup::DEFAULT_SCENE),
+            headless: false,
+            out: PathBuf::from("showcase.png"),
+            frames: 1,
+            size: None,
+            csv: PathBuf::from("bench.csv"),
+        };
+        let mut first = true;
+        while let Some(arg) = it.next() {
+            let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
+            match arg.as_str() {
+                "bench" if first => a.command = Command::Bench,
+                "help" | "--help" | "-h" => a.command = Command::Help,
+                "--scene" => a.scene = PathBuf::from(value("--scene")?),
+                "--headless" => a.headless = true,
+                "--out" => a.out = PathBuf::from(value("--out")?),
+                "--frames" => {
+                    a.frames = value("--frames")?
+                        .parse()
+                        .map_err(|_| "--frames wants a number".to_string())?
+                }
+                "--size" => a.size = Some(parse_size(&value("--size")?)?),
+                "--csv" => a.csv = PathBuf::from(value("--csv")?),
+                other => return Err(format!("unknown argument {other}")),
+            }
+            first = false;
+        }
+        Ok(a)
+    }
+}

@@ -1,0 +1,144 @@
+//! `bench`: frame times of the showcase and of the many-lights scene, printed as a table and
+//! written as CSV. Each case renders 5 warm-up frames, then the median of 30 timed frames; a
+//! frame is timed from submit to the GPU having finished (GPU timestamps summed over passes
+//! where the adapter has them, and wall clock with a wait on the queue, both reported).
+
+use std::io::Write;
+
+use antumbra::render::Renderer;
+use glam::UVec2;
+
+use crate::args::Args;
+use crate::setup::Game;
+
+const WARMUP: usize = 5;
+const FRAMES: usize = 30;
+
+pub struct Row {
+    pub case: String,
+    pub lights: usize,
+    pub gpu_ms: Option<f64>,
+    pub wall_ms: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Times `FRAMES` frames of `game` (after warm-up) into an offscreen target.
+pub fn time_game(renderer: &mut Renderer, game: &mut Game, size: UVec2) -> (Option<f64>, f64) {
+    let target = renderer.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench target"),
+        size: wgpu::Extent3d {
+            width: size.x,
+            height: size.y,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: renderer.output_format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    let (mut gpu, mut wall) = (Vec::new(), Vec::new());
+    for i in 0..WARMUP + FRAMES {
+        game.advance(1.0 / 60.0);
+        let start = std::time::Instant::now();
+        if let Err(e) = renderer.render_world(&mut game.world, &view, size.x, size.y) {
+            eprintln!("render failed: {e}");
+            break;
+        }
+        let passes = renderer.wait_idle();
+        let elapsed = start.elapsed().as_secs_f64() * 1e3;
+        if i >= WARMUP {
+            wall.push(elapsed);
+            if !passes.is_empty() {
+                gpu.push(passes.iter().map(|(_, ms)| ms).sum());
+            }
+        }
+    }
+    ((!gpu.is_empty()).then(|| median(gpu)), median(wall))
+}
+
+pub fn run(args: &Args) -> Result<(), String> {
+    let size = args.size.unwrap_or(UVec2::new(960, 540));
+    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    println!(
+        "bench: adapter {} size {}x{} warmup {WARMUP} frames {FRAMES} (medians)",
+        renderer.adapter_name(),
+        size.x,
+        size.y
+    );
+    let mut rows = Vec::new();
+    let mut showcase = Game::load(&args.scene, size, true)?;
+    let lights = showcase
+        .world
+        .query::<&antumbra::light::PointLight>()
+        .iter(&showcase.world)
+        .count();
+    let (gpu_ms, wall_ms) = time_game(&mut renderer, &mut showcase, size);
+    rows.push(Row {
+        case: "showcase".into(),
+        lights,
+        gpu_ms,
+        wall_ms,
+    });
+    for n in [16usize, 64, 256] {
+        let mut game = Game::many_lights(n, size)?;
+        let (gpu_ms, wall_ms) = time_game(&mut renderer, &mut game, size);
+        rows.push(Row {
+            case: format!("many_lights_{n}"),
+            lights: n,
+            gpu_ms,
+            wall_ms,
+        });
+    }
+    let fwd16 = rows
+        .iter()
+        .find(|r| r.case == "many_lights_16")
+        .map(|r| r.wall_ms)
+        .unwrap_or(f64::NAN);
+    println!(
+        "{:<18} {:>7} {:>10} {:>10} {:>12}",
+        "case", "lights", "gpu_ms", "wall_ms", "vs_N16"
+    );
+    for r in &rows {
+        let gpu = r
+            .gpu_ms
+            .map(|g| format!("{g:.3}"))
+            .unwrap_or_else(|| "n/a".into());
+        println!(
+            "{:<18} {:>7} {:>10} {:>10.3} {:>12.2}",
+            r.case,
+            r.lights,
+            gpu,
+            r.wall_ms,
+            r.wall_ms / fwd16
+        );
+        println!(
+            "bench case={} mode=forward lights={} gpu_ms={} wall_ms={:.3}",
+            r.case, r.lights, gpu, r.wall_ms
+        );
+    }
+    let mut csv =
+        std::fs::File::create(&args.csv).map_err(|e| format!("{}: {e}", args.csv.display()))?;
+    writeln!(csv, "case,mode,lights,width,height,gpu_ms,wall_ms").map_err(|e| e.to_string())?;
+    for r in &rows {
+        let gpu = r.gpu_ms.map(|g| format!("{g:.4}")).unwrap_or_default();
+        writeln!(
+            csv,
+            "{},forward,{},{},{},{gpu},{:.4}",
+            r.case, r.lights, size.x, size.y, r.wall_ms
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    println!("wrote {}", args.csv.display());
+    Ok(())
+}

@@ -1,0 +1,35 @@
+//! Headless mode: render the scene offscreen for `--frames` frames and write the last as PNG.
+
+use glam::UVec2;
+
+use crate::args::Args;
+use crate::setup::Game;
+
+pub fn run(args: &Args) -> Result<(), String> {
+    let size = args.size.unwrap_or(UVec2::new(1280, 720));
+    let mut game = Game::load(&args.scene, size, true)?;
+    let mut renderer = antumbra::render::Renderer::headless().map_err(|e| e.to_string())?;
+    println!("adapter: {}", renderer.adapter_name());
+    let mut image = None;
+    for _ in 0..args.frames.max(1) {
+        game.advance(1.0 / 60.0);
+        image = Some(
+            renderer
+                .render_world_to_image(&mut game.world, size.x, size.y)
+                .map_err(|e| e.to_string())?,
+        );
+        renderer.wait_idle();
+        println!(
+            "{}",
+            game.world
+                .resource::<antumbra::stats::FrameStats>()
+                .summary()
+        );
+    }
+    let image = image.expect("at least one frame");
+    image
+        .save(&args.out)
+        .map_err(|e| format!("{}: {e}", args.out.display()))?;
+    println!("wrote {} ({}x{})", args.out.display(), size.x, size.y);
+    Ok(())
+}

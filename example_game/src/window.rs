@@ -1,0 +1,438 @@
+//! Windowed mode: a winit window with a wgpu surface, an orbit/fly camera and a stats title.
+//!
+//! Consumes the command-line `Args` (scene path, initial size), keyboard and mouse events;
+//! produces frames presented to the window (the scene advanced by the real frame time), edits
+//! of the active camera's `Transform`, and `FrameStats` in the title (twice a second) and on
+//! stdout (once a second). Orbit (default): left-drag rotates around the initial look target,
+//! the wheel zooms. `F` toggles fly: WASD, Q/E down/up, right-drag looks, Shift is faster.
+//! `Esc` quits.
+
+use std::collections::HashSet;
+use std::sync::Arc;
+use std::time::Instant;
+
+use antumbra::camera::Camera;
+use antumbra::render::{GpuContext, Renderer, context::instance_flags};
+use antumbra::stats::FrameStats;
+use antumbra::transform::Transform;
+use bevy_ecs::prelude::*;
+use glam::{EulerRot, Quat, UVec2, Vec2, Vec3};
+use wgpu::CurrentSurfaceTexture;
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop, OwnedDisplayHandle};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+use crate::args::Args;
+use crate::setup::Game;
+
+const PITCH_LIMIT: f32 = std::f32::consts::FRAC_PI_2 - 0.01;
+const RAD_PER_PIXEL: f32 = 0.005;
+const FLY_SPEED_M_S: f32 = 3.0;
+
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
+}
+
+/// Rotation looking along yaw (about +Y, 0 = −Z) and pitch (up positive), no roll.
+pub fn yaw_pitch_rotation(yaw: f32, pitch: f32) -> Quat {
+    Quat::from_euler(EulerRot::YXZ, yaw, pitch, 0.0)
+}
+
+/// Yaw and pitch of a forward direction (inverse of [`yaw_pitch_rotation`]).
+pub fn yaw_pitch_from_forward(forward: Vec3) -> (f32, f32) {
+    let f = forward.normalize_or(Vec3::NEG_Z);
+    let pitch = f.y.clamp(-1.0, 1.0).asin().clamp(-PITCH_LIMIT, PITCH_LIMIT);
+    ((-f.x).atan2(-f.z), pitch)
+}
+
+/// A camera `distance` m from `focus`, looking at it along yaw/pitch.
+pub fn orbit_transform(focus: Vec3, yaw: f32, pitch: f32, distance: f32) -> Transform {
+    let eye = focus - yaw_pitch_rotation(yaw, pitch) * Vec3::NEG_Z * distance;
+    fly_transform(eye, yaw, pitch)
+}
+
+/// A camera at `position` looking along yaw/pitch.
+pub fn fly_transform(position: Vec3, yaw: f32, pitch: f32) -> Transform {
+    let mut t = Transform::from_translation(position);
+    t.rotation = yaw_pitch_rotation(yaw, pitch);
+    t
+}
+
+/// The point a camera looks at: where its forward ray meets y = 0 within 100 m, else 10 m ahead.
+pub fn look_target(camera: &Transform) -> Vec3 {
+    let (o, f) = (camera.translation, camera.forward());
+    let t = if f.y < -1e-3 { -o.y / f.y } else { -1.0 };
+    o + f * if t > 0.5 && t < 100.0 { t } else { 10.0 }
+}
+
+/// World-space fly displacement for `input` = (right, up, forward) axes in −1..1.
+pub fn fly_step(yaw: f32, pitch: f32, input: Vec3, speed_m_s: f32, dt_s: f32) -> Vec3 {
+    let rotation = yaw_pitch_rotation(yaw, pitch);
+    let dir = rotation * Vec3::X * input.x + Vec3::Y * input.y + rotation * Vec3::NEG_Z * input.z;
+    dir.normalize_or_zero() * speed_m_s * dt_s
+}
+
+/// Inserts `item` into `set` while it is held down, removes it on release.
+fn hold<T: std::hash::Hash + Eq>(set: &mut HashSet<T>, item: T, down: bool) {
+    if down {
+        set.insert(item);
+    } else {
+        set.remove(&item);
+    }
+}
+
+/// Camera-control state; `transform()` turns it into the camera's `Transform`.
+#[derive(Default)]
+struct Control {
+    fly: bool,
+    focus: Vec3,
+    position: Vec3,
+    yaw: f32,
+    pitch: f32,
+    distance: f32,
+    keys: HashSet<KeyCode>,
+    buttons: HashSet<MouseButton>,
+    cursor: Option<Vec2>,
+    /// Set by input; the camera stays as the scene placed it until the user moves it.
+    dirty: bool,
+}
+
+impl Control {
+    fn new(camera: &Transform) -> Self {
+        let mut c = Self::default();
+        (c.yaw, c.pitch) = yaw_pitch_from_forward(camera.forward());
+        (c.focus, c.position) = (look_target(camera), camera.translation);
+        c.distance = (c.focus - c.position).length().max(0.2);
+        c
+    }
+
+    fn transform(&self) -> Transform {
+        match self.fly {
+            false => orbit_transform(self.focus, self.yaw, self.pitch, self.distance),
+            true => fly_transform(self.position, self.yaw, self.pitch),
+        }
+    }
+
+    /// Switches mode, keeping the view: fly starts at the orbit eye, orbit resumes around
+    /// the point `distance` ahead.
+    fn toggle_mode(&mut self) {
+        let forward = yaw_pitch_rotation(self.yaw, self.pitch) * Vec3::NEG_Z;
+        self.position = self.transform().translation;
+        self.focus = self.position + forward * self.distance;
+        self.fly = !self.fly;
+        self.dirty = true;
+    }
+
+    fn cursor_moved(&mut self, p: Vec2) {
+        let button = [MouseButton::Left, MouseButton::Right][self.fly as usize];
+        if let Some(last) = self.cursor.replace(p)
+            && self.buttons.contains(&button)
+        {
+            let d = (p - last) * RAD_PER_PIXEL;
+            self.yaw -= d.x;
+            self.pitch = (self.pitch - d.y).clamp(-PITCH_LIMIT, PITCH_LIMIT);
+            self.dirty = true;
+        }
+    }
+
+    fn wheel(&mut self, lines: f32) {
+        if !self.fly {
+            self.distance = (self.distance * 0.9f32.powf(lines)).clamp(0.2, 500.0);
+            self.dirty = true;
+        }
+    }
+
+    fn update(&mut self, dt_s: f32) {
+        let held = |k: KeyCode| self.keys.contains(&k) as i32 as f32;
+        let axis = |pos, neg| held(pos) - held(neg);
+        let input = Vec3::new(
+            axis(KeyCode::KeyD, KeyCode::KeyA),
+            axis(KeyCode::KeyE, KeyCode::KeyQ),
+            axis(KeyCode::KeyW, KeyCode::KeyS),
+        );
+        if self.fly && input != Vec3::ZERO {
+            let fast = held(KeyCode::ShiftLeft) + held(KeyCode::ShiftRight) > 0.0;
+            let speed = FLY_SPEED_M_S * if fast { 4.0 } else { 1.0 };
+            self.position += fly_step(self.yaw, self.pitch, input, speed, dt_s);
+            self.dirty = true;
+        }
+    }
+}
+
+/// The window and everything drawn into it.
+struct Gpu {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    view_format: wgpu::TextureFormat,
+    renderer: Renderer,
+}
+
+impl Gpu {
+    fn new(el: &ActiveEventLoop, display: OwnedDisplayHandle, size: UVec2) -> Result<Self, String> {
+        let attrs = Window::default_attributes()
+            .with_title("Antumbra")
+            .with_inner_size(PhysicalSize::new(size.x, size.y));
+        let window = el
+            .create_window(attrs)
+            .map_err(|e| format!("window: {e}"))?;
+        let window = Arc::new(window);
+        let mut desc = wgpu::InstanceDescriptor::new_with_display_handle(Box::new(display));
+        desc.flags = instance_flags();
+        desc.backends = wgpu::Backends::from_env().unwrap_or_default();
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance.create_surface(window.clone());
+        let surface = surface.map_err(|e| format!("surface: {e}"))?;
+        let context = GpuContext::from_instance(instance, Some(&surface));
+        let context = context.map_err(|e| e.to_string())?;
+        // An sRGB format if the surface has one, else its first format through an sRGB view.
+        let formats = surface.get_capabilities(&context.adapter).formats;
+        let format = formats.iter().find(|f| f.is_srgb()).or(formats.first());
+        let format = *format.ok_or("the surface supports no format on this adapter")?;
+        let view_format = format.add_srgb_suffix();
+        let mut config = surface
+            .get_default_config(&context.adapter, size.x, size.y)
+            .ok_or("the surface is not supported by the adapter")?;
+        config.format = format;
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        config.view_formats = vec![view_format];
+        let renderer = Renderer::new(context.device.clone(), context.queue.clone(), view_format);
+        let mut gpu = Self {
+            window,
+            surface,
+            config,
+            view_format,
+            renderer,
+        };
+        if !gpu.configure() {
+            // A 0×0 window: use the requested size until the first resize.
+            gpu.surface.configure(&gpu.renderer.device, &gpu.config);
+        }
+        println!("adapter: {} ({format:?})", context.adapter.get_info().name);
+        gpu.renderer.context = Some(context);
+        Ok(gpu)
+    }
+
+    /// Configures the surface at the window's size; false (nothing done) while it is 0×0.
+    fn configure(&mut self) -> bool {
+        let size = self.window.inner_size();
+        if size.width == 0 || size.height == 0 {
+            return false;
+        }
+        (self.config.width, self.config.height) = (size.width, size.height);
+        self.surface.configure(&self.renderer.device, &self.config);
+        true
+    }
+}
+
+struct App {
+    game: Game,
+    camera: Option<Entity>,
+    control: Control,
+    size: UVec2,
+    display: OwnedDisplayHandle,
+    gpu: Option<Gpu>,
+    error: Option<String>,
+    viewport_dirty: bool,
+    /// Last frame, last title update, last stdout line, frames since the title update.
+    clock: (Instant, Instant, Instant, u32),
+}
+
+impl App {
+    fn frame(&mut self, el: &ActiveEventLoop) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        let now = Instant::now();
+        let dt = (now - self.clock.0).as_secs_f32().min(0.25);
+        self.clock.0 = now;
+        self.control.update(dt);
+        if self.control.dirty
+            && let Some(e) = self.camera
+            && let Some(mut t) = self.game.world.get_mut::<Transform>(e)
+        {
+            t.set_if_neq(self.control.transform());
+            self.control.dirty = false;
+        }
+        let (w, h) = (gpu.config.width, gpu.config.height);
+        if std::mem::take(&mut self.viewport_dirty) {
+            self.game.set_viewport(UVec2::new(w, h));
+        }
+        self.game.advance(dt);
+        let (frame, suboptimal) = match gpu.surface.get_current_texture() {
+            CurrentSurfaceTexture::Success(f) => (f, false),
+            CurrentSurfaceTexture::Suboptimal(f) => (f, true),
+            CurrentSurfaceTexture::Outdated | CurrentSurfaceTexture::Lost => {
+                self.viewport_dirty |= gpu.configure();
+                return;
+            }
+            CurrentSurfaceTexture::Timeout | CurrentSurfaceTexture::Occluded => return,
+            CurrentSurfaceTexture::Validation => return log::warn!("surface validation error"),
+        };
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(gpu.view_format),
+            ..Default::default()
+        });
+        if let Err(e) = gpu.renderer.render_world(&mut self.game.world, &view, w, h) {
+            self.error.get_or_insert(e.to_string());
+            return el.exit();
+        }
+        gpu.window.pre_present_notify();
+        gpu.renderer.queue.present(frame);
+        if suboptimal {
+            self.viewport_dirty |= gpu.configure();
+        }
+        self.report(now);
+    }
+
+    /// Title twice a second, the stats summary on stdout once a second.
+    fn report(&mut self, now: Instant) {
+        self.clock.3 += 1;
+        let (Some(stats), Some(gpu)) = (self.game.world.get_resource::<FrameStats>(), &self.gpu)
+        else {
+            return;
+        };
+        let since = (now - self.clock.1).as_secs_f32();
+        if since >= 0.5 {
+            let fps = self.clock.3 as f32 / since;
+            let gpu_ms: f64 = stats.gpu_ms.iter().map(|(_, ms)| ms).sum();
+            let (v, t, d) = (stats.lights_visible, stats.lights_total, stats.draw_calls);
+            let mode = if self.control.fly { "fly" } else { "orbit" };
+            gpu.window.set_title(&format!(
+                "Antumbra — {fps:.0} fps — lights {v}/{t} draws {d} gpu {gpu_ms:.2} ms — {mode} (F)"
+            ));
+            (self.clock.1, self.clock.3) = (now, 0);
+        }
+        if (now - self.clock.2).as_secs_f32() >= 1.0 {
+            println!("{}", stats.summary());
+            self.clock.2 = now;
+        }
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.gpu.is_none() {
+            match Gpu::new(el, self.display.clone(), self.size) {
+                Ok(gpu) => (self.gpu, self.viewport_dirty) = (Some(gpu), true),
+                Err(e) => {
+                    self.error.get_or_insert(e);
+                    el.exit();
+                }
+            }
+            self.clock.0 = Instant::now();
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let control = &mut self.control;
+        match event {
+            WindowEvent::CloseRequested => el.exit(),
+            WindowEvent::Resized(_) => {
+                if let Some(gpu) = self.gpu.as_mut() {
+                    self.viewport_dirty |= gpu.configure();
+                }
+            }
+            WindowEvent::KeyboardInput { event: e, .. } => match e.physical_key {
+                PhysicalKey::Code(KeyCode::Escape) => el.exit(),
+                PhysicalKey::Code(KeyCode::KeyF) if e.state.is_pressed() && !e.repeat => {
+                    control.toggle_mode()
+                }
+                PhysicalKey::Code(code) => hold(&mut control.keys, code, e.state.is_pressed()),
+                _ => {}
+            },
+            WindowEvent::Focused(false) => (control.keys, control.buttons) = Default::default(),
+            WindowEvent::MouseInput { state, button, .. } => {
+                hold(&mut control.buttons, button, state.is_pressed())
+            }
+            WindowEvent::CursorMoved { position: p, .. } => {
+                control.cursor_moved(Vec2::new(p.x as f32, p.y as f32))
+            }
+            WindowEvent::CursorLeft { .. } => control.cursor = None,
+            WindowEvent::MouseWheel { delta, .. } => control.wheel(match delta {
+                MouseScrollDelta::LineDelta(_, y) => y,
+                MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+            }),
+            WindowEvent::RedrawRequested => self.frame(el),
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _el: &ActiveEventLoop) {
+        let Some(gpu) = &self.gpu else { return };
+        let size = gpu.window.inner_size();
+        if size.width > 0 && size.height > 0 && gpu.window.is_minimized() != Some(true) {
+            gpu.window.request_redraw();
+        }
+    }
+}
+
+/// Opens the window and runs until it closes or `Esc`; scene, device and render errors are `Err`.
+pub fn run(args: &Args) -> Result<(), String> {
+    let size = args.size.unwrap_or(UVec2::new(1280, 720));
+    let mut game = Game::load(&args.scene, size, true)?;
+    let mut cameras = game.world.query::<(Entity, &Camera, &Transform)>();
+    let active = cameras.iter(&game.world).filter(|(_, c, _)| c.active);
+    let camera = active.min_by_key(|(e, _, _)| *e).map(|(e, _, t)| (e, *t));
+    let event_loop = EventLoop::new().map_err(|e| format!("event loop: {e}"))?;
+    let now = Instant::now();
+    let mut app = App {
+        control: Control::new(&camera.map_or(Transform::IDENTITY, |c| c.1)),
+        camera: camera.map(|c| c.0),
+        game,
+        size,
+        display: event_loop.owned_display_handle(),
+        gpu: None,
+        error: None,
+        viewport_dirty: true,
+        clock: (now, now, now, 0),
+    };
+    let result = event_loop.run_app(&mut app);
+    app.error
+        .map_or(result.map_err(|e| format!("event loop: {e}")), Err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orbit_looks_at_focus_from_distance() {
+        let focus = Vec3::new(1.0, 0.5, -2.0);
+        let t = orbit_transform(focus, 0.7, -0.4, 5.0);
+        assert!(((t.translation - focus).length() - 5.0).abs() < 1e-4);
+        assert!((t.translation + t.forward() * 5.0 - focus).length() < 1e-4);
+        // Negative pitch looks down, so the camera sits above the focus.
+        assert!(t.translation.y > focus.y);
+    }
+
+    #[test]
+    fn yaw_pitch_round_trip_and_look_target() {
+        let cam = Transform::looking_at(Vec3::new(0.0, 4.0, 11.0), Vec3::Y, Vec3::Y);
+        let (yaw, pitch) = yaw_pitch_from_forward(cam.forward());
+        let back = fly_transform(cam.translation, yaw, pitch);
+        assert!((back.forward() - cam.forward()).length() < 1e-5);
+        assert!(
+            (back.rotation * Vec3::X - cam.rotation * Vec3::X).length() < 1e-5,
+            "roll"
+        );
+        // The forward ray meets y = 0 on the z axis.
+        let target = look_target(&cam);
+        assert!(target.y.abs() < 1e-4 && target.x.abs() < 1e-4, "{target}");
+        // Looking up never meets the ground: the focus is 10 m ahead.
+        let up = Transform::looking_at(Vec3::ZERO, Vec3::new(0.0, 1.0, -1.0), Vec3::Y);
+        assert!((look_target(&up) - up.forward() * 10.0).length() < 1e-4);
+    }
+
+    #[test]
+    fn fly_step_moves_along_view_and_world_up() {
+        let d = fly_step(0.0, 0.0, Vec3::new(0.0, 0.0, 1.0), 2.0, 0.5);
+        assert!((d - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-5);
+        let up = fly_step(1.0, 0.3, Vec3::Y, 1.0, 1.0);
+        assert!((up - Vec3::Y).length() < 1e-5);
+        assert_eq!(fly_step(0.0, 0.0, Vec3::ZERO, 1.0, 1.0), Vec3::ZERO);
+    }
+}

@@ -1,0 +1,253 @@
+//! Semantic validation of a parsed [`SceneDesc`], before anything is spawned.
+//!
+//! Consumes a `SceneDesc`; produces `Ok(())` or the first problem as a `SceneError::Invalid`
+//! naming the entity (`lights[2] "lamp"`), the scene-format field and why. Physical checks
+//! reuse the components' own `validate()` so the loader and the runtime refuse the same
+//! values; only what those cannot see (degrees, directions, mesh sizes, scale) is checked here.
+
+use glam::Vec3;
+
+use super::SceneError;
+use super::format::*;
+use crate::camera::Exposure;
+use crate::light::LightError;
+
+/// `lights[3] "name"`, or `lights[3]` for an unnamed entry: the index always locates it.
+pub(crate) fn label(list: &str, index: usize, name: &str) -> String {
+    if name.is_empty() {
+        format!("{list}[{index}]")
+    } else {
+        format!("{list}[{index}] \"{name}\"")
+    }
+}
+
+struct Ctx<'a> {
+    origin: &'a str,
+    entity: String,
+}
+
+impl Ctx<'_> {
+    fn err(&self, field: &str, reason: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            origin: self.origin.to_owned(),
+            entity: self.entity.clone(),
+            field: field.to_owned(),
+            reason: reason.into(),
+        }
+    }
+
+    fn finite3(&self, field: &str, v: Vec3) -> Result<(), SceneError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("must be finite, got {v}")))
+        }
+    }
+
+    fn orientation(&self, position: Vec3, o: &Orientation) -> Result<(), SceneError> {
+        let (v, what) = match *o {
+            Orientation::LookAt(x, y, z) => (Vec3::new(x, y, z), "look-at target"),
+            Orientation::Direction(x, y, z) => (Vec3::new(x, y, z), "direction"),
+            Orientation::YawPitchRollDeg(y, p, r) => (Vec3::new(y, p, r), "yaw/pitch/roll"),
+        };
+        if !v.is_finite() {
+            return Err(self.err("orientation", format!("{what} must be finite, got {v}")));
+        }
+        match *o {
+            // A zero-length forward has no direction at all: the light would point nowhere.
+            Orientation::LookAt(..) if (v - position).length() < 1e-6 => Err(self.err(
+                "orientation",
+                format!("LookAt target {v} equals the position: the direction has zero length"),
+            )),
+            Orientation::Direction(..) if v.length() < 1e-9 => {
+                Err(self.err("orientation", "Direction has zero length"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Maps a component's `LightError` onto the scene-format field it came from.
+    fn light(&self, e: LightError) -> SceneError {
+        let field = match e.field {
+            "inner_angle" => "inner_angle_deg",
+            "outer_angle" => "outer_angle_deg",
+            f => f,
+        };
+        self.err(field, e.reason)
+    }
+}
+
+/// Checks everything a scene's values must satisfy to spawn; `origin` prefixes messages.
+pub fn validate_scene(scene: &SceneDesc, origin: &str) -> Result<(), SceneError> {
+    validate_camera(
+        &scene.camera,
+        &Ctx {
+            origin,
+            entity: "camera".into(),
+        },
+    )?;
+    if let Some(ambient) = &scene.ambient {
+        let cx = Ctx {
+            origin,
+            entity: "ambient".into(),
+        };
+        ambient.to_component().validate().map_err(|e| cx.light(e))?;
+    }
+    for (i, light) in scene.lights.iter().enumerate() {
+        validate_light(
+            light,
+            &Ctx {
+                origin,
+                entity: label("lights", i, light.name()),
+            },
+        )?;
+    }
+    for (i, object) in scene.objects.iter().enumerate() {
+        validate_object(
+            object,
+            &Ctx {
+                origin,
+                entity: label("objects", i, &object.name),
+            },
+        )?;
+    }
+    Ok(())
+}
+
+fn validate_camera(c: &CameraDesc, cx: &Ctx) -> Result<(), SceneError> {
+    cx.finite3("position", c.position)?;
+    cx.finite3("look_at", c.look_at)?;
+    if (c.look_at - c.position).length() < 1e-6 {
+        return Err(cx.err(
+            "look_at",
+            format!(
+                "equals position {}: the view direction has zero length",
+                c.position
+            ),
+        ));
+    }
+    if !(c.fov_y_deg.is_finite() && c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
+        return Err(cx.err(
+            "fov_y_deg",
+            format!("must be in (0, 180) degrees, got {}", c.fov_y_deg),
+        ));
+    }
+    if !(c.near_m.is_finite() && c.near_m > 0.0) {
+        return Err(cx.err(
+            "near_m",
+            format!("must be finite and > 0 m, got {}", c.near_m),
+        ));
+    }
+    match c.exposure {
+        Exposure::Ev100(ev) if !ev.is_finite() => {
+            return Err(cx.err("exposure", format!("Ev100 must be finite, got {ev}")));
+        }
+        Exposure::Multiplier(m) if !(m.is_finite() && m > 0.0) => {
+            return Err(cx.err(
+                "exposure",
+                format!("Multiplier must be finite and > 0, got {m}"),
+            ));
+        }
+        _ => {}
+    }
+    // Catches whatever the component checks beyond the above (e.g. an EV100 so large that the
+    // scale underflows to 0).
+    c.to_camera().validate().map_err(|e| cx.err("exposure", e))
+}
+
+fn validate_light(light: &LightDesc, cx: &Ctx) -> Result<(), SceneError> {
+    match light {
+        LightDesc::Directional(d) => {
+            cx.finite3("position", d.position)?;
+            cx.orientation(d.position, &d.orientation)?;
+            let a = d.angular_diameter_deg;
+            if !(a.is_finite() && a >= 0.0) {
+                return Err(cx.err(
+                    "angular_diameter_deg",
+                    format!("must be finite and ≥ 0°, got {a}"),
+                ));
+            }
+            d.to_component().validate().map_err(|e| cx.light(e))
+        }
+        LightDesc::Point(p) => {
+            cx.finite3("position", p.position)?;
+            p.to_component().validate().map_err(|e| cx.light(e))
+        }
+        LightDesc::Spot(s) => {
+            cx.finite3("position", s.position)?;
+            cx.orientation(s.position, &s.orientation)?;
+            s.to_component().validate().map_err(|e| cx.light(e))
+        }
+    }
+}
+
+fn validate_object(o: &ObjectDesc, cx: &Ctx) -> Result<(), SceneError> {
+    let positive = |field: &str, v: f32| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(cx.err(field, format!("sizes must be finite and > 0 m, got {v}")))
+        }
+    };
+    match &o.mesh {
+        MeshDesc::Plane(x, z) => [*x, *z].into_iter().try_for_each(|v| positive("mesh", v))?,
+        MeshDesc::Cube(x, y, z) => [*x, *y, *z]
+            .into_iter()
+            .try_for_each(|v| positive("mesh", v))?,
+        MeshDesc::Sphere(r) => positive("mesh", *r)?,
+        MeshDesc::Gltf { path, node, .. } => {
+            if path.trim().is_empty() {
+                return Err(cx.err("mesh", "Gltf path is empty"));
+            }
+            if node.as_deref().is_some_and(|n| n.is_empty()) {
+                return Err(cx.err(
+                    "mesh",
+                    "Gltf node name is empty (leave it out to take every node)",
+                ));
+            }
+        }
+    }
+    if let Some(m) = &o.material {
+        let c = m.base_color;
+        if !(c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= 1.0) {
+            return Err(cx.err(
+                "material.base_color",
+                format!("each channel must be in [0, 1], got {c}"),
+            ));
+        }
+        if m.base_color_texture
+            .as_deref()
+            .is_some_and(|p| p.trim().is_empty())
+        {
+            return Err(cx.err("material.base_color_texture", "path is empty"));
+        }
+        m.to_component().validate().map_err(|e| {
+            // `Material::validate` starts its message with the offending field's name.
+            let field = e.split_whitespace().next().unwrap_or("");
+            let known = [
+                "base_color",
+                "metallic",
+                "roughness",
+                "reflectance",
+                "emissive_nits",
+            ];
+            let field = if known.contains(&field) {
+                format!("material.{field}")
+            } else {
+                "material".into()
+            };
+            cx.err(&field, e)
+        })?;
+    }
+    cx.finite3("position", o.position)?;
+    cx.orientation(o.position, &o.orientation)?;
+    cx.finite3("scale", o.scale)?;
+    // A zero scale collapses the mesh and makes its normal matrix singular.
+    if o.scale.abs().min_element() < 1e-6 {
+        return Err(cx.err(
+            "scale",
+            format!("every axis must be non-zero, got {}", o.scale),
+        ));
+    }
+    Ok(())
+}

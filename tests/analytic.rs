@@ -208,3 +208,33 @@ fn a_moving_light_shows_in_consecutive_frames() {
     assert!(a.at(16, 32)[0] > 10.0 * a.at(48, 32)[0]);
     assert!(b.at(48, 32)[0] > 10.0 * b.at(16, 32)[0]);
 }
+
+#[test]
+fn one_renderer_draws_two_worlds_with_their_own_meshes() {
+    // Mesh ids restart in every world: the renderer's upload cache must not mix them up.
+    let (mut a, mut sa) = floor_scene();
+    point_light(&mut a, Vec3::new(0.0, 3.0, 0.0), 500.0, 100.0);
+    let first = render_hdr(&mut a, &mut sa);
+    let (mut b, mut sb) = world(SIZE);
+    spawn_mesh(
+        &mut b,
+        primitives::cuboid(Vec3::splat(0.5)),
+        lambert(ALBEDO),
+        Transform::default(),
+    );
+    b.spawn((
+        Camera {
+            fov_y_rad: 90f32.to_radians(),
+            exposure: Exposure::Multiplier(1.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+    ));
+    point_light(&mut b, Vec3::new(0.0, 3.0, 0.0), 500.0, 100.0);
+    let second = render_hdr(&mut b, &mut sb);
+    // World b has only a small cube: the image corner is empty there, lit floor in world a.
+    assert!(first.at(2, 2)[0] > 0.0);
+    assert_eq!(second.at(2, 2)[0], 0.0, "world b shows world a's floor");
+    let again = render_hdr(&mut a, &mut sa);
+    assert_eq!(again.at(2, 2), first.at(2, 2));
+}

@@ -73,13 +73,34 @@ pub struct MeshId(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct TextureId(pub u32);
 
+/// A process-unique id for each store, so GPU caches keyed by `MeshId`/`TextureId` can tell
+/// two worlds' stores apart.
+fn next_store_id() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 /// All meshes of the world.
-#[derive(Resource, Default, Debug)]
+#[derive(Resource, Debug)]
 pub struct MeshStore {
+    id: u64,
     meshes: Vec<Arc<MeshData>>,
 }
 
+impl Default for MeshStore {
+    fn default() -> Self {
+        Self {
+            id: next_store_id(),
+            meshes: Vec::new(),
+        }
+    }
+}
+
 impl MeshStore {
+    /// Process-unique identity of this store.
+    pub fn store_id(&self) -> u64 {
+        self.id
+    }
     pub fn add(&mut self, mesh: MeshData) -> MeshId {
         self.meshes.push(Arc::new(mesh));
         MeshId(self.meshes.len() as u32 - 1)
@@ -106,12 +127,26 @@ pub struct TextureData {
 }
 
 /// All textures of the world.
-#[derive(Resource, Default, Debug)]
+#[derive(Resource, Debug)]
 pub struct TextureStore {
+    id: u64,
     textures: Vec<Arc<TextureData>>,
 }
 
+impl Default for TextureStore {
+    fn default() -> Self {
+        Self {
+            id: next_store_id(),
+            textures: Vec::new(),
+        }
+    }
+}
+
 impl TextureStore {
+    /// Process-unique identity of this store.
+    pub fn store_id(&self) -> u64 {
+        self.id
+    }
     pub fn add(&mut self, texture: TextureData) -> TextureId {
         self.textures.push(Arc::new(texture));
         TextureId(self.textures.len() as u32 - 1)

@@ -18,11 +18,26 @@ pub struct GpuMesh {
 
 #[derive(Default)]
 pub struct GpuAssets {
+    /// `store_id` of the stores the caches hold (a renderer may draw several worlds).
+    mesh_store: u64,
+    texture_store: u64,
     meshes: HashMap<MeshId, GpuMesh>,
     textures: HashMap<TextureId, wgpu::BindGroup>,
 }
 
 impl GpuAssets {
+    /// Drops cached uploads that belong to other stores than these.
+    pub fn bind_stores(&mut self, meshes: &MeshStore, textures: &TextureStore) {
+        if self.mesh_store != meshes.store_id() {
+            self.meshes.clear();
+            self.mesh_store = meshes.store_id();
+        }
+        if self.texture_store != textures.store_id() {
+            self.textures.clear();
+            self.texture_store = textures.store_id();
+        }
+    }
+
     /// The GPU mesh for `id`, uploading it if needed; `None` for unknown or empty meshes.
     pub fn mesh(
         &mut self,

@@ -233,6 +233,7 @@ impl Renderer {
             .as_ref()
             .expect("targets exist after ensure_targets");
         // Upload every mesh/texture first: the pass borrows them immutably afterwards.
+        self.assets.bind_stores(input.meshes, input.textures);
         for item in &input.draws.items {
             self.assets.mesh(&self.device, input.meshes, item.mesh);
             if let Some(t) = item.base_color_texture {

@@ -9,7 +9,10 @@ usage: example_game [COMMAND] [FLAGS]
 
 commands:
   (none)   open a window (or render headless when there is no display)
-  bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540
+  bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540,
+           and the reference ray tracer
+  compare  GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr,
+           error.png, flip.png; prints flip_mean, flip_p95, hdr_rel_*, rmse, psnr_db
   help     this text
 
 flags:
@@ -18,12 +21,16 @@ flags:
   --out PATH      PNG to write in headless mode (default showcase.png)
   --frames N      frames to render headless (default 1; the light animates at 60 Hz)
   --size WxH      image size (default 1280x720; bench uses 960x540)
-  --csv PATH      bench: CSV to write (default bench.csv)";
+  --csv PATH      bench: CSV to write (default bench.csv)
+  --samples S     compare: shadow rays per light per pixel for sized lights (default 16)
+  --unshadowed    compare: the reference ignores shadows too
+  --no-mask       compare: keep silhouette-edge pixels in the metrics";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Command {
     Run,
     Bench,
+    Compare,
     Help,
 }
 
@@ -36,6 +43,9 @@ pub struct Args {
     pub frames: u32,
     pub size: Option<UVec2>,
     pub csv: PathBuf,
+    pub samples: u32,
+    pub unshadowed: bool,
+    pub no_mask: bool,
 }
 
 fn parse_size(s: &str) -> Result<UVec2, String> {
@@ -60,12 +70,23 @@ impl Args {
             frames: 1,
             size: None,
             csv: PathBuf::from("bench.csv"),
+            samples: 16,
+            unshadowed: false,
+            no_mask: false,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
             let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
             match arg.as_str() {
                 "bench" if first => a.command = Command::Bench,
+                "compare" if first => a.command = Command::Compare,
+                "--samples" => {
+                    a.samples = value("--samples")?
+                        .parse()
+                        .map_err(|_| "--samples wants a number".to_string())?
+                }
+                "--unshadowed" => a.unshadowed = true,
+                "--no-mask" => a.no_mask = true,
                 "help" | "--help" | "-h" => a.command = Command::Help,
                 "--scene" => a.scene = PathBuf::from(value("--scene")?),
                 "--headless" => a.headless = true,

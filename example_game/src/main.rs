@@ -1,10 +1,11 @@
 //! Antumbra's example game: a window with a fly/orbit camera over the showcase scene when a
 //! display exists, otherwise a headless render to PNG; plus the `bench` tool.
 //!
-//! Usage: `example_game [bench] [--scene PATH] [--headless] [--out PNG] [--frames N] [--size WxH]`
+//! Usage: `example_game [bench|compare] [--scene PATH] [--headless] [--out PNG] [--frames N] [--size WxH]`
 
 mod args;
 mod bench;
+mod compare;
 mod headless;
 mod setup;
 mod window;
@@ -27,6 +28,7 @@ fn main() {
             }
         }
         args::Command::Bench => bench::run(&args),
+        args::Command::Compare => compare::run(&args),
         args::Command::Help => {
             println!("{}", args::USAGE);
             Ok(())

@@ -31,12 +31,21 @@ struct Tri {
 }
 
 impl Tri {
-    /// `(t, u, v)` with `P = v0 + u·e1 + v·e2` for `tmin < t < tmax`, either side facing.
+    /// `(t, u, v)` with `P = v0 + u·e1 + v·e2` for `tmin < t < tmax`. With `cull_back`, only
+    /// counter-clockwise (front) faces hit, as the rasterizer's back-face culling does.
     #[inline(always)]
-    fn intersect(&self, o: Vec3A, d: Vec3A, tmin: f32, tmax: f32) -> Option<(f32, f32, f32)> {
+    fn intersect(
+        &self,
+        o: Vec3A,
+        d: Vec3A,
+        tmin: f32,
+        tmax: f32,
+        cull_back: bool,
+    ) -> Option<(f32, f32, f32)> {
         let p = d.cross(self.e2);
+        // det = −d·(e1×e2): positive when the ray meets the CCW front face.
         let det = self.e1.dot(p);
-        if det == 0.0 || !det.is_finite() {
+        if det == 0.0 || !det.is_finite() || (cull_back && det < 0.0) {
             return None;
         }
         let inv = 1.0 / det;
@@ -131,7 +140,7 @@ impl SceneBvh {
         }
     }
 
-    /// Closest triangle hit by the ray `origin + t·dir`, `0 < t < tmax`.
+    /// Closest front-facing triangle hit by the ray `origin + t·dir`, `0 < t < tmax`.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
@@ -139,14 +148,14 @@ impl SceneBvh {
         let ray = Ray::new(o, d, 0.0, tmax);
         bvh.ray_traverse(ray, &mut hit, |ray, id| {
             self.tris[id]
-                .intersect(ray.origin, ray.direction, ray.tmin, ray.tmax)
+                .intersect(ray.origin, ray.direction, ray.tmin, ray.tmax, true)
                 .map_or(f32::INFINITY, |h| h.0)
         });
         if hit.t < tmax && hit.primitive_id != obvhs::ray::INVALID_ID {
             let id = hit.primitive_id as usize;
             // Recompute u, v for the winning triangle only: cheaper than carrying them through
             // the traversal, and exact (same inputs, same arithmetic, so the same t).
-            if let Some((t, u, v)) = self.tris[id].intersect(o, d, 0.0, f32::INFINITY) {
+            if let Some((t, u, v)) = self.tris[id].intersect(o, d, 0.0, f32::INFINITY, true) {
                 return Some(Hit {
                     triangle: self.scene_index[id],
                     t,
@@ -168,8 +177,9 @@ impl SceneBvh {
             if !self.casts_shadow[id] {
                 return f32::INFINITY;
             }
+            // Shadow rays see both sides: an open mesh still blocks light from behind.
             self.tris[id]
-                .intersect(ray.origin, ray.direction, ray.tmin, ray.tmax)
+                .intersect(ray.origin, ray.direction, ray.tmin, ray.tmax, false)
                 .map_or(f32::INFINITY, |h| h.0)
         })
     }

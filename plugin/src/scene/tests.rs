@@ -477,3 +477,32 @@ fn regenerate_many_lights_ron() {
     );
     std::fs::write(assets_root().join("scenes/many_lights.ron"), text).unwrap();
 }
+
+#[test]
+fn pillar_triangles_wind_counter_clockwise_outward() {
+    // Back-face culling on the GPU and two-sided hits in the reference disagree on any
+    // triangle whose winding contradicts its normals.
+    let model = gltf::load_gltf(&assets_root().join("models/pillar.glb"), None).unwrap();
+    let mut bad = Vec::new();
+    for p in &model.primitives {
+        let m = &p.mesh;
+        for tri in m.indices.chunks_exact(3) {
+            let [a, b, c] =
+                [tri[0], tri[1], tri[2]].map(|i| Vec3::from_array(m.vertices[i as usize].position));
+            let face = (b - a).cross(c - a);
+            let n: Vec3 = tri
+                .iter()
+                .map(|&i| Vec3::from_array(m.vertices[i as usize].normal))
+                .sum();
+            if face.length_squared() > 1e-12 && face.dot(n) <= 0.0 {
+                bad.push(format!("{} {tri:?}", p.name));
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} inward triangles, first: {:?}",
+        bad.len(),
+        &bad[..bad.len().min(3)]
+    );
+}

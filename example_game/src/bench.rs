@@ -140,5 +140,34 @@ pub fn run(args: &Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     }
     println!("wrote {}", args.csv.display());
+    bench_reference(args)
+}
+
+/// The CPU reference on the showcase: seconds per image and rays per second (all cores).
+fn bench_reference(args: &Args) -> Result<(), String> {
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    println!("{:<18} {:>9} {:>8} {:>10} {:>12} {:>10}", "reference", "size", "samples", "seconds", "Mrays", "Mrays/s");
+    for (w, h) in [(256u32, 256u32), (960, 540)] {
+        let mut game = Game::load(&args.scene, UVec2::new(w, h), false)?;
+        game.advance(0.0);
+        let options = antumbra::reference::ReferenceOptions { width: w, height: h, samples_per_light: 16, shadows: true };
+        let image = antumbra::reference::render_world(&mut game.world, &options).map_err(|e| e.to_string())?;
+        let s = image.stats;
+        println!(
+            "{:<18} {:>9} {:>8} {:>10.3} {:>12.2} {:>10.2}",
+            "showcase",
+            format!("{w}x{h}"),
+            16,
+            s.total_seconds,
+            s.rays() as f64 * 1e-6,
+            s.rays_per_second() * 1e-6
+        );
+        println!(
+            "bench reference scene=showcase size={w}x{h} samples=16 threads={threads} seconds={:.3} rays={} mrays_per_s={:.2}",
+            s.total_seconds,
+            s.rays(),
+            s.rays_per_second() * 1e-6
+        );
+    }
     Ok(())
 }

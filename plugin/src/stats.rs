@@ -16,6 +16,10 @@ pub struct FrameStats {
     pub passes: u32,
     /// Human-readable key of the main pipeline permutation used.
     pub pipeline_key: String,
+    /// The render mode that drew the frame (`auto` resolved), e.g. `tiled-deferred`.
+    pub mode: &'static str,
+    /// Lights that did not fit a tile or cluster list this frame (dropped from that tile).
+    pub light_list_overflow: u32,
     /// Cumulative: how often the light list was rebuilt on the CPU.
     pub light_list_rebuilds: u64,
     /// Cumulative: how often the light buffer was uploaded to the GPU.
@@ -42,8 +46,9 @@ impl FrameStats {
     pub fn summary(&self) -> String {
         let gpu: f64 = self.gpu_ms.iter().map(|(_, ms)| ms).sum();
         format!(
-            "frame={} lights={}/{} culled={} invalid={} draws={} passes={} key={} gpu_ms={:.3} rebuilds={} uploads={}",
+            "frame={} mode={} lights={}/{} culled={} invalid={} draws={} passes={} key={} gpu_ms={:.3} overflow={} rebuilds={} uploads={}",
             self.frame,
+            self.mode,
             self.lights_visible,
             self.lights_total,
             self.lights_culled,
@@ -52,6 +57,7 @@ impl FrameStats {
             self.passes,
             self.pipeline_key,
             gpu,
+            self.light_list_overflow,
             self.light_list_rebuilds,
             self.light_uploads
         )

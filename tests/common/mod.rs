@@ -155,3 +155,20 @@ pub fn flip_map(reference: &image::RgbaImage, test: &image::RgbaImage) -> nv_fli
 pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
     nv_flip::FlipPool::from_image(&flip_map(reference, test)).mean()
 }
+
+/// Runs the schedule, renders in `mode` and returns the linear radiance image.
+pub fn render_hdr_mode(
+    world: &mut World,
+    schedule: &mut Schedule,
+    mode: antumbra::render::RenderMode,
+) -> HdrImage {
+    schedule.run(world);
+    let size = world.resource::<ViewportSize>().0;
+    let mut r = renderer();
+    r.set_mode(mode);
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
+    let img = r.read_hdr().expect("hdr readback");
+    r.set_mode(antumbra::render::RenderMode::Forward);
+    img
+}

@@ -4,18 +4,27 @@
 //! `FrameDraws`) and the asset stores — never ECS queries; produces an image in a texture view
 //! the game provides (its swapchain, or an offscreen texture), plus `FrameStats`.
 //!
-//! A forward frame, as recorded by [`Renderer::render`]:
+//! Every frame, as recorded by [`Renderer::render`]:
 //! 1. upload: view constants always; lights and draws only when their resources changed;
-//! 2. `forward`: opaque meshes shaded with every visible light into the HDR target;
+//! 2. the [`RenderMode`]'s passes (each mode's `record` lists them) into the HDR target;
 //! 3. `tonemap`: exposed HDR → PBR Neutral → the game's target.
 
 pub mod assets;
+pub mod clustered;
 pub mod context;
+pub mod deferred;
+pub mod deferred_lighting;
 pub mod forward;
+pub mod frame;
+pub mod mode;
+mod modes;
+pub mod multipass;
 pub mod preprocess;
 pub mod readback;
 pub mod shaders;
+pub mod stages;
 pub mod targets;
+pub mod tiled;
 pub mod timing;
 pub mod tonemap;
 mod upload;
@@ -35,6 +44,7 @@ use crate::mesh::{MeshStore, TextureStore};
 use crate::stats::FrameStats;
 
 pub use context::{ContextError, GpuContext, NO_ADAPTER_HELP};
+pub use mode::RenderMode;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -65,6 +75,10 @@ pub struct RenderReport {
     pub passes: u32,
     pub pipeline_key: String,
     pub lights_uploaded: bool,
+    /// The concrete mode that drew the frame (`Auto` resolved).
+    pub mode: RenderMode,
+    /// Lights that did not fit a tile/cluster list (tiled and clustered modes).
+    pub light_list_overflow: u32,
 }
 
 /// Linear radiance read back from the HDR target.
@@ -91,7 +105,9 @@ pub struct Renderer {
     targets: Option<targets::Targets>,
     frame: upload::FrameBuffers,
     assets: assets::GpuAssets,
-    forward: forward::ForwardPipelines,
+    layouts: frame::SharedLayouts,
+    modes: modes::Modes,
+    mode: RenderMode,
     tonemap: tonemap::TonemapPass,
     sampler: wgpu::Sampler,
     timer: Option<timing::GpuTimer>,
@@ -110,8 +126,11 @@ impl Renderer {
         queue: wgpu::Queue,
         output_format: wgpu::TextureFormat,
     ) -> Self {
-        let forward = forward::ForwardPipelines::new(&device);
-        let frame = upload::FrameBuffers::new(&device, forward.frame_layout());
+        let layouts = frame::SharedLayouts {
+            frame: forward::frame_layout(&device),
+            material_texture: forward::material_texture_layout(&device),
+        };
+        let frame = upload::FrameBuffers::new(&device, &layouts.frame);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("antumbra material sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -130,7 +149,9 @@ impl Renderer {
             targets: None,
             frame,
             assets: Default::default(),
-            forward,
+            layouts,
+            modes: Default::default(),
+            mode: RenderMode::default(),
             sampler,
             last_exposure: 1.0,
             lights_tick: None,
@@ -189,31 +210,40 @@ impl Renderer {
         self.ensure_targets(width, height);
         if let Some(timer) = &mut self.timer {
             timer.collect(&self.device, false);
-            timer.begin_frame();
         }
         let mut report = RenderReport::default();
         self.last_exposure = input.view.exposure;
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("antumbra frame"),
-            });
+        let mode = self.mode.resolve(input.lights.lights.len());
+        report.mode = mode;
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("antumbra frame"),
+        });
 
-        // 1. Upload: view always, lights and draws when they changed.
-        report.lights_uploaded = self.frame.upload(
-            &self.device,
-            &self.queue,
-            self.forward.frame_layout(),
-            input,
-            (width, height),
-        );
-        // 2. Forward: opaque geometry, every visible light per fragment, into the HDR target.
-        self.record_forward_pass(&mut encoder, input, &mut report);
-        // 3. Tonemap: exposed HDR → the game's target.
-        self.record_tonemap_pass(&mut encoder, target, &mut report);
-
+        // 1. Upload: view always, lights and draws when they changed; meshes/textures once.
+        report.lights_uploaded =
+            self.frame.upload(&self.device, &self.queue, &self.layouts.frame, input, (width, height));
+        self.upload_assets(input);
+        // 2. The mode's passes, into the HDR target.
+        self.modes.retain_only(mode);
+        let names = {
+            let mut ctx = frame::FrameCtx {
+                device: &self.device,
+                queue: &self.queue,
+                input,
+                targets: self.targets.as_ref().expect("targets exist after ensure_targets"),
+                frame_group: self.frame.bind_group(),
+                layouts: &self.layouts,
+                assets: &self.assets,
+                timer: self.timer.as_ref().map(|t| t.frame()).unwrap_or_else(timing::PassTimer::none),
+                report: &mut report,
+            };
+            self.modes.record(mode, &mut ctx, &mut encoder);
+            // 3. Tonemap: exposed HDR → the game's target.
+            self.tonemap.record(&mut ctx, &mut encoder, target, self.output_format);
+            std::mem::take(&mut ctx.timer.names)
+        };
         if let Some(timer) = &mut self.timer {
-            timer.resolve(&mut encoder);
+            timer.resolve(&mut encoder, names);
         }
         self.queue.submit([encoder.finish()]);
         if let Some(timer) = &mut self.timer {
@@ -222,17 +252,8 @@ impl Renderer {
         report
     }
 
-    fn record_forward_pass(
-        &mut self,
-        encoder: &mut wgpu::CommandEncoder,
-        input: &FrameInput,
-        report: &mut RenderReport,
-    ) {
-        let targets = self
-            .targets
-            .as_ref()
-            .expect("targets exist after ensure_targets");
-        // Upload every mesh/texture first: the pass borrows them immutably afterwards.
+    /// Uploads every mesh and texture the frame draws (once per store).
+    fn upload_assets(&mut self, input: &FrameInput) {
         self.assets.bind_stores(input.meshes, input.textures);
         for item in &input.draws.items {
             self.assets.mesh(&self.device, input.meshes, item.mesh);
@@ -241,124 +262,22 @@ impl Renderer {
                     &self.device,
                     &self.queue,
                     input.textures,
-                    self.forward.texture_layout(),
+                    &self.layouts.material_texture,
                     &self.sampler,
                     t,
                 );
             }
         }
-        let base_key = forward::ForwardKey {
-            kinds: input.lights.kinds,
-            base_color_texture: false,
-        };
-        let tex_key = forward::ForwardKey {
-            base_color_texture: true,
-            ..base_key
-        };
-        let any_textured = input
-            .draws
-            .items
-            .iter()
-            .any(|d| d.base_color_texture.is_some());
-        let base_pipeline = self.forward.get(&self.device, base_key).clone();
-        let tex_pipeline = any_textured.then(|| self.forward.get(&self.device, tex_key).clone());
-        report.pipeline_key = base_key.label();
-        let timestamps = self.timer.as_mut().and_then(|t| t.pass("forward"));
-        encoder.push_debug_group("forward");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("forward"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.hdr_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, self.frame.bind_group(), &[]);
-        let mut current: Option<bool> = None;
-        for (i, item) in input.draws.items.iter().enumerate() {
-            let Some(mesh) = self.assets.uploaded_mesh(item.mesh) else {
-                continue;
-            };
-            let texture = item
-                .base_color_texture
-                .and_then(|t| self.assets.uploaded_texture(t));
-            let textured = texture.is_some();
-            if current != Some(textured) {
-                let pipeline = match (&tex_pipeline, textured) {
-                    (Some(p), true) => p,
-                    _ => &base_pipeline,
-                };
-                pass.set_pipeline(pipeline);
-                current = Some(textured);
-            }
-            if let Some(group) = texture {
-                pass.set_bind_group(1, group, &[]);
-            }
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, i as u32..i as u32 + 1);
-            report.draw_calls += 1;
-        }
-        drop(pass);
-        encoder.pop_debug_group();
-        report.passes += 1;
     }
 
-    fn record_tonemap_pass(
-        &mut self,
-        encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        report: &mut RenderReport,
-    ) {
-        let targets = self
-            .targets
-            .as_ref()
-            .expect("targets exist after ensure_targets");
-        let group = self.tonemap.bind_group(&self.device, &targets.hdr_view);
-        let pipeline = self
-            .tonemap
-            .pipeline(&self.device, self.output_format)
-            .clone();
-        let timestamps = self.timer.as_mut().and_then(|t| t.pass("tonemap"));
-        encoder.push_debug_group("tonemap");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tonemap"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: timestamps,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
-        report.passes += 1;
-        report.draw_calls += 1;
+    /// The lighting pipeline used from the next frame on. Resources only other modes need are
+    /// released on that frame.
+    pub fn set_mode(&mut self, mode: RenderMode) {
+        self.mode = mode;
+    }
+
+    pub fn mode(&self) -> RenderMode {
+        self.mode
     }
 
     /// Renders the world's current frame resources into `target` and updates its `FrameStats`.
@@ -421,6 +340,8 @@ impl Renderer {
         stats.draw_calls = report.draw_calls;
         stats.passes = report.passes;
         stats.pipeline_key = report.pipeline_key.clone();
+        stats.mode = report.mode.name();
+        stats.light_list_overflow = report.light_list_overflow;
         stats.light_uploads += report.lights_uploaded as u64;
         stats.gpu_ms = gpu;
         stats.record_cpu("render", start.elapsed());

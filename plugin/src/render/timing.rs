@@ -7,14 +7,13 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-const MAX_PASSES: u32 = 16;
+const MAX_PASSES: u32 = 32;
 
 pub struct GpuTimer {
     queries: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     staging: wgpu::Buffer,
     period_ns: f32,
-    names: Vec<String>,
     /// Names of the passes whose values are in `staging` (in flight).
     pending: Option<Vec<String>>,
     ready: Arc<AtomicBool>,
@@ -46,42 +45,27 @@ impl GpuTimer {
                 mapped_at_creation: false,
             }),
             period_ns: queue.get_timestamp_period(),
-            names: Vec::new(),
             pending: None,
             ready: Arc::new(AtomicBool::new(false)),
             last: Vec::new(),
         })
     }
 
-    /// Starts a frame's bookkeeping.
-    pub fn begin_frame(&mut self) {
-        self.names.clear();
-    }
-
-    /// Timestamp writes for a pass called `name`, or `None` when out of slots or when the
-    /// previous frame's values are still being read.
-    pub fn pass(&mut self, name: &str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        if self.pending.is_some() || self.names.len() as u32 >= MAX_PASSES {
-            return None;
-        }
-        let i = self.names.len() as u32;
-        self.names.push(name.to_string());
-        Some(wgpu::RenderPassTimestampWrites {
-            query_set: &self.queries,
-            beginning_of_pass_write_index: Some(2 * i),
-            end_of_pass_write_index: Some(2 * i + 1),
-        })
+    /// This frame's slot allocator: hands out timestamp writes per pass (none while the
+    /// previous frame's values are still in flight).
+    pub fn frame(&self) -> PassTimer<'_> {
+        PassTimer { set: self.pending.is_none().then_some(&self.queries), names: Vec::new() }
     }
 
     /// Records the resolve and copy at the end of the frame's encoder.
-    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        if self.pending.is_some() || self.names.is_empty() {
+    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder, names: Vec<String>) {
+        if self.pending.is_some() || names.is_empty() {
             return;
         }
-        let n = self.names.len() as u32 * 2;
+        let n = names.len() as u32 * 2;
         encoder.resolve_query_set(&self.queries, 0..n, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.staging, 0, (n * 8) as u64);
-        self.pending = Some(std::mem::take(&mut self.names));
+        self.pending = Some(names);
     }
 
     /// Call after submit: starts mapping the staging buffer.
@@ -128,5 +112,43 @@ impl GpuTimer {
         self.staging.unmap();
         self.ready.store(false, Ordering::Release);
         self.pending = None;
+    }
+}
+
+/// Timestamp slots of one frame. Pass names come back to [`GpuTimer::resolve`].
+pub struct PassTimer<'a> {
+    set: Option<&'a wgpu::QuerySet>,
+    pub names: Vec<String>,
+}
+
+impl<'a> PassTimer<'a> {
+    /// A timer that records nothing (adapters without TIMESTAMP_QUERY).
+    pub fn none() -> Self {
+        Self { set: None, names: Vec::new() }
+    }
+
+    fn slot(&mut self, name: &str) -> Option<(&'a wgpu::QuerySet, u32)> {
+        let set = self.set?;
+        if self.names.len() as u32 >= MAX_PASSES {
+            return None;
+        }
+        self.names.push(name.to_string());
+        Some((set, self.names.len() as u32 - 1))
+    }
+
+    pub fn render(&mut self, name: &str) -> Option<wgpu::RenderPassTimestampWrites<'a>> {
+        self.slot(name).map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(2 * i),
+            end_of_pass_write_index: Some(2 * i + 1),
+        })
+    }
+
+    pub fn compute(&mut self, name: &str) -> Option<wgpu::ComputePassTimestampWrites<'a>> {
+        self.slot(name).map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(2 * i),
+            end_of_pass_write_index: Some(2 * i + 1),
+        })
     }
 }

@@ -8,10 +8,13 @@
 
 use std::collections::{BTreeSet, HashMap};
 
+
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::shaders;
-use crate::render::targets::{DEPTH_FORMAT, HDR_FORMAT};
+use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::stages;
+use crate::render::targets::HDR_FORMAT;
 
 /// Which permutation of `forward.wgsl` to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -22,17 +25,9 @@ pub struct ForwardKey {
 
 impl ForwardKey {
     pub fn features(&self) -> BTreeSet<&'static str> {
-        let mut f = BTreeSet::new();
-        for (on, name) in [
-            (self.kinds.ambient, "AMBIENT"),
-            (self.kinds.directional, "LIGHT_DIRECTIONAL"),
-            (self.kinds.point, "LIGHT_POINT"),
-            (self.kinds.spot, "LIGHT_SPOT"),
-            (self.base_color_texture, "BASE_COLOR_TEXTURE"),
-        ] {
-            if on {
-                f.insert(name);
-            }
+        let mut f = stages::light_features(self.kinds);
+        if self.base_color_texture {
+            f.insert("BASE_COLOR_TEXTURE");
         }
         f
     }
@@ -133,82 +128,63 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     })
 }
 
-/// Lazily built forward pipelines.
-pub struct ForwardPipelines {
-    frame_layout: wgpu::BindGroupLayout,
-    texture_layout: wgpu::BindGroupLayout,
+/// The single-pass forward mode: pipelines built lazily per [`ForwardKey`].
+#[derive(Default)]
+pub struct ForwardMode {
     pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
 }
 
-impl ForwardPipelines {
-    pub fn new(device: &wgpu::Device) -> Self {
-        Self {
-            frame_layout: frame_layout(device),
-            texture_layout: material_texture_layout(device),
-            pipelines: HashMap::new(),
-        }
-    }
-
-    pub fn frame_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.frame_layout
-    }
-
-    pub fn texture_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.texture_layout
-    }
-
-    pub fn get(&mut self, device: &wgpu::Device, key: ForwardKey) -> &wgpu::RenderPipeline {
-        let (frame_layout, texture_layout) = (&self.frame_layout, &self.texture_layout);
-        self.pipelines.entry(key).or_insert_with(|| {
-            let label = key.label();
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(key.source().into()),
-            });
-            let layouts: Vec<Option<&wgpu::BindGroupLayout>> = if key.base_color_texture {
-                vec![Some(frame_layout), Some(texture_layout)]
-            } else {
-                vec![Some(frame_layout)]
-            };
-            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(&label),
-                bind_group_layouts: &layouts,
-                immediate_size: 0,
-            });
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: Some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Greater),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: HDR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
+impl ForwardMode {
+    pub fn pipeline(&mut self, device: &wgpu::Device, layouts: &SharedLayouts, key: ForwardKey) -> wgpu::RenderPipeline {
+        self.pipelines
+            .entry(key)
+            .or_insert_with(|| {
+                let label = key.label();
+                let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &label,
+                        source: key.source(),
+                        layouts: if key.base_color_texture { &with_texture } else { &with_texture[..1] },
+                        fragment: Some("fs_main"),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: HDR_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
             })
-        })
+            .clone()
+    }
+
+    /// The frame:
+    /// 1. `forward`: opaque meshes, each fragment shaded by every visible light, into HDR.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let key = ForwardKey { kinds: ctx.kinds(), base_color_texture: false };
+        let plain = self.pipeline(ctx.device, ctx.layouts, key);
+        let textured = ctx
+            .any_textured()
+            .then(|| self.pipeline(ctx.device, ctx.layouts, ForwardKey { base_color_texture: true, ..key }));
+        ctx.report.pipeline_key = key.label();
+        encoder.push_debug_group("forward");
+        let timestamp_writes = ctx.timer.render("forward");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("forward"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+        ctx.report.passes += 1;
     }
 }

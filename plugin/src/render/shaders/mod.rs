@@ -9,6 +9,9 @@ use std::collections::BTreeSet;
 pub const TYPES: &str = include_str!("types.inc.wgsl");
 pub const LIGHTING: &str = include_str!("lighting.inc.wgsl");
 pub const TONEMAP_INC: &str = include_str!("../tonemap/tonemap.inc.wgsl");
+pub const MESH: &str = include_str!("mesh.inc.wgsl");
+pub const LIGHT_LOOP: &str = include_str!("light_loop.inc.wgsl");
+pub const DEPTH_PREPASS: &str = include_str!("depth_prepass.wgsl");
 pub const FORWARD: &str = include_str!("../forward/forward.wgsl");
 pub const TONEMAP: &str = include_str!("../tonemap/tonemap.wgsl");
 
@@ -18,6 +21,8 @@ pub fn include(name: &str) -> Option<&'static str> {
         "types.inc.wgsl" => Some(TYPES),
         "lighting.inc.wgsl" => Some(LIGHTING),
         "tonemap.inc.wgsl" => Some(TONEMAP_INC),
+        "mesh.inc.wgsl" => Some(MESH),
+        "light_loop.inc.wgsl" => Some(LIGHT_LOOP),
         _ => None,
     }
 }

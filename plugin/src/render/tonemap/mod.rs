@@ -100,3 +100,39 @@ impl TonemapPass {
         })
     }
 }
+
+impl TonemapPass {
+    /// `tonemap`: the HDR target → `target` (a full-screen triangle).
+    pub fn record(
+        &mut self,
+        ctx: &mut crate::render::frame::FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) {
+        let group = self.bind_group(ctx.device, &ctx.targets.hdr_view);
+        let pipeline = self.pipeline(ctx.device, format).clone();
+        encoder.push_debug_group("tonemap");
+        let timestamp_writes = ctx.timer.render("tonemap");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("tonemap"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+        ctx.report.draw_calls += 1;
+    }
+}

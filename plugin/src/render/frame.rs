@@ -1,0 +1,48 @@
+//! What every mode's `record` receives: the device, this frame's plain data, the shared targets
+//! and bind groups, uploaded assets and the pass timer.
+
+use crate::light::LightKinds;
+use crate::render::assets::GpuAssets;
+use crate::render::targets::Targets;
+use crate::render::timing::PassTimer;
+use crate::render::{FrameInput, RenderReport};
+
+/// Bind group layouts shared by every geometry pass (groups 0 and 1).
+pub struct SharedLayouts {
+    /// Group 0: view uniform, lights, draws.
+    pub frame: wgpu::BindGroupLayout,
+    /// Group 1: base-colour texture + sampler (textured permutations only).
+    pub material_texture: wgpu::BindGroupLayout,
+}
+
+pub struct FrameCtx<'a> {
+    pub device: &'a wgpu::Device,
+    pub queue: &'a wgpu::Queue,
+    pub input: &'a FrameInput<'a>,
+    pub targets: &'a Targets,
+    /// Bind group 0 (see [`SharedLayouts::frame`]).
+    pub frame_group: &'a wgpu::BindGroup,
+    pub layouts: &'a SharedLayouts,
+    pub assets: &'a GpuAssets,
+    pub timer: PassTimer<'a>,
+    pub report: &'a mut RenderReport,
+}
+
+impl FrameCtx<'_> {
+    pub fn size(&self) -> (u32, u32) {
+        self.targets.size
+    }
+
+    pub fn kinds(&self) -> LightKinds {
+        self.input.lights.kinds
+    }
+
+    /// Whether any draw of the frame has a base-colour texture (its permutation is needed).
+    pub fn any_textured(&self) -> bool {
+        self.input
+            .draws
+            .items
+            .iter()
+            .any(|d| d.base_color_texture.and_then(|t| self.assets.uploaded_texture(t)).is_some())
+    }
+}

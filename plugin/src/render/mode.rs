@@ -1,0 +1,117 @@
+//! `RenderMode`: which lighting pipeline draws the frame, switchable at runtime.
+//!
+//! | mode | passes | cost |
+//! | --- | --- | --- |
+//! | `ForwardMultiPass` | base pass, then one additive draw per (mesh, light touching it) | O(m·n) draws |
+//! | `Forward` | one pass, every fragment loops over every visible light | O(pixels·n) |
+//! | `Deferred` | G-buffer, then one light volume per light, additive | O(m + n), G-buffer traffic |
+//! | `DeferredLighting` | depth+normal, per-light accumulation into a light buffer, material pass | O(m + n), thin G-buffer |
+//! | `TiledForward` | depth pre-pass, 16×16 tile light lists (compute), forward with the tile's list | O(pixels·lights per tile) |
+//! | `TiledDeferred` | G-buffer, one compute pass: cull per tile and shade its pixels | O(pixels·lights per tile) |
+//! | `Clustered` | froxel light lists (CPU), forward with the cluster's list | O(pixels·lights per cluster) |
+//! | `Auto` | `Forward` for few visible lights, `TiledDeferred` above the measured crossover | |
+
+use std::fmt;
+use std::str::FromStr;
+
+/// The lighting pipeline. Set it on the renderer (`Renderer::set_mode`) or in a RON scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum RenderMode {
+    ForwardMultiPass,
+    #[default]
+    Forward,
+    Deferred,
+    DeferredLighting,
+    TiledForward,
+    TiledDeferred,
+    Clustered,
+    Auto,
+}
+
+impl RenderMode {
+    /// Every concrete mode (not `Auto`).
+    pub const ALL: [RenderMode; 7] = [
+        RenderMode::ForwardMultiPass,
+        RenderMode::Forward,
+        RenderMode::Deferred,
+        RenderMode::DeferredLighting,
+        RenderMode::TiledForward,
+        RenderMode::TiledDeferred,
+        RenderMode::Clustered,
+    ];
+
+    /// The CLI name (`forward-multi-pass`, `tiled-deferred`, …).
+    pub fn name(&self) -> &'static str {
+        match self {
+            RenderMode::ForwardMultiPass => "forward-multi-pass",
+            RenderMode::Forward => "forward",
+            RenderMode::Deferred => "deferred",
+            RenderMode::DeferredLighting => "deferred-lighting",
+            RenderMode::TiledForward => "tiled-forward",
+            RenderMode::TiledDeferred => "tiled-deferred",
+            RenderMode::Clustered => "clustered",
+            RenderMode::Auto => "auto",
+        }
+    }
+
+    /// Visible-light count from which `Auto` leaves `Forward` (from `bench modes`).
+    pub const AUTO_CROSSOVER_LIGHTS: usize = 24;
+
+    /// The concrete mode `Auto` stands for with `visible_lights` lights.
+    pub fn resolve(self, visible_lights: usize) -> RenderMode {
+        match self {
+            RenderMode::Auto if visible_lights < Self::AUTO_CROSSOVER_LIGHTS => RenderMode::Forward,
+            RenderMode::Auto => RenderMode::TiledDeferred,
+            m => m,
+        }
+    }
+
+    /// Whether the mode can render into a multisampled target.
+    pub fn supports_msaa(&self) -> bool {
+        matches!(
+            self,
+            RenderMode::ForwardMultiPass | RenderMode::Forward | RenderMode::TiledForward | RenderMode::Clustered
+        )
+    }
+}
+
+impl fmt::Display for RenderMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for RenderMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        RenderMode::ALL
+            .iter()
+            .chain(std::iter::once(&RenderMode::Auto))
+            .find(|m| m.name() == s)
+            .copied()
+            .ok_or_else(|| {
+                let names: Vec<_> = RenderMode::ALL.iter().map(|m| m.name()).collect();
+                format!("unknown render mode {s:?}; expected one of {}, auto", names.join(", "))
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for m in RenderMode::ALL.iter().chain([RenderMode::Auto].iter()) {
+            assert_eq!(m.name().parse::<RenderMode>().unwrap(), *m);
+        }
+        assert!("tiled".parse::<RenderMode>().is_err());
+    }
+
+    #[test]
+    fn auto_switches_at_the_crossover() {
+        assert_eq!(RenderMode::Auto.resolve(1), RenderMode::Forward);
+        assert_eq!(RenderMode::Auto.resolve(1000), RenderMode::TiledDeferred);
+        assert_eq!(RenderMode::Deferred.resolve(1), RenderMode::Deferred);
+    }
+}

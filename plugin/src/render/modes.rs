@@ -1,0 +1,79 @@
+//! The per-mode state the renderer keeps, created on first use and released when the game
+//! switches to another mode (so a scene pays only for the mode it uses).
+
+use crate::render::frame::FrameCtx;
+use crate::render::mode::RenderMode;
+use crate::render::{clustered, deferred, deferred_lighting, forward, multipass, tiled};
+
+#[derive(Default)]
+pub struct Modes {
+    forward_multi_pass: Option<multipass::ForwardMultiPassMode>,
+    forward: Option<forward::ForwardMode>,
+    deferred: Option<deferred::DeferredMode>,
+    deferred_lighting: Option<deferred_lighting::DeferredLightingMode>,
+    tiled_forward: Option<tiled::TiledForwardMode>,
+    tiled_deferred: Option<tiled::TiledDeferredMode>,
+    clustered: Option<clustered::ClusteredMode>,
+}
+
+impl Modes {
+    /// Drops the state of every mode but `mode` (pipelines, G-buffers, light-list buffers).
+    pub fn retain_only(&mut self, mode: RenderMode) {
+        let keep = |m: RenderMode| m == mode;
+        if !keep(RenderMode::ForwardMultiPass) {
+            self.forward_multi_pass = None;
+        }
+        if !keep(RenderMode::Forward) {
+            self.forward = None;
+        }
+        if !keep(RenderMode::Deferred) {
+            self.deferred = None;
+        }
+        if !keep(RenderMode::DeferredLighting) {
+            self.deferred_lighting = None;
+        }
+        if !keep(RenderMode::TiledForward) {
+            self.tiled_forward = None;
+        }
+        if !keep(RenderMode::TiledDeferred) {
+            self.tiled_deferred = None;
+        }
+        if !keep(RenderMode::Clustered) {
+            self.clustered = None;
+        }
+    }
+
+    /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller).
+    pub fn record(&mut self, mode: RenderMode, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let d = ctx.device;
+        match mode {
+            RenderMode::ForwardMultiPass => self
+                .forward_multi_pass
+                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts))
+                .record(ctx, encoder),
+            RenderMode::Forward | RenderMode::Auto => {
+                self.forward.get_or_insert_with(Default::default).record(ctx, encoder)
+            }
+            RenderMode::Deferred => self
+                .deferred
+                .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts))
+                .record(ctx, encoder),
+            RenderMode::DeferredLighting => self
+                .deferred_lighting
+                .get_or_insert_with(|| deferred_lighting::DeferredLightingMode::new(d, ctx.layouts))
+                .record(ctx, encoder),
+            RenderMode::TiledForward => self
+                .tiled_forward
+                .get_or_insert_with(|| tiled::TiledForwardMode::new(d, ctx.layouts))
+                .record(ctx, encoder),
+            RenderMode::TiledDeferred => self
+                .tiled_deferred
+                .get_or_insert_with(|| tiled::TiledDeferredMode::new(d, ctx.layouts))
+                .record(ctx, encoder),
+            RenderMode::Clustered => self
+                .clustered
+                .get_or_insert_with(|| clustered::ClusteredMode::new(d, ctx.layouts))
+                .record(ctx, encoder),
+        }
+    }
+}

@@ -1,0 +1,31 @@
+// One light's reflected radiance, dispatched on its kind. Only the kinds present in the frame
+// are compiled in (LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT), so absent kinds cost no branch.
+
+fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
+    var c = vec3<f32>(0.0);
+#if LIGHT_DIRECTIONAL
+    if light.kind == LIGHT_DIRECTIONAL {
+        c = shade_directional(light, sp.s, sp.n, sp.v);
+    }
+#endif
+#if LIGHT_POINT
+    if light.kind == LIGHT_POINT {
+        c = shade_point(light, sp.s, sp.p, sp.n, sp.v);
+    }
+#endif
+#if LIGHT_SPOT
+    if light.kind == LIGHT_SPOT {
+        c = shade_spot(light, sp.s, sp.p, sp.n, sp.v);
+    }
+#endif
+    return c;
+}
+
+// Emitted plus ambient radiance (the parts that do not depend on any light).
+fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
+    var c = sp.emissive;
+#if AMBIENT
+    c += surface_diffuse_color(sp.s) * view.ambient;
+#endif
+    return c;
+}

@@ -1,0 +1,236 @@
+//! Stage functions shared by the render modes: pipeline builders, drawing every mesh, the depth
+//! pre-pass and full-screen passes. Modes compose these; none of them knows about modes.
+
+use std::collections::BTreeSet;
+
+use crate::light::LightKinds;
+use crate::render::frame::FrameCtx;
+use crate::render::shaders;
+use crate::render::targets::DEPTH_FORMAT;
+
+/// Feature names of the light kinds present (for `#if` permutations).
+pub fn light_features(kinds: LightKinds) -> BTreeSet<&'static str> {
+    let mut f = BTreeSet::new();
+    for (on, name) in [
+        (kinds.ambient, "AMBIENT"),
+        (kinds.directional, "LIGHT_DIRECTIONAL"),
+        (kinds.point, "LIGHT_POINT"),
+        (kinds.spot, "LIGHT_SPOT"),
+    ] {
+        if on {
+            f.insert(name);
+        }
+    }
+    f
+}
+
+/// Every combination of light kinds (for naga validation of all permutations).
+pub fn all_light_kinds() -> Vec<LightKinds> {
+    (0..16u32)
+        .map(|b| LightKinds { ambient: b & 1 != 0, directional: b & 2 != 0, point: b & 4 != 0, spot: b & 8 != 0 })
+        .collect()
+}
+
+/// Reverse-Z depth state: `Greater` passes (`GreaterEqual` for passes after a pre-pass).
+pub fn depth_state(write: bool, compare: wgpu::CompareFunction) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+pub struct MeshPipelineDesc<'a> {
+    pub label: &'a str,
+    pub source: String,
+    pub layouts: &'a [Option<&'a wgpu::BindGroupLayout>],
+    /// `None`: depth only.
+    pub fragment: Option<&'a str>,
+    pub targets: &'a [Option<wgpu::ColorTargetState>],
+    pub depth: Option<wgpu::DepthStencilState>,
+    pub cull: Option<wgpu::Face>,
+}
+
+/// A pipeline drawing meshes with the standard vertex layout and `vs_main`.
+pub fn mesh_pipeline(device: &wgpu::Device, desc: MeshPipelineDesc) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(desc.label),
+        source: wgpu::ShaderSource::Wgsl(desc.source.into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(desc.label),
+        bind_group_layouts: desc.layouts,
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(desc.label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(crate::render::forward::vertex_layout())],
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: desc.cull, ..Default::default() },
+        depth_stencil: desc.depth,
+        multisample: Default::default(),
+        fragment: desc.fragment.map(|entry| wgpu::FragmentState {
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets: desc.targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// A full-screen triangle pipeline (`vs_fullscreen` must be in `source`).
+pub fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    targets: &[Option<wgpu::ColorTargetState>],
+) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: layouts,
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Additive blending (for accumulating one light at a time).
+pub const ADDITIVE: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+/// Draws every mesh of the frame (instance index = draw index), switching to `textured` for
+/// draws with a base-colour texture. Group 0 must be set by the caller. Returns draw calls.
+pub fn draw_meshes(
+    pass: &mut wgpu::RenderPass<'_>,
+    ctx: &FrameCtx,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+) -> u32 {
+    let mut calls = 0;
+    let mut current: Option<bool> = None;
+    for (i, item) in ctx.input.draws.items.iter().enumerate() {
+        let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else { continue };
+        let texture = textured.and(item.base_color_texture.and_then(|t| ctx.assets.uploaded_texture(t)));
+        let is_textured = texture.is_some();
+        if current != Some(is_textured) {
+            pass.set_pipeline(if is_textured { textured.unwrap_or(plain) } else { plain });
+            current = Some(is_textured);
+        }
+        if let Some(group) = texture {
+            pass.set_bind_group(1, group, &[]);
+        }
+        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..mesh.index_count, 0, i as u32..i as u32 + 1);
+        calls += 1;
+    }
+    calls
+}
+
+/// Depth pre-pass pipeline (writes depth only; later passes test `Equal`/`GreaterEqual`).
+pub fn depth_prepass_pipeline(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
+    mesh_pipeline(
+        device,
+        MeshPipelineDesc {
+            label: "depth pre-pass",
+            source: shaders::compose(shaders::DEPTH_PREPASS, &BTreeSet::new()),
+            layouts: &[Some(frame_layout)],
+            fragment: None,
+            targets: &[],
+            depth: Some(depth_state(true, wgpu::CompareFunction::Greater)),
+            cull: Some(wgpu::Face::Back),
+        },
+    )
+}
+
+/// Records the depth pre-pass into the shared depth buffer (cleared to 0 = infinitely far).
+pub fn record_depth_prepass(ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::RenderPipeline) {
+    encoder.push_debug_group("depth pre-pass");
+    let timestamp_writes = ctx.timer.render("depth pre-pass");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("depth pre-pass"),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &ctx.targets.depth_view,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_bind_group(0, ctx.frame_group, &[]);
+    let calls = draw_meshes(&mut pass, ctx, pipeline, None);
+    drop(pass);
+    encoder.pop_debug_group();
+    ctx.report.draw_calls += calls;
+    ctx.report.passes += 1;
+}
+
+/// A colour attachment on the HDR target, cleared to black or loaded.
+pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassColorAttachment<'a> {
+    wgpu::RenderPassColorAttachment {
+        view: &ctx.targets.hdr_view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load },
+            store: wgpu::StoreOp::Store,
+        },
+    }
+}
+
+/// The shared depth buffer as attachment, cleared (to 0 = infinitely far) or loaded.
+pub fn depth_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassDepthStencilAttachment<'a> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view: &ctx.targets.depth_view,
+        depth_ops: Some(wgpu::Operations {
+            load: if clear { wgpu::LoadOp::Clear(0.0) } else { wgpu::LoadOp::Load },
+            store: wgpu::StoreOp::Store,
+        }),
+        stencil_ops: None,
+    }
+}

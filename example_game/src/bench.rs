@@ -145,13 +145,24 @@ pub fn run(args: &Args) -> Result<(), String> {
 
 /// The CPU reference on the showcase: seconds per image and rays per second (all cores).
 fn bench_reference(args: &Args) -> Result<(), String> {
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    println!("{:<18} {:>9} {:>8} {:>10} {:>12} {:>10}", "reference", "size", "samples", "seconds", "Mrays", "Mrays/s");
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    println!(
+        "{:<18} {:>9} {:>8} {:>10} {:>12} {:>10}",
+        "reference", "size", "samples", "seconds", "Mrays", "Mrays/s"
+    );
     for (w, h) in [(256u32, 256u32), (960, 540)] {
         let mut game = Game::load(&args.scene, UVec2::new(w, h), false)?;
         game.advance(0.0);
-        let options = antumbra::reference::ReferenceOptions { width: w, height: h, samples_per_light: 16, shadows: true };
-        let image = antumbra::reference::render_world(&mut game.world, &options).map_err(|e| e.to_string())?;
+        let options = antumbra::reference::ReferenceOptions {
+            width: w,
+            height: h,
+            samples_per_light: 16,
+            shadows: true,
+        };
+        let image = antumbra::reference::render_world(&mut game.world, &options)
+            .map_err(|e| e.to_string())?;
         let s = image.stats;
         println!(
             "{:<18} {:>9} {:>8} {:>10.3} {:>12.2} {:>10.2}",

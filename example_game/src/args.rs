@@ -21,6 +21,8 @@ flags:
   --out PATH      PNG to write in headless mode (default showcase.png)
   --frames N      frames to render headless (default 1; the light animates at 60 Hz)
   --size WxH      image size (default 1280x720; bench uses 960x540)
+  --mode NAME     render mode: forward-multi-pass, forward, deferred, deferred-lighting,
+                  tiled-forward, tiled-deferred, clustered, auto (default: the scene's, else forward)
   --csv PATH      bench: CSV to write (default bench.csv)
   --samples S     compare: shadow rays per light per pixel for sized lights (default 16)
   --unshadowed    compare: the reference ignores shadows too
@@ -46,6 +48,17 @@ pub struct Args {
     pub samples: u32,
     pub unshadowed: bool,
     pub no_mask: bool,
+    pub mode: Option<antumbra::render::RenderMode>,
+}
+
+impl Args {
+    /// The mode to render with: `--mode`, else the scene's `render_mode`, else `Forward`.
+    pub fn render_mode(
+        &self,
+        scene: Option<antumbra::render::RenderMode>,
+    ) -> antumbra::render::RenderMode {
+        self.mode.or(scene).unwrap_or_default()
+    }
 }
 
 fn parse_size(s: &str) -> Result<UVec2, String> {
@@ -73,6 +86,7 @@ impl Args {
             samples: 16,
             unshadowed: false,
             no_mask: false,
+            mode: None,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
@@ -87,6 +101,7 @@ impl Args {
                 }
                 "--unshadowed" => a.unshadowed = true,
                 "--no-mask" => a.no_mask = true,
+                "--mode" => a.mode = Some(value("--mode")?.parse()?),
                 "help" | "--help" | "-h" => a.command = Command::Help,
                 "--scene" => a.scene = PathBuf::from(value("--scene")?),
                 "--headless" => a.headless = true,

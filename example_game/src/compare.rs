@@ -19,6 +19,7 @@ pub fn run(args: &Args) -> Result<(), String> {
     let mut game = Game::load(&args.scene, size, false)?;
     game.advance(0.0);
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    renderer.set_mode(args.render_mode(game.scene_mode));
     let start = std::time::Instant::now();
     let gpu_png = renderer
         .render_world_to_image(&mut game.world, size.x, size.y)
@@ -77,8 +78,9 @@ pub fn run(args: &Args) -> Result<(), String> {
     )?;
 
     println!(
-        "compare scene={} size={}x{} samples={} shadows={} mask={} pixels={}",
+        "compare scene={} mode={} size={}x{} samples={} shadows={} mask={} pixels={}",
         args.scene.display(),
+        renderer.mode(),
         size.x,
         size.y,
         options.samples_per_light,

@@ -9,7 +9,12 @@ pub fn run(args: &Args) -> Result<(), String> {
     let size = args.size.unwrap_or(UVec2::new(1280, 720));
     let mut game = Game::load(&args.scene, size, true)?;
     let mut renderer = antumbra::render::Renderer::headless().map_err(|e| e.to_string())?;
-    println!("adapter: {}", renderer.adapter_name());
+    renderer.set_mode(args.render_mode(game.scene_mode));
+    println!(
+        "adapter: {} mode: {}",
+        renderer.adapter_name(),
+        renderer.mode()
+    );
     let mut image = None;
     for _ in 0..args.frames.max(1) {
         game.advance(1.0 / 60.0);

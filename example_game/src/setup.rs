@@ -32,6 +32,8 @@ pub struct Game {
     pub world: World,
     pub schedule: Schedule,
     pub scene_path: Option<PathBuf>,
+    /// The render mode the scene asked for (`render_mode:` in RON), if any.
+    pub scene_mode: Option<antumbra::render::RenderMode>,
 }
 
 /// The assets folder for a scene file: the parent of its `scenes/` folder, else its folder.
@@ -56,6 +58,7 @@ impl Game {
             world,
             schedule,
             scene_path: None,
+            scene_mode: None,
         }
     }
 
@@ -69,6 +72,7 @@ impl Game {
             game.animate_first_point_light();
         }
         game.scene_path = Some(scene.to_path_buf());
+        game.scene_mode = desc.render_mode;
         Ok(game)
     }
 

@@ -241,6 +241,8 @@ struct App {
     viewport_dirty: bool,
     /// Last frame, last title update, last stdout line, frames since the title update.
     clock: (Instant, Instant, Instant, u32),
+    /// Render mode (keys 1–7, 0 = auto).
+    mode: antumbra::render::RenderMode,
 }
 
 impl App {
@@ -276,6 +278,7 @@ impl App {
             format: Some(gpu.view_format),
             ..Default::default()
         });
+        gpu.renderer.set_mode(self.mode);
         if let Err(e) = gpu.renderer.render_world(&mut self.game.world, &view, w, h) {
             self.error.get_or_insert(e.to_string());
             return el.exit();
@@ -330,6 +333,16 @@ impl ApplicationHandler for App {
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let control = &mut self.control;
         match event {
+            WindowEvent::KeyboardInput { event: ref e, .. }
+                if e.state.is_pressed()
+                    && !e.repeat
+                    && matches!(e.physical_key, PhysicalKey::Code(c) if mode_for_key(c).is_some()) =>
+            {
+                if let PhysicalKey::Code(c) = e.physical_key {
+                    self.mode = mode_for_key(c).unwrap_or_default();
+                    println!("render mode: {}", self.mode);
+                }
+            }
             WindowEvent::CloseRequested => el.exit(),
             WindowEvent::Resized(_) => {
                 if let Some(gpu) = self.gpu.as_mut() {
@@ -370,6 +383,27 @@ impl ApplicationHandler for App {
     }
 }
 
+/// Keys 1–7 pick a render mode in `RenderMode::ALL` order, 0 picks `Auto`.
+pub fn mode_for_key(code: KeyCode) -> Option<antumbra::render::RenderMode> {
+    use antumbra::render::RenderMode;
+    let digits = [
+        KeyCode::Digit1,
+        KeyCode::Digit2,
+        KeyCode::Digit3,
+        KeyCode::Digit4,
+        KeyCode::Digit5,
+        KeyCode::Digit6,
+        KeyCode::Digit7,
+    ];
+    if code == KeyCode::Digit0 {
+        return Some(RenderMode::Auto);
+    }
+    digits
+        .iter()
+        .position(|&d| d == code)
+        .map(|i| RenderMode::ALL[i])
+}
+
 /// Opens the window and runs until it closes or `Esc`; scene, device and render errors are `Err`.
 pub fn run(args: &Args) -> Result<(), String> {
     let size = args.size.unwrap_or(UVec2::new(1280, 720));
@@ -377,6 +411,7 @@ pub fn run(args: &Args) -> Result<(), String> {
     let mut cameras = game.world.query::<(Entity, &Camera, &Transform)>();
     let active = cameras.iter(&game.world).filter(|(_, c, _)| c.active);
     let camera = active.min_by_key(|(e, _, _)| *e).map(|(e, _, t)| (e, *t));
+    let mode = args.render_mode(game.scene_mode);
     let event_loop = EventLoop::new().map_err(|e| format!("event loop: {e}"))?;
     let now = Instant::now();
     let mut app = App {
@@ -389,6 +424,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         error: None,
         viewport_dirty: true,
         clock: (now, now, now, 0),
+        mode,
     };
     let result = event_loop.run_app(&mut app);
     app.error

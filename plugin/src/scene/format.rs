@@ -29,6 +29,10 @@ pub struct SceneDesc {
     /// Default: empty.
     #[serde(default)]
     pub objects: Vec<ObjectDesc>,
+    /// The lighting pipeline the scene asks for (`Forward`, `TiledDeferred`, `Auto`, …);
+    /// games and the example apply it to their renderer. Default: the renderer's choice.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render_mode: Option<crate::render::RenderMode>,
 }
 
 /// The perspective camera (becomes `Camera` + `Transform`, active).

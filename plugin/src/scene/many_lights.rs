@@ -103,5 +103,6 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
         ambient: None,
         lights,
         objects,
+        render_mode: None,
     }
 }

@@ -506,3 +506,22 @@ fn pillar_triangles_wind_counter_clockwise_outward() {
         &bad[..bad.len().min(3)]
     );
 }
+
+#[test]
+fn render_mode_field_parses_and_defaults_to_none() {
+    let text = "(camera: (position: (0, 1, 5), look_at: (0, 0, 0)), render_mode: TiledDeferred)";
+    let scene = load(text).unwrap();
+    assert_eq!(
+        scene.render_mode,
+        Some(crate::render::RenderMode::TiledDeferred)
+    );
+    let bad = load("(camera: (position: (0, 1, 5), look_at: (0, 0, 0)), render_mode: Tiled)")
+        .unwrap_err();
+    assert!(bad.to_string().contains("1:"), "{bad}");
+    assert_eq!(
+        load("(camera: (position: (0, 1, 5), look_at: (0, 0, 0)))")
+            .unwrap()
+            .render_mode,
+        None
+    );
+}

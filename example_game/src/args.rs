@@ -9,6 +9,9 @@ usage: example_game [COMMAND] [FLAGS]
 
 commands:
   (none)   open a window (or render headless when there is no display)
+  bench modes [--quick] [--mode M]
+           every render mode on the many-lights scene, N = 16 … 4096 (--quick: 16, 256):
+           table, bench_modes.csv, bench_modes.png
   bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540,
            and the reference ray tracer
   compare  GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr,
@@ -49,6 +52,10 @@ pub struct Args {
     pub unshadowed: bool,
     pub no_mask: bool,
     pub mode: Option<antumbra::render::RenderMode>,
+    /// `bench modes` → `Some("modes")`.
+    pub bench_target: Option<String>,
+    /// `--quick`: fewer cases and frames.
+    pub quick: bool,
 }
 
 impl Args {
@@ -87,6 +94,8 @@ impl Args {
             unshadowed: false,
             no_mask: false,
             mode: None,
+            bench_target: None,
+            quick: false,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
@@ -102,6 +111,10 @@ impl Args {
                 "--unshadowed" => a.unshadowed = true,
                 "--no-mask" => a.no_mask = true,
                 "--mode" => a.mode = Some(value("--mode")?.parse()?),
+                "--quick" => a.quick = true,
+                "modes" if a.command == Command::Bench && a.bench_target.is_none() => {
+                    a.bench_target = Some("modes".into())
+                }
                 "help" | "--help" | "-h" => a.command = Command::Help,
                 "--scene" => a.scene = PathBuf::from(value("--scene")?),
                 "--headless" => a.headless = true,

@@ -5,6 +5,8 @@
 
 mod args;
 mod bench;
+mod bench_modes;
+mod chart;
 mod compare;
 mod headless;
 mod setup;
@@ -27,7 +29,13 @@ fn main() {
                 window::run(&args)
             }
         }
-        args::Command::Bench => bench::run(&args),
+        args::Command::Bench => match args.bench_target.as_deref() {
+            Some("modes") => bench_modes::run(&args, args.quick),
+            Some(other) => Err(format!(
+                "unknown bench {other:?}; expected `bench` or `bench modes`"
+            )),
+            None => bench::run(&args),
+        },
         args::Command::Compare => compare::run(&args),
         args::Command::Help => {
             println!("{}", args::USAGE);

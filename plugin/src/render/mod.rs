@@ -421,6 +421,13 @@ impl Renderer {
         })
     }
 
+    /// Reads the last frame's depth buffer (reverse Z: 1 at the near plane, 0 = nothing drawn).
+    pub fn read_depth(&self) -> Result<Vec<f32>, RenderError> {
+        let targets = self.targets.as_ref().ok_or(RenderError::Readback("nothing rendered yet".into()))?;
+        let bytes = readback::read_texture(&self.device, &self.queue, &targets.depth, 4).map_err(RenderError::Readback)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
     /// Blocks until the GPU is idle and the latest pass timings are read (benchmarks).
     pub fn wait_idle(&mut self) -> Vec<(String, f64)> {
         let _ = self.device.poll(wgpu::PollType::Wait {

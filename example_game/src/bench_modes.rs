@@ -1,0 +1,247 @@
+//! `bench modes`: every render mode on the many-lights scene (shared/bench/many-lights-scene.md)
+//! at 960×540 for N = 16, 64, 256, 1024, 4096 (`--quick`: N = 16 and 256, fewer frames).
+//!
+//! Per mode and N: median GPU ms (timestamps summed over passes) and wall ms (submit → queue
+//! idle), the ratio to `Forward` from the same run, the CPU time of `render_world` with the light
+//! list re-uploaded every frame (it includes CPU light-list builds such as clustered's), and
+//! the exact number of (covered pixel, light within range) pairs from a CPU pass over the depth
+//! buffer — the floor on the work with fixed-range lights. Prints one line per mode and N
+//! (`mode=… n=… gpu_ms=… wall_ms=… vs_forward=…`), writes `bench_modes.csv` and a log-log chart
+//! `bench_modes.png`.
+//!
+//! Frame counts: 5 warm-up + 30 timed frames; a case whose first frame takes over 1 s (forward
+//! modes at thousands of lights on lavapipe) uses 1 warm-up + 5 timed frames instead, and says so.
+
+use std::io::Write;
+
+use antumbra::light::FrameLights;
+use antumbra::render::{RenderMode, Renderer};
+use bevy_ecs::change_detection::DetectChangesMut;
+use glam::{UVec2, Vec3, Vec4};
+
+use crate::args::Args;
+use crate::setup::Game;
+
+pub struct Case {
+    pub mode: RenderMode,
+    pub n: usize,
+    pub gpu_ms: Option<f64>,
+    pub wall_ms: f64,
+    pub frames: usize,
+    pub cpu_render_ms: f64,
+    pub pairs: u64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Exact (covered pixel, light within range) pairs: each pixel's world position from the depth
+/// buffer, tested against every light sphere through a 2 m grid over the floor.
+pub fn in_range_pairs(
+    depth: &[f32],
+    size: UVec2,
+    view: &antumbra::camera::ExtractedView,
+    lights: &FrameLights,
+) -> u64 {
+    const CELL: f32 = 2.0;
+    let mut grid: std::collections::HashMap<(i32, i32), Vec<(Vec3, f32)>> = Default::default();
+    for l in &lights.lights {
+        if l.kind == antumbra::gpu_types::LIGHT_DIRECTIONAL {
+            continue;
+        }
+        let (p, r) = (Vec3::from_array(l.position), l.range);
+        let (lo, hi) = (
+            ((p.x - r) / CELL).floor() as i32,
+            ((p.x + r) / CELL).floor() as i32,
+        );
+        let (lz, hz) = (
+            ((p.z - r) / CELL).floor() as i32,
+            ((p.z + r) / CELL).floor() as i32,
+        );
+        for x in lo..=hi {
+            for z in lz..=hz {
+                grid.entry((x, z)).or_default().push((p, r));
+            }
+        }
+    }
+    let world_from_clip = view.clip_from_world.inverse();
+    let mut pairs = 0u64;
+    for y in 0..size.y {
+        for x in 0..size.x {
+            let d = depth[(y * size.x + x) as usize];
+            if d <= 0.0 {
+                continue;
+            }
+            let ndc = Vec4::new(
+                (x as f32 + 0.5) / size.x as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / size.y as f32 * 2.0,
+                d,
+                1.0,
+            );
+            let w = world_from_clip * ndc;
+            let p = w.truncate() / w.w;
+            let key = ((p.x / CELL).floor() as i32, (p.z / CELL).floor() as i32);
+            if let Some(cands) = grid.get(&key) {
+                pairs += cands
+                    .iter()
+                    .filter(|(c, r)| (p - *c).length_squared() < r * r)
+                    .count() as u64;
+            }
+        }
+    }
+    pairs
+}
+
+fn time_case(
+    renderer: &mut Renderer,
+    mode: RenderMode,
+    n: usize,
+    size: UVec2,
+    quick: bool,
+) -> Result<Case, String> {
+    let mut game = Game::many_lights(n, size)?;
+    renderer.set_mode(mode);
+    let target = renderer.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench modes target"),
+        size: wgpu::Extent3d {
+            width: size.x,
+            height: size.y,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: renderer.output_format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    let (mut warmup, mut frames) = if quick { (2, 10) } else { (5, 30) };
+    let (mut gpu, mut wall, mut cpu_list) = (Vec::new(), Vec::new(), Vec::new());
+    let mut i = 0;
+    while i < warmup + frames {
+        // Mark the light list changed each frame so the renderer re-uploads it and rebuilds
+        // any CPU light lists (clustered), and their CPU cost is measured every frame.
+        game.world.resource_mut::<FrameLights>().set_changed();
+        let start = std::time::Instant::now();
+        game.advance(1.0 / 60.0);
+        renderer
+            .render_world(&mut game.world, &view, size.x, size.y)
+            .map_err(|e| e.to_string())?;
+        let passes = renderer.wait_idle();
+        let elapsed = start.elapsed().as_secs_f64() * 1e3;
+        let stats = game.world.resource::<antumbra::stats::FrameStats>();
+        let list_ms: f64 = stats
+            .cpu_ms
+            .iter()
+            .filter(|(s, _)| *s == "render")
+            .map(|(_, ms)| ms)
+            .sum();
+        if i == 0 && elapsed > 1000.0 {
+            (warmup, frames) = (1, 5);
+        }
+        if i >= warmup {
+            wall.push(elapsed);
+            cpu_list.push(list_ms);
+            if !passes.is_empty() {
+                gpu.push(passes.iter().map(|(_, ms)| ms).sum());
+            }
+        }
+        i += 1;
+    }
+    let depth = renderer.read_depth().map_err(|e| e.to_string())?;
+    let pairs = in_range_pairs(&depth, size, game.world.resource(), game.world.resource());
+    Ok(Case {
+        mode,
+        n,
+        gpu_ms: (!gpu.is_empty()).then(|| median(gpu)),
+        wall_ms: median(wall),
+        frames,
+        cpu_render_ms: median(cpu_list),
+        pairs,
+    })
+}
+
+pub fn run(args: &Args, quick: bool) -> Result<(), String> {
+    let size = args.size.unwrap_or(UVec2::new(960, 540));
+    let ns: &[usize] = if quick {
+        &[16, 256]
+    } else {
+        &[16, 64, 256, 1024, 4096]
+    };
+    let modes: Vec<RenderMode> = match args.mode {
+        Some(m) => vec![RenderMode::Forward, m],
+        None => RenderMode::ALL.to_vec(),
+    };
+    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    println!(
+        "bench modes: adapter {} size {}x{} quick={quick}",
+        renderer.adapter_name(),
+        size.x,
+        size.y
+    );
+    let mut cases = Vec::new();
+    for &n in ns {
+        for &mode in &modes {
+            let case = time_case(&mut renderer, mode, n, size, quick)?;
+            let forward = cases
+                .iter()
+                .find(|c: &&Case| c.n == n && c.mode == RenderMode::Forward)
+                .map(|c| c.gpu_ms.unwrap_or(c.wall_ms));
+            let this = case.gpu_ms.unwrap_or(case.wall_ms);
+            println!(
+                "mode={} n={} gpu_ms={} wall_ms={:.3} vs_forward={:.3} frames={} cpu_render_ms={:.3} in_range_pairs={}",
+                mode,
+                n,
+                case.gpu_ms
+                    .map(|g| format!("{g:.3}"))
+                    .unwrap_or_else(|| "n/a".into()),
+                case.wall_ms,
+                forward.map(|f| f / this).unwrap_or(1.0),
+                case.frames,
+                case.cpu_render_ms,
+                case.pairs
+            );
+            cases.push(case);
+        }
+    }
+    let mut csv =
+        std::fs::File::create("bench_modes.csv").map_err(|e| format!("bench_modes.csv: {e}"))?;
+    writeln!(
+        csv,
+        "mode,n,gpu_ms,wall_ms,speedup_vs_forward,frames,cpu_render_ms,in_range_pairs"
+    )
+    .map_err(|e| e.to_string())?;
+    for c in &cases {
+        let f = cases
+            .iter()
+            .find(|f| f.n == c.n && f.mode == RenderMode::Forward)
+            .map(|f| f.gpu_ms.unwrap_or(f.wall_ms));
+        let this = c.gpu_ms.unwrap_or(c.wall_ms);
+        writeln!(
+            csv,
+            "{},{},{},{:.4},{:.4},{},{:.4},{}",
+            c.mode,
+            c.n,
+            c.gpu_ms.map(|g| format!("{g:.4}")).unwrap_or_default(),
+            c.wall_ms,
+            f.map(|f| f / this).unwrap_or(1.0),
+            c.frames,
+            c.cpu_render_ms,
+            c.pairs
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    println!("wrote bench_modes.csv");
+    match crate::chart::time_vs_n("bench_modes.png", &cases, size) {
+        Ok(()) => println!("wrote bench_modes.png"),
+        Err(e) => println!("chart not written: {e}"),
+    }
+    Ok(())
+}

@@ -16,6 +16,12 @@ commands:
            and the reference ray tracer
   compare  GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr,
            error.png, flip.png; prints flip_mean, flip_p95, hdr_rel_*, rmse, psnr_db
+  scene-info FILE
+           load a RON/.gltf/.glb scene without rendering; one line per light (SI units)
+  ies-info FILE
+           parse an IESNA LM-63 profile; one summary line (symmetry, max cd, lumens)
+  sh-info FILE
+           SH9 radiance coefficients of an equirectangular HDR map and SH9 irradiance error
   help     this text
 
 flags:
@@ -36,6 +42,9 @@ pub enum Command {
     Run,
     Bench,
     Compare,
+    SceneInfo,
+    IesInfo,
+    ShInfo,
     Help,
 }
 
@@ -56,6 +65,8 @@ pub struct Args {
     pub bench_target: Option<String>,
     /// `--quick`: fewer cases and frames.
     pub quick: bool,
+    /// The FILE of `scene-info`, `ies-info`, `sh-info`.
+    pub file: Option<PathBuf>,
 }
 
 impl Args {
@@ -96,6 +107,7 @@ impl Args {
             mode: None,
             bench_target: None,
             quick: false,
+            file: None,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
@@ -103,6 +115,9 @@ impl Args {
             match arg.as_str() {
                 "bench" if first => a.command = Command::Bench,
                 "compare" if first => a.command = Command::Compare,
+                "scene-info" if first => a.command = Command::SceneInfo,
+                "ies-info" if first => a.command = Command::IesInfo,
+                "sh-info" if first => a.command = Command::ShInfo,
                 "--samples" => {
                     a.samples = value("--samples")?
                         .parse()
@@ -126,6 +141,15 @@ impl Args {
                 }
                 "--size" => a.size = Some(parse_size(&value("--size")?)?),
                 "--csv" => a.csv = PathBuf::from(value("--csv")?),
+                other
+                    if matches!(
+                        a.command,
+                        Command::SceneInfo | Command::IesInfo | Command::ShInfo
+                    ) && a.file.is_none()
+                        && !other.starts_with("--") =>
+                {
+                    a.file = Some(PathBuf::from(other))
+                }
                 other => return Err(format!("unknown argument {other}")),
             }
             first = false;

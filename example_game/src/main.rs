@@ -9,6 +9,8 @@ mod bench_modes;
 mod chart;
 mod compare;
 mod headless;
+mod ies_info;
+mod scene_info;
 mod setup;
 mod window;
 
@@ -37,6 +39,15 @@ fn main() {
             None => bench::run(&args),
         },
         args::Command::Compare => compare::run(&args),
+        args::Command::IesInfo => match &args.file {
+            Some(f) => ies_info::run(f),
+            None => Err("ies-info needs a FILE (.ies)".into()),
+        },
+        args::Command::ShInfo => Err("sh-info is not available in this build".into()),
+        args::Command::SceneInfo => match &args.file {
+            Some(f) => scene_info::run(f),
+            None => Err("scene-info needs a FILE (RON, .gltf or .glb)".into()),
+        },
         args::Command::Help => {
             println!("{}", args::USAGE);
             Ok(())

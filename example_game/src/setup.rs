@@ -47,7 +47,7 @@ pub fn assets_root(scene: &Path) -> PathBuf {
 }
 
 impl Game {
-    fn empty(size: UVec2) -> Self {
+    pub fn empty(size: UVec2) -> Self {
         let mut world = World::new();
         let mut schedule = Schedule::default();
         antumbra::add_plugin(&mut world, &mut schedule);

@@ -28,6 +28,7 @@ pub mod draws;
 pub mod gpu_types;
 pub mod light;
 pub mod mesh;
+pub mod photometry;
 pub mod metrics;
 pub mod reference;
 pub mod render;

@@ -141,8 +141,8 @@ mod tests {
     #[test]
     fn spot_project_convention_ignores_cone() {
         // Same as a point light: 1000 lm → 79.577472 cd, whatever the cone.
-        assert!(close(spot_cd_from_lm(1000.0), 79.577_472, 1e-6));
-        assert!(close(spot_lm_from_cd(79.577_472), 1000.0, 1e-6));
+        assert!(close(spot_cd_from_lm(1000.0), 79.577_47, 1e-6));
+        assert!(close(spot_lm_from_cd(79.577_47), 1000.0, 1e-6));
     }
 
     #[test]
@@ -167,7 +167,11 @@ mod tests {
         // 500 lm over 2 m² = 250 lx.
         assert!(close(lux_from_lm_over_area(500.0, 2.0), 250.0, 1e-7));
         // White paper (ρ 0.8) under 500 lx: 0.8·500/π = 127.32395 nits.
-        assert!(close(nits_from_lux_lambertian(500.0, 0.8), 127.323_95, 1e-6));
+        assert!(close(
+            nits_from_lux_lambertian(500.0, 0.8),
+            127.323_95,
+            1e-6
+        ));
         // A 0.25 m² panel of 1000 cd: 4000 nits.
         assert!(close(nits_from_cd_over_area(1000.0, 0.25), 4000.0, 1e-7));
     }
@@ -187,7 +191,11 @@ mod tests {
         // L_avg = 0.125 nits → log2(1) = 0.
         assert_eq!(ev100_from_average_luminance(0.125), 0.0);
         // Sunny 16: f/16, 1/100 s, ISO 100 → log2(256 · 100) = 14.643856.
-        assert!(close(ev100_from_camera(16.0, 0.01, 100.0), 14.643_856, 1e-6));
+        assert!(close(
+            ev100_from_camera(16.0, 0.01, 100.0),
+            14.643_856,
+            1e-6
+        ));
         // f/1, 1 s, ISO 100 is EV 0 by definition.
         assert_eq!(ev100_from_camera(1.0, 1.0, 100.0), 0.0);
     }

@@ -12,6 +12,7 @@ mod headless;
 mod ies_info;
 mod scene_info;
 mod setup;
+mod sh_info;
 mod window;
 
 fn main() {
@@ -43,7 +44,10 @@ fn main() {
             Some(f) => ies_info::run(f),
             None => Err("ies-info needs a FILE (.ies)".into()),
         },
-        args::Command::ShInfo => Err("sh-info is not available in this build".into()),
+        args::Command::ShInfo => match &args.file {
+            Some(f) => sh_info::run(f),
+            None => Err("sh-info needs a FILE (equirectangular .exr)".into()),
+        },
         args::Command::SceneInfo => match &args.file {
             Some(f) => scene_info::run(f),
             None => Err("scene-info needs a FILE (RON, .gltf or .glb)".into()),

@@ -16,7 +16,8 @@ use antumbra::environment::{
 use std::path::Path;
 
 /// The brute-force reference costs texels × normals, so it runs on a box-reduced copy at most
-/// this wide (energy-preserving, and a 1.4° texel is far finer than the cosine kernel).
+/// this wide (energy-preserving; a sun moves by at most 0.35°, which shifts irradiance by
+/// ≲ 0.5 % of the peak).
 const REFERENCE_WIDTH: u32 = 256;
 /// Normals the error is measured at (a Fibonacci sphere: equal areas, so the mean is a sphere
 /// average).

@@ -25,6 +25,7 @@
 
 pub mod camera;
 pub mod draws;
+pub mod environment;
 pub mod gpu_types;
 pub mod light;
 pub mod mesh;

@@ -238,3 +238,19 @@ fn one_renderer_draws_two_worlds_with_their_own_meshes() {
     let again = render_hdr(&mut a, &mut sa);
     assert_eq!(again.at(2, 2), first.at(2, 2));
 }
+
+#[test]
+fn a_static_scene_uploads_its_lights_once() {
+    let (mut world, mut schedule) = floor_scene();
+    point_light(&mut world, Vec3::new(0.0, 3.0, 0.0), 500.0, 100.0);
+    // Its own renderer: the shared one re-uploads when other tests' worlds render in between.
+    let mut renderer = antumbra::render::Renderer::headless().unwrap_or_else(|e| panic!("{e}"));
+    for _ in 0..4 {
+        schedule.run(&mut world);
+        renderer.render_world_to_image(&mut world, SIZE.x, SIZE.y).expect("render");
+    }
+    let stats = world.resource::<FrameStats>();
+    assert_eq!(stats.light_list_rebuilds, 1, "light list rebuilt on a static frame");
+    assert_eq!(stats.light_uploads, 1, "light buffer re-uploaded on a static frame");
+    assert_eq!(stats.draw_list_rebuilds, 1);
+}

@@ -26,6 +26,11 @@ fn every_forward_permutation_validates() {
 }
 
 #[test]
+fn depth_prepass_validates() {
+    validate("depth pre-pass", &shaders::compose(shaders::DEPTH_PREPASS, &BTreeSet::new()));
+}
+
+#[test]
 fn tonemap_permutations_validate() {
     validate("tonemap", &tonemap::source(false));
     validate("tonemap+srgb", &tonemap::source(true));

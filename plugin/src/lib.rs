@@ -29,12 +29,13 @@ pub mod environment;
 pub mod gpu_types;
 pub mod light;
 pub mod mesh;
-pub mod photometry;
 pub mod metrics;
+pub mod photometry;
 pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shading;
+pub mod shadow;
 pub mod stats;
 pub mod transform;
 
@@ -48,6 +49,7 @@ pub mod prelude {
         SpotLight, SpotMode,
     };
     pub use crate::mesh::{Material, Mesh3d, MeshData, MeshStore, TextureStore};
+    pub use crate::shadow::{NotShadowCaster, NotShadowReceiver, ShadowSettings, ShadowTechnique};
     pub use crate::stats::FrameStats;
     pub use crate::transform::{GlobalTransform, Transform};
     pub use crate::{AntumbraSystems, add_plugin};
@@ -64,8 +66,9 @@ pub enum AntumbraSystems {
     /// After this set, every punctual light has current world-space `LightBounds`, and
     /// `ExtractedView` describes the active camera.
     BoundsAndViewReady,
-    /// After this set, `FrameLights` holds exactly the valid lights that can affect the view and
-    /// `FrameDraws` every drawable: the renderer can run.
+    /// After this set, `FrameLights` holds exactly the valid lights that can affect the view,
+    /// `FrameDraws` every drawable and `FrameShadows` every shadow view with its atlas tile:
+    /// the renderer can run.
     FramePrepared,
 }
 
@@ -81,6 +84,7 @@ pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
     world.init_resource::<mesh::MeshStore>();
     world.init_resource::<mesh::TextureStore>();
     world.init_resource::<stats::FrameStats>();
+    shadow::init_shadow_resources(world);
     schedule.configure_sets(
         (
             AntumbraSystems::LightsValidated,
@@ -98,6 +102,7 @@ pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
         (light::cull_and_collect_lights, draws::prepare_frame_draws)
             .in_set(AntumbraSystems::FramePrepared),
     ));
+    shadow::add_shadow_systems(schedule);
 }
 
 #[cfg(test)]

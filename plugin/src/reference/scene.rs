@@ -19,6 +19,7 @@ use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
 use crate::light::{AmbientLight, DirectionalLight, InvalidLight, PointLight, SpotLight, SpotMode};
 use crate::mesh::{MeshData, MeshId, MeshStore, TextureData, TextureId, TextureStore};
+use crate::shadow::{NotShadowCaster, NotShadowReceiver};
 use crate::transform::GlobalTransform;
 
 /// Why a world could not be turned into a [`ReferenceScene`].
@@ -77,6 +78,8 @@ pub struct ReferenceDraw {
     pub emissive: Vec3,
     /// False: visibility is taken as 1 for every light on this draw's surfaces.
     pub receives_shadow: bool,
+    /// False: this draw's triangles never block shadow rays (`NotShadowCaster`).
+    pub casts_shadow: bool,
 }
 
 impl Default for ReferenceDraw {
@@ -90,6 +93,7 @@ impl Default for ReferenceDraw {
             reflectance: 0.5,
             emissive: Vec3::ZERO,
             receives_shadow: true,
+            casts_shadow: true,
         }
     }
 }
@@ -165,6 +169,7 @@ impl ReferenceScene {
         draw: ReferenceDraw,
     ) -> u32 {
         let draw_index = self.draws.len() as u32;
+        let casts_shadow = draw.casts_shadow;
         self.draws.push(draw);
         let surfaces = connected_surfaces(mesh);
         let base = self.next_surface;
@@ -178,7 +183,7 @@ impl ReferenceScene {
                 uvs: vs.map(|v| Vec2::from_array(v.uv)),
                 draw: draw_index,
                 surface: base + surfaces[k],
-                casts_shadow: true,
+                casts_shadow,
             });
         }
         draw_index
@@ -229,7 +234,9 @@ impl ReferenceScene {
                 perceptual_roughness: g.perceptual_roughness,
                 reflectance: g.reflectance,
                 emissive: Vec3::from_array(g.emissive),
-                receives_shadow: true,
+                // The same markers the GPU shadow passes honour.
+                receives_shadow: world.get::<NotShadowReceiver>(item.entity).is_none(),
+                casts_shadow: world.get::<NotShadowCaster>(item.entity).is_none(),
             };
             scene.add_mesh(mesh, world_from_local, normal_from_local, draw);
         }

@@ -37,7 +37,10 @@ impl Targets {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC;
-        let hdr = make("antumbra hdr target", HDR_FORMAT, usage);
+        // Compute-shaded modes (tiled deferred) may write the HDR target as a storage texture.
+        let hdr_usage =
+            usage | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST;
+        let hdr = make("antumbra hdr target", HDR_FORMAT, hdr_usage);
         let depth = make("antumbra depth", DEPTH_FORMAT, usage);
         Self {
             size: (width, height),

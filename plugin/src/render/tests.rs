@@ -27,7 +27,10 @@ fn every_forward_permutation_validates() {
 
 #[test]
 fn depth_prepass_validates() {
-    validate("depth pre-pass", &shaders::compose(shaders::DEPTH_PREPASS, &BTreeSet::new()));
+    validate(
+        "depth pre-pass",
+        &shaders::compose(shaders::DEPTH_PREPASS, &BTreeSet::new()),
+    );
 }
 
 #[test]
@@ -44,11 +47,11 @@ fn absent_features_leave_no_trace_in_the_shader() {
         "untextured permutation binds no texture"
     );
     assert!(
-        !plain.contains("+= shade_spot("),
+        !plain.contains("kind == LIGHT_SPOT"),
         "no spot branch without spot lights"
     );
     let full = ForwardKey::all().into_iter().last().unwrap().source();
-    assert!(full.contains("base_color_texture") && full.contains("+= shade_spot("));
+    assert!(full.contains("base_color_texture") && full.contains("kind == LIGHT_SPOT"));
 }
 
 /// (field name, Rust offset) for each field, checked against naga's member offsets.

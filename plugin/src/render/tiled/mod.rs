@@ -1,23 +1,60 @@
-//! Placeholder: these modes are being written. Until then they record nothing.
+//! Tiled light culling and the two modes built on it: `TiledForward` and `TiledDeferred`.
+//!
+//! The screen is cut into **16×16-pixel tiles**; one compute workgroup of 16×16 = 256 threads
+//! per tile ([`cull`], `tile_cull.wgsl`):
+//! 1. reads the tile's depths and takes min/max with workgroup atomics (reverse Z: depth 0 is
+//!    infinitely far, i.e. no geometry; a tile without geometry gets an empty list);
+//! 2. builds the tile frustum in view space: 4 side planes through the eye and the tile's NDC
+//!    corners (unprojected with `clip_from_view⁻¹`), near/far from the depth bounds;
+//! 3. tests every punctual light's view-space bounding sphere (point: position + range; spot:
+//!    the tightest sphere around its cone, computed on the CPU per frame, 16 B per light) in
+//!    parallel: inside all 6 planes by ≥ −radius **and** touching the frustum's AABB. Both tests
+//!    are conservative (no false negatives; `tests/tiled_oracle.rs` checks this against a CPU
+//!    oracle and prints the false-positive ratio). Directional lights are never culled: the
+//!    frame's lights are sorted directional first, and shading loops over those before the
+//!    tile's list.
+//!
+//! A list holds at most **[`TILE_CAPACITY`] = 256** light indices; further lights of that tile
+//! are dropped (never garbage) and counted in an atomic overflow counter, read back without
+//! stalling into `RenderReport::light_list_overflow` one (occasionally two) frames late
+//! ([`cull::OverflowCounter`]). The count is (tile, light) pairs dropped.
+//!
+//! | mode | passes | memory (960×540: 60×34 tiles) |
+//! | --- | --- | --- |
+//! | `TiledForward` ([`forward`]) | depth pre-pass, `tile cull`, `tiled forward` (meshes again, depth `GreaterEqual`, no write; each fragment loops over its tile's list) | lists 4 B × tiles × 257 = 2.1 MB |
+//! | `TiledDeferred` ([`deferred`]) | `tiled g-buffer` (MRT: emitted + ambient → HDR, base+metallic `Rgba16Float` (see [`deferred::BASE_FORMAT`] for why not 8-bit sRGB), oct normal+roughness+reflectance `Rgba16Float`, depth), ONE compute pass `tile cull + shade` (lists stay in 1 KB of workgroup memory), `tiled deferred copy` (lit texture → HDR) | 24 B/px = 12.4 MB |
+//!
+//! Cost: culling is O(tiles × punctual lights) sphere tests (plus 4 workgroup barriers per
+//! tile); shading O(pixels × lights per tile) instead of forward's O(pixels × lights). GPU ms on
+//! lavapipe, 960×540 many-lights scene, medians of 7 frames on 2 shared, loaded cores (noise
+//! ±30 %; `tiled_timings` in `tests/tiled_oracle.rs`, ignored):
+//!
+//! | N lights | `Forward` | `TiledForward` | `TiledDeferred` |
+//! | --- | --- | --- | --- |
+//! | 16 | 91 | 60 (0.67×) | 92 (1.01×) |
+//! | 256 | 1323 | 139 (9.5× faster) | 198 (6.7× faster) |
+//! | 1024 | 4830 | 197 (25× faster) | 281 (17× faster) |
+//!
+//! On lavapipe a pass's timestamps seem to include the rasterization of the render pass before
+//! it (the depth pre-pass reads ≈ 2 ms, the cull after it 20–40 ms, while a synthetic shader
+//! with the cull's depth load and 4 barriers takes ≈ 8 ms), so compare totals, not passes.
+//! The oracle's false-positive ratio
+//! (listed lights whose sphere misses the exact tile volume) is 6–8 %; ≈ 20 % of listed lights
+//! reach no pixel centre of the tile.
+//!
+//! The HDR target has neither `STORAGE_BINDING` nor `COPY_DST`, so tiled deferred writes its own
+//! `Rgba16Float` storage texture and copies it with a full-screen triangle (with
+//! `STORAGE_BINDING` on the HDR target the compute pass could write it directly).
 
-use crate::render::frame::{FrameCtx, SharedLayouts};
+pub mod cull;
+mod debug;
+pub mod deferred;
+pub mod forward;
 
-pub struct TiledForwardMode;
+#[cfg(test)]
+mod tests;
 
-impl TiledForwardMode {
-    pub fn new(_device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
-        Self
-    }
-
-    pub fn record(&mut self, _ctx: &mut FrameCtx, _encoder: &mut wgpu::CommandEncoder) {}
-}
-
-pub struct TiledDeferredMode;
-
-impl TiledDeferredMode {
-    pub fn new(_device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
-        Self
-    }
-
-    pub fn record(&mut self, _ctx: &mut FrameCtx, _encoder: &mut wgpu::CommandEncoder) {}
-}
+pub use cull::{TILE_CAPACITY, TILE_SIZE};
+pub use debug::{TileListsReadback, debug_read_tile_lists};
+pub use deferred::TiledDeferredMode;
+pub use forward::TiledForwardMode;

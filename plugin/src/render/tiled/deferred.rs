@@ -1,0 +1,426 @@
+//! `TiledDeferredMode`: G-buffer (MRT), one compute pass that culls per tile and shades the
+//! tile's pixels, then a copy of the result into the HDR target.
+
+use std::collections::HashMap;
+
+use crate::gpu_types::{GpuLight, GpuView};
+use crate::light::LightKinds;
+use crate::render::forward::ForwardKey;
+use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::stages;
+use crate::render::targets::HDR_FORMAT;
+
+use super::cull::{self, BLIT, GBUFFER, TILED_DEFERRED, TileCuller};
+
+/// Base colour + metallic. `Rgba16Float`, not `Rgba8UnormSrgb`: the 8-bit sRGB quantization of
+/// base colour (up to ≈ 0.5 % per channel) alone gave FLIP mean 0.0125 against `Forward` on the
+/// showcase (0.0061 on many_lights_256), over the 0.005 bound; with `Rgba16Float` 0.0017.
+pub const BASE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// Size-dependent textures: G-buffer (base+metallic, normal+roughness+reflectance) and the
+/// compute pass's output. 24 B/px (8 + 8 + 8), e.g. 12.4 MB at 960×540.
+struct Textures {
+    size: (u32, u32),
+    base: wgpu::TextureView,
+    normal: wgpu::TextureView,
+    /// The bind groups: compute group 2 (reads the HDR target it was made for) and the copy's.
+    hdr: wgpu::Texture,
+    shade_group: wgpu::BindGroup,
+    blit_group: wgpu::BindGroup,
+}
+
+/// This mode's compute-visible copies of the view uniform and lights (the shared frame group
+/// is vertex/fragment only). Lights are rewritten only when they changed.
+struct FrameCopy {
+    view: wgpu::Buffer,
+    lights: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    stale: bool,
+}
+
+pub struct TiledDeferredMode {
+    culler: TileCuller,
+    frame_layout: wgpu::BindGroupLayout,
+    shade_layout: wgpu::BindGroupLayout,
+    blit_layout: wgpu::BindGroupLayout,
+    frame: Option<FrameCopy>,
+    textures: Option<Textures>,
+    gbuffer_pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
+    shade_pipelines: HashMap<LightKinds, wgpu::ComputePipeline>,
+    blit: wgpu::RenderPipeline,
+}
+
+impl TiledDeferredMode {
+    pub fn new(device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
+        let c = wgpu::ShaderStages::COMPUTE;
+        let float = wgpu::TextureSampleType::Float { filterable: false };
+        let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let frame_layout = layout(
+            "tiled deferred frame layout",
+            &[
+                cull::layout_entry(0, c, cull::uniform_ty()),
+                cull::layout_entry(1, c, cull::storage_ty(true)),
+            ],
+        );
+        let shade_layout = layout(
+            "tiled deferred g-buffer layout",
+            &[
+                cull::layout_entry(0, c, cull::texture_ty(float)),
+                cull::layout_entry(1, c, cull::texture_ty(float)),
+                cull::layout_entry(2, c, cull::texture_ty(float)),
+                cull::layout_entry(
+                    3,
+                    c,
+                    wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: HDR_FORMAT,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                ),
+                cull::layout_entry(4, c, cull::storage_ty(false)),
+            ],
+        );
+        let blit_layout = layout(
+            "tiled deferred copy layout",
+            &[cull::layout_entry(
+                0,
+                wgpu::ShaderStages::FRAGMENT,
+                cull::texture_ty(float),
+            )],
+        );
+        let blit = stages::fullscreen_pipeline(
+            device,
+            "tiled deferred copy",
+            cull::compose(BLIT, &Default::default()),
+            &[Some(&blit_layout)],
+            &[Some(HDR_FORMAT.into())],
+        );
+        Self {
+            culler: TileCuller::new(device),
+            frame_layout,
+            shade_layout,
+            blit_layout,
+            frame: None,
+            textures: None,
+            gbuffer_pipelines: HashMap::new(),
+            shade_pipelines: HashMap::new(),
+            blit,
+        }
+    }
+
+    fn gbuffer_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+    ) -> wgpu::RenderPipeline {
+        // Only AMBIENT changes the G-buffer shader.
+        let key = ForwardKey {
+            kinds: LightKinds {
+                ambient: key.kinds.ambient,
+                ..Default::default()
+            },
+            ..key
+        };
+        self.gbuffer_pipelines
+            .entry(key)
+            .or_insert_with(|| {
+                let label = key.label().replacen("forward", "tiled g-buffer", 1);
+                let material = key.base_color_texture.then_some(&layouts.material_texture);
+                let target = |format: wgpu::TextureFormat| Some(format.into());
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &label,
+                        source: cull::compose(GBUFFER, &key.features()),
+                        layouts: &[Some(&layouts.frame), material],
+                        fragment: Some("fs_main"),
+                        targets: &[
+                            target(HDR_FORMAT),
+                            target(BASE_FORMAT),
+                            target(NORMAL_FORMAT),
+                        ],
+                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
+            })
+            .clone()
+    }
+
+    fn shade_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        kinds: LightKinds,
+    ) -> wgpu::ComputePipeline {
+        let layouts = [
+            Some(&self.frame_layout),
+            Some(&self.culler.layout),
+            Some(&self.shade_layout),
+        ];
+        self.shade_pipelines
+            .entry(kinds)
+            .or_insert_with(|| {
+                let source = cull::compose(TILED_DEFERRED, &stages::light_features(kinds));
+                cull::compute_pipeline(device, "tile cull + shade", source, "cs_shade", &layouts)
+            })
+            .clone()
+    }
+
+    /// Uploads the view (every frame) and the lights (when changed) into this mode's copies.
+    fn upload_frame(&mut self, ctx: &FrameCtx) {
+        let lights = &ctx.input.lights.lights;
+        let bytes = (std::mem::size_of_val(lights.as_slice()) as u64)
+            .max(64 * size_of::<GpuLight>() as u64);
+        if self.frame.as_ref().is_none_or(|f| f.lights.size() < bytes) {
+            let u = wgpu::BufferUsages::COPY_DST;
+            let view = cull::buffer(
+                ctx.device,
+                "tiled deferred view",
+                size_of::<GpuView>() as u64,
+                wgpu::BufferUsages::UNIFORM | u,
+            );
+            let lights = cull::buffer(
+                ctx.device,
+                "tiled deferred lights",
+                bytes.next_power_of_two(),
+                wgpu::BufferUsages::STORAGE | u,
+            );
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("tiled deferred frame"),
+                layout: &self.frame_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: view.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: lights.as_entire_binding(),
+                    },
+                ],
+            });
+            self.frame = Some(FrameCopy {
+                view,
+                lights,
+                group,
+                stale: true,
+            });
+        }
+        let frame = self.frame.as_mut().expect("frame copy was just made");
+        let v = ctx.input.view;
+        let (w, h) = (ctx.size().0 as f32, ctx.size().1 as f32);
+        let gpu_view = GpuView {
+            clip_from_world: v.clip_from_world.to_cols_array_2d(),
+            world_from_clip: v.clip_from_world.inverse().to_cols_array_2d(),
+            camera_position: v.position.to_array(),
+            exposure: v.exposure,
+            ambient: ctx.input.lights.ambient_nits.to_array(),
+            light_count: lights.len() as u32,
+            viewport: [w, h, 1.0 / w, 1.0 / h],
+        };
+        ctx.queue
+            .write_buffer(&frame.view, 0, bytemuck::bytes_of(&gpu_view));
+        if (ctx.input.lights_changed || frame.stale) && !lights.is_empty() {
+            ctx.queue
+                .write_buffer(&frame.lights, 0, bytemuck::cast_slice(lights));
+        }
+        frame.stale = false;
+    }
+
+    fn ensure_textures(&mut self, ctx: &FrameCtx) {
+        let size = ctx.size();
+        if self
+            .textures
+            .as_ref()
+            .is_some_and(|t| t.size == size && t.hdr == ctx.targets.hdr)
+        {
+            return;
+        }
+        let make = |label, format, usage: wgpu::TextureUsages| {
+            ctx.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: size.0,
+                        height: size.1,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: usage | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let rt = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let base = make("tiled g-buffer base+metallic", BASE_FORMAT, rt);
+        let normal = make(
+            "tiled g-buffer normal+roughness+reflectance",
+            NORMAL_FORMAT,
+            rt,
+        );
+        let lit = make(
+            "tiled deferred lit",
+            HDR_FORMAT,
+            wgpu::TextureUsages::STORAGE_BINDING,
+        );
+        let view = wgpu::BindingResource::TextureView;
+        let overflow = self.culler.overflow.buffer.as_entire_binding();
+        let shade_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tiled deferred g-buffer"),
+            layout: &self.shade_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: view(&base),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: view(&normal),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: view(&ctx.targets.hdr_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: view(&lit),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: overflow,
+                },
+            ],
+        });
+        let blit_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tiled deferred copy"),
+            layout: &self.blit_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: view(&lit),
+            }],
+        });
+        self.textures = Some(Textures {
+            size,
+            base,
+            normal,
+            hdr: ctx.targets.hdr.clone(),
+            shade_group,
+            blit_group,
+        });
+    }
+
+    /// The frame:
+    /// 1. `tiled g-buffer`: meshes → base+metallic, normal+roughness+reflectance, depth, and
+    ///    exposed emitted + ambient radiance into the HDR target (MRT);
+    /// 2. `tile cull + shade` (compute): per 16×16 tile, cull the punctual lights into
+    ///    workgroup memory, then shade the tile's pixels (HDR + lights) → lit texture;
+    /// 3. `tiled deferred copy`: lit texture → HDR target (full-screen triangle).
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.upload_frame(ctx);
+        self.ensure_textures(ctx);
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key);
+        let textured = ctx.any_textured().then(|| {
+            self.gbuffer_pipeline(
+                ctx.device,
+                ctx.layouts,
+                ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                },
+            )
+        });
+        let shade = self.shade_pipeline(ctx.device, key.kinds);
+        ctx.report.pipeline_key = key.label().replacen("forward", "tiled-deferred", 1);
+        let textures = self.textures.as_ref().expect("textures were just made");
+
+        encoder.push_debug_group("tiled g-buffer");
+        let clear = |view| wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                store: wgpu::StoreOp::Store,
+            },
+        };
+        let timestamp_writes = ctx.timer.render("tiled g-buffer");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("tiled g-buffer"),
+            color_attachments: &[
+                Some(stages::hdr_attachment(ctx, true)),
+                Some(clear(&textures.base)),
+                Some(clear(&textures.normal)),
+            ],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+        ctx.report.passes += 1;
+
+        encoder.push_debug_group("tile cull + shade");
+        self.culler.overflow.begin(ctx.device, encoder);
+        let lights = &ctx.input.lights.lights;
+        let inputs = self
+            .culler
+            .prepare(
+                ctx.device,
+                ctx.queue,
+                ctx.input.view,
+                lights,
+                &ctx.targets.depth,
+            )
+            .clone();
+        let timestamp_writes = ctx.timer.compute("tile cull + shade");
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("tile cull + shade"),
+            timestamp_writes,
+        });
+        pass.set_pipeline(&shade);
+        pass.set_bind_group(0, &self.frame.as_ref().expect("uploaded").group, &[]);
+        pass.set_bind_group(1, &inputs, &[]);
+        pass.set_bind_group(2, &textures.shade_group, &[]);
+        pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
+        drop(pass);
+        self.culler.overflow.end(encoder);
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+        ctx.report.light_list_overflow = self.culler.overflow.last;
+
+        encoder.push_debug_group("tiled deferred copy");
+        let timestamp_writes = ctx.timer.render("tiled deferred copy");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("tiled deferred copy"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.blit);
+        pass.set_bind_group(0, &textures.blit_group, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+    }
+}

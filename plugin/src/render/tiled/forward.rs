@@ -1,0 +1,253 @@
+//! `TiledForwardMode`: depth pre-pass, tile light lists (compute), forward shading with the
+//! tile's list.
+
+use std::collections::HashMap;
+
+use crate::camera::ExtractedView;
+use crate::gpu_types::GpuLight;
+use crate::render::forward::ForwardKey;
+use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::stages;
+use crate::render::targets::HDR_FORMAT;
+
+use super::cull::{self, TILE_CULL, TILED_FORWARD, TileCuller, TileLists};
+
+/// The light-list culling pass (`cs_cull`): writes per-tile lists into storage buffers.
+/// Also run on its own by [`super::debug_read_tile_lists`].
+pub struct ListCull {
+    pub culler: TileCuller,
+    pipeline: wgpu::ComputePipeline,
+    write_layout: wgpu::BindGroupLayout,
+    read_layout: wgpu::BindGroupLayout,
+    /// Lists for the current tile grid, their compute (write) and fragment (read) groups.
+    lists: Option<(TileLists, wgpu::BindGroup, wgpu::BindGroup)>,
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+impl ListCull {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let c = wgpu::ShaderStages::COMPUTE;
+        let f = wgpu::ShaderStages::FRAGMENT;
+        let write_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tile lists (write) layout"),
+            entries: &[
+                cull::layout_entry(0, c, cull::storage_ty(false)),
+                cull::layout_entry(1, c, cull::storage_ty(false)),
+                cull::layout_entry(2, c, cull::storage_ty(false)),
+            ],
+        });
+        let read_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tile lists (read) layout"),
+            entries: &[
+                cull::layout_entry(0, f, cull::uniform_ty()),
+                cull::layout_entry(1, f, cull::storage_ty(true)),
+                cull::layout_entry(2, f, cull::storage_ty(true)),
+            ],
+        });
+        let culler = TileCuller::new(device);
+        let source = cull::compose(TILE_CULL, &["TILE_LISTS"].into());
+        let pipeline = cull::compute_pipeline(
+            device,
+            "tile cull",
+            source,
+            "cs_cull",
+            &[None, Some(&culler.layout), Some(&write_layout)],
+        );
+        Self {
+            culler,
+            pipeline,
+            write_layout,
+            read_layout,
+            lists: None,
+        }
+    }
+
+    pub fn read_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.read_layout
+    }
+
+    /// The tile lists and the fragment-side bind group (group 2 of tiled_forward.wgsl).
+    pub fn lists(&self) -> Option<(&TileLists, &wgpu::BindGroup)> {
+        self.lists.as_ref().map(|(l, _, g)| (l, g))
+    }
+
+    fn ensure_lists(&mut self, device: &wgpu::Device) {
+        let tiles = self.culler.tiles;
+        if self.lists.as_ref().is_some_and(|(l, ..)| l.tiles == tiles) {
+            return;
+        }
+        let lists = TileLists::new(device, tiles);
+        let write = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tile lists (write)"),
+            layout: &self.write_layout,
+            entries: &[
+                entry(0, &lists.counts),
+                entry(1, &lists.lists),
+                entry(2, &self.culler.overflow.buffer),
+            ],
+        });
+        let read = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tile lists (read)"),
+            layout: &self.read_layout,
+            entries: &[
+                entry(0, self.culler.params_buffer()),
+                entry(1, &lists.counts),
+                entry(2, &lists.lists),
+            ],
+        });
+        self.lists = Some((lists, write, read));
+    }
+
+    /// Records the culling compute pass over `depth`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        view: &ExtractedView,
+        lights: &[GpuLight],
+        depth: &wgpu::Texture,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites>,
+    ) {
+        self.culler.overflow.begin(device, encoder);
+        let inputs = self
+            .culler
+            .prepare(device, queue, view, lights, depth)
+            .clone();
+        self.ensure_lists(device);
+        let (_, write, _) = self.lists.as_ref().expect("lists were just made");
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("tile cull"),
+            timestamp_writes,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(1, &inputs, &[]);
+        pass.set_bind_group(2, write, &[]);
+        pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
+        drop(pass);
+        self.culler.overflow.end(encoder);
+    }
+}
+
+/// Tiled forward: see the module docs of [`super`].
+pub struct TiledForwardMode {
+    prepass: wgpu::RenderPipeline,
+    cull: ListCull,
+    pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
+}
+
+impl TiledForwardMode {
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        Self {
+            prepass: stages::depth_prepass_pipeline(device, &layouts.frame),
+            cull: ListCull::new(device),
+            pipelines: HashMap::new(),
+        }
+    }
+
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+    ) -> wgpu::RenderPipeline {
+        let read_layout = self.cull.read_layout();
+        self.pipelines
+            .entry(key)
+            .or_insert_with(|| {
+                let label = label(key);
+                let material = key.base_color_texture.then_some(&layouts.material_texture);
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &label,
+                        source: cull::compose(TILED_FORWARD, &key.features()),
+                        layouts: &[Some(&layouts.frame), material, Some(read_layout)],
+                        fragment: Some("fs_main"),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: HDR_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                        depth: Some(stages::depth_state(
+                            false,
+                            wgpu::CompareFunction::GreaterEqual,
+                        )),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
+            })
+            .clone()
+    }
+
+    /// The frame:
+    /// 1. `depth pre-pass`: opaque depth into the shared depth buffer;
+    /// 2. `tile cull` (compute): per 16×16 tile, the punctual lights touching it → lists;
+    /// 3. `tiled forward`: meshes again (depth `GreaterEqual`, no write), each fragment shaded
+    ///    by the directional lights and its tile's list, into HDR.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        stages::record_depth_prepass(ctx, encoder, &self.prepass);
+
+        encoder.push_debug_group("tile cull");
+        let timestamps = ctx.timer.compute("tile cull");
+        let lights = &ctx.input.lights.lights;
+        self.cull.record(
+            ctx.device,
+            ctx.queue,
+            ctx.input.view,
+            lights,
+            &ctx.targets.depth,
+            encoder,
+            timestamps,
+        );
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+        ctx.report.light_list_overflow = self.cull.culler.overflow.last;
+
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let plain = self.pipeline(ctx.device, ctx.layouts, key);
+        let textured = ctx.any_textured().then(|| {
+            self.pipeline(
+                ctx.device,
+                ctx.layouts,
+                ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                },
+            )
+        });
+        ctx.report.pipeline_key = label(key);
+        encoder.push_debug_group("tiled forward");
+        let timestamp_writes = ctx.timer.render("tiled forward");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("tiled forward"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, false)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        let (_, lists_group) = self.cull.lists().expect("the cull pass made the lists");
+        pass.set_bind_group(2, lists_group, &[]);
+        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+        ctx.report.passes += 1;
+    }
+}
+
+pub fn label(key: ForwardKey) -> String {
+    key.label().replacen("forward", "tiled-forward", 1)
+}

@@ -1,0 +1,114 @@
+//! Every WGSL permutation of the tiled modes parses and validates with naga; the params struct
+//! matches naga's layout.
+
+use std::collections::BTreeSet;
+
+use super::cull::{self, GpuTileParams};
+use crate::render::forward::ForwardKey;
+use crate::render::stages;
+
+fn validate(label: &str, source: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
+    module
+}
+
+#[test]
+fn every_tiled_permutation_validates() {
+    for key in ForwardKey::all() {
+        validate(
+            &format!("tiled forward {}", key.label()),
+            &cull::compose(cull::TILED_FORWARD, &key.features()),
+        );
+        validate(
+            &format!("tiled g-buffer {}", key.label()),
+            &cull::compose(cull::GBUFFER, &key.features()),
+        );
+    }
+    for kinds in stages::all_light_kinds() {
+        let features = stages::light_features(kinds);
+        validate(
+            &format!("tiled deferred {features:?}"),
+            &cull::compose(cull::TILED_DEFERRED, &features),
+        );
+    }
+    validate(
+        "tile cull",
+        &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
+    );
+    validate(
+        "tiled deferred copy",
+        &cull::compose(cull::BLIT, &BTreeSet::new()),
+    );
+}
+
+#[test]
+fn tile_params_match_the_wgsl_layout() {
+    let module = validate(
+        "tile cull",
+        &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
+    );
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("TileParams"))
+        .expect("TileParams");
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("not a struct")
+    };
+    assert_eq!(*span as usize, size_of::<GpuTileParams>());
+    assert_eq!(layouter[handle].size as usize, size_of::<GpuTileParams>());
+    let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
+    assert_eq!(offsets, [0, 64, 128, 136, 144, 148, 152]);
+    assert_eq!(std::mem::offset_of!(GpuTileParams, first_punctual), 144);
+}
+
+#[test]
+fn wgsl_constants_match_rust() {
+    let inc = cull::TILED_INC;
+    assert!(inc.contains(&format!("const TILE_SIZE: u32 = {}u;", cull::TILE_SIZE)));
+    assert!(inc.contains(&format!(
+        "const TILE_CAPACITY: u32 = {}u;",
+        cull::TILE_CAPACITY
+    )));
+}
+
+#[test]
+fn spot_spheres_and_directional_split() {
+    use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+    let lights = [
+        GpuLight {
+            kind: LIGHT_DIRECTIONAL,
+            ..Default::default()
+        },
+        GpuLight {
+            kind: LIGHT_POINT,
+            position: [1.0, 2.0, 3.0],
+            range: 4.0,
+            ..Default::default()
+        },
+        GpuLight {
+            kind: LIGHT_SPOT,
+            direction: [0.0, 0.0, -1.0],
+            range: 10.0,
+            spot_cos_outer: 30f32.to_radians().cos(),
+            ..Default::default()
+        },
+    ];
+    assert_eq!(cull::first_punctual(&lights), 1);
+    let s = cull::cull_spheres(&lights, glam::Mat4::IDENTITY);
+    assert_eq!(s.len(), 2);
+    assert_eq!(s[0], [1.0, 2.0, 3.0, 4.0]);
+    // Narrow cone: the sphere through apex and rim, r = range / (2 cos θ).
+    let r = 10.0 / (2.0 * 30f32.to_radians().cos());
+    assert!((s[1][3] - r).abs() < 1e-4 && (s[1][2] + r).abs() < 1e-4);
+    assert_eq!(cull::tile_grid((960, 540)), (60, 34));
+}

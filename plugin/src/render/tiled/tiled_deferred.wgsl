@@ -1,0 +1,64 @@
+// Tiled deferred lighting: ONE compute pass. Each 16×16 workgroup culls the punctual lights
+// against its tile (tile_cull.wgsl), then every thread shades its pixel from the G-buffer
+// (position reconstructed from depth) with the directional lights and the tile's list from
+// workgroup memory, adds the unlit radiance the G-buffer pass left in the HDR target, and
+// writes the total to `lit_output` (copied to the HDR target afterwards).
+// Permutations: light kinds present. Bindings: group 0 = view + lights (this mode's
+// compute-visible copies), group 1 = culling inputs, group 2 = G-buffer, output, overflow.
+
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
+#include "mesh.inc.wgsl"
+#include "light_loop.inc.wgsl"
+#include "tile_cull.wgsl"
+
+@group(2) @binding(0) var gbuffer_base: texture_2d<f32>;
+@group(2) @binding(1) var gbuffer_normal: texture_2d<f32>;
+@group(2) @binding(2) var unlit_texture: texture_2d<f32>;
+@group(2) @binding(3) var lit_output: texture_storage_2d<rgba16float, write>;
+@group(2) @binding(4) var<storage, read_write> tile_overflow: atomic<u32>;
+
+fn gbuffer_surface(pixel: vec2<u32>, depth: f32) -> SurfacePoint {
+    let uv = (vec2<f32>(pixel) + 0.5) * view.viewport.zw;
+    let clip = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
+    let world = view.world_from_clip * clip;
+    let p = world.xyz / world.w;
+    let base = textureLoad(gbuffer_base, pixel, 0);
+    let nrr = textureLoad(gbuffer_normal, pixel, 0);
+    let s = SurfaceParams(base.rgb, base.a, nrr.z, nrr.w);
+    let v = normalize(view.camera_position - p);
+    return SurfacePoint(s, oct_decode(nrr.xy), v, p, vec3<f32>(0.0));
+}
+
+@compute @workgroup_size(16, 16, 1)
+fn cs_shade(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    let tile = group.xy;
+    let pixel = tile * TILE_SIZE + local.xy;
+    let depth = cull_tile(tile, pixel, local_index);
+    let raw = atomicLoad(&wg_count);
+    let n = min(raw, TILE_CAPACITY);
+    if local_index == 0u && raw > n {
+        atomicAdd(&tile_overflow, raw - n);
+    }
+    if any(pixel >= tile_params.size) {
+        return;
+    }
+    var out = textureLoad(unlit_texture, pixel, 0);
+    // Tiles no light reaches (a workgroup-uniform test) skip the G-buffer reads.
+    if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {
+        let sp = gbuffer_surface(pixel, depth);
+        var c = vec3<f32>(0.0);
+        for (var i = 0u; i < tile_params.first_punctual; i++) {
+            c += shade_light(lights[i], sp);
+        }
+        for (var j = 0u; j < n; j++) {
+            c += shade_light(lights[wg_list[j]], sp);
+        }
+        out = vec4<f32>(min(out.rgb + c * view.exposure, vec3<f32>(65504.0)), 1.0);
+    }
+    textureStore(lit_output, pixel, out);
+}

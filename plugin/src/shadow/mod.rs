@@ -1,0 +1,204 @@
+//! Shadows, CPU side: settings, the shadow atlas, cascades, spot/point views, caster culling and
+//! static caching. The GPU passes consume [`FrameShadows`] and never query the ECS.
+//!
+//! Consumes `ShadowSettings` on lights, `NotShadowCaster` / `NotShadowReceiver` on drawables,
+//! `FrameLights`, `FrameDraws`, `ExtractedView`, `MeshStore` and the [`ShadowConfig`] resource;
+//! produces the [`FrameShadows`] resource: per shadowed light its technique and bias and its
+//! views (matrices, atlas rect in texels and UV, caster list, `dirty` flag), per draw whether it
+//! receives shadows, and the counts a HUD or `FrameStats` reports.
+//!
+//! ```text
+//! FrameLights + ShadowSettings ─▶ importance ─▶ atlas::allocate (keeps last frame's rects)
+//!   ─▶ cascades / spot / cube views ─▶ caster culling per view ─▶ dirty (change detection,
+//!   update budget) ─▶ FrameShadows
+//! ```
+//!
+//! Registration: [`init_shadow_resources`] and [`add_shadow_systems`] after `crate::add_plugin`.
+//! `prepare_shadow_views` runs in [`crate::AntumbraSystems::FramePrepared`], after
+//! `cull_and_collect_lights` and `prepare_frame_draws`, so "after `FramePrepared` the renderer
+//! can run" still holds.
+//!
+//! ## Static caching and the update budget
+//! A view must be re-rendered (`dirty`) when its tile has no valid content — new view, moved or
+//! resized rect, changed technique, caching off — or when its content is stale: the light (its
+//! settings, light component or transform) changed, its matrix changed (cascades follow the
+//! camera), its caster set changed, or a caster inside it (now or when last rendered) changed
+//! its `GlobalTransform`, `Mesh3d` or `Material`, or was removed. Views without valid content
+//! are always rendered; stale views are rendered while `ShadowConfig::update_budget` (counting
+//! the former) allows, longest-waiting first, then most important. A deferred view keeps the
+//! matrices it was last rendered with, so it is sampled consistently — an outdated shadow, not a
+//! misplaced one — and stays dirty-pending until rendered.
+//!
+//! Sampling a view: `uv = uv_rect.xy + (ndc.xy · (0.5, −0.5) + 0.5) · uv_rect.zw` (texture v
+//! grows downward), depth compared `LessEqual` (see `views` for the depth conventions).
+
+pub mod atlas;
+pub mod cascades;
+mod components;
+pub mod importance;
+mod systems;
+pub mod views;
+
+#[cfg(test)]
+mod test_rng;
+#[cfg(test)]
+mod tests;
+
+use std::collections::HashMap;
+
+use bevy_ecs::prelude::*;
+use glam::{Mat4, Vec3};
+
+pub use atlas::{AtlasConfig, AtlasLayout, AtlasRect, Lowered, TileKey};
+pub use components::*;
+pub use systems::prepare_shadow_views;
+
+use crate::mesh::MeshId;
+
+/// Plugin-wide shadow configuration.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct ShadowConfig {
+    pub atlas: AtlasConfig,
+    /// Most views re-rendered per frame (views without valid content are rendered regardless and
+    /// count toward it). `u32::MAX` = no limit.
+    pub update_budget: u32,
+    /// Off: every view is re-rendered every frame (for benchmarks' "cache=off").
+    pub static_caching: bool,
+}
+
+impl Default for ShadowConfig {
+    fn default() -> Self {
+        Self {
+            atlas: AtlasConfig::default(),
+            update_budget: 32,
+            static_caching: true,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ShadowLightKind {
+    Directional,
+    Spot,
+    Point,
+}
+
+/// The view-depth range of one cascade (metres along the camera's forward).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CascadeRange {
+    pub near_m: f32,
+    pub far_m: f32,
+    /// Blend into the next cascade from here to `far_m` (`== far_m` for the last).
+    pub blend_start_m: f32,
+}
+
+/// One shadow map: a tile of the atlas rendered from the light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowView {
+    pub key: TileKey,
+    pub clip_from_world: Mat4,
+    pub light_from_world: Mat4,
+    /// Near and far plane distances from the light (ortho: along the light direction from the
+    /// near plane), metres; depth 0 at near, 1 at far.
+    pub near_m: f32,
+    pub far_m: f32,
+    pub orthographic: bool,
+    /// World size of one texel, metres: absolute for cascades; at 1 m from the light for
+    /// perspective views (multiply by distance). Normal-offset bias scales by it.
+    pub texel_size_m: f32,
+    /// Tile in the atlas, texels.
+    pub rect: AtlasRect,
+    /// Tile in atlas UV: (u0, v0, width, height).
+    pub uv_rect: [f32; 4],
+    pub cascade: Option<CascadeRange>,
+    /// Indices into `FrameDraws::items` of the casters whose world AABB meets this view.
+    pub casters: Vec<u32>,
+    /// Render this view this frame (otherwise its tile still holds valid content).
+    pub dirty: bool,
+}
+
+/// A light that casts shadows this frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowedLight {
+    pub entity: Entity,
+    /// Index of the light in `FrameLights::lights` / `entities`.
+    pub frame_light: u32,
+    pub kind: ShadowLightKind,
+    /// As the renderer must apply it (EVSM exponents clamped to the moment format).
+    pub technique: ShadowTechnique,
+    pub bias: ShadowBias,
+    /// Spot: 1; point: 6 cube faces (`views::CUBE_FACES` order); directional: the cascades.
+    pub views: Vec<ShadowView>,
+}
+
+/// What the shadow preparation did this frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadowCounts {
+    pub lights: u32,
+    pub views_total: u32,
+    /// Views marked dirty (to render this frame).
+    pub views_rendered: u32,
+    /// Stale views left cached by the update budget.
+    pub views_deferred: u32,
+    /// Views given less than their desired size by atlas overflow.
+    pub views_lowered: u32,
+    /// Views (and lights) dropped by atlas overflow.
+    pub views_dropped: u32,
+    pub lights_dropped: u32,
+    /// Lights whose `ShadowSettings` failed validation (drawn unshadowed).
+    pub invalid_settings: u32,
+    /// Tiles that kept their size but moved in the atlas (fragmentation), so re-render.
+    pub tiles_moved: u32,
+}
+
+/// The frame's shadows, plain data for the renderer.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct FrameShadows {
+    pub atlas_size: u32,
+    /// Shadowed lights in `FrameLights` order.
+    pub lights: Vec<ShadowedLight>,
+    /// For each `FrameLights::lights` entry, its index in `lights` (None: unshadowed).
+    pub light_shadow: Vec<Option<u32>>,
+    /// For each `FrameDraws::items` entry: does it receive shadows?
+    pub receives_shadow: Vec<bool>,
+    pub lowered: Vec<Lowered>,
+    pub dropped: Vec<TileKey>,
+    pub counts: ShadowCounts,
+}
+
+/// Last frame's state that makes tiles stable and caching possible (internal).
+#[derive(Resource, Debug, Default)]
+pub struct ShadowCache {
+    pub(crate) layout: AtlasLayout,
+    pub(crate) views: HashMap<TileKey, CachedView>,
+    pub(crate) mesh_aabbs: HashMap<MeshId, (Vec3, Vec3)>,
+    pub(crate) mesh_store: u64,
+}
+
+/// A view as last rendered.
+#[derive(Debug, Clone)]
+pub(crate) struct CachedView {
+    pub rendered: ShadowView,
+    pub casters: Vec<Entity>,
+    pub technique: ShadowTechnique,
+    /// Frames this view has been stale but deferred by the budget.
+    pub pending: u32,
+}
+
+/// Inserts `ShadowConfig` (unless the game already did), `FrameShadows` and `ShadowCache`.
+pub fn init_shadow_resources(world: &mut World) {
+    world.init_resource::<ShadowConfig>();
+    world.init_resource::<FrameShadows>();
+    world.init_resource::<ShadowCache>();
+}
+
+/// Adds `prepare_shadow_views` to `schedule` in `AntumbraSystems::FramePrepared`, after the
+/// light list and the draw list are built. Call after `crate::add_plugin`.
+pub fn add_shadow_systems(schedule: &mut Schedule) {
+    schedule.add_systems(
+        prepare_shadow_views
+            .in_set(crate::AntumbraSystems::FramePrepared)
+            .after(crate::light::cull_and_collect_lights)
+            .after(crate::draws::prepare_frame_draws),
+    );
+}

@@ -1,0 +1,264 @@
+//! Spot and point shadow views, and the frustum test casters are culled with. Pure.
+//!
+//! Consumes a light's position, direction, range and cone, and the tile edge it was given;
+//! produces perspective `light_from_world` / `clip_from_world` matrices (f64) and frustum
+//! planes for culling world-space AABBs.
+//!
+//! ## Conventions
+//! - Every shadow view (these and the cascades) uses **conventional depth**: 0 at the near
+//!   plane, 1 at the far plane, compare `LessEqual`, so hardware depth bias keeps its natural
+//!   sign. The far plane is the light's range, so the far/near ratio is bounded (≤ 1000 with
+//!   the near rule below) and Depth32Float keeps sub-millimetre precision at 10 m ranges.
+//!   Moment techniques store linear depth `(dist − near)/(far − near)`, from `near_m`/`far_m`.
+//! - Near plane: `clamp(range / 1000, 0.05 m, range / 2)`: casters closer than that to the
+//!   light are clipped (they would cover the whole map anyway).
+//! - Spot: looks along the spot's direction with `tan(fov/2) = tan(outer)·res/(res − 2·pad)`:
+//!   the cone's rim fits the tile with `pad` texels to spare for the filter kernel.
+//! - Point: six cube faces in the standard cube-map order and orientation (+X, −X, +Y, −Y,
+//!   +Z, −Z; up −Y, −Y, +Z, −Z, −Y, −Y, as for rendering a cube map), each widened from 90° to
+//!   `tan(fov/2) = res/(res − 2·pad)` so a filter kernel near a face's edge reads texels of the
+//!   same face instead of a neighbour tile (seam filtering). Faces live in separate atlas
+//!   tiles, so the shader selects the face by the major axis of `x − light` and projects with
+//!   that face's `clip_from_world`; the orientation table only has to match itself.
+
+use glam::{DMat4, DVec3, DVec4, Mat4, Vec3};
+
+/// A perspective shadow view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PerspectiveView {
+    pub light_from_world: DMat4,
+    pub clip_from_world: DMat4,
+    pub near_m: f64,
+    pub far_m: f64,
+    /// Full field of view (square), radians.
+    pub fov_rad: f64,
+}
+
+/// Cube faces: (forward, up), standard cube-map order.
+pub const CUBE_FACES: [(DVec3, DVec3); 6] = [
+    (DVec3::X, DVec3::NEG_Y),
+    (DVec3::NEG_X, DVec3::NEG_Y),
+    (DVec3::Y, DVec3::Z),
+    (DVec3::NEG_Y, DVec3::NEG_Z),
+    (DVec3::Z, DVec3::NEG_Y),
+    (DVec3::NEG_Z, DVec3::NEG_Y),
+];
+
+/// Near plane distance for a light of `range` metres (see the module docs).
+pub fn shadow_near(range: f64) -> f64 {
+    (range / 1000.0).clamp(0.05, (range * 0.5).max(1e-4))
+}
+
+/// Right-handed view matrix at `eye` looking along `forward`; `up` is replaced by another axis
+/// when parallel to `forward`.
+pub fn look_to(eye: DVec3, forward: DVec3, up: DVec3) -> DMat4 {
+    let f = forward.try_normalize().unwrap_or(DVec3::NEG_Z);
+    let up = if f.cross(up).length_squared() < 1e-12 {
+        if f.y.abs() < 0.9 { DVec3::Y } else { DVec3::X }
+    } else {
+        up
+    };
+    let r = f.cross(up).normalize();
+    let u = r.cross(f);
+    DMat4::from_cols(
+        DVec4::new(r.x, u.x, -f.x, 0.0),
+        DVec4::new(r.y, u.y, -f.y, 0.0),
+        DVec4::new(r.z, u.z, -f.z, 0.0),
+        DVec4::new(-r.dot(eye), -u.dot(eye), f.dot(eye), 1.0),
+    )
+}
+
+/// Right-handed perspective, square aspect, conventional depth (0 at `near`, 1 at `far`).
+pub fn perspective(fov_rad: f64, near: f64, far: f64) -> DMat4 {
+    let f = 1.0 / (0.5 * fov_rad).tan();
+    let a = far / (near - far);
+    DMat4::from_cols(
+        DVec4::new(f, 0.0, 0.0, 0.0),
+        DVec4::new(0.0, f, 0.0, 0.0),
+        DVec4::new(0.0, 0.0, a, -1.0),
+        DVec4::new(0.0, 0.0, a * near, 0.0),
+    )
+}
+
+/// `tan(half fov)` scale that leaves `pad` spare texels on each side of a `res`-texel tile.
+fn pad_scale(res: u32, pad: u32) -> f64 {
+    let res = f64::from(res.max(4));
+    let pad = f64::from(pad).min(res / 4.0);
+    res / (res - 2.0 * pad)
+}
+
+fn view(eye: DVec3, forward: DVec3, up: DVec3, half_tan: f64, range: f64) -> PerspectiveView {
+    let near = shadow_near(range);
+    let far = range.max(near * 2.0);
+    let fov = 2.0 * half_tan.atan();
+    let light_from_world = look_to(eye, forward, up);
+    PerspectiveView {
+        light_from_world,
+        clip_from_world: perspective(fov, near, far) * light_from_world,
+        near_m: near,
+        far_m: far,
+        fov_rad: fov,
+    }
+}
+
+/// The shadow view of a spot light at `position` shining along `direction`.
+pub fn spot_view(
+    position: Vec3,
+    direction: Vec3,
+    outer_angle_rad: f32,
+    range_m: f32,
+    res: u32,
+    pad: u32,
+) -> PerspectiveView {
+    let outer = f64::from(outer_angle_rad).clamp(1e-4, 89f64.to_radians());
+    // Cap at 170° total: beyond that the projection's texel density collapses at the edges.
+    let half_tan = (outer.tan() * pad_scale(res, pad)).min(85f64.to_radians().tan());
+    view(
+        position.as_dvec3(),
+        direction.as_dvec3(),
+        DVec3::Y,
+        half_tan,
+        f64::from(range_m),
+    )
+}
+
+/// The six cube-face views of a point light (order of [`CUBE_FACES`]).
+pub fn point_views(position: Vec3, range_m: f32, res: u32, pad: u32) -> [PerspectiveView; 6] {
+    let half_tan = pad_scale(res, pad);
+    CUBE_FACES.map(|(f, u)| view(position.as_dvec3(), f, u, half_tan, f64::from(range_m)))
+}
+
+/// A view volume as six inward planes `n·p + d ≥ 0` (Gribb–Hartmann, conventional depth).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frustum(pub [DVec4; 6]);
+
+impl Frustum {
+    pub fn from_clip(clip_from_world: &DMat4) -> Self {
+        let m = clip_from_world.transpose();
+        let (r0, r1, r2, r3) = (m.x_axis, m.y_axis, m.z_axis, m.w_axis);
+        Self([r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2])
+    }
+
+    /// Conservative: false only when the box is entirely outside one plane.
+    pub fn intersects_aabb(&self, lo: Vec3, hi: Vec3) -> bool {
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        self.0.iter().all(|p| {
+            let n = p.truncate();
+            let v = DVec3::select(n.cmpge(DVec3::ZERO), hi, lo);
+            n.dot(v) + p.w >= 0.0
+        })
+    }
+}
+
+/// World AABB of a local AABB under `world_from_local` (Arvo's method).
+pub fn world_aabb(lo: Vec3, hi: Vec3, world_from_local: &Mat4) -> (Vec3, Vec3) {
+    let c = world_from_local.transform_point3(0.5 * (lo + hi));
+    let e = 0.5 * (hi - lo);
+    let m = glam::Mat3::from_mat4(*world_from_local);
+    let ext = Vec3::new(
+        m.row(0).abs().dot(e),
+        m.row(1).abs().dot(e),
+        m.row(2).abs().dot(e),
+    );
+    (c - ext, c + ext)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth(v: &PerspectiveView, p: DVec3) -> DVec3 {
+        v.clip_from_world.project_point3(p)
+    }
+
+    #[test]
+    fn spot_view_covers_the_cone_with_padding() {
+        let v = spot_view(
+            Vec3::new(0.0, 3.0, 0.0),
+            Vec3::NEG_Y,
+            30f32.to_radians(),
+            10.0,
+            512,
+            4,
+        );
+        // Along the axis: near → 0, range → 1.
+        assert!(depth(&v, DVec3::new(0.0, 3.0 - v.near_m, 0.0)).z.abs() < 1e-9);
+        assert!((depth(&v, DVec3::new(0.0, -7.0, 0.0)).z - 1.0).abs() < 1e-9);
+        // The cone's rim lands `pad` texels inside the tile edge.
+        let rim = DVec3::new(30f64.to_radians().tan() * 5.0, -2.0, 0.0);
+        let q = depth(&v, rim);
+        let max = q.x.abs().max(q.y.abs());
+        assert!((max - (512.0 - 8.0) / 512.0).abs() < 1e-6, "{q}");
+        // Straight down is parallel to the default up: still finite.
+        assert!(v.clip_from_world.is_finite());
+    }
+
+    #[test]
+    fn cube_faces_cover_every_direction_once_and_overlap_at_seams() {
+        let views = point_views(Vec3::ZERO, 10.0, 256, 2);
+        let mut rng = crate::shadow::test_rng::Rng::new(9);
+        for _ in 0..5000 {
+            let d =
+                DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize() * 5.0;
+            let inside: Vec<usize> = (0..6)
+                .filter(|&i| {
+                    let q = depth(&views[i], d);
+                    let w = (views[i].clip_from_world * d.extend(1.0)).w;
+                    w > 0.0 && q.x.abs() <= 1.0 && q.y.abs() <= 1.0 && (0.0..=1.0).contains(&q.z)
+                })
+                .collect();
+            assert!(!inside.is_empty(), "{d} not covered");
+            // The major-axis face always sees it.
+            let a = d.abs();
+            let major = if a.x >= a.y && a.x >= a.z {
+                if d.x > 0.0 { 0 } else { 1 }
+            } else if a.y >= a.z {
+                if d.y > 0.0 { 2 } else { 3 }
+            } else if d.z > 0.0 {
+                4
+            } else {
+                5
+            };
+            assert!(inside.contains(&major), "{d}: {inside:?}");
+        }
+        assert!(views[0].fov_rad > 90f64.to_radians());
+    }
+
+    #[test]
+    fn frustum_culls_boxes_outside() {
+        let v = spot_view(Vec3::ZERO, Vec3::NEG_Z, 20f32.to_radians(), 10.0, 256, 1);
+        let f = Frustum::from_clip(&v.clip_from_world);
+        assert!(f.intersects_aabb(Vec3::new(-0.5, -0.5, -5.5), Vec3::new(0.5, 0.5, -4.5)));
+        assert!(
+            !f.intersects_aabb(Vec3::new(-0.5, -0.5, 4.5), Vec3::new(0.5, 0.5, 5.5)),
+            "behind"
+        );
+        assert!(
+            !f.intersects_aabb(Vec3::new(-0.5, -0.5, -15.5), Vec3::new(0.5, 0.5, -14.5)),
+            "beyond range"
+        );
+        assert!(
+            !f.intersects_aabb(Vec3::new(5.0, -0.5, -2.0), Vec3::new(6.0, 0.5, -1.0)),
+            "outside cone"
+        );
+    }
+
+    #[test]
+    fn world_aabb_contains_transformed_corners() {
+        let m = Mat4::from_scale_rotation_translation(
+            Vec3::new(1.0, 2.0, 0.5),
+            glam::Quat::from_rotation_y(0.7),
+            Vec3::new(3.0, 0.0, -1.0),
+        );
+        let (lo, hi) = world_aabb(Vec3::splat(-1.0), Vec3::splat(1.0), &m);
+        for c in 0..8 {
+            let p = Vec3::new(
+                if c & 1 == 0 { -1.0 } else { 1.0 },
+                if c & 2 == 0 { -1.0 } else { 1.0 },
+                if c & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            let w = m.transform_point3(p);
+            assert!(w.cmpge(lo - 1e-5).all() && w.cmple(hi + 1e-5).all());
+        }
+    }
+}

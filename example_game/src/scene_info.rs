@@ -40,6 +40,8 @@ fn gltf_scene(path: &Path) -> SceneDesc {
             position: Vec3::ZERO,
             orientation: Orientation::default(),
             scale: Vec3::ONE,
+            casts_shadows: true,
+            receives_shadows: true,
         }],
         render_mode: None,
     }

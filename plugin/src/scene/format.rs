@@ -155,6 +155,15 @@ pub enum LightDesc {
 }
 
 impl LightDesc {
+    /// The light's shadow settings, if it casts shadows.
+    pub fn shadows(&self) -> Option<&crate::shadow::ShadowSettings> {
+        match self {
+            LightDesc::Directional(d) => d.shadows.as_ref(),
+            LightDesc::Point(p) => p.shadows.as_ref(),
+            LightDesc::Spot(s) => s.shadows.as_ref(),
+        }
+    }
+
     pub fn name(&self) -> &str {
         match self {
             LightDesc::Directional(l) => &l.name,
@@ -180,6 +189,9 @@ pub struct DirectionalDesc {
     pub illuminance_lux: f32,
     /// Angular diameter of the source, degrees (≥ 0). Default 0.53 (the sun).
     pub angular_diameter_deg: f32,
+    /// Shadow casting for this light (technique, resolution, bias, cascades). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<crate::shadow::ShadowSettings>,
 }
 
 impl Default for DirectionalDesc {
@@ -191,6 +203,7 @@ impl Default for DirectionalDesc {
             color: Vec3::ONE,
             illuminance_lux: 10_000.0,
             angular_diameter_deg: 0.53,
+            shadows: None,
         }
     }
 }
@@ -221,6 +234,9 @@ pub struct PointDesc {
     pub range_m: f32,
     /// Emitter radius, metres (≥ 0). Default 0.
     pub radius_m: f32,
+    /// Shadow casting for this light (technique, resolution, bias, cascades). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<crate::shadow::ShadowSettings>,
 }
 
 impl Default for PointDesc {
@@ -233,6 +249,7 @@ impl Default for PointDesc {
             intensity: d.intensity,
             range_m: d.range_m,
             radius_m: d.radius_m,
+            shadows: None,
         }
     }
 }
@@ -272,6 +289,9 @@ pub struct SpotDesc {
     pub outer_angle_deg: f32,
     /// `Hard` or `Smooth`. Default `Smooth`.
     pub mode: SpotMode,
+    /// Shadow casting for this light (technique, resolution, bias, cascades). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<crate::shadow::ShadowSettings>,
 }
 
 impl Default for SpotDesc {
@@ -288,6 +308,7 @@ impl Default for SpotDesc {
             inner_angle_deg: 20.0,
             outer_angle_deg: 30.0,
             mode: d.mode,
+            shadows: None,
         }
     }
 }
@@ -384,6 +405,12 @@ pub struct ObjectDesc {
     #[serde(default)]
     pub name: String,
     pub mesh: MeshDesc,
+    /// Whether the object blocks light for shadowed lights. Default true.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub casts_shadows: bool,
+    /// Whether shadows fall on the object. Default true.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub receives_shadows: bool,
     /// Default: the glTF file's own materials for `Gltf`, `MaterialDesc::default()` otherwise.
     /// Given for a `Gltf` mesh, it replaces every material of the file.
     #[serde(default)]
@@ -397,6 +424,14 @@ pub struct ObjectDesc {
     /// Per-axis scale, each finite and non-zero. Default (1, 1, 1).
     #[serde(default = "unit_scale")]
     pub scale: Vec3,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 fn unit_scale() -> Vec3 {

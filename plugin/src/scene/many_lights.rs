@@ -64,6 +64,8 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
         position: Vec3::ZERO,
         orientation: Orientation::default(),
         scale: Vec3::ONE,
+        casts_shadows: true,
+        receives_shadows: true,
     }];
     let grid = [-14.0, -10.0, -6.0, -2.0, 2.0, 6.0, 10.0, 14.0];
     for (row, &z) in grid.iter().enumerate() {
@@ -75,6 +77,8 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
                 position: Vec3::new(x, 0.5, z),
                 orientation: Orientation::default(),
                 scale: Vec3::ONE,
+                casts_shadows: true,
+                receives_shadows: true,
             });
         }
     }
@@ -89,6 +93,7 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
                 intensity: LuminousIntensity::Lumens(800.0),
                 range_m: 4.0,
                 radius_m: 0.0,
+                shadows: None,
             })
         })
         .collect();

@@ -57,6 +57,8 @@ struct Draw {
     material: Material,
     texture: Option<usize>,
     transform: Transform,
+    casts_shadows: bool,
+    receives_shadows: bool,
 }
 
 /// Everything the scene needs, loaded but not yet in the world.
@@ -189,6 +191,8 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                 material,
                 texture,
                 transform,
+                casts_shadows: object.casts_shadows,
+                receives_shadows: object.receives_shadows,
             });
             continue;
         }
@@ -256,6 +260,8 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                 material,
                 texture,
                 transform,
+                casts_shadows: object.casts_shadows,
+                receives_shadows: object.receives_shadows,
             });
         }
         if *import_lights {
@@ -360,6 +366,10 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
                 world.spawn((s.to_component(), placed(s.position, &s.orientation), name))
             }
         };
+        let mut id = id;
+        if let Some(shadows) = light.shadows() {
+            id.insert(*shadows);
+        }
         lights.push(id.id());
     }
     for (name, light, transform) in plan.gltf_lights {
@@ -380,14 +390,14 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
                 base_color_texture: d.texture.map(|t| textures[t]),
                 ..d.material
             };
-            world
-                .spawn((
-                    Mesh3d(meshes[d.mesh]),
-                    material,
-                    d.transform,
-                    Name::new(d.name),
-                ))
-                .id()
+            let mut e = world.spawn((Mesh3d(meshes[d.mesh]), material, d.transform, Name::new(d.name)));
+            if !d.casts_shadows {
+                e.insert(crate::shadow::NotShadowCaster);
+            }
+            if !d.receives_shadows {
+                e.insert(crate::shadow::NotShadowReceiver);
+            }
+            e.id()
         })
         .collect();
     SpawnedScene {

@@ -316,6 +316,8 @@ pub(crate) fn scene_with_gltf(path: &str) -> SceneDesc {
             position: Vec3::ZERO,
             orientation: Orientation::default(),
             scale: Vec3::ONE,
+            casts_shadows: true,
+            receives_shadows: true,
         });
     }
     scene
@@ -524,4 +526,31 @@ fn render_mode_field_parses_and_defaults_to_none() {
             .render_mode,
         None
     );
+}
+
+#[test]
+fn shadow_fields_spawn_their_components() {
+    let text = r#"(
+        camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
+        lights: [Spot(name: "s", position: (0, 3, 0), orientation: LookAt(0, 0, 0),
+                      shadows: (technique: Pcf(kernel: 3), resolution: 512))],
+        objects: [(name: "ghost", mesh: Cube(1, 1, 1), casts_shadows: false),
+                  (name: "floor", mesh: Plane(4, 4), receives_shadows: false)],
+    )"#;
+    let scene = load(text).unwrap();
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    crate::add_plugin(&mut world, &mut schedule);
+    spawn_scene(&mut world, &scene, &assets_root()).unwrap();
+    let mut q = world.query::<&crate::shadow::ShadowSettings>();
+    let settings: Vec<_> = q.iter(&world).collect();
+    assert_eq!(settings.len(), 1);
+    assert_eq!(settings[0].resolution, 512);
+    assert_eq!(count::<crate::shadow::NotShadowCaster>(&mut world), 1);
+    assert_eq!(count::<crate::shadow::NotShadowReceiver>(&mut world), 1);
+    let bad = load(r#"(camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
+        lights: [Point(name: "p", shadows: (resolution: 3))])"#)
+    .unwrap_err()
+    .to_string();
+    assert!(bad.contains("\"p\"") && bad.contains("shadows"), "{bad}");
 }

@@ -157,6 +157,10 @@ fn validate_camera(c: &CameraDesc, cx: &Ctx) -> Result<(), SceneError> {
 
 fn validate_light(light: &LightDesc, cx: &Ctx) -> Result<(), SceneError> {
     match light {
+        _ if light.shadows().is_some_and(|s| s.validate().is_err()) => {
+            let e = light.shadows().map(|s| s.validate()).and_then(|r| r.err());
+            Err(cx.err("shadows", e.map(|e| e.to_string()).unwrap_or_default()))
+        }
         LightDesc::Directional(d) => {
             cx.finite3("position", d.position)?;
             cx.orientation(d.position, &d.orientation)?;

@@ -1,13 +1,333 @@
-//! Placeholder: this mode is being written. Until then it records nothing.
+//! Clustered forward shading: light lists per froxel, built on the CPU, and one forward pass in
+//! which each fragment shades the directional lights and only its cluster's point/spot lights.
+//!
+//! **Grid.** 16 × 9 screen tiles × 24 depth slices = 3456 clusters. Slices are exponential in
+//! view depth: slice k covers `start·(far/start)^(k/24) … start·(far/start)^((k+1)/24)`, so a
+//! slice is about as deep as it is wide on screen. The range is fitted to the lights each
+//! frame rather than fixed: `far` is the deepest and `start` the nearest (≥ camera near) reach
+//! of any point/spot bounding sphere. Beyond `far` and before `start` no punctual light reaches,
+//! so depths past `far` fall into the last slice and depths before `start` into the first at
+//! no loss, and all 24 slices are spent where lights are. Measured against slicing from the
+//! camera's near plane (0.1 m, as `near·(far/near)^(k/24)`): that was 1.27× slower on
+//! many_lights (N = 256 and 1024), whose nearest light reach is 3.2–3.7 m away.
+//!
+//! **Assignment** ([`assign`], CPU): each point/spot light's bounding sphere (spot:
+//! `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB it touches,
+//! tested for the clusters under the sphere's depth and screen extent. Directional lights lead
+//! the frame's light list and are in no list: the shader loops over them for every fragment.
+//! Capacity: 256 lights per cluster, 2^20 indices in all; entries past either limit are
+//! dropped (the cluster keeps its first lights in list order) and counted in
+//! `RenderReport::light_list_overflow`. Lists are rebuilt and uploaded only when `FrameLights`
+//! changed (`FrameInput::lights_changed`) or the view did (view matrix, projection, near).
+//!
+//! **Memory.** Cluster table 3456 × 8 B = 27 KiB; index list 4 B per (cluster, light) entry,
+//! grown by powers of two, at most 4 MiB (many_lights N = 1024: 67 k entries, 512 KiB);
+//! 32 B of parameters.
+//!
+//! **Cost** (`measure_forward_vs_clustered` in tests.rs: many_lights_scene at 960×540 on
+//! lavapipe, dev profile (antumbra opt-level 1, deps 2), 2 cores shared with other jobs (load
+//! 2–3), so absolute times are about twice a quiet machine's; renderers interleaved frame by
+//! frame, medians):
+//!
+//! | N lights | CPU assign | list entries | Forward GPU | Clustered GPU | ratio |
+//! | --- | --- | --- | --- | --- | --- |
+//! | 256 | 0.6 ms | 17.8 k | 1068 ms | 126 ms | 9.0× |
+//! | 1024 | 2.2 ms | 67.5 k | 4827 ms | 448 ms | 10.3× |
+//!
+//! CPU or GPU assignment: the CPU assignment is 0.5 % of the clustered frame's GPU time at
+//! both sizes and runs only when lights or the view move, so a compute pass could save at most
+//! that; only CPU assignment is implemented. A depth pre-pass (`ANTUMBRA_CLUSTERED_PREPASS=1`)
+//! did not help: 0–4 % *slower* over three runs (the scenes have little overdraw and llvmpipe
+//! rejects occluded fragments before shading), so it is off by default
+//! ([`DEPTH_PREPASS_DEFAULT`]).
 
+pub mod assign;
+#[cfg(test)]
+pub(crate) mod tests;
+
+use std::collections::{BTreeSet, HashMap};
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::targets::HDR_FORMAT;
+use crate::render::{preprocess, shaders, stages};
+use assign::{CLUSTER_COUNT, ClusterGrid, ClusterView, GRID_X, GRID_Y, GRID_Z};
 
-pub struct ClusteredMode;
+pub const CLUSTERED_WGSL: &str = include_str!("clustered.wgsl");
+
+/// Whether the depth pre-pass runs when `ANTUMBRA_CLUSTERED_PREPASS` is unset (see the docs).
+pub const DEPTH_PREPASS_DEFAULT: bool = false;
+
+/// The shader's `ClusterParams` (32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuClusterParams {
+    /// Grid x, y, slices, and the number of leading directional lights.
+    pub grid: [u32; 4],
+    /// `slices / ln(far / start)`.
+    pub slice_scale: f32,
+    /// `ln(near / start) · slice_scale`.
+    pub slice_bias: f32,
+    pub _pad: [f32; 2],
+}
+
+/// Feature set of a permutation: the forward one plus `PUNCTUAL` when point or spot lights
+/// are present.
+pub fn features(key: ForwardKey) -> BTreeSet<&'static str> {
+    let mut f = key.features();
+    if key.kinds.point || key.kinds.spot {
+        f.insert("PUNCTUAL");
+    }
+    f
+}
+
+pub fn source(key: ForwardKey) -> String {
+    let lookup = |name: &str| {
+        if name == "clustered.wgsl" {
+            Some(CLUSTERED_WGSL)
+        } else {
+            shaders::include(name)
+        }
+    };
+    preprocess::preprocess(CLUSTERED_WGSL, &features(key), &lookup)
+        .unwrap_or_else(|e| panic!("clustered shader preprocess: {e}"))
+}
+
+pub fn label(key: ForwardKey) -> String {
+    format!(
+        "clustered[{}]",
+        features(key).into_iter().collect::<Vec<_>>().join(",")
+    )
+}
+
+fn buffer(
+    device: &wgpu::Device,
+    label: &str,
+    size: u64,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+pub struct ClusteredMode {
+    /// Group 2: parameters, cluster table, index list.
+    layout: wgpu::BindGroupLayout,
+    params: wgpu::Buffer,
+    table: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
+    prepass: Option<wgpu::RenderPipeline>,
+    /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
+    built_for: Option<ClusterView>,
+    overflow: u32,
+}
 
 impl ClusteredMode {
-    pub fn new(_device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
-        Self
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let storage = wgpu::BufferBindingType::Storage { read_only: true };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("clustered lists layout"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, storage),
+                entry(2, storage),
+            ],
+        });
+        let params = buffer(
+            device,
+            "clustered params",
+            std::mem::size_of::<GpuClusterParams>() as u64,
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let table = buffer(
+            device,
+            "clustered table",
+            (CLUSTER_COUNT * 8) as u64,
+            wgpu::BufferUsages::STORAGE,
+        );
+        let indices = buffer(
+            device,
+            "clustered light indices",
+            4096,
+            wgpu::BufferUsages::STORAGE,
+        );
+        let group = Self::make_group(device, &layout, &params, &table, &indices);
+        let prepass_on = std::env::var("ANTUMBRA_CLUSTERED_PREPASS")
+            .map(|v| v == "1")
+            .unwrap_or(DEPTH_PREPASS_DEFAULT);
+        Self {
+            prepass: prepass_on.then(|| stages::depth_prepass_pipeline(device, &layouts.frame)),
+            layout,
+            params,
+            table,
+            indices,
+            group,
+            pipelines: HashMap::new(),
+            built_for: None,
+            overflow: 0,
+        }
     }
 
-    pub fn record(&mut self, _ctx: &mut FrameCtx, _encoder: &mut wgpu::CommandEncoder) {}
+    fn make_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        params: &wgpu::Buffer,
+        table: &wgpu::Buffer,
+        indices: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        let entries: Vec<_> = [params, table, indices]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("clustered lists"),
+            layout,
+            entries: &entries,
+        })
+    }
+
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+    ) -> wgpu::RenderPipeline {
+        let prepass = self.prepass.is_some();
+        let own = &self.layout;
+        self.pipelines
+            .entry(key)
+            .or_insert_with(|| {
+                let texture = key.base_color_texture.then_some(&layouts.material_texture);
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &label(key),
+                        source: source(key),
+                        layouts: &[Some(&layouts.frame), texture, Some(own)],
+                        fragment: Some("fs_main"),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: HDR_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                        depth: Some(if prepass {
+                            stages::depth_state(false, wgpu::CompareFunction::GreaterEqual)
+                        } else {
+                            stages::depth_state(true, wgpu::CompareFunction::Greater)
+                        }),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
+            })
+            .clone()
+    }
+
+    /// Rebuilds and uploads the cluster lists when the lights or the view changed.
+    fn update_lists(&mut self, ctx: &FrameCtx) {
+        let view = ClusterView::new(ctx.input.view);
+        if !ctx.input.lights_changed && self.built_for == Some(view) {
+            return;
+        }
+        let lights = &ctx.input.lights.lights;
+        let lists = assign::assign_lights(&view, lights, &ClusterGrid::default());
+        self.overflow = lists.overflow;
+        let index_bytes = (lists.indices.len() * 4) as u64;
+        if index_bytes > self.indices.size() {
+            self.indices = buffer(
+                ctx.device,
+                "clustered light indices",
+                index_bytes.next_power_of_two(),
+                wgpu::BufferUsages::STORAGE,
+            );
+            self.group = Self::make_group(
+                ctx.device,
+                &self.layout,
+                &self.params,
+                &self.table,
+                &self.indices,
+            );
+        }
+        let params = GpuClusterParams {
+            grid: [GRID_X, GRID_Y, GRID_Z, lists.directional],
+            slice_scale: lists.slice_scale(GRID_Z),
+            slice_bias: (view.near / lists.start).ln() * lists.slice_scale(GRID_Z),
+            _pad: [0.0; 2],
+        };
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        ctx.queue
+            .write_buffer(&self.table, 0, bytemuck::cast_slice(&lists.offsets_counts));
+        if !lists.indices.is_empty() {
+            ctx.queue
+                .write_buffer(&self.indices, 0, bytemuck::cast_slice(&lists.indices));
+        }
+        self.built_for = Some(view);
+    }
+
+    /// The frame:
+    /// 1. `assign` (CPU): froxel light lists, rebuilt and uploaded only when lights/view moved;
+    /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
+    /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights, into HDR.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.update_lists(ctx);
+        ctx.report.light_list_overflow += self.overflow;
+        if let Some(prepass) = &self.prepass {
+            stages::record_depth_prepass(ctx, encoder, prepass);
+        }
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let plain = self.pipeline(ctx.device, ctx.layouts, key);
+        let textured = ctx.any_textured().then(|| {
+            self.pipeline(
+                ctx.device,
+                ctx.layouts,
+                ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                },
+            )
+        });
+        ctx.report.pipeline_key = label(key);
+        encoder.push_debug_group("clustered");
+        let timestamp_writes = ctx.timer.render("clustered");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("clustered"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, self.prepass.is_none())),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.set_bind_group(2, &self.group, &[]);
+        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+        ctx.report.passes += 1;
+    }
 }

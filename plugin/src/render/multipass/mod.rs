@@ -1,13 +1,479 @@
-//! Placeholder: this mode is being written. Until then it records nothing.
+//! Forward multi-pass: the classic O(meshes × lights) loop. A base pass draws every mesh with
+//! its emitted + ambient radiance and writes depth; then, for every mesh and every visible
+//! light whose bounds touch the mesh's world bounds, one draw adds that light's radiance
+//! (additive blending, depth test `Equal` on the base pass's depth, no depth write).
+//!
+//! Per-object light lists are built on the CPU ([`pairs::object_light_pairs`]): the mesh's
+//! local AABB (`MeshData::aabb`, cached per mesh) transformed by the draw's `world_from_local`,
+//! against each point/spot light's bounding sphere; directional lights touch every mesh. The
+//! (draw, light) pairs go to a storage buffer (8 B per pair, grown by powers of two); the
+//! light-pass vertex shader reads pair `instance_index` (each draw uses instance range
+//! `[k, k+1)`) to find its draw and light. Pairs are rebuilt only when lights or draws changed.
+//! Both passes share one `@invariant` vertex function, so `Equal` holds.
+//!
+//! **Accumulation.** lavapipe's f16 blending truncates: summing every light into the one
+//! `Rgba16Float` HDR target came out 0.16 % dark on average on many_lights N = 256 (FLIP mean
+//! 0.0056 against Forward, over the 0.005 bound). So light `i` adds into accumulator `i mod 4`
+//! (four `Rgba16Float` layers, one MRT pass, the pipeline's write mask picks the layer), the base
+//! pass writes layer 0, and `resolve` sums the layers in f32 into HDR: fewer adds per layer on
+//! smaller partial sums. Measured (`accumulation_bias_against_forward`, modes tests): mean
+//! bias −0.16 % → −0.07 %, FLIP mean 0.0056 → 0.0035 (showcase 0.0020). Memory: 32 B/px (16.6 MB at
+//! 960×540). With `FLOAT32_BLENDABLE` enabled on the device one `Rgba32Float` accumulator
+//! would do (the device is created without it today).
+//!
+//! Cost: draws = meshes + pairs (many_lights N = 256 at 480×270: 65 + 1217 draws); each light
+//! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light.
+//! GPU time at 960×540 (same run as the clustered table, dev profile, loaded lavapipe):
+//! N = 256: 2150 ms (Forward 1218 ms); N = 1024: 8045 ms (Forward 4739 ms).
 
+pub mod pairs;
+#[cfg(test)]
+mod tests;
+
+use std::collections::HashMap;
+
+use glam::{Mat4, Vec3};
+
+use crate::mesh::MeshId;
+use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::targets::HDR_FORMAT;
+use crate::render::{preprocess, shaders, stages};
 
-pub struct ForwardMultiPassMode;
+pub const MULTIPASS_WGSL: &str = include_str!("multipass.wgsl");
+pub const RESOLVE_WGSL: &str = include_str!("resolve.wgsl");
+/// f16 accumulators (layers); 4 × 8 B is the default limit of colour bytes per sample.
+pub const ACCUMULATORS: usize = 4;
+
+pub fn source(key: ForwardKey) -> String {
+    preprocess::preprocess(MULTIPASS_WGSL, &key.features(), &shaders::include)
+        .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
+}
+
+pub fn label(key: ForwardKey) -> String {
+    format!(
+        "forward-multi-pass[{}]",
+        key.features().into_iter().collect::<Vec<_>>().join(",")
+    )
+}
+
+struct Pipelines {
+    base: wgpu::RenderPipeline,
+    /// One per accumulator (the only layer its write mask lets through).
+    light: Vec<wgpu::RenderPipeline>,
+}
+
+/// The accumulator layers and what reads them.
+struct Accumulators {
+    size: (u32, u32),
+    layers: Vec<wgpu::TextureView>,
+    resolve_group: wgpu::BindGroup,
+}
+
+pub struct ForwardMultiPassMode {
+    /// Group 2: the (draw, light) pairs.
+    layout: wgpu::BindGroupLayout,
+    pairs_buffer: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    pipelines: HashMap<ForwardKey, Pipelines>,
+    resolve_layout: wgpu::BindGroupLayout,
+    resolve: wgpu::RenderPipeline,
+    accumulators: Option<Accumulators>,
+    /// Accumulator-major, then draw, then light.
+    pairs: Vec<[u32; 2]>,
+    /// Local AABBs by (mesh store, mesh).
+    aabbs: HashMap<(u64, MeshId), (Vec3, Vec3)>,
+    built: bool,
+}
+
+fn pairs_buffer(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("multipass pairs"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn target(
+    blend: Option<wgpu::BlendState>,
+    write_mask: wgpu::ColorWrites,
+) -> Option<wgpu::ColorTargetState> {
+    Some(wgpu::ColorTargetState {
+        format: HDR_FORMAT,
+        blend,
+        write_mask,
+    })
+}
 
 impl ForwardMultiPassMode {
-    pub fn new(_device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
-        Self
+    pub fn new(device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("multipass pairs layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("multipass resolve layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let resolve = stages::fullscreen_pipeline(
+            device,
+            "multipass resolve",
+            RESOLVE_WGSL.to_string(),
+            &[Some(&resolve_layout)],
+            &[target(None, wgpu::ColorWrites::ALL)],
+        );
+        let pairs_buffer = pairs_buffer(device, 4096);
+        let group = Self::make_group(device, &layout, &pairs_buffer);
+        Self {
+            layout,
+            pairs_buffer,
+            group,
+            pipelines: HashMap::new(),
+            resolve_layout,
+            resolve,
+            accumulators: None,
+            pairs: Vec::new(),
+            aabbs: HashMap::new(),
+            built: false,
+        }
     }
 
-    pub fn record(&mut self, _ctx: &mut FrameCtx, _encoder: &mut wgpu::CommandEncoder) {}
+    fn make_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        buffer: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("multipass pairs"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        })
+    }
+
+    fn ensure_accumulators(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+        if self.accumulators.as_ref().map(|a| a.size) == Some(size) {
+            return;
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("multipass accumulators"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: ACCUMULATORS as u32,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: HDR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let layers = (0..ACCUMULATORS as u32)
+            .map(|i| {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: i,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        let array = texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let resolve_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("multipass resolve"),
+            layout: &self.resolve_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&array),
+            }],
+        });
+        self.accumulators = Some(Accumulators {
+            size,
+            layers,
+            resolve_group,
+        });
+    }
+
+    fn pipelines(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+    ) -> &Pipelines {
+        let own = &self.layout;
+        self.pipelines.entry(key).or_insert_with(|| {
+            let label = label(key);
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&label),
+                source: wgpu::ShaderSource::Wgsl(source(key).into()),
+            });
+            let texture = key.base_color_texture.then_some(&layouts.material_texture);
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(&label),
+                bind_group_layouts: &[Some(&layouts.frame), texture, Some(own)],
+                immediate_size: 0,
+            });
+            let make = |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&format!("{label} {fs}")),
+                    layout: Some(&layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vs),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(crate::render::forward::vertex_layout())],
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        cull_mode: Some(wgpu::Face::Back),
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(depth),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fs),
+                        compilation_options: Default::default(),
+                        targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+            let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
+            let light = (0..ACCUMULATORS)
+                .map(|slot| {
+                    let targets: Vec<_> = (0..ACCUMULATORS)
+                        .map(|i| {
+                            let mask = if i == slot {
+                                wgpu::ColorWrites::COLOR
+                            } else {
+                                wgpu::ColorWrites::empty()
+                            };
+                            target(Some(stages::ADDITIVE), mask)
+                        })
+                        .collect();
+                    make(
+                        "vs_light",
+                        "fs_light",
+                        &targets,
+                        stages::depth_state(false, wgpu::CompareFunction::Equal),
+                    )
+                })
+                .collect();
+            Pipelines {
+                base: make(
+                    "vs_base",
+                    "fs_base",
+                    &[target(None, wgpu::ColorWrites::ALL)],
+                    base_depth,
+                ),
+                light,
+            }
+        })
+    }
+
+    /// Rebuilds and uploads the (draw, light) pairs when lights or draws changed.
+    fn update_pairs(&mut self, ctx: &FrameCtx) {
+        let input = ctx.input;
+        if self.built && !input.lights_changed && !input.draws_changed {
+            return;
+        }
+        let store = input.meshes.store_id();
+        let bounds: Vec<_> = input
+            .draws
+            .items
+            .iter()
+            .map(|item| {
+                let local = match self.aabbs.get(&(store, item.mesh)) {
+                    Some(b) => *b,
+                    None => {
+                        let mesh = input
+                            .meshes
+                            .get(item.mesh)
+                            .filter(|m| !m.indices.is_empty())?;
+                        let b = mesh.aabb();
+                        self.aabbs.insert((store, item.mesh), b);
+                        b
+                    }
+                };
+                Some(pairs::world_aabb(
+                    &Mat4::from_cols_array_2d(&item.gpu.world_from_local),
+                    local,
+                ))
+            })
+            .collect();
+        self.pairs = pairs::object_light_pairs(&bounds, &input.lights.lights);
+        self.pairs
+            .sort_by_key(|&[draw, light]| (light as usize % ACCUMULATORS, draw, light));
+        let bytes = (self.pairs.len() * 8) as u64;
+        if bytes > self.pairs_buffer.size() {
+            self.pairs_buffer = pairs_buffer(ctx.device, bytes.next_power_of_two());
+            self.group = Self::make_group(ctx.device, &self.layout, &self.pairs_buffer);
+        }
+        if !self.pairs.is_empty() {
+            ctx.queue
+                .write_buffer(&self.pairs_buffer, 0, bytemuck::cast_slice(&self.pairs));
+        }
+        self.built = true;
+    }
+
+    /// The frame:
+    /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
+    /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
+    ///    `light mod 4`, depth `Equal`, no write;
+    /// 3. `resolve`: the accumulators' sum into HDR.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.update_pairs(ctx);
+        self.ensure_accumulators(ctx.device, ctx.size());
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let plain = {
+            let p = self.pipelines(ctx.device, ctx.layouts, key);
+            (p.base.clone(), p.light.clone())
+        };
+        let textured = ctx.any_textured().then(|| {
+            let p = self.pipelines(
+                ctx.device,
+                ctx.layouts,
+                ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                },
+            );
+            (p.base.clone(), p.light.clone())
+        });
+        ctx.report.pipeline_key = label(key);
+        let acc = self.accumulators.as_ref().expect("accumulators exist");
+        let layer = |i: usize, clear: bool| {
+            Some(wgpu::RenderPassColorAttachment {
+                view: &acc.layers[i],
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: if clear {
+                        wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+                    } else {
+                        wgpu::LoadOp::Load
+                    },
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+
+        encoder.push_debug_group("base");
+        let timestamp_writes = ctx.timer.render("base");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("base"),
+            color_attachments: &[layer(0, true)],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.set_bind_group(2, &self.group, &[]);
+        let calls = stages::draw_meshes(&mut pass, ctx, &plain.0, textured.as_ref().map(|t| &t.0));
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+        ctx.report.passes += 1;
+
+        encoder.push_debug_group("lights");
+        let timestamp_writes = ctx.timer.render("lights");
+        let attachments: Vec<_> = (0..ACCUMULATORS).map(|i| layer(i, i > 0)).collect();
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("lights"),
+            color_attachments: &attachments,
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, false)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.set_bind_group(2, &self.group, &[]);
+        let mut calls = 0;
+        // (accumulator, textured) of the bound pipeline; draw of the bound buffers.
+        let (mut bound_pipeline, mut bound_draw) = (None, None);
+        for (k, &[draw, light]) in self.pairs.iter().enumerate() {
+            let Some(item) = ctx.input.draws.items.get(draw as usize) else {
+                continue;
+            };
+            let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
+                continue;
+            };
+            let texture = textured.as_ref().and(
+                item.base_color_texture
+                    .and_then(|t| ctx.assets.uploaded_texture(t)),
+            );
+            let slot = light as usize % ACCUMULATORS;
+            let wanted = (slot, texture.is_some());
+            if bound_pipeline != Some(wanted) {
+                let set = match &textured {
+                    Some(t) if wanted.1 => &t.1,
+                    _ => &plain.1,
+                };
+                pass.set_pipeline(&set[slot]);
+                bound_pipeline = Some(wanted);
+            }
+            if bound_draw != Some(draw) {
+                if let Some(group) = texture {
+                    pass.set_bind_group(1, group, &[]);
+                }
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                bound_draw = Some(draw);
+            }
+            pass.draw_indexed(0..mesh.index_count, 0, k as u32..k as u32 + 1);
+            calls += 1;
+        }
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+        ctx.report.passes += 1;
+
+        encoder.push_debug_group("resolve");
+        let timestamp_writes = ctx.timer.render("resolve");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("resolve"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.resolve);
+        pass.set_bind_group(0, &acc.resolve_group, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += 1;
+        ctx.report.passes += 1;
+    }
 }

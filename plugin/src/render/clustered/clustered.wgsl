@@ -1,0 +1,54 @@
+// Clustered forward shading: each fragment finds its froxel (16×9 screen tiles × 24 exponential
+// depth slices) and loops over the directional lights plus that cluster's point/spot lights.
+// Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
+// spot lights present; without it no cluster list is read).
+
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
+#include "mesh.inc.wgsl"
+#include "light_loop.inc.wgsl"
+
+// Mirrors `GpuClusterParams` in clustered/mod.rs.
+struct ClusterParams {
+    // Grid size x, y, slices; w: number of directional lights (they lead the light list).
+    grid: vec4<u32>,
+    // slices / ln(far / start), and ln(near / start) · slice_scale (start: where slice 0 begins).
+    slice_scale: f32,
+    slice_bias: f32,
+    _pad: vec2<f32>,
+}
+
+@group(2) @binding(0) var<uniform> cluster_params: ClusterParams;
+// Per cluster: offset into cluster_light_indices, count.
+@group(2) @binding(1) var<storage, read> cluster_lists: array<vec2<u32>>;
+@group(2) @binding(2) var<storage, read> cluster_light_indices: array<u32>;
+
+// The cluster of a fragment (`frag` = @builtin(position)); mirrors assign.rs.
+fn cluster_index(frag: vec4<f32>) -> u32 {
+    let g = cluster_params.grid;
+    let x = min(u32(frag.x * view.viewport.z * f32(g.x)), g.x - 1u);
+    let y = min(u32(frag.y * view.viewport.w * f32(g.y)), g.y - 1u);
+    // Infinite reverse Z: depth = near / view depth, so ln(view depth / start)
+    // = −ln(depth) + ln(near / start).
+    let s = floor(-log(max(frag.z, 1e-30)) * cluster_params.slice_scale + cluster_params.slice_bias);
+    let z = u32(clamp(s, 0.0, f32(g.z - 1u)));
+    return (z * g.y + y) * g.x + x;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    let sp = surface_point(in);
+    var color = unlit_radiance(sp);
+#if LIGHT_DIRECTIONAL
+    for (var i = 0u; i < cluster_params.grid.w; i++) {
+        color += shade_light(lights[i], sp);
+    }
+#endif
+#if PUNCTUAL
+    let list = cluster_lists[cluster_index(in.clip)];
+    for (var k = 0u; k < list.y; k++) {
+        color += shade_light(lights[cluster_light_indices[list.x + k]], sp);
+    }
+#endif
+    return exposed(color);
+}

@@ -1,0 +1,283 @@
+//! naga validation of every clustered permutation, the params layout, and (ignored, GPU)
+//! renders to /tmp and the Forward-vs-Clustered timing run quoted in the module docs.
+
+use bevy_ecs::prelude::*;
+use glam::UVec2;
+
+use super::*;
+use crate::camera::{ExtractedView, ViewportSize};
+use crate::light::FrameLights;
+use crate::render::{RenderMode, Renderer};
+use crate::stats::FrameStats;
+
+pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
+    module
+}
+
+#[test]
+fn every_clustered_permutation_validates() {
+    for key in ForwardKey::all() {
+        let src = source(key);
+        validate(&label(key), &src);
+        let punctual = key.kinds.point || key.kinds.spot;
+        assert_eq!(
+            src.contains("cluster_index(in.clip)"),
+            punctual,
+            "{}",
+            label(key)
+        );
+    }
+}
+
+#[test]
+fn cluster_params_match_wgsl_layout() {
+    let module = validate("clustered", &source(ForwardKey::default()));
+    let (_, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("ClusterParams"))
+        .unwrap();
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("not a struct")
+    };
+    assert_eq!(*span as usize, std::mem::size_of::<GpuClusterParams>());
+    let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
+    assert_eq!(
+        offsets,
+        [
+            std::mem::offset_of!(GpuClusterParams, grid),
+            std::mem::offset_of!(GpuClusterParams, slice_scale),
+            std::mem::offset_of!(GpuClusterParams, slice_bias),
+            std::mem::offset_of!(GpuClusterParams, _pad),
+        ]
+        .map(|o| o as u32)
+    );
+}
+
+/// The scenes of the mode tests: the showcase or `many_lights_scene(n)`.
+pub(crate) fn scene_world(many_lights: Option<usize>, size: UVec2) -> (World, Schedule) {
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    crate::add_plugin(&mut world, &mut schedule);
+    world.insert_resource(ViewportSize(size));
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
+    let desc = match many_lights {
+        Some(n) => crate::scene::many_lights_scene(n),
+        None => {
+            crate::scene::load_scene_file(assets.join("scenes/showcase.ron")).expect("showcase")
+        }
+    };
+    crate::scene::spawn_scene(&mut world, &desc, &assets).expect("spawn");
+    schedule.run(&mut world);
+    (world, schedule)
+}
+
+/// Renders the showcase and many_lights N = 256 side by side in `mode` to /tmp/<mode>.png.
+pub(crate) fn render_montage(mode: RenderMode) {
+    let mut r = Renderer::headless().expect("adapter");
+    r.set_mode(mode);
+    let (w, h) = (480, 270);
+    let mut montage = image::RgbaImage::new(2 * w, h);
+    for (i, scene) in [None, Some(256)].into_iter().enumerate() {
+        let (mut world, _) = scene_world(scene, UVec2::new(w, h));
+        let img = r.render_world_to_image(&mut world, w, h).expect("render");
+        image::imageops::replace(&mut montage, &img, i as i64 * w as i64, 0);
+        let stats = world.resource::<FrameStats>();
+        println!(
+            "{mode} scene {i}: draws {} passes {} key {} overflow {}",
+            stats.draw_calls, stats.passes, stats.pipeline_key, stats.light_list_overflow
+        );
+    }
+    assert!(
+        r.validation_errors().lock().unwrap().is_empty(),
+        "{:?}",
+        r.validation_errors()
+    );
+    let path = format!("/tmp/{}.png", mode.name());
+    montage.save(&path).expect("save");
+    println!("wrote {path}");
+}
+
+#[test]
+#[ignore = "needs a GPU adapter; writes /tmp/clustered.png and /tmp/forward.png"]
+fn render_clustered_to_tmp() {
+    render_montage(RenderMode::Clustered);
+    render_montage(RenderMode::Forward);
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// GPU ms of one frame's passes (tonemap excluded).
+fn frame_gpu_ms(r: &mut Renderer, world: &mut World) -> f64 {
+    let size = world.resource::<ViewportSize>().0;
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
+    r.wait_idle()
+        .iter()
+        .filter(|(n, _)| n != "tonemap")
+        .map(|(_, ms)| ms)
+        .sum()
+}
+
+/// Forward, Clustered, Clustered + depth pre-pass and ForwardMultiPass on four renderers, frames interleaved
+/// (so machine load hits all alike); medians of the per-round times and ratios.
+#[test]
+#[ignore = "needs a GPU adapter; timing for the module docs (run alone)"]
+fn measure_forward_vs_clustered() {
+    let mut renderers: Vec<Renderer> = (0..4)
+        .map(|_| Renderer::headless().expect("adapter"))
+        .collect();
+    assert!(renderers[0].has_gpu_timer(), "no TIMESTAMP_QUERY");
+    renderers[0].set_mode(RenderMode::Forward);
+    renderers[1].set_mode(RenderMode::Clustered);
+    renderers[2].set_mode(RenderMode::Clustered);
+    renderers[3].set_mode(RenderMode::ForwardMultiPass);
+    for (n, rounds) in [(256, 7), (1024, 5)] {
+        let (mut world, _) = scene_world(Some(n), UVec2::new(960, 540));
+        let view = ClusterView::new(world.resource::<ExtractedView>());
+        let lights = world.resource::<FrameLights>().lights.clone();
+        let mut cpu = Vec::new();
+        let mut lists = assign::ClusterLists::default();
+        for _ in 0..31 {
+            let t = std::time::Instant::now();
+            lists = assign::assign_lights(&view, &lights, &ClusterGrid::default());
+            cpu.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        // Warm-up frames (pipelines); the third renderer's clustered state is made with the
+        // pre-pass on. SAFETY: this ignored test runs alone; nothing else reads the variable.
+        frame_gpu_ms(&mut renderers[0], &mut world);
+        frame_gpu_ms(&mut renderers[1], &mut world);
+        unsafe { std::env::set_var("ANTUMBRA_CLUSTERED_PREPASS", "1") };
+        frame_gpu_ms(&mut renderers[2], &mut world);
+        unsafe { std::env::remove_var("ANTUMBRA_CLUSTERED_PREPASS") };
+        frame_gpu_ms(&mut renderers[3], &mut world);
+        let mut ms = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+        let (mut ratio, mut prepass_ratio) = (Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            let t: Vec<f64> = renderers
+                .iter_mut()
+                .map(|r| frame_gpu_ms(r, &mut world))
+                .collect();
+            ratio.push(t[0] / t[1]);
+            prepass_ratio.push(t[2] / t[1]);
+            for (v, x) in ms.iter_mut().zip(t) {
+                v.push(x);
+            }
+        }
+        let [f, c, p, m] = ms.map(median);
+        println!(
+            "N={n} visible={} cpu_assign={:.3} ms entries={} overflow={} slices {:.1}..{:.1} m | GPU ms: forward {f:.1} clustered {c:.1} clustered+prepass {p:.1} multi-pass {m:.1} | forward/clustered {:.1}x, prepass/no-prepass {:.2}",
+            lights.len(),
+            median(cpu),
+            lists.indices.len(),
+            lists.overflow,
+            lists.start,
+            lists.far,
+            median(ratio),
+            median(prepass_ratio),
+        );
+    }
+}
+
+/// Renders `scene` in `mode`, applies `change`, renders again with the mode's state kept (so
+/// its change detection is what gets tested) and compares that frame with Forward's.
+fn changed_frame_matches_forward(
+    mode: RenderMode,
+    scene: Option<usize>,
+    what: &str,
+    change: impl FnOnce(&mut World),
+) -> (crate::render::HdrImage, crate::render::HdrImage) {
+    let mut r = Renderer::headless().expect("adapter");
+    let (mut world, mut schedule) = scene_world(scene, UVec2::new(128, 72));
+    r.set_mode(mode);
+    let mut hdr = |r: &mut Renderer, world: &mut World| {
+        schedule.run(world);
+        r.render_world_to_image(world, 128, 72).expect("render");
+        r.read_hdr().expect("read")
+    };
+    let before = hdr(&mut r, &mut world);
+    let still = hdr(&mut r, &mut world);
+    assert_eq!(
+        before.rgb, still.rgb,
+        "{mode}: an unchanged frame renders the same"
+    );
+    let lights = world.resource::<FrameLights>().lights.clone();
+    change(&mut world);
+    let after = hdr(&mut r, &mut world);
+    println!(
+        "{what}: FrameLights changed: {}",
+        lights != world.resource::<FrameLights>().lights
+    );
+    r.set_mode(RenderMode::Forward);
+    let forward = hdr(&mut r, &mut world);
+    let exposure = world.resource::<ExtractedView>().exposure;
+    let options = crate::metrics::CompareOptions::new(exposure);
+    let c = crate::metrics::compare(128, 72, &forward.rgb, &after.rgb, &options);
+    println!(
+        "{what} {mode}: flip_mean {:.5} hdr_rel_p99 {:.5} max {:.5}",
+        c.flip_mean, c.hdr_rel_p99, c.hdr_rel_max
+    );
+    // Clustered shades exactly Forward's sum (absent lights add exact zeros); the multi-pass
+    // mode's f16 accumulation stays within 1 %. A stale list would miss a light somewhere.
+    let max_rel = if mode == RenderMode::Clustered {
+        1e-3
+    } else {
+        1e-2
+    };
+    assert!(
+        c.flip_mean <= 0.005 && c.hdr_rel_p99 <= 0.01 && c.hdr_rel_max <= max_rel,
+        "{mode}: differs from forward, {what}: max rel {}",
+        c.hdr_rel_max
+    );
+    (before, after)
+}
+
+/// The mode tests' light change (remove one, move one, add one), then a camera turn that
+/// keeps the visible lights (only the view changes).
+pub(crate) fn light_and_view_changes_match_forward(mode: RenderMode) {
+    use crate::prelude::*;
+    let (before, after) =
+        changed_frame_matches_forward(mode, Some(16), "lights changed", |world| {
+            let mut q = world.query_filtered::<Entity, With<PointLight>>();
+            let mut lights: Vec<Entity> = q.iter(world).collect();
+            lights.sort();
+            world.despawn(lights[0]);
+            world.get_mut::<Transform>(lights[1]).unwrap().translation +=
+                glam::Vec3::new(0.5, 0.0, 0.5);
+            world.spawn((
+                PointLight {
+                    intensity: LuminousIntensity::Lumens(50_000.0),
+                    range_m: 6.0,
+                    ..Default::default()
+                },
+                Transform::from_translation(glam::Vec3::new(0.0, 1.0, 0.0)),
+            ));
+        });
+    assert!(
+        after.at(64, 40)[0] > 2.0 * before.at(64, 40)[0] + 1e-3,
+        "{mode}: the added light does not show"
+    );
+    let (before, after) = changed_frame_matches_forward(mode, None, "camera turned", |world| {
+        let mut cams = world.query_filtered::<Entity, With<Camera>>();
+        let cam = cams.iter(world).next().expect("camera");
+        world.get_mut::<Transform>(cam).unwrap().rotation *= glam::Quat::from_rotation_y(0.15);
+    });
+    assert!(before.rgb != after.rgb, "the turn changes the image");
+}
+
+#[test]
+#[ignore = "needs a GPU adapter"]
+fn clustered_shows_light_changes_in_the_next_frame() {
+    light_and_view_changes_match_forward(RenderMode::Clustered);
+}

@@ -1,7 +1,9 @@
 //! Equal images: every render mode against single-pass `Forward` on the showcase and on the
 //! many-lights scene (N = 256), and light changes showing in the next frame in every mode.
 //!
-//! Thresholds (issue): FLIP mean ≤ 0.005 and HDR relative error p99 ≤ 1 % against `Forward`;
+//! Thresholds (issue): FLIP mean ≤ 0.005 and HDR relative error p99 ≤ 1 % against `Forward`.
+//! Measured worst (lavapipe): forward-multi-pass 0.0035 / 0.0016, deferred 0.0020 / 0.0008,
+//! tiled-deferred 0.0020 / 0.0009, tiled-forward and clustered 0 / 0 (same shader math);
 //! `DeferredLighting` approximates specular (see its module docs) and has its own bound below.
 
 use antumbra::metrics::{self, CompareOptions, CompareReport};
@@ -13,9 +15,10 @@ use glam::{UVec2, Vec3};
 
 const MAX_FLIP_MEAN: f32 = 0.005;
 const MAX_HDR_REL_P99: f32 = 0.01;
-/// DeferredLighting's specular approximation (measured values in its module docs).
-const DEFERRED_LIGHTING_MAX_FLIP_MEAN: f32 = 0.02;
-const DEFERRED_LIGHTING_MAX_HDR_REL_P99: f32 = 0.25;
+/// DeferredLighting's specular approximation (metals' F0 colour applied at n·v; see its module
+/// docs). Measured: showcase FLIP 0.0031 / p99 0.0016, many_lights_256 0.0062 / 0.0043.
+const DEFERRED_LIGHTING_MAX_FLIP_MEAN: f32 = 0.01;
+const DEFERRED_LIGHTING_MAX_HDR_REL_P99: f32 = 0.01;
 
 fn many_lights_world(n: usize, size: UVec2) -> (World, Schedule) {
     let (mut world, schedule) = world(size);

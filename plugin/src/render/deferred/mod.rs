@@ -1,13 +1,375 @@
-//! Placeholder: this mode is being written. Until then it records nothing.
+//! Deferred shading: a G-buffer pass stores each pixel's surface, then one light volume per
+//! light shades the pixels it covers, with the same `shade_*` functions as Forward.
+//! Cost O(m + n) draws (m meshes, one instanced volume draw per light kind); shading
+//! O(Σ pixels covered per light) instead of Forward's O(pixels × lights).
+//!
+//! Consumes the frame bind group (view, lights, draws), GPU meshes and textures; produces
+//! exposed HDR radiance in the HDR target and reverse-Z depth in the shared depth buffer.
+//!
+//! Targets (size-dependent: recreated when the target size changes, released with the mode):
+//! | target | format | contents | B/px |
+//! | --- | --- | --- | --- |
+//! | RT0 | `Rgba16Float` | base colour rgb, metallic | 8 |
+//! | RT1 | `Rgba16Float` | octahedral world normal xy, perceptual roughness, reflectance | 8 |
+//! | depth | `Depth32Float` (shared) | reverse-Z depth; world position from `world_from_clip` | 4 |
+//! | HDR | `Rgba16Float` (shared) | MRT 2: exposed emitted + ambient radiance, then + lights | 8 |
+//! | remainder | `Rgba16Float` | MRT 3: the split sums' small parts (`split_sum.inc.wgsl`) | 8 |
+//!
+//! 20 B/px of G-buffer proper (RT0 + RT1 + depth) + 8 B/px remainder; the G-buffer pass writes
+//! 36 B/px, each light fragment reads 20 B/px and blends 16. Ambient has no pass of its own: it
+//! is part of `unlit_radiance`, written by the G-buffer pass, so the light passes only add.
+//!
+//! Why not 4-byte `Rgba8UnormSrgb` for RT0: its rounding of the base colour alone measured FLIP
+//! 0.0096 (showcase) and 0.0061 (many_lights_256) against Forward, over the 0.005 of
+//! `tests/modes.rs`; `Rgba16Float` (values rounded to the nearest f16 in the shader, as this
+//! adapter's stores truncate) leaves 0.0010 / 0.0020. Why the remainder target: the adapter
+//! truncates every f16 blend result, so n additive lights lose ~n/2 ulp (−0.12 % mean, FLIP 0.006
+//! on many_lights_256); the split keeps the HDR sum exact and adds the remainder once.
+//!
+//! Measured against Forward (tests/modes.rs, lavapipe): showcase FLIP mean 0.00095, HDR rel
+//! p99 0.00068; many_lights_256 0.00199 / 0.00080. Against the unshadowed CPU reference
+//! (showcase 192×128, edges masked) 0.0043 / 0.0013, Forward's own being 0.0042 / 0.0011.
 
+pub(crate) mod common;
+pub(crate) mod volumes;
+
+#[cfg(test)]
+pub(crate) mod tests;
+
+use std::collections::{BTreeSet, HashMap};
+
+use crate::gpu_types::GpuLight;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::stages;
+use crate::render::targets::HDR_FORMAT;
+use common::*;
+use volumes::LightVolumes;
 
-pub struct DeferredMode;
+pub const GBUFFER_SOURCE: &str = include_str!("deferred_gbuffer.wgsl");
+pub const LIGHT_SOURCE: &str = include_str!("deferred_light.wgsl");
+pub const RESOLVE_SOURCE: &str = include_str!("deferred_resolve.wgsl");
+/// RT0: base colour + metallic.
+pub const BASE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// RT1: octahedral normal, perceptual roughness, reflectance.
+pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// The remainder target of the split sums (`split_sum.inc.wgsl`).
+pub const LO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
-impl DeferredMode {
-    pub fn new(_device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
-        Self
+/// Which permutation of the G-buffer shader to build (only ambient affects it among the kinds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct GBufferKey {
+    pub ambient: bool,
+    pub base_color_texture: bool,
+}
+
+impl GBufferKey {
+    pub fn all() -> Vec<GBufferKey> {
+        (0..4u32)
+            .map(|b| GBufferKey {
+                ambient: b & 1 != 0,
+                base_color_texture: b & 2 != 0,
+            })
+            .collect()
     }
 
-    pub fn record(&mut self, _ctx: &mut FrameCtx, _encoder: &mut wgpu::CommandEncoder) {}
+    pub fn features(&self) -> BTreeSet<&'static str> {
+        let mut f = BTreeSet::new();
+        if self.ambient {
+            f.insert("AMBIENT");
+        }
+        if self.base_color_texture {
+            f.insert("BASE_COLOR_TEXTURE");
+        }
+        f
+    }
+
+    pub fn source(&self) -> String {
+        volumes::compose(GBUFFER_SOURCE, &self.features())
+    }
+}
+
+/// The light pass's WGSL for one light-kind feature set.
+pub fn light_source(features: &BTreeSet<&str>) -> String {
+    volumes::compose(LIGHT_SOURCE, features)
+}
+
+/// The size-dependent textures and the bind group (group 1) the light pass reads them through.
+struct GBuffer {
+    /// The shared depth texture the group binds (the renderer recreates it on resize).
+    depth: wgpu::Texture,
+    size: (u32, u32),
+    base: wgpu::TextureView,
+    normal: wgpu::TextureView,
+    lo: wgpu::TextureView,
+    group: wgpu::BindGroup,
+    /// The resolve's read of `lo`.
+    lo_group: wgpu::BindGroup,
+}
+
+pub struct DeferredMode {
+    gbuffer_layout: wgpu::BindGroupLayout,
+    gbuffer_pipelines: HashMap<GBufferKey, wgpu::RenderPipeline>,
+    volumes: LightVolumes,
+    resolve_layout: wgpu::BindGroupLayout,
+    resolve: wgpu::RenderPipeline,
+    gbuffer: Option<GBuffer>,
+}
+
+impl DeferredMode {
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        let gbuffer_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("deferred G-buffer layout"),
+            entries: &[
+                load_entry(0, wgpu::TextureSampleType::Float { filterable: false }),
+                load_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
+                load_entry(2, wgpu::TextureSampleType::Depth),
+            ],
+        });
+        let volumes = LightVolumes::new(
+            device,
+            "deferred lights",
+            light_source,
+            &[Some(&layouts.frame), Some(&gbuffer_layout)],
+            vec![additive(HDR_FORMAT), additive(LO_FORMAT)],
+        );
+        let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("deferred resolve layout"),
+            entries: &[load_entry(
+                0,
+                wgpu::TextureSampleType::Float { filterable: false },
+            )],
+        });
+        let resolve = stages::fullscreen_pipeline(
+            device,
+            "deferred resolve",
+            RESOLVE_SOURCE.to_string(),
+            &[Some(&resolve_layout)],
+            &[additive(HDR_FORMAT)],
+        );
+        Self {
+            gbuffer_layout,
+            gbuffer_pipelines: HashMap::new(),
+            volumes,
+            resolve_layout,
+            resolve,
+            gbuffer: None,
+        }
+    }
+
+    fn gbuffer_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: GBufferKey,
+    ) -> wgpu::RenderPipeline {
+        self.gbuffer_pipelines
+            .entry(key)
+            .or_insert_with(|| {
+                let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
+                let target = |format| {
+                    Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })
+                };
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &format!("deferred gbuffer {:?}", key.features()),
+                        source: key.source(),
+                        layouts: if key.base_color_texture {
+                            &with_texture
+                        } else {
+                            &with_texture[..1]
+                        },
+                        fragment: Some("fs_main"),
+                        targets: &[
+                            target(BASE_FORMAT),
+                            target(NORMAL_FORMAT),
+                            target(HDR_FORMAT),
+                            target(LO_FORMAT),
+                        ],
+                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
+            })
+            .clone()
+    }
+
+    /// (Re)creates the G-buffer when the target size (or the shared depth texture) changed.
+    fn ensure_gbuffer(&mut self, ctx: &FrameCtx) {
+        let fresh = |g: &GBuffer| g.size == ctx.size() && g.depth == ctx.targets.depth;
+        if self.gbuffer.as_ref().is_some_and(fresh) {
+            return;
+        }
+        let (_, base) = screen_texture(
+            ctx.device,
+            "deferred RT0 base+metallic",
+            ctx.size(),
+            BASE_FORMAT,
+        );
+        let (_, normal) = screen_texture(
+            ctx.device,
+            "deferred RT1 normal+roughness",
+            ctx.size(),
+            NORMAL_FORMAT,
+        );
+        let (_, lo) = screen_texture(
+            ctx.device,
+            "deferred split-sum remainder",
+            ctx.size(),
+            LO_FORMAT,
+        );
+        let lo_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("deferred resolve"),
+            layout: &self.resolve_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&lo),
+            }],
+        });
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("deferred G-buffer"),
+            layout: &self.gbuffer_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&base),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&normal),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&ctx.targets.depth_view),
+                },
+            ],
+        });
+        self.gbuffer = Some(GBuffer {
+            depth: ctx.targets.depth.clone(),
+            size: ctx.size(),
+            base,
+            normal,
+            lo,
+            group,
+            lo_group,
+        });
+    }
+
+    /// The frame:
+    /// 1. `gbuffer`: every mesh → RT0, RT1, depth, and unlit radiance into HDR (cleared);
+    /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
+    ///    reading the G-buffer at the pixel (skipped without lights);
+    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds());
+        self.ensure_gbuffer(ctx);
+        self.record_gbuffer(ctx, encoder);
+        let lights = ctx.input.lights.lights.as_slice();
+        if !lights.is_empty() {
+            self.record_lights(ctx, encoder, lights);
+        }
+        self.record_resolve(ctx, encoder);
+    }
+
+    fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let key = GBufferKey {
+            ambient: ctx.kinds().ambient,
+            base_color_texture: false,
+        };
+        let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key);
+        let textured = ctx.any_textured().then(|| {
+            self.gbuffer_pipeline(
+                ctx.device,
+                ctx.layouts,
+                GBufferKey {
+                    base_color_texture: true,
+                    ..key
+                },
+            )
+        });
+        let g = self
+            .gbuffer
+            .as_ref()
+            .expect("G-buffer exists after ensure_gbuffer");
+        encoder.push_debug_group("gbuffer");
+        let timestamp_writes = ctx.timer.render("gbuffer");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("gbuffer"),
+            color_attachments: &[
+                Some(cleared(&g.base)),
+                Some(cleared(&g.normal)),
+                Some(stages::hdr_attachment(ctx, true)),
+                Some(cleared(&g.lo)),
+            ],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        ctx.report.draw_calls += stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+    }
+
+    fn record_lights(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        lights: &[GpuLight],
+    ) {
+        let g = self
+            .gbuffer
+            .as_ref()
+            .expect("G-buffer exists after ensure_gbuffer");
+        encoder.push_debug_group("lights");
+        let timestamp_writes = ctx.timer.render("lights");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("lights"),
+            color_attachments: &[
+                Some(stages::hdr_attachment(ctx, false)),
+                Some(loaded(&g.lo)),
+            ],
+            // Read-only: the volumes test against it while the shader loads it.
+            depth_stencil_attachment: Some(read_only_depth(ctx)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.set_bind_group(1, &g.group, &[]);
+        ctx.report.draw_calls += self.volumes.draw(ctx.device, &mut pass, lights);
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+    }
+
+    fn record_resolve(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let g = self
+            .gbuffer
+            .as_ref()
+            .expect("G-buffer exists after ensure_gbuffer");
+        encoder.push_debug_group("resolve");
+        let timestamp_writes = ctx.timer.render("resolve");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("resolve"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.resolve);
+        pass.set_bind_group(0, &g.lo_group, &[]);
+        pass.draw(0..3, 0..1);
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += 1;
+        ctx.report.passes += 1;
+    }
 }

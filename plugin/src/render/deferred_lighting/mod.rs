@@ -1,13 +1,433 @@
-//! Placeholder: this mode is being written. Until then it records nothing.
+//! Deferred lighting (light pre-pass): a thin G-buffer, per-light accumulation of diffuse
+//! irradiance and specular into a light buffer, then the meshes again apply their materials.
+//! Cost O(m + n) draws (2m mesh draws + one instanced volume draw per light kind); shading
+//! O(Σ pixels covered per light), like Deferred, from a thinner G-buffer (12 B/px with depth
+//! against 20: materials are applied by the second mesh pass, not stored).
+//!
+//! Consumes the frame bind group (view, lights, draws), GPU meshes and textures; produces
+//! exposed HDR radiance in the HDR target and reverse-Z depth in the shared depth buffer.
+//!
+//! Targets (size-dependent: recreated when the target size changes, released with the mode):
+//! | target | format | contents | B/px |
+//! | --- | --- | --- | --- |
+//! | thin G-buffer | `Rgba16Float` | octahedral normal xy, perceptual roughness, Y(F0) | 8 |
+//! | depth | `Depth32Float` (shared) | reverse-Z depth; world position from `world_from_clip` | 4 |
+//! | light buffer 0 | `Rgba16Float` | rgb = Σ E_L·(n·l), a = Y(Σ S_L), exposed | 8 |
+//! | light buffer 1 | `Rg16Float` | Σ S_L red, blue (green follows from the luminance) | 4 |
+//!
+//! with S_L = E_L·D·V·F_y(v·h)·(n·l), F_y Schlick's Fresnel for the grey F0 = Y(F0). The
+//! material pass adds diffuse_colour/π · rgb + tint · S + unlit, tint = F(n·v)/Y(F(n·v)).
+//! Light volumes are Deferred's (`deferred::volumes`: back faces, `LessEqual`, see there).
+//!
+//! Approximation: Fresnel is per light but for a grey F0; the colour of a metal's F0 is applied
+//! once, at n·v (exact for dielectrics, whose F0 is grey). Light buffer values clamp at the
+//! f16 maximum (exposed, so only for extreme highlights). Measured against Forward
+//! (tests/modes.rs, lavapipe): showcase FLIP mean 0.0031, HDR rel p99 0.0016; many_lights_256
+//! 0.0062 / 0.0043 (mostly the adapter's truncating f16 blends: −0.13 % mean luminance);
+//! camera inside volumes 0.0055 / 0.0024. Against the unshadowed CPU reference (showcase
+//! 192×128, edges masked) 0.0078 / 0.0021, Forward's own being 0.0042 / 0.0011.
+//!
+//! The classic 8 B/px light buffer (a = Σ Y(E_L)·D·V·(n·l) without F; specular coloured by
+//! the chroma of Σ E_L·(n·l); F_schlick(F0, n·v) in the material pass) measured FLIP 0.031 /
+//! p99 0.19 (showcase: F at n·v overshoots at grazing views of rough surfaces) and 0.027 / 0.056
+//! (many_lights_256: the summed-diffuse chroma is wrong where coloured lights overlap), both
+//! over the 0.02 FLIP bound; per-light F_y and the 4 B/px red/blue target remove both errors.
 
+#[cfg(test)]
+mod tests;
+
+use std::collections::{BTreeSet, HashMap};
+
+use crate::render::deferred::common::{
+    additive, cleared, load_entry, pipeline_key, read_only_depth, screen_texture,
+};
+use crate::render::deferred::volumes::{self, LightVolumes};
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::stages;
+use crate::render::targets::HDR_FORMAT;
 
-pub struct DeferredLightingMode;
+pub const NORMALS_SOURCE: &str = include_str!("dl_normals.wgsl");
+pub const ACCUMULATE_SOURCE: &str = include_str!("dl_accumulate.wgsl");
+pub const MATERIAL_SOURCE: &str = include_str!("dl_material.wgsl");
+const COMMON_INC: &str = include_str!("dl_common.inc.wgsl");
+/// Thin G-buffer: octahedral normal, perceptual roughness.
+pub const THIN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Light buffer: diffuse irradiance rgb, monochrome specular a.
+pub const LIGHT_BUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Light buffer 1: specular red and blue.
+pub const LIGHT_RB_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
 
-impl DeferredLightingMode {
-    pub fn new(_device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
-        Self
+/// Preprocesses one of this mode's shaders (its include, then Deferred's and the shared ones).
+pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+    let lookup = |name: &str| {
+        if name == "dl_common.inc.wgsl" {
+            Some(COMMON_INC)
+        } else {
+            volumes::include(name)
+        }
+    };
+    volumes::compose_with(source, features, &lookup)
+}
+
+/// The accumulation pass's WGSL for one light-kind feature set.
+pub fn accumulate_source(features: &BTreeSet<&str>) -> String {
+    compose(ACCUMULATE_SOURCE, features)
+}
+
+/// Which permutation of the material pass to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct MaterialKey {
+    pub ambient: bool,
+    pub base_color_texture: bool,
+}
+
+impl MaterialKey {
+    pub fn all() -> Vec<MaterialKey> {
+        (0..4u32)
+            .map(|b| MaterialKey {
+                ambient: b & 1 != 0,
+                base_color_texture: b & 2 != 0,
+            })
+            .collect()
     }
 
-    pub fn record(&mut self, _ctx: &mut FrameCtx, _encoder: &mut wgpu::CommandEncoder) {}
+    pub fn features(&self) -> BTreeSet<&'static str> {
+        let mut f = BTreeSet::new();
+        if self.ambient {
+            f.insert("AMBIENT");
+        }
+        if self.base_color_texture {
+            f.insert("BASE_COLOR_TEXTURE");
+        }
+        f
+    }
+
+    pub fn source(&self) -> String {
+        compose(MATERIAL_SOURCE, &self.features())
+    }
+}
+
+/// A 1×1 texture + sampler in the material-texture layout, bound at group 1 for plain draws
+/// (their shader reads nothing there).
+fn placeholder_material_group(device: &wgpu::Device, layouts: &SharedLayouts) -> wgpu::BindGroup {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("deferred lighting placeholder texture"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("deferred lighting placeholder sampler"),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("deferred lighting placeholder material"),
+        layout: &layouts.material_texture,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(
+                    &texture.create_view(&Default::default()),
+                ),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    })
+}
+
+/// The size-dependent targets and the bind groups that read them.
+struct Buffers {
+    /// The shared depth texture `thin_group` binds (the renderer recreates it on resize).
+    depth: wgpu::Texture,
+    size: (u32, u32),
+    thin: wgpu::TextureView,
+    light: wgpu::TextureView,
+    light_rb: wgpu::TextureView,
+    /// Accumulation pass, group 1: thin G-buffer + depth.
+    thin_group: wgpu::BindGroup,
+    /// Material pass, group 2: light buffer.
+    light_group: wgpu::BindGroup,
+}
+
+pub struct DeferredLightingMode {
+    /// Normals-pass pipelines by `BASE_COLOR_TEXTURE` (metals' F0 is their base colour).
+    normals: HashMap<bool, wgpu::RenderPipeline>,
+    thin_layout: wgpu::BindGroupLayout,
+    light_layout: wgpu::BindGroupLayout,
+    /// Group 1 of plain material draws (see [`DeferredLightingMode::material`]).
+    no_texture: wgpu::BindGroup,
+    volumes: LightVolumes,
+    materials: HashMap<MaterialKey, wgpu::RenderPipeline>,
+    buffers: Option<Buffers>,
+}
+
+impl DeferredLightingMode {
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        let float = wgpu::TextureSampleType::Float { filterable: false };
+        let thin_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("deferred lighting thin G-buffer layout"),
+            entries: &[
+                load_entry(0, float),
+                load_entry(1, wgpu::TextureSampleType::Depth),
+            ],
+        });
+        let light_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("deferred lighting light buffer layout"),
+            entries: &[load_entry(0, float), load_entry(1, float)],
+        });
+        let volumes = LightVolumes::new(
+            device,
+            "deferred lighting accumulation",
+            accumulate_source,
+            &[Some(&layouts.frame), Some(&thin_layout)],
+            vec![additive(LIGHT_BUFFER_FORMAT), additive(LIGHT_RB_FORMAT)],
+        );
+        let no_texture = placeholder_material_group(device, layouts);
+        Self {
+            normals: HashMap::new(),
+            thin_layout,
+            light_layout,
+            no_texture,
+            volumes,
+            materials: HashMap::new(),
+            buffers: None,
+        }
+    }
+
+    fn normals(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        textured: bool,
+    ) -> wgpu::RenderPipeline {
+        self.normals
+            .entry(textured)
+            .or_insert_with(|| {
+                let features: BTreeSet<&str> = textured
+                    .then_some("BASE_COLOR_TEXTURE")
+                    .into_iter()
+                    .collect();
+                let groups = [Some(&layouts.frame), Some(&layouts.material_texture)];
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &format!("deferred lighting normals {features:?}"),
+                        source: compose(NORMALS_SOURCE, &features),
+                        layouts: if textured { &groups } else { &groups[..1] },
+                        fragment: Some("fs_main"),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: THIN_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
+            })
+            .clone()
+    }
+
+    fn material(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: MaterialKey,
+    ) -> wgpu::RenderPipeline {
+        let light_layout = &self.light_layout;
+        self.materials
+            .entry(key)
+            .or_insert_with(|| {
+                // Both permutations take group 1 (plain draws bind a placeholder): with a gap
+                // there, wgpu 30 does not re-bind group 2 after a textured → plain switch (its
+                // Vulkan backend fills the gap with an empty set layout, which disturbs set 2),
+                // and plain meshes read the last material texture instead of the light buffer.
+                let groups = [
+                    Some(&layouts.frame),
+                    Some(&layouts.material_texture),
+                    Some(light_layout),
+                ];
+                stages::mesh_pipeline(
+                    device,
+                    stages::MeshPipelineDesc {
+                        label: &format!("deferred lighting material {:?}", key.features()),
+                        source: key.source(),
+                        layouts: &groups,
+                        fragment: Some("fs_main"),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: HDR_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                        // The same vertex stage as the normals pass gives the same depth.
+                        depth: Some(stages::depth_state(false, wgpu::CompareFunction::Equal)),
+                        cull: Some(wgpu::Face::Back),
+                    },
+                )
+            })
+            .clone()
+    }
+
+    /// (Re)creates the targets when the size (or the shared depth texture) changed.
+    fn ensure_buffers(&mut self, ctx: &FrameCtx) {
+        let fresh = |b: &Buffers| b.size == ctx.size() && b.depth == ctx.targets.depth;
+        if self.buffers.as_ref().is_some_and(fresh) {
+            return;
+        }
+        let (_, thin) = screen_texture(
+            ctx.device,
+            "deferred lighting thin G-buffer",
+            ctx.size(),
+            THIN_FORMAT,
+        );
+        let (_, light) = screen_texture(
+            ctx.device,
+            "deferred lighting light buffer",
+            ctx.size(),
+            LIGHT_BUFFER_FORMAT,
+        );
+        let (_, light_rb) = screen_texture(
+            ctx.device,
+            "deferred lighting specular r,b",
+            ctx.size(),
+            LIGHT_RB_FORMAT,
+        );
+        let view = wgpu::BindingResource::TextureView;
+        let thin_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("deferred lighting thin G-buffer"),
+            layout: &self.thin_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: view(&thin),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: view(&ctx.targets.depth_view),
+                },
+            ],
+        });
+        let light_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("deferred lighting light buffer"),
+            layout: &self.light_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: view(&light),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: view(&light_rb),
+                },
+            ],
+        });
+        self.buffers = Some(Buffers {
+            depth: ctx.targets.depth.clone(),
+            size: ctx.size(),
+            thin,
+            light,
+            light_rb,
+            thin_group,
+            light_group,
+        });
+    }
+
+    /// The frame:
+    /// 1. `normals`: every mesh → depth + thin G-buffer;
+    /// 2. `light accumulation`: per light kind one instanced volume draw, additive into the
+    ///    light buffer (cleared; drawn even without lights, so the buffer is zero);
+    /// 3. `material`: every mesh again, depth `Equal`, light buffer × material + unlit → HDR.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let kinds = ctx.kinds();
+        let key = MaterialKey {
+            ambient: kinds.ambient,
+            base_color_texture: false,
+        };
+        let plain = self.material(ctx.device, ctx.layouts, key);
+        let textured = ctx.any_textured().then(|| {
+            self.material(
+                ctx.device,
+                ctx.layouts,
+                MaterialKey {
+                    base_color_texture: true,
+                    ..key
+                },
+            )
+        });
+        let normals = self.normals(ctx.device, ctx.layouts, false);
+        let normals_textured = ctx
+            .any_textured()
+            .then(|| self.normals(ctx.device, ctx.layouts, true));
+        ctx.report.pipeline_key = pipeline_key("deferred-lighting", kinds);
+        self.ensure_buffers(ctx);
+        let b = self
+            .buffers
+            .as_ref()
+            .expect("buffers exist after ensure_buffers");
+
+        encoder.push_debug_group("normals");
+        let timestamp_writes = ctx.timer.render("normals");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("normals"),
+            color_attachments: &[Some(cleared(&b.thin))],
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        ctx.report.draw_calls +=
+            stages::draw_meshes(&mut pass, ctx, &normals, normals_textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+
+        encoder.push_debug_group("light accumulation");
+        let timestamp_writes = ctx.timer.render("light accumulation");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("light accumulation"),
+            color_attachments: &[Some(cleared(&b.light)), Some(cleared(&b.light_rb))],
+            depth_stencil_attachment: Some(read_only_depth(ctx)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.set_bind_group(1, &b.thin_group, &[]);
+        ctx.report.draw_calls += self
+            .volumes
+            .draw(ctx.device, &mut pass, &ctx.input.lights.lights);
+        drop(pass);
+        encoder.pop_debug_group();
+
+        encoder.push_debug_group("material");
+        let timestamp_writes = ctx.timer.render("material");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("material"),
+            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
+            depth_stencil_attachment: Some(read_only_depth(ctx)),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.set_bind_group(1, &self.no_texture, &[]);
+        pass.set_bind_group(2, &b.light_group, &[]);
+        ctx.report.draw_calls += stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        drop(pass);
+        encoder.pop_debug_group();
+        ctx.report.passes += 3;
+    }
 }

@@ -1,0 +1,102 @@
+//! Small helpers both deferred modes use: pipeline keys, screen-sized targets, attachments.
+//!
+//! Consumes the frame context; produces wgpu descriptors. No state.
+
+use crate::light::LightKinds;
+use crate::render::frame::FrameCtx;
+use crate::render::stages;
+
+/// `name[FEATURE,…]` for `FrameStats::pipeline_key`.
+pub(crate) fn pipeline_key(name: &str, kinds: LightKinds) -> String {
+    let f: Vec<_> = stages::light_features(kinds).into_iter().collect();
+    format!("{name}[{}]", f.join(","))
+}
+
+/// A `TEXTURE_BINDING` render target of the current size.
+pub(crate) fn screen_texture(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    (texture, view)
+}
+
+/// Bind group layout entry for a texture read with `textureLoad` in the fragment stage.
+pub(crate) fn load_entry(
+    binding: u32,
+    sample_type: wgpu::TextureSampleType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// The shared depth buffer as a read-only attachment: depth tests still run, and the same
+/// texture may be bound for `textureLoad` in the pass (both are read-only uses).
+pub(crate) fn read_only_depth<'a>(
+    ctx: &FrameCtx<'a>,
+) -> wgpu::RenderPassDepthStencilAttachment<'a> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view: &ctx.targets.depth_view,
+        depth_ops: None,
+        stencil_ops: None,
+    }
+}
+
+/// An additively blended colour target.
+pub(crate) fn additive(format: wgpu::TextureFormat) -> Option<wgpu::ColorTargetState> {
+    Some(wgpu::ColorTargetState {
+        format,
+        blend: Some(stages::ADDITIVE),
+        write_mask: wgpu::ColorWrites::ALL,
+    })
+}
+
+/// A colour attachment cleared to transparent black.
+pub(crate) fn cleared(view: &wgpu::TextureView) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            store: wgpu::StoreOp::Store,
+        },
+    }
+}
+
+/// A colour attachment that keeps its contents.
+pub(crate) fn loaded(view: &wgpu::TextureView) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Load,
+            store: wgpu::StoreOp::Store,
+        },
+    }
+}

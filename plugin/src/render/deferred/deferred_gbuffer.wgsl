@@ -1,0 +1,34 @@
+// Deferred G-buffer pass: every opaque mesh writes its material and normal, plus the radiance
+// that needs no light (emitted + ambient) straight into the HDR target, so the light passes
+// only add. Permutations: AMBIENT, BASE_COLOR_TEXTURE (adds bind group 1).
+
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
+#include "mesh.inc.wgsl"
+#include "light_loop.inc.wgsl"
+#include "octahedral.inc.wgsl"
+#include "split_sum.inc.wgsl"
+
+struct GBufferOut {
+    // Rgba16Float: base colour, metallic (rounded to the nearest f16 before the store).
+    @location(0) base_metallic: vec4<f32>,
+    // Rgba16Float: octahedral normal, perceptual roughness, reflectance.
+    @location(1) normal_roughness: vec4<f32>,
+    // The HDR target: exposed unlit radiance, split (see split_sum.inc.wgsl).
+    @location(2) unlit_hi: vec4<f32>,
+    // Rgba16Float remainder target, resolved into HDR after the lights.
+    @location(3) unlit_lo: vec4<f32>,
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> GBufferOut {
+    let sp = surface_point(in);
+    var out: GBufferOut;
+    out.base_metallic = f16_nearest(vec4<f32>(sp.s.base_color, sp.s.metallic));
+    out.normal_roughness = f16_nearest(vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness, sp.s.reflectance));
+    let unlit = exposed(unlit_radiance(sp));
+    let hi = split_hi(unlit.rgb);
+    out.unlit_hi = vec4<f32>(hi, 1.0);
+    out.unlit_lo = vec4<f32>(unlit.rgb - hi, 0.0);
+    return out;
+}

@@ -1,0 +1,48 @@
+// Deferred light pass: one light volume per light (see light_volume.inc.wgsl) shades the
+// G-buffer surface under each covered pixel with the same shade_* functions as Forward and adds
+// the exposed result to the HDR target (split, see split_sum.inc.wgsl). One light-kind feature per module:
+// LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT.
+
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
+#include "mesh.inc.wgsl"
+#include "light_volume.inc.wgsl"
+#include "octahedral.inc.wgsl"
+#include "split_sum.inc.wgsl"
+
+// Group 1, not 2: light shaders have no material texture, and a gap at group 1 is what
+// wgpu 30 re-binds wrongly (see deferred_lighting's material pass).
+@group(1) @binding(0) var gbuffer_base: texture_2d<f32>;
+@group(1) @binding(1) var gbuffer_normal: texture_2d<f32>;
+@group(1) @binding(2) var gbuffer_depth: texture_depth_2d;
+
+// Alpha 0: the G-buffer pass wrote alpha 1 and the additive light passes keep it.
+struct LightOut {
+    @location(0) hi: vec4<f32>,
+    @location(1) lo: vec4<f32>,
+}
+
+@fragment
+fn fs_main(in: VolumeOut) -> LightOut {
+    let px = vec2<i32>(in.clip.xy);
+    let p = world_at_pixel(in.clip.xy, textureLoad(gbuffer_depth, px, 0));
+    let base = textureLoad(gbuffer_base, px, 0);
+    let nr = textureLoad(gbuffer_normal, px, 0);
+    let s = SurfaceParams(base.rgb, base.a, nr.z, nr.w);
+    let n = oct_decode(nr.xy);
+    let v = normalize(view.camera_position - p);
+    let light = lights[in.light];
+    var c = vec3<f32>(0.0);
+#if LIGHT_DIRECTIONAL
+    c = shade_directional(light, s, n, v);
+#endif
+#if LIGHT_POINT
+    c = shade_point(light, s, p, n, v);
+#endif
+#if LIGHT_SPOT
+    c = shade_spot(light, s, p, n, v);
+#endif
+    let e = min(c * view.exposure, vec3<f32>(65504.0));
+    let hi = split_hi(e);
+    return LightOut(vec4<f32>(hi, 0.0), vec4<f32>(e - hi, 0.0));
+}

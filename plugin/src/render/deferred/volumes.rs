@@ -1,0 +1,445 @@
+//! Light volumes shared by the deferred modes: unit meshes that circumscribe a light's range,
+//! their pipelines and the instanced draws that rasterize "L" once per light.
+//!
+//! Consumes the frame's light list (sorted directional, point, spot — `FrameLights`' contract)
+//! and a fragment shader; produces additive draws: one instanced draw per light kind (spots
+//! take two: narrow ones as a cone, wide ones as a sphere). Cost O(n) vertices + the pixels each
+//! volume covers; nothing is uploaded per frame (the vertex stage reads `lights[instance]`).
+//!
+//! Depth: volumes draw their *back* faces (front-face culling) with `LessEqual` on the stored
+//! reverse-Z depth and no depth write. A back face passes where it lies behind (or on) the
+//! visible surface, i.e. where that surface can be inside the volume. Unlike testing the front
+//! faces, this needs no special case when the camera is inside the volume (its front faces
+//! are then behind the camera or clipped, the back faces are not), and the infinite far plane
+//! never clips a back face. Surfaces in front of the volume also pass; the range window and
+//! the cone factor make their contribution exactly 0 (it costs shading, not correctness; a
+//! stencil pass would remove it at the price of a pass per light). Sky pixels (depth 0) fail
+//! every test. Full-screen triangles (directional lights) sit at depth 0 and test `Less`, so
+//! they shade every pixel but the sky.
+
+use std::collections::{BTreeSet, HashMap};
+
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
+use crate::render::{preprocess, shaders, stages};
+
+pub(crate) const LIGHT_VOLUME_INC: &str = include_str!("light_volume.inc.wgsl");
+pub(crate) const OCTAHEDRAL_INC: &str = include_str!("octahedral.inc.wgsl");
+pub(crate) const SPLIT_SUM_INC: &str = include_str!("split_sum.inc.wgsl");
+
+/// Include lookup: this folder's includes, then the shared ones.
+pub(crate) fn include(name: &str) -> Option<&'static str> {
+    match name {
+        "light_volume.inc.wgsl" => Some(LIGHT_VOLUME_INC),
+        "octahedral.inc.wgsl" => Some(OCTAHEDRAL_INC),
+        "split_sum.inc.wgsl" => Some(SPLIT_SUM_INC),
+        other => shaders::include(other),
+    }
+}
+
+/// Preprocesses `source` with [`include`].
+pub(crate) fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+    compose_with(source, features, &include)
+}
+
+/// Preprocesses `source` with a caller's include lookup (ours are composed in `lookup`).
+pub(crate) fn compose_with(
+    source: &str,
+    features: &BTreeSet<&str>,
+    lookup: &dyn Fn(&str) -> Option<&'static str>,
+) -> String {
+    preprocess::preprocess(source, features, lookup)
+        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
+}
+
+/// Sides of the spot pyramid (its faces are tangent to the true cone).
+const SPOT_SIDES: u32 = 16;
+
+/// One draw of the light pass: which volume, which vertex entry point, which light kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum VolumeDraw {
+    /// Full-screen triangle per directional light.
+    Directional,
+    /// Icosphere around the range sphere.
+    Point,
+    /// Pyramid around the cone (outer half-angle ≤ ~63°, see `SPOT_WIDE_COS2` in the WGSL).
+    SpotCone,
+    /// Bounding sphere of wide spots (the same instances; each vertex stage skips the others).
+    SpotSphere,
+}
+
+impl VolumeDraw {
+    #[cfg(test)]
+    pub(crate) const ALL: [VolumeDraw; 4] = [
+        VolumeDraw::Directional,
+        VolumeDraw::Point,
+        VolumeDraw::SpotCone,
+        VolumeDraw::SpotSphere,
+    ];
+
+    /// The one light-kind feature its shader module is composed with.
+    pub(crate) fn feature(self) -> &'static str {
+        match self {
+            VolumeDraw::Directional => "LIGHT_DIRECTIONAL",
+            VolumeDraw::Point => "LIGHT_POINT",
+            VolumeDraw::SpotCone | VolumeDraw::SpotSphere => "LIGHT_SPOT",
+        }
+    }
+
+    fn entry(self) -> &'static str {
+        match self {
+            VolumeDraw::Directional => "vs_fullscreen",
+            VolumeDraw::Point => "vs_point",
+            VolumeDraw::SpotCone => "vs_spot_cone",
+            VolumeDraw::SpotSphere => "vs_spot_sphere",
+        }
+    }
+}
+
+/// A unit mesh (positions only) in GPU buffers.
+struct VolumeMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+impl VolumeMesh {
+    fn new(
+        device: &wgpu::Device,
+        label: &str,
+        (positions, indices): (Vec<[f32; 3]>, Vec<u16>),
+    ) -> Self {
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytemuck::cast_slice(&positions),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let index_count = indices.len() as u32;
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytemuck::cast_slice(&indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        Self {
+            vertices,
+            indices,
+            index_count,
+        }
+    }
+}
+
+/// Flips triangles so each faces away from `inside` (counter-clockwise seen from outside = the
+/// front face, which the light pass culls).
+fn orient_outward(positions: &[[f32; 3]], indices: &mut [u16], inside: Vec3) {
+    for tri in indices.chunks_exact_mut(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(positions[tri[k] as usize]));
+        if (b - a).cross(c - a).dot((a + b + c) / 3.0 - inside) < 0.0 {
+            tri.swap(1, 2);
+        }
+    }
+}
+
+/// An icosphere (one subdivision, 80 faces) scaled so that every face lies outside the unit
+/// sphere: the vertices sit at 1/inradius, so the closest point of each face plane is ≥ 1.
+pub(crate) fn unit_icosphere() -> (Vec<[f32; 3]>, Vec<u16>) {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut v: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let faces: [[u16; 3]; 20] = [
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let mut midpoints = HashMap::new();
+    let mut mid = |a: u16, b: u16, v: &mut Vec<Vec3>| -> u16 {
+        *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
+            (v.len() - 1) as u16
+        })
+    };
+    let mut indices = Vec::new();
+    for [a, b, c] in faces {
+        let (ab, bc, ca) = (mid(a, b, &mut v), mid(b, c, &mut v), mid(c, a, &mut v));
+        indices.extend_from_slice(&[a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca]);
+    }
+    let inradius = indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [0, 1, 2].map(|k| v[t[k] as usize]);
+            (b - a).cross(c - a).normalize().dot(a).abs()
+        })
+        .fold(f32::INFINITY, f32::min);
+    let positions: Vec<[f32; 3]> = v.iter().map(|p| (*p / inradius).to_array()).collect();
+    orient_outward(&positions, &mut indices, Vec3::ZERO);
+    (positions, indices)
+}
+
+/// A pyramid around the unit cone (apex at the origin, axis +z, half-angle 45°, height 1):
+/// the ring's edges are tangent to the circle of radius 1 at z = 1 (vertices at 1/cos(π/N)), and
+/// the flat base at z = 1 bounds the spherical cap, whose points all have z ≤ 1. The vertex
+/// stage scales x, y by tan θ_outer and everything by the range.
+pub(crate) fn unit_spot_pyramid() -> (Vec<[f32; 3]>, Vec<u16>) {
+    let n = SPOT_SIDES;
+    let r = 1.0 / (std::f32::consts::PI / n as f32).cos();
+    let mut positions = vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    for j in 0..n {
+        let phi = j as f32 / n as f32 * std::f32::consts::TAU;
+        positions.push([r * phi.cos(), r * phi.sin(), 1.0]);
+    }
+    let mut indices = Vec::new();
+    for j in 0..n as u16 {
+        let (a, b) = (2 + j, 2 + (j + 1) % n as u16);
+        indices.extend_from_slice(&[0, a, b, 1, b, a]);
+    }
+    orient_outward(&positions, &mut indices, Vec3::new(0.0, 0.0, 0.5));
+    (positions, indices)
+}
+
+/// Start of each kind's range in a sorted light list: `[directional, point, spot, end]`.
+pub(crate) fn kind_ranges(lights: &[GpuLight]) -> [u32; 4] {
+    debug_assert!(
+        lights.is_sorted_by_key(|l| l.kind),
+        "FrameLights are sorted by kind"
+    );
+    let dir_end = lights.partition_point(|l| l.kind == LIGHT_DIRECTIONAL) as u32;
+    let point_end = lights.partition_point(|l| l.kind <= LIGHT_POINT) as u32;
+    [0, dir_end, point_end, lights.len() as u32]
+}
+
+/// The light pass of a deferred mode: volume meshes and pipelines built lazily per
+/// [`VolumeDraw`] (so only the light kinds present are compiled) and cached.
+pub(crate) struct LightVolumes {
+    label: &'static str,
+    /// Composes the light pass's WGSL for one light-kind feature set.
+    compose: fn(&BTreeSet<&str>) -> String,
+    layout: wgpu::PipelineLayout,
+    targets: Vec<Option<wgpu::ColorTargetState>>,
+    sphere: VolumeMesh,
+    cone: VolumeMesh,
+    pipelines: HashMap<VolumeDraw, wgpu::RenderPipeline>,
+}
+
+impl LightVolumes {
+    /// `layouts`: group 0 = frame, group 1 = the mode's G-buffer reads. `targets`: the
+    /// additive colour targets the fragment stage (`fs_main`) writes.
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        compose: fn(&BTreeSet<&str>) -> String,
+        layouts: &[Option<&wgpu::BindGroupLayout>],
+        targets: Vec<Option<wgpu::ColorTargetState>>,
+    ) -> Self {
+        Self {
+            label,
+            compose,
+            layout: device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: layouts,
+                immediate_size: 0,
+            }),
+            targets,
+            sphere: VolumeMesh::new(device, "light volume: icosphere", unit_icosphere()),
+            cone: VolumeMesh::new(device, "light volume: spot pyramid", unit_spot_pyramid()),
+            pipelines: HashMap::new(),
+        }
+    }
+
+    /// The WGSL of one draw's module (also used by validation tests).
+    pub(crate) fn source_of(compose: fn(&BTreeSet<&str>) -> String, draw: VolumeDraw) -> String {
+        compose(&[draw.feature()].into())
+    }
+
+    fn pipeline(&mut self, device: &wgpu::Device, draw: VolumeDraw) -> &wgpu::RenderPipeline {
+        let (label, compose, layout, targets) =
+            (self.label, self.compose, &self.layout, &self.targets);
+        self.pipelines.entry(draw).or_insert_with(|| {
+            let label = format!("{label}: {draw:?}");
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&label),
+                source: wgpu::ShaderSource::Wgsl(Self::source_of(compose, draw).into()),
+            });
+            let fullscreen = draw == VolumeDraw::Directional;
+            let positions = wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+            };
+            let buffers = [Some(positions)];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(draw.entry()),
+                    compilation_options: Default::default(),
+                    buffers: if fullscreen { &[] } else { &buffers },
+                },
+                primitive: wgpu::PrimitiveState {
+                    // Back faces only: see the module docs.
+                    cull_mode: (!fullscreen).then_some(wgpu::Face::Front),
+                    ..Default::default()
+                },
+                depth_stencil: Some(stages::depth_state(
+                    false,
+                    if fullscreen {
+                        wgpu::CompareFunction::Less
+                    } else {
+                        wgpu::CompareFunction::LessEqual
+                    },
+                )),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })
+    }
+
+    /// Records one instanced draw per light kind present (the caller set groups 0 and 1 and
+    /// began a pass with a read-only depth attachment). Returns the draw calls.
+    pub(crate) fn draw(
+        &mut self,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+        lights: &[GpuLight],
+    ) -> u32 {
+        let [dir, point, spot, end] = kind_ranges(lights);
+        let mut calls = 0;
+        for (draw, instances) in [
+            (VolumeDraw::Directional, dir..point),
+            (VolumeDraw::Point, point..spot),
+            (VolumeDraw::SpotCone, spot..end),
+            (VolumeDraw::SpotSphere, spot..end),
+        ] {
+            if instances.is_empty() {
+                continue;
+            }
+            pass.set_pipeline(self.pipeline(device, draw));
+            let mesh = match draw {
+                VolumeDraw::Directional => {
+                    pass.draw(0..3, instances);
+                    calls += 1;
+                    continue;
+                }
+                VolumeDraw::Point | VolumeDraw::SpotSphere => &self.sphere,
+                VolumeDraw::SpotCone => &self.cone,
+            };
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint16);
+            // instance_index starts at `instances.start`: the vertex stage reads lights[i].
+            pass.draw_indexed(0..mesh.index_count, 0, instances);
+            calls += 1;
+        }
+        calls
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every face plane of a closed convex mesh is at distance ≥ `min` from the origin along
+    /// its outward normal (i.e. the mesh contains the ball of radius `min`).
+    fn min_face_distance((p, idx): &(Vec<[f32; 3]>, Vec<u16>), inside: Vec3) -> f32 {
+        idx.chunks_exact(3)
+            .map(|t| {
+                let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(p[t[k] as usize]));
+                let n = (b - a).cross(c - a).normalize();
+                assert!(
+                    n.dot((a + b + c) / 3.0 - inside) > 0.0,
+                    "faces point outward"
+                );
+                n.dot(a - inside)
+            })
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    #[test]
+    fn icosphere_circumscribes_the_unit_sphere() {
+        let mesh = unit_icosphere();
+        assert_eq!(mesh.1.len(), 80 * 3);
+        let d = min_face_distance(&mesh, Vec3::ZERO);
+        assert!((1.0 - 1e-5..1.01).contains(&d), "closest face at {d}");
+    }
+
+    #[test]
+    fn pyramid_contains_the_spherical_sector() {
+        let (p, idx) = unit_spot_pyramid();
+        // Sample the 45°, range 1 sector (the vertex stage maps other angles affinely, which
+        // keeps the containment) and check each point against every face plane.
+        let planes: Vec<(Vec3, Vec3)> = idx
+            .chunks_exact(3)
+            .map(|t| {
+                let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(p[t[k] as usize]));
+                ((b - a).cross(c - a).normalize(), a)
+            })
+            .collect();
+        let theta = std::f32::consts::FRAC_PI_4;
+        for i in 0..=20 {
+            for j in 0..64 {
+                let (a, phi) = (
+                    theta * i as f32 / 20.0,
+                    j as f32 / 64.0 * std::f32::consts::TAU,
+                );
+                let q = Vec3::new(a.sin() * phi.cos(), a.sin() * phi.sin(), a.cos());
+                for (n, o) in &planes {
+                    assert!(
+                        n.dot(q - *o) <= 1e-5,
+                        "sector point {q} outside the pyramid"
+                    );
+                }
+            }
+        }
+        min_face_distance(&(p, idx), Vec3::new(0.0, 0.0, 0.5));
+    }
+
+    #[test]
+    fn kind_ranges_split_the_sorted_list() {
+        let l = |kind| GpuLight {
+            kind,
+            ..Default::default()
+        };
+        assert_eq!(kind_ranges(&[l(0), l(1), l(1), l(2)]), [0, 1, 3, 4]);
+        assert_eq!(kind_ranges(&[l(2), l(2)]), [0, 0, 0, 2]);
+        assert_eq!(kind_ranges(&[]), [0, 0, 0, 0]);
+    }
+}

@@ -1,0 +1,84 @@
+// Deferred lighting, pass 2 (`light accumulation`): one light volume per light (see
+// light_volume.inc.wgsl) adds, exposed, into the light buffer (two targets):
+//   0.rgb += E_L · (n·l)                 diffuse irradiance, in colour
+//   0.a   += Y(S_L)                      specular luminance, with S_L = E_L · D · V · F_y · (n·l)
+//   1.rg  += S_L.r, S_L.b                the rest of its colour (green follows from Y)
+// with E_L the light's illuminance at normal incidence (intensity × attenuation × cone), D, V
+// the same GGX / Smith terms as brdf_times_n_dot_l, and F_y Schlick's Fresnel at this light's
+// v·h for the grey F0 = Y(F0) the thin G-buffer stores. One light-kind feature per module.
+
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
+#include "mesh.inc.wgsl"
+#include "light_volume.inc.wgsl"
+#include "octahedral.inc.wgsl"
+#include "dl_common.inc.wgsl"
+
+@group(1) @binding(0) var thin_gbuffer: texture_2d<f32>;
+@group(1) @binding(1) var gbuffer_depth: texture_depth_2d;
+
+// Diffuse irradiance and specular (before the material's albedo and tint) of one light.
+struct LightTerms {
+    diffuse: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+fn light_terms(e: vec3<f32>, l: vec3<f32>, n: vec3<f32>, v: vec3<f32>, alpha: f32, f0_y: f32) -> LightTerms {
+    let n_dot_l = dot(n, l);
+    if n_dot_l <= 0.0 {
+        return LightTerms(vec3<f32>(0.0), vec3<f32>(0.0));
+    }
+    // As in brdf_times_n_dot_l.
+    let n_dot_v = max(abs(dot(n, v)), 1e-4);
+    let hv = v + l;
+    let hl = length(hv);
+    let h = select(n, hv / hl, hl > 0.0);
+    let n_dot_h = clamp(dot(n, h), 0.0, 1.0);
+    let v_dot_h = clamp(dot(v, h), 0.0, 1.0);
+    let dv = d_ggx(n_dot_h, alpha) * v_smith_ggx_correlated(n_dot_v, n_dot_l, alpha);
+    let f = f_schlick(vec3<f32>(f0_y), v_dot_h).x;
+    return LightTerms(e * n_dot_l, e * (dv * f * n_dot_l));
+}
+
+struct LightOut {
+    @location(0) diffuse_spec_y: vec4<f32>,
+    @location(1) spec_rb: vec2<f32>,
+}
+
+@fragment
+fn fs_main(in: VolumeOut) -> LightOut {
+    let px = vec2<i32>(in.clip.xy);
+    let p = world_at_pixel(in.clip.xy, textureLoad(gbuffer_depth, px, 0));
+    let g = textureLoad(thin_gbuffer, px, 0);
+    let n = oct_decode(g.xy);
+    let alpha = surface_alpha(SurfaceParams(vec3<f32>(0.0), 0.0, g.z, 0.0));
+    let v = normalize(view.camera_position - p);
+    let light = lights[in.light];
+    var t = LightTerms(vec3<f32>(0.0), vec3<f32>(0.0));
+#if LIGHT_DIRECTIONAL
+    t = light_terms(light.intensity, -light.direction, n, v, alpha, g.w);
+#endif
+#if LIGHT_POINT
+    let to_light = light.position - p;
+    let d2 = dot(to_light, to_light);
+    let att = punctual_attenuation(d2, light.range, light.radius);
+    if att > 0.0 {
+        t = light_terms(light.intensity * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, g.w);
+    }
+#endif
+#if LIGHT_SPOT
+    let to_light = light.position - p;
+    let d2 = dot(to_light, to_light);
+    let l = to_light * inverseSqrt(max(d2, 1e-20));
+    let cone = spot_factor(-dot(l, light.direction), light.spot_cos_outer, light.spot_cos_inner,
+        (light.flags & LIGHT_FLAG_SPOT_HARD) != 0u);
+    let att = punctual_attenuation(d2, light.range, light.radius) * cone;
+    if att > 0.0 {
+        t = light_terms(light.intensity * att, l, n, v, alpha, g.w);
+    }
+#endif
+    // Exposed, so glossy highlights stay inside the f16 range.
+    let d = min(t.diffuse * view.exposure, vec3<f32>(65504.0));
+    let sp = min(t.specular * view.exposure, vec3<f32>(65504.0));
+    return LightOut(vec4<f32>(d, luminance(sp)), sp.rb);
+}

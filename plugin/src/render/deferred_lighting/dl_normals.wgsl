@@ -1,0 +1,17 @@
+// Deferred lighting, pass 1 (`normals`): depth and the thin G-buffer. Rgba16Float: octahedral
+// normal xy, perceptual roughness, Y(F0) (the light pass's per-light Fresnel). Values are
+// rounded to the nearest f16 first, as the adapter's stores truncate.
+// Permutations: BASE_COLOR_TEXTURE (metals take F0 from the base colour).
+
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
+#include "mesh.inc.wgsl"
+#include "octahedral.inc.wgsl"
+#include "split_sum.inc.wgsl"
+#include "dl_common.inc.wgsl"
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    let sp = surface_point(in);
+    return f16_nearest(vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness, luminance(surface_f0(sp.s))));
+}

@@ -35,7 +35,8 @@ flags:
   --csv PATH      bench: CSV to write (default bench.csv)
   --samples S     compare: shadow rays per light per pixel for sized lights (default 16)
   --unshadowed    compare: the reference ignores shadows too
-  --no-mask       compare: keep silhouette-edge pixels in the metrics";
+  --no-mask       compare: keep silhouette-edge pixels in the metrics
+  --lights LIST   bench modes: light counts, e.g. 1,4,16 (default 16,64,256,1024,4096)";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Command {
@@ -67,6 +68,8 @@ pub struct Args {
     pub quick: bool,
     /// The FILE of `scene-info`, `ies-info`, `sh-info`.
     pub file: Option<PathBuf>,
+    /// `bench modes --lights 1,2,4`: light counts instead of the default list.
+    pub lights: Option<Vec<usize>>,
 }
 
 impl Args {
@@ -108,6 +111,7 @@ impl Args {
             bench_target: None,
             quick: false,
             file: None,
+            lights: None,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
@@ -127,6 +131,11 @@ impl Args {
                 "--no-mask" => a.no_mask = true,
                 "--mode" => a.mode = Some(value("--mode")?.parse()?),
                 "--quick" => a.quick = true,
+                "--lights" => {
+                    let list = value("--lights")?;
+                    let ns: Result<Vec<usize>, _> = list.split(',').map(|n| n.trim().parse::<usize>()).collect();
+                    a.lights = Some(ns.map_err(|_| format!("--lights wants numbers like 1,4,16, got {list}"))?);
+                }
                 "modes" if a.command == Command::Bench && a.bench_target.is_none() => {
                     a.bench_target = Some("modes".into())
                 }

@@ -9,13 +9,15 @@
 //! | `TiledForward` | depth pre-pass, 16×16 tile light lists (compute), forward with the tile's list | O(pixels·lights per tile) |
 //! | `TiledDeferred` | G-buffer, one compute pass: cull per tile and shade its pixels | O(pixels·lights per tile) |
 //! | `Clustered` | froxel light lists (CPU), forward with the cluster's list | O(pixels·lights per cluster) |
-//! | `Auto` | `Forward` for few visible lights, `TiledDeferred` above the measured crossover | |
+//! | `Auto` | `Forward` with no visible lights, `Clustered` otherwise (the measured crossover) | |
 
 use std::fmt;
 use std::str::FromStr;
 
 /// The lighting pipeline. Set it on the renderer (`Renderer::set_mode`) or in a RON scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub enum RenderMode {
     ForwardMultiPass,
     #[default]
@@ -54,14 +56,17 @@ impl RenderMode {
         }
     }
 
-    /// Visible-light count from which `Auto` leaves `Forward` (from `bench modes`).
-    pub const AUTO_CROSSOVER_LIGHTS: usize = 24;
+    /// Visible-light count from which `Auto` leaves `Forward`. `bench modes --lights 0,1,2,4,8`
+    /// on lavapipe (960×540, many-lights scene, same run): Clustered/Forward GPU time 0.91 at
+    /// N = 0, 0.92 at 1, 0.69 at 2, 0.55 at 4, 0.39 at 8, 0.15 at 16, 0.13 at 256 — clustered is
+    /// never slower, so `Auto` uses it as soon as there is a light.
+    pub const AUTO_CROSSOVER_LIGHTS: usize = 1;
 
     /// The concrete mode `Auto` stands for with `visible_lights` lights.
     pub fn resolve(self, visible_lights: usize) -> RenderMode {
         match self {
             RenderMode::Auto if visible_lights < Self::AUTO_CROSSOVER_LIGHTS => RenderMode::Forward,
-            RenderMode::Auto => RenderMode::TiledDeferred,
+            RenderMode::Auto => RenderMode::Clustered,
             m => m,
         }
     }
@@ -70,7 +75,10 @@ impl RenderMode {
     pub fn supports_msaa(&self) -> bool {
         matches!(
             self,
-            RenderMode::ForwardMultiPass | RenderMode::Forward | RenderMode::TiledForward | RenderMode::Clustered
+            RenderMode::ForwardMultiPass
+                | RenderMode::Forward
+                | RenderMode::TiledForward
+                | RenderMode::Clustered
         )
     }
 }
@@ -91,7 +99,10 @@ impl FromStr for RenderMode {
             .copied()
             .ok_or_else(|| {
                 let names: Vec<_> = RenderMode::ALL.iter().map(|m| m.name()).collect();
-                format!("unknown render mode {s:?}; expected one of {}, auto", names.join(", "))
+                format!(
+                    "unknown render mode {s:?}; expected one of {}, auto",
+                    names.join(", ")
+                )
             })
     }
 }
@@ -110,8 +121,8 @@ mod tests {
 
     #[test]
     fn auto_switches_at_the_crossover() {
-        assert_eq!(RenderMode::Auto.resolve(1), RenderMode::Forward);
-        assert_eq!(RenderMode::Auto.resolve(1000), RenderMode::TiledDeferred);
+        assert_eq!(RenderMode::Auto.resolve(0), RenderMode::Forward);
+        assert_eq!(RenderMode::Auto.resolve(1000), RenderMode::Clustered);
         assert_eq!(RenderMode::Deferred.resolve(1), RenderMode::Deferred);
     }
 }

@@ -45,6 +45,8 @@ fn oracle_scene(n: usize, seed: u32) -> SceneDesc {
             position: p,
             orientation: Orientation::default(),
             scale: Vec3::ONE,
+            casts_shadows: true,
+            receives_shadows: true,
         });
     }
     for i in 0..16 {

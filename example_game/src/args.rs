@@ -27,11 +27,15 @@ commands:
 flags:
   --scene PATH    RON scene to load (default assets/scenes/showcase.ron)
   --headless      render offscreen even when a display exists
-  --out PATH      PNG to write in headless mode (default showcase.png)
+  --out PATH      PNG to write in headless mode, or with --screenshot-after (default showcase.png)
   --frames N      frames to render headless (default 1; the light animates at 60 Hz)
   --size WxH      image size (default 1280x720; bench uses 960x540)
   --mode NAME     render mode: forward-multi-pass, forward, deferred, deferred-lighting,
                   tiled-forward, tiled-deferred, clustered, auto (default: the scene's, else forward)
+  --inspector     window: open the inspector panel at start (F1 toggles it)
+  --screenshot-after N
+                  window: after N frames save a screenshot of the window (incl. the
+                  inspector) to --out and exit
   --csv PATH      bench: CSV to write (default bench.csv)
   --samples S     compare: shadow rays per light per pixel for sized lights (default 16)
   --unshadowed    compare: the reference ignores shadows too
@@ -68,6 +72,10 @@ pub struct Args {
     pub quick: bool,
     /// The FILE of `scene-info`, `ies-info`, `sh-info`.
     pub file: Option<PathBuf>,
+    /// `--inspector`: the window opens with the inspector panel shown.
+    pub inspector: bool,
+    /// `--screenshot-after N`: the window saves frame N (with its overlay) to `out` and exits.
+    pub screenshot_after: Option<u32>,
     /// `bench modes --lights 1,2,4`: light counts instead of the default list.
     pub lights: Option<Vec<usize>>,
 }
@@ -111,6 +119,8 @@ impl Args {
             bench_target: None,
             quick: false,
             file: None,
+            inspector: false,
+            screenshot_after: None,
             lights: None,
         };
         let mut first = true;
@@ -150,6 +160,13 @@ impl Args {
                 }
                 "--size" => a.size = Some(parse_size(&value("--size")?)?),
                 "--csv" => a.csv = PathBuf::from(value("--csv")?),
+                "--inspector" => a.inspector = true,
+                "--screenshot-after" => {
+                    let n: u32 = value("--screenshot-after")?
+                        .parse()
+                        .map_err(|_| "--screenshot-after wants a frame count".to_string())?;
+                    a.screenshot_after = Some(n.max(1));
+                }
                 other
                     if matches!(
                         a.command,

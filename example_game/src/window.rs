@@ -5,7 +5,11 @@
 //! of the active camera's `Transform`, and `FrameStats` in the title (twice a second) and on
 //! stdout (once a second). Orbit (default): left-drag rotates around the initial look target,
 //! the wheel zooms. `F` toggles fly: WASD, Q/E down/up, right-drag looks, Shift is faster.
-//! `Esc` quits.
+//! `Esc` quits. `F1` toggles the Antumbra inspector (egui; see [`overlay`]), which gets every
+//! event first: what it takes (clicks on the panel, typing into a field) the camera ignores.
+//! `--screenshot-after N --out FILE` saves frame N of the window, overlay included, and exits.
+
+mod overlay;
 
 use std::collections::HashSet;
 use std::sync::Arc;
@@ -27,6 +31,7 @@ use winit::window::{Window, WindowId};
 
 use crate::args::Args;
 use crate::setup::Game;
+use overlay::{Overlay, Routed};
 
 const PITCH_LIMIT: f32 = std::f32::consts::FRAC_PI_2 - 0.01;
 const RAD_PER_PIXEL: f32 = 0.005;
@@ -171,10 +176,19 @@ struct Gpu {
     config: wgpu::SurfaceConfiguration,
     view_format: wgpu::TextureFormat,
     renderer: Renderer,
+    overlay: Overlay,
+    /// Whether the surface texture can be copied from (for `--screenshot-after`).
+    surface_copy: bool,
 }
 
 impl Gpu {
-    fn new(el: &ActiveEventLoop, display: OwnedDisplayHandle, size: UVec2) -> Result<Self, String> {
+    fn new(
+        el: &ActiveEventLoop,
+        display: OwnedDisplayHandle,
+        size: UVec2,
+        args: &Args,
+        mode: antumbra::render::RenderMode,
+    ) -> Result<Self, String> {
         let attrs = Window::default_attributes()
             .with_title("Antumbra")
             .with_inner_size(PhysicalSize::new(size.x, size.y));
@@ -201,13 +215,28 @@ impl Gpu {
         config.format = format;
         config.present_mode = wgpu::PresentMode::AutoVsync;
         config.view_formats = vec![view_format];
+        let caps = surface.get_capabilities(&context.adapter);
+        let surface_copy = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        if surface_copy {
+            config.usage |= wgpu::TextureUsages::COPY_SRC;
+        }
         let renderer = Renderer::new(context.device.clone(), context.queue.clone(), view_format);
+        let overlay = Overlay::new(
+            &window,
+            &renderer.device,
+            view_format,
+            args.inspector,
+            mode,
+            &args.scene,
+        );
         let mut gpu = Self {
             window,
             surface,
             config,
             view_format,
             renderer,
+            overlay,
+            surface_copy,
         };
         if !gpu.configure() {
             // A 0×0 window: use the requested size until the first resize.
@@ -241,8 +270,11 @@ struct App {
     viewport_dirty: bool,
     /// Last frame, last title update, last stdout line, frames since the title update.
     clock: (Instant, Instant, Instant, u32),
-    /// Render mode (keys 1–7, 0 = auto).
+    /// Render mode (keys 1–7, 0 = auto, or the inspector's combo).
     mode: antumbra::render::RenderMode,
+    args: Args,
+    /// Frames presented so far.
+    frames: u32,
 }
 
 impl App {
@@ -274,7 +306,12 @@ impl App {
             CurrentSurfaceTexture::Timeout | CurrentSurfaceTexture::Occluded => return,
             CurrentSurfaceTexture::Validation => return log::warn!("surface validation error"),
         };
-        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+        let shoot = self.args.screenshot_after.filter(|n| self.frames + 1 >= *n);
+        // The screenshot frame goes to an offscreen copy where the surface cannot be read.
+        let offscreen = (shoot.is_some() && !gpu.surface_copy)
+            .then(|| overlay::offscreen_target(&gpu.renderer.device, gpu.view_format, w, h));
+        let target = offscreen.as_ref().unwrap_or(&frame.texture);
+        let view = target.create_view(&wgpu::TextureViewDescriptor {
             format: Some(gpu.view_format),
             ..Default::default()
         });
@@ -282,6 +319,19 @@ impl App {
         if let Err(e) = gpu.renderer.render_world(&mut self.game.world, &view, w, h) {
             self.error.get_or_insert(e.to_string());
             return el.exit();
+        }
+        let world = &mut self.game.world;
+        let (window, renderer) = (&gpu.window, &gpu.renderer);
+        let mode = &mut self.mode;
+        gpu.overlay
+            .paint(window, renderer, world, &view, [w, h], mode);
+        self.frames += 1;
+        if shoot.is_some() {
+            let (device, queue) = (&gpu.renderer.device, &gpu.renderer.queue);
+            if let Err(e) = overlay::save_screenshot(device, queue, target, &self.args.out) {
+                self.error.get_or_insert(e);
+            }
+            el.exit();
         }
         gpu.window.pre_present_notify();
         gpu.renderer.queue.present(frame);
@@ -319,7 +369,7 @@ impl App {
 impl ApplicationHandler for App {
     fn resumed(&mut self, el: &ActiveEventLoop) {
         if self.gpu.is_none() {
-            match Gpu::new(el, self.display.clone(), self.size) {
+            match Gpu::new(el, self.display.clone(), self.size, &self.args, self.mode) {
                 Ok(gpu) => (self.gpu, self.viewport_dirty) = (Some(gpu), true),
                 Err(e) => {
                     self.error.get_or_insert(e);
@@ -331,6 +381,11 @@ impl ApplicationHandler for App {
     }
 
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        if let Some(gpu) = self.gpu.as_mut()
+            && let Routed::Consumed = gpu.overlay.route(&gpu.window, &event)
+        {
+            return;
+        }
         let control = &mut self.control;
         match event {
             WindowEvent::KeyboardInput { event: ref e, .. }
@@ -425,6 +480,8 @@ pub fn run(args: &Args) -> Result<(), String> {
         viewport_dirty: true,
         clock: (now, now, now, 0),
         mode,
+        args: args.clone(),
+        frames: 0,
     };
     let result = event_loop.run_app(&mut app);
     app.error

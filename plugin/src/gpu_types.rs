@@ -66,3 +66,68 @@ pub struct GpuDraw {
     pub reflectance: f32,
     pub _pad: [f32; 2],
 }
+
+/// `GpuShadowLight::technique` values. Must match `SHADOW_TECHNIQUE_*` in shadow_types.inc.wgsl.
+pub const SHADOW_TECHNIQUE_HARD: u32 = 0;
+pub const SHADOW_TECHNIQUE_PCF: u32 = 1;
+
+/// Shadow record of one `FrameLights` entry (48 bytes; storage array indexed like `lights`).
+/// `view_count == 0`: the light is not shadowed this frame (visibility 1, no lookup).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowLight {
+    /// World-space light position (point lights pick their cube face from it).
+    pub position: [f32; 3],
+    /// `LIGHT_*` kind.
+    pub kind: u32,
+    /// `SHADOW_TECHNIQUE_*` as sampled on the GPU (after fallbacks).
+    pub technique: u32,
+    /// PCF kernel edge (odd); 1 for `Hard`.
+    pub kernel: u32,
+    /// Index of the light's first view in the shadow view array.
+    pub first_view: u32,
+    /// 1 spot, 6 point (cube faces in `shadow::views::CUBE_FACES` order), N cascades.
+    pub view_count: u32,
+    /// `ShadowBias::normal_offset_texels`.
+    pub normal_offset_texels: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// One shadow view as the sampling shaders see it (96 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowView {
+    /// Conventional depth (0 near, 1 far); `w` is the distance along the view axis for
+    /// perspective views and 1 for cascades.
+    pub clip_from_world: [[f32; 4]; 4],
+    /// Tile in atlas UV: (u0, v0, width, height).
+    pub uv_rect: [f32; 4],
+    /// World size of a texel at `clip.w == 1` (cascades: absolute), metres.
+    pub texel_size_m: f32,
+    /// Cascades only (0 otherwise): view-depth range and blend start, metres.
+    pub cascade_near_m: f32,
+    pub cascade_far_m: f32,
+    pub cascade_blend_start_m: f32,
+}
+
+/// Frame-wide shadow constants (uniform, 32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowGlobals {
+    pub camera_position: [f32; 3],
+    /// 1 / atlas edge.
+    pub atlas_texel: f32,
+    /// Unit camera forward (cascade selection by view depth).
+    pub camera_forward: [f32; 3],
+    /// Atlas edge, texels.
+    pub atlas_size: f32,
+}
+
+/// The shadow pass's per-view uniform (one 256-byte dynamic-offset slot each; 64 bytes used).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowPassView {
+    pub clip_from_world: [[f32; 4]; 4],
+}

@@ -27,6 +27,8 @@ pub mod camera;
 pub mod draws;
 pub mod environment;
 pub mod gpu_types;
+#[cfg(feature = "inspector")]
+pub mod inspector;
 pub mod light;
 pub mod mesh;
 pub mod metrics;

@@ -26,6 +26,14 @@ pub struct FrameStats {
     pub light_uploads: u64,
     /// Cumulative: how often the draw list was rebuilt.
     pub draw_list_rebuilds: u64,
+    /// Shadow views (atlas tiles) this frame, from `FrameShadows::counts`.
+    pub shadow_views_total: u32,
+    /// Shadow views the GPU rendered this frame (0 for a static scene after frame 1).
+    pub shadow_views_rendered: u32,
+    /// Shadow views given less than their desired resolution by atlas overflow.
+    pub shadow_views_lowered: u32,
+    /// Shadow views dropped by atlas overflow (their lights draw unshadowed).
+    pub shadow_views_dropped: u32,
     /// CPU time per stage this frame, milliseconds.
     pub cpu_ms: Vec<(&'static str, f64)>,
     /// GPU time per pass, milliseconds (from timestamp queries; empty where unsupported).

@@ -3,6 +3,7 @@
 
 use crate::light::LightKinds;
 use crate::render::assets::GpuAssets;
+use crate::render::shadow::ShadowBindings;
 use crate::render::targets::Targets;
 use crate::render::timing::PassTimer;
 use crate::render::{FrameInput, RenderReport};
@@ -13,6 +14,8 @@ pub struct SharedLayouts {
     pub frame: wgpu::BindGroupLayout,
     /// Group 1: base-colour texture + sampler (textured permutations only).
     pub material_texture: wgpu::BindGroupLayout,
+    /// Group 3: shadow sampling (`SHADOWS` permutations only; see `render::shadow`).
+    pub shadow: wgpu::BindGroupLayout,
 }
 
 pub struct FrameCtx<'a> {
@@ -22,6 +25,10 @@ pub struct FrameCtx<'a> {
     pub targets: &'a Targets,
     /// Bind group 0 (see [`SharedLayouts::frame`]).
     pub frame_group: &'a wgpu::BindGroup,
+    /// Bind groups 3 ([`SharedLayouts::shadow`]) and a placeholder for 1, when the frame has
+    /// shadowed lights: build the `SHADOWS` permutation and bind them (see `render::shadow`
+    /// for the three lines a mode adds).
+    pub shadow: Option<ShadowBindings<'a>>,
     pub layouts: &'a SharedLayouts,
     pub assets: &'a GpuAssets,
     pub timer: PassTimer<'a>,
@@ -39,10 +46,10 @@ impl FrameCtx<'_> {
 
     /// Whether any draw of the frame has a base-colour texture (its permutation is needed).
     pub fn any_textured(&self) -> bool {
-        self.input
-            .draws
-            .items
-            .iter()
-            .any(|d| d.base_color_texture.and_then(|t| self.assets.uploaded_texture(t)).is_some())
+        self.input.draws.items.iter().any(|d| {
+            d.base_color_texture
+                .and_then(|t| self.assets.uploaded_texture(t))
+                .is_some()
+        })
     }
 }

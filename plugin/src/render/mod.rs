@@ -6,8 +6,10 @@
 //!
 //! Every frame, as recorded by [`Renderer::render`]:
 //! 1. upload: view constants always; lights and draws only when their resources changed;
-//! 2. the [`RenderMode`]'s passes (each mode's `record` lists them) into the HDR target;
-//! 3. `tonemap`: exposed HDR → PBR Neutral → the game's target.
+//! 2. `shadows`: the shadow views that need it into the shadow atlas ([`shadow`]), when the
+//!    frame has shadowed lights; modes then find the sampling groups in `FrameCtx::shadow`;
+//! 3. the [`RenderMode`]'s passes (each mode's `record` lists them) into the HDR target;
+//! 4. `tonemap`: exposed HDR → PBR Neutral → the game's target.
 
 pub mod assets;
 pub mod clustered;
@@ -22,6 +24,7 @@ pub mod multipass;
 pub mod preprocess;
 pub mod readback;
 pub mod shaders;
+pub mod shadow;
 pub mod stages;
 pub mod targets;
 pub mod tiled;
@@ -41,6 +44,7 @@ use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
 use crate::light::FrameLights;
 use crate::mesh::{MeshStore, TextureStore};
+use crate::shadow::FrameShadows;
 use crate::stats::FrameStats;
 
 pub use context::{ContextError, GpuContext, NO_ADAPTER_HELP};
@@ -66,6 +70,9 @@ pub struct FrameInput<'a> {
     /// False when `lights` is the same as last frame's (skips the upload).
     pub lights_changed: bool,
     pub draws_changed: bool,
+    /// The frame's shadow views (None or no lights: no shadow pass, unshadowed permutations).
+    /// The atlas is `atlas_size`² (from `ShadowConfig`).
+    pub shadows: Option<&'a FrameShadows>,
 }
 
 /// What the renderer did this frame (merged into `FrameStats`).
@@ -79,6 +86,8 @@ pub struct RenderReport {
     pub mode: RenderMode,
     /// Lights that did not fit a tile/cluster list (tiled and clustered modes).
     pub light_list_overflow: u32,
+    /// Shadow views rendered into the atlas this frame (the rest were cached).
+    pub shadow_views_rendered: u32,
 }
 
 /// Linear radiance read back from the HDR target.
@@ -108,6 +117,9 @@ pub struct Renderer {
     layouts: frame::SharedLayouts,
     modes: modes::Modes,
     mode: RenderMode,
+    shadow: shadow::ShadowStage,
+    /// The world whose shadow views the atlas holds (another world invalidates it).
+    shadow_world: Option<bevy_ecs::world::WorldId>,
     tonemap: tonemap::TonemapPass,
     sampler: wgpu::Sampler,
     timer: Option<timing::GpuTimer>,
@@ -129,6 +141,7 @@ impl Renderer {
         let layouts = frame::SharedLayouts {
             frame: forward::frame_layout(&device),
             material_texture: forward::material_texture_layout(&device),
+            shadow: shadow::layout(&device),
         };
         let frame = upload::FrameBuffers::new(&device, &layouts.frame);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -139,6 +152,7 @@ impl Renderer {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
+        let shadow = shadow::ShadowStage::new(&device, &layouts.material_texture);
         Self {
             timer: timing::GpuTimer::new(&device, &queue),
             tonemap: tonemap::TonemapPass::new(&device),
@@ -152,6 +166,8 @@ impl Renderer {
             layouts,
             modes: Default::default(),
             mode: RenderMode::default(),
+            shadow,
+            shadow_world: None,
             sampler,
             last_exposure: 1.0,
             lights_tick: None,
@@ -215,31 +231,50 @@ impl Renderer {
         self.last_exposure = input.view.exposure;
         let mode = self.mode.resolve(input.lights.lights.len());
         report.mode = mode;
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("antumbra frame"),
-        });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("antumbra frame"),
+            });
 
         // 1. Upload: view always, lights and draws when they changed; meshes/textures once.
-        report.lights_uploaded =
-            self.frame.upload(&self.device, &self.queue, &self.layouts.frame, input, (width, height));
+        report.lights_uploaded = self.frame.upload(
+            &self.device,
+            &self.queue,
+            &self.layouts.frame,
+            input,
+            (width, height),
+        );
         self.upload_assets(input);
-        // 2. The mode's passes, into the HDR target.
+        // 2. Shadow maps, then 3. the mode's passes, into the HDR target.
         self.modes.retain_only(mode);
         let names = {
             let mut ctx = frame::FrameCtx {
                 device: &self.device,
                 queue: &self.queue,
                 input,
-                targets: self.targets.as_ref().expect("targets exist after ensure_targets"),
+                targets: self
+                    .targets
+                    .as_ref()
+                    .expect("targets exist after ensure_targets"),
                 frame_group: self.frame.bind_group(),
+                shadow: None,
                 layouts: &self.layouts,
                 assets: &self.assets,
-                timer: self.timer.as_ref().map(|t| t.frame()).unwrap_or_else(timing::PassTimer::none),
+                timer: self
+                    .timer
+                    .as_ref()
+                    .map(|t| t.frame())
+                    .unwrap_or_else(timing::PassTimer::none),
                 report: &mut report,
             };
+            if self.shadow.record(&mut ctx, &mut encoder) {
+                ctx.shadow = self.shadow.bindings();
+            }
             self.modes.record(mode, &mut ctx, &mut encoder);
-            // 3. Tonemap: exposed HDR → the game's target.
-            self.tonemap.record(&mut ctx, &mut encoder, target, self.output_format);
+            // 4. Tonemap: exposed HDR → the game's target.
+            self.tonemap
+                .record(&mut ctx, &mut encoder, target, self.output_format);
             std::mem::take(&mut ctx.timer.names)
         };
         if let Some(timer) = &mut self.timer {
@@ -312,7 +347,13 @@ impl Renderer {
                 .ok_or(RenderError::MissingResource("TextureStore"))?,
             lights_changed: self.lights_tick != Some(lights_tick),
             draws_changed: self.draws_tick != Some(draws_tick),
+            shadows: world.get_resource::<FrameShadows>(),
         };
+        if self.shadow_world != Some(world.id()) {
+            self.shadow.invalidate();
+            self.shadow_world = Some(world.id());
+        }
+        let shadow_counts = input.shadows.map(|s| s.counts).unwrap_or_default();
         let report = self.render(&input, target, width, height);
         self.lights_tick = Some(lights_tick);
         self.draws_tick = Some(draws_tick);
@@ -342,6 +383,10 @@ impl Renderer {
         stats.pipeline_key = report.pipeline_key.clone();
         stats.mode = report.mode.name();
         stats.light_list_overflow = report.light_list_overflow;
+        stats.shadow_views_total = shadow_counts.views_total;
+        stats.shadow_views_rendered = report.shadow_views_rendered;
+        stats.shadow_views_lowered = shadow_counts.views_lowered;
+        stats.shadow_views_dropped = shadow_counts.views_dropped;
         stats.light_uploads += report.lights_uploaded as u64;
         stats.gpu_ms = gpu;
         stats.record_cpu("render", start.elapsed());
@@ -423,8 +468,12 @@ impl Renderer {
 
     /// Reads the last frame's depth buffer (reverse Z: 1 at the near plane, 0 = nothing drawn).
     pub fn read_depth(&self) -> Result<Vec<f32>, RenderError> {
-        let targets = self.targets.as_ref().ok_or(RenderError::Readback("nothing rendered yet".into()))?;
-        let bytes = readback::read_texture(&self.device, &self.queue, &targets.depth, 4).map_err(RenderError::Readback)?;
+        let targets = self
+            .targets
+            .as_ref()
+            .ok_or(RenderError::Readback("nothing rendered yet".into()))?;
+        let bytes = readback::read_texture(&self.device, &self.queue, &targets.depth, 4)
+            .map_err(RenderError::Readback)?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 
@@ -445,6 +494,18 @@ impl Renderer {
 
     pub fn has_gpu_timer(&self) -> bool {
         self.timer.is_some()
+    }
+
+    /// Forgets the shadow atlas contents: every shadow view is re-rendered next frame. Call it
+    /// when calling [`Renderer::render`] directly with `FrameShadows` from another source
+    /// (`render_world` does it when the world changes).
+    pub fn invalidate_shadow_cache(&mut self) {
+        self.shadow.invalidate();
+    }
+
+    /// The shadow atlas texture, once a frame had shadows (tests, debug views).
+    pub fn shadow_atlas(&self) -> Option<&wgpu::Texture> {
+        self.shadow.atlas()
     }
 }
 

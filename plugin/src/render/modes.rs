@@ -44,16 +44,22 @@ impl Modes {
     }
 
     /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller).
-    pub fn record(&mut self, mode: RenderMode, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+    pub fn record(
+        &mut self,
+        mode: RenderMode,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+    ) {
         let d = ctx.device;
         match mode {
             RenderMode::ForwardMultiPass => self
                 .forward_multi_pass
                 .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts))
                 .record(ctx, encoder),
-            RenderMode::Forward | RenderMode::Auto => {
-                self.forward.get_or_insert_with(Default::default).record(ctx, encoder)
-            }
+            RenderMode::Forward | RenderMode::Auto => self
+                .forward
+                .get_or_insert_with(Default::default)
+                .record(ctx, encoder),
             RenderMode::Deferred => self
                 .deferred
                 .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts))

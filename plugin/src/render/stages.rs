@@ -27,7 +27,12 @@ pub fn light_features(kinds: LightKinds) -> BTreeSet<&'static str> {
 /// Every combination of light kinds (for naga validation of all permutations).
 pub fn all_light_kinds() -> Vec<LightKinds> {
     (0..16u32)
-        .map(|b| LightKinds { ambient: b & 1 != 0, directional: b & 2 != 0, point: b & 4 != 0, spot: b & 8 != 0 })
+        .map(|b| LightKinds {
+            ambient: b & 1 != 0,
+            directional: b & 2 != 0,
+            point: b & 4 != 0,
+            spot: b & 8 != 0,
+        })
         .collect()
 }
 
@@ -73,7 +78,10 @@ pub fn mesh_pipeline(device: &wgpu::Device, desc: MeshPipelineDesc) -> wgpu::Ren
             compilation_options: Default::default(),
             buffers: &[Some(crate::render::forward::vertex_layout())],
         },
-        primitive: wgpu::PrimitiveState { cull_mode: desc.cull, ..Default::default() },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: desc.cull,
+            ..Default::default()
+        },
         depth_stencil: desc.depth,
         multisample: Default::default(),
         fragment: desc.fragment.map(|entry| wgpu::FragmentState {
@@ -152,11 +160,20 @@ pub fn draw_meshes(
     let mut calls = 0;
     let mut current: Option<bool> = None;
     for (i, item) in ctx.input.draws.items.iter().enumerate() {
-        let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else { continue };
-        let texture = textured.and(item.base_color_texture.and_then(|t| ctx.assets.uploaded_texture(t)));
+        let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
+            continue;
+        };
+        let texture = textured.and(
+            item.base_color_texture
+                .and_then(|t| ctx.assets.uploaded_texture(t)),
+        );
         let is_textured = texture.is_some();
         if current != Some(is_textured) {
-            pass.set_pipeline(if is_textured { textured.unwrap_or(plain) } else { plain });
+            pass.set_pipeline(if is_textured {
+                textured.unwrap_or(plain)
+            } else {
+                plain
+            });
             current = Some(is_textured);
         }
         if let Some(group) = texture {
@@ -171,7 +188,10 @@ pub fn draw_meshes(
 }
 
 /// Depth pre-pass pipeline (writes depth only; later passes test `Equal`/`GreaterEqual`).
-pub fn depth_prepass_pipeline(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
+pub fn depth_prepass_pipeline(
+    device: &wgpu::Device,
+    frame_layout: &wgpu::BindGroupLayout,
+) -> wgpu::RenderPipeline {
     mesh_pipeline(
         device,
         MeshPipelineDesc {
@@ -187,7 +207,11 @@ pub fn depth_prepass_pipeline(device: &wgpu::Device, frame_layout: &wgpu::BindGr
 }
 
 /// Records the depth pre-pass into the shared depth buffer (cleared to 0 = infinitely far).
-pub fn record_depth_prepass(ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::RenderPipeline) {
+pub fn record_depth_prepass(
+    ctx: &mut FrameCtx,
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::RenderPipeline,
+) {
     encoder.push_debug_group("depth pre-pass");
     let timestamp_writes = ctx.timer.render("depth pre-pass");
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -195,7 +219,10 @@ pub fn record_depth_prepass(ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncod
         color_attachments: &[],
         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
             view: &ctx.targets.depth_view,
-            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0.0),
+                store: wgpu::StoreOp::Store,
+            }),
             stencil_ops: None,
         }),
         timestamp_writes,
@@ -217,18 +244,29 @@ pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassCo
         depth_slice: None,
         resolve_target: None,
         ops: wgpu::Operations {
-            load: if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load },
+            load: if clear {
+                wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+            } else {
+                wgpu::LoadOp::Load
+            },
             store: wgpu::StoreOp::Store,
         },
     }
 }
 
 /// The shared depth buffer as attachment, cleared (to 0 = infinitely far) or loaded.
-pub fn depth_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassDepthStencilAttachment<'a> {
+pub fn depth_attachment<'a>(
+    ctx: &FrameCtx<'a>,
+    clear: bool,
+) -> wgpu::RenderPassDepthStencilAttachment<'a> {
     wgpu::RenderPassDepthStencilAttachment {
         view: &ctx.targets.depth_view,
         depth_ops: Some(wgpu::Operations {
-            load: if clear { wgpu::LoadOp::Clear(0.0) } else { wgpu::LoadOp::Load },
+            load: if clear {
+                wgpu::LoadOp::Clear(0.0)
+            } else {
+                wgpu::LoadOp::Load
+            },
             store: wgpu::StoreOp::Store,
         }),
         stencil_ops: None,

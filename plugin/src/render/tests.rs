@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use crate::gpu_types::*;
 use crate::render::{forward::ForwardKey, shaders, tonemap};
 
-fn validate(label: &str, source: &str) -> naga::Module {
+pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(source)
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
     naga::valid::Validator::new(
@@ -124,6 +124,50 @@ fn gpu_structs_match_wgsl_layout() {
             _pad
         ]
     );
+}
+
+#[test]
+fn gpu_shadow_structs_match_wgsl_layout() {
+    let src = shaders::compose(
+        "#include \"types.inc.wgsl\"\n#include \"shadow_types.inc.wgsl\"",
+        &BTreeSet::new(),
+    );
+    let module = validate("shadow types", &src);
+    check_layout!(
+        module,
+        GpuShadowLight,
+        [
+            position,
+            kind,
+            technique,
+            kernel,
+            first_view,
+            view_count,
+            normal_offset_texels,
+            _pad0,
+            _pad1,
+            _pad2
+        ]
+    );
+    check_layout!(
+        module,
+        GpuShadowView,
+        [
+            clip_from_world,
+            uv_rect,
+            texel_size_m,
+            cascade_near_m,
+            cascade_far_m,
+            cascade_blend_start_m
+        ]
+    );
+    check_layout!(
+        module,
+        GpuShadowGlobals,
+        [camera_position, atlas_texel, camera_forward, atlas_size]
+    );
+    check_layout!(module, GpuShadowPassView, [clip_from_world]);
+    assert!(std::mem::size_of::<GpuShadowPassView>() as u64 <= 256);
 }
 
 #[test]

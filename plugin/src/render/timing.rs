@@ -54,7 +54,10 @@ impl GpuTimer {
     /// This frame's slot allocator: hands out timestamp writes per pass (none while the
     /// previous frame's values are still in flight).
     pub fn frame(&self) -> PassTimer<'_> {
-        PassTimer { set: self.pending.is_none().then_some(&self.queries), names: Vec::new() }
+        PassTimer {
+            set: self.pending.is_none().then_some(&self.queries),
+            names: Vec::new(),
+        }
     }
 
     /// Records the resolve and copy at the end of the frame's encoder.
@@ -124,7 +127,10 @@ pub struct PassTimer<'a> {
 impl<'a> PassTimer<'a> {
     /// A timer that records nothing (adapters without TIMESTAMP_QUERY).
     pub fn none() -> Self {
-        Self { set: None, names: Vec::new() }
+        Self {
+            set: None,
+            names: Vec::new(),
+        }
     }
 
     fn slot(&mut self, name: &str) -> Option<(&'a wgpu::QuerySet, u32)> {
@@ -137,18 +143,20 @@ impl<'a> PassTimer<'a> {
     }
 
     pub fn render(&mut self, name: &str) -> Option<wgpu::RenderPassTimestampWrites<'a>> {
-        self.slot(name).map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
-            query_set,
-            beginning_of_pass_write_index: Some(2 * i),
-            end_of_pass_write_index: Some(2 * i + 1),
-        })
+        self.slot(name)
+            .map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(2 * i),
+                end_of_pass_write_index: Some(2 * i + 1),
+            })
     }
 
     pub fn compute(&mut self, name: &str) -> Option<wgpu::ComputePassTimestampWrites<'a>> {
-        self.slot(name).map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
-            query_set,
-            beginning_of_pass_write_index: Some(2 * i),
-            end_of_pass_write_index: Some(2 * i + 1),
-        })
+        self.slot(name)
+            .map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(2 * i),
+                end_of_pass_write_index: Some(2 * i + 1),
+            })
     }
 }

@@ -1,6 +1,7 @@
 // Single-pass forward shading: each fragment loops over the frame's visible lights.
 // Permutations: LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT / AMBIENT (light kinds present),
-// BASE_COLOR_TEXTURE (material has a texture; adds bind group 1).
+// BASE_COLOR_TEXTURE (material has a texture; adds bind group 1), SHADOWS (the frame has
+// shadowed lights; adds bind group 3, see shadow.inc.wgsl).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -11,8 +12,18 @@
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
+#if SHADOWS
+    let receives = shadow_receives(in.draw);
+#endif
     for (var i = 0u; i < view.light_count; i++) {
-        color += shade_light(lights[i], sp);
+        var c = shade_light(lights[i], sp);
+#if SHADOWS
+        // The lookup only where the light reaches a receiver (shade_light_shadowed, inlined).
+        if receives && any(c > vec3<f32>(0.0)) {
+            c *= light_visibility(i, sp.p, sp.n);
+        }
+#endif
+        color += c;
     }
     return exposed(color);
 }

@@ -3,16 +3,18 @@
 //!
 //! Consumes the frame bind group (view, lights, draws), GPU meshes and textures; produces
 //! exposed HDR radiance in the HDR target and depth in the reverse-Z depth buffer.
-//! Pipelines are built lazily per [`ForwardKey`] (the light kinds present and whether the
-//! material is textured) and cached.
+//! Pipelines are built lazily per [`ForwardKey`] (the light kinds present, whether the
+//! material is textured, whether the frame has shadows) and cached. With shadows, the
+//! `SHADOWS` permutation binds `FrameCtx::shadow_group` at group 3 and multiplies each light by
+//! its shadow-map visibility on draws that receive shadows (see `render::shadow`).
 
 use std::collections::{BTreeSet, HashMap};
 
-
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
-use crate::render::shaders;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders;
+use crate::render::shadow;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -58,6 +60,23 @@ impl ForwardKey {
 
     pub fn source(&self) -> String {
         shaders::compose(shaders::FORWARD, &self.features())
+    }
+
+    /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
+    pub fn source_shadowed(&self, shadows: bool) -> String {
+        let mut f = self.features();
+        if shadows {
+            f.insert(shadow::FEATURE);
+        }
+        shaders::compose(shaders::FORWARD, &f)
+    }
+
+    pub fn label_shadowed(&self, shadows: bool) -> String {
+        if shadows {
+            format!("{}+shadows", self.label())
+        } else {
+            self.label()
+        }
     }
 }
 
@@ -128,25 +147,41 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     })
 }
 
-/// The single-pass forward mode: pipelines built lazily per [`ForwardKey`].
+/// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
 #[derive(Default)]
 pub struct ForwardMode {
-    pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
+    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
 }
 
 impl ForwardMode {
-    pub fn pipeline(&mut self, device: &wgpu::Device, layouts: &SharedLayouts, key: ForwardKey) -> wgpu::RenderPipeline {
+    pub fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+        shadows: bool,
+    ) -> wgpu::RenderPipeline {
         self.pipelines
-            .entry(key)
+            .entry((key, shadows))
             .or_insert_with(|| {
-                let label = key.label();
+                let label = key.label_shadowed(shadows);
                 let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
+                let base = if key.base_color_texture {
+                    &with_texture[..]
+                } else {
+                    &with_texture[..1]
+                };
+                let groups = if shadows {
+                    shadow::pipeline_layouts(base, layouts)
+                } else {
+                    base.to_vec()
+                };
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: key.source(),
-                        layouts: if key.base_color_texture { &with_texture } else { &with_texture[..1] },
+                        source: key.source_shadowed(shadows),
+                        layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
                             format: HDR_FORMAT,
@@ -162,14 +197,27 @@ impl ForwardMode {
     }
 
     /// The frame:
-    /// 1. `forward`: opaque meshes, each fragment shaded by every visible light, into HDR.
+    /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
+    ///    shadow visibility when the frame has shadows), into HDR.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        let key = ForwardKey { kinds: ctx.kinds(), base_color_texture: false };
-        let plain = self.pipeline(ctx.device, ctx.layouts, key);
-        let textured = ctx
-            .any_textured()
-            .then(|| self.pipeline(ctx.device, ctx.layouts, ForwardKey { base_color_texture: true, ..key }));
-        ctx.report.pipeline_key = key.label();
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let shadows = ctx.shadow.is_some();
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let textured = ctx.any_textured().then(|| {
+            self.pipeline(
+                ctx.device,
+                ctx.layouts,
+                ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                },
+                shadows,
+            )
+        });
+        ctx.report.pipeline_key = key.label_shadowed(shadows);
         encoder.push_debug_group("forward");
         let timestamp_writes = ctx.timer.render("forward");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -181,6 +229,9 @@ impl ForwardMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        if let Some(shadows) = ctx.shadow {
+            shadows.bind(&mut pass);
+        }
         let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
         drop(pass);
         encoder.pop_debug_group();

@@ -29,3 +29,19 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 #endif
     return c;
 }
+
+#if SHADOWS
+#include "shadow.inc.wgsl"
+
+// shade_light times the light's shadow visibility (light_index: its FrameLights index). The
+// shadow lookup is skipped where the light contributes nothing (back-facing, outside the cone
+// or range) and for unshadowed lights. Call it only for draws that receive shadows
+// (`shadow_receives(draw)`); others use shade_light.
+fn shade_light_shadowed(light: GpuLight, light_index: u32, sp: SurfacePoint) -> vec3<f32> {
+    let c = shade_light(light, sp);
+    if !any(c > vec3<f32>(0.0)) {
+        return c;
+    }
+    return c * light_visibility(light_index, sp.p, sp.n);
+}
+#endif

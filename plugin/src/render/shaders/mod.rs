@@ -14,6 +14,9 @@ pub const LIGHT_LOOP: &str = include_str!("light_loop.inc.wgsl");
 pub const DEPTH_PREPASS: &str = include_str!("depth_prepass.wgsl");
 pub const FORWARD: &str = include_str!("../forward/forward.wgsl");
 pub const TONEMAP: &str = include_str!("../tonemap/tonemap.wgsl");
+pub const SHADOW_TYPES: &str = include_str!("shadow_types.inc.wgsl");
+pub const SHADOW_INC: &str = include_str!("shadow.inc.wgsl");
+pub const SHADOW_PASS: &str = include_str!("../shadow/shadow_pass.wgsl");
 
 /// Include files by the name used in `#include "…"`.
 pub fn include(name: &str) -> Option<&'static str> {
@@ -23,6 +26,8 @@ pub fn include(name: &str) -> Option<&'static str> {
         "tonemap.inc.wgsl" => Some(TONEMAP_INC),
         "mesh.inc.wgsl" => Some(MESH),
         "light_loop.inc.wgsl" => Some(LIGHT_LOOP),
+        "shadow_types.inc.wgsl" => Some(SHADOW_TYPES),
+        "shadow.inc.wgsl" => Some(SHADOW_INC),
         _ => None,
     }
 }

@@ -1,0 +1,204 @@
+//! The panel driven through egui_kittest (AccessKit queries and actions, no GPU): open it,
+//! select a light, edit it through the widgets and check what reached the ECS.
+
+use bevy_ecs::prelude::*;
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use glam::Vec3;
+
+use super::{InspectorState, LightKind, inspector_ui};
+use crate::camera::Camera;
+use crate::light::{LuminousIntensity, PointLight, SpotLight};
+use crate::prelude::*;
+use crate::render::RenderMode;
+
+struct App {
+    world: World,
+    schedule: Schedule,
+    state: InspectorState,
+}
+
+fn app() -> App {
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    crate::add_plugin(&mut world, &mut schedule);
+    world.spawn((
+        Camera::default(),
+        Transform::looking_at(Vec3::new(0.0, 3.0, 8.0), Vec3::ZERO, Vec3::Y),
+        Name::new("camera"),
+    ));
+    world.spawn((
+        PointLight::default(),
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+        Name::new("lamp"),
+    ));
+    world.spawn((
+        SpotLight::default(),
+        Transform::from_translation(Vec3::new(0.0, 50.0, 200.0)),
+        Name::new("far spot"),
+    ));
+    schedule.run(&mut world);
+    let mut state = InspectorState::new(RenderMode::Forward);
+    state.open = true;
+    App {
+        world,
+        schedule,
+        state,
+    }
+}
+
+fn harness<'a>() -> Harness<'a, App> {
+    Harness::builder()
+        .with_size(egui::vec2(520.0, 1000.0))
+        .build_ui_state(
+            |ui, app: &mut App| {
+                inspector_ui(ui, &mut app.world, &mut app.state);
+                app.schedule.run(&mut app.world);
+            },
+            app(),
+        )
+}
+
+fn lamp(h: &mut Harness<'_, App>) -> (Entity, PointLight) {
+    let world = &mut h.state_mut().world;
+    let mut q = world.query::<(Entity, &PointLight, &Name)>();
+    let (e, l, _) = q
+        .iter(world)
+        .find(|(_, _, n)| n.as_str() == "lamp")
+        .unwrap();
+    (e, *l)
+}
+
+#[test]
+fn panel_lists_lights_with_kind_and_visibility() {
+    let h = harness();
+    h.get_by_label("lamp");
+    h.get_by_label("far spot");
+    // The spot 200 m behind the camera's view is culled, the lamp is in view.
+    assert_eq!(h.query_all_by_label("visible").count(), 1);
+    assert_eq!(h.query_all_by_label("culled").count(), 1);
+    h.get_by_label("Select a light to edit it.");
+}
+
+#[test]
+fn intensity_and_colour_edits_reach_the_ecs_and_invalid_ones_are_refused() {
+    let mut h = harness();
+    h.get_by_label("lamp").click();
+    h.run();
+    let e = lamp(&mut h).0;
+    assert_eq!(h.state().state.selected, Some(e));
+
+    h.get_by_label("Intensity").set_value_accesskit(1600.0);
+    h.run();
+    assert_eq!(lamp(&mut h).1.intensity, LuminousIntensity::Lumens(1600.0));
+
+    // A negative intensity is refused: the component keeps 1600 lm, the field shows why.
+    h.get_by_label("Intensity").set_value_accesskit(-5.0);
+    h.run();
+    assert_eq!(lamp(&mut h).1.intensity, LuminousIntensity::Lumens(1600.0));
+    let msg = h
+        .state()
+        .state
+        .field_error("intensity")
+        .expect("an error")
+        .to_owned();
+    assert!(msg.contains("must be finite and ≥ 0"), "{msg}");
+    h.get_by_label(&msg);
+    assert!(!h.state().world.entity(e).contains::<InvalidLight>());
+
+    // A good value clears the message.
+    h.get_by_label("Intensity").set_value_accesskit(100.0);
+    h.run();
+    assert_eq!(lamp(&mut h).1.intensity, LuminousIntensity::Lumens(100.0));
+    assert!(h.state().state.field_error("intensity").is_none());
+
+    h.get_by_label("color g").set_value_accesskit(0.25);
+    h.run();
+    assert_eq!(lamp(&mut h).1.color, Vec3::new(1.0, 0.25, 1.0));
+    h.get_by_label("color b").set_value_accesskit(f64::NAN);
+    h.run();
+    assert_eq!(
+        lamp(&mut h).1.color,
+        Vec3::new(1.0, 0.25, 1.0),
+        "NaN refused"
+    );
+    assert!(h.state().state.field_error("color").is_some());
+
+    h.get_by_label("Range (m)").set_value_accesskit(3.5);
+    h.run();
+    assert_eq!(lamp(&mut h).1.range_m, 3.5);
+    h.get_by_label("position y").set_value_accesskit(2.0);
+    h.run();
+    assert_eq!(
+        h.state().world.get::<Transform>(e).unwrap().translation.y,
+        2.0
+    );
+}
+
+#[test]
+fn enable_toggle_add_and_delete_through_the_panel() {
+    let mut h = harness();
+    h.get_by_label("lamp").click();
+    h.run();
+    let e = lamp(&mut h).0;
+    h.get_by_label("Enabled").click();
+    h.run();
+    assert!(h.state().world.get::<PointLight>(e).is_none());
+    assert!(h.state().world.get::<super::DisabledLight>(e).is_some());
+    h.get_by_label("off");
+    h.get_by_label("Enabled").click();
+    h.run();
+    assert!(h.state().world.get::<PointLight>(e).is_some());
+
+    h.get_by_label(&format!("+ {}", LightKind::Spot.name()))
+        .click();
+    h.run();
+    let selected = h.state().state.selected.unwrap();
+    assert!(h.state().world.get::<SpotLight>(selected).is_some());
+    h.get_by_label("Delete").click();
+    h.run();
+    assert!(h.state().world.get_entity(selected).is_err());
+    assert_eq!(h.state().state.selected, None);
+}
+
+#[test]
+fn render_mode_and_exposure_through_the_panel() {
+    let mut h = harness();
+    h.get_by_label("Render mode").click();
+    h.run();
+    h.get_by_label("tiled-deferred").click();
+    h.run();
+    assert_eq!(h.state().state.render_mode, RenderMode::TiledDeferred);
+    h.get_by_role_and_label(Role::Slider, "Exposure")
+        .set_value_accesskit(12.0);
+    h.run();
+    let world = &mut h.state_mut().world;
+    let mut q = world.query::<&Camera>();
+    let cam = q.single(world).unwrap();
+    assert_eq!(cam.exposure, crate::camera::Exposure::Ev100(12.0));
+}
+
+#[test]
+fn typing_a_negative_intensity_is_refused() {
+    let mut h = harness();
+    h.get_by_label("lamp").click();
+    h.run();
+    // Click the field to type into it, replace the text, press Enter.
+    h.get_by_label("Intensity").click();
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Intensity").type_text("-250");
+    h.key_press(egui::Key::Enter);
+    h.run();
+    assert_eq!(lamp(&mut h).1.intensity, PointLight::default().intensity);
+    assert!(h.state().state.field_error("intensity").is_some());
+    h.get_by_label("Intensity").click();
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Intensity").type_text("250");
+    h.key_press(egui::Key::Enter);
+    h.run();
+    assert_eq!(lamp(&mut h).1.intensity, LuminousIntensity::Lumens(250.0));
+    assert!(h.state().state.field_error("intensity").is_none());
+}

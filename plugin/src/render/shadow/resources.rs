@@ -1,0 +1,228 @@
+//! The shadow stage's GPU objects: the sampling layout, buffers, the placeholder material
+//! group and the pipelines (the caster pipeline per depth bias, the tile clear).
+
+use super::{ATLAS_FORMAT, ShadowStage, pass_source};
+use crate::render::frame::SharedLayouts;
+use crate::shadow::ShadowBias;
+
+/// Layout of bind group 3 (see `shadow.inc.wgsl`).
+pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let fragment = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
+    let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: fragment,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let storage = wgpu::BufferBindingType::Storage { read_only: true };
+    let sampler = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: fragment,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("antumbra shadow sampling layout"),
+        entries: &[
+            buffer(0, wgpu::BufferBindingType::Uniform),
+            buffer(1, storage),
+            buffer(2, storage),
+            buffer(3, storage),
+            wgpu::BindGroupLayoutEntry {
+                binding: 4,
+                visibility: fragment,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Depth,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            sampler(5),
+        ],
+    })
+}
+
+pub(super) fn placeholder_material(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+) -> wgpu::BindGroup {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("antumbra shadow placeholder material"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let sampler = device.create_sampler(&Default::default());
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("antumbra shadow placeholder material"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(
+                    &texture.create_view(&Default::default()),
+                ),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    })
+}
+
+pub(super) fn buffer(
+    device: &wgpu::Device,
+    label: &str,
+    size: u64,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16).next_power_of_two(),
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Writes `bytes` into `*buf`, reallocating it (and flagging `regroup`) when too small.
+pub(super) fn write_grow(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buf: &mut wgpu::Buffer,
+    bytes: &[u8],
+    regroup: &mut bool,
+) {
+    if bytes.len() as u64 > buf.size() {
+        *buf = buffer(
+            device,
+            "antumbra shadow data",
+            bytes.len() as u64,
+            buf.usage(),
+        );
+        *regroup = true;
+    }
+    if !bytes.is_empty() {
+        queue.write_buffer(buf, 0, bytes);
+    }
+}
+
+impl ShadowStage {
+    pub(super) fn make_sample_group(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+    ) -> wgpu::BindGroup {
+        let atlas = self.atlas.as_ref().expect("atlas exists");
+        fn buf(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: b.as_entire_binding(),
+            }
+        }
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("antumbra shadow sampling group"),
+            layout,
+            entries: &[
+                buf(0, &self.globals),
+                buf(1, &self.lights),
+                buf(2, &self.views),
+                buf(3, &self.receivers),
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::TextureView(&atlas.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: wgpu::BindingResource::Sampler(&self.linear),
+                },
+            ],
+        })
+    }
+
+    pub(super) fn caster_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        b: ShadowBias,
+    ) {
+        let pass_layout = &self.pass_layout;
+        self.casters.entry(bias_key(b)).or_insert_with(|| {
+            let (constant, slope) = bias_key(b);
+            crate::render::stages::mesh_pipeline(
+                device,
+                crate::render::stages::MeshPipelineDesc {
+                    label: &format!("shadow casters[bias {constant}, slope {}]", b.slope_scaled),
+                    source: pass_source(),
+                    layouts: &[Some(&layouts.frame), Some(pass_layout)],
+                    fragment: None,
+                    targets: &[],
+                    depth: Some(wgpu::DepthStencilState {
+                        format: ATLAS_FORMAT,
+                        depth_write_enabled: Some(true),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: wgpu::DepthBiasState {
+                            constant,
+                            slope_scale: f32::from_bits(slope),
+                            clamp: 0.0,
+                        },
+                    }),
+                    cull: None,
+                },
+            )
+        });
+    }
+
+    pub(super) fn clear_pipeline(&self, device: &wgpu::Device) -> wgpu::RenderPipeline {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shadow tile clear"),
+            source: wgpu::ShaderSource::Wgsl(pass_source().into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow tile clear"),
+            bind_group_layouts: &[],
+            immediate_size: 0,
+        });
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow tile clear"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_clear"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: ATLAS_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        })
+    }
+}
+
+/// Pipeline cache key of a bias: (integer constant, slope bits).
+pub(super) fn bias_key(b: ShadowBias) -> (i32, u32) {
+    (b.constant.round() as i32, b.slope_scaled.to_bits())
+}

@@ -1,0 +1,157 @@
+//! Without a GPU: every shadowed permutation validates with naga, the shadow structs match
+//! their WGSL twins, and `FrameShadows` packs into the records the shaders index.
+
+use glam::{Mat4, Vec3};
+
+use super::*;
+use crate::camera::ExtractedView;
+use crate::gpu_types::*;
+use crate::light::FrameLights;
+use crate::render::forward::ForwardKey;
+use crate::render::tests::validate;
+use crate::shadow::{
+    CascadeRange, FrameShadows, ShadowLightKind, ShadowTechnique, ShadowView, ShadowedLight,
+};
+
+#[test]
+fn every_shadowed_forward_permutation_validates() {
+    for key in ForwardKey::all() {
+        let src = key.source_shadowed(true);
+        assert!(src.contains("fn light_visibility"), "{}", key.label());
+        validate(&key.label_shadowed(true), &src);
+        // Unshadowed permutations carry no shadow binding at all.
+        assert!(!key.source_shadowed(false).contains("shadow_atlas"));
+    }
+}
+
+#[test]
+fn shadow_pass_validates() {
+    let module = validate("shadow pass", &pass_source());
+    for entry in ["vs_main", "vs_clear"] {
+        assert!(
+            module.entry_points.iter().any(|e| e.name == entry),
+            "{entry}"
+        );
+    }
+}
+
+#[test]
+fn shadow_include_validates_with_every_light_kind() {
+    // The include on its own (as other modes will use it), without the forward shader.
+    for kinds in crate::render::stages::all_light_kinds() {
+        let mut f = crate::render::stages::light_features(kinds);
+        f.insert(FEATURE);
+        let src = format!(
+            "{}\n@fragment fn fs(@location(0) p: vec3<f32>) -> @location(0) vec4<f32> {{ return vec4<f32>(light_visibility(0u, p, vec3<f32>(0.0, 1.0, 0.0))); }}",
+            shaders::compose(
+                "#include \"types.inc.wgsl\"\n#include \"shadow.inc.wgsl\"",
+                &f
+            )
+        );
+        validate("shadow.inc", &src);
+    }
+}
+
+fn view(cascade: Option<CascadeRange>, x: u32) -> ShadowView {
+    ShadowView {
+        key: crate::shadow::TileKey {
+            light: bevy_ecs::entity::Entity::from_raw_u32(1).unwrap(),
+            view: x,
+        },
+        clip_from_world: Mat4::from_translation(Vec3::splat(x as f32)),
+        light_from_world: Mat4::IDENTITY,
+        near_m: 0.1,
+        far_m: 10.0,
+        orthographic: cascade.is_some(),
+        texel_size_m: 0.01,
+        rect: crate::shadow::AtlasRect {
+            x: x * 64,
+            y: 0,
+            size: 64,
+        },
+        uv_rect: [x as f32 * 0.25, 0.0, 0.25, 0.25],
+        cascade,
+        casters: vec![0],
+        dirty: true,
+    }
+}
+
+#[test]
+fn pack_indexes_records_by_frame_light_and_falls_back_to_pcf() {
+    let lights = FrameLights {
+        lights: vec![
+            GpuLight {
+                kind: LIGHT_DIRECTIONAL,
+                ..Default::default()
+            },
+            GpuLight {
+                kind: LIGHT_POINT,
+                position: [1.0, 2.0, 3.0],
+                ..Default::default()
+            },
+            GpuLight {
+                kind: LIGHT_SPOT,
+                ..Default::default()
+            },
+        ],
+        ..Default::default()
+    };
+    let cascade = CascadeRange {
+        near_m: 0.1,
+        far_m: 5.0,
+        blend_start_m: 4.5,
+    };
+    let light = |frame_light, kind, technique, views| ShadowedLight {
+        entity: bevy_ecs::entity::Entity::from_raw_u32(frame_light + 1).unwrap(),
+        frame_light,
+        kind,
+        technique,
+        bias: Default::default(),
+        views,
+    };
+    let shadows = FrameShadows {
+        atlas_size: 256,
+        lights: vec![
+            light(
+                0,
+                ShadowLightKind::Directional,
+                ShadowTechnique::Hard,
+                vec![view(Some(cascade), 0), view(Some(cascade), 1)],
+            ),
+            light(
+                2,
+                ShadowLightKind::Spot,
+                ShadowTechnique::Vsm {
+                    blur_radius: 2,
+                    bleed_reduction: 0.2,
+                },
+                vec![view(None, 2)],
+            ),
+        ],
+        light_shadow: vec![Some(0), None, Some(1)],
+        receives_shadow: vec![true, false],
+        ..Default::default()
+    };
+    let d = pack(&shadows, &lights, 3, &ExtractedView::default());
+    assert_eq!(d.lights.len(), 3);
+    assert_eq!((d.lights[0].first_view, d.lights[0].view_count), (0, 2));
+    assert_eq!(d.lights[0].technique, SHADOW_TECHNIQUE_HARD);
+    assert_eq!(d.lights[1].view_count, 0, "the point light is not shadowed");
+    assert_eq!((d.lights[2].first_view, d.lights[2].view_count), (2, 1));
+    assert_eq!(d.lights[2].kind, LIGHT_SPOT);
+    assert_eq!(
+        (d.lights[2].technique, d.lights[2].kernel),
+        (SHADOW_TECHNIQUE_PCF, FALLBACK_PCF_KERNEL)
+    );
+    assert_eq!(d.fallbacks, vec!["vsm"]);
+    assert_eq!(d.views.len(), 3);
+    assert_eq!(d.views[1].cascade_blend_start_m, 4.5);
+    assert_eq!(d.views[2].uv_rect, [0.5, 0.0, 0.25, 0.25]);
+    // A missing receiver entry defaults to receiving.
+    assert_eq!(d.receivers, vec![1, 0, 1]);
+    assert_eq!(d.globals.atlas_texel, 1.0 / 256.0);
+    assert_eq!(
+        gpu_technique(ShadowTechnique::Pcf { kernel: 5 }),
+        (SHADOW_TECHNIQUE_PCF, 5, false)
+    );
+}

@@ -1,0 +1,515 @@
+//! GPU shadow maps (Forward mode, lavapipe) against the reference's ray-traced V_L.
+//!
+//! GPU visibility per pixel = luminance shadowed / luminance unshadowed (the same frame drawn
+//! with the light's `ShadowSettings` disabled), 1 where the light contributes nothing, as the
+//! reference defines V. Metrics (`metrics::visibility_error`) exclude the reference's edge mask
+//! (silhouettes) and pixels the light leaves dark. Thresholds sit above the values measured
+//! on lavapipe, recorded next to each.
+
+use antumbra::mesh::primitives;
+use antumbra::metrics::{self, VisibilityReport};
+use antumbra::prelude::*;
+use antumbra::reference::{self, ReferenceOptions};
+use antumbra::render::{HdrImage, Renderer};
+use antumbra::shadow::{FrameShadows, ShadowConfig};
+use antumbra_tests::*;
+use bevy_ecs::prelude::*;
+use glam::{UVec2, Vec3, Vec4};
+
+const SIZE: UVec2 = UVec2::new(128, 128);
+
+/// Upper bounds of (mean |ΔV|, fraction |ΔV| > 0.5) per light kind, PCF 3×3, 1024² tiles,
+/// default bias, 128×128 image. Measured on lavapipe (2026-12): spot 0.0013 / 0.0008 (6.2 %
+/// of the pixels in shadow), directional (4 cascades) 0.0016 / 0.0007 (2.7 %), point (6 cube
+/// faces) 0.0009 / 0.0007 (5.0 %); spot `Hard` 0.0009 / 0.0009.
+const SPOT_LIMITS: (f32, f32) = (0.004, 0.003);
+const DIRECTIONAL_LIMITS: (f32, f32) = (0.005, 0.003);
+const POINT_LIMITS: (f32, f32) = (0.004, 0.003);
+
+fn pcf() -> ShadowSettings {
+    ShadowSettings {
+        technique: ShadowTechnique::Pcf { kernel: 3 },
+        ..Default::default()
+    }
+}
+
+/// A sphere floating over a plane (and a cube beside it), lit by one shadowed light of `kind`.
+/// Returns the world, its schedule, the light and the sphere.
+fn sphere_over_plane(kind: &str, settings: ShadowSettings) -> (World, Schedule, Entity, Entity) {
+    let (mut world, schedule) = world(SIZE);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(20.0, 20.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    let ball = Material {
+        base_color: Vec4::new(0.9, 0.3, 0.2, 1.0),
+        roughness: 0.6,
+        ..Default::default()
+    };
+    let sphere = spawn_mesh(
+        &mut world,
+        primitives::uv_sphere(1.0, 64, 32),
+        ball,
+        Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)),
+    );
+    spawn_mesh(
+        &mut world,
+        primitives::cuboid(Vec3::splat(0.8)),
+        lambert(0.5),
+        Transform::from_translation(Vec3::new(-2.2, 0.4, 0.8)),
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 4.0, 7.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
+    ));
+    let above = Transform::looking_at(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, Vec3::Y);
+    let light = match kind {
+        "spot" => world.spawn((
+            SpotLight {
+                intensity: LuminousIntensity::Candela(2000.0),
+                range_m: 15.0,
+                inner_angle_rad: 30f32.to_radians(),
+                outer_angle_rad: 45f32.to_radians(),
+                ..Default::default()
+            },
+            above,
+            settings,
+        )),
+        "point" => world.spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(12000.0),
+                range_m: 14.0,
+                ..Default::default()
+            },
+            above,
+            settings,
+        )),
+        "directional" => world.spawn((
+            DirectionalLight {
+                illuminance_lux: 300.0,
+                ..Default::default()
+            },
+            // Lower than the others: a longer shadow across several cascades.
+            Transform::looking_at(Vec3::new(3.0, 2.5, 0.5), Vec3::ZERO, Vec3::Y),
+            settings,
+        )),
+        _ => unreachable!(),
+    }
+    .id();
+    (world, schedule, light, sphere)
+}
+
+/// One frame on a renderer the caller holds (tests that need consecutive frames hold the lock).
+fn frame(r: &mut Renderer, world: &mut World, schedule: &mut Schedule) -> HdrImage {
+    schedule.run(world);
+    r.set_mode(antumbra::render::RenderMode::Forward);
+    r.render_world_to_image(world, SIZE.x, SIZE.y)
+        .expect("render");
+    r.read_hdr().expect("hdr readback")
+}
+
+fn set_shadows(world: &mut World, light: Entity, enabled: bool) {
+    world
+        .get_mut::<ShadowSettings>(light)
+        .expect("light has ShadowSettings")
+        .enabled = enabled;
+}
+
+/// Median GPU ms of `pass` over `frames` frames (after 2 warm-up frames) at `size`.
+fn median_pass_ms(
+    r: &mut Renderer,
+    world: &mut World,
+    schedule: &mut Schedule,
+    pass: &str,
+    size: UVec2,
+) -> f64 {
+    let mut ms: Vec<f64> = (0..8)
+        .filter_map(|_| {
+            schedule.run(world);
+            r.render_world_to_image(world, size.x, size.y).unwrap();
+            r.wait_idle()
+                .into_iter()
+                .find(|(n, _)| n == pass)
+                .map(|t| t.1)
+        })
+        .skip(2)
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    ms.get(ms.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// What [`measure`] found.
+struct Measured {
+    vis: VisibilityReport,
+    /// Fraction of the compared pixels the reference has in shadow (V < 0.5).
+    shadowed_frac: f32,
+    views: u32,
+    /// Tile edges, texels.
+    tiles: Vec<u32>,
+    /// Median GPU time of the `shadows` pass with every view re-rendered, ms.
+    shadow_pass_ms: f64,
+}
+
+/// GPU visibility of `light` vs the reference's, plus the shadow pass GPU time.
+fn measure(world: &mut World, schedule: &mut Schedule, light: Entity) -> Measured {
+    let (shadowed, unshadowed, views, tiles, shadow_pass_ms) = {
+        let mut r = renderer();
+        set_shadows(world, light, true);
+        // Timing: caching off so every frame renders every view.
+        r.set_mode(antumbra::render::RenderMode::Forward);
+        world.resource_mut::<ShadowConfig>().static_caching = false;
+        let ms = median_pass_ms(&mut r, world, schedule, "shadows", SIZE);
+        world.resource_mut::<ShadowConfig>().static_caching = true;
+        let shadowed = frame(&mut r, world, schedule);
+        let fs = world.resource::<FrameShadows>();
+        let views = fs.counts.views_total;
+        let tiles: Vec<u32> = fs
+            .lights
+            .iter()
+            .flat_map(|l| l.views.iter().map(|v| v.rect.size))
+            .collect();
+        assert!(views > 0, "the light has shadow views");
+        set_shadows(world, light, false);
+        let unshadowed = frame(&mut r, world, schedule);
+        set_shadows(world, light, true);
+        (shadowed, unshadowed, views, tiles, ms)
+    };
+    let reference = reference::render_world(
+        world,
+        &ReferenceOptions {
+            width: SIZE.x,
+            height: SIZE.y,
+            samples_per_light: 16,
+            shadows: true,
+        },
+    )
+    .expect("reference");
+    let li = reference
+        .light_entities
+        .iter()
+        .position(|e| *e == Some(light))
+        .expect("light traced");
+    let mut mask = metrics::edge_mask(SIZE.x, SIZE.y, &reference.hit_id);
+    let dark = 1e-3 / reference.exposure;
+    let gpu_v: Vec<f32> = (0..mask.len())
+        .map(|i| {
+            let (s, u) = (
+                metrics::luminance(shadowed.rgb[i]),
+                metrics::luminance(unshadowed.rgb[i]),
+            );
+            if metrics::luminance(reference.unshadowed[i]) < dark || u < dark {
+                mask[i] = true;
+            }
+            if u > 0.0 { (s / u).min(1.0) } else { 1.0 }
+        })
+        .collect();
+    let vis = metrics::visibility_error(&reference.visibility[li], &gpu_v, Some(&mask));
+    let in_shadow = (0..mask.len())
+        .filter(|&i| !mask[i] && reference.visibility[li][i] < 0.5)
+        .count();
+    Measured {
+        vis,
+        shadowed_frac: in_shadow as f32 / vis.pixels.max(1) as f32,
+        views,
+        tiles,
+        shadow_pass_ms,
+    }
+}
+
+fn check(kind: &str, limits: (f32, f32)) {
+    let (mut world, mut schedule, light, _) = sphere_over_plane(kind, pcf());
+    let m = measure(&mut world, &mut schedule, light);
+    let r = m.vis;
+    println!(
+        "{kind}: pcf3 vis_mean_abs {:.4} vis_frac_over_half {:.4} pixels {} in_shadow {:.3} views {} tiles {:?} shadow_pass_gpu_ms {:.2}",
+        r.mean_abs, r.frac_over_half, r.pixels, m.shadowed_frac, m.views, m.tiles, m.shadow_pass_ms
+    );
+    assert!(
+        m.shadowed_frac > 0.02,
+        "{kind}: the scene has a shadow to get right"
+    );
+    assert!(r.pixels > 2000, "{kind}: {} pixels compared", r.pixels);
+    assert!(
+        r.mean_abs <= limits.0,
+        "{kind}: mean |ΔV| {} > {}",
+        r.mean_abs,
+        limits.0
+    );
+    assert!(
+        r.frac_over_half <= limits.1,
+        "{kind}: |ΔV| > 0.5 on {} > {}",
+        r.frac_over_half,
+        limits.1
+    );
+}
+
+#[test]
+fn spot_pcf_matches_reference_visibility() {
+    check("spot", SPOT_LIMITS);
+}
+
+#[test]
+fn directional_cascades_match_reference_visibility() {
+    check("directional", DIRECTIONAL_LIMITS);
+}
+
+#[test]
+fn point_cube_faces_match_reference_visibility() {
+    check("point", POINT_LIMITS);
+}
+
+#[test]
+fn hard_shadows_are_binary_and_close_to_reference() {
+    let settings = ShadowSettings {
+        technique: ShadowTechnique::Hard,
+        ..Default::default()
+    };
+    let (mut world, mut schedule, light, _) = sphere_over_plane("spot", settings);
+    let r = measure(&mut world, &mut schedule, light).vis;
+    println!(
+        "spot: hard vis_mean_abs {:.4} vis_frac_over_half {:.4}",
+        r.mean_abs, r.frac_over_half
+    );
+    assert!(r.mean_abs <= SPOT_LIMITS.0 && r.frac_over_half <= SPOT_LIMITS.1);
+}
+
+/// Techniques not yet on the GPU (VSM here) are sampled as PCF 3×3: same error class.
+#[test]
+fn unimplemented_techniques_fall_back_to_pcf() {
+    let settings = ShadowSettings {
+        technique: ShadowTechnique::Vsm {
+            blur_radius: 2,
+            bleed_reduction: 0.2,
+        },
+        ..Default::default()
+    };
+    let (mut world, mut schedule, light, _) = sphere_over_plane("spot", settings);
+    let r = measure(&mut world, &mut schedule, light).vis;
+    println!(
+        "spot: vsm (as pcf3) vis_mean_abs {:.4} vis_frac_over_half {:.4}",
+        r.mean_abs, r.frac_over_half
+    );
+    assert!(r.mean_abs <= SPOT_LIMITS.0 && r.frac_over_half <= SPOT_LIMITS.1);
+}
+
+/// A coarser map is further from the truth. Measured mean |ΔV|: 64² 0.0140, 256² 0.0037,
+/// 1024² 0.0013.
+#[test]
+fn pcf_error_falls_as_resolution_rises() {
+    let mut errors = Vec::new();
+    for resolution in [64, 256, 1024] {
+        let settings = ShadowSettings {
+            resolution,
+            ..pcf()
+        };
+        let (mut world, mut schedule, light, _) = sphere_over_plane("spot", settings);
+        let m = measure(&mut world, &mut schedule, light);
+        println!(
+            "spot pcf3 resolution {resolution} tiles {:?}: vis_mean_abs {:.4} vis_frac_over_half {:.4}",
+            m.tiles, m.vis.mean_abs, m.vis.frac_over_half
+        );
+        errors.push(m.vis.mean_abs);
+    }
+    assert!(
+        errors[0] > errors[1] && errors[1] > errors[2],
+        "error falls with resolution: {errors:?}"
+    );
+}
+
+/// Bit v set: view v of the first shadowed light has `caster` in its caster list.
+fn views_seeing(world: &World, caster: Entity) -> u32 {
+    let items = &world.resource::<FrameDraws>().items;
+    let views = &world.resource::<FrameShadows>().lights[0].views;
+    (0..views.len())
+        .filter(|&v| {
+            views[v]
+                .casters
+                .iter()
+                .any(|&c| items[c as usize].entity == caster)
+        })
+        .fold(0, |bits, v| bits | 1 << v)
+}
+
+/// Frame 2 of a static scene renders no shadow view; moving one caster re-renders only the
+/// views that see it, and the result equals a full re-render.
+#[test]
+fn static_scene_renders_no_views_and_moving_a_caster_only_its_views() {
+    let (mut world, mut schedule, _, sphere) = sphere_over_plane("point", pcf());
+    let mut r = renderer();
+    let first = frame(&mut r, &mut world, &mut schedule);
+    let stats = world.resource::<FrameStats>().clone();
+    assert_eq!(stats.shadow_views_total, 6);
+    assert_eq!(stats.shadow_views_rendered, 6, "frame 1 renders every view");
+
+    let second = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!(world.resource::<FrameStats>().shadow_views_rendered, 0);
+    assert_eq!(first.rgb, second.rgb, "cached tiles give the same image");
+
+    let seeing_before = views_seeing(&world, sphere);
+    world.get_mut::<Transform>(sphere).unwrap().translation = Vec3::new(0.3, 1.5, 0.0);
+    let moved = frame(&mut r, &mut world, &mut schedule);
+    let shadows = world.resource::<FrameShadows>();
+    let dirty = shadows.lights[0].views.iter().filter(|v| v.dirty).count() as u32;
+    // The views that saw the sphere before the move or see it now.
+    let seeing = (views_seeing(&world, sphere) | seeing_before).count_ones();
+    let rendered = world.resource::<FrameStats>().shadow_views_rendered;
+    println!("moved sphere: {rendered} of 6 views re-rendered ({seeing} see it)");
+    assert_eq!(rendered, dirty, "the GPU renders exactly the dirty views");
+    assert!((1..6).contains(&rendered), "{rendered}");
+    assert_eq!(
+        rendered, seeing,
+        "only the views that see (or saw) the sphere"
+    );
+    assert_ne!(moved.rgb, second.rgb, "the shadow moved");
+
+    r.invalidate_shadow_cache();
+    let full = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!(world.resource::<FrameStats>().shadow_views_rendered, 6);
+    assert_eq!(moved.rgb, full.rgb, "partial re-render equals a full one");
+}
+
+/// An occluder with `NotShadowCaster` casts no shadow (GPU and reference); a plane with
+/// `NotShadowReceiver` shows none.
+#[test]
+fn not_shadow_caster_and_receiver_are_honoured() {
+    for marker in ["caster", "receiver"] {
+        let (mut world, mut schedule, light, sphere) = sphere_over_plane("spot", pcf());
+        let cube = world
+            .query_filtered::<Entity, With<Mesh3d>>()
+            .iter(&world)
+            .find(|&e| e != sphere && world.get::<Transform>(e).unwrap().translation.y > 0.1)
+            .unwrap();
+        match marker {
+            "caster" => {
+                world.entity_mut(sphere).insert(NotShadowCaster);
+                world.entity_mut(cube).insert(NotShadowCaster);
+            }
+            _ => {
+                let receivers: Vec<Entity> = world
+                    .query_filtered::<Entity, With<Mesh3d>>()
+                    .iter(&world)
+                    .collect();
+                for e in receivers {
+                    world.entity_mut(e).insert(NotShadowReceiver);
+                }
+            }
+        }
+        let r = measure(&mut world, &mut schedule, light).vis;
+        // Nothing occludes anything now: both sides must say V = 1 (almost) everywhere.
+        let reference = reference::render_world(
+            &mut world,
+            &ReferenceOptions {
+                width: SIZE.x,
+                height: SIZE.y,
+                samples_per_light: 1,
+                shadows: true,
+            },
+        )
+        .unwrap();
+        let ref_shadowed = reference.visibility[0].iter().filter(|&&v| v < 0.5).count();
+        println!(
+            "not-shadow-{marker}: vis_mean_abs {:.4} frac_over_half {:.4} reference shadowed pixels {ref_shadowed}",
+            r.mean_abs, r.frac_over_half
+        );
+        assert_eq!(
+            ref_shadowed, 0,
+            "{marker}: the reference honours the marker"
+        );
+        assert!(r.mean_abs <= 0.005, "{marker}: mean |ΔV| {}", r.mean_abs);
+        assert!(r.frac_over_half <= 0.001, "{marker}: {}", r.frac_over_half);
+    }
+}
+
+/// The showcase with `ShadowSettings` on every light: much closer to the shadowed reference
+/// than without. Also guards group 3 across the textured/untextured pipeline switch (the
+/// pillars are textured). Measured FLIP mean (192×128): 0.111 without shadows, 0.021 with.
+#[test]
+fn showcase_with_shadows_is_much_closer_to_the_reference() {
+    let size = UVec2::new(192, 128);
+    let (mut world, mut schedule) = load_scene("showcase.ron", size);
+    let flip = |world: &mut World, schedule: &mut Schedule| {
+        let gpu = render_hdr(world, schedule);
+        let reference = reference::render_world(
+            world,
+            &ReferenceOptions {
+                width: size.x,
+                height: size.y,
+                samples_per_light: 4,
+                shadows: true,
+            },
+        )
+        .expect("reference");
+        let mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
+        let mut options = metrics::CompareOptions::new(reference.exposure);
+        options.exclude = Some(&mask);
+        metrics::compare(size.x, size.y, &reference.radiance, &gpu.rgb, &options).flip_mean
+    };
+    let without = flip(&mut world, &mut schedule);
+    let lights: Vec<Entity> = world
+        .query_filtered::<Entity, Or<(With<DirectionalLight>, With<PointLight>, With<SpotLight>)>>()
+        .iter(&world)
+        .collect();
+    for e in lights {
+        world.entity_mut(e).insert(ShadowSettings::default());
+    }
+    let with = flip(&mut world, &mut schedule);
+    let stats = world.resource::<FrameStats>();
+    println!(
+        "showcase: flip_mean unshadowed {without:.4} shadowed {with:.4}; views {} lowered {} dropped {}",
+        stats.shadow_views_total, stats.shadow_views_lowered, stats.shadow_views_dropped
+    );
+    assert!(stats.shadow_views_total > 0);
+    assert!(with < 0.04, "FLIP mean with shadows {with}");
+    assert!(with < 0.4 * without, "{with} vs {without}");
+}
+
+/// Timings (not a check): `cargo test -p antumbra_tests --test shadows -- --ignored timing
+/// --nocapture --test-threads 1`. Median GPU ms of the `shadows` pass (caching off: every view
+/// re-rendered) and of the `forward` pass with and without shadows, 512×512.
+/// `ANTUMBRA_TIMING_KERNELS=0,3,5` picks the techniques (0 = hard, k = PCF k×k; default 3);
+/// `ANTUMBRA_TIMING_CACHED=1` leaves static caching on.
+#[test]
+#[ignore]
+fn timing() {
+    let size = UVec2::new(512, 512);
+    let kernels = std::env::var("ANTUMBRA_TIMING_KERNELS").unwrap_or_else(|_| "3".into());
+    for kind in ["spot", "point", "directional"] {
+        for k in kernels.split(',').map(|k| k.parse::<u32>().unwrap()) {
+            let technique = if k == 0 {
+                ShadowTechnique::Hard
+            } else {
+                ShadowTechnique::Pcf { kernel: k }
+            };
+            let settings = ShadowSettings {
+                technique,
+                ..Default::default()
+            };
+            let (mut world, mut schedule, light, _) = sphere_over_plane(kind, settings);
+            world.insert_resource(ViewportSize(size));
+            let caching = std::env::var_os("ANTUMBRA_TIMING_CACHED").is_some();
+            world.resource_mut::<ShadowConfig>().static_caching = caching;
+            let mut r = renderer();
+            r.set_mode(antumbra::render::RenderMode::Forward);
+            let mut run = |world: &mut World, pass: &str| {
+                median_pass_ms(&mut r, world, &mut schedule, pass, size)
+            };
+            let shadow_ms = run(&mut world, "shadows");
+            let forward_on = run(&mut world, "forward");
+            set_shadows(&mut world, light, false);
+            let forward_off = run(&mut world, "forward");
+            println!(
+                "{kind} {}: shadows_gpu_ms {shadow_ms:.2} forward_gpu_ms shadows_on {forward_on:.2} shadows_off {forward_off:.2}",
+                if k == 0 {
+                    "hard".to_string()
+                } else {
+                    format!("pcf{k}")
+                }
+            );
+        }
+    }
+}

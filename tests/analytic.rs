@@ -247,10 +247,18 @@ fn a_static_scene_uploads_its_lights_once() {
     let mut renderer = antumbra::render::Renderer::headless().unwrap_or_else(|e| panic!("{e}"));
     for _ in 0..4 {
         schedule.run(&mut world);
-        renderer.render_world_to_image(&mut world, SIZE.x, SIZE.y).expect("render");
+        renderer
+            .render_world_to_image(&mut world, SIZE.x, SIZE.y)
+            .expect("render");
     }
     let stats = world.resource::<FrameStats>();
-    assert_eq!(stats.light_list_rebuilds, 1, "light list rebuilt on a static frame");
-    assert_eq!(stats.light_uploads, 1, "light buffer re-uploaded on a static frame");
+    assert_eq!(
+        stats.light_list_rebuilds, 1,
+        "light list rebuilt on a static frame"
+    );
+    assert_eq!(
+        stats.light_uploads, 1,
+        "light buffer re-uploaded on a static frame"
+    );
     assert_eq!(stats.draw_list_rebuilds, 1);
 }

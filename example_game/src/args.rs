@@ -143,8 +143,12 @@ impl Args {
                 "--quick" => a.quick = true,
                 "--lights" => {
                     let list = value("--lights")?;
-                    let ns: Result<Vec<usize>, _> = list.split(',').map(|n| n.trim().parse::<usize>()).collect();
-                    a.lights = Some(ns.map_err(|_| format!("--lights wants numbers like 1,4,16, got {list}"))?);
+                    let ns: Result<Vec<usize>, _> =
+                        list.split(',').map(|n| n.trim().parse::<usize>()).collect();
+                    a.lights =
+                        Some(ns.map_err(|_| {
+                            format!("--lights wants numbers like 1,4,16, got {list}")
+                        })?);
                 }
                 "modes" if a.command == Command::Bench && a.bench_target.is_none() => {
                     a.bench_target = Some("modes".into())

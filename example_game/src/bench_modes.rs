@@ -170,7 +170,11 @@ fn time_case(
 
 pub fn run(args: &Args, quick: bool) -> Result<(), String> {
     let size = args.size.unwrap_or(UVec2::new(960, 540));
-    let default_ns: &[usize] = if quick { &[16, 256] } else { &[16, 64, 256, 1024, 4096] };
+    let default_ns: &[usize] = if quick {
+        &[16, 256]
+    } else {
+        &[16, 64, 256, 1024, 4096]
+    };
     let ns: &[usize] = args.lights.as_deref().unwrap_or(default_ns);
     let modes: Vec<RenderMode> = match args.mode {
         Some(m) => vec![RenderMode::Forward, m],

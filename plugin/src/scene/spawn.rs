@@ -390,7 +390,12 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
                 base_color_texture: d.texture.map(|t| textures[t]),
                 ..d.material
             };
-            let mut e = world.spawn((Mesh3d(meshes[d.mesh]), material, d.transform, Name::new(d.name)));
+            let mut e = world.spawn((
+                Mesh3d(meshes[d.mesh]),
+                material,
+                d.transform,
+                Name::new(d.name),
+            ));
             if !d.casts_shadows {
                 e.insert(crate::shadow::NotShadowCaster);
             }

@@ -548,8 +548,10 @@ fn shadow_fields_spawn_their_components() {
     assert_eq!(settings[0].resolution, 512);
     assert_eq!(count::<crate::shadow::NotShadowCaster>(&mut world), 1);
     assert_eq!(count::<crate::shadow::NotShadowReceiver>(&mut world), 1);
-    let bad = load(r#"(camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
-        lights: [Point(name: "p", shadows: (resolution: 3))])"#)
+    let bad = load(
+        r#"(camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
+        lights: [Point(name: "p", shadows: (resolution: 3))])"#,
+    )
     .unwrap_err()
     .to_string();
     assert!(bad.contains("\"p\"") && bad.contains("shadows"), "{bad}");

@@ -35,6 +35,17 @@ pub fn read_texture(
         texture.size(),
     );
     queue.submit([encoder.finish()]);
+    let data = read_buffer(device, &buffer)?;
+    let mut out = Vec::with_capacity((unpadded * h) as usize);
+    for row in data.chunks(padded as usize) {
+        out.extend_from_slice(&row[..unpadded as usize]);
+    }
+    Ok(out)
+}
+
+/// Maps a `MAP_READ` buffer whose copies were already submitted, blocking until it is readable,
+/// and returns its bytes (the buffer is unmapped again).
+pub fn read_buffer(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, String> {
     let slice = buffer.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -49,14 +60,10 @@ pub fn read_texture(
     rx.recv()
         .map_err(|e| e.to_string())?
         .map_err(|e| format!("map: {e}"))?;
-    let data = slice
+    let bytes = slice
         .get_mapped_range()
-        .map_err(|e| format!("mapped range: {e:?}"))?;
-    let mut out = Vec::with_capacity((unpadded * h) as usize);
-    for row in data.chunks(padded as usize) {
-        out.extend_from_slice(&row[..unpadded as usize]);
-    }
-    drop(data);
+        .map_err(|e| format!("mapped range: {e:?}"))?
+        .to_vec();
     buffer.unmap();
-    Ok(out)
+    Ok(bytes)
 }

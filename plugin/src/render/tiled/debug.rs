@@ -38,29 +38,6 @@ impl TileListsReadback {
     }
 }
 
-fn read_buffer(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, String> {
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .map_err(|e| format!("poll: {e}"))?;
-    rx.recv()
-        .map_err(|e| e.to_string())?
-        .map_err(|e| format!("map: {e}"))?;
-    let bytes = slice
-        .get_mapped_range()
-        .map_err(|e| format!("mapped range: {e:?}"))?
-        .to_vec();
-    buffer.unmap();
-    Ok(bytes)
-}
-
 /// Culls the lights of `world`'s current `FrameLights`/`ExtractedView` against the depth buffer
 /// `renderer` left (render a frame first, e.g. in `TiledForward`), and reads the result back.
 pub fn debug_read_tile_lists(
@@ -122,7 +99,7 @@ pub fn debug_read_tile_lists(
     );
     queue.submit([encoder.finish()]);
     let u32s = |b: Vec<u8>| bytemuck::pod_collect_to_vec::<u8, u32>(&b);
-    let depth_bytes = read_buffer(device, &depth)?;
+    let depth_bytes = crate::render::readback::read_buffer(device, &depth)?;
     let depth = depth_bytes
         .chunks(padded as usize)
         .flat_map(|row| bytemuck::pod_collect_to_vec::<u8, f32>(&row[..(w * 4) as usize]))
@@ -130,9 +107,9 @@ pub fn debug_read_tile_lists(
     Ok(TileListsReadback {
         size: targets.size,
         tiles: lists.tiles,
-        counts: u32s(read_buffer(device, &counts)?),
-        lists: u32s(read_buffer(device, &list_data)?),
-        overflow: u32s(read_buffer(device, &overflow)?)[0],
+        counts: u32s(crate::render::readback::read_buffer(device, &counts)?),
+        lists: u32s(crate::render::readback::read_buffer(device, &list_data)?),
+        overflow: u32s(crate::render::readback::read_buffer(device, &overflow)?)[0],
         depth,
         params: cull::tile_params(view, lights, targets.size),
         spheres: cull::cull_spheres(lights, view.view_from_world),

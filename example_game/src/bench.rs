@@ -21,7 +21,7 @@ pub struct Row {
     pub wall_ms: f64,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     if v.is_empty() {
         f64::NAN
@@ -30,10 +30,11 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Times `FRAMES` frames of `game` (after warm-up) into an offscreen target.
-pub fn time_game(renderer: &mut Renderer, game: &mut Game, size: UVec2) -> (Option<f64>, f64) {
+/// A render target of the renderer's output format that benchmarks draw into (the view keeps
+/// its texture alive).
+pub fn offscreen_view(renderer: &Renderer, size: UVec2, label: &str) -> wgpu::TextureView {
     let target = renderer.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench target"),
+        label: Some(label),
         size: wgpu::Extent3d {
             width: size.x,
             height: size.y,
@@ -46,7 +47,12 @@ pub fn time_game(renderer: &mut Renderer, game: &mut Game, size: UVec2) -> (Opti
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
         view_formats: &[],
     });
-    let view = target.create_view(&Default::default());
+    target.create_view(&Default::default())
+}
+
+/// Times `FRAMES` frames of `game` (after warm-up) into an offscreen target.
+pub fn time_game(renderer: &mut Renderer, game: &mut Game, size: UVec2) -> (Option<f64>, f64) {
+    let view = offscreen_view(renderer, size, "bench target");
     let (mut gpu, mut wall) = (Vec::new(), Vec::new());
     for i in 0..WARMUP + FRAMES {
         game.advance(1.0 / 60.0);

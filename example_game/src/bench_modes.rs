@@ -20,6 +20,7 @@ use bevy_ecs::change_detection::DetectChangesMut;
 use glam::{UVec2, Vec3, Vec4};
 
 use crate::args::Args;
+use crate::bench::median;
 use crate::setup::Game;
 
 pub struct Case {
@@ -30,15 +31,6 @@ pub struct Case {
     pub frames: usize,
     pub cpu_render_ms: f64,
     pub pairs: u64,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v[v.len() / 2]
-    }
 }
 
 /// Exact (covered pixel, light within range) pairs: each pixel's world position from the depth
@@ -107,21 +99,7 @@ fn time_case(
 ) -> Result<Case, String> {
     let mut game = Game::many_lights(n, size)?;
     renderer.set_mode(mode);
-    let target = renderer.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench modes target"),
-        size: wgpu::Extent3d {
-            width: size.x,
-            height: size.y,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: renderer.output_format(),
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = target.create_view(&Default::default());
+    let view = crate::bench::offscreen_view(renderer, size, "bench modes target");
     let (mut warmup, mut frames) = if quick { (2, 10) } else { (5, 30) };
     let (mut gpu, mut wall, mut cpu_list) = (Vec::new(), Vec::new(), Vec::new());
     let mut i = 0;

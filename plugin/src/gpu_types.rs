@@ -30,7 +30,9 @@ pub struct GpuLight {
     /// Source radius, metres (the r → 0 clamp).
     pub radius: f32,
     pub flags: u32,
-    pub _pad: u32,
+    /// Index of the light's `GpuLightShaping` record when `flags` has `LIGHT_FLAG_SHAPED`
+    /// (light/shaping_gpu.rs), else 0.
+    pub shaping: u32,
 }
 
 /// Per-frame view constants (uniform).

@@ -7,15 +7,25 @@
 
 mod bounds;
 mod components;
+pub mod environment_light;
+pub mod shaping;
+mod shaping_frame;
+mod shaping_gpu;
 
 pub use bounds::spot_bounding_sphere;
 pub use components::*;
+pub use environment_light::{EnvironmentData, EnvironmentDiffuse, EnvironmentLight};
+pub use shaping::{
+    Cookie, CookieImage, CookieKind, LightProfile, LightShape, ProfileIntensity, ShapingError,
+};
+pub use shaping_frame::{FrameEnvironment, FrameShaping, ShapingBuilder, ShapingCache, SpotCone};
 
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
 use crate::camera::ExtractedView;
 use crate::gpu_types::*;
+use shaping::LIGHT_FLAG_SHAPED;
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
 
@@ -26,6 +36,32 @@ pub struct LightKinds {
     pub directional: bool,
     pub point: bool,
     pub spot: bool,
+    /// Some light has an IES profile (`LightProfile`).
+    pub ies: bool,
+    /// Some spot light has a projected cookie.
+    pub cookie_projected: bool,
+    /// Some point light has a cube cookie.
+    pub cookie_cube: bool,
+    /// The environment light's diffuse mode, if the frame has one.
+    pub environment: Option<EnvironmentDiffuse>,
+}
+
+impl LightKinds {
+    /// Whether any light-shaping feature (IES, cookies) is on.
+    pub fn shaped(&self) -> bool {
+        self.ies || self.cookie_projected || self.cookie_cube
+    }
+
+    /// The same kinds without shaping and environment (for passes that cannot bind them).
+    pub fn without_shaping(self) -> LightKinds {
+        LightKinds {
+            ambient: self.ambient,
+            directional: self.directional,
+            point: self.point,
+            spot: self.spot,
+            ..Default::default()
+        }
+    }
 }
 
 /// The lights of this frame, ready to upload.
@@ -44,6 +80,8 @@ pub struct FrameLights {
     pub culled: u32,
     /// Lights refused by validation.
     pub invalid: u32,
+    /// Cookies, IES profiles and the environment light (see `light::shaping`).
+    pub shaping: FrameShaping,
 }
 
 /// Validates every inserted or changed light, marking refused ones with `InvalidLight`.
@@ -117,7 +155,23 @@ type LightChanged = Or<(
     Changed<GlobalTransform>,
     Changed<LightBounds>,
     Changed<InvalidLight>,
+    Changed<LightProfile>,
+    Changed<Cookie>,
+    Changed<EnvironmentLight>,
 )>;
+
+/// A light's optional shaping components.
+type Shaping = (Option<&'static LightProfile>, Option<&'static Cookie>);
+
+/// The world's environment light: the lowest entity (others are ignored, with a warning).
+pub fn first_environment(q: &Query<(Entity, &EnvironmentLight)>) -> Option<EnvironmentLight> {
+    let mut all: Vec<_> = q.iter().collect();
+    all.sort_by_key(|(e, _)| *e);
+    if all.len() > 1 {
+        log::warn!("{} EnvironmentLights: only the first ({}) is used", all.len(), all[0].0);
+    }
+    all.first().map(|(_, l)| (*l).clone())
+}
 
 /// Light-set queries used by [`cull_and_collect_lights`].
 type Lights<'w, 's, L> =
@@ -134,21 +188,29 @@ pub fn cull_and_collect_lights(
         RemovedComponents<DirectionalLight>,
         RemovedComponents<PointLight>,
         RemovedComponents<SpotLight>,
+        RemovedComponents<LightProfile>,
+        RemovedComponents<Cookie>,
+        RemovedComponents<EnvironmentLight>,
     ),
     view: Res<ExtractedView>,
     ambient: Query<&AmbientLight, Without<InvalidLight>>,
     directional: Lights<DirectionalLight>,
-    point: Query<(Entity, &PointLight, &GlobalTransform, &LightBounds), Without<InvalidLight>>,
-    spot: Query<(Entity, &SpotLight, &GlobalTransform, &LightBounds), Without<InvalidLight>>,
+    point: Query<(Entity, &PointLight, &GlobalTransform, &LightBounds, Shaping), Without<InvalidLight>>,
+    spot: Query<(Entity, &SpotLight, &GlobalTransform, &LightBounds, Shaping), Without<InvalidLight>>,
+    environment: Query<(Entity, &EnvironmentLight)>,
     invalid: Query<(), With<InvalidLight>>,
     mut frame: ResMut<FrameLights>,
     mut stats: ResMut<FrameStats>,
+    mut cache: Local<ShapingCache>,
 ) {
     let removed = removed_invalid.read().count()
         + removed_lights.0.read().count()
         + removed_lights.1.read().count()
         + removed_lights.2.read().count()
-        + removed_lights.3.read().count();
+        + removed_lights.3.read().count()
+        + removed_lights.4.read().count()
+        + removed_lights.5.read().count()
+        + removed_lights.6.read().count();
     if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() {
         return;
     }
@@ -173,7 +235,8 @@ pub fn cull_and_collect_lights(
     }
     let mut points: Vec<_> = point.iter().collect();
     points.sort_by_key(|(e, ..)| *e);
-    for (e, light, transform, bounds) in points {
+    let mut shaping = ShapingBuilder::default();
+    for (e, light, transform, bounds, (profile, cookie)) in points {
         next.total += 1;
         if !view.sphere_visible(bounds.center, bounds.radius) {
             next.culled += 1;
@@ -181,18 +244,28 @@ pub fn cull_and_collect_lights(
         }
         next.kinds.point = true;
         next.entities.push(e);
+        let (intensity, shape) = shaping.add(
+            transform,
+            None,
+            light.color,
+            light.color * light.intensity.candela(),
+            profile,
+            cookie,
+        );
         next.lights.push(GpuLight {
             position: transform.translation().to_array(),
             range: light.range_m,
             kind: LIGHT_POINT,
-            intensity: (light.color * light.intensity.candela()).to_array(),
+            intensity: intensity.to_array(),
             radius: light.radius_m,
+            flags: if shape.is_some() { LIGHT_FLAG_SHAPED } else { 0 },
+            shaping: shape.unwrap_or(0),
             ..Default::default()
         });
     }
     let mut spots: Vec<_> = spot.iter().collect();
     spots.sort_by_key(|(e, ..)| *e);
-    for (e, light, transform, bounds) in spots {
+    for (e, light, transform, bounds, (profile, cookie)) in spots {
         next.total += 1;
         if !view.sphere_visible(bounds.center, bounds.radius) {
             next.culled += 1;
@@ -201,12 +274,25 @@ pub fn cull_and_collect_lights(
         next.kinds.spot = true;
         next.entities.push(e);
         let hard = light.mode == SpotMode::Hard;
+        let cone = SpotCone {
+            outer_angle_rad: light.outer_angle_rad,
+            range_m: light.range_m,
+        };
+        let (intensity, shape) = shaping.add(
+            transform,
+            Some(cone),
+            light.color,
+            light.color * light.intensity.candela(),
+            profile,
+            cookie,
+        );
+        let shaped = if shape.is_some() { LIGHT_FLAG_SHAPED } else { 0 };
         next.lights.push(GpuLight {
             position: transform.translation().to_array(),
             range: light.range_m,
             direction: transform.forward().to_array(),
             kind: LIGHT_SPOT,
-            intensity: (light.color * light.intensity.candela()).to_array(),
+            intensity: intensity.to_array(),
             spot_cos_outer: light.outer_angle_rad.cos(),
             spot_cos_inner: if hard {
                 light.outer_angle_rad.cos()
@@ -214,10 +300,16 @@ pub fn cull_and_collect_lights(
                 light.inner_angle_rad.cos()
             },
             radius: light.radius_m,
-            flags: if hard { LIGHT_FLAG_SPOT_HARD } else { 0 },
-            ..Default::default()
+            flags: if hard { LIGHT_FLAG_SPOT_HARD } else { 0 } | shaped,
+            shaping: shape.unwrap_or(0),
         });
     }
+    let env = first_environment(&environment).map(|light| FrameEnvironment { light });
+    next.kinds.environment = env.as_ref().map(|e| e.light.diffuse);
+    next.shaping = shaping.finish(&mut cache, env);
+    next.kinds.ies = next.shaping.has_ies();
+    next.kinds.cookie_projected = next.shaping.has_cookie(CookieKind::Projected);
+    next.kinds.cookie_cube = next.shaping.has_cookie(CookieKind::Cube);
     next.invalid = invalid.iter().count() as u32;
     frame.set_if_neq(next);
     stats.light_list_rebuilds += 1;

@@ -46,7 +46,7 @@ pub use scene::{
     ReferenceCamera, ReferenceDraw, ReferenceError, ReferenceLight, ReferenceLightKind,
     ReferenceScene, ReferenceTriangle, sample_bilinear, srgb_decode,
 };
-pub use trace::{direct_light, light_visibility, primary_ray, trace};
+pub use trace::{direct_light, light_visibility, primary_ray, shape_factor, trace};
 
 use bevy_ecs::prelude::*;
 

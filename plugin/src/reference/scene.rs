@@ -17,7 +17,11 @@ use glam::{Mat3, Mat4, UVec2, Vec2, Vec3, Vec4};
 
 use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
-use crate::light::{AmbientLight, DirectionalLight, InvalidLight, PointLight, SpotLight, SpotMode};
+use crate::light::{
+    AmbientLight, Cookie, DirectionalLight, EnvironmentLight, FrameEnvironment, FrameShaping,
+    InvalidLight, LightProfile, PointLight, ShapingBuilder, ShapingCache, SpotCone, SpotLight,
+    SpotMode,
+};
 use crate::mesh::{MeshData, MeshId, MeshStore, TextureData, TextureId, TextureStore};
 use crate::shadow::{NotShadowCaster, NotShadowReceiver};
 use crate::transform::GlobalTransform;
@@ -132,6 +136,8 @@ pub struct ReferenceLight {
     /// Linear colour × intensity: lux for directional, candela for point/spot.
     pub intensity: Vec3,
     pub kind: ReferenceLightKind,
+    /// Index into `ReferenceScene::shaping.shapes` (IES profile / cookie), as on the GPU.
+    pub shape: Option<u32>,
 }
 
 /// Everything the tracer needs, in world space.
@@ -143,6 +149,8 @@ pub struct ReferenceScene {
     pub lights: Vec<ReferenceLight>,
     /// Σ ambient colour × intensity, nits (unshadowed, as the seed's K_a·I_a).
     pub ambient_nits: Vec3,
+    /// Shaped lights' tables and the environment light, packed exactly as for the GPU.
+    pub shaping: FrameShaping,
     next_surface: u32,
 }
 
@@ -155,6 +163,7 @@ impl ReferenceScene {
             draws: Vec::new(),
             lights: Vec::new(),
             ambient_nits: Vec3::ZERO,
+            shaping: FrameShaping::default(),
             next_surface: 0,
         }
     }
@@ -270,20 +279,25 @@ impl ReferenceScene {
                     direction: t.forward(),
                     angular_diameter_rad: l.angular_diameter_rad,
                 },
+                shape: None,
             });
         }
 
+        let mut shaping = ShapingBuilder::default();
         let mut q = world
-            .query_filtered::<(Entity, &PointLight, &GlobalTransform), Without<InvalidLight>>();
+            .query_filtered::<(Entity, &PointLight, &GlobalTransform, Option<&LightProfile>, Option<&Cookie>), Without<InvalidLight>>();
         let mut points: Vec<_> = q
             .iter(world)
-            .filter(|(_, l, _)| l.validate().is_ok())
+            .filter(|(_, l, ..)| l.validate().is_ok())
             .collect();
         points.sort_by_key(|(e, ..)| *e);
-        for (e, l, t) in points {
+        for (e, l, t, profile, cookie) in points {
+            let (intensity, shape) =
+                shaping.add(t, None, l.color, l.color * l.intensity.candela(), profile, cookie);
             self.lights.push(ReferenceLight {
                 entity: Some(e),
-                intensity: l.color * l.intensity.candela(),
+                intensity,
+                shape,
                 kind: ReferenceLightKind::Point {
                     position: t.translation(),
                     range: l.range_m,
@@ -294,18 +308,31 @@ impl ReferenceScene {
 
         // `Without<PointLight>` as in the plugin's bounds system: an entity with both is a point light.
         let mut q = world
-            .query_filtered::<(Entity, &SpotLight, &GlobalTransform), (Without<InvalidLight>, Without<PointLight>)>();
+            .query_filtered::<(Entity, &SpotLight, &GlobalTransform, Option<&LightProfile>, Option<&Cookie>), (Without<InvalidLight>, Without<PointLight>)>();
         let mut spots: Vec<_> = q
             .iter(world)
-            .filter(|(_, l, _)| l.validate().is_ok())
+            .filter(|(_, l, ..)| l.validate().is_ok())
             .collect();
         spots.sort_by_key(|(e, ..)| *e);
-        for (e, l, t) in spots {
+        for (e, l, t, profile, cookie) in spots {
             let hard = l.mode == SpotMode::Hard;
             let cos_outer = l.outer_angle_rad.cos();
+            let cone = SpotCone {
+                outer_angle_rad: l.outer_angle_rad,
+                range_m: l.range_m,
+            };
+            let (intensity, shape) = shaping.add(
+                t,
+                Some(cone),
+                l.color,
+                l.color * l.intensity.candela(),
+                profile,
+                cookie,
+            );
             self.lights.push(ReferenceLight {
                 entity: Some(e),
-                intensity: l.color * l.intensity.candela(),
+                intensity,
+                shape,
                 kind: ReferenceLightKind::Spot {
                     position: t.translation(),
                     range: l.range_m,
@@ -321,6 +348,13 @@ impl ReferenceScene {
                 },
             });
         }
+        let mut q = world.query::<(Entity, &EnvironmentLight)>();
+        let mut envs: Vec<_> = q.iter(world).collect();
+        envs.sort_by_key(|(e, _)| *e);
+        let environment = envs.first().map(|(_, l)| FrameEnvironment {
+            light: (*l).clone(),
+        });
+        self.shaping = shaping.finish(&mut ShapingCache::default(), environment);
     }
 
     /// The draw a surface id (a per-pixel hit id) belongs to.

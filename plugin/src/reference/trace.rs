@@ -201,11 +201,16 @@ fn shade(
     let shadow_origin = p + ng_view * eps;
     let trace_shadows = ctx.options.shadows && draw.receives_shadow;
 
-    let ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + draw.emissive;
+    let mut ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + draw.emissive;
+    if let Some(env) = &scene.shaping.environment {
+        // Lambert: radiance = diffuse colour × E(n) / π (unshadowed, as on the GPU).
+        ambient_and_emissive +=
+            surface.diffuse_color() * (env.light.irradiance(n) * std::f32::consts::FRAC_1_PI);
+    }
     let mut radiance = ambient_and_emissive;
     let mut unshadowed = ambient_and_emissive;
     for (i, light) in scene.lights.iter().enumerate() {
-        let contribution = direct_light(&surface, light, p, n, v);
+        let contribution = direct_light(&surface, light, p, n, v) * shape_factor(scene, light, p);
         // V = 1 where the light contributes nothing: no ray can change the pixel there.
         vis[i] = 1.0;
         if contribution == Vec3::ZERO {
@@ -233,7 +238,32 @@ fn shade(
     out.position = p;
 }
 
-/// Unshadowed radiance (nits) from one light at `p`, with exactly `shading`'s functions.
+/// The RGB factor a light's IES profile and cookie put on its intensity at `p` (1 when
+/// unshaped): `LightShape::factor`, the function the GPU mirrors, with the pixel footprint
+/// of the scene's camera.
+pub fn shape_factor(scene: &ReferenceScene, light: &ReferenceLight, p: Vec3) -> Vec3 {
+    let Some(i) = light.shape else {
+        return Vec3::ONE;
+    };
+    let s = &scene.shaping;
+    let empty_ies = Default::default();
+    let empty_cookies = Default::default();
+    let camera = &scene.camera;
+    let pixel_m = crate::light::shaping::pixel_footprint_m(
+        camera.clip_from_world,
+        camera.viewport.y as f32,
+        camera.position.distance(p),
+    );
+    s.shapes[i as usize].factor(
+        s.ies.as_deref().unwrap_or(&empty_ies),
+        s.cookies.as_deref().unwrap_or(&empty_cookies),
+        p,
+        pixel_m,
+    )
+}
+
+/// Unshadowed radiance (nits) from one light at `p`, with exactly `shading`'s functions
+/// (without its IES/cookie factor: see [`shape_factor`]).
 pub fn direct_light(
     surface: &SurfaceParams,
     light: &ReferenceLight,

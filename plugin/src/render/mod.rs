@@ -25,6 +25,7 @@ pub mod preprocess;
 pub mod readback;
 pub mod shaders;
 pub mod shadow;
+pub mod shaping;
 pub mod stages;
 pub mod targets;
 pub mod tiled;
@@ -118,6 +119,8 @@ pub struct Renderer {
     modes: modes::Modes,
     mode: RenderMode,
     shadow: shadow::ShadowStage,
+    /// Cookies, IES atlas and environment resources (frame bindings 3–7).
+    shaping: shaping::ShapingGpu,
     /// The world whose shadow views the atlas holds (another world invalidates it).
     shadow_world: Option<bevy_ecs::world::WorldId>,
     tonemap: tonemap::TonemapPass,
@@ -143,7 +146,8 @@ impl Renderer {
             material_texture: forward::material_texture_layout(&device),
             shadow: shadow::layout(&device),
         };
-        let frame = upload::FrameBuffers::new(&device, &layouts.frame);
+        let shaping = shaping::ShapingGpu::new(&device);
+        let frame = upload::FrameBuffers::new(&device, &layouts.frame, &shaping);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("antumbra material sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -167,6 +171,7 @@ impl Renderer {
             modes: Default::default(),
             mode: RenderMode::default(),
             shadow,
+            shaping,
             shadow_world: None,
             sampler,
             last_exposure: 1.0,
@@ -237,13 +242,18 @@ impl Renderer {
                 label: Some("antumbra frame"),
             });
 
-        // 1. Upload: view always, lights and draws when they changed; meshes/textures once.
+        // 1. Upload: view always, lights (and their shaping) and draws when they changed;
+        // meshes/textures once.
+        let shaping_replaced = (input.lights_changed || self.frame.is_stale())
+            && self.shaping.upload(&self.device, &self.queue, &input.lights.shaping);
         report.lights_uploaded = self.frame.upload(
             &self.device,
             &self.queue,
             &self.layouts.frame,
             input,
             (width, height),
+            &self.shaping,
+            shaping_replaced,
         );
         self.upload_assets(input);
         // 2. Shadow maps, then 3. the mode's passes, into the HDR target.

@@ -21,19 +21,24 @@ pub fn light_features(kinds: LightKinds) -> BTreeSet<&'static str> {
             f.insert(name);
         }
     }
+    f.extend(crate::render::shaping::features(kinds));
     f
 }
 
-/// Every combination of light kinds (for naga validation of all permutations).
+/// Every combination of light kinds, then each light-shaping feature with all kinds (for naga
+/// validation of all permutations).
 pub fn all_light_kinds() -> Vec<LightKinds> {
-    (0..16u32)
+    let mut all: Vec<LightKinds> = (0..16u32)
         .map(|b| LightKinds {
             ambient: b & 1 != 0,
             directional: b & 2 != 0,
             point: b & 4 != 0,
             spot: b & 8 != 0,
+            ..Default::default()
         })
-        .collect()
+        .collect();
+    all.extend(crate::render::shaping::validation_kinds());
+    all
 }
 
 /// Reverse-Z depth state: `Greater` passes (`GreaterEqual` for passes after a pre-pass).

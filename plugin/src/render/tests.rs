@@ -94,7 +94,7 @@ fn gpu_structs_match_wgsl_layout() {
             spot_cos_inner,
             radius,
             flags,
-            _pad
+            shaping
         ]
     );
     check_layout!(

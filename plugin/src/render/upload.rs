@@ -6,6 +6,7 @@
 
 use crate::gpu_types::{GpuDraw, GpuLight, GpuView};
 use crate::render::FrameInput;
+use crate::render::shaping::ShapingGpu;
 
 pub struct FrameBuffers {
     view: wgpu::Buffer,
@@ -26,7 +27,7 @@ fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 impl FrameBuffers {
-    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> Self {
+    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, shaping: &ShapingGpu) -> Self {
         let view = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("antumbra view uniform"),
             size: std::mem::size_of::<GpuView>() as u64,
@@ -43,7 +44,7 @@ impl FrameBuffers {
             "antumbra draws",
             64 * std::mem::size_of::<GpuDraw>() as u64,
         );
-        let bind_group = Self::make_group(device, layout, &view, &lights, &draws);
+        let bind_group = Self::make_group(device, layout, &view, &lights, &draws, shaping);
         Self {
             view,
             lights,
@@ -59,11 +60,9 @@ impl FrameBuffers {
         view: &wgpu::Buffer,
         lights: &wgpu::Buffer,
         draws: &wgpu::Buffer,
+        shaping: &ShapingGpu,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("antumbra frame bind group"),
-            layout,
-            entries: &[
+        let mut entries = vec![
                 wgpu::BindGroupEntry {
                     binding: 0,
                     resource: view.as_entire_binding(),
@@ -76,8 +75,18 @@ impl FrameBuffers {
                     binding: 2,
                     resource: draws.as_entire_binding(),
                 },
-            ],
+            ];
+        entries.extend(shaping.entries());
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("antumbra frame bind group"),
+            layout,
+            entries: &entries,
         })
+    }
+
+    /// True until the first upload (buffers hold nothing yet).
+    pub fn is_stale(&self) -> bool {
+        self.stale
     }
 
     pub fn bind_group(&self) -> &wgpu::BindGroup {
@@ -92,10 +101,12 @@ impl FrameBuffers {
         layout: &wgpu::BindGroupLayout,
         input: &FrameInput,
         size: (u32, u32),
+        shaping: &ShapingGpu,
+        shaping_replaced: bool,
     ) -> bool {
         let light_bytes = std::mem::size_of_val(input.lights.lights.as_slice()) as u64;
         let draw_bytes = (input.draws.items.len() * std::mem::size_of::<GpuDraw>()) as u64;
-        let mut regroup = false;
+        let mut regroup = shaping_replaced;
         if light_bytes > self.lights.size() {
             self.lights = storage(device, "antumbra lights", light_bytes.next_power_of_two());
             regroup = true;
@@ -106,7 +117,7 @@ impl FrameBuffers {
         }
         if regroup {
             self.bind_group =
-                Self::make_group(device, layout, &self.view, &self.lights, &self.draws);
+                Self::make_group(device, layout, &self.view, &self.lights, &self.draws, shaping);
             self.stale = true;
         }
         let v = input.view;

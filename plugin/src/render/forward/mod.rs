@@ -36,15 +36,13 @@ impl ForwardKey {
 
     /// Every permutation (for validation tests).
     pub fn all() -> Vec<ForwardKey> {
-        (0..32u32)
-            .map(|bits| ForwardKey {
-                kinds: LightKinds {
-                    ambient: bits & 1 != 0,
-                    directional: bits & 2 != 0,
-                    point: bits & 4 != 0,
-                    spot: bits & 8 != 0,
-                },
-                base_color_texture: bits & 16 != 0,
+        let kinds = stages::all_light_kinds();
+        [false, true]
+            .into_iter()
+            .flat_map(|t| kinds.iter().map(move |&k| (k, t)))
+            .map(|(kinds, base_color_texture)| ForwardKey {
+                kinds,
+                base_color_texture,
             })
             .collect()
     }
@@ -103,9 +101,7 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         },
         count: None,
     };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("antumbra frame layout"),
-        entries: &[
+    let mut entries = vec![
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -118,7 +114,12 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             },
             storage(1),
             storage(2),
-        ],
+        ];
+    // Bindings 3–7: light shaping and the environment (placeholders when unused).
+    entries.extend(crate::render::shaping::layout_entries(wgpu::ShaderStages::VERTEX_FRAGMENT));
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("antumbra frame layout"),
+        entries: &entries,
     })
 }
 

@@ -27,6 +27,9 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 #if AMBIENT
     c += surface_diffuse_color(sp.s) * view.ambient;
 #endif
+#if ENVIRONMENT
+    c += surface_diffuse_color(sp.s) * (environment_irradiance(sp.n) * (1.0 / PI));
+#endif
     return c;
 }
 

@@ -108,7 +108,11 @@ fn shade_point(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v:
         return vec3<f32>(0.0);
     }
     let l = to_light * inverseSqrt(max(d2, 1e-20));
-    return light.intensity * (att * brdf_times_n_dot_l(s, n, v, l));
+    var intensity = light.intensity;
+#if LIGHT_SHAPING
+    intensity *= light_shaping_factor(light, p);
+#endif
+    return intensity * (att * brdf_times_n_dot_l(s, n, v, l));
 }
 
 fn shade_spot(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
@@ -121,5 +125,13 @@ fn shade_spot(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: 
     if att <= 0.0 {
         return vec3<f32>(0.0);
     }
-    return light.intensity * (att * brdf_times_n_dot_l(s, n, v, l));
+    var intensity = light.intensity;
+#if LIGHT_SHAPING
+    intensity *= light_shaping_factor(light, p);
+#endif
+    return intensity * (att * brdf_times_n_dot_l(s, n, v, l));
 }
+
+#if SHAPING_ANY
+#include "shaping.inc.wgsl"
+#endif

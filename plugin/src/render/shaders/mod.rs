@@ -17,6 +17,7 @@ pub const TONEMAP: &str = include_str!("../tonemap/tonemap.wgsl");
 pub const SHADOW_TYPES: &str = include_str!("shadow_types.inc.wgsl");
 pub const SHADOW_INC: &str = include_str!("shadow.inc.wgsl");
 pub const SHADOW_PASS: &str = include_str!("../shadow/shadow_pass.wgsl");
+pub const SHAPING_INC: &str = include_str!("../shaping/shaping.inc.wgsl");
 
 /// Include files by the name used in `#include "…"`.
 pub fn include(name: &str) -> Option<&'static str> {
@@ -28,6 +29,7 @@ pub fn include(name: &str) -> Option<&'static str> {
         "light_loop.inc.wgsl" => Some(LIGHT_LOOP),
         "shadow_types.inc.wgsl" => Some(SHADOW_TYPES),
         "shadow.inc.wgsl" => Some(SHADOW_INC),
+        "shaping.inc.wgsl" => Some(SHAPING_INC),
         _ => None,
     }
 }

@@ -16,7 +16,7 @@ struct GpuLight {
     spot_cos_inner: f32,
     radius: f32,
     flags: u32,
-    _pad: u32,
+    shaping: u32,
 }
 
 struct GpuView {

@@ -167,7 +167,8 @@ impl TiledDeferredMode {
         self.shade_pipelines
             .entry(kinds)
             .or_insert_with(|| {
-                let source = cull::compose(TILED_DEFERRED, &stages::light_features(kinds));
+                // Its group 0 is its own (view, lights): no shaping bindings (see render::shaping).
+                let source = cull::compose(TILED_DEFERRED, &stages::light_features(kinds.without_shaping()));
                 cull::compute_pipeline(device, "tile cull + shade", source, "cs_shade", &layouts)
             })
             .clone()

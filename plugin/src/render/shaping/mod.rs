@@ -1,0 +1,417 @@
+//! GPU side of light shaping and the environment light: permutation features, the group-0
+//! bindings 3–7 and their resources.
+//!
+//! Consumes `FrameLights::shaping` (records, IES atlas, cookie array, environment) and
+//! `LightKinds`; produces the feature names of the frame's permutation, the layout entries
+//! appended to the shared frame layout, and the resources bound there. The WGSL is
+//! `shaping.inc.wgsl` (included by `lighting.inc.wgsl`), the math `light::shaping`.
+//!
+//! Resources (all read with `textureLoad`, filtered by hand so the CPU reference matches):
+//! - 3 `light_shaping`: storage array of `GpuLightShaping` (indexed by `GpuLight::shaping`);
+//! - 4 `ies_atlas`: R32Float, `IES_THETA_SAMPLES` wide, one row per φ sample of each profile;
+//! - 5 `cookies`: Rgba16Float 2D array, `COOKIE_SIZE`², `COOKIE_LEVELS` mips, one layer per
+//!   projected cookie and six per cube cookie;
+//! - 6 `environment`: uniform `GpuEnvironment` (SH9 coefficients, mode, ambient);
+//! - 7 `irradiance_map`: Rgba32Float equirect exact irradiance (lux).
+//!
+//! The frame layout always has these entries, so pipelines that do not depend on the light
+//! kinds (depth pre-pass, shadow pass, G-buffer passes) stay compatible with every frame's bind
+//! group. A frame that does not use a feature binds a 1×1 (or 1-record) placeholder there and
+//! its shaders declare nothing: no sampling, no branch, no upload.
+
+use std::collections::BTreeSet;
+use std::sync::Arc;
+
+use crate::light::shaping::{COOKIE_LEVELS, COOKIE_SIZE, CookieArray, IES_THETA_SAMPLES, IesAtlas};
+use crate::light::shaping::{GpuEnvironment, GpuLightShaping};
+use crate::light::{EnvironmentDiffuse, FrameShaping, LightKinds};
+
+/// First binding of group 0 used here.
+pub const FIRST_BINDING: u32 = 3;
+
+/// Feature names of the frame's shaping and environment (see shaping.inc.wgsl).
+pub fn features(kinds: LightKinds) -> BTreeSet<&'static str> {
+    let mut f = BTreeSet::new();
+    if kinds.shaped() {
+        f.insert("LIGHT_SHAPING");
+    }
+    if kinds.ies {
+        f.insert("IES");
+    }
+    if kinds.cookie_projected || kinds.cookie_cube {
+        f.insert("COOKIES");
+    }
+    if kinds.cookie_projected {
+        f.insert("COOKIE_PROJECTED");
+    }
+    if kinds.cookie_cube {
+        f.insert("COOKIE_CUBE");
+    }
+    if let Some(mode) = kinds.environment {
+        f.insert("ENVIRONMENT");
+        f.insert(match mode {
+            EnvironmentDiffuse::Sh9 => "ENV_SH9",
+            EnvironmentDiffuse::IrradianceMap => "ENV_MAP",
+            EnvironmentDiffuse::Ambient => "ENV_AMBIENT",
+        });
+    }
+    if !f.is_empty() {
+        f.insert("SHAPING_ANY");
+    }
+    f
+}
+
+/// Each shaping feature alone with every light kind on, then all of them together (last: the
+/// fullest permutation).
+pub fn validation_kinds() -> Vec<LightKinds> {
+    let all = LightKinds {
+        ambient: true,
+        directional: true,
+        point: true,
+        spot: true,
+        ..Default::default()
+    };
+    let mut v = vec![
+        LightKinds { ies: true, ..all },
+        LightKinds {
+            cookie_projected: true,
+            ..all
+        },
+        LightKinds {
+            cookie_cube: true,
+            ..all
+        },
+        LightKinds {
+            environment: Some(EnvironmentDiffuse::Sh9),
+            ..all
+        },
+        LightKinds {
+            environment: Some(EnvironmentDiffuse::IrradianceMap),
+            ..all
+        },
+        LightKinds {
+            environment: Some(EnvironmentDiffuse::Ambient),
+            ..all
+        },
+    ];
+    v.push(LightKinds {
+        ies: true,
+        cookie_projected: true,
+        cookie_cube: true,
+        environment: Some(EnvironmentDiffuse::Sh9),
+        ..all
+    });
+    v
+}
+
+/// The entries appended to the shared frame layout (bindings 3–7).
+pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
+    let float = wgpu::TextureSampleType::Float { filterable: false };
+    let texture = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: float,
+            view_dimension,
+            multisampled: false,
+        },
+        count: None,
+    };
+    vec![
+        wgpu::BindGroupLayoutEntry {
+            binding: 3,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        },
+        texture(4, wgpu::TextureViewDimension::D2),
+        texture(5, wgpu::TextureViewDimension::D2Array),
+        wgpu::BindGroupLayoutEntry {
+            binding: 6,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        },
+        texture(7, wgpu::TextureViewDimension::D2),
+    ]
+}
+
+/// The uploaded shaping resources (placeholders where the frame has nothing).
+pub struct ShapingGpu {
+    records: wgpu::Buffer,
+    ies: wgpu::TextureView,
+    cookies: wgpu::TextureView,
+    environment: wgpu::Buffer,
+    irradiance_map: wgpu::TextureView,
+    /// What is uploaded, by identity (re-uploaded only when another table arrives).
+    uploaded_ies: Option<Arc<IesAtlas>>,
+    uploaded_cookies: Option<Arc<CookieArray>>,
+    uploaded_map: Option<Arc<crate::light::EnvironmentData>>,
+}
+
+fn texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32, u32),
+    levels: u32,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: size.2,
+        },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
+}
+
+fn array_view(t: &wgpu::Texture) -> wgpu::TextureView {
+    t.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    })
+}
+
+fn write(
+    queue: &wgpu::Queue,
+    t: &wgpu::Texture,
+    level: u32,
+    layer: u32,
+    w: u32,
+    h: u32,
+    bpp: u32,
+    data: &[u8],
+) {
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: t,
+            mip_level: level,
+            origin: wgpu::Origin3d {
+                x: 0,
+                y: 0,
+                z: layer,
+            },
+            aspect: wgpu::TextureAspect::All,
+        },
+        data,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(w * bpp),
+            rows_per_image: Some(h),
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+}
+
+impl ShapingGpu {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let buffer = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let one = (1, 1, 1);
+        Self {
+            records: buffer(
+                "antumbra light shaping",
+                size_of::<GpuLightShaping>() as u64,
+                wgpu::BufferUsages::STORAGE,
+            ),
+            ies: texture(
+                device,
+                "antumbra ies placeholder",
+                one,
+                1,
+                wgpu::TextureFormat::R32Float,
+            )
+            .create_view(&Default::default()),
+            cookies: array_view(&texture(
+                device,
+                "antumbra cookie placeholder",
+                one,
+                1,
+                wgpu::TextureFormat::Rgba16Float,
+            )),
+            environment: buffer(
+                "antumbra environment",
+                size_of::<GpuEnvironment>() as u64,
+                wgpu::BufferUsages::UNIFORM,
+            ),
+            irradiance_map: texture(
+                device,
+                "antumbra irradiance map placeholder",
+                one,
+                1,
+                wgpu::TextureFormat::Rgba32Float,
+            )
+            .create_view(&Default::default()),
+            uploaded_ies: None,
+            uploaded_cookies: None,
+            uploaded_map: None,
+        }
+    }
+
+    /// Uploads what changed; returns true when a resource was replaced (the frame bind group
+    /// must be rebuilt). Call only when `FrameLights` changed.
+    pub fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, s: &FrameShaping) -> bool {
+        let mut regroup = false;
+        let records = s.records();
+        if !records.is_empty() {
+            let bytes = std::mem::size_of_val(records.as_slice()) as u64;
+            if bytes > self.records.size() {
+                self.records = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("antumbra light shaping"),
+                    size: bytes.next_power_of_two(),
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                regroup = true;
+            }
+            queue.write_buffer(&self.records, 0, bytemuck::cast_slice(&records));
+        }
+        if let Some(atlas) = &s.ies
+            && self
+                .uploaded_ies
+                .as_ref()
+                .is_none_or(|u| !Arc::ptr_eq(u, &atlas.0))
+        {
+            let t = texture(
+                device,
+                "antumbra ies atlas",
+                (IES_THETA_SAMPLES, atlas.rows.max(1), 1),
+                1,
+                wgpu::TextureFormat::R32Float,
+            );
+            write(
+                queue,
+                &t,
+                0,
+                0,
+                IES_THETA_SAMPLES,
+                atlas.rows,
+                4,
+                bytemuck::cast_slice(&atlas.values),
+            );
+            self.ies = t.create_view(&Default::default());
+            self.uploaded_ies = Some(atlas.0.clone());
+            regroup = true;
+        }
+        if let Some(array) = &s.cookies
+            && self
+                .uploaded_cookies
+                .as_ref()
+                .is_none_or(|u| !Arc::ptr_eq(u, &array.0))
+        {
+            let layers = array.layers.len() as u32;
+            let t = texture(
+                device,
+                "antumbra cookies",
+                (COOKIE_SIZE, COOKIE_SIZE, layers),
+                COOKIE_LEVELS,
+                wgpu::TextureFormat::Rgba16Float,
+            );
+            for (layer, mips) in array.layers.iter().enumerate() {
+                for (level, texels) in mips.iter().enumerate() {
+                    let size = COOKIE_SIZE >> level;
+                    let halfs: Vec<half::f16> = texels
+                        .iter()
+                        .flat_map(|t| t.to_array())
+                        .map(half::f16::from_f32)
+                        .collect();
+                    write(
+                        queue,
+                        &t,
+                        level as u32,
+                        layer as u32,
+                        size,
+                        size,
+                        8,
+                        bytemuck::cast_slice(&halfs),
+                    );
+                }
+            }
+            self.cookies = array_view(&t);
+            self.uploaded_cookies = Some(array.0.clone());
+            regroup = true;
+        }
+        if let Some(env) = &s.environment {
+            queue.write_buffer(&self.environment, 0, bytemuck::bytes_of(&env.to_gpu()));
+            if self
+                .uploaded_map
+                .as_ref()
+                .is_none_or(|u| !Arc::ptr_eq(u, &env.light.data.0))
+            {
+                let map = &env.light.data.irradiance_map;
+                let (w, h) = (map.width(), map.height());
+                let t = texture(
+                    device,
+                    "antumbra irradiance map",
+                    (w, h, 1),
+                    1,
+                    wgpu::TextureFormat::Rgba32Float,
+                );
+                let texels: Vec<f32> = map
+                    .texels()
+                    .iter()
+                    .flat_map(|c| [c.x, c.y, c.z, 0.0])
+                    .collect();
+                write(queue, &t, 0, 0, w, h, 16, bytemuck::cast_slice(&texels));
+                self.irradiance_map = t.create_view(&Default::default());
+                self.uploaded_map = Some(env.light.data.0.clone());
+                regroup = true;
+            }
+        }
+        regroup
+    }
+
+    /// Bind-group entries 3–7.
+    pub fn entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
+        vec![
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: self.records.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::TextureView(&self.ies),
+            },
+            wgpu::BindGroupEntry {
+                binding: 5,
+                resource: wgpu::BindingResource::TextureView(&self.cookies),
+            },
+            wgpu::BindGroupEntry {
+                binding: 6,
+                resource: self.environment.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 7,
+                resource: wgpu::BindingResource::TextureView(&self.irradiance_map),
+            },
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,285 @@
+// Light shaping (IES profiles, cookies) and the environment light's diffuse term, mirrored
+// from plugin/src/light/shaping.rs and environment_light.rs (same names, same steps; a GPU
+// test compares both sides). Included by lighting.inc.wgsl. Bindings in group 0 after the
+// frame's own (view 0, lights 1, draws 2), each declared only under its feature:
+//   3 light_shaping (LIGHT_SHAPING), 4 ies_atlas (IES), 5 cookies (COOKIES),
+//   6 environment (ENVIRONMENT), 7 irradiance_map (ENV_MAP).
+// Everything is read with textureLoad and filtered by hand, so it is exact against the CPU
+// and works in compute shaders and divergent loops (no derivatives, no uniformity rules).
+
+const LIGHT_FLAG_SHAPED: u32 = 2u;
+const COOKIE_NONE: u32 = 0u;
+const COOKIE_PROJECTED: u32 = 1u;
+const COOKIE_CUBE: u32 = 2u;
+const ENV_MODE_SH9: u32 = 0u;
+const ENV_MODE_MAP: u32 = 1u;
+const ENV_MODE_AMBIENT: u32 = 2u;
+const IES_THETA_SAMPLES: u32 = 256u;
+const COOKIE_SIZE: u32 = 128u;
+const COOKIE_LEVELS: u32 = 8u;
+const SHAPING_PI: f32 = 3.14159265358979;
+const SHAPING_TAU: f32 = 6.28318530717959;
+
+struct GpuLightShaping {
+    light_from_world: mat4x4<f32>,
+    clip_from_world: mat4x4<f32>,
+    cookie_kind: u32,
+    cookie_layer: u32,
+    cookie_texel_at_1m: f32,
+    ies_first_row: u32,
+    ies_rows: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct GpuEnvironment {
+    sh: array<vec4<f32>, 9>,
+    ambient_irradiance: vec4<f32>,
+    mode: u32,
+    map_width: u32,
+    map_height: u32,
+    map_scale: f32,
+}
+
+#if LIGHT_SHAPING
+@group(0) @binding(3) var<storage, read> light_shaping: array<GpuLightShaping>;
+#endif
+
+#if IES
+@group(0) @binding(4) var ies_atlas: texture_2d<f32>;
+
+// Bilinear lookup of a light-local direction in rows first_row.. (θ clamped, φ wrapped).
+fn ies_sample(first_row: u32, rows: u32, local_dir: vec3<f32>) -> f32 {
+    let len = length(local_dir);
+    let d = select(vec3<f32>(0.0, 0.0, -1.0), local_dir / len, len > 0.0);
+    let n = IES_THETA_SAMPLES;
+    let theta = acos(clamp(-d.z, -1.0, 1.0));
+    let x = theta / SHAPING_PI * f32(n - 1u);
+    let x0 = min(u32(floor(x)), n - 1u);
+    let x1 = min(x0 + 1u, n - 1u);
+    let tx = x - f32(x0);
+    var phi = atan2(d.y, d.x);
+    if phi < 0.0 {
+        phi += SHAPING_TAU;
+    }
+    let y = phi / SHAPING_TAU * f32(rows);
+    let y0 = min(u32(floor(y)), rows - 1u);
+    let y1 = (y0 + 1u) % rows;
+    let ty = y - floor(y);
+    let r0 = i32(first_row + y0);
+    let r1 = i32(first_row + y1);
+    let a00 = textureLoad(ies_atlas, vec2<i32>(i32(x0), r0), 0).x;
+    let a01 = textureLoad(ies_atlas, vec2<i32>(i32(x1), r0), 0).x;
+    let a10 = textureLoad(ies_atlas, vec2<i32>(i32(x0), r1), 0).x;
+    let a11 = textureLoad(ies_atlas, vec2<i32>(i32(x1), r1), 0).x;
+    let a = a00 + (a01 - a00) * tx;
+    let b = a10 + (a11 - a10) * tx;
+    return a + (b - a) * ty;
+}
+#endif
+
+#if COOKIES
+@group(0) @binding(5) var cookies: texture_2d_array<f32>;
+
+fn cookie_bilinear(layer: u32, level: u32, uv: vec2<f32>) -> vec3<f32> {
+    let size = COOKIE_SIZE >> level;
+    let m = f32(size - 1u);
+    let fx = clamp(uv.x * f32(size) - 0.5, 0.0, m);
+    let fy = clamp(uv.y * f32(size) - 0.5, 0.0, m);
+    let x0 = u32(floor(fx));
+    let y0 = u32(floor(fy));
+    let x1 = min(x0 + 1u, size - 1u);
+    let y1 = min(y0 + 1u, size - 1u);
+    let tx = fx - f32(x0);
+    let ty = fy - f32(y0);
+    let l = i32(layer);
+    let lv = i32(level);
+    let c00 = textureLoad(cookies, vec2<i32>(i32(x0), i32(y0)), l, lv).rgb;
+    let c10 = textureLoad(cookies, vec2<i32>(i32(x1), i32(y0)), l, lv).rgb;
+    let c01 = textureLoad(cookies, vec2<i32>(i32(x0), i32(y1)), l, lv).rgb;
+    let c11 = textureLoad(cookies, vec2<i32>(i32(x1), i32(y1)), l, lv).rgb;
+    let top = c00 + (c10 - c00) * tx;
+    let bottom = c01 + (c11 - c01) * tx;
+    return top + (bottom - top) * ty;
+}
+
+fn cookie_sample(layer: u32, uv: vec2<f32>, lod: f32) -> vec3<f32> {
+    let l0 = u32(max(floor(lod), 0.0));
+    let l1 = min(l0 + 1u, COOKIE_LEVELS - 1u);
+    let t = lod - f32(l0);
+    let a = cookie_bilinear(layer, l0, uv);
+    let b = cookie_bilinear(layer, l1, uv);
+    return a + (b - a) * t;
+}
+
+fn cookie_lod(pixel_m: f32, texel_m: f32) -> f32 {
+    return min(log2(max(pixel_m / max(texel_m, 1e-12), 1.0)), f32(COOKIE_LEVELS - 1u));
+}
+
+fn pixel_footprint_m(distance_m: f32) -> f32 {
+    let m = view.clip_from_world;
+    let r = length(vec3<f32>(m[0].y, m[1].y, m[2].y));
+    return 2.0 * distance_m / (max(view.viewport.y, 1.0) * max(r, 1e-12));
+}
+#endif
+
+#if COOKIE_PROJECTED
+// (uv, 1) inside the projector's frustum, (0, 0, 0) outside.
+fn cookie_uv_projected(clip_from_world: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
+    let clip = clip_from_world * vec4<f32>(p, 1.0);
+    if clip.w <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let ndc = clip.xyz / clip.w;
+    if abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 {
+        return vec3<f32>(0.0);
+    }
+    return vec3<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5, 1.0);
+}
+#endif
+
+#if COOKIE_CUBE
+// (uv, face) of a light-local direction: environment::cube::CubeFace::from_direction.
+fn cookie_uv_cube(d: vec3<f32>) -> vec3<f32> {
+    let a = abs(d);
+    var face = 0u;
+    var sc = 0.0;
+    var tc = 0.0;
+    var ma = 0.0;
+    if a.x >= a.y && a.x >= a.z {
+        if d.x >= 0.0 {
+            face = 0u; sc = -d.z; tc = -d.y;
+        } else {
+            face = 1u; sc = d.z; tc = -d.y;
+        }
+        ma = a.x;
+    } else if a.y >= a.z {
+        if d.y >= 0.0 {
+            face = 2u; sc = d.x; tc = d.z;
+        } else {
+            face = 3u; sc = d.x; tc = -d.z;
+        }
+        ma = a.y;
+    } else {
+        if d.z >= 0.0 {
+            face = 4u; sc = d.x; tc = -d.y;
+        } else {
+            face = 5u; sc = -d.x; tc = -d.y;
+        }
+        ma = a.z;
+    }
+    ma = max(ma, 1e-30);
+    return vec3<f32>(sc / ma * 0.5 + 0.5, tc / ma * 0.5 + 0.5, f32(face));
+}
+#endif
+
+#if LIGHT_SHAPING
+// The RGB factor on a light's intensity at world point p (light::shaping::LightShape::factor).
+fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
+    if (light.flags & LIGHT_FLAG_SHAPED) == 0u {
+        return vec3<f32>(1.0);
+    }
+    let s = light_shaping[light.shaping];
+    let local = (s.light_from_world * vec4<f32>(p, 1.0)).xyz;
+    var f = vec3<f32>(1.0);
+#if IES
+    if s.ies_rows > 0u {
+        f *= ies_sample(s.ies_first_row, s.ies_rows, local);
+    }
+#endif
+#if COOKIES
+    if s.cookie_kind != COOKIE_NONE {
+        let texel = s.cookie_texel_at_1m * length(local);
+        let lod = cookie_lod(pixel_footprint_m(distance(view.camera_position, p)), texel);
+        var c = vec3<f32>(0.0);
+#if COOKIE_PROJECTED
+        if s.cookie_kind == COOKIE_PROJECTED {
+            let uv = cookie_uv_projected(s.clip_from_world, p);
+            if uv.z > 0.0 {
+                c = cookie_sample(s.cookie_layer, uv.xy, lod);
+            }
+        }
+#endif
+#if COOKIE_CUBE
+        if s.cookie_kind == COOKIE_CUBE {
+            let fu = cookie_uv_cube(local);
+            c = cookie_sample(s.cookie_layer + u32(fu.z), fu.xy, lod);
+        }
+#endif
+        f *= c;
+    }
+#endif
+    return f;
+}
+#endif
+
+#if ENVIRONMENT
+@group(0) @binding(6) var<uniform> environment: GpuEnvironment;
+#if ENV_MAP
+@group(0) @binding(7) var irradiance_map: texture_2d<f32>;
+
+// EnvironmentMap::sample: equirect bilinear, wrapped in u, clamped in v.
+fn irradiance_map_sample(dir: vec3<f32>) -> vec3<f32> {
+    let len = length(dir);
+    let d = select(vec3<f32>(0.0, 0.0, -1.0), dir / len, len > 0.0);
+    let phi = atan2(d.x + 0.0, -d.z + 0.0);
+    let theta = acos(clamp(d.y, -1.0, 1.0));
+    let u = 0.5 + phi / SHAPING_TAU;
+    let v = theta / SHAPING_PI;
+    let w = i32(environment.map_width);
+    let h = i32(environment.map_height);
+    let fx = u * f32(w) - 0.5;
+    let fy = clamp(v * f32(h) - 0.5, 0.0, f32(h - 1));
+    let x0 = floor(fx);
+    let y0 = floor(fy);
+    let tx = fx - x0;
+    let ty = fy - y0;
+    let xa = ((i32(x0) % w) + w) % w;
+    let xb = ((i32(x0) + 1) % w + w) % w;
+    let ya = i32(y0);
+    let yb = min(ya + 1, h - 1);
+    let c00 = textureLoad(irradiance_map, vec2<i32>(xa, ya), 0).rgb;
+    let c10 = textureLoad(irradiance_map, vec2<i32>(xb, ya), 0).rgb;
+    let c01 = textureLoad(irradiance_map, vec2<i32>(xa, yb), 0).rgb;
+    let c11 = textureLoad(irradiance_map, vec2<i32>(xb, yb), 0).rgb;
+    let top = c00 + (c10 - c00) * tx;
+    let bottom = c01 + (c11 - c01) * tx;
+    return top + (bottom - top) * ty;
+}
+#endif
+
+#if ENV_SH9
+// Sh9::irradiance: Ramamoorthi & Hanrahan eq. 13 (c1..c5) in the SH frame (x, −z, y).
+fn sh9_irradiance(n_world: vec3<f32>) -> vec3<f32> {
+    let n = normalize(n_world);
+    let x = n.x;
+    let y = -n.z;
+    let z = n.y;
+    let c1 = 0.429043;
+    let c2 = 0.511664;
+    let c3 = 0.743125;
+    let c4 = 0.886227;
+    let c5 = 0.247708;
+    let L = environment.sh;
+    return L[8].rgb * (c1 * (x * x - y * y)) + L[6].rgb * (c3 * z * z) + L[0].rgb * c4 - L[6].rgb * c5
+        + (L[4].rgb * (x * y) + L[7].rgb * (x * z) + L[5].rgb * (y * z)) * (2.0 * c1)
+        + (L[3].rgb * x + L[1].rgb * y + L[2].rgb * z) * (2.0 * c2);
+}
+#endif
+
+// EnvironmentData::irradiance (lux, scale applied on upload), for the permutation's mode.
+fn environment_irradiance(n: vec3<f32>) -> vec3<f32> {
+    var e = vec3<f32>(0.0);
+#if ENV_SH9
+    e = sh9_irradiance(n);
+#endif
+#if ENV_MAP
+    e = irradiance_map_sample(n) * environment.map_scale;
+#endif
+#if ENV_AMBIENT
+    e = environment.ambient_irradiance.rgb;
+#endif
+    return max(e, vec3<f32>(0.0));
+}
+#endif

@@ -59,7 +59,7 @@ fn ies_sample(first_row: u32, rows: u32, local_dir: vec3<f32>) -> f32 {
     let x0 = min(u32(floor(x)), n - 1u);
     let x1 = min(x0 + 1u, n - 1u);
     let tx = x - f32(x0);
-    var phi = atan2(d.y, d.x);
+    var phi = select(atan2(d.y, d.x), 0.0, d.x == 0.0 && d.y == 0.0);
     if phi < 0.0 {
         phi += SHAPING_TAU;
     }
@@ -223,7 +223,9 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
 fn irradiance_map_sample(dir: vec3<f32>) -> vec3<f32> {
     let len = length(dir);
     let d = select(vec3<f32>(0.0, 0.0, -1.0), dir / len, len > 0.0);
-    let phi = atan2(d.x + 0.0, -d.z + 0.0);
+    // dir_to_uv maps the poles (x = z = 0) to φ = 0 via `+ 0.0`; shader compilers may fold
+    // that away and give atan2(0, −0) = π, so the pole is explicit here.
+    let phi = select(atan2(d.x, -d.z), 0.0, d.x == 0.0 && d.z == 0.0);
     let theta = acos(clamp(d.y, -1.0, 1.0));
     let u = 0.5 + phi / SHAPING_TAU;
     let v = theta / SHAPING_PI;

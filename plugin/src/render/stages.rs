@@ -4,9 +4,9 @@
 use std::collections::BTreeSet;
 
 use crate::light::LightKinds;
-use crate::render::frame::FrameCtx;
-use crate::render::shaders;
+use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::targets::DEPTH_FORMAT;
+use crate::render::{shaders, shadow};
 
 /// Feature names of the light kinds present (for `#if` permutations).
 pub fn light_features(kinds: LightKinds) -> BTreeSet<&'static str> {
@@ -22,6 +22,37 @@ pub fn light_features(kinds: LightKinds) -> BTreeSet<&'static str> {
         }
     }
     f
+}
+
+/// `features` plus `SHADOWS` when the frame has shadowed lights (see `render::shadow`).
+pub fn with_shadows(mut features: BTreeSet<&'static str>, shadows: bool) -> BTreeSet<&'static str> {
+    if shadows {
+        features.insert(shadow::FEATURE);
+    }
+    features
+}
+
+/// The bind group layouts of a permutation: `base` as it is, or with the shadow group at 3 and
+/// the material layout at 1 when `shadows` (`shadow::pipeline_layouts`: group 1 must stay the
+/// same layout for every pipeline of a pass, or wgpu 30 loses group 3 on a switch).
+pub fn shadowed_layouts<'a>(
+    base: &[Option<&'a wgpu::BindGroupLayout>],
+    shadows: bool,
+    shared: &'a SharedLayouts,
+) -> Vec<Option<&'a wgpu::BindGroupLayout>> {
+    if shadows {
+        shadow::pipeline_layouts(base, shared)
+    } else {
+        base.to_vec()
+    }
+}
+
+/// Binds the placeholder material group at 1 and the shadow group at 3 when the frame has
+/// shadows (textured draws rebind 1 themselves in [`draw_meshes`]).
+pub fn bind_shadows(pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx) {
+    if let Some(s) = ctx.shadow {
+        s.bind(pass);
+    }
 }
 
 /// Every combination of light kinds (for naga validation of all permutations).

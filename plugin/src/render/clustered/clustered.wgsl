@@ -1,7 +1,8 @@
 // Clustered forward shading: each fragment finds its froxel (16×9 screen tiles × 24 exponential
 // depth slices) and loops over the directional lights plus that cluster's point/spot lights.
 // Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
-// spot lights present; without it no cluster list is read).
+// spot lights present; without it no cluster list is read), SHADOWS (bind group 3: each light
+// times its shadow visibility on draws that receive shadows).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -35,19 +36,35 @@ fn cluster_index(frag: vec4<f32>) -> u32 {
     return (z * g.y + y) * g.x + x;
 }
 
+// Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
+fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
+    var c = shade_light(lights[i], sp);
+#if SHADOWS
+    if receives && any(c > vec3<f32>(0.0)) {
+        c *= light_visibility(i, sp.p, sp.n);
+    }
+#endif
+    return c;
+}
+
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
+#if SHADOWS
+    let receives = shadow_receives(in.draw);
+#else
+    let receives = false;
+#endif
 #if LIGHT_DIRECTIONAL
     for (var i = 0u; i < cluster_params.grid.w; i++) {
-        color += shade_light(lights[i], sp);
+        color += shade_index(i, sp, receives);
     }
 #endif
 #if PUNCTUAL
     let list = cluster_lists[cluster_index(in.clip)];
     for (var k = 0u; k < list.y; k++) {
-        color += shade_light(lights[cluster_light_indices[list.x + k]], sp);
+        color += shade_index(cluster_light_indices[list.x + k], sp, receives);
     }
 #endif
     return exposed(color);

@@ -74,16 +74,16 @@ pub struct GpuClusterParams {
 }
 
 /// Feature set of a permutation: the forward one plus `PUNCTUAL` when point or spot lights
-/// are present.
-pub fn features(key: ForwardKey) -> BTreeSet<&'static str> {
-    let mut f = key.features();
+/// are present, plus `SHADOWS` when `shadows` (bind group 3).
+pub fn features(key: ForwardKey, shadows: bool) -> BTreeSet<&'static str> {
+    let mut f = stages::with_shadows(key.features(), shadows);
     if key.kinds.point || key.kinds.spot {
         f.insert("PUNCTUAL");
     }
     f
 }
 
-pub fn source(key: ForwardKey) -> String {
+pub fn source(key: ForwardKey, shadows: bool) -> String {
     let lookup = |name: &str| {
         if name == "clustered.wgsl" {
             Some(CLUSTERED_WGSL)
@@ -91,14 +91,17 @@ pub fn source(key: ForwardKey) -> String {
             shaders::include(name)
         }
     };
-    preprocess::preprocess(CLUSTERED_WGSL, &features(key), &lookup)
+    preprocess::preprocess(CLUSTERED_WGSL, &features(key, shadows), &lookup)
         .unwrap_or_else(|e| panic!("clustered shader preprocess: {e}"))
 }
 
-pub fn label(key: ForwardKey) -> String {
+pub fn label(key: ForwardKey, shadows: bool) -> String {
     format!(
         "clustered[{}]",
-        features(key).into_iter().collect::<Vec<_>>().join(",")
+        features(key, shadows)
+            .into_iter()
+            .collect::<Vec<_>>()
+            .join(",")
     )
 }
 
@@ -123,7 +126,8 @@ pub struct ClusteredMode {
     table: wgpu::Buffer,
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
-    pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
+    /// By permutation and whether the frame has shadows.
+    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
     prepass: Option<wgpu::RenderPipeline>,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
     built_for: Option<ClusterView>,
@@ -213,19 +217,25 @@ impl ClusteredMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
+        shadows: bool,
     ) -> wgpu::RenderPipeline {
         let prepass = self.prepass.is_some();
         let own = &self.layout;
         self.pipelines
-            .entry(key)
+            .entry((key, shadows))
             .or_insert_with(|| {
                 let texture = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), texture, Some(own)],
+                    shadows,
+                    layouts,
+                );
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
-                        label: &label(key),
-                        source: source(key),
-                        layouts: &[Some(&layouts.frame), texture, Some(own)],
+                        label: &label(key, shadows),
+                        source: source(key, shadows),
+                        layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
                             format: HDR_FORMAT,
@@ -289,7 +299,8 @@ impl ClusteredMode {
     /// The frame:
     /// 1. `assign` (CPU): froxel light lists, rebuilt and uploaded only when lights/view moved;
     /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
-    /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights, into HDR.
+    /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their
+    ///    shadow visibility when the frame has shadows), into HDR.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_lists(ctx);
         ctx.report.light_list_overflow += self.overflow;
@@ -300,7 +311,8 @@ impl ClusteredMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let plain = self.pipeline(ctx.device, ctx.layouts, key);
+        let shadows = ctx.shadow.is_some();
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -309,9 +321,10 @@ impl ClusteredMode {
                     base_color_texture: true,
                     ..key
                 },
+                shadows,
             )
         });
-        ctx.report.pipeline_key = label(key);
+        ctx.report.pipeline_key = label(key, shadows);
         encoder.push_debug_group("clustered");
         let timestamp_writes = ctx.timer.render("clustered");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -323,6 +336,7 @@ impl ClusteredMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         pass.set_bind_group(2, &self.group, &[]);
         let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
         drop(pass);

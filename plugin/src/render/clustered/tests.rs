@@ -24,22 +24,31 @@ pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
 
 #[test]
 fn every_clustered_permutation_validates() {
-    for key in ForwardKey::all() {
-        let src = source(key);
-        validate(&label(key), &src);
+    for (key, shadows) in ForwardKey::all()
+        .into_iter()
+        .flat_map(|k| [(k, false), (k, true)])
+    {
+        let src = source(key, shadows);
+        validate(&label(key, shadows), &src);
         let punctual = key.kinds.point || key.kinds.spot;
         assert_eq!(
             src.contains("cluster_index(in.clip)"),
             punctual,
             "{}",
-            label(key)
+            label(key, shadows)
+        );
+        assert_eq!(
+            src.contains("shadow_atlas"),
+            shadows,
+            "{}",
+            label(key, shadows)
         );
     }
 }
 
 #[test]
 fn cluster_params_match_wgsl_layout() {
-    let module = validate("clustered", &source(ForwardKey::default()));
+    let module = validate("clustered", &source(ForwardKey::default(), false));
     let (_, ty) = module
         .types
         .iter()

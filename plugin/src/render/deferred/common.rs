@@ -6,10 +6,11 @@ use crate::light::LightKinds;
 use crate::render::frame::FrameCtx;
 use crate::render::stages;
 
-/// `name[FEATURE,…]` for `FrameStats::pipeline_key`.
-pub(crate) fn pipeline_key(name: &str, kinds: LightKinds) -> String {
+/// `name[FEATURE,…]` (+`+shadows`) for `FrameStats::pipeline_key`.
+pub(crate) fn pipeline_key(name: &str, kinds: LightKinds, shadows: bool) -> String {
     let f: Vec<_> = stages::light_features(kinds).into_iter().collect();
-    format!("{name}[{}]", f.join(","))
+    let suffix = if shadows { "+shadows" } else { "" };
+    format!("{name}[{}]{suffix}", f.join(","))
 }
 
 /// A `TEXTURE_BINDING` render target of the current size.

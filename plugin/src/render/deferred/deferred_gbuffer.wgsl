@@ -1,6 +1,7 @@
 // Deferred G-buffer pass: every opaque mesh writes its material and normal, plus the radiance
 // that needs no light (emitted + ambient) straight into the HDR target, so the light passes
-// only add. Permutations: AMBIENT, BASE_COLOR_TEXTURE (adds bind group 1).
+// only add. Permutations: AMBIENT, BASE_COLOR_TEXTURE (adds bind group 1), SHADOWS (bind
+// group 3: the draw's receives-shadows bit goes into the sign of RT1.a, receives.inc.wgsl).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -8,11 +9,12 @@
 #include "light_loop.inc.wgsl"
 #include "octahedral.inc.wgsl"
 #include "split_sum.inc.wgsl"
+#include "receives.inc.wgsl"
 
 struct GBufferOut {
     // Rgba16Float: base colour, metallic (rounded to the nearest f16 before the store).
     @location(0) base_metallic: vec4<f32>,
-    // Rgba16Float: octahedral normal, perceptual roughness, reflectance.
+    // Rgba16Float: octahedral normal, perceptual roughness, reflectance (sign: receives).
     @location(1) normal_roughness: vec4<f32>,
     // The HDR target: exposed unlit radiance, split (see split_sum.inc.wgsl).
     @location(2) unlit_hi: vec4<f32>,
@@ -25,7 +27,13 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     let sp = surface_point(in);
     var out: GBufferOut;
     out.base_metallic = f16_nearest(vec4<f32>(sp.s.base_color, sp.s.metallic));
-    out.normal_roughness = f16_nearest(vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness, sp.s.reflectance));
+#if SHADOWS
+    let receives = shadow_receives(in.draw);
+#else
+    let receives = true;
+#endif
+    out.normal_roughness = f16_nearest(vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness,
+        gbuffer_pack_receives(sp.s.reflectance, receives)));
     let unlit = exposed(unlit_radiance(sp));
     let hi = split_hi(unlit.rgb);
     out.unlit_hi = vec4<f32>(hi, 1.0);

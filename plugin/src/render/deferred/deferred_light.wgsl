@@ -1,7 +1,8 @@
 // Deferred light pass: one light volume per light (see light_volume.inc.wgsl) shades the
 // G-buffer surface under each covered pixel with the same shade_* functions as Forward and adds
 // the exposed result to the HDR target (split, see split_sum.inc.wgsl). One light-kind feature per module:
-// LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT.
+// LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT; SHADOWS (bind group 3): times the light's
+// shadow visibility where the G-buffer's receives bit is set.
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -9,6 +10,10 @@
 #include "light_volume.inc.wgsl"
 #include "octahedral.inc.wgsl"
 #include "split_sum.inc.wgsl"
+#include "receives.inc.wgsl"
+#if SHADOWS
+#include "shadow.inc.wgsl"
+#endif
 
 // Group 1, not 2: light shaders have no material texture, and a gap at group 1 is what
 // wgpu 30 re-binds wrongly (see deferred_lighting's material pass).
@@ -28,7 +33,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let p = world_at_pixel(in.clip.xy, textureLoad(gbuffer_depth, px, 0));
     let base = textureLoad(gbuffer_base, px, 0);
     let nr = textureLoad(gbuffer_normal, px, 0);
-    let s = SurfaceParams(base.rgb, base.a, nr.z, nr.w);
+    let s = SurfaceParams(base.rgb, base.a, nr.z, gbuffer_unpack(nr.w));
     let n = oct_decode(nr.xy);
     let v = normalize(view.camera_position - p);
     let light = lights[in.light];
@@ -41,6 +46,11 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 #if LIGHT_SPOT
     c = shade_spot(light, s, p, n, v);
+#endif
+#if SHADOWS
+    if gbuffer_receives(nr.w) && any(c > vec3<f32>(0.0)) {
+        c *= light_visibility(in.light, p, n);
+    }
 #endif
     let e = min(c * view.exposure, vec3<f32>(65504.0));
     let hi = split_hi(e);

@@ -10,7 +10,7 @@
 //! | target | format | contents | B/px |
 //! | --- | --- | --- | --- |
 //! | RT0 | `Rgba16Float` | base colour rgb, metallic | 8 |
-//! | RT1 | `Rgba16Float` | octahedral world normal xy, perceptual roughness, reflectance | 8 |
+//! | RT1 | `Rgba16Float` | octahedral world normal xy, perceptual roughness, reflectance (its sign: receives shadows, `receives.inc.wgsl`) | 8 |
 //! | depth | `Depth32Float` (shared) | reverse-Z depth; world position from `world_from_clip` | 4 |
 //! | HDR | `Rgba16Float` (shared) | MRT 2: exposed emitted + ambient radiance, then + lights | 8 |
 //! | remainder | `Rgba16Float` | MRT 3: the split sums' small parts (`split_sum.inc.wgsl`) | 8 |
@@ -60,20 +60,23 @@ pub const LO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub struct GBufferKey {
     pub ambient: bool,
     pub base_color_texture: bool,
+    /// `SHADOWS`: the receives-shadows bit is read from group 3 and stored in RT1's sign.
+    pub shadows: bool,
 }
 
 impl GBufferKey {
     pub fn all() -> Vec<GBufferKey> {
-        (0..4u32)
+        (0..8u32)
             .map(|b| GBufferKey {
                 ambient: b & 1 != 0,
                 base_color_texture: b & 2 != 0,
+                shadows: b & 4 != 0,
             })
             .collect()
     }
 
     pub fn features(&self) -> BTreeSet<&'static str> {
-        let mut f = BTreeSet::new();
+        let mut f = stages::with_shadows(BTreeSet::new(), self.shadows);
         if self.ambient {
             f.insert("AMBIENT");
         }
@@ -130,6 +133,7 @@ impl DeferredMode {
             "deferred lights",
             light_source,
             &[Some(&layouts.frame), Some(&gbuffer_layout)],
+            &layouts.shadow,
             vec![additive(HDR_FORMAT), additive(LO_FORMAT)],
         );
         let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -173,16 +177,18 @@ impl DeferredMode {
                         write_mask: wgpu::ColorWrites::ALL,
                     })
                 };
+                let base = if key.base_color_texture {
+                    &with_texture[..]
+                } else {
+                    &with_texture[..1]
+                };
+                let groups = stages::shadowed_layouts(base, key.shadows, layouts);
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
                         label: &format!("deferred gbuffer {:?}", key.features()),
                         source: key.source(),
-                        layouts: if key.base_color_texture {
-                            &with_texture
-                        } else {
-                            &with_texture[..1]
-                        },
+                        layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[
                             target(BASE_FORMAT),
@@ -260,12 +266,14 @@ impl DeferredMode {
     }
 
     /// The frame:
-    /// 1. `gbuffer`: every mesh → RT0, RT1, depth, and unlit radiance into HDR (cleared);
+    /// 1. `gbuffer`: every mesh → RT0, RT1 (+ the receives-shadows bit in RT1.a's sign),
+    ///    depth, and unlit radiance into HDR (cleared);
     /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
-    ///    reading the G-buffer at the pixel (skipped without lights);
+    ///    reading the G-buffer at the pixel, times the light's shadow visibility on receivers
+    ///    when the frame has shadows (skipped without lights);
     /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds());
+        ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds(), ctx.shadow.is_some());
         self.ensure_gbuffer(ctx);
         self.record_gbuffer(ctx, encoder);
         let lights = ctx.input.lights.lights.as_slice();
@@ -279,6 +287,7 @@ impl DeferredMode {
         let key = GBufferKey {
             ambient: ctx.kinds().ambient,
             base_color_texture: false,
+            shadows: ctx.shadow.is_some(),
         };
         let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key);
         let textured = ctx.any_textured().then(|| {
@@ -311,6 +320,7 @@ impl DeferredMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         ctx.report.draw_calls += stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
         drop(pass);
         encoder.pop_debug_group();
@@ -343,7 +353,11 @@ impl DeferredMode {
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
         pass.set_bind_group(1, &g.group, &[]);
-        ctx.report.draw_calls += self.volumes.draw(ctx.device, &mut pass, lights);
+        if let Some(s) = ctx.shadow {
+            pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+        }
+        let shadows = ctx.shadow.is_some();
+        ctx.report.draw_calls += self.volumes.draw(ctx.device, &mut pass, lights, shadows);
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.passes += 1;

@@ -34,8 +34,12 @@ fn every_gbuffer_permutation_validates() {
 #[test]
 fn every_light_volume_permutation_validates() {
     for draw in VolumeDraw::ALL {
-        let source = LightVolumes::source_of(light_source, draw);
+        let shadowed = LightVolumes::source_of(light_source, draw, true);
+        validate(&format!("deferred light {draw:?}+shadows"), &shadowed);
+        assert!(shadowed.contains("light_visibility(in.light"));
+        let source = LightVolumes::source_of(light_source, draw, false);
         validate(&format!("deferred light {draw:?}"), &source);
+        assert!(!source.contains("shadow_atlas"));
         // One kind per module: the other kinds' code is absent.
         for other in [
             "shade_directional(light",

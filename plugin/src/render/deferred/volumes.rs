@@ -28,6 +28,7 @@ use crate::render::{preprocess, shaders, stages};
 pub(crate) const LIGHT_VOLUME_INC: &str = include_str!("light_volume.inc.wgsl");
 pub(crate) const OCTAHEDRAL_INC: &str = include_str!("octahedral.inc.wgsl");
 pub(crate) const SPLIT_SUM_INC: &str = include_str!("split_sum.inc.wgsl");
+pub(crate) const RECEIVES_INC: &str = include_str!("receives.inc.wgsl");
 
 /// Include lookup: this folder's includes, then the shared ones.
 pub(crate) fn include(name: &str) -> Option<&'static str> {
@@ -35,6 +36,7 @@ pub(crate) fn include(name: &str) -> Option<&'static str> {
         "light_volume.inc.wgsl" => Some(LIGHT_VOLUME_INC),
         "octahedral.inc.wgsl" => Some(OCTAHEDRAL_INC),
         "split_sum.inc.wgsl" => Some(SPLIT_SUM_INC),
+        "receives.inc.wgsl" => Some(RECEIVES_INC),
         other => shaders::include(other),
     }
 }
@@ -241,34 +243,47 @@ pub(crate) fn kind_ranges(lights: &[GpuLight]) -> [u32; 4] {
 }
 
 /// The light pass of a deferred mode: volume meshes and pipelines built lazily per
-/// [`VolumeDraw`] (so only the light kinds present are compiled) and cached.
+/// [`VolumeDraw`] and shadows on/off (so only the light kinds present are compiled) and cached.
 pub(crate) struct LightVolumes {
     label: &'static str,
-    /// Composes the light pass's WGSL for one light-kind feature set.
+    /// Composes the light pass's WGSL for one light-kind feature set (+ `SHADOWS`).
     compose: fn(&BTreeSet<&str>) -> String,
     layout: wgpu::PipelineLayout,
+    /// The `SHADOWS` permutations' layout: the same groups 0 and 1, the shadow group at 3.
+    shadowed_layout: wgpu::PipelineLayout,
     targets: Vec<Option<wgpu::ColorTargetState>>,
     sphere: VolumeMesh,
     cone: VolumeMesh,
-    pipelines: HashMap<VolumeDraw, wgpu::RenderPipeline>,
+    pipelines: HashMap<(VolumeDraw, bool), wgpu::RenderPipeline>,
 }
 
 impl LightVolumes {
-    /// `layouts`: group 0 = frame, group 1 = the mode's G-buffer reads. `targets`: the
-    /// additive colour targets the fragment stage (`fs_main`) writes.
+    /// `layouts`: group 0 = frame, group 1 = the mode's G-buffer reads; `shadow`: the shadow
+    /// sampling layout (group 3 of the shadowed permutations; group 1 stays the G-buffer, so
+    /// it is never empty, see `render::shadow`). `targets`: the additive colour targets the
+    /// fragment stage (`fs_main`) writes.
     pub(crate) fn new(
         device: &wgpu::Device,
         label: &'static str,
         compose: fn(&BTreeSet<&str>) -> String,
         layouts: &[Option<&wgpu::BindGroupLayout>],
+        shadow: &wgpu::BindGroupLayout,
         targets: Vec<Option<wgpu::ColorTargetState>>,
     ) -> Self {
+        let mut shadowed = layouts.to_vec();
+        shadowed.resize(crate::render::shadow::GROUP as usize, None);
+        shadowed.push(Some(shadow));
         Self {
             label,
             compose,
             layout: device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(label),
                 bind_group_layouts: layouts,
+                immediate_size: 0,
+            }),
+            shadowed_layout: device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &shadowed,
                 immediate_size: 0,
             }),
             targets,
@@ -279,18 +294,31 @@ impl LightVolumes {
     }
 
     /// The WGSL of one draw's module (also used by validation tests).
-    pub(crate) fn source_of(compose: fn(&BTreeSet<&str>) -> String, draw: VolumeDraw) -> String {
-        compose(&[draw.feature()].into())
+    pub(crate) fn source_of(
+        compose: fn(&BTreeSet<&str>) -> String,
+        draw: VolumeDraw,
+        shadows: bool,
+    ) -> String {
+        compose(&stages::with_shadows([draw.feature()].into(), shadows))
     }
 
-    fn pipeline(&mut self, device: &wgpu::Device, draw: VolumeDraw) -> &wgpu::RenderPipeline {
-        let (label, compose, layout, targets) =
-            (self.label, self.compose, &self.layout, &self.targets);
-        self.pipelines.entry(draw).or_insert_with(|| {
-            let label = format!("{label}: {draw:?}");
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        draw: VolumeDraw,
+        shadows: bool,
+    ) -> &wgpu::RenderPipeline {
+        let (label, compose, targets) = (self.label, self.compose, &self.targets);
+        let layout = if shadows {
+            &self.shadowed_layout
+        } else {
+            &self.layout
+        };
+        self.pipelines.entry((draw, shadows)).or_insert_with(|| {
+            let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(Self::source_of(compose, draw).into()),
+                source: wgpu::ShaderSource::Wgsl(Self::source_of(compose, draw, shadows).into()),
             });
             let fullscreen = draw == VolumeDraw::Directional;
             let positions = wgpu::VertexBufferLayout {
@@ -334,13 +362,15 @@ impl LightVolumes {
         })
     }
 
-    /// Records one instanced draw per light kind present (the caller set groups 0 and 1 and
-    /// began a pass with a read-only depth attachment). Returns the draw calls.
+    /// Records one instanced draw per light kind present (the caller set groups 0 and 1 —
+    /// and 3 when `shadows` — and began a pass with a read-only depth attachment). Returns the
+    /// draw calls.
     pub(crate) fn draw(
         &mut self,
         device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         lights: &[GpuLight],
+        shadows: bool,
     ) -> u32 {
         let [dir, point, spot, end] = kind_ranges(lights);
         let mut calls = 0;
@@ -353,7 +383,7 @@ impl LightVolumes {
             if instances.is_empty() {
                 continue;
             }
-            pass.set_pipeline(self.pipeline(device, draw));
+            pass.set_pipeline(self.pipeline(device, draw, shadows));
             let mesh = match draw {
                 VolumeDraw::Directional => {
                     pass.draw(0..3, instances);

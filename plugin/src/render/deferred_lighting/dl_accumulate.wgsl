@@ -5,7 +5,8 @@
 //   1.rg  += S_L.r, S_L.b                the rest of its colour (green follows from Y)
 // with E_L the light's illuminance at normal incidence (intensity × attenuation × cone), D, V
 // the same GGX / Smith terms as brdf_times_n_dot_l, and F_y Schlick's Fresnel at this light's
-// v·h for the grey F0 = Y(F0) the thin G-buffer stores. One light-kind feature per module.
+// v·h for the grey F0 = Y(F0) the thin G-buffer stores. One light-kind feature per module;
+// SHADOWS (bind group 3): times the light's visibility where the receives bit is set.
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -13,6 +14,10 @@
 #include "light_volume.inc.wgsl"
 #include "octahedral.inc.wgsl"
 #include "dl_common.inc.wgsl"
+#include "receives.inc.wgsl"
+#if SHADOWS
+#include "shadow.inc.wgsl"
+#endif
 
 @group(1) @binding(0) var thin_gbuffer: texture_2d<f32>;
 @group(1) @binding(1) var gbuffer_depth: texture_depth_2d;
@@ -54,16 +59,17 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let alpha = surface_alpha(SurfaceParams(vec3<f32>(0.0), 0.0, g.z, 0.0));
     let v = normalize(view.camera_position - p);
     let light = lights[in.light];
+    let f0_y = gbuffer_unpack(g.w);
     var t = LightTerms(vec3<f32>(0.0), vec3<f32>(0.0));
 #if LIGHT_DIRECTIONAL
-    t = light_terms(light.intensity, -light.direction, n, v, alpha, g.w);
+    t = light_terms(light.intensity, -light.direction, n, v, alpha, f0_y);
 #endif
 #if LIGHT_POINT
     let to_light = light.position - p;
     let d2 = dot(to_light, to_light);
     let att = punctual_attenuation(d2, light.range, light.radius);
     if att > 0.0 {
-        t = light_terms(light.intensity * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, g.w);
+        t = light_terms(light.intensity * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, f0_y);
     }
 #endif
 #if LIGHT_SPOT
@@ -74,7 +80,13 @@ fn fs_main(in: VolumeOut) -> LightOut {
         (light.flags & LIGHT_FLAG_SPOT_HARD) != 0u);
     let att = punctual_attenuation(d2, light.range, light.radius) * cone;
     if att > 0.0 {
-        t = light_terms(light.intensity * att, l, n, v, alpha, g.w);
+        t = light_terms(light.intensity * att, l, n, v, alpha, f0_y);
+    }
+#endif
+#if SHADOWS
+    if gbuffer_receives(g.w) && (any(t.diffuse > vec3<f32>(0.0)) || any(t.specular > vec3<f32>(0.0))) {
+        let vis = light_visibility(in.light, p, n);
+        t = LightTerms(t.diffuse * vis, t.specular * vis);
     }
 #endif
     // Exposed, so glossy highlights stay inside the f16 range.

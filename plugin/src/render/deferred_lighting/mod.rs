@@ -10,7 +10,7 @@
 //! Targets (size-dependent: recreated when the target size changes, released with the mode):
 //! | target | format | contents | B/px |
 //! | --- | --- | --- | --- |
-//! | thin G-buffer | `Rgba16Float` | octahedral normal xy, perceptual roughness, Y(F0) | 8 |
+//! | thin G-buffer | `Rgba16Float` | octahedral normal xy, perceptual roughness, Y(F0) (its sign: receives shadows, `deferred/receives.inc.wgsl`) | 8 |
 //! | depth | `Depth32Float` (shared) | reverse-Z depth; world position from `world_from_clip` | 4 |
 //! | light buffer 0 | `Rgba16Float` | rgb = Σ E_L·(n·l), a = Y(Σ S_L), exposed | 8 |
 //! | light buffer 1 | `Rg16Float` | Σ S_L red, blue (green follows from the luminance) | 4 |
@@ -72,6 +72,15 @@ pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
 /// The accumulation pass's WGSL for one light-kind feature set.
 pub fn accumulate_source(features: &BTreeSet<&str>) -> String {
     compose(ACCUMULATE_SOURCE, features)
+}
+
+/// Features of the normals pass: `BASE_COLOR_TEXTURE`, `SHADOWS` (reads the receives bit).
+pub fn normals_features(textured: bool, shadows: bool) -> BTreeSet<&'static str> {
+    let f = textured
+        .then_some("BASE_COLOR_TEXTURE")
+        .into_iter()
+        .collect();
+    stages::with_shadows(f, shadows)
 }
 
 /// Which permutation of the material pass to build.
@@ -163,8 +172,9 @@ struct Buffers {
 }
 
 pub struct DeferredLightingMode {
-    /// Normals-pass pipelines by `BASE_COLOR_TEXTURE` (metals' F0 is their base colour).
-    normals: HashMap<bool, wgpu::RenderPipeline>,
+    /// Normals-pass pipelines by (`BASE_COLOR_TEXTURE` (metals' F0 is their base colour),
+    /// `SHADOWS` (the receives bit)).
+    normals: HashMap<(bool, bool), wgpu::RenderPipeline>,
     thin_layout: wgpu::BindGroupLayout,
     light_layout: wgpu::BindGroupLayout,
     /// Group 1 of plain material draws (see [`DeferredLightingMode::material`]).
@@ -193,6 +203,7 @@ impl DeferredLightingMode {
             "deferred lighting accumulation",
             accumulate_source,
             &[Some(&layouts.frame), Some(&thin_layout)],
+            &layouts.shadow,
             vec![additive(LIGHT_BUFFER_FORMAT), additive(LIGHT_RB_FORMAT)],
         );
         let no_texture = placeholder_material_group(device, layouts);
@@ -212,21 +223,24 @@ impl DeferredLightingMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         textured: bool,
+        shadows: bool,
     ) -> wgpu::RenderPipeline {
         self.normals
-            .entry(textured)
+            .entry((textured, shadows))
             .or_insert_with(|| {
-                let features: BTreeSet<&str> = textured
-                    .then_some("BASE_COLOR_TEXTURE")
-                    .into_iter()
-                    .collect();
+                let features = normals_features(textured, shadows);
                 let groups = [Some(&layouts.frame), Some(&layouts.material_texture)];
+                let groups = stages::shadowed_layouts(
+                    if textured { &groups } else { &groups[..1] },
+                    shadows,
+                    layouts,
+                );
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
                         label: &format!("deferred lighting normals {features:?}"),
                         source: compose(NORMALS_SOURCE, &features),
-                        layouts: if textured { &groups } else { &groups[..1] },
+                        layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
                             format: THIN_FORMAT,
@@ -346,9 +360,11 @@ impl DeferredLightingMode {
     }
 
     /// The frame:
-    /// 1. `normals`: every mesh → depth + thin G-buffer;
+    /// 1. `normals`: every mesh → depth + thin G-buffer (+ the receives-shadows bit in the
+    ///    sign of Y(F0));
     /// 2. `light accumulation`: per light kind one instanced volume draw, additive into the
-    ///    light buffer (cleared; drawn even without lights, so the buffer is zero);
+    ///    light buffer (cleared; drawn even without lights, so the buffer is zero), each light
+    ///    times its shadow visibility on receivers when the frame has shadows;
     /// 3. `material`: every mesh again, depth `Equal`, light buffer × material + unlit → HDR.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let kinds = ctx.kinds();
@@ -367,11 +383,12 @@ impl DeferredLightingMode {
                 },
             )
         });
-        let normals = self.normals(ctx.device, ctx.layouts, false);
+        let shadows = ctx.shadow.is_some();
+        let normals = self.normals(ctx.device, ctx.layouts, false, shadows);
         let normals_textured = ctx
             .any_textured()
-            .then(|| self.normals(ctx.device, ctx.layouts, true));
-        ctx.report.pipeline_key = pipeline_key("deferred-lighting", kinds);
+            .then(|| self.normals(ctx.device, ctx.layouts, true, shadows));
+        ctx.report.pipeline_key = pipeline_key("deferred-lighting", kinds, ctx.shadow.is_some());
         self.ensure_buffers(ctx);
         let b = self
             .buffers
@@ -389,6 +406,7 @@ impl DeferredLightingMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         ctx.report.draw_calls +=
             stages::draw_meshes(&mut pass, ctx, &normals, normals_textured.as_ref());
         drop(pass);
@@ -406,9 +424,12 @@ impl DeferredLightingMode {
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
         pass.set_bind_group(1, &b.thin_group, &[]);
-        ctx.report.draw_calls += self
-            .volumes
-            .draw(ctx.device, &mut pass, &ctx.input.lights.lights);
+        if let Some(s) = ctx.shadow {
+            pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+        }
+        ctx.report.draw_calls +=
+            self.volumes
+                .draw(ctx.device, &mut pass, &ctx.input.lights.lights, shadows);
         drop(pass);
         encoder.pop_debug_group();
 

@@ -8,17 +8,22 @@ use crate::render::deferred::volumes::VolumeDraw;
 
 #[test]
 fn every_deferred_lighting_permutation_validates() {
-    for textured in [BTreeSet::new(), BTreeSet::from(["BASE_COLOR_TEXTURE"])] {
+    for (textured, shadows) in [(false, false), (true, false), (false, true), (true, true)] {
+        let features = normals_features(textured, shadows);
         validate(
-            &format!("deferred lighting normals {textured:?}"),
-            &compose(NORMALS_SOURCE, &textured),
+            &format!("deferred lighting normals {features:?}"),
+            &compose(NORMALS_SOURCE, &features),
         );
     }
     for draw in VolumeDraw::ALL {
-        validate(
-            &format!("deferred lighting accumulation {draw:?}"),
-            &LightVolumes::source_of(accumulate_source, draw),
-        );
+        for shadows in [false, true] {
+            let source = LightVolumes::source_of(accumulate_source, draw, shadows);
+            validate(
+                &format!("deferred lighting accumulation {draw:?} shadows={shadows}"),
+                &source,
+            );
+            assert_eq!(source.contains("light_visibility(in.light"), shadows);
+        }
     }
     for key in MaterialKey::all() {
         validate(

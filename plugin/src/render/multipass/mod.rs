@@ -45,15 +45,18 @@ pub const RESOLVE_WGSL: &str = include_str!("resolve.wgsl");
 /// f16 accumulators (layers); 4 × 8 B is the default limit of colour bytes per sample.
 pub const ACCUMULATORS: usize = 4;
 
-pub fn source(key: ForwardKey) -> String {
-    preprocess::preprocess(MULTIPASS_WGSL, &key.features(), &shaders::include)
+/// The WGSL of a permutation (`shadows`: the `SHADOWS` one, bind group 3).
+pub fn source(key: ForwardKey, shadows: bool) -> String {
+    let features = stages::with_shadows(key.features(), shadows);
+    preprocess::preprocess(MULTIPASS_WGSL, &features, &shaders::include)
         .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
 }
 
-pub fn label(key: ForwardKey) -> String {
+pub fn label(key: ForwardKey, shadows: bool) -> String {
+    let features = stages::with_shadows(key.features(), shadows);
     format!(
         "forward-multi-pass[{}]",
-        key.features().into_iter().collect::<Vec<_>>().join(",")
+        features.into_iter().collect::<Vec<_>>().join(",")
     )
 }
 
@@ -75,7 +78,8 @@ pub struct ForwardMultiPassMode {
     layout: wgpu::BindGroupLayout,
     pairs_buffer: wgpu::Buffer,
     group: wgpu::BindGroup,
-    pipelines: HashMap<ForwardKey, Pipelines>,
+    /// By permutation and whether the frame has shadows.
+    pipelines: HashMap<(ForwardKey, bool), Pipelines>,
     resolve_layout: wgpu::BindGroupLayout,
     resolve: wgpu::RenderPipeline,
     accumulators: Option<Accumulators>,
@@ -224,18 +228,24 @@ impl ForwardMultiPassMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
+        shadows: bool,
     ) -> &Pipelines {
         let own = &self.layout;
-        self.pipelines.entry(key).or_insert_with(|| {
-            let label = label(key);
+        self.pipelines.entry((key, shadows)).or_insert_with(|| {
+            let label = label(key, shadows);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(source(key).into()),
+                source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
             });
             let texture = key.base_color_texture.then_some(&layouts.material_texture);
+            let groups = stages::shadowed_layouts(
+                &[Some(&layouts.frame), texture, Some(own)],
+                shadows,
+                layouts,
+            );
             let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(&label),
-                bind_group_layouts: &[Some(&layouts.frame), texture, Some(own)],
+                bind_group_layouts: &groups,
                 immediate_size: 0,
             });
             let make = |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
@@ -354,8 +364,9 @@ impl ForwardMultiPassMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
+        let shadows = ctx.shadow.is_some();
         let plain = {
-            let p = self.pipelines(ctx.device, ctx.layouts, key);
+            let p = self.pipelines(ctx.device, ctx.layouts, key, shadows);
             (p.base.clone(), p.light.clone())
         };
         let textured = ctx.any_textured().then(|| {
@@ -366,10 +377,11 @@ impl ForwardMultiPassMode {
                     base_color_texture: true,
                     ..key
                 },
+                shadows,
             );
             (p.base.clone(), p.light.clone())
         });
-        ctx.report.pipeline_key = label(key);
+        ctx.report.pipeline_key = label(key, shadows);
         let acc = self.accumulators.as_ref().expect("accumulators exist");
         let layer = |i: usize, clear: bool| {
             Some(wgpu::RenderPassColorAttachment {
@@ -398,6 +410,7 @@ impl ForwardMultiPassMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         pass.set_bind_group(2, &self.group, &[]);
         let calls = stages::draw_meshes(&mut pass, ctx, &plain.0, textured.as_ref().map(|t| &t.0));
         drop(pass);
@@ -417,6 +430,7 @@ impl ForwardMultiPassMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         pass.set_bind_group(2, &self.group, &[]);
         let mut calls = 0;
         // (accumulator, textured) of the bound pipeline; draw of the bound buffers.

@@ -1,6 +1,7 @@
 // Forward multi-pass: a base pass (emitted + ambient, writes depth) and then one additive draw
 // per (mesh, light touching it), each shading a single light on the base pass's depth (Equal).
-// Permutations: LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT / AMBIENT, BASE_COLOR_TEXTURE.
+// Permutations: LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT / AMBIENT, BASE_COLOR_TEXTURE,
+// SHADOWS (bind group 3: each light draw is multiplied by that light's shadow visibility).
 // Both passes use the same vertex function with an @invariant position, so Equal holds.
 // Radiance accumulates in 4 f16 accumulators (light i → i mod 4), summed by resolve.wgsl.
 
@@ -66,6 +67,14 @@ struct Accumulate {
 
 @fragment
 fn fs_light(in: MultiPassOut) -> Accumulate {
-    let c = exposed(shade_light(lights[in.light], surface(in)));
+    let sp = surface(in);
+    var l = shade_light(lights[in.light], sp);
+#if SHADOWS
+    // The lookup only where the light reaches a receiver (shade_light_shadowed, inlined).
+    if shadow_receives(in.draw) && any(l > vec3<f32>(0.0)) {
+        l *= light_visibility(in.light, sp.p, sp.n);
+    }
+#endif
+    let c = exposed(l);
     return Accumulate(c, c, c, c);
 }

@@ -11,8 +11,12 @@ use crate::render::clustered::tests::{render_montage, validate};
 
 #[test]
 fn every_multipass_permutation_validates() {
-    for key in ForwardKey::all() {
-        let module = validate(&label(key), &source(key));
+    for (key, shadows) in ForwardKey::all()
+        .into_iter()
+        .flat_map(|k| [(k, false), (k, true)])
+    {
+        let module = validate(&label(key, shadows), &source(key, shadows));
+        assert_eq!(module_uses_shadows(&source(key, shadows)), shadows);
         for entry in ["vs_base", "vs_light", "fs_base", "fs_light"] {
             assert!(
                 module.entry_points.iter().any(|e| e.name == entry),
@@ -21,6 +25,10 @@ fn every_multipass_permutation_validates() {
         }
     }
     validate("multipass resolve", RESOLVE_WGSL);
+}
+
+fn module_uses_shadows(source: &str) -> bool {
+    source.contains("shadow_atlas")
 }
 
 #[test]

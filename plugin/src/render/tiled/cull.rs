@@ -38,6 +38,7 @@ pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
     let lookup = |name: &str| match name {
         "tiled.inc.wgsl" => Some(TILED_INC),
         "tile_cull.wgsl" => Some(TILE_CULL),
+        "receives.inc.wgsl" => Some(crate::render::deferred::volumes::RECEIVES_INC),
         _ => shaders::include(name),
     };
     preprocess::preprocess(source, features, &lookup)

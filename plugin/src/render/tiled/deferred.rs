@@ -46,9 +46,23 @@ pub struct TiledDeferredMode {
     blit_layout: wgpu::BindGroupLayout,
     frame: Option<FrameCopy>,
     textures: Option<Textures>,
-    gbuffer_pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
-    shade_pipelines: HashMap<LightKinds, wgpu::ComputePipeline>,
+    /// By permutation and whether the frame has shadows.
+    gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    shade_pipelines: HashMap<(LightKinds, bool), wgpu::ComputePipeline>,
     blit: wgpu::RenderPipeline,
+}
+
+/// The tiled G-buffer pass's WGSL (only `AMBIENT` of the kinds matters; `SHADOWS`: group 3).
+pub fn gbuffer_source(key: ForwardKey, shadows: bool) -> String {
+    cull::compose(GBUFFER, &stages::with_shadows(key.features(), shadows))
+}
+
+/// The cull + shade compute pass's WGSL (`SHADOWS`: group 3).
+pub fn shade_source(kinds: LightKinds, shadows: bool) -> String {
+    cull::compose(
+        TILED_DEFERRED,
+        &stages::with_shadows(stages::light_features(kinds), shadows),
+    )
 }
 
 impl TiledDeferredMode {
@@ -119,6 +133,7 @@ impl TiledDeferredMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
+        shadows: bool,
     ) -> wgpu::RenderPipeline {
         // Only AMBIENT changes the G-buffer shader.
         let key = ForwardKey {
@@ -129,17 +144,21 @@ impl TiledDeferredMode {
             ..key
         };
         self.gbuffer_pipelines
-            .entry(key)
+            .entry((key, shadows))
             .or_insert_with(|| {
-                let label = key.label().replacen("forward", "tiled g-buffer", 1);
+                let label = key
+                    .label_shadowed(shadows)
+                    .replacen("forward", "tiled g-buffer", 1);
                 let material = key.base_color_texture.then_some(&layouts.material_texture);
                 let target = |format: wgpu::TextureFormat| Some(format.into());
+                let groups =
+                    stages::shadowed_layouts(&[Some(&layouts.frame), material], shadows, layouts);
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: cull::compose(GBUFFER, &key.features()),
-                        layouts: &[Some(&layouts.frame), material],
+                        source: gbuffer_source(key, shadows),
+                        layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[
                             target(HDR_FORMAT),
@@ -157,18 +176,30 @@ impl TiledDeferredMode {
     fn shade_pipeline(
         &mut self,
         device: &wgpu::Device,
+        layouts: &SharedLayouts,
         kinds: LightKinds,
+        shadows: bool,
     ) -> wgpu::ComputePipeline {
-        let layouts = [
+        // Group 1 is the culling inputs in both permutations (never empty), the shadow group
+        // (compute-visible) follows the mode's group 2.
+        let mut groups = vec![
             Some(&self.frame_layout),
             Some(&self.culler.layout),
             Some(&self.shade_layout),
         ];
+        if shadows {
+            groups.push(Some(&layouts.shadow));
+        }
         self.shade_pipelines
-            .entry(kinds)
+            .entry((kinds, shadows))
             .or_insert_with(|| {
-                let source = cull::compose(TILED_DEFERRED, &stages::light_features(kinds));
-                cull::compute_pipeline(device, "tile cull + shade", source, "cs_shade", &layouts)
+                let label = if shadows {
+                    "tile cull + shade+shadows"
+                } else {
+                    "tile cull + shade"
+                };
+                let source = shade_source(kinds, shadows);
+                cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })
             .clone()
     }
@@ -323,7 +354,8 @@ impl TiledDeferredMode {
     /// 1. `tiled g-buffer`: meshes → base+metallic, normal+roughness+reflectance, depth, and
     ///    exposed emitted + ambient radiance into the HDR target (MRT);
     /// 2. `tile cull + shade` (compute): per 16×16 tile, cull the punctual lights into
-    ///    workgroup memory, then shade the tile's pixels (HDR + lights) → lit texture;
+    ///    workgroup memory, then shade the tile's pixels (HDR + lights, each times its shadow
+    ///    visibility on receivers when the frame has shadows) → lit texture;
     /// 3. `tiled deferred copy`: lit texture → HDR target (full-screen triangle).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.upload_frame(ctx);
@@ -332,7 +364,8 @@ impl TiledDeferredMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key);
+        let shadows = ctx.shadow.is_some();
+        let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key, shadows);
         let textured = ctx.any_textured().then(|| {
             self.gbuffer_pipeline(
                 ctx.device,
@@ -341,10 +374,13 @@ impl TiledDeferredMode {
                     base_color_texture: true,
                     ..key
                 },
+                shadows,
             )
         });
-        let shade = self.shade_pipeline(ctx.device, key.kinds);
-        ctx.report.pipeline_key = key.label().replacen("forward", "tiled-deferred", 1);
+        let shade = self.shade_pipeline(ctx.device, ctx.layouts, key.kinds, shadows);
+        ctx.report.pipeline_key =
+            key.label_shadowed(shadows)
+                .replacen("forward", "tiled-deferred", 1);
         let textures = self.textures.as_ref().expect("textures were just made");
 
         encoder.push_debug_group("tiled g-buffer");
@@ -371,6 +407,7 @@ impl TiledDeferredMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
         drop(pass);
         encoder.pop_debug_group();
@@ -399,6 +436,9 @@ impl TiledDeferredMode {
         pass.set_bind_group(0, &self.frame.as_ref().expect("uploaded").group, &[]);
         pass.set_bind_group(1, &inputs, &[]);
         pass.set_bind_group(2, &textures.shade_group, &[]);
+        if let Some(s) = ctx.shadow {
+            pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+        }
         pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
         drop(pass);
         self.culler.overflow.end(encoder);

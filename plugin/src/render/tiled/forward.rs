@@ -140,7 +140,8 @@ impl ListCull {
 pub struct TiledForwardMode {
     prepass: wgpu::RenderPipeline,
     cull: ListCull,
-    pipelines: HashMap<ForwardKey, wgpu::RenderPipeline>,
+    /// By permutation and whether the frame has shadows.
+    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
 }
 
 impl TiledForwardMode {
@@ -157,19 +158,25 @@ impl TiledForwardMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
+        shadows: bool,
     ) -> wgpu::RenderPipeline {
         let read_layout = self.cull.read_layout();
         self.pipelines
-            .entry(key)
+            .entry((key, shadows))
             .or_insert_with(|| {
-                let label = label(key);
+                let label = label(key, shadows);
                 let material = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), material, Some(read_layout)],
+                    shadows,
+                    layouts,
+                );
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: cull::compose(TILED_FORWARD, &key.features()),
-                        layouts: &[Some(&layouts.frame), material, Some(read_layout)],
+                        source: source(key, shadows),
+                        layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
                             format: HDR_FORMAT,
@@ -191,7 +198,8 @@ impl TiledForwardMode {
     /// 1. `depth pre-pass`: opaque depth into the shared depth buffer;
     /// 2. `tile cull` (compute): per 16×16 tile, the punctual lights touching it → lists;
     /// 3. `tiled forward`: meshes again (depth `GreaterEqual`, no write), each fragment shaded
-    ///    by the directional lights and its tile's list, into HDR.
+    ///    by the directional lights and its tile's list (times their shadow visibility when
+    ///    the frame has shadows), into HDR.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         stages::record_depth_prepass(ctx, encoder, &self.prepass);
 
@@ -215,7 +223,8 @@ impl TiledForwardMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let plain = self.pipeline(ctx.device, ctx.layouts, key);
+        let shadows = ctx.shadow.is_some();
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -224,9 +233,10 @@ impl TiledForwardMode {
                     base_color_texture: true,
                     ..key
                 },
+                shadows,
             )
         });
-        ctx.report.pipeline_key = label(key);
+        ctx.report.pipeline_key = label(key, shadows);
         encoder.push_debug_group("tiled forward");
         let timestamp_writes = ctx.timer.render("tiled forward");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -238,6 +248,7 @@ impl TiledForwardMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(&mut pass, ctx);
         let (_, lists_group) = self.cull.lists().expect("the cull pass made the lists");
         pass.set_bind_group(2, lists_group, &[]);
         let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
@@ -248,6 +259,15 @@ impl TiledForwardMode {
     }
 }
 
-pub fn label(key: ForwardKey) -> String {
-    key.label().replacen("forward", "tiled-forward", 1)
+pub fn label(key: ForwardKey, shadows: bool) -> String {
+    key.label_shadowed(shadows)
+        .replacen("forward", "tiled-forward", 1)
+}
+
+/// The tiled forward pass's WGSL (`shadows`: the `SHADOWS` permutation, bind group 3).
+pub fn source(key: ForwardKey, shadows: bool) -> String {
+    cull::compose(
+        TILED_FORWARD,
+        &stages::with_shadows(key.features(), shadows),
+    )
 }

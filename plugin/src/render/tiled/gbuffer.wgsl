@@ -1,13 +1,16 @@
 // Tiled deferred G-buffer pass (MRT): 0 = exposed emitted + ambient radiance into the HDR
 // target, 1 = base colour + metallic (Rgba16Float), 2 = octahedral normal + perceptual
-// roughness + reflectance (Rgba16Float); depth into the shared reverse-Z depth buffer.
-// Permutations: AMBIENT (the other light kinds add nothing here), BASE_COLOR_TEXTURE.
+// roughness + reflectance (Rgba16Float; the reflectance's sign is the receives-shadows bit,
+// receives.inc.wgsl); depth into the shared reverse-Z depth buffer.
+// Permutations: AMBIENT (the other light kinds add nothing here), BASE_COLOR_TEXTURE, SHADOWS
+// (bind group 3: reads the draw's receives bit).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
 #include "mesh.inc.wgsl"
 #include "light_loop.inc.wgsl"
 #include "tiled.inc.wgsl"
+#include "receives.inc.wgsl"
 
 struct GBufferOut {
     @location(0) unlit: vec4<f32>,
@@ -21,7 +24,12 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     var out: GBufferOut;
     out.unlit = exposed(unlit_radiance(sp));
     out.base_metallic = vec4<f32>(sp.s.base_color, sp.s.metallic);
+#if SHADOWS
+    let receives = shadow_receives(in.draw);
+#else
+    let receives = true;
+#endif
     out.normal_roughness_reflectance = vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness,
-        sp.s.reflectance);
+        gbuffer_pack_receives(sp.s.reflectance, receives));
     return out;
 }

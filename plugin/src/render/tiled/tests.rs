@@ -4,6 +4,7 @@
 use std::collections::BTreeSet;
 
 use super::cull::{self, GpuTileParams};
+use super::{deferred, forward};
 use crate::render::forward::ForwardKey;
 use crate::render::stages;
 
@@ -22,21 +23,25 @@ fn validate(label: &str, source: &str) -> naga::Module {
 #[test]
 fn every_tiled_permutation_validates() {
     for key in ForwardKey::all() {
-        validate(
-            &format!("tiled forward {}", key.label()),
-            &cull::compose(cull::TILED_FORWARD, &key.features()),
-        );
-        validate(
-            &format!("tiled g-buffer {}", key.label()),
-            &cull::compose(cull::GBUFFER, &key.features()),
-        );
+        for shadows in [false, true] {
+            let source = forward::source(key, shadows);
+            validate(&forward::label(key, shadows), &source);
+            assert_eq!(source.contains("shadow_atlas"), shadows);
+            validate(
+                &format!("tiled g-buffer {} shadows={shadows}", key.label()),
+                &deferred::gbuffer_source(key, shadows),
+            );
+        }
     }
     for kinds in stages::all_light_kinds() {
-        let features = stages::light_features(kinds);
-        validate(
-            &format!("tiled deferred {features:?}"),
-            &cull::compose(cull::TILED_DEFERRED, &features),
-        );
+        for shadows in [false, true] {
+            let source = deferred::shade_source(kinds, shadows);
+            validate(
+                &format!("tiled deferred {kinds:?} shadows={shadows}"),
+                &source,
+            );
+            assert_eq!(source.contains("light_visibility(i"), shadows);
+        }
     }
     validate(
         "tile cull",

@@ -3,14 +3,17 @@
 // (position reconstructed from depth) with the directional lights and the tile's list from
 // workgroup memory, adds the unlit radiance the G-buffer pass left in the HDR target, and
 // writes the total to `lit_output` (copied to the HDR target afterwards).
-// Permutations: light kinds present. Bindings: group 0 = view + lights (this mode's
-// compute-visible copies), group 1 = culling inputs, group 2 = G-buffer, output, overflow.
+// Permutations: light kinds present, SHADOWS. Bindings: group 0 = view + lights (this mode's
+// compute-visible copies), group 1 = culling inputs, group 2 = G-buffer, output, overflow,
+// group 3 = shadows (SHADOWS only: each light times its visibility where the G-buffer's
+// receives bit is set).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
 #include "mesh.inc.wgsl"
 #include "light_loop.inc.wgsl"
 #include "tile_cull.wgsl"
+#include "receives.inc.wgsl"
 
 @group(2) @binding(0) var gbuffer_base: texture_2d<f32>;
 @group(2) @binding(1) var gbuffer_normal: texture_2d<f32>;
@@ -25,9 +28,20 @@ fn gbuffer_surface(pixel: vec2<u32>, depth: f32) -> SurfacePoint {
     let p = world.xyz / world.w;
     let base = textureLoad(gbuffer_base, pixel, 0);
     let nrr = textureLoad(gbuffer_normal, pixel, 0);
-    let s = SurfaceParams(base.rgb, base.a, nrr.z, nrr.w);
+    let s = SurfaceParams(base.rgb, base.a, nrr.z, gbuffer_unpack(nrr.w));
     let v = normalize(view.camera_position - p);
     return SurfacePoint(s, oct_decode(nrr.xy), v, p, vec3<f32>(0.0));
+}
+
+// Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
+fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
+    var c = shade_light(lights[i], sp);
+#if SHADOWS
+    if receives && any(c > vec3<f32>(0.0)) {
+        c *= light_visibility(i, sp.p, sp.n);
+    }
+#endif
+    return c;
 }
 
 @compute @workgroup_size(16, 16, 1)
@@ -51,12 +65,13 @@ fn cs_shade(
     // Tiles no light reaches (a workgroup-uniform test) skip the G-buffer reads.
     if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {
         let sp = gbuffer_surface(pixel, depth);
+        let receives = gbuffer_receives(textureLoad(gbuffer_normal, pixel, 0).w);
         var c = vec3<f32>(0.0);
         for (var i = 0u; i < tile_params.first_punctual; i++) {
-            c += shade_light(lights[i], sp);
+            c += shade_index(i, sp, receives);
         }
         for (var j = 0u; j < n; j++) {
-            c += shade_light(lights[wg_list[j]], sp);
+            c += shade_index(wg_list[j], sp, receives);
         }
         out = vec4<f32>(min(out.rgb + c * view.exposure, vec3<f32>(65504.0)), 1.0);
     }

@@ -1,7 +1,8 @@
 // Tiled forward shading: after the depth pre-pass and tile culling, each fragment loops over
 // the directional lights and over its 16×16 tile's light list only.
-// Permutations as forward.wgsl (light kinds present, BASE_COLOR_TEXTURE).
-// Bindings: group 0 frame, group 1 material texture, group 2 tile params + lists.
+// Permutations as forward.wgsl (light kinds present, BASE_COLOR_TEXTURE, SHADOWS).
+// Bindings: group 0 frame, group 1 material texture, group 2 tile params + lists, group 3
+// shadows (SHADOWS only).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -13,18 +14,34 @@
 @group(2) @binding(1) var<storage, read> tile_counts: array<u32>;
 @group(2) @binding(2) var<storage, read> tile_lists: array<u32>;
 
+// Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
+fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
+    var c = shade_light(lights[i], sp);
+#if SHADOWS
+    if receives && any(c > vec3<f32>(0.0)) {
+        c *= light_visibility(i, sp.p, sp.n);
+    }
+#endif
+    return c;
+}
+
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
+#if SHADOWS
+    let receives = shadow_receives(in.draw);
+#else
+    let receives = false;
+#endif
     for (var i = 0u; i < tile_params.first_punctual; i++) {
-        color += shade_light(lights[i], sp);
+        color += shade_index(i, sp, receives);
     }
     let tile = vec2<u32>(in.clip.xy) / TILE_SIZE;
     let t = tile.y * tile_params.tiles.x + tile.x;
     let n = tile_counts[t];
     for (var j = 0u; j < n; j++) {
-        color += shade_light(lights[tile_lists[t * TILE_CAPACITY + j]], sp);
+        color += shade_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
     }
     return exposed(color);
 }

@@ -70,6 +70,11 @@ pub struct GpuDraw {
 /// `GpuShadowLight::technique` values. Must match `SHADOW_TECHNIQUE_*` in shadow_types.inc.wgsl.
 pub const SHADOW_TECHNIQUE_HARD: u32 = 0;
 pub const SHADOW_TECHNIQUE_PCF: u32 = 1;
+pub const SHADOW_TECHNIQUE_VSM: u32 = 2;
+pub const SHADOW_TECHNIQUE_ESM: u32 = 3;
+pub const SHADOW_TECHNIQUE_EVSM: u32 = 4;
+pub const SHADOW_TECHNIQUE_MSM: u32 = 5;
+pub const SHADOW_TECHNIQUE_PCSS: u32 = 6;
 
 /// Shadow record of one `FrameLights` entry (48 bytes; storage array indexed like `lights`).
 /// `view_count == 0`: the light is not shadowed this frame (visibility 1, no lookup).
@@ -82,7 +87,7 @@ pub struct GpuShadowLight {
     pub kind: u32,
     /// `SHADOW_TECHNIQUE_*` as sampled on the GPU (after fallbacks).
     pub technique: u32,
-    /// PCF kernel edge (odd); 1 for `Hard`.
+    /// PCF kernel edge (odd); 1 for `Hard`; PCSS: filter taps.
     pub kernel: u32,
     /// Index of the light's first view in the shadow view array.
     pub first_view: u32,
@@ -90,9 +95,12 @@ pub struct GpuShadowLight {
     pub view_count: u32,
     /// `ShadowBias::normal_offset_texels`.
     pub normal_offset_texels: f32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    /// Technique parameters (see `render::shadow::data::gpu_technique`): VSM (bleed
+    /// reduction, min variance, -); ESM (exponent, -, -); EVSM (c⁺, c⁻, bleed reduction);
+    /// MSM (moment bias, -, -); PCSS (light size m or rad, max penumbra texels, blocker taps).
+    pub param0: f32,
+    pub param1: f32,
+    pub param2: f32,
 }
 
 /// One shadow view as the sampling shaders see it (96 bytes).
@@ -110,9 +118,20 @@ pub struct GpuShadowView {
     pub cascade_near_m: f32,
     pub cascade_far_m: f32,
     pub cascade_blend_start_m: f32,
+    /// The view's near and far planes, metres (linear depth for moments and PCSS).
+    pub depth_near_m: f32,
+    pub depth_far_m: f32,
+    /// 1 for orthographic views (cascades), 0 for perspective.
+    pub orthographic: u32,
+    /// Cascade index (debug tint), 0 for spot and point views.
+    pub cascade_index: u32,
 }
 
-/// Frame-wide shadow constants (uniform, 32 bytes).
+/// `GpuShadowGlobals::debug` values. Must match `SHADOW_DEBUG_*` in shadow_types.inc.wgsl.
+pub const SHADOW_DEBUG_NONE: u32 = 0;
+pub const SHADOW_DEBUG_CASCADES: u32 = 1;
+
+/// Frame-wide shadow constants (uniform, 48 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuShadowGlobals {
@@ -123,6 +142,31 @@ pub struct GpuShadowGlobals {
     pub camera_forward: [f32; 3],
     /// Atlas edge, texels.
     pub atlas_size: f32,
+    /// `SHADOW_DEBUG_*`: cascades = tint each pixel by the cascade it samples.
+    pub debug: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// One moment-tile pass's uniform (one 256-byte dynamic-offset slot per tile): converts the
+/// depth tile at `rect` into moments and blurs them (`render/shadow/moments.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMomentTile {
+    /// The tile in the atlas, texels: x, y, size, blur radius.
+    pub rect: [u32; 4],
+    /// `SHADOW_TECHNIQUE_*` of the light (VSM, ESM, EVSM or MSM).
+    pub technique: u32,
+    /// 1 for orthographic views (depth already linear).
+    pub orthographic: u32,
+    pub depth_near_m: f32,
+    pub depth_far_m: f32,
+    /// ESM: exponent; EVSM: c⁺, c⁻.
+    pub exponents: [f32; 2],
+    /// Gaussian σ of the blur, texels.
+    pub sigma_texels: f32,
+    pub _pad: f32,
 }
 
 /// The shadow pass's per-view uniform (one 256-byte dynamic-offset slot each; 64 bytes used).

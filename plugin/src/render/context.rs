@@ -59,8 +59,11 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| ContextError::NoAdapter(e.to_string()))?;
-        let wanted =
-            wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        // FLOAT32_FILTERABLE: the shadow moment atlas is Rgba32Float where it is (see
+        // render/shadow/moments.rs), Rgba16Float otherwise.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
+            | wgpu::Features::FLOAT32_FILTERABLE;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("antumbra device"),

@@ -507,6 +507,16 @@ impl Renderer {
     pub fn shadow_atlas(&self) -> Option<&wgpu::Texture> {
         self.shadow.atlas()
     }
+
+    /// Shadow debug view (e.g. tint by cascade), every mode, from the next frame.
+    pub fn set_shadow_debug(&mut self, debug: shadow::ShadowDebug) {
+        self.shadow.set_debug(debug);
+    }
+
+    /// The shadow moment atlas format, while the frame has a VSM/ESM/EVSM/MSM light.
+    pub fn shadow_moment_format(&self) -> Option<wgpu::TextureFormat> {
+        self.shadow.moment_format()
+    }
 }
 
 /// `world_from_clip` for a view (used by screen-space passes).

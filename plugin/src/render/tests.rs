@@ -144,9 +144,9 @@ fn gpu_shadow_structs_match_wgsl_layout() {
             first_view,
             view_count,
             normal_offset_texels,
-            _pad0,
-            _pad1,
-            _pad2
+            param0,
+            param1,
+            param2
         ]
     );
     check_layout!(
@@ -158,14 +158,42 @@ fn gpu_shadow_structs_match_wgsl_layout() {
             texel_size_m,
             cascade_near_m,
             cascade_far_m,
-            cascade_blend_start_m
+            cascade_blend_start_m,
+            depth_near_m,
+            depth_far_m,
+            orthographic,
+            cascade_index
         ]
     );
     check_layout!(
         module,
         GpuShadowGlobals,
-        [camera_position, atlas_texel, camera_forward, atlas_size]
+        [
+            camera_position,
+            atlas_texel,
+            camera_forward,
+            atlas_size,
+            debug,
+            _pad0,
+            _pad1,
+            _pad2
+        ]
     );
+    check_layout!(
+        module,
+        GpuMomentTile,
+        [
+            rect,
+            technique,
+            orthographic,
+            depth_near_m,
+            depth_far_m,
+            exponents,
+            sigma_texels,
+            _pad
+        ]
+    );
+    assert!(std::mem::size_of::<GpuMomentTile>() as u64 <= 256);
     check_layout!(module, GpuShadowPassView, [clip_from_world]);
     assert!(std::mem::size_of::<GpuShadowPassView>() as u64 <= 256);
 }

@@ -97,6 +97,7 @@ pub fn prepare_shadow_views(
     markers: (
         Query<(), With<NotShadowCaster>>,
         Query<(), With<NotShadowReceiver>>,
+        Query<&DirectionalLight>,
     ),
     mut cache: ResMut<ShadowCache>,
     mut frame: ResMut<FrameShadows>,
@@ -259,7 +260,14 @@ pub fn prepare_shadow_views(
             continue; // dropped by the allocator (whole lights are dropped)
         };
         let gpu = &frame_lights.lights[c.frame_light];
-        let technique = c.settings.technique.clamped();
+        let own_size = match c.kind {
+            ShadowLightKind::Directional => markers
+                .2
+                .get(c.entity)
+                .map_or(0.0, |l| l.angular_diameter_rad),
+            _ => gpu.radius,
+        };
+        let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
         let geometry = view_geometry(
             c,
             gpu,
@@ -474,5 +482,24 @@ fn view_geometry(
                 })
                 .collect()
         }
+    }
+}
+
+/// PCSS with `light_size == 0` takes the light's own size (`radius_m` of a spot or point
+/// light, `angular_diameter_rad` of a directional one); other techniques are unchanged.
+pub fn resolve_light_size(t: ShadowTechnique, own_size: f32) -> ShadowTechnique {
+    match t {
+        ShadowTechnique::Pcss {
+            light_size: 0.0,
+            blocker_samples,
+            filter_samples,
+            max_penumbra_texels,
+        } => ShadowTechnique::Pcss {
+            light_size: own_size.max(0.0),
+            blocker_samples,
+            filter_samples,
+            max_penumbra_texels,
+        },
+        other => other,
     }
 }

@@ -20,7 +20,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #if SHADOWS
         // The lookup only where the light reaches a receiver (shade_light_shadowed, inlined).
         if receives && any(c > vec3<f32>(0.0)) {
-            c *= light_visibility(i, sp.p, sp.n);
+            c *= shadow_factor(i, sp.p, sp.n);
         }
 #endif
         color += c;

@@ -42,6 +42,6 @@ fn shade_light_shadowed(light: GpuLight, light_index: u32, sp: SurfacePoint) -> 
     if !any(c > vec3<f32>(0.0)) {
         return c;
     }
-    return c * light_visibility(light_index, sp.p, sp.n);
+    return c * shadow_factor(light_index, sp.p, sp.n);
 }
 #endif

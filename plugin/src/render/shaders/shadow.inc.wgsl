@@ -14,6 +14,10 @@
 @group(3) @binding(4) var shadow_atlas: texture_depth_2d;
 // LessEqual comparison sampler with linear filtering: hardware 2×2 PCF.
 @group(3) @binding(5) var shadow_sampler_linear: sampler_comparison;
+// The moment atlas (same tile layout as the depth atlas; a 1×1 placeholder when the frame has
+// no VSM/ESM/EVSM/MSM light) and its bilinear sampler.
+@group(3) @binding(6) var shadow_moment_atlas: texture_2d<f32>;
+@group(3) @binding(7) var shadow_sampler_moments: sampler;
 
 fn shadow_receives(draw: u32) -> bool {
     return shadow_receivers[draw] != 0u;
@@ -29,6 +33,8 @@ fn shadow_receives(draw: u32) -> bool {
 struct ShadowCoord {
     uv: vec2<f32>,
     depth: f32,
+    // Linear depth in [0, 1] over the view's [near, far] (moments, PCSS).
+    linear: f32,
     covered: bool,
 }
 
@@ -44,23 +50,152 @@ fn shadow_coord(light: GpuShadowLight, vi: u32, p: vec3<f32>, n: vec3<f32>) -> S
     let covered = clip.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0 && ndc.z <= 1.0;
     let rect = shadow_views[vi].uv_rect;
     let uv = rect.xy + (ndc.xy * vec2<f32>(0.5, -0.5) + 0.5) * rect.zw;
-    return ShadowCoord(uv, ndc.z, covered);
+    let near = shadow_views[vi].depth_near_m;
+    let far = shadow_views[vi].depth_far_m;
+    let linear = select((clip.w - near) / (far - near), ndc.z, shadow_views[vi].orthographic != 0u);
+    return ShadowCoord(uv, ndc.z, linear, covered);
 }
 
-// Filtered visibility of one view (1 where the view does not hold p).
+// Filtered visibility of one view (1 where the view does not hold p). The technique is the
+// same for every pixel of a light, so these branches never diverge.
 fn shadow_view_visibility(light: GpuShadowLight, vi: u32, c: ShadowCoord) -> f32 {
     let rect = shadow_views[vi].uv_rect;
     // Taps stay half a texel inside the tile, so a 2×2 footprint never reads a neighbour.
     let texel = shadow_globals.atlas_texel;
     let lo = rect.xy + vec2<f32>(0.5 * texel);
     let hi = rect.xy + rect.zw - vec2<f32>(0.5 * texel);
-    // Hard = one tap at the centre of the texel holding uv (a bilinear tap there reads only
-    // that texel): PCF with kernel 1 on the snapped coordinate.
-    let hard = light.technique == SHADOW_TECHNIQUE_HARD;
-    let snapped = (floor(c.uv * shadow_globals.atlas_size) + 0.5) * texel;
-    let uv = select(c.uv, snapped, hard);
-    let vis = shadow_pcf(uv, c.depth, lo, hi, select(light.kernel, 1u, hard));
+    var vis = 1.0;
+    if light.technique >= SHADOW_TECHNIQUE_VSM && light.technique <= SHADOW_TECHNIQUE_MSM {
+        vis = shadow_moment_visibility(light, clamp(c.uv, lo, hi), c.linear);
+    } else if light.technique == SHADOW_TECHNIQUE_PCSS {
+        vis = shadow_pcss(light, vi, c, lo, hi);
+    } else {
+        // Hard = one tap at the centre of the texel holding uv (a bilinear tap there reads
+        // only that texel): PCF with kernel 1 on the snapped coordinate.
+        let hard = light.technique == SHADOW_TECHNIQUE_HARD;
+        let snapped = (floor(c.uv * shadow_globals.atlas_size) + 0.5) * texel;
+        let uv = select(c.uv, snapped, hard);
+        vis = shadow_pcf(uv, c.depth, lo, hi, select(light.kernel, 1u, hard));
+    }
     return select(1.0, vis, c.covered);
+}
+
+// Chebyshev's upper bound P(d ≥ z) from the moments (E[d], E[d²]), with light-bleeding
+// reduction: bounds below `bleed` become 0 and the rest is rescaled to [0, 1].
+fn shadow_chebyshev(m: vec2<f32>, z: f32, min_variance: f32, bleed: f32) -> f32 {
+    let variance = max(m.y - m.x * m.x, min_variance);
+    let d = z - m.x;
+    let p = variance / (variance + d * d);
+    let reduced = clamp((p - bleed) / (1.0 - bleed), 0.0, 1.0);
+    return select(reduced, 1.0, z <= m.x);
+}
+
+// Hamburger 4MSM (Peters & Klein 2015, "Moment Shadow Mapping", algorithm 2): the sharpest
+// lower bound on the fraction of the filtered depths in front of z, from (E[d], … E[d⁴])
+// biased toward a safe distribution by `bias` (numerical robustness).
+fn shadow_msm(moments: vec4<f32>, z: f32, bias: f32) -> f32 {
+    let b = mix(moments, vec4<f32>(0.5), bias);
+    // Cholesky factorisation of the Hankel matrix of b.
+    let l32_d22 = -b.x * b.y + b.z;
+    let d22 = max(-b.x * b.x + b.y, 1e-12);
+    let sq_var = -b.y * b.y + b.w;
+    let d33_d22 = sq_var * d22 - l32_d22 * l32_d22;
+    let inv_d22 = 1.0 / d22;
+    let l32 = l32_d22 * inv_d22;
+    // Solve B c = (1, z, z²).
+    var c = vec3<f32>(1.0, z, z * z);
+    c.y -= b.x;
+    c.z -= b.y + l32 * c.y;
+    c.y *= inv_d22;
+    c.z *= d22 / max(d33_d22, 1e-24);
+    c.y -= l32 * c.z;
+    c.x -= dot(c.yz, b.xy);
+    // Roots z1 ≤ z2 of c.x + c.y t + c.z t².
+    let p = c.y / c.z;
+    let q = c.x / c.z;
+    let r = sqrt(max(p * p * 0.25 - q, 0.0));
+    let z1 = -p * 0.5 - r;
+    let z2 = -p * 0.5 + r;
+    var sw = vec4<f32>(0.0);
+    if z2 < z {
+        sw = vec4<f32>(z1, z, 1.0, 1.0);
+    } else if z1 < z {
+        sw = vec4<f32>(z, z1, 0.0, 1.0);
+    }
+    let quotient = (sw.x * z2 - b.x * (sw.x + z2) + b.y) / ((z2 - sw.y) * (z - z1));
+    let shadow = sw.z + sw.w * quotient;
+    return 1.0 - clamp(shadow, 0.0, 1.0);
+}
+
+// Moment techniques: one bilinear tap of the blurred moment atlas at uv (linear depth z).
+// Moments come from `shadow_moments` (shadow_types.inc.wgsl) in the moment pass.
+fn shadow_moment_visibility(light: GpuShadowLight, uv: vec2<f32>, z: f32) -> f32 {
+    let m = textureSampleLevel(shadow_moment_atlas, shadow_sampler_moments, uv, 0.0);
+    if light.technique == SHADOW_TECHNIQUE_VSM {
+        return shadow_chebyshev(m.xy, z, light.param1, light.param0);
+    }
+    if light.technique == SHADOW_TECHNIQUE_ESM {
+        // m = E[exp(c (d − 1))]: V = E[exp(c (d − z))], exact for a plane, clamped above.
+        return clamp(m.x * exp(light.param0 * (1.0 - z)), 0.0, 1.0);
+    }
+    if light.technique == SHADOW_TECHNIQUE_EVSM {
+        let w = 2.0 * z - 1.0;
+        let pos = exp(light.param0 * w);
+        let neg = -exp(-light.param1 * w);
+        // Minimum variance scaled by the warp's derivative at z (d pos / dz etc.).
+        let dp = light.param0 * pos;
+        let dn = light.param1 * neg;
+        let vp = shadow_chebyshev(m.xy, pos, 1e-6 * dp * dp, light.param2);
+        let vn = shadow_chebyshev(m.zw, neg, 1e-6 * dn * dn, light.param2);
+        return min(vp, vn);
+    }
+    return shadow_msm(m, z, light.param0);
+}
+
+// Tap i of n of a Vogel (golden-angle) disc of radius 1: even coverage for any n.
+fn shadow_disc(i: u32, n: u32) -> vec2<f32> {
+    let r = sqrt((f32(i) + 0.5) / f32(n));
+    let a = f32(i) * 2.39996323;
+    return r * vec2<f32>(cos(a), sin(a));
+}
+
+// Percentage-closer soft shadows (Fernando 2005). Distances along the view axis in metres:
+// receiver z_r, average blocker z_b. Blocker search: `param2` depth reads over a disc of
+// `param1` (max penumbra) texels; penumbra width on the receiver by similar triangles,
+// w = L (z_r − z_b) / z_b for a light of diameter L (spot, point), w = θ (z_r − z_b) for a
+// directional light of angular diameter θ; then `kernel` comparison taps over a disc of
+// radius w / 2 (in texels at the receiver), at least one texel.
+fn shadow_pcss(light: GpuShadowLight, vi: u32, c: ShadowCoord, lo: vec2<f32>, hi: vec2<f32>) -> f32 {
+    let near = shadow_views[vi].depth_near_m;
+    let far = shadow_views[vi].depth_far_m;
+    let ortho = shadow_views[vi].orthographic != 0u;
+    let texel = shadow_globals.atlas_texel;
+    let max_radius = light.param1;
+    let blockers = u32(light.param2);
+    var sum = 0.0;
+    var found = 0.0;
+    for (var i = 0u; i < blockers; i++) {
+        let t = clamp(c.uv + shadow_disc(i, blockers) * max_radius * texel, lo, hi);
+        let d = textureLoad(shadow_atlas, vec2<i32>(t * shadow_globals.atlas_size), 0);
+        let blocks = d < c.depth;
+        sum += select(0.0, shadow_linear_depth(d, near, far, ortho), blocks);
+        found += select(0.0, 1.0, blocks);
+    }
+    if found == 0.0 {
+        return 1.0;
+    }
+    let span = far - near;
+    let z_r = near + c.linear * span;
+    let z_b = near + sum / found * span;
+    let penumbra_m = select(light.param0 * (z_r - z_b) / max(z_b, 1e-6), light.param0 * (z_r - z_b), ortho);
+    let texel_m = shadow_views[vi].texel_size_m * select(z_r, 1.0, ortho);
+    let radius = clamp(0.5 * penumbra_m / texel_m, 1.0, max_radius);
+    var vis = 0.0;
+    for (var i = 0u; i < light.kernel; i++) {
+        let t = clamp(c.uv + shadow_disc(i, light.kernel) * radius * texel, lo, hi);
+        vis += textureSampleCompareLevel(shadow_atlas, shadow_sampler_linear, t, c.depth);
+    }
+    return vis / f32(light.kernel);
 }
 
 // PCF over `kernel` (odd) texels: the compare results of the (kernel + 1)² texels around uv,
@@ -145,4 +280,38 @@ fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
         vis = select(tap, mix(vis, tap, select(0.0, t, c.covered)), j == 1u);
     }
     return vis;
+}
+
+// Index of the cascade of directional light `light_index` that holds p (4 beyond the last;
+// 0 for spot and point lights).
+fn shadow_cascade(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> u32 {
+    let light = shadow_lights[light_index];
+    if light.kind != LIGHT_DIRECTIONAL {
+        return 0u;
+    }
+    let depth = dot(p - shadow_globals.camera_position, shadow_globals.camera_forward);
+    for (var c = 0u; c < light.view_count; c++) {
+        let vi = light.first_view + c;
+        if depth <= shadow_views[vi].cascade_far_m && shadow_coord(light, vi, p, n).covered {
+            return shadow_views[vi].cascade_index;
+        }
+    }
+    return 4u;
+}
+
+// What a light's radiance is multiplied by: V_L, times a tint of the cascade in the cascade
+// debug view (red, green, blue, yellow; magenta beyond the last cascade).
+fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let vis = light_visibility(light_index, p, n);
+    if shadow_globals.debug != SHADOW_DEBUG_CASCADES || shadow_lights[light_index].view_count == 0u {
+        return vec3<f32>(vis);
+    }
+    var tints = array<vec3<f32>, 5>(
+        vec3<f32>(1.0, 0.3, 0.3),
+        vec3<f32>(0.3, 1.0, 0.3),
+        vec3<f32>(0.3, 0.3, 1.0),
+        vec3<f32>(1.0, 1.0, 0.3),
+        vec3<f32>(1.0, 0.3, 1.0),
+    );
+    return vis * tints[min(shadow_cascade(light_index, p, n), 4u)];
 }

@@ -10,22 +10,70 @@ use glam::Vec3;
 use crate::camera::ExtractedView;
 use crate::gpu_types::{
     GpuShadowGlobals, GpuShadowLight, GpuShadowView, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT,
-    SHADOW_TECHNIQUE_HARD, SHADOW_TECHNIQUE_PCF,
+    SHADOW_TECHNIQUE_ESM, SHADOW_TECHNIQUE_EVSM, SHADOW_TECHNIQUE_HARD, SHADOW_TECHNIQUE_MSM,
+    SHADOW_TECHNIQUE_PCF, SHADOW_TECHNIQUE_PCSS, SHADOW_TECHNIQUE_VSM,
 };
 use crate::light::FrameLights;
-use crate::shadow::{FrameShadows, ShadowLightKind, ShadowTechnique};
+use crate::shadow::{FrameShadows, MomentFormat, ShadowLightKind, ShadowTechnique};
 
-/// PCF kernel used in place of the techniques not yet implemented on the GPU.
-pub const FALLBACK_PCF_KERNEL: u32 = 3;
+/// Minimum variance of the VSM Chebyshev bound, in linear depth² (depth over the view's
+/// [near, far]): 1e-6 = a standard deviation of 0.1 % of the range (1.5 cm for a 15 m spot),
+/// enough to absorb f32 rounding of `E[d²] − E[d]²` on flat receivers.
+pub const VSM_MIN_VARIANCE: f32 = 1e-6;
 
-/// How the GPU samples a technique: (`SHADOW_TECHNIQUE_*`, kernel, whether it is a fallback).
-/// `Hard` and `Pcf` are native; Vsm/Esm/Evsm/Msm/Pcss fall back to PCF 3×3 (not yet
-/// implemented on the GPU).
-pub fn gpu_technique(t: ShadowTechnique) -> (u32, u32, bool) {
-    match t {
-        ShadowTechnique::Hard => (SHADOW_TECHNIQUE_HARD, 1, false),
-        ShadowTechnique::Pcf { kernel } => (SHADOW_TECHNIQUE_PCF, kernel.clamp(1, 15) | 1, false),
-        _ => (SHADOW_TECHNIQUE_PCF, FALLBACK_PCF_KERNEL, true),
+/// Largest ESM exponent whose moments `exp(c (d − 1))` stay normal (≥ 6.1e-5, e^−9.7) in f16
+/// over d ∈ [0, 1]: below that a lit receiver's moment underflows to 0 and reads as shadowed.
+pub const ESM_MAX_EXPONENT_F16: f32 = 9.7;
+
+/// How the GPU samples a technique: (`SHADOW_TECHNIQUE_*`, kernel, params; see
+/// `GpuShadowLight::param0`). `f16_moments`: the moment atlas is Rgba16Float this frame, so
+/// the exponents are clamped to what f16 holds. PCSS's `light_size` must already be resolved
+/// (0 = the light's own size is done by the CPU side).
+pub fn gpu_technique(t: ShadowTechnique, f16_moments: bool) -> (u32, u32, [f32; 3]) {
+    match t.clamped() {
+        ShadowTechnique::Hard => (SHADOW_TECHNIQUE_HARD, 1, [0.0; 3]),
+        ShadowTechnique::Pcf { kernel } => {
+            (SHADOW_TECHNIQUE_PCF, kernel.clamp(1, 15) | 1, [0.0; 3])
+        }
+        ShadowTechnique::Vsm {
+            bleed_reduction, ..
+        } => (
+            SHADOW_TECHNIQUE_VSM,
+            1,
+            [bleed_reduction, VSM_MIN_VARIANCE, 0.0],
+        ),
+        ShadowTechnique::Esm { exponent } => {
+            let c = if f16_moments {
+                exponent.min(ESM_MAX_EXPONENT_F16)
+            } else {
+                exponent
+            };
+            (SHADOW_TECHNIQUE_ESM, 1, [c, 0.0, 0.0])
+        }
+        ShadowTechnique::Evsm { exponents, .. } => {
+            let max = if f16_moments {
+                MomentFormat::F16.max_evsm_exponent()
+            } else {
+                MomentFormat::F32.max_evsm_exponent()
+            };
+            let [p, n] = exponents.map(|c| c.min(max));
+            (SHADOW_TECHNIQUE_EVSM, 1, [p, n, 0.0])
+        }
+        ShadowTechnique::Msm { moment_bias } => (SHADOW_TECHNIQUE_MSM, 1, [moment_bias, 0.0, 0.0]),
+        ShadowTechnique::Pcss {
+            light_size,
+            blocker_samples,
+            filter_samples,
+            max_penumbra_texels,
+        } => (
+            SHADOW_TECHNIQUE_PCSS,
+            filter_samples.max(1),
+            [
+                light_size,
+                max_penumbra_texels.max(1) as f32,
+                blocker_samples.max(1) as f32,
+            ],
+        ),
     }
 }
 
@@ -36,8 +84,15 @@ pub struct ShadowData {
     pub lights: Vec<GpuShadowLight>,
     pub views: Vec<GpuShadowView>,
     pub receivers: Vec<u32>,
-    /// Techniques that fell back to PCF this frame (their names, for the log).
-    pub fallbacks: Vec<&'static str>,
+}
+
+/// Frame options of the sampling data.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PackOptions {
+    /// The moment atlas is Rgba16Float (exponents clamped to f16).
+    pub f16_moments: bool,
+    /// `SHADOW_DEBUG_*`.
+    pub debug: u32,
 }
 
 pub fn pack(
@@ -45,6 +100,7 @@ pub fn pack(
     lights: &FrameLights,
     draw_count: usize,
     view: &ExtractedView,
+    options: PackOptions,
 ) -> ShadowData {
     let mut out = ShadowData {
         lights: vec![GpuShadowLight::default(); lights.lights.len()],
@@ -60,15 +116,22 @@ pub fn pack(
         atlas_texel: 1.0 / size,
         camera_forward: forward.to_array(),
         atlas_size: size,
+        debug: options.debug,
+        ..Default::default()
     };
     for light in &shadows.lights {
         let Some(slot) = out.lights.get_mut(light.frame_light as usize) else {
             continue;
         };
-        let (technique, kernel, fallback) = gpu_technique(light.technique);
-        if fallback {
-            out.fallbacks.push(light.technique.name());
-        }
+        let (technique, kernel, [param0, param1, param2]) =
+            gpu_technique(light.technique, options.f16_moments);
+        // PCSS's penumbra uses the emitter's diameter (its `light_size` is a radius).
+        let param0 =
+            if technique == SHADOW_TECHNIQUE_PCSS && light.kind != ShadowLightKind::Directional {
+                2.0 * param0
+            } else {
+                param0
+            };
         let gpu_light = &lights.lights[light.frame_light as usize];
         *slot = GpuShadowLight {
             position: gpu_light.position,
@@ -82,11 +145,11 @@ pub fn pack(
             first_view: out.views.len() as u32,
             view_count: light.views.len() as u32,
             normal_offset_texels: light.bias.normal_offset_texels,
-            _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
+            param0,
+            param1,
+            param2,
         };
-        for v in &light.views {
+        for (index, v) in light.views.iter().enumerate() {
             let (near, far, blend) = v
                 .cascade
                 .map_or((0.0, 0.0, 0.0), |c| (c.near_m, c.far_m, c.blend_start_m));
@@ -97,6 +160,10 @@ pub fn pack(
                 cascade_near_m: near,
                 cascade_far_m: far,
                 cascade_blend_start_m: blend,
+                depth_near_m: v.near_m,
+                depth_far_m: v.far_m,
+                orthographic: u32::from(v.orthographic),
+                cascade_index: if v.cascade.is_some() { index as u32 } else { 0 },
             });
         }
     }

@@ -46,8 +46,25 @@
 //!   ((kernel + 1)/2)² weighted hardware taps (4 for 3×3; each covers two texel pairs, placed
 //!   by their weights — 2.3× fewer taps, measured below). Taps are clamped half a texel inside
 //!   the tile so they never read a neighbour tile (the CPU side pads tiles for the filter).
-//! - `Vsm`, `Esm`, `Evsm`, `Msm`, `Pcss`: **not yet implemented on the GPU**; they are sampled
-//!   as `Pcf { kernel: 3 }` and a warning is logged once per technique.
+//! - `Vsm`, `Esm`, `Evsm`, `Msm`: one bilinear tap of the blurred **moment atlas**
+//!   ([`moments`]: same size and tile layout as the depth atlas, Rgba32Float, filled from the
+//!   re-rendered depth tiles by a conversion + separable Gaussian pass pair per tile; exists
+//!   only while a frame has a moment light, a 1×1 placeholder is bound otherwise). Moments are
+//!   of linear depth `(dist − near)/(far − near)` (perspective depth crowds near 1, where f32
+//!   `E[d²] − E[d]²` cancels). VSM: Chebyshev bound with minimum variance
+//!   [`VSM_MIN_VARIANCE`] and light-bleeding reduction (`(p − b)/(1 − b)`); ESM:
+//!   `E[exp(c(d − 1))]·exp(c(1 − z))`, stored ≤ 1 so it never overflows; EVSM: min of the
+//!   bounds of the positive and negative warps, exponents clamped for the format (42 / 5.54);
+//!   MSM: Hamburger 4MSM (Peters & Klein 2015) with its moment bias.
+//! - `Pcss`: blocker search (`blocker_samples` depth loads over a Vogel disc of
+//!   `max_penumbra_texels`), penumbra `w = L (z_r − z_b)/z_b` (spot, point: L = 2·radius) or
+//!   `θ (z_r − z_b)` (directional: angular diameter) by similar triangles, then
+//!   `filter_samples` comparison taps over a disc of radius w/2 (≥ 1 texel).
+//! - One code path: the technique is a per-light uniform (`GpuShadowLight::technique`), so
+//!   the branches between techniques never diverge within a light, and no other mode needs a
+//!   new permutation: moments live in group 3 (bindings 6, 7).
+//! - Debug: [`ShadowDebug::Cascades`] (`Renderer::set_shadow_debug`) tints directional
+//!   lights' contribution by cascade through `shadow_factor` (a uniform flag in the globals).
 //! - View choice: spot = its view; point = the cube face of the major axis of `p − light`;
 //!   directional = the first cascade whose view-depth range holds p, blended into the next
 //!   over the blend band, unshadowed beyond the last. Outside a view's volume: lit.
@@ -82,18 +99,23 @@
 //! untextured draws after the first textured one).
 
 mod data;
+pub mod moments;
 mod resources;
 #[cfg(test)]
 mod tests;
 
 use std::collections::{BTreeSet, HashMap, HashSet};
 
-pub use data::{FALLBACK_PCF_KERNEL, ShadowData, gpu_technique, pack};
+pub use data::{
+    ESM_MAX_EXPONENT_F16, PackOptions, ShadowData, VSM_MIN_VARIANCE, gpu_technique, pack,
+};
 pub use resources::layout;
 
 use resources::{bias_key, buffer, placeholder_material, write_grow};
 
-use crate::gpu_types::{GpuShadowGlobals, GpuShadowPassView};
+use crate::gpu_types::{
+    GpuMomentTile, GpuShadowGlobals, GpuShadowPassView, SHADOW_DEBUG_CASCADES, SHADOW_DEBUG_NONE,
+};
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::shaders;
 use crate::shadow::{AtlasRect, TileKey};
@@ -152,6 +174,17 @@ struct Atlas {
 /// What the atlas holds for one tile: its rect and the matrix it was rendered with.
 type Content = (AtlasRect, [u32; 16]);
 
+/// What the shadow debug view shows ([`ShadowStage::set_debug`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ShadowDebug {
+    /// Normal shading.
+    #[default]
+    Off,
+    /// Directional lights' contribution tinted by the cascade each pixel samples: red,
+    /// green, blue, yellow for cascades 0–3, magenta beyond the last.
+    Cascades,
+}
+
 /// The shadow stage's GPU state, kept by the renderer.
 pub struct ShadowStage {
     atlas: Option<Atlas>,
@@ -168,7 +201,8 @@ pub struct ShadowStage {
     casters: HashMap<(i32, u32), wgpu::RenderPipeline>,
     clear: Option<wgpu::RenderPipeline>,
     content: HashMap<TileKey, Content>,
-    warned: HashSet<&'static str>,
+    moments: moments::MomentStage,
+    debug: ShadowDebug,
     active: bool,
 }
 
@@ -221,7 +255,8 @@ impl ShadowStage {
             casters: HashMap::new(),
             clear: None,
             content: HashMap::new(),
-            warned: HashSet::new(),
+            moments: moments::MomentStage::new(device),
+            debug: ShadowDebug::Off,
             active: false,
         }
     }
@@ -230,6 +265,17 @@ impl ShadowStage {
     /// `FrameShadows` rendered next come from another world).
     pub fn invalidate(&mut self) {
         self.content.clear();
+        self.moments.invalidate();
+    }
+
+    /// Selects the shadow debug view (applies from the next frame).
+    pub fn set_debug(&mut self, debug: ShadowDebug) {
+        self.debug = debug;
+    }
+
+    /// The moment atlas format, while the frame has a moment-technique light.
+    pub fn moment_format(&self) -> Option<wgpu::TextureFormat> {
+        self.moments.format()
     }
 
     /// What modes bind when this frame has shadows.
@@ -286,21 +332,28 @@ impl ShadowStage {
             self.sample_group = None;
         }
 
+        // The moment atlas, only while a light uses moments.
+        let techniques = || shadows.lights.iter().map(|l| &l.technique);
+        let format = moments::moment_format(techniques(), self.moments.f32_filterable);
+        let wants_f32 =
+            moments::moment_format(techniques(), true) == Some(wgpu::TextureFormat::Rgba32Float);
+        let mut regroup = self.sample_group.is_none();
+        regroup |= self.moments.ensure(device, format, size, wants_f32);
+
         // 1. Sampling data, every frame (a few hundred bytes).
         let data = pack(
             shadows,
             ctx.input.lights,
             ctx.input.draws.items.len(),
             ctx.input.view,
+            PackOptions {
+                f16_moments: data_f16(format),
+                debug: match self.debug {
+                    ShadowDebug::Off => SHADOW_DEBUG_NONE,
+                    ShadowDebug::Cascades => SHADOW_DEBUG_CASCADES,
+                },
+            },
         );
-        for name in &data.fallbacks {
-            if self.warned.insert(name) {
-                log::warn!(
-                    "shadow technique `{name}` is not implemented on the GPU yet: sampled as pcf {FALLBACK_PCF_KERNEL}x{FALLBACK_PCF_KERNEL}"
-                );
-            }
-        }
-        let mut regroup = self.sample_group.is_none();
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&data.globals));
         for (buf, bytes) in [
             (&mut self.lights, bytemuck::cast_slice(&data.lights)),
@@ -327,11 +380,59 @@ impl ShadowStage {
             }
         }
         ctx.report.shadow_views_rendered = todo.len() as u32;
-        if todo.is_empty() {
-            return true;
+        if !todo.is_empty() {
+            self.render_depth(ctx, encoder, &todo, fresh);
         }
 
-        // 3. The shadow pass.
+        // 4. Moments of the moment-technique tiles whose depth changed or that the moment
+        // atlas does not hold.
+        let rendered: HashSet<TileKey> = todo.iter().map(|t| t.1.key).collect();
+        let mut keys = HashSet::new();
+        let mut jobs = Vec::new();
+        for light in shadows.lights.iter().filter(|l| l.technique.uses_moments()) {
+            let (technique, _, params) = gpu_technique(light.technique, data_f16(format));
+            for v in &light.views {
+                keys.insert(v.key);
+                let content = (v.rect, v.clip_from_world.to_cols_array().map(f32::to_bits));
+                if rendered.contains(&v.key) || !self.moments.holds(&v.key, &content) {
+                    let radius = moments::blur_radius(&light.technique);
+                    jobs.push(moments::MomentJob {
+                        view: v,
+                        content,
+                        tile: GpuMomentTile {
+                            rect: [v.rect.x, v.rect.y, v.rect.size, radius],
+                            technique,
+                            orthographic: u32::from(v.orthographic),
+                            depth_near_m: v.near_m,
+                            depth_far_m: v.far_m,
+                            exponents: [params[0], params[1]],
+                            sigma_texels: (radius as f32 + 1.0) * 0.5,
+                            _pad: 0.0,
+                        },
+                    });
+                }
+            }
+        }
+        self.moments.retain(&keys);
+        if !jobs.is_empty() {
+            let atlas = self.atlas.as_ref().expect("atlas created above");
+            let timer = ctx.timer.render("moments");
+            ctx.report.passes +=
+                self.moments
+                    .record(device, queue, encoder, &atlas.view, &jobs, timer);
+        }
+        true
+    }
+
+    /// The `shadows` pass: `todo`'s views into their depth tiles.
+    fn render_depth(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        todo: &[Todo<'_>],
+        fresh: bool,
+    ) {
+        let (device, queue) = (ctx.device, ctx.queue);
         let slots: Vec<u8> = todo
             .iter()
             .flat_map(|(_, v, _, _)| {
@@ -369,7 +470,7 @@ impl ShadowStage {
                     }],
                 }));
         }
-        for (_, _, bias, _) in &todo {
+        for (_, _, bias, _) in todo {
             self.caster_pipeline(device, ctx.layouts, *bias);
         }
         if !fresh && self.clear.is_none() {
@@ -402,6 +503,7 @@ impl ShadowStage {
         let items = &ctx.input.draws.items;
         let mut calls = 0;
         for (slot, (_, v, bias, content)) in todo.iter().enumerate() {
+            let v = *v;
             let r = v.rect;
             pass.set_viewport(
                 r.x as f32,
@@ -441,6 +543,17 @@ impl ShadowStage {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
-        true
     }
+}
+
+/// A view to render: (flat index, view, bias, content).
+type Todo<'a> = (
+    u32,
+    &'a crate::shadow::ShadowView,
+    crate::shadow::ShadowBias,
+    Content,
+);
+
+fn data_f16(format: Option<wgpu::TextureFormat>) -> bool {
+    format == Some(wgpu::TextureFormat::Rgba16Float)
 }

@@ -77,7 +77,7 @@ fn view(cascade: Option<CascadeRange>, x: u32) -> ShadowView {
 }
 
 #[test]
-fn pack_indexes_records_by_frame_light_and_falls_back_to_pcf() {
+fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
     let lights = FrameLights {
         lights: vec![
             GpuLight {
@@ -132,18 +132,31 @@ fn pack_indexes_records_by_frame_light_and_falls_back_to_pcf() {
         receives_shadow: vec![true, false],
         ..Default::default()
     };
-    let d = pack(&shadows, &lights, 3, &ExtractedView::default());
+    let d = pack(
+        &shadows,
+        &lights,
+        3,
+        &ExtractedView::default(),
+        PackOptions::default(),
+    );
     assert_eq!(d.lights.len(), 3);
     assert_eq!((d.lights[0].first_view, d.lights[0].view_count), (0, 2));
     assert_eq!(d.lights[0].technique, SHADOW_TECHNIQUE_HARD);
     assert_eq!(d.lights[1].view_count, 0, "the point light is not shadowed");
     assert_eq!((d.lights[2].first_view, d.lights[2].view_count), (2, 1));
     assert_eq!(d.lights[2].kind, LIGHT_SPOT);
+    assert_eq!(d.lights[2].technique, SHADOW_TECHNIQUE_VSM);
     assert_eq!(
-        (d.lights[2].technique, d.lights[2].kernel),
-        (SHADOW_TECHNIQUE_PCF, FALLBACK_PCF_KERNEL)
+        (d.lights[2].param0, d.lights[2].param1),
+        (0.2, VSM_MIN_VARIANCE)
     );
-    assert_eq!(d.fallbacks, vec!["vsm"]);
+    assert_eq!(d.views[0].cascade_index, 0);
+    assert_eq!(d.views[1].cascade_index, 1);
+    assert_eq!(
+        (d.views[2].depth_near_m, d.views[2].depth_far_m),
+        (0.1, 10.0)
+    );
+    assert_eq!(d.views[1].orthographic, 1);
     assert_eq!(d.views.len(), 3);
     assert_eq!(d.views[1].cascade_blend_start_m, 4.5);
     assert_eq!(d.views[2].uv_rect, [0.5, 0.0, 0.25, 0.25]);
@@ -151,7 +164,59 @@ fn pack_indexes_records_by_frame_light_and_falls_back_to_pcf() {
     assert_eq!(d.receivers, vec![1, 0, 1]);
     assert_eq!(d.globals.atlas_texel, 1.0 / 256.0);
     assert_eq!(
-        gpu_technique(ShadowTechnique::Pcf { kernel: 5 }),
-        (SHADOW_TECHNIQUE_PCF, 5, false)
+        gpu_technique(ShadowTechnique::Pcf { kernel: 5 }, false),
+        (SHADOW_TECHNIQUE_PCF, 5, [0.0; 3])
     );
+}
+
+#[test]
+fn exponents_are_clamped_for_the_moment_format() {
+    let evsm = ShadowTechnique::Evsm {
+        exponents: [100.0, 30.0],
+        format: crate::shadow::MomentFormat::F32,
+    };
+    assert_eq!(gpu_technique(evsm, false).2, [42.0, 30.0, 0.0]);
+    assert_eq!(gpu_technique(evsm, true).2, [5.54, 5.54, 0.0]);
+    let esm = ShadowTechnique::Esm { exponent: 80.0 };
+    assert_eq!(gpu_technique(esm, false).2[0], 80.0);
+    assert_eq!(gpu_technique(esm, true).2[0], ESM_MAX_EXPONENT_F16);
+    // f16's smallest normal is 2^-14: exp(−c) stays normal at the clamp.
+    assert!((-ESM_MAX_EXPONENT_F16).exp() >= 2f32.powi(-14));
+}
+
+#[test]
+fn moment_format_is_f32_unless_only_f16_evsm_or_unfilterable() {
+    use crate::shadow::MomentFormat;
+    use wgpu::TextureFormat::{Rgba16Float, Rgba32Float};
+    let vsm = ShadowTechnique::Vsm {
+        blur_radius: 2,
+        bleed_reduction: 0.2,
+    };
+    let evsm16 = ShadowTechnique::Evsm {
+        exponents: [5.0, 5.0],
+        format: MomentFormat::F16,
+    };
+    let pcf = ShadowTechnique::Pcf { kernel: 3 };
+    assert_eq!(moments::moment_format([&pcf], true), None);
+    assert_eq!(
+        moments::moment_format([&pcf, &vsm], true),
+        Some(Rgba32Float)
+    );
+    assert_eq!(moments::moment_format([&evsm16], true), Some(Rgba16Float));
+    assert_eq!(
+        moments::moment_format([&evsm16, &vsm], true),
+        Some(Rgba32Float)
+    );
+    assert_eq!(moments::moment_format([&vsm], false), Some(Rgba16Float));
+}
+
+#[test]
+fn moment_pass_validates() {
+    let module = validate("moment pass", &moments::pass_source());
+    for entry in ["vs_tile", "fs_horizontal", "fs_vertical"] {
+        assert!(
+            module.entry_points.iter().any(|e| e.name == entry),
+            "{entry}"
+        );
+    }
 }

@@ -22,6 +22,11 @@ commands:
            parse an IESNA LM-63 profile; one summary line (symmetry, max cd, lumens)
   sh-info FILE
            SH9 radiance coefficients of an equirectangular HDR map and SH9 irradiance error
+  stress [--quick] [--mode M] [--soak N]
+           hostile scenes in every render mode: one line per scene and mode with
+           nonfinite_pixels / validation_errors / warnings / ms; --soak N: N frames of churn
+  fuzz ron|gltf|ies|image [--count N] [--seed S]
+           seeded structure-aware mutations of the assets/ corpus through each loader
   help     this text
 
 flags:
@@ -50,6 +55,8 @@ pub enum Command {
     SceneInfo,
     IesInfo,
     ShInfo,
+    Stress,
+    Fuzz,
     Help,
 }
 
@@ -78,6 +85,10 @@ pub struct Args {
     pub screenshot_after: Option<u32>,
     /// `bench modes --lights 1,2,4`: light counts instead of the default list.
     pub lights: Option<Vec<usize>>,
+    /// `stress --soak N`, `fuzz --count N`, `fuzz --seed S` (robustness tools; see stress.rs, fuzz.rs).
+    pub soak: Option<u32>,
+    pub count: Option<u64>,
+    pub seed: u64,
 }
 
 impl Args {
@@ -122,6 +133,9 @@ impl Args {
             inspector: false,
             screenshot_after: None,
             lights: None,
+            soak: None,
+            count: None,
+            seed: 1,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
@@ -132,6 +146,16 @@ impl Args {
                 "scene-info" if first => a.command = Command::SceneInfo,
                 "ies-info" if first => a.command = Command::IesInfo,
                 "sh-info" if first => a.command = Command::ShInfo,
+                "stress" if first => a.command = Command::Stress,
+                "fuzz" if first => a.command = Command::Fuzz,
+                "--soak" | "--count" | "--seed" => {
+                    let n: u64 = value(&arg)?.parse().map_err(|_| format!("{arg} wants a number"))?;
+                    match arg.as_str() {
+                        "--soak" => a.soak = Some(n as u32),
+                        "--count" => a.count = Some(n),
+                        _ => a.seed = n,
+                    }
+                }
                 "--samples" => {
                     a.samples = value("--samples")?
                         .parse()
@@ -174,7 +198,7 @@ impl Args {
                 other
                     if matches!(
                         a.command,
-                        Command::SceneInfo | Command::IesInfo | Command::ShInfo
+                        Command::SceneInfo | Command::IesInfo | Command::ShInfo | Command::Fuzz
                     ) && a.file.is_none()
                         && !other.starts_with("--") =>
                 {

@@ -13,6 +13,8 @@ mod ies_info;
 mod scene_info;
 mod setup;
 mod sh_info;
+mod stress;
+mod fuzz;
 mod window;
 
 fn main() {
@@ -52,6 +54,8 @@ fn main() {
             Some(f) => scene_info::run(f),
             None => Err("scene-info needs a FILE (RON, .gltf or .glb)".into()),
         },
+        args::Command::Stress => stress::run(&args),
+        args::Command::Fuzz => fuzz::run(&args),
         args::Command::Help => {
             println!("{}", args::USAGE);
             Ok(())

@@ -46,7 +46,8 @@ pub const CUBE_FACES: [(DVec3, DVec3); 6] = [
 
 /// Near plane distance for a light of `range` metres (see the module docs).
 pub fn shadow_near(range: f64) -> f64 {
-    (range / 1000.0).clamp(0.05, (range * 0.5).max(1e-4))
+    // max then min, not clamp: clamp panics when range/2 < 0.05 (a 1 µm light; found by `stress`).
+    (range / 1000.0).max(0.05).min((range * 0.5).max(1e-4))
 }
 
 /// Right-handed view matrix at `eye` looking along `forward`; `up` is replaced by another axis

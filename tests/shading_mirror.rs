@@ -16,11 +16,11 @@ use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
-struct Sample([[f32; 4]; 8]);
+struct Sample([[f32; 4]; 10]);
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
-struct Output([[f32; 4]; 5]);
+struct Output([[f32; 4]; 7]);
 
 struct Rng(u32);
 impl Rng {
@@ -119,13 +119,124 @@ fn samples() -> Vec<Sample> {
             [v.x, v.y, v.z, rng.next()],
             [l.x, l.y, l.z, 0.0],
             [tone.x, tone.y, tone.z, 0.0],
+            {
+                // Vectors from denormal to huge lengths (normalize_or).
+                let u = rng.unit() * 10f32.powf(rng.range(-25.0, 15.0));
+                [u.x, u.y, u.z, 0.0]
+            },
+            [
+                rng.range(-10.0, 1e5),
+                rng.range(-1.0, 70000.0),
+                rng.range(0.0, 2.0),
+                0.0,
+            ],
         ]));
     }
+    out.extend(edge_cases());
     out
 }
 
+/// Hand-picked singular inputs: each guard of `antumbra::shading` (and its WGSL mirror) is hit
+/// here, and both sides must return the same finite value.
+fn edge_cases() -> Vec<Sample> {
+    let nan = f32::NAN;
+    let inf = f32::INFINITY;
+    let cos_tiny = 0.001f32.to_radians().cos(); // rounds to 1.0
+    let cos_wide = 89.9f32.to_radians().cos();
+    let base = Sample([
+        [1.0, 5.0, 0.0, 0.9],
+        [0.8, 0.9, 0.9, 0.25],
+        [0.5, 0.5, 0.5, 0.5],
+        [0.8, 0.8, 0.8, 0.0],
+        [0.0, 1.0, 0.0, 0.5],
+        [0.0, 0.6, 0.8, 0.5],
+        [0.6, 0.8, 0.0, 0.0],
+        [1.0, 1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [1.0, 1.0, 1.0, 0.0],
+    ]);
+    let with = |f: &dyn Fn(&mut [[f32; 4]; 10])| {
+        let mut s = base;
+        f(&mut s.0);
+        s
+    };
+    vec![
+        // r → 0 (point light inside the surface), with and without a source radius.
+        with(&|s| s[0] = [0.0, 5.0, 0.0, 1.0]),
+        with(&|s| s[0] = [0.0, 5.0, 0.3, 1.0]),
+        // range → 0, NaN, denormal-squared, huge, f32::MAX.
+        with(&|s| s[0][1] = 0.0),
+        with(&|s| s[0][1] = nan),
+        with(&|s| s[0] = [0.0, 1e-30, 0.0, 1.0]),
+        with(&|s| s[0] = [1e-12, 1e-30, 0.0, 1.0]),
+        with(&|s| s[0][1] = 1e30),
+        with(&|s| s[0][1] = f32::MAX),
+        // Spot cones of 0.001° (cos rounds to 1) and 89.9°, NaN cd, zero-width ramps.
+        with(&|s| {
+            s[0][3] = 1.0;
+            s[1][0] = cos_tiny;
+            s[1][1] = 1.0;
+        }),
+        with(&|s| {
+            s[0][3] = 0.9999;
+            s[1][0] = cos_tiny;
+            s[1][1] = cos_tiny;
+        }),
+        with(&|s| {
+            s[0][3] = 0.01;
+            s[1][0] = cos_wide;
+            s[1][1] = 0.9;
+        }),
+        with(&|s| s[0][3] = nan),
+        with(&|s| {
+            s[0][3] = 0.5;
+            s[1][0] = 0.5;
+            s[1][1] = 0.5;
+        }),
+        // roughness → 0 at the GGX peak; alpha = 0 passed straight to d_ggx.
+        with(&|s| {
+            s[1][2] = 1.0;
+            s[1][3] = 0.0;
+            s[2][3] = 0.0;
+            s[5] = [0.0, 1.0, 0.0, 0.0];
+            s[6] = [0.0, 1.0, 0.0, 0.0];
+        }),
+        // Grazing N·L and N·V (0 and denormal).
+        with(&|s| {
+            s[2][0] = 0.0;
+            s[2][1] = 1e-30;
+            s[5] = [1.0, 0.0, 0.0, 0.0];
+            s[6] = [0.0, 1e-7, 1.0, 0.0];
+        }),
+        with(&|s| {
+            s[2][0] = 1e-30;
+            s[2][1] = 0.0;
+        }),
+        // v = −l (half vector of length 0), and a zero normal in the BRDF.
+        with(&|s| {
+            s[5] = [0.6, 0.8, 0.0, 0.0];
+            s[6] = [-0.6, -0.8, 0.0, 0.0];
+        }),
+        with(&|s| s[4] = [0.0, 0.0, 0.0, 0.5]),
+        // Zero, denormal, NaN and huge normals (normalize_or falls back to +Z).
+        with(&|s| s[8] = [0.0, 0.0, 0.0, 0.0]),
+        with(&|s| s[8] = [1e-40, 0.0, 0.0, 0.0]),
+        with(&|s| s[8] = [1e-20, 1e-20, 0.0, 0.0]),
+        with(&|s| s[8] = [nan, 1.0, 0.0, 0.0]),
+        with(&|s| s[8] = [inf, 0.0, 0.0, 0.0]),
+        with(&|s| s[8] = [1e-10, 0.0, 0.0, 0.0]),
+        // Non-finite and out-of-range exposed radiance (clamp_hdr, tonemap, sRGB).
+        with(&|s| s[9] = [nan, inf, -inf, 0.0]),
+        with(&|s| s[9] = [1e30, -1.0, 65504.0, 0.0]),
+        with(&|s| s[7] = [inf, nan, 1e30, 0.0]),
+        with(&|s| s[7] = [nan, nan, nan, 0.0]),
+        with(&|s| s[5][3] = nan),
+        with(&|s| s[5][3] = inf),
+    ]
+}
+
 fn cpu(s: &Sample) -> Output {
-    let [i0, i1, i2, i3, i4, i5, i6, i7] = s.0;
+    let [i0, i1, i2, i3, i4, i5, i6, i7, i8, i9] = s.0;
     let surface = SurfaceParams {
         base_color: Vec3::new(i3[0], i3[1], i3[2]),
         metallic: i3[3],
@@ -152,6 +263,8 @@ fn cpu(s: &Sample) -> Output {
         Vec4::from((f, 0.0)).to_array(),
         Vec4::from((brdf, 0.0)).to_array(),
         Vec4::from((tone, 0.0)).to_array(),
+        Vec4::from((shading::normalize_or(v3(i8), Vec3::Z), 0.0)).to_array(),
+        Vec4::from((shading::clamp_hdr(v3(i9)), 0.0)).to_array(),
     ])
 }
 
@@ -232,7 +345,7 @@ fn wgsl_light_math_matches_rust() {
     let samples = samples();
     let results = gpu(&samples);
     // (name, output vector, lane, floor below which a value is tiny)
-    let checks: [(&str, usize, usize, f32); 16] = [
+    let checks: [(&str, usize, usize, f32); 22] = [
         ("range_window", 0, 0, 1e-3),
         ("inverse_square", 0, 1, 1e-3),
         ("punctual_attenuation", 0, 2, 1e-4),
@@ -249,6 +362,12 @@ fn wgsl_light_math_matches_rust() {
         ("tonemap.r", 4, 0, 1e-3),
         ("tonemap.g", 4, 1, 1e-3),
         ("tonemap.b", 4, 2, 1e-3),
+        ("normalize_or.x", 5, 0, 1e-3),
+        ("normalize_or.y", 5, 1, 1e-3),
+        ("normalize_or.z", 5, 2, 1e-3),
+        ("clamp_hdr.r", 6, 0, 1e-3),
+        ("clamp_hdr.g", 6, 1, 1e-3),
+        ("clamp_hdr.b", 6, 2, 1e-3),
     ];
     let mut failures = Vec::new();
     for (name, vec, lane, floor) in checks {
@@ -271,6 +390,20 @@ fn wgsl_light_math_matches_rust() {
                 "{name}: {:.3e} at sample {} (cpu {c}, gpu {}) {:?}",
                 worst.0, worst.1, results[worst.1].0[vec][lane], samples[worst.1]
             ));
+        }
+    }
+    // Every guard: both sides finite on every singular input.
+    let edges = samples.len() - edge_cases().len();
+    for (i, (s, g)) in samples.iter().zip(&results).enumerate().skip(edges) {
+        let c = cpu(s);
+        for (vec, (cv, gv)) in c.0.iter().zip(g.0.iter()).enumerate() {
+            if !cv.iter().chain(gv.iter()).all(|x| x.is_finite()) {
+                failures.push(format!(
+                    "edge case {} output {vec}: cpu {cv:?} gpu {gv:?} for {:?}",
+                    i - edges,
+                    s
+                ));
+            }
         }
     }
     assert!(

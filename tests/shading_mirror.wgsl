@@ -14,6 +14,8 @@ struct Sample {
     i5: vec4<f32>, // v, srgb input
     i6: vec4<f32>, // l, -
     i7: vec4<f32>, // tonemap input colour, -
+    i8: vec4<f32>, // normalize_or input, -
+    i9: vec4<f32>, // clamp_hdr input, -
 }
 
 struct Result {
@@ -22,6 +24,8 @@ struct Result {
     o2: vec4<f32>, // f_schlick(f0, v_dot_h)
     o3: vec4<f32>, // brdf_times_n_dot_l
     o4: vec4<f32>, // tonemap_pbr_neutral
+    o5: vec4<f32>, // normalize_or(i8, +Z)
+    o6: vec4<f32>, // clamp_hdr(i9)
 }
 
 @group(0) @binding(0) var<storage, read> samples: array<Sample>;
@@ -50,5 +54,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     r.o2 = vec4<f32>(f_schlick(surface_f0(surface), s.i2.z), 0.0);
     r.o3 = vec4<f32>(brdf_times_n_dot_l(surface, s.i4.xyz, s.i5.xyz, s.i6.xyz), 0.0);
     r.o4 = vec4<f32>(tonemap_pbr_neutral(s.i7.xyz), 0.0);
+    r.o5 = vec4<f32>(normalize_or(s.i8.xyz, vec3<f32>(0.0, 0.0, 1.0)), 0.0);
+    r.o6 = vec4<f32>(clamp_hdr(s.i9.xyz), 0.0);
     results[id.x] = r;
 }

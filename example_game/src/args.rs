@@ -22,7 +22,7 @@ commands:
            parse an IESNA LM-63 profile; one summary line (symmetry, max cd, lumens)
   sh-info FILE
            SH9 radiance coefficients of an equirectangular HDR map and SH9 irradiance error
-  stress [--quick] [--mode M] [--soak N]
+  stress [SCENE] [--quick] [--mode M] [--soak N]
            hostile scenes in every render mode: one line per scene and mode with
            nonfinite_pixels / validation_errors / warnings / ms; --soak N: N frames of churn
   fuzz ron|gltf|ies|image [--count N] [--seed S]
@@ -198,7 +198,7 @@ impl Args {
                 other
                     if matches!(
                         a.command,
-                        Command::SceneInfo | Command::IesInfo | Command::ShInfo | Command::Fuzz
+                        Command::SceneInfo | Command::IesInfo | Command::ShInfo | Command::Fuzz | Command::Stress
                     ) && a.file.is_none()
                         && !other.starts_with("--") =>
                 {

@@ -91,6 +91,11 @@ pub fn scenes(quick: bool) -> Vec<Scene> {
             build: near_and_far,
         },
         Scene {
+            name: "nonfinite-transforms",
+            size: small,
+            build: nonfinite_transforms,
+        },
+        Scene {
             name: "cascade-boundaries",
             size: small,
             build: cascade_boundaries,
@@ -226,6 +231,10 @@ fn huge_intensity(game: &mut Game) {
     camera(game, Vec3::new(0.0, 3.0, 6.0), Vec3::ZERO, 0.1);
     sun(game, 1.0e9, Vec3::new(-0.3, -1.0, -0.2));
     point(game, Vec3::new(0.0, 1.0, 0.9), 1.0e9, 8.0);
+    // Sixteen overlapping 1e9 cd lights: additive modes sum sixteen saturated contributions.
+    for i in 0..16 {
+        point(game, Vec3::new(0.1 * i as f32 - 0.8, 0.3, 2.0), 1.0e9, 8.0);
+    }
     spot(
         game,
         Vec3::new(1.2, 1.2, 1.2),
@@ -479,6 +488,39 @@ fn cascade_boundaries(game: &mut Game) {
     ));
 }
 
+/// Lights and meshes whose transforms hold NaN/Inf or a zero scale (a game bug the plugin
+/// must contain: such entities are left out, the rest of the frame renders).
+fn nonfinite_transforms(game: &mut Game) {
+    base_scene(game);
+    let bad = [
+        Transform::from_translation(Vec3::new(f32::NAN, 1.0, 0.0)),
+        Transform::from_translation(Vec3::new(f32::INFINITY, 1.0, 0.0)),
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)).with_scale(Vec3::ZERO),
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)).with_scale(Vec3::splat(f32::NAN)),
+        Transform {
+            rotation: glam::Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+            ..Transform::from_translation(Vec3::new(0.5, 1.0, 0.0))
+        },
+    ];
+    let cube = {
+        let mut store = game.world.resource_mut::<antumbra::mesh::MeshStore>();
+        store.add(antumbra::mesh::primitives::cuboid(Vec3::ONE))
+    };
+    for t in bad {
+        game.world.spawn((
+            PointLight {
+                range_m: 5.0,
+                ..Default::default()
+            },
+            t,
+        ));
+        game.world
+            .spawn((SpotLight::default(), t, ShadowSettings::default()));
+        game.world
+            .spawn((antumbra::mesh::Mesh3d(cube), Material::default(), t));
+    }
+}
+
 fn base_lights(game: &mut Game) {
     point(game, Vec3::new(0.0, 2.0, 1.0), 100.0, 8.0);
     spot(
@@ -603,8 +645,16 @@ fn warnings_of(game: &mut Game) -> Vec<String> {
     let stats = game.world.resource::<FrameStats>().clone();
     if stats.lights_invalid > 0 {
         let mut q = game.world.query::<&antumbra::light::InvalidLight>();
+        let mut refused = 0;
         for reason in q.iter(&game.world) {
             out.push(format!("a light was refused ({})", reason.0));
+            refused += 1;
+        }
+        if stats.lights_invalid > refused {
+            out.push(
+                "lights with a non-finite transform (NaN/Inf position or direction) were left out"
+                    .into(),
+            );
         }
     }
     if stats.light_list_overflow > 0 {
@@ -635,7 +685,11 @@ pub fn run(args: &Args) -> Result<(), String> {
     let start = std::time::Instant::now();
     let mut said = BTreeSet::new();
     let mut failures = 0;
+    let only = args.file.as_ref().map(|f| f.to_string_lossy().into_owned());
     for scene in scenes(args.quick) {
+        if only.as_ref().is_some_and(|o| o != scene.name) {
+            continue;
+        }
         let mut game = Game::empty(scene.size);
         (scene.build)(&mut game);
         for &mode in &modes {

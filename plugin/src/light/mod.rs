@@ -218,7 +218,12 @@ pub fn cull_and_collect_lights(
             ..Default::default()
         });
     }
-    next.invalid = invalid.iter().count() as u32;
+    // Last guard: nothing non-finite reaches the GPU (shading::sanitize); dropped lights
+    // count as invalid.
+    let dropped =
+        crate::shading::sanitize::sanitize_frame_lights(&mut next.lights, &mut next.entities);
+    next.ambient_nits = crate::shading::sanitize::sanitize_ambient(next.ambient_nits);
+    next.invalid = invalid.iter().count() as u32 + dropped;
     frame.set_if_neq(next);
     stats.light_list_rebuilds += 1;
     stats.record_cpu("cull_and_collect_lights", start.elapsed());

@@ -7,6 +7,13 @@
 //!
 //! Units: distances in metres, point/spot intensity in candela (cd), directional illuminance in
 //! lux (lx), radiance/luminance in nits (cd/m²).
+//!
+//! Singularity guards live here, once (and in the WGSL mirror): r → 0 ([`inverse_square`]),
+//! range → 0 or NaN ([`range_window`]), roughness → 0 ([`d_ggx`], [`SurfaceParams::alpha`]),
+//! grazing N·L / N·V ([`brdf_times_n_dot_l`]), zero and denormal normals ([`normalize_or`]),
+//! spot cones narrower than f32 resolves ([`spot_cone_cosines`]), NaN/Inf exposed radiance
+//! ([`clamp_hdr`], [`tonemap_pbr_neutral`], [`srgb_encode`]); and for the CPU light lists
+//! [`sanitize::sanitize_frame_lights`] (non-finite lights dropped, intensities capped).
 
 use glam::Vec3;
 
@@ -15,16 +22,59 @@ use glam::Vec3;
 pub const MIN_PERCEPTUAL_ROUGHNESS: f32 = 0.045;
 /// Point/spot distances are clamped to at least this (1 cm) so that r → 0 stays finite.
 pub const MIN_LIGHT_DISTANCE_M: f32 = 0.01;
+/// Largest exposed value written to the HDR target: the largest finite f16. Everything above
+/// ~30 already tonemaps to white (within 1/255), so the clamp is invisible.
+pub const HDR_MAX: f32 = 65504.0;
+/// Narrowest spot cone rendered, radians (0.1°): below ~0.08° `cos θ` rounds to 1.0 in f32
+/// and the cone would vanish; narrower cones are widened to this.
+pub const MIN_SPOT_ANGLE_RAD: f32 = 0.1 * std::f32::consts::PI / 180.0;
+/// Squared lengths below this (denormal territory, where GPUs flush to zero) count as zero
+/// vectors in [`normalize_or`].
+pub const MIN_NORMAL_LENGTH_SQ: f32 = 1e-30;
+
+/// `v / |v|`, or `fallback` when `v` is zero, denormal or not finite (degenerate geometry:
+/// zero-area triangles, zero-length normals, zero scale).
+pub fn normalize_or(v: Vec3, fallback: Vec3) -> Vec3 {
+    let l2 = v.dot(v);
+    if l2 > MIN_NORMAL_LENGTH_SQ && l2.is_finite() {
+        v * (1.0 / l2.sqrt())
+    } else {
+        fallback
+    }
+}
+
+/// Exposed radiance as written to the f16 HDR target: NaN → 0, then clamped to [0, `HDR_MAX`]
+/// (+Inf → `HDR_MAX`), so the target never holds Inf/NaN.
+pub fn clamp_hdr(exposed: Vec3) -> Vec3 {
+    let f = |x: f32| {
+        if x.is_nan() {
+            0.0
+        } else {
+            x.clamp(0.0, HDR_MAX)
+        }
+    };
+    Vec3::new(f(exposed.x), f(exposed.y), f(exposed.z))
+}
+
+/// `(cos_outer, cos_inner)` of a spot cone with its angles clamped to
+/// [`MIN_SPOT_ANGLE_RAD`, 90°) and `inner ≤ outer`, so the cone never rounds away.
+pub fn spot_cone_cosines(outer_angle_rad: f32, inner_angle_rad: f32) -> (f32, f32) {
+    let outer = outer_angle_rad.clamp(MIN_SPOT_ANGLE_RAD, 89.99f32.to_radians());
+    let inner = inner_angle_rad.clamp(0.0, outer);
+    (outer.cos(), inner.cos())
+}
 
 /// Finite-range window of a punctual light: `saturate(1 − (r/range)⁴)²`.
 ///
 /// It is 1 near the light, falls smoothly and reaches exactly 0 at `r = range` (and stays 0
 /// beyond), so a light's influence is bounded by its range sphere. `range <= 0` gives 0.
 pub fn range_window(distance_sq: f32, range: f32) -> f32 {
-    if range <= 0.0 {
+    // `!(range > 0)` also refuses NaN.
+    if !(range > 0.0) {
         return 0.0;
     }
-    let ratio2 = distance_sq / (range * range);
+    // range² underflows to 0 for range < 1e-19: keep the divisor normal (0/0 would be NaN).
+    let ratio2 = distance_sq / (range * range).max(f32::MIN_POSITIVE);
     let f = (1.0 - ratio2 * ratio2).clamp(0.0, 1.0);
     f * f
 }
@@ -48,8 +98,12 @@ pub fn punctual_attenuation(distance_sq: f32, range: f32, source_radius: f32) ->
 /// the outer cone (`cd ≥ cos θ_outer`), else 0. Smooth mode ramps from 0 at the outer angle to 1
 /// at the inner angle and squares the ramp (as Filament does) so the edge has no visible kink.
 pub fn spot_factor(cd: f32, cos_outer: f32, cos_inner: f32, hard: bool) -> f32 {
+    // Outside the cone, or NaN (a zero light-to-surface vector): unlit, in both modes.
+    if !(cd >= cos_outer) {
+        return 0.0;
+    }
     if hard {
-        return if cd >= cos_outer { 1.0 } else { 0.0 };
+        return 1.0;
     }
     // Guard inner == outer (a zero-width ramp): behave like the hard cut-off.
     let width = (cos_inner - cos_outer).max(1e-4);
@@ -59,6 +113,8 @@ pub fn spot_factor(cd: f32, cos_outer: f32, cos_inner: f32, hard: bool) -> f32 {
 
 /// GGX / Trowbridge-Reitz normal distribution `D(h)` with `alpha = roughness²`.
 pub fn d_ggx(n_dot_h: f32, alpha: f32) -> f32 {
+    // roughness → 0: D becomes a delta; keep α at the BRDF's floor so it stays finite.
+    let alpha = alpha.max(MIN_PERCEPTUAL_ROUGHNESS * MIN_PERCEPTUAL_ROUGHNESS);
     let a2 = alpha * alpha;
     let f = (n_dot_h * a2 - n_dot_h) * n_dot_h + 1.0;
     a2 / (std::f32::consts::PI * f * f).max(1e-20)
@@ -101,9 +157,11 @@ impl SurfaceParams {
         Vec3::splat(dielectric) + self.base_color * self.metallic
     }
     pub fn alpha(&self) -> f32 {
+        // max/min (not clamp): NaN roughness becomes the floor instead of NaN.
         let r = self
             .perceptual_roughness
-            .clamp(MIN_PERCEPTUAL_ROUGHNESS, 1.0);
+            .max(MIN_PERCEPTUAL_ROUGHNESS)
+            .min(1.0);
         r * r
     }
 }
@@ -150,7 +208,8 @@ pub fn exposure_from_ev100(ev100: f32) -> f32 {
 pub fn tonemap_pbr_neutral(color: Vec3) -> Vec3 {
     const START_COMPRESSION: f32 = 0.8 - 0.04;
     const DESATURATION: f32 = 0.15;
-    let c = color.max(Vec3::ZERO);
+    // NaN → 0 and Inf → HDR_MAX first: Inf would give Inf·0 = NaN below.
+    let c = clamp_hdr(color);
     let x = c.x.min(c.y).min(c.z);
     let offset = if x < 0.08 { x - 6.25 * x * x } else { 0.04 };
     let c = c - Vec3::splat(offset);
@@ -167,13 +226,16 @@ pub fn tonemap_pbr_neutral(color: Vec3) -> Vec3 {
 
 /// sRGB opto-electronic transfer function (linear [0,1] → encoded [0,1]).
 pub fn srgb_encode(x: f32) -> f32 {
-    let x = x.clamp(0.0, 1.0);
+    // NaN → 0 (clamp would pass NaN through).
+    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
     if x <= 0.003_130_8 {
         12.92 * x
     } else {
         1.055 * x.powf(1.0 / 2.4) - 0.055
     }
 }
+
+pub mod sanitize;
 
 #[cfg(test)]
 mod tests;

@@ -42,7 +42,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #if LIGHT_SPOT
     c = shade_spot(light, s, p, n, v);
 #endif
-    let e = min(c * view.exposure, vec3<f32>(65504.0));
+    let e = clamp_hdr(c * view.exposure);
     let hi = split_hi(e);
     return LightOut(vec4<f32>(hi, 0.0), vec4<f32>(e - hi, 0.0));
 }

@@ -78,7 +78,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
     }
 #endif
     // Exposed, so glossy highlights stay inside the f16 range.
-    let d = min(t.diffuse * view.exposure, vec3<f32>(65504.0));
-    let sp = min(t.specular * view.exposure, vec3<f32>(65504.0));
+    let d = clamp_hdr(t.diffuse * view.exposure);
+    let sp = clamp_hdr(t.specular * view.exposure);
     return LightOut(vec4<f32>(d, luminance(sp)), sp.rb);
 }

@@ -4,12 +4,42 @@
 const PI: f32 = 3.14159265358979;
 const MIN_PERCEPTUAL_ROUGHNESS: f32 = 0.045;
 const MIN_LIGHT_DISTANCE_M: f32 = 0.01;
+const HDR_MAX: f32 = 65504.0;
+const MIN_NORMAL_LENGTH_SQ: f32 = 1e-30;
+const F32_MIN_POSITIVE: f32 = 1.17549435e-38;
+
+// NaN test on the bits: `x != x` may be folded away by fast-math shader compilers.
+fn is_nan_f32(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7fffffffu) > 0x7f800000u;
+}
+
+fn is_finite_f32(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// v / |v|, or fallback for zero, denormal or non-finite v (degenerate geometry).
+fn normalize_or(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    let l2 = dot(v, v);
+    if l2 > MIN_NORMAL_LENGTH_SQ && is_finite_f32(l2) {
+        return v * (1.0 / sqrt(l2));
+    }
+    return fallback;
+}
+
+// Exposed radiance as written to the f16 HDR target: NaN → 0, clamped to [0, HDR_MAX]. Every
+// mode writes its radiance through this, so the target never holds Inf/NaN.
+fn clamp_hdr(exposed: vec3<f32>) -> vec3<f32> {
+    let x = select(exposed.x, 0.0, is_nan_f32(exposed.x));
+    let y = select(exposed.y, 0.0, is_nan_f32(exposed.y));
+    let z = select(exposed.z, 0.0, is_nan_f32(exposed.z));
+    return clamp(vec3<f32>(x, y, z), vec3<f32>(0.0), vec3<f32>(HDR_MAX));
+}
 
 fn range_window(distance_sq: f32, range: f32) -> f32 {
-    if range <= 0.0 {
+    if !(range > 0.0) {
         return 0.0;
     }
-    let ratio2 = distance_sq / (range * range);
+    let ratio2 = distance_sq / max(range * range, F32_MIN_POSITIVE);
     let f = clamp(1.0 - ratio2 * ratio2, 0.0, 1.0);
     return f * f;
 }
@@ -24,15 +54,19 @@ fn punctual_attenuation(distance_sq: f32, range: f32, source_radius: f32) -> f32
 }
 
 fn spot_factor(cd: f32, cos_outer: f32, cos_inner: f32, hard: bool) -> f32 {
+    if !(cd >= cos_outer) || is_nan_f32(cd) {
+        return 0.0;
+    }
     if hard {
-        return select(0.0, 1.0, cd >= cos_outer);
+        return 1.0;
     }
     let width = max(cos_inner - cos_outer, 1e-4);
     let t = clamp((cd - cos_outer) / width, 0.0, 1.0);
     return t * t;
 }
 
-fn d_ggx(n_dot_h: f32, alpha: f32) -> f32 {
+fn d_ggx(n_dot_h: f32, alpha_in: f32) -> f32 {
+    let alpha = max(alpha_in, MIN_PERCEPTUAL_ROUGHNESS * MIN_PERCEPTUAL_ROUGHNESS);
     let a2 = alpha * alpha;
     let f = (n_dot_h * a2 - n_dot_h) * n_dot_h + 1.0;
     return a2 / max(PI * f * f, 1e-20);
@@ -69,7 +103,7 @@ fn surface_f0(s: SurfaceParams) -> vec3<f32> {
 }
 
 fn surface_alpha(s: SurfaceParams) -> f32 {
-    let r = clamp(s.perceptual_roughness, MIN_PERCEPTUAL_ROUGHNESS, 1.0);
+    let r = min(max(s.perceptual_roughness, MIN_PERCEPTUAL_ROUGHNESS), 1.0);
     return r * r;
 }
 

@@ -63,5 +63,5 @@ fn surface_point(in: VertexOut) -> SurfacePoint {
 
 // Exposed value, clamped to the f16 range so the HDR target never holds Inf.
 fn exposed(radiance: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(min(radiance * view.exposure, vec3<f32>(65504.0)), 1.0);
+    return vec4<f32>(clamp_hdr(radiance * view.exposure), 1.0);
 }

@@ -58,7 +58,7 @@ fn cs_shade(
         for (var j = 0u; j < n; j++) {
             c += shade_light(lights[wg_list[j]], sp);
         }
-        out = vec4<f32>(min(out.rgb + c * view.exposure, vec3<f32>(65504.0)), 1.0);
+        out = vec4<f32>(clamp_hdr(out.rgb + c * view.exposure), 1.0);
     }
     textureStore(lit_output, pixel, out);
 }

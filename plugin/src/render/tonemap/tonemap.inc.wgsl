@@ -1,9 +1,11 @@
 // Mirrors tonemap_pbr_neutral and srgb_encode in plugin/src/shading/mod.rs.
+// Needs lighting.inc.wgsl (clamp_hdr, is_nan_f32) included first.
 
 fn tonemap_pbr_neutral(color_in: vec3<f32>) -> vec3<f32> {
     let start_compression = 0.8 - 0.04;
     let desaturation = 0.15;
-    var c = max(color_in, vec3<f32>(0.0));
+    // NaN → 0 and Inf → HDR_MAX first (clamp_hdr, lighting.inc.wgsl): Inf would give Inf·0.
+    var c = clamp_hdr(color_in);
     let x = min(c.x, min(c.y, c.z));
     let offset = select(0.04, x - 6.25 * x * x, x < 0.08);
     c = c - vec3<f32>(offset);
@@ -19,7 +21,7 @@ fn tonemap_pbr_neutral(color_in: vec3<f32>) -> vec3<f32> {
 }
 
 fn srgb_encode(x_in: f32) -> f32 {
-    let x = clamp(x_in, 0.0, 1.0);
+    let x = clamp(select(x_in, 0.0, is_nan_f32(x_in)), 0.0, 1.0);
     if x <= 0.0031308 {
         return 12.92 * x;
     }

@@ -1,6 +1,8 @@
 // Full-screen pass: exposed HDR radiance → PBR Neutral → display target.
 // Permutation SRGB_ENCODE: the target is not an *Srgb format, so encode in the shader.
 
+#include "types.inc.wgsl"
+#include "lighting.inc.wgsl"
 #include "tonemap.inc.wgsl"
 
 @group(0) @binding(0) var hdr: texture_2d<f32>;

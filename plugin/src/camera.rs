@@ -6,7 +6,7 @@
 //! infinity), which keeps Depth32Float precise from centimetres to kilometres.
 
 use bevy_ecs::prelude::*;
-use glam::{Mat4, UVec2, Vec3, Vec4};
+use glam::{DVec3, Mat4, UVec2, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
 use crate::shading;
@@ -163,6 +163,26 @@ impl ExtractedView {
         }
     }
 
+    /// The same view with world coordinates measured from `origin` (camera-relative
+    /// rendering): the camera sits at `position − origin`, computed in f64, and the matrices are
+    /// rebuilt from the rotation and that small offset, so they hold no large translation whose
+    /// f32 products would cancel on the GPU.
+    pub fn rebased(&self, origin: DVec3) -> ExtractedView {
+        let offset = (self.position.as_dvec3() - origin).as_vec3();
+        let mut world_from_view = self.world_from_view;
+        world_from_view.w_axis = offset.extend(1.0);
+        let view_from_world = world_from_view.inverse();
+        let clip_from_world = self.clip_from_view * view_from_world;
+        ExtractedView {
+            clip_from_world,
+            view_from_world,
+            world_from_view,
+            position: offset,
+            frustum: frustum_planes(&clip_from_world),
+            ..self.clone()
+        }
+    }
+
     /// Is a sphere at least partly inside the view frustum?
     pub fn sphere_visible(&self, center: Vec3, radius: f32) -> bool {
         self.frustum
@@ -209,7 +229,14 @@ pub fn prepare_view(
 ) {
     let mut active: Vec<_> = cameras
         .iter()
-        .filter(|(_, c, _)| c.active && c.validate().is_ok())
+        // A camera with a non-finite transform (NaN/Inf, zero quaternion) is skipped: its
+        // matrices would be NaN.
+        .filter(|(_, c, t)| {
+            c.active
+                && c.validate().is_ok()
+                && t.0.is_finite()
+                && t.0.matrix3.determinant().abs() > 1e-30
+        })
         .collect();
     active.sort_by_key(|(e, _, _)| *e);
     let next = match active.first() {

@@ -224,6 +224,10 @@ impl Renderer {
         height: u32,
     ) -> RenderReport {
         self.ensure_targets(width, height);
+        // Camera-relative rendering: from here on positions are relative to a render origin
+        // near the camera (upload::Rebase).
+        let rebase = upload::Rebase::new(input, &mut self.frame.origin);
+        let input = &rebase.input(input);
         if let Some(timer) = &mut self.timer {
             timer.collect(&self.device, false);
         }

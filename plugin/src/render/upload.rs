@@ -1,11 +1,115 @@
-//! Per-frame GPU buffers: view uniform, light list and draw constants.
+//! Per-frame GPU buffers: view uniform, light list and draw constants; and camera-relative
+//! rendering ([`Rebase`]).
 //!
 //! Consumes `FrameInput`; produces one bind group (group 0). Storage buffers grow by powers of
 //! two and are rewritten only when their source resource changed, so a static scene uploads
 //! lights and draws once.
+//!
+//! Camera-relative rendering: every position reaches the GPU measured from a *render origin*
+//! near the camera — the camera position snapped to a [`ORIGIN_CELL_M`] grid, subtracted in
+//! f64 on the CPU — so a scene 10⁶ m from the world origin gets the same small coordinates (and
+//! the same f32 precision in the shaders) as one at the origin. Snapping (instead of the exact
+//! camera position) keeps uploads and the shadow cache stable while the camera moves inside a
+//! cell. The view matrices, draw transforms, light positions and shadow `clip_from_world`s are
+//! rebased together, so no shader changes; deferred reconstruction uses the rebased inverse.
 
+use glam::{DMat4, DVec3, Mat4};
+
+use crate::camera::ExtractedView;
+use crate::draws::FrameDraws;
 use crate::gpu_types::{GpuDraw, GpuLight, GpuView};
+use crate::light::FrameLights;
 use crate::render::FrameInput;
+use crate::shadow::FrameShadows;
+
+/// Grid the render origin snaps to, metres. Relative coordinates stay below a cell plus the
+/// scene's extent around the camera (f32 ulp ≈ 4 µm at 64 m).
+pub const ORIGIN_CELL_M: f64 = 64.0;
+
+/// The render origin for a camera at `camera` (world, metres).
+pub fn render_origin(camera: glam::Vec3) -> DVec3 {
+    let c = camera.as_dvec3();
+    if !c.is_finite() {
+        return DVec3::ZERO;
+    }
+    (c / ORIGIN_CELL_M).round() * ORIGIN_CELL_M
+}
+
+/// `m` (mapping world to something) composed with a translation by `origin`, in f64: the result
+/// maps origin-relative positions.
+pub fn rebase_from_world(m: &Mat4, origin: DVec3) -> Mat4 {
+    m.as_dmat4().mul_mat4(&DMat4::from_translation(origin)).as_mat4()
+}
+
+/// The frame's data with positions relative to the render origin (owned copies, made only
+/// when the origin is not the world origin).
+pub struct Rebase {
+    /// Whether the origin moved since the previous frame (everything must be re-uploaded).
+    pub moved: bool,
+    copies: Option<(ExtractedView, FrameLights, FrameDraws, Option<FrameShadows>)>,
+}
+
+impl Rebase {
+    /// Rebases `input` around the camera; `last_origin` is the previous frame's origin and is
+    /// updated.
+    pub fn new(input: &FrameInput, last_origin: &mut Option<DVec3>) -> Self {
+        let origin = render_origin(input.view.position);
+        let moved = *last_origin != Some(origin);
+        *last_origin = Some(origin);
+        let copies = (origin != DVec3::ZERO).then(|| {
+            let mut lights = input.lights.clone();
+            for l in &mut lights.lights {
+                if l.kind != crate::gpu_types::LIGHT_DIRECTIONAL {
+                    l.position = rebase_point(l.position, origin);
+                }
+            }
+            let mut draws = input.draws.clone();
+            for d in &mut draws.items {
+                let t = &mut d.gpu.world_from_local[3];
+                let p = rebase_point([t[0], t[1], t[2]], origin);
+                t[..3].copy_from_slice(&p);
+            }
+            let shadows = input.shadows.map(|s| {
+                let mut s = s.clone();
+                for light in &mut s.lights {
+                    for v in &mut light.views {
+                        v.clip_from_world = rebase_from_world(&v.clip_from_world, origin);
+                        v.light_from_world = rebase_from_world(&v.light_from_world, origin);
+                    }
+                }
+                s
+            });
+            (input.view.rebased(origin), lights, draws, shadows)
+        });
+        Self { moved, copies }
+    }
+
+    /// The frame input the renderer records from: the rebased copies, or `input` itself.
+    pub fn input<'a>(&'a self, input: &FrameInput<'a>) -> FrameInput<'a> {
+        match &self.copies {
+            None => FrameInput {
+                lights_changed: input.lights_changed || self.moved,
+                draws_changed: input.draws_changed || self.moved,
+                ..*input
+            },
+            Some((view, lights, draws, shadows)) => FrameInput {
+                view,
+                lights,
+                draws,
+                meshes: input.meshes,
+                textures: input.textures,
+                lights_changed: input.lights_changed || self.moved,
+                draws_changed: input.draws_changed || self.moved,
+                shadows: shadows.as_ref(),
+            },
+        }
+    }
+}
+
+/// `p − origin` in f64, back to f32.
+fn rebase_point(p: [f32; 3], origin: DVec3) -> [f32; 3] {
+    (glam::Vec3::from_array(p).as_dvec3() - origin).as_vec3().to_array()
+}
 
 pub struct FrameBuffers {
     view: wgpu::Buffer,
@@ -14,6 +118,8 @@ pub struct FrameBuffers {
     bind_group: wgpu::BindGroup,
     /// Set when buffers were reallocated (their contents are gone).
     stale: bool,
+    /// The render origin of the last frame ([`Rebase`]).
+    pub origin: Option<DVec3>,
 }
 
 fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -50,6 +156,7 @@ impl FrameBuffers {
             draws,
             bind_group,
             stale: true,
+            origin: None,
         }
     }
 

@@ -8,9 +8,7 @@ use antumbra::gpu_types::{GpuLight, LIGHT_POINT, LIGHT_SPOT};
 use antumbra::light::FrameLights;
 use antumbra::prelude::*;
 use antumbra::render::RenderMode;
-use antumbra::render::clustered::assign::{
-    ClusterGrid, ClusterView, assign_lights, slice_depth,
-};
+use antumbra::render::clustered::assign::{ClusterGrid, ClusterView, assign_lights, slice_depth};
 use antumbra_tests::{flip_mean, lambert, renderer, spawn_mesh, world};
 use bevy_ecs::prelude::*;
 use glam::{Quat, UVec2, Vec3, Vec4};
@@ -22,7 +20,12 @@ use proptest::prelude::*;
 fn scene_at(o: Vec3, size: UVec2) -> (World, Schedule) {
     use antumbra::mesh::primitives;
     let (mut w, s) = world(size);
-    spawn_mesh(&mut w, primitives::plane(12.0, 12.0), lambert(0.7), Transform::from_translation(o));
+    spawn_mesh(
+        &mut w,
+        primitives::plane(12.0, 12.0),
+        lambert(0.7),
+        Transform::from_translation(o),
+    );
     spawn_mesh(
         &mut w,
         primitives::cuboid(Vec3::ONE),
@@ -32,30 +35,53 @@ fn scene_at(o: Vec3, size: UVec2) -> (World, Schedule) {
     spawn_mesh(
         &mut w,
         primitives::uv_sphere(0.6, 24, 16),
-        Material { roughness: 0.3, ..lambert(0.8) },
+        Material {
+            roughness: 0.3,
+            ..lambert(0.8)
+        },
         Transform::from_translation(o + Vec3::new(1.2, 0.6, 0.5)),
     );
     w.spawn((
-        PointLight { intensity: LuminousIntensity::Candela(60.0), range_m: 8.0, ..Default::default() },
+        PointLight {
+            intensity: LuminousIntensity::Candela(60.0),
+            range_m: 8.0,
+            ..Default::default()
+        },
         Transform::from_translation(o + Vec3::new(0.0, 2.0, 1.5)),
     ));
     w.spawn((
-        SpotLight { intensity: LuminousIntensity::Candela(300.0), range_m: 12.0, ..Default::default() },
+        SpotLight {
+            intensity: LuminousIntensity::Candela(300.0),
+            range_m: 12.0,
+            ..Default::default()
+        },
         Transform::looking_at(o + Vec3::new(2.0, 4.0, 2.0), o, Vec3::Y),
         ShadowSettings::default(),
     ));
     w.spawn((
-        DirectionalLight { illuminance_lux: 300.0, ..Default::default() },
+        DirectionalLight {
+            illuminance_lux: 300.0,
+            ..Default::default()
+        },
         Transform::looking_at(Vec3::ZERO, Vec3::new(-0.3, -1.0, -0.2), Vec3::Y),
     ));
     w.spawn((
         Camera::default(),
-        Transform::looking_at(o + Vec3::new(0.3, 3.0, 6.0), o + Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
+        Transform::looking_at(
+            o + Vec3::new(0.3, 3.0, 6.0),
+            o + Vec3::new(0.0, 0.5, 0.0),
+            Vec3::Y,
+        ),
     ));
     (w, s)
 }
 
-fn render_image(w: &mut World, s: &mut Schedule, mode: RenderMode, size: UVec2) -> image::RgbaImage {
+fn render_image(
+    w: &mut World,
+    s: &mut Schedule,
+    mode: RenderMode,
+    size: UVec2,
+) -> image::RgbaImage {
     s.run(w);
     let mut r = renderer();
     r.set_mode(mode);
@@ -65,17 +91,23 @@ fn render_image(w: &mut World, s: &mut Schedule, mode: RenderMode, size: UVec2) 
 }
 
 /// The same scene at the origin and 10⁶ m away renders the same image. The offset is not a
-/// multiple of the origin grid, and the scene's f32 world positions at 10⁶ m are quantised to
-/// 1/16 m, which is the whole remaining difference. Measured (lavapipe, 128×128): FLIP mean
-/// 0.0000 forward, deferred, tiled-forward, clustered (see the printed values); before
-/// camera-relative rendering the far image was a smear of 6 cm vertex jitter (FLIP mean 0.19 forward).
+/// multiple of the origin grid, so the rebased coordinates differ by the offset's fraction.
+/// Measured (lavapipe, 2 cores, 128×128), FLIP mean origin vs 10⁶ m: 0.00187 forward, 0.00185
+/// deferred, tiled-forward and clustered; with the rebase switched off (a temporary edit) 0.0109
+/// forward, 0.0074 deferred, 0.0076 tiled-forward and clustered. The issue asks ≤ 0.01; the
+/// threshold 0.004 sits between the two so that losing camera-relative rendering fails here.
 #[test]
 fn far_from_origin_renders_like_the_origin() {
     let size = UVec2::new(128, 128);
     // Exactly representable at 10⁶ m (multiples of 1/16 m), but not on the 64 m origin grid.
     let far = Vec3::new(1.0e6 + 21.75, 0.0, -1.0e6 + 5.25);
     let mut worst = Vec::new();
-    for mode in [RenderMode::Forward, RenderMode::Deferred, RenderMode::TiledForward, RenderMode::Clustered] {
+    for mode in [
+        RenderMode::Forward,
+        RenderMode::Deferred,
+        RenderMode::TiledForward,
+        RenderMode::Clustered,
+    ] {
         let (mut w0, mut s0) = scene_at(Vec3::ZERO, size);
         let (mut w1, mut s1) = scene_at(far, size);
         let a = render_image(&mut w0, &mut s0, mode, size);
@@ -85,7 +117,11 @@ fn far_from_origin_renders_like_the_origin() {
         worst.push((mode, flip));
     }
     for (mode, flip) in worst {
-        assert!(flip <= 0.01, "{}: FLIP mean {flip} between the origin and 10⁶ m", mode.name());
+        assert!(
+            flip <= 0.004,
+            "{}: FLIP mean {flip} between the origin and 10⁶ m",
+            mode.name()
+        );
     }
 }
 
@@ -117,17 +153,29 @@ fn light_case() -> impl Strategy<Value = LightCase> {
         prop::array::uniform4(-1.0f32..1.0),
         prop_oneof![Just(1.0f32), Just(0.0), Just(-1.0), 0.01f32..10.0],
     )
-        .prop_map(|(kind, color, log_intensity, range_m, outer_deg, inner_frac, position, rotation, scale)| LightCase {
-            kind,
-            color,
-            log_intensity,
-            range_m,
-            outer_deg,
-            inner_frac,
-            position,
-            rotation,
-            scale,
-        })
+        .prop_map(
+            |(
+                kind,
+                color,
+                log_intensity,
+                range_m,
+                outer_deg,
+                inner_frac,
+                position,
+                rotation,
+                scale,
+            )| LightCase {
+                kind,
+                color,
+                log_intensity,
+                range_m,
+                outer_deg,
+                inner_frac,
+                position,
+                rotation,
+                scale,
+            },
+        )
 }
 
 #[derive(Clone, Debug)]
@@ -145,22 +193,47 @@ fn camera_case() -> impl Strategy<Value = CameraCase> {
         1.0f32..170.0,
         prop_oneof![Just(1e-4f32), 0.01f32..1.0],
     )
-        .prop_map(|(eye, target, fov_deg, near_m)| CameraCase { eye, target, fov_deg, near_m })
+        .prop_map(|(eye, target, fov_deg, near_m)| CameraCase {
+            eye,
+            target,
+            fov_deg,
+            near_m,
+        })
 }
 
 fn spawn_light(w: &mut World, c: &LightCase) {
     let q = Vec4::from_array(c.rotation);
-    let rotation = if q.length_squared() > 1e-6 { Quat::from_vec4(q).normalize() } else { Quat::from_vec4(q) };
-    let t = Transform { translation: Vec3::from_array(c.position), rotation, scale: Vec3::splat(c.scale) };
+    let rotation = if q.length_squared() > 1e-6 {
+        Quat::from_vec4(q).normalize()
+    } else {
+        Quat::from_vec4(q)
+    };
+    let t = Transform {
+        translation: Vec3::from_array(c.position),
+        rotation,
+        scale: Vec3::splat(c.scale),
+    };
     let color = Vec3::from_array(c.color);
     let i = 10f32.powf(c.log_intensity);
     match c.kind {
         0 => {
-            w.spawn((DirectionalLight { color, illuminance_lux: i, ..Default::default() }, t));
+            w.spawn((
+                DirectionalLight {
+                    color,
+                    illuminance_lux: i,
+                    ..Default::default()
+                },
+                t,
+            ));
         }
         1 => {
             w.spawn((
-                PointLight { color, intensity: LuminousIntensity::Candela(i), range_m: c.range_m, ..Default::default() },
+                PointLight {
+                    color,
+                    intensity: LuminousIntensity::Candela(i),
+                    range_m: c.range_m,
+                    ..Default::default()
+                },
                 t,
             ));
         }
@@ -183,13 +256,21 @@ fn spawn_light(w: &mut World, c: &LightCase) {
 
 fn spawn_camera(w: &mut World, c: &CameraCase) {
     w.spawn((
-        Camera { fov_y_rad: c.fov_deg.to_radians(), near_m: c.near_m, ..Default::default() },
+        Camera {
+            fov_y_rad: c.fov_deg.to_radians(),
+            near_m: c.near_m,
+            ..Default::default()
+        },
         Transform::looking_at(Vec3::from_array(c.eye), Vec3::from_array(c.target), Vec3::Y),
     ));
 }
 
 fn light_is_finite(l: &GpuLight) -> bool {
-    l.position.iter().chain(&l.direction).chain(&l.intensity).all(|x| x.is_finite())
+    l.position
+        .iter()
+        .chain(&l.direction)
+        .chain(&l.intensity)
+        .all(|x| x.is_finite())
         && l.range.is_finite()
         && l.spot_cos_outer.is_finite()
         && l.spot_cos_inner.is_finite()
@@ -204,7 +285,9 @@ fn light_touches(l: &GpuLight, p_view: Vec3, view_from_world: glam::Mat4) -> boo
         return false;
     }
     if l.kind == LIGHT_SPOT {
-        let d = view_from_world.transform_vector3(Vec3::from_array(l.direction)).normalize();
+        let d = view_from_world
+            .transform_vector3(Vec3::from_array(l.direction))
+            .normalize();
         return to_p.normalize_or_zero().dot(d) >= l.spot_cos_outer;
     }
     true
@@ -301,7 +384,11 @@ proptest! {
 fn random_small_scenes_render_finite_in_every_mode() {
     use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
     let mut runner = TestRunner::new_with_rng(
-        Config { cases: 4, failure_persistence: None, ..Config::default() },
+        Config {
+            cases: 4,
+            failure_persistence: None,
+            ..Config::default()
+        },
         TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]),
     );
     let strategy = (prop::collection::vec(light_case(), 1..8), camera_case());
@@ -311,11 +398,20 @@ fn random_small_scenes_render_finite_in_every_mode() {
             let size = UVec2::new(64, 64);
             for mode in RenderMode::ALL {
                 let (mut w, mut s) = world(size);
-                spawn_mesh(&mut w, antumbra::mesh::primitives::plane(40.0, 40.0), lambert(0.7), Transform::default());
+                spawn_mesh(
+                    &mut w,
+                    antumbra::mesh::primitives::plane(40.0, 40.0),
+                    lambert(0.7),
+                    Transform::default(),
+                );
                 spawn_mesh(
                     &mut w,
                     antumbra::mesh::primitives::cuboid(Vec3::ONE),
-                    Material { roughness: 0.0, metallic: 1.0, ..lambert(0.9) },
+                    Material {
+                        roughness: 0.0,
+                        metallic: 1.0,
+                        ..lambert(0.9)
+                    },
                     Transform::from_translation(Vec3::new(0.0, 0.5, 0.0)),
                 );
                 for l in &lights {
@@ -327,12 +423,17 @@ fn random_small_scenes_render_finite_in_every_mode() {
                 let hdr = {
                     let mut r = renderer();
                     r.set_mode(mode);
-                    r.render_world_to_image(&mut w, size.x, size.y).expect("render");
+                    r.render_world_to_image(&mut w, size.x, size.y)
+                        .expect("render");
                     let hdr = r.read_hdr().expect("hdr");
                     r.set_mode(RenderMode::Forward);
                     hdr
                 };
-                let bad = hdr.rgb.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count();
+                let bad = hdr
+                    .rgb
+                    .iter()
+                    .filter(|p| !p.iter().all(|c| c.is_finite()))
+                    .count();
                 let new_errors = errors.lock().unwrap()[before..].to_vec();
                 prop_assert_eq!(bad, 0, "{} non-finite pixels in {}", bad, mode.name());
                 prop_assert!(new_errors.is_empty(), "{}: {:?}", mode.name(), new_errors);
@@ -367,10 +468,17 @@ fn regression_tonemap_of_infinity_is_white_not_nan() {
 fn regression_tiny_spot_cone_is_not_lost() {
     let (mut w, mut s) = world(UVec2::new(16, 16));
     w.spawn((
-        SpotLight { outer_angle_rad: 0.001f32.to_radians(), inner_angle_rad: 0.0, ..Default::default() },
+        SpotLight {
+            outer_angle_rad: 0.001f32.to_radians(),
+            inner_angle_rad: 0.0,
+            ..Default::default()
+        },
         Transform::looking_at(Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Y),
     ));
-    w.spawn((Camera::default(), Transform::looking_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y)));
+    w.spawn((
+        Camera::default(),
+        Transform::looking_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y),
+    ));
     s.run(&mut w);
     let l = w.resource::<FrameLights>().lights[0];
     assert!(l.spot_cos_outer < 1.0, "{l:?}");
@@ -381,10 +489,17 @@ fn regression_tiny_spot_cone_is_not_lost() {
 fn regression_overflowing_intensity_is_capped() {
     let (mut w, mut s) = world(UVec2::new(16, 16));
     w.spawn((
-        PointLight { color: Vec3::splat(10.0), intensity: LuminousIntensity::Candela(f32::MAX), ..Default::default() },
+        PointLight {
+            color: Vec3::splat(10.0),
+            intensity: LuminousIntensity::Candela(f32::MAX),
+            ..Default::default()
+        },
         Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
     ));
-    w.spawn((Camera::default(), Transform::looking_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y)));
+    w.spawn((
+        Camera::default(),
+        Transform::looking_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y),
+    ));
     s.run(&mut w);
     let l = w.resource::<FrameLights>().lights[0];
     assert_eq!(l.intensity, [antumbra::shading::sanitize::MAX_INTENSITY; 3]);

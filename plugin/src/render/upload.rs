@@ -38,7 +38,9 @@ pub fn render_origin(camera: glam::Vec3) -> DVec3 {
 /// `m` (mapping world to something) composed with a translation by `origin`, in f64: the result
 /// maps origin-relative positions.
 pub fn rebase_from_world(m: &Mat4, origin: DVec3) -> Mat4 {
-    m.as_dmat4().mul_mat4(&DMat4::from_translation(origin)).as_mat4()
+    m.as_dmat4()
+        .mul_mat4(&DMat4::from_translation(origin))
+        .as_mat4()
 }
 
 /// The frame's data with positions relative to the render origin (owned copies, made only
@@ -108,7 +110,9 @@ impl Rebase {
 
 /// `p − origin` in f64, back to f32.
 fn rebase_point(p: [f32; 3], origin: DVec3) -> [f32; 3] {
-    (glam::Vec3::from_array(p).as_dvec3() - origin).as_vec3().to_array()
+    (glam::Vec3::from_array(p).as_dvec3() - origin)
+        .as_vec3()
+        .to_array()
 }
 
 pub struct FrameBuffers {

@@ -304,13 +304,18 @@ pub fn cull_and_collect_lights(
             shaping: shape.unwrap_or(0),
         });
     }
+    // Last guard: nothing non-finite reaches the GPU (shading::sanitize); dropped lights
+    // count as invalid.
+    let dropped =
+        crate::shading::sanitize::sanitize_frame_lights(&mut next.lights, &mut next.entities);
+    next.ambient_nits = crate::shading::sanitize::sanitize_ambient(next.ambient_nits);
     let env = first_environment(&environment).map(|light| FrameEnvironment { light });
     next.kinds.environment = env.as_ref().map(|e| e.light.diffuse);
     next.shaping = shaping.finish(&mut cache, env);
     next.kinds.ies = next.shaping.has_ies();
     next.kinds.cookie_projected = next.shaping.has_cookie(CookieKind::Projected);
     next.kinds.cookie_cube = next.shaping.has_cookie(CookieKind::Cube);
-    next.invalid = invalid.iter().count() as u32;
+    next.invalid = invalid.iter().count() as u32 + dropped;
     frame.set_if_neq(next);
     stats.light_list_rebuilds += 1;
     stats.record_cpu("cull_and_collect_lights", start.elapsed());

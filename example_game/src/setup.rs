@@ -34,6 +34,8 @@ pub struct Game {
     pub scene_path: Option<PathBuf>,
     /// The render mode the scene asked for (`render_mode:` in RON), if any.
     pub scene_mode: Option<antumbra::render::RenderMode>,
+    /// The loaded scene and what it spawned (for hot reload), when loaded from a file.
+    pub scene: Option<(antumbra::scene::SceneDesc, antumbra::scene::SpawnedScene)>,
 }
 
 /// The assets folder for a scene file: the parent of its `scenes/` folder, else its folder.
@@ -59,20 +61,27 @@ impl Game {
             schedule,
             scene_path: None,
             scene_mode: None,
+            scene: None,
         }
     }
 
     /// Loads a RON scene file. Errors carry file:line:column and the field.
     pub fn load(scene: &Path, size: UVec2, animate: bool) -> Result<Self, String> {
-        let desc = antumbra::scene::load_scene_file(scene).map_err(|e| e.to_string())?;
+        use antumbra::scene::watch::with_position;
+        let text = std::fs::read_to_string(scene)
+            .map_err(|e| format!("{}: cannot read scene: {e}", scene.display()))?;
+        let (origin, root) = (scene.display().to_string(), assets_root(scene));
+        let desc = antumbra::scene::load_scene_str(&text, &origin, &root)
+            .map_err(|e| with_position(&text, &origin, &e))?;
         let mut game = Self::empty(size);
-        antumbra::scene::spawn_scene(&mut game.world, &desc, &assets_root(scene))
-            .map_err(|e| e.to_string())?;
+        let spawned = antumbra::scene::spawn_scene(&mut game.world, &desc, &root)
+            .map_err(|e| with_position(&text, &origin, &e))?;
         if animate {
             game.animate_first_point_light();
         }
         game.scene_path = Some(scene.to_path_buf());
         game.scene_mode = desc.render_mode;
+        game.scene = Some((desc, spawned));
         Ok(game)
     }
 
@@ -85,7 +94,8 @@ impl Game {
         Ok(game)
     }
 
-    fn animate_first_point_light(&mut self) {
+    /// Marks the first point light (by entity order) as `Orbiting` around the scene's axis.
+    pub fn animate_first_point_light(&mut self) {
         let mut q = self.world.query::<(Entity, &PointLight, &Transform)>();
         let first = q
             .iter(&self.world)

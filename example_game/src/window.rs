@@ -8,6 +8,9 @@
 //! `Esc` quits. `F1` toggles the Antumbra inspector (egui; see [`overlay`]), which gets every
 //! event first: what it takes (clicks on the panel, typing into a field) the camera ignores.
 //! `--screenshot-after N --out FILE` saves frame N of the window, overlay included, and exits.
+//! The scene file is watched ([`HotReload`]): a saved edit replaces the scene within a second;
+//! a bad one is printed and shown in a red banner (and the inspector) while the last good
+//! scene keeps running.
 
 mod overlay;
 
@@ -29,8 +32,10 @@ use winit::event_loop::{ActiveEventLoop, EventLoop, OwnedDisplayHandle};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
+use antumbra::scene::{HotReload, ReloadEvent};
+
 use crate::args::Args;
-use crate::setup::Game;
+use crate::setup::{Game, assets_root};
 use overlay::{Overlay, Routed};
 
 const PITCH_LIMIT: f32 = std::f32::consts::FRAC_PI_2 - 0.01;
@@ -275,10 +280,13 @@ struct App {
     args: Args,
     /// Frames presented so far.
     frames: u32,
+    /// Watches the scene file; `None` when watching failed (then the game runs without it).
+    reload: Option<HotReload>,
 }
 
 impl App {
     fn frame(&mut self, el: &ActiveEventLoop) {
+        self.poll_reload();
         let Some(gpu) = self.gpu.as_mut() else { return };
         let now = Instant::now();
         let dt = (now - self.clock.0).as_secs_f32().min(0.25);
@@ -325,6 +333,9 @@ impl App {
         let mode = &mut self.mode;
         gpu.overlay
             .paint(window, renderer, world, &view, [w, h], mode);
+        if let Some(reload) = self.reload.as_mut() {
+            gpu.overlay.sync_saved(reload);
+        }
         self.frames += 1;
         if shoot.is_some() {
             let (device, queue) = (&gpu.renderer.device, &gpu.renderer.queue);
@@ -339,6 +350,40 @@ impl App {
             self.viewport_dirty |= gpu.configure();
         }
         self.report(now);
+    }
+
+    /// Applies a settled change of the scene file: the new scene replaces the old, or the
+    /// error goes to the console (by `HotReload`), the inspector and the window's banner.
+    fn poll_reload(&mut self) {
+        let Some(reload) = self.reload.as_mut() else {
+            return;
+        };
+        let old_mode = reload.desc.render_mode;
+        let event = reload.poll(&mut self.game.world);
+        if let Some(ReloadEvent::Reloaded {
+            camera_changed,
+            took,
+        }) = event
+        {
+            println!("{}: reloaded in {took:.1?}", reload.path().display());
+            self.game.animate_first_point_light();
+            if camera_changed {
+                let camera = reload.spawned.camera;
+                self.camera = Some(camera);
+                if let Some(t) = self.game.world.get::<Transform>(camera) {
+                    self.control = Control::new(t);
+                }
+            }
+            if let Some(mode) = reload.desc.render_mode.filter(|m| Some(*m) != old_mode) {
+                self.mode = mode;
+            }
+            if let Some(gpu) = self.gpu.as_mut() {
+                gpu.overlay.reloaded(reload);
+            }
+        }
+        if let Some(gpu) = self.gpu.as_mut() {
+            gpu.overlay.inspector.scene_error = reload.error().map(str::to_owned);
+        }
     }
 
     /// Title twice a second, the stats summary on stdout once a second.
@@ -467,6 +512,19 @@ pub fn run(args: &Args) -> Result<(), String> {
     let active = cameras.iter(&game.world).filter(|(_, c, _)| c.active);
     let camera = active.min_by_key(|(e, _, _)| *e).map(|(e, _, t)| (e, *t));
     let mode = args.render_mode(game.scene_mode);
+    let reload = game.scene.take().and_then(|(desc, spawned)| {
+        let root = assets_root(&args.scene);
+        match HotReload::adopt(&args.scene, &root, desc, spawned) {
+            Ok(r) => {
+                println!("watching {} (edits reload live)", args.scene.display());
+                Some(r)
+            }
+            Err(e) => {
+                log::warn!("hot reload off: {e}");
+                None
+            }
+        }
+    });
     let event_loop = EventLoop::new().map_err(|e| format!("event loop: {e}"))?;
     let now = Instant::now();
     let mut app = App {
@@ -482,6 +540,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         mode,
         args: args.clone(),
         frames: 0,
+        reload,
     };
     let result = event_loop.run_app(&mut app);
     app.error

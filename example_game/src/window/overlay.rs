@@ -8,8 +8,11 @@
 
 use std::path::{Path, PathBuf};
 
-use antumbra::inspector::{EguiIntegration, InspectorState, SaveTarget, draw_inspector};
+use antumbra::inspector::{
+    EguiIntegration, InspectorState, SaveTarget, draw_inspector, draw_scene_error,
+};
 use antumbra::render::RenderMode;
+use antumbra::scene::HotReload;
 use antumbra::transform::Transform;
 use bevy_ecs::prelude::*;
 use winit::event::WindowEvent;
@@ -113,7 +116,12 @@ impl Overlay {
             &renderer.queue,
             target,
             size,
-            |ctx| draw_inspector(ctx, world, inspector),
+            |ctx| {
+                draw_inspector(ctx, world, inspector);
+                if let Some(err) = &inspector.scene_error {
+                    draw_scene_error(ctx, err);
+                }
+            },
         );
         *mode = self.inspector.render_mode;
         // A light moved in the panel stops orbiting, or the animation would undo the edit.
@@ -124,6 +132,26 @@ impl Overlay {
         {
             entity.remove::<Orbiting>();
             println!("inspector: light {e} moved by hand, its orbit animation stopped");
+        }
+    }
+}
+
+impl Overlay {
+    /// After a hot reload: "Save" now writes the reloaded scene (its objects, its order).
+    pub fn reloaded(&mut self, reload: &HotReload) {
+        if let Some(target) = &mut self.inspector.save {
+            target.base = reload.desc.clone();
+        }
+        self.inspector.scene_error = None;
+    }
+
+    /// After the inspector saved the file, tells the watcher, so the save is not reloaded.
+    pub fn sync_saved(&mut self, reload: &mut HotReload) {
+        if let Some(target) = &self.inspector.save
+            && target.base != reload.desc
+            && let Ok(text) = std::fs::read_to_string(&target.path)
+        {
+            reload.note_saved(target.base.clone(), text);
         }
     }
 }

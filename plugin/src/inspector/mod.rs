@@ -82,6 +82,9 @@ pub struct InspectorState {
     pub gpu_ms: History,
     /// The outcome of the last save: the message and whether it failed.
     pub status: Option<(String, bool)>,
+    /// Why the scene file's current text is not running (hot reload, `file:line:column: …`);
+    /// shown in red at the top of the panel. The game sets it from `HotReload::error`.
+    pub scene_error: Option<String>,
     /// Refused edits of the selected light, by field: the message shown in red.
     errors: HashMap<&'static str, String>,
     errors_for: Option<Entity>,
@@ -106,6 +109,7 @@ impl InspectorState {
             frame_ms: History::new(HISTORY_LEN),
             gpu_ms: History::new(HISTORY_LEN),
             status: None,
+            scene_error: None,
             errors: HashMap::new(),
             errors_for: None,
             exposure_error: None,
@@ -178,6 +182,35 @@ pub fn inspector_ui(ui: &mut Ui, world: &mut World, state: &mut InspectorState) 
         });
 }
 
+/// A red banner at the top left of the window with a scene file error (hot reload), shown
+/// whether or not the inspector is open, so a bad edit is never silent.
+pub fn draw_scene_error(ctx: &egui::Context, message: &str) {
+    egui::Area::new(egui::Id::unique("antumbra_scene_error"))
+        .anchor(egui::Align2::LEFT_TOP, egui::vec2(8.0, 8.0))
+        .interactable(false)
+        .show(ctx, |ui| {
+            egui::Frame::popup(ui.style())
+                .fill(egui::Color32::from_rgba_unmultiplied(40, 0, 0, 230))
+                .show(ui, |ui| {
+                    ui.set_max_width(560.0);
+                    ui.label(
+                        RichText::new(
+                            "Scene file not reloaded (the last good scene keeps running):",
+                        )
+                        .color(egui::Color32::WHITE),
+                    );
+                    ui.add(
+                        egui::Label::new(
+                            RichText::new(message)
+                                .monospace()
+                                .color(lights_ui::ERROR_RED),
+                        )
+                        .wrap(),
+                    );
+                });
+        });
+}
+
 fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
     ui.horizontal(|ui| {
         ui.heading("Antumbra inspector");
@@ -192,6 +225,12 @@ fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
             }
         }
     });
+    if let Some(err) = &state.scene_error {
+        ui.label(
+            RichText::new(format!("Scene file not reloaded: {err}")).color(lights_ui::ERROR_RED),
+        )
+        .on_hover_text("The last good scene keeps running; fix the file and save it again.");
+    }
     if let Some((msg, failed)) = &state.status {
         let color = if *failed {
             lights_ui::ERROR_RED

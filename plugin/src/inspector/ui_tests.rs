@@ -202,3 +202,18 @@ fn typing_a_negative_intensity_is_refused() {
     assert_eq!(lamp(&mut h).1.intensity, LuminousIntensity::Lumens(250.0));
     assert!(h.state().state.field_error("intensity").is_none());
 }
+
+#[test]
+fn a_scene_file_error_is_shown_in_the_panel() {
+    let mut h = harness();
+    let msg = "scene.ron:4:71: Expected comma";
+    h.state_mut().state.scene_error = Some(msg.into());
+    h.run();
+    h.get_by_label(&format!("Scene file not reloaded: {msg}"));
+    h.state_mut().state.scene_error = None;
+    h.run();
+    assert!(
+        h.query_by_label(&format!("Scene file not reloaded: {msg}"))
+            .is_none()
+    );
+}

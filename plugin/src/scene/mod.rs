@@ -65,6 +65,7 @@ pub mod gltf;
 mod many_lights;
 mod spawn;
 mod validate;
+pub mod watch;
 
 #[cfg(test)]
 mod glb_writer;
@@ -82,6 +83,7 @@ pub use format::*;
 pub use many_lights::{MANY_LIGHTS_EV100, many_lights_scene};
 pub use spawn::{SpawnedScene, despawn_scene, spawn_scene};
 pub use validate::validate_scene;
+pub use watch::{HotReload, ReloadEvent, SceneWatcher};
 
 /// Why a scene could not be loaded or spawned. `origin` (the scene file name) is empty for
 /// errors from [`spawn_scene`], which sees only the `SceneDesc`.

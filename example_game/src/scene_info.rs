@@ -2,7 +2,9 @@
 //! per light in world space with SI/photometric units, so authors can check what the loader
 //! understood:
 //! `light kind=spot pos=x,y,z dir=x,y,z color=r,g,b intensity_cd=… range_m=… inner_deg=… outer_deg=…`
-//! (`intensity_lux=…` for directional lights). A bad file prints the error and exits non-zero.
+//! (`intensity_lux=… range_m=inf` for directional lights, which have no position). A glTF light
+//! without `range` gets the loader's cut-off range (where it falls to 0.01 lux), printed as
+//! such. A bad file prints the error and exits non-zero.
 
 use std::path::Path;
 
@@ -13,8 +15,14 @@ use glam::{UVec2, Vec3};
 
 use crate::setup::Game;
 
+/// Four decimals, with −0.0000 (from rounding noise like cos 90°) printed as 0.0000.
+fn num(x: f32) -> String {
+    let r = (x * 1e4).round() / 1e4 + 0.0;
+    format!("{r:.4}")
+}
+
 fn v3(v: Vec3) -> String {
-    format!("{:.4},{:.4},{:.4}", v.x, v.y, v.z)
+    format!("{},{},{}", num(v.x), num(v.y), num(v.z))
 }
 
 /// A scene holding just the glTF file (with its KHR_lights_punctual lights).
@@ -48,6 +56,14 @@ fn gltf_scene(path: &Path) -> SceneDesc {
 }
 
 pub fn run(path: &Path) -> Result<(), String> {
+    for line in describe(path)? {
+        println!("{line}");
+    }
+    Ok(())
+}
+
+/// The lines `scene-info` prints: ambient terms, one line per light (in spawn order), a summary.
+pub fn describe(path: &Path) -> Result<Vec<String>, String> {
     let is_gltf = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
@@ -58,12 +74,19 @@ pub fn run(path: &Path) -> Result<(), String> {
         let mut game = Game::empty(UVec2::new(16, 16));
         let desc =
             gltf_scene(&std::path::absolute(path).map_err(|e| format!("{}: {e}", path.display()))?);
-        antumbra::scene::spawn_scene(&mut game.world, &desc, Path::new("/"))
+        let spawned = antumbra::scene::spawn_scene(&mut game.world, &desc, Path::new("/"))
             .map_err(|e| format!("{}: {e}", path.display()))?;
+        game.scene = Some((desc, spawned));
         game
     } else {
         Game::load(path, UVec2::new(16, 16), false)?
     };
+    // Lines follow the file: scene lights in order, then lights imported from glTF files.
+    let order: Vec<Entity> = game
+        .scene
+        .as_ref()
+        .map(|(_, s)| s.lights.clone())
+        .unwrap_or_default();
     game.advance(0.0);
     let world = &mut game.world;
     let mut lines = Vec::new();
@@ -72,10 +95,10 @@ pub fn run(path: &Path) -> Result<(), String> {
         lines.push((
             e,
             format!(
-                "light kind=directional dir={} color={} intensity_lux={:.4}",
+                "light kind=directional dir={} color={} intensity_lux={} range_m=inf",
                 v3(t.forward()),
                 v3(l.color),
-                l.illuminance_lux
+                num(l.illuminance_lux)
             ),
         ));
     }
@@ -84,12 +107,11 @@ pub fn run(path: &Path) -> Result<(), String> {
         lines.push((
             e,
             format!(
-                "light kind=point pos={} color={} intensity_cd={:.4} range_m={:.4} radius_m={:.4}",
+                "light kind=point pos={} color={} intensity_cd={} range_m={}",
                 v3(t.translation()),
                 v3(l.color),
-                l.intensity.candela(),
-                l.range_m,
-                l.radius_m
+                num(l.intensity.candela()),
+                num(l.range_m),
             ),
         ));
     }
@@ -98,35 +120,83 @@ pub fn run(path: &Path) -> Result<(), String> {
         lines.push((
             e,
             format!(
-                "light kind=spot pos={} dir={} color={} intensity_cd={:.4} range_m={:.4} inner_deg={:.4} outer_deg={:.4} mode={:?}",
+                "light kind=spot pos={} dir={} color={} intensity_cd={} range_m={} inner_deg={} outer_deg={}",
                 v3(t.translation()),
                 v3(t.forward()),
                 v3(l.color),
-                l.intensity.candela(),
-                l.range_m,
-                l.inner_angle_rad.to_degrees(),
-                l.outer_angle_rad.to_degrees(),
-                l.mode
+                num(l.intensity.candela()),
+                num(l.range_m),
+                num(l.inner_angle_rad.to_degrees()),
+                num(l.outer_angle_rad.to_degrees()),
             ),
         ));
     }
+    let mut out = Vec::new();
     let mut q = world.query::<&AmbientLight>();
     for a in q.iter(world) {
-        println!(
-            "light kind=ambient color={} intensity_nits={:.4}",
+        out.push(format!(
+            "light kind=ambient color={} intensity_nits={}",
             v3(a.color),
-            a.intensity_nits
+            num(a.intensity_nits)
+        ));
+    }
+    lines.sort_by_key(|(e, _)| (order.iter().position(|o| o == e).unwrap_or(usize::MAX), *e));
+    let n = lines.len();
+    out.extend(lines.into_iter().map(|(_, l)| l));
+    let meshes = world.resource::<MeshStore>().len();
+    out.push(format!(
+        "scene file={} lights={n} meshes={meshes}",
+        path.display()
+    ));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assets() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+    }
+
+    /// The shipped glTF light scene in the issue's format: world positions through the
+    /// rotated `Gantry` parent, the spot along the node's −Z, glTF cd / lux kept, cone
+    /// half-angles 0.3/0.5 rad in degrees (values worked out in `lights_demo.rs`).
+    #[test]
+    fn gltf_lights_print_in_the_issue_format() {
+        let path = assets().join("models/lights_demo.gltf");
+        let lines = describe(&path).unwrap();
+        let expected = [
+            "light kind=point pos=2.0000,1.5000,1.0000 color=1.0000,0.8000,0.6000 intensity_cd=80.0000 range_m=6.0000",
+            "light kind=spot pos=0.0000,3.0000,-1.0000 dir=-0.5000,-0.8660,0.0000 color=0.6000,0.8000,1.0000 intensity_cd=300.0000 range_m=8.0000 inner_deg=17.1887 outer_deg=28.6479",
+            "light kind=directional dir=0.3536,-0.7071,-0.6124 color=1.0000,0.9500,0.9000 intensity_lux=2000.0000 range_m=inf",
+            // No `range` in the file: cut where 5 cd falls to 0.01 lux, √(5 / 0.01) m.
+            "light kind=point pos=-2.0000,0.3000,-1.0000 color=1.0000,0.3000,0.1000 intensity_cd=5.0000 range_m=22.3607",
+        ];
+        assert_eq!(lines[..4], expected, "{lines:#?}");
+        assert_eq!(
+            lines[4],
+            format!("scene file={} lights=4 meshes=2", path.display())
         );
     }
-    lines.sort_by_key(|(e, _)| *e);
-    for (_, line) in &lines {
-        println!("{line}");
+
+    /// The RON scene that places the glTF file prints the same lights, plus its ambient term.
+    #[test]
+    fn ron_scene_with_the_gltf_prints_its_lights() {
+        let lines = describe(&assets().join("scenes/gltf_lights.ron")).unwrap();
+        assert!(lines[0].starts_with("light kind=ambient "), "{lines:#?}");
+        assert!(
+            lines.iter().any(|l| l.starts_with(
+                "light kind=spot pos=0.0000,3.0000,-1.0000 dir=-0.5000,-0.8660,0.0000 "
+            )),
+            "{lines:#?}"
+        );
+        assert_eq!(lines.len(), 1 + 4 + 1, "{lines:#?}");
     }
-    let meshes = world.resource::<MeshStore>().len();
-    println!(
-        "scene file={} lights={} meshes={meshes}",
-        path.display(),
-        lines.len()
-    );
-    Ok(())
+
+    #[test]
+    fn a_bad_file_is_an_error() {
+        let err = describe(&assets().join("models/missing.gltf")).unwrap_err();
+        assert!(err.contains("no such file"), "{err}");
+    }
 }

@@ -2,8 +2,11 @@
 //!
 //! Consumes a file path and an optional node name; produces a [`GltfModel`]: one
 //! [`GltfPrimitive`] per triangle primitive (vertices already in model space, i.e. with the
-//! node's world transform baked in), the decoded base-colour textures as RGBA8 sRGB, and the
-//! KHR_lights_punctual lights as components with model-space transforms. Nothing touches a
+//! node's world transform baked in), the decoded base-colour textures as RGBA8 sRGB, the
+//! metallic-roughness / normal / emissive maps ([`MaterialMaps`]: imported, not drawn yet),
+//! KHR_materials_emissive_strength folded into `emissive_nits`, and the KHR_lights_punctual
+//! lights as components with model-space transforms (point/spot `intensity` in candela,
+//! directional in lux, spot cone half-angles, the spot shining along the node's −Z). Nothing touches a
 //! `World`: the scene spawner adds the results to the stores only once everything loaded.
 //!
 //! Baking the node transform into the vertices (rather than one entity per node) keeps
@@ -41,6 +44,28 @@ pub struct GltfPrimitive {
     pub material: Material,
     /// Index into [`GltfModel::textures`] of the base-colour texture.
     pub texture: Option<usize>,
+    /// The material's other maps, indices into [`GltfModel::material_maps`]. Imported and
+    /// kept, but **not drawn yet**: `Material` (and the shaders) have only the base-colour
+    /// texture, so these do not reach the renderer's stores.
+    pub maps: MaterialMaps,
+}
+
+/// A primitive's metallic-roughness, normal and emissive textures (indices into
+/// [`GltfModel::material_maps`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MaterialMaps {
+    /// Linear; G = roughness, B = metallic (multiplied into the factors by glTF's rules).
+    pub metallic_roughness: Option<usize>,
+    /// Linear tangent-space normals and the glTF `scale` of their XY.
+    pub normal: Option<(usize, f32)>,
+    /// sRGB; multiplied into `emissive_nits`.
+    pub emissive: Option<usize>,
+}
+
+impl MaterialMaps {
+    pub fn any(&self) -> bool {
+        self.metallic_roughness.is_some() || self.normal.is_some() || self.emissive.is_some()
+    }
 }
 
 /// A KHR_lights_punctual light, as the component it becomes.
@@ -66,6 +91,8 @@ pub struct GltfModel {
     /// The glTF image index each texture was decoded from, so loads of different nodes of
     /// one file can share textures.
     pub texture_images: Vec<usize>,
+    /// Decoded metallic-roughness, normal and emissive textures (see [`MaterialMaps`]).
+    pub material_maps: Vec<TextureData>,
     pub lights: Vec<GltfLight>,
 }
 
@@ -135,6 +162,7 @@ fn import(bytes: &[u8], base: &Path, want: Option<&str>) -> Result<GltfModel, St
     let nodes = select_nodes(&document, want)?;
     let mut model = GltfModel::default();
     let mut textures: HashMap<usize, usize> = HashMap::new();
+    let mut maps: HashMap<(usize, bool), usize> = HashMap::new();
     for (node, world) in nodes {
         let node_name = node
             .name()
@@ -151,11 +179,13 @@ fn import(bytes: &[u8], base: &Path, want: Option<&str>) -> Result<GltfModel, St
                 };
                 let (material, texture) =
                     read_material(&prim.material(), base, &buffers, &mut textures, &mut model)?;
+                let maps = read_maps(&prim.material(), base, &buffers, &mut maps, &mut model)?;
                 model.primitives.push(GltfPrimitive {
                     name,
                     mesh: mesh_data,
                     material,
                     texture,
+                    maps,
                 });
             }
         }
@@ -395,6 +425,63 @@ fn read_material(
     model.texture_images.push(image.index());
     cache.insert(image.index(), model.textures.len() - 1);
     Ok((material, Some(model.textures.len() - 1)))
+}
+
+/// Decodes the material's metallic-roughness, normal and emissive textures into
+/// `model.material_maps` (each image once per colour space).
+fn read_maps(
+    mat: &gltf::Material,
+    base: &Path,
+    buffers: &[gltf::buffer::Data],
+    cache: &mut HashMap<(usize, bool), usize>,
+    model: &mut GltfModel,
+) -> Result<MaterialMaps, String> {
+    let label = mat.name().map_or_else(
+        || format!("material {}", mat.index().map_or(-1, |i| i as i64)),
+        |n| format!("material \"{n}\""),
+    );
+    let mut load = |texture: gltf::Texture, tex_coord: u32, srgb: bool, what: &str| {
+        if tex_coord != 0 {
+            log::warn!("glTF {label}: {what} texture uses TEXCOORD_{tex_coord}; ignored");
+            return Ok(None);
+        }
+        let image = texture.source();
+        if let Some(&i) = cache.get(&(image.index(), srgb)) {
+            return Ok(Some(i));
+        }
+        let data = gltf::image::Data::from_source(image.source(), Some(base), buffers)
+            .map_err(|e| format!("{label}: cannot decode {what} image {}: {e}", image.index()))?;
+        let rgba8 = to_rgba8(&data).map_err(|e| format!("{label}: {what} image: {e}"))?;
+        model.material_maps.push(TextureData {
+            name: image
+                .name()
+                .map_or_else(|| format!("image{}", image.index()), str::to_owned),
+            width: data.width,
+            height: data.height,
+            rgba8,
+            srgb,
+        });
+        cache.insert((image.index(), srgb), model.material_maps.len() - 1);
+        Ok::<_, String>(Some(model.material_maps.len() - 1))
+    };
+    let pbr = mat.pbr_metallic_roughness();
+    let metallic_roughness = match pbr.metallic_roughness_texture() {
+        Some(i) => load(i.texture(), i.tex_coord(), false, "metallic-roughness")?,
+        None => None,
+    };
+    let normal = match mat.normal_texture() {
+        Some(n) => load(n.texture(), n.tex_coord(), false, "normal")?.map(|i| (i, n.scale())),
+        None => None,
+    };
+    let emissive = match mat.emissive_texture() {
+        Some(i) => load(i.texture(), i.tex_coord(), true, "emissive")?,
+        None => None,
+    };
+    Ok(MaterialMaps {
+        metallic_roughness,
+        normal,
+        emissive,
+    })
 }
 
 fn read_light(

@@ -70,6 +70,8 @@ pub mod watch;
 #[cfg(test)]
 mod glb_writer;
 #[cfg(test)]
+mod lights_demo;
+#[cfg(test)]
 mod pillar;
 #[cfg(test)]
 mod tests;

@@ -230,6 +230,12 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                         })
                 })
                 .collect();
+            if model.primitives.iter().any(|p| p.maps.any()) {
+                log::warn!(
+                    "{path}: metallic-roughness / normal / emissive textures are imported but \
+                     not drawn yet (the renderer samples only the base-colour texture)"
+                );
+            }
             let primitives = model
                 .primitives
                 .into_iter()

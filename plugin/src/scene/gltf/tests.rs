@@ -189,3 +189,124 @@ fn gltf_generates_indices_normals_and_reads_lights() {
         .map(|(_, t)| *t);
     assert_eq!(lamp.unwrap().translation, Vec3::new(0.0, 4.0, 0.0));
 }
+
+/// The shipped `assets/models/lights_demo.gltf` (see `scene/lights_demo.rs`): every light in
+/// model space with glTF's units, the spot along its node's −Z through a rotated parent, and
+/// the block's material maps and emissive strength.
+#[test]
+fn lights_demo_lights_and_materials_arrive() {
+    let model = load_gltf(&assets_root().join("models/lights_demo.gltf"), None).unwrap();
+    let names: Vec<&str> = model.lights.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["bulb", "spot", "sun", "glow"]);
+    let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-5;
+
+    let [bulb, spot, sun, glow] = &model.lights[..] else {
+        unreachable!()
+    };
+    let GltfLightKind::Point(p) = bulb.light else {
+        panic!("{bulb:?}")
+    };
+    assert_eq!(
+        (p.intensity, p.range_m, p.color),
+        (
+            LuminousIntensity::Candela(80.0),
+            6.0,
+            Vec3::new(1.0, 0.8, 0.6)
+        )
+    );
+    assert!(close(bulb.transform.translation, Vec3::new(2.0, 1.5, 1.0)));
+
+    // SpotHead: pitched −60° about X, under Gantry (yaw +90° about Y, at (0, 3, 0)), 1 m
+    // along the gantry's +X. −Z pitched down 60° is (0, −sin 60°, −cos 60°); the yaw turns
+    // (x, y, z) into (z, y, −x): (−0.5, −0.866, 0). Its position: (0, 3, 0) + (0, 0, −1).
+    let GltfLightKind::Spot(s) = spot.light else {
+        panic!("{spot:?}")
+    };
+    assert_eq!(s.intensity, LuminousIntensity::Candela(300.0));
+    assert_eq!(
+        (s.range_m, s.inner_angle_rad, s.outer_angle_rad),
+        (8.0, 0.3, 0.5)
+    );
+    assert!(close(spot.transform.translation, Vec3::new(0.0, 3.0, -1.0)));
+    let axis = Vec3::new(-0.5, -(3f32.sqrt()) / 2.0, 0.0);
+    assert!(
+        close(spot.transform.forward(), axis),
+        "{}",
+        spot.transform.forward()
+    );
+
+    // Sun: yaw −30°, pitch −45°: (sin 30°·cos 45°, −sin 45°, −cos 30°·cos 45°).
+    let GltfLightKind::Directional(d) = sun.light else {
+        panic!("{sun:?}")
+    };
+    assert_eq!(d.illuminance_lux, 2000.0);
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let dir = Vec3::new(0.5 * h, -h, -(3f32.sqrt()) / 2.0 * h);
+    assert!(
+        close(sun.transform.forward(), dir),
+        "{}",
+        sun.transform.forward()
+    );
+
+    // Glow: no range (unbounded) → cut at 0.01 lux, √(5 cd / 0.01 lux) m; node scale dropped.
+    let GltfLightKind::Point(g) = glow.light else {
+        panic!("{glow:?}")
+    };
+    assert_eq!(g.intensity, LuminousIntensity::Candela(5.0));
+    assert!((g.range_m - 500f32.sqrt()).abs() < 1e-4, "{}", g.range_m);
+    assert_eq!(glow.transform.scale, Vec3::ONE);
+    assert!(close(
+        glow.transform.translation,
+        Vec3::new(-2.0, 0.3, -1.0)
+    ));
+
+    // The block: emissive factor × KHR_materials_emissive_strength, base colour texture
+    // (sRGB), and its metallic-roughness / normal (linear) and emissive (sRGB) maps kept.
+    let block = model
+        .primitives
+        .iter()
+        .find(|p| p.name.starts_with("Block"))
+        .unwrap();
+    assert_eq!(block.material.emissive_nits, Vec3::new(4.0, 2.0, 1.0));
+    assert_eq!(
+        (block.material.metallic, block.material.roughness),
+        (0.5, 0.8)
+    );
+    assert!(block.texture.is_some_and(|t| model.textures[t].srgb));
+    let maps = block.maps;
+    let mr = &model.material_maps[maps.metallic_roughness.unwrap()];
+    assert!(
+        !mr.srgb && mr.rgba8[..4] == [0, 128, 255, 255],
+        "{:?}",
+        &mr.rgba8[..4]
+    );
+    let (n, scale) = maps.normal.unwrap();
+    assert!(!model.material_maps[n].srgb && scale == 0.5);
+    assert!(model.material_maps[maps.emissive.unwrap()].srgb);
+    assert_eq!(model.material_maps.len(), 3);
+    let floor = model
+        .primitives
+        .iter()
+        .find(|p| p.name.starts_with("Floor"));
+    assert!(!floor.unwrap().maps.any());
+}
+
+/// Through the RON scene that places it: the same lights, spawned with world transforms.
+#[test]
+fn gltf_lights_scene_spawns_the_files_lights() {
+    let scene = crate::scene::load_scene_file(assets_root().join("scenes/gltf_lights.ron"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut world = World::new();
+    let spawned = spawn_scene(&mut world, &scene, &assets_root()).unwrap();
+    assert_eq!(spawned.lights.len(), 4);
+    assert_eq!(count::<PointLight>(&mut world), 2);
+    assert_eq!(count::<SpotLight>(&mut world), 1);
+    assert_eq!(count::<crate::light::DirectionalLight>(&mut world), 1);
+    let spot = world
+        .query::<(&Name, &crate::transform::Transform)>()
+        .iter(&world)
+        .find(|(n, _)| n.as_str() == "demo/spot")
+        .map(|(_, t)| *t)
+        .unwrap();
+    assert!((spot.translation - Vec3::new(0.0, 3.0, -1.0)).length() < 1e-5);
+}

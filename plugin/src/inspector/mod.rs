@@ -37,6 +37,8 @@ pub mod world;
 mod tests;
 #[cfg(test)]
 mod ui_tests;
+#[cfg(test)]
+mod snapshot_tests;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -182,17 +184,17 @@ pub fn inspector_ui(ui: &mut Ui, world: &mut World, state: &mut InspectorState) 
         });
 }
 
-/// A red banner at the top left of the window with a scene file error (hot reload), shown
+/// A red banner at the bottom left of the window (clear of the panel's heading) with a scene file error (hot reload), shown
 /// whether or not the inspector is open, so a bad edit is never silent.
 pub fn draw_scene_error(ctx: &egui::Context, message: &str) {
     egui::Area::new(egui::Id::unique("antumbra_scene_error"))
-        .anchor(egui::Align2::LEFT_TOP, egui::vec2(8.0, 8.0))
+        .anchor(egui::Align2::LEFT_BOTTOM, egui::vec2(8.0, -8.0))
         .interactable(false)
         .show(ctx, |ui| {
             egui::Frame::popup(ui.style())
                 .fill(egui::Color32::from_rgba_unmultiplied(40, 0, 0, 230))
                 .show(ui, |ui| {
-                    ui.set_max_width(560.0);
+                    ui.set_max_width(420.0);
                     ui.label(
                         RichText::new(
                             "Scene file not reloaded (the last good scene keeps running):",

@@ -80,6 +80,7 @@ pub(super) fn lights_section(ui: &mut Ui, world: &mut World, state: &mut Inspect
     };
     if state.errors_for != Some(e) {
         state.errors.clear();
+        state.shadow_error = None;
         state.errors_for = Some(e);
     }
     ui.separator();
@@ -96,6 +97,7 @@ pub(super) fn lights_section(ui: &mut Ui, world: &mut World, state: &mut Inspect
     });
     if state.selected == Some(e) {
         light_editor(ui, world, state, e);
+        shadows_block(ui, world, state, e);
     }
 }
 
@@ -193,6 +195,15 @@ fn light_editor(ui: &mut Ui, world: &mut World, state: &mut InspectorState, e: E
             }
         }
     }
+}
+
+/// The selected light's shadow settings, below its transform.
+fn shadows_block(ui: &mut Ui, world: &mut World, state: &mut InspectorState, e: Entity) {
+    let Some((value, _)) = read_light(world, e) else {
+        return;
+    };
+    ui.separator();
+    super::shadows_ui::shadow_editor(ui, world, state, e, value.kind());
 }
 
 fn light_fields(ui: &mut Ui, state: &InspectorState, v: &LightValue, edit: &mut Option<LightEdit>) {

@@ -31,14 +31,15 @@ pub mod edit;
 mod integration;
 mod lights_ui;
 mod renderer_ui;
+mod shadows_ui;
 pub mod world;
 
+#[cfg(test)]
+mod snapshot_tests;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
 mod ui_tests;
-#[cfg(test)]
-mod snapshot_tests;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -53,6 +54,7 @@ pub use edit::{
 };
 pub use integration::EguiIntegration;
 pub use renderer_ui::{HISTORY_LEN, History};
+pub use shadows_ui::{TECHNIQUES, apply_shadow_edit, set_shadow_flags};
 pub use world::{DisabledLight, LightEntry, LightStatus, save_scene, scene_from_world};
 
 use crate::render::RenderMode;
@@ -91,6 +93,8 @@ pub struct InspectorState {
     errors: HashMap<&'static str, String>,
     errors_for: Option<Entity>,
     exposure_error: Option<String>,
+    /// The refused shadow-settings edit of the selected light.
+    shadow_error: Option<String>,
     /// The yaw/pitch/roll last typed for an entity and the rotation they produced.
     euler: Option<(Entity, Quat, Vec3)>,
 }
@@ -115,6 +119,7 @@ impl InspectorState {
             errors: HashMap::new(),
             errors_for: None,
             exposure_error: None,
+            shadow_error: None,
             euler: None,
         }
     }
@@ -244,6 +249,9 @@ fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
     CollapsingHeader::new("Lights")
         .default_open(true)
         .show(ui, |ui| lights_ui::lights_section(ui, world, state));
+    CollapsingHeader::new("Objects (shadows)")
+        .default_open(false)
+        .show(ui, |ui| shadows_ui::objects_section(ui, world));
     CollapsingHeader::new("Renderer")
         .default_open(true)
         .show(ui, |ui| renderer_ui::renderer_section(ui, world, state));

@@ -308,3 +308,44 @@ fn save_now_writes_a_file_that_loads_back() {
     let mut none = super::InspectorState::default();
     assert!(none.save_now(&mut world).is_err());
 }
+
+/// Shadow settings and casts/receives flags edited in the world are what "Save" writes, and
+/// the file loads back with them.
+#[test]
+fn shadow_edits_reach_the_saved_scene() {
+    use crate::shadow::{NotShadowCaster, NotShadowReceiver, ShadowTechnique};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
+    let base = crate::scene::load_scene_file(root.join("scenes/showcase.ron")).unwrap();
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    crate::add_plugin(&mut world, &mut schedule);
+    spawn_scene(&mut world, &base, &root).unwrap();
+    let sun = find(&mut world, "sun");
+    let settings = super::apply_shadow_edit(None, |s| {
+        s.resolution = 512;
+        s.technique = ShadowTechnique::Hard;
+        s.cascades.count = 2;
+    })
+    .unwrap();
+    assert!(super::apply_shadow_edit(None, |s| s.cascades.count = 9).is_err());
+    world.entity_mut(sun).insert(settings);
+    let floor = find(&mut world, "floor");
+    super::set_shadow_flags(&mut world, floor, false, false);
+    assert!(world.get::<NotShadowCaster>(floor).is_some());
+    assert!(world.get::<NotShadowReceiver>(floor).is_some());
+    let saved = scene_from_world(&mut world, &base, None);
+    let text = scene_to_ron(&saved).unwrap();
+    let back = load_scene_str(&text, "saved.ron", &root).unwrap();
+    let sun_desc = back.lights.iter().find(|l| l.name() == "sun").unwrap();
+    assert_eq!(sun_desc.shadows(), Some(&settings));
+    let floor_desc = back.objects.iter().find(|o| o.name == "floor").unwrap();
+    assert!(!floor_desc.casts_shadows && !floor_desc.receives_shadows);
+    // Untouched objects keep casting.
+    assert!(
+        back.objects
+            .iter()
+            .find(|o| o.name == "crate")
+            .unwrap()
+            .casts_shadows
+    );
+}

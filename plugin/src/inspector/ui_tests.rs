@@ -217,3 +217,76 @@ fn a_scene_file_error_is_shown_in_the_panel() {
             .is_none()
     );
 }
+
+#[test]
+fn shadow_settings_and_object_flags_through_the_panel() {
+    use crate::shadow::{NotShadowCaster, ShadowSettings};
+    let mut h = harness();
+    let floor = {
+        let world = &mut h.state_mut().world;
+        world.init_resource::<crate::mesh::MeshStore>();
+        let mesh = world
+            .resource_mut::<crate::mesh::MeshStore>()
+            .add(crate::mesh::primitives::plane(4.0, 4.0));
+        world
+            .spawn((
+                crate::mesh::Mesh3d(mesh),
+                crate::mesh::Material::default(),
+                Transform::IDENTITY,
+                Name::new("floor"),
+            ))
+            .id()
+    };
+    h.get_by_label("lamp").click();
+    h.run();
+    let e = lamp(&mut h).0;
+    assert!(h.state().world.get::<ShadowSettings>(e).is_none());
+    h.get_by_label("Casts shadows").click();
+    h.run();
+    let s = *h.state().world.get::<ShadowSettings>(e).expect("inserted");
+    assert!(s.enabled && s == ShadowSettings::default());
+
+    h.get_by_label("Resolution (texels)")
+        .set_value_accesskit(2048.0);
+    h.run();
+    assert_eq!(
+        h.state().world.get::<ShadowSettings>(e).unwrap().resolution,
+        2048
+    );
+    // Below 16 texels is refused: the component keeps 2048, the reason is shown.
+    h.get_by_label("Resolution (texels)")
+        .set_value_accesskit(8.0);
+    h.run();
+    assert_eq!(
+        h.state().world.get::<ShadowSettings>(e).unwrap().resolution,
+        2048
+    );
+    h.get_by_label("resolution: must be in 16..=16384 texels, got 8");
+    h.get_by_label("Normal offset (texels)")
+        .set_value_accesskit(2.5);
+    h.run();
+    let s = *h.state().world.get::<ShadowSettings>(e).unwrap();
+    assert_eq!(s.bias.normal_offset_texels, 2.5);
+
+    h.get_by_label("Technique").click();
+    h.run();
+    h.get_by_label("hard").click();
+    h.run();
+    assert_eq!(
+        h.state().world.get::<ShadowSettings>(e).unwrap().technique,
+        crate::shadow::ShadowTechnique::Hard
+    );
+    h.run();
+    h.get_by_label("Casts shadows").click();
+    h.run();
+    assert!(!h.state().world.get::<ShadowSettings>(e).unwrap().enabled);
+
+    h.get_by_label("Objects (shadows)").click();
+    h.run();
+    h.get_by_label("casts").click();
+    h.run();
+    assert!(h.state().world.get::<NotShadowCaster>(floor).is_some());
+    h.get_by_label("casts").click();
+    h.run();
+    assert!(h.state().world.get::<NotShadowCaster>(floor).is_none());
+}

@@ -25,6 +25,7 @@ use crate::scene::{
     AmbientDesc, CameraDesc, DirectionalDesc, LightDesc, MeshDesc, Orientation, PointDesc,
     SceneDesc, SpotDesc, scene_to_ron, validate_scene,
 };
+use crate::shadow::ShadowSettings;
 use crate::transform::{GlobalTransform, Transform};
 
 /// A light switched off in the inspector: the light component, parked here until it is
@@ -341,14 +342,56 @@ pub fn scene_from_world(
                     ambient = Some(desc);
                 }
             }
-            other => lights.push((order, light_desc(other, &transform, &entry.name, from))),
+            other => {
+                let mut desc = light_desc(other, &transform, &entry.name, from);
+                // The world's shadow settings (edited in the panel) replace the file's.
+                let shadows = world.get::<ShadowSettings>(entry.entity).copied();
+                match &mut desc {
+                    LightDesc::Directional(d) => d.shadows = shadows,
+                    LightDesc::Point(p) => p.shadows = shadows,
+                    LightDesc::Spot(s) => s.shadows = shadows,
+                }
+                lights.push((order, desc))
+            }
         }
     }
     // `list_lights` is sorted by name, so new lights stay in name order after the stable sort.
     lights.sort_by_key(|(order, _)| *order);
     scene.ambient = ambient;
     scene.lights = lights.into_iter().map(|(_, l)| l).collect();
+    object_shadow_flags(world, &mut scene);
     scene
+}
+
+/// Copies the drawables' casts / receives flags back to the objects they were spawned from
+/// (by name: `floor`, or `pillar/Shaft/...` for a glTF object's primitives). The format has
+/// one flag per object, so a glTF object takes its first primitive's.
+fn object_shadow_flags(world: &mut World, scene: &mut SceneDesc) {
+    let mut q = world.query_filtered::<(
+        Entity,
+        &Name,
+        Has<crate::shadow::NotShadowCaster>,
+        Has<crate::shadow::NotShadowReceiver>,
+    ), With<crate::mesh::Mesh3d>>();
+    let mut drawables: Vec<(Entity, String, bool, bool)> = q
+        .iter(world)
+        .map(|(e, n, no_cast, no_receive)| (e, n.as_str().to_owned(), !no_cast, !no_receive))
+        .collect();
+    drawables.sort_by_key(|d| d.0);
+    for (i, object) in scene.objects.iter_mut().enumerate() {
+        let name = match object.name.as_str() {
+            "" => format!("objects[{i}]"),
+            n => n.to_owned(),
+        };
+        let prefix = format!("{name}/");
+        if let Some((_, _, casts, receives)) = drawables
+            .iter()
+            .find(|d| d.1 == name || d.1.starts_with(&prefix))
+        {
+            object.casts_shadows = *casts;
+            object.receives_shadows = *receives;
+        }
+    }
 }
 
 fn camera_desc(world: &mut World, base: &CameraDesc) -> CameraDesc {

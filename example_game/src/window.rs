@@ -5,6 +5,9 @@
 //! of the active camera's `Transform`, and `FrameStats` in the title (twice a second) and on
 //! stdout (once a second). Orbit (default): left-drag rotates around the initial look target,
 //! the wheel zooms. `F` toggles fly: WASD, Q/E down/up, right-drag looks, Shift is faster.
+//! WASD in orbit mode switches to fly. Game keys ([`play`]): `P` pauses the day/night cycle,
+//! `N` skips half a day, `T` the torch, `L` the light at the screen centre, `G` all point and
+//! spot lights; a click toggles the light under the cursor.
 //! `Esc` quits. `F1` toggles the Antumbra inspector (egui; see [`overlay`]), which gets every
 //! event first: what it takes (clicks on the panel, typing into a field) the camera ignores.
 //! `--screenshot-after N --out FILE` saves frame N of the window, overlay included, and exits.
@@ -13,6 +16,7 @@
 //! scene keeps running.
 
 mod overlay;
+mod play;
 
 use std::collections::HashSet;
 use std::sync::Arc;
@@ -37,6 +41,7 @@ use antumbra::scene::{HotReload, ReloadEvent};
 use crate::args::Args;
 use crate::setup::{Game, assets_root};
 use overlay::{Overlay, Routed};
+use play::Play;
 
 const PITCH_LIMIT: f32 = std::f32::consts::FRAC_PI_2 - 0.01;
 const RAD_PER_PIXEL: f32 = 0.005;
@@ -282,6 +287,8 @@ struct App {
     frames: u32,
     /// Watches the scene file; `None` when watching failed (then the game runs without it).
     reload: Option<HotReload>,
+    /// Day/night, the torch, toggling lights.
+    play: Play,
 }
 
 impl App {
@@ -299,6 +306,7 @@ impl App {
             t.set_if_neq(self.control.transform());
             self.control.dirty = false;
         }
+        self.play.update(&mut self.game.world, self.camera, dt);
         let (w, h) = (gpu.config.width, gpu.config.height);
         if std::mem::take(&mut self.viewport_dirty) {
             self.game.set_viewport(UVec2::new(w, h));
@@ -367,6 +375,7 @@ impl App {
         {
             println!("{}: reloaded in {took:.1?}", reload.path().display());
             self.game.animate_first_point_light();
+            self.play.find_sun(&mut self.game.world);
             if camera_changed {
                 let camera = reload.spawned.camera;
                 self.camera = Some(camera);
@@ -384,6 +393,24 @@ impl App {
         if let Some(gpu) = self.gpu.as_mut() {
             gpu.overlay.inspector.scene_error = reload.error().map(str::to_owned);
         }
+    }
+
+    fn viewport_size(&self) -> Option<Vec2> {
+        let gpu = self.gpu.as_ref()?;
+        Some(Vec2::new(gpu.config.width as f32, gpu.config.height as f32))
+    }
+
+    /// The camera's view ray through window pixel `cursor`.
+    fn view_ray(&self, cursor: Vec2) -> Option<(Vec3, Vec3)> {
+        let e = self.camera?;
+        let t = self.game.world.get::<Transform>(e)?;
+        let c = self.game.world.get::<Camera>(e)?;
+        Some(play::pick_ray(
+            t,
+            c.fov_y_rad,
+            self.viewport_size()?,
+            cursor,
+        ))
     }
 
     /// Title twice a second, the stats summary on stdout once a second.
@@ -430,6 +457,40 @@ impl ApplicationHandler for App {
             && let Routed::Consumed = gpu.overlay.route(&gpu.window, &event)
         {
             return;
+        }
+        if let WindowEvent::KeyboardInput { event: e, .. } = &event
+            && e.state.is_pressed()
+            && !e.repeat
+            && let PhysicalKey::Code(code) = e.physical_key
+        {
+            let centre = self.viewport_size().map(|s| s * 0.5);
+            let ray = centre.and_then(|c| self.view_ray(c));
+            if let Some(msg) = self.play.key(&mut self.game.world, code, self.camera, ray) {
+                return println!("{msg}");
+            }
+            // WASD in orbit mode starts flying from where the camera is.
+            let walk = [KeyCode::KeyW, KeyCode::KeyA, KeyCode::KeyS, KeyCode::KeyD];
+            if !self.control.fly && walk.contains(&code) {
+                self.control.toggle_mode();
+            }
+        }
+        if let WindowEvent::MouseInput {
+            state,
+            button: MouseButton::Left,
+            ..
+        } = &event
+        {
+            let cursor = self.control.cursor;
+            if state.is_pressed() {
+                self.play.press = cursor;
+            } else if let (Some(p), Some(c)) = (self.play.press.take(), cursor)
+                && (p - c).length() < 4.0
+                && let Some(msg) = self
+                    .view_ray(c)
+                    .and_then(|(o, d)| play::toggle_hit(&mut self.game.world, o, d))
+            {
+                println!("{msg}");
+            }
         }
         let control = &mut self.control;
         match event {
@@ -527,6 +588,7 @@ pub fn run(args: &Args) -> Result<(), String> {
     });
     let event_loop = EventLoop::new().map_err(|e| format!("event loop: {e}"))?;
     let now = Instant::now();
+    let play = Play::new(&mut game.world);
     let mut app = App {
         control: Control::new(&camera.map_or(Transform::IDENTITY, |c| c.1)),
         camera: camera.map(|c| c.0),
@@ -541,6 +603,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         args: args.clone(),
         frames: 0,
         reload,
+        play,
     };
     let result = event_loop.run_app(&mut app);
     app.error

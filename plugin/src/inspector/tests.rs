@@ -333,7 +333,16 @@ fn shadow_edits_reach_the_saved_scene() {
     super::set_shadow_flags(&mut world, floor, false, false);
     assert!(world.get::<NotShadowCaster>(floor).is_some());
     assert!(world.get::<NotShadowReceiver>(floor).is_some());
+    // A game-owned light (the example's torch) is not written.
+    world.spawn((
+        SpotLight::default(),
+        Transform::IDENTITY,
+        Name::new("torch"),
+        Unsaved,
+    ));
     let saved = scene_from_world(&mut world, &base, None);
+    assert!(saved.lights.iter().all(|l| l.name() != "torch"));
+    assert_eq!(saved.lights.len(), base.lights.len());
     let text = scene_to_ron(&saved).unwrap();
     let back = load_scene_str(&text, "saved.ron", &root).unwrap();
     let sun_desc = back.lights.iter().find(|l| l.name() == "sun").unwrap();

@@ -33,6 +33,11 @@ use crate::transform::{GlobalTransform, Transform};
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct DisabledLight(pub LightValue);
 
+/// A game-owned light (a carried torch, a muzzle flash) that "Save" leaves out of the scene
+/// file; it is listed and editable like any other.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Unsaved;
+
 /// Where a light stands this frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LightStatus {
@@ -308,7 +313,9 @@ pub fn scene_from_world(
     let mut ambient = None;
     let mut lights = Vec::new();
     for entry in list_lights(world) {
-        if imported_prefixes.iter().any(|p| entry.name.starts_with(p)) {
+        if imported_prefixes.iter().any(|p| entry.name.starts_with(p))
+            || world.get::<Unsaved>(entry.entity).is_some()
+        {
             continue;
         }
         let Some((value, _)) = read_light(world, entry.entity) else {

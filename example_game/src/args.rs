@@ -9,6 +9,7 @@ usage: example_game [COMMAND] [FLAGS]
 
 commands:
   (none)   open a window (or render headless when there is no display)
+  bench lights   cost per shaded pixel of cookies, IES and the environment modes, with errors
   bench modes [--quick] [--mode M]
            every render mode on the many-lights scene, N = 16 … 4096 (--quick: 16, 256):
            table, bench_modes.csv, bench_modes.png
@@ -152,6 +153,9 @@ impl Args {
                 }
                 "modes" if a.command == Command::Bench && a.bench_target.is_none() => {
                     a.bench_target = Some("modes".into())
+                }
+                "lights" if a.command == Command::Bench && a.bench_target.is_none() => {
+                    a.bench_target = Some("lights".into())
                 }
                 "help" | "--help" | "-h" => a.command = Command::Help,
                 "--scene" => a.scene = PathBuf::from(value("--scene")?),

@@ -5,6 +5,7 @@
 
 mod args;
 mod bench;
+mod bench_lights;
 mod bench_modes;
 mod chart;
 mod compare;
@@ -34,6 +35,7 @@ fn main() {
         }
         args::Command::Bench => match args.bench_target.as_deref() {
             Some("modes") => bench_modes::run(&args, args.quick),
+            Some("lights") => bench_lights::run(&args),
             Some(other) => Err(format!(
                 "unknown bench {other:?}; expected `bench` or `bench modes`"
             )),

@@ -18,7 +18,7 @@ use antumbra::reference::{self, ReferenceOptions};
 use antumbra::render::RenderMode;
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
-use glam::{UVec2, Vec3, Vec4};
+use glam::{UVec2, UVec3, Vec3, Vec4};
 use std::f32::consts::PI;
 
 const SIZE: UVec2 = UVec2::new(64, 64);
@@ -339,4 +339,92 @@ fn a_bad_cookie_file_names_the_file() {
         missing.contains("missing.png") && missing.contains("cannot read"),
         "{missing}"
     );
+}
+
+/// A spot lights a red wall next to a grey floor; a 3×2×3 volume is baked with the reference
+/// (64 directions per probe), saved, reloaded, and rendered on the GPU against the reference
+/// evaluating the same volume, with the spot removed so only the volume's light is compared.
+/// Measured (lavapipe): p99 0.042 % (max 0.055 %) of the peak; bake 0.01–0.03 ms per probe
+/// at 64 rays on this 14-triangle scene.
+#[test]
+fn irradiance_volume_bakes_reloads_and_matches_the_reference() {
+    use antumbra::irradiance::{IrradianceVolume, bake, file};
+    let (mut world, mut schedule) = floor_world(8.0);
+    let red = Material {
+        base_color: Vec4::new(0.9, 0.1, 0.1, 1.0),
+        metallic: 0.0,
+        roughness: 1.0,
+        reflectance: 0.0,
+        ..Default::default()
+    };
+    spawn_mesh(
+        &mut world,
+        primitives::cuboid(Vec3::new(0.2, 3.0, 6.0)),
+        red,
+        Transform::from_translation(Vec3::new(2.0, 1.5, 0.0)),
+    );
+    let spot = world
+        .spawn((
+            SpotLight {
+                intensity: LuminousIntensity::Candela(3000.0),
+                range_m: 100.0,
+                inner_angle_rad: 10f32.to_radians(),
+                outer_angle_rad: 12f32.to_radians(),
+                ..Default::default()
+            },
+            Transform::looking_at(Vec3::new(-2.0, 2.0, 0.0), Vec3::new(2.0, 1.5, 0.0), Vec3::Y),
+        ))
+        .id();
+    let volume_transform =
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)).with_scale(Vec3::new(6.0, 2.2, 6.0));
+    schedule.run(&mut world);
+    let scene = antumbra::reference::ReferenceScene::from_world(&mut world).expect("scene");
+    let calls = std::sync::atomic::AtomicU32::new(0);
+    let (probes, report) = bake::bake_volume(
+        &scene,
+        volume_transform.to_affine().into(),
+        UVec3::new(3, 2, 3),
+        bake::BakeOptions {
+            directions: 64,
+            samples_per_light: 1,
+        },
+        &|_, _| {
+            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        },
+    );
+    println!(
+        "bake: {} probes, {} rays, {:.2} ms/probe (debug build)",
+        report.probes,
+        report.rays,
+        report.ms_per_probe()
+    );
+    assert_eq!(calls.into_inner(), 18);
+    let path = std::env::temp_dir().join("antumbra_shaping_test.irrvol");
+    file::save(&path, &probes).unwrap();
+    let loaded = file::load(&path).unwrap();
+    assert_eq!(loaded, probes);
+    // Only the volume's light remains, so the comparison is of the volume lookup alone.
+    world.despawn(spot);
+    world.spawn((
+        IrradianceVolume {
+            normal_offset_m: 0.1,
+            ..Default::default()
+        }
+        .with_probes(loaded),
+        volume_transform,
+    ));
+    let (p99, max, gpu) = gpu_vs_reference(&mut world, &mut schedule, RenderMode::Forward);
+    println!("irradiance volume: p99 {p99:.5} max {max:.5} of peak");
+    assert!(p99 < MAX_REL_P99, "p99 {p99}");
+    // The floor's indirect light next to the wall is red-tinted bounce.
+    let view = world.resource::<ExtractedView>().clone();
+    let reddish = (0..SIZE.x)
+        .filter_map(|x| pixel_on_plane(&view, x, SIZE.y / 2, 0.0).map(|p| (x, p)))
+        .filter(|(_, p)| p.x > 0.5 && p.x < 1.8)
+        .filter(|(x, _)| {
+            let c = gpu.at(*x, SIZE.y / 2);
+            c[0] > 1.5 * c[2] && c[0] > 0.0
+        })
+        .count();
+    assert!(reddish > 3, "{reddish} reddish floor pixels");
 }

@@ -29,6 +29,7 @@ pub mod environment;
 pub mod gpu_types;
 #[cfg(feature = "inspector")]
 pub mod inspector;
+pub mod irradiance;
 pub mod light;
 pub mod mesh;
 pub mod metrics;

@@ -45,6 +45,9 @@ pub struct EnvironmentData {
     /// Exact irradiance (lux) toward each direction, equirect [`IRRADIANCE_MAP_SIZE`].
     pub irradiance_map: EnvironmentMap,
     pub ambient_irradiance: Vec3,
+    /// The map box-downsampled to `CONVOLUTION_SOURCE_WIDTH` (radiance of rays that miss, for
+    /// bakes).
+    pub radiance_map: EnvironmentMap,
 }
 
 impl EnvironmentData {
@@ -55,6 +58,7 @@ impl EnvironmentData {
             sh: Sh9::project_equirect(map).windowed(window),
             irradiance_map: environment::exact_irradiance_map(&source, w, h),
             ambient_irradiance: environment::ambient_irradiance(map),
+            radiance_map: source,
         }
     }
 
@@ -95,6 +99,11 @@ impl EnvironmentLight {
             reason: e.to_string(),
         })?;
         Ok(Self::new(&map, Window::None, diffuse))
+    }
+
+    /// Radiance (nits) arriving from direction `dir` (from the downsampled map), scaled.
+    pub fn radiance(&self, dir: Vec3) -> Vec3 {
+        self.data.radiance_map.sample(dir) * self.intensity_scale.max(0.0)
     }
 
     /// Irradiance (lux) at unit normal n, scaled.

@@ -25,9 +25,9 @@ use glam::Vec3;
 
 use crate::camera::ExtractedView;
 use crate::gpu_types::*;
-use shaping::LIGHT_FLAG_SHAPED;
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
+use shaping::LIGHT_FLAG_SHAPED;
 
 /// Which kinds of light a frame contains: the renderer builds shader permutations from it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -44,6 +44,8 @@ pub struct LightKinds {
     pub cookie_cube: bool,
     /// The environment light's diffuse mode, if the frame has one.
     pub environment: Option<EnvironmentDiffuse>,
+    /// The frame has baked irradiance volumes.
+    pub irradiance_volume: bool,
 }
 
 impl LightKinds {
@@ -158,6 +160,7 @@ type LightChanged = Or<(
     Changed<LightProfile>,
     Changed<Cookie>,
     Changed<EnvironmentLight>,
+    Changed<crate::irradiance::IrradianceVolume>,
 )>;
 
 /// A light's optional shaping components.
@@ -168,7 +171,11 @@ pub fn first_environment(q: &Query<(Entity, &EnvironmentLight)>) -> Option<Envir
     let mut all: Vec<_> = q.iter().collect();
     all.sort_by_key(|(e, _)| *e);
     if all.len() > 1 {
-        log::warn!("{} EnvironmentLights: only the first ({}) is used", all.len(), all[0].0);
+        log::warn!(
+            "{} EnvironmentLights: only the first ({}) is used",
+            all.len(),
+            all[0].0
+        );
     }
     all.first().map(|(_, l)| (*l).clone())
 }
@@ -191,13 +198,27 @@ pub fn cull_and_collect_lights(
         RemovedComponents<LightProfile>,
         RemovedComponents<Cookie>,
         RemovedComponents<EnvironmentLight>,
+        RemovedComponents<crate::irradiance::IrradianceVolume>,
     ),
     view: Res<ExtractedView>,
     ambient: Query<&AmbientLight, Without<InvalidLight>>,
     directional: Lights<DirectionalLight>,
-    point: Query<(Entity, &PointLight, &GlobalTransform, &LightBounds, Shaping), Without<InvalidLight>>,
-    spot: Query<(Entity, &SpotLight, &GlobalTransform, &LightBounds, Shaping), Without<InvalidLight>>,
-    environment: Query<(Entity, &EnvironmentLight)>,
+    point: Query<
+        (Entity, &PointLight, &GlobalTransform, &LightBounds, Shaping),
+        Without<InvalidLight>,
+    >,
+    spot: Query<
+        (Entity, &SpotLight, &GlobalTransform, &LightBounds, Shaping),
+        Without<InvalidLight>,
+    >,
+    environment: (
+        Query<(Entity, &EnvironmentLight)>,
+        Query<(
+            Entity,
+            &crate::irradiance::IrradianceVolume,
+            &GlobalTransform,
+        )>,
+    ),
     invalid: Query<(), With<InvalidLight>>,
     mut frame: ResMut<FrameLights>,
     mut stats: ResMut<FrameStats>,
@@ -210,7 +231,8 @@ pub fn cull_and_collect_lights(
         + removed_lights.3.read().count()
         + removed_lights.4.read().count()
         + removed_lights.5.read().count()
-        + removed_lights.6.read().count();
+        + removed_lights.6.read().count()
+        + removed_lights.7.read().count();
     if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() {
         return;
     }
@@ -258,7 +280,11 @@ pub fn cull_and_collect_lights(
             kind: LIGHT_POINT,
             intensity: intensity.to_array(),
             radius: light.radius_m,
-            flags: if shape.is_some() { LIGHT_FLAG_SHAPED } else { 0 },
+            flags: if shape.is_some() {
+                LIGHT_FLAG_SHAPED
+            } else {
+                0
+            },
             shaping: shape.unwrap_or(0),
             ..Default::default()
         });
@@ -286,7 +312,11 @@ pub fn cull_and_collect_lights(
             profile,
             cookie,
         );
-        let shaped = if shape.is_some() { LIGHT_FLAG_SHAPED } else { 0 };
+        let shaped = if shape.is_some() {
+            LIGHT_FLAG_SHAPED
+        } else {
+            0
+        };
         next.lights.push(GpuLight {
             position: transform.translation().to_array(),
             range: light.range_m,
@@ -304,9 +334,17 @@ pub fn cull_and_collect_lights(
             shaping: shape.unwrap_or(0),
         });
     }
-    let env = first_environment(&environment).map(|light| FrameEnvironment { light });
+    let env = first_environment(&environment.0).map(|light| FrameEnvironment { light });
     next.kinds.environment = env.as_ref().map(|e| e.light.diffuse);
     next.shaping = shaping.finish(&mut cache, env);
+    next.shaping.volumes = crate::irradiance::FrameVolumes::collect(
+        environment
+            .1
+            .iter()
+            .map(|(e, v, t)| (e, v.clone(), *t))
+            .collect(),
+    );
+    next.kinds.irradiance_volume = !next.shaping.volumes.volumes.is_empty();
     next.kinds.ies = next.shaping.has_ies();
     next.kinds.cookie_projected = next.shaping.has_cookie(CookieKind::Projected);
     next.kinds.cookie_cube = next.shaping.has_cookie(CookieKind::Cube);

@@ -52,6 +52,8 @@ pub struct FrameShaping {
     pub ies: Option<Shared<IesAtlas>>,
     pub cookies: Option<Shared<CookieArray>>,
     pub environment: Option<FrameEnvironment>,
+    /// Baked irradiance volumes in lookup order (see `irradiance`).
+    pub volumes: crate::irradiance::FrameVolumes,
 }
 
 impl FrameShaping {
@@ -204,6 +206,7 @@ impl ShapingBuilder {
             ies,
             cookies,
             environment,
+            volumes: Default::default(),
         }
     }
 }

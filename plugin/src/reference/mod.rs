@@ -46,7 +46,10 @@ pub use scene::{
     ReferenceCamera, ReferenceDraw, ReferenceError, ReferenceLight, ReferenceLightKind,
     ReferenceScene, ReferenceTriangle, sample_bilinear, srgb_decode,
 };
-pub use trace::{direct_light, light_visibility, primary_ray, shape_factor, trace};
+pub use trace::{
+    diffuse_irradiance, direct_light, light_visibility, primary_ray, shape_factor, trace,
+    trace_radiance,
+};
 
 use bevy_ecs::prelude::*;
 

@@ -355,6 +355,10 @@ impl ReferenceScene {
             light: (*l).clone(),
         });
         self.shaping = shaping.finish(&mut ShapingCache::default(), environment);
+        let mut q = world.query::<(Entity, &crate::irradiance::IrradianceVolume, &GlobalTransform)>();
+        self.shaping.volumes = crate::irradiance::FrameVolumes::collect(
+            q.iter(world).map(|(e, v, t)| (e, v.clone(), *t)).collect(),
+        );
     }
 
     /// The draw a surface id (a per-pixel hit id) belongs to.

@@ -67,6 +67,7 @@ struct Ctx<'a> {
     bvh: &'a SceneBvh,
     options: &'a ReferenceOptions,
     world_from_clip: glam::DMat4,
+    bounce: bool,
 }
 
 /// Traces `scene` at `options`' resolution. Pure: same inputs, same image.
@@ -80,6 +81,7 @@ pub fn trace(scene: &ReferenceScene, options: &ReferenceOptions) -> ReferenceIma
         bvh: &bvh,
         options,
         world_from_clip: scene.camera.clip_from_world.as_dmat4().inverse(),
+        bounce: false,
     };
     let trace_start = Instant::now();
     // One task per row: rows are cheap to schedule and long enough to amortise it.
@@ -182,7 +184,12 @@ fn shade(
     // does the same, and back-facing views are handled by the BRDF's |N·V|.
     let n =
         (tri.normals[0] * w0 + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or(ng);
-    let v = (scene.camera.position - p).normalize_or(-dir);
+    // Bounce rays (probe bakes) look back along the ray, not towards the camera.
+    let v = if ctx.bounce {
+        -dir
+    } else {
+        (scene.camera.position - p).normalize_or(-dir)
+    };
     let mut base = draw.base_color.truncate();
     if let Some(tex) = &draw.base_color_texture {
         let uv: Vec2 = tri.uvs[0] * w0 + tri.uvs[1] * hit.u + tri.uvs[2] * hit.v;
@@ -202,11 +209,9 @@ fn shade(
     let trace_shadows = ctx.options.shadows && draw.receives_shadow;
 
     let mut ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + draw.emissive;
-    if let Some(env) = &scene.shaping.environment {
-        // Lambert: radiance = diffuse colour × E(n) / π (unshadowed, as on the GPU).
-        ambient_and_emissive +=
-            surface.diffuse_color() * (env.light.irradiance(n) * std::f32::consts::FRAC_1_PI);
-    }
+    // Lambert: radiance = diffuse colour × E(n) / π (unshadowed, as on the GPU).
+    ambient_and_emissive +=
+        surface.diffuse_color() * (diffuse_irradiance(scene, p, n) * std::f32::consts::FRAC_1_PI);
     let mut radiance = ambient_and_emissive;
     let mut unshadowed = ambient_and_emissive;
     for (i, light) in scene.lights.iter().enumerate() {
@@ -236,6 +241,56 @@ fn shade(
     out.surface = tri.surface;
     out.draw = tri.draw;
     out.position = p;
+}
+
+/// Irradiance (lux) on a diffuse surface at p with normal n from the baked volumes, or the
+/// environment light outside them (the GPU's `diffuse_irradiance`); 0 with neither.
+pub fn diffuse_irradiance(scene: &ReferenceScene, p: Vec3, n: Vec3) -> Vec3 {
+    if let Some(e) = scene.shaping.volumes.irradiance(p, n) {
+        return e;
+    }
+    match &scene.shaping.environment {
+        Some(env) => env.light.irradiance(n),
+        None => Vec3::ZERO,
+    }
+}
+
+/// Radiance arriving at `origin` from direction `dir`: the first hit's emitted + directly
+/// lit (shadowed) + ambient/environment radiance toward `origin`, or the environment's
+/// radiance on a miss. `bvh` must be built from `scene.triangles`; `seed` picks the shadow
+/// rays' random numbers. Used by the irradiance-volume bake (one bounce).
+pub fn trace_radiance(
+    scene: &ReferenceScene,
+    bvh: &SceneBvh,
+    options: &ReferenceOptions,
+    origin: Vec3,
+    dir: Vec3,
+    seed: (u32, u32),
+) -> Vec3 {
+    let Some(hit) = bvh.closest_hit(origin, dir, f32::INFINITY) else {
+        return match &scene.shaping.environment {
+            Some(env) => env.light.radiance(dir),
+            None => Vec3::ZERO,
+        };
+    };
+    let ctx = Ctx {
+        scene,
+        bvh,
+        options,
+        world_from_clip: glam::DMat4::IDENTITY,
+        bounce: true,
+    };
+    let mut vis = vec![1.0; scene.lights.len()];
+    let mut out = Pixel {
+        radiance: Vec3::ZERO,
+        unshadowed: Vec3::ZERO,
+        surface: MISS,
+        draw: MISS,
+        position: Vec3::ZERO,
+        shadow_rays: 0,
+    };
+    shade(&ctx, seed.0, seed.1, origin, dir, hit, &mut vis, &mut out);
+    out.radiance
 }
 
 /// The RGB factor a light's IES profile and cookie put on its intensity at `p` (1 when

@@ -119,7 +119,7 @@ pub struct Renderer {
     modes: modes::Modes,
     mode: RenderMode,
     shadow: shadow::ShadowStage,
-    /// Cookies, IES atlas and environment resources (frame bindings 3–7).
+    /// Cookies, IES atlas and environment resources (frame bindings 3–9).
     shaping: shaping::ShapingGpu,
     /// The world whose shadow views the atlas holds (another world invalidates it).
     shadow_world: Option<bevy_ecs::world::WorldId>,

@@ -27,8 +27,8 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 #if AMBIENT
     c += surface_diffuse_color(sp.s) * view.ambient;
 #endif
-#if ENVIRONMENT
-    c += surface_diffuse_color(sp.s) * (environment_irradiance(sp.n) * (1.0 / PI));
+#if DIFFUSE_GI
+    c += surface_diffuse_color(sp.s) * (diffuse_irradiance(sp.p, sp.n) * (1.0 / PI));
 #endif
     return c;
 }

@@ -1,5 +1,5 @@
 //! GPU side of light shaping and the environment light: permutation features, the group-0
-//! bindings 3–7 and their resources.
+//! bindings 3–9 and their resources.
 //!
 //! Consumes `FrameLights::shaping` (records, IES atlas, cookie array, environment) and
 //! `LightKinds`; produces the feature names of the frame's permutation, the layout entries
@@ -12,7 +12,12 @@
 //! - 5 `cookies`: Rgba16Float 2D array, `COOKIE_SIZE`², `COOKIE_LEVELS` mips, one layer per
 //!   projected cookie and six per cube cookie;
 //! - 6 `environment`: uniform `GpuEnvironment` (SH9 coefficients, mode, ambient);
-//! - 7 `irradiance_map`: Rgba32Float equirect exact irradiance (lux).
+//! - 7 `irradiance_map`: Rgba32Float equirect exact irradiance (lux);
+//! - 8 `irradiance_volumes`: uniform `GpuIrradianceVolumes` (≤ 8 volumes, lookup order);
+//! - 9 `probe_texels`: Rgba32Float, 9 texels (SH9 radiance) per probe, 64 probes per row.
+//!
+//! Storage buffers are the scarce binding (8 per stage by default, and the modes and shadows
+//! use most of them), so only the per-light records are one; the rest are uniforms/textures.
 //!
 //! The frame layout always has these entries, so pipelines that do not depend on the light
 //! kinds (depth pre-pass, shadow pass, G-buffer passes) stay compatible with every frame's bind
@@ -54,6 +59,12 @@ pub fn features(kinds: LightKinds) -> BTreeSet<&'static str> {
             EnvironmentDiffuse::IrradianceMap => "ENV_MAP",
             EnvironmentDiffuse::Ambient => "ENV_AMBIENT",
         });
+    }
+    if kinds.irradiance_volume {
+        f.insert("IRRADIANCE_VOLUME");
+    }
+    if kinds.environment.is_some() || kinds.irradiance_volume {
+        f.insert("DIFFUSE_GI");
     }
     if !f.is_empty() {
         f.insert("SHAPING_ANY");
@@ -99,12 +110,13 @@ pub fn validation_kinds() -> Vec<LightKinds> {
         cookie_projected: true,
         cookie_cube: true,
         environment: Some(EnvironmentDiffuse::Sh9),
+        irradiance_volume: true,
         ..all
     });
     v
 }
 
-/// The entries appended to the shared frame layout (bindings 3–7).
+/// The entries appended to the shared frame layout (bindings 3–9).
 pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
     let float = wgpu::TextureSampleType::Float { filterable: false };
     let texture = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
@@ -141,6 +153,17 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
             count: None,
         },
         texture(7, wgpu::TextureViewDimension::D2),
+        wgpu::BindGroupLayoutEntry {
+            binding: 8,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        },
+        texture(9, wgpu::TextureViewDimension::D2),
     ]
 }
 
@@ -151,10 +174,13 @@ pub struct ShapingGpu {
     cookies: wgpu::TextureView,
     environment: wgpu::Buffer,
     irradiance_map: wgpu::TextureView,
+    volumes: wgpu::Buffer,
+    probes: wgpu::TextureView,
     /// What is uploaded, by identity (re-uploaded only when another table arrives).
     uploaded_ies: Option<Arc<IesAtlas>>,
     uploaded_cookies: Option<Arc<CookieArray>>,
     uploaded_map: Option<Arc<crate::light::EnvironmentData>>,
+    uploaded_volumes: Option<crate::irradiance::FrameVolumes>,
 }
 
 fn texture(
@@ -267,9 +293,23 @@ impl ShapingGpu {
                 wgpu::TextureFormat::Rgba32Float,
             )
             .create_view(&Default::default()),
+            volumes: buffer(
+                "antumbra irradiance volumes",
+                size_of::<crate::irradiance::GpuIrradianceVolumes>() as u64,
+                wgpu::BufferUsages::UNIFORM,
+            ),
+            probes: texture(
+                device,
+                "antumbra probe placeholder",
+                one,
+                1,
+                wgpu::TextureFormat::Rgba32Float,
+            )
+            .create_view(&Default::default()),
             uploaded_ies: None,
             uploaded_cookies: None,
             uploaded_map: None,
+            uploaded_volumes: None,
         }
     }
 
@@ -383,10 +423,36 @@ impl ShapingGpu {
                 regroup = true;
             }
         }
+        let v = &s.volumes;
+        if !v.volumes.is_empty() {
+            queue.write_buffer(&self.volumes, 0, bytemuck::bytes_of(&v.to_gpu()));
+            // The probes change only with another set of baked volumes.
+            let same = self.uploaded_volumes.as_ref().is_some_and(|u| {
+                u.volumes.len() == v.volumes.len()
+                    && u.volumes
+                        .iter()
+                        .zip(&v.volumes)
+                        .all(|(a, b)| a.probes == b.probes)
+            });
+            if !same {
+                let (w, h, texels) = v.texels();
+                let t = texture(
+                    device,
+                    "antumbra probes",
+                    (w, h, 1),
+                    1,
+                    wgpu::TextureFormat::Rgba32Float,
+                );
+                write(queue, &t, 0, 0, w, h, 16, bytemuck::cast_slice(&texels));
+                self.probes = t.create_view(&Default::default());
+                self.uploaded_volumes = Some(v.clone());
+                regroup = true;
+            }
+        }
         regroup
     }
 
-    /// Bind-group entries 3–7.
+    /// Bind-group entries 3–9.
     pub fn entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
         vec![
             wgpu::BindGroupEntry {
@@ -408,6 +474,14 @@ impl ShapingGpu {
             wgpu::BindGroupEntry {
                 binding: 7,
                 resource: wgpu::BindingResource::TextureView(&self.irradiance_map),
+            },
+            wgpu::BindGroupEntry {
+                binding: 8,
+                resource: self.volumes.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 9,
+                resource: wgpu::BindingResource::TextureView(&self.probes),
             },
         ]
     }

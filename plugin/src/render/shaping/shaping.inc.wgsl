@@ -3,7 +3,8 @@
 // test compares both sides). Included by lighting.inc.wgsl. Bindings in group 0 after the
 // frame's own (view 0, lights 1, draws 2), each declared only under its feature:
 //   3 light_shaping (LIGHT_SHAPING), 4 ies_atlas (IES), 5 cookies (COOKIES),
-//   6 environment (ENVIRONMENT), 7 irradiance_map (ENV_MAP).
+//   6 environment (ENVIRONMENT), 7 irradiance_map (ENV_MAP), 8 irradiance_volumes and
+//   9 probe_texels (IRRADIANCE_VOLUME).
 // Everything is read with textureLoad and filtered by hand, so it is exact against the CPU
 // and works in compute shaders and divergent loops (no derivatives, no uniformity rules).
 
@@ -214,6 +215,25 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
 }
 #endif
 
+#if DIFFUSE_GI
+// Sh9::irradiance: Ramamoorthi & Hanrahan eq. 13 (c1..c5) in the SH frame (x, −z, y), for
+// radiance coefficients L in SH_LM order.
+fn sh9_irradiance_of(L: array<vec3<f32>, 9>, n_world: vec3<f32>) -> vec3<f32> {
+    let n = normalize(n_world);
+    let x = n.x;
+    let y = -n.z;
+    let z = n.y;
+    let c1 = 0.429043;
+    let c2 = 0.511664;
+    let c3 = 0.743125;
+    let c4 = 0.886227;
+    let c5 = 0.247708;
+    return L[8] * (c1 * (x * x - y * y)) + L[6] * (c3 * z * z) + L[0] * c4 - L[6] * c5
+        + (L[4] * (x * y) + L[7] * (x * z) + L[5] * (y * z)) * (2.0 * c1)
+        + (L[3] * x + L[1] * y + L[2] * z) * (2.0 * c2);
+}
+#endif
+
 #if ENVIRONMENT
 @group(0) @binding(6) var<uniform> environment: GpuEnvironment;
 #if ENV_MAP
@@ -252,21 +272,12 @@ fn irradiance_map_sample(dir: vec3<f32>) -> vec3<f32> {
 #endif
 
 #if ENV_SH9
-// Sh9::irradiance: Ramamoorthi & Hanrahan eq. 13 (c1..c5) in the SH frame (x, −z, y).
 fn sh9_irradiance(n_world: vec3<f32>) -> vec3<f32> {
-    let n = normalize(n_world);
-    let x = n.x;
-    let y = -n.z;
-    let z = n.y;
-    let c1 = 0.429043;
-    let c2 = 0.511664;
-    let c3 = 0.743125;
-    let c4 = 0.886227;
-    let c5 = 0.247708;
-    let L = environment.sh;
-    return L[8].rgb * (c1 * (x * x - y * y)) + L[6].rgb * (c3 * z * z) + L[0].rgb * c4 - L[6].rgb * c5
-        + (L[4].rgb * (x * y) + L[7].rgb * (x * z) + L[5].rgb * (y * z)) * (2.0 * c1)
-        + (L[3].rgb * x + L[1].rgb * y + L[2].rgb * z) * (2.0 * c2);
+    var c: array<vec3<f32>, 9>;
+    for (var i = 0u; i < 9u; i++) {
+        c[i] = environment.sh[i].rgb;
+    }
+    return sh9_irradiance_of(c, n_world);
 }
 #endif
 
@@ -283,5 +294,90 @@ fn environment_irradiance(n: vec3<f32>) -> vec3<f32> {
     e = environment.ambient_irradiance.rgb;
 #endif
     return max(e, vec3<f32>(0.0));
+}
+#endif
+
+#if IRRADIANCE_VOLUME
+const MAX_VOLUMES: u32 = 8u;
+const PROBES_PER_ROW: u32 = 64u;
+
+struct GpuIrradianceVolume {
+    local_from_world: mat4x4<f32>,
+    resolution: vec4<u32>,
+    params: vec4<f32>,
+}
+
+struct GpuIrradianceVolumes {
+    count: vec4<u32>,
+    volumes: array<GpuIrradianceVolume, 8>,
+}
+
+@group(0) @binding(8) var<uniform> irradiance_volumes: GpuIrradianceVolumes;
+@group(0) @binding(9) var probe_texels: texture_2d<f32>;
+
+fn probe_irradiance(i: u32, n: vec3<f32>) -> vec3<f32> {
+    var c: array<vec3<f32>, 9>;
+    let row = i32(i / PROBES_PER_ROW);
+    let x = (i % PROBES_PER_ROW) * 9u;
+    for (var k = 0u; k < 9u; k++) {
+        c[k] = textureLoad(probe_texels, vec2<i32>(i32(x + k), row), 0).rgb;
+    }
+    return sh9_irradiance_of(c, n);
+}
+
+// irradiance::volume_irradiance: (E, 1) from volume vi, or (0, 0) outside it.
+fn volume_irradiance(vi: u32, p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
+    let v = irradiance_volumes.volumes[vi];
+    let q = (v.local_from_world * vec4<f32>(p + n * v.params.x, 1.0)).xyz;
+    let aq = abs(q);
+    if max(aq.x, max(aq.y, aq.z)) > 0.5 {
+        return vec4<f32>(0.0);
+    }
+    let res = v.resolution.xyz;
+    let r = vec3<f32>(res - vec3<u32>(1u));
+    let g = (q + 0.5) * r;
+    let base = max(min(floor(g), r - 1.0), vec3<f32>(0.0));
+    let f = g - base;
+    let b = vec3<u32>(base);
+    let nl = (v.local_from_world * vec4<f32>(n, 0.0)).xyz;
+    let nll = length(nl);
+    let n_local = select(vec3<f32>(0.0, 1.0, 0.0), nl / nll, nll > 0.0);
+    var sum = vec3<f32>(0.0);
+    var weight = 0.0;
+    for (var corner = 0u; corner < 8u; corner++) {
+        let o = vec3<u32>(corner & 1u, (corner >> 1u) & 1u, (corner >> 2u) & 1u);
+        let ov = vec3<f32>(o);
+        let t = vec3<f32>(1.0) - ov + (ov * 2.0 - 1.0) * f;
+        let tri = t.x * t.y * t.z;
+        let probe_local = vec3<f32>(b + o) / r - 0.5;
+        let dv = probe_local - q;
+        let dl = length(dv);
+        let d = select(n_local, dv / dl, dl > 0.0);
+        let facing = (dot(d, n_local) + 1.0) * 0.5;
+        let w = tri * (facing * facing + 0.05);
+        let idx = ((b.z + o.z) * res.y + (b.y + o.y)) * res.x + (b.x + o.x);
+        sum += probe_irradiance(v.resolution.w + idx, n) * w;
+        weight += w;
+    }
+    return vec4<f32>(max(sum / max(weight, 1e-12), vec3<f32>(0.0)), 1.0);
+}
+#endif
+
+#if DIFFUSE_GI
+// reference::diffuse_irradiance: the first volume holding p, else the environment.
+fn diffuse_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+#if IRRADIANCE_VOLUME
+    for (var vi = 0u; vi < min(irradiance_volumes.count.x, MAX_VOLUMES); vi++) {
+        let e = volume_irradiance(vi, p, n);
+        if e.w > 0.0 {
+            return e.rgb;
+        }
+    }
+#endif
+#if ENVIRONMENT
+    return environment_irradiance(n);
+#else
+    return vec3<f32>(0.0);
+#endif
 }
 #endif

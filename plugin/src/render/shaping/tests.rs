@@ -15,6 +15,8 @@ fn full_module() -> naga::Module {
         "ENVIRONMENT",
         "ENV_SH9",
         "SHAPING_ANY",
+        "IRRADIANCE_VOLUME",
+        "DIFFUSE_GI",
     ]
     .into_iter()
     .collect();
@@ -22,7 +24,8 @@ fn full_module() -> naga::Module {
     let src = shaders::compose(
         "#include \"types.inc.wgsl\"\n#include \"lighting.inc.wgsl\"\n#include \"mesh.inc.wgsl\"\n\
          @group(0) @binding(8) var<storage, read_write> sink: array<GpuLightShaping>;\n\
-         @group(0) @binding(9) var<storage, read_write> sink_env: array<GpuEnvironment>;\n",
+         @group(0) @binding(10) var<storage, read_write> sink_env: array<GpuEnvironment>;\n\
+         @group(0) @binding(11) var<storage, read_write> sink_vol: array<GpuIrradianceVolumes>;\n",
         &f,
     );
     crate::render::tests::validate("shaping layout", &src)
@@ -104,12 +107,41 @@ fn shaping_structs_match_wgsl_layout() {
         let m = members.iter().find(|(n, _)| n == name).unwrap();
         assert_eq!(m.1 as usize, off, "GpuEnvironment.{name}");
     }
+    use crate::irradiance::{GpuIrradianceVolume, GpuIrradianceVolumes};
+    let (size, members) = layout_of(&module, "GpuIrradianceVolume");
+    assert_eq!(size as usize, size_of::<GpuIrradianceVolume>());
+    for (name, off) in [
+        (
+            "local_from_world",
+            std::mem::offset_of!(GpuIrradianceVolume, local_from_world),
+        ),
+        (
+            "resolution",
+            std::mem::offset_of!(GpuIrradianceVolume, resolution),
+        ),
+        ("params", std::mem::offset_of!(GpuIrradianceVolume, params)),
+    ] {
+        let m = members.iter().find(|(n, _)| n == name).unwrap();
+        assert_eq!(m.1 as usize, off, "GpuIrradianceVolume.{name}");
+    }
+    let (size, members) = layout_of(&module, "GpuIrradianceVolumes");
+    assert_eq!(size as usize, size_of::<GpuIrradianceVolumes>());
+    for (name, off) in [
+        ("count", std::mem::offset_of!(GpuIrradianceVolumes, count)),
+        (
+            "volumes",
+            std::mem::offset_of!(GpuIrradianceVolumes, volumes),
+        ),
+    ] {
+        let m = members.iter().find(|(n, _)| n == name).unwrap();
+        assert_eq!(m.1 as usize, off, "GpuIrradianceVolumes.{name}");
+    }
 }
 
 #[test]
 fn shaping_features_leave_no_trace_when_absent() {
     let plain = crate::render::forward::ForwardKey::default().source();
-    assert!(!plain.contains("light_shaping") && !plain.contains("environment_irradiance"));
+    assert!(!plain.contains("light_shaping") && !plain.contains("diffuse_irradiance"));
     for kinds in super::validation_kinds() {
         let f = super::features(kinds);
         assert!(f.contains("SHAPING_ANY"));
@@ -123,8 +155,8 @@ fn shaping_features_leave_no_trace_when_absent() {
             kinds.shaped()
         );
         assert_eq!(
-            src.contains("environment_irradiance(sp.n)"),
-            kinds.environment.is_some()
+            src.contains("diffuse_irradiance(sp.p, sp.n)"),
+            kinds.environment.is_some() || kinds.irradiance_volume
         );
     }
 }

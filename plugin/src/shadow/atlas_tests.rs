@@ -1,6 +1,10 @@
-//! Allocator properties, checked over thousands of seeded random request sets.
+//! Allocator properties: proptest over random configs and request sets (fits → every tile
+//! at its size; overflow → lowered before dropped, least important dropped first; unchanged
+//! requests → identical layout; never an overlap), plus seeded churn and hand-made cases.
 
 use std::collections::BTreeMap;
+
+use proptest::prelude::*;
 
 use super::*;
 use crate::shadow::test_rng::Rng;
@@ -149,27 +153,62 @@ fn check(seed: u64, c: &AtlasConfig, reqs: &[TileRequest], a: &AtlasAllocation) 
     }
 }
 
-#[test]
-fn random_request_sets_satisfy_all_invariants() {
-    for seed in 0..4000u64 {
-        let mut rng = Rng::new(seed);
-        let c = random_config(&mut rng);
-        let reqs = random_requests(&mut rng, 40);
-        let a = allocate(&c, &reqs, &AtlasLayout::default());
-        check(seed, &c, &reqs, &a);
-    }
+fn config_strategy() -> impl Strategy<Value = AtlasConfig> {
+    (8u32..13, 3u32..7, 0u32..3).prop_map(|(size, min, shift)| {
+        let size = 1 << size; // 256..4096
+        let min_tile = 1 << min; // 8..64
+        AtlasConfig {
+            size,
+            min_tile,
+            max_tile: (size >> shift).max(min_tile),
+        }
+    })
 }
 
-#[test]
-fn unchanged_requests_keep_every_rect() {
-    for seed in 0..2000u64 {
-        let mut rng = Rng::new(seed ^ 0xA5A5);
-        let c = random_config(&mut rng);
-        let reqs = random_requests(&mut rng, 40);
+/// Up to `max_lights` lights of 1 (spot), 6 (point) or 1..=4 (cascades) tiles, sizes often
+/// non-powers of two, importance sometimes NaN.
+fn requests_strategy(max_lights: usize) -> impl Strategy<Value = Vec<TileRequest>> {
+    let size = prop_oneof![(2u32..13).prop_map(|e| 1 << e), 1u32..5000];
+    let importance = prop_oneof![1 => Just(f32::NAN), 19 => 0.0f32..2.0];
+    let views = prop_oneof![Just(1u32), Just(6u32), 1u32..5];
+    proptest::collection::vec((views, size, importance), 0..=max_lights).prop_map(|lights| {
+        lights
+            .into_iter()
+            .enumerate()
+            .flat_map(|(l, (views, size, importance))| {
+                (0..views).map(move |v| TileRequest {
+                    key: key(l as u32 + 1, v),
+                    size,
+                    importance,
+                })
+            })
+            .collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Fits, overflow order, no overlap, alignment, every request placed xor dropped.
+    #[test]
+    fn random_request_sets_satisfy_all_invariants(
+        c in config_strategy(),
+        reqs in requests_strategy(40),
+    ) {
+        let a = allocate(&c, &reqs, &AtlasLayout::default());
+        check(0, &c, &reqs, &a);
+    }
+
+    /// Frame-to-frame stability: the same requests on the previous layout change nothing.
+    #[test]
+    fn unchanged_requests_keep_every_rect(
+        c in config_strategy(),
+        reqs in requests_strategy(40),
+    ) {
         let first = allocate(&c, &reqs, &AtlasLayout::default());
         let second = allocate(&c, &reqs, &first.layout);
-        assert_eq!(first.layout, second.layout, "seed {seed}");
-        assert!(second.moved.is_empty(), "seed {seed}");
+        prop_assert_eq!(&first.layout, &second.layout);
+        prop_assert!(second.moved.is_empty());
     }
 }
 

@@ -17,6 +17,8 @@ pub struct DrawItem {
     pub entity: Entity,
     pub mesh: MeshId,
     pub base_color_texture: Option<TextureId>,
+    /// Alpha-blended (`Material::blend`): opaque passes skip it, the transparent pass draws it.
+    pub blend: bool,
     /// Shader constants for this draw.
     pub gpu: GpuDraw,
 }
@@ -71,6 +73,7 @@ pub fn prepare_frame_draws(
             entity,
             mesh: mesh.0,
             base_color_texture: material.base_color_texture,
+            blend: material.blend,
             gpu: gpu_draw(material, Mat4::from(transform.0)),
         })
         .collect();

@@ -171,7 +171,7 @@ pub struct Mesh3d(pub MeshId);
 #[derive(Component, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Material {
-    /// Linear RGBA; alpha is coverage (opaque rendering ignores it for now).
+    /// Linear RGBA; alpha is opacity in [0, 1], used when `blend` is set.
     pub base_color: Vec4,
     /// Multiplies `base_color` (sRGB-decoded on sampling).
     #[serde(skip)]
@@ -185,6 +185,10 @@ pub struct Material {
     pub reflectance: f32,
     /// Emitted luminance, nits (linear RGB × nits).
     pub emissive_nits: Vec3,
+    /// Alpha-blended: drawn after the opaque meshes, back to front, with depth test and no
+    /// depth write, its radiance mixed over what is behind it by `base_color.w`.
+    #[serde(default)]
+    pub blend: bool,
 }
 
 impl Default for Material {
@@ -196,6 +200,7 @@ impl Default for Material {
             roughness: 0.5,
             reflectance: 0.5,
             emissive_nits: Vec3::ZERO,
+            blend: false,
         }
     }
 }

@@ -44,6 +44,11 @@ impl FrameCtx<'_> {
         self.input.lights.kinds
     }
 
+    /// Whether the frame has alpha-blended draws (then modes record a `transparent` pass).
+    pub fn any_transparent(&self) -> bool {
+        self.input.draws.items.iter().any(|d| d.blend)
+    }
+
     /// Whether any draw of the frame has a base-colour texture (its permutation is needed).
     pub fn any_textured(&self) -> bool {
         self.input.draws.items.iter().any(|d| {

@@ -180,17 +180,134 @@ pub const ADDITIVE: wgpu::BlendState = wgpu::BlendState {
     },
 };
 
-/// Draws every mesh of the frame (instance index = draw index), switching to `textured` for
-/// draws with a base-colour texture. Group 0 must be set by the caller. Returns draw calls.
+/// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
+/// (1 − α)·dst (the transparent pass), alpha = α + (1 − α)·dst.
+pub const ALPHA_BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+/// Draws every opaque mesh of the frame (instance index = draw index), switching to `textured`
+/// for draws with a base-colour texture; alpha-blended draws are left to
+/// [`draw_transparent`]. Group 0 must be set by the caller. Returns draw calls.
 pub fn draw_meshes(
     pass: &mut wgpu::RenderPass<'_>,
     ctx: &FrameCtx,
     plain: &wgpu::RenderPipeline,
     textured: Option<&wgpu::RenderPipeline>,
 ) -> u32 {
+    let order: Vec<usize> = (0..ctx.input.draws.items.len())
+        .filter(|&i| !ctx.input.draws.items[i].blend)
+        .collect();
+    draw_in_order(pass, ctx, plain, textured, &order)
+}
+
+/// The alpha-blended draws, farthest first (by the view distance of each draw's origin,
+/// `world_from_local`'s translation; ties keep entity order).
+pub fn transparent_order(ctx: &FrameCtx) -> Vec<usize> {
+    let eye = ctx.input.view.position;
+    let distance = |i: usize| {
+        let m = &ctx.input.draws.items[i].gpu.world_from_local;
+        glam::Vec3::new(m[3][0], m[3][1], m[3][2]).distance_squared(eye)
+    };
+    let mut order: Vec<usize> = (0..ctx.input.draws.items.len())
+        .filter(|&i| ctx.input.draws.items[i].blend)
+        .collect();
+    order.sort_by(|&a, &b| distance(b).total_cmp(&distance(a)));
+    order
+}
+
+/// Draws the alpha-blended meshes back to front ([`transparent_order`]). Returns draw calls.
+pub fn draw_transparent(
+    pass: &mut wgpu::RenderPass<'_>,
+    ctx: &FrameCtx,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+) -> u32 {
+    draw_in_order(pass, ctx, plain, textured, &transparent_order(ctx))
+}
+
+/// A pipeline for the transparent pass: depth test `GreaterEqual` on the opaque depth, no
+/// depth write, [`ALPHA_BLEND`] into HDR, back faces culled.
+pub fn transparent_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+) -> wgpu::RenderPipeline {
+    mesh_pipeline(
+        device,
+        MeshPipelineDesc {
+            label,
+            source,
+            layouts,
+            fragment: Some("fs_main"),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: crate::render::targets::HDR_FORMAT,
+                blend: Some(ALPHA_BLEND),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+            depth: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
+            cull: Some(wgpu::Face::Back),
+        },
+    )
+}
+
+/// Records the `transparent` pass (HDR and depth loaded): `bind` sets the mode's groups, then
+/// the alpha-blended draws back to front. Skipped when the frame has none.
+pub fn record_transparent(
+    ctx: &mut FrameCtx,
+    encoder: &mut wgpu::CommandEncoder,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+    bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
+) {
+    if !ctx.any_transparent() {
+        return;
+    }
+    encoder.push_debug_group("transparent");
+    let timestamp_writes = ctx.timer.render("transparent");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("transparent"),
+        color_attachments: &[Some(hdr_attachment(ctx, false))],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &ctx.targets.depth_view,
+            depth_ops: None,
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_bind_group(0, ctx.frame_group, &[]);
+    bind_shadows(&mut pass, ctx);
+    bind(&mut pass);
+    let calls = draw_transparent(&mut pass, ctx, plain, textured);
+    drop(pass);
+    encoder.pop_debug_group();
+    ctx.report.draw_calls += calls;
+    ctx.report.passes += 1;
+}
+
+fn draw_in_order(
+    pass: &mut wgpu::RenderPass<'_>,
+    ctx: &FrameCtx,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+    order: &[usize],
+) -> u32 {
     let mut calls = 0;
     let mut current: Option<bool> = None;
-    for (i, item) in ctx.input.draws.items.iter().enumerate() {
+    for &i in order {
+        let item = &ctx.input.draws.items[i];
         let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
             continue;
         };

@@ -367,6 +367,10 @@ pub struct MaterialDesc {
     /// An 8-bit image (PNG, JPEG, ...) relative to the assets root, sRGB-decoded and multiplied
     /// into `base_color`. Default none.
     pub base_color_texture: Option<String>,
+    /// Opacity in [0, 1]; below 1 the object is alpha-blended (drawn after the opaque ones,
+    /// back to front, `Material::blend`). Default 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub alpha: f32,
 }
 
 impl Default for MaterialDesc {
@@ -379,6 +383,7 @@ impl Default for MaterialDesc {
             reflectance: d.reflectance,
             emissive_nits: d.emissive_nits,
             base_color_texture: None,
+            alpha: 1.0,
         }
     }
 }
@@ -387,12 +392,13 @@ impl MaterialDesc {
     /// The component, without its texture (the spawner fills in the `TextureId`).
     pub fn to_component(&self) -> Material {
         Material {
-            base_color: Vec4::from((self.base_color, 1.0)),
+            base_color: Vec4::from((self.base_color, self.alpha)),
             base_color_texture: None,
             metallic: self.metallic,
             roughness: self.roughness,
             reflectance: self.reflectance,
             emissive_nits: self.emissive_nits,
+            blend: self.alpha < 1.0,
         }
     }
 }
@@ -428,6 +434,10 @@ pub struct ObjectDesc {
 
 fn yes() -> bool {
     true
+}
+
+fn is_one(a: &f32) -> bool {
+    *a == 1.0
 }
 
 fn is_true(b: &bool) -> bool {

@@ -363,6 +363,7 @@ fn read_material(
         roughness: pbr.roughness_factor(),
         reflectance: 0.5, // F0 = 4 %, glTF's default IOR of 1.5
         emissive_nits: emissive,
+        blend: mat.alpha_mode() == gltf::material::AlphaMode::Blend,
     };
     material.validate().map_err(|e| format!("{label}: {e}"))?;
     let Some(info) = pbr.base_color_texture() else {

@@ -219,6 +219,12 @@ fn validate_object(o: &ObjectDesc, cx: &Ctx) -> Result<(), SceneError> {
                 format!("each channel must be in [0, 1], got {c}"),
             ));
         }
+        if !(m.alpha.is_finite() && (0.0..=1.0).contains(&m.alpha)) {
+            return Err(cx.err(
+                "material.alpha",
+                format!("must be in [0, 1], got {}", m.alpha),
+            ));
+        }
         if m.base_color_texture
             .as_deref()
             .is_some_and(|p| p.trim().is_empty())

@@ -2,12 +2,14 @@
 // depth slices) and loops over the directional lights plus that cluster's point/spot lights.
 // Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
 // spot lights present; without it no cluster list is read), SHADOWS (bind group 3: each light
-// times its shadow visibility on draws that receive shadows).
+// times its shadow visibility on draws that receive shadows), TRANSPARENT (the transparent
+// pass: alpha out, blended over the opaque frame).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
 #include "mesh.inc.wgsl"
 #include "light_loop.inc.wgsl"
+#include "opacity.inc.wgsl"
 
 // Mirrors `GpuClusterParams` in clustered/mod.rs.
 struct ClusterParams {
@@ -49,6 +51,9 @@ fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+#if TRANSPARENT
+    let alpha = opacity(in);
+#endif
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
 #if SHADOWS
@@ -67,5 +72,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         color += shade_index(cluster_light_indices[list.x + k], sp, receives);
     }
 #endif
+#if TRANSPARENT
+    return vec4<f32>(exposed(color).rgb, alpha);
+#else
     return exposed(color);
+#endif
 }

@@ -52,7 +52,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::targets::HDR_FORMAT;
-use crate::render::{preprocess, shaders, stages};
+use crate::render::{preprocess, stages};
 use assign::{CLUSTER_COUNT, ClusterGrid, ClusterView, GRID_X, GRID_Y, GRID_Z};
 
 pub const CLUSTERED_WGSL: &str = include_str!("clustered.wgsl");
@@ -88,11 +88,20 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
         if name == "clustered.wgsl" {
             Some(CLUSTERED_WGSL)
         } else {
-            shaders::include(name)
+            crate::render::forward::include(name)
         }
     };
     preprocess::preprocess(CLUSTERED_WGSL, &features(key, shadows), &lookup)
         .unwrap_or_else(|e| panic!("clustered shader preprocess: {e}"))
+}
+
+/// The transparent pass's WGSL: [`source`]'s shader with `TRANSPARENT` (alpha out; the
+/// fragment's cluster list as for opaque fragments — clusters span every depth, so they hold
+/// the lights of surfaces in front of the opaque ones too).
+pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
+    let mut f = features(key, shadows);
+    f.insert("TRANSPARENT");
+    crate::render::forward::compose(CLUSTERED_WGSL, &f)
 }
 
 pub fn label(key: ForwardKey, shadows: bool) -> String {
@@ -128,6 +137,8 @@ pub struct ClusteredMode {
     group: wgpu::BindGroup,
     /// By permutation and whether the frame has shadows.
     pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// The transparent pass's, by the same keys.
+    transparent: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
     prepass: Option<wgpu::RenderPipeline>,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
     built_for: Option<ClusterView>,
@@ -185,6 +196,7 @@ impl ClusteredMode {
             indices,
             group,
             pipelines: HashMap::new(),
+            transparent: HashMap::new(),
             built_for: None,
             overflow: 0,
         }
@@ -300,7 +312,8 @@ impl ClusteredMode {
     /// 1. `assign` (CPU): froxel light lists, rebuilt and uploaded only when lights/view moved;
     /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
     /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their
-    ///    shadow visibility when the frame has shadows), into HDR.
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 4. `transparent`: alpha-blended meshes, back to front, with the same cluster lists.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_lists(ctx);
         ctx.report.light_list_overflow += self.overflow;
@@ -343,5 +356,52 @@ impl ClusteredMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+
+        if ctx.any_transparent() {
+            let plain = self.transparent_pipeline(ctx.device, ctx.layouts, key, shadows);
+            let textured = ctx.any_textured().then(|| {
+                self.transparent_pipeline(
+                    ctx.device,
+                    ctx.layouts,
+                    ForwardKey {
+                        base_color_texture: true,
+                        ..key
+                    },
+                    shadows,
+                )
+            });
+            let group = &self.group;
+            stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|pass| {
+                pass.set_bind_group(2, group, &[]);
+            });
+        }
+    }
+
+    fn transparent_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+        shadows: bool,
+    ) -> wgpu::RenderPipeline {
+        let own = &self.layout;
+        self.transparent
+            .entry((key, shadows))
+            .or_insert_with(|| {
+                let texture = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), texture, Some(own)],
+                    shadows,
+                    layouts,
+                );
+                let label = format!("{}+transparent", label(key, shadows));
+                stages::transparent_pipeline(
+                    device,
+                    &label,
+                    transparent_source(key, shadows),
+                    &groups,
+                )
+            })
+            .clone()
     }
 }

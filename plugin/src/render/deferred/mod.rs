@@ -116,6 +116,8 @@ pub struct DeferredMode {
     resolve_layout: wgpu::BindGroupLayout,
     resolve: wgpu::RenderPipeline,
     gbuffer: Option<GBuffer>,
+    /// Alpha-blended draws: forward over every light after the resolve.
+    transparent: crate::render::forward::transparent::ForwardTransparent,
 }
 
 impl DeferredMode {
@@ -157,6 +159,7 @@ impl DeferredMode {
             resolve_layout,
             resolve,
             gbuffer: None,
+            transparent: Default::default(),
         }
     }
 
@@ -271,7 +274,8 @@ impl DeferredMode {
     /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
     ///    reading the G-buffer at the pixel, times the light's shadow visibility on receivers
     ///    when the frame has shadows (skipped without lights);
-    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once.
+    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once;
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds(), ctx.shadow.is_some());
         self.ensure_gbuffer(ctx);
@@ -281,6 +285,7 @@ impl DeferredMode {
             self.record_lights(ctx, encoder, lights);
         }
         self.record_resolve(ctx, encoder);
+        self.transparent.record(ctx, encoder);
     }
 
     fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {

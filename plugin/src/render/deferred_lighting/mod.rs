@@ -182,6 +182,8 @@ pub struct DeferredLightingMode {
     volumes: LightVolumes,
     materials: HashMap<MaterialKey, wgpu::RenderPipeline>,
     buffers: Option<Buffers>,
+    /// Alpha-blended draws: forward over every light after the material pass.
+    transparent: crate::render::forward::transparent::ForwardTransparent,
 }
 
 impl DeferredLightingMode {
@@ -215,6 +217,7 @@ impl DeferredLightingMode {
             volumes,
             materials: HashMap::new(),
             buffers: None,
+            transparent: Default::default(),
         }
     }
 
@@ -365,7 +368,8 @@ impl DeferredLightingMode {
     /// 2. `light accumulation`: per light kind one instanced volume draw, additive into the
     ///    light buffer (cleared; drawn even without lights, so the buffer is zero), each light
     ///    times its shadow visibility on receivers when the frame has shadows;
-    /// 3. `material`: every mesh again, depth `Equal`, light buffer × material + unlit → HDR.
+    /// 3. `material`: every mesh again, depth `Equal`, light buffer × material + unlit → HDR;
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let kinds = ctx.kinds();
         let key = MaterialKey {
@@ -450,5 +454,6 @@ impl DeferredLightingMode {
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.passes += 3;
+        self.transparent.record(ctx, encoder);
     }
 }

@@ -1,15 +1,22 @@
 // Single-pass forward shading: each fragment loops over the frame's visible lights.
 // Permutations: LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT / AMBIENT (light kinds present),
 // BASE_COLOR_TEXTURE (material has a texture; adds bind group 1), SHADOWS (the frame has
-// shadowed lights; adds bind group 3, see shadow.inc.wgsl).
+// shadowed lights; adds bind group 3, see shadow.inc.wgsl), TRANSPARENT (the transparent pass:
+// alpha = the material's opacity, blended over the opaque frame).
+// The forward-family shaders (clustered, tiled forward, multipass) share `opacity` below.
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
 #include "mesh.inc.wgsl"
 #include "light_loop.inc.wgsl"
 
+#include "opacity.inc.wgsl"
+
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+#if TRANSPARENT
+    let alpha = opacity(in);
+#endif
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
 #if SHADOWS
@@ -25,5 +32,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #endif
         color += c;
     }
+#if TRANSPARENT
+    return vec4<f32>(exposed(color).rgb, alpha);
+#else
     return exposed(color);
+#endif
 }

@@ -8,15 +8,33 @@
 //! `SHADOWS` permutation binds `FrameCtx::shadow_group` at group 3 and multiplies each light by
 //! its shadow-map visibility on draws that receive shadows (see `render::shadow`).
 
+pub mod transparent;
+
 use std::collections::{BTreeSet, HashMap};
 
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
-use crate::render::shaders;
 use crate::render::shadow;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
+use crate::render::{preprocess, shaders};
+
+pub const OPACITY_INC: &str = include_str!("opacity.inc.wgsl");
+
+/// Include lookup of the forward-family shaders: `opacity.inc.wgsl`, then the shared ones.
+pub fn include(name: &str) -> Option<&'static str> {
+    match name {
+        "opacity.inc.wgsl" => Some(OPACITY_INC),
+        other => shaders::include(other),
+    }
+}
+
+/// Preprocesses a forward-family shader with [`include`].
+pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+    preprocess::preprocess(source, features, &include)
+        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
+}
 
 /// Which permutation of `forward.wgsl` to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -59,7 +77,7 @@ impl ForwardKey {
     }
 
     pub fn source(&self) -> String {
-        shaders::compose(shaders::FORWARD, &self.features())
+        compose(shaders::FORWARD, &self.features())
     }
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
@@ -68,7 +86,7 @@ impl ForwardKey {
         if shadows {
             f.insert(shadow::FEATURE);
         }
-        shaders::compose(shaders::FORWARD, &f)
+        compose(shaders::FORWARD, &f)
     }
 
     pub fn label_shadowed(&self, shadows: bool) -> String {
@@ -151,6 +169,7 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 #[derive(Default)]
 pub struct ForwardMode {
     pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    transparent: transparent::ForwardTransparent,
 }
 
 impl ForwardMode {
@@ -198,7 +217,8 @@ impl ForwardMode {
 
     /// The frame:
     /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
-    ///    shadow visibility when the frame has shadows), into HDR.
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 2. `transparent`: alpha-blended meshes, back to front ([`transparent`]).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
@@ -237,5 +257,6 @@ impl ForwardMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+        self.transparent.record(ctx, encoder);
     }
 }

@@ -38,7 +38,7 @@ use crate::mesh::MeshId;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::targets::HDR_FORMAT;
-use crate::render::{preprocess, shaders, stages};
+use crate::render::{preprocess, stages};
 
 pub const MULTIPASS_WGSL: &str = include_str!("multipass.wgsl");
 pub const RESOLVE_WGSL: &str = include_str!("resolve.wgsl");
@@ -48,7 +48,7 @@ pub const ACCUMULATORS: usize = 4;
 /// The WGSL of a permutation (`shadows`: the `SHADOWS` one, bind group 3).
 pub fn source(key: ForwardKey, shadows: bool) -> String {
     let features = stages::with_shadows(key.features(), shadows);
-    preprocess::preprocess(MULTIPASS_WGSL, &features, &shaders::include)
+    preprocess::preprocess(MULTIPASS_WGSL, &features, &crate::render::forward::include)
         .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
 }
 
@@ -88,6 +88,9 @@ pub struct ForwardMultiPassMode {
     /// Local AABBs by (mesh store, mesh).
     aabbs: HashMap<(u64, MeshId), (Vec3, Vec3)>,
     built: bool,
+    /// Alpha-blended draws: one forward pass over every light after the resolve (additive
+    /// per-light passes cannot blend "over").
+    transparent: crate::render::forward::transparent::ForwardTransparent,
 }
 
 fn pairs_buffer(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
@@ -158,6 +161,7 @@ impl ForwardMultiPassMode {
             pairs: Vec::new(),
             aabbs: HashMap::new(),
             built: false,
+            transparent: Default::default(),
         }
     }
 
@@ -356,7 +360,8 @@ impl ForwardMultiPassMode {
     /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
     /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
     ///    `light mod 4`, depth `Equal`, no write;
-    /// 3. `resolve`: the accumulators' sum into HDR.
+    /// 3. `resolve`: the accumulators' sum into HDR;
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_pairs(ctx);
         self.ensure_accumulators(ctx.device, ctx.size());
@@ -436,7 +441,13 @@ impl ForwardMultiPassMode {
         // (accumulator, textured) of the bound pipeline; draw of the bound buffers.
         let (mut bound_pipeline, mut bound_draw) = (None, None);
         for (k, &[draw, light]) in self.pairs.iter().enumerate() {
-            let Some(item) = ctx.input.draws.items.get(draw as usize) else {
+            let Some(item) = ctx
+                .input
+                .draws
+                .items
+                .get(draw as usize)
+                .filter(|i| !i.blend)
+            else {
                 continue;
             };
             let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
@@ -489,5 +500,6 @@ impl ForwardMultiPassMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += 1;
         ctx.report.passes += 1;
+        self.transparent.record(ctx, encoder);
     }
 }

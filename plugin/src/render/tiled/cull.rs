@@ -18,7 +18,6 @@ use glam::{Mat4, Vec3};
 use crate::camera::ExtractedView;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_SPOT};
 use crate::render::preprocess;
-use crate::render::shaders;
 
 /// Tile edge, pixels. Must match `TILE_SIZE` in tiled.inc.wgsl.
 pub const TILE_SIZE: u32 = 16;
@@ -33,13 +32,13 @@ pub const TILED_DEFERRED: &str = include_str!("tiled_deferred.wgsl");
 pub const BLIT: &str = include_str!("blit.wgsl");
 
 /// Preprocesses one of this folder's shaders; includes resolve here first, then in
-/// [`shaders::include`].
+/// [`crate::render::forward::include`] (the forward-family and shared includes).
 pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
     let lookup = |name: &str| match name {
         "tiled.inc.wgsl" => Some(TILED_INC),
         "tile_cull.wgsl" => Some(TILE_CULL),
         "receives.inc.wgsl" => Some(crate::render::deferred::volumes::RECEIVES_INC),
-        _ => shaders::include(name),
+        _ => crate::render::forward::include(name),
     };
     preprocess::preprocess(source, features, &lookup)
         .unwrap_or_else(|e| panic!("tiled shader preprocess: {e}"))

@@ -50,6 +50,9 @@ pub struct TiledDeferredMode {
     gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
     shade_pipelines: HashMap<(LightKinds, bool), wgpu::ComputePipeline>,
     blit: wgpu::RenderPipeline,
+    /// Alpha-blended draws: tiled forward with lists culled from the camera (built on the
+    /// first frame that has them).
+    transparent: Option<super::forward::TransparentTiles>,
 }
 
 /// The tiled G-buffer pass's WGSL (only `AMBIENT` of the kinds matters; `SHADOWS`: group 3).
@@ -125,6 +128,7 @@ impl TiledDeferredMode {
             gbuffer_pipelines: HashMap::new(),
             shade_pipelines: HashMap::new(),
             blit,
+            transparent: None,
         }
     }
 
@@ -356,7 +360,9 @@ impl TiledDeferredMode {
     /// 2. `tile cull + shade` (compute): per 16×16 tile, cull the punctual lights into
     ///    workgroup memory, then shade the tile's pixels (HDR + lights, each times its shadow
     ///    visibility on receivers when the frame has shadows) → lit texture;
-    /// 3. `tiled deferred copy`: lit texture → HDR target (full-screen triangle).
+    /// 3. `tiled deferred copy`: lit texture → HDR target (full-screen triangle);
+    /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): tiled
+    ///    forward over lists culled from the camera (`forward::TransparentTiles`).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.upload_frame(ctx);
         self.ensure_textures(ctx);
@@ -462,5 +468,10 @@ impl TiledDeferredMode {
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.passes += 1;
+        if ctx.any_transparent() {
+            self.transparent
+                .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))
+                .record(ctx, encoder);
+        }
     }
 }

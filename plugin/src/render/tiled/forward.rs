@@ -32,6 +32,12 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
 
 impl ListCull {
     pub fn new(device: &wgpu::Device) -> Self {
+        Self::with_bounds(device, false)
+    }
+
+    /// `transparent`: lists for the transparent pass (`TRANSPARENT_BOUNDS`: each tile's depth
+    /// range starts at the camera's near plane instead of its nearest opaque pixel).
+    pub fn with_bounds(device: &wgpu::Device, transparent: bool) -> Self {
         let c = wgpu::ShaderStages::COMPUTE;
         let f = wgpu::ShaderStages::FRAGMENT;
         let write_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -51,7 +57,11 @@ impl ListCull {
             ],
         });
         let culler = TileCuller::new(device);
-        let source = cull::compose(TILE_CULL, &["TILE_LISTS"].into());
+        let mut features: std::collections::BTreeSet<&str> = ["TILE_LISTS"].into();
+        if transparent {
+            features.insert("TRANSPARENT_BOUNDS");
+        }
+        let source = cull::compose(TILE_CULL, &features);
         let pipeline = cull::compute_pipeline(
             device,
             "tile cull",
@@ -136,10 +146,97 @@ impl ListCull {
     }
 }
 
+/// The transparent pass of both tiled modes: a second tile cull whose tile ranges start at the
+/// camera (transparent surfaces lie in front of the opaque depth the first one bounds), then
+/// the alpha-blended meshes back to front, each fragment shaded by the directional lights and
+/// that list. Built on the first frame with blended draws.
+pub struct TransparentTiles {
+    cull: ListCull,
+    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+}
+
+impl TransparentTiles {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self {
+            cull: ListCull::with_bounds(device, true),
+            pipelines: HashMap::new(),
+        }
+    }
+
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+        shadows: bool,
+    ) -> wgpu::RenderPipeline {
+        let read_layout = self.cull.read_layout();
+        self.pipelines
+            .entry((key, shadows))
+            .or_insert_with(|| {
+                let material = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), material, Some(read_layout)],
+                    shadows,
+                    layouts,
+                );
+                let label = format!("{}+transparent", label(key, shadows));
+                stages::transparent_pipeline(
+                    device,
+                    &label,
+                    transparent_source(key, shadows),
+                    &groups,
+                )
+            })
+            .clone()
+    }
+
+    /// Records `transparent tile cull` and `transparent` (the caller checked that the frame
+    /// has blended draws).
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        encoder.push_debug_group("transparent tile cull");
+        let timestamps = ctx.timer.compute("transparent tile cull");
+        self.cull.record(
+            ctx.device,
+            ctx.queue,
+            ctx.input.view,
+            &ctx.input.lights.lights,
+            &ctx.targets.depth,
+            encoder,
+            timestamps,
+        );
+        encoder.pop_debug_group();
+        ctx.report.passes += 1;
+        ctx.report.light_list_overflow += self.cull.culler.overflow.last;
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let shadows = ctx.shadow.is_some();
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let textured = ctx.any_textured().then(|| {
+            self.pipeline(
+                ctx.device,
+                ctx.layouts,
+                ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                },
+                shadows,
+            )
+        });
+        let (_, group) = self.cull.lists().expect("the cull pass made the lists");
+        stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|pass| {
+            pass.set_bind_group(2, group, &[]);
+        });
+    }
+}
+
 /// Tiled forward: see the module docs of [`super`].
 pub struct TiledForwardMode {
     prepass: wgpu::RenderPipeline,
     cull: ListCull,
+    transparent: Option<TransparentTiles>,
     /// By permutation and whether the frame has shadows.
     pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
 }
@@ -149,6 +246,7 @@ impl TiledForwardMode {
         Self {
             prepass: stages::depth_prepass_pipeline(device, &layouts.frame),
             cull: ListCull::new(device),
+            transparent: None,
             pipelines: HashMap::new(),
         }
     }
@@ -199,7 +297,9 @@ impl TiledForwardMode {
     /// 2. `tile cull` (compute): per 16×16 tile, the punctual lights touching it → lists;
     /// 3. `tiled forward`: meshes again (depth `GreaterEqual`, no write), each fragment shaded
     ///    by the directional lights and its tile's list (times their shadow visibility when
-    ///    the frame has shadows), into HDR.
+    ///    the frame has shadows), into HDR;
+    /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): see
+    ///    [`TransparentTiles`].
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         stages::record_depth_prepass(ctx, encoder, &self.prepass);
 
@@ -256,6 +356,11 @@ impl TiledForwardMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+        if ctx.any_transparent() {
+            self.transparent
+                .get_or_insert_with(|| TransparentTiles::new(ctx.device))
+                .record(ctx, encoder);
+        }
     }
 }
 
@@ -270,4 +375,11 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
         TILED_FORWARD,
         &stages::with_shadows(key.features(), shadows),
     )
+}
+
+/// The transparent pass's WGSL ([`source`] with `TRANSPARENT`).
+pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
+    let mut f = stages::with_shadows(key.features(), shadows);
+    f.insert("TRANSPARENT");
+    cull::compose(TILED_FORWARD, &f)
 }

@@ -47,6 +47,12 @@ fn every_tiled_permutation_validates() {
         "tile cull",
         &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
     );
+    let transparent = cull::compose(
+        cull::TILE_CULL,
+        &["TILE_LISTS", "TRANSPARENT_BOUNDS"].into(),
+    );
+    validate("tile cull (transparent bounds)", &transparent);
+    assert!(transparent.contains("tile_frustum(tile, 1.0"));
     validate(
         "tiled deferred copy",
         &cull::compose(cull::BLIT, &BTreeSet::new()),

@@ -11,7 +11,8 @@
 //    missed. Survivors are appended to `wg_list` with an atomic counter; beyond TILE_CAPACITY
 //    they are dropped (counted, never written).
 // Tiled forward includes this with TILE_LISTS (entry point `cs_cull` writes the lists to
-// storage); tiled deferred calls `cull_tile` and shades from `wg_list` directly.
+// storage); tiled deferred calls `cull_tile` and shades from `wg_list` directly. With
+// TRANSPARENT_BOUNDS (lists for the transparent pass) the near bound is the camera's.
 // Bindings: group 1 = tile params, view-space light spheres, depth buffer.
 
 #include "tiled.inc.wgsl"
@@ -119,10 +120,18 @@ fn cull_tile(tile: vec2<u32>, pixel: vec2<u32>, local_index: u32) -> f32 {
             near = max(near, wg_row_near[y]);
             far = min(far, wg_row_far[y]);
         }
+#if TRANSPARENT_BOUNDS
+        // Lists for the transparent pass: its surfaces lie anywhere in front of the opaque
+        // depth, so the tile's range runs from the camera's near plane (depth 1) to the
+        // farthest opaque pixel, or 10⁷ near-plane distances away where the tile has none.
+        wg_has_geometry = 1u;
+        wg_frustum = tile_frustum(tile, 1.0, select(1e-7, far, near > 0.0));
+#else
         wg_has_geometry = select(0u, 1u, near > 0.0);
         if near > 0.0 {
             wg_frustum = tile_frustum(tile, near, far);
         }
+#endif
     }
     workgroupBarrier();
     let n = tile_params.light_count - tile_params.first_punctual;

@@ -1,6 +1,7 @@
 // Tiled forward shading: after the depth pre-pass and tile culling, each fragment loops over
 // the directional lights and over its 16×16 tile's light list only.
-// Permutations as forward.wgsl (light kinds present, BASE_COLOR_TEXTURE, SHADOWS).
+// Permutations as forward.wgsl (light kinds present, BASE_COLOR_TEXTURE, SHADOWS, TRANSPARENT:
+// the transparent pass, reading lists culled from the camera's near plane).
 // Bindings: group 0 frame, group 1 material texture, group 2 tile params + lists, group 3
 // shadows (SHADOWS only).
 
@@ -9,6 +10,7 @@
 #include "mesh.inc.wgsl"
 #include "light_loop.inc.wgsl"
 #include "tiled.inc.wgsl"
+#include "opacity.inc.wgsl"
 
 @group(2) @binding(0) var<uniform> tile_params: TileParams;
 @group(2) @binding(1) var<storage, read> tile_counts: array<u32>;
@@ -27,6 +29,9 @@ fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+#if TRANSPARENT
+    let alpha = opacity(in);
+#endif
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
 #if SHADOWS
@@ -43,5 +48,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     for (var j = 0u; j < n; j++) {
         color += shade_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
     }
+#if TRANSPARENT
+    return vec4<f32>(exposed(color).rgb, alpha);
+#else
     return exposed(color);
+#endif
 }

@@ -445,3 +445,104 @@ fn ron_alpha_is_validated_and_makes_objects_blended() {
             .blend
     );
 }
+
+/// Renders with the caller's (locked) renderer in `mode` at `msaa` samples; restores 1×/Forward.
+fn render_locked(
+    r: &mut antumbra::render::Renderer,
+    world: &mut World,
+    schedule: &mut Schedule,
+    mode: RenderMode,
+    msaa: u32,
+) -> antumbra::render::HdrImage {
+    schedule.run(world);
+    let size = world.resource::<ViewportSize>().0;
+    r.set_mode(mode);
+    r.set_msaa(msaa).expect("msaa");
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
+    let img = r.read_hdr().expect("hdr readback");
+    r.set_msaa(1).unwrap();
+    r.set_mode(RenderMode::Forward);
+    img
+}
+
+/// An emissive square seen at an angle over a black sky: without MSAA every pixel is either
+/// sky or square; with 4× its edges get intermediate values (Forward and Clustered).
+/// Measured (lavapipe, 96×64): 0 intermediate pixels at 1×, 86 at 4× in both modes.
+#[test]
+fn msaa_antialiases_edges_in_forward_modes() {
+    let size = UVec2::new(96, 64);
+    let (mut world, mut schedule) = world(size);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(2.0, 2.0),
+        Material {
+            base_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            emissive_nits: Vec3::splat(100.0),
+            ..Default::default()
+        },
+        Transform {
+            rotation: glam::Quat::from_rotation_y(0.5),
+            ..Transform::IDENTITY
+        },
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 3.0, 2.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let mut r = renderer();
+    for mode in [RenderMode::Forward, RenderMode::Clustered] {
+        let intermediate = |img: &antumbra::render::HdrImage| {
+            img.rgb.iter().filter(|p| p[0] > 5.0 && p[0] < 95.0).count()
+        };
+        let lit = |img: &antumbra::render::HdrImage| img.rgb.iter().filter(|p| p[0] > 95.0).count();
+        let plain = render_locked(&mut r, &mut world, &mut schedule, mode, 1);
+        let msaa = render_locked(&mut r, &mut world, &mut schedule, mode, 4);
+        assert_eq!(world.resource::<FrameStats>().msaa_samples, 4);
+        println!(
+            "{mode}: intermediate pixels 1x {} 4x {}; lit 1x {} 4x {}",
+            intermediate(&plain),
+            intermediate(&msaa),
+            lit(&plain),
+            lit(&msaa)
+        );
+        assert!(lit(&plain) > 500, "{mode}: the square is drawn");
+        assert_eq!(intermediate(&plain), 0, "{mode}: 1x has no partial pixels");
+        assert!(intermediate(&msaa) > 40, "{mode}: 4x antialiases the edges");
+    }
+}
+
+/// MSAA is refused with a message naming the mode in the deferred modes and for other sample
+/// counts; a later switch to such a mode draws 1× and `FrameStats` says so.
+#[test]
+fn msaa_is_refused_where_a_mode_cannot() {
+    let mut r = renderer();
+    for mode in [
+        RenderMode::Deferred,
+        RenderMode::DeferredLighting,
+        RenderMode::TiledDeferred,
+    ] {
+        r.set_mode(mode);
+        let err = r.set_msaa(4).unwrap_err();
+        println!("{err}");
+        assert!(err.to_string().contains(mode.name()), "{err}");
+        assert_eq!(r.msaa(), 1);
+    }
+    r.set_mode(RenderMode::Forward);
+    assert!(matches!(
+        r.set_msaa(2),
+        Err(antumbra::render::MsaaError::SampleCount(2))
+    ));
+    r.set_msaa(4).unwrap();
+    r.set_mode(RenderMode::Deferred);
+    let (mut world, mut schedule) = many_lights_world(4, UVec2::new(64, 36));
+    schedule.run(&mut world);
+    r.render_world_to_image(&mut world, 64, 36).unwrap();
+    let samples = world.resource::<FrameStats>().msaa_samples;
+    r.set_mode(RenderMode::Forward);
+    r.set_msaa(1).unwrap();
+    assert_eq!(samples, 1, "deferred draws 1x");
+}

@@ -18,6 +18,9 @@ pub struct FrameStats {
     pub pipeline_key: String,
     /// The render mode that drew the frame (`auto` resolved), e.g. `tiled-deferred`.
     pub mode: &'static str,
+    /// MSAA samples the frame was drawn with (1 when off or the mode cannot; see
+    /// `Renderer::set_msaa`).
+    pub msaa_samples: u32,
     /// Lights that did not fit a tile or cluster list this frame (dropped from that tile).
     pub light_list_overflow: u32,
     /// Cumulative: how often the light list was rebuilt on the CPU.

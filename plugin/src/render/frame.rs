@@ -33,9 +33,18 @@ pub struct FrameCtx<'a> {
     pub assets: &'a GpuAssets,
     pub timer: PassTimer<'a>,
     pub report: &'a mut RenderReport,
+    /// MSAA samples of this frame's forward passes: the renderer's count in modes that
+    /// support it (`RenderMode::supports_msaa`), else 1. Above 1, `stages::hdr_attachment` /
+    /// `depth_attachment` return the multisampled targets (colour resolved into HDR).
+    pub msaa_samples: u32,
 }
 
 impl FrameCtx<'_> {
+    /// The multisampled targets when this frame uses MSAA.
+    pub fn msaa(&self) -> Option<&crate::render::targets::MsaaTargets> {
+        self.targets.msaa.as_ref().filter(|_| self.msaa_samples > 1)
+    }
+
     pub fn size(&self) -> (u32, u32) {
         self.targets.size
     }

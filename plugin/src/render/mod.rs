@@ -48,7 +48,7 @@ use crate::shadow::FrameShadows;
 use crate::stats::FrameStats;
 
 pub use context::{ContextError, GpuContext, NO_ADAPTER_HELP};
-pub use mode::RenderMode;
+pub use mode::{MsaaError, RenderMode};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -88,6 +88,8 @@ pub struct RenderReport {
     pub light_list_overflow: u32,
     /// Shadow views rendered into the atlas this frame (the rest were cached).
     pub shadow_views_rendered: u32,
+    /// MSAA samples the frame was drawn with (1 where the mode cannot, see `set_msaa`).
+    pub msaa_samples: u32,
 }
 
 /// Linear radiance read back from the HDR target.
@@ -129,6 +131,9 @@ pub struct Renderer {
     draws_tick: Option<(bevy_ecs::world::WorldId, bevy_ecs::change_detection::Tick)>,
     /// The offscreen target used by `render_world_to_image`.
     offscreen: Option<wgpu::Texture>,
+    /// `set_msaa`'s sample count (1 = off).
+    msaa: u32,
+    msaa_warned: bool,
 }
 
 impl Renderer {
@@ -173,6 +178,8 @@ impl Renderer {
             lights_tick: None,
             draws_tick: None,
             offscreen: None,
+            msaa: 1,
+            msaa_warned: false,
         }
     }
 
@@ -208,10 +215,44 @@ impl Renderer {
             .unwrap_or_default()
     }
 
-    fn ensure_targets(&mut self, width: u32, height: u32) {
-        if self.targets.as_ref().map(|t| t.size) != Some((width.max(1), height.max(1))) {
-            self.targets = Some(targets::Targets::new(&self.device, width, height));
+    fn ensure_targets(&mut self, width: u32, height: u32, samples: u32) {
+        let want = ((width.max(1), height.max(1)), samples);
+        if self.targets.as_ref().map(|t| (t.size, t.samples())) != Some(want) {
+            self.targets = Some(targets::Targets::with_samples(
+                &self.device,
+                width,
+                height,
+                samples,
+            ));
         }
+    }
+
+    /// MSAA: 1 (off, the default) or 4 samples per pixel, from the next frame on, in the
+    /// single-pass forward modes (`Forward`, `Clustered`, `Auto`): their forward and
+    /// transparent passes draw into 4× targets resolved into the HDR target. Refused with
+    /// [`MsaaError::Mode`] while the current mode cannot (deferred modes shade a single-sample
+    /// G-buffer; see `RenderMode::msaa_refusal`), and for other counts. Switching to such a
+    /// mode afterwards keeps the setting but draws 1×: `FrameStats::msaa_samples` and
+    /// `RenderReport::msaa_samples` say 1, and a warning is logged once.
+    pub fn set_msaa(&mut self, samples: u32) -> Result<(), MsaaError> {
+        if samples != 1 && samples != 4 {
+            return Err(MsaaError::SampleCount(samples));
+        }
+        if samples > 1
+            && let Some(reason) = self.mode.msaa_refusal()
+        {
+            return Err(MsaaError::Mode {
+                mode: self.mode,
+                reason,
+            });
+        }
+        self.msaa = samples;
+        Ok(())
+    }
+
+    /// The MSAA sample count set with [`Renderer::set_msaa`].
+    pub fn msaa(&self) -> u32 {
+        self.msaa
     }
 
     /// Records and submits one frame into `target` (which must be `output_format` and
@@ -223,14 +264,24 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> RenderReport {
-        self.ensure_targets(width, height);
+        let mode = self.mode.resolve(input.lights.lights.len());
+        let samples = if mode.supports_msaa() { self.msaa } else { 1 };
+        if samples < self.msaa && !self.msaa_warned {
+            self.msaa_warned = true;
+            log::warn!(
+                "MSAA {}x is not available in {mode} mode ({}): drawing 1x",
+                self.msaa,
+                mode.msaa_refusal().unwrap_or("")
+            );
+        }
+        self.ensure_targets(width, height, samples);
         if let Some(timer) = &mut self.timer {
             timer.collect(&self.device, false);
         }
         let mut report = RenderReport::default();
         self.last_exposure = input.view.exposure;
-        let mode = self.mode.resolve(input.lights.lights.len());
         report.mode = mode;
+        report.msaa_samples = samples;
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -267,6 +318,7 @@ impl Renderer {
                     .map(|t| t.frame())
                     .unwrap_or_else(timing::PassTimer::none),
                 report: &mut report,
+                msaa_samples: samples,
             };
             if self.shadow.record(&mut ctx, &mut encoder) {
                 ctx.shadow = self.shadow.bindings();
@@ -385,6 +437,7 @@ impl Renderer {
         stats.light_list_overflow = report.light_list_overflow;
         stats.shadow_views_total = shadow_counts.views_total;
         stats.shadow_views_rendered = report.shadow_views_rendered;
+        stats.msaa_samples = report.msaa_samples;
         stats.shadow_views_lowered = shadow_counts.views_lowered;
         stats.shadow_views_dropped = shadow_counts.views_dropped;
         stats.light_uploads += report.lights_uploaded as u64;

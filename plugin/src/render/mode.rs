@@ -71,15 +71,46 @@ impl RenderMode {
         }
     }
 
-    /// Whether the mode can render into a multisampled target.
+    /// Whether the mode renders with MSAA when `Renderer::set_msaa(4)` is on: the single-pass
+    /// forward modes (`Auto` resolves to one of them). The deferred modes shade per G-buffer
+    /// texel (one sample per pixel); `ForwardMultiPass` (4 accumulator layers resolved by a
+    /// shader) and `TiledForward` (its cull reads a single-sample depth pre-pass) are not
+    /// multisampled yet.
     pub fn supports_msaa(&self) -> bool {
         matches!(
             self,
-            RenderMode::ForwardMultiPass
-                | RenderMode::Forward
-                | RenderMode::TiledForward
-                | RenderMode::Clustered
+            RenderMode::Forward | RenderMode::Clustered | RenderMode::Auto
         )
+    }
+}
+
+/// Why `Renderer::set_msaa` refused a sample count.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum MsaaError {
+    #[error("MSAA sample count {0} is not supported: use 1 (off) or 4")]
+    SampleCount(u32),
+    #[error(
+        "MSAA is not available in {mode} mode ({reason}); switch to forward, clustered or auto first"
+    )]
+    Mode {
+        mode: RenderMode,
+        reason: &'static str,
+    },
+}
+
+impl RenderMode {
+    /// Why the mode renders without MSAA (`None`: it supports it).
+    pub fn msaa_refusal(&self) -> Option<&'static str> {
+        match self {
+            RenderMode::Deferred | RenderMode::DeferredLighting | RenderMode::TiledDeferred => {
+                Some("its lighting reads a single-sample G-buffer, one surface per pixel")
+            }
+            RenderMode::ForwardMultiPass => {
+                Some("its four accumulator layers are not multisampled yet")
+            }
+            RenderMode::TiledForward => Some("its tile cull reads a single-sample depth pre-pass"),
+            _ => None,
+        }
     }
 }
 

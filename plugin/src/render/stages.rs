@@ -91,6 +91,15 @@ pub struct MeshPipelineDesc<'a> {
 
 /// A pipeline drawing meshes with the standard vertex layout and `vs_main`.
 pub fn mesh_pipeline(device: &wgpu::Device, desc: MeshPipelineDesc) -> wgpu::RenderPipeline {
+    mesh_pipeline_samples(device, desc, 1)
+}
+
+/// [`mesh_pipeline`] for `samples`-sample targets (MSAA).
+pub fn mesh_pipeline_samples(
+    device: &wgpu::Device,
+    desc: MeshPipelineDesc,
+    samples: u32,
+) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(desc.label),
         source: wgpu::ShaderSource::Wgsl(desc.source.into()),
@@ -114,7 +123,10 @@ pub fn mesh_pipeline(device: &wgpu::Device, desc: MeshPipelineDesc) -> wgpu::Ren
             ..Default::default()
         },
         depth_stencil: desc.depth,
-        multisample: Default::default(),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
         fragment: desc.fragment.map(|entry| wgpu::FragmentState {
             module: &module,
             entry_point: Some(entry),
@@ -242,8 +254,9 @@ pub fn transparent_pipeline(
     label: &str,
     source: String,
     layouts: &[Option<&wgpu::BindGroupLayout>],
+    samples: u32,
 ) -> wgpu::RenderPipeline {
-    mesh_pipeline(
+    mesh_pipeline_samples(
         device,
         MeshPipelineDesc {
             label,
@@ -258,6 +271,7 @@ pub fn transparent_pipeline(
             depth: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
             cull: Some(wgpu::Face::Back),
         },
+        samples,
     )
 }
 
@@ -279,7 +293,9 @@ pub fn record_transparent(
         label: Some("transparent"),
         color_attachments: &[Some(hdr_attachment(ctx, false))],
         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: &ctx.targets.depth_view,
+            view: ctx
+                .msaa()
+                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
             depth_ops: None,
             stencil_ops: None,
         }),
@@ -385,12 +401,19 @@ pub fn record_depth_prepass(
     ctx.report.passes += 1;
 }
 
-/// A colour attachment on the HDR target, cleared to black or loaded.
+/// A colour attachment on the HDR target, cleared to black or loaded. With MSAA this frame
+/// (`FrameCtx::msaa`), the multisampled target, resolved into HDR at the end of the pass.
 pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassColorAttachment<'a> {
+    let targets: &'a crate::render::targets::Targets = ctx.targets;
+    let msaa = targets.msaa.as_ref().filter(|_| ctx.msaa_samples > 1);
+    let (view, resolve_target) = match msaa {
+        Some(m) => (&m.hdr_view, Some(&targets.hdr_view)),
+        None => (&targets.hdr_view, None),
+    };
     wgpu::RenderPassColorAttachment {
-        view: &ctx.targets.hdr_view,
+        view,
         depth_slice: None,
-        resolve_target: None,
+        resolve_target,
         ops: wgpu::Operations {
             load: if clear {
                 wgpu::LoadOp::Clear(wgpu::Color::BLACK)
@@ -402,13 +425,16 @@ pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassCo
     }
 }
 
-/// The shared depth buffer as attachment, cleared (to 0 = infinitely far) or loaded.
+/// The shared depth buffer as attachment, cleared (to 0 = infinitely far) or loaded (the
+/// multisampled one with MSAA this frame).
 pub fn depth_attachment<'a>(
     ctx: &FrameCtx<'a>,
     clear: bool,
 ) -> wgpu::RenderPassDepthStencilAttachment<'a> {
+    let targets: &'a crate::render::targets::Targets = ctx.targets;
+    let msaa = targets.msaa.as_ref().filter(|_| ctx.msaa_samples > 1);
     wgpu::RenderPassDepthStencilAttachment {
-        view: &ctx.targets.depth_view,
+        view: msaa.map_or(&targets.depth_view, |m| &m.depth_view),
         depth_ops: Some(wgpu::Operations {
             load: if clear {
                 wgpu::LoadOp::Clear(0.0)

@@ -136,9 +136,10 @@ pub struct ClusteredMode {
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation and whether the frame has shadows.
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off and MSAA samples.
+    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
     /// The transparent pass's, by the same keys.
-    transparent: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    transparent: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
     prepass: Option<wgpu::RenderPipeline>,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
     built_for: Option<ClusterView>,
@@ -230,11 +231,12 @@ impl ClusteredMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> wgpu::RenderPipeline {
-        let prepass = self.prepass.is_some();
+        let prepass = self.prepass.is_some() && samples == 1;
         let own = &self.layout;
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadows, samples))
             .or_insert_with(|| {
                 let texture = key.base_color_texture.then_some(&layouts.material_texture);
                 let groups = stages::shadowed_layouts(
@@ -242,7 +244,7 @@ impl ClusteredMode {
                     shadows,
                     layouts,
                 );
-                stages::mesh_pipeline(
+                stages::mesh_pipeline_samples(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label(key, shadows),
@@ -261,6 +263,7 @@ impl ClusteredMode {
                         }),
                         cull: Some(wgpu::Face::Back),
                     },
+                    samples,
                 )
             })
             .clone()
@@ -317,15 +320,19 @@ impl ClusteredMode {
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_lists(ctx);
         ctx.report.light_list_overflow += self.overflow;
-        if let Some(prepass) = &self.prepass {
+        // The pre-pass writes the single-sample depth: not with MSAA.
+        let samples = ctx.msaa_samples;
+        let prepass = self.prepass.as_ref().filter(|_| samples == 1);
+        if let Some(prepass) = prepass {
             stages::record_depth_prepass(ctx, encoder, prepass);
         }
+        let prepassed = prepass.is_some();
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -335,6 +342,7 @@ impl ClusteredMode {
                     ..key
                 },
                 shadows,
+                samples,
             )
         });
         ctx.report.pipeline_key = label(key, shadows);
@@ -343,7 +351,7 @@ impl ClusteredMode {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("clustered"),
             color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, self.prepass.is_none())),
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, !prepassed)),
             timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
@@ -358,7 +366,7 @@ impl ClusteredMode {
         ctx.report.passes += 1;
 
         if ctx.any_transparent() {
-            let plain = self.transparent_pipeline(ctx.device, ctx.layouts, key, shadows);
+            let plain = self.transparent_pipeline(ctx.device, ctx.layouts, key, shadows, samples);
             let textured = ctx.any_textured().then(|| {
                 self.transparent_pipeline(
                     ctx.device,
@@ -368,6 +376,7 @@ impl ClusteredMode {
                         ..key
                     },
                     shadows,
+                    samples,
                 )
             });
             let group = &self.group;
@@ -383,10 +392,11 @@ impl ClusteredMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> wgpu::RenderPipeline {
         let own = &self.layout;
         self.transparent
-            .entry((key, shadows))
+            .entry((key, shadows, samples))
             .or_insert_with(|| {
                 let texture = key.base_color_texture.then_some(&layouts.material_texture);
                 let groups = stages::shadowed_layouts(
@@ -400,6 +410,7 @@ impl ClusteredMode {
                     &label,
                     transparent_source(key, shadows),
                     &groups,
+                    samples,
                 )
             })
             .clone()

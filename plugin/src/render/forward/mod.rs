@@ -168,7 +168,8 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
 #[derive(Default)]
 pub struct ForwardMode {
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off and MSAA samples.
+    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
     transparent: transparent::ForwardTransparent,
 }
 
@@ -179,9 +180,10 @@ impl ForwardMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> wgpu::RenderPipeline {
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadows, samples))
             .or_insert_with(|| {
                 let label = key.label_shadowed(shadows);
                 let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
@@ -195,7 +197,7 @@ impl ForwardMode {
                 } else {
                     base.to_vec()
                 };
-                stages::mesh_pipeline(
+                stages::mesh_pipeline_samples(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
@@ -210,6 +212,7 @@ impl ForwardMode {
                         depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
                         cull: Some(wgpu::Face::Back),
                     },
+                    samples,
                 )
             })
             .clone()
@@ -225,7 +228,8 @@ impl ForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let samples = ctx.msaa_samples;
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -235,6 +239,7 @@ impl ForwardMode {
                     ..key
                 },
                 shadows,
+                samples,
             )
         });
         ctx.report.pipeline_key = key.label_shadowed(shadows);

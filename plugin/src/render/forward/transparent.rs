@@ -35,7 +35,7 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
 /// Pipelines by permutation and shadows on/off, built on first use.
 #[derive(Default)]
 pub struct ForwardTransparent {
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
 }
 
 impl ForwardTransparent {
@@ -45,15 +45,16 @@ impl ForwardTransparent {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> wgpu::RenderPipeline {
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadows, samples))
             .or_insert_with(|| {
                 let material = key.base_color_texture.then_some(&layouts.material_texture);
                 let groups =
                     stages::shadowed_layouts(&[Some(&layouts.frame), material], shadows, layouts);
                 let label = format!("{}+transparent", key.label_shadowed(shadows));
-                stages::transparent_pipeline(device, &label, source(key, shadows), &groups)
+                stages::transparent_pipeline(device, &label, source(key, shadows), &groups, samples)
             })
             .clone()
     }
@@ -68,7 +69,8 @@ impl ForwardTransparent {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let samples = ctx.msaa_samples;
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -78,6 +80,7 @@ impl ForwardTransparent {
                     ..key
                 },
                 shadows,
+                samples,
             )
         });
         stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|_| {});

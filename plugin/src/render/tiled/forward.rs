@@ -186,6 +186,7 @@ impl TransparentTiles {
                     &label,
                     transparent_source(key, shadows),
                     &groups,
+                    1,
                 )
             })
             .clone()

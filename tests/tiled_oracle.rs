@@ -492,3 +492,73 @@ fn light_changes_show_in_the_next_frame_in_tiled_modes() {
         );
     }
 }
+
+/// Exact (covered pixel, punctual light within range) pairs of the frame whose reverse-Z depth
+/// is `depth` (brute force; the scene's lights are point lights).
+fn in_range_pairs(depth: &[f32], size: UVec2, world: &World) -> u64 {
+    let view = world.resource::<ExtractedView>();
+    let lights = &world.resource::<antumbra::light::FrameLights>().lights;
+    let world_from_clip = view.clip_from_world.inverse();
+    let mut pairs = 0;
+    for y in 0..size.y {
+        for x in 0..size.x {
+            let d = depth[(y * size.x + x) as usize];
+            if d <= 0.0 {
+                continue;
+            }
+            let ndc = glam::Vec4::new(
+                (x as f32 + 0.5) / size.x as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / size.y as f32 * 2.0,
+                d,
+                1.0,
+            );
+            let w = world_from_clip * ndc;
+            let p = w.truncate() / w.w;
+            pairs += lights
+                .iter()
+                .filter(|l| l.kind != antumbra::gpu_types::LIGHT_DIRECTIONAL)
+                .filter(|l| (p - Vec3::from_array(l.position)).length_squared() < l.range * l.range)
+                .count() as u64;
+        }
+    }
+    pairs
+}
+
+/// The counting permutations (`Renderer::set_count_light_evaluations`): every in-range pair is
+/// evaluated (evaluations ≥ pairs: lists are conservative), and the ratio stays near the
+/// benchmark's. Measured (many_lights N = 64, 192×108, lavapipe): tiled-forward 3.12,
+/// tiled-deferred 3.12, clustered 2.14 evaluations per pair (small images: tiles are large).
+#[test]
+fn light_evaluations_cover_every_in_range_pair() {
+    let size = UVec2::new(192, 108);
+    let mut r = renderer();
+    for mode in [
+        RenderMode::TiledForward,
+        RenderMode::TiledDeferred,
+        RenderMode::Clustered,
+    ] {
+        let (mut world, mut schedule) = many_lights_world(64, size);
+        schedule.run(&mut world);
+        r.set_mode(mode);
+        r.set_count_light_evaluations(true);
+        r.render_world_to_image(&mut world, size.x, size.y)
+            .expect("render");
+        let evals = r.light_evaluations();
+        r.set_count_light_evaluations(false);
+        let depth = r.read_depth().expect("depth");
+        r.set_mode(RenderMode::Forward);
+        let pairs = in_range_pairs(&depth, size, &world);
+        let evals = evals.expect("the culled modes count");
+        let ratio = evals as f64 / pairs as f64;
+        println!("{mode}: evaluations {evals} pairs {pairs} per pair {ratio:.3}");
+        assert!(pairs > 10_000, "{mode}: {pairs} pairs");
+        assert!(
+            evals >= pairs,
+            "{mode}: {evals} evaluations < {pairs} in-range pairs"
+        );
+        assert!(ratio < 6.0, "{mode}: {ratio} evaluations per pair");
+    }
+    r.set_mode(RenderMode::Clustered);
+    assert_eq!(r.light_evaluations(), None, "counting off");
+    r.set_mode(RenderMode::Forward);
+}

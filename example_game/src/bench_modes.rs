@@ -7,7 +7,9 @@
 //! the exact number of (covered pixel, light within range) pairs from a CPU pass over the depth
 //! buffer — the floor on the work with fixed-range lights. Prints one line per mode and N
 //! (`mode=… n=… gpu_ms=… wall_ms=… vs_forward=…`), writes `bench_modes.csv` and a log-log chart
-//! `bench_modes.png`.
+//! `bench_modes.png`. For the culled modes (tiled-forward, tiled-deferred, clustered) one
+//! extra, untimed frame with the counting permutation (`Renderer::set_count_light_evaluations`)
+//! gives the GPU's (fragment, punctual light) evaluations: `evals_per_pair=` on their lines.
 //!
 //! Frame counts: 5 warm-up + 30 timed frames; a case whose first frame takes over 1 s (forward
 //! modes at thousands of lights on lavapipe) uses 1 warm-up + 5 timed frames instead, and says so.
@@ -31,6 +33,9 @@ pub struct Case {
     pub frames: usize,
     pub cpu_render_ms: f64,
     pub pairs: u64,
+    /// (fragment, punctual light) evaluations counted on the GPU (culled modes only), in one
+    /// extra frame with the counting permutation after the timed ones.
+    pub evals: Option<u64>,
 }
 
 /// Exact (covered pixel, light within range) pairs: each pixel's world position from the depth
@@ -135,6 +140,22 @@ fn time_case(
     }
     let depth = renderer.read_depth().map_err(|e| e.to_string())?;
     let pairs = in_range_pairs(&depth, size, game.world.resource(), game.world.resource());
+    // One more frame with the counting permutation (not timed: its atomics cost time).
+    let counted = matches!(
+        mode,
+        RenderMode::TiledForward | RenderMode::TiledDeferred | RenderMode::Clustered
+    );
+    let evals = if counted {
+        renderer.set_count_light_evaluations(true);
+        let rendered = renderer.render_world(&mut game.world, &view, size.x, size.y);
+        renderer.wait_idle();
+        let evals = renderer.light_evaluations();
+        renderer.set_count_light_evaluations(false);
+        rendered.map_err(|e| e.to_string())?;
+        evals
+    } else {
+        None
+    };
     Ok(Case {
         mode,
         n,
@@ -143,6 +164,7 @@ fn time_case(
         frames,
         cpu_render_ms: median(cpu_list),
         pairs,
+        evals,
     })
 }
 
@@ -174,8 +196,17 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
                 .find(|c: &&Case| c.n == n && c.mode == RenderMode::Forward)
                 .map(|c| c.gpu_ms.unwrap_or(c.wall_ms));
             let this = case.gpu_ms.unwrap_or(case.wall_ms);
+            let evals_per_pair = case
+                .evals
+                .map(|e| {
+                    format!(
+                        " evals={e} evals_per_pair={:.3}",
+                        e as f64 / case.pairs.max(1) as f64
+                    )
+                })
+                .unwrap_or_default();
             println!(
-                "mode={} n={} gpu_ms={} wall_ms={:.3} vs_forward={:.3} frames={} cpu_render_ms={:.3} in_range_pairs={}",
+                "mode={} n={} gpu_ms={} wall_ms={:.3} vs_forward={:.3} frames={} cpu_render_ms={:.3} in_range_pairs={}{evals_per_pair}",
                 mode,
                 n,
                 case.gpu_ms
@@ -194,7 +225,7 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
         std::fs::File::create("bench_modes.csv").map_err(|e| format!("bench_modes.csv: {e}"))?;
     writeln!(
         csv,
-        "mode,n,gpu_ms,wall_ms,speedup_vs_forward,frames,cpu_render_ms,in_range_pairs"
+        "mode,n,gpu_ms,wall_ms,speedup_vs_forward,frames,cpu_render_ms,in_range_pairs,light_evals,evals_per_pair"
     )
     .map_err(|e| e.to_string())?;
     for c in &cases {
@@ -205,7 +236,7 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
         let this = c.gpu_ms.unwrap_or(c.wall_ms);
         writeln!(
             csv,
-            "{},{},{},{:.4},{:.4},{},{:.4},{}",
+            "{},{},{},{:.4},{:.4},{},{:.4},{},{},{}",
             c.mode,
             c.n,
             c.gpu_ms.map(|g| format!("{g:.4}")).unwrap_or_default(),
@@ -213,7 +244,11 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
             f.map(|f| f / this).unwrap_or(1.0),
             c.frames,
             c.cpu_render_ms,
-            c.pairs
+            c.pairs,
+            c.evals.map(|e| e.to_string()).unwrap_or_default(),
+            c.evals
+                .map(|e| format!("{:.4}", e as f64 / c.pairs.max(1) as f64))
+                .unwrap_or_default()
         )
         .map_err(|e| e.to_string())?;
     }

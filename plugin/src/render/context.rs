@@ -59,8 +59,11 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| ContextError::NoAdapter(e.to_string()))?;
-        let wanted =
-            wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        // SHADER_EARLY_DEPTH_TEST: the benchmark's light-evaluation counting permutations
+        // (`stages::EvalCounter`) keep the early depth test their atomics would disable.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
+            | wgpu::Features::SHADER_EARLY_DEPTH_TEST;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("antumbra device"),

@@ -37,6 +37,9 @@ pub struct FrameCtx<'a> {
     /// support it (`RenderMode::supports_msaa`), else 1. Above 1, `stages::hdr_attachment` /
     /// `depth_attachment` return the multisampled targets (colour resolved into HDR).
     pub msaa_samples: u32,
+    /// Build the culled modes' `COUNT_EVALS` permutations and count light evaluations
+    /// (`Renderer::set_count_light_evaluations`, benchmarks only).
+    pub count_evals: bool,
 }
 
 impl FrameCtx<'_> {

@@ -134,6 +134,8 @@ pub struct Renderer {
     /// `set_msaa`'s sample count (1 = off).
     msaa: u32,
     msaa_warned: bool,
+    /// `set_count_light_evaluations`.
+    count_evals: bool,
 }
 
 impl Renderer {
@@ -180,6 +182,7 @@ impl Renderer {
             offscreen: None,
             msaa: 1,
             msaa_warned: false,
+            count_evals: false,
         }
     }
 
@@ -248,6 +251,24 @@ impl Renderer {
         }
         self.msaa = samples;
         Ok(())
+    }
+
+    /// Benchmarks: from the next frame on, the culled modes (tiled-forward, tiled-deferred,
+    /// clustered) use their `COUNT_EVALS` permutations, which count on the GPU how many
+    /// (fragment, punctual light) evaluations they make; read with
+    /// [`Renderer::light_evaluations`]. Costs one atomic per shaded fragment.
+    pub fn set_count_light_evaluations(&mut self, on: bool) {
+        self.count_evals = on;
+    }
+
+    /// The last frame's (fragment, punctual light) evaluations, when counting is on and the
+    /// current mode counts (blocks until the GPU is done).
+    pub fn light_evaluations(&self) -> Option<u64> {
+        if !self.count_evals {
+            return None;
+        }
+        let counter = self.modes.eval_counter(self.mode)?;
+        counter.read(&self.device, &self.queue).ok()
     }
 
     /// The MSAA sample count set with [`Renderer::set_msaa`].
@@ -319,6 +340,7 @@ impl Renderer {
                     .unwrap_or_else(timing::PassTimer::none),
                 report: &mut report,
                 msaa_samples: samples,
+                count_evals: self.count_evals,
             };
             if self.shadow.record(&mut ctx, &mut encoder) {
                 ctx.shadow = self.shadow.bindings();

@@ -43,6 +43,16 @@ impl Modes {
         }
     }
 
+    /// The light-evaluation counter of `mode` (the culled modes, once they drew a frame).
+    pub fn eval_counter(&self, mode: RenderMode) -> Option<&crate::render::stages::EvalCounter> {
+        match mode {
+            RenderMode::TiledForward => self.tiled_forward.as_ref().map(|m| m.eval_counter()),
+            RenderMode::TiledDeferred => self.tiled_deferred.as_ref().map(|m| m.eval_counter()),
+            RenderMode::Clustered => self.clustered.as_ref().map(|m| m.eval_counter()),
+            _ => None,
+        }
+    }
+
     /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller).
     pub fn record(
         &mut self,

@@ -446,3 +446,75 @@ pub fn depth_attachment<'a>(
         stencil_ops: None,
     }
 }
+
+/// The GPU counter of (fragment, punctual light) evaluations of the culled modes' counting
+/// permutations (`COUNT_EVALS`, benchmarks only: `Renderer::set_count_light_evaluations`).
+/// A 4-byte storage buffer, bound in the mode's group 2 (unused by the normal permutations),
+/// cleared at the start of each counted frame; each shaded fragment adds the length of the
+/// light list it loops over (one atomic per fragment, not per light).
+pub struct EvalCounter {
+    pub buffer: wgpu::Buffer,
+}
+
+impl EvalCounter {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra light evaluation counter"),
+                size: 4,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        }
+    }
+
+    /// Zeroes the counter when this frame counts.
+    pub fn begin(&self, ctx: &FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        if ctx.count_evals {
+            encoder.clear_buffer(&self.buffer, 0, None);
+        }
+    }
+
+    /// Blocks until the GPU is done and returns the last counted frame's evaluations.
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u64, String> {
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("antumbra light evaluation readback"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&self.buffer, 0, &staging, 0, 4);
+        queue.submit([encoder.finish()]);
+        let bytes = crate::render::readback::read_buffer(device, &staging)?;
+        Ok(u32::from_le_bytes(bytes[..4].try_into().map_err(|_| "short read")?) as u64)
+    }
+}
+
+/// `features` plus `COUNT_EVALS` when the frame counts light evaluations.
+pub fn with_counting(mut features: BTreeSet<&'static str>, count: bool) -> BTreeSet<&'static str> {
+    if count {
+        features.insert("COUNT_EVALS");
+    }
+    features
+}
+
+/// `features` plus `FORCE_EARLY_DEPTH` for a fragment-stage counting permutation on a device
+/// with `SHADER_EARLY_DEPTH_TEST`: a fragment shader with atomics otherwise runs its depth
+/// test late (measured on lavapipe: tiled-forward counted 17 % more evaluations than the
+/// early-tested shader makes), so the count would include occluded fragments.
+pub fn with_early_depth(
+    mut features: BTreeSet<&'static str>,
+    device: &wgpu::Device,
+) -> BTreeSet<&'static str> {
+    if features.contains("COUNT_EVALS")
+        && device
+            .features()
+            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST)
+    {
+        features.insert("FORCE_EARLY_DEPTH");
+    }
+    features
+}

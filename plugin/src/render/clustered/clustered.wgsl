@@ -3,7 +3,8 @@
 // Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
 // spot lights present; without it no cluster list is read), SHADOWS (bind group 3: each light
 // times its shadow visibility on draws that receive shadows), TRANSPARENT (the transparent
-// pass: alpha out, blended over the opaque frame).
+// pass: alpha out, blended over the opaque frame), COUNT_EVALS (benchmarks: counts the
+// punctual-light evaluations).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -25,6 +26,10 @@ struct ClusterParams {
 // Per cluster: offset into cluster_light_indices, count.
 @group(2) @binding(1) var<storage, read> cluster_lists: array<vec2<u32>>;
 @group(2) @binding(2) var<storage, read> cluster_light_indices: array<u32>;
+#if COUNT_EVALS
+// Benchmarks: (fragment, punctual light) evaluations (stages::EvalCounter).
+@group(2) @binding(3) var<storage, read_write> eval_count: atomic<u32>;
+#endif
 
 // The cluster of a fragment (`frag` = @builtin(position)); mirrors assign.rs.
 fn cluster_index(frag: vec4<f32>) -> u32 {
@@ -49,6 +54,9 @@ fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
     return c;
 }
 
+#if FORCE_EARLY_DEPTH
+@early_depth_test(force)
+#endif
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #if TRANSPARENT
@@ -68,6 +76,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #endif
 #if PUNCTUAL
     let list = cluster_lists[cluster_index(in.clip)];
+#if COUNT_EVALS
+    atomicAdd(&eval_count, list.y);
+#endif
     for (var k = 0u; k < list.y; k++) {
         color += shade_index(cluster_light_indices[list.x + k], sp, receives);
     }

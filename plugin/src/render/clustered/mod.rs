@@ -84,6 +84,15 @@ pub fn features(key: ForwardKey, shadows: bool) -> BTreeSet<&'static str> {
 }
 
 pub fn source(key: ForwardKey, shadows: bool) -> String {
+    source_with(key, shadows, false)
+}
+
+/// [`source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter) when `count`.
+pub fn source_with(key: ForwardKey, shadows: bool, count: bool) -> String {
+    compose_features(&stages::with_counting(features(key, shadows), count))
+}
+
+fn compose_features(features: &BTreeSet<&'static str>) -> String {
     let lookup = |name: &str| {
         if name == "clustered.wgsl" {
             Some(CLUSTERED_WGSL)
@@ -91,7 +100,7 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
             crate::render::forward::include(name)
         }
     };
-    preprocess::preprocess(CLUSTERED_WGSL, &features(key, shadows), &lookup)
+    preprocess::preprocess(CLUSTERED_WGSL, features, &lookup)
         .unwrap_or_else(|e| panic!("clustered shader preprocess: {e}"))
 }
 
@@ -101,7 +110,7 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
 pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
     let mut f = features(key, shadows);
     f.insert("TRANSPARENT");
-    crate::render::forward::compose(CLUSTERED_WGSL, &f)
+    compose_features(&f)
 }
 
 pub fn label(key: ForwardKey, shadows: bool) -> String {
@@ -136,8 +145,10 @@ pub struct ClusteredMode {
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation and whether the frame has shadows.
-    /// By permutation, shadows on/off and MSAA samples.
-    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off, MSAA samples and counting on/off.
+    pipelines: HashMap<(ForwardKey, bool, u32, bool), wgpu::RenderPipeline>,
+    /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
+    counter: stages::EvalCounter,
     /// The transparent pass's, by the same keys.
     transparent: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
     prepass: Option<wgpu::RenderPipeline>,
@@ -165,6 +176,7 @@ impl ClusteredMode {
                 entry(0, wgpu::BufferBindingType::Uniform),
                 entry(1, storage),
                 entry(2, storage),
+                entry(3, wgpu::BufferBindingType::Storage { read_only: false }),
             ],
         });
         let params = buffer(
@@ -185,7 +197,8 @@ impl ClusteredMode {
             4096,
             wgpu::BufferUsages::STORAGE,
         );
-        let group = Self::make_group(device, &layout, &params, &table, &indices);
+        let counter = stages::EvalCounter::new(device);
+        let group = Self::make_group(device, &layout, &params, &table, &indices, &counter.buffer);
         let prepass_on = std::env::var("ANTUMBRA_CLUSTERED_PREPASS")
             .map(|v| v == "1")
             .unwrap_or(DEPTH_PREPASS_DEFAULT);
@@ -197,6 +210,7 @@ impl ClusteredMode {
             indices,
             group,
             pipelines: HashMap::new(),
+            counter,
             transparent: HashMap::new(),
             built_for: None,
             overflow: 0,
@@ -209,8 +223,9 @@ impl ClusteredMode {
         params: &wgpu::Buffer,
         table: &wgpu::Buffer,
         indices: &wgpu::Buffer,
+        counter: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
-        let entries: Vec<_> = [params, table, indices]
+        let entries: Vec<_> = [params, table, indices, counter]
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
@@ -232,11 +247,12 @@ impl ClusteredMode {
         key: ForwardKey,
         shadows: bool,
         samples: u32,
+        count: bool,
     ) -> wgpu::RenderPipeline {
         let prepass = self.prepass.is_some() && samples == 1;
         let own = &self.layout;
         self.pipelines
-            .entry((key, shadows, samples))
+            .entry((key, shadows, samples, count))
             .or_insert_with(|| {
                 let texture = key.base_color_texture.then_some(&layouts.material_texture);
                 let groups = stages::shadowed_layouts(
@@ -248,7 +264,10 @@ impl ClusteredMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &label(key, shadows),
-                        source: source(key, shadows),
+                        source: {
+                            let f = stages::with_counting(features(key, shadows), count);
+                            compose_features(&stages::with_early_depth(f, device))
+                        },
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
@@ -292,6 +311,7 @@ impl ClusteredMode {
                 &self.params,
                 &self.table,
                 &self.indices,
+                &self.counter.buffer,
             );
         }
         let params = GpuClusterParams {
@@ -332,7 +352,8 @@ impl ClusteredMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
+        let count = ctx.count_evals;
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -343,9 +364,11 @@ impl ClusteredMode {
                 },
                 shadows,
                 samples,
+                count,
             )
         });
         ctx.report.pipeline_key = label(key, shadows);
+        self.counter.begin(ctx, encoder);
         encoder.push_debug_group("clustered");
         let timestamp_writes = ctx.timer.render("clustered");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -384,6 +407,11 @@ impl ClusteredMode {
                 pass.set_bind_group(2, group, &[]);
             });
         }
+    }
+
+    /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
+    pub fn eval_counter(&self) -> &stages::EvalCounter {
+        &self.counter
     }
 
     fn transparent_pipeline(

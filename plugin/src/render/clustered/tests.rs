@@ -43,6 +43,12 @@ fn every_clustered_permutation_validates() {
             "{}",
             label(key, shadows)
         );
+        let mut f = stages::with_counting(features(key, shadows), true);
+        f.insert("FORCE_EARLY_DEPTH");
+        let counting = compose_features(&f);
+        validate(&format!("{} counting", label(key, shadows)), &counting);
+        assert!(!src.contains("eval_count"));
+        assert_eq!(counting.contains("atomicAdd(&eval_count"), punctual);
     }
 }
 

@@ -48,7 +48,9 @@ pub struct TiledDeferredMode {
     textures: Option<Textures>,
     /// By permutation and whether the frame has shadows.
     gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
-    shade_pipelines: HashMap<(LightKinds, bool), wgpu::ComputePipeline>,
+    shade_pipelines: HashMap<(LightKinds, bool, bool), wgpu::ComputePipeline>,
+    /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 5).
+    counter: stages::EvalCounter,
     blit: wgpu::RenderPipeline,
     /// Alpha-blended draws: tiled forward with lists culled from the camera (built on the
     /// first frame that has them).
@@ -62,13 +64,21 @@ pub fn gbuffer_source(key: ForwardKey, shadows: bool) -> String {
 
 /// The cull + shade compute pass's WGSL (`SHADOWS`: group 3).
 pub fn shade_source(kinds: LightKinds, shadows: bool) -> String {
-    cull::compose(
-        TILED_DEFERRED,
-        &stages::with_shadows(stages::light_features(kinds), shadows),
-    )
+    shade_source_with(kinds, shadows, false)
+}
+
+/// [`shade_source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter).
+pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> String {
+    let f = stages::with_shadows(stages::light_features(kinds), shadows);
+    cull::compose(TILED_DEFERRED, &stages::with_counting(f, count))
 }
 
 impl TiledDeferredMode {
+    /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
+    pub fn eval_counter(&self) -> &stages::EvalCounter {
+        &self.counter
+    }
+
     pub fn new(device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
         let c = wgpu::ShaderStages::COMPUTE;
         let float = wgpu::TextureSampleType::Float { filterable: false };
@@ -101,6 +111,7 @@ impl TiledDeferredMode {
                     },
                 ),
                 cull::layout_entry(4, c, cull::storage_ty(false)),
+                cull::layout_entry(5, c, cull::storage_ty(false)),
             ],
         );
         let blit_layout = layout(
@@ -127,6 +138,7 @@ impl TiledDeferredMode {
             textures: None,
             gbuffer_pipelines: HashMap::new(),
             shade_pipelines: HashMap::new(),
+            counter: stages::EvalCounter::new(device),
             blit,
             transparent: None,
         }
@@ -183,6 +195,7 @@ impl TiledDeferredMode {
         layouts: &SharedLayouts,
         kinds: LightKinds,
         shadows: bool,
+        count: bool,
     ) -> wgpu::ComputePipeline {
         // Group 1 is the culling inputs in both permutations (never empty), the shadow group
         // (compute-visible) follows the mode's group 2.
@@ -195,14 +208,14 @@ impl TiledDeferredMode {
             groups.push(Some(&layouts.shadow));
         }
         self.shade_pipelines
-            .entry((kinds, shadows))
+            .entry((kinds, shadows, count))
             .or_insert_with(|| {
                 let label = if shadows {
                     "tile cull + shade+shadows"
                 } else {
                     "tile cull + shade"
                 };
-                let source = shade_source(kinds, shadows);
+                let source = shade_source_with(kinds, shadows, count);
                 cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })
             .clone()
@@ -334,6 +347,10 @@ impl TiledDeferredMode {
                     binding: 4,
                     resource: overflow,
                 },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: self.counter.buffer.as_entire_binding(),
+                },
             ],
         });
         let blit_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -383,7 +400,9 @@ impl TiledDeferredMode {
                 shadows,
             )
         });
-        let shade = self.shade_pipeline(ctx.device, ctx.layouts, key.kinds, shadows);
+        let shade =
+            self.shade_pipeline(ctx.device, ctx.layouts, key.kinds, shadows, ctx.count_evals);
+        self.counter.begin(ctx, encoder);
         ctx.report.pipeline_key =
             key.label_shadowed(shadows)
                 .replacen("forward", "tiled-deferred", 1);

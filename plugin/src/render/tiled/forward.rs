@@ -21,6 +21,8 @@ pub struct ListCull {
     read_layout: wgpu::BindGroupLayout,
     /// Lists for the current tile grid, their compute (write) and fragment (read) groups.
     lists: Option<(TileLists, wgpu::BindGroup, wgpu::BindGroup)>,
+    /// Light evaluations of the `COUNT_EVALS` permutation (read group, binding 3).
+    pub counter: stages::EvalCounter,
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
@@ -54,6 +56,7 @@ impl ListCull {
                 cull::layout_entry(0, f, cull::uniform_ty()),
                 cull::layout_entry(1, f, cull::storage_ty(true)),
                 cull::layout_entry(2, f, cull::storage_ty(true)),
+                cull::layout_entry(3, f, cull::storage_ty(false)),
             ],
         });
         let culler = TileCuller::new(device);
@@ -75,6 +78,7 @@ impl ListCull {
             write_layout,
             read_layout,
             lists: None,
+            counter: stages::EvalCounter::new(device),
         }
     }
 
@@ -109,6 +113,7 @@ impl ListCull {
                 entry(0, self.culler.params_buffer()),
                 entry(1, &lists.counts),
                 entry(2, &lists.lists),
+                entry(3, &self.counter.buffer),
             ],
         });
         self.lists = Some((lists, write, read));
@@ -238,11 +243,16 @@ pub struct TiledForwardMode {
     prepass: wgpu::RenderPipeline,
     cull: ListCull,
     transparent: Option<TransparentTiles>,
-    /// By permutation and whether the frame has shadows.
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off and counting on/off.
+    pipelines: HashMap<(ForwardKey, bool, bool), wgpu::RenderPipeline>,
 }
 
 impl TiledForwardMode {
+    /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
+    pub fn eval_counter(&self) -> &stages::EvalCounter {
+        &self.cull.counter
+    }
+
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
         Self {
             prepass: stages::depth_prepass_pipeline(device, &layouts.frame),
@@ -258,10 +268,11 @@ impl TiledForwardMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        count: bool,
     ) -> wgpu::RenderPipeline {
         let read_layout = self.cull.read_layout();
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadows, count))
             .or_insert_with(|| {
                 let label = label(key, shadows);
                 let material = key.base_color_texture.then_some(&layouts.material_texture);
@@ -274,7 +285,16 @@ impl TiledForwardMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: source(key, shadows),
+                        source: cull::compose(
+                            TILED_FORWARD,
+                            &stages::with_early_depth(
+                                stages::with_counting(
+                                    stages::with_shadows(key.features(), shadows),
+                                    count,
+                                ),
+                                device,
+                            ),
+                        ),
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
@@ -325,7 +345,9 @@ impl TiledForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let count = ctx.count_evals;
+        self.cull.counter.begin(ctx, encoder);
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -335,6 +357,7 @@ impl TiledForwardMode {
                     ..key
                 },
                 shadows,
+                count,
             )
         });
         ctx.report.pipeline_key = label(key, shadows);

@@ -47,6 +47,23 @@ fn every_tiled_permutation_validates() {
         "tile cull",
         &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
     );
+    for key in ForwardKey::all() {
+        let mut f = stages::with_counting(key.features(), true);
+        f.insert("FORCE_EARLY_DEPTH");
+        let counting = cull::compose(cull::TILED_FORWARD, &f);
+        assert!(counting.contains("@early_depth_test(force)"));
+        validate(
+            &format!("tiled forward counting {}", key.label()),
+            &counting,
+        );
+        assert!(counting.contains("atomicAdd(&eval_count"));
+        assert!(!forward::source(key, false).contains("eval_count"));
+    }
+    for kinds in stages::all_light_kinds() {
+        let counting = deferred::shade_source_with(kinds, false, true);
+        validate(&format!("tiled deferred counting {kinds:?}"), &counting);
+        assert!(counting.contains("atomicAdd(&eval_count"));
+    }
     let transparent = cull::compose(
         cull::TILE_CULL,
         &["TILE_LISTS", "TRANSPARENT_BOUNDS"].into(),

@@ -20,6 +20,10 @@
 @group(2) @binding(2) var unlit_texture: texture_2d<f32>;
 @group(2) @binding(3) var lit_output: texture_storage_2d<rgba16float, write>;
 @group(2) @binding(4) var<storage, read_write> tile_overflow: atomic<u32>;
+#if COUNT_EVALS
+// Benchmarks: (pixel, punctual light) evaluations (stages::EvalCounter).
+@group(2) @binding(5) var<storage, read_write> eval_count: atomic<u32>;
+#endif
 
 fn gbuffer_surface(pixel: vec2<u32>, depth: f32) -> SurfacePoint {
     let uv = (vec2<f32>(pixel) + 0.5) * view.viewport.zw;
@@ -64,6 +68,9 @@ fn cs_shade(
     var out = textureLoad(unlit_texture, pixel, 0);
     // Tiles no light reaches (a workgroup-uniform test) skip the G-buffer reads.
     if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {
+#if COUNT_EVALS
+        atomicAdd(&eval_count, n);
+#endif
         let sp = gbuffer_surface(pixel, depth);
         let receives = gbuffer_receives(textureLoad(gbuffer_normal, pixel, 0).w);
         var c = vec3<f32>(0.0);

@@ -15,6 +15,10 @@
 @group(2) @binding(0) var<uniform> tile_params: TileParams;
 @group(2) @binding(1) var<storage, read> tile_counts: array<u32>;
 @group(2) @binding(2) var<storage, read> tile_lists: array<u32>;
+#if COUNT_EVALS
+// Benchmarks: (fragment, punctual light) evaluations (stages::EvalCounter).
+@group(2) @binding(3) var<storage, read_write> eval_count: atomic<u32>;
+#endif
 
 // Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
 fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
@@ -27,6 +31,9 @@ fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
     return c;
 }
 
+#if FORCE_EARLY_DEPTH
+@early_depth_test(force)
+#endif
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #if TRANSPARENT
@@ -45,6 +52,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let tile = vec2<u32>(in.clip.xy) / TILE_SIZE;
     let t = tile.y * tile_params.tiles.x + tile.x;
     let n = tile_counts[t];
+#if COUNT_EVALS
+    atomicAdd(&eval_count, n);
+#endif
     for (var j = 0u; j < n; j++) {
         color += shade_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
     }

@@ -12,7 +12,7 @@ use antumbra::prelude::*;
 use antumbra::render::RenderMode;
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
-use glam::{UVec2, Vec3};
+use glam::{UVec2, Vec3, Vec4};
 
 const MAX_FLIP_MEAN: f32 = 0.005;
 const MAX_HDR_REL_P99: f32 = 0.01;
@@ -294,4 +294,255 @@ fn not_shadow_receiver_stays_unshadowed_in_every_mode() {
             "{mode}: a NotShadowReceiver floor is shadowed ({worst})"
         );
     }
+}
+
+/// A lit floor and up to two horizontal quads above it (`quads[i]`: Some(alpha) adds quad i,
+/// alpha < 1 blended, 1 opaque). Quad 0 (red, y = 1.5) is nearer the camera than quad 1
+/// (blue, y = 1.0) and spawned first, so drawing in entity order would blend them wrongly.
+/// A small point light reaches quad 0 but neither quad 1 nor the floor: opaque tile lists
+/// (bounded by the floor's depth) would miss it.
+fn transparent_scene(size: UVec2, quads: [Option<f32>; 2]) -> (World, Schedule) {
+    let (mut world, schedule) = world(size);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(12.0, 12.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    let colours = [Vec4::new(0.9, 0.2, 0.1, 1.0), Vec4::new(0.1, 0.3, 0.9, 1.0)];
+    let places = [Vec3::new(-0.4, 1.5, 0.0), Vec3::new(0.4, 1.0, 0.2)];
+    for i in 0..2 {
+        let Some(alpha) = quads[i] else { continue };
+        let mut c = colours[i];
+        c.w = alpha;
+        spawn_mesh(
+            &mut world,
+            primitives::plane(2.0, 2.0),
+            Material {
+                base_color: c,
+                roughness: 0.6,
+                blend: alpha < 1.0,
+                ..Default::default()
+            },
+            Transform::from_translation(places[i]),
+        );
+    }
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 6.0, 3.0), Vec3::ZERO, Vec3::Y),
+    ));
+    for (position, lumens, range_m) in [
+        (Vec3::new(0.0, 4.0, 0.0), 8000.0, 12.0),
+        (Vec3::new(-0.4, 2.3, 0.0), 3000.0, 1.0),
+        (Vec3::new(2.5, 0.5, 1.0), 2000.0, 3.0),
+    ] {
+        world.spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(lumens),
+                range_m,
+                ..Default::default()
+            },
+            Transform::from_translation(position),
+        ));
+    }
+    (world, schedule)
+}
+
+/// Transparency in every mode: two half-transparent quads over a lit floor equal the "over"
+/// mix, back to front, of the renders of the floor alone and of each quad opaque, and each mode
+/// matches Forward. Measured (lavapipe, 128×96): see the printout; worst |Δ| / expected p99
+/// and FLIP mean vs Forward recorded in the README's render-mode section.
+#[test]
+fn transparent_quads_blend_back_to_front_in_every_mode() {
+    let size = UVec2::new(128, 96);
+    let (a0, a1) = (0.5, 0.6);
+    let mut failures = Vec::new();
+    for mode in RenderMode::ALL {
+        let render = |quads| {
+            let (mut w, mut s) = transparent_scene(size, quads);
+            render_hdr_mode(&mut w, &mut s, mode)
+        };
+        let floor = render([None, None]);
+        let q0 = render([Some(1.0), None]);
+        let q1 = render([None, Some(1.0)]);
+        let both = render([Some(a0), Some(a1)]);
+        let (mut errors, mut covered, mut overlap) = (Vec::new(), 0, 0);
+        for i in 0..floor.rgb.len() {
+            let (f, b0, b1) = (floor.rgb[i], q0.rgb[i], q1.rgb[i]);
+            let differs = |q: [f32; 3]| (0..3).any(|c| (q[c] - f[c]).abs() > 0.01 * f[c].max(0.01));
+            let (in0, in1) = (differs(b0), differs(b1));
+            covered += (in0 || in1) as u32;
+            overlap += (in0 && in1) as u32;
+            for c in 0..3 {
+                let mut e = f[c];
+                if in1 {
+                    e = a1 * b1[c] + (1.0 - a1) * e;
+                }
+                if in0 {
+                    e = a0 * b0[c] + (1.0 - a0) * e;
+                }
+                errors.push((both.rgb[i][c] - e).abs() / e.max(0.01));
+            }
+        }
+        errors.sort_by(f32::total_cmp);
+        let p99 = errors[errors.len() * 99 / 100];
+        println!(
+            "{mode}: covered {covered} overlap {overlap} px; |blend - over mix| / mix p99 {p99:.5} max {:.5}",
+            errors.last().unwrap()
+        );
+        assert!(
+            covered > 1000 && overlap > 100,
+            "{mode}: quads cover {covered}, overlap {overlap}"
+        );
+        if p99 > 0.01 {
+            failures.push(format!(
+                "{mode}: blend differs from the over mix, p99 {p99}"
+            ));
+        }
+        if mode != RenderMode::Forward {
+            let (mut w, mut s) = transparent_scene(size, [Some(a0), Some(a1)]);
+            failures.extend(check(
+                "transparent",
+                mode,
+                &compare_to_forward(&mut w, &mut s, mode),
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// RON `alpha`: below 1 the object is blended; outside [0, 1] the scene is refused with the
+/// field named.
+#[test]
+fn ron_alpha_is_validated_and_makes_objects_blended() {
+    let text = std::fs::read_to_string(assets_dir().join("scenes/showcase.ron")).unwrap();
+    let crate_material = "material: (base_color: (0.6, 0.4, 0.25), roughness: 0.7)";
+    assert!(text.contains(crate_material));
+    let with = |alpha: &str| {
+        text.replace(
+            crate_material,
+            &format!("material: (base_color: (0.6, 0.4, 0.25), roughness: 0.7, alpha: {alpha})"),
+        )
+    };
+    let root = assets_dir();
+    let err = antumbra::scene::load_scene_str(&with("1.5"), "t.ron", &root).unwrap_err();
+    assert!(err.to_string().contains("material.alpha"), "{err}");
+    let desc = antumbra::scene::load_scene_str(&with("0.4"), "t.ron", &root).unwrap();
+    let m = desc
+        .objects
+        .iter()
+        .find(|o| o.name == "crate")
+        .and_then(|o| o.material.as_ref())
+        .unwrap()
+        .to_component();
+    assert!(m.blend && m.base_color.w == 0.4);
+    assert!(
+        !antumbra::scene::MaterialDesc::default()
+            .to_component()
+            .blend
+    );
+}
+
+/// Renders with the caller's (locked) renderer in `mode` at `msaa` samples; restores 1×/Forward.
+fn render_locked(
+    r: &mut antumbra::render::Renderer,
+    world: &mut World,
+    schedule: &mut Schedule,
+    mode: RenderMode,
+    msaa: u32,
+) -> antumbra::render::HdrImage {
+    schedule.run(world);
+    let size = world.resource::<ViewportSize>().0;
+    r.set_mode(mode);
+    r.set_msaa(msaa).expect("msaa");
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
+    let img = r.read_hdr().expect("hdr readback");
+    r.set_msaa(1).unwrap();
+    r.set_mode(RenderMode::Forward);
+    img
+}
+
+/// An emissive square seen at an angle over a black sky: without MSAA every pixel is either
+/// sky or square; with 4× its edges get intermediate values (Forward and Clustered).
+/// Measured (lavapipe, 96×64): 0 intermediate pixels at 1×, 86 at 4× in both modes.
+#[test]
+fn msaa_antialiases_edges_in_forward_modes() {
+    let size = UVec2::new(96, 64);
+    let (mut world, mut schedule) = world(size);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(2.0, 2.0),
+        Material {
+            base_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            emissive_nits: Vec3::splat(100.0),
+            ..Default::default()
+        },
+        Transform {
+            rotation: glam::Quat::from_rotation_y(0.5),
+            ..Transform::IDENTITY
+        },
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 3.0, 2.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let mut r = renderer();
+    for mode in [RenderMode::Forward, RenderMode::Clustered] {
+        let intermediate = |img: &antumbra::render::HdrImage| {
+            img.rgb.iter().filter(|p| p[0] > 5.0 && p[0] < 95.0).count()
+        };
+        let lit = |img: &antumbra::render::HdrImage| img.rgb.iter().filter(|p| p[0] > 95.0).count();
+        let plain = render_locked(&mut r, &mut world, &mut schedule, mode, 1);
+        let msaa = render_locked(&mut r, &mut world, &mut schedule, mode, 4);
+        assert_eq!(world.resource::<FrameStats>().msaa_samples, 4);
+        println!(
+            "{mode}: intermediate pixels 1x {} 4x {}; lit 1x {} 4x {}",
+            intermediate(&plain),
+            intermediate(&msaa),
+            lit(&plain),
+            lit(&msaa)
+        );
+        assert!(lit(&plain) > 500, "{mode}: the square is drawn");
+        assert_eq!(intermediate(&plain), 0, "{mode}: 1x has no partial pixels");
+        assert!(intermediate(&msaa) > 40, "{mode}: 4x antialiases the edges");
+    }
+}
+
+/// MSAA is refused with a message naming the mode in the deferred modes and for other sample
+/// counts; a later switch to such a mode draws 1× and `FrameStats` says so.
+#[test]
+fn msaa_is_refused_where_a_mode_cannot() {
+    let mut r = renderer();
+    for mode in [
+        RenderMode::Deferred,
+        RenderMode::DeferredLighting,
+        RenderMode::TiledDeferred,
+    ] {
+        r.set_mode(mode);
+        let err = r.set_msaa(4).unwrap_err();
+        println!("{err}");
+        assert!(err.to_string().contains(mode.name()), "{err}");
+        assert_eq!(r.msaa(), 1);
+    }
+    r.set_mode(RenderMode::Forward);
+    assert!(matches!(
+        r.set_msaa(2),
+        Err(antumbra::render::MsaaError::SampleCount(2))
+    ));
+    r.set_msaa(4).unwrap();
+    r.set_mode(RenderMode::Deferred);
+    let (mut world, mut schedule) = many_lights_world(4, UVec2::new(64, 36));
+    schedule.run(&mut world);
+    r.render_world_to_image(&mut world, 64, 36).unwrap();
+    let samples = world.resource::<FrameStats>().msaa_samples;
+    r.set_mode(RenderMode::Forward);
+    r.set_msaa(1).unwrap();
+    assert_eq!(samples, 1, "deferred draws 1x");
 }

@@ -33,15 +33,32 @@ pub struct FrameCtx<'a> {
     pub assets: &'a GpuAssets,
     pub timer: PassTimer<'a>,
     pub report: &'a mut RenderReport,
+    /// MSAA samples of this frame's forward passes: the renderer's count in modes that
+    /// support it (`RenderMode::supports_msaa`), else 1. Above 1, `stages::hdr_attachment` /
+    /// `depth_attachment` return the multisampled targets (colour resolved into HDR).
+    pub msaa_samples: u32,
+    /// Build the culled modes' `COUNT_EVALS` permutations and count light evaluations
+    /// (`Renderer::set_count_light_evaluations`, benchmarks only).
+    pub count_evals: bool,
 }
 
 impl FrameCtx<'_> {
+    /// The multisampled targets when this frame uses MSAA.
+    pub fn msaa(&self) -> Option<&crate::render::targets::MsaaTargets> {
+        self.targets.msaa.as_ref().filter(|_| self.msaa_samples > 1)
+    }
+
     pub fn size(&self) -> (u32, u32) {
         self.targets.size
     }
 
     pub fn kinds(&self) -> LightKinds {
         self.input.lights.kinds
+    }
+
+    /// Whether the frame has alpha-blended draws (then modes record a `transparent` pass).
+    pub fn any_transparent(&self) -> bool {
+        self.input.draws.items.iter().any(|d| d.blend)
     }
 
     /// Whether any draw of the frame has a base-colour texture (its permutation is needed).

@@ -66,6 +66,14 @@ impl Rebase {
                     l.position = rebase_point(l.position, origin);
                 }
             }
+            // Cookie projectors and irradiance-volume boxes map world positions too.
+            for shape in &mut lights.shaping.shapes {
+                shape.light_from_world = rebase_from_world(&shape.light_from_world, origin);
+                shape.clip_from_world = rebase_from_world(&shape.clip_from_world, origin);
+            }
+            for v in &mut lights.shaping.volumes.volumes {
+                v.local_from_world = rebase_from_world(&v.local_from_world, origin);
+            }
             let mut draws = input.draws.clone();
             for d in &mut draws.items {
                 let t = &mut d.gpu.world_from_local[3];

@@ -12,6 +12,9 @@ commands:
   bench modes [--quick] [--mode M]
            every render mode on the many-lights scene, N = 16 … 4096 (--quick: 16, 256):
            table, bench_modes.csv, bench_modes.png
+  bench shadows [--quick] [--scene shadowed]
+           every shadow technique x setting vs the reference's V_L: table,
+           bench_shadows.csv, bench_shadows.png; --scene shadowed: the shadow cost
   bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540,
            and the reference ray tracer
   compare  GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr,
@@ -152,6 +155,9 @@ impl Args {
                 }
                 "modes" if a.command == Command::Bench && a.bench_target.is_none() => {
                     a.bench_target = Some("modes".into())
+                }
+                "shadows" if a.command == Command::Bench && a.bench_target.is_none() => {
+                    a.bench_target = Some("shadows".into())
                 }
                 "help" | "--help" | "-h" => a.command = Command::Help,
                 "--scene" => a.scene = PathBuf::from(value("--scene")?),

@@ -6,6 +6,9 @@
 mod args;
 mod bench;
 mod bench_modes;
+mod bench_shadows;
+mod bench_shadows_chart;
+mod bench_shadows_scenes;
 mod chart;
 mod compare;
 mod headless;
@@ -34,6 +37,7 @@ fn main() {
         }
         args::Command::Bench => match args.bench_target.as_deref() {
             Some("modes") => bench_modes::run(&args, args.quick),
+            Some("shadows") => bench_shadows::run(&args),
             Some(other) => Err(format!(
                 "unknown bench {other:?}; expected `bench` or `bench modes`"
             )),

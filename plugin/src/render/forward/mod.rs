@@ -64,10 +64,13 @@ impl ForwardKey {
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
     pub fn source_shadowed(&self, shadows: bool) -> String {
+        self.source_with(if shadows { &[shadow::FEATURE] } else { &[] })
+    }
+
+    /// [`ForwardKey::source`] with extra features (`shadow::features`).
+    pub fn source_with(&self, extra: &[&'static str]) -> String {
         let mut f = self.features();
-        if shadows {
-            f.insert(shadow::FEATURE);
-        }
+        f.extend(extra);
         shaders::compose(shaders::FORWARD, &f)
     }
 
@@ -150,7 +153,7 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
 #[derive(Default)]
 pub struct ForwardMode {
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    pipelines: HashMap<(ForwardKey, &'static [&'static str]), wgpu::RenderPipeline>,
 }
 
 impl ForwardMode {
@@ -159,10 +162,11 @@ impl ForwardMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadows: bool,
+        shadow_features: &'static [&'static str],
     ) -> wgpu::RenderPipeline {
+        let shadows = !shadow_features.is_empty();
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadow_features))
             .or_insert_with(|| {
                 let label = key.label_shadowed(shadows);
                 let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
@@ -180,7 +184,7 @@ impl ForwardMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: key.source_shadowed(shadows),
+                        source: key.source_with(shadow_features),
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
@@ -205,7 +209,8 @@ impl ForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let features = ctx.shadow.map_or(&[][..], |s| s.features());
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, features);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -214,7 +219,7 @@ impl ForwardMode {
                     base_color_texture: true,
                     ..key
                 },
-                shadows,
+                features,
             )
         });
         ctx.report.pipeline_key = key.label_shadowed(shadows);

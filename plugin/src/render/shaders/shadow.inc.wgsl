@@ -64,12 +64,25 @@ fn shadow_view_visibility(light: GpuShadowLight, vi: u32, c: ShadowCoord) -> f32
     let texel = shadow_globals.atlas_texel;
     let lo = rect.xy + vec2<f32>(0.5 * texel);
     let hi = rect.xy + rect.zw - vec2<f32>(0.5 * texel);
+    // SHADOW_PCF_ONLY (`render::shadow::PCF_ONLY_FEATURE`, for frames whose lights are all
+    // Hard/PCF) compiles the moment and PCSS paths out: llvmpipe executes an untaken branch
+    // with its lanes masked, and those two paths made the PCF forward pass 2.6× slower
+    // (measured 56 → 148 ms at 512²). Without the feature every technique works.
     var vis = 1.0;
-    if light.technique >= SHADOW_TECHNIQUE_VSM && light.technique <= SHADOW_TECHNIQUE_MSM {
+#if SHADOW_PCF_ONLY
+    let moment = false;
+    let pcss = false;
+#else
+    let moment = light.technique >= SHADOW_TECHNIQUE_VSM && light.technique <= SHADOW_TECHNIQUE_MSM;
+    let pcss = light.technique == SHADOW_TECHNIQUE_PCSS;
+    for (var k = u32(moment); k > 0u; k--) {
         vis = shadow_moment_visibility(light, clamp(c.uv, lo, hi), c.linear);
-    } else if light.technique == SHADOW_TECHNIQUE_PCSS {
+    }
+    for (var k = u32(pcss); k > 0u; k--) {
         vis = shadow_pcss(light, vi, c, lo, hi);
-    } else {
+    }
+#endif
+    if !moment && !pcss {
         // Hard = one tap at the centre of the texel holding uv (a bilinear tap there reads
         // only that texel): PCF with kernel 1 on the snapped coordinate.
         let hard = light.technique == SHADOW_TECHNIQUE_HARD;
@@ -302,10 +315,16 @@ fn shadow_cascade(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> u32 {
 // What a light's radiance is multiplied by: V_L, times a tint of the cascade in the cascade
 // debug view (red, green, blue, yellow; magenta beyond the last cascade).
 fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let vis = light_visibility(light_index, p, n);
-    if shadow_globals.debug != SHADOW_DEBUG_CASCADES || shadow_lights[light_index].view_count == 0u {
-        return vec3<f32>(vis);
+    var out = vec3<f32>(light_visibility(light_index, p, n));
+    // A loop, not an `if`, so the normal view skips the debug code on llvmpipe too.
+    let debug = shadow_globals.debug == SHADOW_DEBUG_CASCADES && shadow_lights[light_index].view_count != 0u;
+    for (var k = u32(debug); k > 0u; k--) {
+        out *= shadow_cascade_tint(light_index, p, n);
     }
+    return out;
+}
+
+fn shadow_cascade_tint(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var tints = array<vec3<f32>, 5>(
         vec3<f32>(1.0, 0.3, 0.3),
         vec3<f32>(0.3, 1.0, 0.3),
@@ -313,5 +332,5 @@ fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
         vec3<f32>(1.0, 1.0, 0.3),
         vec3<f32>(1.0, 0.3, 1.0),
     );
-    return vis * tints[min(shadow_cascade(light_index, p, n), 4u)];
+    return tints[min(shadow_cascade(light_index, p, n), 4u)];
 }

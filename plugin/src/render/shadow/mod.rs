@@ -122,6 +122,13 @@ use crate::shadow::{AtlasRect, TileKey};
 
 /// The shader feature of the shadowed permutations.
 pub const FEATURE: &str = "SHADOWS";
+/// With [`FEATURE`], when every shadowed light of the frame is `Hard` or `Pcf`: compiles the
+/// moment and PCSS paths out of `shadow.inc.wgsl` (llvmpipe runs untaken branches masked;
+/// they made the PCF forward pass 2.6× slower). Modes get both from [`ShadowBindings::features`].
+pub const PCF_ONLY_FEATURE: &str = "SHADOW_PCF_ONLY";
+const FEATURES_ALL: &[&str] = &[FEATURE];
+const FEATURES_PCF_ONLY: &[&str] = &[FEATURE, PCF_ONLY_FEATURE];
+
 /// The bind group index of the sampling resources (see `shadow.inc.wgsl`).
 pub const GROUP: u32 = 3;
 /// Format of the shadow atlas.
@@ -150,9 +157,22 @@ pub struct ShadowBindings<'a> {
     pub group: &'a wgpu::BindGroup,
     /// A 1×1 material group for group 1 of untextured shadowed pipelines.
     pub material_placeholder: &'a wgpu::BindGroup,
+    /// Every shadowed light is `Hard` or `Pcf` this frame.
+    pub pcf_only: bool,
 }
 
 impl ShadowBindings<'_> {
+    /// The shader features of this frame's shadowed permutation: [`FEATURE`], plus
+    /// [`PCF_ONLY_FEATURE`] when no light needs the moment or PCSS paths (a mode that keys its
+    /// pipelines by these gets the faster shader; one that only adds `FEATURE` stays correct).
+    pub fn features(&self) -> &'static [&'static str] {
+        if self.pcf_only {
+            FEATURES_PCF_ONLY
+        } else {
+            FEATURES_ALL
+        }
+    }
+
     /// Binds the placeholder material group at 1 and the sampling group at 3.
     pub fn bind(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_bind_group(1, self.material_placeholder, &[]);
@@ -203,6 +223,7 @@ pub struct ShadowStage {
     content: HashMap<TileKey, Content>,
     moments: moments::MomentStage,
     debug: ShadowDebug,
+    pcf_only: bool,
     active: bool,
 }
 
@@ -257,6 +278,7 @@ impl ShadowStage {
             content: HashMap::new(),
             moments: moments::MomentStage::new(device),
             debug: ShadowDebug::Off,
+            pcf_only: true,
             active: false,
         }
     }
@@ -284,6 +306,7 @@ impl ShadowStage {
         Some(ShadowBindings {
             group,
             material_placeholder: &self.placeholder,
+            pcf_only: self.pcf_only,
         })
     }
 
@@ -332,6 +355,12 @@ impl ShadowStage {
             self.sample_group = None;
         }
 
+        self.pcf_only = shadows.lights.iter().all(|l| {
+            matches!(
+                l.technique,
+                crate::shadow::ShadowTechnique::Hard | crate::shadow::ShadowTechnique::Pcf { .. }
+            )
+        });
         // The moment atlas, only while a light uses moments.
         let techniques = || shadows.lights.iter().map(|l| &l.technique);
         let format = moments::moment_format(techniques(), self.moments.f32_filterable);

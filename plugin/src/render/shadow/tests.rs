@@ -21,6 +21,10 @@ fn every_shadowed_forward_permutation_validates() {
         validate(&key.label_shadowed(true), &src);
         // Unshadowed permutations carry no shadow binding at all.
         assert!(!key.source_shadowed(false).contains("shadow_atlas"));
+        // The PCF-only variant has no moment or PCSS sampling.
+        let fast = key.source_with(&[FEATURE, PCF_ONLY_FEATURE]);
+        validate(&format!("{}+pcf-only", key.label()), &fast);
+        assert!(src.contains("vis = shadow_pcss(") && !fast.contains("vis = shadow_pcss("));
     }
 }
 

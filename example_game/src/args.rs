@@ -9,6 +9,7 @@ usage: example_game [COMMAND] [FLAGS]
 
 commands:
   (none)   open a window (or render headless when there is no display)
+  bench lights   cost per shaded pixel of cookies, IES and the environment modes, with errors
   bench modes [--quick] [--mode M]
            every render mode on the many-lights scene, N = 16 … 4096 (--quick: 16, 256):
            table, bench_modes.csv, bench_modes.png
@@ -25,6 +26,11 @@ commands:
            parse an IESNA LM-63 profile; one summary line (symmetry, max cd, lumens)
   sh-info FILE
            SH9 radiance coefficients of an equirectangular HDR map and SH9 irradiance error
+  stress [SCENE] [--quick] [--mode M] [--soak N]
+           hostile scenes in every render mode: one line per scene and mode with
+           nonfinite_pixels / validation_errors / warnings / ms; --soak N: N frames of churn
+  fuzz ron|gltf|ies|image [--count N] [--seed S]
+           seeded structure-aware mutations of the assets/ corpus through each loader
   help     this text
 
 flags:
@@ -53,6 +59,8 @@ pub enum Command {
     SceneInfo,
     IesInfo,
     ShInfo,
+    Stress,
+    Fuzz,
     Help,
 }
 
@@ -81,6 +89,10 @@ pub struct Args {
     pub screenshot_after: Option<u32>,
     /// `bench modes --lights 1,2,4`: light counts instead of the default list.
     pub lights: Option<Vec<usize>>,
+    /// `stress --soak N`, `fuzz --count N`, `fuzz --seed S` (robustness tools; see stress.rs, fuzz.rs).
+    pub soak: Option<u32>,
+    pub count: Option<u64>,
+    pub seed: u64,
 }
 
 impl Args {
@@ -125,6 +137,9 @@ impl Args {
             inspector: false,
             screenshot_after: None,
             lights: None,
+            soak: None,
+            count: None,
+            seed: 1,
         };
         let mut first = true;
         while let Some(arg) = it.next() {
@@ -135,6 +150,16 @@ impl Args {
                 "scene-info" if first => a.command = Command::SceneInfo,
                 "ies-info" if first => a.command = Command::IesInfo,
                 "sh-info" if first => a.command = Command::ShInfo,
+                "stress" if first => a.command = Command::Stress,
+                "fuzz" if first => a.command = Command::Fuzz,
+                "--soak" | "--count" | "--seed" => {
+                    let n: u64 = value(&arg)?.parse().map_err(|_| format!("{arg} wants a number"))?;
+                    match arg.as_str() {
+                        "--soak" => a.soak = Some(n as u32),
+                        "--count" => a.count = Some(n),
+                        _ => a.seed = n,
+                    }
+                }
                 "--samples" => {
                     a.samples = value("--samples")?
                         .parse()
@@ -159,6 +184,9 @@ impl Args {
                 "shadows" if a.command == Command::Bench && a.bench_target.is_none() => {
                     a.bench_target = Some("shadows".into())
                 }
+                "lights" if a.command == Command::Bench && a.bench_target.is_none() => {
+                    a.bench_target = Some("lights".into())
+                }
                 "help" | "--help" | "-h" => a.command = Command::Help,
                 "--scene" => a.scene = PathBuf::from(value("--scene")?),
                 "--headless" => a.headless = true,
@@ -180,7 +208,7 @@ impl Args {
                 other
                     if matches!(
                         a.command,
-                        Command::SceneInfo | Command::IesInfo | Command::ShInfo
+                        Command::SceneInfo | Command::IesInfo | Command::ShInfo | Command::Fuzz | Command::Stress
                     ) && a.file.is_none()
                         && !other.starts_with("--") =>
                 {

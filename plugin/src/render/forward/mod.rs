@@ -8,15 +8,33 @@
 //! `SHADOWS` permutation binds `FrameCtx::shadow_group` at group 3 and multiplies each light by
 //! its shadow-map visibility on draws that receive shadows (see `render::shadow`).
 
+pub mod transparent;
+
 use std::collections::{BTreeSet, HashMap};
 
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
-use crate::render::shaders;
 use crate::render::shadow;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
+use crate::render::{preprocess, shaders};
+
+pub const OPACITY_INC: &str = include_str!("opacity.inc.wgsl");
+
+/// Include lookup of the forward-family shaders: `opacity.inc.wgsl`, then the shared ones.
+pub fn include(name: &str) -> Option<&'static str> {
+    match name {
+        "opacity.inc.wgsl" => Some(OPACITY_INC),
+        other => shaders::include(other),
+    }
+}
+
+/// Preprocesses a forward-family shader with [`include`].
+pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+    preprocess::preprocess(source, features, &include)
+        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
+}
 
 /// Which permutation of `forward.wgsl` to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -36,15 +54,13 @@ impl ForwardKey {
 
     /// Every permutation (for validation tests).
     pub fn all() -> Vec<ForwardKey> {
-        (0..32u32)
-            .map(|bits| ForwardKey {
-                kinds: LightKinds {
-                    ambient: bits & 1 != 0,
-                    directional: bits & 2 != 0,
-                    point: bits & 4 != 0,
-                    spot: bits & 8 != 0,
-                },
-                base_color_texture: bits & 16 != 0,
+        let kinds = stages::all_light_kinds();
+        [false, true]
+            .into_iter()
+            .flat_map(|t| kinds.iter().map(move |&k| (k, t)))
+            .map(|(kinds, base_color_texture)| ForwardKey {
+                kinds,
+                base_color_texture,
             })
             .collect()
     }
@@ -59,7 +75,7 @@ impl ForwardKey {
     }
 
     pub fn source(&self) -> String {
-        shaders::compose(shaders::FORWARD, &self.features())
+        compose(shaders::FORWARD, &self.features())
     }
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
@@ -71,7 +87,7 @@ impl ForwardKey {
     pub fn source_with(&self, extra: &[&'static str]) -> String {
         let mut f = self.features();
         f.extend(extra);
-        shaders::compose(shaders::FORWARD, &f)
+        compose(shaders::FORWARD, &f)
     }
 
     pub fn label_shadowed(&self, shadows: bool) -> String {
@@ -106,9 +122,7 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         },
         count: None,
     };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("antumbra frame layout"),
-        entries: &[
+    let mut entries = vec![
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -121,7 +135,12 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             },
             storage(1),
             storage(2),
-        ],
+        ];
+    // Bindings 3–7: light shaping and the environment (placeholders when unused).
+    entries.extend(crate::render::shaping::layout_entries(wgpu::ShaderStages::VERTEX_FRAGMENT));
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("antumbra frame layout"),
+        entries: &entries,
     })
 }
 
@@ -153,7 +172,9 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
 #[derive(Default)]
 pub struct ForwardMode {
-    pipelines: HashMap<(ForwardKey, &'static [&'static str]), wgpu::RenderPipeline>,
+    /// By permutation, shadow features (`ShadowBindings::features`) and MSAA samples.
+    pipelines: HashMap<(ForwardKey, &'static [&'static str], u32), wgpu::RenderPipeline>,
+    transparent: transparent::ForwardTransparent,
 }
 
 impl ForwardMode {
@@ -163,10 +184,11 @@ impl ForwardMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadow_features: &'static [&'static str],
+        samples: u32,
     ) -> wgpu::RenderPipeline {
         let shadows = !shadow_features.is_empty();
         self.pipelines
-            .entry((key, shadow_features))
+            .entry((key, shadow_features, samples))
             .or_insert_with(|| {
                 let label = key.label_shadowed(shadows);
                 let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
@@ -180,7 +202,7 @@ impl ForwardMode {
                 } else {
                     base.to_vec()
                 };
-                stages::mesh_pipeline(
+                stages::mesh_pipeline_samples(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
@@ -195,6 +217,7 @@ impl ForwardMode {
                         depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
                         cull: Some(wgpu::Face::Back),
                     },
+                    samples,
                 )
             })
             .clone()
@@ -202,7 +225,8 @@ impl ForwardMode {
 
     /// The frame:
     /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
-    ///    shadow visibility when the frame has shadows), into HDR.
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 2. `transparent`: alpha-blended meshes, back to front ([`transparent`]).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
@@ -210,7 +234,8 @@ impl ForwardMode {
         };
         let shadows = ctx.shadow.is_some();
         let features = ctx.shadow.map_or(&[][..], |s| s.features());
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, features);
+        let samples = ctx.msaa_samples;
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, features, samples);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -220,6 +245,7 @@ impl ForwardMode {
                     ..key
                 },
                 features,
+                samples,
             )
         });
         ctx.report.pipeline_key = key.label_shadowed(shadows);
@@ -242,5 +268,6 @@ impl ForwardMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+        self.transparent.record(ctx, encoder);
     }
 }

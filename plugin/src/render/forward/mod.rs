@@ -80,10 +80,13 @@ impl ForwardKey {
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
     pub fn source_shadowed(&self, shadows: bool) -> String {
+        self.source_with(if shadows { &[shadow::FEATURE] } else { &[] })
+    }
+
+    /// [`ForwardKey::source`] with extra features (`shadow::features`).
+    pub fn source_with(&self, extra: &[&'static str]) -> String {
         let mut f = self.features();
-        if shadows {
-            f.insert(shadow::FEATURE);
-        }
+        f.extend(extra);
         compose(shaders::FORWARD, &f)
     }
 
@@ -169,8 +172,8 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
 #[derive(Default)]
 pub struct ForwardMode {
-    /// By permutation, shadows on/off and MSAA samples.
-    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+    /// By permutation, shadow features (`ShadowBindings::features`) and MSAA samples.
+    pipelines: HashMap<(ForwardKey, &'static [&'static str], u32), wgpu::RenderPipeline>,
     transparent: transparent::ForwardTransparent,
 }
 
@@ -180,11 +183,12 @@ impl ForwardMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadows: bool,
+        shadow_features: &'static [&'static str],
         samples: u32,
     ) -> wgpu::RenderPipeline {
+        let shadows = !shadow_features.is_empty();
         self.pipelines
-            .entry((key, shadows, samples))
+            .entry((key, shadow_features, samples))
             .or_insert_with(|| {
                 let label = key.label_shadowed(shadows);
                 let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
@@ -202,7 +206,7 @@ impl ForwardMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: key.source_shadowed(shadows),
+                        source: key.source_with(shadow_features),
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
@@ -229,8 +233,9 @@ impl ForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
+        let features = ctx.shadow.map_or(&[][..], |s| s.features());
         let samples = ctx.msaa_samples;
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, features, samples);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -239,7 +244,7 @@ impl ForwardMode {
                     base_color_texture: true,
                     ..key
                 },
-                shadows,
+                features,
                 samples,
             )
         });

@@ -546,3 +546,169 @@ fn msaa_is_refused_where_a_mode_cannot() {
     r.set_msaa(1).unwrap();
     assert_eq!(samples, 1, "deferred draws 1x");
 }
+
+/// A grey floor, a red metal sphere and 24 short-range point lights over the left half only.
+fn debug_view_scene(size: UVec2) -> (World, Schedule) {
+    let (mut world, schedule) = world(size);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(20.0, 20.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    spawn_mesh(
+        &mut world,
+        primitives::uv_sphere(1.0, 32, 16),
+        Material {
+            base_color: Vec4::new(0.9, 0.1, 0.1, 1.0),
+            metallic: 1.0,
+            roughness: 0.3,
+            ..Default::default()
+        },
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 4.0, 7.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
+    ));
+    for i in 0..24 {
+        let (x, z) = (-5.0 + (i % 4) as f32, -3.0 + (i / 4) as f32);
+        world.spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(400.0),
+                range_m: 2.5,
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(x, 0.5, z)),
+        ));
+    }
+    (world, schedule)
+}
+
+/// Debug views: each renders data-dependent output in the modes that have the data, and is
+/// refused (naming the modes that show it) in the others. Values are read back as written
+/// (HDR × exposure). Measured (lavapipe, 128×96): heatmaps left/right lower-half luminance
+/// tiled 0.179 / 0.041, clustered 0.134 / 0.036; G-buffer channels within 0.001 of the inputs.
+#[test]
+fn debug_views_show_their_data_and_are_refused_elsewhere() {
+    use antumbra::render::DebugView as V;
+    let size = UVec2::new(128, 96);
+    let mut r = renderer();
+    let render = |r: &mut antumbra::render::Renderer, mode: RenderMode, view: V| {
+        let (mut world, mut schedule) = debug_view_scene(size);
+        schedule.run(&mut world);
+        r.set_mode(mode);
+        r.set_debug_view(view).unwrap_or_else(|e| panic!("{e}"));
+        r.render_world_to_image(&mut world, size.x, size.y)
+            .expect("render");
+        let img = r.read_hdr().expect("hdr");
+        r.set_debug_view(V::None).unwrap();
+        r.set_mode(RenderMode::Forward);
+        let view = world.resource::<ExtractedView>().clone();
+        let at = move |p: Vec3| {
+            let ndc = view.clip_from_world.project_point3(p);
+            let x = ((ndc.x * 0.5 + 0.5) * size.x as f32) as u32;
+            let y = ((0.5 - ndc.y * 0.5) * size.y as f32) as u32;
+            img.at(x, y).map(|c| c * view.exposure)
+        };
+        let img2 = r.read_hdr().expect("hdr");
+        (at, img2, world.resource::<ExtractedView>().exposure)
+    };
+    let lum = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    // Heatmaps: the left half holds every light.
+    for (mode, view) in [
+        (RenderMode::TiledForward, V::TileLightCount),
+        (RenderMode::TiledDeferred, V::TileLightCount),
+        (RenderMode::Clustered, V::ClusterLightCount),
+    ] {
+        let (_, img, exposure) = render(&mut r, mode, view);
+        let half = |left: bool| {
+            let (mut s, mut n) = (0.0, 0);
+            for y in size.y / 2..size.y {
+                for x in 0..size.x / 2 {
+                    let x = if left { x } else { x + size.x / 2 };
+                    s += lum(img.at(x, y).map(|c| c * exposure));
+                    n += 1;
+                }
+            }
+            s / n as f32
+        };
+        let (l, rr) = (half(true), half(false));
+        println!("{mode} {view}: heat left {l:.4} right {rr:.4}");
+        assert!(l > rr + 0.05, "{mode}: heatmap left {l} right {rr}");
+    }
+    // G-buffer channels.
+    let sphere = Vec3::new(0.0, 1.3, 0.6);
+    let (near_floor, far_floor) = (Vec3::new(3.0, 0.0, 3.0), Vec3::new(3.0, 0.0, -5.0));
+    for mode in [
+        RenderMode::Deferred,
+        RenderMode::TiledDeferred,
+        RenderMode::DeferredLighting,
+    ] {
+        let thin = mode == RenderMode::DeferredLighting;
+        let (at, _, _) = render(&mut r, mode, V::Normal);
+        let up = at(near_floor);
+        println!("{mode} normal: floor {up:?} sphere {:?}", at(sphere));
+        assert!(
+            (up[0] - 0.5).abs() < 0.02 && (up[1] - 1.0).abs() < 0.02,
+            "{mode}: {up:?}"
+        );
+        assert!(at(sphere)[2] > 0.6, "{mode}: the sphere faces the camera");
+        let (at, _, _) = render(&mut r, mode, V::Depth);
+        println!(
+            "{mode} depth: near {:?} far {:?}",
+            at(near_floor),
+            at(far_floor)
+        );
+        assert!(
+            at(near_floor)[0] > at(far_floor)[0] + 0.02,
+            "{mode}: nearer is brighter"
+        );
+        let (at, _, _) = render(&mut r, mode, V::MetallicRoughness);
+        let (s, f) = (at(sphere), at(near_floor));
+        println!("{mode} metallic-roughness: sphere {s:?} floor {f:?}");
+        if thin {
+            assert!(
+                (s[1] - 0.3).abs() < 0.01 && (f[1] - 1.0).abs() < 0.01,
+                "{mode}"
+            );
+        } else {
+            assert!(s[0] > 0.99 && f[0] < 0.01, "{mode}: metallic");
+            assert!(
+                (s[1] - 0.3).abs() < 0.01 && (f[1] - 1.0).abs() < 0.01,
+                "{mode}"
+            );
+        }
+        if thin {
+            r.set_mode(mode);
+            let err = r.set_debug_view(V::BaseColor).unwrap_err();
+            assert!(err.to_string().contains("deferred-lighting"), "{err}");
+            r.set_mode(RenderMode::Forward);
+        } else {
+            let (at, _, _) = render(&mut r, mode, V::BaseColor);
+            let (s, f) = (at(sphere), at(near_floor));
+            println!("{mode} base colour: sphere {s:?} floor {f:?}");
+            assert!(s[0] > 0.85 && s[1] < 0.15, "{mode}: {s:?}");
+            assert!(
+                (f[0] - 0.7).abs() < 0.01 && (f[2] - 0.7).abs() < 0.01,
+                "{mode}: {f:?}"
+            );
+        }
+    }
+    // Refusals name the modes that show the view.
+    r.set_mode(RenderMode::Forward);
+    for view in [
+        V::TileLightCount,
+        V::ClusterLightCount,
+        V::Depth,
+        V::BaseColor,
+    ] {
+        let err = r.set_debug_view(view).unwrap_err();
+        println!("{err}");
+        assert!(err.to_string().contains("forward mode"), "{err}");
+    }
+    assert_eq!(r.debug_view(), V::None);
+}

@@ -168,8 +168,35 @@ fn time_case(
     })
 }
 
+/// `ANTUMBRA_BENCH_REPLOT=FILE.csv`: redraws `bench_modes.png` from a CSV this program wrote
+/// (or assembled from its printed lines) instead of measuring.
+fn replot(path: &str, size: UVec2) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let mut cases = Vec::new();
+    for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        cases.push(Case {
+            mode: f[0].parse()?,
+            n: num(1).ok_or(format!("{path}: bad n in {line}"))? as usize,
+            gpu_ms: num(2),
+            wall_ms: num(3).unwrap_or(0.0),
+            frames: num(5).unwrap_or(0.0) as usize,
+            cpu_render_ms: num(6).unwrap_or(0.0),
+            pairs: num(7).unwrap_or(0.0) as u64,
+            evals: num(8).map(|e| e as u64),
+        });
+    }
+    crate::chart::time_vs_n("bench_modes.png", &cases, size)?;
+    println!("wrote bench_modes.png from {path} ({} cases)", cases.len());
+    Ok(())
+}
+
 pub fn run(args: &Args, quick: bool) -> Result<(), String> {
     let size = args.size.unwrap_or(UVec2::new(960, 540));
+    if let Ok(path) = std::env::var("ANTUMBRA_BENCH_REPLOT") {
+        return replot(&path, size);
+    }
     let default_ns: &[usize] = if quick {
         &[16, 256]
     } else {

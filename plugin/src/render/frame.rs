@@ -40,6 +40,8 @@ pub struct FrameCtx<'a> {
     /// Build the culled modes' `COUNT_EVALS` permutations and count light evaluations
     /// (`Renderer::set_count_light_evaluations`, benchmarks only).
     pub count_evals: bool,
+    /// The debug view to draw (only ones the mode shows; `None`: the lit image).
+    pub debug_view: crate::render::mode::DebugView,
 }
 
 impl FrameCtx<'_> {

@@ -48,7 +48,7 @@ use crate::shadow::FrameShadows;
 use crate::stats::FrameStats;
 
 pub use context::{ContextError, GpuContext, NO_ADAPTER_HELP};
-pub use mode::{MsaaError, RenderMode};
+pub use mode::{DebugView, DebugViewError, MsaaError, RenderMode};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -136,6 +136,8 @@ pub struct Renderer {
     msaa_warned: bool,
     /// `set_count_light_evaluations`.
     count_evals: bool,
+    /// `set_debug_view`.
+    debug_view: mode::DebugView,
 }
 
 impl Renderer {
@@ -183,6 +185,7 @@ impl Renderer {
             msaa: 1,
             msaa_warned: false,
             count_evals: false,
+            debug_view: mode::DebugView::None,
         }
     }
 
@@ -271,6 +274,27 @@ impl Renderer {
         counter.read(&self.device, &self.queue).ok()
     }
 
+    /// Shows `view` instead of the lit image from the next frame on (`DebugView::None`: the
+    /// lit image). Refused with a message listing the modes that show it when the current
+    /// mode cannot (`Auto` only takes `None`); switching to such a mode later draws the lit
+    /// image.
+    pub fn set_debug_view(&mut self, view: mode::DebugView) -> Result<(), DebugViewError> {
+        if !view.available_in(self.mode) {
+            let modes: Vec<_> = view.modes().iter().map(|m| m.name()).collect();
+            return Err(DebugViewError {
+                view,
+                mode: self.mode,
+                modes: modes.join(", "),
+            });
+        }
+        self.debug_view = view;
+        Ok(())
+    }
+
+    pub fn debug_view(&self) -> mode::DebugView {
+        self.debug_view
+    }
+
     /// The MSAA sample count set with [`Renderer::set_msaa`].
     pub fn msaa(&self) -> u32 {
         self.msaa
@@ -341,6 +365,11 @@ impl Renderer {
                 report: &mut report,
                 msaa_samples: samples,
                 count_evals: self.count_evals,
+                debug_view: if self.debug_view.available_in(mode) {
+                    self.debug_view
+                } else {
+                    mode::DebugView::None
+                },
             };
             if self.shadow.record(&mut ctx, &mut encoder) {
                 ctx.shadow = self.shadow.bindings();

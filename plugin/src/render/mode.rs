@@ -84,6 +84,87 @@ impl RenderMode {
     }
 }
 
+/// What the frame shows instead of the lit image (`Renderer::set_debug_view`), for the modes
+/// that have the data: light-count heatmaps of the culled modes' lists (luminance grows with
+/// the count, saturating at 64 lights: dark blue = 0, yellow = 64+), and the deferred modes'
+/// G-buffer channels (sky black).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DebugView {
+    /// The lit image.
+    #[default]
+    None,
+    /// Lights in each 16×16 tile's list (`TiledForward`, `TiledDeferred`).
+    TileLightCount,
+    /// Lights in each fragment's cluster list (`Clustered`).
+    ClusterLightCount,
+    /// Reverse-Z depth, as depth^¼ (near = bright).
+    Depth,
+    /// World normal, n·0.5 + 0.5.
+    Normal,
+    /// Base colour (`Deferred`, `TiledDeferred`; DeferredLighting stores none).
+    BaseColor,
+    /// (metallic, roughness, 0); in `DeferredLighting` (0, roughness, Y(F0)).
+    MetallicRoughness,
+}
+
+impl DebugView {
+    pub const ALL: [DebugView; 7] = [
+        DebugView::None,
+        DebugView::TileLightCount,
+        DebugView::ClusterLightCount,
+        DebugView::Depth,
+        DebugView::Normal,
+        DebugView::BaseColor,
+        DebugView::MetallicRoughness,
+    ];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            DebugView::None => "none",
+            DebugView::TileLightCount => "tile-light-count",
+            DebugView::ClusterLightCount => "cluster-light-count",
+            DebugView::Depth => "depth",
+            DebugView::Normal => "normal",
+            DebugView::BaseColor => "base-color",
+            DebugView::MetallicRoughness => "metallic-roughness",
+        }
+    }
+
+    /// The modes that show it.
+    pub fn modes(&self) -> &'static [RenderMode] {
+        use RenderMode::*;
+        match self {
+            DebugView::None => &RenderMode::ALL,
+            DebugView::TileLightCount => &[TiledForward, TiledDeferred],
+            DebugView::ClusterLightCount => &[Clustered],
+            DebugView::Depth | DebugView::Normal | DebugView::MetallicRoughness => {
+                &[Deferred, DeferredLighting, TiledDeferred]
+            }
+            DebugView::BaseColor => &[Deferred, TiledDeferred],
+        }
+    }
+
+    pub fn available_in(&self, mode: RenderMode) -> bool {
+        *self == DebugView::None || self.modes().contains(&mode)
+    }
+}
+
+impl fmt::Display for DebugView {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why `Renderer::set_debug_view` refused a view.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("debug view {view} is not available in {mode} mode; it is shown by: {modes}")]
+pub struct DebugViewError {
+    pub view: DebugView,
+    pub mode: RenderMode,
+    /// The modes that show it, comma-separated.
+    pub modes: String,
+}
+
 /// Why `Renderer::set_msaa` refused a sample count.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum MsaaError {

@@ -518,3 +518,33 @@ pub fn with_early_depth(
     }
     features
 }
+
+/// The culled modes' instrumented permutations: `COUNT_EVALS` (benchmark counter) and
+/// `DEBUG_HEATMAP` (the light-count debug views: the list length instead of shading).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Instrument {
+    pub count: bool,
+    pub heat: bool,
+}
+
+impl Instrument {
+    pub fn of(ctx: &FrameCtx) -> Self {
+        use crate::render::mode::DebugView;
+        Self {
+            count: ctx.count_evals,
+            heat: matches!(
+                ctx.debug_view,
+                DebugView::TileLightCount | DebugView::ClusterLightCount
+            ),
+        }
+    }
+
+    /// `features` with this permutation's flags.
+    pub fn apply(self, features: BTreeSet<&'static str>) -> BTreeSet<&'static str> {
+        let mut f = with_counting(features, self.count);
+        if self.heat {
+            f.insert("DEBUG_HEATMAP");
+        }
+        f
+    }
+}

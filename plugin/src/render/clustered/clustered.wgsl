@@ -11,6 +11,7 @@
 #include "mesh.inc.wgsl"
 #include "light_loop.inc.wgsl"
 #include "opacity.inc.wgsl"
+#include "heat.inc.wgsl"
 
 // Mirrors `GpuClusterParams` in clustered/mod.rs.
 struct ClusterParams {
@@ -74,10 +75,19 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         color += shade_index(i, sp, receives);
     }
 #endif
+#if DEBUG_HEATMAP
+#if !PUNCTUAL
+    return vec4<f32>(heat(0u), 1.0);
+#endif
+#endif
 #if PUNCTUAL
     let list = cluster_lists[cluster_index(in.clip)];
 #if COUNT_EVALS
     atomicAdd(&eval_count, list.y);
+#endif
+#if DEBUG_HEATMAP
+    // DebugView::ClusterLightCount: the cluster's list length instead of the shading.
+    return vec4<f32>(heat(list.y), 1.0);
 #endif
     for (var k = 0u; k < list.y; k++) {
         color += shade_index(cluster_light_indices[list.x + k], sp, receives);

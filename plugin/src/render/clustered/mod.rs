@@ -146,7 +146,7 @@ pub struct ClusteredMode {
     group: wgpu::BindGroup,
     /// By permutation and whether the frame has shadows.
     /// By permutation, shadows on/off, MSAA samples and counting on/off.
-    pipelines: HashMap<(ForwardKey, bool, u32, bool), wgpu::RenderPipeline>,
+    pipelines: HashMap<(ForwardKey, bool, u32, stages::Instrument), wgpu::RenderPipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
     counter: stages::EvalCounter,
     /// The transparent pass's, by the same keys.
@@ -247,7 +247,7 @@ impl ClusteredMode {
         key: ForwardKey,
         shadows: bool,
         samples: u32,
-        count: bool,
+        count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
         let prepass = self.prepass.is_some() && samples == 1;
         let own = &self.layout;
@@ -265,7 +265,7 @@ impl ClusteredMode {
                     stages::MeshPipelineDesc {
                         label: &label(key, shadows),
                         source: {
-                            let f = stages::with_counting(features(key, shadows), count);
+                            let f = count.apply(features(key, shadows));
                             compose_features(&stages::with_early_depth(f, device))
                         },
                         layouts: &groups,
@@ -352,7 +352,7 @@ impl ClusteredMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let count = ctx.count_evals;
+        let count = stages::Instrument::of(ctx);
         let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(

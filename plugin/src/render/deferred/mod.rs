@@ -31,6 +31,7 @@
 //! (showcase 192×128, edges masked) 0.0043 / 0.0013, Forward's own being 0.0042 / 0.0011.
 
 pub(crate) mod common;
+pub mod debug;
 pub(crate) mod volumes;
 
 #[cfg(test)]
@@ -118,6 +119,8 @@ pub struct DeferredMode {
     gbuffer: Option<GBuffer>,
     /// Alpha-blended draws: forward over every light after the resolve.
     transparent: crate::render::forward::transparent::ForwardTransparent,
+    /// The G-buffer debug views.
+    debug: debug::GBufferDebug,
 }
 
 impl DeferredMode {
@@ -160,6 +163,7 @@ impl DeferredMode {
             resolve,
             gbuffer: None,
             transparent: Default::default(),
+            debug: Default::default(),
         }
     }
 
@@ -286,6 +290,10 @@ impl DeferredMode {
         }
         self.record_resolve(ctx, encoder);
         self.transparent.record(ctx, encoder);
+        // 5. `gbuffer debug` (only with a G-buffer `DebugView`): the channel over HDR.
+        let g = self.gbuffer.as_ref().expect("G-buffer exists");
+        self.debug
+            .record(ctx, encoder, &self.gbuffer_layout, &g.group, false);
     }
 
     fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {

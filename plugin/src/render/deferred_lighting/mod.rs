@@ -184,6 +184,8 @@ pub struct DeferredLightingMode {
     buffers: Option<Buffers>,
     /// Alpha-blended draws: forward over every light after the material pass.
     transparent: crate::render::forward::transparent::ForwardTransparent,
+    /// The thin G-buffer's debug views (normal, roughness, depth).
+    debug: crate::render::deferred::debug::GBufferDebug,
 }
 
 impl DeferredLightingMode {
@@ -218,6 +220,7 @@ impl DeferredLightingMode {
             materials: HashMap::new(),
             buffers: None,
             transparent: Default::default(),
+            debug: Default::default(),
         }
     }
 
@@ -455,5 +458,9 @@ impl DeferredLightingMode {
         encoder.pop_debug_group();
         ctx.report.passes += 3;
         self.transparent.record(ctx, encoder);
+        // 5. `gbuffer debug` (only with a G-buffer `DebugView`).
+        let b = self.buffers.as_ref().expect("buffers exist");
+        self.debug
+            .record(ctx, encoder, &self.thin_layout, &b.thin_group, true);
     }
 }

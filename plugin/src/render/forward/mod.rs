@@ -21,11 +21,13 @@ use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, shaders};
 
 pub const OPACITY_INC: &str = include_str!("opacity.inc.wgsl");
+pub const HEAT_INC: &str = include_str!("heat.inc.wgsl");
 
 /// Include lookup of the forward-family shaders: `opacity.inc.wgsl`, then the shared ones.
 pub fn include(name: &str) -> Option<&'static str> {
     match name {
         "opacity.inc.wgsl" => Some(OPACITY_INC),
+        "heat.inc.wgsl" => Some(HEAT_INC),
         other => shaders::include(other),
     }
 }

@@ -28,6 +28,8 @@ struct Textures {
     hdr: wgpu::Texture,
     shade_group: wgpu::BindGroup,
     blit_group: wgpu::BindGroup,
+    /// The G-buffer debug views' read (base, normal, depth; fragment stage).
+    debug_group: wgpu::BindGroup,
 }
 
 /// This mode's compute-visible copies of the view uniform and lights (the shared frame group
@@ -48,13 +50,15 @@ pub struct TiledDeferredMode {
     textures: Option<Textures>,
     /// By permutation and whether the frame has shadows.
     gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
-    shade_pipelines: HashMap<(LightKinds, bool, bool), wgpu::ComputePipeline>,
+    shade_pipelines: HashMap<(LightKinds, bool, stages::Instrument), wgpu::ComputePipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 5).
     counter: stages::EvalCounter,
     blit: wgpu::RenderPipeline,
     /// Alpha-blended draws: tiled forward with lists culled from the camera (built on the
     /// first frame that has them).
     transparent: Option<super::forward::TransparentTiles>,
+    debug_layout: wgpu::BindGroupLayout,
+    debug: crate::render::deferred::debug::GBufferDebug,
 }
 
 /// The tiled G-buffer pass's WGSL (only `AMBIENT` of the kinds matters; `SHADOWS`: group 3).
@@ -122,6 +126,17 @@ impl TiledDeferredMode {
                 cull::texture_ty(float),
             )],
         );
+        let debug_layout = {
+            use crate::render::deferred::common::load_entry;
+            layout(
+                "tiled deferred g-buffer debug layout",
+                &[
+                    load_entry(0, float),
+                    load_entry(1, float),
+                    load_entry(2, wgpu::TextureSampleType::Depth),
+                ],
+            )
+        };
         let blit = stages::fullscreen_pipeline(
             device,
             "tiled deferred copy",
@@ -141,6 +156,8 @@ impl TiledDeferredMode {
             counter: stages::EvalCounter::new(device),
             blit,
             transparent: None,
+            debug_layout,
+            debug: Default::default(),
         }
     }
 
@@ -195,7 +212,7 @@ impl TiledDeferredMode {
         layouts: &SharedLayouts,
         kinds: LightKinds,
         shadows: bool,
-        count: bool,
+        count: stages::Instrument,
     ) -> wgpu::ComputePipeline {
         // Group 1 is the culling inputs in both permutations (never empty), the shadow group
         // (compute-visible) follows the mode's group 2.
@@ -215,7 +232,8 @@ impl TiledDeferredMode {
                 } else {
                     "tile cull + shade"
                 };
-                let source = shade_source_with(kinds, shadows, count);
+                let f = stages::with_shadows(stages::light_features(kinds), shadows);
+                let source = cull::compose(TILED_DEFERRED, &count.apply(f));
                 cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })
             .clone()
@@ -361,6 +379,24 @@ impl TiledDeferredMode {
                 resource: view(&lit),
             }],
         });
+        let debug_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tiled deferred g-buffer debug"),
+            layout: &self.debug_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: view(&base),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: view(&normal),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: view(&ctx.targets.depth_view),
+                },
+            ],
+        });
         self.textures = Some(Textures {
             size,
             base,
@@ -368,6 +404,7 @@ impl TiledDeferredMode {
             hdr: ctx.targets.hdr.clone(),
             shade_group,
             blit_group,
+            debug_group,
         });
     }
 
@@ -400,8 +437,13 @@ impl TiledDeferredMode {
                 shadows,
             )
         });
-        let shade =
-            self.shade_pipeline(ctx.device, ctx.layouts, key.kinds, shadows, ctx.count_evals);
+        let shade = self.shade_pipeline(
+            ctx.device,
+            ctx.layouts,
+            key.kinds,
+            shadows,
+            stages::Instrument::of(ctx),
+        );
         self.counter.begin(ctx, encoder);
         ctx.report.pipeline_key =
             key.label_shadowed(shadows)
@@ -492,5 +534,14 @@ impl TiledDeferredMode {
                 .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))
                 .record(ctx, encoder);
         }
+        // 5. `gbuffer debug` (only with a G-buffer `DebugView`).
+        let textures = self.textures.as_ref().expect("textures exist");
+        self.debug.record(
+            ctx,
+            encoder,
+            &self.debug_layout,
+            &textures.debug_group,
+            false,
+        );
     }
 }

@@ -244,7 +244,7 @@ pub struct TiledForwardMode {
     cull: ListCull,
     transparent: Option<TransparentTiles>,
     /// By permutation, shadows on/off and counting on/off.
-    pipelines: HashMap<(ForwardKey, bool, bool), wgpu::RenderPipeline>,
+    pipelines: HashMap<(ForwardKey, bool, stages::Instrument), wgpu::RenderPipeline>,
 }
 
 impl TiledForwardMode {
@@ -268,7 +268,7 @@ impl TiledForwardMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
-        count: bool,
+        count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
         let read_layout = self.cull.read_layout();
         self.pipelines
@@ -288,10 +288,7 @@ impl TiledForwardMode {
                         source: cull::compose(
                             TILED_FORWARD,
                             &stages::with_early_depth(
-                                stages::with_counting(
-                                    stages::with_shadows(key.features(), shadows),
-                                    count,
-                                ),
+                                count.apply(stages::with_shadows(key.features(), shadows)),
                                 device,
                             ),
                         ),
@@ -345,7 +342,7 @@ impl TiledForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let count = ctx.count_evals;
+        let count = stages::Instrument::of(ctx);
         self.cull.counter.begin(ctx, encoder);
         let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, count);
         let textured = ctx.any_textured().then(|| {

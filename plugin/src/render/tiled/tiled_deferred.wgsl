@@ -14,6 +14,7 @@
 #include "light_loop.inc.wgsl"
 #include "tile_cull.wgsl"
 #include "receives.inc.wgsl"
+#include "heat.inc.wgsl"
 
 @group(2) @binding(0) var gbuffer_base: texture_2d<f32>;
 @group(2) @binding(1) var gbuffer_normal: texture_2d<f32>;
@@ -65,6 +66,11 @@ fn cs_shade(
     if any(pixel >= tile_params.size) {
         return;
     }
+#if DEBUG_HEATMAP
+    // DebugView::TileLightCount: the tile's list length instead of the shading.
+    textureStore(lit_output, pixel, vec4<f32>(heat(n), 1.0));
+    return;
+#endif
     var out = textureLoad(unlit_texture, pixel, 0);
     // Tiles no light reaches (a workgroup-uniform test) skip the G-buffer reads.
     if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {

@@ -11,6 +11,7 @@
 #include "light_loop.inc.wgsl"
 #include "tiled.inc.wgsl"
 #include "opacity.inc.wgsl"
+#include "heat.inc.wgsl"
 
 @group(2) @binding(0) var<uniform> tile_params: TileParams;
 @group(2) @binding(1) var<storage, read> tile_counts: array<u32>;
@@ -55,6 +56,10 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #if COUNT_EVALS
     atomicAdd(&eval_count, n);
 #endif
+#if DEBUG_HEATMAP
+    // DebugView::TileLightCount: the tile's list length instead of the shading.
+    return vec4<f32>(heat(n), 1.0);
+#else
     for (var j = 0u; j < n; j++) {
         color += shade_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
     }
@@ -62,5 +67,6 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(exposed(color).rgb, alpha);
 #else
     return exposed(color);
+#endif
 #endif
 }

@@ -31,8 +31,11 @@ pub mod edit;
 mod integration;
 mod lights_ui;
 mod renderer_ui;
+mod shadows_ui;
 pub mod world;
 
+#[cfg(test)]
+mod snapshot_tests;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
@@ -51,6 +54,7 @@ pub use edit::{
 };
 pub use integration::EguiIntegration;
 pub use renderer_ui::{HISTORY_LEN, History};
+pub use shadows_ui::{TECHNIQUES, apply_shadow_edit, set_shadow_flags};
 pub use world::{DisabledLight, LightEntry, LightStatus, save_scene, scene_from_world};
 
 use crate::render::RenderMode;
@@ -82,10 +86,15 @@ pub struct InspectorState {
     pub gpu_ms: History,
     /// The outcome of the last save: the message and whether it failed.
     pub status: Option<(String, bool)>,
+    /// Why the scene file's current text is not running (hot reload, `file:line:column: …`);
+    /// shown in red at the top of the panel. The game sets it from `HotReload::error`.
+    pub scene_error: Option<String>,
     /// Refused edits of the selected light, by field: the message shown in red.
     errors: HashMap<&'static str, String>,
     errors_for: Option<Entity>,
     exposure_error: Option<String>,
+    /// The refused shadow-settings edit of the selected light.
+    shadow_error: Option<String>,
     /// The yaw/pitch/roll last typed for an entity and the rotation they produced.
     euler: Option<(Entity, Quat, Vec3)>,
 }
@@ -106,9 +115,11 @@ impl InspectorState {
             frame_ms: History::new(HISTORY_LEN),
             gpu_ms: History::new(HISTORY_LEN),
             status: None,
+            scene_error: None,
             errors: HashMap::new(),
             errors_for: None,
             exposure_error: None,
+            shadow_error: None,
             euler: None,
         }
     }
@@ -178,6 +189,35 @@ pub fn inspector_ui(ui: &mut Ui, world: &mut World, state: &mut InspectorState) 
         });
 }
 
+/// A red banner at the bottom left of the window (clear of the panel's heading) with a scene file error (hot reload), shown
+/// whether or not the inspector is open, so a bad edit is never silent.
+pub fn draw_scene_error(ctx: &egui::Context, message: &str) {
+    egui::Area::new(egui::Id::unique("antumbra_scene_error"))
+        .anchor(egui::Align2::LEFT_BOTTOM, egui::vec2(8.0, -8.0))
+        .interactable(false)
+        .show(ctx, |ui| {
+            egui::Frame::popup(ui.style())
+                .fill(egui::Color32::from_rgba_unmultiplied(40, 0, 0, 230))
+                .show(ui, |ui| {
+                    ui.set_max_width(420.0);
+                    ui.label(
+                        RichText::new(
+                            "Scene file not reloaded (the last good scene keeps running):",
+                        )
+                        .color(egui::Color32::WHITE),
+                    );
+                    ui.add(
+                        egui::Label::new(
+                            RichText::new(message)
+                                .monospace()
+                                .color(lights_ui::ERROR_RED),
+                        )
+                        .wrap(),
+                    );
+                });
+        });
+}
+
 fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
     ui.horizontal(|ui| {
         ui.heading("Antumbra inspector");
@@ -192,6 +232,12 @@ fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
             }
         }
     });
+    if let Some(err) = &state.scene_error {
+        ui.label(
+            RichText::new(format!("Scene file not reloaded: {err}")).color(lights_ui::ERROR_RED),
+        )
+        .on_hover_text("The last good scene keeps running; fix the file and save it again.");
+    }
     if let Some((msg, failed)) = &state.status {
         let color = if *failed {
             lights_ui::ERROR_RED
@@ -203,6 +249,9 @@ fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
     CollapsingHeader::new("Lights")
         .default_open(true)
         .show(ui, |ui| lights_ui::lights_section(ui, world, state));
+    CollapsingHeader::new("Objects (shadows)")
+        .default_open(false)
+        .show(ui, |ui| shadows_ui::objects_section(ui, world));
     CollapsingHeader::new("Renderer")
         .default_open(true)
         .show(ui, |ui| renderer_ui::renderer_section(ui, world, state));

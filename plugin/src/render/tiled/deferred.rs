@@ -73,7 +73,8 @@ pub fn shade_source(kinds: LightKinds, shadows: bool) -> String {
 
 /// [`shade_source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter).
 pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> String {
-    let f = stages::with_shadows(stages::light_features(kinds), shadows);
+    // Its group 0 is its own (view, lights): no shaping bindings (see render::shaping).
+    let f = stages::with_shadows(stages::light_features(kinds.without_shaping()), shadows);
     cull::compose(TILED_DEFERRED, &stages::with_counting(f, count))
 }
 

@@ -49,7 +49,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 #if SHADOWS
     if gbuffer_receives(nr.w) && any(c > vec3<f32>(0.0)) {
-        c *= light_visibility(in.light, p, n);
+        c *= shadow_factor(in.light, p, n);
     }
 #endif
     let e = clamp_hdr(c * view.exposure);

@@ -36,7 +36,7 @@ fn every_light_volume_permutation_validates() {
     for draw in VolumeDraw::ALL {
         let shadowed = LightVolumes::source_of(light_source, draw, true);
         validate(&format!("deferred light {draw:?}+shadows"), &shadowed);
-        assert!(shadowed.contains("light_visibility(in.light"));
+        assert!(shadowed.contains("shadow_factor(in.light"));
         let source = LightVolumes::source_of(light_source, draw, false);
         validate(&format!("deferred light {draw:?}"), &source);
         assert!(!source.contains("shadow_atlas"));

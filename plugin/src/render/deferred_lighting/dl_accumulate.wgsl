@@ -85,7 +85,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 #if SHADOWS
     if gbuffer_receives(g.w) && (any(t.diffuse > vec3<f32>(0.0)) || any(t.specular > vec3<f32>(0.0))) {
-        let vis = light_visibility(in.light, p, n);
+        let vis = shadow_factor(in.light, p, n);
         t = LightTerms(t.diffuse * vis, t.specular * vis);
     }
 #endif

@@ -22,7 +22,7 @@ fn every_deferred_lighting_permutation_validates() {
                 &format!("deferred lighting accumulation {draw:?} shadows={shadows}"),
                 &source,
             );
-            assert_eq!(source.contains("light_visibility(in.light"), shadows);
+            assert_eq!(source.contains("shadow_factor(in.light"), shadows);
         }
     }
     for key in MaterialKey::all() {

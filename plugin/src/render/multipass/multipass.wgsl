@@ -72,7 +72,7 @@ fn fs_light(in: MultiPassOut) -> Accumulate {
 #if SHADOWS
     // The lookup only where the light reaches a receiver (shade_light_shadowed, inlined).
     if shadow_receives(in.draw) && any(l > vec3<f32>(0.0)) {
-        l *= light_visibility(in.light, sp.p, sp.n);
+        l *= shadow_factor(in.light, sp.p, sp.n);
     }
 #endif
     let c = exposed(l);

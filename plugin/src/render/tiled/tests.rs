@@ -40,7 +40,7 @@ fn every_tiled_permutation_validates() {
                 &format!("tiled deferred {kinds:?} shadows={shadows}"),
                 &source,
             );
-            assert_eq!(source.contains("light_visibility(i"), shadows);
+            assert_eq!(source.contains("shadow_factor(i"), shadows);
         }
     }
     validate(

@@ -26,7 +26,7 @@ fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
     var c = shade_light(lights[i], sp);
 #if SHADOWS
     if receives && any(c > vec3<f32>(0.0)) {
-        c *= light_visibility(i, sp.p, sp.n);
+        c *= shadow_factor(i, sp.p, sp.n);
     }
 #endif
     return c;

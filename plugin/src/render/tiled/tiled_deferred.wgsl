@@ -14,6 +14,7 @@
 #include "light_loop.inc.wgsl"
 #include "tile_cull.wgsl"
 #include "receives.inc.wgsl"
+#include "heat.inc.wgsl"
 
 @group(2) @binding(0) var gbuffer_base: texture_2d<f32>;
 @group(2) @binding(1) var gbuffer_normal: texture_2d<f32>;
@@ -42,7 +43,7 @@ fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
     var c = shade_light(lights[i], sp);
 #if SHADOWS
     if receives && any(c > vec3<f32>(0.0)) {
-        c *= light_visibility(i, sp.p, sp.n);
+        c *= shadow_factor(i, sp.p, sp.n);
     }
 #endif
     return c;
@@ -65,6 +66,11 @@ fn cs_shade(
     if any(pixel >= tile_params.size) {
         return;
     }
+#if DEBUG_HEATMAP
+    // DebugView::TileLightCount: the tile's list length instead of the shading.
+    textureStore(lit_output, pixel, vec4<f32>(heat(n), 1.0));
+    return;
+#endif
     var out = textureLoad(unlit_texture, pixel, 0);
     // Tiles no light reaches (a workgroup-uniform test) skip the G-buffer reads.
     if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {

@@ -14,6 +14,9 @@ use bevy_ecs::prelude::*;
 use glam::{Quat, UVec2, Vec3, Vec4};
 use proptest::prelude::*;
 
+#[path = "../example_game/src/soak.rs"]
+mod soak;
+
 // ---------------------------------------------------------------- camera-relative rendering
 
 /// A lit floor, a cube and a sphere around `o`, with a point light, a shadowed spot and a sun.
@@ -503,4 +506,126 @@ fn regression_overflowing_intensity_is_capped() {
     s.run(&mut w);
     let l = w.resource::<FrameLights>().lights[0];
     assert_eq!(l.intensity, [antumbra::shading::sanitize::MAX_INTENSITY; 3]);
+}
+
+// ---------------------------------------------------------------- fuzz corpus and regressions
+
+fn corpus_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz_corpus")
+}
+
+/// Inputs `fuzz gltf` found that made the `gltf` crate panic (contained by `load_gltf`'s
+/// catch_unwind, but a panic all the same): each is now a typed error naming the file, found
+/// before the crate is asked.
+#[test]
+fn regression_fuzzed_gltf_inputs_are_typed_errors() {
+    let dir = corpus_dir().join("regressions");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("regressions folder") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "glb") {
+            continue;
+        }
+        n += 1;
+        let err = antumbra::scene::gltf::load_gltf(&path, None)
+            .err()
+            .unwrap_or_else(|| panic!("{} loaded", path.display()));
+        let msg = err.to_string();
+        let name = path.file_name().unwrap().to_string_lossy();
+        assert!(msg.contains(name.as_ref()), "{msg}");
+        assert!(!msg.contains("panicked"), "{msg}");
+    }
+    assert!(
+        n >= 2,
+        "expected the committed regression inputs in {}",
+        dir.display()
+    );
+}
+
+/// The committed corpus seeds load (so the fuzzer mutates valid files).
+#[test]
+fn fuzz_corpus_seeds_load() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
+    antumbra::scene::load_scene_file_in(corpus_dir().join("minimal.ron"), &root)
+        .expect("minimal.ron");
+    image::open(corpus_dir().join("checker_4x4.png")).expect("checker_4x4.png");
+}
+
+// ---------------------------------------------------------------- soak
+
+/// 500 frames at 48×32 that add, move and remove lights, toggle shadows and switch modes
+/// (the same churn as `stress --soak`): resident memory within 5 % between frame 175 and 500,
+/// no atlas tile held for a view not in use, no non-finite frame.
+#[test]
+fn soak_500_frames_does_not_leak() {
+    let (frames, size) = (500u32, UVec2::new(48, 32));
+    let mut r = renderer();
+    let report = soak::run(&mut r, frames, size);
+    r.set_mode(RenderMode::Forward);
+    println!("{report:?}");
+    assert_eq!(report.frames, frames);
+    let growth = report.rss_end_kib as f64 / report.rss_start_kib.max(1) as f64 - 1.0;
+    assert!(
+        growth <= 0.05,
+        "RSS grew {:.1} % ({report:?})",
+        growth * 100.0
+    );
+    assert!(
+        report.tiles_allocated as u32 <= report.tiles_in_use,
+        "{report:?}"
+    );
+    assert_eq!(report.nonfinite_frames, 0);
+}
+
+// ---------------------------------------------------------------- device and surface events
+
+/// A minimised window (0×0), a size change every frame (1×1 … 97×61) and back, in every mode:
+/// no panic, no validation error, finite HDR.
+#[test]
+fn resize_every_frame_and_zero_size_do_not_panic() {
+    let (mut w, mut s) = scene_at(Vec3::ZERO, UVec2::new(32, 32));
+    let mut r = renderer();
+    let errors = r.validation_errors();
+    let before = errors.lock().unwrap().len();
+    for (i, mode) in RenderMode::ALL.into_iter().cycle().take(21).enumerate() {
+        let size = [
+            UVec2::ZERO,
+            UVec2::ONE,
+            UVec2::new(97, 61),
+            UVec2::new(3, 200),
+        ][i % 4];
+        w.insert_resource(ViewportSize(size));
+        s.run(&mut w);
+        r.set_mode(mode);
+        r.render_world_to_image(&mut w, size.x, size.y)
+            .expect("render");
+        let hdr = r.read_hdr().expect("hdr");
+        assert!(
+            hdr.rgb.iter().all(|p| p.iter().all(|c| c.is_finite())),
+            "{}",
+            mode.name()
+        );
+    }
+    r.set_mode(RenderMode::Forward);
+    assert_eq!(errors.lock().unwrap().len(), before);
+}
+
+/// A lost device (here: destroyed) gives `RenderError::DeviceLost` with a clear message, not a
+/// panic.
+#[test]
+fn lost_device_is_a_clear_error() {
+    let mut r = antumbra::render::Renderer::headless().expect("adapter");
+    let (mut w, mut s) = scene_at(Vec3::ZERO, UVec2::new(16, 16));
+    s.run(&mut w);
+    r.render_world_to_image(&mut w, 16, 16)
+        .expect("first frame");
+    r.device.destroy();
+    let _ = r.device.poll(wgpu::PollType::Wait {
+        submission_index: None,
+        timeout: None,
+    });
+    match r.render_world_to_image(&mut w, 16, 16) {
+        Err(antumbra::render::RenderError::DeviceLost(reason)) => println!("device lost: {reason}"),
+        other => panic!("expected DeviceLost, got {:?}", other.map(|_| ())),
+    }
 }

@@ -19,6 +19,10 @@ use glam::{UVec2, Vec3};
 use crate::args::Args;
 use crate::setup::Game;
 
+// Shared with tests/robust.rs (included there by path), so it uses only the plugin's API.
+#[path = "soak.rs"]
+pub mod soak;
+
 /// One hostile scene: a name, its image size and how to fill a fresh world.
 pub struct Scene {
     pub name: &'static str,
@@ -723,7 +727,38 @@ pub fn run(args: &Args) -> Result<(), String> {
     Ok(())
 }
 
-/// `stress --soak N`: filled in below.
-pub fn soak(_frames: u32) -> Result<(), String> {
-    Err("soak: not implemented yet".into())
+/// `stress --soak N`: prints the soak figures; fails when memory grows over 5 % or tiles leak.
+pub fn soak(frames: u32) -> Result<(), String> {
+    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    let size = UVec2::new(160, 90);
+    let start = std::time::Instant::now();
+    let r = soak::run(&mut renderer, frames, size);
+    let growth = r.rss_end_kib as f64 / r.rss_start_kib.max(1) as f64 - 1.0;
+    println!(
+        "soak frames={} size={}x{} max_lights={} rss_start_kib={} rss_end_kib={} rss_growth_pct={:.2} \
+         ms_start={:.2} ms_end={:.2} gpu_buffers={}->{} gpu_textures={}->{} atlas_tiles_allocated={} atlas_tiles_in_use={} nonfinite_frames={} seconds={:.1}",
+        r.frames,
+        size.x,
+        size.y,
+        r.max_lights,
+        r.rss_start_kib,
+        r.rss_end_kib,
+        growth * 100.0,
+        r.ms_start,
+        r.ms_end,
+        r.buffers_start,
+        r.buffers_end,
+        r.textures_start,
+        r.textures_end,
+        r.tiles_allocated,
+        r.tiles_in_use,
+        r.nonfinite_frames,
+        start.elapsed().as_secs_f64()
+    );
+    if growth > 0.05 || r.tiles_allocated as u64 > r.tiles_in_use as u64 || r.nonfinite_frames > 0 {
+        return Err(
+            "soak: memory grew over 5 %, atlas tiles leaked or a frame was non-finite".into(),
+        );
+    }
+    Ok(())
 }

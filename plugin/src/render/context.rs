@@ -34,6 +34,9 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// Uncaptured wgpu errors (validation, out-of-memory) seen since creation.
     pub errors: Arc<Mutex<Vec<String>>>,
+    /// Set (with wgpu's reason) once the device is lost; `Renderer::render_world` then returns
+    /// `RenderError::DeviceLost` instead of recording on a dead device.
+    pub lost: Arc<Mutex<Option<String>>>,
 }
 
 impl GpuContext {
@@ -77,12 +80,21 @@ impl GpuContext {
                 v.push(e.to_string());
             }
         }));
+        let lost = Arc::new(Mutex::new(None));
+        let lost_sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            log::error!("wgpu device lost ({reason:?}): {message}");
+            if let Ok(mut l) = lost_sink.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
+        });
         Ok(Self {
             instance,
             adapter,
             device,
             queue,
             errors,
+            lost,
         })
     }
 

@@ -58,6 +58,10 @@ pub enum RenderError {
     Readback(String),
     #[error("the world has no {0} resource: call antumbra::add_plugin first")]
     MissingResource(&'static str),
+    #[error(
+        "the GPU device was lost ({0}); nothing more can be rendered with it: create a new Renderer"
+    )]
+    DeviceLost(String),
 }
 
 /// Everything one frame needs, as plain data.
@@ -208,6 +212,12 @@ impl Renderer {
             .unwrap_or_default()
     }
 
+    /// wgpu's reason, once the renderer's own device was lost (None for external devices: the
+    /// game that made the device registers its own `set_device_lost_callback`).
+    pub fn device_lost(&self) -> Option<String> {
+        self.context.as_ref()?.lost.lock().ok()?.clone()
+    }
+
     fn ensure_targets(&mut self, width: u32, height: u32) {
         if self.targets.as_ref().map(|t| t.size) != Some((width.max(1), height.max(1))) {
             self.targets = Some(targets::Targets::new(&self.device, width, height));
@@ -328,6 +338,9 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<RenderReport, RenderError> {
+        if let Some(reason) = self.device_lost() {
+            return Err(RenderError::DeviceLost(reason));
+        }
         let start = std::time::Instant::now();
         let lights = world
             .get_resource_ref::<FrameLights>()

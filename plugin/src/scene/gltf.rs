@@ -117,10 +117,35 @@ fn import(bytes: &[u8], base: &Path, want: Option<&str>) -> Result<GltfModel, St
             ));
         }
     }
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(bytes).map_err(|e| format!("not a valid glTF or GLB file: {e}"))?;
+    // Parse, check the references gltf-json's validator dereferences unchecked (it indexes
+    // `accessors` for POSITION before checking the index; found by `fuzz gltf`), then validate.
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| format!("not a valid glTF or GLB file: {e}"))?;
+    let json = document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let refs = prim.attributes.values().chain(prim.indices.as_ref());
+            if let Some(bad) = refs.map(|a| a.value()).find(|&a| a >= json.accessors.len()) {
+                return Err(format!(
+                    "not a valid glTF: mesh {m} primitive {p} refers to accessor {bad}, the file has {}",
+                    json.accessors.len()
+                ));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(json)
+        .map_err(|e| format!("not a valid glTF or GLB file: {e}"))?;
     let buffers = gltf::import_buffers(&document, Some(base), blob)
         .map_err(|e| format!("cannot load buffers: {e}"))?;
+    // `gltf::Image::source` unwraps these (found by `fuzz gltf`): refuse them here instead.
+    for (i, image) in document.as_json().images.iter().enumerate() {
+        if image.buffer_view.is_some() && image.mime_type.is_none() {
+            return Err(format!("image {i}: a bufferView image needs a mimeType"));
+        }
+        if image.buffer_view.is_none() && image.uri.is_none() {
+            return Err(format!("image {i}: needs a uri or a bufferView"));
+        }
+    }
     for view in document.views() {
         let end = view.offset().checked_add(view.length());
         if end.is_none_or(|end| end > buffers[view.buffer().index()].len()) {

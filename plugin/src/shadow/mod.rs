@@ -175,6 +175,13 @@ pub struct ShadowCache {
     pub(crate) mesh_store: u64,
 }
 
+impl ShadowCache {
+    /// Atlas tiles the allocator holds (soak tests compare it with the views in use).
+    pub fn tiles_allocated(&self) -> usize {
+        self.layout.rects.len()
+    }
+}
+
 /// A view as last rendered.
 #[derive(Debug, Clone)]
 pub(crate) struct CachedView {

@@ -16,6 +16,9 @@ use antumbra_tests::*;
 use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3, Vec4};
 
+#[path = "shadows/techniques.rs"]
+mod techniques;
+
 const SIZE: UVec2 = UVec2::new(128, 128);
 
 /// Upper bounds of (mean |ΔV|, fraction |ΔV| > 0.5) per light kind, PCF 3×3, 1024² tiles,
@@ -151,19 +154,49 @@ struct Measured {
     views: u32,
     /// Tile edges, texels.
     tiles: Vec<u32>,
-    /// Median GPU time of the `shadows` pass with every view re-rendered, ms.
+    /// Median GPU time of the `shadows` pass with every view re-rendered, ms (NaN untimed).
     shadow_pass_ms: f64,
+    /// Per pixel: GPU V, reference V, excluded from the metrics.
+    gpu_v: Vec<f32>,
+    ref_v: Vec<f32>,
+    mask: Vec<bool>,
+}
+
+impl Measured {
+    /// Mean GPU V over the compared pixels the reference has in umbra (V < 0.1): light
+    /// leaking into full shadow (VSM's light bleeding).
+    fn leak(&self) -> f32 {
+        let umbra: Vec<f32> = (0..self.mask.len())
+            .filter(|&i| !self.mask[i] && self.ref_v[i] < 0.1)
+            .map(|i| self.gpu_v[i])
+            .collect();
+        umbra.iter().sum::<f32>() / umbra.len().max(1) as f32
+    }
 }
 
 /// GPU visibility of `light` vs the reference's, plus the shadow pass GPU time.
 fn measure(world: &mut World, schedule: &mut Schedule, light: Entity) -> Measured {
+    measure_with(world, schedule, light, true)
+}
+
+/// [`measure`], timing the shadow pass only when `timed`.
+fn measure_with(
+    world: &mut World,
+    schedule: &mut Schedule,
+    light: Entity,
+    timed: bool,
+) -> Measured {
     let (shadowed, unshadowed, views, tiles, shadow_pass_ms) = {
         let mut r = renderer();
         set_shadows(world, light, true);
         // Timing: caching off so every frame renders every view.
         r.set_mode(antumbra::render::RenderMode::Forward);
         world.resource_mut::<ShadowConfig>().static_caching = false;
-        let ms = median_pass_ms(&mut r, world, schedule, "shadows", SIZE);
+        let ms = if timed {
+            median_pass_ms(&mut r, world, schedule, "shadows", SIZE)
+        } else {
+            f64::NAN
+        };
         world.resource_mut::<ShadowConfig>().static_caching = true;
         let shadowed = frame(&mut r, world, schedule);
         let fs = world.resource::<FrameShadows>();
@@ -218,6 +251,9 @@ fn measure(world: &mut World, schedule: &mut Schedule, light: Entity) -> Measure
         views,
         tiles,
         shadow_pass_ms,
+        gpu_v,
+        ref_v: reference.visibility[li].clone(),
+        mask,
     }
 }
 
@@ -273,25 +309,6 @@ fn hard_shadows_are_binary_and_close_to_reference() {
     let r = measure(&mut world, &mut schedule, light).vis;
     println!(
         "spot: hard vis_mean_abs {:.4} vis_frac_over_half {:.4}",
-        r.mean_abs, r.frac_over_half
-    );
-    assert!(r.mean_abs <= SPOT_LIMITS.0 && r.frac_over_half <= SPOT_LIMITS.1);
-}
-
-/// Techniques not yet on the GPU (VSM here) are sampled as PCF 3×3: same error class.
-#[test]
-fn unimplemented_techniques_fall_back_to_pcf() {
-    let settings = ShadowSettings {
-        technique: ShadowTechnique::Vsm {
-            blur_radius: 2,
-            bleed_reduction: 0.2,
-        },
-        ..Default::default()
-    };
-    let (mut world, mut schedule, light, _) = sphere_over_plane("spot", settings);
-    let r = measure(&mut world, &mut schedule, light).vis;
-    println!(
-        "spot: vsm (as pcf3) vis_mean_abs {:.4} vis_frac_over_half {:.4}",
         r.mean_abs, r.frac_over_half
     );
     assert!(r.mean_abs <= SPOT_LIMITS.0 && r.frac_over_half <= SPOT_LIMITS.1);

@@ -67,6 +67,7 @@ struct Ctx<'a> {
     bvh: &'a SceneBvh,
     options: &'a ReferenceOptions,
     world_from_clip: glam::DMat4,
+    bounce: bool,
 }
 
 /// Traces `scene` at `options`' resolution. Pure: same inputs, same image.
@@ -80,6 +81,7 @@ pub fn trace(scene: &ReferenceScene, options: &ReferenceOptions) -> ReferenceIma
         bvh: &bvh,
         options,
         world_from_clip: scene.camera.clip_from_world.as_dmat4().inverse(),
+        bounce: false,
     };
     let trace_start = Instant::now();
     // One task per row: rows are cheap to schedule and long enough to amortise it.
@@ -182,7 +184,12 @@ fn shade(
     // does the same, and back-facing views are handled by the BRDF's |N·V|.
     let n =
         (tri.normals[0] * w0 + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or(ng);
-    let v = (scene.camera.position - p).normalize_or(-dir);
+    // Bounce rays (probe bakes) look back along the ray, not towards the camera.
+    let v = if ctx.bounce {
+        -dir
+    } else {
+        (scene.camera.position - p).normalize_or(-dir)
+    };
     let mut base = draw.base_color.truncate();
     if let Some(tex) = &draw.base_color_texture {
         let uv: Vec2 = tri.uvs[0] * w0 + tri.uvs[1] * hit.u + tri.uvs[2] * hit.v;
@@ -201,11 +208,14 @@ fn shade(
     let shadow_origin = p + ng_view * eps;
     let trace_shadows = ctx.options.shadows && draw.receives_shadow;
 
-    let ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + draw.emissive;
+    let mut ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + draw.emissive;
+    // Lambert: radiance = diffuse colour × E(n) / π (unshadowed, as on the GPU).
+    ambient_and_emissive +=
+        surface.diffuse_color() * (diffuse_irradiance(scene, p, n) * std::f32::consts::FRAC_1_PI);
     let mut radiance = ambient_and_emissive;
     let mut unshadowed = ambient_and_emissive;
     for (i, light) in scene.lights.iter().enumerate() {
-        let contribution = direct_light(&surface, light, p, n, v);
+        let contribution = direct_light(&surface, light, p, n, v) * shape_factor(scene, light, p);
         // V = 1 where the light contributes nothing: no ray can change the pixel there.
         vis[i] = 1.0;
         if contribution == Vec3::ZERO {
@@ -233,7 +243,82 @@ fn shade(
     out.position = p;
 }
 
-/// Unshadowed radiance (nits) from one light at `p`, with exactly `shading`'s functions.
+/// Irradiance (lux) on a diffuse surface at p with normal n from the baked volumes, or the
+/// environment light outside them (the GPU's `diffuse_irradiance`); 0 with neither.
+pub fn diffuse_irradiance(scene: &ReferenceScene, p: Vec3, n: Vec3) -> Vec3 {
+    if let Some(e) = scene.shaping.volumes.irradiance(p, n) {
+        return e;
+    }
+    match &scene.shaping.environment {
+        Some(env) => env.light.irradiance(n),
+        None => Vec3::ZERO,
+    }
+}
+
+/// Radiance arriving at `origin` from direction `dir`: the first hit's emitted + directly
+/// lit (shadowed) + ambient/environment radiance toward `origin`, or the environment's
+/// radiance on a miss. `bvh` must be built from `scene.triangles`; `seed` picks the shadow
+/// rays' random numbers. Used by the irradiance-volume bake (one bounce).
+pub fn trace_radiance(
+    scene: &ReferenceScene,
+    bvh: &SceneBvh,
+    options: &ReferenceOptions,
+    origin: Vec3,
+    dir: Vec3,
+    seed: (u32, u32),
+) -> Vec3 {
+    let Some(hit) = bvh.closest_hit(origin, dir, f32::INFINITY) else {
+        return match &scene.shaping.environment {
+            Some(env) => env.light.radiance(dir),
+            None => Vec3::ZERO,
+        };
+    };
+    let ctx = Ctx {
+        scene,
+        bvh,
+        options,
+        world_from_clip: glam::DMat4::IDENTITY,
+        bounce: true,
+    };
+    let mut vis = vec![1.0; scene.lights.len()];
+    let mut out = Pixel {
+        radiance: Vec3::ZERO,
+        unshadowed: Vec3::ZERO,
+        surface: MISS,
+        draw: MISS,
+        position: Vec3::ZERO,
+        shadow_rays: 0,
+    };
+    shade(&ctx, seed.0, seed.1, origin, dir, hit, &mut vis, &mut out);
+    out.radiance
+}
+
+/// The RGB factor a light's IES profile and cookie put on its intensity at `p` (1 when
+/// unshaped): `LightShape::factor`, the function the GPU mirrors, with the pixel footprint
+/// of the scene's camera.
+pub fn shape_factor(scene: &ReferenceScene, light: &ReferenceLight, p: Vec3) -> Vec3 {
+    let Some(i) = light.shape else {
+        return Vec3::ONE;
+    };
+    let s = &scene.shaping;
+    let empty_ies = Default::default();
+    let empty_cookies = Default::default();
+    let camera = &scene.camera;
+    let pixel_m = crate::light::shaping::pixel_footprint_m(
+        camera.clip_from_world,
+        camera.viewport.y as f32,
+        camera.position.distance(p),
+    );
+    s.shapes[i as usize].factor(
+        s.ies.as_deref().unwrap_or(&empty_ies),
+        s.cookies.as_deref().unwrap_or(&empty_cookies),
+        p,
+        pixel_m,
+    )
+}
+
+/// Unshadowed radiance (nits) from one light at `p`, with exactly `shading`'s functions
+/// (without its IES/cookie factor: see [`shape_factor`]).
 pub fn direct_light(
     surface: &SurfaceParams,
     light: &ReferenceLight,

@@ -10,8 +10,9 @@
 //! f64 on the CPU — so a scene 10⁶ m from the world origin gets the same small coordinates (and
 //! the same f32 precision in the shaders) as one at the origin. Snapping (instead of the exact
 //! camera position) keeps uploads and the shadow cache stable while the camera moves inside a
-//! cell. The view matrices, draw transforms, light positions and shadow `clip_from_world`s are
-//! rebased together, so no shader changes; deferred reconstruction uses the rebased inverse.
+//! cell. The view matrices, draw transforms, light positions, light-shaping and irradiance-volume
+//! matrices and shadow `clip_from_world`s are rebased together, so no shader changes; deferred
+//! reconstruction uses the rebased inverse.
 
 use glam::{DMat4, DVec3, Mat4};
 
@@ -20,6 +21,7 @@ use crate::draws::FrameDraws;
 use crate::gpu_types::{GpuDraw, GpuLight, GpuView};
 use crate::light::FrameLights;
 use crate::render::FrameInput;
+use crate::render::shaping::ShapingGpu;
 use crate::shadow::FrameShadows;
 
 /// Grid the render origin snaps to, metres. Relative coordinates stay below a cell plus the
@@ -64,6 +66,14 @@ impl Rebase {
                 if l.kind != crate::gpu_types::LIGHT_DIRECTIONAL {
                     l.position = rebase_point(l.position, origin);
                 }
+            }
+            // Light shaping (cookies, IES) and irradiance volumes carry world-space matrices.
+            for shape in &mut lights.shaping.shapes {
+                shape.light_from_world = rebase_from_world(&shape.light_from_world, origin);
+                shape.clip_from_world = rebase_from_world(&shape.clip_from_world, origin);
+            }
+            for v in &mut lights.shaping.volumes.volumes {
+                v.local_from_world = rebase_from_world(&v.local_from_world, origin);
             }
             let mut draws = input.draws.clone();
             for d in &mut draws.items {
@@ -136,7 +146,7 @@ fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 impl FrameBuffers {
-    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> Self {
+    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, shaping: &ShapingGpu) -> Self {
         let view = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("antumbra view uniform"),
             size: std::mem::size_of::<GpuView>() as u64,
@@ -153,7 +163,7 @@ impl FrameBuffers {
             "antumbra draws",
             64 * std::mem::size_of::<GpuDraw>() as u64,
         );
-        let bind_group = Self::make_group(device, layout, &view, &lights, &draws);
+        let bind_group = Self::make_group(device, layout, &view, &lights, &draws, shaping);
         Self {
             view,
             lights,
@@ -170,11 +180,9 @@ impl FrameBuffers {
         view: &wgpu::Buffer,
         lights: &wgpu::Buffer,
         draws: &wgpu::Buffer,
+        shaping: &ShapingGpu,
     ) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("antumbra frame bind group"),
-            layout,
-            entries: &[
+        let mut entries = vec![
                 wgpu::BindGroupEntry {
                     binding: 0,
                     resource: view.as_entire_binding(),
@@ -187,8 +195,18 @@ impl FrameBuffers {
                     binding: 2,
                     resource: draws.as_entire_binding(),
                 },
-            ],
+            ];
+        entries.extend(shaping.entries());
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("antumbra frame bind group"),
+            layout,
+            entries: &entries,
         })
+    }
+
+    /// True until the first upload (buffers hold nothing yet).
+    pub fn is_stale(&self) -> bool {
+        self.stale
     }
 
     pub fn bind_group(&self) -> &wgpu::BindGroup {
@@ -203,10 +221,12 @@ impl FrameBuffers {
         layout: &wgpu::BindGroupLayout,
         input: &FrameInput,
         size: (u32, u32),
+        shaping: &ShapingGpu,
+        shaping_replaced: bool,
     ) -> bool {
         let light_bytes = std::mem::size_of_val(input.lights.lights.as_slice()) as u64;
         let draw_bytes = (input.draws.items.len() * std::mem::size_of::<GpuDraw>()) as u64;
-        let mut regroup = false;
+        let mut regroup = shaping_replaced;
         if light_bytes > self.lights.size() {
             self.lights = storage(device, "antumbra lights", light_bytes.next_power_of_two());
             regroup = true;
@@ -217,7 +237,7 @@ impl FrameBuffers {
         }
         if regroup {
             self.bind_group =
-                Self::make_group(device, layout, &self.view, &self.lights, &self.draws);
+                Self::make_group(device, layout, &self.view, &self.lights, &self.draws, shaping);
             self.stale = true;
         }
         let v = input.view;

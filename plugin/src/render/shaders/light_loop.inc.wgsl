@@ -27,6 +27,9 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 #if AMBIENT
     c += surface_diffuse_color(sp.s) * view.ambient;
 #endif
+#if DIFFUSE_GI
+    c += surface_diffuse_color(sp.s) * (diffuse_irradiance(sp.p, sp.n) * (1.0 / PI));
+#endif
     return c;
 }
 
@@ -42,6 +45,6 @@ fn shade_light_shadowed(light: GpuLight, light_index: u32, sp: SurfacePoint) -> 
     if !any(c > vec3<f32>(0.0)) {
         return c;
     }
-    return c * light_visibility(light_index, sp.p, sp.n);
+    return c * shadow_factor(light_index, sp.p, sp.n);
 }
 #endif

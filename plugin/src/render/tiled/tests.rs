@@ -4,6 +4,7 @@
 use std::collections::BTreeSet;
 
 use super::cull::{self, GpuTileParams};
+use super::{deferred, forward};
 use crate::render::forward::ForwardKey;
 use crate::render::stages;
 
@@ -22,26 +23,53 @@ fn validate(label: &str, source: &str) -> naga::Module {
 #[test]
 fn every_tiled_permutation_validates() {
     for key in ForwardKey::all() {
-        validate(
-            &format!("tiled forward {}", key.label()),
-            &cull::compose(cull::TILED_FORWARD, &key.features()),
-        );
-        validate(
-            &format!("tiled g-buffer {}", key.label()),
-            &cull::compose(cull::GBUFFER, &key.features()),
-        );
+        for shadows in [false, true] {
+            let source = forward::source(key, shadows);
+            validate(&forward::label(key, shadows), &source);
+            assert_eq!(source.contains("shadow_atlas"), shadows);
+            validate(
+                &format!("tiled g-buffer {} shadows={shadows}", key.label()),
+                &deferred::gbuffer_source(key, shadows),
+            );
+        }
     }
     for kinds in stages::all_light_kinds() {
-        let features = stages::light_features(kinds);
-        validate(
-            &format!("tiled deferred {features:?}"),
-            &cull::compose(cull::TILED_DEFERRED, &features),
-        );
+        for shadows in [false, true] {
+            let source = deferred::shade_source(kinds, shadows);
+            validate(
+                &format!("tiled deferred {kinds:?} shadows={shadows}"),
+                &source,
+            );
+            assert_eq!(source.contains("light_visibility(i"), shadows);
+        }
     }
     validate(
         "tile cull",
         &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
     );
+    for key in ForwardKey::all() {
+        let mut f = stages::with_counting(key.features(), true);
+        f.insert("FORCE_EARLY_DEPTH");
+        let counting = cull::compose(cull::TILED_FORWARD, &f);
+        assert!(counting.contains("@early_depth_test(force)"));
+        validate(
+            &format!("tiled forward counting {}", key.label()),
+            &counting,
+        );
+        assert!(counting.contains("atomicAdd(&eval_count"));
+        assert!(!forward::source(key, false).contains("eval_count"));
+    }
+    for kinds in stages::all_light_kinds() {
+        let counting = deferred::shade_source_with(kinds, false, true);
+        validate(&format!("tiled deferred counting {kinds:?}"), &counting);
+        assert!(counting.contains("atomicAdd(&eval_count"));
+    }
+    let transparent = cull::compose(
+        cull::TILE_CULL,
+        &["TILE_LISTS", "TRANSPARENT_BOUNDS"].into(),
+    );
+    validate("tile cull (transparent bounds)", &transparent);
+    assert!(transparent.contains("tile_frustum(tile, 1.0"));
     validate(
         "tiled deferred copy",
         &cull::compose(cull::BLIT, &BTreeSet::new()),

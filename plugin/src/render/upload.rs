@@ -10,8 +10,9 @@
 //! f64 on the CPU — so a scene 10⁶ m from the world origin gets the same small coordinates (and
 //! the same f32 precision in the shaders) as one at the origin. Snapping (instead of the exact
 //! camera position) keeps uploads and the shadow cache stable while the camera moves inside a
-//! cell. The view matrices, draw transforms, light positions and shadow `clip_from_world`s are
-//! rebased together, so no shader changes; deferred reconstruction uses the rebased inverse.
+//! cell. The view matrices, draw transforms, light positions, light-shaping and irradiance-volume
+//! matrices and shadow `clip_from_world`s are rebased together, so no shader changes; deferred
+//! reconstruction uses the rebased inverse.
 
 use glam::{DMat4, DVec3, Mat4};
 
@@ -66,7 +67,7 @@ impl Rebase {
                     l.position = rebase_point(l.position, origin);
                 }
             }
-            // Cookie projectors and irradiance-volume boxes map world positions too.
+            // Light shaping (cookies, IES) and irradiance volumes carry world-space matrices.
             for shape in &mut lights.shaping.shapes {
                 shape.light_from_world = rebase_from_world(&shape.light_from_world, origin);
                 shape.clip_from_world = rebase_from_world(&shape.clip_from_world, origin);

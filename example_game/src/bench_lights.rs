@@ -38,6 +38,8 @@ enum Case {
     Point,
     PointCubeCookie,
     Env(EnvironmentDiffuse),
+    /// A baked 4×3×4 volume over the floor (per-pixel trilinear of 8 SH9 probes).
+    Volume,
 }
 
 impl Case {
@@ -51,6 +53,7 @@ impl Case {
             Case::Env(EnvironmentDiffuse::Sh9) => "SH9 environment",
             Case::Env(EnvironmentDiffuse::IrradianceMap) => "exact irradiance map",
             Case::Env(EnvironmentDiffuse::Ambient) => "ambient constant",
+            Case::Volume => "irradiance volume",
         }
     }
 }
@@ -74,11 +77,14 @@ fn checker(kind: CookieKind) -> Cookie {
     Cookie::new(CookieImage::from_layers(kind, &all).expect("checker cookie"))
 }
 
+type Volume = (antumbra::irradiance::IrradianceVolume, Transform);
+
 fn world(
     case: Case,
     size: UVec2,
     profile: &IesProfile,
     env: &EnvironmentLight,
+    volume: &Volume,
 ) -> (World, Schedule) {
     let mut world = World::new();
     let mut schedule = Schedule::default();
@@ -102,7 +108,8 @@ fn world(
         Camera {
             fov_y_rad: 90f32.to_radians(),
             near_m: 0.1,
-            exposure: Exposure::Multiplier(1.0),
+            // The sky's bounce light reaches ~10⁵ nits: keep the f16 HDR target below 65504.
+            exposure: Exposure::Multiplier(0.01),
             active: true,
         },
         Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
@@ -146,6 +153,9 @@ fn world(
                 ..env.clone()
             });
         }
+        Case::Volume => {
+            world.spawn(volume.clone());
+        }
     }
     (world, schedule)
 }
@@ -174,10 +184,11 @@ fn mirror_error(
     case: Case,
     profile: &IesProfile,
     env: &EnvironmentLight,
+    volume: &Volume,
 ) -> (f32, f32) {
     let nan = (f32::NAN, f32::NAN);
     let size = UVec2::new(64, 64);
-    let (mut world, mut schedule) = world(case, size, profile, env);
+    let (mut world, mut schedule) = world(case, size, profile, env, volume);
     schedule.run(&mut world);
     if renderer
         .render_world_to_image(&mut world, size.x, size.y)
@@ -237,6 +248,7 @@ pub fn run(args: &Args) -> Result<(), String> {
             errs.iter().fold(0.0f32, |a, b| a.max(*b)),
         )
     };
+    let volume = bake_bench_volume(&env)?;
     println!(
         "bench lights: adapter {} size {}x{} Forward, warmup {WARMUP} frames {FRAMES} (medians)",
         renderer.adapter_name(),
@@ -256,12 +268,13 @@ pub fn run(args: &Args) -> Result<(), String> {
         Case::Env(EnvironmentDiffuse::Ambient),
         Case::Env(EnvironmentDiffuse::Sh9),
         Case::Env(EnvironmentDiffuse::IrradianceMap),
+        Case::Volume,
         Case::Spot,
     ];
     let (mut spot_ms, mut point_ms, mut ambient_ms) = (f64::NAN, f64::NAN, f64::NAN);
     let mut first_spot = None;
     for case in cases {
-        let (mut world, mut schedule) = world(case, size, &profile, &env);
+        let (mut world, mut schedule) = world(case, size, &profile, &env, &volume);
         let ms = time(&mut renderer, &mut world, &mut schedule, size);
         let base = match case {
             Case::Spot => {
@@ -278,9 +291,9 @@ pub fn run(args: &Args) -> Result<(), String> {
                 ambient_ms = ms;
                 ms
             }
-            Case::Env(_) => ambient_ms,
+            Case::Env(_) | Case::Volume => ambient_ms,
         };
-        let mirror = mirror_error(&mut renderer, case, &profile, &env);
+        let mirror = mirror_error(&mut renderer, case, &profile, &env, &volume);
         let approx = match case {
             Case::Env(mode) => {
                 let (mean, max) = approx_error(mode);
@@ -314,7 +327,171 @@ pub fn run(args: &Args) -> Result<(), String> {
         }
     }
     println!(
-        "(environment modes: 'extra' is relative to the ambient constant; errors are of the peak)"
+        "(environment modes and the volume: 'extra' is relative to the ambient constant; errors are of the peak)"
     );
+    spacing_table(&env)
+}
+
+/// The volume scene for accuracy and bake cost: the floor, a white wall and a spot lighting
+/// it, under the sky (an 8 × 3 × 8 m box of probes around them).
+fn gi_scene(env: &EnvironmentLight) -> Result<antumbra::reference::ReferenceScene, String> {
+    let (mut world, mut schedule) = world(
+        Case::Env(EnvironmentDiffuse::Sh9),
+        UVec2::new(64, 64),
+        &flat_profile(),
+        env,
+        &Default::default(),
+    );
+    let mesh = world
+        .resource_mut::<MeshStore>()
+        .add(primitives::cuboid(Vec3::new(0.2, 3.0, 6.0)));
+    world.spawn((
+        antumbra::mesh::Mesh3d(mesh),
+        Material {
+            base_color: Vec4::new(0.9, 0.9, 0.9, 1.0),
+            roughness: 1.0,
+            reflectance: 0.0,
+            ..Default::default()
+        },
+        Transform::from_translation(Vec3::new(2.0, 1.5, 0.0)),
+    ));
+    world.spawn((
+        SpotLight {
+            intensity: LuminousIntensity::Candela(3000.0),
+            range_m: 100.0,
+            inner_angle_rad: 20f32.to_radians(),
+            outer_angle_rad: 25f32.to_radians(),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(-2.0, 2.0, 0.0), Vec3::new(2.0, 1.5, 0.0), Vec3::Y),
+    ));
+    schedule.run(&mut world);
+    antumbra::reference::ReferenceScene::from_world(&mut world).map_err(|e| e.to_string())
+}
+
+fn flat_profile() -> IesProfile {
+    let text =
+        "IES:LM-63-2002\nTILT=NONE\n1 -1 1.0 2 1 1 2 0.1 0.1 0.0\n1.0 1.0 10.0\n0 90\n0\n1 1\n";
+    let file = IesFile::parse(text.as_bytes(), "flat.ies").expect("inline ies");
+    IesProfile::new(&file, IesNormalization::None).expect("profile")
+}
+
+fn volume_transform() -> Transform {
+    Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)).with_scale(Vec3::new(8.0, 3.0, 8.0))
+}
+
+/// Bakes the benchmark's volume with a progress bar and reports its cost per probe.
+fn bake_bench_volume(env: &EnvironmentLight) -> Result<Volume, String> {
+    use antumbra::irradiance::{IrradianceVolume, bake};
+    let scene = gi_scene(env)?;
+    let res = glam::UVec3::new(4, 3, 4);
+    let bar = indicatif::ProgressBar::new((res.x * res.y * res.z) as u64);
+    bar.set_message("baking irradiance volume");
+    let (probes, report) = bake::bake_volume(
+        &scene,
+        volume_transform().to_affine().into(),
+        res,
+        bake::BakeOptions::default(),
+        &|done, _| bar.set_position(done as u64),
+    );
+    bar.finish_and_clear();
+    println!(
+        "bake: {} probes x {} rays in {:.2} s = {:.2} ms per probe (reference, {} threads)",
+        report.probes,
+        report.rays / report.probes.max(1) as u64,
+        report.seconds,
+        report.ms_per_probe(),
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    );
+    Ok((
+        IrradianceVolume::default().with_probes(probes),
+        volume_transform(),
+    ))
+}
+
+/// Irradiance from volumes of several probe spacings vs probes baked directly at the same
+/// points (both from the reference), mean and max relative to the mean exact value.
+fn spacing_table(env: &EnvironmentLight) -> Result<(), String> {
+    use antumbra::irradiance::{FrameVolumes, IrradianceVolume, bake};
+    let scene = gi_scene(env)?;
+    let bvh = antumbra::reference::SceneBvh::build(&scene.triangles);
+    let options = ReferenceOptions {
+        samples_per_light: 4,
+        ..Default::default()
+    };
+    let dirs = environment::fibonacci_sphere(256);
+    let mut rng = antumbra::reference::Pcg32::new(7);
+    // Points on the floor and in the air inside the box; normals up and sideways.
+    let points: Vec<(Vec3, Vec3)> = (0..48)
+        .map(|i| {
+            let y = if i % 2 == 0 {
+                0.02
+            } else {
+                0.3 + 2.0 * rng.next_f32()
+            };
+            let p = Vec3::new(rng.next_f32() * 7.0 - 3.5, y, rng.next_f32() * 7.0 - 3.5);
+            let n = if i % 3 == 0 { Vec3::X } else { Vec3::Y };
+            (p, n)
+        })
+        .collect();
+    let exact: Vec<Vec3> = points
+        .iter()
+        .enumerate()
+        .map(|(i, (p, n))| {
+            bake::bake_probe(
+                &scene,
+                &bvh,
+                *p + *n * 0.01,
+                &dirs,
+                &options,
+                10_000 + i as u32,
+            )
+            .irradiance(*n)
+        })
+        .collect();
+    let mean_exact = exact.iter().map(|e| e.y).sum::<f32>() / exact.len() as f32;
+    println!(
+        "irradiance volume accuracy vs probe spacing (8 x 3 x 8 m box, {} points, 256 rays/probe, error / mean E):",
+        points.len()
+    );
+    println!(
+        "{:>10} {:>8} {:>10} {:>10} {:>10}",
+        "spacing m", "probes", "bake ms", "mean err", "max err"
+    );
+    for n in [2u32, 3, 5, 9] {
+        let res = glam::UVec3::new(n, n.div_ceil(2).max(2), n);
+        let (probes, report) = bake::bake_volume(
+            &scene,
+            volume_transform().to_affine().into(),
+            res,
+            bake::BakeOptions::default(),
+            &|_, _| {},
+        );
+        let v = IrradianceVolume {
+            normal_offset_m: 0.0,
+            ..Default::default()
+        }
+        .with_probes(probes);
+        let e = bevy_ecs::entity::Entity::from_raw_u32(1).expect("entity");
+        let gt = GlobalTransform(volume_transform().to_affine());
+        let f = FrameVolumes::collect(vec![(e, v, gt)]);
+        let errs: Vec<f32> = points
+            .iter()
+            .zip(&exact)
+            .map(|((p, n), x)| {
+                (f.irradiance(*p, *n).unwrap_or(Vec3::ZERO).y - x.y).abs() / mean_exact
+            })
+            .collect();
+        println!(
+            "{:>10.2} {:>8} {:>10.1} {:>10.4} {:>10.4}",
+            8.0 / (n - 1) as f32,
+            report.probes,
+            report.seconds * 1e3,
+            errs.iter().sum::<f32>() / errs.len() as f32,
+            errs.iter().fold(0.0f32, |a, b| a.max(*b))
+        );
+    }
     Ok(())
 }

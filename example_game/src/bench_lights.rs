@@ -63,7 +63,7 @@ fn checker(kind: CookieKind) -> Cookie {
     let layer = |l: u32| {
         let texels = (0..64 * 64)
             .map(|i: u32| {
-                let on = ((i % 64) / 8 + (i / 64) / 8 + l) % 2 == 0;
+                let on = ((i % 64) / 8 + (i / 64) / 8 + l).is_multiple_of(2);
                 if on {
                     Vec4::new(1.0, 0.9, 0.6, 1.0)
                 } else {

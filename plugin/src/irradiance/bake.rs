@@ -17,7 +17,7 @@ use glam::{Mat4, UVec3, Vec3};
 use rayon::prelude::*;
 
 use super::{VolumeProbes, probe_position};
-use crate::environment::{SH_COUNT, Sh9, fibonacci_sphere, sh9_basis};
+use crate::environment::{Sh9, fibonacci_sphere, sh9_basis};
 use crate::reference::{ReferenceOptions, ReferenceScene, SceneBvh, trace_radiance};
 
 #[derive(Clone, Copy, Debug)]
@@ -64,8 +64,8 @@ pub fn bake_probe(
     for (i, d) in dirs.iter().enumerate() {
         let l = trace_radiance(scene, bvh, options, p, *d, (seed, i as u32));
         let basis = sh9_basis(*d);
-        for k in 0..SH_COUNT {
-            sh.coeffs[k] += l * (basis[k] * w);
+        for (c, b) in sh.coeffs.iter_mut().zip(basis) {
+            *c += l * (b * w);
         }
     }
     sh

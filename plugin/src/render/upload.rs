@@ -94,6 +94,8 @@ impl FrameBuffers {
     }
 
     /// Writes this frame's data; returns whether the light list was uploaded.
+    /// `shaping_replaced`: a shaping resource was reallocated (the bind group is rebuilt).
+    #[allow(clippy::too_many_arguments)]
     pub fn upload(
         &mut self,
         device: &wgpu::Device,

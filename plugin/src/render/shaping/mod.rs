@@ -213,6 +213,7 @@ fn array_view(t: &wgpu::Texture) -> wgpu::TextureView {
     })
 }
 
+#[allow(clippy::too_many_arguments)] // one texture copy's coordinates, spelled out
 fn write(
     queue: &wgpu::Queue,
     t: &wgpu::Texture,

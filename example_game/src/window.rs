@@ -5,11 +5,18 @@
 //! of the active camera's `Transform`, and `FrameStats` in the title (twice a second) and on
 //! stdout (once a second). Orbit (default): left-drag rotates around the initial look target,
 //! the wheel zooms. `F` toggles fly: WASD, Q/E down/up, right-drag looks, Shift is faster.
+//! WASD in orbit mode switches to fly. Game keys ([`play`]): `P` pauses the day/night cycle,
+//! `N` skips half a day, `T` the torch, `L` the light at the screen centre, `G` all point and
+//! spot lights; a click toggles the light under the cursor.
 //! `Esc` quits. `F1` toggles the Antumbra inspector (egui; see [`overlay`]), which gets every
 //! event first: what it takes (clicks on the panel, typing into a field) the camera ignores.
 //! `--screenshot-after N --out FILE` saves frame N of the window, overlay included, and exits.
+//! The scene file is watched ([`HotReload`]): a saved edit replaces the scene within a second;
+//! a bad one is printed and shown in a red banner (and the inspector) while the last good
+//! scene keeps running.
 
 mod overlay;
+mod play;
 
 use std::collections::HashSet;
 use std::sync::Arc;
@@ -29,9 +36,12 @@ use winit::event_loop::{ActiveEventLoop, EventLoop, OwnedDisplayHandle};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
+use antumbra::scene::{HotReload, ReloadEvent};
+
 use crate::args::Args;
-use crate::setup::Game;
+use crate::setup::{Game, assets_root};
 use overlay::{Overlay, Routed};
+use play::Play;
 
 const PITCH_LIMIT: f32 = std::f32::consts::FRAC_PI_2 - 0.01;
 const RAD_PER_PIXEL: f32 = 0.005;
@@ -275,10 +285,15 @@ struct App {
     args: Args,
     /// Frames presented so far.
     frames: u32,
+    /// Watches the scene file; `None` when watching failed (then the game runs without it).
+    reload: Option<HotReload>,
+    /// Day/night, the torch, toggling lights.
+    play: Play,
 }
 
 impl App {
     fn frame(&mut self, el: &ActiveEventLoop) {
+        self.poll_reload();
         let Some(gpu) = self.gpu.as_mut() else { return };
         let now = Instant::now();
         let dt = (now - self.clock.0).as_secs_f32().min(0.25);
@@ -291,6 +306,7 @@ impl App {
             t.set_if_neq(self.control.transform());
             self.control.dirty = false;
         }
+        self.play.update(&mut self.game.world, self.camera, dt);
         let (w, h) = (gpu.config.width, gpu.config.height);
         if std::mem::take(&mut self.viewport_dirty) {
             self.game.set_viewport(UVec2::new(w, h));
@@ -325,6 +341,9 @@ impl App {
         let mode = &mut self.mode;
         gpu.overlay
             .paint(window, renderer, world, &view, [w, h], mode);
+        if let Some(reload) = self.reload.as_mut() {
+            gpu.overlay.sync_saved(reload);
+        }
         self.frames += 1;
         if shoot.is_some() {
             let (device, queue) = (&gpu.renderer.device, &gpu.renderer.queue);
@@ -339,6 +358,59 @@ impl App {
             self.viewport_dirty |= gpu.configure();
         }
         self.report(now);
+    }
+
+    /// Applies a settled change of the scene file: the new scene replaces the old, or the
+    /// error goes to the console (by `HotReload`), the inspector and the window's banner.
+    fn poll_reload(&mut self) {
+        let Some(reload) = self.reload.as_mut() else {
+            return;
+        };
+        let old_mode = reload.desc.render_mode;
+        let event = reload.poll(&mut self.game.world);
+        if let Some(ReloadEvent::Reloaded {
+            camera_changed,
+            took,
+        }) = event
+        {
+            println!("{}: reloaded in {took:.1?}", reload.path().display());
+            self.game.animate_first_point_light();
+            self.play.find_sun(&mut self.game.world);
+            if camera_changed {
+                let camera = reload.spawned.camera;
+                self.camera = Some(camera);
+                if let Some(t) = self.game.world.get::<Transform>(camera) {
+                    self.control = Control::new(t);
+                }
+            }
+            if let Some(mode) = reload.desc.render_mode.filter(|m| Some(*m) != old_mode) {
+                self.mode = mode;
+            }
+            if let Some(gpu) = self.gpu.as_mut() {
+                gpu.overlay.reloaded(reload);
+            }
+        }
+        if let Some(gpu) = self.gpu.as_mut() {
+            gpu.overlay.inspector.scene_error = reload.error().map(str::to_owned);
+        }
+    }
+
+    fn viewport_size(&self) -> Option<Vec2> {
+        let gpu = self.gpu.as_ref()?;
+        Some(Vec2::new(gpu.config.width as f32, gpu.config.height as f32))
+    }
+
+    /// The camera's view ray through window pixel `cursor`.
+    fn view_ray(&self, cursor: Vec2) -> Option<(Vec3, Vec3)> {
+        let e = self.camera?;
+        let t = self.game.world.get::<Transform>(e)?;
+        let c = self.game.world.get::<Camera>(e)?;
+        Some(play::pick_ray(
+            t,
+            c.fov_y_rad,
+            self.viewport_size()?,
+            cursor,
+        ))
     }
 
     /// Title twice a second, the stats summary on stdout once a second.
@@ -385,6 +457,40 @@ impl ApplicationHandler for App {
             && let Routed::Consumed = gpu.overlay.route(&gpu.window, &event)
         {
             return;
+        }
+        if let WindowEvent::KeyboardInput { event: e, .. } = &event
+            && e.state.is_pressed()
+            && !e.repeat
+            && let PhysicalKey::Code(code) = e.physical_key
+        {
+            let centre = self.viewport_size().map(|s| s * 0.5);
+            let ray = centre.and_then(|c| self.view_ray(c));
+            if let Some(msg) = self.play.key(&mut self.game.world, code, self.camera, ray) {
+                return println!("{msg}");
+            }
+            // WASD in orbit mode starts flying from where the camera is.
+            let walk = [KeyCode::KeyW, KeyCode::KeyA, KeyCode::KeyS, KeyCode::KeyD];
+            if !self.control.fly && walk.contains(&code) {
+                self.control.toggle_mode();
+            }
+        }
+        if let WindowEvent::MouseInput {
+            state,
+            button: MouseButton::Left,
+            ..
+        } = &event
+        {
+            let cursor = self.control.cursor;
+            if state.is_pressed() {
+                self.play.press = cursor;
+            } else if let (Some(p), Some(c)) = (self.play.press.take(), cursor)
+                && (p - c).length() < 4.0
+                && let Some(msg) = self
+                    .view_ray(c)
+                    .and_then(|(o, d)| play::toggle_hit(&mut self.game.world, o, d))
+            {
+                println!("{msg}");
+            }
         }
         let control = &mut self.control;
         match event {
@@ -467,8 +573,22 @@ pub fn run(args: &Args) -> Result<(), String> {
     let active = cameras.iter(&game.world).filter(|(_, c, _)| c.active);
     let camera = active.min_by_key(|(e, _, _)| *e).map(|(e, _, t)| (e, *t));
     let mode = args.render_mode(game.scene_mode);
+    let reload = game.scene.take().and_then(|(desc, spawned)| {
+        let root = assets_root(&args.scene);
+        match HotReload::adopt(&args.scene, &root, desc, spawned) {
+            Ok(r) => {
+                println!("watching {} (edits reload live)", args.scene.display());
+                Some(r)
+            }
+            Err(e) => {
+                log::warn!("hot reload off: {e}");
+                None
+            }
+        }
+    });
     let event_loop = EventLoop::new().map_err(|e| format!("event loop: {e}"))?;
     let now = Instant::now();
+    let play = Play::new(&mut game.world);
     let mut app = App {
         control: Control::new(&camera.map_or(Transform::IDENTITY, |c| c.1)),
         camera: camera.map(|c| c.0),
@@ -482,6 +602,8 @@ pub fn run(args: &Args) -> Result<(), String> {
         mode,
         args: args.clone(),
         frames: 0,
+        reload,
+        play,
     };
     let result = event_loop.run_app(&mut app);
     app.error

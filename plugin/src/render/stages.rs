@@ -96,6 +96,15 @@ pub struct MeshPipelineDesc<'a> {
 
 /// A pipeline drawing meshes with the standard vertex layout and `vs_main`.
 pub fn mesh_pipeline(device: &wgpu::Device, desc: MeshPipelineDesc) -> wgpu::RenderPipeline {
+    mesh_pipeline_samples(device, desc, 1)
+}
+
+/// [`mesh_pipeline`] for `samples`-sample targets (MSAA).
+pub fn mesh_pipeline_samples(
+    device: &wgpu::Device,
+    desc: MeshPipelineDesc,
+    samples: u32,
+) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(desc.label),
         source: wgpu::ShaderSource::Wgsl(desc.source.into()),
@@ -119,7 +128,10 @@ pub fn mesh_pipeline(device: &wgpu::Device, desc: MeshPipelineDesc) -> wgpu::Ren
             ..Default::default()
         },
         depth_stencil: desc.depth,
-        multisample: Default::default(),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
         fragment: desc.fragment.map(|entry| wgpu::FragmentState {
             module: &module,
             entry_point: Some(entry),
@@ -185,17 +197,138 @@ pub const ADDITIVE: wgpu::BlendState = wgpu::BlendState {
     },
 };
 
-/// Draws every mesh of the frame (instance index = draw index), switching to `textured` for
-/// draws with a base-colour texture. Group 0 must be set by the caller. Returns draw calls.
+/// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
+/// (1 − α)·dst (the transparent pass), alpha = α + (1 − α)·dst.
+pub const ALPHA_BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+/// Draws every opaque mesh of the frame (instance index = draw index), switching to `textured`
+/// for draws with a base-colour texture; alpha-blended draws are left to
+/// [`draw_transparent`]. Group 0 must be set by the caller. Returns draw calls.
 pub fn draw_meshes(
     pass: &mut wgpu::RenderPass<'_>,
     ctx: &FrameCtx,
     plain: &wgpu::RenderPipeline,
     textured: Option<&wgpu::RenderPipeline>,
 ) -> u32 {
+    let order: Vec<usize> = (0..ctx.input.draws.items.len())
+        .filter(|&i| !ctx.input.draws.items[i].blend)
+        .collect();
+    draw_in_order(pass, ctx, plain, textured, &order)
+}
+
+/// The alpha-blended draws, farthest first (by the view distance of each draw's origin,
+/// `world_from_local`'s translation; ties keep entity order).
+pub fn transparent_order(ctx: &FrameCtx) -> Vec<usize> {
+    let eye = ctx.input.view.position;
+    let distance = |i: usize| {
+        let m = &ctx.input.draws.items[i].gpu.world_from_local;
+        glam::Vec3::new(m[3][0], m[3][1], m[3][2]).distance_squared(eye)
+    };
+    let mut order: Vec<usize> = (0..ctx.input.draws.items.len())
+        .filter(|&i| ctx.input.draws.items[i].blend)
+        .collect();
+    order.sort_by(|&a, &b| distance(b).total_cmp(&distance(a)));
+    order
+}
+
+/// Draws the alpha-blended meshes back to front ([`transparent_order`]). Returns draw calls.
+pub fn draw_transparent(
+    pass: &mut wgpu::RenderPass<'_>,
+    ctx: &FrameCtx,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+) -> u32 {
+    draw_in_order(pass, ctx, plain, textured, &transparent_order(ctx))
+}
+
+/// A pipeline for the transparent pass: depth test `GreaterEqual` on the opaque depth, no
+/// depth write, [`ALPHA_BLEND`] into HDR, back faces culled.
+pub fn transparent_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    samples: u32,
+) -> wgpu::RenderPipeline {
+    mesh_pipeline_samples(
+        device,
+        MeshPipelineDesc {
+            label,
+            source,
+            layouts,
+            fragment: Some("fs_main"),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: crate::render::targets::HDR_FORMAT,
+                blend: Some(ALPHA_BLEND),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+            depth: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
+            cull: Some(wgpu::Face::Back),
+        },
+        samples,
+    )
+}
+
+/// Records the `transparent` pass (HDR and depth loaded): `bind` sets the mode's groups, then
+/// the alpha-blended draws back to front. Skipped when the frame has none.
+pub fn record_transparent(
+    ctx: &mut FrameCtx,
+    encoder: &mut wgpu::CommandEncoder,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+    bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
+) {
+    if !ctx.any_transparent() {
+        return;
+    }
+    encoder.push_debug_group("transparent");
+    let timestamp_writes = ctx.timer.render("transparent");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("transparent"),
+        color_attachments: &[Some(hdr_attachment(ctx, false))],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: ctx
+                .msaa()
+                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
+            depth_ops: None,
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_bind_group(0, ctx.frame_group, &[]);
+    bind_shadows(&mut pass, ctx);
+    bind(&mut pass);
+    let calls = draw_transparent(&mut pass, ctx, plain, textured);
+    drop(pass);
+    encoder.pop_debug_group();
+    ctx.report.draw_calls += calls;
+    ctx.report.passes += 1;
+}
+
+fn draw_in_order(
+    pass: &mut wgpu::RenderPass<'_>,
+    ctx: &FrameCtx,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+    order: &[usize],
+) -> u32 {
     let mut calls = 0;
     let mut current: Option<bool> = None;
-    for (i, item) in ctx.input.draws.items.iter().enumerate() {
+    for &i in order {
+        let item = &ctx.input.draws.items[i];
         let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
             continue;
         };
@@ -273,12 +406,19 @@ pub fn record_depth_prepass(
     ctx.report.passes += 1;
 }
 
-/// A colour attachment on the HDR target, cleared to black or loaded.
+/// A colour attachment on the HDR target, cleared to black or loaded. With MSAA this frame
+/// (`FrameCtx::msaa`), the multisampled target, resolved into HDR at the end of the pass.
 pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassColorAttachment<'a> {
+    let targets: &'a crate::render::targets::Targets = ctx.targets;
+    let msaa = targets.msaa.as_ref().filter(|_| ctx.msaa_samples > 1);
+    let (view, resolve_target) = match msaa {
+        Some(m) => (&m.hdr_view, Some(&targets.hdr_view)),
+        None => (&targets.hdr_view, None),
+    };
     wgpu::RenderPassColorAttachment {
-        view: &ctx.targets.hdr_view,
+        view,
         depth_slice: None,
-        resolve_target: None,
+        resolve_target,
         ops: wgpu::Operations {
             load: if clear {
                 wgpu::LoadOp::Clear(wgpu::Color::BLACK)
@@ -290,13 +430,16 @@ pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassCo
     }
 }
 
-/// The shared depth buffer as attachment, cleared (to 0 = infinitely far) or loaded.
+/// The shared depth buffer as attachment, cleared (to 0 = infinitely far) or loaded (the
+/// multisampled one with MSAA this frame).
 pub fn depth_attachment<'a>(
     ctx: &FrameCtx<'a>,
     clear: bool,
 ) -> wgpu::RenderPassDepthStencilAttachment<'a> {
+    let targets: &'a crate::render::targets::Targets = ctx.targets;
+    let msaa = targets.msaa.as_ref().filter(|_| ctx.msaa_samples > 1);
     wgpu::RenderPassDepthStencilAttachment {
-        view: &ctx.targets.depth_view,
+        view: msaa.map_or(&targets.depth_view, |m| &m.depth_view),
         depth_ops: Some(wgpu::Operations {
             load: if clear {
                 wgpu::LoadOp::Clear(0.0)
@@ -307,4 +450,76 @@ pub fn depth_attachment<'a>(
         }),
         stencil_ops: None,
     }
+}
+
+/// The GPU counter of (fragment, punctual light) evaluations of the culled modes' counting
+/// permutations (`COUNT_EVALS`, benchmarks only: `Renderer::set_count_light_evaluations`).
+/// A 4-byte storage buffer, bound in the mode's group 2 (unused by the normal permutations),
+/// cleared at the start of each counted frame; each shaded fragment adds the length of the
+/// light list it loops over (one atomic per fragment, not per light).
+pub struct EvalCounter {
+    pub buffer: wgpu::Buffer,
+}
+
+impl EvalCounter {
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra light evaluation counter"),
+                size: 4,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        }
+    }
+
+    /// Zeroes the counter when this frame counts.
+    pub fn begin(&self, ctx: &FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        if ctx.count_evals {
+            encoder.clear_buffer(&self.buffer, 0, None);
+        }
+    }
+
+    /// Blocks until the GPU is done and returns the last counted frame's evaluations.
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u64, String> {
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("antumbra light evaluation readback"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&self.buffer, 0, &staging, 0, 4);
+        queue.submit([encoder.finish()]);
+        let bytes = crate::render::readback::read_buffer(device, &staging)?;
+        Ok(u32::from_le_bytes(bytes[..4].try_into().map_err(|_| "short read")?) as u64)
+    }
+}
+
+/// `features` plus `COUNT_EVALS` when the frame counts light evaluations.
+pub fn with_counting(mut features: BTreeSet<&'static str>, count: bool) -> BTreeSet<&'static str> {
+    if count {
+        features.insert("COUNT_EVALS");
+    }
+    features
+}
+
+/// `features` plus `FORCE_EARLY_DEPTH` for a fragment-stage counting permutation on a device
+/// with `SHADER_EARLY_DEPTH_TEST`: a fragment shader with atomics otherwise runs its depth
+/// test late (measured on lavapipe: tiled-forward counted 17 % more evaluations than the
+/// early-tested shader makes), so the count would include occluded fragments.
+pub fn with_early_depth(
+    mut features: BTreeSet<&'static str>,
+    device: &wgpu::Device,
+) -> BTreeSet<&'static str> {
+    if features.contains("COUNT_EVALS")
+        && device
+            .features()
+            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST)
+    {
+        features.insert("FORCE_EARLY_DEPTH");
+    }
+    features
 }

@@ -52,7 +52,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::targets::HDR_FORMAT;
-use crate::render::{preprocess, shaders, stages};
+use crate::render::{preprocess, stages};
 use assign::{CLUSTER_COUNT, ClusterGrid, ClusterView, GRID_X, GRID_Y, GRID_Z};
 
 pub const CLUSTERED_WGSL: &str = include_str!("clustered.wgsl");
@@ -84,15 +84,33 @@ pub fn features(key: ForwardKey, shadows: bool) -> BTreeSet<&'static str> {
 }
 
 pub fn source(key: ForwardKey, shadows: bool) -> String {
+    source_with(key, shadows, false)
+}
+
+/// [`source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter) when `count`.
+pub fn source_with(key: ForwardKey, shadows: bool, count: bool) -> String {
+    compose_features(&stages::with_counting(features(key, shadows), count))
+}
+
+fn compose_features(features: &BTreeSet<&'static str>) -> String {
     let lookup = |name: &str| {
         if name == "clustered.wgsl" {
             Some(CLUSTERED_WGSL)
         } else {
-            shaders::include(name)
+            crate::render::forward::include(name)
         }
     };
-    preprocess::preprocess(CLUSTERED_WGSL, &features(key, shadows), &lookup)
+    preprocess::preprocess(CLUSTERED_WGSL, features, &lookup)
         .unwrap_or_else(|e| panic!("clustered shader preprocess: {e}"))
+}
+
+/// The transparent pass's WGSL: [`source`]'s shader with `TRANSPARENT` (alpha out; the
+/// fragment's cluster list as for opaque fragments — clusters span every depth, so they hold
+/// the lights of surfaces in front of the opaque ones too).
+pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
+    let mut f = features(key, shadows);
+    f.insert("TRANSPARENT");
+    compose_features(&f)
 }
 
 pub fn label(key: ForwardKey, shadows: bool) -> String {
@@ -127,7 +145,12 @@ pub struct ClusteredMode {
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation and whether the frame has shadows.
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off, MSAA samples and counting on/off.
+    pipelines: HashMap<(ForwardKey, bool, u32, bool), wgpu::RenderPipeline>,
+    /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
+    counter: stages::EvalCounter,
+    /// The transparent pass's, by the same keys.
+    transparent: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
     prepass: Option<wgpu::RenderPipeline>,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
     built_for: Option<ClusterView>,
@@ -153,6 +176,7 @@ impl ClusteredMode {
                 entry(0, wgpu::BufferBindingType::Uniform),
                 entry(1, storage),
                 entry(2, storage),
+                entry(3, wgpu::BufferBindingType::Storage { read_only: false }),
             ],
         });
         let params = buffer(
@@ -173,7 +197,8 @@ impl ClusteredMode {
             4096,
             wgpu::BufferUsages::STORAGE,
         );
-        let group = Self::make_group(device, &layout, &params, &table, &indices);
+        let counter = stages::EvalCounter::new(device);
+        let group = Self::make_group(device, &layout, &params, &table, &indices, &counter.buffer);
         let prepass_on = std::env::var("ANTUMBRA_CLUSTERED_PREPASS")
             .map(|v| v == "1")
             .unwrap_or(DEPTH_PREPASS_DEFAULT);
@@ -185,6 +210,8 @@ impl ClusteredMode {
             indices,
             group,
             pipelines: HashMap::new(),
+            counter,
+            transparent: HashMap::new(),
             built_for: None,
             overflow: 0,
         }
@@ -196,8 +223,9 @@ impl ClusteredMode {
         params: &wgpu::Buffer,
         table: &wgpu::Buffer,
         indices: &wgpu::Buffer,
+        counter: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
-        let entries: Vec<_> = [params, table, indices]
+        let entries: Vec<_> = [params, table, indices, counter]
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
@@ -218,11 +246,13 @@ impl ClusteredMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
+        count: bool,
     ) -> wgpu::RenderPipeline {
-        let prepass = self.prepass.is_some();
+        let prepass = self.prepass.is_some() && samples == 1;
         let own = &self.layout;
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadows, samples, count))
             .or_insert_with(|| {
                 let texture = key.base_color_texture.then_some(&layouts.material_texture);
                 let groups = stages::shadowed_layouts(
@@ -230,11 +260,14 @@ impl ClusteredMode {
                     shadows,
                     layouts,
                 );
-                stages::mesh_pipeline(
+                stages::mesh_pipeline_samples(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label(key, shadows),
-                        source: source(key, shadows),
+                        source: {
+                            let f = stages::with_counting(features(key, shadows), count);
+                            compose_features(&stages::with_early_depth(f, device))
+                        },
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {
@@ -249,6 +282,7 @@ impl ClusteredMode {
                         }),
                         cull: Some(wgpu::Face::Back),
                     },
+                    samples,
                 )
             })
             .clone()
@@ -277,6 +311,7 @@ impl ClusteredMode {
                 &self.params,
                 &self.table,
                 &self.indices,
+                &self.counter.buffer,
             );
         }
         let params = GpuClusterParams {
@@ -300,19 +335,25 @@ impl ClusteredMode {
     /// 1. `assign` (CPU): froxel light lists, rebuilt and uploaded only when lights/view moved;
     /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
     /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their
-    ///    shadow visibility when the frame has shadows), into HDR.
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 4. `transparent`: alpha-blended meshes, back to front, with the same cluster lists.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_lists(ctx);
         ctx.report.light_list_overflow += self.overflow;
-        if let Some(prepass) = &self.prepass {
+        // The pre-pass writes the single-sample depth: not with MSAA.
+        let samples = ctx.msaa_samples;
+        let prepass = self.prepass.as_ref().filter(|_| samples == 1);
+        if let Some(prepass) = prepass {
             stages::record_depth_prepass(ctx, encoder, prepass);
         }
+        let prepassed = prepass.is_some();
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let count = ctx.count_evals;
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -322,15 +363,18 @@ impl ClusteredMode {
                     ..key
                 },
                 shadows,
+                samples,
+                count,
             )
         });
         ctx.report.pipeline_key = label(key, shadows);
+        self.counter.begin(ctx, encoder);
         encoder.push_debug_group("clustered");
         let timestamp_writes = ctx.timer.render("clustered");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("clustered"),
             color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, self.prepass.is_none())),
+            depth_stencil_attachment: Some(stages::depth_attachment(ctx, !prepassed)),
             timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
@@ -343,5 +387,60 @@ impl ClusteredMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+
+        if ctx.any_transparent() {
+            let plain = self.transparent_pipeline(ctx.device, ctx.layouts, key, shadows, samples);
+            let textured = ctx.any_textured().then(|| {
+                self.transparent_pipeline(
+                    ctx.device,
+                    ctx.layouts,
+                    ForwardKey {
+                        base_color_texture: true,
+                        ..key
+                    },
+                    shadows,
+                    samples,
+                )
+            });
+            let group = &self.group;
+            stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|pass| {
+                pass.set_bind_group(2, group, &[]);
+            });
+        }
+    }
+
+    /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
+    pub fn eval_counter(&self) -> &stages::EvalCounter {
+        &self.counter
+    }
+
+    fn transparent_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        key: ForwardKey,
+        shadows: bool,
+        samples: u32,
+    ) -> wgpu::RenderPipeline {
+        let own = &self.layout;
+        self.transparent
+            .entry((key, shadows, samples))
+            .or_insert_with(|| {
+                let texture = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), texture, Some(own)],
+                    shadows,
+                    layouts,
+                );
+                let label = format!("{}+transparent", label(key, shadows));
+                stages::transparent_pipeline(
+                    device,
+                    &label,
+                    transparent_source(key, shadows),
+                    &groups,
+                    samples,
+                )
+            })
+            .clone()
     }
 }

@@ -8,15 +8,33 @@
 //! `SHADOWS` permutation binds `FrameCtx::shadow_group` at group 3 and multiplies each light by
 //! its shadow-map visibility on draws that receive shadows (see `render::shadow`).
 
+pub mod transparent;
+
 use std::collections::{BTreeSet, HashMap};
 
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
-use crate::render::shaders;
 use crate::render::shadow;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
+use crate::render::{preprocess, shaders};
+
+pub const OPACITY_INC: &str = include_str!("opacity.inc.wgsl");
+
+/// Include lookup of the forward-family shaders: `opacity.inc.wgsl`, then the shared ones.
+pub fn include(name: &str) -> Option<&'static str> {
+    match name {
+        "opacity.inc.wgsl" => Some(OPACITY_INC),
+        other => shaders::include(other),
+    }
+}
+
+/// Preprocesses a forward-family shader with [`include`].
+pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+    preprocess::preprocess(source, features, &include)
+        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
+}
 
 /// Which permutation of `forward.wgsl` to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -57,7 +75,7 @@ impl ForwardKey {
     }
 
     pub fn source(&self) -> String {
-        shaders::compose(shaders::FORWARD, &self.features())
+        compose(shaders::FORWARD, &self.features())
     }
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
@@ -66,7 +84,7 @@ impl ForwardKey {
         if shadows {
             f.insert(shadow::FEATURE);
         }
-        shaders::compose(shaders::FORWARD, &f)
+        compose(shaders::FORWARD, &f)
     }
 
     pub fn label_shadowed(&self, shadows: bool) -> String {
@@ -151,7 +169,9 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
 #[derive(Default)]
 pub struct ForwardMode {
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off and MSAA samples.
+    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+    transparent: transparent::ForwardTransparent,
 }
 
 impl ForwardMode {
@@ -161,9 +181,10 @@ impl ForwardMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> wgpu::RenderPipeline {
         self.pipelines
-            .entry((key, shadows))
+            .entry((key, shadows, samples))
             .or_insert_with(|| {
                 let label = key.label_shadowed(shadows);
                 let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
@@ -177,7 +198,7 @@ impl ForwardMode {
                 } else {
                     base.to_vec()
                 };
-                stages::mesh_pipeline(
+                stages::mesh_pipeline_samples(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
@@ -192,6 +213,7 @@ impl ForwardMode {
                         depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
                         cull: Some(wgpu::Face::Back),
                     },
+                    samples,
                 )
             })
             .clone()
@@ -199,14 +221,16 @@ impl ForwardMode {
 
     /// The frame:
     /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
-    ///    shadow visibility when the frame has shadows), into HDR.
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 2. `transparent`: alpha-blended meshes, back to front ([`transparent`]).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
+        let samples = ctx.msaa_samples;
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -216,6 +240,7 @@ impl ForwardMode {
                     ..key
                 },
                 shadows,
+                samples,
             )
         });
         ctx.report.pipeline_key = key.label_shadowed(shadows);
@@ -238,5 +263,6 @@ impl ForwardMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+        self.transparent.record(ctx, encoder);
     }
 }

@@ -84,6 +84,8 @@ pub struct InspectorState {
     pub frame_ms: History,
     /// Summed GPU pass time, ms.
     pub gpu_ms: History,
+    /// Summed CPU stage time of the plugin (`FrameStats::cpu_ms`), ms.
+    pub cpu_ms: History,
     /// The outcome of the last save: the message and whether it failed.
     pub status: Option<(String, bool)>,
     /// Why the scene file's current text is not running (hot reload, `file:line:column: …`);
@@ -114,6 +116,7 @@ impl InspectorState {
             save: None,
             frame_ms: History::new(HISTORY_LEN),
             gpu_ms: History::new(HISTORY_LEN),
+            cpu_ms: History::new(HISTORY_LEN),
             status: None,
             scene_error: None,
             errors: HashMap::new(),
@@ -129,14 +132,14 @@ impl InspectorState {
         self.errors.get(field).map(String::as_str)
     }
 
-    /// Appends this frame's frame time (egui's `unstable_dt`) and GPU time to the history.
+    /// Appends this frame's frame time (egui's `unstable_dt`), GPU and CPU times to the history.
     pub fn record_frame(&mut self, ctx: &egui::Context, world: &World) {
         self.frame_ms.push(ctx.input(|i| i.unstable_dt) * 1e3);
-        let gpu: f64 = world
-            .get_resource::<FrameStats>()
-            .map(|s| s.gpu_ms.iter().map(|(_, ms)| ms).sum())
-            .unwrap_or(0.0);
+        let stats = world.get_resource::<FrameStats>();
+        let gpu: f64 = stats.map_or(0.0, |s| s.gpu_ms.iter().map(|(_, ms)| ms).sum());
+        let cpu: f64 = stats.map_or(0.0, |s| s.cpu_ms.iter().map(|(_, ms)| ms).sum());
         self.gpu_ms.push(gpu as f32);
+        self.cpu_ms.push(cpu as f32);
     }
 
     /// Writes the scene to the save target (see [`save_scene`]) with the panel's render mode

@@ -191,12 +191,14 @@ pub(super) fn stats_section(ui: &mut Ui, world: &World, state: &InspectorState) 
     history_plot(ui, state);
 }
 
-/// Frame time (white) and summed GPU time (orange) of the last frames, 0 at the bottom. The
+/// Frame time (white), summed GPU time (orange) and summed CPU stage time (cyan) of the last
+/// frames, 0 at the bottom. The
 /// scale follows the 95th percentile, so one long frame (the first, a resize) does not flatten
 /// the rest; longer frames touch the top.
 fn history_plot(ui: &mut Ui, state: &InspectorState) {
     let frame = &state.frame_ms;
     let gpu = &state.gpu_ms;
+    let cpu = &state.cpu_ms;
     let top = (frame.percentile(0.95).max(gpu.percentile(0.95)) * 1.2).max(1.0);
     // Round the scale up to 1, 2 or 5 × 10ⁿ so the label stays readable.
     let mag = 10f32.powf(top.log10().floor());
@@ -206,9 +208,10 @@ fn history_plot(ui: &mut Ui, state: &InspectorState) {
         .find(|v| *v >= top)
         .unwrap_or(top);
     ui.label(format!(
-        "frame {:.2} ms, gpu {:.2} ms (scale 0–{top} ms, {} frames)",
+        "frame {:.2} ms, gpu {:.2} ms, cpu {:.3} ms (scale 0–{top} ms, {} frames)",
         frame.last().unwrap_or(0.0),
         gpu.last().unwrap_or(0.0),
+        cpu.last().unwrap_or(0.0),
         HISTORY_LEN
     ));
     let width = ui.available_width().max(100.0);
@@ -233,4 +236,5 @@ fn history_plot(ui: &mut Ui, state: &InspectorState) {
     };
     line(frame, Color32::from_gray(230));
     line(gpu, Color32::from_rgb(255, 160, 40));
+    line(cpu, Color32::from_rgb(80, 200, 255));
 }

@@ -290,3 +290,20 @@ fn shadow_settings_and_object_flags_through_the_panel() {
     h.run();
     assert!(h.state().world.get::<NotShadowCaster>(floor).is_none());
 }
+
+#[test]
+fn frame_stats_history_records_cpu_and_gpu_time() {
+    let mut h = harness();
+    for _ in 0..3 {
+        h.run();
+    }
+    let state = &h.state().state;
+    assert!(state.cpu_ms.len() >= 3 && state.frame_ms.len() == state.cpu_ms.len());
+    // The plugin's stages ran each frame (the harness runs the schedule), so CPU time is > 0.
+    assert!(state.cpu_ms.max() > 0.0, "{:?}", state.cpu_ms);
+    let cpu = state.cpu_ms.last().unwrap();
+    assert!(
+        h.query_by_label_contains(&format!("cpu {cpu:.3} ms"))
+            .is_some()
+    );
+}

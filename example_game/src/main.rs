@@ -5,6 +5,7 @@
 
 mod args;
 mod bench;
+mod bench_lights;
 mod bench_modes;
 mod chart;
 mod compare;
@@ -13,6 +14,8 @@ mod ies_info;
 mod scene_info;
 mod setup;
 mod sh_info;
+mod stress;
+mod fuzz;
 mod window;
 
 fn main() {
@@ -34,6 +37,7 @@ fn main() {
         }
         args::Command::Bench => match args.bench_target.as_deref() {
             Some("modes") => bench_modes::run(&args, args.quick),
+            Some("lights") => bench_lights::run(&args),
             Some(other) => Err(format!(
                 "unknown bench {other:?}; expected `bench` or `bench modes`"
             )),
@@ -52,6 +56,8 @@ fn main() {
             Some(f) => scene_info::run(f),
             None => Err("scene-info needs a FILE (RON, .gltf or .glb)".into()),
         },
+        args::Command::Stress => stress::run(&args),
+        args::Command::Fuzz => fuzz::run(&args),
         args::Command::Help => {
             println!("{}", args::USAGE);
             Ok(())

@@ -61,9 +61,12 @@ impl GpuContext {
         .map_err(|e| ContextError::NoAdapter(e.to_string()))?;
         // FLOAT32_FILTERABLE: the shadow moment atlas is Rgba32Float where it is (see
         // render/shadow/moments.rs), Rgba16Float otherwise.
+        // SHADER_EARLY_DEPTH_TEST: the benchmark's light-evaluation counting permutations
+        // (`stages::EvalCounter`) keep the early depth test their atomics would disable.
         let wanted = wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
-            | wgpu::Features::FLOAT32_FILTERABLE;
+            | wgpu::Features::FLOAT32_FILTERABLE
+            | wgpu::Features::SHADER_EARLY_DEPTH_TEST;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("antumbra device"),

@@ -153,7 +153,9 @@ impl Args {
                 "stress" if first => a.command = Command::Stress,
                 "fuzz" if first => a.command = Command::Fuzz,
                 "--soak" | "--count" | "--seed" => {
-                    let n: u64 = value(&arg)?.parse().map_err(|_| format!("{arg} wants a number"))?;
+                    let n: u64 = value(&arg)?
+                        .parse()
+                        .map_err(|_| format!("{arg} wants a number"))?;
                     match arg.as_str() {
                         "--soak" => a.soak = Some(n as u32),
                         "--count" => a.count = Some(n),
@@ -208,7 +210,11 @@ impl Args {
                 other
                     if matches!(
                         a.command,
-                        Command::SceneInfo | Command::IesInfo | Command::ShInfo | Command::Fuzz | Command::Stress
+                        Command::SceneInfo
+                            | Command::IesInfo
+                            | Command::ShInfo
+                            | Command::Fuzz
+                            | Command::Stress
                     ) && a.file.is_none()
                         && !other.starts_with("--") =>
                 {

@@ -12,13 +12,13 @@ mod bench_shadows_chart;
 mod bench_shadows_scenes;
 mod chart;
 mod compare;
+mod fuzz;
 mod headless;
 mod ies_info;
 mod scene_info;
 mod setup;
 mod sh_info;
 mod stress;
-mod fuzz;
 mod window;
 
 fn main() {

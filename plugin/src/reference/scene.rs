@@ -284,16 +284,27 @@ impl ReferenceScene {
         }
 
         let mut shaping = ShapingBuilder::default();
-        let mut q = world
-            .query_filtered::<(Entity, &PointLight, &GlobalTransform, Option<&LightProfile>, Option<&Cookie>), Without<InvalidLight>>();
+        let mut q = world.query_filtered::<(
+            Entity,
+            &PointLight,
+            &GlobalTransform,
+            Option<&LightProfile>,
+            Option<&Cookie>,
+        ), Without<InvalidLight>>();
         let mut points: Vec<_> = q
             .iter(world)
             .filter(|(_, l, ..)| l.validate().is_ok())
             .collect();
         points.sort_by_key(|(e, ..)| *e);
         for (e, l, t, profile, cookie) in points {
-            let (intensity, shape) =
-                shaping.add(t, None, l.color, l.color * l.intensity.candela(), profile, cookie);
+            let (intensity, shape) = shaping.add(
+                t,
+                None,
+                l.color,
+                l.color * l.intensity.candela(),
+                profile,
+                cookie,
+            );
             self.lights.push(ReferenceLight {
                 entity: Some(e),
                 intensity,
@@ -307,8 +318,13 @@ impl ReferenceScene {
         }
 
         // `Without<PointLight>` as in the plugin's bounds system: an entity with both is a point light.
-        let mut q = world
-            .query_filtered::<(Entity, &SpotLight, &GlobalTransform, Option<&LightProfile>, Option<&Cookie>), (Without<InvalidLight>, Without<PointLight>)>();
+        let mut q = world.query_filtered::<(
+            Entity,
+            &SpotLight,
+            &GlobalTransform,
+            Option<&LightProfile>,
+            Option<&Cookie>,
+        ), (Without<InvalidLight>, Without<PointLight>)>();
         let mut spots: Vec<_> = q
             .iter(world)
             .filter(|(_, l, ..)| l.validate().is_ok())
@@ -355,7 +371,11 @@ impl ReferenceScene {
             light: (*l).clone(),
         });
         self.shaping = shaping.finish(&mut ShapingCache::default(), environment);
-        let mut q = world.query::<(Entity, &crate::irradiance::IrradianceVolume, &GlobalTransform)>();
+        let mut q = world.query::<(
+            Entity,
+            &crate::irradiance::IrradianceVolume,
+            &GlobalTransform,
+        )>();
         self.shaping.volumes = crate::irradiance::FrameVolumes::collect(
             q.iter(world).map(|(e, v, t)| (e, v.clone(), *t)).collect(),
         );

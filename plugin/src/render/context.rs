@@ -74,7 +74,7 @@ impl GpuContext {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("antumbra device"),
             required_features,
-            required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+            required_limits: required_limits(&adapter.limits()),
             ..Default::default()
         }))
         .map_err(|e| ContextError::Device(e.to_string()))?;
@@ -108,3 +108,24 @@ impl GpuContext {
         self.errors.lock().map(|v| v.len()).unwrap_or(0)
     }
 }
+
+/// wgpu's defaults, with the adapter's texture sizes and up to [`STORAGE_BUFFERS_PER_STAGE`]
+/// storage buffers per stage.
+///
+/// The default of 8 storage buffers per stage is too few for the richest permutations: a
+/// shadowed tiled-forward or clustered fragment stage reads 3 in group 0 (lights, draws,
+/// light-shaping records), 3 in group 2 (lists and the evaluation counter) and 3 in group 3
+/// (shadow lights, views, receivers). Every Vulkan, Metal and D3D12 desktop adapter (and
+/// lavapipe) allows at least 16.
+pub fn required_limits(adapter: &wgpu::Limits) -> wgpu::Limits {
+    let mut limits = wgpu::Limits::default().using_resolution(adapter.clone());
+    limits.max_storage_buffers_per_shader_stage =
+        adapter.max_storage_buffers_per_shader_stage.clamp(
+            limits.max_storage_buffers_per_shader_stage,
+            STORAGE_BUFFERS_PER_STAGE,
+        );
+    limits
+}
+
+/// The most storage buffers per stage Antumbra asks for (see [`required_limits`]).
+pub const STORAGE_BUFFERS_PER_STAGE: u32 = 16;

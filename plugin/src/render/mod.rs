@@ -355,7 +355,9 @@ impl Renderer {
         // 1. Upload: view always, lights (and their shaping) and draws when they changed;
         // meshes/textures once.
         let shaping_replaced = (input.lights_changed || self.frame.is_stale())
-            && self.shaping.upload(&self.device, &self.queue, &input.lights.shaping);
+            && self
+                .shaping
+                .upload(&self.device, &self.queue, &input.lights.shaping);
         report.lights_uploaded = self.frame.upload(
             &self.device,
             &self.queue,

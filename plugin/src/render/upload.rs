@@ -146,7 +146,11 @@ fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 impl FrameBuffers {
-    pub fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, shaping: &ShapingGpu) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        shaping: &ShapingGpu,
+    ) -> Self {
         let view = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("antumbra view uniform"),
             size: std::mem::size_of::<GpuView>() as u64,
@@ -183,19 +187,19 @@ impl FrameBuffers {
         shaping: &ShapingGpu,
     ) -> wgpu::BindGroup {
         let mut entries = vec![
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: view.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: lights.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: draws.as_entire_binding(),
-                },
-            ];
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: view.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: lights.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: draws.as_entire_binding(),
+            },
+        ];
         entries.extend(shaping.entries());
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("antumbra frame bind group"),
@@ -238,8 +242,14 @@ impl FrameBuffers {
             regroup = true;
         }
         if regroup {
-            self.bind_group =
-                Self::make_group(device, layout, &self.view, &self.lights, &self.draws, shaping);
+            self.bind_group = Self::make_group(
+                device,
+                layout,
+                &self.view,
+                &self.lights,
+                &self.draws,
+                shaping,
+            );
             self.stale = true;
         }
         let v = input.view;

@@ -125,21 +125,23 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         count: None,
     };
     let mut entries = vec![
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
+        wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
             },
-            storage(1),
-            storage(2),
-        ];
+            count: None,
+        },
+        storage(1),
+        storage(2),
+    ];
     // Bindings 3–7: light shaping and the environment (placeholders when unused).
-    entries.extend(crate::render::shaping::layout_entries(wgpu::ShaderStages::VERTEX_FRAGMENT));
+    entries.extend(crate::render::shaping::layout_entries(
+        wgpu::ShaderStages::VERTEX_FRAGMENT,
+    ));
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("antumbra frame layout"),
         entries: &entries,

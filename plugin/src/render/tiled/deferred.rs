@@ -233,7 +233,8 @@ impl TiledDeferredMode {
                 } else {
                     "tile cull + shade"
                 };
-                let f = stages::with_shadows(stages::light_features(kinds.without_shaping()), shadows);
+                let f =
+                    stages::with_shadows(stages::light_features(kinds.without_shaping()), shadows);
                 let source = cull::compose(TILED_DEFERRED, &count.apply(f));
                 cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })

@@ -8,8 +8,8 @@
 //! and unlit pixels excluded: mean |ΔV|, fraction |ΔV| > 0.5, acne fraction (of the pixels the
 //! reference has fully lit, V ≥ 0.99, those the GPU has below 0.5), peter-panning fraction (of
 //! the reference's umbra, V ≤ 0.01, those the GPU has above 0.5: detached shadows and light
-//! leaks), then at 960×540 with caching off the median GPU ms of the shadow passes (`shadows`
-//! + `moments`) and the shading overhead (the `forward` pass minus the same pass with shadows
+//! leaks), then at 960×540 with caching off the median GPU ms of the shadow passes (`shadows` and
+//! `moments`) and the shading overhead (the `forward` pass minus the same pass with shadows
 //! off, measured in the same run). Prints one row per scene × technique × setting, writes
 //! `bench_shadows.csv` and `bench_shadows.png` (mean |ΔV| over the scenes vs GPU ms, Pareto
 //! front marked). `--quick`: one setting per technique on the sphere scene.

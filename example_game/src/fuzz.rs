@@ -190,7 +190,7 @@ fn split_glb(data: &[u8]) -> Option<(Vec<u8>, Vec<u8>)> {
 fn pack_glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
     let pad = |v: &[u8], with: u8| {
         let mut v = v.to_vec();
-        while v.len() % 4 != 0 {
+        while !v.len().is_multiple_of(4) {
             v.push(with);
         }
         v

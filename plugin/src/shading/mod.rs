@@ -68,6 +68,7 @@ pub fn spot_cone_cosines(outer_angle_rad: f32, inner_angle_rad: f32) -> (f32, f3
 ///
 /// It is 1 near the light, falls smoothly and reaches exactly 0 at `r = range` (and stays 0
 /// beyond), so a light's influence is bounded by its range sphere. `range <= 0` gives 0.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // the negation is what refuses NaN
 pub fn range_window(distance_sq: f32, range: f32) -> f32 {
     // `!(range > 0)` also refuses NaN.
     if !(range > 0.0) {
@@ -97,6 +98,7 @@ pub fn punctual_attenuation(distance_sq: f32, range: f32, source_radius: f32) ->
 /// surface (`l` points from the surface to the light). Hard mode is the seed's s(x): 1 inside
 /// the outer cone (`cd ≥ cos θ_outer`), else 0. Smooth mode ramps from 0 at the outer angle to 1
 /// at the inner angle and squares the ramp (as Filament does) so the edge has no visible kink.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // the negation is what refuses NaN
 pub fn spot_factor(cd: f32, cos_outer: f32, cos_inner: f32, hard: bool) -> f32 {
     // Outside the cone, or NaN (a zero light-to-surface vector): unlit, in both modes.
     if !(cd >= cos_outer) {
@@ -156,6 +158,7 @@ impl SurfaceParams {
         let dielectric = 0.16 * self.reflectance * self.reflectance * (1.0 - self.metallic);
         Vec3::splat(dielectric) + self.base_color * self.metallic
     }
+    #[allow(clippy::manual_clamp)] // clamp would propagate NaN
     pub fn alpha(&self) -> f32 {
         // max/min (not clamp): NaN roughness becomes the floor instead of NaN.
         let r = self

@@ -406,6 +406,35 @@ pub fn record_depth_prepass(
     ctx.report.passes += 1;
 }
 
+/// Records a full-screen triangle into the HDR target (cleared or loaded) with `group` at 0,
+/// in its own debug group and timestamp named `label`; counts one pass and one draw call.
+pub fn record_fullscreen_to_hdr(
+    ctx: &mut FrameCtx,
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    pipeline: &wgpu::RenderPipeline,
+    group: &wgpu::BindGroup,
+    clear: bool,
+) {
+    encoder.push_debug_group(label);
+    let timestamp_writes = ctx.timer.render(label);
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(hdr_attachment(ctx, clear))],
+        depth_stencil_attachment: None,
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, group, &[]);
+    pass.draw(0..3, 0..1);
+    drop(pass);
+    encoder.pop_debug_group();
+    ctx.report.draw_calls += 1;
+    ctx.report.passes += 1;
+}
+
 /// A colour attachment on the HDR target, cleared to black or loaded. With MSAA this frame
 /// (`FrameCtx::msaa`), the multisampled target, resolved into HDR at the end of the pass.
 pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassColorAttachment<'a> {

@@ -483,23 +483,14 @@ impl ForwardMultiPassMode {
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
 
-        encoder.push_debug_group("resolve");
-        let timestamp_writes = ctx.timer.render("resolve");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("resolve"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
-            depth_stencil_attachment: None,
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.resolve);
-        pass.set_bind_group(0, &acc.resolve_group, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += 1;
-        ctx.report.passes += 1;
+        stages::record_fullscreen_to_hdr(
+            ctx,
+            encoder,
+            "resolve",
+            &self.resolve,
+            &acc.resolve_group,
+            false,
+        );
         self.transparent.record(ctx, encoder);
     }
 }

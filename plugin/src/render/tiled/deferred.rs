@@ -515,22 +515,14 @@ impl TiledDeferredMode {
         ctx.report.passes += 1;
         ctx.report.light_list_overflow = self.culler.overflow.last;
 
-        encoder.push_debug_group("tiled deferred copy");
-        let timestamp_writes = ctx.timer.render("tiled deferred copy");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tiled deferred copy"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: None,
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.blit);
-        pass.set_bind_group(0, &textures.blit_group, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
+        stages::record_fullscreen_to_hdr(
+            ctx,
+            encoder,
+            "tiled deferred copy",
+            &self.blit,
+            &textures.blit_group,
+            true,
+        );
         if ctx.any_transparent() {
             self.transparent
                 .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))

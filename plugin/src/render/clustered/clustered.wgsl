@@ -44,17 +44,6 @@ fn cluster_index(frag: vec4<f32>) -> u32 {
     return (z * g.y + y) * g.x + x;
 }
 
-// Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
-fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
-    var c = shade_light(lights[i], sp);
-#if SHADOWS
-    if receives && any(c > vec3<f32>(0.0)) {
-        c *= shadow_factor(i, sp.p, sp.n);
-    }
-#endif
-    return c;
-}
-
 #if FORCE_EARLY_DEPTH
 @early_depth_test(force)
 #endif
@@ -72,7 +61,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #endif
 #if LIGHT_DIRECTIONAL
     for (var i = 0u; i < cluster_params.grid.w; i++) {
-        color += shade_index(i, sp, receives);
+        color += shade_light_index(i, sp, receives);
     }
 #endif
 #if DEBUG_HEATMAP
@@ -90,7 +79,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(heat(list.y), 1.0);
 #endif
     for (var k = 0u; k < list.y; k++) {
-        color += shade_index(cluster_light_indices[list.x + k], sp, receives);
+        color += shade_light_index(cluster_light_indices[list.x + k], sp, receives);
     }
 #endif
 #if TRANSPARENT

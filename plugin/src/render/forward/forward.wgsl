@@ -21,16 +21,11 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     var color = unlit_radiance(sp);
 #if SHADOWS
     let receives = shadow_receives(in.draw);
+#else
+    let receives = false;
 #endif
     for (var i = 0u; i < view.light_count; i++) {
-        var c = shade_light(lights[i], sp);
-#if SHADOWS
-        // The lookup only where the light reaches a receiver (shade_light_shadowed, inlined).
-        if receives && any(c > vec3<f32>(0.0)) {
-            c *= shadow_factor(i, sp.p, sp.n);
-        }
-#endif
-        color += c;
+        color += shade_light_index(i, sp, receives);
     }
 #if TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);

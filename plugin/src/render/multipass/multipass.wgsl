@@ -68,13 +68,12 @@ struct Accumulate {
 @fragment
 fn fs_light(in: MultiPassOut) -> Accumulate {
     let sp = surface(in);
-    var l = shade_light(lights[in.light], sp);
 #if SHADOWS
-    // The lookup only where the light reaches a receiver (shade_light_shadowed, inlined).
-    if shadow_receives(in.draw) && any(l > vec3<f32>(0.0)) {
-        l *= shadow_factor(in.light, sp.p, sp.n);
-    }
+    let receives = shadow_receives(in.draw);
+#else
+    let receives = false;
 #endif
+    let l = shade_light_index(in.light, sp, receives);
     let c = exposed(l);
     return Accumulate(c, c, c, c);
 }

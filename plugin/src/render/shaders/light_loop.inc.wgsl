@@ -35,16 +35,17 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 
 #if SHADOWS
 #include "shadow.inc.wgsl"
-
-// shade_light times the light's shadow visibility (light_index: its FrameLights index). The
-// shadow lookup is skipped where the light contributes nothing (back-facing, outside the cone
-// or range) and for unshadowed lights. Call it only for draws that receive shadows
-// (`shadow_receives(draw)`); others use shade_light.
-fn shade_light_shadowed(light: GpuLight, light_index: u32, sp: SurfacePoint) -> vec3<f32> {
-    let c = shade_light(light, sp);
-    if !any(c > vec3<f32>(0.0)) {
-        return c;
-    }
-    return c * shadow_factor(light_index, sp.p, sp.n);
-}
 #endif
+
+// Light i of `lights` at sp, times its shadow visibility where `receives` (SHADOWS only:
+// `shadow_receives(draw)` or the G-buffer's bit). The shadow lookup is skipped where the
+// light contributes nothing (back-facing, outside the cone or range).
+fn shade_light_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
+    var c = shade_light(lights[i], sp);
+#if SHADOWS
+    if receives && any(c > vec3<f32>(0.0)) {
+        c *= shadow_factor(i, sp.p, sp.n);
+    }
+#endif
+    return c;
+}

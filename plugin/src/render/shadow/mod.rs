@@ -88,7 +88,7 @@
 //! layouts = shadow::pipeline_layouts(&[frame, material?, mode's group 2?], ctx.layouts)
 //! if let Some(s) = ctx.shadow { s.bind(&mut pass) }                   // groups 1 and 3
 //! ```
-//! and in WGSL, under `#if SHADOWS`: `shade_light_shadowed(lights[i], i, sp)` for draws where
+//! and in WGSL: `shade_light_index(i, sp, receives)`, with `receives` (under `#if SHADOWS`) from
 //! `shadow_receives(draw)` (deferred modes store that bit in their G-buffer).
 //!
 //! `pipeline_layouts` always puts the material layout at group 1, and `bind` binds a

@@ -38,17 +38,6 @@ fn gbuffer_surface(pixel: vec2<u32>, depth: f32) -> SurfacePoint {
     return SurfacePoint(s, oct_decode(nrr.xy), v, p, vec3<f32>(0.0));
 }
 
-// Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
-fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
-    var c = shade_light(lights[i], sp);
-#if SHADOWS
-    if receives && any(c > vec3<f32>(0.0)) {
-        c *= shadow_factor(i, sp.p, sp.n);
-    }
-#endif
-    return c;
-}
-
 @compute @workgroup_size(16, 16, 1)
 fn cs_shade(
     @builtin(workgroup_id) group: vec3<u32>,
@@ -81,10 +70,10 @@ fn cs_shade(
         let receives = gbuffer_receives(textureLoad(gbuffer_normal, pixel, 0).w);
         var c = vec3<f32>(0.0);
         for (var i = 0u; i < tile_params.first_punctual; i++) {
-            c += shade_index(i, sp, receives);
+            c += shade_light_index(i, sp, receives);
         }
         for (var j = 0u; j < n; j++) {
-            c += shade_index(wg_list[j], sp, receives);
+            c += shade_light_index(wg_list[j], sp, receives);
         }
         out = vec4<f32>(clamp_hdr(out.rgb + c * view.exposure), 1.0);
     }

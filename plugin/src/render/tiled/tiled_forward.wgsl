@@ -21,17 +21,6 @@
 @group(2) @binding(3) var<storage, read_write> eval_count: atomic<u32>;
 #endif
 
-// Light i's radiance at sp, times its shadow visibility where `receives` (SHADOWS only).
-fn shade_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
-    var c = shade_light(lights[i], sp);
-#if SHADOWS
-    if receives && any(c > vec3<f32>(0.0)) {
-        c *= shadow_factor(i, sp.p, sp.n);
-    }
-#endif
-    return c;
-}
-
 #if FORCE_EARLY_DEPTH
 @early_depth_test(force)
 #endif
@@ -48,7 +37,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let receives = false;
 #endif
     for (var i = 0u; i < tile_params.first_punctual; i++) {
-        color += shade_index(i, sp, receives);
+        color += shade_light_index(i, sp, receives);
     }
     let tile = vec2<u32>(in.clip.xy) / TILE_SIZE;
     let t = tile.y * tile_params.tiles.x + tile.x;
@@ -61,7 +50,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(heat(n), 1.0);
 #else
     for (var j = 0u; j < n; j++) {
-        color += shade_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
+        color += shade_light_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
     }
 #if TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);

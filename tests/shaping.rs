@@ -130,14 +130,7 @@ fn ies_pool_error(profile: IesProfile, mode: RenderMode, rotate_deg: f32) -> f32
 
 #[test]
 fn ies_downlight_pool_matches_the_candela_table() {
-    // Deferred, DeferredLighting and TiledDeferred evaluate lights in their own per-kind
-    // pipelines and do not apply the shaping factor yet (see render::shaping's module docs).
-    for mode in [
-        RenderMode::Forward,
-        RenderMode::Clustered,
-        RenderMode::TiledForward,
-        RenderMode::ForwardMultiPass,
-    ] {
+    for mode in RenderMode::ALL {
         let rot = ies_pool_error(rotational_downlight(), mode, 0.0);
         let bilateral = ies_pool_error(profile("bilateral_2019_lambert.ies"), mode, 30.0);
         println!(
@@ -250,7 +243,7 @@ fn cookies_match_the_reference() {
         Transform::from_translation(Vec3::new(2.0, 1.5, 0.0)),
         cube_cookie(),
     ));
-    for mode in [RenderMode::Forward, RenderMode::Clustered] {
+    for mode in RenderMode::ALL {
         let (p99, max, gpu) = gpu_vs_reference(&mut world, &mut schedule, mode);
         println!("cookies {mode:?}: p99 {p99:.5} max {max:.5} of peak");
         assert!(p99 < MAX_REL_P99, "{mode:?}: p99 {p99}");
@@ -298,10 +291,14 @@ fn environment_modes_match_the_reference() {
             intensity_scale: 0.5,
             diffuse,
         });
-        let (p99, max, gpu) = gpu_vs_reference(&mut world, &mut schedule, RenderMode::Forward);
-        println!("environment {diffuse:?}: p99 {p99:.5} max {max:.5} of peak");
-        assert!(p99 < MAX_REL_P99, "{diffuse:?}: p99 {p99}");
-        images.push(gpu);
+        for mode in RenderMode::ALL {
+            let (p99, max, gpu) = gpu_vs_reference(&mut world, &mut schedule, mode);
+            println!("environment {diffuse:?} {mode:?}: p99 {p99:.5} max {max:.5} of peak");
+            assert!(p99 < MAX_REL_P99, "{diffuse:?} {mode:?}: p99 {p99}");
+            if mode == RenderMode::Forward {
+                images.push(gpu);
+            }
+        }
     }
     // The modes differ (the switch works): SH9 and the map agree closely, ambient does not.
     let diff = |a: &antumbra::render::HdrImage, b: &antumbra::render::HdrImage| {
@@ -413,9 +410,12 @@ fn irradiance_volume_bakes_reloads_and_matches_the_reference() {
         .with_probes(loaded),
         volume_transform,
     ));
-    let (p99, max, gpu) = gpu_vs_reference(&mut world, &mut schedule, RenderMode::Forward);
-    println!("irradiance volume: p99 {p99:.5} max {max:.5} of peak");
-    assert!(p99 < MAX_REL_P99, "p99 {p99}");
+    for mode in RenderMode::ALL {
+        let (p99, max, _) = gpu_vs_reference(&mut world, &mut schedule, mode);
+        println!("irradiance volume {mode:?}: p99 {p99:.5} max {max:.5} of peak");
+        assert!(p99 < MAX_REL_P99, "{mode:?}: p99 {p99}");
+    }
+    let (_, _, gpu) = gpu_vs_reference(&mut world, &mut schedule, RenderMode::Forward);
     // The floor's indirect light next to the wall is red-tinted bounce.
     let view = world.resource::<ExtractedView>().clone();
     let reddish = (0..SIZE.x)
@@ -427,4 +427,72 @@ fn irradiance_volume_bakes_reloads_and_matches_the_reference() {
         })
         .count();
     assert!(reddish > 3, "{reddish} reddish floor pixels");
+}
+
+/// A sun with a tiled light-space cookie (cloud shadows, 4 m tiles drifting 1.5 m/s along the
+/// light's x) over the floor: every mode against the reference at two clock times, and the
+/// pattern moves between them (by the scroll: the t = 2 s image equals the t = 0 image
+/// shifted by 3 m on the floor, checked at the reference).
+#[test]
+fn tiled_directional_cookie_scrolls_and_matches_the_reference() {
+    use antumbra::light::{CookieClock, CookieTiling};
+    let (mut world, mut schedule) = floor_world(6.0);
+    let n = 16u32;
+    let texels = (0..n * n)
+        .map(|i| {
+            let (x, y) = (i % n, i / n);
+            // Soft blobs: smooth enough that mip filtering is not the whole story.
+            let v = 0.55 + 0.45 * ((x as f32 / n as f32 * 6.283).sin() * (y as f32 / n as f32 * 6.283).cos());
+            Vec4::new(v, v, v, 1.0)
+        })
+        .collect();
+    let cookie = Cookie::new(
+        CookieImage::from_layers(CookieKind::Tiled, &[(n, n, texels)]).unwrap(),
+    )
+    .with_tiling(CookieTiling {
+        scale_m: 4.0,
+        scroll_m_per_s: glam::Vec2::new(1.5, 0.0),
+    });
+    // Straight down, light-local x = world x (looking along −Y with up −Z).
+    world.spawn((
+        DirectionalLight {
+            illuminance_lux: 10.0,
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::ZERO, Vec3::NEG_Y, Vec3::NEG_Z),
+        cookie,
+    ));
+    let mut by_time = Vec::new();
+    for t in [0.0, 2.0] {
+        world.resource_mut::<CookieClock>().elapsed_s = t;
+        for mode in RenderMode::ALL {
+            let (p99, max, gpu) = gpu_vs_reference(&mut world, &mut schedule, mode);
+            println!("tiled cookie t={t} {mode:?}: p99 {p99:.5} max {max:.5} of peak");
+            assert!(p99 < MAX_REL_P99, "t={t} {mode:?}: p99 {p99}");
+            if mode == RenderMode::Forward {
+                by_time.push(gpu);
+            }
+        }
+    }
+    let peak = by_time[0].rgb.iter().map(|c| c[1]).fold(0.0f32, f32::max);
+    let moved = by_time[0]
+        .rgb
+        .iter()
+        .zip(&by_time[1].rgb)
+        .map(|(a, b)| (a[1] - b[1]).abs() / peak)
+        .fold(0.0f32, f32::max);
+    println!("tiled cookie: max change between t=0 and t=2 s {moved:.3} of peak");
+    assert!(moved > 0.2, "the pattern did not move ({moved})");
+    // The scroll is 1.5 m/s · 2 s = 3 m: the shaping factor at p, t = 2 equals the one at
+    // p − 3 m·x, t = 0 (exactly the same Rust function the GPU mirrors).
+    let factor = |world: &mut World, p: Vec3| {
+        let scene = antumbra::reference::ReferenceScene::from_world(world).unwrap();
+        antumbra::reference::shape_factor(&scene, &scene.lights[0], p)
+    };
+    let probe = Vec3::new(0.3, 0.0, 0.7);
+    let at_2 = factor(&mut world, probe);
+    world.resource_mut::<CookieClock>().elapsed_s = 0.0;
+    let at_0 = factor(&mut world, probe - Vec3::new(3.0, 0.0, 0.0));
+    println!("shaping factor at t=2: {at_2}, shifted at t=0: {at_0}");
+    assert!((at_2 - at_0).abs().max_element() < 1e-3, "{at_2} vs {at_0}");
 }

@@ -73,6 +73,8 @@ pub fn sphere_over_plane(s: ShadowSettings) -> SceneDesc {
             ),
         ],
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 
@@ -171,6 +173,8 @@ pub fn room(point: bool, s: ShadowSettings) -> SceneDesc {
         lights: vec![light],
         objects,
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 
@@ -223,6 +227,8 @@ pub fn courtyard(s: ShadowSettings) -> SceneDesc {
         })],
         objects,
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 

@@ -52,6 +52,8 @@ fn gltf_scene(path: &Path) -> SceneDesc {
             receives_shadows: true,
         }],
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 

@@ -83,6 +83,7 @@ pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
     world.init_resource::<camera::ViewportSize>();
     world.init_resource::<camera::ExtractedView>();
     world.init_resource::<light::FrameLights>();
+    world.init_resource::<light::CookieClock>();
     world.init_resource::<draws::FrameDraws>();
     world.init_resource::<mesh::MeshStore>();
     world.init_resource::<mesh::TextureStore>();

@@ -16,7 +16,8 @@ pub use bounds::spot_bounding_sphere;
 pub use components::*;
 pub use environment_light::{EnvironmentData, EnvironmentDiffuse, EnvironmentLight};
 pub use shaping::{
-    Cookie, CookieImage, CookieKind, LightProfile, LightShape, ProfileIntensity, ShapingError,
+    Cookie, CookieClock, CookieImage, CookieKind, CookieTiling, LightProfile, LightShape,
+    ProfileIntensity, ShapingError,
 };
 pub use shaping_frame::{FrameEnvironment, FrameShaping, ShapingBuilder, ShapingCache, SpotCone};
 
@@ -42,6 +43,8 @@ pub struct LightKinds {
     pub cookie_projected: bool,
     /// Some point light has a cube cookie.
     pub cookie_cube: bool,
+    /// Some directional light has a tiling light-space cookie (cloud shadows).
+    pub cookie_tiled: bool,
     /// The environment light's diffuse mode, if the frame has one.
     pub environment: Option<EnvironmentDiffuse>,
     /// The frame has baked irradiance volumes.
@@ -51,16 +54,27 @@ pub struct LightKinds {
 impl LightKinds {
     /// Whether any light-shaping feature (IES, cookies) is on.
     pub fn shaped(&self) -> bool {
-        self.ies || self.cookie_projected || self.cookie_cube
+        self.ies || self.cookie_projected || self.cookie_cube || self.cookie_tiled
     }
 
-    /// The same kinds without shaping and environment (for passes that cannot bind them).
-    pub fn without_shaping(self) -> LightKinds {
+    /// The per-light parts only (kinds, IES, cookies): what a light pass evaluates; the
+    /// environment and volumes are the unlit term, written by another pass.
+    pub fn lights_only(self) -> LightKinds {
+        LightKinds {
+            ambient: false,
+            environment: None,
+            irradiance_volume: false,
+            ..self
+        }
+    }
+
+    /// The light-independent parts only (ambient, environment, volumes): what an unlit /
+    /// G-buffer / material pass evaluates.
+    pub fn unlit_only(self) -> LightKinds {
         LightKinds {
             ambient: self.ambient,
-            directional: self.directional,
-            point: self.point,
-            spot: self.spot,
+            environment: self.environment,
+            irradiance_volume: self.irradiance_volume,
             ..Default::default()
         }
     }
@@ -180,10 +194,6 @@ pub fn first_environment(q: &Query<(Entity, &EnvironmentLight)>) -> Option<Envir
     all.first().map(|(_, l)| (*l).clone())
 }
 
-/// Light-set queries used by [`cull_and_collect_lights`].
-type Lights<'w, 's, L> =
-    Query<'w, 's, (Entity, &'static L, &'static GlobalTransform), Without<InvalidLight>>;
-
 /// Culls punctual lights against the view frustum and packs the survivors into `FrameLights`.
 /// Skipped entirely when nothing that affects the result changed.
 #[allow(clippy::too_many_arguments)]
@@ -202,7 +212,11 @@ pub fn cull_and_collect_lights(
     ),
     view: Res<ExtractedView>,
     ambient: Query<&AmbientLight, Without<InvalidLight>>,
-    directional: Lights<DirectionalLight>,
+    directional: Query<
+        (Entity, &DirectionalLight, &GlobalTransform, Option<&Cookie>),
+        Without<InvalidLight>,
+    >,
+    clock: Res<CookieClock>,
     point: Query<
         (Entity, &PointLight, &GlobalTransform, &LightBounds, Shaping),
         Without<InvalidLight>,
@@ -233,7 +247,10 @@ pub fn cull_and_collect_lights(
         + removed_lights.5.read().count()
         + removed_lights.6.read().count()
         + removed_lights.7.read().count();
-    if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() {
+    // The clock matters only while a tiled cookie scrolls.
+    let scrolling = clock.is_changed() && frame.kinds.cookie_tiled;
+    if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() && !scrolling
+    {
         return;
     }
     let start = std::time::Instant::now();
@@ -243,21 +260,28 @@ pub fn cull_and_collect_lights(
         next.kinds.ambient = true;
     }
     let mut dirs: Vec<_> = directional.iter().collect();
-    dirs.sort_by_key(|(e, _, _)| *e);
-    for (e, light, transform) in dirs {
+    dirs.sort_by_key(|(e, ..)| *e);
+    let mut shaping = ShapingBuilder::default();
+    for (e, light, transform, cookie) in dirs {
         next.total += 1;
         next.kinds.directional = true;
         next.entities.push(e);
+        let shape = shaping.add_directional(transform, cookie, clock.elapsed_s);
         next.lights.push(GpuLight {
             direction: transform.forward().to_array(),
             kind: LIGHT_DIRECTIONAL,
             intensity: (light.color * light.illuminance_lux).to_array(),
+            flags: if shape.is_some() {
+                LIGHT_FLAG_SHAPED
+            } else {
+                0
+            },
+            shaping: shape.unwrap_or(0),
             ..Default::default()
         });
     }
     let mut points: Vec<_> = point.iter().collect();
     points.sort_by_key(|(e, ..)| *e);
-    let mut shaping = ShapingBuilder::default();
     for (e, light, transform, bounds, (profile, cookie)) in points {
         next.total += 1;
         if !view.sphere_visible(bounds.center, bounds.radius) {
@@ -353,6 +377,7 @@ pub fn cull_and_collect_lights(
     next.kinds.ies = next.shaping.has_ies();
     next.kinds.cookie_projected = next.shaping.has_cookie(CookieKind::Projected);
     next.kinds.cookie_cube = next.shaping.has_cookie(CookieKind::Cube);
+    next.kinds.cookie_tiled = next.shaping.has_cookie(CookieKind::Tiled);
     next.invalid = invalid.iter().count() as u32 + dropped;
     frame.set_if_neq(next);
     stats.light_list_rebuilds += 1;

@@ -24,6 +24,13 @@
 //! around the LOD `log2(pixel footprint / cookie texel footprint)` — both footprints are
 //! world sizes at the shaded point, computed from distances (no screen derivatives, so the
 //! same formula works in compute shaders and in the reference; surface slant is ignored).
+//!
+//! **Tiled cookies** (directional lights, cloud shadows): one layer repeated over the plane
+//! perpendicular to the light, in light space: uv = (x_light − scroll·t, y_light − scroll·t)
+//! / scale_m with wrapped (repeat) bilinear filtering, the same trilinear LOD with a texel
+//! footprint of scale_m / [`COOKIE_SIZE`] (constant: parallel light). t is
+//! [`CookieClock::elapsed_s`]; the offset is reduced modulo the tile on the CPU (f64) so
+//! the GPU's f32 uv stays small however long the game runs.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -173,6 +180,34 @@ pub enum CookieKind {
     Projected,
     /// For point lights: six faces indexed by the direction from the light.
     Cube,
+    /// For directional lights: one layer tiled over light space, scrolling
+    /// ([`Cookie::tiling`]).
+    Tiled,
+}
+
+/// How a [`CookieKind::Tiled`] cookie covers light space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CookieTiling {
+    /// Edge of one tile of the image in light space, metres (> 0).
+    pub scale_m: f32,
+    /// Drift of the pattern in the light's local x, y, metres per second.
+    pub scroll_m_per_s: Vec2,
+}
+
+impl Default for CookieTiling {
+    fn default() -> Self {
+        CookieTiling {
+            scale_m: 20.0,
+            scroll_m_per_s: Vec2::ZERO,
+        }
+    }
+}
+
+/// Time driving scrolling cookies (seconds; the app advances it, e.g. by its frame time).
+/// A frame whose lights have no tiled cookie ignores it.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct CookieClock {
+    pub elapsed_s: f64,
 }
 
 /// Cookie texels: `layers` (1 or 6) × [`COOKIE_LEVELS`] mips of linear RGBA, f16-rounded.
@@ -195,7 +230,7 @@ impl CookieImage {
         layers: &[(u32, u32, Vec<Vec4>)],
     ) -> Result<CookieImage, String> {
         let expected = match kind {
-            CookieKind::Projected => 1,
+            CookieKind::Projected | CookieKind::Tiled => 1,
             CookieKind::Cube => 6,
         };
         if layers.len() != expected {
@@ -298,7 +333,7 @@ impl CookieImage {
             .map(|p| Vec4::new(decode(p.0[0]), decode(p.0[1]), decode(p.0[2]), p.0[3]))
             .collect();
         let layers = match kind {
-            CookieKind::Projected => vec![(w, h, texels)],
+            CookieKind::Projected | CookieKind::Tiled => vec![(w, h, texels)],
             CookieKind::Cube => {
                 if w != 6 * h {
                     return Err(fail(format!(
@@ -324,21 +359,43 @@ impl CookieImage {
 }
 
 /// A coloured texture scaling a light's intensity: projected on a spot light, a cube on a
-/// point light (a kind that does not match the light is ignored, with a warning).
+/// point light, tiled in light space on a directional light (a kind that does not match the
+/// light is ignored, with a warning).
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct Cookie {
     pub image: Shared<CookieImage>,
+    /// Only for [`CookieKind::Tiled`].
+    pub tiling: CookieTiling,
 }
 
 impl Cookie {
     pub fn new(image: CookieImage) -> Cookie {
         Cookie {
             image: Shared(Arc::new(image)),
+            tiling: CookieTiling::default(),
         }
     }
     pub fn load(path: &Path, kind: CookieKind) -> Result<Cookie, ShapingError> {
         CookieImage::load(path, kind).map(Cookie::new)
     }
+    /// The tiling of a [`CookieKind::Tiled`] cookie.
+    pub fn with_tiling(mut self, tiling: CookieTiling) -> Cookie {
+        self.tiling = tiling;
+        self
+    }
+}
+
+/// A tiled cookie's light-space → uv matrix at time `elapsed_s` (see the module docs).
+pub fn tiled_uv_from_world(light_from_world: Mat4, tiling: CookieTiling, elapsed_s: f64) -> Mat4 {
+    let scale = tiling.scale_m.max(1e-6) as f64;
+    let shift = |v: f32| ((v as f64 * elapsed_s) % scale) as f32;
+    let offset = Vec2::new(
+        shift(tiling.scroll_m_per_s.x),
+        shift(tiling.scroll_m_per_s.y),
+    );
+    Mat4::from_scale(Vec3::new(1.0 / scale as f32, 1.0 / scale as f32, 1.0))
+        * Mat4::from_translation(-offset.extend(0.0))
+        * light_from_world
 }
 
 /// The light's rigid frame: light-local from world (scale removed; +X kept as φ = 0).
@@ -409,6 +466,11 @@ pub fn cookie_uv_cube(local_dir: Vec3) -> (u32, Vec2) {
     (face as u32, st * 0.5 + Vec2::splat(0.5))
 }
 
+/// Tiled-cookie uv (not wrapped) of world point p.
+pub fn cookie_uv_tiled(uv_from_world: Mat4, p: Vec3) -> Vec2 {
+    uv_from_world.transform_point3(p).truncate()
+}
+
 /// Mip LOD: log2 of the ratio of the pixel's world footprint (`pixel_m`) to a cookie texel's
 /// world footprint at the point (`texel_m`), clamped to the chain.
 pub fn cookie_lod(pixel_m: f32, texel_m: f32) -> f32 {
@@ -434,6 +496,31 @@ pub fn cookie_sample(levels: &[Vec<Vec4>], uv: Vec2, lod: f32) -> Vec3 {
     let a = cookie_bilinear(&levels[l0 as usize], COOKIE_SIZE >> l0, uv);
     let b = cookie_bilinear(&levels[l1 as usize], COOKIE_SIZE >> l1, uv);
     a + (b - a) * t
+}
+
+/// [`cookie_sample`] with repeat addressing (tiled cookies).
+pub fn cookie_sample_wrapped(levels: &[Vec<Vec4>], uv: Vec2, lod: f32) -> Vec3 {
+    let l0 = lod.floor().max(0.0) as u32;
+    let l1 = (l0 + 1).min(COOKIE_LEVELS - 1);
+    let t = lod - l0 as f32;
+    let uv = uv - uv.floor();
+    let a = cookie_bilinear_wrapped(&levels[l0 as usize], COOKIE_SIZE >> l0, uv);
+    let b = cookie_bilinear_wrapped(&levels[l1 as usize], COOKIE_SIZE >> l1, uv);
+    a + (b - a) * t
+}
+
+fn cookie_bilinear_wrapped(texels: &[Vec4], size: u32, uv: Vec2) -> Vec3 {
+    let fx = uv.x * size as f32 - 0.5;
+    let fy = uv.y * size as f32 - 0.5;
+    let (bx, by) = (fx.floor(), fy.floor());
+    let (tx, ty) = (fx - bx, fy - by);
+    let n = size as i32;
+    let (x0, y0) = ((bx as i32).rem_euclid(n), (by as i32).rem_euclid(n));
+    let (x1, y1) = ((x0 + 1) % n, (y0 + 1) % n);
+    let at = |x: i32, y: i32| texels[(y * n + x) as usize].truncate();
+    let top = at(x0, y0) + (at(x1, y0) - at(x0, y0)) * tx;
+    let bottom = at(x0, y1) + (at(x1, y1) - at(x0, y1)) * tx;
+    top + (bottom - top) * ty
 }
 
 fn cookie_bilinear(texels: &[Vec4], size: u32, uv: Vec2) -> Vec3 {
@@ -482,6 +569,7 @@ impl LightShape {
             None => (COOKIE_NONE, 0),
             Some((CookieKind::Projected, l)) => (COOKIE_PROJECTED, l),
             Some((CookieKind::Cube, l)) => (COOKIE_CUBE, l),
+            Some((CookieKind::Tiled, l)) => (COOKIE_TILED, l),
         };
         let (ies_first_row, ies_rows) = self.ies.unwrap_or((0, 0));
         GpuLightShaping {
@@ -505,7 +593,12 @@ impl LightShape {
             f *= ies_sample(&atlas.values, first, rows, local);
         }
         if let Some((kind, layer)) = self.cookie {
-            let texel = self.cookie_texel_at_1m * local.length();
+            // Tiled: parallel light, the texel footprint does not grow with distance.
+            let texel = if kind == CookieKind::Tiled {
+                self.cookie_texel_at_1m
+            } else {
+                self.cookie_texel_at_1m * local.length()
+            };
             let lod = cookie_lod(pixel_m, texel);
             f *= match kind {
                 CookieKind::Projected => match cookie_uv_projected(self.clip_from_world, p) {
@@ -516,6 +609,11 @@ impl LightShape {
                     let (face, uv) = cookie_uv_cube(local);
                     cookie_sample(&cookies.layers[(layer + face) as usize], uv, lod)
                 }
+                CookieKind::Tiled => cookie_sample_wrapped(
+                    &cookies.layers[layer as usize],
+                    cookie_uv_tiled(self.clip_from_world, p),
+                    lod,
+                ),
             };
         }
         f

@@ -109,9 +109,10 @@ impl ShapingBuilder {
             let fits = match c.image.kind {
                 CookieKind::Projected => spot.is_some(),
                 CookieKind::Cube => spot.is_none(),
+                CookieKind::Tiled => false,
             };
             if !fits {
-                log::warn!("cookie ignored: a projected cookie needs a spot light, a cube cookie a point light");
+                log::warn!("cookie ignored: a projected cookie needs a spot light, a cube cookie a point light, a tiled cookie a directional light");
             }
             fits
         });
@@ -137,17 +138,7 @@ impl ShapingBuilder {
             let first: u32 = self.tables[..slot].iter().map(|t| t.rows).sum();
             (first, p.table.rows)
         });
-        let cookie = cookie.map(|c| {
-            let slot = match self.images.iter().position(|t| *t == c.image) {
-                Some(i) => i,
-                None => {
-                    self.images.push(c.image.clone());
-                    self.images.len() - 1
-                }
-            };
-            let first: u32 = self.images[..slot].iter().map(|t| t.layer_count()).sum();
-            (c.image.kind, first)
-        });
+        let cookie = cookie.map(|c| (c.image.kind, self.cookie_layer(c)));
         let cookie_texel_at_1m = match spot {
             Some(s) => 2.0 * s.outer_angle_rad.tan() / COOKIE_SIZE as f32,
             None => 2.0 / COOKIE_SIZE as f32,
@@ -160,6 +151,45 @@ impl ShapingBuilder {
             ies,
         });
         (intensity, Some(self.shapes.len() as u32 - 1))
+    }
+
+    /// First layer of `c`'s image in the frame's cookie array (added on first use).
+    fn cookie_layer(&mut self, c: &Cookie) -> u32 {
+        let slot = match self.images.iter().position(|t| *t == c.image) {
+            Some(i) => i,
+            None => {
+                self.images.push(c.image.clone());
+                self.images.len() - 1
+            }
+        };
+        self.images[..slot].iter().map(|t| t.layer_count()).sum()
+    }
+
+    /// Registers a directional light's tiled cookie (cloud shadows) at time `elapsed_s`;
+    /// returns its record index, None without a (fitting) cookie.
+    pub fn add_directional(
+        &mut self,
+        transform: &GlobalTransform,
+        cookie: Option<&Cookie>,
+        elapsed_s: f64,
+    ) -> Option<u32> {
+        let cookie = cookie.filter(|c| {
+            let fits = c.image.kind == CookieKind::Tiled;
+            if !fits {
+                log::warn!("cookie ignored: a directional light takes a tiled cookie");
+            }
+            fits
+        })?;
+        let light_from_world = light_from_world(transform);
+        let layer = self.cookie_layer(cookie);
+        self.shapes.push(LightShape {
+            light_from_world,
+            clip_from_world: tiled_uv_from_world(light_from_world, cookie.tiling, elapsed_s),
+            cookie: Some((CookieKind::Tiled, layer)),
+            cookie_texel_at_1m: cookie.tiling.scale_m / COOKIE_SIZE as f32,
+            ies: None,
+        });
+        Some(self.shapes.len() as u32 - 1)
     }
 
     /// The packed frame data (atlases from `cache` when the tables are the same).

@@ -12,6 +12,7 @@ pub const LIGHT_FLAG_SHAPED: u32 = 2;
 pub const COOKIE_NONE: u32 = 0;
 pub const COOKIE_PROJECTED: u32 = 1;
 pub const COOKIE_CUBE: u32 = 2;
+pub const COOKIE_TILED: u32 = 3;
 
 /// `GpuEnvironment::mode` values. Must match `ENV_MODE_*` in shaping.inc.wgsl.
 pub const ENV_MODE_SH9: u32 = 0;
@@ -24,7 +25,7 @@ pub const ENV_MODE_AMBIENT: u32 = 2;
 pub struct GpuLightShaping {
     /// Rigid light-local from world (IES angles, cube-cookie directions).
     pub light_from_world: [[f32; 4]; 4],
-    /// Spot projector, world → clip (projected cookies).
+    /// Spot projector, world → clip (projected cookies); light-space uv from world (tiled).
     pub clip_from_world: [[f32; 4]; 4],
     /// `COOKIE_*`.
     pub cookie_kind: u32,

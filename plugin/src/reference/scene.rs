@@ -263,15 +263,22 @@ impl ReferenceScene {
             .map(|a| a.color * a.intensity_nits)
             .sum::<Vec3>();
 
-        let mut q = world
-            .query_filtered::<(Entity, &DirectionalLight, &GlobalTransform), Without<InvalidLight>>(
-            );
+        let elapsed_s = world
+            .get_resource::<crate::light::CookieClock>()
+            .map_or(0.0, |c| c.elapsed_s);
+        let mut shaping = ShapingBuilder::default();
+        let mut q = world.query_filtered::<(
+            Entity,
+            &DirectionalLight,
+            &GlobalTransform,
+            Option<&Cookie>,
+        ), Without<InvalidLight>>();
         let mut dirs: Vec<_> = q
             .iter(world)
-            .filter(|(_, l, _)| l.validate().is_ok())
+            .filter(|(_, l, ..)| l.validate().is_ok())
             .collect();
         dirs.sort_by_key(|(e, ..)| *e);
-        for (e, l, t) in dirs {
+        for (e, l, t, cookie) in dirs {
             self.lights.push(ReferenceLight {
                 entity: Some(e),
                 intensity: l.color * l.illuminance_lux,
@@ -279,11 +286,10 @@ impl ReferenceScene {
                     direction: t.forward(),
                     angular_diameter_rad: l.angular_diameter_rad,
                 },
-                shape: None,
+                shape: shaping.add_directional(t, cookie, elapsed_s),
             });
         }
 
-        let mut shaping = ShapingBuilder::default();
         let mut q = world.query_filtered::<(
             Entity,
             &PointLight,

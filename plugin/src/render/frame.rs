@@ -31,6 +31,9 @@ pub struct FrameCtx<'a> {
     pub shadow: Option<ShadowBindings<'a>>,
     pub layouts: &'a SharedLayouts,
     pub assets: &'a GpuAssets,
+    /// The shaping resources bound at group 0, bindings 3–9 (for passes with their own
+    /// group 0, see `ShapingGpu::light_entries`).
+    pub shaping: &'a crate::render::shaping::ShapingGpu,
     pub timer: PassTimer<'a>,
     pub report: &'a mut RenderReport,
     /// MSAA samples of this frame's forward passes: the renderer's count in modes that

@@ -383,6 +383,7 @@ impl Renderer {
                 shadow: None,
                 layouts: &self.layouts,
                 assets: &self.assets,
+                shaping: &self.shaping,
                 timer: self
                     .timer
                     .as_ref()

@@ -14,6 +14,7 @@ use crate::light::{
 };
 use crate::mesh::Material;
 use crate::transform::Transform;
+pub use super::format_shaping::*;
 
 /// A whole scene: one camera, at most one ambient term, lights and drawable objects.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,6 +34,12 @@ pub struct SceneDesc {
     /// games and the example apply it to their renderer. Default: the renderer's choice.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub render_mode: Option<crate::render::RenderMode>,
+    /// The environment light (`format_shaping::EnvironmentDesc`). Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<EnvironmentDesc>,
+    /// Irradiance volumes. Default: empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub irradiance_volumes: Vec<IrradianceVolumeDesc>,
 }
 
 /// The perspective camera (becomes `Camera` + `Transform`, active).
@@ -164,6 +171,24 @@ impl LightDesc {
         }
     }
 
+    /// The light's cookie, if any.
+    pub fn cookie(&self) -> Option<&CookieDesc> {
+        match self {
+            LightDesc::Directional(d) => d.cookie.as_ref(),
+            LightDesc::Point(p) => p.cookie.as_ref(),
+            LightDesc::Spot(s) => s.cookie.as_ref(),
+        }
+    }
+
+    /// The light's IES profile, if any (directional lights have none).
+    pub fn profile(&self) -> Option<&ProfileDesc> {
+        match self {
+            LightDesc::Directional(_) => None,
+            LightDesc::Point(p) => p.profile.as_ref(),
+            LightDesc::Spot(s) => s.profile.as_ref(),
+        }
+    }
+
     pub fn name(&self) -> &str {
         match self {
             LightDesc::Directional(l) => &l.name,
@@ -192,6 +217,9 @@ pub struct DirectionalDesc {
     /// Shadow casting for this light (technique, resolution, bias, cascades). Default: none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shadows: Option<crate::shadow::ShadowSettings>,
+    /// A cookie (tiled in light space on a directional light, cloud shadows). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cookie: Option<CookieDesc>,
 }
 
 impl Default for DirectionalDesc {
@@ -204,6 +232,7 @@ impl Default for DirectionalDesc {
             illuminance_lux: 10_000.0,
             angular_diameter_deg: 0.53,
             shadows: None,
+            cookie: None,
         }
     }
 }
@@ -237,6 +266,12 @@ pub struct PointDesc {
     /// Shadow casting for this light (technique, resolution, bias, cascades). Default: none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shadows: Option<crate::shadow::ShadowSettings>,
+    /// A cookie (tiled in light space on a directional light, cloud shadows). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cookie: Option<CookieDesc>,
+    /// An IES profile. Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<ProfileDesc>,
 }
 
 impl Default for PointDesc {
@@ -250,6 +285,8 @@ impl Default for PointDesc {
             range_m: d.range_m,
             radius_m: d.radius_m,
             shadows: None,
+            cookie: None,
+            profile: None,
         }
     }
 }
@@ -292,6 +329,12 @@ pub struct SpotDesc {
     /// Shadow casting for this light (technique, resolution, bias, cascades). Default: none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shadows: Option<crate::shadow::ShadowSettings>,
+    /// A cookie (tiled in light space on a directional light, cloud shadows). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cookie: Option<CookieDesc>,
+    /// An IES profile. Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<ProfileDesc>,
 }
 
 impl Default for SpotDesc {
@@ -309,6 +352,8 @@ impl Default for SpotDesc {
             outer_angle_deg: 30.0,
             mode: d.mode,
             shadows: None,
+            cookie: None,
+            profile: None,
         }
     }
 }

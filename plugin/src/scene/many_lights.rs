@@ -94,6 +94,8 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
                 range_m: 4.0,
                 radius_m: 0.0,
                 shadows: None,
+                cookie: None,
+                profile: None,
             })
         })
         .collect();
@@ -109,5 +111,7 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
         lights,
         objects,
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }

@@ -61,8 +61,10 @@
 //! ```
 
 pub mod format;
+mod format_shaping;
 pub mod gltf;
 mod many_lights;
+mod shaping;
 mod spawn;
 mod validate;
 pub mod watch;

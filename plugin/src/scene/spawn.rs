@@ -39,6 +39,8 @@ pub struct SpawnedScene {
     /// valid (and allocated) after a despawn.
     pub meshes: Vec<MeshId>,
     pub textures: Vec<TextureId>,
+    /// The environment light and irradiance volumes (`scene::shaping`).
+    pub shaping: Vec<Entity>,
 }
 
 impl SpawnedScene {
@@ -47,6 +49,7 @@ impl SpawnedScene {
             .chain(self.ambient)
             .chain(self.lights.iter().copied())
             .chain(self.objects.iter().copied())
+            .chain(self.shaping.iter().copied())
     }
 }
 
@@ -85,7 +88,10 @@ pub fn spawn_scene(
 ) -> Result<SpawnedScene, SceneError> {
     validate_scene(scene, "")?;
     let plan = prepare(scene, assets_root)?;
-    Ok(commit(world, scene, plan))
+    let shaping = super::shaping::prepare(scene, assets_root)?;
+    let mut spawned = commit(world, scene, plan);
+    spawned.shaping = super::shaping::commit(world, shaping, &spawned.lights);
+    Ok(spawned)
 }
 
 /// Despawns every entity of `spawned` that still exists; returns how many were despawned.
@@ -128,7 +134,7 @@ pub(crate) fn check_assets_exist(
             }
         }
     }
-    Ok(())
+    super::shaping::check_files_exist(scene, origin, assets_root)
 }
 
 fn asset_error(origin: &str, entity: String, path: &str, problem: impl Into<String>) -> SceneError {
@@ -418,5 +424,6 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
         objects,
         meshes,
         textures,
+        shaping: Vec::new(),
     }
 }

@@ -21,13 +21,13 @@ pub(crate) fn label(list: &str, index: usize, name: &str) -> String {
     }
 }
 
-struct Ctx<'a> {
-    origin: &'a str,
-    entity: String,
+pub(crate) struct Ctx<'a> {
+    pub(crate) origin: &'a str,
+    pub(crate) entity: String,
 }
 
 impl Ctx<'_> {
-    fn err(&self, field: &str, reason: impl Into<String>) -> SceneError {
+    pub(crate) fn err(&self, field: &str, reason: impl Into<String>) -> SceneError {
         SceneError::Invalid {
             origin: self.origin.to_owned(),
             entity: self.entity.clone(),
@@ -36,7 +36,7 @@ impl Ctx<'_> {
         }
     }
 
-    fn finite3(&self, field: &str, v: Vec3) -> Result<(), SceneError> {
+    pub(crate) fn finite3(&self, field: &str, v: Vec3) -> Result<(), SceneError> {
         if v.is_finite() {
             Ok(())
         } else {
@@ -44,7 +44,7 @@ impl Ctx<'_> {
         }
     }
 
-    fn orientation(&self, position: Vec3, o: &Orientation) -> Result<(), SceneError> {
+    pub(crate) fn orientation(&self, position: Vec3, o: &Orientation) -> Result<(), SceneError> {
         let (v, what) = match *o {
             Orientation::LookAt(x, y, z) => (Vec3::new(x, y, z), "look-at target"),
             Orientation::Direction(x, y, z) => (Vec3::new(x, y, z), "direction"),
@@ -111,7 +111,7 @@ pub fn validate_scene(scene: &SceneDesc, origin: &str) -> Result<(), SceneError>
             },
         )?;
     }
-    Ok(())
+    super::shaping::validate_shaping(scene, origin)
 }
 
 fn validate_camera(c: &CameraDesc, cx: &Ctx) -> Result<(), SceneError> {

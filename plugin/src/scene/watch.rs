@@ -298,7 +298,7 @@ pub fn locate(text: &str, entity: &str, field: &str) -> Option<(usize, usize)> {
         // The entry starts at its opening bracket before the name.
         let open = text[..at].rfind(['(', ',', '[']).unwrap_or(at);
         (open, next)
-    } else if entity == "camera" || entity == "ambient" {
+    } else if entity == "camera" || entity == "ambient" || entity == "environment" {
         let at = find_key(text, entity, 0, text.len())?;
         (at, text.len())
     } else {

@@ -39,7 +39,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let light = lights[in.light];
     var c = vec3<f32>(0.0);
 #if LIGHT_DIRECTIONAL
-    c = shade_directional(light, s, n, v);
+    c = shade_directional(light, s, p, n, v);
 #endif
 #if LIGHT_POINT
     c = shade_point(light, s, p, n, v);

@@ -18,6 +18,10 @@
 //! 20 B/px of G-buffer proper (RT0 + RT1 + depth) + 8 B/px remainder; the G-buffer pass writes
 //! 36 B/px, each light fragment reads 20 B/px and blends 16. Ambient has no pass of its own: it
 //! is part of `unlit_radiance`, written by the G-buffer pass, so the light passes only add.
+//! The environment light and irradiance volumes are unlit too (`diffuse_irradiance` at the
+//! mesh's own position and normal, so no G-buffer rounding enters them): the G-buffer pass's
+//! permutation adds them. Cookies and IES are per light: the light-volume modules add the
+//! shaping factor their kind can have (`VolumeDraw::shaping_of`).
 //!
 //! Why not 4-byte `Rgba8UnormSrgb` for RT0: its rounding of the base colour alone measured FLIP
 //! 0.0096 (showcase) and 0.0061 (many_lights_256) against Forward, over the 0.005 of
@@ -40,6 +44,7 @@ pub(crate) mod tests;
 use std::collections::{BTreeSet, HashMap};
 
 use crate::gpu_types::GpuLight;
+use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -56,10 +61,11 @@ pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The remainder target of the split sums (`split_sum.inc.wgsl`).
 pub const LO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
-/// Which permutation of the G-buffer shader to build (only ambient affects it among the kinds).
+/// Which permutation of the G-buffer shader to build: of the kinds only the unlit ones
+/// (`LightKinds::unlit_only`: ambient, environment, irradiance volumes) affect it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct GBufferKey {
-    pub ambient: bool,
+    pub unlit: LightKinds,
     pub base_color_texture: bool,
     /// `SHADOWS`: the receives-shadows bit is read from group 3 and stored in RT1's sign.
     pub shadows: bool,
@@ -67,20 +73,20 @@ pub struct GBufferKey {
 
 impl GBufferKey {
     pub fn all() -> Vec<GBufferKey> {
-        (0..8u32)
-            .map(|b| GBufferKey {
-                ambient: b & 1 != 0,
-                base_color_texture: b & 2 != 0,
-                shadows: b & 4 != 0,
+        let unlit = unlit_kinds_to_validate();
+        (0..4u32)
+            .flat_map(|b| {
+                unlit.iter().map(move |&unlit| GBufferKey {
+                    unlit,
+                    base_color_texture: b & 1 != 0,
+                    shadows: b & 2 != 0,
+                })
             })
             .collect()
     }
 
     pub fn features(&self) -> BTreeSet<&'static str> {
-        let mut f = stages::with_shadows(BTreeSet::new(), self.shadows);
-        if self.ambient {
-            f.insert("AMBIENT");
-        }
+        let mut f = stages::with_shadows(stages::light_features(self.unlit), self.shadows);
         if self.base_color_texture {
             f.insert("BASE_COLOR_TEXTURE");
         }
@@ -90,6 +96,25 @@ impl GBufferKey {
     pub fn source(&self) -> String {
         volumes::compose(GBUFFER_SOURCE, &self.features())
     }
+}
+
+/// The distinct unlit permutations (for validation): none, ambient, each environment mode,
+/// a volume, and everything.
+pub fn unlit_kinds_to_validate() -> Vec<LightKinds> {
+    let mut v: Vec<LightKinds> = vec![
+        LightKinds::default(),
+        LightKinds {
+            ambient: true,
+            ..Default::default()
+        },
+    ];
+    v.extend(
+        crate::render::shaping::validation_kinds()
+            .into_iter()
+            .map(LightKinds::unlit_only),
+    );
+    v.dedup();
+    v
 }
 
 /// The light pass's WGSL for one light-kind feature set.
@@ -298,7 +323,7 @@ impl DeferredMode {
 
     fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let key = GBufferKey {
-            ambient: ctx.kinds().ambient,
+            unlit: ctx.kinds().unlit_only(),
             base_color_texture: false,
             shadows: ctx.shadow.is_some(),
         };
@@ -370,7 +395,9 @@ impl DeferredMode {
             pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
         }
         let shadows = ctx.shadow.is_some();
-        ctx.report.draw_calls += self.volumes.draw(ctx.device, &mut pass, lights, shadows);
+        ctx.report.draw_calls +=
+            self.volumes
+                .draw(ctx.device, &mut pass, lights, shadows, ctx.kinds());
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.passes += 1;

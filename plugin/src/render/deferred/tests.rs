@@ -33,11 +33,20 @@ fn every_gbuffer_permutation_validates() {
 
 #[test]
 fn every_light_volume_permutation_validates() {
+    // Shaped permutations: each draw with every shaping feature its kind can have.
+    for kinds in crate::render::shaping::validation_kinds() {
+        for draw in VolumeDraw::ALL {
+            let source = LightVolumes::source_of(light_source, draw, false, kinds);
+            validate(&format!("deferred light {draw:?} {kinds:?}"), &source);
+            let shaped = draw.shaping_of(kinds).shaped();
+            assert_eq!(source.contains("light_shaping_factor(light, p)"), shaped);
+        }
+    }
     for draw in VolumeDraw::ALL {
-        let shadowed = LightVolumes::source_of(light_source, draw, true);
+        let shadowed = LightVolumes::source_of(light_source, draw, true, Default::default());
         validate(&format!("deferred light {draw:?}+shadows"), &shadowed);
         assert!(shadowed.contains("shadow_factor(in.light"));
-        let source = LightVolumes::source_of(light_source, draw, false);
+        let source = LightVolumes::source_of(light_source, draw, false, Default::default());
         validate(&format!("deferred light {draw:?}"), &source);
         assert!(!source.contains("shadow_atlas"));
         // One kind per module: the other kinds' code is absent.

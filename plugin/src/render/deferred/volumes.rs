@@ -23,6 +23,7 @@ use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
+use crate::light::LightKinds;
 use crate::render::{preprocess, shaders, stages};
 
 pub(crate) const LIGHT_VOLUME_INC: &str = include_str!("light_volume.inc.wgsl");
@@ -87,6 +88,28 @@ impl VolumeDraw {
             VolumeDraw::Directional => "LIGHT_DIRECTIONAL",
             VolumeDraw::Point => "LIGHT_POINT",
             VolumeDraw::SpotCone | VolumeDraw::SpotSphere => "LIGHT_SPOT",
+        }
+    }
+
+    /// The frame's shaping features this kind of light can use (IES and cube cookies on
+    /// points, IES and projected cookies on spots, tiled cookies on directional lights), so
+    /// a module compiles only the shaping its lights can have.
+    pub(crate) fn shaping_of(self, kinds: LightKinds) -> LightKinds {
+        match self {
+            VolumeDraw::Directional => LightKinds {
+                cookie_tiled: kinds.cookie_tiled,
+                ..Default::default()
+            },
+            VolumeDraw::Point => LightKinds {
+                ies: kinds.ies,
+                cookie_cube: kinds.cookie_cube,
+                ..Default::default()
+            },
+            VolumeDraw::SpotCone | VolumeDraw::SpotSphere => LightKinds {
+                ies: kinds.ies,
+                cookie_projected: kinds.cookie_projected,
+                ..Default::default()
+            },
         }
     }
 
@@ -254,7 +277,8 @@ pub(crate) struct LightVolumes {
     targets: Vec<Option<wgpu::ColorTargetState>>,
     sphere: VolumeMesh,
     cone: VolumeMesh,
-    pipelines: HashMap<(VolumeDraw, bool), wgpu::RenderPipeline>,
+    /// By draw, shadows, and the shaping features of that draw (`VolumeDraw::shaping_of`).
+    pipelines: HashMap<(VolumeDraw, bool, LightKinds), wgpu::RenderPipeline>,
 }
 
 impl LightVolumes {
@@ -293,13 +317,17 @@ impl LightVolumes {
         }
     }
 
-    /// The WGSL of one draw's module (also used by validation tests).
+    /// The WGSL of one draw's module (also used by validation tests): its light-kind
+    /// feature, the frame's shaping features that kind uses, `SHADOWS`.
     pub(crate) fn source_of(
         compose: fn(&BTreeSet<&str>) -> String,
         draw: VolumeDraw,
         shadows: bool,
+        kinds: LightKinds,
     ) -> String {
-        compose(&stages::with_shadows([draw.feature()].into(), shadows))
+        let mut f: BTreeSet<&str> = [draw.feature()].into();
+        f.extend(crate::render::shaping::features(draw.shaping_of(kinds)));
+        compose(&stages::with_shadows(f, shadows))
     }
 
     fn pipeline(
@@ -307,6 +335,7 @@ impl LightVolumes {
         device: &wgpu::Device,
         draw: VolumeDraw,
         shadows: bool,
+        kinds: LightKinds,
     ) -> &wgpu::RenderPipeline {
         let (label, compose, targets) = (self.label, self.compose, &self.targets);
         let layout = if shadows {
@@ -314,11 +343,14 @@ impl LightVolumes {
         } else {
             &self.layout
         };
-        self.pipelines.entry((draw, shadows)).or_insert_with(|| {
+        let shaping = draw.shaping_of(kinds);
+        self.pipelines.entry((draw, shadows, shaping)).or_insert_with(|| {
             let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(Self::source_of(compose, draw, shadows).into()),
+                source: wgpu::ShaderSource::Wgsl(
+                    Self::source_of(compose, draw, shadows, shaping).into(),
+                ),
             });
             let fullscreen = draw == VolumeDraw::Directional;
             let positions = wgpu::VertexBufferLayout {
@@ -363,14 +395,15 @@ impl LightVolumes {
     }
 
     /// Records one instanced draw per light kind present (the caller set groups 0 and 1 —
-    /// and 3 when `shadows` — and began a pass with a read-only depth attachment). Returns the
-    /// draw calls.
+    /// and 3 when `shadows` — and began a pass with a read-only depth attachment). `kinds`:
+    /// the frame's, for the shaping permutations. Returns the draw calls.
     pub(crate) fn draw(
         &mut self,
         device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         lights: &[GpuLight],
         shadows: bool,
+        kinds: LightKinds,
     ) -> u32 {
         let [dir, point, spot, end] = kind_ranges(lights);
         let mut calls = 0;
@@ -383,7 +416,7 @@ impl LightVolumes {
             if instances.is_empty() {
                 continue;
             }
-            pass.set_pipeline(self.pipeline(device, draw, shadows));
+            pass.set_pipeline(self.pipeline(device, draw, shadows, kinds));
             let mesh = match draw {
                 VolumeDraw::Directional => {
                     pass.draw(0..3, instances);

@@ -6,7 +6,8 @@
 // with E_L the light's illuminance at normal incidence (intensity × attenuation × cone), D, V
 // the same GGX / Smith terms as brdf_times_n_dot_l, and F_y Schlick's Fresnel at this light's
 // v·h for the grey F0 = Y(F0) the thin G-buffer stores. One light-kind feature per module;
-// SHADOWS (bind group 3): times the light's visibility where the receives bit is set.
+// SHADOWS (bind group 3): times the light's visibility where the receives bit is set;
+// LIGHT_SHAPING: times the light's IES / cookie factor (light_shaping_factor), as shade_*.
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -45,6 +46,16 @@ fn light_terms(e: vec3<f32>, l: vec3<f32>, n: vec3<f32>, v: vec3<f32>, alpha: f3
     return LightTerms(e * n_dot_l, e * (dv * f * n_dot_l));
 }
 
+// The light's intensity times its IES / cookie factor at p (evaluated only where the light
+// reaches p).
+fn shaped_intensity(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
+#if LIGHT_SHAPING
+    return light.intensity * light_shaping_factor(light, p);
+#else
+    return light.intensity;
+#endif
+}
+
 struct LightOut {
     @location(0) diffuse_spec_y: vec4<f32>,
     @location(1) spec_rb: vec2<f32>,
@@ -62,14 +73,14 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let f0_y = gbuffer_unpack(g.w);
     var t = LightTerms(vec3<f32>(0.0), vec3<f32>(0.0));
 #if LIGHT_DIRECTIONAL
-    t = light_terms(light.intensity, -light.direction, n, v, alpha, f0_y);
+    t = light_terms(shaped_intensity(light, p), -light.direction, n, v, alpha, f0_y);
 #endif
 #if LIGHT_POINT
     let to_light = light.position - p;
     let d2 = dot(to_light, to_light);
     let att = punctual_attenuation(d2, light.range, light.radius);
     if att > 0.0 {
-        t = light_terms(light.intensity * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, f0_y);
+        t = light_terms(shaped_intensity(light, p) * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, f0_y);
     }
 #endif
 #if LIGHT_SPOT
@@ -80,7 +91,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
         (light.flags & LIGHT_FLAG_SPOT_HARD) != 0u);
     let att = punctual_attenuation(d2, light.range, light.radius) * cone;
     if att > 0.0 {
-        t = light_terms(light.intensity * att, l, n, v, alpha, f0_y);
+        t = light_terms(shaped_intensity(light, p) * att, l, n, v, alpha, f0_y);
     }
 #endif
 #if SHADOWS

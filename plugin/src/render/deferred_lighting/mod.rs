@@ -38,6 +38,7 @@ mod tests;
 
 use std::collections::{BTreeSet, HashMap};
 
+use crate::light::LightKinds;
 use crate::render::deferred::common::{
     additive, cleared, load_entry, pipeline_key, read_only_depth, screen_texture,
 };
@@ -83,28 +84,31 @@ pub fn normals_features(textured: bool, shadows: bool) -> BTreeSet<&'static str>
     stages::with_shadows(f, shadows)
 }
 
-/// Which permutation of the material pass to build.
+/// Which permutation of the material pass to build: the unlit kinds
+/// (`LightKinds::unlit_only`: ambient, environment, irradiance volumes, evaluated here per
+/// pixel at the mesh's position and normal) and the base-colour texture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct MaterialKey {
-    pub ambient: bool,
+    pub unlit: LightKinds,
     pub base_color_texture: bool,
 }
 
 impl MaterialKey {
     pub fn all() -> Vec<MaterialKey> {
-        (0..4u32)
-            .map(|b| MaterialKey {
-                ambient: b & 1 != 0,
-                base_color_texture: b & 2 != 0,
+        let unlit = crate::render::deferred::unlit_kinds_to_validate();
+        [false, true]
+            .into_iter()
+            .flat_map(|t| {
+                unlit.iter().map(move |&unlit| MaterialKey {
+                    unlit,
+                    base_color_texture: t,
+                })
             })
             .collect()
     }
 
     pub fn features(&self) -> BTreeSet<&'static str> {
-        let mut f = BTreeSet::new();
-        if self.ambient {
-            f.insert("AMBIENT");
-        }
+        let mut f = stages::light_features(self.unlit);
         if self.base_color_texture {
             f.insert("BASE_COLOR_TEXTURE");
         }
@@ -376,7 +380,7 @@ impl DeferredLightingMode {
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let kinds = ctx.kinds();
         let key = MaterialKey {
-            ambient: kinds.ambient,
+            unlit: kinds.unlit_only(),
             base_color_texture: false,
         };
         let plain = self.material(ctx.device, ctx.layouts, key);
@@ -436,7 +440,7 @@ impl DeferredLightingMode {
         }
         ctx.report.draw_calls +=
             self.volumes
-                .draw(ctx.device, &mut pass, &ctx.input.lights.lights, shadows);
+                .draw(ctx.device, &mut pass, &ctx.input.lights.lights, shadows, kinds);
         drop(pass);
         encoder.pop_debug_group();
 

@@ -15,9 +15,21 @@ fn every_deferred_lighting_permutation_validates() {
             &compose(NORMALS_SOURCE, &features),
         );
     }
+    for kinds in crate::render::shaping::validation_kinds() {
+        for draw in VolumeDraw::ALL {
+            let source = LightVolumes::source_of(accumulate_source, draw, true, kinds);
+            validate(
+                &format!("deferred lighting accumulation {draw:?} {kinds:?}"),
+                &source,
+            );
+            let shaped = draw.shaping_of(kinds).shaped();
+            assert_eq!(source.contains("light_shaping_factor(light, p)"), shaped);
+        }
+    }
     for draw in VolumeDraw::ALL {
         for shadows in [false, true] {
-            let source = LightVolumes::source_of(accumulate_source, draw, shadows);
+            let source =
+                LightVolumes::source_of(accumulate_source, draw, shadows, Default::default());
             validate(
                 &format!("deferred lighting accumulation {draw:?} shadows={shadows}"),
                 &source,

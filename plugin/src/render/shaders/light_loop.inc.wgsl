@@ -5,7 +5,7 @@ fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
     var c = vec3<f32>(0.0);
 #if LIGHT_DIRECTIONAL
     if light.kind == LIGHT_DIRECTIONAL {
-        c = shade_directional(light, sp.s, sp.n, sp.v);
+        c = shade_directional(light, sp.s, sp.p, sp.n, sp.v);
     }
 #endif
 #if LIGHT_POINT

@@ -129,9 +129,13 @@ fn brdf_times_n_dot_l(s: SurfaceParams, n: vec3<f32>, v: vec3<f32>, l: vec3<f32>
 }
 
 // Radiance (nits) reflected toward v from one light; visibility is applied by the caller.
-fn shade_directional(light: GpuLight, s: SurfaceParams, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+fn shade_directional(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let l = -light.direction;
-    return light.intensity * brdf_times_n_dot_l(s, n, v, l);
+    var intensity = light.intensity;
+#if COOKIE_TILED
+    intensity *= light_shaping_factor(light, p);
+#endif
+    return intensity * brdf_times_n_dot_l(s, n, v, l);
 }
 
 fn shade_point(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {

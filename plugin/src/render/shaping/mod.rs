@@ -43,8 +43,11 @@ pub fn features(kinds: LightKinds) -> BTreeSet<&'static str> {
     if kinds.ies {
         f.insert("IES");
     }
-    if kinds.cookie_projected || kinds.cookie_cube {
+    if kinds.cookie_projected || kinds.cookie_cube || kinds.cookie_tiled {
         f.insert("COOKIES");
+    }
+    if kinds.cookie_tiled {
+        f.insert("COOKIE_TILED");
     }
     if kinds.cookie_projected {
         f.insert("COOKIE_PROJECTED");
@@ -93,6 +96,10 @@ pub fn validation_kinds() -> Vec<LightKinds> {
             ..all
         },
         LightKinds {
+            cookie_tiled: true,
+            ..all
+        },
+        LightKinds {
             environment: Some(EnvironmentDiffuse::Sh9),
             ..all
         },
@@ -109,6 +116,7 @@ pub fn validation_kinds() -> Vec<LightKinds> {
         ies: true,
         cookie_projected: true,
         cookie_cube: true,
+        cookie_tiled: true,
         environment: Some(EnvironmentDiffuse::Sh9),
         irradiance_volume: true,
         ..all
@@ -167,6 +175,13 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
     ]
 }
 
+/// Layout entries 3–5 (see [`ShapingGpu::light_entries`]).
+pub fn light_layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
+    let mut e = layout_entries(visibility);
+    e.truncate(3);
+    e
+}
+
 /// The uploaded shaping resources (placeholders where the frame has nothing).
 pub struct ShapingGpu {
     records: wgpu::Buffer,
@@ -181,6 +196,9 @@ pub struct ShapingGpu {
     uploaded_cookies: Option<Arc<CookieArray>>,
     uploaded_map: Option<Arc<crate::light::EnvironmentData>>,
     uploaded_volumes: Option<crate::irradiance::FrameVolumes>,
+    /// Bumped whenever a resource is replaced (passes with their own bind groups holding
+    /// these resources, e.g. tiled deferred's compute group 0, rebuild on a change).
+    generation: u64,
 }
 
 fn texture(
@@ -311,7 +329,21 @@ impl ShapingGpu {
             uploaded_cookies: None,
             uploaded_map: None,
             uploaded_volumes: None,
+            generation: 0,
         }
+    }
+
+    /// Changes whenever [`ShapingGpu::upload`] replaced a resource.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Bind-group entries 3–5 (the per-light records, IES atlas, cookies): what a light
+    /// pass with its own group 0 binds.
+    pub fn light_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
+        let mut e = self.entries();
+        e.truncate(3);
+        e
     }
 
     /// Uploads what changed; returns true when a resource was replaced (the frame bind group
@@ -449,6 +481,9 @@ impl ShapingGpu {
                 self.uploaded_volumes = Some(v.clone());
                 regroup = true;
             }
+        }
+        if regroup {
+            self.generation += 1;
         }
         regroup
     }

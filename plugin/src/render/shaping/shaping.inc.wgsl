@@ -12,6 +12,7 @@ const LIGHT_FLAG_SHAPED: u32 = 2u;
 const COOKIE_NONE: u32 = 0u;
 const COOKIE_PROJECTED: u32 = 1u;
 const COOKIE_CUBE: u32 = 2u;
+const COOKIE_TILED: u32 = 3u;
 const ENV_MODE_SH9: u32 = 0u;
 const ENV_MODE_MAP: u32 = 1u;
 const ENV_MODE_AMBIENT: u32 = 2u;
@@ -140,6 +141,43 @@ fn cookie_uv_projected(clip_from_world: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> 
 }
 #endif
 
+#if COOKIE_TILED
+// cookie_sample_wrapped: repeat addressing for tiled (directional) cookies.
+fn cookie_bilinear_wrapped(layer: u32, level: u32, uv: vec2<f32>) -> vec3<f32> {
+    let size = COOKIE_SIZE >> level;
+    let fx = uv.x * f32(size) - 0.5;
+    let fy = uv.y * f32(size) - 0.5;
+    let bx = floor(fx);
+    let by = floor(fy);
+    let tx = fx - bx;
+    let ty = fy - by;
+    let n = i32(size);
+    let x0 = ((i32(bx) % n) + n) % n;
+    let y0 = ((i32(by) % n) + n) % n;
+    let x1 = (x0 + 1) % n;
+    let y1 = (y0 + 1) % n;
+    let l = i32(layer);
+    let lv = i32(level);
+    let c00 = textureLoad(cookies, vec2<i32>(x0, y0), l, lv).rgb;
+    let c10 = textureLoad(cookies, vec2<i32>(x1, y0), l, lv).rgb;
+    let c01 = textureLoad(cookies, vec2<i32>(x0, y1), l, lv).rgb;
+    let c11 = textureLoad(cookies, vec2<i32>(x1, y1), l, lv).rgb;
+    let top = c00 + (c10 - c00) * tx;
+    let bottom = c01 + (c11 - c01) * tx;
+    return top + (bottom - top) * ty;
+}
+
+fn cookie_sample_wrapped(layer: u32, uv_in: vec2<f32>, lod: f32) -> vec3<f32> {
+    let l0 = u32(max(floor(lod), 0.0));
+    let l1 = min(l0 + 1u, COOKIE_LEVELS - 1u);
+    let t = lod - f32(l0);
+    let uv = uv_in - floor(uv_in);
+    let a = cookie_bilinear_wrapped(layer, l0, uv);
+    let b = cookie_bilinear_wrapped(layer, l1, uv);
+    return a + (b - a) * t;
+}
+#endif
+
 #if COOKIE_CUBE
 // (uv, face) of a light-local direction: environment::cube::CubeFace::from_direction.
 fn cookie_uv_cube(d: vec3<f32>) -> vec3<f32> {
@@ -191,7 +229,9 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
 #endif
 #if COOKIES
     if s.cookie_kind != COOKIE_NONE {
-        let texel = s.cookie_texel_at_1m * length(local);
+        // Tiled: parallel light, the texel footprint does not grow with distance.
+        let texel = select(s.cookie_texel_at_1m * length(local), s.cookie_texel_at_1m,
+            s.cookie_kind == COOKIE_TILED);
         let lod = cookie_lod(pixel_footprint_m(distance(view.camera_position, p)), texel);
         var c = vec3<f32>(0.0);
 #if COOKIE_PROJECTED
@@ -206,6 +246,12 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
         if s.cookie_kind == COOKIE_CUBE {
             let fu = cookie_uv_cube(local);
             c = cookie_sample(s.cookie_layer + u32(fu.z), fu.xy, lod);
+        }
+#endif
+#if COOKIE_TILED
+        if s.cookie_kind == COOKIE_TILED {
+            let uv = (s.clip_from_world * vec4<f32>(p, 1.0)).xy;
+            c = cookie_sample_wrapped(s.cookie_layer, uv, lod);
         }
 #endif
         f *= c;

@@ -38,12 +38,17 @@ struct FrameCopy {
     view: wgpu::Buffer,
     lights: wgpu::Buffer,
     group: wgpu::BindGroup,
+    /// The same plus the shaping records, IES atlas and cookies (bindings 3–5), for frames
+    /// with shaped lights, made for `ShapingGpu::generation` .0.
+    shaped: Option<(u64, wgpu::BindGroup)>,
     stale: bool,
 }
 
 pub struct TiledDeferredMode {
     culler: TileCuller,
     frame_layout: wgpu::BindGroupLayout,
+    /// `frame_layout` + shaping bindings 3–5 (`LIGHT_SHAPING` permutations only).
+    shaped_frame_layout: wgpu::BindGroupLayout,
     shade_layout: wgpu::BindGroupLayout,
     blit_layout: wgpu::BindGroupLayout,
     frame: Option<FrameCopy>,
@@ -61,7 +66,8 @@ pub struct TiledDeferredMode {
     debug: crate::render::deferred::debug::GBufferDebug,
 }
 
-/// The tiled G-buffer pass's WGSL (only `AMBIENT` of the kinds matters; `SHADOWS`: group 3).
+/// The tiled G-buffer pass's WGSL (only the unlit kinds matter: ambient, environment,
+/// volumes; `SHADOWS`: group 3).
 pub fn gbuffer_source(key: ForwardKey, shadows: bool) -> String {
     cull::compose(GBUFFER, &stages::with_shadows(key.features(), shadows))
 }
@@ -73,9 +79,15 @@ pub fn shade_source(kinds: LightKinds, shadows: bool) -> String {
 
 /// [`shade_source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter).
 pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> String {
-    // Its group 0 is its own (view, lights): no shaping bindings (see render::shaping).
-    let f = stages::with_shadows(stages::light_features(kinds.without_shaping()), shadows);
+    let f = stages::with_shadows(stages::light_features(shade_kinds(kinds)), shadows);
     cull::compose(TILED_DEFERRED, &stages::with_counting(f, count))
+}
+
+/// The kinds the compute pass evaluates: the per-light ones with their IES / cookies (its
+/// group 0 then has bindings 3–5); the unlit term (ambient, environment, volumes) comes from
+/// the G-buffer pass through the HDR target.
+fn shade_kinds(kinds: LightKinds) -> LightKinds {
+    kinds.lights_only()
 }
 
 impl TiledDeferredMode {
@@ -93,13 +105,14 @@ impl TiledDeferredMode {
                 entries,
             })
         };
-        let frame_layout = layout(
-            "tiled deferred frame layout",
-            &[
-                cull::layout_entry(0, c, cull::uniform_ty()),
-                cull::layout_entry(1, c, cull::storage_ty(true)),
-            ],
-        );
+        let frame_entries = [
+            cull::layout_entry(0, c, cull::uniform_ty()),
+            cull::layout_entry(1, c, cull::storage_ty(true)),
+        ];
+        let frame_layout = layout("tiled deferred frame layout", &frame_entries);
+        let mut shaped_entries = frame_entries.to_vec();
+        shaped_entries.extend(crate::render::shaping::light_layout_entries(c));
+        let shaped_frame_layout = layout("tiled deferred shaped frame layout", &shaped_entries);
         let shade_layout = layout(
             "tiled deferred g-buffer layout",
             &[
@@ -148,6 +161,7 @@ impl TiledDeferredMode {
         Self {
             culler: TileCuller::new(device),
             frame_layout,
+            shaped_frame_layout,
             shade_layout,
             blit_layout,
             frame: None,
@@ -169,12 +183,9 @@ impl TiledDeferredMode {
         key: ForwardKey,
         shadows: bool,
     ) -> wgpu::RenderPipeline {
-        // Only AMBIENT changes the G-buffer shader.
+        // Only the unlit kinds change the G-buffer shader.
         let key = ForwardKey {
-            kinds: LightKinds {
-                ambient: key.kinds.ambient,
-                ..Default::default()
-            },
+            kinds: key.kinds.unlit_only(),
             ..key
         };
         self.gbuffer_pipelines
@@ -217,8 +228,14 @@ impl TiledDeferredMode {
     ) -> wgpu::ComputePipeline {
         // Group 1 is the culling inputs in both permutations (never empty), the shadow group
         // (compute-visible) follows the mode's group 2.
+        let kinds = shade_kinds(kinds);
+        let frame_layout = if kinds.shaped() {
+            &self.shaped_frame_layout
+        } else {
+            &self.frame_layout
+        };
         let mut groups = vec![
-            Some(&self.frame_layout),
+            Some(frame_layout),
             Some(&self.culler.layout),
             Some(&self.shade_layout),
         ];
@@ -233,8 +250,7 @@ impl TiledDeferredMode {
                 } else {
                     "tile cull + shade"
                 };
-                let f =
-                    stages::with_shadows(stages::light_features(kinds.without_shaping()), shadows);
+                let f = stages::with_shadows(stages::light_features(kinds), shadows);
                 let source = cull::compose(TILED_DEFERRED, &count.apply(f));
                 cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })
@@ -278,10 +294,33 @@ impl TiledDeferredMode {
                 view,
                 lights,
                 group,
+                shaped: None,
                 stale: true,
             });
         }
         let frame = self.frame.as_mut().expect("frame copy was just made");
+        let generation = ctx.shaping.generation();
+        if shade_kinds(ctx.kinds()).shaped()
+            && frame.shaped.as_ref().is_none_or(|(g, _)| *g != generation)
+        {
+            let mut entries = vec![
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame.view.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: frame.lights.as_entire_binding(),
+                },
+            ];
+            entries.extend(ctx.shaping.light_entries());
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("tiled deferred shaped frame"),
+                layout: &self.shaped_frame_layout,
+                entries: &entries,
+            });
+            frame.shaped = Some((generation, group));
+        }
         let v = ctx.input.view;
         let (w, h) = (ctx.size().0 as f32, ctx.size().1 as f32);
         let gpu_view = GpuView {
@@ -502,7 +541,12 @@ impl TiledDeferredMode {
             timestamp_writes,
         });
         pass.set_pipeline(&shade);
-        pass.set_bind_group(0, &self.frame.as_ref().expect("uploaded").group, &[]);
+        let frame = self.frame.as_ref().expect("uploaded");
+        let frame_group = match &frame.shaped {
+            Some((_, g)) if shade_kinds(key.kinds).shaped() => g,
+            _ => &frame.group,
+        };
+        pass.set_bind_group(0, frame_group, &[]);
         pass.set_bind_group(1, &inputs, &[]);
         pass.set_bind_group(2, &textures.shade_group, &[]);
         if let Some(s) = ctx.shadow {

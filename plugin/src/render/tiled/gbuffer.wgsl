@@ -1,8 +1,10 @@
-// Tiled deferred G-buffer pass (MRT): 0 = exposed emitted + ambient radiance into the HDR
+// Tiled deferred G-buffer pass (MRT): 0 = exposed unlit radiance (emitted, ambient, environment /
+// irradiance volume) into the HDR
 // target, 1 = base colour + metallic (Rgba16Float), 2 = octahedral normal + perceptual
 // roughness + reflectance (Rgba16Float; the reflectance's sign is the receives-shadows bit,
 // receives.inc.wgsl); depth into the shared reverse-Z depth buffer.
-// Permutations: AMBIENT (the other light kinds add nothing here), BASE_COLOR_TEXTURE, SHADOWS
+// Permutations: the unlit kinds (AMBIENT, ENVIRONMENT/ENV_*, IRRADIANCE_VOLUME: the other
+// light kinds add nothing here), BASE_COLOR_TEXTURE, SHADOWS
 // (bind group 3: reads the draw's receives bit).
 
 #include "types.inc.wgsl"

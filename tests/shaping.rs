@@ -489,10 +489,11 @@ fn tiled_directional_cookie_scrolls_and_matches_the_reference() {
         let scene = antumbra::reference::ReferenceScene::from_world(world).unwrap();
         antumbra::reference::shape_factor(&scene, &scene.lights[0], p)
     };
-    let probe = Vec3::new(0.3, 0.0, 0.7);
+    // ±1.5 m about the camera axis: the same distance, so the same mip LOD.
+    let probe = Vec3::new(1.5, 0.0, 0.7);
     let at_2 = factor(&mut world, probe);
     world.resource_mut::<CookieClock>().elapsed_s = 0.0;
     let at_0 = factor(&mut world, probe - Vec3::new(3.0, 0.0, 0.0));
     println!("shaping factor at t=2: {at_2}, shifted at t=0: {at_0}");
-    assert!((at_2 - at_0).abs().max_element() < 1e-3, "{at_2} vs {at_0}");
+    assert!((at_2 - at_0).abs().max_element() < 1e-4, "{at_2} vs {at_0}");
 }

@@ -329,7 +329,38 @@ pub fn run(args: &Args) -> Result<(), String> {
     println!(
         "(environment modes and the volume: 'extra' is relative to the ambient constant; errors are of the peak)"
     );
+    layout_cost_row(&mut renderer, size, &profile, &env, &volume)?;
     spacing_table(&env)
+}
+
+/// A scene without shaping (the plain spot) on this renderer, whose frame layout holds the
+/// shaping bindings 3–9 (placeholders), against a renderer whose layout lacks them — the
+/// frame layout before light shaping existed; the shaders are the same either way (the
+/// permutation declares nothing). Interleaved A B A B A B in one run; prints the ratio of the
+/// medians (the bound: within ±5 %).
+fn layout_cost_row(
+    renderer: &mut Renderer,
+    size: UVec2,
+    profile: &IesProfile,
+    env: &EnvironmentLight,
+    volume: &Volume,
+) -> Result<(), String> {
+    let mut bare = Renderer::headless_without_shaping_bindings().map_err(|e| e.to_string())?;
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for _ in 0..3 {
+        for (r, out) in [(&mut *renderer, &mut with), (&mut bare, &mut without)] {
+            let (mut world, mut schedule) = world(Case::Spot, size, profile, env, volume);
+            out.push(time(r, &mut world, &mut schedule, size));
+        }
+    }
+    let errors = bare.validation_errors().lock().map(|v| v.len()).unwrap_or(0);
+    let (a, b) = (median(with), median(without));
+    println!(
+        "plain scene, frame layout with vs without shaping bindings 3-9: {a:.3} / {b:.3} ms, ratio {:.3} ({} validation errors without)",
+        a / b,
+        errors
+    );
+    Ok(())
 }
 
 /// The volume scene for accuracy and bake cost: the floor, a white wall and a spot lighting

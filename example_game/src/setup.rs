@@ -115,6 +115,10 @@ impl Game {
         let mut t = self.world.resource_mut::<Time>();
         t.delta_s = dt_s;
         t.elapsed_s += dt_s;
+        // Scrolls tiled cookies (cloud shadows); ignored by frames without one.
+        self.world
+            .resource_mut::<antumbra::light::CookieClock>()
+            .elapsed_s += f64::from(dt_s);
         self.schedule.run(&mut self.world);
     }
 

@@ -11,6 +11,7 @@ pub mod environment_light;
 pub mod shaping;
 mod shaping_frame;
 mod shaping_gpu;
+mod shaping_tiled;
 
 pub use bounds::spot_bounding_sphere;
 pub use components::*;

@@ -154,12 +154,27 @@ impl Renderer {
         queue: wgpu::Queue,
         output_format: wgpu::TextureFormat,
     ) -> Self {
+        Self::new_with(device, queue, output_format, true)
+    }
+
+    /// `shaping_bindings: false` builds the frame layout without bindings 3–9, as it was
+    /// before light shaping existed: only for scenes without cookies, IES, environment or
+    /// volumes (their permutations would not match), to measure what the bindings cost.
+    fn new_with(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        output_format: wgpu::TextureFormat,
+        shaping_bindings: bool,
+    ) -> Self {
         let layouts = frame::SharedLayouts {
-            frame: forward::frame_layout(&device),
+            frame: forward::frame_layout_with(&device, shaping_bindings),
             material_texture: forward::material_texture_layout(&device),
             shadow: shadow::layout(&device),
         };
-        let shaping = shaping::ShapingGpu::new(&device);
+        let mut shaping = shaping::ShapingGpu::new(&device);
+        if !shaping_bindings {
+            shaping = shaping.unbound();
+        }
         let frame = upload::FrameBuffers::new(&device, &layouts.frame, &shaping);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("antumbra material sampler"),
@@ -200,11 +215,24 @@ impl Renderer {
 
     /// A renderer on its own headless device, drawing into `Rgba8UnormSrgb` targets.
     pub fn headless() -> Result<Self, RenderError> {
+        Self::headless_with(true)
+    }
+
+    /// A headless renderer whose frame layout lacks the light-shaping bindings 3–9 (the
+    /// layout before they existed). For `bench lights` only: it renders scenes without
+    /// cookies, IES, environment and irradiance volumes; others fail validation.
+    #[doc(hidden)]
+    pub fn headless_without_shaping_bindings() -> Result<Self, RenderError> {
+        Self::headless_with(false)
+    }
+
+    fn headless_with(shaping_bindings: bool) -> Result<Self, RenderError> {
         let context = GpuContext::new_headless()?;
-        let mut r = Self::new(
+        let mut r = Self::new_with(
             context.device.clone(),
             context.queue.clone(),
             wgpu::TextureFormat::Rgba8UnormSrgb,
+            shaping_bindings,
         );
         r.context = Some(context);
         Ok(r)

@@ -76,6 +76,8 @@ mod lights_demo;
 #[cfg(test)]
 mod pillar;
 #[cfg(test)]
+mod shaping_tests;
+#[cfg(test)]
 mod tests;
 
 use std::fmt;

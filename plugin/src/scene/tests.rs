@@ -111,7 +111,9 @@ fn showcase_loads_and_spawns() {
 #[test]
 fn round_trip_gives_the_same_scene() {
     let showcase = load_scene_file(assets_root().join("scenes/showcase.ron")).unwrap();
-    for scene in [showcase, many_lights_scene(5)] {
+    // shaping.ron: cookies, an IES profile, the environment and an irradiance volume.
+    let shaping = load_scene_file(assets_root().join("scenes/shaping.ron")).unwrap();
+    for scene in [showcase, many_lights_scene(5), shaping] {
         let text = scene_to_ron(&scene).unwrap();
         assert_eq!(load(&text).unwrap_or_else(|e| panic!("{e}\n{text}")), scene);
     }

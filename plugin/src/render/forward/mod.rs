@@ -114,6 +114,12 @@ pub fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
 
 /// Layout of bind group 0 shared by the geometry passes: view uniform, lights, draws.
 pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    frame_layout_with(device, true)
+}
+
+/// [`frame_layout`], optionally without the shaping bindings 3–9 (the layout before light
+/// shaping existed: `Renderer::headless_without_shaping_bindings`, for `bench lights`).
+pub fn frame_layout_with(device: &wgpu::Device, shaping: bool) -> wgpu::BindGroupLayout {
     let storage = |binding| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -138,10 +144,12 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         storage(1),
         storage(2),
     ];
-    // Bindings 3–7: light shaping and the environment (placeholders when unused).
-    entries.extend(crate::render::shaping::layout_entries(
-        wgpu::ShaderStages::VERTEX_FRAGMENT,
-    ));
+    // Bindings 3–9: light shaping and the environment (placeholders when unused).
+    if shaping {
+        entries.extend(crate::render::shaping::layout_entries(
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ));
+    }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("antumbra frame layout"),
         entries: &entries,

@@ -199,6 +199,8 @@ pub struct ShapingGpu {
     /// Bumped whenever a resource is replaced (passes with their own bind groups holding
     /// these resources, e.g. tiled deferred's compute group 0, rebuild on a change).
     generation: u64,
+    /// The frame layout has no bindings 3–9 (bench only).
+    unbound: bool,
 }
 
 fn texture(
@@ -330,6 +332,7 @@ impl ShapingGpu {
             uploaded_map: None,
             uploaded_volumes: None,
             generation: 0,
+            unbound: false,
         }
     }
 
@@ -488,8 +491,18 @@ impl ShapingGpu {
         regroup
     }
 
-    /// Bind-group entries 3–9.
+    /// Leaves bindings 3–9 out of the frame group (a frame layout without them, see
+    /// `Renderer::headless_without_shaping_bindings`).
+    pub fn unbound(mut self) -> Self {
+        self.unbound = true;
+        self
+    }
+
+    /// Bind-group entries 3–9 (none when [`ShapingGpu::unbound`]).
     pub fn entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
+        if self.unbound {
+            return Vec::new();
+        }
         vec![
             wgpu::BindGroupEntry {
                 binding: 3,

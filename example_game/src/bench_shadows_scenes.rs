@@ -313,6 +313,8 @@ pub fn shadowed(spots: usize, points: usize, technique: ShadowTechnique) -> Scen
             range_m: 8.0,
             radius_m: 0.0,
             shadows: Some(settings(1024)),
+            cookie: None,
+            profile: None,
         }));
     }
     scene.lights = lights;

@@ -202,8 +202,12 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
 #[test]
 #[ignore = "writes assets/scenes/shaping.irrvol"]
 fn bake_shaping_scene_volume() {
-    let mut scene = shaping_scene();
+    // Without the volume's file (it is what this writes).
+    let text = std::fs::read_to_string(assets_root().join("scenes/shaping.ron")).unwrap();
+    let text = text.replace("file: \"scenes/shaping.irrvol\",", "");
+    let mut scene = load_scene_str(&text, "shaping.ron", &assets_root()).unwrap();
     let v = scene.irradiance_volumes[0].clone();
+    assert!(v.file.is_none());
     scene.irradiance_volumes.clear();
     let mut world = World::new();
     let mut schedule = Schedule::default();
@@ -226,5 +230,5 @@ fn bake_shaping_scene_volume() {
         report.probes,
         report.ms_per_probe()
     );
-    crate::irradiance::file::save(&assets_root().join(v.file.unwrap()), &probes).unwrap();
+    crate::irradiance::file::save(&assets_root().join("scenes/shaping.irrvol"), &probes).unwrap();
 }

@@ -1,6 +1,7 @@
 // Deferred G-buffer pass: every opaque mesh writes its material and normal, plus the radiance
-// that needs no light (emitted + ambient) straight into the HDR target, so the light passes
-// only add. Permutations: AMBIENT, BASE_COLOR_TEXTURE (adds bind group 1), SHADOWS (bind
+// that needs no light (emitted + ambient + environment / irradiance volume) straight into the
+// HDR target, so the light passes only add. Permutations: the unlit kinds (AMBIENT,
+// ENVIRONMENT/ENV_*, IRRADIANCE_VOLUME), BASE_COLOR_TEXTURE (adds bind group 1), SHADOWS (bind
 // group 3: the draw's receives-shadows bit goes into the sign of RT1.a, receives.inc.wgsl).
 
 #include "types.inc.wgsl"

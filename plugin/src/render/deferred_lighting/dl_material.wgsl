@@ -3,7 +3,8 @@
 //   L = diffuse_colour / π · Σ E(n·l)  +  tint · Σ E·D·V·F_y·(n·l)  +  unlit
 // tint = F(n·v) / Y(F(n·v)) colours the specular of metals (1 for dielectrics): per-light
 // Fresnel is computed for the grey Y(F0) (see the module docs).
-// Permutations: AMBIENT, BASE_COLOR_TEXTURE (adds bind group 1).
+// Permutations: the unlit kinds (AMBIENT, ENVIRONMENT/ENV_*, IRRADIANCE_VOLUME: unlit_radiance
+// at the mesh's own position and normal), BASE_COLOR_TEXTURE (adds bind group 1).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"

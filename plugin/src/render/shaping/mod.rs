@@ -23,6 +23,13 @@
 //! kinds (depth pre-pass, shadow pass, G-buffer passes) stay compatible with every frame's bind
 //! group. A frame that does not use a feature binds a 1×1 (or 1-record) placeholder there and
 //! its shaders declare nothing: no sampling, no branch, no upload.
+//!
+//! Where each part is evaluated: the per-light factor (IES, cookies; `LightKinds::lights_only`)
+//! in every pass that shades lights — the forward passes, the deferred light volumes (each
+//! kind's module with only the shaping its lights can have), the tiled-deferred compute pass
+//! (its own group 0 plus [`ShapingGpu::light_entries`]); the diffuse environment / volume
+//! term (`LightKinds::unlit_only`) in the pass that writes unlit radiance (forward passes,
+//! the deferred G-buffer pass, the deferred-lighting material pass).
 
 use std::collections::BTreeSet;
 use std::sync::Arc;

@@ -24,12 +24,16 @@ use std::f32::consts::PI;
 const SIZE: UVec2 = UVec2::new(64, 64);
 const ALBEDO: f32 = 0.5;
 /// Issue bound for the IES pool. Measured worst (lavapipe, 2 cores): rotational 0.129 %,
-/// bilateral rotated 30° 0.098 %, identical in Forward, Clustered, TiledForward, multi-pass.
+/// bilateral rotated 30° 0.098 %, identical in every mode but DeferredLighting (0.130 % /
+/// 0.138 %: its light buffer is f16).
 const IES_MAX_REL: f32 = 0.02;
 /// GPU vs reference, relative to the image's peak, 99th percentile of lit pixels. The HDR
 /// target is f16 (≈ 0.05 %); the rest is f32 ordering in the same formulas.
-/// Measured (lavapipe): cookies p99 0.053 % (max 0.056 %) in Forward and Clustered;
-/// environment SH9 0.050 %, irradiance map 0.054 %, ambient 0.053 %.
+/// Measured (lavapipe), p99 (max) of the peak, all seven modes: cookies 0.053 % (0.056 %),
+/// ForwardMultiPass 0.085 % (0.112 %: its f16 accumulators), DeferredLighting 0.088 %
+/// (0.125 %); environment SH9 / map / ambient 0.050 / 0.054 / 0.053 %, Deferred 0.102 / 0.108
+/// / 0.087 % (its split-sum remainder is f16 too); irradiance volume 0.042 % (0.055 %) in
+/// every mode; tiled directional cookie 0.060 % (0.062 %), DeferredLighting 0.112 % (0.142 %).
 const MAX_REL_P99: f32 = 0.01;
 
 fn floor_world(camera_height: f32) -> (World, Schedule) {

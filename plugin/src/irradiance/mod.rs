@@ -25,6 +25,7 @@
 
 pub mod bake;
 pub mod file;
+pub mod rebake;
 
 use std::sync::Arc;
 

@@ -39,7 +39,7 @@ struct FrameCopy {
     lights: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// The same plus the shaping records, IES atlas and cookies (bindings 3–5), for frames
-    /// with shaped lights, made for `ShapingGpu::generation` .0.
+    /// with shaped lights, tagged with the `ShapingGpu::generation` it was made for.
     shaped: Option<(u64, wgpu::BindGroup)>,
     stale: bool,
 }

@@ -446,17 +446,18 @@ fn tiled_directional_cookie_scrolls_and_matches_the_reference() {
         .map(|i| {
             let (x, y) = (i % n, i / n);
             // Soft blobs: smooth enough that mip filtering is not the whole story.
-            let v = 0.55 + 0.45 * ((x as f32 / n as f32 * 6.283).sin() * (y as f32 / n as f32 * 6.283).cos());
+            let (u, w) = (x as f32 / n as f32, y as f32 / n as f32);
+            let v = 0.55
+                + 0.45 * ((u * std::f32::consts::TAU).sin() * (w * std::f32::consts::TAU).cos());
             Vec4::new(v, v, v, 1.0)
         })
         .collect();
-    let cookie = Cookie::new(
-        CookieImage::from_layers(CookieKind::Tiled, &[(n, n, texels)]).unwrap(),
-    )
-    .with_tiling(CookieTiling {
-        scale_m: 4.0,
-        scroll_m_per_s: glam::Vec2::new(1.5, 0.0),
-    });
+    let cookie =
+        Cookie::new(CookieImage::from_layers(CookieKind::Tiled, &[(n, n, texels)]).unwrap())
+            .with_tiling(CookieTiling {
+                scale_m: 4.0,
+                scroll_m_per_s: glam::Vec2::new(1.5, 0.0),
+            });
     // Straight down, light-local x = world x (looking along −Y with up −Z).
     world.spawn((
         DirectionalLight {

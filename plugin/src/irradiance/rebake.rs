@@ -33,9 +33,10 @@ pub enum ChangeBounds {
 impl ChangeBounds {
     fn aabb(self) -> (Vec3, Vec3) {
         match self {
-            ChangeBounds::Sphere { center, radius_m } => {
-                (center - Vec3::splat(radius_m), center + Vec3::splat(radius_m))
-            }
+            ChangeBounds::Sphere { center, radius_m } => (
+                center - Vec3::splat(radius_m),
+                center + Vec3::splat(radius_m),
+            ),
             ChangeBounds::Aabb { min, max } => (min, max),
         }
     }
@@ -81,8 +82,13 @@ pub fn rebake_touched(
             .iter()
             .any(|c| touches(*world_from_local, *c, reach_m))
         {
-            let (fresh, report) =
-                bake_volume(scene, *world_from_local, probes.resolution, options, &|_, _| {});
+            let (fresh, report) = bake_volume(
+                scene,
+                *world_from_local,
+                probes.resolution,
+                options,
+                &|_, _| {},
+            );
             *probes = fresh;
             done.push((i, report));
         }

@@ -250,8 +250,7 @@ pub fn cull_and_collect_lights(
         + removed_lights.7.read().count();
     // The clock matters only while a tiled cookie scrolls.
     let scrolling = clock.is_changed() && frame.kinds.cookie_tiled;
-    if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() && !scrolling
-    {
+    if changed.is_empty() && removed == 0 && !view.is_changed() && !frame.is_added() && !scrolling {
         return;
     }
     let start = std::time::Instant::now();

@@ -186,7 +186,6 @@ pub enum CookieKind {
     Tiled,
 }
 
-
 /// Cookie texels: `layers` (1 or 6) × [`COOKIE_LEVELS`] mips of linear RGBA, f16-rounded.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CookieImage {
@@ -362,7 +361,6 @@ impl Cookie {
     }
 }
 
-
 /// The light's rigid frame: light-local from world (scale removed; +X kept as φ = 0).
 pub fn light_from_world(t: &GlobalTransform) -> Mat4 {
     let (_, rotation, translation): (Vec3, Quat, Vec3) = t.0.to_scale_rotation_translation();
@@ -431,7 +429,6 @@ pub fn cookie_uv_cube(local_dir: Vec3) -> (u32, Vec2) {
     (face as u32, st * 0.5 + Vec2::splat(0.5))
 }
 
-
 /// Mip LOD: log2 of the ratio of the pixel's world footprint (`pixel_m`) to a cookie texel's
 /// world footprint at the point (`texel_m`), clamped to the chain.
 pub fn cookie_lod(pixel_m: f32, texel_m: f32) -> f32 {
@@ -458,7 +455,6 @@ pub fn cookie_sample(levels: &[Vec<Vec4>], uv: Vec2, lod: f32) -> Vec3 {
     let b = cookie_bilinear(&levels[l1 as usize], COOKIE_SIZE >> l1, uv);
     a + (b - a) * t
 }
-
 
 fn cookie_bilinear(texels: &[Vec4], size: u32, uv: Vec2) -> Vec3 {
     let m = (size - 1) as f32;

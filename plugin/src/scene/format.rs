@@ -8,13 +8,13 @@
 use glam::{EulerRot, Quat, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
+pub use super::format_shaping::*;
 use crate::camera::{Camera, Exposure};
 use crate::light::{
     AmbientLight, DirectionalLight, LuminousIntensity, PointLight, SpotLight, SpotMode,
 };
 use crate::mesh::Material;
 use crate::transform::Transform;
-pub use super::format_shaping::*;
 
 /// A whole scene: one camera, at most one ambient term, lights and drawable objects.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

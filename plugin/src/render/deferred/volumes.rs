@@ -344,54 +344,56 @@ impl LightVolumes {
             &self.layout
         };
         let shaping = draw.shaping_of(kinds);
-        self.pipelines.entry((draw, shadows, shaping)).or_insert_with(|| {
-            let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(
-                    Self::source_of(compose, draw, shadows, shaping).into(),
-                ),
-            });
-            let fullscreen = draw == VolumeDraw::Directional;
-            let positions = wgpu::VertexBufferLayout {
-                array_stride: 12,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-            };
-            let buffers = [Some(positions)];
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some(draw.entry()),
-                    compilation_options: Default::default(),
-                    buffers: if fullscreen { &[] } else { &buffers },
-                },
-                primitive: wgpu::PrimitiveState {
-                    // Back faces only: see the module docs.
-                    cull_mode: (!fullscreen).then_some(wgpu::Face::Front),
-                    ..Default::default()
-                },
-                depth_stencil: Some(stages::depth_state(
-                    false,
-                    if fullscreen {
-                        wgpu::CompareFunction::Less
-                    } else {
-                        wgpu::CompareFunction::LessEqual
+        self.pipelines
+            .entry((draw, shadows, shaping))
+            .or_insert_with(|| {
+                let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(&label),
+                    source: wgpu::ShaderSource::Wgsl(
+                        Self::source_of(compose, draw, shadows, shaping).into(),
+                    ),
+                });
+                let fullscreen = draw == VolumeDraw::Directional;
+                let positions = wgpu::VertexBufferLayout {
+                    array_stride: 12,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+                };
+                let buffers = [Some(positions)];
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&label),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(draw.entry()),
+                        compilation_options: Default::default(),
+                        buffers: if fullscreen { &[] } else { &buffers },
                     },
-                )),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets,
-                }),
-                multiview_mask: None,
-                cache: None,
+                    primitive: wgpu::PrimitiveState {
+                        // Back faces only: see the module docs.
+                        cull_mode: (!fullscreen).then_some(wgpu::Face::Front),
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(stages::depth_state(
+                        false,
+                        if fullscreen {
+                            wgpu::CompareFunction::Less
+                        } else {
+                            wgpu::CompareFunction::LessEqual
+                        },
+                    )),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some("fs_main"),
+                        compilation_options: Default::default(),
+                        targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
             })
-        })
     }
 
     /// Records one instanced draw per light kind present (the caller set groups 0 and 1 —

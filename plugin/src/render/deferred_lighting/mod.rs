@@ -438,9 +438,13 @@ impl DeferredLightingMode {
         if let Some(s) = ctx.shadow {
             pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
         }
-        ctx.report.draw_calls +=
-            self.volumes
-                .draw(ctx.device, &mut pass, &ctx.input.lights.lights, shadows, kinds);
+        ctx.report.draw_calls += self.volumes.draw(
+            ctx.device,
+            &mut pass,
+            &ctx.input.lights.lights,
+            shadows,
+            kinds,
+        );
         drop(pass);
         encoder.pop_debug_group();
 

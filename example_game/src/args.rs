@@ -49,7 +49,10 @@ flags:
   --samples S     compare: shadow rays per light per pixel for sized lights (default 16)
   --unshadowed    compare: the reference ignores shadows too
   --no-mask       compare: keep silhouette-edge pixels in the metrics
-  --lights LIST   bench modes: light counts, e.g. 1,4,16 (default 16,64,256,1024,4096)";
+  --lights LIST   bench modes: light counts, e.g. 1,4,16 (default 16,64,256,1024,4096)
+
+window keys: drag/wheel orbit, WASD fly, click/L/G lights, T torch, P/N day-night, 1-7/0 mode,
+  M MSAA 1x/4x, F2 debug view, C cascade tint, F1 inspector, Esc quit (README \"Example game\")";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Command {

@@ -405,6 +405,7 @@ fn degenerate_geometry(game: &mut Game) {
             v([1.0, 1.0, 0.0], [0.0, -1.0e-39, 0.0]),
         ],
         indices: vec![0, 1, 2, 3, 3, 3, 4, 5, 6],
+        tangents: Vec::new(),
     };
     let id = game.world.resource_mut::<MeshStore>().add(mesh);
     for (t, s) in [

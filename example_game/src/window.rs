@@ -7,7 +7,9 @@
 //! the wheel zooms. `F` toggles fly: WASD, Q/E down/up, right-drag looks, Shift is faster.
 //! WASD in orbit mode switches to fly. Game keys ([`play`]): `P` pauses the day/night cycle,
 //! `N` skips half a day, `T` the torch, `L` the light at the screen centre, `G` all point and
-//! spot lights; a click toggles the light under the cursor.
+//! spot lights; a click toggles the light under the cursor. Renderer keys ([`render_keys`]):
+//! `M` MSAA 1×/4× (a refusal, e.g. in a deferred mode, shows in the title), `F2` the next debug
+//! view the mode shows, `C` the shadow-cascade tint.
 //! `Esc` quits. `F1` toggles the Antumbra inspector (egui; see [`overlay`]), which gets every
 //! event first: what it takes (clicks on the panel, typing into a field) the camera ignores.
 //! `--screenshot-after N --out FILE` saves frame N of the window, overlay included, and exits.
@@ -17,6 +19,7 @@
 
 mod overlay;
 mod play;
+mod render_keys;
 
 use std::collections::HashSet;
 use std::sync::Arc;
@@ -289,6 +292,8 @@ struct App {
     reload: Option<HotReload>,
     /// Day/night, the torch, toggling lights.
     play: Play,
+    /// M / F2 / C and their notice in the title.
+    render_keys: render_keys::RenderKeys,
 }
 
 impl App {
@@ -426,8 +431,10 @@ impl App {
             let gpu_ms: f64 = stats.gpu_ms.iter().map(|(_, ms)| ms).sum();
             let (v, t, d) = (stats.lights_visible, stats.lights_total, stats.draw_calls);
             let mode = if self.control.fly { "fly" } else { "orbit" };
+            let notice = self.render_keys.notice().map(|n| format!(" — {n}"));
             gpu.window.set_title(&format!(
-                "Antumbra — {fps:.0} fps — lights {v}/{t} draws {d} gpu {gpu_ms:.2} ms — {mode} (F)"
+                "Antumbra — {fps:.0} fps — lights {v}/{t} draws {d} gpu {gpu_ms:.2} ms — {mode} (F){}",
+                notice.unwrap_or_default()
             ));
             (self.clock.1, self.clock.3) = (now, 0);
         }
@@ -466,6 +473,11 @@ impl ApplicationHandler for App {
             let centre = self.viewport_size().map(|s| s * 0.5);
             let ray = centre.and_then(|c| self.view_ray(c));
             if let Some(msg) = self.play.key(&mut self.game.world, code, self.camera, ray) {
+                return println!("{msg}");
+            }
+            if let Some(gpu) = self.gpu.as_mut()
+                && let Some(msg) = self.render_keys.key(&mut gpu.renderer, code)
+            {
                 return println!("{msg}");
             }
             // WASD in orbit mode starts flying from where the camera is.
@@ -587,8 +599,10 @@ pub fn run(args: &Args) -> Result<(), String> {
         }
     });
     let event_loop = EventLoop::new().map_err(|e| format!("event loop: {e}"))?;
+    println!("{}", render_keys::HELP);
     let now = Instant::now();
     let play = Play::new(&mut game.world);
+    let render_keys = render_keys::RenderKeys::default();
     let mut app = App {
         control: Control::new(&camera.map_or(Transform::IDENTITY, |c| c.1)),
         camera: camera.map(|c| c.0),
@@ -604,6 +618,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         frames: 0,
         reload,
         play,
+        render_keys,
     };
     let result = event_loop.run_app(&mut app);
     app.error

@@ -7,7 +7,8 @@ use bevy_ecs::prelude::*;
 use glam::{Mat3, Mat4};
 
 use crate::gpu_types::GpuDraw;
-use crate::mesh::{Material, Mesh3d, MeshId, TextureId};
+use crate::mesh::{Material, Mesh3d, MeshId};
+use crate::surface::MaterialTextures;
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
 
@@ -16,7 +17,8 @@ use crate::transform::GlobalTransform;
 pub struct DrawItem {
     pub entity: Entity,
     pub mesh: MeshId,
-    pub base_color_texture: Option<TextureId>,
+    /// The material's textures (`None`: none, the untextured permutation).
+    pub textures: Option<MaterialTextures>,
     /// Alpha-blended (`Material::blend`): opaque passes skip it, the transparent pass draws it.
     pub blend: bool,
     /// Shader constants for this draw.
@@ -51,7 +53,12 @@ pub fn gpu_draw(material: &Material, world_from_local: Mat4) -> GpuDraw {
         metallic: material.metallic,
         perceptual_roughness: material.roughness,
         reflectance: material.reflectance,
-        _pad: [0.0; 2],
+        normal_scale: if material.normal_texture.is_some() {
+            material.normal_scale
+        } else {
+            0.0
+        },
+        _pad: 0.0,
     }
 }
 
@@ -72,7 +79,7 @@ pub fn prepare_frame_draws(
         .map(|(entity, mesh, material, transform)| DrawItem {
             entity,
             mesh: mesh.0,
-            base_color_texture: material.base_color_texture,
+            textures: material.textures(),
             blend: material.blend,
             gpu: gpu_draw(material, Mat4::from(transform.0)),
         })

@@ -66,7 +66,10 @@ pub struct GpuDraw {
     pub metallic: f32,
     pub perceptual_roughness: f32,
     pub reflectance: f32,
-    pub _pad: [f32; 2],
+    /// glTF `normalTexture.scale`; 0 when the material has no normal map (the shader's
+    /// perturbation then returns the interpolated normal exactly).
+    pub normal_scale: f32,
+    pub _pad: f32,
 }
 
 /// `GpuShadowLight::technique` values. Must match `SHADOW_TECHNIQUE_*` in shadow_types.inc.wgsl.

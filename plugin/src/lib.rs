@@ -40,6 +40,7 @@ pub mod scene;
 pub mod shading;
 pub mod shadow;
 pub mod stats;
+pub mod surface;
 pub mod transform;
 
 use bevy_ecs::prelude::*;

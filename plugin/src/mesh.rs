@@ -29,6 +29,10 @@ pub struct MeshData {
     pub name: String,
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
+    /// Per-vertex tangents (xyz along +u, w = bitangent sign), e.g. glTF `TANGENT`; empty (or
+    /// not one per vertex) = generated with MikkTSpace when a normal map needs them
+    /// (`surface::mesh_tangents`).
+    pub tangents: Vec<[f32; 4]>,
 }
 
 impl MeshData {
@@ -176,6 +180,18 @@ pub struct Material {
     /// Multiplies `base_color` (sRGB-decoded on sampling).
     #[serde(skip)]
     pub base_color_texture: Option<TextureId>,
+    /// glTF metallic-roughness map (linear): B × `metallic`, G × `roughness`.
+    #[serde(skip)]
+    pub metallic_roughness_texture: Option<TextureId>,
+    /// Tangent-space normal map (linear, glTF convention: +Y up the image).
+    #[serde(skip)]
+    pub normal_texture: Option<TextureId>,
+    /// glTF `normalTexture.scale`: multiplies the map's X and Y. 1 by default.
+    #[serde(skip)]
+    pub normal_scale: f32,
+    /// Multiplies `emissive_nits` (sRGB-decoded on sampling).
+    #[serde(skip)]
+    pub emissive_texture: Option<TextureId>,
     /// 0 = dielectric, 1 = metal.
     pub metallic: f32,
     /// Perceptual roughness in [0, 1] (α = roughness²).
@@ -196,6 +212,10 @@ impl Default for Material {
         Self {
             base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
             base_color_texture: None,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+            emissive_texture: None,
             metallic: 0.0,
             roughness: 0.5,
             reflectance: 0.5,
@@ -206,6 +226,17 @@ impl Default for Material {
 }
 
 impl Material {
+    /// The textures this material binds (`None` when it has none: the untextured permutation).
+    pub fn textures(&self) -> Option<crate::surface::MaterialTextures> {
+        crate::surface::MaterialTextures {
+            base_color: self.base_color_texture,
+            metallic_roughness: self.metallic_roughness_texture,
+            normal: self.normal_texture,
+            emissive: self.emissive_texture,
+        }
+        .non_empty()
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         if !self.base_color.is_finite()
             || self.base_color.min_element() < 0.0
@@ -224,6 +255,9 @@ impl Material {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(format!("{name} must be in [0, 1], got {v}"));
             }
+        }
+        if !self.normal_scale.is_finite() {
+            return Err(format!("normal_scale must be finite, got {}", self.normal_scale));
         }
         if !self.emissive_nits.is_finite() || self.emissive_nits.min_element() < 0.0 {
             return Err(format!(
@@ -260,6 +294,7 @@ pub mod primitives {
             name: "plane".into(),
             vertices,
             indices: vec![0, 1, 2, 0, 2, 3],
+            tangents: Vec::new(),
         }
     }
 
@@ -289,6 +324,7 @@ pub mod primitives {
             name: "cube".into(),
             vertices,
             indices,
+            tangents: Vec::new(),
         }
     }
 
@@ -326,6 +362,7 @@ pub mod primitives {
             name: "sphere".into(),
             vertices,
             indices,
+            tangents: Vec::new(),
         }
     }
 

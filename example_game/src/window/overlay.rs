@@ -44,6 +44,8 @@ impl Overlay {
     ) -> Self {
         let mut inspector = InspectorState::new(mode);
         inspector.open = open;
+        // The cookie / IES / environment / probe file fields resolve against the assets root.
+        inspector.shaping.assets_root = crate::setup::assets_root(scene);
         // "Save" writes back to the scene file; its objects come from the loaded SceneDesc.
         match antumbra::scene::load_scene_file(scene) {
             Ok(base) => {

@@ -204,6 +204,7 @@ fn shadows_block(ui: &mut Ui, world: &mut World, state: &mut InspectorState, e: 
     };
     ui.separator();
     super::shadows_ui::shadow_editor(ui, world, state, e, value.kind());
+    super::shaping_ui::shaping_editor(ui, world, &mut state.shaping, e, value.kind());
 }
 
 fn light_fields(ui: &mut Ui, state: &InspectorState, v: &LightValue, edit: &mut Option<LightEdit>) {

@@ -32,6 +32,7 @@ mod integration;
 mod lights_ui;
 mod renderer_ui;
 mod shadows_ui;
+pub mod shaping_ui;
 pub mod world;
 
 #[cfg(test)]
@@ -99,6 +100,8 @@ pub struct InspectorState {
     shadow_error: Option<String>,
     /// The yaw/pitch/roll last typed for an entity and the rotation they produced.
     euler: Option<(Entity, Quat, Vec3)>,
+    /// Cookie / IES / environment / irradiance-volume editors: typed paths, refusals, a bake.
+    pub shaping: shaping_ui::ShapingUi,
 }
 
 impl Default for InspectorState {
@@ -124,6 +127,7 @@ impl InspectorState {
             exposure_error: None,
             shadow_error: None,
             euler: None,
+            shaping: shaping_ui::ShapingUi::default(),
         }
     }
 
@@ -255,6 +259,13 @@ fn panel_contents(ui: &mut Ui, world: &mut World, state: &mut InspectorState) {
     CollapsingHeader::new("Objects (shadows)")
         .default_open(false)
         .show(ui, |ui| shadows_ui::objects_section(ui, world));
+    CollapsingHeader::new("Environment and irradiance volumes")
+        .default_open(false)
+        .show(ui, |ui| {
+            shaping_ui::environment_section(ui, world, &mut state.shaping);
+            ui.separator();
+            shaping_ui::volumes_section(ui, world, &mut state.shaping);
+        });
     CollapsingHeader::new("Renderer")
         .default_open(true)
         .show(ui, |ui| renderer_ui::renderer_section(ui, world, state));

@@ -307,3 +307,163 @@ fn frame_stats_history_records_cpu_and_gpu_time() {
             .is_some()
     );
 }
+
+fn assets() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+#[test]
+fn cookie_and_ies_load_through_the_light_panel_and_bad_files_are_refused() {
+    let mut h = harness();
+    h.get_by_label("lamp").click();
+    h.run();
+    let e = lamp(&mut h).0;
+    // A missing cookie file: refused with the loader's message, nothing inserted.
+    h.state_mut().state.shaping.cookie_path = "/nonexistent/cookie.png".into();
+    h.get_by_label("Load cookie").click();
+    h.run();
+    assert!(h.state().world.get::<crate::light::Cookie>(e).is_none());
+    let msg = h.state().state.shaping.errors["cookie"].clone();
+    assert!(msg.contains("cookie.png"), "{msg}");
+    h.get_by_label(&msg);
+    // A real image (a strip of six 4×4 faces written here) becomes the point light's cube
+    // cookie.
+    let dir = std::env::temp_dir().join(format!("antumbra_cookie_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("cookie.png");
+    image::RgbaImage::from_pixel(24, 4, image::Rgba([200, 100, 50, 255]))
+        .save(&png)
+        .unwrap();
+    h.state_mut().state.shaping.cookie_path = png.display().to_string();
+    h.get_by_label("Load cookie").click();
+    h.run();
+    assert!(
+        h.state().world.get::<crate::light::Cookie>(e).is_some(),
+        "{:?}",
+        h.state().state.shaping.errors
+    );
+    h.get_by_label("Remove cookie").click();
+    h.run();
+    assert!(h.state().world.get::<crate::light::Cookie>(e).is_none());
+
+    // IES: the LM-63-2002 example loads and the panel shows its max cd and lumens.
+    h.state_mut().state.shaping.ies_path = assets()
+        .join("profiles/lm63_2002_spec_example_typec.ies")
+        .display()
+        .to_string();
+    h.get_by_label("Load IES").click();
+    h.run();
+    let profile = h
+        .state()
+        .world
+        .get::<crate::light::LightProfile>(e)
+        .cloned();
+    let profile = profile.expect("profile inserted");
+    h.get_by_label(&format!(
+        "max {:.1} cd, {:.1} lm",
+        profile.profile.max_candela(),
+        profile.profile.lumens()
+    ));
+    h.state_mut().state.shaping.ies_path = "/nonexistent.ies".into();
+    h.get_by_label("Load IES").click();
+    h.run();
+    assert!(h.state().state.shaping.errors["ies"].contains("nonexistent.ies"));
+    assert!(
+        h.state()
+            .world
+            .get::<crate::light::LightProfile>(e)
+            .is_some(),
+        "last good profile kept"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn environment_scale_and_volume_grid_are_validated_and_a_bake_fills_the_probes() {
+    use crate::irradiance::IrradianceVolume;
+    use crate::light::EnvironmentLight;
+    let mut h = harness();
+    h.state_mut().state.shaping.environment_path = assets()
+        .join("textures/sky_gradient_sun.exr")
+        .display()
+        .to_string();
+    h.get_by_label("Environment and irradiance volumes").click();
+    h.run();
+    h.get_by_label("Load environment").click();
+    h.run();
+    let env = {
+        let world = &mut h.state_mut().world;
+        let mut q = world.query_filtered::<Entity, With<EnvironmentLight>>();
+        q.iter(world).next().expect("environment light added")
+    };
+    h.get_by_label("Intensity scale").set_value_accesskit(-1.0);
+    h.run();
+    assert_eq!(
+        h.state()
+            .world
+            .get::<EnvironmentLight>(env)
+            .unwrap()
+            .intensity_scale,
+        1.0
+    );
+    assert!(h.state().state.shaping.errors["environment"].contains("≥ 0"));
+    h.get_by_label("Intensity scale").set_value_accesskit(2.5);
+    h.run();
+    assert_eq!(
+        h.state()
+            .world
+            .get::<EnvironmentLight>(env)
+            .unwrap()
+            .intensity_scale,
+        2.5
+    );
+
+    let volume = h
+        .state_mut()
+        .world
+        .spawn((
+            IrradianceVolume {
+                resolution: glam::UVec3::splat(2),
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+        ))
+        .id();
+    h.run();
+    h.query_all_by_label("Grid")
+        .next()
+        .unwrap()
+        .set_value_accesskit(1.0);
+    h.run();
+    assert_eq!(
+        h.state()
+            .world
+            .get::<IrradianceVolume>(volume)
+            .unwrap()
+            .resolution
+            .x,
+        2
+    );
+    assert!(h.state().state.shaping.errors["volume"].contains("2–32"));
+    h.get_by_label("Bake").click();
+    for _ in 0..600 {
+        h.run();
+        if h.state()
+            .world
+            .get::<IrradianceVolume>(volume)
+            .unwrap()
+            .probes
+            .is_some()
+        {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let v = h
+        .state()
+        .world
+        .get::<IrradianceVolume>(volume)
+        .unwrap()
+        .clone();
+    assert_eq!(v.probes.expect("baked").probes.len(), 8);
+}

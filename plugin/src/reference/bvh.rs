@@ -199,6 +199,7 @@ mod tests {
             ],
             normals: [Vec3::Z; 3],
             uvs: [Vec2::ZERO; 3],
+            tangents: [glam::Vec4::ZERO; 3],
             draw: 0,
             surface: 0,
             casts_shadow,

@@ -58,6 +58,9 @@ pub struct ReferenceTriangle {
     /// normalises per hit, as the fragment shader does with the interpolated varying.
     pub normals: [Vec3; 3],
     pub uvs: [Vec2; 3],
+    /// World tangents (xyz `world_from_local × t`, w the sign, flipped by mirroring), as the
+    /// vertex shader makes them; zero unless the draw has a normal map.
+    pub tangents: [Vec4; 3],
     /// Index into [`ReferenceScene::draws`].
     pub draw: u32,
     /// Smooth-surface id, unique in the scene: triangles of one draw that share vertex indices
@@ -75,6 +78,13 @@ pub struct ReferenceDraw {
     /// Linear RGBA; alpha is ignored (opaque).
     pub base_color: Vec4,
     pub base_color_texture: Option<Arc<TextureData>>,
+    /// The material maps (see `crate::surface`): sampled with [`sample_bilinear`] like the
+    /// base colour and combined by `surface::apply_maps`, the WGSL's mirror.
+    pub metallic_roughness_texture: Option<Arc<TextureData>>,
+    pub normal_texture: Option<Arc<TextureData>>,
+    pub emissive_texture: Option<Arc<TextureData>>,
+    /// `GpuDraw::normal_scale` (0 without a normal map).
+    pub normal_scale: f32,
     pub metallic: f32,
     pub perceptual_roughness: f32,
     pub reflectance: f32,
@@ -92,6 +102,10 @@ impl Default for ReferenceDraw {
             entity: None,
             base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
             base_color_texture: None,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            emissive_texture: None,
+            normal_scale: 0.0,
             metallic: 0.0,
             perceptual_roughness: 0.5,
             reflectance: 0.5,
@@ -179,7 +193,19 @@ impl ReferenceScene {
     ) -> u32 {
         let draw_index = self.draws.len() as u32;
         let casts_shadow = draw.casts_shadow;
+        let tangents = if draw.normal_texture.is_some() {
+            crate::surface::mesh_tangents(mesh)
+        } else {
+            Vec::new()
+        };
         self.draws.push(draw);
+        let linear = Mat3::from_mat4(world_from_local);
+        let flip = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let tangent = |i: u32| {
+            tangents.get(i as usize).map_or(Vec4::ZERO, |t| {
+                (linear * Vec3::new(t[0], t[1], t[2])).extend(t[3] * flip)
+            })
+        };
         let surfaces = connected_surfaces(mesh);
         let base = self.next_surface;
         self.next_surface += surfaces.iter().copied().max().map_or(0, |m| m + 1);
@@ -190,6 +216,7 @@ impl ReferenceScene {
                     .map(|v| world_from_local.transform_point3(Vec3::from_array(v.position))),
                 normals: vs.map(|v| normal_from_local * Vec3::from_array(v.normal)),
                 uvs: vs.map(|v| Vec2::from_array(v.uv)),
+                tangents: [tri[0], tri[1], tri[2]].map(tangent),
                 draw: draw_index,
                 surface: base + surfaces[k],
                 casts_shadow,
@@ -217,15 +244,16 @@ impl ReferenceScene {
             let mesh = meshes
                 .get(item.mesh)
                 .ok_or(ReferenceError::MissingMesh(item.entity, item.mesh))?;
-            let texture = match item.base_color_texture {
-                Some(id) => Some(
-                    textures
-                        .get(id)
-                        .cloned()
-                        .ok_or(ReferenceError::MissingTexture(item.entity, id))?,
-                ),
-                None => None,
+            let set = item.textures.unwrap_or_default();
+            let get = |id: Option<TextureId>| match id {
+                Some(id) => textures
+                    .get(id)
+                    .cloned()
+                    .map(Some)
+                    .ok_or(ReferenceError::MissingTexture(item.entity, id)),
+                None => Ok(None),
             };
+            let texture = get(set.base_color)?;
             let g = &item.gpu;
             // The GPU's own matrices, so positions and normals are transformed identically.
             let world_from_local = Mat4::from_cols_array_2d(&g.world_from_local);
@@ -239,6 +267,10 @@ impl ReferenceScene {
                 entity: Some(item.entity),
                 base_color: Vec4::from_array(g.base_color),
                 base_color_texture: texture,
+                metallic_roughness_texture: get(set.metallic_roughness)?,
+                normal_texture: get(set.normal)?,
+                emissive_texture: get(set.emissive)?,
+                normal_scale: g.normal_scale,
                 metallic: g.metallic,
                 perceptual_roughness: g.perceptual_roughness,
                 reflectance: g.reflectance,

@@ -182,7 +182,7 @@ fn shade(
         .normalize_or(Vec3::Y);
     // The interpolated vertex normal as is (no flip towards the viewer): the fragment shader
     // does the same, and back-facing views are handled by the BRDF's |N·V|.
-    let n =
+    let mut n =
         (tri.normals[0] * w0 + tri.normals[1] * hit.u + tri.normals[2] * hit.v).normalize_or(ng);
     // Bounce rays (probe bakes) look back along the ray, not towards the camera.
     let v = if ctx.bounce {
@@ -190,15 +190,49 @@ fn shade(
     } else {
         (scene.camera.position - p).normalize_or(-dir)
     };
-    let mut base = draw.base_color.truncate();
-    if let Some(tex) = &draw.base_color_texture {
+    let (mut base, mut metallic, mut roughness) =
+        (draw.base_color.truncate(), draw.metallic, draw.perceptual_roughness);
+    let mut emissive = draw.emissive;
+    let maps = [
+        &draw.base_color_texture,
+        &draw.metallic_roughness_texture,
+        &draw.normal_texture,
+        &draw.emissive_texture,
+    ];
+    if maps.iter().any(|m| m.is_some()) {
+        // The shader's textured permutation: every map sampled (absent = white), then glTF's
+        // rules in `surface::apply_maps`.
         let uv: Vec2 = tri.uvs[0] * w0 + tri.uvs[1] * hit.u + tri.uvs[2] * hit.v;
-        base *= sample_bilinear(tex, uv).truncate();
+        let sample = |m: &Option<std::sync::Arc<crate::mesh::TextureData>>| {
+            m.as_ref().map_or(glam::Vec4::ONE, |t| sample_bilinear(t, uv))
+        };
+        let texels = crate::surface::Texels {
+            base_color: sample(maps[0]),
+            metallic_roughness: sample(maps[1]),
+            normal: sample(maps[2]),
+            emissive: sample(maps[3]),
+        };
+        let factors = crate::surface::SurfaceFactors {
+            base_color: draw.base_color,
+            metallic,
+            perceptual_roughness: roughness,
+            emissive,
+            normal_scale: draw.normal_scale,
+        };
+        let t = crate::surface::interpolate_tangent(&tri.tangents, w0, hit.u, hit.v);
+        let s = crate::surface::apply_maps(&factors, &texels, n, t);
+        (base, metallic, roughness, emissive, n) = (
+            s.base_color.truncate(),
+            s.metallic,
+            s.perceptual_roughness,
+            s.emissive,
+            s.normal,
+        );
     }
     let surface = SurfaceParams {
         base_color: base,
-        metallic: draw.metallic,
-        perceptual_roughness: draw.perceptual_roughness,
+        metallic,
+        perceptual_roughness: roughness,
         reflectance: draw.reflectance,
     };
     // Shadow rays leave from the side the camera sees: a light behind the geometric surface
@@ -208,7 +242,7 @@ fn shade(
     let shadow_origin = p + ng_view * eps;
     let trace_shadows = ctx.options.shadows && draw.receives_shadow;
 
-    let mut ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + draw.emissive;
+    let mut ambient_and_emissive = surface.diffuse_color() * scene.ambient_nits + emissive;
     // Lambert: radiance = diffuse colour × E(n) / π (unshadowed, as on the GPU).
     ambient_and_emissive +=
         surface.diffuse_color() * (diffuse_irradiance(scene, p, n) * std::f32::consts::FRAC_1_PI);

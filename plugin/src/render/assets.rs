@@ -1,6 +1,7 @@
 //! GPU copies of the `MeshStore` and `TextureStore`, uploaded lazily on first use.
 //!
-//! Consumes CPU meshes/textures by id; produces vertex/index buffers and texture bind groups.
+//! Consumes CPU meshes/textures by id; produces vertex/index buffers and material bind groups
+//! (per mesh × texture set, as the group holds the mesh's tangents).
 //! Stores are append-only, so an uploaded id never goes stale.
 
 use std::collections::HashMap;
@@ -8,7 +9,9 @@ use std::collections::hash_map::Entry;
 
 use wgpu::util::DeviceExt;
 
+use super::material;
 use crate::mesh::{MeshId, MeshStore, TextureId, TextureStore};
+use crate::surface::MaterialTextures;
 
 pub struct GpuMesh {
     pub vertices: wgpu::Buffer,
@@ -22,7 +25,12 @@ pub struct GpuAssets {
     mesh_store: u64,
     texture_store: u64,
     meshes: HashMap<MeshId, GpuMesh>,
-    textures: HashMap<TextureId, wgpu::BindGroup>,
+    textures: HashMap<TextureId, wgpu::TextureView>,
+    /// Per mesh, built on its first textured draw (untextured meshes never get one).
+    tangents: HashMap<MeshId, wgpu::Buffer>,
+    materials: HashMap<(MeshId, MaterialTextures), wgpu::BindGroup>,
+    /// 1×1 white, sRGB and linear, for a textured material's absent maps.
+    white: Option<[wgpu::TextureView; 2]>,
 }
 
 impl GpuAssets {
@@ -30,10 +38,13 @@ impl GpuAssets {
     pub fn bind_stores(&mut self, meshes: &MeshStore, textures: &TextureStore) {
         if self.mesh_store != meshes.store_id() {
             self.meshes.clear();
+            self.tangents.clear();
+            self.materials.clear();
             self.mesh_store = meshes.store_id();
         }
         if self.texture_store != textures.store_id() {
             self.textures.clear();
+            self.materials.clear();
             self.texture_store = textures.store_id();
         }
     }
@@ -74,70 +85,64 @@ impl GpuAssets {
         self.meshes.get(&id)
     }
 
-    /// An already uploaded texture's bind group.
-    pub fn uploaded_texture(&self, id: TextureId) -> Option<&wgpu::BindGroup> {
-        self.textures.get(&id)
+    /// An already uploaded material group of (mesh, textures).
+    pub fn uploaded_material(
+        &self,
+        mesh: MeshId,
+        textures: Option<MaterialTextures>,
+    ) -> Option<&wgpu::BindGroup> {
+        self.materials.get(&(mesh, textures?))
     }
 
-    /// The bind group (texture + sampler) for a base-colour texture, uploading it if needed.
-    pub fn texture(
+    /// The material group (textures, sampler, tangents) for a textured draw of `mesh`,
+    /// uploading what it needs; `None` when a texture is missing or invalid.
+    #[allow(clippy::too_many_arguments)]
+    pub fn material(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
+        meshes: &MeshStore,
         store: &TextureStore,
         layout: &wgpu::BindGroupLayout,
         sampler: &wgpu::Sampler,
-        id: TextureId,
+        mesh: MeshId,
+        set: MaterialTextures,
     ) -> Option<&wgpu::BindGroup> {
-        if let Entry::Vacant(slot) = self.textures.entry(id) {
-            let data = store.get(id)?;
-            if data.width == 0
-                || data.height == 0
-                || data.rgba8.len() != (data.width * data.height * 4) as usize
-            {
-                return None;
+        if !self.materials.contains_key(&(mesh, set)) {
+            for id in set.ids() {
+                if !self.textures.contains_key(&id) {
+                    let view = material::upload(device, queue, store.get(id)?)?;
+                    self.textures.insert(id, view);
+                }
             }
-            let format = if data.srgb {
-                wgpu::TextureFormat::Rgba8UnormSrgb
-            } else {
-                wgpu::TextureFormat::Rgba8Unorm
-            };
-            let texture = device.create_texture_with_data(
-                queue,
-                &wgpu::TextureDescriptor {
-                    label: Some(&format!("texture {}", data.name)),
-                    size: wgpu::Extent3d {
-                        width: data.width,
-                        height: data.height,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                },
-                wgpu::util::TextureDataOrder::LayerMajor,
-                &data.rgba8,
-            );
-            let view = texture.create_view(&Default::default());
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(&format!("texture {} bind group", data.name)),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(sampler),
-                    },
-                ],
+            if !self.tangents.contains_key(&mesh) {
+                let buffer = material::tangent_buffer(device, meshes.get(mesh)?);
+                self.tangents.insert(mesh, buffer);
+            }
+            let white = self.white.get_or_insert_with(|| {
+                [
+                    material::white(device, queue, true),
+                    material::white(device, queue, false),
+                ]
             });
-            slot.insert(group);
+            let view = |id: Option<TextureId>, srgb: bool| match id {
+                Some(id) => &self.textures[&id],
+                None => &white[usize::from(!srgb)],
+            };
+            let group = material::group(
+                device,
+                layout,
+                [
+                    view(set.base_color, true),
+                    view(set.metallic_roughness, false),
+                    view(set.normal, false),
+                    view(set.emissive, true),
+                ],
+                sampler,
+                &self.tangents[&mesh],
+            );
+            self.materials.insert((mesh, set), group);
         }
-        self.textures.get(&id)
+        self.materials.get(&(mesh, set))
     }
 }

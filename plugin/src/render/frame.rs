@@ -66,8 +66,8 @@ impl FrameCtx<'_> {
     /// Whether any draw of the frame has a base-colour texture (its permutation is needed).
     pub fn any_textured(&self) -> bool {
         self.input.draws.items.iter().any(|d| {
-            d.base_color_texture
-                .and_then(|t| self.assets.uploaded_texture(t))
+            self.assets
+                .uploaded_material(d.mesh, d.textures)
                 .is_some()
         })
     }

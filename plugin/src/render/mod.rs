@@ -18,6 +18,7 @@ pub mod deferred;
 pub mod deferred_lighting;
 pub mod forward;
 pub mod frame;
+pub mod material;
 pub mod mode;
 mod modes;
 pub mod multipass;
@@ -421,14 +422,16 @@ impl Renderer {
         self.assets.bind_stores(input.meshes, input.textures);
         for item in &input.draws.items {
             self.assets.mesh(&self.device, input.meshes, item.mesh);
-            if let Some(t) = item.base_color_texture {
-                self.assets.texture(
+            if let Some(set) = item.textures {
+                self.assets.material(
                     &self.device,
                     &self.queue,
+                    input.meshes,
                     input.textures,
                     &self.layouts.material_texture,
                     &self.sampler,
-                    t,
+                    item.mesh,
+                    set,
                 );
             }
         }

@@ -333,8 +333,7 @@ fn draw_in_order(
             continue;
         };
         let texture = textured.and(
-            item.base_color_texture
-                .and_then(|t| ctx.assets.uploaded_texture(t)),
+            ctx.assets.uploaded_material(item.mesh, item.textures),
         );
         let is_textured = texture.is_some();
         if current != Some(is_textured) {

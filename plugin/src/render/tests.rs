@@ -121,6 +121,7 @@ fn gpu_structs_match_wgsl_layout() {
             metallic,
             perceptual_roughness,
             reflectance,
+            normal_scale,
             _pad
         ]
     );

@@ -399,6 +399,7 @@ impl MaterialDesc {
             reflectance: self.reflectance,
             emissive_nits: self.emissive_nits,
             blend: self.alpha < 1.0,
+            ..Material::default()
         }
     }
 }

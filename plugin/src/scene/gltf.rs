@@ -3,7 +3,8 @@
 //! Consumes a file path and an optional node name; produces a [`GltfModel`]: one
 //! [`GltfPrimitive`] per triangle primitive (vertices already in model space, i.e. with the
 //! node's world transform baked in), the decoded base-colour textures as RGBA8 sRGB, the
-//! metallic-roughness / normal / emissive maps ([`MaterialMaps`]: imported, not drawn yet),
+//! metallic-roughness / normal / emissive maps ([`MaterialMaps`]; the spawner puts them in the
+//! `Material`), `TANGENT`s (into `MeshData::tangents`),
 //! KHR_materials_emissive_strength folded into `emissive_nits`, and the KHR_lights_punctual
 //! lights as components with model-space transforms (point/spot `intensity` in candela,
 //! directional in lux, spot cone half-angles, the spot shining along the node's −Z). Nothing touches a
@@ -44,9 +45,8 @@ pub struct GltfPrimitive {
     pub material: Material,
     /// Index into [`GltfModel::textures`] of the base-colour texture.
     pub texture: Option<usize>,
-    /// The material's other maps, indices into [`GltfModel::material_maps`]. Imported and
-    /// kept, but **not drawn yet**: `Material` (and the shaders) have only the base-colour
-    /// texture, so these do not reach the renderer's stores.
+    /// The material's other maps, indices into [`GltfModel::material_maps`] (the spawner
+    /// adds them to the `TextureStore` and the `Material`).
     pub maps: MaterialMaps,
 }
 
@@ -323,8 +323,18 @@ fn read_primitive(
         )?),
         None => None,
     };
+    let tangents = match prim.get(&Semantic::Tangents) {
+        Some(acc) => Some(read_floats(
+            &acc,
+            buffers,
+            &what("TANGENT"),
+            Dimensions::Vec4,
+        )?),
+        None => None,
+    };
     if normals.as_ref().is_some_and(|v| v.len() != n * 3)
         || uvs.as_ref().is_some_and(|v| v.len() != n * 2)
+        || tangents.as_ref().is_some_and(|v| v.len() != n * 4)
     {
         return Err(what("attributes have different vertex counts"));
     }
@@ -367,10 +377,22 @@ fn read_primitive(
             tri.swap(1, 2);
         }
     }
+    // Tangents follow the node's linear map; a mirroring one flips the bitangent's sign.
+    let flip = linear.determinant().signum();
+    let tangents = tangents.map_or_else(Vec::new, |t| {
+        t.chunks_exact(4)
+            .map(|t| {
+                let xyz = linear * Vec3::new(t[0], t[1], t[2]);
+                let w = if t[3] < 0.0 { -flip } else { flip };
+                [xyz.x, xyz.y, xyz.z, w]
+            })
+            .collect()
+    });
     let mut mesh = MeshData {
         name: name.to_owned(),
         vertices,
         indices,
+        tangents,
     };
     if normals.is_none() {
         mesh.compute_normals();
@@ -419,6 +441,7 @@ fn read_material(
         reflectance: 0.5, // F0 = 4 %, glTF's default IOR of 1.5
         emissive_nits: emissive,
         blend: mat.alpha_mode() == gltf::material::AlphaMode::Blend,
+        ..Material::default()
     };
     material.validate().map_err(|e| format!("{label}: {e}"))?;
     let Some(info) = pbr.base_color_texture() else {

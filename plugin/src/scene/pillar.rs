@@ -63,6 +63,7 @@ fn lathe(segments: u32, y: &[f32], radius: impl Fn(f32, usize) -> f32, v_scale: 
         name: String::new(),
         vertices,
         indices,
+        tangents: Vec::new(),
     };
     orient_outward(&mut mesh);
     mesh

@@ -15,7 +15,7 @@ use glam::Vec3;
 
 use super::SceneError;
 use super::format::*;
-use super::gltf::{GltfLight, GltfLightKind, load_gltf};
+use super::gltf::{GltfLight, GltfLightKind, MaterialMaps, load_gltf};
 use super::validate::{label, validate_scene};
 use crate::mesh::{
     Material, Mesh3d, MeshData, MeshId, MeshStore, TextureData, TextureId, TextureStore, primitives,
@@ -56,6 +56,8 @@ struct Draw {
     mesh: usize,
     material: Material,
     texture: Option<usize>,
+    /// Metallic-roughness / normal / emissive maps, indices into `Plan::textures`.
+    maps: MaterialMaps,
     transform: Transform,
     casts_shadows: bool,
     receives_shadows: bool,
@@ -72,7 +74,7 @@ struct Plan {
 
 /// A glTF file (or one node of it) as plan indices, so instances share meshes and textures.
 struct GltfEntry {
-    primitives: Vec<(String, usize, Material, Option<usize>)>,
+    primitives: Vec<(String, usize, Material, Option<usize>, MaterialMaps)>,
     lights: Vec<GltfLight>,
 }
 
@@ -190,6 +192,7 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                 mesh,
                 material,
                 texture,
+                maps: MaterialMaps::default(),
                 transform,
                 casts_shadows: object.casts_shadows,
                 receives_shadows: object.receives_shadows,
@@ -230,12 +233,21 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                         })
                 })
                 .collect();
-            if model.primitives.iter().any(|p| p.maps.any()) {
-                log::warn!(
-                    "{path}: metallic-roughness / normal / emissive textures are imported but \
-                     not drawn yet (the renderer samples only the base-colour texture)"
-                );
-            }
+            let map_ids: Vec<usize> = model
+                .material_maps
+                .into_iter()
+                .enumerate()
+                .map(|(i, data)| {
+                    // Keyed by (file, node selection, map): correct, if not shared across
+                    // selections as the base-colour images are.
+                    *images
+                        .entry(format!("{path}#{node:?}#map{i}"))
+                        .or_insert_with(|| {
+                            plan.textures.push(data);
+                            plan.textures.len() - 1
+                        })
+                })
+                .collect();
             let primitives = model
                 .primitives
                 .into_iter()
@@ -246,6 +258,11 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                         plan.meshes.len() - 1,
                         p.material,
                         p.texture.map(|t| texture_ids[t]),
+                        MaterialMaps {
+                            metallic_roughness: p.maps.metallic_roughness.map(|t| map_ids[t]),
+                            normal: p.maps.normal.map(|(t, scale)| (map_ids[t], scale)),
+                            emissive: p.maps.emissive.map(|t| map_ids[t]),
+                        },
                     )
                 })
                 .collect();
@@ -258,13 +275,18 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
             );
         }
         let entry = &files[&key];
-        for (prim_name, mesh, material, texture) in &entry.primitives {
-            let (material, texture) = scene_material.unwrap_or((*material, *texture));
+        for (prim_name, mesh, material, texture, maps) in &entry.primitives {
+            // A scene material replaces the file's whole material, maps included.
+            let (material, texture, maps) = match scene_material {
+                Some((m, t)) => (m, t, MaterialMaps::default()),
+                None => (*material, *texture, *maps),
+            };
             plan.draws.push(Draw {
                 name: format!("{name}/{prim_name}"),
                 mesh: *mesh,
                 material,
                 texture,
+                maps,
                 transform,
                 casts_shadows: object.casts_shadows,
                 receives_shadows: object.receives_shadows,
@@ -394,6 +416,10 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
         .map(|d| {
             let material = Material {
                 base_color_texture: d.texture.map(|t| textures[t]),
+                metallic_roughness_texture: d.maps.metallic_roughness.map(|t| textures[t]),
+                normal_texture: d.maps.normal.map(|(t, _)| textures[t]),
+                normal_scale: d.maps.normal.map_or(d.material.normal_scale, |(_, s)| s),
+                emissive_texture: d.maps.emissive.map(|t| textures[t]),
                 ..d.material
             };
             let mut e = world.spawn((

@@ -119,42 +119,7 @@ impl MaterialKey {
 /// A 1×1 texture + sampler in the material-texture layout, bound at group 1 for plain draws
 /// (their shader reads nothing there).
 fn placeholder_material_group(device: &wgpu::Device, layouts: &SharedLayouts) -> wgpu::BindGroup {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("deferred lighting placeholder texture"),
-        size: wgpu::Extent3d {
-            width: 1,
-            height: 1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("deferred lighting placeholder sampler"),
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        ..Default::default()
-    });
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("deferred lighting placeholder material"),
-        layout: &layouts.material_texture,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(
-                    &texture.create_view(&Default::default()),
-                ),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&sampler),
-            },
-        ],
-    })
+    crate::render::material::placeholder_group(device, &layouts.material_texture)
 }
 
 /// The size-dependent targets and the bind groups that read them.

@@ -454,8 +454,7 @@ impl ForwardMultiPassMode {
                 continue;
             };
             let texture = textured.as_ref().and(
-                item.base_color_texture
-                    .and_then(|t| ctx.assets.uploaded_texture(t)),
+                ctx.assets.uploaded_material(item.mesh, item.textures),
             );
             let slot = light as usize % ACCUMULATORS;
             let wanted = (slot, texture.is_some());

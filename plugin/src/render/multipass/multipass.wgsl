@@ -20,6 +20,9 @@ struct MultiPassOut {
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) draw: u32,
     @location(4) @interpolate(flat) light: u32,
+#if BASE_COLOR_TEXTURE
+    @location(5) world_tangent: vec4<f32>,
+#endif
 }
 
 fn mesh_vertex(in: VertexIn, draw: u32, light: u32) -> MultiPassOut {
@@ -32,6 +35,9 @@ fn mesh_vertex(in: VertexIn, draw: u32, light: u32) -> MultiPassOut {
     out.uv = in.uv;
     out.draw = draw;
     out.light = light;
+#if BASE_COLOR_TEXTURE
+    out.world_tangent = world_tangent(d, in.vertex);
+#endif
     return out;
 }
 
@@ -49,7 +55,12 @@ fn vs_light(in: VertexIn) -> MultiPassOut {
 }
 
 fn surface(in: MultiPassOut) -> SurfacePoint {
+#if BASE_COLOR_TEXTURE
+    return surface_point(VertexOut(in.clip, in.world_position, in.world_normal, in.uv, in.draw,
+        in.world_tangent));
+#else
     return surface_point(VertexOut(in.clip, in.world_position, in.world_normal, in.uv, in.draw));
+#endif
 }
 
 @fragment

@@ -37,5 +37,6 @@ struct GpuDraw {
     metallic: f32,
     perceptual_roughness: f32,
     reflectance: f32,
-    _pad: vec2<f32>,
+    normal_scale: f32,
+    _pad: f32,
 }

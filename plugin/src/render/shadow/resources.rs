@@ -67,37 +67,7 @@ pub(super) fn placeholder_material(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
 ) -> wgpu::BindGroup {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("antumbra shadow placeholder material"),
-        size: wgpu::Extent3d {
-            width: 1,
-            height: 1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let sampler = device.create_sampler(&Default::default());
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("antumbra shadow placeholder material"),
-        layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(
-                    &texture.create_view(&Default::default()),
-                ),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&sampler),
-            },
-        ],
-    })
+    crate::render::material::placeholder_group(device, layout)
 }
 
 pub(super) fn buffer(

@@ -467,8 +467,8 @@ fn render_locked(
 }
 
 /// An emissive square seen at an angle over a black sky: without MSAA every pixel is either
-/// sky or square; with 4× its edges get intermediate values (Forward and Clustered).
-/// Measured (lavapipe, 96×64): 0 intermediate pixels at 1×, 86 at 4× in both modes.
+/// sky or square; with 4× its edges get intermediate values (every forward-family mode).
+/// Measured (lavapipe, 96×64): 0 intermediate pixels at 1×, 86 at 4× in every such mode.
 #[test]
 fn msaa_antialiases_edges_in_forward_modes() {
     let size = UVec2::new(96, 64);
@@ -494,7 +494,12 @@ fn msaa_antialiases_edges_in_forward_modes() {
         Transform::looking_at(Vec3::new(0.0, 3.0, 2.0), Vec3::ZERO, Vec3::Y),
     ));
     let mut r = renderer();
-    for mode in [RenderMode::Forward, RenderMode::Clustered] {
+    for mode in [
+        RenderMode::Forward,
+        RenderMode::ForwardMultiPass,
+        RenderMode::TiledForward,
+        RenderMode::Clustered,
+    ] {
         let intermediate = |img: &antumbra::render::HdrImage| {
             img.rgb.iter().filter(|p| p[0] > 5.0 && p[0] < 95.0).count()
         };
@@ -512,6 +517,40 @@ fn msaa_antialiases_edges_in_forward_modes() {
         assert!(lit(&plain) > 500, "{mode}: the square is drawn");
         assert_eq!(intermediate(&plain), 0, "{mode}: 1x has no partial pixels");
         assert!(intermediate(&msaa) > 40, "{mode}: 4x antialiases the edges");
+    }
+}
+
+/// At 4×, every forward-family mode equals Forward 4× on the many-lights scene (N = 64; the
+/// tile cull reads every depth sample): FLIP mean ≤ 0.005, HDR relative error p99 ≤ 1 %, and
+/// each differs from its own 1× image along the cube edges. Measured (lavapipe, 128×72):
+/// see the printed lines (`msaa mode=…`).
+#[test]
+fn msaa_images_equal_forward_in_forward_modes() {
+    let size = UVec2::new(128, 72);
+    let (mut world, mut schedule) = many_lights_world(64, size);
+    let mut r = renderer();
+    let forward = render_locked(&mut r, &mut world, &mut schedule, RenderMode::Forward, 4);
+    let exposure = world.resource::<ExtractedView>().exposure;
+    let opts = CompareOptions::new(exposure);
+    for mode in [
+        RenderMode::ForwardMultiPass,
+        RenderMode::TiledForward,
+        RenderMode::Clustered,
+    ] {
+        let msaa = render_locked(&mut r, &mut world, &mut schedule, mode, 4);
+        assert_eq!(world.resource::<FrameStats>().msaa_samples, 4, "{mode}");
+        let plain = render_locked(&mut r, &mut world, &mut schedule, mode, 1);
+        let vs_forward = metrics::compare(size.x, size.y, &forward.rgb, &msaa.rgb, &opts);
+        let vs_plain = metrics::compare(size.x, size.y, &plain.rgb, &msaa.rgb, &opts);
+        println!(
+            "msaa mode={mode} vs_forward_4x flip_mean={:.5} hdr_rel_p99={:.5}; vs own 1x flip_mean={:.5}",
+            vs_forward.flip_mean, vs_forward.hdr_rel_p99, vs_plain.flip_mean
+        );
+        assert!(
+            vs_forward.flip_mean <= 0.005 && vs_forward.hdr_rel_p99 <= 0.01,
+            "{mode} 4x differs from forward 4x"
+        );
+        assert!(vs_plain.flip_mean > 1e-4, "{mode}: 4x changes the edges");
     }
 }
 

@@ -8,7 +8,7 @@
 
 use antumbra::prelude::*;
 use antumbra::render::RenderMode;
-use antumbra::render::tiled::{self, TILE_SIZE, TileListsReadback};
+use antumbra::render::tiled::{self, LIST_TILE_SIZE, TILE_SIZE, TileListsReadback};
 use antumbra::scene::*;
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
@@ -170,8 +170,13 @@ fn check_tiles(lists: &TileListsReadback, clip_from_view: glam::Mat4) -> OracleS
                 );
                 assert!(seen.insert(i), "tile ({tx},{ty}): light {i} listed twice");
             }
-            let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);
-            let (x1, y1) = ((x0 + TILE_SIZE).min(w), (y0 + TILE_SIZE).min(h));
+            // Lists are per 8×8 list tile, each culled with its own depth bounds.
+            let (x0, y0) = (tx * LIST_TILE_SIZE, ty * LIST_TILE_SIZE);
+            let (x1, y1) = ((x0 + LIST_TILE_SIZE).min(w), (y0 + LIST_TILE_SIZE).min(h));
+            if x0 >= w || y0 >= h {
+                assert!(listed.is_empty(), "list tile ({tx},{ty}) is off screen");
+                continue;
+            }
             let mut points = Vec::new();
             let (mut dmin, mut dmax) = (f32::MAX, 0f32);
             for y in y0..y1 {
@@ -315,13 +320,20 @@ fn overflow_is_counted_and_lists_stay_valid() {
     let lists = tiled::debug_read_tile_lists(&r, &world).expect("tile lists");
     r.set_mode(RenderMode::Forward);
     drop(r);
-    let full = lists
-        .counts
-        .iter()
-        .filter(|c| **c == tiled::TILE_CAPACITY)
+    // Overflow is counted per 16×16 cull tile (its level-1 list); a tile that dropped lights
+    // has full 8×8 lists (every crowd light reaches all of it).
+    let per_tile = TILE_SIZE / LIST_TILE_SIZE;
+    let full = (0..lists.tiles.1 / per_tile)
+        .flat_map(|ty| (0..lists.tiles.0 / per_tile).map(move |tx| (tx, ty)))
+        .filter(|&(tx, ty)| {
+            (0..per_tile * per_tile).any(|s| {
+                let (x, y) = (tx * per_tile + s % per_tile, ty * per_tile + s / per_tile);
+                lists.tile(x, y).len() as u32 == tiled::TILE_CAPACITY
+            })
+        })
         .count() as u32;
     println!(
-        "overflow: {} dropped, {full} full tiles, reported {overflow}",
+        "overflow: {} dropped, {full} tiles with full lists, reported {overflow}",
         lists.overflow
     );
     assert!(

@@ -31,6 +31,7 @@ pub mod targets;
 pub mod tiled;
 pub mod timing;
 pub mod tonemap;
+pub mod transparent;
 mod upload;
 
 #[cfg(test)]

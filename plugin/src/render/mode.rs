@@ -71,15 +71,17 @@ impl RenderMode {
         }
     }
 
-    /// Whether the mode renders with MSAA when `Renderer::set_msaa(4)` is on: the single-pass
-    /// forward modes (`Auto` resolves to one of them). The deferred modes shade per G-buffer
-    /// texel (one sample per pixel); `ForwardMultiPass` (4 accumulator layers resolved by a
-    /// shader) and `TiledForward` (its cull reads a single-sample depth pre-pass) are not
-    /// multisampled yet.
+    /// Whether the mode renders with MSAA when `Renderer::set_msaa(4)` is on: the forward
+    /// family (`Auto` resolves to one of them). The deferred modes shade per G-buffer texel
+    /// (one sample per pixel).
     pub fn supports_msaa(&self) -> bool {
         matches!(
             self,
-            RenderMode::Forward | RenderMode::Clustered | RenderMode::Auto
+            RenderMode::Forward
+                | RenderMode::ForwardMultiPass
+                | RenderMode::TiledForward
+                | RenderMode::Clustered
+                | RenderMode::Auto
         )
     }
 }
@@ -171,7 +173,7 @@ pub enum MsaaError {
     #[error("MSAA sample count {0} is not supported: use 1 (off) or 4")]
     SampleCount(u32),
     #[error(
-        "MSAA is not available in {mode} mode ({reason}); switch to forward, clustered or auto first"
+        "MSAA is not available in {mode} mode ({reason}); switch to forward, forward-multi-pass, tiled-forward, clustered or auto first"
     )]
     Mode {
         mode: RenderMode,
@@ -186,10 +188,6 @@ impl RenderMode {
             RenderMode::Deferred | RenderMode::DeferredLighting | RenderMode::TiledDeferred => {
                 Some("its lighting reads a single-sample G-buffer, one surface per pixel")
             }
-            RenderMode::ForwardMultiPass => {
-                Some("its four accumulator layers are not multisampled yet")
-            }
-            RenderMode::TiledForward => Some("its tile cull reads a single-sample depth pre-pass"),
             _ => None,
         }
     }

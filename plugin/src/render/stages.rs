@@ -151,6 +151,18 @@ pub fn fullscreen_pipeline(
     layouts: &[Option<&wgpu::BindGroupLayout>],
     targets: &[Option<wgpu::ColorTargetState>],
 ) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_samples(device, label, source, layouts, targets, 1)
+}
+
+/// [`fullscreen_pipeline`] for `samples`-sample targets (every sample gets the pixel's value).
+pub fn fullscreen_pipeline_samples(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    targets: &[Option<wgpu::ColorTargetState>],
+    samples: u32,
+) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -171,7 +183,10 @@ pub fn fullscreen_pipeline(
         },
         primitive: Default::default(),
         depth_stencil: None,
-        multisample: Default::default(),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
         fragment: Some(wgpu::FragmentState {
             module: &module,
             entry_point: Some("fs_main"),
@@ -197,24 +212,9 @@ pub const ADDITIVE: wgpu::BlendState = wgpu::BlendState {
     },
 };
 
-/// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
-/// (1 − α)·dst (the transparent pass), alpha = α + (1 − α)·dst.
-pub const ALPHA_BLEND: wgpu::BlendState = wgpu::BlendState {
-    color: wgpu::BlendComponent {
-        src_factor: wgpu::BlendFactor::SrcAlpha,
-        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-        operation: wgpu::BlendOperation::Add,
-    },
-    alpha: wgpu::BlendComponent {
-        src_factor: wgpu::BlendFactor::One,
-        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-        operation: wgpu::BlendOperation::Add,
-    },
-};
-
 /// Draws every opaque mesh of the frame (instance index = draw index), switching to `textured`
 /// for draws with a base-colour texture; alpha-blended draws are left to
-/// [`draw_transparent`]. Group 0 must be set by the caller. Returns draw calls.
+/// `render::transparent`. Group 0 must be set by the caller. Returns draw calls.
 pub fn draw_meshes(
     pass: &mut wgpu::RenderPass<'_>,
     ctx: &FrameCtx,
@@ -227,98 +227,8 @@ pub fn draw_meshes(
     draw_in_order(pass, ctx, plain, textured, &order)
 }
 
-/// The alpha-blended draws, farthest first (by the view distance of each draw's origin,
-/// `world_from_local`'s translation; ties keep entity order).
-pub fn transparent_order(ctx: &FrameCtx) -> Vec<usize> {
-    let eye = ctx.input.view.position;
-    let distance = |i: usize| {
-        let m = &ctx.input.draws.items[i].gpu.world_from_local;
-        glam::Vec3::new(m[3][0], m[3][1], m[3][2]).distance_squared(eye)
-    };
-    let mut order: Vec<usize> = (0..ctx.input.draws.items.len())
-        .filter(|&i| ctx.input.draws.items[i].blend)
-        .collect();
-    order.sort_by(|&a, &b| distance(b).total_cmp(&distance(a)));
-    order
-}
-
-/// Draws the alpha-blended meshes back to front ([`transparent_order`]). Returns draw calls.
-pub fn draw_transparent(
-    pass: &mut wgpu::RenderPass<'_>,
-    ctx: &FrameCtx,
-    plain: &wgpu::RenderPipeline,
-    textured: Option<&wgpu::RenderPipeline>,
-) -> u32 {
-    draw_in_order(pass, ctx, plain, textured, &transparent_order(ctx))
-}
-
-/// A pipeline for the transparent pass: depth test `GreaterEqual` on the opaque depth, no
-/// depth write, [`ALPHA_BLEND`] into HDR, back faces culled.
-pub fn transparent_pipeline(
-    device: &wgpu::Device,
-    label: &str,
-    source: String,
-    layouts: &[Option<&wgpu::BindGroupLayout>],
-    samples: u32,
-) -> wgpu::RenderPipeline {
-    mesh_pipeline_samples(
-        device,
-        MeshPipelineDesc {
-            label,
-            source,
-            layouts,
-            fragment: Some("fs_main"),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: crate::render::targets::HDR_FORMAT,
-                blend: Some(ALPHA_BLEND),
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-            depth: Some(depth_state(false, wgpu::CompareFunction::GreaterEqual)),
-            cull: Some(wgpu::Face::Back),
-        },
-        samples,
-    )
-}
-
-/// Records the `transparent` pass (HDR and depth loaded): `bind` sets the mode's groups, then
-/// the alpha-blended draws back to front. Skipped when the frame has none.
-pub fn record_transparent(
-    ctx: &mut FrameCtx,
-    encoder: &mut wgpu::CommandEncoder,
-    plain: &wgpu::RenderPipeline,
-    textured: Option<&wgpu::RenderPipeline>,
-    bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
-) {
-    if !ctx.any_transparent() {
-        return;
-    }
-    encoder.push_debug_group("transparent");
-    let timestamp_writes = ctx.timer.render("transparent");
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("transparent"),
-        color_attachments: &[Some(hdr_attachment(ctx, false))],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: ctx
-                .msaa()
-                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
-            depth_ops: None,
-            stencil_ops: None,
-        }),
-        timestamp_writes,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
-    pass.set_bind_group(0, ctx.frame_group, &[]);
-    bind_shadows(&mut pass, ctx);
-    bind(&mut pass);
-    let calls = draw_transparent(&mut pass, ctx, plain, textured);
-    drop(pass);
-    encoder.pop_debug_group();
-    ctx.report.draw_calls += calls;
-    ctx.report.passes += 1;
-}
-
-fn draw_in_order(
+/// Draws `order`'s draws (indices into the frame's draws). Returns draw calls.
+pub(crate) fn draw_in_order(
     pass: &mut wgpu::RenderPass<'_>,
     ctx: &FrameCtx,
     plain: &wgpu::RenderPipeline,
@@ -361,7 +271,16 @@ pub fn depth_prepass_pipeline(
     device: &wgpu::Device,
     frame_layout: &wgpu::BindGroupLayout,
 ) -> wgpu::RenderPipeline {
-    mesh_pipeline(
+    depth_prepass_pipeline_samples(device, frame_layout, 1)
+}
+
+/// [`depth_prepass_pipeline`] for a `samples`-sample depth buffer.
+pub fn depth_prepass_pipeline_samples(
+    device: &wgpu::Device,
+    frame_layout: &wgpu::BindGroupLayout,
+    samples: u32,
+) -> wgpu::RenderPipeline {
+    mesh_pipeline_samples(
         device,
         MeshPipelineDesc {
             label: "depth pre-pass",
@@ -372,10 +291,21 @@ pub fn depth_prepass_pipeline(
             depth: Some(depth_state(true, wgpu::CompareFunction::Greater)),
             cull: Some(wgpu::Face::Back),
         },
+        samples,
     )
 }
 
-/// Records the depth pre-pass into the shared depth buffer (cleared to 0 = infinitely far).
+/// The depth texture this frame's geometry passes use: the multisampled one with MSAA.
+pub fn depth_texture<'a>(ctx: &FrameCtx<'a>) -> &'a wgpu::Texture {
+    let targets: &'a crate::render::targets::Targets = ctx.targets;
+    match targets.msaa.as_ref().filter(|_| ctx.msaa_samples > 1) {
+        Some(m) => &m.depth,
+        None => &targets.depth,
+    }
+}
+
+/// Records the depth pre-pass into the shared depth buffer (cleared to 0 = infinitely far;
+/// the multisampled one with MSAA this frame).
 pub fn record_depth_prepass(
     ctx: &mut FrameCtx,
     encoder: &mut wgpu::CommandEncoder,
@@ -386,14 +316,7 @@ pub fn record_depth_prepass(
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("depth pre-pass"),
         color_attachments: &[],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: &ctx.targets.depth_view,
-            depth_ops: Some(wgpu::Operations {
-                load: wgpu::LoadOp::Clear(0.0),
-                store: wgpu::StoreOp::Store,
-            }),
-            stencil_ops: None,
-        }),
+        depth_stencil_attachment: Some(depth_attachment(ctx, true)),
         timestamp_writes,
         occlusion_query_set: None,
         multiview_mask: None,

@@ -6,7 +6,8 @@
 //! depth `Depth32Float` (4 B/px, reverse Z: cleared to 0, `Greater` passes). With
 //! `samples` = 4 (`Renderer::set_msaa`), the forward pass of an MSAA-capable mode draws into
 //! `msaa` (4 × 12 B/px = 48 B/px more, 24.9 MB at 960×540) and resolves colour into `hdr`;
-//! the single-sample depth buffer is then not written (depth is not resolved).
+//! the single-sample depth buffer is then not written (depth is not resolved). The
+//! multisampled depth is also `TEXTURE_BINDING`: tiled forward's tile cull reads its samples.
 
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -15,6 +16,7 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct MsaaTargets {
     pub samples: u32,
     pub hdr_view: wgpu::TextureView,
+    pub depth: wgpu::Texture,
     pub depth_view: wgpu::TextureView,
 }
 
@@ -62,10 +64,13 @@ impl Targets {
         let msaa = (samples > 1).then(|| {
             let rt = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let view = |t: wgpu::Texture| t.create_view(&Default::default());
+            let depth_usage = rt | wgpu::TextureUsages::TEXTURE_BINDING;
+            let depth = make("antumbra msaa depth", DEPTH_FORMAT, depth_usage, samples);
             MsaaTargets {
                 samples,
                 hdr_view: view(make("antumbra msaa hdr", HDR_FORMAT, rt, samples)),
-                depth_view: view(make("antumbra msaa depth", DEPTH_FORMAT, rt, samples)),
+                depth_view: depth.create_view(&Default::default()),
+                depth,
             }
         });
         Self {

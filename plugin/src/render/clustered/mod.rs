@@ -149,8 +149,8 @@ pub struct ClusteredMode {
     pipelines: HashMap<(ForwardKey, bool, u32, stages::Instrument), wgpu::RenderPipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
     counter: stages::EvalCounter,
-    /// The transparent pass's, by the same keys.
-    transparent: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+    /// The transparent pass's.
+    transparent: crate::render::transparent::TransparentPipelines,
     prepass: Option<wgpu::RenderPipeline>,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
     built_for: Option<ClusterView>,
@@ -211,7 +211,7 @@ impl ClusteredMode {
             group,
             pipelines: HashMap::new(),
             counter,
-            transparent: HashMap::new(),
+            transparent: Default::default(),
             built_for: None,
             overflow: 0,
         }
@@ -388,59 +388,18 @@ impl ClusteredMode {
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
 
-        if ctx.any_transparent() {
-            let plain = self.transparent_pipeline(ctx.device, ctx.layouts, key, shadows, samples);
-            let textured = ctx.any_textured().then(|| {
-                self.transparent_pipeline(
-                    ctx.device,
-                    ctx.layouts,
-                    ForwardKey {
-                        base_color_texture: true,
-                        ..key
-                    },
-                    shadows,
-                    samples,
-                )
-            });
-            let group = &self.group;
-            stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|pass| {
-                pass.set_bind_group(2, group, &[]);
-            });
-        }
+        let shader = crate::render::transparent::TransparentShader {
+            group2: Some(&self.layout),
+            label,
+            source: transparent_source,
+        };
+        let group = &self.group;
+        self.transparent
+            .record(ctx, encoder, &shader, &|pass| pass.set_bind_group(2, group, &[]));
     }
 
     /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
     pub fn eval_counter(&self) -> &stages::EvalCounter {
         &self.counter
-    }
-
-    fn transparent_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadows: bool,
-        samples: u32,
-    ) -> wgpu::RenderPipeline {
-        let own = &self.layout;
-        self.transparent
-            .entry((key, shadows, samples))
-            .or_insert_with(|| {
-                let texture = key.base_color_texture.then_some(&layouts.material_texture);
-                let groups = stages::shadowed_layouts(
-                    &[Some(&layouts.frame), texture, Some(own)],
-                    shadows,
-                    layouts,
-                );
-                let label = format!("{}+transparent", label(key, shadows));
-                stages::transparent_pipeline(
-                    device,
-                    &label,
-                    transparent_source(key, shadows),
-                    &groups,
-                    samples,
-                )
-            })
-            .clone()
     }
 }

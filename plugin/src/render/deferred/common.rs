@@ -38,6 +38,36 @@ pub(crate) fn screen_texture(
     (texture, view)
 }
 
+/// Screen-sized targets ([`screen_texture`]) of the current size, one per (label, format).
+pub(crate) fn screen_views<const N: usize>(
+    ctx: &FrameCtx,
+    targets: [(&str, wgpu::TextureFormat); N],
+) -> [wgpu::TextureView; N] {
+    targets.map(|(label, format)| screen_texture(ctx.device, label, ctx.size(), format).1)
+}
+
+/// A bind group whose binding `i` is the texture view `views[i]`.
+pub(crate) fn views_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    views: &[&wgpu::TextureView],
+) -> wgpu::BindGroup {
+    let entries: Vec<_> = views
+        .iter()
+        .enumerate()
+        .map(|(i, view)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: wgpu::BindingResource::TextureView(view),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
 /// Bind group layout entry for a texture read with `textureLoad` in the fragment stage.
 pub(crate) fn load_entry(
     binding: u32,

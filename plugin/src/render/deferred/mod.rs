@@ -217,50 +217,23 @@ impl DeferredMode {
         if self.gbuffer.as_ref().is_some_and(fresh) {
             return;
         }
-        let (_, base) = screen_texture(
-            ctx.device,
-            "deferred RT0 base+metallic",
-            ctx.size(),
-            BASE_FORMAT,
-        );
-        let (_, normal) = screen_texture(
-            ctx.device,
-            "deferred RT1 normal+roughness",
-            ctx.size(),
-            NORMAL_FORMAT,
-        );
-        let (_, lo) = screen_texture(
-            ctx.device,
-            "deferred split-sum remainder",
-            ctx.size(),
-            LO_FORMAT,
-        );
-        let lo_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("deferred resolve"),
-            layout: &self.resolve_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&lo),
-            }],
-        });
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("deferred G-buffer"),
-            layout: &self.gbuffer_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&base),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&normal),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&ctx.targets.depth_view),
-                },
+        let [base, normal, lo] = common::screen_views(
+            ctx,
+            [
+                ("deferred RT0 base+metallic", BASE_FORMAT),
+                ("deferred RT1 normal+roughness", NORMAL_FORMAT),
+                ("deferred split-sum remainder", LO_FORMAT),
             ],
-        });
+        );
+        let device = ctx.device;
+        let lo_group = common::views_group(device, "deferred resolve", &self.resolve_layout, &[&lo]);
+        let depth = &ctx.targets.depth_view;
+        let group = common::views_group(
+            device,
+            "deferred G-buffer",
+            &self.gbuffer_layout,
+            &[&base, &normal, depth],
+        );
         self.gbuffer = Some(GBuffer {
             depth: ctx.targets.depth.clone(),
             size: ctx.size(),

@@ -39,7 +39,7 @@ mod tests;
 use std::collections::{BTreeSet, HashMap};
 
 use crate::render::deferred::common::{
-    additive, cleared, load_entry, pipeline_key, read_only_depth, screen_texture,
+    additive, cleared, load_entry, pipeline_key, read_only_depth, screen_views, views_group,
 };
 use crate::render::deferred::volumes::{self, LightVolumes};
 use crate::render::frame::{FrameCtx, SharedLayouts};
@@ -307,53 +307,27 @@ impl DeferredLightingMode {
         if self.buffers.as_ref().is_some_and(fresh) {
             return;
         }
-        let (_, thin) = screen_texture(
+        let [thin, light, light_rb] = screen_views(
+            ctx,
+            [
+                ("deferred lighting thin G-buffer", THIN_FORMAT),
+                ("deferred lighting light buffer", LIGHT_BUFFER_FORMAT),
+                ("deferred lighting specular r,b", LIGHT_RB_FORMAT),
+            ],
+        );
+        let depth = &ctx.targets.depth_view;
+        let thin_group = views_group(
             ctx.device,
             "deferred lighting thin G-buffer",
-            ctx.size(),
-            THIN_FORMAT,
+            &self.thin_layout,
+            &[&thin, depth],
         );
-        let (_, light) = screen_texture(
+        let light_group = views_group(
             ctx.device,
             "deferred lighting light buffer",
-            ctx.size(),
-            LIGHT_BUFFER_FORMAT,
+            &self.light_layout,
+            &[&light, &light_rb],
         );
-        let (_, light_rb) = screen_texture(
-            ctx.device,
-            "deferred lighting specular r,b",
-            ctx.size(),
-            LIGHT_RB_FORMAT,
-        );
-        let view = wgpu::BindingResource::TextureView;
-        let thin_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("deferred lighting thin G-buffer"),
-            layout: &self.thin_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: view(&thin),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: view(&ctx.targets.depth_view),
-                },
-            ],
-        });
-        let light_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("deferred lighting light buffer"),
-            layout: &self.light_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: view(&light),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: view(&light_rb),
-                },
-            ],
-        });
         self.buffers = Some(Buffers {
             depth: ctx.targets.depth.clone(),
             size: ctx.size(),

@@ -5,7 +5,7 @@
 //!
 //! Consumes the opaque frame's HDR target and depth buffer, the frame bind group and the
 //! alpha-blended draws; produces HDR = α·L + (1 − α)·behind per blended fragment, draws
-//! sorted back to front by the view distance of their origins (`stages::transparent_order`),
+//! sorted back to front by the view distance of their origins (`render::transparent`),
 //! depth test `GreaterEqual`, no depth write. The tiled and clustered modes draw their
 //! transparents with their own light lists instead (see those modes).
 //!
@@ -14,10 +14,9 @@
 //! whole radiance (specular included) is weighted by α; transparent meshes cast shadows like
 //! opaque ones (the shadow pass draws every caster) and receive them.
 
-use std::collections::HashMap;
-
 use super::ForwardKey;
-use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::frame::FrameCtx;
+use crate::render::transparent::{TransparentPipelines, TransparentShader};
 use crate::render::{shaders, stages};
 
 /// Features of the transparent permutation of `forward.wgsl`.
@@ -32,58 +31,21 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
     super::compose(shaders::FORWARD, &features(key, shadows))
 }
 
-/// Pipelines by permutation and shadows on/off, built on first use.
+/// Forward's transparent pass (no group 2): [`TransparentPipelines`] with this shader.
 #[derive(Default)]
 pub struct ForwardTransparent {
-    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+    pipelines: TransparentPipelines,
 }
 
 impl ForwardTransparent {
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadows: bool,
-        samples: u32,
-    ) -> wgpu::RenderPipeline {
-        self.pipelines
-            .entry((key, shadows, samples))
-            .or_insert_with(|| {
-                let material = key.base_color_texture.then_some(&layouts.material_texture);
-                let groups =
-                    stages::shadowed_layouts(&[Some(&layouts.frame), material], shadows, layouts);
-                let label = format!("{}+transparent", key.label_shadowed(shadows));
-                stages::transparent_pipeline(device, &label, source(key, shadows), &groups, samples)
-            })
-            .clone()
-    }
-
     /// Records the `transparent` pass (nothing when the frame has no blended draws).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        if !ctx.any_transparent() {
-            return;
-        }
-        let key = ForwardKey {
-            kinds: ctx.kinds(),
-            base_color_texture: false,
+        let shader = TransparentShader {
+            group2: None,
+            label: |key, shadows| key.label_shadowed(shadows),
+            source,
         };
-        let shadows = ctx.shadow.is_some();
-        let samples = ctx.msaa_samples;
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples);
-        let textured = ctx.any_textured().then(|| {
-            self.pipeline(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
-                    ..key
-                },
-                shadows,
-                samples,
-            )
-        });
-        stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|_| {});
+        self.pipelines.record(ctx, encoder, &shader, &|_| {});
     }
 }
 

@@ -21,6 +21,13 @@
 //! 960×540). With `FLOAT32_BLENDABLE` enabled on the device one `Rgba32Float` accumulator
 //! would do (the device is created without it today).
 //!
+//! **MSAA** (`Renderer::set_msaa(4)`): the base and light passes draw into four 4× accumulators
+//! (one texture each: multisampled textures cannot be arrays) and the multisampled depth; the
+//! light pass resolves them into the single-sample layers (averaging samples commutes with
+//! summing lights), and `resolve` writes the sum into every sample of the multisampled HDR
+//! target, resolved into HDR, so the transparent pass blends per sample as in `Forward`.
+//! Memory with MSAA: + 4 × 4 × 8 B = 128 B/px.
+//!
 //! Cost: draws = meshes + pairs (many_lights N = 256 at 480×270: 65 + 1217 draws); each light
 //! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light.
 //! GPU time at 960×540 (same run as the clustered table, dev profile, loaded lavapipe):
@@ -69,7 +76,10 @@ struct Pipelines {
 /// The accumulator layers and what reads them.
 struct Accumulators {
     size: (u32, u32),
+    samples: u32,
     layers: Vec<wgpu::TextureView>,
+    /// With MSAA: the multisampled accumulators, resolved into `layers` by the light pass.
+    msaa_layers: Vec<wgpu::TextureView>,
     resolve_group: wgpu::BindGroup,
 }
 
@@ -78,10 +88,11 @@ pub struct ForwardMultiPassMode {
     layout: wgpu::BindGroupLayout,
     pairs_buffer: wgpu::Buffer,
     group: wgpu::BindGroup,
-    /// By permutation and whether the frame has shadows.
-    pipelines: HashMap<(ForwardKey, bool), Pipelines>,
+    /// By permutation, whether the frame has shadows and MSAA samples.
+    pipelines: HashMap<(ForwardKey, bool, u32), Pipelines>,
     resolve_layout: wgpu::BindGroupLayout,
-    resolve: wgpu::RenderPipeline,
+    /// By MSAA samples (1 built up front).
+    resolve: HashMap<u32, wgpu::RenderPipeline>,
     accumulators: Option<Accumulators>,
     /// Accumulator-major, then draw, then light.
     pairs: Vec<[u32; 2]>,
@@ -141,13 +152,7 @@ impl ForwardMultiPassMode {
                 count: None,
             }],
         });
-        let resolve = stages::fullscreen_pipeline(
-            device,
-            "multipass resolve",
-            RESOLVE_WGSL.to_string(),
-            &[Some(&resolve_layout)],
-            &[target(None, wgpu::ColorWrites::ALL)],
-        );
+        let resolve = Self::resolve_pipeline(device, &resolve_layout, 1);
         let pairs_buffer = pairs_buffer(device, 4096);
         let group = Self::make_group(device, &layout, &pairs_buffer);
         Self {
@@ -156,13 +161,28 @@ impl ForwardMultiPassMode {
             group,
             pipelines: HashMap::new(),
             resolve_layout,
-            resolve,
+            resolve: [(1, resolve)].into(),
             accumulators: None,
             pairs: Vec::new(),
             aabbs: HashMap::new(),
             built: false,
             transparent: Default::default(),
         }
+    }
+
+    fn resolve_pipeline(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        samples: u32,
+    ) -> wgpu::RenderPipeline {
+        stages::fullscreen_pipeline_samples(
+            device,
+            "multipass resolve",
+            RESOLVE_WGSL.to_string(),
+            &[Some(layout)],
+            &[target(None, wgpu::ColorWrites::ALL)],
+            samples,
+        )
     }
 
     fn make_group(
@@ -180,10 +200,30 @@ impl ForwardMultiPassMode {
         })
     }
 
-    fn ensure_accumulators(&mut self, device: &wgpu::Device, size: (u32, u32)) {
-        if self.accumulators.as_ref().map(|a| a.size) == Some(size) {
+    fn ensure_accumulators(&mut self, device: &wgpu::Device, size: (u32, u32), samples: u32) {
+        if self.accumulators.as_ref().map(|a| (a.size, a.samples)) == Some((size, samples)) {
             return;
         }
+        let msaa_layers = (0..ACCUMULATORS * (samples > 1) as usize)
+            .map(|_| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some("multipass msaa accumulator"),
+                        size: wgpu::Extent3d {
+                            width: size.0,
+                            height: size.1,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: samples,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: HDR_FORMAT,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            })
+            .collect();
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("multipass accumulators"),
             size: wgpu::Extent3d {
@@ -222,7 +262,9 @@ impl ForwardMultiPassMode {
         });
         self.accumulators = Some(Accumulators {
             size,
+            samples,
             layers,
+            msaa_layers,
             resolve_group,
         });
     }
@@ -233,9 +275,10 @@ impl ForwardMultiPassMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> &Pipelines {
         let own = &self.layout;
-        self.pipelines.entry((key, shadows)).or_insert_with(|| {
+        self.pipelines.entry((key, shadows, samples)).or_insert_with(|| {
             let label = label(key, shadows);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
@@ -267,7 +310,10 @@ impl ForwardMultiPassMode {
                         ..Default::default()
                     },
                     depth_stencil: Some(depth),
-                    multisample: Default::default(),
+                    multisample: wgpu::MultisampleState {
+                        count: samples,
+                        ..Default::default()
+                    },
                     fragment: Some(wgpu::FragmentState {
                         module: &module,
                         entry_point: Some(fs),
@@ -359,19 +405,20 @@ impl ForwardMultiPassMode {
     /// The frame:
     /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
     /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
-    ///    `light mod 4`, depth `Equal`, no write;
-    /// 3. `resolve`: the accumulators' sum into HDR;
+    ///    `light mod 4`, depth `Equal`, no write (with MSAA: then resolved per accumulator);
+    /// 3. `resolve`: the accumulators' sum into HDR (every sample of the MSAA HDR target);
     /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_pairs(ctx);
-        self.ensure_accumulators(ctx.device, ctx.size());
+        let samples = ctx.msaa_samples;
+        self.ensure_accumulators(ctx.device, ctx.size(), samples);
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
         let plain = {
-            let p = self.pipelines(ctx.device, ctx.layouts, key, shadows);
+            let p = self.pipelines(ctx.device, ctx.layouts, key, shadows, samples);
             (p.base.clone(), p.light.clone())
         };
         let textured = ctx.any_textured().then(|| {
@@ -383,16 +430,26 @@ impl ForwardMultiPassMode {
                     ..key
                 },
                 shadows,
+                samples,
             );
             (p.base.clone(), p.light.clone())
         });
         ctx.report.pipeline_key = label(key, shadows);
+        let resolve = {
+            let layout = &self.resolve_layout;
+            self.resolve
+                .entry(samples)
+                .or_insert_with(|| Self::resolve_pipeline(ctx.device, layout, samples))
+                .clone()
+        };
         let acc = self.accumulators.as_ref().expect("accumulators exist");
-        let layer = |i: usize, clear: bool| {
+        // Accumulator i (the multisampled one with MSAA, resolved at the end of the light pass).
+        let layer = |i: usize, clear: bool, resolve: bool| {
+            let msaa = acc.msaa_layers.get(i);
             Some(wgpu::RenderPassColorAttachment {
-                view: &acc.layers[i],
+                view: msaa.unwrap_or(&acc.layers[i]),
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target: msaa.and(resolve.then_some(&acc.layers[i])),
                 ops: wgpu::Operations {
                     load: if clear {
                         wgpu::LoadOp::Clear(wgpu::Color::BLACK)
@@ -408,7 +465,7 @@ impl ForwardMultiPassMode {
         let timestamp_writes = ctx.timer.render("base");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("base"),
-            color_attachments: &[layer(0, true)],
+            color_attachments: &[layer(0, true, false)],
             depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
             timestamp_writes,
             occlusion_query_set: None,
@@ -425,7 +482,7 @@ impl ForwardMultiPassMode {
 
         encoder.push_debug_group("lights");
         let timestamp_writes = ctx.timer.render("lights");
-        let attachments: Vec<_> = (0..ACCUMULATORS).map(|i| layer(i, i > 0)).collect();
+        let attachments: Vec<_> = (0..ACCUMULATORS).map(|i| layer(i, i > 0, true)).collect();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lights"),
             color_attachments: &attachments,
@@ -487,7 +544,7 @@ impl ForwardMultiPassMode {
             ctx,
             encoder,
             "resolve",
-            &self.resolve,
+            &resolve,
             &acc.resolve_group,
             false,
         );

@@ -1,8 +1,9 @@
 //! Tile light culling shared by both tiled modes (`tile_cull.wgsl`).
 //!
-//! Consumes the frame's lights and view and the depth buffer; produces, on the GPU, per 16×16
-//! tile the indices of the punctual lights whose bounding sphere touches the tile's frustum
-//! (see the WGSL file for the test), and an overflow counter read back asynchronously.
+//! Consumes the frame's lights and view and the depth buffer (single- or multisampled);
+//! produces, on the GPU, per 8×8 list tile the indices of the punctual lights whose bounding
+//! sphere touches the list tile's frustum (culled in two levels per 16×16 workgroup tile; see
+//! the WGSL file for the tests), and an overflow counter read back asynchronously.
 //!
 //! CPU side per frame: the [`GpuTileParams`] uniform and one view-space bounding sphere per
 //! punctual light ([`cull_spheres`]: point = position + range, spot = the tightest sphere
@@ -23,6 +24,8 @@ use crate::render::preprocess;
 pub const TILE_SIZE: u32 = 16;
 /// Light indices one tile list holds. Must match `TILE_CAPACITY` in tiled.inc.wgsl.
 pub const TILE_CAPACITY: u32 = 256;
+/// Edge of a light-list tile, pixels (2×2 per cull tile). Must match `LIST_TILE_SIZE`.
+pub const LIST_TILE_SIZE: u32 = 8;
 
 pub const TILED_INC: &str = include_str!("tiled.inc.wgsl");
 pub const TILE_CULL: &str = include_str!("tile_cull.wgsl");
@@ -54,7 +57,8 @@ pub struct GpuTileParams {
     pub tiles: [u32; 2],
     pub first_punctual: u32,
     pub light_count: u32,
-    pub _pad: [u32; 2],
+    /// The light-list grid, 2 × `tiles` (8×8-pixel lists).
+    pub list_tiles: [u32; 2],
 }
 
 /// Tile grid for a target size.
@@ -63,6 +67,12 @@ pub fn tile_grid(size: (u32, u32)) -> (u32, u32) {
         size.0.max(1).div_ceil(TILE_SIZE),
         size.1.max(1).div_ceil(TILE_SIZE),
     )
+}
+
+/// The light-list grid for a target size: 2 × [`tile_grid`] (lists past the edge stay empty).
+pub fn list_grid(size: (u32, u32)) -> (u32, u32) {
+    let (x, y) = tile_grid(size);
+    (2 * x, 2 * y)
 }
 
 /// Number of leading directional lights (the frame's lights are sorted directional, point, spot).
@@ -107,7 +117,7 @@ pub fn tile_params(view: &ExtractedView, lights: &[GpuLight], size: (u32, u32)) 
         tiles: [tiles.0, tiles.1],
         first_punctual: first_punctual(lights),
         light_count: lights.len() as u32,
-        _pad: [0; 2],
+        list_tiles: [2 * tiles.0, 2 * tiles.1],
     }
 }
 
@@ -162,6 +172,18 @@ pub fn texture_ty(sample_type: wgpu::TextureSampleType) -> wgpu::BindingType {
     }
 }
 
+/// The cull's feature set: `base` plus `MSAA_DEPTH` for a multisampled depth buffer.
+pub fn cull_features(
+    base: &[&'static str],
+    samples: u32,
+) -> std::collections::BTreeSet<&'static str> {
+    let mut f: BTreeSet<&'static str> = base.iter().copied().collect();
+    if samples > 1 {
+        f.insert("MSAA_DEPTH");
+    }
+    f
+}
+
 pub fn compute_pipeline(
     device: &wgpu::Device,
     label: &str,
@@ -190,7 +212,10 @@ pub fn compute_pipeline(
 
 /// Per-frame culling inputs (bind group 1 of the culling shaders): params, spheres, depth.
 pub struct TileCuller {
+    /// For a single-sample depth buffer.
     pub layout: wgpu::BindGroupLayout,
+    /// For a multisampled one (`MSAA_DEPTH`: tiled forward with MSAA).
+    pub layout_msaa: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
     spheres: wgpu::Buffer,
     /// The bind group and the depth texture it was made for.
@@ -202,17 +227,28 @@ pub struct TileCuller {
 impl TileCuller {
     pub fn new(device: &wgpu::Device) -> Self {
         let c = wgpu::ShaderStages::COMPUTE;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("tile cull inputs layout"),
-            entries: &[
-                layout_entry(0, c, uniform_ty()),
-                layout_entry(1, c, storage_ty(true)),
-                layout_entry(2, c, texture_ty(wgpu::TextureSampleType::Depth)),
-            ],
-        });
+        let layout = |multisampled| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("tile cull inputs layout"),
+                entries: &[
+                    layout_entry(0, c, uniform_ty()),
+                    layout_entry(1, c, storage_ty(true)),
+                    layout_entry(
+                        2,
+                        c,
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Depth,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled,
+                        },
+                    ),
+                ],
+            })
+        };
         let u = wgpu::BufferUsages::COPY_DST;
         Self {
-            layout,
+            layout: layout(false),
+            layout_msaa: layout(true),
             params: buffer(
                 device,
                 "tile params",
@@ -270,7 +306,11 @@ impl TileCuller {
             let depth_view = depth.create_view(&Default::default());
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("tile cull inputs"),
-                layout: &self.layout,
+                layout: if depth.sample_count() > 1 {
+                    &self.layout_msaa
+                } else {
+                    &self.layout
+                },
                 entries: &[
                     wgpu::BindGroupEntry {
                         binding: 0,
@@ -366,9 +406,10 @@ impl OverflowCounter {
     }
 }
 
-/// Tile light lists in storage (tiled forward; the debug readback).
-/// Memory: 4 B × tiles × (TILE_CAPACITY + 1), e.g. 2.1 MB at 960×540 (60 × 34 tiles).
+/// Light lists of the 8×8 list tiles in storage (tiled forward; the debug readback).
+/// Memory: 4 B × list tiles × (TILE_CAPACITY + 1), e.g. 8.4 MB at 960×540 (120 × 68).
 pub struct TileLists {
+    /// The list grid ([`list_grid`]).
     pub tiles: (u32, u32),
     pub counts: wgpu::Buffer,
     pub lists: wgpu::Buffer,

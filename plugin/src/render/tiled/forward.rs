@@ -12,11 +12,13 @@ use crate::render::targets::HDR_FORMAT;
 
 use super::cull::{self, TILE_CULL, TILED_FORWARD, TileCuller, TileLists};
 
-/// The light-list culling pass (`cs_cull`): writes per-tile lists into storage buffers.
+/// The light-list culling pass (`cs_cull`): writes per-list-tile lists into storage buffers.
 /// Also run on its own by [`super::debug_read_tile_lists`].
 pub struct ListCull {
     pub culler: TileCuller,
-    pipeline: wgpu::ComputePipeline,
+    /// By depth samples: 1, and 4 (`MSAA_DEPTH`, built on the first MSAA frame).
+    pipelines: HashMap<u32, wgpu::ComputePipeline>,
+    transparent: bool,
     write_layout: wgpu::BindGroupLayout,
     read_layout: wgpu::BindGroupLayout,
     /// Lists for the current tile grid, their compute (write) and fragment (read) groups.
@@ -60,21 +62,10 @@ impl ListCull {
             ],
         });
         let culler = TileCuller::new(device);
-        let mut features: std::collections::BTreeSet<&str> = ["TILE_LISTS"].into();
-        if transparent {
-            features.insert("TRANSPARENT_BOUNDS");
-        }
-        let source = cull::compose(TILE_CULL, &features);
-        let pipeline = cull::compute_pipeline(
-            device,
-            "tile cull",
-            source,
-            "cs_cull",
-            &[None, Some(&culler.layout), Some(&write_layout)],
-        );
         Self {
             culler,
-            pipeline,
+            pipelines: HashMap::new(),
+            transparent,
             write_layout,
             read_layout,
             lists: None,
@@ -91,8 +82,36 @@ impl ListCull {
         self.lists.as_ref().map(|(l, _, g)| (l, g))
     }
 
+    fn pipeline(&mut self, device: &wgpu::Device, samples: u32) -> wgpu::ComputePipeline {
+        let (culler, write_layout) = (&self.culler, &self.write_layout);
+        let transparent = self.transparent;
+        self.pipelines
+            .entry(samples)
+            .or_insert_with(|| {
+                let base: &[&'static str] = if transparent {
+                    &["TILE_LISTS", "TRANSPARENT_BOUNDS"]
+                } else {
+                    &["TILE_LISTS"]
+                };
+                let features = cull::cull_features(base, samples);
+                let inputs = if samples > 1 {
+                    &culler.layout_msaa
+                } else {
+                    &culler.layout
+                };
+                cull::compute_pipeline(
+                    device,
+                    "tile cull",
+                    cull::compose(TILE_CULL, &features),
+                    "cs_cull",
+                    &[None, Some(inputs), Some(write_layout)],
+                )
+            })
+            .clone()
+    }
+
     fn ensure_lists(&mut self, device: &wgpu::Device) {
-        let tiles = self.culler.tiles;
+        let tiles = (2 * self.culler.tiles.0, 2 * self.culler.tiles.1);
         if self.lists.as_ref().is_some_and(|(l, ..)| l.tiles == tiles) {
             return;
         }
@@ -119,7 +138,7 @@ impl ListCull {
         self.lists = Some((lists, write, read));
     }
 
-    /// Records the culling compute pass over `depth`.
+    /// Records the culling compute pass over `depth` (single- or multisampled).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &mut self,
@@ -137,12 +156,13 @@ impl ListCull {
             .prepare(device, queue, view, lights, depth)
             .clone();
         self.ensure_lists(device);
+        let pipeline = self.pipeline(device, depth.sample_count());
         let (_, write, _) = self.lists.as_ref().expect("lists were just made");
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("tile cull"),
             timestamp_writes,
         });
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(&pipeline);
         pass.set_bind_group(1, &inputs, &[]);
         pass.set_bind_group(2, write, &[]);
         pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
@@ -157,44 +177,15 @@ impl ListCull {
 /// that list. Built on the first frame with blended draws.
 pub struct TransparentTiles {
     cull: ListCull,
-    pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    pipelines: crate::render::transparent::TransparentPipelines,
 }
 
 impl TransparentTiles {
     pub fn new(device: &wgpu::Device) -> Self {
         Self {
             cull: ListCull::with_bounds(device, true),
-            pipelines: HashMap::new(),
+            pipelines: Default::default(),
         }
-    }
-
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadows: bool,
-    ) -> wgpu::RenderPipeline {
-        let read_layout = self.cull.read_layout();
-        self.pipelines
-            .entry((key, shadows))
-            .or_insert_with(|| {
-                let material = key.base_color_texture.then_some(&layouts.material_texture);
-                let groups = stages::shadowed_layouts(
-                    &[Some(&layouts.frame), material, Some(read_layout)],
-                    shadows,
-                    layouts,
-                );
-                let label = format!("{}+transparent", label(key, shadows));
-                stages::transparent_pipeline(
-                    device,
-                    &label,
-                    transparent_source(key, shadows),
-                    &groups,
-                    1,
-                )
-            })
-            .clone()
     }
 
     /// Records `transparent tile cull` and `transparent` (the caller checked that the frame
@@ -207,44 +198,32 @@ impl TransparentTiles {
             ctx.queue,
             ctx.input.view,
             &ctx.input.lights.lights,
-            &ctx.targets.depth,
+            stages::depth_texture(ctx),
             encoder,
             timestamps,
         );
         encoder.pop_debug_group();
         ctx.report.passes += 1;
         ctx.report.light_list_overflow += self.cull.culler.overflow.last;
-        let key = ForwardKey {
-            kinds: ctx.kinds(),
-            base_color_texture: false,
+        let shader = crate::render::transparent::TransparentShader {
+            group2: Some(self.cull.read_layout()),
+            label,
+            source: transparent_source,
         };
-        let shadows = ctx.shadow.is_some();
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows);
-        let textured = ctx.any_textured().then(|| {
-            self.pipeline(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
-                    ..key
-                },
-                shadows,
-            )
-        });
         let (_, group) = self.cull.lists().expect("the cull pass made the lists");
-        stages::record_transparent(ctx, encoder, &plain, textured.as_ref(), &|pass| {
-            pass.set_bind_group(2, group, &[]);
-        });
+        self.pipelines
+            .record(ctx, encoder, &shader, &|pass| pass.set_bind_group(2, group, &[]));
     }
 }
 
 /// Tiled forward: see the module docs of [`super`].
 pub struct TiledForwardMode {
-    prepass: wgpu::RenderPipeline,
+    /// Depth pre-pass by MSAA samples (1 built up front, 4 on the first MSAA frame).
+    prepass: HashMap<u32, wgpu::RenderPipeline>,
     cull: ListCull,
     transparent: Option<TransparentTiles>,
-    /// By permutation, shadows on/off and counting on/off.
-    pipelines: HashMap<(ForwardKey, bool, stages::Instrument), wgpu::RenderPipeline>,
+    /// By permutation, shadows on/off, MSAA samples and counting on/off.
+    pipelines: HashMap<(ForwardKey, bool, u32, stages::Instrument), wgpu::RenderPipeline>,
 }
 
 impl TiledForwardMode {
@@ -255,7 +234,7 @@ impl TiledForwardMode {
 
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
         Self {
-            prepass: stages::depth_prepass_pipeline(device, &layouts.frame),
+            prepass: [(1, stages::depth_prepass_pipeline(device, &layouts.frame))].into(),
             cull: ListCull::new(device),
             transparent: None,
             pipelines: HashMap::new(),
@@ -268,11 +247,12 @@ impl TiledForwardMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
         count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
         let read_layout = self.cull.read_layout();
         self.pipelines
-            .entry((key, shadows, count))
+            .entry((key, shadows, samples, count))
             .or_insert_with(|| {
                 let label = label(key, shadows);
                 let material = key.base_color_texture.then_some(&layouts.material_texture);
@@ -281,7 +261,7 @@ impl TiledForwardMode {
                     shadows,
                     layouts,
                 );
-                stages::mesh_pipeline(
+                stages::mesh_pipeline_samples(
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
@@ -305,21 +285,33 @@ impl TiledForwardMode {
                         )),
                         cull: Some(wgpu::Face::Back),
                     },
+                    samples,
                 )
             })
             .clone()
     }
 
     /// The frame:
-    /// 1. `depth pre-pass`: opaque depth into the shared depth buffer;
-    /// 2. `tile cull` (compute): per 16×16 tile, the punctual lights touching it → lists;
+    /// 1. `depth pre-pass`: opaque depth into the shared depth buffer (the multisampled one
+    ///    with MSAA);
+    /// 2. `tile cull` (compute): per 16×16 tile and then per 8×8 list tile, the punctual
+    ///    lights touching it → lists (with MSAA the depth bounds span every sample);
     /// 3. `tiled forward`: meshes again (depth `GreaterEqual`, no write), each fragment shaded
-    ///    by the directional lights and its tile's list (times their shadow visibility when
-    ///    the frame has shadows), into HDR;
+    ///    by the directional lights and its list tile's list (times their shadow visibility
+    ///    when the frame has shadows), into HDR (multisampled and resolved with MSAA);
     /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): see
     ///    [`TransparentTiles`].
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        stages::record_depth_prepass(ctx, encoder, &self.prepass);
+        let samples = ctx.msaa_samples;
+        let frame_layout = &ctx.layouts.frame;
+        let prepass = self
+            .prepass
+            .entry(samples)
+            .or_insert_with(|| {
+                stages::depth_prepass_pipeline_samples(ctx.device, frame_layout, samples)
+            })
+            .clone();
+        stages::record_depth_prepass(ctx, encoder, &prepass);
 
         encoder.push_debug_group("tile cull");
         let timestamps = ctx.timer.compute("tile cull");
@@ -329,7 +321,7 @@ impl TiledForwardMode {
             ctx.queue,
             ctx.input.view,
             lights,
-            &ctx.targets.depth,
+            stages::depth_texture(ctx),
             encoder,
             timestamps,
         );
@@ -344,7 +336,7 @@ impl TiledForwardMode {
         let shadows = ctx.shadow.is_some();
         let count = stages::Instrument::of(ctx);
         self.cull.counter.begin(ctx, encoder);
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, count);
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -354,6 +346,7 @@ impl TiledForwardMode {
                     ..key
                 },
                 shadows,
+                samples,
                 count,
             )
         });

@@ -54,7 +54,7 @@ pub mod forward;
 #[cfg(test)]
 mod tests;
 
-pub use cull::{TILE_CAPACITY, TILE_SIZE};
+pub use cull::{LIST_TILE_SIZE, TILE_CAPACITY, TILE_SIZE};
 pub use debug::{TileListsReadback, debug_read_tile_lists};
 pub use deferred::TiledDeferredMode;
 pub use forward::TiledForwardMode;

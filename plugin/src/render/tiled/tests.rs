@@ -69,7 +69,12 @@ fn every_tiled_permutation_validates() {
         &["TILE_LISTS", "TRANSPARENT_BOUNDS"].into(),
     );
     validate("tile cull (transparent bounds)", &transparent);
-    assert!(transparent.contains("tile_frustum(tile, 1.0"));
+    assert!(transparent.contains("tile_frustum(lo, hi, 1.0"));
+    for base in [&["TILE_LISTS"][..], &["TILE_LISTS", "TRANSPARENT_BOUNDS"]] {
+        let msaa = cull::compose(cull::TILE_CULL, &cull::cull_features(base, 4));
+        validate(&format!("tile cull msaa {base:?}"), &msaa);
+        assert!(msaa.contains("texture_depth_multisampled_2d"));
+    }
     validate(
         "tiled deferred copy",
         &cull::compose(cull::BLIT, &BTreeSet::new()),
@@ -103,6 +108,11 @@ fn tile_params_match_the_wgsl_layout() {
 fn wgsl_constants_match_rust() {
     let inc = cull::TILED_INC;
     assert!(inc.contains(&format!("const TILE_SIZE: u32 = {}u;", cull::TILE_SIZE)));
+    assert!(inc.contains(&format!(
+        "const LIST_TILE_SIZE: u32 = {}u;",
+        cull::LIST_TILE_SIZE
+    )));
+    assert_eq!(cull::TILE_SIZE, 2 * cull::LIST_TILE_SIZE, "2×2 list tiles per tile");
     assert!(inc.contains(&format!(
         "const TILE_CAPACITY: u32 = {}u;",
         cull::TILE_CAPACITY
@@ -139,4 +149,5 @@ fn spot_spheres_and_directional_split() {
     let r = 10.0 / (2.0 * 30f32.to_radians().cos());
     assert!((s[1][3] - r).abs() < 1e-4 && (s[1][2] + r).abs() < 1e-4);
     assert_eq!(cull::tile_grid((960, 540)), (60, 34));
+    assert_eq!(cull::list_grid((960, 540)), (120, 68));
 }

@@ -1,35 +1,52 @@
-// Tile light culling: one 16×16 workgroup per tile, one thread per pixel (256 threads).
-// 1. each thread loads its pixel's depth; a shared-memory reduction gives the tile's min/max
-//    depth (reverse Z: depth 0 = infinitely far = no geometry; such pixels are ignored, and a
-//    tile with no geometry culls nothing);
-// 2. thread 0 builds the tile frustum in view space: 4 side planes through the eye and the
-//    tile's NDC corners, plus near/far distances from the depth bounds, and the frustum's
-//    view-space AABB;
-// 3. the punctual lights are tested in parallel (thread i tests lights i, i + 256, …): a view-
-//    space bounding sphere passes when it is inside all 6 planes (by ≥ −radius) AND touches the
-//    AABB. Both tests are conservative, so a light reaching any pixel of the tile is never
-//    missed. Survivors are appended to `wg_list` with an atomic counter; beyond TILE_CAPACITY
-//    they are dropped (counted, never written).
+// Tile light culling, two levels: one 16×16 workgroup per cull tile, one thread per pixel
+// (256 threads), producing one light list per 8×8 list tile (2×2 per workgroup).
+// 1. each thread loads its pixel's depth (with MSAA_DEPTH: the nearest and farthest of its
+//    samples); shared-memory reductions give the depth bounds of each 8×8 list tile and of
+//    the whole tile (reverse Z: depth 0 = infinitely far = no geometry; such pixels are
+//    ignored, and a tile without geometry culls nothing);
+// 2. threads 0–4 build the view-space frusta of the four list tiles and of the whole tile:
+//    4 side planes through the eye and the tile's NDC corners, near/far distances from the
+//    depth bounds, and the frustum's view-space AABB;
+// 3. level 1: the punctual lights are tested in parallel against the whole tile (thread i
+//    tests lights i, i + 256, …): a view-space bounding sphere passes when it is inside all 6
+//    planes (by ≥ −radius) AND touches the AABB; survivors go to `wg_list` (beyond
+//    TILE_CAPACITY they are dropped, counted, never written);
+// 4. level 2: the survivors are tested the same way against each list tile's own frustum
+//    (64 threads per list tile) into `wg_sub_list`. Smaller tiles with their own depth
+//    bounds shade fewer lights that reach no pixel (see mod.rs for the measured
+//    evaluations per pair); the second level only sees level 1's survivors, so it costs a
+//    small fraction of level 1 at large N. Both tests are conservative, so a light reaching
+//    any pixel of a list tile is never missed.
 // Tiled forward includes this with TILE_LISTS (entry point `cs_cull` writes the lists to
-// storage); tiled deferred calls `cull_tile` and shades from `wg_list` directly. With
+// storage); tiled deferred calls `cull_tile` and shades from `wg_sub_list` directly. With
 // TRANSPARENT_BOUNDS (lists for the transparent pass) the near bound is the camera's.
-// Bindings: group 1 = tile params, view-space light spheres, depth buffer.
+// Bindings: group 1 = tile params, view-space light spheres, depth buffer (multisampled with
+// MSAA_DEPTH).
 
 #include "tiled.inc.wgsl"
 
 @group(1) @binding(0) var<uniform> tile_params: TileParams;
 // View-space (centre, radius) of punctual light `first_punctual + j` at index j.
 @group(1) @binding(1) var<storage, read> cull_spheres: array<vec4<f32>>;
+#if MSAA_DEPTH
+@group(1) @binding(2) var depth_texture: texture_depth_multisampled_2d;
+#else
 @group(1) @binding(2) var depth_texture: texture_depth_2d;
+#endif
 
-// This thread's depth, then per row of 16 the nearest (max) and farthest (min, > 0) depth.
-var<workgroup> wg_depth: array<f32, TILE_THREADS>;
-var<workgroup> wg_row_near: array<f32, TILE_SIZE>;
-var<workgroup> wg_row_far: array<f32, TILE_SIZE>;
-var<workgroup> wg_has_geometry: u32;
-var<workgroup> wg_frustum: TileFrustum;
+// Per thread the nearest (max) and farthest (min, > 0; 2 = none) depth of its pixel, then
+// per half row of 8 pixels (index row · 2 + half).
+var<workgroup> wg_near: array<f32, TILE_THREADS>;
+var<workgroup> wg_far: array<f32, TILE_THREADS>;
+var<workgroup> wg_row_near: array<f32, 32>;
+var<workgroup> wg_row_far: array<f32, 32>;
+// Index SUBTILES: the whole tile; 0–3: the list tiles (x fastest).
+var<workgroup> wg_has_geometry: array<u32, 5>;
+var<workgroup> wg_frustum: array<TileFrustum, 5>;
 var<workgroup> wg_count: atomic<u32>;
 var<workgroup> wg_list: array<u32, TILE_CAPACITY>;
+var<workgroup> wg_sub_count: array<atomic<u32>, SUBTILES>;
+var<workgroup> wg_sub_list: array<array<u32, TILE_CAPACITY>, SUBTILES>;
 
 struct TileFrustum {
     // Inward unit normals of the side planes (all pass through the eye).
@@ -51,10 +68,10 @@ fn pixel_to_ndc(p: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(p.x / size.x * 2.0 - 1.0, 1.0 - p.y / size.y * 2.0);
 }
 
-// `near_depth` ≥ `far_depth` > 0 (reverse Z).
-fn tile_frustum(tile: vec2<u32>, near_depth: f32, far_depth: f32) -> TileFrustum {
-    let lo = vec2<f32>(tile * TILE_SIZE);
-    let hi = vec2<f32>(min((tile + 1u) * TILE_SIZE, tile_params.size));
+// The frustum over pixels [lo, hi); `near_depth` ≥ `far_depth` > 0 (reverse Z).
+fn tile_frustum(lo_px: vec2<u32>, hi_px: vec2<u32>, near_depth: f32, far_depth: f32) -> TileFrustum {
+    let lo = vec2<f32>(lo_px);
+    let hi = vec2<f32>(min(hi_px, tile_params.size));
     // Corner directions (points on the near plane), counter-clockwise on screen.
     var c: array<vec3<f32>, 4>;
     c[0] = unproject(pixel_to_ndc(vec2<f32>(lo.x, lo.y)), 1.0);
@@ -86,80 +103,132 @@ fn sphere_in_frustum(f: TileFrustum, c: vec3<f32>, r: f32) -> bool {
     return inside && dot(d, d) <= r * r;
 }
 
-// Culls the punctual lights against this workgroup's tile. Afterwards `wg_list` holds
-// `tile_light_count()` light indices and `atomicLoad(&wg_count)` the uncapped count.
-// Returns this thread's depth (0 outside the target or without geometry). Call from uniform
-// control flow with all 256 threads. The depth bounds are reduced per row (16 threads), then
-// by thread 0, which also builds the frustum once for the workgroup (4 barriers).
-fn cull_tile(tile: vec2<u32>, pixel: vec2<u32>, local_index: u32) -> f32 {
-    var depth = 0.0;
-    if all(pixel < tile_params.size) {
-        depth = textureLoad(depth_texture, vec2<i32>(pixel), 0);
+// Builds frustum `slot` over pixels [lo, hi) from its depth bounds (far = 2: no geometry).
+fn build_frustum(slot: u32, lo: vec2<u32>, hi: vec2<u32>, near: f32, far: f32) {
+#if TRANSPARENT_BOUNDS
+    // Lists for the transparent pass: its surfaces lie anywhere in front of the opaque
+    // depth, so the range runs from the camera's near plane (depth 1) to the farthest
+    // opaque pixel, or 10⁷ near-plane distances away where the tile has none.
+    wg_has_geometry[slot] = 1u;
+    wg_frustum[slot] = tile_frustum(lo, hi, 1.0, select(1e-7, far, near > 0.0));
+#else
+    wg_has_geometry[slot] = select(0u, 1u, near > 0.0);
+    if near > 0.0 {
+        wg_frustum[slot] = tile_frustum(lo, hi, near, far);
     }
-    wg_depth[local_index] = depth;
+#endif
+}
+
+// Culls the punctual lights against this workgroup's tile and its four list tiles.
+// Afterwards `wg_sub_list[s]` holds `sub_light_count(s)` light indices, and
+// `atomicLoad(&wg_count)` is the uncapped level-1 count (overflow beyond TILE_CAPACITY).
+// Returns this thread's depth (0 outside the target or without geometry; with MSAA_DEPTH the
+// nearest sample). Call from uniform control flow with all 256 threads (5 barriers).
+fn cull_tile(tile: vec2<u32>, pixel: vec2<u32>, local_index: u32) -> f32 {
+    var near = 0.0;
+    var far = 2.0;
+    if all(pixel < tile_params.size) {
+#if MSAA_DEPTH
+        for (var s = 0u; s < textureNumSamples(depth_texture); s++) {
+            let d = textureLoad(depth_texture, vec2<i32>(pixel), i32(s));
+            near = max(near, d);
+            far = select(far, min(far, d), d > 0.0);
+        }
+#else
+        near = textureLoad(depth_texture, vec2<i32>(pixel), 0);
+        far = select(2.0, near, near > 0.0);
+#endif
+    }
+    wg_near[local_index] = near;
+    wg_far[local_index] = far;
+    if local_index < SUBTILES {
+        atomicStore(&wg_sub_count[local_index], 0u);
+    }
     if local_index == 0u {
         atomicStore(&wg_count, 0u);
     }
     workgroupBarrier();
-    if local_index < TILE_SIZE {
-        var near = 0.0;
-        var far = 2.0;
-        for (var x = 0u; x < TILE_SIZE; x++) {
-            let d = wg_depth[local_index * TILE_SIZE + x];
-            near = max(near, d);
-            far = select(far, min(far, d), d > 0.0);
+    if local_index < 32u {
+        var n = 0.0;
+        var f = 2.0;
+        let first = (local_index / 2u) * TILE_SIZE + (local_index % 2u) * LIST_TILE_SIZE;
+        for (var x = 0u; x < LIST_TILE_SIZE; x++) {
+            n = max(n, wg_near[first + x]);
+            f = min(f, wg_far[first + x]);
         }
-        wg_row_near[local_index] = near;
-        wg_row_far[local_index] = far;
+        wg_row_near[local_index] = n;
+        wg_row_far[local_index] = f;
     }
     workgroupBarrier();
-    if local_index == 0u {
-        var near = 0.0;
-        var far = 2.0;
-        for (var y = 0u; y < TILE_SIZE; y++) {
-            near = max(near, wg_row_near[y]);
-            far = min(far, wg_row_far[y]);
+    let origin = tile * TILE_SIZE;
+    if local_index < SUBTILES {
+        // List tile (sx, sy): half rows sy·8 … sy·8 + 7, half sx.
+        let sub = vec2<u32>(local_index % 2u, local_index / 2u);
+        var n = 0.0;
+        var f = 2.0;
+        for (var y = sub.y * LIST_TILE_SIZE; y < (sub.y + 1u) * LIST_TILE_SIZE; y++) {
+            n = max(n, wg_row_near[y * 2u + sub.x]);
+            f = min(f, wg_row_far[y * 2u + sub.x]);
         }
-#if TRANSPARENT_BOUNDS
-        // Lists for the transparent pass: its surfaces lie anywhere in front of the opaque
-        // depth, so the tile's range runs from the camera's near plane (depth 1) to the
-        // farthest opaque pixel, or 10⁷ near-plane distances away where the tile has none.
-        wg_has_geometry = 1u;
-        wg_frustum = tile_frustum(tile, 1.0, select(1e-7, far, near > 0.0));
-#else
-        wg_has_geometry = select(0u, 1u, near > 0.0);
-        if near > 0.0 {
-            wg_frustum = tile_frustum(tile, near, far);
+        let lo = origin + sub * LIST_TILE_SIZE;
+        build_frustum(local_index, lo, lo + LIST_TILE_SIZE, n, f);
+    } else if local_index == SUBTILES {
+        var n = 0.0;
+        var f = 2.0;
+        for (var i = 0u; i < 32u; i++) {
+            n = max(n, wg_row_near[i]);
+            f = min(f, wg_row_far[i]);
         }
-#endif
+        build_frustum(SUBTILES, origin, origin + TILE_SIZE, n, f);
     }
     workgroupBarrier();
     let n = tile_params.light_count - tile_params.first_punctual;
-    if wg_has_geometry != 0u && local_index < n {
-        let f = wg_frustum;
+    if wg_has_geometry[SUBTILES] != 0u && local_index < n {
+        let f = wg_frustum[SUBTILES];
         for (var j = local_index; j < n; j += TILE_THREADS) {
             let s = cull_spheres[j];
             if sphere_in_frustum(f, s.xyz, s.w) {
                 let slot = atomicAdd(&wg_count, 1u);
                 if slot < TILE_CAPACITY {
-                    wg_list[slot] = tile_params.first_punctual + j;
+                    wg_list[slot] = j;
                 }
             }
         }
     }
     workgroupBarrier();
-    return depth;
+    // Level 2: 64 threads per list tile over level 1's survivors.
+    let sub = local_index / 64u;
+    let m = min(atomicLoad(&wg_count), TILE_CAPACITY);
+    if wg_has_geometry[sub] != 0u {
+        let f = wg_frustum[sub];
+        for (var k = local_index % 64u; k < m; k += 64u) {
+            let j = wg_list[k];
+            let s = cull_spheres[j];
+            if sphere_in_frustum(f, s.xyz, s.w) {
+                let slot = atomicAdd(&wg_sub_count[sub], 1u);
+                wg_sub_list[sub][slot] = tile_params.first_punctual + j;
+            }
+        }
+    }
+    workgroupBarrier();
+    return near;
 }
 
-fn tile_light_count() -> u32 {
-    return min(atomicLoad(&wg_count), TILE_CAPACITY);
+// Lights in list tile `sub`'s list (≤ TILE_CAPACITY: level 1 kept at most that many).
+fn sub_light_count(sub: u32) -> u32 {
+    return atomicLoad(&wg_sub_count[sub]);
+}
+
+// The list tile (0–3) of a pixel at `local` within its 16×16 tile.
+fn sub_of(local: vec2<u32>) -> u32 {
+    return (local.y / LIST_TILE_SIZE) * 2u + local.x / LIST_TILE_SIZE;
 }
 
 #if TILE_LISTS
-// Per tile t: tile_counts[t] lights at tile_lists[t * TILE_CAPACITY ..].
+// Per list tile t: tile_counts[t] lights at tile_lists[t * TILE_CAPACITY ..].
 @group(2) @binding(0) var<storage, read_write> tile_counts: array<u32>;
 @group(2) @binding(1) var<storage, read_write> tile_lists: array<u32>;
-// (tile, light) pairs dropped because a list was full, summed over the frame.
+// (tile, light) pairs dropped because a tile's level-1 list was full, summed over the frame.
 @group(2) @binding(2) var<storage, read_write> tile_overflow: atomic<u32>;
 
 @compute @workgroup_size(16, 16, 1)
@@ -170,17 +239,20 @@ fn cs_cull(
 ) {
     let tile = group.xy;
     cull_tile(tile, tile * TILE_SIZE + local.xy, local_index);
-    let raw = atomicLoad(&wg_count);
-    let n = min(raw, TILE_CAPACITY);
-    let t = tile.y * tile_params.tiles.x + tile.x;
-    for (var j = local_index; j < n; j += TILE_THREADS) {
-        tile_lists[t * TILE_CAPACITY + j] = wg_list[j];
+    // 64 threads write each list tile's list.
+    let sub = local_index / 64u;
+    let at = tile * 2u + vec2<u32>(sub % 2u, sub / 2u);
+    let t = at.y * tile_params.list_tiles.x + at.x;
+    let n = sub_light_count(sub);
+    for (var j = local_index % 64u; j < n; j += 64u) {
+        tile_lists[t * TILE_CAPACITY + j] = wg_sub_list[sub][j];
     }
-    if local_index == 0u {
+    if local_index % 64u == 0u {
         tile_counts[t] = n;
-        if raw > n {
-            atomicAdd(&tile_overflow, raw - n);
-        }
+    }
+    let raw = atomicLoad(&wg_count);
+    if local_index == 0u && raw > TILE_CAPACITY {
+        atomicAdd(&tile_overflow, raw - TILE_CAPACITY);
     }
 }
 #endif

@@ -2,6 +2,9 @@
 // Must match plugin/src/render/tiled/cull.rs (TILE_SIZE, TILE_CAPACITY, GpuTileParams).
 
 const TILE_SIZE: u32 = 16u;
+// Edge of a light-list tile, pixels: each 16×16 cull tile holds 2×2 of them.
+const LIST_TILE_SIZE: u32 = 8u;
+const SUBTILES: u32 = 4u;
 // Light indices one tile's list holds; further lights are dropped and counted as overflow.
 const TILE_CAPACITY: u32 = 256u;
 // Threads per tile workgroup (16 × 16, one per pixel).
@@ -17,7 +20,8 @@ struct TileParams {
     // Lights [0, first_punctual) are directional: every pixel loops over them, no list.
     first_punctual: u32,
     light_count: u32,
-    _pad: vec2<u32>,
+    // Light-list tile grid (2 × tiles: 8×8-pixel lists).
+    list_tiles: vec2<u32>,
 }
 
 // Octahedral unit-vector encoding into [-1, 1]² (G-buffer normals).

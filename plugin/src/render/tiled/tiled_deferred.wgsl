@@ -1,7 +1,7 @@
 // Tiled deferred lighting: ONE compute pass. Each 16×16 workgroup culls the punctual lights
-// against its tile (tile_cull.wgsl), then every thread shades its pixel from the G-buffer
-// (position reconstructed from depth) with the directional lights and the tile's list from
-// workgroup memory, adds the unlit radiance the G-buffer pass left in the HDR target, and
+// against its tile and its four 8×8 list tiles (tile_cull.wgsl), then every thread shades its
+// pixel from the G-buffer (position reconstructed from depth) with the directional lights and
+// its list tile's list from workgroup memory, adds the unlit radiance the G-buffer pass left in the HDR target, and
 // writes the total to `lit_output` (copied to the HDR target afterwards).
 // Permutations: light kinds present, SHADOWS. Bindings: group 0 = view + lights (this mode's
 // compute-visible copies), group 1 = culling inputs, group 2 = G-buffer, output, overflow,
@@ -48,10 +48,12 @@ fn cs_shade(
     let pixel = tile * TILE_SIZE + local.xy;
     let depth = cull_tile(tile, pixel, local_index);
     let raw = atomicLoad(&wg_count);
-    let n = min(raw, TILE_CAPACITY);
-    if local_index == 0u && raw > n {
-        atomicAdd(&tile_overflow, raw - n);
+    if local_index == 0u && raw > TILE_CAPACITY {
+        atomicAdd(&tile_overflow, raw - TILE_CAPACITY);
     }
+    // This pixel's 8×8 list tile.
+    let sub = sub_of(local.xy);
+    let n = sub_light_count(sub);
     if any(pixel >= tile_params.size) {
         return;
     }
@@ -61,7 +63,7 @@ fn cs_shade(
     return;
 #endif
     var out = textureLoad(unlit_texture, pixel, 0);
-    // Tiles no light reaches (a workgroup-uniform test) skip the G-buffer reads.
+    // List tiles no light reaches (uniform over 64 threads) skip the G-buffer reads.
     if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {
 #if COUNT_EVALS
         atomicAdd(&eval_count, n);
@@ -73,7 +75,7 @@ fn cs_shade(
             c += shade_light_index(i, sp, receives);
         }
         for (var j = 0u; j < n; j++) {
-            c += shade_light_index(wg_list[j], sp, receives);
+            c += shade_light_index(wg_sub_list[sub][j], sp, receives);
         }
         out = vec4<f32>(clamp_hdr(out.rgb + c * view.exposure), 1.0);
     }

@@ -1,5 +1,5 @@
 // Tiled forward shading: after the depth pre-pass and tile culling, each fragment loops over
-// the directional lights and over its 16×16 tile's light list only.
+// the directional lights and over its 8×8 list tile's light list only.
 // Permutations as forward.wgsl (light kinds present, BASE_COLOR_TEXTURE, SHADOWS, TRANSPARENT:
 // the transparent pass, reading lists culled from the camera's near plane).
 // Bindings: group 0 frame, group 1 material texture, group 2 tile params + lists, group 3
@@ -39,8 +39,8 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     for (var i = 0u; i < tile_params.first_punctual; i++) {
         color += shade_light_index(i, sp, receives);
     }
-    let tile = vec2<u32>(in.clip.xy) / TILE_SIZE;
-    let t = tile.y * tile_params.tiles.x + tile.x;
+    let tile = vec2<u32>(in.clip.xy) / LIST_TILE_SIZE;
+    let t = tile.y * tile_params.list_tiles.x + tile.x;
     let n = tile_counts[t];
 #if COUNT_EVALS
     atomicAdd(&eval_count, n);

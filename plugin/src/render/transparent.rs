@@ -1,0 +1,193 @@
+//! The transparent pass of every mode: alpha-blended draws after the opaque frame, sorted back
+//! to front per draw, depth tested `GreaterEqual` on the opaque depth, not written, blended
+//! "over" into HDR (the multisampled target with MSAA).
+//!
+//! Consumes the frame's draws, HDR target and depth; produces the blended HDR. The modes differ
+//! only in the shader (forward's loop over every light, or their own light lists) and the
+//! bind group 2 it reads: [`TransparentPipelines`] is the one keyed pipeline cache they share,
+//! given a [`TransparentShader`] (group-2 layout, label and source of a permutation).
+
+use std::collections::HashMap;
+
+use crate::render::forward::ForwardKey;
+use crate::render::frame::FrameCtx;
+use crate::render::stages;
+
+/// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
+/// (1 − α)·dst (the transparent pass), alpha = α + (1 − α)·dst.
+pub const ALPHA_BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+/// The alpha-blended draws, farthest first (by the view distance of each draw's origin,
+/// `world_from_local`'s translation; ties keep entity order).
+pub fn transparent_order(ctx: &FrameCtx) -> Vec<usize> {
+    let eye = ctx.input.view.position;
+    let distance = |i: usize| {
+        let m = &ctx.input.draws.items[i].gpu.world_from_local;
+        glam::Vec3::new(m[3][0], m[3][1], m[3][2]).distance_squared(eye)
+    };
+    let mut order: Vec<usize> = (0..ctx.input.draws.items.len())
+        .filter(|&i| ctx.input.draws.items[i].blend)
+        .collect();
+    order.sort_by(|&a, &b| distance(b).total_cmp(&distance(a)));
+    order
+}
+
+/// Draws the alpha-blended meshes back to front ([`transparent_order`]). Returns draw calls.
+pub fn draw_transparent(
+    pass: &mut wgpu::RenderPass<'_>,
+    ctx: &FrameCtx,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+) -> u32 {
+    stages::draw_in_order(pass, ctx, plain, textured, &transparent_order(ctx))
+}
+
+/// A pipeline for the transparent pass: depth test `GreaterEqual` on the opaque depth, no
+/// depth write, [`ALPHA_BLEND`] into HDR, back faces culled.
+pub fn transparent_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    samples: u32,
+) -> wgpu::RenderPipeline {
+    stages::mesh_pipeline_samples(
+        device,
+        stages::MeshPipelineDesc {
+            label,
+            source,
+            layouts,
+            fragment: Some("fs_main"),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: crate::render::targets::HDR_FORMAT,
+                blend: Some(ALPHA_BLEND),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+            depth: Some(stages::depth_state(false, wgpu::CompareFunction::GreaterEqual)),
+            cull: Some(wgpu::Face::Back),
+        },
+        samples,
+    )
+}
+
+/// Records the `transparent` pass (HDR and depth loaded): `bind` sets the mode's groups, then
+/// the alpha-blended draws back to front. Skipped when the frame has none.
+pub fn record_transparent(
+    ctx: &mut FrameCtx,
+    encoder: &mut wgpu::CommandEncoder,
+    plain: &wgpu::RenderPipeline,
+    textured: Option<&wgpu::RenderPipeline>,
+    bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
+) {
+    if !ctx.any_transparent() {
+        return;
+    }
+    encoder.push_debug_group("transparent");
+    let timestamp_writes = ctx.timer.render("transparent");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("transparent"),
+        color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: ctx
+                .msaa()
+                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
+            depth_ops: None,
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_bind_group(0, ctx.frame_group, &[]);
+    stages::bind_shadows(&mut pass, ctx);
+    bind(&mut pass);
+    let calls = draw_transparent(&mut pass, ctx, plain, textured);
+    drop(pass);
+    encoder.pop_debug_group();
+    ctx.report.draw_calls += calls;
+    ctx.report.passes += 1;
+}
+
+/// What distinguishes a mode's transparent pass: its bind group 2 layout (`None`: none) and the
+/// label and WGSL of a permutation (key, shadows).
+pub struct TransparentShader<'a> {
+    pub group2: Option<&'a wgpu::BindGroupLayout>,
+    pub label: fn(ForwardKey, bool) -> String,
+    pub source: fn(ForwardKey, bool) -> String,
+}
+
+/// Transparent-pass pipelines by (permutation, shadows on/off, MSAA samples), built on first
+/// use.
+#[derive(Default)]
+pub struct TransparentPipelines {
+    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+}
+
+impl TransparentPipelines {
+    fn pipeline(
+        &mut self,
+        ctx: &FrameCtx,
+        shader: &TransparentShader,
+        key: ForwardKey,
+    ) -> wgpu::RenderPipeline {
+        let (layouts, shadows) = (ctx.layouts, ctx.shadow.is_some());
+        self.pipelines
+            .entry((key, shadows, ctx.msaa_samples))
+            .or_insert_with(|| {
+                let material = key.base_color_texture.then_some(&layouts.material_texture);
+                let mut base = vec![Some(&layouts.frame), material];
+                if let Some(own) = shader.group2 {
+                    base.push(Some(own));
+                }
+                let groups = stages::shadowed_layouts(&base, shadows, layouts);
+                let label = format!("{}+transparent", (shader.label)(key, shadows));
+                transparent_pipeline(
+                    ctx.device,
+                    &label,
+                    (shader.source)(key, shadows),
+                    &groups,
+                    ctx.msaa_samples,
+                )
+            })
+            .clone()
+    }
+
+    /// Records the `transparent` pass with `shader`'s permutations (plain, and textured when
+    /// the frame has textured draws); `bind` sets the mode's group 2. Nothing without blended
+    /// draws.
+    pub fn record(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        shader: &TransparentShader,
+        bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
+    ) {
+        if !ctx.any_transparent() {
+            return;
+        }
+        let key = ForwardKey {
+            kinds: ctx.kinds(),
+            base_color_texture: false,
+        };
+        let plain = self.pipeline(ctx, shader, key);
+        let textured = ctx.any_textured().then(|| {
+            let key = ForwardKey {
+                base_color_texture: true,
+                ..key
+            };
+            self.pipeline(ctx, shader, key)
+        });
+        record_transparent(ctx, encoder, &plain, textured.as_ref(), bind);
+    }
+}

@@ -538,8 +538,9 @@ fn in_range_pairs(depth: &[f32], size: UVec2, world: &World) -> u64 {
 
 /// The counting permutations (`Renderer::set_count_light_evaluations`): every in-range pair is
 /// evaluated (evaluations ≥ pairs: lists are conservative), and the ratio stays near the
-/// benchmark's. Measured (many_lights N = 64, 192×108, lavapipe): tiled-forward 3.12,
-/// tiled-deferred 3.12, clustered 2.14 evaluations per pair (small images: tiles are large).
+/// benchmark's. Measured (many_lights N = 64, 192×108, lavapipe): tiled-forward 2.04,
+/// tiled-deferred 2.04 (3.12 with 16×16 lists), clustered 2.14 evaluations per pair (small
+/// images: tiles are large).
 #[test]
 fn light_evaluations_cover_every_in_range_pair() {
     let size = UVec2::new(192, 108);

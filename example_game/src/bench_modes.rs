@@ -11,8 +11,11 @@
 //! extra, untimed frame with the counting permutation (`Renderer::set_count_light_evaluations`)
 //! gives the GPU's (fragment, punctual light) evaluations: `evals_per_pair=` on their lines.
 //!
-//! Frame counts: 5 warm-up + 30 timed frames; a case whose first frame takes over 1 s (forward
-//! modes at thousands of lights on lavapipe) uses 1 warm-up + 5 timed frames instead, and says so.
+//! Frame counts: 5 warm-up + 30 timed frames (`--quick`: 2 + 10); a case whose first frame
+//! takes over 1 s (forward modes at thousands of lights on lavapipe) uses 1 warm-up + 5 timed
+//! frames instead, over 5 s (forward, forward-multi-pass, deferred at N = 4096) 1 + 3, and says
+//! so in `frames=`. That keeps the full run (N up to 4096) near 10 minutes on a quiet 2-core
+//! lavapipe machine and `--quick` under 5.
 
 use std::io::Write;
 
@@ -126,7 +129,9 @@ fn time_case(
             .filter(|(s, _)| *s == "render")
             .map(|(_, ms)| ms)
             .sum();
-        if i == 0 && elapsed > 1000.0 {
+        if i == 0 && elapsed > 5000.0 {
+            (warmup, frames) = (1, 3);
+        } else if i == 0 && elapsed > 1000.0 {
             (warmup, frames) = (1, 5);
         }
         if i >= warmup {

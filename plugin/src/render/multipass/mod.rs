@@ -22,11 +22,12 @@
 //! would do (the device is created without it today).
 //!
 //! **MSAA** (`Renderer::set_msaa(4)`): the base and light passes draw into four 4× accumulators
-//! (one texture each: multisampled textures cannot be arrays) and the multisampled depth; the
-//! light pass resolves them into the single-sample layers (averaging samples commutes with
-//! summing lights), and `resolve` writes the sum into every sample of the multisampled HDR
-//! target, resolved into HDR, so the transparent pass blends per sample as in `Forward`.
-//! Memory with MSAA: + 4 × 4 × 8 B = 128 B/px.
+//! (one texture each: multisampled textures cannot be arrays) and the multisampled depth, and
+//! `resolve` runs per sample, summing the four accumulators' sample into the same sample of the
+//! multisampled HDR target, which is resolved into HDR; the transparent pass then blends per
+//! sample as in `Forward`. (Resolving each accumulator into a layer of the single-sample array
+//! instead came out black on lavapipe: its resolves into array layers do not land.) Memory
+//! with MSAA: 4 × 4 × 8 B = 128 B/px instead of the 32 B/px single-sample accumulators.
 //!
 //! Cost: draws = meshes + pairs (many_lights N = 256 at 480×270: 65 + 1217 draws); each light
 //! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light.
@@ -59,6 +60,17 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
         .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
 }
 
+/// The resolve pass's WGSL for `samples`-sample accumulators (`MSAA`: per-sample sums).
+pub fn resolve_source(samples: u32) -> String {
+    let features = if samples > 1 {
+        ["MSAA"].into()
+    } else {
+        Default::default()
+    };
+    preprocess::preprocess(RESOLVE_WGSL, &features, &|_| None)
+        .unwrap_or_else(|e| panic!("multipass resolve preprocess: {e}"))
+}
+
 pub fn label(key: ForwardKey, shadows: bool) -> String {
     let features = stages::with_shadows(key.features(), shadows);
     format!(
@@ -77,9 +89,8 @@ struct Pipelines {
 struct Accumulators {
     size: (u32, u32),
     samples: u32,
+    /// The single-sample layers, or with MSAA the four multisampled accumulators.
     layers: Vec<wgpu::TextureView>,
-    /// With MSAA: the multisampled accumulators, resolved into `layers` by the light pass.
-    msaa_layers: Vec<wgpu::TextureView>,
     resolve_group: wgpu::BindGroup,
 }
 
@@ -90,7 +101,8 @@ pub struct ForwardMultiPassMode {
     group: wgpu::BindGroup,
     /// By permutation, whether the frame has shadows and MSAA samples.
     pipelines: HashMap<(ForwardKey, bool, u32), Pipelines>,
-    resolve_layout: wgpu::BindGroupLayout,
+    /// For 1 and 4 samples (a 2D array; four multisampled textures).
+    resolve_layouts: [wgpu::BindGroupLayout; 2],
     /// By MSAA samples (1 built up front).
     resolve: HashMap<u32, wgpu::RenderPipeline>,
     accumulators: Option<Accumulators>,
@@ -139,20 +151,29 @@ impl ForwardMultiPassMode {
                 count: None,
             }],
         });
-        let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("multipass resolve layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let resolve = Self::resolve_pipeline(device, &resolve_layout, 1);
+        let resolve_layout = |dimension, multisampled, count| {
+            let entries: Vec<_> = (0..count)
+                .map(|binding| wgpu::BindGroupLayoutEntry {
+                    binding,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: dimension,
+                        multisampled,
+                    },
+                    count: None,
+                })
+                .collect();
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("multipass resolve layout"),
+                entries: &entries,
+            })
+        };
+        let resolve_layouts = [
+            resolve_layout(wgpu::TextureViewDimension::D2Array, false, 1),
+            resolve_layout(wgpu::TextureViewDimension::D2, true, ACCUMULATORS as u32),
+        ];
+        let resolve = Self::resolve_pipeline(device, &resolve_layouts, 1);
         let pairs_buffer = pairs_buffer(device, 4096);
         let group = Self::make_group(device, &layout, &pairs_buffer);
         Self {
@@ -160,7 +181,7 @@ impl ForwardMultiPassMode {
             pairs_buffer,
             group,
             pipelines: HashMap::new(),
-            resolve_layout,
+            resolve_layouts,
             resolve: [(1, resolve)].into(),
             accumulators: None,
             pairs: Vec::new(),
@@ -172,14 +193,15 @@ impl ForwardMultiPassMode {
 
     fn resolve_pipeline(
         device: &wgpu::Device,
-        layout: &wgpu::BindGroupLayout,
+        layouts: &[wgpu::BindGroupLayout; 2],
         samples: u32,
     ) -> wgpu::RenderPipeline {
+        let msaa = samples > 1;
         stages::fullscreen_pipeline_samples(
             device,
             "multipass resolve",
-            RESOLVE_WGSL.to_string(),
-            &[Some(layout)],
+            resolve_source(samples),
+            &[Some(&layouts[msaa as usize])],
             &[target(None, wgpu::ColorWrites::ALL)],
             samples,
         )
@@ -204,67 +226,66 @@ impl ForwardMultiPassMode {
         if self.accumulators.as_ref().map(|a| (a.size, a.samples)) == Some((size, samples)) {
             return;
         }
-        let msaa_layers = (0..ACCUMULATORS * (samples > 1) as usize)
-            .map(|_| {
-                device
-                    .create_texture(&wgpu::TextureDescriptor {
-                        label: Some("multipass msaa accumulator"),
-                        size: wgpu::Extent3d {
-                            width: size.0,
-                            height: size.1,
-                            depth_or_array_layers: 1,
-                        },
-                        mip_level_count: 1,
-                        sample_count: samples,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: HDR_FORMAT,
-                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                        view_formats: &[],
-                    })
-                    .create_view(&Default::default())
+        let texture = |label, layers, samples| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: layers,
+                },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format: HDR_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
             })
-            .collect();
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("multipass accumulators"),
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: ACCUMULATORS as u32,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HDR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let layers = (0..ACCUMULATORS as u32)
-            .map(|i| {
-                texture.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: i,
-                    array_layer_count: Some(1),
-                    ..Default::default()
+        };
+        let (layers, resolve_group) = if samples > 1 {
+            let layers: Vec<_> = (0..ACCUMULATORS)
+                .map(|_| {
+                    texture("multipass msaa accumulator", 1, samples)
+                        .create_view(&Default::default())
                 })
-            })
-            .collect();
-        let array = texture.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let resolve_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("multipass resolve"),
-            layout: &self.resolve_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&array),
-            }],
-        });
+                .collect();
+            let views: Vec<&wgpu::TextureView> = layers.iter().collect();
+            let group = crate::render::deferred::common::views_group(
+                device,
+                "multipass resolve",
+                &self.resolve_layouts[1],
+                &views,
+            );
+            (layers, group)
+        } else {
+            let texture = texture("multipass accumulators", ACCUMULATORS as u32, 1);
+            let layers = (0..ACCUMULATORS as u32)
+                .map(|i| {
+                    texture.create_view(&wgpu::TextureViewDescriptor {
+                        dimension: Some(wgpu::TextureViewDimension::D2),
+                        base_array_layer: i,
+                        array_layer_count: Some(1),
+                        ..Default::default()
+                    })
+                })
+                .collect();
+            let array = texture.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
+            });
+            let group = crate::render::deferred::common::views_group(
+                device,
+                "multipass resolve",
+                &self.resolve_layouts[0],
+                &[&array],
+            );
+            (layers, group)
+        };
         self.accumulators = Some(Accumulators {
             size,
             samples,
             layers,
-            msaa_layers,
             resolve_group,
         });
     }
@@ -405,8 +426,9 @@ impl ForwardMultiPassMode {
     /// The frame:
     /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
     /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
-    ///    `light mod 4`, depth `Equal`, no write (with MSAA: then resolved per accumulator);
-    /// 3. `resolve`: the accumulators' sum into HDR (every sample of the MSAA HDR target);
+    ///    `light mod 4`, depth `Equal`, no write (multisampled with MSAA);
+    /// 3. `resolve`: the accumulators' sum into HDR (with MSAA per sample, into the MSAA HDR
+    ///    target resolved into HDR);
     /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_pairs(ctx);
@@ -436,20 +458,18 @@ impl ForwardMultiPassMode {
         });
         ctx.report.pipeline_key = label(key, shadows);
         let resolve = {
-            let layout = &self.resolve_layout;
+            let layout = &self.resolve_layouts;
             self.resolve
                 .entry(samples)
                 .or_insert_with(|| Self::resolve_pipeline(ctx.device, layout, samples))
                 .clone()
         };
         let acc = self.accumulators.as_ref().expect("accumulators exist");
-        // Accumulator i (the multisampled one with MSAA, resolved at the end of the light pass).
-        let layer = |i: usize, clear: bool, resolve: bool| {
-            let msaa = acc.msaa_layers.get(i);
+        let layer = |i: usize, clear: bool| {
             Some(wgpu::RenderPassColorAttachment {
-                view: msaa.unwrap_or(&acc.layers[i]),
+                view: &acc.layers[i],
                 depth_slice: None,
-                resolve_target: msaa.and(resolve.then_some(&acc.layers[i])),
+                resolve_target: None,
                 ops: wgpu::Operations {
                     load: if clear {
                         wgpu::LoadOp::Clear(wgpu::Color::BLACK)
@@ -465,7 +485,7 @@ impl ForwardMultiPassMode {
         let timestamp_writes = ctx.timer.render("base");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("base"),
-            color_attachments: &[layer(0, true, false)],
+            color_attachments: &[layer(0, true)],
             depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
             timestamp_writes,
             occlusion_query_set: None,
@@ -482,7 +502,7 @@ impl ForwardMultiPassMode {
 
         encoder.push_debug_group("lights");
         let timestamp_writes = ctx.timer.render("lights");
-        let attachments: Vec<_> = (0..ACCUMULATORS).map(|i| layer(i, i > 0, true)).collect();
+        let attachments: Vec<_> = (0..ACCUMULATORS).map(|i| layer(i, i > 0)).collect();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lights"),
             color_attachments: &attachments,

@@ -74,7 +74,10 @@ pub fn transparent_pipeline(
                 blend: Some(ALPHA_BLEND),
                 write_mask: wgpu::ColorWrites::ALL,
             })],
-            depth: Some(stages::depth_state(false, wgpu::CompareFunction::GreaterEqual)),
+            depth: Some(stages::depth_state(
+                false,
+                wgpu::CompareFunction::GreaterEqual,
+            )),
             cull: Some(wgpu::Face::Back),
         },
         samples,

@@ -394,8 +394,9 @@ impl ClusteredMode {
             source: transparent_source,
         };
         let group = &self.group;
-        self.transparent
-            .record(ctx, encoder, &shader, &|pass| pass.set_bind_group(2, group, &[]));
+        self.transparent.record(ctx, encoder, &shader, &|pass| {
+            pass.set_bind_group(2, group, &[])
+        });
     }
 
     /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).

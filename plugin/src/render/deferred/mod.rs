@@ -226,7 +226,8 @@ impl DeferredMode {
             ],
         );
         let device = ctx.device;
-        let lo_group = common::views_group(device, "deferred resolve", &self.resolve_layout, &[&lo]);
+        let lo_group =
+            common::views_group(device, "deferred resolve", &self.resolve_layout, &[&lo]);
         let depth = &ctx.targets.depth_view;
         let group = common::views_group(
             device,

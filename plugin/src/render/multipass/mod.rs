@@ -299,83 +299,86 @@ impl ForwardMultiPassMode {
         samples: u32,
     ) -> &Pipelines {
         let own = &self.layout;
-        self.pipelines.entry((key, shadows, samples)).or_insert_with(|| {
-            let label = label(key, shadows);
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
-            });
-            let texture = key.base_color_texture.then_some(&layouts.material_texture);
-            let groups = stages::shadowed_layouts(
-                &[Some(&layouts.frame), texture, Some(own)],
-                shadows,
-                layouts,
-            );
-            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(&label),
-                bind_group_layouts: &groups,
-                immediate_size: 0,
-            });
-            let make = |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(&format!("{label} {fs}")),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers: &[Some(crate::render::forward::vertex_layout())],
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        cull_mode: Some(wgpu::Face::Back),
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(depth),
-                    multisample: wgpu::MultisampleState {
-                        count: samples,
-                        ..Default::default()
-                    },
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets,
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-            let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
-            let light = (0..ACCUMULATORS)
-                .map(|slot| {
-                    let targets: Vec<_> = (0..ACCUMULATORS)
-                        .map(|i| {
-                            let mask = if i == slot {
-                                wgpu::ColorWrites::COLOR
-                            } else {
-                                wgpu::ColorWrites::empty()
-                            };
-                            target(Some(stages::ADDITIVE), mask)
+        self.pipelines
+            .entry((key, shadows, samples))
+            .or_insert_with(|| {
+                let label = label(key, shadows);
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(&label),
+                    source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
+                });
+                let texture = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), texture, Some(own)],
+                    shadows,
+                    layouts,
+                );
+                let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some(&label),
+                    bind_group_layouts: &groups,
+                    immediate_size: 0,
+                });
+                let make =
+                    |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
+                        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                            label: Some(&format!("{label} {fs}")),
+                            layout: Some(&layout),
+                            vertex: wgpu::VertexState {
+                                module: &module,
+                                entry_point: Some(vs),
+                                compilation_options: Default::default(),
+                                buffers: &[Some(crate::render::forward::vertex_layout())],
+                            },
+                            primitive: wgpu::PrimitiveState {
+                                cull_mode: Some(wgpu::Face::Back),
+                                ..Default::default()
+                            },
+                            depth_stencil: Some(depth),
+                            multisample: wgpu::MultisampleState {
+                                count: samples,
+                                ..Default::default()
+                            },
+                            fragment: Some(wgpu::FragmentState {
+                                module: &module,
+                                entry_point: Some(fs),
+                                compilation_options: Default::default(),
+                                targets,
+                            }),
+                            multiview_mask: None,
+                            cache: None,
                         })
-                        .collect();
-                    make(
-                        "vs_light",
-                        "fs_light",
-                        &targets,
-                        stages::depth_state(false, wgpu::CompareFunction::Equal),
-                    )
-                })
-                .collect();
-            Pipelines {
-                base: make(
-                    "vs_base",
-                    "fs_base",
-                    &[target(None, wgpu::ColorWrites::ALL)],
-                    base_depth,
-                ),
-                light,
-            }
-        })
+                    };
+                let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
+                let light = (0..ACCUMULATORS)
+                    .map(|slot| {
+                        let targets: Vec<_> = (0..ACCUMULATORS)
+                            .map(|i| {
+                                let mask = if i == slot {
+                                    wgpu::ColorWrites::COLOR
+                                } else {
+                                    wgpu::ColorWrites::empty()
+                                };
+                                target(Some(stages::ADDITIVE), mask)
+                            })
+                            .collect();
+                        make(
+                            "vs_light",
+                            "fs_light",
+                            &targets,
+                            stages::depth_state(false, wgpu::CompareFunction::Equal),
+                        )
+                    })
+                    .collect();
+                Pipelines {
+                    base: make(
+                        "vs_base",
+                        "fs_base",
+                        &[target(None, wgpu::ColorWrites::ALL)],
+                        base_depth,
+                    ),
+                    light,
+                }
+            })
     }
 
     /// Rebuilds and uploads the (draw, light) pairs when lights or draws changed.

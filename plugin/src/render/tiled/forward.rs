@@ -211,8 +211,9 @@ impl TransparentTiles {
             source: transparent_source,
         };
         let (_, group) = self.cull.lists().expect("the cull pass made the lists");
-        self.pipelines
-            .record(ctx, encoder, &shader, &|pass| pass.set_bind_group(2, group, &[]));
+        self.pipelines.record(ctx, encoder, &shader, &|pass| {
+            pass.set_bind_group(2, group, &[])
+        });
     }
 }
 

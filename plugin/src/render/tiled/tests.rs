@@ -112,7 +112,11 @@ fn wgsl_constants_match_rust() {
         "const LIST_TILE_SIZE: u32 = {}u;",
         cull::LIST_TILE_SIZE
     )));
-    assert_eq!(cull::TILE_SIZE, 2 * cull::LIST_TILE_SIZE, "2×2 list tiles per tile");
+    assert_eq!(
+        cull::TILE_SIZE,
+        2 * cull::LIST_TILE_SIZE,
+        "2×2 list tiles per tile"
+    );
     assert!(inc.contains(&format!(
         "const TILE_CAPACITY: u32 = {}u;",
         cull::TILE_CAPACITY

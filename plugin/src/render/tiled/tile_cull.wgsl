@@ -1,8 +1,8 @@
 // Tile light culling, two levels: one 16×16 workgroup per cull tile, one thread per pixel
 // (256 threads), producing one light list per 8×8 list tile (2×2 per workgroup).
 // 1. each thread loads its pixel's depth (with MSAA_DEPTH: the nearest and farthest of its
-//    samples); shared-memory reductions give the depth bounds of each 8×8 list tile and of
-//    the whole tile (reverse Z: depth 0 = infinitely far = no geometry; such pixels are
+//    samples); threads 0–3 reduce the depth bounds of the four 8×8 list tiles and thread 4
+//    those of the whole tile from shared memory (reverse Z: depth 0 = infinitely far = no geometry; such pixels are
 //    ignored, and a tile without geometry culls nothing);
 // 2. threads 0–4 build the view-space frusta of the four list tiles and of the whole tile:
 //    4 side planes through the eye and the tile's NDC corners, near/far distances from the
@@ -34,12 +34,9 @@
 @group(1) @binding(2) var depth_texture: texture_depth_2d;
 #endif
 
-// Per thread the nearest (max) and farthest (min, > 0; 2 = none) depth of its pixel, then
-// per half row of 8 pixels (index row · 2 + half).
+// Per thread the nearest (max) and farthest (min, > 0; 2 = none) depth of its pixel.
 var<workgroup> wg_near: array<f32, TILE_THREADS>;
 var<workgroup> wg_far: array<f32, TILE_THREADS>;
-var<workgroup> wg_row_near: array<f32, 32>;
-var<workgroup> wg_row_far: array<f32, 32>;
 // Index SUBTILES: the whole tile; 0–3: the list tiles (x fastest).
 var<workgroup> wg_has_geometry: array<u32, 5>;
 var<workgroup> wg_frustum: array<TileFrustum, 5>;
@@ -123,7 +120,8 @@ fn build_frustum(slot: u32, lo: vec2<u32>, hi: vec2<u32>, near: f32, far: f32) {
 // Afterwards `wg_sub_list[s]` holds `sub_light_count(s)` light indices, and
 // `atomicLoad(&wg_count)` is the uncapped level-1 count (overflow beyond TILE_CAPACITY).
 // Returns this thread's depth (0 outside the target or without geometry; with MSAA_DEPTH the
-// nearest sample). Call from uniform control flow with all 256 threads (5 barriers).
+// nearest sample). Call from uniform control flow with all 256 threads (4 barriers, as the
+// one-level cull had).
 fn cull_tile(tile: vec2<u32>, pixel: vec2<u32>, local_index: u32) -> f32 {
     var near = 0.0;
     var far = 2.0;
@@ -148,36 +146,27 @@ fn cull_tile(tile: vec2<u32>, pixel: vec2<u32>, local_index: u32) -> f32 {
         atomicStore(&wg_count, 0u);
     }
     workgroupBarrier();
-    if local_index < 32u {
-        var n = 0.0;
-        var f = 2.0;
-        let first = (local_index / 2u) * TILE_SIZE + (local_index % 2u) * LIST_TILE_SIZE;
-        for (var x = 0u; x < LIST_TILE_SIZE; x++) {
-            n = max(n, wg_near[first + x]);
-            f = min(f, wg_far[first + x]);
-        }
-        wg_row_near[local_index] = n;
-        wg_row_far[local_index] = f;
-    }
-    workgroupBarrier();
     let origin = tile * TILE_SIZE;
     if local_index < SUBTILES {
-        // List tile (sx, sy): half rows sy·8 … sy·8 + 7, half sx.
+        // List tile (sx, sy): its 8×8 pixels, read directly (one barrier fewer than a
+        // two-step reduction: barriers dominate a small cull's cost on lavapipe).
         let sub = vec2<u32>(local_index % 2u, local_index / 2u);
         var n = 0.0;
         var f = 2.0;
         for (var y = sub.y * LIST_TILE_SIZE; y < (sub.y + 1u) * LIST_TILE_SIZE; y++) {
-            n = max(n, wg_row_near[y * 2u + sub.x]);
-            f = min(f, wg_row_far[y * 2u + sub.x]);
+            for (var x = sub.x * LIST_TILE_SIZE; x < (sub.x + 1u) * LIST_TILE_SIZE; x++) {
+                n = max(n, wg_near[y * TILE_SIZE + x]);
+                f = min(f, wg_far[y * TILE_SIZE + x]);
+            }
         }
         let lo = origin + sub * LIST_TILE_SIZE;
         build_frustum(local_index, lo, lo + LIST_TILE_SIZE, n, f);
     } else if local_index == SUBTILES {
         var n = 0.0;
         var f = 2.0;
-        for (var i = 0u; i < 32u; i++) {
-            n = max(n, wg_row_near[i]);
-            f = min(f, wg_row_far[i]);
+        for (var i = 0u; i < TILE_THREADS; i++) {
+            n = max(n, wg_near[i]);
+            f = min(f, wg_far[i]);
         }
         build_frustum(SUBTILES, origin, origin + TILE_SIZE, n, f);
     }

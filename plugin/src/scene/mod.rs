@@ -61,8 +61,10 @@
 //! ```
 
 pub mod format;
+mod format_shaping;
 pub mod gltf;
 mod many_lights;
+mod shaping;
 mod spawn;
 mod validate;
 pub mod watch;
@@ -73,6 +75,8 @@ mod glb_writer;
 mod lights_demo;
 #[cfg(test)]
 mod pillar;
+#[cfg(test)]
+mod shaping_tests;
 #[cfg(test)]
 mod tests;
 

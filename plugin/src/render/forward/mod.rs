@@ -114,6 +114,12 @@ pub fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
 
 /// Layout of bind group 0 shared by the geometry passes: view uniform, lights, draws.
 pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    frame_layout_with(device, true)
+}
+
+/// [`frame_layout`], optionally without the shaping bindings 3–9 (the layout before light
+/// shaping existed: `Renderer::headless_without_shaping_bindings`, for `bench lights`).
+pub fn frame_layout_with(device: &wgpu::Device, shaping: bool) -> wgpu::BindGroupLayout {
     let storage = |binding| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -138,39 +144,21 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         storage(1),
         storage(2),
     ];
-    // Bindings 3–7: light shaping and the environment (placeholders when unused).
-    entries.extend(crate::render::shaping::layout_entries(
-        wgpu::ShaderStages::VERTEX_FRAGMENT,
-    ));
+    // Bindings 3–9: light shaping and the environment (placeholders when unused).
+    if shaping {
+        entries.extend(crate::render::shaping::layout_entries(
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ));
+    }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("antumbra frame layout"),
         entries: &entries,
     })
 }
 
-/// Layout of bind group 1 (textured permutations only): base-colour texture + sampler.
+/// Layout of bind group 1, the material (see `render::material`).
 pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("antumbra material texture layout"),
-        entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-        ],
-    })
+    crate::render::material::layout(device)
 }
 
 /// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.

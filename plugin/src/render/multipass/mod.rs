@@ -21,6 +21,14 @@
 //! 960×540). With `FLOAT32_BLENDABLE` enabled on the device one `Rgba32Float` accumulator
 //! would do (the device is created without it today).
 //!
+//! **MSAA** (`Renderer::set_msaa(4)`): the base and light passes draw into four 4× accumulators
+//! (one texture each: multisampled textures cannot be arrays) and the multisampled depth, and
+//! `resolve` runs per sample, summing the four accumulators' sample into the same sample of the
+//! multisampled HDR target, which is resolved into HDR; the transparent pass then blends per
+//! sample as in `Forward`. (Resolving each accumulator into a layer of the single-sample array
+//! instead came out black on lavapipe: its resolves into array layers do not land.) Memory
+//! with MSAA: 4 × 4 × 8 B = 128 B/px instead of the 32 B/px single-sample accumulators.
+//!
 //! Cost: draws = meshes + pairs (many_lights N = 256 at 480×270: 65 + 1217 draws); each light
 //! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light.
 //! GPU time at 960×540 (same run as the clustered table, dev profile, loaded lavapipe):
@@ -52,6 +60,17 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
         .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
 }
 
+/// The resolve pass's WGSL for `samples`-sample accumulators (`MSAA`: per-sample sums).
+pub fn resolve_source(samples: u32) -> String {
+    let features = if samples > 1 {
+        ["MSAA"].into()
+    } else {
+        Default::default()
+    };
+    preprocess::preprocess(RESOLVE_WGSL, &features, &|_| None)
+        .unwrap_or_else(|e| panic!("multipass resolve preprocess: {e}"))
+}
+
 pub fn label(key: ForwardKey, shadows: bool) -> String {
     let features = stages::with_shadows(key.features(), shadows);
     format!(
@@ -69,6 +88,8 @@ struct Pipelines {
 /// The accumulator layers and what reads them.
 struct Accumulators {
     size: (u32, u32),
+    samples: u32,
+    /// The single-sample layers, or with MSAA the four multisampled accumulators.
     layers: Vec<wgpu::TextureView>,
     resolve_group: wgpu::BindGroup,
 }
@@ -78,10 +99,12 @@ pub struct ForwardMultiPassMode {
     layout: wgpu::BindGroupLayout,
     pairs_buffer: wgpu::Buffer,
     group: wgpu::BindGroup,
-    /// By permutation and whether the frame has shadows.
-    pipelines: HashMap<(ForwardKey, bool), Pipelines>,
-    resolve_layout: wgpu::BindGroupLayout,
-    resolve: wgpu::RenderPipeline,
+    /// By permutation, whether the frame has shadows and MSAA samples.
+    pipelines: HashMap<(ForwardKey, bool, u32), Pipelines>,
+    /// For 1 and 4 samples (a 2D array; four multisampled textures).
+    resolve_layouts: [wgpu::BindGroupLayout; 2],
+    /// By MSAA samples (1 built up front).
+    resolve: HashMap<u32, wgpu::RenderPipeline>,
     accumulators: Option<Accumulators>,
     /// Accumulator-major, then draw, then light.
     pairs: Vec<[u32; 2]>,
@@ -128,26 +151,29 @@ impl ForwardMultiPassMode {
                 count: None,
             }],
         });
-        let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("multipass resolve layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2Array,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let resolve = stages::fullscreen_pipeline(
-            device,
-            "multipass resolve",
-            RESOLVE_WGSL.to_string(),
-            &[Some(&resolve_layout)],
-            &[target(None, wgpu::ColorWrites::ALL)],
-        );
+        let resolve_layout = |dimension, multisampled, count| {
+            let entries: Vec<_> = (0..count)
+                .map(|binding| wgpu::BindGroupLayoutEntry {
+                    binding,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: dimension,
+                        multisampled,
+                    },
+                    count: None,
+                })
+                .collect();
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("multipass resolve layout"),
+                entries: &entries,
+            })
+        };
+        let resolve_layouts = [
+            resolve_layout(wgpu::TextureViewDimension::D2Array, false, 1),
+            resolve_layout(wgpu::TextureViewDimension::D2, true, ACCUMULATORS as u32),
+        ];
+        let resolve = Self::resolve_pipeline(device, &resolve_layouts, 1);
         let pairs_buffer = pairs_buffer(device, 4096);
         let group = Self::make_group(device, &layout, &pairs_buffer);
         Self {
@@ -155,14 +181,30 @@ impl ForwardMultiPassMode {
             pairs_buffer,
             group,
             pipelines: HashMap::new(),
-            resolve_layout,
-            resolve,
+            resolve_layouts,
+            resolve: [(1, resolve)].into(),
             accumulators: None,
             pairs: Vec::new(),
             aabbs: HashMap::new(),
             built: false,
             transparent: Default::default(),
         }
+    }
+
+    fn resolve_pipeline(
+        device: &wgpu::Device,
+        layouts: &[wgpu::BindGroupLayout; 2],
+        samples: u32,
+    ) -> wgpu::RenderPipeline {
+        let msaa = samples > 1;
+        stages::fullscreen_pipeline_samples(
+            device,
+            "multipass resolve",
+            resolve_source(samples),
+            &[Some(&layouts[msaa as usize])],
+            &[target(None, wgpu::ColorWrites::ALL)],
+            samples,
+        )
     }
 
     fn make_group(
@@ -180,48 +222,69 @@ impl ForwardMultiPassMode {
         })
     }
 
-    fn ensure_accumulators(&mut self, device: &wgpu::Device, size: (u32, u32)) {
-        if self.accumulators.as_ref().map(|a| a.size) == Some(size) {
+    fn ensure_accumulators(&mut self, device: &wgpu::Device, size: (u32, u32), samples: u32) {
+        if self.accumulators.as_ref().map(|a| (a.size, a.samples)) == Some((size, samples)) {
             return;
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("multipass accumulators"),
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: ACCUMULATORS as u32,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HDR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let layers = (0..ACCUMULATORS as u32)
-            .map(|i| {
-                texture.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: i,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                })
+        let texture = |label, layers, samples| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: layers,
+                },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format: HDR_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
             })
-            .collect();
-        let array = texture.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let resolve_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("multipass resolve"),
-            layout: &self.resolve_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&array),
-            }],
-        });
+        };
+        let (layers, resolve_group) = if samples > 1 {
+            let layers: Vec<_> = (0..ACCUMULATORS)
+                .map(|_| {
+                    texture("multipass msaa accumulator", 1, samples)
+                        .create_view(&Default::default())
+                })
+                .collect();
+            let views: Vec<&wgpu::TextureView> = layers.iter().collect();
+            let group = crate::render::deferred::common::views_group(
+                device,
+                "multipass resolve",
+                &self.resolve_layouts[1],
+                &views,
+            );
+            (layers, group)
+        } else {
+            let texture = texture("multipass accumulators", ACCUMULATORS as u32, 1);
+            let layers = (0..ACCUMULATORS as u32)
+                .map(|i| {
+                    texture.create_view(&wgpu::TextureViewDescriptor {
+                        dimension: Some(wgpu::TextureViewDimension::D2),
+                        base_array_layer: i,
+                        array_layer_count: Some(1),
+                        ..Default::default()
+                    })
+                })
+                .collect();
+            let array = texture.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
+            });
+            let group = crate::render::deferred::common::views_group(
+                device,
+                "multipass resolve",
+                &self.resolve_layouts[0],
+                &[&array],
+            );
+            (layers, group)
+        };
         self.accumulators = Some(Accumulators {
             size,
+            samples,
             layers,
             resolve_group,
         });
@@ -233,82 +296,89 @@ impl ForwardMultiPassMode {
         layouts: &SharedLayouts,
         key: ForwardKey,
         shadows: bool,
+        samples: u32,
     ) -> &Pipelines {
         let own = &self.layout;
-        self.pipelines.entry((key, shadows)).or_insert_with(|| {
-            let label = label(key, shadows);
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
-            });
-            let texture = key.base_color_texture.then_some(&layouts.material_texture);
-            let groups = stages::shadowed_layouts(
-                &[Some(&layouts.frame), texture, Some(own)],
-                shadows,
-                layouts,
-            );
-            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(&label),
-                bind_group_layouts: &groups,
-                immediate_size: 0,
-            });
-            let make = |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(&format!("{label} {fs}")),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers: &[Some(crate::render::forward::vertex_layout())],
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        cull_mode: Some(wgpu::Face::Back),
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(depth),
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets,
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-            let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
-            let light = (0..ACCUMULATORS)
-                .map(|slot| {
-                    let targets: Vec<_> = (0..ACCUMULATORS)
-                        .map(|i| {
-                            let mask = if i == slot {
-                                wgpu::ColorWrites::COLOR
-                            } else {
-                                wgpu::ColorWrites::empty()
-                            };
-                            target(Some(stages::ADDITIVE), mask)
+        self.pipelines
+            .entry((key, shadows, samples))
+            .or_insert_with(|| {
+                let label = label(key, shadows);
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(&label),
+                    source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
+                });
+                let texture = key.base_color_texture.then_some(&layouts.material_texture);
+                let groups = stages::shadowed_layouts(
+                    &[Some(&layouts.frame), texture, Some(own)],
+                    shadows,
+                    layouts,
+                );
+                let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some(&label),
+                    bind_group_layouts: &groups,
+                    immediate_size: 0,
+                });
+                let make =
+                    |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
+                        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                            label: Some(&format!("{label} {fs}")),
+                            layout: Some(&layout),
+                            vertex: wgpu::VertexState {
+                                module: &module,
+                                entry_point: Some(vs),
+                                compilation_options: Default::default(),
+                                buffers: &[Some(crate::render::forward::vertex_layout())],
+                            },
+                            primitive: wgpu::PrimitiveState {
+                                cull_mode: Some(wgpu::Face::Back),
+                                ..Default::default()
+                            },
+                            depth_stencil: Some(depth),
+                            multisample: wgpu::MultisampleState {
+                                count: samples,
+                                ..Default::default()
+                            },
+                            fragment: Some(wgpu::FragmentState {
+                                module: &module,
+                                entry_point: Some(fs),
+                                compilation_options: Default::default(),
+                                targets,
+                            }),
+                            multiview_mask: None,
+                            cache: None,
                         })
-                        .collect();
-                    make(
-                        "vs_light",
-                        "fs_light",
-                        &targets,
-                        stages::depth_state(false, wgpu::CompareFunction::Equal),
-                    )
-                })
-                .collect();
-            Pipelines {
-                base: make(
-                    "vs_base",
-                    "fs_base",
-                    &[target(None, wgpu::ColorWrites::ALL)],
-                    base_depth,
-                ),
-                light,
-            }
-        })
+                    };
+                let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
+                let light = (0..ACCUMULATORS)
+                    .map(|slot| {
+                        let targets: Vec<_> = (0..ACCUMULATORS)
+                            .map(|i| {
+                                let mask = if i == slot {
+                                    wgpu::ColorWrites::COLOR
+                                } else {
+                                    wgpu::ColorWrites::empty()
+                                };
+                                target(Some(stages::ADDITIVE), mask)
+                            })
+                            .collect();
+                        make(
+                            "vs_light",
+                            "fs_light",
+                            &targets,
+                            stages::depth_state(false, wgpu::CompareFunction::Equal),
+                        )
+                    })
+                    .collect();
+                Pipelines {
+                    base: make(
+                        "vs_base",
+                        "fs_base",
+                        &[target(None, wgpu::ColorWrites::ALL)],
+                        base_depth,
+                    ),
+                    light,
+                }
+            })
     }
 
     /// Rebuilds and uploads the (draw, light) pairs when lights or draws changed.
@@ -359,19 +429,21 @@ impl ForwardMultiPassMode {
     /// The frame:
     /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
     /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
-    ///    `light mod 4`, depth `Equal`, no write;
-    /// 3. `resolve`: the accumulators' sum into HDR;
+    ///    `light mod 4`, depth `Equal`, no write (multisampled with MSAA);
+    /// 3. `resolve`: the accumulators' sum into HDR (with MSAA per sample, into the MSAA HDR
+    ///    target resolved into HDR);
     /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_pairs(ctx);
-        self.ensure_accumulators(ctx.device, ctx.size());
+        let samples = ctx.msaa_samples;
+        self.ensure_accumulators(ctx.device, ctx.size(), samples);
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
         let plain = {
-            let p = self.pipelines(ctx.device, ctx.layouts, key, shadows);
+            let p = self.pipelines(ctx.device, ctx.layouts, key, shadows, samples);
             (p.base.clone(), p.light.clone())
         };
         let textured = ctx.any_textured().then(|| {
@@ -383,10 +455,18 @@ impl ForwardMultiPassMode {
                     ..key
                 },
                 shadows,
+                samples,
             );
             (p.base.clone(), p.light.clone())
         });
         ctx.report.pipeline_key = label(key, shadows);
+        let resolve = {
+            let layout = &self.resolve_layouts;
+            self.resolve
+                .entry(samples)
+                .or_insert_with(|| Self::resolve_pipeline(ctx.device, layout, samples))
+                .clone()
+        };
         let acc = self.accumulators.as_ref().expect("accumulators exist");
         let layer = |i: usize, clear: bool| {
             Some(wgpu::RenderPassColorAttachment {
@@ -486,7 +566,7 @@ impl ForwardMultiPassMode {
             ctx,
             encoder,
             "resolve",
-            &self.resolve,
+            &resolve,
             &acc.resolve_group,
             false,
         );

@@ -31,6 +31,8 @@ pub struct GpuAssets {
     materials: HashMap<(MeshId, MaterialTextures), wgpu::BindGroup>,
     /// 1×1 white, sRGB and linear, for a textured material's absent maps.
     white: Option<[wgpu::TextureView; 2]>,
+    /// A group in the material layout that no shader reads, for keeping slot 1 bound.
+    placeholder: Option<wgpu::BindGroup>,
 }
 
 impl GpuAssets {
@@ -83,6 +85,19 @@ impl GpuAssets {
     /// An already uploaded mesh.
     pub fn uploaded_mesh(&self, id: MeshId) -> Option<&GpuMesh> {
         self.meshes.get(&id)
+    }
+
+    /// Creates the placeholder material group once (see [`GpuAssets::placeholder_material`]).
+    pub fn ensure_placeholder(&mut self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout) {
+        self.placeholder
+            .get_or_insert_with(|| material::placeholder_group(device, layout));
+    }
+
+    /// A group for slot 1 in passes mixing plain and textured pipelines: with slot 1 empty,
+    /// wgpu 30 does not apply group 2 to a plain pipeline's draws (forward-multi-pass lost
+    /// the lights of the draws before the first textured one).
+    pub fn placeholder_material(&self) -> Option<&wgpu::BindGroup> {
+        self.placeholder.as_ref()
     }
 
     /// An already uploaded material group of (mesh, textures).

@@ -420,6 +420,8 @@ impl Renderer {
     /// Uploads every mesh and texture the frame draws (once per store).
     fn upload_assets(&mut self, input: &FrameInput) {
         self.assets.bind_stores(input.meshes, input.textures);
+        self.assets
+            .ensure_placeholder(&self.device, &self.layouts.material_texture);
         for item in &input.draws.items {
             self.assets.mesh(&self.device, input.meshes, item.mesh);
             if let Some(set) = item.textures {

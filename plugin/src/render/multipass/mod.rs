@@ -241,7 +241,10 @@ impl ForwardMultiPassMode {
                 label: Some(&label),
                 source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
             });
-            let texture = key.base_color_texture.then_some(&layouts.material_texture);
+            // Group 1 is the material layout for plain pipelines too (bound to a placeholder):
+            // its draws alternate plain and textured pipelines, and a layout change at 1
+            // lost group 2 for the plain draws before the first textured one (measured).
+            let texture = Some(&layouts.material_texture);
             let groups = stages::shadowed_layouts(
                 &[Some(&layouts.frame), texture, Some(own)],
                 shadows,
@@ -415,6 +418,9 @@ impl ForwardMultiPassMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        if let Some(p) = ctx.assets.placeholder_material() {
+            pass.set_bind_group(1, p, &[]); // keeps slot 1 bound: see `placeholder_material`
+        }
         stages::bind_shadows(&mut pass, ctx);
         pass.set_bind_group(2, &self.group, &[]);
         let calls = stages::draw_meshes(&mut pass, ctx, &plain.0, textured.as_ref().map(|t| &t.0));
@@ -435,6 +441,9 @@ impl ForwardMultiPassMode {
             multiview_mask: None,
         });
         pass.set_bind_group(0, ctx.frame_group, &[]);
+        if let Some(p) = ctx.assets.placeholder_material() {
+            pass.set_bind_group(1, p, &[]); // keeps slot 1 bound: see `placeholder_material`
+        }
         stages::bind_shadows(&mut pass, ctx);
         pass.set_bind_group(2, &self.group, &[]);
         let mut calls = 0;

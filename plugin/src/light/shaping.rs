@@ -24,6 +24,13 @@
 //! around the LOD `log2(pixel footprint / cookie texel footprint)` — both footprints are
 //! world sizes at the shaded point, computed from distances (no screen derivatives, so the
 //! same formula works in compute shaders and in the reference; surface slant is ignored).
+//!
+//! **Tiled cookies** (directional lights, cloud shadows): one layer repeated over the plane
+//! perpendicular to the light, in light space: uv = (x_light − scroll·t, y_light − scroll·t)
+//! / scale_m with wrapped (repeat) bilinear filtering, the same trilinear LOD with a texel
+//! footprint of scale_m / [`COOKIE_SIZE`] (constant: parallel light). t is
+//! [`CookieClock::elapsed_s`]; the offset is reduced modulo the tile on the CPU (f64) so
+//! the GPU's f32 uv stays small however long the game runs.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -36,6 +43,7 @@ use crate::photometry::IesProfile;
 use crate::transform::GlobalTransform;
 
 pub use super::shaping_gpu::*;
+pub use super::shaping_tiled::*;
 
 /// θ samples per IES row (columns of the atlas).
 pub const IES_THETA_SAMPLES: u32 = 256;
@@ -173,7 +181,11 @@ pub enum CookieKind {
     Projected,
     /// For point lights: six faces indexed by the direction from the light.
     Cube,
+    /// For directional lights: one layer tiled over light space, scrolling
+    /// ([`Cookie::tiling`]).
+    Tiled,
 }
+
 
 /// Cookie texels: `layers` (1 or 6) × [`COOKIE_LEVELS`] mips of linear RGBA, f16-rounded.
 #[derive(Clone, Debug, PartialEq)]
@@ -195,7 +207,7 @@ impl CookieImage {
         layers: &[(u32, u32, Vec<Vec4>)],
     ) -> Result<CookieImage, String> {
         let expected = match kind {
-            CookieKind::Projected => 1,
+            CookieKind::Projected | CookieKind::Tiled => 1,
             CookieKind::Cube => 6,
         };
         if layers.len() != expected {
@@ -298,7 +310,7 @@ impl CookieImage {
             .map(|p| Vec4::new(decode(p.0[0]), decode(p.0[1]), decode(p.0[2]), p.0[3]))
             .collect();
         let layers = match kind {
-            CookieKind::Projected => vec![(w, h, texels)],
+            CookieKind::Projected | CookieKind::Tiled => vec![(w, h, texels)],
             CookieKind::Cube => {
                 if w != 6 * h {
                     return Err(fail(format!(
@@ -324,22 +336,32 @@ impl CookieImage {
 }
 
 /// A coloured texture scaling a light's intensity: projected on a spot light, a cube on a
-/// point light (a kind that does not match the light is ignored, with a warning).
+/// point light, tiled in light space on a directional light (a kind that does not match the
+/// light is ignored, with a warning).
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct Cookie {
     pub image: Shared<CookieImage>,
+    /// Only for [`CookieKind::Tiled`].
+    pub tiling: CookieTiling,
 }
 
 impl Cookie {
     pub fn new(image: CookieImage) -> Cookie {
         Cookie {
             image: Shared(Arc::new(image)),
+            tiling: CookieTiling::default(),
         }
     }
     pub fn load(path: &Path, kind: CookieKind) -> Result<Cookie, ShapingError> {
         CookieImage::load(path, kind).map(Cookie::new)
     }
+    /// The tiling of a [`CookieKind::Tiled`] cookie.
+    pub fn with_tiling(mut self, tiling: CookieTiling) -> Cookie {
+        self.tiling = tiling;
+        self
+    }
 }
+
 
 /// The light's rigid frame: light-local from world (scale removed; +X kept as φ = 0).
 pub fn light_from_world(t: &GlobalTransform) -> Mat4 {
@@ -409,6 +431,7 @@ pub fn cookie_uv_cube(local_dir: Vec3) -> (u32, Vec2) {
     (face as u32, st * 0.5 + Vec2::splat(0.5))
 }
 
+
 /// Mip LOD: log2 of the ratio of the pixel's world footprint (`pixel_m`) to a cookie texel's
 /// world footprint at the point (`texel_m`), clamped to the chain.
 pub fn cookie_lod(pixel_m: f32, texel_m: f32) -> f32 {
@@ -435,6 +458,7 @@ pub fn cookie_sample(levels: &[Vec<Vec4>], uv: Vec2, lod: f32) -> Vec3 {
     let b = cookie_bilinear(&levels[l1 as usize], COOKIE_SIZE >> l1, uv);
     a + (b - a) * t
 }
+
 
 fn cookie_bilinear(texels: &[Vec4], size: u32, uv: Vec2) -> Vec3 {
     let m = (size - 1) as f32;
@@ -482,6 +506,7 @@ impl LightShape {
             None => (COOKIE_NONE, 0),
             Some((CookieKind::Projected, l)) => (COOKIE_PROJECTED, l),
             Some((CookieKind::Cube, l)) => (COOKIE_CUBE, l),
+            Some((CookieKind::Tiled, l)) => (COOKIE_TILED, l),
         };
         let (ies_first_row, ies_rows) = self.ies.unwrap_or((0, 0));
         GpuLightShaping {
@@ -505,7 +530,12 @@ impl LightShape {
             f *= ies_sample(&atlas.values, first, rows, local);
         }
         if let Some((kind, layer)) = self.cookie {
-            let texel = self.cookie_texel_at_1m * local.length();
+            // Tiled: parallel light, the texel footprint does not grow with distance.
+            let texel = if kind == CookieKind::Tiled {
+                self.cookie_texel_at_1m
+            } else {
+                self.cookie_texel_at_1m * local.length()
+            };
             let lod = cookie_lod(pixel_m, texel);
             f *= match kind {
                 CookieKind::Projected => match cookie_uv_projected(self.clip_from_world, p) {
@@ -516,6 +546,11 @@ impl LightShape {
                     let (face, uv) = cookie_uv_cube(local);
                     cookie_sample(&cookies.layers[(layer + face) as usize], uv, lod)
                 }
+                CookieKind::Tiled => cookie_sample_wrapped(
+                    &cookies.layers[layer as usize],
+                    cookie_uv_tiled(self.clip_from_world, p),
+                    lod,
+                ),
             };
         }
         f

@@ -1,5 +1,6 @@
-//! The panel's light-shaping and environment editors: a point/spot light's `Cookie` and
-//! `LightProfile` (IES), and the world's `EnvironmentLight` and `IrradianceVolume`s.
+//! The panel's light-shaping and environment editors: a light's `Cookie` (projected for spot,
+//! cube for point, tiled with tile size and scroll for directional lights) and `LightProfile`
+//! (IES, point and spot), and the world's `EnvironmentLight` and `IrradianceVolume`s.
 //!
 //! Consumes those components and file paths typed into the panel; produces component inserts,
 //! removals and field writes. Files go through the loaders scene loading uses
@@ -23,7 +24,8 @@ use super::lights_ui::ERROR_RED;
 use crate::environment::Window;
 use crate::irradiance::{IrradianceVolume, VolumeProbes};
 use crate::light::{
-    Cookie, CookieKind, EnvironmentDiffuse, EnvironmentLight, LightProfile, ProfileIntensity,
+    Cookie, CookieKind, CookieTiling, EnvironmentDiffuse, EnvironmentLight, LightProfile,
+    ProfileIntensity,
 };
 
 /// Paths typed into the panel, refusals, and a bake in flight.
@@ -91,7 +93,8 @@ fn path_row(ui: &mut Ui, label: &str, path: &mut String) -> bool {
     .inner
 }
 
-/// The "Cookie" and "IES profile" blocks of the light editor (point and spot lights).
+/// The "Cookie" block (point, spot, directional) and "IES profile" block (point, spot) of
+/// the light editor.
 pub(super) fn shaping_editor(
     ui: &mut Ui,
     world: &mut World,
@@ -102,6 +105,7 @@ pub(super) fn shaping_editor(
     let cookie_kind = match kind {
         LightKind::Spot => CookieKind::Projected,
         LightKind::Point => CookieKind::Cube,
+        LightKind::Directional => CookieKind::Tiled,
         _ => return,
     };
     ui.separator();
@@ -122,7 +126,31 @@ pub(super) fn shaping_editor(
     if has_cookie && ui.button("Remove cookie").clicked() {
         world.entity_mut(e).remove::<Cookie>();
     }
+    if cookie_kind == CookieKind::Tiled
+        && let Some(tiling) = world.get::<Cookie>(e).map(|c| c.tiling)
+    {
+        let mut t = tiling;
+        ui.horizontal(|ui| {
+            let l = ui.label("Tile size (m)");
+            ui.add(DragValue::new(&mut t.scale_m).speed(0.1))
+                .labelled_by(l.id);
+            let l = ui.label("Scroll (m/s)");
+            ui.add(DragValue::new(&mut t.scroll_m_per_s.x).speed(0.05))
+                .labelled_by(l.id);
+            ui.add(DragValue::new(&mut t.scroll_m_per_s.y).speed(0.05))
+                .labelled_by(l.id);
+        });
+        if t != tiling
+            && let Some(t) = s.result("cookie", check_tiling(t))
+            && let Some(mut c) = world.get_mut::<Cookie>(e)
+        {
+            c.tiling = t;
+        }
+    }
     s.error(ui, "cookie");
+    if cookie_kind == CookieKind::Tiled {
+        return; // IES profiles shape point and spot lights only
+    }
 
     ui.label(RichText::new("IES profile").strong());
     if let Some(p) = world.get::<LightProfile>(e) {
@@ -178,6 +206,20 @@ fn diffuse_name(d: EnvironmentDiffuse) -> &'static str {
         EnvironmentDiffuse::IrradianceMap => "exact irradiance map",
         EnvironmentDiffuse::Ambient => "ambient constant",
     }
+}
+
+/// Checks a directional cookie's tiling as the scene loader does (`cookie.scale_m` > 0).
+pub fn check_tiling(t: CookieTiling) -> Result<CookieTiling, String> {
+    if !(t.scale_m.is_finite() && t.scale_m > 0.0) {
+        return Err(format!(
+            "tile size must be finite and > 0 m, got {}",
+            t.scale_m
+        ));
+    }
+    if !t.scroll_m_per_s.is_finite() {
+        return Err(format!("scroll must be finite, got {}", t.scroll_m_per_s));
+    }
+    Ok(t)
 }
 
 /// Checks an intensity scale as loading does.

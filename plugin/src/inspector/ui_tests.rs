@@ -467,3 +467,24 @@ fn environment_scale_and_volume_grid_are_validated_and_a_bake_fills_the_probes()
         .clone();
     assert_eq!(v.probes.expect("baked").probes.len(), 8);
 }
+
+#[test]
+fn directional_cookie_tiling_is_checked_like_the_scene_loader() {
+    use super::shaping_ui::check_tiling;
+    use crate::light::CookieTiling;
+    let good = CookieTiling {
+        scale_m: 12.0,
+        scroll_m_per_s: glam::Vec2::new(0.5, 0.0),
+    };
+    assert_eq!(check_tiling(good), Ok(good));
+    let zero = CookieTiling {
+        scale_m: 0.0,
+        ..good
+    };
+    assert!(check_tiling(zero).unwrap_err().contains("> 0 m"));
+    let nan = CookieTiling {
+        scroll_m_per_s: glam::Vec2::new(f32::NAN, 0.0),
+        ..good
+    };
+    assert!(check_tiling(nan).unwrap_err().contains("finite"));
+}

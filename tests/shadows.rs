@@ -18,6 +18,8 @@ use glam::{UVec2, Vec3, Vec4};
 
 #[path = "shadows/techniques.rs"]
 mod techniques;
+#[path = "shadows/lean.rs"]
+mod lean;
 
 const SIZE: UVec2 = UVec2::new(128, 128);
 

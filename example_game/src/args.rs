@@ -16,6 +16,7 @@ commands:
   bench shadows [--quick] [--scene shadowed]
            every shadow technique x setting vs the reference's V_L: table,
            bench_shadows.csv, bench_shadows.png; --scene shadowed: the shadow cost
+           (--lights S,P: one configuration; --quick: 2 + 7 frames)
   bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540,
            and the reference ray tracer
   compare  GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr,

@@ -25,7 +25,7 @@ use antumbra::prelude::*;
 use antumbra::reference::{self, ReferenceOptions};
 use antumbra::render::{RenderMode, Renderer};
 use antumbra::scene::SceneDesc;
-use antumbra::shadow::{AtlasConfig, FrameShadows, MomentFormat, ShadowConfig, ShadowSettings};
+use antumbra::shadow::{FrameShadows, MomentFormat, ShadowConfig, ShadowSettings};
 use bevy_ecs::prelude::*;
 use glam::UVec2;
 
@@ -35,7 +35,7 @@ use crate::bench_shadows_scenes as scenes;
 use crate::setup::Game;
 
 const ERROR_SIZE: UVec2 = UVec2::new(192, 192);
-const TIME_SIZE: UVec2 = UVec2::new(960, 540);
+pub(crate) const TIME_SIZE: UVec2 = UVec2::new(960, 540);
 
 /// One technique × setting.
 #[derive(Clone)]
@@ -187,14 +187,14 @@ fn scene_list(quick: bool) -> Vec<(&'static str, SceneFn)> {
     if quick { all[..1].to_vec() } else { all }
 }
 
-fn spawn(desc: &SceneDesc, size: UVec2) -> Result<Game, String> {
+pub(crate) fn spawn(desc: &SceneDesc, size: UVec2) -> Result<Game, String> {
     let mut game = Game::empty(size);
     antumbra::scene::spawn_scene(&mut game.world, desc, Path::new("."))
         .map_err(|e| e.to_string())?;
     Ok(game)
 }
 
-fn set_all(world: &mut World, f: impl Fn(&mut ShadowSettings)) {
+pub(crate) fn set_all(world: &mut World, f: impl Fn(&mut ShadowSettings)) {
     let mut q = world.query::<&mut ShadowSettings>();
     for mut s in q.iter_mut(world) {
         f(&mut s);
@@ -343,7 +343,7 @@ fn measure(
 
 pub fn run(args: &Args) -> Result<(), String> {
     if args.scene.as_os_str() == "shadowed" {
-        return run_shadowed(args);
+        return crate::bench_shadowed::run(args);
     }
     let quick = args.quick;
     let frames = if quick { 3 } else { 5 };
@@ -436,75 +436,5 @@ pub fn run(args: &Args) -> Result<(), String> {
     crate::bench_shadows_chart::time_vs_error("bench_shadows.png", &points)
         .map_err(|e| e.to_string())?;
     println!("wrote bench_shadows.png");
-    Ok(())
-}
-
-/// Median (wall ms, GPU ms) of 30 frames after 5 warm-up frames.
-fn time_frames(r: &mut Renderer, game: &mut Game) -> (f64, f64) {
-    let view = crate::bench::offscreen_view(r, TIME_SIZE, "bench shadowed target");
-    let (mut wall, mut gpu) = (Vec::new(), Vec::new());
-    for i in 0..35 {
-        game.advance(1.0 / 60.0);
-        let start = std::time::Instant::now();
-        if r.render_world(&mut game.world, &view, TIME_SIZE.x, TIME_SIZE.y)
-            .is_err()
-        {
-            break;
-        }
-        let passes = r.wait_idle();
-        if i >= 5 {
-            wall.push(start.elapsed().as_secs_f64() * 1e3);
-            gpu.push(passes.iter().map(|p| p.1).sum());
-        }
-    }
-    (median(wall), median(gpu))
-}
-
-fn run_shadowed(args: &Args) -> Result<(), String> {
-    let mut r = Renderer::headless().map_err(|e| e.to_string())?;
-    r.set_mode(args.mode.unwrap_or(RenderMode::Forward));
-    let technique = ShadowTechnique::Pcf { kernel: 3 };
-    println!(
-        "bench shadows --scene shadowed: adapter {} {}x{} technique {} (pcf 3x3), 5 warm-up + 30 frames, medians",
-        r.adapter_name(),
-        TIME_SIZE.x,
-        TIME_SIZE.y,
-        technique.name()
-    );
-    for (s, p) in [(0, 0), (4, 0), (16, 0), (4, 4)] {
-        let mut game = spawn(&scenes::shadowed(s, p, technique), TIME_SIZE)?;
-        game.world.resource_mut::<ShadowConfig>().atlas = AtlasConfig {
-            size: 16384,
-            min_tile: 64,
-            max_tile: 2048,
-        };
-        game.world.resource_mut::<ShadowConfig>().update_budget = u32::MAX;
-        for cache in [false, true] {
-            game.world.resource_mut::<ShadowConfig>().static_caching = cache;
-            let mut results = Vec::new();
-            for shadows in [true, false] {
-                set_all(&mut game.world, |x| x.enabled = shadows);
-                let (wall, gpu) = time_frames(&mut r, &mut game);
-                let stats = game.world.resource::<FrameStats>();
-                println!(
-                    "shadowed spots={s} points={p} technique={} cache={} shadows={} wall_ms={wall:.1} gpu_ms={gpu:.1} views={} lowered={} dropped={}",
-                    technique.name(),
-                    if cache { "on" } else { "off" },
-                    if shadows { "on" } else { "off" },
-                    stats.shadow_views_total,
-                    stats.shadow_views_lowered,
-                    stats.shadow_views_dropped
-                );
-                results.push((wall, gpu));
-            }
-            println!(
-                "shadowed spots={s} points={p} cache={} shadow_cost_wall_ms={:.1} shadow_cost_gpu_ms={:.1} ratio_on_off_wall={:.2}",
-                if cache { "on" } else { "off" },
-                results[0].0 - results[1].0,
-                results[0].1 - results[1].1,
-                results[0].0 / results[1].0
-            );
-        }
-    }
     Ok(())
 }

@@ -7,6 +7,7 @@ mod args;
 mod bench;
 mod bench_lights;
 mod bench_modes;
+mod bench_shadowed;
 mod bench_shadows;
 mod bench_shadows_chart;
 mod bench_shadows_scenes;

@@ -103,6 +103,12 @@ pub struct GpuShadowLight {
     pub param0: f32,
     pub param1: f32,
     pub param2: f32,
+    /// Directional: each cascade's far bound, metres of view depth (`f32::MAX` past the last
+    /// cascade); spot and point: all `f32::MAX`. The cascade of p is the number of bounds
+    /// before it (branch-free, see `light_visibility` in shadow.inc.wgsl).
+    pub cascade_far_m: [f32; 4],
+    /// Directional: where each cascade's blend band starts (`== cascade_far_m` for the last).
+    pub cascade_blend_start_m: [f32; 4],
 }
 
 /// One shadow view as the sampling shaders see it (96 bytes).

@@ -646,6 +646,18 @@ impl Renderer {
         self.shadow.set_debug(debug);
     }
 
+    /// One timed pass per shadow view part instead of one `shadows` pass (benchmarks' per-view
+    /// breakdown; see `ShadowStage::set_profile`).
+    pub fn set_shadow_profile(&mut self, on: bool) {
+        self.shadow.set_profile(on);
+    }
+
+    /// Whether Hard/PCF-only frames get the lean `SHADOW_PCF_ONLY` shader (default) or the
+    /// general one (see `ShadowStage::set_lean`).
+    pub fn set_shadow_lean(&mut self, on: bool) {
+        self.shadow.set_lean(on);
+    }
+
     /// The shadow moment atlas format, while the frame has a VSM/ESM/EVSM/MSM light.
     pub fn shadow_moment_format(&self) -> Option<wgpu::TextureFormat> {
         self.shadow.moment_format()

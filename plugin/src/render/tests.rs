@@ -146,7 +146,9 @@ fn gpu_shadow_structs_match_wgsl_layout() {
             normal_offset_texels,
             param0,
             param1,
-            param2
+            param2,
+            cascade_far_m,
+            cascade_blend_start_m
         ]
     );
     check_layout!(

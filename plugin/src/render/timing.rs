@@ -7,7 +7,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-const MAX_PASSES: u32 = 32;
+const MAX_PASSES: u32 = 96;
 
 pub struct GpuTimer {
     queries: wgpu::QuerySet,

@@ -23,11 +23,118 @@ fn shadow_receives(draw: u32) -> bool {
     return shadow_receivers[draw] != 0u;
 }
 
-// Written for SIMD CPUs as well as GPUs: llvmpipe runs both sides of a divergent `if` with
-// lanes masked, but leaves a loop once every lane is done. So each pixel takes exactly one
-// path to the taps (no per-technique or per-kind sampling branches), and the optional second
-// cascade of the blend band is a second loop iteration, not an `if`.
+// Written for SIMD CPUs as well as GPUs. llvmpipe executes every branch of an `if` and at
+// least one iteration of every loop with the inactive lanes masked, even when no lane takes it
+// (measured: 16 comparison taps inside a never-taken `if` or zero-trip loop cost the forward
+// pass as much as 16 taken taps, ~6 ms per tap per light at 960×540). So what is cheap there
+// is little straight-line code: the view is chosen arithmetically (no cascade loop, no
+// per-kind branches), each pixel does one coordinate and one filter, and what a frame does not
+// use is compiled out (SHADOW_PCF_ONLY).
 
+// Two builds of the same visibility: SHADOW_PCF_ONLY (every shadowed light Hard or Pcf, no
+// debug view) gets the lean path below; otherwise the general path that has every technique.
+
+#if SHADOW_PCF_ONLY
+// PCF over `kernel` (odd) texels: the compare results of the (kernel + 1)² texels around uv,
+// weighted by the tent [1 − f, 1, …, 1, f] per axis (f: uv's fraction between texel centres),
+// i.e. the average of kernel² bilinear compare taps one texel apart (a 5×5 kernel: 25 taps),
+// from ((kernel + 1)/2)² gathers of 2×2 compare results (4 for 3×3, 9 for 5×5), weighted here.
+// Gathers, not bilinear taps placed by their weights: on llvmpipe a gather costs less than a
+// filtered tap and needs no weight-placement arithmetic (measured in README "Shadows"); the
+// test `cheap_pcf_matches_the_tap_by_tap_kernel` checks it against the kernel² taps.
+fn shadow_pcf(uv: vec2<f32>, depth: f32, lo: vec2<f32>, hi: vec2<f32>, kernel: u32) -> f32 {
+    let texel = shadow_globals.atlas_texel;
+    let s = uv * shadow_globals.atlas_size - 0.5;
+    let base = floor(s);
+    let f = s - base;
+    let r = i32(kernel / 2u);
+    var sum = 0.0;
+    for (var py = 0; py <= r; py++) {
+        let y0 = select(1.0, 1.0 - f.y, py == 0);
+        let y1 = select(1.0, f.y, py == r);
+        for (var px = 0; px <= r; px++) {
+            let x0 = select(1.0, 1.0 - f.x, px == 0);
+            let x1 = select(1.0, f.x, px == r);
+            // The corner between texels (b, b + 1) per axis, b = base − r + 2p, gathers them.
+            let corner = base + vec2<f32>(f32(2 * px - r + 1), f32(2 * py - r + 1));
+            // lo/hi hold tap centres half a texel inside the tile; gather corners go a whole
+            // texel inside, so a 2×2 footprint never reads the neighbour tile.
+            let t = clamp(corner * texel, lo + 0.5 * texel, hi - 0.5 * texel);
+            // Gather order: x = (i0, j1), y = (i1, j1), z = (i1, j0), w = (i0, j0).
+            let g = textureGatherCompare(shadow_atlas, shadow_sampler_linear, t, depth);
+            sum += dot(g, vec4<f32>(x0 * y1, x1 * y1, x1 * y0, x0 * y0));
+        }
+    }
+    let k = f32(2 * r + 1);
+    return sum / (k * k);
+}
+
+// A per-point number in [0, 1) (cascade dithering): a hash of p's position on a 1 mm grid,
+// so every mode (forward, or deferred from its reconstructed p) agrees almost everywhere.
+fn shadow_dither(p: vec3<f32>) -> f32 {
+    var h = bitcast<vec3<u32>>(vec3<i32>(floor(p * 1000.0)));
+    var x = h.x * 73856093u ^ h.y * 19349663u ^ h.z * 83492791u;
+    x ^= x >> 13u;
+    x *= 0x5bd1e995u;
+    x ^= x >> 15u;
+    return f32(x >> 8u) * (1.0 / 16777216.0);
+}
+
+// Which view of light `light_index` holds p, without branches or loops: spot = its one view;
+// point = first + the cube face of p's major axis; directional = first + the number of
+// cascade far bounds before p's view depth (`cascade_far_m`, f32::MAX-padded, so spot and
+// point lights get 0 and p beyond the last cascade gets `view_count`: unshadowed). Over a
+// cascade's blend band p moves to the next cascade with probability rising from 0 to 1 (a
+// dithered blend: one lookup per pixel instead of two). Returns view_count when p is beyond
+// every view.
+fn shadow_view_index(light_index: u32, p: vec3<f32>) -> u32 {
+    let depth = dot(p - shadow_globals.camera_position, shadow_globals.camera_forward);
+    let fars = shadow_lights[light_index].cascade_far_m;
+    let past = vec4<u32>(vec4<f32>(depth) > fars);
+    let c = min(past.x + past.y + past.z + past.w, 3u);
+    let blend = shadow_lights[light_index].cascade_blend_start_m[c];
+    let t = clamp((depth - blend) / max(fars[c] - blend, 1e-6), 0.0, 1.0);
+    let cascade = past.x + past.y + past.z + past.w + u32(shadow_dither(p) < t);
+    let d = p - shadow_lights[light_index].position;
+    let a = abs(d);
+    let x_major = a.x >= a.y && a.x >= a.z;
+    let y_major = !x_major && a.y >= a.z;
+    let face = select(select(select(5u, 4u, d.z > 0.0), select(3u, 2u, d.y > 0.0), y_major), select(1u, 0u, d.x > 0.0), x_major);
+    return cascade + select(0u, face, shadow_lights[light_index].kind == LIGHT_POINT);
+}
+
+// V_L in [0, 1] of FrameLights entry `light_index` (Hard or Pcf) at world point p with unit
+// normal n, straight-line: one view, one coordinate, one filter. Unshadowed lights
+// (view_count 0) and points beyond every view read 1.
+fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let count = shadow_lights[light_index].view_count;
+    let index = shadow_view_index(light_index, p);
+    let vi = shadow_lights[light_index].first_view + min(index, max(count, 1u) - 1u);
+    // Field loads, not the whole struct (each load is a per-lane gather on SIMD CPUs).
+    let m = shadow_views[vi].clip_from_world;
+    let w0 = dot(vec4<f32>(m[0].w, m[1].w, m[2].w, m[3].w), vec4<f32>(p, 1.0));
+    let offset = shadow_lights[light_index].normal_offset_texels * shadow_views[vi].texel_size_m;
+    let clip = m * vec4<f32>(p + n * (offset * max(w0, 0.0)), 1.0);
+    let ndc = clip.xyz / clip.w;
+    let covered = clip.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0 && ndc.z <= 1.0;
+    let rect = shadow_views[vi].uv_rect;
+    let uv = rect.xy + (ndc.xy * vec2<f32>(0.5, -0.5) + 0.5) * rect.zw;
+    let texel = shadow_globals.atlas_texel;
+    let lo = rect.xy + vec2<f32>(0.5 * texel);
+    let hi = rect.xy + rect.zw - vec2<f32>(0.5 * texel);
+    // Hard = kernel 1 at the centre of the texel holding uv (weights 1, 0: that texel alone).
+    let hard = shadow_lights[light_index].technique == SHADOW_TECHNIQUE_HARD;
+    let snapped = (floor(uv * shadow_globals.atlas_size) + 0.5) * texel;
+    let kernel = select(shadow_lights[light_index].kernel, 1u, hard);
+    let vis = shadow_pcf(select(uv, snapped, hard), ndc.z, lo, hi, kernel);
+    return select(1.0, vis, covered && index < count);
+}
+
+// What a light's radiance is multiplied by (no debug view in this build).
+fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(light_visibility(light_index, p, n));
+}
+#else
 // Where p falls in view vi (after the normal offset): atlas uv, compare depth, and whether the
 // view's volume holds it.
 struct ShadowCoord {
@@ -64,15 +171,7 @@ fn shadow_view_visibility(light: GpuShadowLight, vi: u32, c: ShadowCoord) -> f32
     let texel = shadow_globals.atlas_texel;
     let lo = rect.xy + vec2<f32>(0.5 * texel);
     let hi = rect.xy + rect.zw - vec2<f32>(0.5 * texel);
-    // SHADOW_PCF_ONLY (`render::shadow::PCF_ONLY_FEATURE`, for frames whose lights are all
-    // Hard/PCF) compiles the moment and PCSS paths out: llvmpipe executes an untaken branch
-    // with its lanes masked, and those two paths made the PCF forward pass 2.6× slower
-    // (measured 56 → 148 ms at 512²). Without the feature every technique works.
     var vis = 1.0;
-#if SHADOW_PCF_ONLY
-    let moment = false;
-    let pcss = false;
-#else
     let moment = light.technique >= SHADOW_TECHNIQUE_VSM && light.technique <= SHADOW_TECHNIQUE_MSM;
     let pcss = light.technique == SHADOW_TECHNIQUE_PCSS;
     for (var k = u32(moment); k > 0u; k--) {
@@ -81,7 +180,6 @@ fn shadow_view_visibility(light: GpuShadowLight, vi: u32, c: ShadowCoord) -> f32
     for (var k = u32(pcss); k > 0u; k--) {
         vis = shadow_pcss(light, vi, c, lo, hi);
     }
-#endif
     if !moment && !pcss {
         // Hard = one tap at the centre of the texel holding uv (a bilinear tap there reads
         // only that texel): PCF with kernel 1 on the snapped coordinate.
@@ -316,7 +414,8 @@ fn shadow_cascade(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> u32 {
 // debug view (red, green, blue, yellow; magenta beyond the last cascade).
 fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var out = vec3<f32>(light_visibility(light_index, p, n));
-    // A loop, not an `if`, so the normal view skips the debug code on llvmpipe too.
+    // (llvmpipe runs this loop's body once even when it is not taken: the lean build has no
+    // debug view.)
     let debug = shadow_globals.debug == SHADOW_DEBUG_CASCADES && shadow_lights[light_index].view_count != 0u;
     for (var k = u32(debug); k > 0u; k--) {
         out *= shadow_cascade_tint(light_index, p, n);
@@ -334,3 +433,4 @@ fn shadow_cascade_tint(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32
     );
     return tints[min(shadow_cascade(light_index, p, n), 4u)];
 }
+#endif

@@ -24,6 +24,8 @@ struct GpuShadowLight {
     param0: f32,
     param1: f32,
     param2: f32,
+    cascade_far_m: vec4<f32>,
+    cascade_blend_start_m: vec4<f32>,
 }
 
 struct GpuShadowView {

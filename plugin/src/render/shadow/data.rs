@@ -148,7 +148,19 @@ pub fn pack(
             param0,
             param1,
             param2,
+            cascade_far_m: [f32::MAX; 4],
+            cascade_blend_start_m: [f32::MAX; 4],
         };
+        for (i, c) in light
+            .views
+            .iter()
+            .filter_map(|v| v.cascade)
+            .take(4)
+            .enumerate()
+        {
+            slot.cascade_far_m[i] = c.far_m;
+            slot.cascade_blend_start_m[i] = c.blend_start_m;
+        }
         for (index, v) in light.views.iter().enumerate() {
             let (near, far, blend) = v
                 .cascade

@@ -15,9 +15,10 @@
 //!
 //! ## Passes (in `Renderer::render`, before the mode's passes)
 //! 1. `shadows` (debug group and timestamp; skipped when no view needs rendering): one render
-//!    pass on the atlas with `LoadOp::Load` (`Clear(1.0)` when the atlas was just created).
-//!    For each view to render: viewport + scissor on its tile; a full-tile triangle writing
-//!    depth 1 with compare `Always` clears only that tile (cached tiles survive); then its
+//!    pass on the atlas with `LoadOp::Load` (`Clear(1.0)` when the atlas was just created, or
+//!    when every view is re-rendered and their tiles fill ≥ half the atlas; then no tile
+//!    clears). For each view to render: viewport + scissor on its tile; a full-tile triangle
+//!    writing depth 1 with compare `Always` clears only that tile (cached tiles survive); then its
 //!    casters, one `draw_indexed` each, with instance index = draw index (the shared mesh
 //!    convention) and the view's `clip_from_world` from a 256-byte slot of a dynamic-offset
 //!    uniform (`set_bind_group(1, …, &[view · 256])`): no per-view bind groups, no immediates.
@@ -68,8 +69,12 @@
 //! - View choice: spot = its view; point = the cube face of the major axis of `p − light`;
 //!   directional = the first cascade whose view-depth range holds p, blended into the next
 //!   over the blend band, unshadowed beyond the last. Outside a view's volume: lit.
-//! - Cost: the `SHADOWS` permutation exists only when the frame has a shadowed light; in it,
-//!   unshadowed lights (`view_count == 0`) and zero-contribution pixels skip the lookup.
+//! - Cost: the `SHADOWS` permutation exists only when the frame has a shadowed light. On
+//!   llvmpipe nothing is skipped inside it (every branch and one iteration of every loop run
+//!   masked), so every shadowed light costs its whole lookup at every pixel: the
+//!   `SHADOW_PCF_ONLY` build is straight-line (arithmetic view choice, dithered cascade
+//!   blend, gathered PCF) — measured on `bench shadows --scene shadowed` (16, 0): shading
+//!   overhead 1470 → 592 ms (README "Benchmarks → Shadows").
 //!
 //! ## Cost (lavapipe, 2 cores, 1024² tiles; `tests/shadows.rs`, test `timing`)
 //! - `shadows` pass, every view re-rendered: spot (1 tile) ≈ 5 ms, point (6) ≈ 13 ms,
@@ -99,6 +104,7 @@
 //! untextured draws after the first textured one).
 
 mod data;
+mod depth;
 pub mod moments;
 mod resources;
 #[cfg(test)]
@@ -118,7 +124,7 @@ use crate::gpu_types::{
 };
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::shaders;
-use crate::shadow::{AtlasRect, TileKey};
+use crate::shadow::{AtlasRect, ShadowLightKind, TileKey};
 
 /// The shader feature of the shadowed permutations.
 pub const FEATURE: &str = "SHADOWS";
@@ -225,6 +231,8 @@ pub struct ShadowStage {
     debug: ShadowDebug,
     pcf_only: bool,
     active: bool,
+    profile: bool,
+    lean: bool,
 }
 
 impl ShadowStage {
@@ -280,6 +288,8 @@ impl ShadowStage {
             debug: ShadowDebug::Off,
             pcf_only: true,
             active: false,
+            profile: false,
+            lean: true,
         }
     }
 
@@ -293,6 +303,20 @@ impl ShadowStage {
     /// Selects the shadow debug view (applies from the next frame).
     pub fn set_debug(&mut self, debug: ShadowDebug) {
         self.debug = debug;
+    }
+
+    /// Profiling (benchmarks): one timed render pass per shadow view's tile clear and per
+    /// view's casters, named "shadow clear|casters sun|spot|point N", instead of one
+    /// `shadows` pass (from the next frame; costs a pass per part).
+    pub fn set_profile(&mut self, on: bool) {
+        self.profile = on;
+    }
+
+    /// Off: frames of Hard/PCF lights use the general shader too (the tap-by-tap PCF kernel and
+    /// linear cascade blending) instead of the `SHADOW_PCF_ONLY` one — tests compare the two,
+    /// benchmarks time both. On by default.
+    pub fn set_lean(&mut self, on: bool) {
+        self.lean = on;
     }
 
     /// The moment atlas format, while the frame has a moment-technique light.
@@ -355,12 +379,16 @@ impl ShadowStage {
             self.sample_group = None;
         }
 
-        self.pcf_only = shadows.lights.iter().all(|l| {
-            matches!(
-                l.technique,
-                crate::shadow::ShadowTechnique::Hard | crate::shadow::ShadowTechnique::Pcf { .. }
-            )
-        });
+        // The lean shader also leaves the cascade debug view out (see `shadow_factor`).
+        self.pcf_only = self.lean
+            && self.debug == ShadowDebug::Off
+            && shadows.lights.iter().all(|l| {
+                matches!(
+                    l.technique,
+                    crate::shadow::ShadowTechnique::Hard
+                        | crate::shadow::ShadowTechnique::Pcf { .. }
+                )
+            });
         // The moment atlas, only while a light uses moments.
         let techniques = || shadows.lights.iter().map(|l| &l.technique);
         let format = moments::moment_format(techniques(), self.moments.f32_filterable);
@@ -403,14 +431,23 @@ impl ShadowStage {
             for v in &light.views {
                 let content = (v.rect, v.clip_from_world.to_cols_array().map(f32::to_bits));
                 if fresh || v.dirty || self.content.get(&v.key) != Some(&content) {
-                    todo.push((flat, v, light.bias, content));
+                    todo.push((flat, v, light.bias, content, light.kind));
                 }
                 flat += 1;
             }
         }
         ctx.report.shadow_views_rendered = todo.len() as u32;
+        // When every view is re-rendered and their tiles fill at least half the atlas, one
+        // `LoadOp::Clear` of the whole atlas replaces the per-tile clear triangles (on lavapipe
+        // a triangle clear costs about as much per texel as the casters; see `Cost` above).
+        let tiles: u64 = todo.iter().map(|t| u64::from(t.1.rect.size).pow(2)).sum();
+        let clear_all = fresh
+            || (todo.len() == flat as usize && 2 * tiles >= u64::from(size) * u64::from(size));
+        if clear_all {
+            self.content.clear();
+        }
         if !todo.is_empty() {
-            self.render_depth(ctx, encoder, &todo, fresh);
+            self.render_depth(ctx, encoder, &todo, clear_all);
         }
 
         // 4. Moments of the moment-technique tiles whose depth changed or that the moment
@@ -452,135 +489,15 @@ impl ShadowStage {
         }
         true
     }
-
-    /// The `shadows` pass: `todo`'s views into their depth tiles.
-    fn render_depth(
-        &mut self,
-        ctx: &mut FrameCtx,
-        encoder: &mut wgpu::CommandEncoder,
-        todo: &[Todo<'_>],
-        fresh: bool,
-    ) {
-        let (device, queue) = (ctx.device, ctx.queue);
-        let slots: Vec<u8> = todo
-            .iter()
-            .flat_map(|(_, v, _, _)| {
-                let mut slot = vec![0u8; PASS_SLOT as usize];
-                let m = GpuShadowPassView {
-                    clip_from_world: v.clip_from_world.to_cols_array_2d(),
-                };
-                slot[..std::mem::size_of::<GpuShadowPassView>()]
-                    .copy_from_slice(bytemuck::bytes_of(&m));
-                slot
-            })
-            .collect();
-        let mut regroup_pass = self.pass_group.is_none();
-        write_grow(
-            device,
-            queue,
-            &mut self.pass_views,
-            &slots,
-            &mut regroup_pass,
-        );
-        if regroup_pass {
-            self.pass_group =
-                Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("antumbra shadow pass views"),
-                    layout: &self.pass_layout,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: &self.pass_views,
-                            offset: 0,
-                            size: wgpu::BufferSize::new(
-                                std::mem::size_of::<GpuShadowPassView>() as u64
-                            ),
-                        }),
-                    }],
-                }));
-        }
-        for (_, _, bias, _) in todo {
-            self.caster_pipeline(device, ctx.layouts, *bias);
-        }
-        if !fresh && self.clear.is_none() {
-            self.clear = Some(self.clear_pipeline(device));
-        }
-
-        encoder.push_debug_group("shadows");
-        let timestamp_writes = ctx.timer.render("shadows");
-        let atlas = self.atlas.as_ref().expect("atlas created above");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadows"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &atlas.view,
-                depth_ops: Some(wgpu::Operations {
-                    load: if fresh {
-                        wgpu::LoadOp::Clear(1.0)
-                    } else {
-                        wgpu::LoadOp::Load
-                    },
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        let pass_group = self.pass_group.as_ref().expect("created above");
-        let items = &ctx.input.draws.items;
-        let mut calls = 0;
-        for (slot, (_, v, bias, content)) in todo.iter().enumerate() {
-            let v = *v;
-            let r = v.rect;
-            pass.set_viewport(
-                r.x as f32,
-                r.y as f32,
-                r.size as f32,
-                r.size as f32,
-                0.0,
-                1.0,
-            );
-            pass.set_scissor_rect(r.x, r.y, r.size, r.size);
-            if let Some(clear) = self.clear.as_ref().filter(|_| !fresh) {
-                pass.set_pipeline(clear);
-                pass.draw(0..3, 0..1);
-                calls += 1;
-            }
-            pass.set_pipeline(&self.casters[&bias_key(*bias)]);
-            pass.set_bind_group(0, ctx.frame_group, &[]);
-            pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
-            for &c in &v.casters {
-                let Some(item) = items.get(c as usize) else {
-                    continue;
-                };
-                let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
-                    continue;
-                };
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..mesh.index_count, 0, c..c + 1);
-                calls += 1;
-            }
-            // Another tile drawn over an old rect invalidates what was cached there.
-            self.content
-                .retain(|k, (old, _)| *k == v.key || !old.overlaps(&r));
-            self.content.insert(v.key, *content);
-        }
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
-    }
 }
 
-/// A view to render: (flat index, view, bias, content).
+/// A view to render: (flat index, view, bias, content, its light's kind).
 type Todo<'a> = (
     u32,
     &'a crate::shadow::ShadowView,
     crate::shadow::ShadowBias,
     Content,
+    ShadowLightKind,
 );
 
 fn data_f16(format: Option<wgpu::TextureFormat>) -> bool {

@@ -224,3 +224,41 @@ fn moment_pass_validates() {
         );
     }
 }
+
+/// A frame whose shadowed lights are all Hard/PCF (`ShadowBindings::features` with
+/// `SHADOW_PCF_ONLY`) compiles no moment, PCSS or cascade-debug code into the forward shader;
+/// without the feature every technique is there.
+#[test]
+fn pcf_only_forward_shader_has_no_moment_code() {
+    use crate::render::forward::ForwardKey;
+    let key = ForwardKey {
+        kinds: crate::light::LightKinds {
+            directional: true,
+            point: true,
+            spot: true,
+            ..Default::default()
+        },
+        base_color_texture: false,
+    };
+    let general = [
+        "shadow_moment_visibility",
+        "shadow_msm",
+        "shadow_pcss",
+        "shadow_cascade_tint",
+        "textureSampleLevel(shadow_moment_atlas",
+    ];
+    // Code only: comments may name anything.
+    let code = |src: String| -> String {
+        src.lines()
+            .map(|l| l.split("//").next().unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let lean = code(key.source_with(&[super::FEATURE, super::PCF_ONLY_FEATURE]));
+    let full = code(key.source_with(&[super::FEATURE]));
+    for name in general {
+        assert!(!lean.contains(name), "lean shader has {name}");
+        assert!(full.contains(name), "general shader lacks {name}");
+    }
+    assert!(lean.contains("textureGatherCompare"));
+}

@@ -1,0 +1,195 @@
+//! `bench shadows --scene shadowed`: the shadow cost on shared/bench/shadowed-scene.md.
+//!
+//! (S, P) = (0,0), (4,0), (16,0), (4,4) (`--lights S,P` runs one), PCF 3×3, caching off then
+//! on, each with shadows off in the same run: 5 warm-up + 30 frames (`--quick`: 2 + 7), medians,
+//! one line each in the issue's format. After each shadows-on line a `breakdown` line gives the
+//! median GPU ms of every pass of the same frames (`shadows`, `moments`, `forward`, …, and the
+//! shading overhead = the lighting pass minus the same pass with shadows off), then a
+//! `views` line from extra frames rendered with one timed pass per shadow view
+//! (`Renderer::set_shadow_profile`): the tile clears and the casters of the sun's cascades,
+//! the spots and the point lights' cube faces, and the texels rendered.
+
+use std::collections::BTreeMap;
+
+use antumbra::prelude::*;
+use antumbra::render::{RenderMode, Renderer};
+use antumbra::shadow::{AtlasConfig, ShadowConfig};
+
+use crate::args::Args;
+use crate::bench::median;
+use crate::bench_shadows::{TIME_SIZE, set_all, spawn};
+use crate::bench_shadows_scenes as scenes;
+use crate::setup::Game;
+
+/// Medians of a run of frames: wall ms, GPU ms (summed over passes), GPU ms per pass name
+/// (passes of one name in a frame summed).
+struct Timing {
+    wall: f64,
+    gpu: f64,
+    passes: BTreeMap<String, f64>,
+}
+
+fn time_frames(r: &mut Renderer, game: &mut Game, warmup: usize, frames: usize) -> Timing {
+    let view = crate::bench::offscreen_view(r, TIME_SIZE, "bench shadowed target");
+    let (mut wall, mut gpu) = (Vec::new(), Vec::new());
+    let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for i in 0..warmup + frames {
+        game.advance(1.0 / 60.0);
+        let start = std::time::Instant::now();
+        if r.render_world(&mut game.world, &view, TIME_SIZE.x, TIME_SIZE.y)
+            .is_err()
+        {
+            break;
+        }
+        let timed = r.wait_idle();
+        if i >= warmup {
+            wall.push(start.elapsed().as_secs_f64() * 1e3);
+            gpu.push(timed.iter().map(|p| p.1).sum());
+            let mut frame: BTreeMap<String, f64> = BTreeMap::new();
+            for (name, ms) in timed {
+                *frame.entry(name).or_default() += ms;
+            }
+            for (name, ms) in frame {
+                passes.entry(name).or_default().push(ms);
+            }
+        }
+    }
+    Timing {
+        wall: median(wall),
+        gpu: median(gpu),
+        passes: passes.into_iter().map(|(k, v)| (k, median(v))).collect(),
+    }
+}
+
+/// The pass that shades lights in `mode` (its shading overhead is on − off of this pass).
+fn lighting_pass(mode: RenderMode) -> &'static str {
+    match mode {
+        RenderMode::ForwardMultiPass => "lights",
+        RenderMode::Deferred => "lights",
+        RenderMode::DeferredLighting => "light accumulation",
+        RenderMode::TiledForward => "tiled forward",
+        RenderMode::TiledDeferred => "tile cull + shade",
+        RenderMode::Clustered => "clustered",
+        _ => "forward",
+    }
+}
+
+/// `shadow view` pass names (`ShadowStage` profile: "shadow clear sun 0", "shadow casters
+/// spot 3", …) summed by (part, kind).
+fn views_line(t: &Timing) -> String {
+    let mut sums: BTreeMap<(String, String), (f64, u32)> = BTreeMap::new();
+    for (name, ms) in &t.passes {
+        let mut words = name.split(' ');
+        if words.next() != Some("shadow") {
+            continue;
+        }
+        let (Some(part), Some(kind)) = (words.next(), words.next()) else {
+            continue;
+        };
+        let e = sums.entry((part.into(), kind.into())).or_default();
+        e.0 += ms;
+        e.1 += 1;
+    }
+    sums.iter()
+        .map(|((part, kind), (ms, n))| format!("{part}_{kind}_ms={ms:.1}/{n}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+pub fn run(args: &Args) -> Result<(), String> {
+    let mut r = Renderer::headless().map_err(|e| e.to_string())?;
+    let mode = args.mode.unwrap_or(RenderMode::Forward);
+    r.set_mode(mode);
+    let technique = ShadowTechnique::Pcf { kernel: 3 };
+    let (warmup, frames) = if args.quick { (2, 7) } else { (5, 30) };
+    println!(
+        "bench shadows --scene shadowed: adapter {} {}x{} mode {mode:?} technique {} (pcf 3x3), {warmup} warm-up + {frames} frames, medians",
+        r.adapter_name(),
+        TIME_SIZE.x,
+        TIME_SIZE.y,
+        technique.name()
+    );
+    let configs: Vec<(usize, usize)> = match &args.lights {
+        Some(l) if l.len() == 2 => vec![(l[0], l[1])],
+        Some(l) => {
+            return Err(format!(
+                "--lights wants S,P for --scene shadowed, got {l:?}"
+            ));
+        }
+        None => vec![(0, 0), (4, 0), (16, 0), (4, 4)],
+    };
+    let lighting = lighting_pass(mode);
+    for (s, p) in configs {
+        let mut game = spawn(&scenes::shadowed(s, p, technique), TIME_SIZE)?;
+        // The smallest power-of-two atlas that holds every view at full size (power-of-two
+        // tiles pack a quadtree exactly): on lavapipe every pass over the atlas costs in
+        // proportion to its area, not to the tiles drawn (see README "Benchmarks → Shadows").
+        let texels = (4 + s as u64) * 2048 * 2048 + p as u64 * 6 * 1024 * 1024;
+        let side = ((texels as f64).sqrt().ceil() as u32).next_power_of_two();
+        game.world.resource_mut::<ShadowConfig>().atlas = AtlasConfig {
+            size: side,
+            min_tile: 64,
+            max_tile: 2048,
+        };
+        game.world.resource_mut::<ShadowConfig>().update_budget = u32::MAX;
+        for cache in [false, true] {
+            game.world.resource_mut::<ShadowConfig>().static_caching = cache;
+            let cache_word = if cache { "on" } else { "off" };
+            let mut results = Vec::new();
+            for shadows in [true, false] {
+                set_all(&mut game.world, |x| x.enabled = shadows);
+                let t = time_frames(&mut r, &mut game, warmup, frames);
+                let stats = game.world.resource::<FrameStats>();
+                println!(
+                    "shadowed spots={s} points={p} technique={} cache={cache_word} shadows={} wall_ms={:.1} gpu_ms={:.1} views={} lowered={} dropped={}",
+                    technique.name(),
+                    if shadows { "on" } else { "off" },
+                    t.wall,
+                    t.gpu,
+                    stats.shadow_views_total,
+                    stats.shadow_views_lowered,
+                    stats.shadow_views_dropped
+                );
+                results.push(t);
+            }
+            let (on, off) = (&results[0], &results[1]);
+            let passes: Vec<String> = on
+                .passes
+                .iter()
+                .map(|(k, v)| format!("{}={v:.1}", k.replace(' ', "_")))
+                .collect();
+            let overhead = on.passes.get(lighting).copied().unwrap_or(f64::NAN)
+                - off.passes.get(lighting).copied().unwrap_or(f64::NAN);
+            println!(
+                "  breakdown spots={s} points={p} cache={cache_word} gpu_ms: {} shading_overhead={overhead:.1}",
+                passes.join(" ")
+            );
+            println!(
+                "shadowed spots={s} points={p} cache={cache_word} shadow_cost_wall_ms={:.1} shadow_cost_gpu_ms={:.1} ratio_on_off_wall={:.2}",
+                on.wall - off.wall,
+                on.gpu - off.gpu,
+                on.wall / off.wall
+            );
+        }
+        // Per view: a few cache-off frames with one timed pass per view part.
+        game.world.resource_mut::<ShadowConfig>().static_caching = false;
+        set_all(&mut game.world, |x| x.enabled = true);
+        r.set_shadow_profile(true);
+        let t = time_frames(&mut r, &mut game, 1, 3);
+        r.set_shadow_profile(false);
+        let texels_rendered: u64 = {
+            let f = game.world.resource::<antumbra::shadow::FrameShadows>();
+            f.lights
+                .iter()
+                .flat_map(|l| &l.views)
+                .map(|v| u64::from(v.rect.size).pow(2))
+                .sum()
+        };
+        println!(
+            "  views spots={s} points={p} cache=off (one pass per view part, median of 3) {} texels={:.1}M atlas={side}",
+            views_line(&t),
+            texels_rendered as f64 / 1e6
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,181 @@
+//! The `shadows` render pass: the views to re-render into their atlas tiles (tile clear, then
+//! casters), one pass for all of them, or one timed pass per view part when profiling.
+//! Consumes the views chosen by `ShadowStage::record`; produces the atlas depth and the
+//! stage's record of what each tile holds.
+
+use std::collections::HashMap;
+
+use super::{PASS_SLOT, ShadowStage, Todo, bias_key};
+use crate::gpu_types::GpuShadowPassView;
+use crate::render::frame::FrameCtx;
+use crate::shadow::ShadowLightKind;
+
+use super::resources::write_grow;
+
+impl ShadowStage {
+    /// The `shadows` pass: `todo`'s views into their depth tiles (`clear_all`: the whole atlas
+    /// is cleared first, else each tile is).
+    pub(super) fn render_depth(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        todo: &[Todo<'_>],
+        clear_all: bool,
+    ) {
+        let (device, queue) = (ctx.device, ctx.queue);
+        let slots: Vec<u8> = todo
+            .iter()
+            .flat_map(|(_, v, _, _, _)| {
+                let mut slot = vec![0u8; PASS_SLOT as usize];
+                let m = GpuShadowPassView {
+                    clip_from_world: v.clip_from_world.to_cols_array_2d(),
+                };
+                slot[..std::mem::size_of::<GpuShadowPassView>()]
+                    .copy_from_slice(bytemuck::bytes_of(&m));
+                slot
+            })
+            .collect();
+        let mut regroup_pass = self.pass_group.is_none();
+        write_grow(
+            device,
+            queue,
+            &mut self.pass_views,
+            &slots,
+            &mut regroup_pass,
+        );
+        if regroup_pass {
+            self.pass_group =
+                Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("antumbra shadow pass views"),
+                    layout: &self.pass_layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &self.pass_views,
+                            offset: 0,
+                            size: wgpu::BufferSize::new(
+                                std::mem::size_of::<GpuShadowPassView>() as u64
+                            ),
+                        }),
+                    }],
+                }));
+        }
+        for (_, _, bias, _, _) in todo {
+            self.caster_pipeline(device, ctx.layouts, *bias);
+        }
+        if !clear_all && self.clear.is_none() {
+            self.clear = Some(self.clear_pipeline(device));
+        }
+
+        encoder.push_debug_group("shadows");
+        let atlas = self.atlas.as_ref().expect("atlas created above");
+        let pass_group = self.pass_group.as_ref().expect("created above");
+        let items = &ctx.input.draws.items;
+        let clear = self.clear.as_ref().filter(|_| !clear_all);
+        // Normally one pass for every view; profiling: a timed pass per view part (its
+        // tile clear, its casters), named "shadow clear|casters KIND INDEX".
+        let parts: Vec<(std::ops::Range<usize>, Part, String)> = if self.profile {
+            let mut count: HashMap<ShadowLightKind, u32> = HashMap::new();
+            let mut parts = Vec::new();
+            for (i, t) in todo.iter().enumerate() {
+                let n = count.entry(t.4).or_default();
+                let kind = match t.4 {
+                    ShadowLightKind::Directional => "sun",
+                    ShadowLightKind::Spot => "spot",
+                    ShadowLightKind::Point => "point",
+                };
+                if clear.is_some() {
+                    parts.push((i..i + 1, Part::Clear, format!("shadow clear {kind} {n}")));
+                }
+                parts.push((
+                    i..i + 1,
+                    Part::Casters,
+                    format!("shadow casters {kind} {n}"),
+                ));
+                *n += 1;
+            }
+            parts
+        } else {
+            vec![(0..todo.len(), Part::Both, "shadows".into())]
+        };
+        let mut calls = 0;
+        let mut first = true;
+        for (range, part, name) in parts {
+            let timestamp_writes = ctx.timer.render(&name);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadows"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &atlas.view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: if clear_all && first {
+                            wgpu::LoadOp::Clear(1.0)
+                        } else {
+                            wgpu::LoadOp::Load
+                        },
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            first = false;
+            for slot in range {
+                let (_, v, bias, _, _) = &todo[slot];
+                let r = v.rect;
+                pass.set_viewport(
+                    r.x as f32,
+                    r.y as f32,
+                    r.size as f32,
+                    r.size as f32,
+                    0.0,
+                    1.0,
+                );
+                pass.set_scissor_rect(r.x, r.y, r.size, r.size);
+                if let Some(clear) = clear.filter(|_| part != Part::Casters) {
+                    pass.set_pipeline(clear);
+                    pass.draw(0..3, 0..1);
+                    calls += 1;
+                }
+                if part == Part::Clear {
+                    continue;
+                }
+                pass.set_pipeline(&self.casters[&bias_key(*bias)]);
+                pass.set_bind_group(0, ctx.frame_group, &[]);
+                pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
+                for &c in &v.casters {
+                    let Some(item) = items.get(c as usize) else {
+                        continue;
+                    };
+                    let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
+                        continue;
+                    };
+                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..mesh.index_count, 0, c..c + 1);
+                    calls += 1;
+                }
+            }
+            ctx.report.passes += 1;
+        }
+        for (_, v, _, content, _) in todo {
+            // Another tile drawn over an old rect invalidates what was cached there.
+            let r = v.rect;
+            self.content
+                .retain(|k, (old, _)| *k == v.key || !old.overlaps(&r));
+            self.content.insert(v.key, *content);
+        }
+        encoder.pop_debug_group();
+        ctx.report.draw_calls += calls;
+    }
+}
+
+/// What one `shadows` render pass draws of its views.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Part {
+    Both,
+    Clear,
+    Casters,
+}

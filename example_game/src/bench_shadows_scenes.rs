@@ -73,6 +73,8 @@ pub fn sphere_over_plane(s: ShadowSettings) -> SceneDesc {
             ),
         ],
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 
@@ -171,6 +173,8 @@ pub fn room(point: bool, s: ShadowSettings) -> SceneDesc {
         lights: vec![light],
         objects,
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 
@@ -223,6 +227,8 @@ pub fn courtyard(s: ShadowSettings) -> SceneDesc {
         })],
         objects,
         render_mode: None,
+        environment: None,
+        irradiance_volumes: Vec::new(),
     }
 }
 
@@ -307,6 +313,8 @@ pub fn shadowed(spots: usize, points: usize, technique: ShadowTechnique) -> Scen
             range_m: 8.0,
             radius_m: 0.0,
             shadows: Some(settings(1024)),
+            cookie: None,
+            profile: None,
         }));
     }
     scene.lights = lights;

@@ -38,6 +38,7 @@ mod tests;
 
 use std::collections::{BTreeSet, HashMap};
 
+use crate::light::LightKinds;
 use crate::render::deferred::common::{
     additive, cleared, load_entry, pipeline_key, read_only_depth, screen_texture,
 };
@@ -83,28 +84,31 @@ pub fn normals_features(textured: bool, shadows: bool) -> BTreeSet<&'static str>
     stages::with_shadows(f, shadows)
 }
 
-/// Which permutation of the material pass to build.
+/// Which permutation of the material pass to build: the unlit kinds
+/// (`LightKinds::unlit_only`: ambient, environment, irradiance volumes, evaluated here per
+/// pixel at the mesh's position and normal) and the base-colour texture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct MaterialKey {
-    pub ambient: bool,
+    pub unlit: LightKinds,
     pub base_color_texture: bool,
 }
 
 impl MaterialKey {
     pub fn all() -> Vec<MaterialKey> {
-        (0..4u32)
-            .map(|b| MaterialKey {
-                ambient: b & 1 != 0,
-                base_color_texture: b & 2 != 0,
+        let unlit = crate::render::deferred::unlit_kinds_to_validate();
+        [false, true]
+            .into_iter()
+            .flat_map(|t| {
+                unlit.iter().map(move |&unlit| MaterialKey {
+                    unlit,
+                    base_color_texture: t,
+                })
             })
             .collect()
     }
 
     pub fn features(&self) -> BTreeSet<&'static str> {
-        let mut f = BTreeSet::new();
-        if self.ambient {
-            f.insert("AMBIENT");
-        }
+        let mut f = stages::light_features(self.unlit);
         if self.base_color_texture {
             f.insert("BASE_COLOR_TEXTURE");
         }
@@ -119,42 +123,7 @@ impl MaterialKey {
 /// A 1×1 texture + sampler in the material-texture layout, bound at group 1 for plain draws
 /// (their shader reads nothing there).
 fn placeholder_material_group(device: &wgpu::Device, layouts: &SharedLayouts) -> wgpu::BindGroup {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("deferred lighting placeholder texture"),
-        size: wgpu::Extent3d {
-            width: 1,
-            height: 1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("deferred lighting placeholder sampler"),
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        ..Default::default()
-    });
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("deferred lighting placeholder material"),
-        layout: &layouts.material_texture,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(
-                    &texture.create_view(&Default::default()),
-                ),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&sampler),
-            },
-        ],
-    })
+    crate::render::material::placeholder_group(device, &layouts.material_texture)
 }
 
 /// The size-dependent targets and the bind groups that read them.
@@ -376,7 +345,7 @@ impl DeferredLightingMode {
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let kinds = ctx.kinds();
         let key = MaterialKey {
-            ambient: kinds.ambient,
+            unlit: kinds.unlit_only(),
             base_color_texture: false,
         };
         let plain = self.material(ctx.device, ctx.layouts, key);
@@ -436,7 +405,7 @@ impl DeferredLightingMode {
         }
         ctx.report.draw_calls +=
             self.volumes
-                .draw(ctx.device, &mut pass, &ctx.input.lights.lights, shadows);
+                .draw(ctx.device, &mut pass, &ctx.input.lights.lights, shadows, kinds);
         drop(pass);
         encoder.pop_debug_group();
 

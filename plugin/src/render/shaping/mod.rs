@@ -23,6 +23,13 @@
 //! kinds (depth pre-pass, shadow pass, G-buffer passes) stay compatible with every frame's bind
 //! group. A frame that does not use a feature binds a 1×1 (or 1-record) placeholder there and
 //! its shaders declare nothing: no sampling, no branch, no upload.
+//!
+//! Where each part is evaluated: the per-light factor (IES, cookies; `LightKinds::lights_only`)
+//! in every pass that shades lights — the forward passes, the deferred light volumes (each
+//! kind's module with only the shaping its lights can have), the tiled-deferred compute pass
+//! (its own group 0 plus [`ShapingGpu::light_entries`]); the diffuse environment / volume
+//! term (`LightKinds::unlit_only`) in the pass that writes unlit radiance (forward passes,
+//! the deferred G-buffer pass, the deferred-lighting material pass).
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -43,8 +50,11 @@ pub fn features(kinds: LightKinds) -> BTreeSet<&'static str> {
     if kinds.ies {
         f.insert("IES");
     }
-    if kinds.cookie_projected || kinds.cookie_cube {
+    if kinds.cookie_projected || kinds.cookie_cube || kinds.cookie_tiled {
         f.insert("COOKIES");
+    }
+    if kinds.cookie_tiled {
+        f.insert("COOKIE_TILED");
     }
     if kinds.cookie_projected {
         f.insert("COOKIE_PROJECTED");
@@ -93,6 +103,10 @@ pub fn validation_kinds() -> Vec<LightKinds> {
             ..all
         },
         LightKinds {
+            cookie_tiled: true,
+            ..all
+        },
+        LightKinds {
             environment: Some(EnvironmentDiffuse::Sh9),
             ..all
         },
@@ -109,6 +123,7 @@ pub fn validation_kinds() -> Vec<LightKinds> {
         ies: true,
         cookie_projected: true,
         cookie_cube: true,
+        cookie_tiled: true,
         environment: Some(EnvironmentDiffuse::Sh9),
         irradiance_volume: true,
         ..all
@@ -167,6 +182,13 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
     ]
 }
 
+/// Layout entries 3–5 (see [`ShapingGpu::light_entries`]).
+pub fn light_layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
+    let mut e = layout_entries(visibility);
+    e.truncate(3);
+    e
+}
+
 /// The uploaded shaping resources (placeholders where the frame has nothing).
 pub struct ShapingGpu {
     records: wgpu::Buffer,
@@ -181,6 +203,11 @@ pub struct ShapingGpu {
     uploaded_cookies: Option<Arc<CookieArray>>,
     uploaded_map: Option<Arc<crate::light::EnvironmentData>>,
     uploaded_volumes: Option<crate::irradiance::FrameVolumes>,
+    /// Bumped whenever a resource is replaced (passes with their own bind groups holding
+    /// these resources, e.g. tiled deferred's compute group 0, rebuild on a change).
+    generation: u64,
+    /// The frame layout has no bindings 3–9 (bench only).
+    unbound: bool,
 }
 
 fn texture(
@@ -311,7 +338,22 @@ impl ShapingGpu {
             uploaded_cookies: None,
             uploaded_map: None,
             uploaded_volumes: None,
+            generation: 0,
+            unbound: false,
         }
+    }
+
+    /// Changes whenever [`ShapingGpu::upload`] replaced a resource.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Bind-group entries 3–5 (the per-light records, IES atlas, cookies): what a light
+    /// pass with its own group 0 binds.
+    pub fn light_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
+        let mut e = self.entries();
+        e.truncate(3);
+        e
     }
 
     /// Uploads what changed; returns true when a resource was replaced (the frame bind group
@@ -450,11 +492,24 @@ impl ShapingGpu {
                 regroup = true;
             }
         }
+        if regroup {
+            self.generation += 1;
+        }
         regroup
     }
 
-    /// Bind-group entries 3–9.
+    /// Leaves bindings 3–9 out of the frame group (a frame layout without them, see
+    /// `Renderer::headless_without_shaping_bindings`).
+    pub fn unbound(mut self) -> Self {
+        self.unbound = true;
+        self
+    }
+
+    /// Bind-group entries 3–9 (none when [`ShapingGpu::unbound`]).
     pub fn entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
+        if self.unbound {
+            return Vec::new();
+        }
         vec![
             wgpu::BindGroupEntry {
                 binding: 3,

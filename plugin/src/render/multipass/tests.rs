@@ -27,7 +27,10 @@ fn every_multipass_permutation_validates() {
     validate("multipass resolve", &resolve_source(1));
     let msaa = resolve_source(4);
     validate("multipass resolve msaa", &msaa);
-    assert!(msaa.contains("sample_index") && !resolve_source(1).contains("sample_index"));
+    assert!(
+        msaa.contains("@builtin(sample_index)")
+            && !resolve_source(1).contains("@builtin(sample_index)")
+    );
 }
 
 fn module_uses_shadows(source: &str) -> bool {

@@ -16,10 +16,10 @@ use antumbra_tests::*;
 use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3, Vec4};
 
-#[path = "shadows/techniques.rs"]
-mod techniques;
 #[path = "shadows/lean.rs"]
 mod lean;
+#[path = "shadows/techniques.rs"]
+mod techniques;
 
 const SIZE: UVec2 = UVec2::new(128, 128);
 

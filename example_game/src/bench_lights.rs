@@ -353,7 +353,11 @@ fn layout_cost_row(
             out.push(time(r, &mut world, &mut schedule, size));
         }
     }
-    let errors = bare.validation_errors().lock().map(|v| v.len()).unwrap_or(0);
+    let errors = bare
+        .validation_errors()
+        .lock()
+        .map(|v| v.len())
+        .unwrap_or(0);
     let (a, b) = (median(with), median(without));
     println!(
         "plain scene, frame layout with vs without shaping bindings 3-9: {a:.3} / {b:.3} ms, ratio {:.3} ({} validation errors without)",

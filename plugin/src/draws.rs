@@ -8,8 +8,8 @@ use glam::{Mat3, Mat4};
 
 use crate::gpu_types::GpuDraw;
 use crate::mesh::{Material, Mesh3d, MeshId};
-use crate::surface::MaterialTextures;
 use crate::stats::FrameStats;
+use crate::surface::MaterialTextures;
 use crate::transform::GlobalTransform;
 
 /// One mesh instance to draw.

@@ -257,7 +257,10 @@ impl Material {
             }
         }
         if !self.normal_scale.is_finite() {
-            return Err(format!("normal_scale must be finite, got {}", self.normal_scale));
+            return Err(format!(
+                "normal_scale must be finite, got {}",
+                self.normal_scale
+            ));
         }
         if !self.emissive_nits.is_finite() || self.emissive_nits.min_element() < 0.0 {
             return Err(format!(

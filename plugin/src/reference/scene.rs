@@ -200,7 +200,11 @@ impl ReferenceScene {
         };
         self.draws.push(draw);
         let linear = Mat3::from_mat4(world_from_local);
-        let flip = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let flip = if linear.determinant() < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let tangent = |i: u32| {
             tangents.get(i as usize).map_or(Vec4::ZERO, |t| {
                 (linear * Vec3::new(t[0], t[1], t[2])).extend(t[3] * flip)

@@ -190,8 +190,11 @@ fn shade(
     } else {
         (scene.camera.position - p).normalize_or(-dir)
     };
-    let (mut base, mut metallic, mut roughness) =
-        (draw.base_color.truncate(), draw.metallic, draw.perceptual_roughness);
+    let (mut base, mut metallic, mut roughness) = (
+        draw.base_color.truncate(),
+        draw.metallic,
+        draw.perceptual_roughness,
+    );
     let mut emissive = draw.emissive;
     let maps = [
         &draw.base_color_texture,
@@ -204,7 +207,8 @@ fn shade(
         // rules in `surface::apply_maps`.
         let uv: Vec2 = tri.uvs[0] * w0 + tri.uvs[1] * hit.u + tri.uvs[2] * hit.v;
         let sample = |m: &Option<std::sync::Arc<crate::mesh::TextureData>>| {
-            m.as_ref().map_or(glam::Vec4::ONE, |t| sample_bilinear(t, uv))
+            m.as_ref()
+                .map_or(glam::Vec4::ONE, |t| sample_bilinear(t, uv))
         };
         let texels = crate::surface::Texels {
             base_color: sample(maps[0]),

@@ -125,14 +125,12 @@ impl GpuAssets {
     ) -> Option<&wgpu::BindGroup> {
         if !self.materials.contains_key(&(mesh, set)) {
             for id in set.ids() {
-                if !self.textures.contains_key(&id) {
-                    let view = material::upload(device, queue, store.get(id)?)?;
-                    self.textures.insert(id, view);
+                if let std::collections::hash_map::Entry::Vacant(e) = self.textures.entry(id) {
+                    e.insert(material::upload(device, queue, store.get(id)?)?);
                 }
             }
-            if !self.tangents.contains_key(&mesh) {
-                let buffer = material::tangent_buffer(device, meshes.get(mesh)?);
-                self.tangents.insert(mesh, buffer);
+            if let std::collections::hash_map::Entry::Vacant(e) = self.tangents.entry(mesh) {
+                e.insert(material::tangent_buffer(device, meshes.get(mesh)?));
             }
             let white = self.white.get_or_insert_with(|| {
                 [

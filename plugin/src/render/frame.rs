@@ -68,10 +68,10 @@ impl FrameCtx<'_> {
 
     /// Whether any draw of the frame has a base-colour texture (its permutation is needed).
     pub fn any_textured(&self) -> bool {
-        self.input.draws.items.iter().any(|d| {
-            self.assets
-                .uploaded_material(d.mesh, d.textures)
-                .is_some()
-        })
+        self.input
+            .draws
+            .items
+            .iter()
+            .any(|d| self.assets.uploaded_material(d.mesh, d.textures).is_some())
     }
 }

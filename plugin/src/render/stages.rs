@@ -242,9 +242,7 @@ pub(crate) fn draw_in_order(
         let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
             continue;
         };
-        let texture = textured.and(
-            ctx.assets.uploaded_material(item.mesh, item.textures),
-        );
+        let texture = textured.and(ctx.assets.uploaded_material(item.mesh, item.textures));
         let is_textured = texture.is_some();
         if current != Some(is_textured) {
             pass.set_pipeline(if is_textured {

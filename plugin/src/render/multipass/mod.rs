@@ -543,9 +543,9 @@ impl ForwardMultiPassMode {
             let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
                 continue;
             };
-            let texture = textured.as_ref().and(
-                ctx.assets.uploaded_material(item.mesh, item.textures),
-            );
+            let texture = textured
+                .as_ref()
+                .and(ctx.assets.uploaded_material(item.mesh, item.textures));
             let slot = light as usize % ACCUMULATORS;
             let wanted = (slot, texture.is_some());
             if bound_pipeline != Some(wanted) {

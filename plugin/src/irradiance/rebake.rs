@@ -151,8 +151,9 @@ mod tests {
             },
             Transform::default(),
         ));
-        let spot = world
-            .spawn((
+        // A downward spot over each volume; only the near one (x = 10) will move.
+        let spot_over = |x: f32| {
+            (
                 SpotLight {
                     intensity: LuminousIntensity::Candela(2000.0),
                     range_m: 8.0,
@@ -160,28 +161,11 @@ mod tests {
                     outer_angle_rad: 35f32.to_radians(),
                     ..Default::default()
                 },
-                Transform::looking_at(
-                    Vec3::new(10.0, 4.0, 0.0),
-                    Vec3::new(10.0, 0.0, 0.0),
-                    Vec3::Z,
-                ),
-            ))
-            .id();
-        // The far volume's own light (unchanged).
-        world.spawn((
-            SpotLight {
-                intensity: LuminousIntensity::Candela(2000.0),
-                range_m: 8.0,
-                inner_angle_rad: 30f32.to_radians(),
-                outer_angle_rad: 35f32.to_radians(),
-                ..Default::default()
-            },
-            Transform::looking_at(
-                Vec3::new(-10.0, 4.0, 0.0),
-                Vec3::new(-10.0, 0.0, 0.0),
-                Vec3::Z,
-            ),
-        ));
+                Transform::looking_at(Vec3::new(x, 4.0, 0.0), Vec3::new(x, 0.0, 0.0), Vec3::Z),
+            )
+        };
+        let spot = world.spawn(spot_over(10.0)).id();
+        world.spawn(spot_over(-10.0)); // the far volume's own light (unchanged)
         let place = |x: f32| {
             Mat4::from_translation(Vec3::new(x, 1.5, 0.0))
                 * Mat4::from_scale(Vec3::new(4.0, 3.0, 4.0))

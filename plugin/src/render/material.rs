@@ -42,16 +42,7 @@ pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             texture(2),
             texture(3),
             texture(4),
-            wgpu::BindGroupLayoutEntry {
-                binding: 5,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
+            crate::render::stages::storage_entry(5, wgpu::ShaderStages::VERTEX),
         ],
     })
 }

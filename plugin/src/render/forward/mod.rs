@@ -120,16 +120,7 @@ pub fn frame_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// [`frame_layout`], optionally without the shaping bindings 3–9 (the layout before light
 /// shaping existed: `Renderer::headless_without_shaping_bindings`, for `bench lights`).
 pub fn frame_layout_with(device: &wgpu::Device, shaping: bool) -> wgpu::BindGroupLayout {
-    let storage = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
+    let storage = |binding| stages::storage_entry(binding, wgpu::ShaderStages::VERTEX_FRAGMENT);
     let mut entries = vec![
         wgpu::BindGroupLayoutEntry {
             binding: 0,

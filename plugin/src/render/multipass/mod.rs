@@ -140,16 +140,7 @@ impl ForwardMultiPassMode {
     pub fn new(device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("multipass pairs layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
+            entries: &[stages::storage_entry(0, wgpu::ShaderStages::VERTEX)],
         });
         let resolve_layout = |dimension, multisampled, count| {
             let entries: Vec<_> = (0..count)

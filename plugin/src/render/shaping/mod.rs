@@ -145,16 +145,7 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
         count: None,
     };
     vec![
-        wgpu::BindGroupLayoutEntry {
-            binding: 3,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        },
+        crate::render::stages::storage_entry(3, visibility),
         texture(4, wgpu::TextureViewDimension::D2),
         texture(5, wgpu::TextureViewDimension::D2Array),
         wgpu::BindGroupLayoutEntry {

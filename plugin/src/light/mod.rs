@@ -7,6 +7,7 @@
 
 mod bounds;
 mod components;
+mod cookie_ktx2;
 pub mod environment_light;
 pub mod shaping;
 mod shaping_frame;

@@ -266,22 +266,27 @@ impl CookieImage {
         Ok(CookieImage { kind, levels })
     }
 
-    /// Reads a PNG (8/16-bit, sRGB-decoded to linear) or an OpenEXR (linear) image. A cube
-    /// cookie is a horizontal strip of six square faces (+X −X +Y −Y +Z −Z).
+    /// Reads a PNG (8/16-bit, sRGB-decoded to linear), an OpenEXR (linear) image or a KTX2
+    /// texture (see `cookie_ktx2`). A PNG/EXR cube cookie is a horizontal strip of six square
+    /// faces (+X −X +Y −Y +Z −Z); a KTX2 cube cookie is a cube map (6 faces, same order).
     pub fn load(path: &Path, kind: CookieKind) -> Result<CookieImage, ShapingError> {
         let fail = |reason: String| ShapingError {
             path: path.display().to_string(),
             reason,
         };
         let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+        if super::cookie_ktx2::is_ktx2(&bytes) {
+            let layers = super::cookie_ktx2::decode(&bytes, kind).map_err(fail)?;
+            return CookieImage::from_layers(kind, &layers).map_err(fail);
+        }
         let format = image::guess_format(&bytes)
-            .map_err(|e| fail(format!("not a PNG or EXR image: {e}")))?;
+            .map_err(|e| fail(format!("not a PNG, EXR or KTX2 image: {e}")))?;
         let linear = match format {
             image::ImageFormat::Png => false,
             image::ImageFormat::OpenExr => true,
             other => {
                 return Err(fail(format!(
-                    "unsupported image format {other:?} (PNG or EXR)"
+                    "unsupported image format {other:?} (PNG, EXR or KTX2)"
                 )));
             }
         };

@@ -61,22 +61,7 @@ impl GBufferDebug {
                 &[Some(HDR_FORMAT.into())],
             )
         });
-        encoder.push_debug_group("gbuffer debug");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("gbuffer debug"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, group, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += 1;
-        ctx.report.passes += 1;
+        stages::record_fullscreen_to_hdr(ctx, encoder, "gbuffer debug", pipeline, group, true);
     }
 }
 

@@ -5,6 +5,7 @@ use std::collections::HashMap;
 
 use crate::gpu_types::{GpuLight, GpuView};
 use crate::light::LightKinds;
+use crate::render::deferred::common::views_group;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::stages;
@@ -412,32 +413,18 @@ impl TiledDeferredMode {
                 },
             ],
         });
-        let blit_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tiled deferred copy"),
-            layout: &self.blit_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: view(&lit),
-            }],
-        });
-        let debug_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tiled deferred g-buffer debug"),
-            layout: &self.debug_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: view(&base),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: view(&normal),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: view(&ctx.targets.depth_view),
-                },
-            ],
-        });
+        let blit_group = views_group(
+            ctx.device,
+            "tiled deferred copy",
+            &self.blit_layout,
+            &[&lit],
+        );
+        let debug_group = views_group(
+            ctx.device,
+            "tiled deferred g-buffer debug",
+            &self.debug_layout,
+            &[&base, &normal, &ctx.targets.depth_view],
+        );
         self.textures = Some(Textures {
             size,
             base,

@@ -346,7 +346,7 @@ proptest! {
         let lights: Vec<GpuLight> = w.resource::<FrameLights>().lights.clone();
         let cv = ClusterView::new(&view);
         // A small grid keeps the oracle cheap; capacities as in the renderer.
-        let grid = ClusterGrid { dims: [8, 6, 8], ..ClusterGrid::default() };
+        let grid = ClusterGrid::uniform([8, 6, 8]);
         let lists = assign_lights(&cv, &lights, &grid);
         prop_assume!(lists.overflow == 0);
         let [gx, gy, gz] = grid.dims;

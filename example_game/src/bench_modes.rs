@@ -39,6 +39,8 @@ pub struct Case {
     /// (fragment, punctual light) evaluations counted on the GPU (culled modes only), in one
     /// extra frame with the counting permutation after the timed ones.
     pub evals: Option<u64>,
+    /// Median GPU ms of each named pass (passes of one name in a frame summed).
+    pub passes: Vec<(String, f64)>,
 }
 
 /// Exact (covered pixel, light within range) pairs: each pixel's world position from the depth
@@ -110,6 +112,7 @@ fn time_case(
     let view = crate::bench::offscreen_view(renderer, size, "bench modes target");
     let (mut warmup, mut frames) = if quick { (2, 10) } else { (5, 30) };
     let (mut gpu, mut wall, mut cpu_list) = (Vec::new(), Vec::new(), Vec::new());
+    let mut per_pass: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     let mut i = 0;
     while i < warmup + frames {
         // Mark the light list changed each frame so the renderer re-uploads it and rebuilds
@@ -139,6 +142,13 @@ fn time_case(
             cpu_list.push(list_ms);
             if !passes.is_empty() {
                 gpu.push(passes.iter().map(|(_, ms)| ms).sum());
+            }
+            let mut frame: std::collections::BTreeMap<String, f64> = Default::default();
+            for (name, ms) in &passes {
+                *frame.entry(name.clone()).or_default() += ms;
+            }
+            for (name, ms) in frame {
+                per_pass.entry(name).or_default().push(ms);
             }
         }
         i += 1;
@@ -170,6 +180,7 @@ fn time_case(
         cpu_render_ms: median(cpu_list),
         pairs,
         evals,
+        passes: per_pass.into_iter().map(|(k, v)| (k, median(v))).collect(),
     })
 }
 
@@ -190,6 +201,7 @@ fn replot(path: &str, size: UVec2) -> Result<(), String> {
             cpu_render_ms: num(6).unwrap_or(0.0),
             pairs: num(7).unwrap_or(0.0) as u64,
             evals: num(8).map(|e| e as u64),
+            passes: Vec::new(),
         });
     }
     crate::chart::time_vs_n("bench_modes.png", &cases, size)?;
@@ -250,6 +262,12 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
                 case.cpu_render_ms,
                 case.pairs
             );
+            let passes: Vec<String> = case
+                .passes
+                .iter()
+                .map(|(name, ms)| format!("{}={ms:.3}", name.replace(' ', "_")))
+                .collect();
+            println!("  passes mode={mode} n={n} {}", passes.join(" "));
             cases.push(case);
         }
     }

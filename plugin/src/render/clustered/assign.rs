@@ -12,23 +12,21 @@
 //! `start` into the first without losing a light). The shader bins a fragment with the same
 //! formula; spheres are widened by 10⁻⁴ of their distance so its rounding cannot lose a light.
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, UVec2, Vec2, Vec3};
+use rayon::prelude::*;
 
 use crate::camera::ExtractedView;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 use crate::light::spot_bounding_sphere;
 
-/// Tiles across the screen.
-pub const GRID_X: u32 = 16;
-/// Tiles down the screen.
-pub const GRID_Y: u32 = 9;
+/// Pixels per side of a cluster's screen tile.
+pub const TILE_PX: u32 = 16;
 /// Exponential depth slices.
-pub const GRID_Z: u32 = 24;
-pub const CLUSTER_COUNT: usize = (GRID_X * GRID_Y * GRID_Z) as usize;
+pub const SLICES: u32 = 96;
 /// Lights one cluster holds; further lights of that cluster are dropped (and counted).
-pub const MAX_LIGHTS_PER_CLUSTER: u32 = 256;
-/// Entries of the flat index list over all clusters (4 MiB of `u32`).
-pub const MAX_LIGHT_INDICES: u32 = 1 << 20;
+pub const MAX_LIGHTS_PER_CLUSTER: u32 = 512;
+/// Entries of the flat index list over all clusters (32 MiB of `u32`).
+pub const MAX_LIGHT_INDICES: u32 = 1 << 23;
 
 /// What assignment needs of the view.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,27 +53,63 @@ impl ClusterView {
 pub struct ClusterGrid {
     /// x × y × depth slices.
     pub dims: [u32; 3],
+    /// NDC width and height of one screen tile (tile `i` starts at NDC x `−1 + i·w`, row `j`
+    /// at NDC y `1 − j·h`); the last column and row may reach past the screen's edge.
+    pub tile_ndc: Vec2,
     pub max_per_cluster: u32,
     pub index_budget: u32,
 }
 
-impl Default for ClusterGrid {
-    fn default() -> Self {
+impl ClusterGrid {
+    /// The renderer's grid for a `size` target: [`TILE_PX`]² pixel tiles (the last column and
+    /// row cut by the edge) × [`SLICES`].
+    pub fn for_viewport(size: UVec2) -> Self {
+        let size = size.max(UVec2::ONE);
         Self {
-            dims: [GRID_X, GRID_Y, GRID_Z],
+            dims: [size.x.div_ceil(TILE_PX), size.y.div_ceil(TILE_PX), SLICES],
+            tile_ndc: 2.0 * TILE_PX as f32 / size.as_vec2(),
             max_per_cluster: MAX_LIGHTS_PER_CLUSTER,
             index_budget: MAX_LIGHT_INDICES,
         }
     }
-}
 
-impl ClusterGrid {
+    /// `dims` tiles and slices splitting the screen evenly, with the renderer's capacities.
+    pub fn uniform(dims: [u32; 3]) -> Self {
+        Self {
+            dims,
+            tile_ndc: Vec2::new(2.0 / dims[0] as f32, 2.0 / dims[1] as f32),
+            max_per_cluster: MAX_LIGHTS_PER_CLUSTER,
+            index_budget: MAX_LIGHT_INDICES,
+        }
+    }
+
     pub fn count(&self) -> usize {
         (self.dims[0] * self.dims[1] * self.dims[2]) as usize
     }
 
     pub fn index(&self, x: u32, y: u32, z: u32) -> usize {
         ((z * self.dims[1] + y) * self.dims[0] + x) as usize
+    }
+
+    /// The screen tile (column, row) holding NDC point (`nx`, `ny`) (the shader's binning).
+    pub fn tile_of_ndc(&self, nx: f32, ny: f32) -> (u32, u32) {
+        let t = |v: f32, w: f32, n: u32| ((v / w).max(0.0) as u32).min(n - 1);
+        (
+            t(nx + 1.0, self.tile_ndc.x, self.dims[0]),
+            t(1.0 - ny, self.tile_ndc.y, self.dims[1]),
+        )
+    }
+
+    /// NDC x of the left edges of the columns (`dims[0] + 1` values) and y of the top edges
+    /// of the rows (`dims[1] + 1`), clamped to the screen.
+    fn edges(&self) -> (Vec<f32>, Vec<f32>) {
+        let xs = (0..=self.dims[0])
+            .map(|i| (-1.0 + i as f32 * self.tile_ndc.x).min(1.0))
+            .collect();
+        let ys = (0..=self.dims[1])
+            .map(|j| (1.0 - j as f32 * self.tile_ndc.y).max(-1.0))
+            .collect();
+        (xs, ys)
     }
 }
 
@@ -156,20 +190,24 @@ pub fn cluster_aabb(
     zn: f32,
     zf: f32,
 ) -> (Vec3, Vec3) {
-    let [gx, gy, _] = grid.dims;
-    let nx0 = -1.0 + 2.0 * x as f32 / gx as f32;
-    let nx1 = -1.0 + 2.0 * (x + 1) as f32 / gx as f32;
-    let ny0 = 1.0 - 2.0 * (y + 1) as f32 / gy as f32;
-    let ny1 = 1.0 - 2.0 * y as f32 / gy as f32;
+    let nx0 = (-1.0 + x as f32 * grid.tile_ndc.x).min(1.0);
+    let nx1 = (-1.0 + (x + 1) as f32 * grid.tile_ndc.x).min(1.0);
+    let ny1 = (1.0 - y as f32 * grid.tile_ndc.y).max(-1.0);
+    let ny0 = (1.0 - (y + 1) as f32 * grid.tile_ndc.y).max(-1.0);
+    ndc_box_aabb(view, [nx0, nx1], [ny0, ny1], zn, zf)
+}
+
+/// View-space AABB of the screen rectangle `nx × ny` (NDC, ascending) between depths `zn..zf`.
+fn ndc_box_aabb(view: &ClusterView, nx: [f32; 2], ny: [f32; 2], zn: f32, zf: f32) -> (Vec3, Vec3) {
     let (sx, sy) = (view.proj_scale.x, view.proj_scale.y);
     let lo = Vec3::new(
-        (nx0 * zn).min(nx0 * zf) / sx,
-        (ny0 * zn).min(ny0 * zf) / sy,
+        (nx[0] * zn).min(nx[0] * zf) / sx,
+        (ny[0] * zn).min(ny[0] * zf) / sy,
         zn,
     );
     let hi = Vec3::new(
-        (nx1 * zn).max(nx1 * zf) / sx,
-        (ny1 * zn).max(ny1 * zf) / sy,
+        (nx[1] * zn).max(nx[1] * zf) / sx,
+        (ny[1] * zn).max(ny[1] * zf) / sy,
         zf,
     );
     (lo, hi)
@@ -201,14 +239,19 @@ pub fn light_depth_range(view: &ClusterView, lights: &[GpuLight]) -> (f32, f32) 
 }
 
 /// Assigns every point/spot light to each cluster its bounding sphere touches (sphere vs the
-/// cluster's view-space AABB, tested for the clusters under the sphere's screen and depth
-/// extent). Directional lights lead the list and go in no cluster list (`directional` counts
-/// them); a directional light out of that order is put in every cluster. A cluster keeps its
-/// first `max_per_cluster` lights in list order; entries past that or past the index budget
-/// are dropped and counted in `overflow`.
+/// cluster's view-space AABB), testing per depth slice only the tiles under the sphere's
+/// cross-section in that slice (the disc of radius √(r² − d²), d the distance from the centre
+/// to the slice's nearest depth). Directional lights lead the list and go in no cluster list
+/// (`directional` counts them); a directional light out of that order is put in every
+/// cluster. A cluster keeps its first `max_per_cluster` lights in list order; entries past
+/// that or past the index budget (spent slice by slice, tile by tile) are dropped and counted
+/// in `overflow`.
+///
+/// Slices are binned in parallel (rayon): a slice's clusters are contiguous in the table, so
+/// each slice sorts its own few thousand clusters and the slices are concatenated in order;
+/// lights are visited in list order, so each cluster's lights come out ascending.
 pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid) -> ClusterLists {
     let [gx, gy, gz] = grid.dims;
-    let near = view.near;
     let (start, far) = light_depth_range(view, lights);
     let mut lists = ClusterLists {
         start,
@@ -221,77 +264,166 @@ pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid
     };
     let scale = lists.slice_scale(gz);
     let slice_depths: Vec<f32> = (0..=gz).map(|k| slice_depth(k, start, far, gz)).collect();
-    // (cluster, light) pairs, light-major, so each cluster's lights come out ascending.
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for (li, light) in lights.iter().enumerate().skip(lists.directional as usize) {
-        let li = li as u32;
-        let Some((c, r)) = view_sphere(view, light) else {
-            if light.kind == LIGHT_DIRECTIONAL {
-                pairs.extend((0..grid.count() as u32).map(|cl| (cl, li)));
-            }
-            continue;
-        };
-        if c.z + r < near {
-            continue;
-        }
-        let k0 = slice_of((c.z - r).max(start), start, scale, gz);
-        let k1 = slice_of(c.z + r, start, scale, gz);
-        for k in k0..=k1 {
-            let (zn, zf) = (slice_depths[k as usize], slice_depths[k as usize + 1]);
-            let (z0, z1) = ((c.z - r).max(zn), (c.z + r).min(zf));
-            if z0 > z1 {
-                continue;
-            }
-            // NDC extent of the sphere's box clipped to this slab (depths are > 0).
-            let ndc = |v0: f32, v1: f32, s: f32| {
-                let a = [s * v0 / z0, s * v0 / z1, s * v1 / z0, s * v1 / z1];
-                (a[0].min(a[1]), a[2].max(a[3]))
-            };
-            let (xlo, xhi) = ndc(c.x - r, c.x + r, view.proj_scale.x);
-            let (ylo, yhi) = ndc(c.y - r, c.y + r, view.proj_scale.y);
-            if xhi < -1.0 || xlo > 1.0 || yhi < -1.0 || ylo > 1.0 {
-                continue;
-            }
-            let tile = |t: f32, n: u32| ((t * n as f32).floor().clamp(0.0, (n - 1) as f32)) as u32;
-            let (i0, i1) = (tile((xlo + 1.0) * 0.5, gx), tile((xhi + 1.0) * 0.5, gx));
-            let (j0, j1) = (tile((1.0 - yhi) * 0.5, gy), tile((1.0 - ylo) * 0.5, gy));
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    let (lo, hi) = cluster_aabb(view, grid, i, j, zn, zf);
-                    if sphere_touches_aabb(c, r, lo, hi) {
-                        pairs.push((grid.index(i, j, k) as u32, li));
-                    }
-                }
-            }
-        }
-    }
-    // Counting sort by cluster, clamped to the per-cluster capacity and the index budget.
-    let mut counts = vec![0u32; grid.count()];
-    for &(cl, _) in &pairs {
-        counts[cl as usize] += 1;
-    }
-    let mut offset = 0u32;
-    lists.offsets_counts = counts
+    let edges = grid.edges();
+    // Per light in list order: its view sphere and slice span (`None`: in every cluster).
+    let spans: Vec<(u32, Option<(Vec3, f32)>, u32, u32)> = lights
         .iter()
-        .map(|&n| {
-            let kept = n.min(grid.max_per_cluster).min(grid.index_budget - offset);
-            lists.overflow += n - kept;
-            let entry = [offset, kept];
-            offset += kept;
-            entry
+        .enumerate()
+        .skip(lists.directional as usize)
+        .filter_map(|(li, light)| match view_sphere(view, light) {
+            None => (light.kind == LIGHT_DIRECTIONAL).then_some((li as u32, None, 0, gz - 1)),
+            Some((c, r)) if c.z + r >= view.near => Some((
+                li as u32,
+                Some((c, r)),
+                slice_of((c.z - r).max(start), start, scale, gz),
+                slice_of(c.z + r, start, scale, gz),
+            )),
+            Some(_) => None,
         })
         .collect();
-    lists.indices = vec![0; offset as usize];
-    let mut filled = vec![0u32; grid.count()];
-    for &(cl, li) in &pairs {
-        let [start, kept] = lists.offsets_counts[cl as usize];
-        let f = &mut filled[cl as usize];
-        if *f < kept {
-            lists.indices[(start + *f) as usize] = li;
-            *f += 1;
+    let tiles = (gx * gy) as usize;
+    let slices: Vec<SliceLists> = (0..gz)
+        .into_par_iter()
+        .map(|k| {
+            let boxes = SliceBoxes::new(
+                view,
+                &edges,
+                slice_depths[k as usize],
+                slice_depths[k as usize + 1],
+            );
+            let mut pairs: Vec<(u32, u32)> = Vec::new();
+            for &(li, sphere, k0, k1) in &spans {
+                if k < k0 || k > k1 {
+                    continue;
+                }
+                match sphere {
+                    Some((c, r)) => boxes.bin(c, r, |t| pairs.push((t, li))),
+                    None => pairs.extend((0..tiles as u32).map(|t| (t, li))),
+                }
+            }
+            SliceLists::sort(pairs, tiles, grid.max_per_cluster)
+        })
+        .collect();
+    let mut offset = 0u32;
+    lists.offsets_counts.reserve(grid.count());
+    lists
+        .indices
+        .reserve(slices.iter().map(|s| s.indices.len()).sum());
+    for slice in &slices {
+        lists.overflow += slice.dropped;
+        let mut pos = 0usize;
+        for &n in &slice.counts {
+            let kept = n.min(grid.index_budget - offset);
+            lists.overflow += n - kept;
+            lists.offsets_counts.push([offset, kept]);
+            lists
+                .indices
+                .extend_from_slice(&slice.indices[pos..pos + kept as usize]);
+            pos += n as usize;
+            offset += kept;
         }
     }
     lists
+}
+
+/// One slice's lists: per tile a count (capped), the indices tile by tile, and the entries
+/// the cap dropped.
+struct SliceLists {
+    counts: Vec<u32>,
+    indices: Vec<u32>,
+    dropped: u32,
+}
+
+impl SliceLists {
+    /// Counting sort of `(tile, light)` pairs (lights ascending per tile as given), keeping at
+    /// most `cap` per tile.
+    fn sort(pairs: Vec<(u32, u32)>, tiles: usize, cap: u32) -> Self {
+        let mut counts = vec![0u32; tiles];
+        for &(t, _) in &pairs {
+            counts[t as usize] += 1;
+        }
+        let mut dropped = 0;
+        let mut next = vec![0u32; tiles];
+        let mut total = 0u32;
+        for (t, n) in counts.iter_mut().enumerate() {
+            dropped += n.saturating_sub(cap);
+            *n = (*n).min(cap);
+            next[t] = total;
+            total += *n;
+        }
+        let mut indices = vec![0u32; total as usize];
+        let ends: Vec<u32> = next.iter().zip(&counts).map(|(o, n)| o + n).collect();
+        for (t, li) in pairs {
+            let slot = &mut next[t as usize];
+            if *slot < ends[t as usize] {
+                indices[*slot as usize] = li;
+                *slot += 1;
+            }
+        }
+        Self {
+            counts,
+            indices,
+            dropped,
+        }
+    }
+}
+
+/// The view-space AABBs of one slice's clusters, per column (x range) and per row (y range),
+/// computed once per slice for every light tested against it. Ranges grow with the column and
+/// shrink with the row (rows run down the screen).
+struct SliceBoxes {
+    zn: f32,
+    zf: f32,
+    col_lo: Vec<f32>,
+    col_hi: Vec<f32>,
+    row_lo: Vec<f32>,
+    row_hi: Vec<f32>,
+}
+
+impl SliceBoxes {
+    fn new(view: &ClusterView, (xs, ys): &(Vec<f32>, Vec<f32>), zn: f32, zf: f32) -> Self {
+        let (sx, sy) = (view.proj_scale.x, view.proj_scale.y);
+        let lo = |n: f32, s: f32| (n * zn).min(n * zf) / s;
+        let hi = |n: f32, s: f32| (n * zn).max(n * zf) / s;
+        let (gx, gy) = (xs.len() - 1, ys.len() - 1);
+        Self {
+            zn,
+            zf,
+            col_lo: (0..gx).map(|i| lo(xs[i], sx)).collect(),
+            col_hi: (0..gx).map(|i| hi(xs[i + 1], sx)).collect(),
+            row_lo: (0..gy).map(|j| lo(ys[j + 1], sy)).collect(),
+            row_hi: (0..gy).map(|j| hi(ys[j], sy)).collect(),
+        }
+    }
+
+    /// Calls `push(tile)` (tile = row · columns + column) for every cluster of this slice whose
+    /// AABB the view sphere (`c`, `r`) touches: per row, the squared radius left after the
+    /// row's y and the slice's z distance gives the x interval, and the columns whose boxes
+    /// overlap it are a contiguous run (the same test as [`sphere_touches_aabb`] per cluster).
+    fn bin(&self, c: Vec3, r: f32, mut push: impl FnMut(u32)) {
+        let dz = (self.zn - c.z).max(c.z - self.zf).max(0.0);
+        let rem_z = r * r - dz * dz;
+        if rem_z < 0.0 {
+            return;
+        }
+        let gx = self.col_lo.len();
+        // Rows whose y range reaches c.y ± r: row_hi descends, row_lo descends.
+        let j0 = self.row_lo.partition_point(|&lo| lo > c.y + r);
+        let j1 = self.row_hi.partition_point(|&hi| hi >= c.y - r);
+        for j in j0..j1 {
+            let dy = (self.row_lo[j] - c.y).max(c.y - self.row_hi[j]).max(0.0);
+            let rem = rem_z - dy * dy;
+            if rem < 0.0 {
+                continue;
+            }
+            let rx = rem.sqrt();
+            let i0 = self.col_hi.partition_point(|&hi| hi < c.x - rx);
+            let i1 = self.col_lo.partition_point(|&lo| lo <= c.x + rx).min(gx);
+            for i in i0..i1 {
+                push((j * gx + i) as u32);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -18,6 +18,11 @@ impl Rng {
     }
 }
 
+/// The renderer's grid for the tests' 320×180 view (20 × 12 tiles, the last row cut).
+fn grid() -> ClusterGrid {
+    ClusterGrid::for_viewport(UVec2::new(320, 180))
+}
+
 fn view() -> ExtractedView {
     let t = Transform::looking_at(
         Vec3::new(1.0, 6.0, 12.0),
@@ -74,11 +79,10 @@ fn bin(cv: &ClusterView, lists: &ClusterLists, p: Vec3) -> Option<usize> {
     if p.z < cv.near || nx.abs() >= 1.0 || ny.abs() >= 1.0 {
         return None;
     }
-    let (px, py) = ((nx + 1.0) * 0.5, (1.0 - ny) * 0.5);
-    let x = ((px * GRID_X as f32) as u32).min(GRID_X - 1);
-    let y = ((py * GRID_Y as f32) as u32).min(GRID_Y - 1);
-    let z = slice_of(p.z, lists.start, lists.slice_scale(GRID_Z), GRID_Z);
-    Some(ClusterGrid::default().index(x, y, z))
+    let g = grid();
+    let (x, y) = g.tile_of_ndc(nx, ny);
+    let z = slice_of(p.z, lists.start, lists.slice_scale(SLICES), SLICES);
+    Some(g.index(x, y, z))
 }
 
 /// Brute-force oracle over a random light set: points sampled throughout each light's
@@ -87,7 +91,7 @@ fn bin(cv: &ClusterView, lists: &ClusterLists, p: Vec3) -> Option<usize> {
 #[test]
 fn every_touched_cluster_lists_the_light() {
     let mut rng = Rng(0x1234_5678);
-    let (ev, grid) = (view(), ClusterGrid::default());
+    let (ev, grid) = (view(), grid());
     let cv = ClusterView::new(&ev);
     let lights = random_lights(&mut rng, 200);
     let lists = assign_lights(&cv, &lights, &grid);
@@ -160,11 +164,11 @@ fn every_touched_cluster_lists_the_light() {
 #[test]
 fn points_find_every_light_that_reaches_them() {
     let mut rng = Rng(0x9e37_79b9);
-    let (ev, grid) = (view(), ClusterGrid::default());
+    let (ev, grid) = (view(), grid());
     let cv = ClusterView::new(&ev);
     let lights = random_lights(&mut rng, 300);
     let lists = assign_lights(&cv, &lights, &grid);
-    let scale = lists.slice_scale(GRID_Z);
+    let scale = lists.slice_scale(SLICES);
     let mut hits = 0;
     for _ in 0..20_000 {
         let (px, py) = (rng.next(), rng.next());
@@ -176,11 +180,10 @@ fn points_find_every_light_that_reaches_them() {
             -depth,
         );
         let p = ev.world_from_view.transform_point3(p_view);
-        let x = ((px * GRID_X as f32) as u32).min(GRID_X - 1);
-        let y = ((py * GRID_Y as f32) as u32).min(GRID_Y - 1);
+        let (x, y) = grid.tile_of_ndc(nx, ny);
         let cluster = list(
             &lists,
-            grid.index(x, y, slice_of(depth, lists.start, scale, GRID_Z)),
+            grid.index(x, y, slice_of(depth, lists.start, scale, SLICES)),
         );
         for (li, l) in lights.iter().enumerate().skip(1) {
             let (c, r) = light_sphere(l).unwrap();
@@ -207,12 +210,12 @@ fn full_clusters_drop_and_count_lights() {
         ..Default::default()
     };
     let lights = vec![light; 40];
-    let roomy = assign_lights(&cv, &lights, &ClusterGrid::default());
+    let roomy = assign_lights(&cv, &lights, &grid());
     let touched = roomy.offsets_counts.iter().filter(|oc| oc[1] > 0).count() as u32;
     assert!(touched > 0 && roomy.overflow == 0);
     let small = ClusterGrid {
         max_per_cluster: 10,
-        ..Default::default()
+        ..grid()
     };
     let capped = assign_lights(&cv, &lights, &small);
     assert_eq!(capped.overflow, touched * 30);
@@ -235,7 +238,7 @@ fn full_clusters_drop_and_count_lights() {
     );
     let budget = ClusterGrid {
         index_budget: 25,
-        ..Default::default()
+        ..grid()
     };
     let spent = assign_lights(&cv, &lights, &budget);
     assert_eq!(spent.indices.len(), 25);
@@ -250,7 +253,7 @@ fn far_follows_the_lights_and_directional_lights_stay_out_of_lists() {
         kind: LIGHT_DIRECTIONAL,
         ..Default::default()
     };
-    let lists = assign_lights(&cv, &[dir, dir], &ClusterGrid::default());
+    let lists = assign_lights(&cv, &[dir, dir], &grid());
     assert_eq!((lists.directional, lists.indices.len()), (2, 0));
     assert_eq!(lists.far, 2.0 * cv.near);
     let p = ev
@@ -262,9 +265,9 @@ fn far_follows_the_lights_and_directional_lights_stay_out_of_lists() {
         kind: LIGHT_POINT,
         ..Default::default()
     };
-    let lists = assign_lights(&cv, &[dir, point], &ClusterGrid::default());
+    let lists = assign_lights(&cv, &[dir, point], &grid());
     assert!((lists.far - 25.0).abs() < 0.1, "{}", lists.far);
     assert!((lists.start - 15.0).abs() < 0.1, "{}", lists.start);
     // The light reaches the last slice, which holds everything beyond far.
-    assert!(list(&lists, ClusterGrid::default().index(7, 4, GRID_Z - 1)).contains(&1));
+    assert!(list(&lists, grid().index(10, 6, SLICES - 1)).contains(&1));
 }

@@ -1,5 +1,5 @@
-// Clustered forward shading: each fragment finds its froxel (16×9 screen tiles × 24 exponential
-// depth slices) and loops over the directional lights plus that cluster's point/spot lights.
+// Clustered forward shading: each fragment finds its froxel (16×16-pixel screen tiles × 96
+// exponential depth slices) and loops over the directional lights plus that cluster's point/spot lights.
 // Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
 // spot lights present; without it no cluster list is read), SHADOWS (bind group 3: each light
 // times its shadow visibility on draws that receive shadows), TRANSPARENT (the transparent
@@ -20,7 +20,8 @@ struct ClusterParams {
     // slices / ln(far / start), and ln(near / start) · slice_scale (start: where slice 0 begins).
     slice_scale: f32,
     slice_bias: f32,
-    _pad: vec2<f32>,
+    // 1 / (tile width, height) in pixels.
+    inv_tile_px: vec2<f32>,
 }
 
 @group(2) @binding(0) var<uniform> cluster_params: ClusterParams;
@@ -35,8 +36,8 @@ struct ClusterParams {
 // The cluster of a fragment (`frag` = @builtin(position)); mirrors assign.rs.
 fn cluster_index(frag: vec4<f32>) -> u32 {
     let g = cluster_params.grid;
-    let x = min(u32(frag.x * view.viewport.z * f32(g.x)), g.x - 1u);
-    let y = min(u32(frag.y * view.viewport.w * f32(g.y)), g.y - 1u);
+    let x = min(u32(frag.x * cluster_params.inv_tile_px.x), g.x - 1u);
+    let y = min(u32(frag.y * cluster_params.inv_tile_px.y), g.y - 1u);
     // Infinite reverse Z: depth = near / view depth, so ln(view depth / start)
     // = −ln(depth) + ln(near / start).
     let s = floor(-log(max(frag.z, 1e-30)) * cluster_params.slice_scale + cluster_params.slice_bias);

@@ -1,45 +1,60 @@
 //! Clustered forward shading: light lists per froxel, built on the CPU, and one forward pass in
 //! which each fragment shades the directional lights and only its cluster's point/spot lights.
 //!
-//! **Grid.** 16 × 9 screen tiles × 24 depth slices = 3456 clusters. Slices are exponential in
-//! view depth: slice k covers `start·(far/start)^(k/24) … start·(far/start)^((k+1)/24)`, so a
-//! slice is about as deep as it is wide on screen. The range is fitted to the lights each
-//! frame rather than fixed: `far` is the deepest and `start` the nearest (≥ camera near) reach
-//! of any point/spot bounding sphere. Beyond `far` and before `start` no punctual light reaches,
-//! so depths past `far` fall into the last slice and depths before `start` into the first at
-//! no loss, and all 24 slices are spent where lights are. Measured against slicing from the
-//! camera's near plane (0.1 m, as `near·(far/near)^(k/24)`): that was 1.27× slower on
-//! many_lights (N = 256 and 1024), whose nearest light reach is 3.2–3.7 m away.
+//! **Grid.** 16×16-pixel screen tiles (60 × 34 at 960×540; the last row and column cut by the
+//! edge) × 96 depth slices: 195,840 clusters at 960×540. Slices are exponential in view depth:
+//! slice k covers `start·(far/start)^(k/96) … start·(far/start)^((k+1)/96)`. The range is
+//! fitted to the lights each frame rather than fixed: `far` is the deepest and `start` the
+//! nearest (≥ camera near) reach of any point/spot bounding sphere. Beyond `far` and before
+//! `start` no punctual light reaches, so depths past `far` fall into the last slice and depths
+//! before `start` into the first at no loss, and every slice is spent where lights are
+//! (measured against slicing from the camera's near plane, 0.1 m: that was 1.27× slower on
+//! many_lights at N = 256 and 1024, whose nearest light reach is 3.2–3.7 m away).
 //!
-//! **Assignment** ([`assign`], CPU): each point/spot light's bounding sphere (spot:
-//! `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB it touches,
-//! tested for the clusters under the sphere's depth and screen extent. Directional lights lead
-//! the frame's light list and are in no list: the shader loops over them for every fragment.
-//! Capacity: 256 lights per cluster, 2^20 indices in all; entries past either limit are
-//! dropped (the cluster keeps its first lights in list order) and counted in
-//! `RenderReport::light_list_overflow`. Lists are rebuilt and uploaded only when `FrameLights`
-//! changed (`FrameInput::lights_changed`) or the view did (view matrix, projection, near).
+//! *Why so fine.* A cluster lists every light touching its box, but a pixel only needs the
+//! lights reaching its surface point, and the floor seen at a slant crosses a box in a thin
+//! layer. Light evaluations per (covered pixel, light within range) pair on the bench scene
+//! (`bench modes`), by grid: 16×9 tiles × 24 slices (60×60-px tiles, the previous grid) 1.98–2.08;
+//! 32×18 × 48: 1.49–1.51; 16-px tiles × 48: 1.35–1.37; × 64: 1.30–1.32; × 96: **1.25–1.27**
+//! (the first four from a CPU simulation of the bench's depth buffer with the same
+//! assignment, the last measured on the GPU). The finer grid costs CPU time and memory
+//! (below), not GPU time: the clustered pass at N = 256 took 42.5 ms against 64.8 ms with the
+//! 16×9×24 grid (release, lavapipe, 2 cores).
 //!
-//! **Memory.** Cluster table 3456 × 8 B = 27 KiB; index list 4 B per (cluster, light) entry,
-//! grown by powers of two, at most 4 MiB (many_lights N = 1024: 67 k entries, 512 KiB);
-//! 32 B of parameters.
+//! **Assignment** ([`assign`], CPU, rayon over slices): each point/spot light's bounding
+//! sphere (spot: `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB
+//! it touches; per slice and tile row the radius left after the row's and slice's distances
+//! gives a contiguous run of columns, so the cost is per entry, not per cluster tested.
+//! Directional lights lead the frame's light list and are in no list: the shader loops over
+//! them for every fragment. Capacity: 512 lights per cluster, 2^23 indices in all; entries
+//! past either limit are dropped (the cluster keeps its first lights in list order) and
+//! counted in `RenderReport::light_list_overflow` (the bench scene at N = 4096 fits: fullest
+//! cluster 307, 7.3 M entries; test `the_bench_scene_fits_the_cluster_capacity`). Lists are
+//! rebuilt and uploaded only when `FrameLights` changed (`FrameInput::lights_changed`), the
+//! view did (view matrix, projection, near) or the target size did.
 //!
-//! **Cost** (`measure_forward_vs_clustered` in tests.rs: many_lights_scene at 960×540 on
-//! lavapipe, dev profile (antumbra opt-level 1, deps 2), 2 cores shared with other jobs (load
-//! 2–3), so absolute times are about twice a quiet machine's; renderers interleaved frame by
-//! frame, medians):
+//! **Memory.** Cluster table 8 B per cluster (1.5 MiB at 960×540); index list 4 B per
+//! (cluster, light) entry, grown by powers of two, at most 32 MiB (many_lights at 960×540:
+//! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters.
 //!
-//! | N lights | CPU assign | list entries | Forward GPU | Clustered GPU | ratio |
+//! **Cost** (`bench modes --quick --mode clustered --lights 16,256,1024,4096`, release,
+//! lavapipe, 2 cores, load average 3–3.5 from a build, medians; Forward from the same run):
+//!
+//! | N lights | CPU assign + upload | list entries | Forward GPU | Clustered GPU | ratio |
 //! | --- | --- | --- | --- | --- | --- |
-//! | 256 | 0.6 ms | 17.8 k | 1068 ms | 126 ms | 9.0× |
-//! | 1024 | 2.2 ms | 67.5 k | 4827 ms | 448 ms | 10.3× |
+//! | 16 | 1.5 ms | — | 48.3 ms | 12.6 ms | 3.8× |
+//! | 256 | 4.5 ms | — | 606 ms | 45.8 ms | 13.2× |
+//! | 1024 | 19.2 ms | 1.88 M | 2367 ms | 248 ms | 9.6× |
 //!
-//! CPU or GPU assignment: the CPU assignment is 0.5 % of the clustered frame's GPU time at
-//! both sizes and runs only when lights or the view move, so a compute pass could save at most
-//! that; only CPU assignment is implemented. A depth pre-pass (`ANTUMBRA_CLUSTERED_PREPASS=1`)
-//! did not help: 0–4 % *slower* over three runs (the scenes have little overdraw and llvmpipe
-//! rejects occluded fragments before shading), so it is off by default
-//! ([`DEPTH_PREPASS_DEFAULT`]).
+//! CPU or GPU assignment: only CPU assignment is implemented. The GPU alternative's price is
+//! known from the tiled modes' culling compute pass, which does comparable per-tile work: it
+//! took 26.6 ms at N = 16 and 30.4 ms at N = 256 at 960×540 on lavapipe (`passes` line of
+//! `bench modes`), against 1.5 and 4.5 ms for this CPU assignment, which also runs only when
+//! lights or the view change. At N = 4096 the CPU assignment (≈ 100 ms on a loaded machine)
+//! would lose to a compute pass; that case is left to the CPU. A depth pre-pass
+//! (`ANTUMBRA_CLUSTERED_PREPASS=1`) did not help: 0–4 % *slower* over three runs (the scenes
+//! have little overdraw and llvmpipe rejects occluded fragments before shading), so it is off
+//! by default ([`DEPTH_PREPASS_DEFAULT`]).
 
 pub mod assign;
 #[cfg(test)]
@@ -53,7 +68,7 @@ use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
-use assign::{CLUSTER_COUNT, ClusterGrid, ClusterView, GRID_X, GRID_Y, GRID_Z};
+use assign::{ClusterGrid, ClusterView};
 
 pub const CLUSTERED_WGSL: &str = include_str!("clustered.wgsl");
 
@@ -70,7 +85,8 @@ pub struct GpuClusterParams {
     pub slice_scale: f32,
     /// `ln(near / start) · slice_scale`.
     pub slice_bias: f32,
-    pub _pad: [f32; 2],
+    /// 1 / (tile width, height) in pixels: a fragment's tile is `floor(position.xy · this)`.
+    pub inv_tile_px: [f32; 2],
 }
 
 /// Feature set of a permutation: the forward one plus `PUNCTUAL` when point or spot lights
@@ -153,7 +169,8 @@ pub struct ClusteredMode {
     transparent: crate::render::transparent::TransparentPipelines,
     prepass: Option<wgpu::RenderPipeline>,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
-    built_for: Option<ClusterView>,
+    /// The view and target size the uploaded lists were built for.
+    built_for: Option<(ClusterView, glam::UVec2)>,
     overflow: u32,
 }
 
@@ -185,12 +202,7 @@ impl ClusteredMode {
             std::mem::size_of::<GpuClusterParams>() as u64,
             wgpu::BufferUsages::UNIFORM,
         );
-        let table = buffer(
-            device,
-            "clustered table",
-            (CLUSTER_COUNT * 8) as u64,
-            wgpu::BufferUsages::STORAGE,
-        );
+        let table = buffer(device, "clustered table", 4096, wgpu::BufferUsages::STORAGE);
         let indices = buffer(
             device,
             "clustered light indices",
@@ -291,20 +303,33 @@ impl ClusteredMode {
     /// Rebuilds and uploads the cluster lists when the lights or the view changed.
     fn update_lists(&mut self, ctx: &FrameCtx) {
         let view = ClusterView::new(ctx.input.view);
-        if !ctx.input.lights_changed && self.built_for == Some(view) {
+        let size = glam::UVec2::new(ctx.targets.size.0, ctx.targets.size.1);
+        let grid = ClusterGrid::for_viewport(size);
+        if !ctx.input.lights_changed && self.built_for == Some((view, size)) {
             return;
         }
         let lights = &ctx.input.lights.lights;
-        let lists = assign::assign_lights(&view, lights, &ClusterGrid::default());
+        let lists = assign::assign_lights(&view, lights, &grid);
         self.overflow = lists.overflow;
         let index_bytes = (lists.indices.len() * 4) as u64;
-        if index_bytes > self.indices.size() {
-            self.indices = buffer(
-                ctx.device,
-                "clustered light indices",
-                index_bytes.next_power_of_two(),
-                wgpu::BufferUsages::STORAGE,
-            );
+        let table_bytes = (lists.offsets_counts.len() * 8) as u64;
+        if index_bytes > self.indices.size() || table_bytes > self.table.size() {
+            if index_bytes > self.indices.size() {
+                self.indices = buffer(
+                    ctx.device,
+                    "clustered light indices",
+                    index_bytes.next_power_of_two(),
+                    wgpu::BufferUsages::STORAGE,
+                );
+            }
+            if table_bytes > self.table.size() {
+                self.table = buffer(
+                    ctx.device,
+                    "clustered table",
+                    table_bytes.next_power_of_two(),
+                    wgpu::BufferUsages::STORAGE,
+                );
+            }
             self.group = Self::make_group(
                 ctx.device,
                 &self.layout,
@@ -314,11 +339,13 @@ impl ClusteredMode {
                 &self.counter.buffer,
             );
         }
+        let [gx, gy, gz] = grid.dims;
+        let inv_tile_px = grid.tile_ndc * size.as_vec2() * 0.5;
         let params = GpuClusterParams {
-            grid: [GRID_X, GRID_Y, GRID_Z, lists.directional],
-            slice_scale: lists.slice_scale(GRID_Z),
-            slice_bias: (view.near / lists.start).ln() * lists.slice_scale(GRID_Z),
-            _pad: [0.0; 2],
+            grid: [gx, gy, gz, lists.directional],
+            slice_scale: lists.slice_scale(gz),
+            slice_bias: (view.near / lists.start).ln() * lists.slice_scale(gz),
+            inv_tile_px: inv_tile_px.recip().to_array(),
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -328,7 +355,7 @@ impl ClusteredMode {
             ctx.queue
                 .write_buffer(&self.indices, 0, bytemuck::cast_slice(&lists.indices));
         }
-        self.built_for = Some(view);
+        self.built_for = Some((view, size));
     }
 
     /// The frame:

@@ -71,7 +71,7 @@ fn cluster_params_match_wgsl_layout() {
             std::mem::offset_of!(GpuClusterParams, grid),
             std::mem::offset_of!(GpuClusterParams, slice_scale),
             std::mem::offset_of!(GpuClusterParams, slice_bias),
-            std::mem::offset_of!(GpuClusterParams, _pad),
+            std::mem::offset_of!(GpuClusterParams, inv_tile_px),
         ]
         .map(|o| o as u32)
     );
@@ -166,7 +166,11 @@ fn measure_forward_vs_clustered() {
         let mut lists = assign::ClusterLists::default();
         for _ in 0..31 {
             let t = std::time::Instant::now();
-            lists = assign::assign_lights(&view, &lights, &ClusterGrid::default());
+            lists = assign::assign_lights(
+                &view,
+                &lights,
+                &ClusterGrid::for_viewport(UVec2::new(960, 540)),
+            );
             cpu.push(t.elapsed().as_secs_f64() * 1e3);
         }
         // Warm-up frames (pipelines); the third renderer's clustered state is made with the
@@ -295,4 +299,26 @@ pub(crate) fn light_and_view_changes_match_forward(mode: RenderMode) {
 #[ignore = "needs a GPU adapter"]
 fn clustered_shows_light_changes_in_the_next_frame() {
     light_and_view_changes_match_forward(RenderMode::Clustered);
+}
+
+/// The renderer's grid holds the benchmark's densest case without dropping a light: at
+/// N = 4096 on the many-lights scene at 960×540 (about 200 lights reach each floor point)
+/// no cluster reaches its capacity (512 lights) and the index list stays inside its budget.
+#[test]
+fn the_bench_scene_fits_the_cluster_capacity() {
+    for n in [1024, 4096] {
+        let (world, _) = scene_world(Some(n), UVec2::new(960, 540));
+        let view = ClusterView::new(world.resource::<ExtractedView>());
+        let lights = &world.resource::<FrameLights>().lights;
+        let grid = ClusterGrid::for_viewport(UVec2::new(960, 540));
+        let lists = assign::assign_lights(&view, lights, &grid);
+        let fullest = lists.offsets_counts.iter().map(|oc| oc[1]).max().unwrap();
+        println!(
+            "N = {n}: {} entries (budget {}), fullest cluster {fullest}",
+            lists.indices.len(),
+            grid.index_budget
+        );
+        assert_eq!(lists.overflow, 0, "N = {n}");
+        assert!(fullest < grid.max_per_cluster, "N = {n}: {fullest}");
+    }
 }

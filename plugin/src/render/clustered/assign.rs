@@ -19,8 +19,12 @@ use crate::camera::ExtractedView;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 use crate::light::spot_bounding_sphere;
 
-/// Pixels per side of a cluster's screen tile.
+/// Pixels per side of a cluster's screen tile, at most [`MAX_TILES`] across: larger targets
+/// get tiles of a multiple of this size, so the grid (and its CPU cost and memory) stays that
+/// of 960×540 while each tile covers the same share of the screen.
 pub const TILE_PX: u32 = 16;
+/// Most tiles across and down ([`TILE_PX`] tiles of a 960×540 target).
+pub const MAX_TILES: [u32; 2] = [60, 34];
 /// Exponential depth slices.
 pub const SLICES: u32 = 96;
 /// Lights one cluster holds; further lights of that cluster are dropped (and counted).
@@ -61,13 +65,18 @@ pub struct ClusterGrid {
 }
 
 impl ClusterGrid {
-    /// The renderer's grid for a `size` target: [`TILE_PX`]² pixel tiles (the last column and
-    /// row cut by the edge) × [`SLICES`].
+    /// The renderer's grid for a `size` target: square tiles of [`TILE_PX`] pixels, or the
+    /// smallest multiple of it that keeps the grid within [`MAX_TILES`] (the last column and row
+    /// cut by the edge), × [`SLICES`].
     pub fn for_viewport(size: UVec2) -> Self {
         let size = size.max(UVec2::ONE);
+        let scale = (size.x.div_ceil(TILE_PX * MAX_TILES[0]))
+            .max(size.y.div_ceil(TILE_PX * MAX_TILES[1]))
+            .max(1);
+        let tile = TILE_PX * scale;
         Self {
-            dims: [size.x.div_ceil(TILE_PX), size.y.div_ceil(TILE_PX), SLICES],
-            tile_ndc: 2.0 * TILE_PX as f32 / size.as_vec2(),
+            dims: [size.x.div_ceil(tile), size.y.div_ceil(tile), SLICES],
+            tile_ndc: 2.0 * tile as f32 / size.as_vec2(),
             max_per_cluster: MAX_LIGHTS_PER_CLUSTER,
             index_budget: MAX_LIGHT_INDICES,
         }

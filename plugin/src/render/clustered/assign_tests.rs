@@ -271,3 +271,23 @@ fn far_follows_the_lights_and_directional_lights_stay_out_of_lists() {
     // The light reaches the last slice, which holds everything beyond far.
     assert!(list(&lists, grid().index(10, 6, SLICES - 1)).contains(&1));
 }
+
+#[test]
+fn large_targets_keep_the_grid_of_960_by_540() {
+    let g = ClusterGrid::for_viewport(UVec2::new(960, 540));
+    assert_eq!(
+        (g.dims, g.tile_ndc * Vec2::new(480.0, 270.0)),
+        ([60, 34, SLICES], Vec2::splat(16.0))
+    );
+    let g = ClusterGrid::for_viewport(UVec2::new(1920, 1080));
+    assert_eq!(
+        (g.dims, g.tile_ndc * Vec2::new(960.0, 540.0)),
+        ([60, 34, SLICES], Vec2::splat(32.0))
+    );
+    let g = ClusterGrid::for_viewport(UVec2::new(4096, 4096));
+    assert_eq!(g.dims, [32, 32, SLICES]);
+    assert_eq!(
+        ClusterGrid::for_viewport(UVec2::new(1, 1)).dims,
+        [1, 1, SLICES]
+    );
+}

@@ -2,7 +2,10 @@
 //! which each fragment shades the directional lights and only its cluster's point/spot lights.
 //!
 //! **Grid.** 16×16-pixel screen tiles (60 × 34 at 960×540; the last row and column cut by the
-//! edge) × 96 depth slices: 195,840 clusters at 960×540. Slices are exponential in view depth:
+//! edge) × 96 depth slices: 195,840 clusters at 960×540. Larger targets get tiles of a multiple
+//! of 16 px so the grid stays within 60 × 34 (1920×1080: 32-px tiles): a tile's share of the
+//! screen, which is what sets the evaluations per pair, stays that of 960×540, and the CPU
+//! cost and memory do not grow with the resolution. Slices are exponential in view depth:
 //! slice k covers `start·(far/start)^(k/96) … start·(far/start)^((k+1)/96)`. The range is
 //! fitted to the lights each frame rather than fixed: `far` is the deepest and `start` the
 //! nearest (≥ camera near) reach of any point/spot bounding sphere. Beyond `far` and before

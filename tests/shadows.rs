@@ -340,6 +340,43 @@ fn pcf_error_falls_as_resolution_rises() {
     );
 }
 
+/// Fitting the cascades to the visible receivers (the sphere-over-plane floor is seen from
+/// about 4.5 to 17 m; the shadow distance is 100 m) spends all four cascades on those depths.
+/// Measured (128×128, lavapipe, PCF 3×3) mean |ΔV| unfitted → fitted: 128² cascades 0.0118 →
+/// 0.0074, 256² 0.0057 → 0.0041, 512² 0.0032 → 0.0021, 1024² 0.0016 → 0.0011, 2048² 0.0009 →
+/// 0.0006 (0.63–0.72×); the last cascade ends at 18.1 m instead of 100 m. Limit: 0.8×.
+#[test]
+fn fitting_cascades_to_receivers_lowers_the_error() {
+    for resolution in [256, 1024] {
+        let mut errors = Vec::new();
+        let mut texels = Vec::new();
+        for fit in [false, true] {
+            let mut settings = ShadowSettings {
+                resolution,
+                ..pcf()
+            };
+            settings.cascades.fit_to_receivers = fit;
+            let (mut world, mut schedule, light, _) = sphere_over_plane("directional", settings);
+            let m = measure_with(&mut world, &mut schedule, light, false);
+            schedule.run(&mut world);
+            let fs = world.resource::<FrameShadows>();
+            let first = &fs.lights[0].views[0];
+            let far = fs.lights[0].views.last().unwrap().cascade.unwrap().far_m;
+            println!(
+                "directional {resolution}² fit_to_receivers {fit}: vis_mean_abs {:.4} vis_frac_over_half {:.4} cascade0_texel_m {:.4} last_far_m {far:.1}",
+                m.vis.mean_abs, m.vis.frac_over_half, first.texel_size_m
+            );
+            errors.push(m.vis.mean_abs);
+            texels.push(first.texel_size_m);
+        }
+        assert!(texels[1] < texels[0], "{resolution}²: texels {texels:?}");
+        assert!(
+            errors[1] < 0.8 * errors[0],
+            "{resolution}²: errors {errors:?}"
+        );
+    }
+}
+
 /// Bit v set: view v of the first shadowed light has `caster` in its caster list.
 fn views_seeing(world: &World, caster: Entity) -> u32 {
     let items = &world.resource::<FrameDraws>().items;

@@ -142,6 +142,12 @@ pub(super) fn shadow_editor(
                             s.cascades.blend_band = v
                         }));
                     }
+                    let mut fit = c.fit_to_receivers;
+                    if ui.checkbox(&mut fit, "Fit to visible receivers").changed() {
+                        edit = Some(Box::new(move |s: &mut ShadowSettings| {
+                            s.cascades.fit_to_receivers = fit
+                        }));
+                    }
                 }
                 if let Some(v) = drag_row(ui, "Shadow priority", s.priority, 0.05) {
                     edit = Some(Box::new(move |s: &mut ShadowSettings| s.priority = v));

@@ -22,6 +22,10 @@
 //!   to multiples of the texel size `2h/res`. The matrix translation is built from those
 //!   multiples directly, so a camera move smaller than half a texel leaves `clip_from_world`
 //!   bit-identical, and larger moves shift every world point by whole texels.
+//! - Fitting (`CascadeSettings::fit_to_receivers`, on by default): the split range is the
+//!   visible shadow receivers' view-depth range (from their bounding boxes) snapped outward to
+//!   quarter octaves ([`fit_split_range`]) instead of `near … max_distance`, so a scene whose
+//!   receivers end at 17 m does not spread its cascades over 100 m.
 //! - Depth: the near plane sits toward the light at `reach` from the centre, where `reach`
 //!   covers every caster of the scene (from the casters' AABB; a tall object outside the sphere
 //!   still shadows into it), is at least `r + texel`, and is rounded up to a multiple of `r` so
@@ -171,6 +175,29 @@ fn ortho(h: f64, near_z: f64, far_z: f64) -> DMat4 {
         DVec4::new(0.0, 0.0, -1.0 / l, 0.0),
         DVec4::new(0.0, 0.0, near_z / l, 1.0),
     )
+}
+
+/// The view-depth range `(near, far)` the splits span. Without receivers (or with
+/// `fit_to_receivers` off: pass `None`) that is `near … max_distance`. With the visible
+/// receivers' view depths `lo … hi` it is their range widened outward to the nearest
+/// quarter-octave steps `near·2^(k/4)` and clamped to `near … max_distance` (at least `2·near`
+/// deep): the splits, the cascades' radii and so their texel sizes change only when the
+/// receivers' range crosses a step (about 19 %), so a moving camera does not make the maps
+/// shimmer, and a static view keeps its cached maps.
+pub fn fit_split_range(near: f64, max_distance: f64, receivers: Option<(f64, f64)>) -> (f64, f64) {
+    let full = (near, max_distance.max(2.0 * near));
+    let Some((lo, hi)) = receivers else {
+        return full;
+    };
+    if !(lo.is_finite() && hi.is_finite()) || hi < near || lo > full.1 {
+        return full;
+    }
+    let step = |d: f64| 4.0 * (d / near).log2();
+    let at = |k: f64| near * 2f64.powf(k / 4.0);
+    let n = at(step(lo.max(near)).floor()).max(near);
+    let f = at(step(hi.max(near)).ceil()).min(full.1);
+    let n = n.min(f / 2.0).max(near);
+    (n, f.max(2.0 * n))
 }
 
 /// Computes the cascades of a directional light shining along `light_dir`, each for a tile of

@@ -39,6 +39,7 @@ fn settings(count: u32, lambda: f32, far: f32, band: f32) -> CascadeSettings {
         lambda,
         max_distance_m: far,
         blend_band: band,
+        fit_to_receivers: false,
     }
 }
 
@@ -245,4 +246,37 @@ fn camera_from_extracted_view_matches_its_basis() {
     assert!((c.forward - t.forward().as_dvec3()).length() < 1e-6);
     assert!((c.aspect - 2.0).abs() < 1e-12);
     assert!(c.right.cross(c.up).dot(-c.forward) > 0.999);
+}
+
+#[test]
+fn split_range_fits_receivers_in_quarter_octaves() {
+    // No receivers, or fitting off: the configured range.
+    assert_eq!(fit_split_range(0.1, 100.0, None), (0.1, 100.0));
+    // Receivers 4.3–17 m away: the range snaps outward to near·2^(k/4).
+    let (n, f) = fit_split_range(0.1, 100.0, Some((4.3, 17.0)));
+    let steps = |d: f64| 4.0 * (d / 0.1).log2();
+    assert!(n <= 4.3 && n > 4.3 / 2f64.powf(0.25), "{n}");
+    assert!(f >= 17.0 && f < 17.0 * 2f64.powf(0.25), "{f}");
+    assert!(
+        (steps(n) - steps(n).round()).abs() < 1e-9 && (steps(f) - steps(f).round()).abs() < 1e-9
+    );
+    // Small changes of the receivers' range keep it (no re-split, no shimmer).
+    assert_eq!(fit_split_range(0.1, 100.0, Some((4.31, 16.9))), (n, f));
+    // Clamped to the configured range; never thinner than 2× its near end.
+    assert_eq!(
+        fit_split_range(0.1, 100.0, Some((0.01, 500.0))),
+        (0.1, 100.0)
+    );
+    let (n, f) = fit_split_range(0.1, 100.0, Some((30.0, 30.0)));
+    assert!(f >= 2.0 * n && n <= 30.0 && f >= 30.0, "{n} {f}");
+    // Receivers wholly beyond the shadow distance: nothing to fit, the configured range.
+    assert_eq!(
+        fit_split_range(0.1, 100.0, Some((150.0, 200.0))),
+        (0.1, 100.0)
+    );
+    // Non-finite input is ignored.
+    assert_eq!(
+        fit_split_range(0.1, 100.0, Some((f64::NAN, 3.0))),
+        (0.1, 100.0)
+    );
 }

@@ -262,6 +262,10 @@ pub struct CascadeSettings {
     /// Fraction in [0, 0.5] of each cascade's depth range, at its far end, over which it is
     /// blended with the next cascade (hides the resolution jump at the split).
     pub blend_band: f32,
+    /// Fit the split range to the view depths of the visible shadow receivers (their bounding
+    /// boxes) instead of `camera near … max_distance_m` (sample-distribution shadow maps from
+    /// bounds rather than a depth-buffer reduction; see `cascades::fit_split_range`).
+    pub fit_to_receivers: bool,
 }
 
 impl Default for CascadeSettings {
@@ -271,6 +275,7 @@ impl Default for CascadeSettings {
             lambda: 0.75,
             max_distance_m: 100.0,
             blend_band: 0.1,
+            fit_to_receivers: true,
         }
     }
 }

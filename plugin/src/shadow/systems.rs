@@ -14,7 +14,7 @@ use bevy_ecs::prelude::*;
 use glam::{DMat4, Mat4, Vec3};
 
 use super::atlas::{self, TileRequest};
-use super::cascades::{CascadeCamera, compute_cascades};
+use super::cascades::{CascadeCamera, compute_cascades, fit_split_range};
 use super::importance::{LightExtent, desired_tile_size, light_importance};
 use super::views::{Frustum, point_views, spot_view, world_aabb};
 use super::*;
@@ -240,6 +240,7 @@ pub fn prepare_shadow_views(
 
     // 4. Views, casters and their state.
     let cam = CascadeCamera::from_view(&view);
+    let receivers = visible_receiver_depths(&view, &cam, &bounds, &receives_shadow);
     let scene64 = scene.map(|(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
     let mut lights_out: Vec<ShadowedLight> = Vec::new();
     let mut light_shadow = vec![None; frame_lights.lights.len()];
@@ -275,6 +276,7 @@ pub fn prepare_shadow_views(
             technique.filter_radius_texels(),
             &cam,
             scene64,
+            receivers,
         );
         let li = lights_out.len();
         let mut views_out = Vec::with_capacity(keys.len());
@@ -423,6 +425,33 @@ pub fn prepare_shadow_views(
     stats.record_cpu("prepare_shadow_views", start.elapsed());
 }
 
+/// The view-depth range (metres along the camera's forward axis, from the camera) of the
+/// shadow receivers whose world bounds meet the view frustum, or `None` when none do.
+fn visible_receiver_depths(
+    view: &ExtractedView,
+    cam: &CascadeCamera,
+    bounds: &[(Vec3, Vec3)],
+    receives: &[bool],
+) -> Option<(f64, f64)> {
+    let frustum = Frustum::from_clip(&view.clip_from_world.as_dmat4());
+    let mut range: Option<(f64, f64)> = None;
+    for (&(lo, hi), &receives) in bounds.iter().zip(receives) {
+        if !receives || !lo.is_finite() || !hi.is_finite() || !frustum.intersects_aabb(lo, hi) {
+            continue;
+        }
+        let (lo, hi) = (lo.as_dvec3() - cam.position, hi.as_dvec3() - cam.position);
+        // Camera-relative, so the clip keeps its precision far from the origin.
+        let relative = Frustum::from_clip(
+            &(view.clip_from_world.as_dmat4() * glam::DMat4::from_translation(cam.position)),
+        );
+        if let Some((a, b)) = relative.clipped_extent(lo, hi, cam.forward) {
+            let (a, b) = (a.max(cam.near_m), b.max(cam.near_m));
+            range = Some(range.map_or((a, b), |(x, y)| (x.min(a), y.max(b))));
+        }
+    }
+    range
+}
+
 fn spot_outer(gpu: &GpuLight) -> f32 {
     gpu.spot_cos_outer.clamp(-1.0, 1.0).acos()
 }
@@ -435,6 +464,7 @@ fn view_geometry(
     pad: u32,
     cam: &CascadeCamera,
     scene: Option<(glam::DVec3, glam::DVec3)>,
+    receivers: Option<(f64, f64)>,
 ) -> Vec<Geometry> {
     let pos = Vec3::from_array(gpu.position);
     let dir = Vec3::from_array(gpu.direction);
@@ -465,7 +495,17 @@ fn view_geometry(
         }
         ShadowLightKind::Directional => {
             let sizes: Vec<u32> = rects.iter().map(|r| r.size).collect();
-            compute_cascades(cam, dir.as_dvec3(), &c.settings.cascades, &sizes, scene)
+            // Fitting moves where the splits start and end: the cascades see a camera whose
+            // near plane and shadow distance are the fitted range.
+            let mut settings = c.settings.cascades;
+            let fit = settings.fit_to_receivers.then_some(receivers).flatten();
+            let (near, far) = fit_split_range(cam.near_m, f64::from(settings.max_distance_m), fit);
+            settings.max_distance_m = far as f32;
+            let cam = CascadeCamera {
+                near_m: near,
+                ..*cam
+            };
+            compute_cascades(&cam, dir.as_dvec3(), &settings, &sizes, scene)
                 .into_iter()
                 .map(|k| Geometry {
                     light_from_world: k.light_from_world,

@@ -187,6 +187,8 @@ fn directional_light_gets_count_cascades() {
         spawn_cube(&mut world, cube, Vec3::ZERO);
         let mut s = ShadowSettings::default();
         s.cascades.count = count;
+        // The configured range (fitting to receivers is `cascades::fit_split_range`'s test).
+        s.cascades.fit_to_receivers = false;
         world.spawn((
             DirectionalLight::default(),
             s,

@@ -151,6 +151,58 @@ impl Frustum {
     }
 }
 
+impl Frustum {
+    /// The range of `axis · p` over the part of the box inside the frustum (`None` when none
+    /// is): the box's six faces clipped against every plane (Sutherland–Hodgman), then the
+    /// extremes over the clipped polygons' vertices. For a floor reaching behind the camera
+    /// this is the depth range the camera actually sees of it, not the box's.
+    pub fn clipped_extent(&self, lo: DVec3, hi: DVec3, axis: DVec3) -> Option<(f64, f64)> {
+        let corner = |i: usize| {
+            DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        };
+        // Faces as corner indices (x−, x+, y−, y+, z−, z+), each a loop.
+        const FACES: [[usize; 4]; 6] = [
+            [0, 2, 6, 4],
+            [1, 3, 7, 5],
+            [0, 1, 5, 4],
+            [2, 3, 7, 6],
+            [0, 1, 3, 2],
+            [4, 5, 7, 6],
+        ];
+        let mut range: Option<(f64, f64)> = None;
+        for face in FACES {
+            let mut poly: Vec<DVec3> = face.iter().map(|&i| corner(i)).collect();
+            for plane in &self.0 {
+                let dist = |p: DVec3| plane.truncate().dot(p) + plane.w;
+                let mut out = Vec::with_capacity(poly.len() + 1);
+                for (k, &a) in poly.iter().enumerate() {
+                    let b = poly[(k + 1) % poly.len()];
+                    let (da, db) = (dist(a), dist(b));
+                    if da >= 0.0 {
+                        out.push(a);
+                    }
+                    if (da >= 0.0) != (db >= 0.0) {
+                        out.push(a + (b - a) * (da / (da - db)));
+                    }
+                }
+                poly = out;
+                if poly.is_empty() {
+                    break;
+                }
+            }
+            for p in poly {
+                let d = axis.dot(p);
+                range = Some(range.map_or((d, d), |(x, y)| (x.min(d), y.max(d))));
+            }
+        }
+        range
+    }
+}
+
 /// World AABB of a local AABB under `world_from_local` (Arvo's method).
 pub fn world_aabb(lo: Vec3, hi: Vec3, world_from_local: &Mat4) -> (Vec3, Vec3) {
     let c = world_from_local.transform_point3(0.5 * (lo + hi));
@@ -261,5 +313,62 @@ mod tests {
             let w = m.transform_point3(p);
             assert!(w.cmpge(lo - 1e-5).all() && w.cmple(hi + 1e-5).all());
         }
+    }
+
+    /// A floor reaching behind and beside a camera looking down at it: the clipped extent is
+    /// the seen part's depth range (the box's own reaches behind the camera), matching a dense
+    /// ray-cast of the floor through the view.
+    #[test]
+    fn clipped_extent_is_the_visible_depth_range() {
+        let cam = crate::camera::ExtractedView::new(
+            &crate::camera::Camera::default(),
+            &crate::transform::GlobalTransform(
+                crate::transform::Transform::looking_at(
+                    Vec3::new(0.0, 4.0, 7.0),
+                    Vec3::new(0.0, 0.5, 0.0),
+                    Vec3::Y,
+                )
+                .to_affine(),
+            ),
+            glam::UVec2::new(160, 120),
+        );
+        let frustum = Frustum::from_clip(&cam.clip_from_world.as_dmat4());
+        let forward = (cam.world_from_view.z_axis.truncate() * -1.0).as_dvec3();
+        let eye = cam.position.as_dvec3();
+        let (lo, hi) = (DVec3::new(-10.0, 0.0, -10.0), DVec3::new(10.0, 0.0, 10.0));
+        let (a, b) = frustum.clipped_extent(lo, hi, forward).unwrap();
+        let (a, b) = (a - forward.dot(eye), b - forward.dot(eye));
+        // Ray-cast the floor through a grid of pixels.
+        let world_from_clip = cam.clip_from_world.inverse().as_dmat4();
+        let (mut near, mut far) = (f64::INFINITY, 0.0f64);
+        for y in 0..=120 {
+            for x in 0..=160 {
+                let ndc = DVec3::new(x as f64 / 80.0 - 1.0, 1.0 - y as f64 / 60.0, 0.5);
+                let d = (world_from_clip.project_point3(ndc) - eye).normalize();
+                let t = -eye.y / d.y;
+                let p = eye + d * t;
+                if d.y < 0.0 && p.x.abs() <= 10.0 && p.z.abs() <= 10.0 {
+                    near = near.min(forward.dot(p - eye));
+                    far = far.max(forward.dot(p - eye));
+                }
+            }
+        }
+        // The clip is exact; the ray-cast's rows are ~0.4 m of depth apart at the grazing far
+        // edge, so it can only find less of the range there.
+        assert!(
+            (a - near).abs() < 0.05 && b >= far - 1e-6 && b < far + 0.5,
+            "{a}..{b} vs {near}..{far}"
+        );
+        assert!(
+            a > 3.0,
+            "the box's own extent would start behind the camera: {a}"
+        );
+        // A box wholly behind the camera has no visible part.
+        let behind = frustum.clipped_extent(
+            DVec3::new(-1.0, 3.0, 9.0),
+            DVec3::new(1.0, 5.0, 11.0),
+            forward,
+        );
+        assert_eq!(behind, None);
     }
 }

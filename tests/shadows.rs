@@ -377,6 +377,35 @@ fn fitting_cascades_to_receivers_lowers_the_error() {
     }
 }
 
+/// PCF kernels wider than 3×3 get their slope and normal-offset bias scaled by the footprint
+/// (`ShadowBias::for_technique`), so they no longer turn to acne. Measured mean |ΔV| (128×128,
+/// lavapipe, 1024² tiles, default bias) unscaled → scaled: spot 5×5 0.0033 → 0.0017, 7×7
+/// 0.0073 → 0.0022; directional 5×5 0.0076 → 0.0018, 7×7 0.1011 → 0.0024; point 5×5 0.0063 →
+/// 0.0012, 7×7 0.0279 → 0.0016 (3×3 unchanged: 0.0013 / 0.0011 / 0.0009).
+#[test]
+fn wider_pcf_kernels_scale_their_bias() {
+    for kind in ["spot", "directional", "point"] {
+        for (kernel, limit) in [(5, 0.0025), (7, 0.0035)] {
+            let settings = ShadowSettings {
+                technique: ShadowTechnique::Pcf { kernel },
+                ..Default::default()
+            };
+            let (mut world, mut schedule, light, _) = sphere_over_plane(kind, settings);
+            let m = measure_with(&mut world, &mut schedule, light, false);
+            println!(
+                "{kind} pcf{kernel}: vis_mean_abs {:.4} vis_frac_over_half {:.4}",
+                m.vis.mean_abs, m.vis.frac_over_half
+            );
+            assert!(
+                m.vis.mean_abs <= limit && m.vis.frac_over_half <= 0.003,
+                "{kind} pcf{kernel}: mean |ΔV| {} (limit {limit}), > 0.5 on {}",
+                m.vis.mean_abs,
+                m.vis.frac_over_half
+            );
+        }
+    }
+}
+
 /// Bit v set: view v of the first shadowed light has `caster` in its caster list.
 fn views_seeing(world: &World, caster: Entity) -> u32 {
     let items = &world.resource::<FrameDraws>().items;

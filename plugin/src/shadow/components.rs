@@ -236,6 +236,23 @@ impl Default for ShadowBias {
 }
 
 impl ShadowBias {
+    /// The bias `technique` is applied with: PCF kernels wider than 3×3 compare the receiver's
+    /// depth at taps up to `kernel/2 + 1` texels away, where a sloped receiver's own depth has
+    /// moved by that many texels' worth of slope, so the slope-scaled and normal-offset terms
+    /// grow with the footprint (× (kernel/2 + 1) / 2: 1 for 3×3, 1.5 for 5×5, 2 for 7×7). The
+    /// constant term, a depth-format quantisation fix, does not. Other techniques: unchanged.
+    pub fn for_technique(&self, technique: &ShadowTechnique) -> ShadowBias {
+        let scale = match technique {
+            ShadowTechnique::Pcf { .. } => (technique.filter_radius_texels() as f32 / 2.0).max(1.0),
+            _ => 1.0,
+        };
+        ShadowBias {
+            constant: self.constant,
+            slope_scaled: self.slope_scaled * scale,
+            normal_offset_texels: (self.normal_offset_texels * scale).min(8.0),
+        }
+    }
+
     pub fn validate(&self) -> Result<(), ShadowError> {
         range("bias.constant", self.constant, 0.0, 1e6, true)?;
         range("bias.slope_scaled", self.slope_scaled, 0.0, 1e3, true)?;

@@ -339,7 +339,7 @@ pub fn prepare_shadow_views(
             frame_light: c.frame_light as u32,
             kind: c.kind,
             technique,
-            bias: c.settings.bias,
+            bias: c.settings.bias.for_technique(&technique),
             views: views_out,
         });
     }

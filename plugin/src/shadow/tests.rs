@@ -347,3 +347,25 @@ fn invalid_settings_leave_the_light_unshadowed() {
     schedule.run(&mut world);
     assert_eq!(shadows(&world).counts.lights, 1);
 }
+
+#[test]
+fn pcf_bias_grows_with_the_kernel_footprint() {
+    let b = ShadowBias::default();
+    let pcf = |kernel| ShadowTechnique::Pcf { kernel };
+    assert_eq!(b.for_technique(&pcf(3)), b);
+    assert_eq!(b.for_technique(&ShadowTechnique::Hard), b);
+    let wide = b.for_technique(&pcf(7));
+    assert_eq!(wide.constant, b.constant);
+    assert_eq!(wide.slope_scaled, 2.0 * b.slope_scaled);
+    assert_eq!(wide.normal_offset_texels, 2.0 * b.normal_offset_texels);
+    assert_eq!(
+        b.for_technique(&pcf(5)).normal_offset_texels,
+        1.5 * b.normal_offset_texels
+    );
+    // The shader's limit on the offset holds after scaling.
+    let big = ShadowBias {
+        normal_offset_texels: 6.0,
+        ..b
+    };
+    assert_eq!(big.for_technique(&pcf(7)).normal_offset_texels, 8.0);
+}

@@ -6,9 +6,9 @@
 //! | `Forward` | one pass, every fragment loops over every visible light | O(pixels·n) |
 //! | `Deferred` | G-buffer, then one light volume per light, additive | O(m + n), G-buffer traffic |
 //! | `DeferredLighting` | depth+normal, per-light accumulation into a light buffer, material pass | O(m + n), thin G-buffer |
-//! | `TiledForward` | depth pre-pass, 16×16 tile light lists (compute), forward with the tile's list | O(pixels·lights per tile) |
-//! | `TiledDeferred` | G-buffer, one compute pass: cull per tile and shade its pixels | O(pixels·lights per tile) |
-//! | `Clustered` | froxel light lists (CPU), forward with the cluster's list | O(pixels·lights per cluster) |
+//! | `TiledForward` | depth pre-pass, light lists per 8×8 list tile (compute, culled per 16×16 tile then per list tile), forward with the list tile's list | O(pixels·lights per list tile) |
+//! | `TiledDeferred` | G-buffer, one compute pass: cull per 16×16 tile and 8×8 list tile, shade its pixels | O(pixels·lights per list tile) |
+//! | `Clustered` | froxel light lists (16×16-px tiles × 96 depth slices, CPU), forward with the cluster's list | O(pixels·lights per cluster) |
 //! | `Auto` | `Forward` with no visible lights, `Clustered` otherwise (the measured crossover) | |
 
 use std::fmt;

@@ -222,7 +222,10 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
     let ns: &[usize] = args.lights.as_deref().unwrap_or(default_ns);
     let modes: Vec<RenderMode> = match args.mode {
         Some(m) => vec![RenderMode::Forward, m],
-        None => RenderMode::ALL.to_vec(),
+        // Forward first: every other mode's `vs_forward` divides by its time at the same N.
+        None => std::iter::once(RenderMode::Forward)
+            .chain(RenderMode::ALL.into_iter().filter(|m| *m != RenderMode::Forward))
+            .collect(),
     };
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     println!(

@@ -52,3 +52,48 @@ fn cheap_pcf_matches_the_tap_by_tap_kernel() {
         }
     }
 }
+
+/// Forward's deferred light loop (`SHADOW_DEFER`: shadowed lights looked up only where they
+/// light the pixel) against the loop that looks every shadowed light up at every pixel, on the
+/// sphere over a plane under a shadowed spot, point and sun together (so the deferred loop is
+/// chosen). The same lights and lookups, only summed in another order. Measured on lavapipe
+/// (2026-12), mean / largest |ΔL| relative to the mean luminance, 128×128: lean 0.00000 /
+/// 0.0000, general 0.00000 / 0.0000. Limits 1e-5 / 1e-3.
+#[test]
+fn deferred_light_loop_matches_the_plain_one() {
+    for lean in [true, false] {
+        let (mut world, mut schedule, _, _) = sphere_over_plane("spot", pcf());
+        world.spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(6000.0),
+                range_m: 10.0,
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(-1.5, 3.0, 1.5)),
+            pcf(),
+        ));
+        world.spawn((
+            DirectionalLight {
+                illuminance_lux: 100.0,
+                ..Default::default()
+            },
+            Transform::looking_at(Vec3::new(2.0, 3.0, 1.0), Vec3::ZERO, Vec3::Y),
+            pcf(),
+        ));
+        let mut r = renderer();
+        r.set_shadow_lean(lean);
+        r.set_shadow_defer(true);
+        let deferred = frame(&mut r, &mut world, &mut schedule);
+        let key = world.resource::<FrameStats>().pipeline_key.clone();
+        assert!(key.ends_with("+shadows+defer"), "lean {lean}: {key}");
+        r.set_shadow_defer(false);
+        let plain = frame(&mut r, &mut world, &mut schedule);
+        let key = world.resource::<FrameStats>().pipeline_key.clone();
+        assert!(key.ends_with("+shadows"), "lean {lean}: {key}");
+        r.set_shadow_defer(true);
+        r.set_shadow_lean(true);
+        let (mean, max) = relative_difference(&deferred, &plain);
+        println!("deferred vs plain light loop: lean {lean} mean {mean:.5} max {max:.4}");
+        assert!(mean <= 1e-5 && max <= 1e-3, "lean {lean}: {mean} {max}");
+    }
+}

@@ -693,6 +693,12 @@ impl Renderer {
         self.shadow.set_lean(on);
     }
 
+    /// Whether Forward may defer shadow lookups to where each shadowed light lights the pixel
+    /// (default) or looks every shadowed light up at every pixel (see `ShadowStage::set_defer`).
+    pub fn set_shadow_defer(&mut self, on: bool) {
+        self.shadow.set_defer(on);
+    }
+
     /// The shadow moment atlas format, while the frame has a VSM/ESM/EVSM/MSM light.
     pub fn shadow_moment_format(&self) -> Option<wgpu::TextureFormat> {
         self.shadow.moment_format()

@@ -1,7 +1,8 @@
 // Single-pass forward shading: each fragment loops over the frame's visible lights.
 // Permutations: LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT / AMBIENT (light kinds present),
 // BASE_COLOR_TEXTURE (material has a texture; adds bind group 1), SHADOWS (the frame has
-// shadowed lights; adds bind group 3, see shadow.inc.wgsl), TRANSPARENT (the transparent pass:
+// shadowed lights; adds bind group 3, see shadow.inc.wgsl; with SHADOW_DEFER the shadowed
+// lights' lookups run only where they light the pixel), TRANSPARENT (the transparent pass:
 // alpha = the material's opacity, blended over the opaque frame).
 // The forward-family shaders (clustered, tiled forward, multipass) share `opacity` below.
 
@@ -24,9 +25,18 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #else
     let receives = false;
 #endif
+#if SHADOW_DEFER
+    // Shadowed lights are looked up only where they light the pixel (light_loop.inc.wgsl).
+    var deferred = 0u;
+    for (var i = 0u; i < view.light_count; i++) {
+        color += shade_light_or_defer(i, sp, receives, &deferred);
+    }
+    color += shade_deferred_lights(sp, deferred);
+#else
     for (var i = 0u; i < view.light_count; i++) {
         color += shade_light_index(i, sp, receives);
     }
+#endif
 #if TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);
 #else

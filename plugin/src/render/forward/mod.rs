@@ -216,7 +216,7 @@ impl ForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let features = ctx.shadow.map_or(&[][..], |s| s.features());
+        let features = ctx.shadow.map_or(&[][..], |s| s.light_loop_features());
         let samples = ctx.msaa_samples;
         let plain = self.pipeline(ctx.device, ctx.layouts, key, features, samples);
         let textured = ctx.any_textured().then(|| {
@@ -232,6 +232,9 @@ impl ForwardMode {
             )
         });
         ctx.report.pipeline_key = key.label_shadowed(shadows);
+        if features.contains(&shadow::DEFER_FEATURE) {
+            ctx.report.pipeline_key.push_str("+defer");
+        }
         encoder.push_debug_group("forward");
         let timestamp_writes = ctx.timer.render("forward");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -49,3 +49,34 @@ fn shade_light_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
 #endif
     return c;
 }
+
+#if SHADOW_DEFER
+// Forward's light loop with several shadowed lights (`SHADOW_DEFER`, chosen by the renderer
+// when the frame has 2 or more shadowed lights, all FrameLights entries below 32; see
+// render/shadow/mod.rs "Cost"). llvmpipe runs both sides of every `if` and at least one
+// iteration of every loop, so the `if` in `shade_light_index` skips nothing: every shadowed
+// light pays its whole lookup at every pixel, even outside its cone or range. A loop's trip
+// count, though, is real (the largest over the SIMD lanes): the first loop adds the lights
+// that need no lookup and marks in `deferred` (bit i = FrameLights entry i) the shadowed ones
+// that light this pixel; the second loop evaluates only those, each with its lookup.
+fn shade_light_or_defer(i: u32, sp: SurfacePoint, receives: bool, deferred: ptr<function, u32>) -> vec3<f32> {
+    let c = shade_light(lights[i], sp);
+    let shadowed = receives && shadow_lights[i].view_count != 0u;
+    *deferred |= select(0u, 1u << i, shadowed && any(c > vec3<f32>(0.0)));
+    return select(c, vec3<f32>(0.0), shadowed);
+}
+
+// The lights marked by `shade_light_or_defer`, times their visibility: one iteration per
+// marked light (the most any lane has), each re-evaluating that light's BRDF (cheaper than
+// keeping every light's radiance in a per-pixel array, which llvmpipe scatters lane by lane).
+fn shade_deferred_lights(sp: SurfacePoint, deferred: u32) -> vec3<f32> {
+    var bits = deferred;
+    var color = vec3<f32>(0.0);
+    while bits != 0u {
+        let i = firstTrailingBit(bits);
+        bits &= bits - 1u;
+        color += shade_light(lights[i], sp) * shadow_factor(i, sp.p, sp.n);
+    }
+    return color;
+}
+#endif

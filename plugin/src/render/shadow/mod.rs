@@ -132,8 +132,16 @@ pub const FEATURE: &str = "SHADOWS";
 /// moment and PCSS paths out of `shadow.inc.wgsl` (llvmpipe runs untaken branches masked;
 /// they made the PCF forward pass 2.6× slower). Modes get both from [`ShadowBindings::features`].
 pub const PCF_ONLY_FEATURE: &str = "SHADOW_PCF_ONLY";
+/// Forward's light loop with the shadowed lights' lookups deferred to a second loop over the
+/// lights that light each pixel (light_loop.inc.wgsl): chosen when the frame has 2 or more
+/// shadowed lights, every one a `FrameLights` entry below [`DEFER_MAX_LIGHTS`] (one bit each).
+pub const DEFER_FEATURE: &str = "SHADOW_DEFER";
+/// The deferred light loop marks lights in one u32.
+pub const DEFER_MAX_LIGHTS: u32 = 32;
 const FEATURES_ALL: &[&str] = &[FEATURE];
 const FEATURES_PCF_ONLY: &[&str] = &[FEATURE, PCF_ONLY_FEATURE];
+const FEATURES_ALL_DEFER: &[&str] = &[FEATURE, DEFER_FEATURE];
+const FEATURES_PCF_ONLY_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, DEFER_FEATURE];
 
 /// The bind group index of the sampling resources (see `shadow.inc.wgsl`).
 pub const GROUP: u32 = 3;
@@ -165,6 +173,8 @@ pub struct ShadowBindings<'a> {
     pub material_placeholder: &'a wgpu::BindGroup,
     /// Every shadowed light is `Hard` or `Pcf` this frame.
     pub pcf_only: bool,
+    /// Forward may defer the lookups ([`DEFER_FEATURE`]) this frame.
+    pub defer: bool,
 }
 
 impl ShadowBindings<'_> {
@@ -176,6 +186,16 @@ impl ShadowBindings<'_> {
             FEATURES_PCF_ONLY
         } else {
             FEATURES_ALL
+        }
+    }
+
+    /// [`ShadowBindings::features`] plus [`DEFER_FEATURE`] when the frame allows it: for
+    /// shaders with Forward's light loop over every light (forward.wgsl).
+    pub fn light_loop_features(&self) -> &'static [&'static str] {
+        match (self.pcf_only, self.defer) {
+            (true, true) => FEATURES_PCF_ONLY_DEFER,
+            (false, true) => FEATURES_ALL_DEFER,
+            _ => self.features(),
         }
     }
 
@@ -230,9 +250,11 @@ pub struct ShadowStage {
     moments: moments::MomentStage,
     debug: ShadowDebug,
     pcf_only: bool,
+    defer: bool,
     active: bool,
     profile: bool,
     lean: bool,
+    defer_allowed: bool,
 }
 
 impl ShadowStage {
@@ -287,9 +309,11 @@ impl ShadowStage {
             moments: moments::MomentStage::new(device),
             debug: ShadowDebug::Off,
             pcf_only: true,
+            defer: false,
             active: false,
             profile: false,
             lean: true,
+            defer_allowed: true,
         }
     }
 
@@ -319,6 +343,12 @@ impl ShadowStage {
         self.lean = on;
     }
 
+    /// Off: Forward never defers the shadow lookups ([`DEFER_FEATURE`]; tests compare the
+    /// two loops). On by default.
+    pub fn set_defer(&mut self, on: bool) {
+        self.defer_allowed = on;
+    }
+
     /// The moment atlas format, while the frame has a moment-technique light.
     pub fn moment_format(&self) -> Option<wgpu::TextureFormat> {
         self.moments.format()
@@ -331,6 +361,7 @@ impl ShadowStage {
             group,
             material_placeholder: &self.placeholder,
             pcf_only: self.pcf_only,
+            defer: self.defer,
         })
     }
 
@@ -389,6 +420,18 @@ impl ShadowStage {
                         | crate::shadow::ShadowTechnique::Pcf { .. }
                 )
             });
+        // Deferring pays for itself from two shadowed lights on (one: the second loop's
+        // bookkeeping and second BRDF evaluation cost more than nothing skipped; measured in
+        // "Cost" above).
+        let shadowed: Vec<u32> = shadows
+            .lights
+            .iter()
+            .filter(|l| !l.views.is_empty())
+            .map(|l| l.frame_light)
+            .collect();
+        self.defer = self.defer_allowed
+            && shadowed.len() >= 2
+            && shadowed.iter().all(|&i| i < DEFER_MAX_LIGHTS);
         // The moment atlas, only while a light uses moments.
         let techniques = || shadows.lights.iter().map(|l| &l.technique);
         let format = moments::moment_format(techniques(), self.moments.f32_filterable);

@@ -25,6 +25,13 @@ fn every_shadowed_forward_permutation_validates() {
         let fast = key.source_with(&[FEATURE, PCF_ONLY_FEATURE]);
         validate(&format!("{}+pcf-only", key.label()), &fast);
         assert!(src.contains("vis = shadow_pcss(") && !fast.contains("vis = shadow_pcss("));
+        // The deferred light loop, with either build.
+        for extra in [FEATURES_ALL_DEFER, FEATURES_PCF_ONLY_DEFER] {
+            let deferred = key.source_with(extra);
+            validate(&format!("{}+{extra:?}", key.label()), &deferred);
+            assert!(deferred.contains("shade_deferred_lights(sp, deferred)"));
+        }
+        assert!(!src.contains("shade_deferred_lights"));
     }
 }
 

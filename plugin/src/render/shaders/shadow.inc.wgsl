@@ -42,6 +42,35 @@ fn shadow_receives(draw: u32) -> bool {
 // Gathers, not bilinear taps placed by their weights: on llvmpipe a gather costs less than a
 // filtered tap and needs no weight-placement arithmetic (measured in README "Shadows"); the
 // test `cheap_pcf_matches_the_tap_by_tap_kernel` checks it against the kernel² taps.
+#if SHADOW_PCF3
+// Every light Hard or PCF 3×3 (`SHADOW_PCF3`): the same sum over a constant 2×2 gathers (Hard:
+// r = 0, the second row and column weighted 0). Constant loop bounds let LLVM unroll them:
+// measured on lavapipe, `bench shadows --scene shadowed` (0, 0), forward pass 22.7 → 20.7 ms
+// (the one sun's lookup 12 → 10 ms at 960×540).
+fn shadow_pcf(uv: vec2<f32>, depth: f32, lo: vec2<f32>, hi: vec2<f32>, kernel: u32) -> f32 {
+    let texel = shadow_globals.atlas_texel;
+    let s = uv * shadow_globals.atlas_size - 0.5;
+    let base = floor(s);
+    let f = s - base;
+    let r = i32(min(kernel / 2u, 1u));
+    var sum = 0.0;
+    for (var py = 0; py <= 1; py++) {
+        let y0 = select(1.0, 1.0 - f.y, py == 0);
+        let y1 = select(1.0, f.y, py == r);
+        for (var px = 0; px <= 1; px++) {
+            let x0 = select(1.0, 1.0 - f.x, px == 0);
+            let x1 = select(1.0, f.x, px == r);
+            let corner = base + vec2<f32>(f32(2 * px - r + 1), f32(2 * py - r + 1));
+            let t = clamp(corner * texel, lo + 0.5 * texel, hi - 0.5 * texel);
+            let g = textureGatherCompare(shadow_atlas, shadow_sampler_linear, t, depth);
+            let used = f32(px <= r && py <= r);
+            sum += used * dot(g, vec4<f32>(x0 * y1, x1 * y1, x1 * y0, x0 * y0));
+        }
+    }
+    let k = f32(2 * r + 1);
+    return sum / (k * k);
+}
+#else
 fn shadow_pcf(uv: vec2<f32>, depth: f32, lo: vec2<f32>, hi: vec2<f32>, kernel: u32) -> f32 {
     let texel = shadow_globals.atlas_texel;
     let s = uv * shadow_globals.atlas_size - 0.5;
@@ -68,6 +97,7 @@ fn shadow_pcf(uv: vec2<f32>, depth: f32, lo: vec2<f32>, hi: vec2<f32>, kernel: u
     let k = f32(2 * r + 1);
     return sum / (k * k);
 }
+#endif
 
 // A per-point number in [0, 1) (cascade dithering): a hash of p's position on a 1 mm grid,
 // so every mode (forward, or deferred from its reconstructed p) agrees almost everywhere.

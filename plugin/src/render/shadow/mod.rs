@@ -138,10 +138,24 @@ pub const PCF_ONLY_FEATURE: &str = "SHADOW_PCF_ONLY";
 pub const DEFER_FEATURE: &str = "SHADOW_DEFER";
 /// The deferred light loop marks lights in one u32.
 pub const DEFER_MAX_LIGHTS: u32 = 32;
+/// With [`PCF_ONLY_FEATURE`], when every shadowed light is `Hard` or `Pcf` with kernel ≤ 3:
+/// the gathered PCF's loops get constant bounds (unrolled; see `shadow_pcf`).
+pub const PCF3_FEATURE: &str = "SHADOW_PCF3";
 const FEATURES_ALL: &[&str] = &[FEATURE];
 const FEATURES_PCF_ONLY: &[&str] = &[FEATURE, PCF_ONLY_FEATURE];
+const FEATURES_PCF3: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE];
 const FEATURES_ALL_DEFER: &[&str] = &[FEATURE, DEFER_FEATURE];
 const FEATURES_PCF_ONLY_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, DEFER_FEATURE];
+const FEATURES_PCF3_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE, DEFER_FEATURE];
+/// Every shadow feature set a frame can ask for (naga validation).
+pub const FEATURE_SETS: &[&[&str]] = &[
+    FEATURES_ALL,
+    FEATURES_PCF_ONLY,
+    FEATURES_PCF3,
+    FEATURES_ALL_DEFER,
+    FEATURES_PCF_ONLY_DEFER,
+    FEATURES_PCF3_DEFER,
+];
 
 /// The bind group index of the sampling resources (see `shadow.inc.wgsl`).
 pub const GROUP: u32 = 3;
@@ -173,6 +187,8 @@ pub struct ShadowBindings<'a> {
     pub material_placeholder: &'a wgpu::BindGroup,
     /// Every shadowed light is `Hard` or `Pcf` this frame.
     pub pcf_only: bool,
+    /// With `pcf_only`: every PCF kernel is ≤ 3.
+    pub pcf3: bool,
     /// Forward may defer the lookups ([`DEFER_FEATURE`]) this frame.
     pub defer: bool,
 }
@@ -182,19 +198,20 @@ impl ShadowBindings<'_> {
     /// [`PCF_ONLY_FEATURE`] when no light needs the moment or PCSS paths (a mode that keys its
     /// pipelines by these gets the faster shader; one that only adds `FEATURE` stays correct).
     pub fn features(&self) -> &'static [&'static str] {
-        if self.pcf_only {
-            FEATURES_PCF_ONLY
-        } else {
-            FEATURES_ALL
+        match (self.pcf_only, self.pcf3) {
+            (true, true) => FEATURES_PCF3,
+            (true, false) => FEATURES_PCF_ONLY,
+            _ => FEATURES_ALL,
         }
     }
 
     /// [`ShadowBindings::features`] plus [`DEFER_FEATURE`] when the frame allows it: for
     /// shaders with Forward's light loop over every light (forward.wgsl).
     pub fn light_loop_features(&self) -> &'static [&'static str] {
-        match (self.pcf_only, self.defer) {
-            (true, true) => FEATURES_PCF_ONLY_DEFER,
-            (false, true) => FEATURES_ALL_DEFER,
+        match (self.pcf_only, self.pcf3, self.defer) {
+            (true, true, true) => FEATURES_PCF3_DEFER,
+            (true, false, true) => FEATURES_PCF_ONLY_DEFER,
+            (false, _, true) => FEATURES_ALL_DEFER,
             _ => self.features(),
         }
     }
@@ -250,6 +267,7 @@ pub struct ShadowStage {
     moments: moments::MomentStage,
     debug: ShadowDebug,
     pcf_only: bool,
+    pcf3: bool,
     defer: bool,
     active: bool,
     profile: bool,
@@ -309,6 +327,7 @@ impl ShadowStage {
             moments: moments::MomentStage::new(device),
             debug: ShadowDebug::Off,
             pcf_only: true,
+            pcf3: true,
             defer: false,
             active: false,
             profile: false,
@@ -361,6 +380,7 @@ impl ShadowStage {
             group,
             material_placeholder: &self.placeholder,
             pcf_only: self.pcf_only,
+            pcf3: self.pcf3,
             defer: self.defer,
         })
     }
@@ -420,6 +440,10 @@ impl ShadowStage {
                         | crate::shadow::ShadowTechnique::Pcf { .. }
                 )
             });
+        self.pcf3 = shadows.lights.iter().all(|l| match l.technique {
+            crate::shadow::ShadowTechnique::Pcf { kernel } => kernel <= 3,
+            _ => true,
+        });
         // Deferring pays for itself from two shadowed lights on (one: the second loop's
         // bookkeeping and second BRDF evaluation cost more than nothing skipped; measured in
         // "Cost" above).

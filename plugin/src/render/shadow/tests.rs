@@ -25,11 +25,12 @@ fn every_shadowed_forward_permutation_validates() {
         let fast = key.source_with(&[FEATURE, PCF_ONLY_FEATURE]);
         validate(&format!("{}+pcf-only", key.label()), &fast);
         assert!(src.contains("vis = shadow_pcss(") && !fast.contains("vis = shadow_pcss("));
-        // The deferred light loop, with either build.
-        for extra in [FEATURES_ALL_DEFER, FEATURES_PCF_ONLY_DEFER] {
-            let deferred = key.source_with(extra);
-            validate(&format!("{}+{extra:?}", key.label()), &deferred);
-            assert!(deferred.contains("shade_deferred_lights(sp, deferred)"));
+        // Every other feature set a frame can ask for (deferred light loop, PCF 3×3 build).
+        for &extra in FEATURE_SETS {
+            let source = key.source_with(extra);
+            validate(&format!("{}+{extra:?}", key.label()), &source);
+            let deferred = source.contains("shade_deferred_lights(sp, deferred)");
+            assert_eq!(deferred, extra.contains(&DEFER_FEATURE), "{extra:?}");
         }
         assert!(!src.contains("shade_deferred_lights"));
     }

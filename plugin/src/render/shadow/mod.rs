@@ -74,7 +74,34 @@
 //!   masked), so every shadowed light costs its whole lookup at every pixel: the
 //!   `SHADOW_PCF_ONLY` build is straight-line (arithmetic view choice, dithered cascade
 //!   blend, gathered PCF) — measured on `bench shadows --scene shadowed` (16, 0): shading
-//!   overhead 1470 → 592 ms (README "Benchmarks → Shadows").
+//!   overhead 1470 → 592 ms (README "Benchmarks → Shadows"). Two more permutations:
+//!   `SHADOW_PCF3` (every kernel ≤ 3: the gathers' loops get constant bounds and unroll;
+//!   (0, 0) forward pass 22.7 → 20.7 ms) and, Forward only, `SHADOW_DEFER` (2 or more
+//!   shadowed lights, all `FrameLights` entries < 32): the light loop marks the shadowed lights
+//!   that light each pixel and a second loop looks only those up — a loop's trip count is the
+//!   one thing llvmpipe does not run regardless (the most any lane needs). (16, 0) shading
+//!   overhead 85.9 → 41.0 ms, (4, 4) 53.4 → 35.8 (lavapipe, 2 cores, load ≈ 1.5).
+//!
+//! ## Where a lookup's time goes (lavapipe, (0, 0), one sun, 960×540, forward pass ms)
+//! Measured by swapping the lean lookup for variants (2026-12-14, load ≈ 1.5): no lookup 7.4;
+//! view choice + matrix + coordinates but no tap 15.8; + one compare tap 17.3 or one gather
+//! 17.3; + 4 filtered compare taps 21.9; + 4 gathers in runtime loops 22.3 (the build before
+//! `SHADOW_PCF3`), unrolled 19.4–20.7; 16 `textureLoad` + manual compare 26.9; without the
+//! cascade dither −0.9. So about 60 % is the coordinate work, mostly the ~35 scalar loads from
+//! storage buffers (llvmpipe loads a storage buffer lane by lane with a branch per lane: 4
+//! matrices from storage cost ≈ 9 ms, from a uniform buffer ≈ 5 ms) — but moving the lights and
+//! views to uniform buffers gained nothing measurable in the real lookup (15.8 → 15.2 ms
+//! coordinates only, 22.3 → 22.3 whole), so they stay in storage buffers (no size cap).
+//!
+//! ## The `shadows` pass on lavapipe (`bench shadows --scene shadowed`, 2048² tiles, load ≈ 1)
+//! Per texel: `LoadOp::Clear` ≈ 0.4 ns, a tile's clear triangle ≈ 0.75 ns, the casters (floor
+//! and cubes) ≈ 0.8 ns per tile texel ((0, 0): 4 cascades 19.9 ms, without casters 7.6, with
+//! clear triangles instead of `LoadOp::Clear` 32.5). A render pass on the atlas also costs
+//! ≈ 0.09 ns per *atlas* texel whatever it draws (`views` lines, one pass per view: a 2048²
+//! view's casters 6 ms in a 4096² atlas (cascade), 11 in 8192², 27 in 16384² (spots)): one pass
+//! holds all views. Tried and not taken: `Depth16Unorm` (−9 % on the pass, but a 16-bit depth
+//! changes what the hardware bias means and the measured errors), back-face culling (−3 %,
+//! but single-sided casters must cast, see "Culling and bias").
 //!
 //! ## Cost (lavapipe, 2 cores, 1024² tiles; `tests/shadows.rs`, test `timing`)
 //! - `shadows` pass, every view re-rendered: spot (1 tile) ≈ 5 ms, point (6) ≈ 13 ms,

@@ -33,6 +33,22 @@ pub fn with_shadows(mut features: BTreeSet<&'static str>, shadows: bool) -> BTre
     features
 }
 
+/// The frame's shadow features (`ShadowBindings::features`: `SHADOWS`, plus the lean build's
+/// when every shadowed light allows it); empty without shadows. Key pipelines by this slice,
+/// not by a bool, so a frame that needs the general build never gets a lean pipeline.
+pub fn shadow_features(ctx: &FrameCtx) -> &'static [&'static str] {
+    ctx.shadow.map_or(&[], |s| s.features())
+}
+
+/// `features` plus `shadow` (from [`shadow_features`]).
+pub fn with_shadow_features(
+    mut features: BTreeSet<&'static str>,
+    shadow: &[&'static str],
+) -> BTreeSet<&'static str> {
+    features.extend(shadow.iter().copied());
+    features
+}
+
 /// The bind group layouts of a permutation: `base` as it is, or with the shadow group at 3 and
 /// the material layout at 1 when `shadows` (`shadow::pipeline_layouts`: group 1 must stay the
 /// same layout for every pipeline of a pass, or wgpu 30 loses group 3 on a switch).

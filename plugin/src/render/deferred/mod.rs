@@ -368,10 +368,11 @@ impl DeferredMode {
         if let Some(s) = ctx.shadow {
             pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
         }
-        let shadows = ctx.shadow.is_some();
+        // The lean shadow build when the frame allows it.
+        let shadow = stages::shadow_features(ctx);
         ctx.report.draw_calls +=
             self.volumes
-                .draw(ctx.device, &mut pass, lights, shadows, ctx.kinds());
+                .draw(ctx.device, &mut pass, lights, shadow, ctx.kinds());
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.passes += 1;

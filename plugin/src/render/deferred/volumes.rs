@@ -277,8 +277,9 @@ pub(crate) struct LightVolumes {
     targets: Vec<Option<wgpu::ColorTargetState>>,
     sphere: VolumeMesh,
     cone: VolumeMesh,
-    /// By draw, shadows, and the shaping features of that draw (`VolumeDraw::shaping_of`).
-    pipelines: HashMap<(VolumeDraw, bool, LightKinds), wgpu::RenderPipeline>,
+    /// By draw, shadow features (`stages::shadow_features`) and the shaping features of that
+    /// draw (`VolumeDraw::shaping_of`).
+    pipelines: HashMap<(VolumeDraw, &'static [&'static str], LightKinds), wgpu::RenderPipeline>,
 }
 
 impl LightVolumes {
@@ -319,24 +320,42 @@ impl LightVolumes {
 
     /// The WGSL of one draw's module (also used by validation tests): its light-kind
     /// feature, the frame's shaping features that kind uses, `SHADOWS`.
+    #[cfg(test)]
     pub(crate) fn source_of(
         compose: fn(&BTreeSet<&str>) -> String,
         draw: VolumeDraw,
         shadows: bool,
         kinds: LightKinds,
     ) -> String {
+        let shadow: &[&str] = if shadows {
+            &[crate::render::shadow::FEATURE]
+        } else {
+            &[]
+        };
+        Self::source_with(compose, draw, shadow, kinds)
+    }
+
+    /// [`LightVolumes::source_of`] with the frame's shadow features (`stages::shadow_features`:
+    /// the lean build when the frame allows it).
+    pub(crate) fn source_with(
+        compose: fn(&BTreeSet<&str>) -> String,
+        draw: VolumeDraw,
+        shadow: &[&'static str],
+        kinds: LightKinds,
+    ) -> String {
         let mut f: BTreeSet<&str> = [draw.feature()].into();
         f.extend(crate::render::shaping::features(draw.shaping_of(kinds)));
-        compose(&stages::with_shadows(f, shadows))
+        compose(&stages::with_shadow_features(f, shadow))
     }
 
     fn pipeline(
         &mut self,
         device: &wgpu::Device,
         draw: VolumeDraw,
-        shadows: bool,
+        shadow: &'static [&'static str],
         kinds: LightKinds,
     ) -> &wgpu::RenderPipeline {
+        let shadows = !shadow.is_empty();
         let (label, compose, targets) = (self.label, self.compose, &self.targets);
         let layout = if shadows {
             &self.shadowed_layout
@@ -345,13 +364,13 @@ impl LightVolumes {
         };
         let shaping = draw.shaping_of(kinds);
         self.pipelines
-            .entry((draw, shadows, shaping))
+            .entry((draw, shadow, shaping))
             .or_insert_with(|| {
                 let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(&label),
                     source: wgpu::ShaderSource::Wgsl(
-                        Self::source_of(compose, draw, shadows, shaping).into(),
+                        Self::source_with(compose, draw, shadow, shaping).into(),
                     ),
                 });
                 let fullscreen = draw == VolumeDraw::Directional;
@@ -397,14 +416,15 @@ impl LightVolumes {
     }
 
     /// Records one instanced draw per light kind present (the caller set groups 0 and 1 —
-    /// and 3 when `shadows` — and began a pass with a read-only depth attachment). `kinds`:
-    /// the frame's, for the shaping permutations. Returns the draw calls.
+    /// and 3 when `shadow` is not empty — and began a pass with a read-only depth attachment).
+    /// `shadow`: `stages::shadow_features` of the frame; `kinds`: the frame's, for the
+    /// shaping permutations. Returns the draw calls.
     pub(crate) fn draw(
         &mut self,
         device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         lights: &[GpuLight],
-        shadows: bool,
+        shadow: &'static [&'static str],
         kinds: LightKinds,
     ) -> u32 {
         let [dir, point, spot, end] = kind_ranges(lights);
@@ -418,7 +438,7 @@ impl LightVolumes {
             if instances.is_empty() {
                 continue;
             }
-            pass.set_pipeline(self.pipeline(device, draw, shadows, kinds));
+            pass.set_pipeline(self.pipeline(device, draw, shadow, kinds));
             let mesh = match draw {
                 VolumeDraw::Directional => {
                     pass.draw(0..3, instances);

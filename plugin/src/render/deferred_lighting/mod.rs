@@ -377,11 +377,12 @@ impl DeferredLightingMode {
         if let Some(s) = ctx.shadow {
             pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
         }
+        // The lean shadow build when the frame allows it.
         ctx.report.draw_calls += self.volumes.draw(
             ctx.device,
             &mut pass,
             &ctx.input.lights.lights,
-            shadows,
+            stages::shadow_features(ctx),
             kinds,
         );
         drop(pass);

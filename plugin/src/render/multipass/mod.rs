@@ -55,7 +55,18 @@ pub const ACCUMULATORS: usize = 4;
 
 /// The WGSL of a permutation (`shadows`: the `SHADOWS` one, bind group 3).
 pub fn source(key: ForwardKey, shadows: bool) -> String {
-    let features = stages::with_shadows(key.features(), shadows);
+    let shadow: &[&str] = if shadows {
+        &[crate::render::shadow::FEATURE]
+    } else {
+        &[]
+    };
+    source_with(key, shadow)
+}
+
+/// [`source`] with the frame's shadow features (`stages::shadow_features`: the lean build when
+/// the frame allows it).
+pub fn source_with(key: ForwardKey, shadow: &[&'static str]) -> String {
+    let features = stages::with_shadow_features(key.features(), shadow);
     preprocess::preprocess(MULTIPASS_WGSL, &features, &crate::render::forward::include)
         .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
 }
@@ -99,8 +110,8 @@ pub struct ForwardMultiPassMode {
     layout: wgpu::BindGroupLayout,
     pairs_buffer: wgpu::Buffer,
     group: wgpu::BindGroup,
-    /// By permutation, whether the frame has shadows and MSAA samples.
-    pipelines: HashMap<(ForwardKey, bool, u32), Pipelines>,
+    /// By permutation, shadow features (`stages::shadow_features`) and MSAA samples.
+    pipelines: HashMap<(ForwardKey, &'static [&'static str], u32), Pipelines>,
     /// For 1 and 4 samples (a 2D array; four multisampled textures).
     resolve_layouts: [wgpu::BindGroupLayout; 2],
     /// By MSAA samples (1 built up front).
@@ -286,17 +297,18 @@ impl ForwardMultiPassMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadows: bool,
+        shadow: &'static [&'static str],
         samples: u32,
     ) -> &Pipelines {
         let own = &self.layout;
+        let shadows = !shadow.is_empty();
         self.pipelines
-            .entry((key, shadows, samples))
+            .entry((key, shadow, samples))
             .or_insert_with(|| {
                 let label = label(key, shadows);
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(&label),
-                    source: wgpu::ShaderSource::Wgsl(source(key, shadows).into()),
+                    source: wgpu::ShaderSource::Wgsl(source_with(key, shadow).into()),
                 });
                 // Group 1 is the material layout for plain pipelines too (bound to a
                 // placeholder): its draws alternate plain and textured pipelines, and a layout
@@ -436,9 +448,11 @@ impl ForwardMultiPassMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let shadows = ctx.shadow.is_some();
+        // The lean shadow build when the frame allows it.
+        let shadow = stages::shadow_features(ctx);
+        let shadows = !shadow.is_empty();
         let plain = {
-            let p = self.pipelines(ctx.device, ctx.layouts, key, shadows, samples);
+            let p = self.pipelines(ctx.device, ctx.layouts, key, shadow, samples);
             (p.base.clone(), p.light.clone())
         };
         let textured = ctx.any_textured().then(|| {
@@ -449,7 +463,7 @@ impl ForwardMultiPassMode {
                     base_color_texture: true,
                     ..key
                 },
-                shadows,
+                shadow,
                 samples,
             );
             (p.base.clone(), p.light.clone())

@@ -1,6 +1,8 @@
 //! Without a GPU: every shadowed permutation validates with naga, the shadow structs match
 //! their WGSL twins, and `FrameShadows` packs into the records the shaders index.
 
+use std::collections::BTreeSet;
+
 use glam::{Mat4, Vec3};
 
 use super::*;
@@ -269,4 +271,50 @@ fn pcf_only_forward_shader_has_no_moment_code() {
         assert!(full.contains(name), "general shader lacks {name}");
     }
     assert!(lean.contains("textureGatherCompare"));
+}
+
+/// The other modes' shadowed shaders with every feature set they can get from
+/// `stages::shadow_features` (the lean builds included): multi-pass, the light volumes of
+/// deferred and deferred lighting, tiled forward and the tiled-deferred shading pass.
+#[test]
+fn every_mode_validates_with_the_lean_builds() {
+    use crate::render::deferred::volumes::{LightVolumes, VolumeDraw};
+    use crate::render::stages::{light_features, with_shadow_features};
+    use crate::render::tiled::cull;
+    let sets = [FEATURES_ALL, FEATURES_PCF_ONLY, FEATURES_PCF3];
+    for set in sets {
+        for key in ForwardKey::all() {
+            let label = format!("{}{set:?}", key.label());
+            validate(
+                &format!("multipass {label}"),
+                &crate::render::multipass::source_with(key, set),
+            );
+            let tiled = cull::compose(
+                cull::TILED_FORWARD,
+                &with_shadow_features(key.features(), set),
+            );
+            validate(&format!("tiled forward {label}"), &tiled);
+        }
+        for kinds in crate::render::stages::all_light_kinds() {
+            let f = with_shadow_features(light_features(kinds), set);
+            validate(
+                &format!("tiled deferred {kinds:?}{set:?}"),
+                &cull::compose(cull::TILED_DEFERRED, &f),
+            );
+        }
+        for draw in VolumeDraw::ALL {
+            for compose in [
+                crate::render::deferred::light_source as fn(&BTreeSet<&str>) -> String,
+                crate::render::deferred_lighting::accumulate_source,
+            ] {
+                let source = LightVolumes::source_with(compose, draw, set, Default::default());
+                validate(&format!("light volume {draw:?}{set:?}"), &source);
+                assert_eq!(
+                    source.contains("fn shadow_cascade_tint"),
+                    !set.contains(&PCF_ONLY_FEATURE),
+                    "{draw:?}{set:?}"
+                );
+            }
+        }
+    }
 }

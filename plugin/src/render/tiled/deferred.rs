@@ -56,7 +56,9 @@ pub struct TiledDeferredMode {
     textures: Option<Textures>,
     /// By permutation and whether the frame has shadows.
     gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
-    shade_pipelines: HashMap<(LightKinds, bool, stages::Instrument), wgpu::ComputePipeline>,
+    /// By light kinds, shadow features (`stages::shadow_features`) and instrumentation.
+    shade_pipelines:
+        HashMap<(LightKinds, &'static [&'static str], stages::Instrument), wgpu::ComputePipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 5).
     counter: stages::EvalCounter,
     blit: wgpu::RenderPipeline,
@@ -224,9 +226,10 @@ impl TiledDeferredMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         kinds: LightKinds,
-        shadows: bool,
+        shadow: &'static [&'static str],
         count: stages::Instrument,
     ) -> wgpu::ComputePipeline {
+        let shadows = !shadow.is_empty();
         // Group 1 is the culling inputs in both permutations (never empty), the shadow group
         // (compute-visible) follows the mode's group 2.
         let kinds = shade_kinds(kinds);
@@ -244,14 +247,14 @@ impl TiledDeferredMode {
             groups.push(Some(&layouts.shadow));
         }
         self.shade_pipelines
-            .entry((kinds, shadows, count))
+            .entry((kinds, shadow, count))
             .or_insert_with(|| {
                 let label = if shadows {
                     "tile cull + shade+shadows"
                 } else {
                     "tile cull + shade"
                 };
-                let f = stages::with_shadows(stages::light_features(kinds), shadows);
+                let f = stages::with_shadow_features(stages::light_features(kinds), shadow);
                 let source = cull::compose(TILED_DEFERRED, &count.apply(f));
                 cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })
@@ -465,11 +468,12 @@ impl TiledDeferredMode {
                 shadows,
             )
         });
+        // The lean shadow build when the frame allows it.
         let shade = self.shade_pipeline(
             ctx.device,
             ctx.layouts,
             key.kinds,
-            shadows,
+            stages::shadow_features(ctx),
             stages::Instrument::of(ctx),
         );
         self.counter.begin(ctx, encoder);

@@ -223,8 +223,11 @@ pub struct TiledForwardMode {
     prepass: HashMap<u32, wgpu::RenderPipeline>,
     cull: ListCull,
     transparent: Option<TransparentTiles>,
-    /// By permutation, shadows on/off, MSAA samples and counting on/off.
-    pipelines: HashMap<(ForwardKey, bool, u32, stages::Instrument), wgpu::RenderPipeline>,
+    /// By key, shadow features (`stages::shadow_features`), samples and instrumentation.
+    pipelines: HashMap<
+        (ForwardKey, &'static [&'static str], u32, stages::Instrument),
+        wgpu::RenderPipeline,
+    >,
 }
 
 impl TiledForwardMode {
@@ -247,13 +250,14 @@ impl TiledForwardMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadows: bool,
+        shadow: &'static [&'static str],
         samples: u32,
         count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
         let read_layout = self.cull.read_layout();
+        let shadows = !shadow.is_empty();
         self.pipelines
-            .entry((key, shadows, samples, count))
+            .entry((key, shadow, samples, count))
             .or_insert_with(|| {
                 let label = label(key, shadows);
                 let material = key.base_color_texture.then_some(&layouts.material_texture);
@@ -269,7 +273,7 @@ impl TiledForwardMode {
                         source: cull::compose(
                             TILED_FORWARD,
                             &stages::with_early_depth(
-                                count.apply(stages::with_shadows(key.features(), shadows)),
+                                count.apply(stages::with_shadow_features(key.features(), shadow)),
                                 device,
                             ),
                         ),
@@ -334,10 +338,12 @@ impl TiledForwardMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let shadows = ctx.shadow.is_some();
+        // The lean shadow build when the frame allows it (`stages::shadow_features`).
+        let shadow = stages::shadow_features(ctx);
+        let shadows = !shadow.is_empty();
         let count = stages::Instrument::of(ctx);
         self.cull.counter.begin(ctx, encoder);
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples, count);
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadow, samples, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -346,7 +352,7 @@ impl TiledForwardMode {
                     base_color_texture: true,
                     ..key
                 },
-                shadows,
+                shadow,
                 samples,
                 count,
             )

@@ -116,7 +116,8 @@
 //!
 //! ## Adopting shadows in a mode (Forward does this)
 //! ```text
-//! features.insert(shadow::FEATURE) when ctx.shadow.is_some()          // "SHADOWS" permutation
+//! shadow = stages::shadow_features(ctx)     // SHADOWS (+ SHADOW_PCF_ONLY, SHADOW_PCF3), or []
+//! features = stages::with_shadow_features(features, shadow); key pipelines by `shadow`
 //! layouts = shadow::pipeline_layouts(&[frame, material?, mode's group 2?], ctx.layouts)
 //! if let Some(s) = ctx.shadow { s.bind(&mut pass) }                   // groups 1 and 3
 //! ```

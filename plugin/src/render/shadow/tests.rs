@@ -289,21 +289,12 @@ fn every_mode_validates_with_the_lean_builds() {
                 &format!("multipass {label}"),
                 &crate::render::multipass::source_with(key, set),
             );
-        }
-    }
-    // Tiled forward also takes the deferred light loop (`light_loop_features`).
-    for &set in FEATURE_SETS {
-        for key in ForwardKey::all() {
             let tiled = cull::compose(
                 cull::TILED_FORWARD,
                 &with_shadow_features(key.features(), set),
             );
-            validate(&format!("tiled forward {}{set:?}", key.label()), &tiled);
-            let deferred = tiled.contains("shade_deferred_lights(sp, deferred)");
-            assert_eq!(deferred, set.contains(&DEFER_FEATURE), "{set:?}");
+            validate(&format!("tiled forward {label}"), &tiled);
         }
-    }
-    for set in sets {
         for kinds in crate::render::stages::all_light_kinds() {
             let f = with_shadow_features(light_features(kinds), set);
             validate(

@@ -338,9 +338,8 @@ impl TiledForwardMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        // The lean shadow build and the deferred light loop when the frame allows them
-        // (`ShadowBindings::light_loop_features`).
-        let shadow = ctx.shadow.map_or(&[][..], |s| s.light_loop_features());
+        // The lean shadow build when the frame allows it (`stages::shadow_features`).
+        let shadow = stages::shadow_features(ctx);
         let shadows = !shadow.is_empty();
         let count = stages::Instrument::of(ctx);
         self.cull.counter.begin(ctx, encoder);

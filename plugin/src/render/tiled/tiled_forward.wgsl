@@ -36,17 +36,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #else
     let receives = false;
 #endif
-#if SHADOW_DEFER
-    // Shadowed lights are looked up only where they light the pixel (light_loop.inc.wgsl).
-    var deferred = 0u;
-    for (var i = 0u; i < tile_params.first_punctual; i++) {
-        color += shade_light_or_defer(i, sp, receives, &deferred);
-    }
-#else
     for (var i = 0u; i < tile_params.first_punctual; i++) {
         color += shade_light_index(i, sp, receives);
     }
-#endif
     let tile = vec2<u32>(in.clip.xy) / LIST_TILE_SIZE;
     let t = tile.y * tile_params.list_tiles.x + tile.x;
     let n = tile_counts[t];
@@ -57,16 +49,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     // DebugView::TileLightCount: the tile's list length instead of the shading.
     return vec4<f32>(heat(n), 1.0);
 #else
-#if SHADOW_DEFER
-    for (var j = 0u; j < n; j++) {
-        color += shade_light_or_defer(tile_lists[t * TILE_CAPACITY + j], sp, receives, &deferred);
-    }
-    color += shade_deferred_lights(sp, deferred);
-#else
     for (var j = 0u; j < n; j++) {
         color += shade_light_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
     }
-#endif
 #if TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);
 #else

@@ -74,7 +74,34 @@
 //!   masked), so every shadowed light costs its whole lookup at every pixel: the
 //!   `SHADOW_PCF_ONLY` build is straight-line (arithmetic view choice, dithered cascade
 //!   blend, gathered PCF) — measured on `bench shadows --scene shadowed` (16, 0): shading
-//!   overhead 1470 → 592 ms (README "Benchmarks → Shadows").
+//!   overhead 1470 → 592 ms (README "Benchmarks → Shadows"). Two more permutations:
+//!   `SHADOW_PCF3` (every kernel ≤ 3: the gathers' loops get constant bounds and unroll;
+//!   (0, 0) forward pass 22.7 → 20.7 ms) and, Forward only, `SHADOW_DEFER` (2 or more
+//!   shadowed lights, all `FrameLights` entries < 32): the light loop marks the shadowed lights
+//!   that light each pixel and a second loop looks only those up — a loop's trip count is the
+//!   one thing llvmpipe does not run regardless (the most any lane needs). (16, 0) shading
+//!   overhead 85.9 → 41.0 ms, (4, 4) 53.4 → 35.8 (lavapipe, 2 cores, load ≈ 1.5).
+//!
+//! ## Where a lookup's time goes (lavapipe, (0, 0), one sun, 960×540, forward pass ms)
+//! Measured by swapping the lean lookup for variants (2026-12-14, load ≈ 1.5): no lookup 7.4;
+//! view choice + matrix + coordinates but no tap 15.8; + one compare tap 17.3 or one gather
+//! 17.3; + 4 filtered compare taps 21.9; + 4 gathers in runtime loops 22.3 (the build before
+//! `SHADOW_PCF3`), unrolled 19.4–20.7; 16 `textureLoad` + manual compare 26.9; without the
+//! cascade dither −0.9. So about 60 % is the coordinate work, mostly the ~35 scalar loads from
+//! storage buffers (llvmpipe loads a storage buffer lane by lane with a branch per lane: 4
+//! matrices from storage cost ≈ 9 ms, from a uniform buffer ≈ 5 ms) — but moving the lights and
+//! views to uniform buffers gained nothing measurable in the real lookup (15.8 → 15.2 ms
+//! coordinates only, 22.3 → 22.3 whole), so they stay in storage buffers (no size cap).
+//!
+//! ## The `shadows` pass on lavapipe (`bench shadows --scene shadowed`, 2048² tiles, load ≈ 1)
+//! Per texel: `LoadOp::Clear` ≈ 0.4 ns, a tile's clear triangle ≈ 0.75 ns, the casters (floor
+//! and cubes) ≈ 0.8 ns per tile texel ((0, 0): 4 cascades 19.9 ms, without casters 7.6, with
+//! clear triangles instead of `LoadOp::Clear` 32.5). A render pass on the atlas also costs
+//! ≈ 0.09 ns per *atlas* texel whatever it draws (`views` lines, one pass per view: a 2048²
+//! view's casters 6 ms in a 4096² atlas (cascade), 11 in 8192², 27 in 16384² (spots)): one pass
+//! holds all views. Tried and not taken: `Depth16Unorm` (−9 % on the pass, but a 16-bit depth
+//! changes what the hardware bias means and the measured errors), back-face culling (−3 %,
+//! but single-sided casters must cast, see "Culling and bias").
 //!
 //! ## Cost (lavapipe, 2 cores, 1024² tiles; `tests/shadows.rs`, test `timing`)
 //! - `shadows` pass, every view re-rendered: spot (1 tile) ≈ 5 ms, point (6) ≈ 13 ms,
@@ -89,7 +116,8 @@
 //!
 //! ## Adopting shadows in a mode (Forward does this)
 //! ```text
-//! features.insert(shadow::FEATURE) when ctx.shadow.is_some()          // "SHADOWS" permutation
+//! shadow = stages::shadow_features(ctx)     // SHADOWS (+ SHADOW_PCF_ONLY, SHADOW_PCF3), or []
+//! features = stages::with_shadow_features(features, shadow); key pipelines by `shadow`
 //! layouts = shadow::pipeline_layouts(&[frame, material?, mode's group 2?], ctx.layouts)
 //! if let Some(s) = ctx.shadow { s.bind(&mut pass) }                   // groups 1 and 3
 //! ```
@@ -132,8 +160,30 @@ pub const FEATURE: &str = "SHADOWS";
 /// moment and PCSS paths out of `shadow.inc.wgsl` (llvmpipe runs untaken branches masked;
 /// they made the PCF forward pass 2.6× slower). Modes get both from [`ShadowBindings::features`].
 pub const PCF_ONLY_FEATURE: &str = "SHADOW_PCF_ONLY";
+/// Forward's light loop with the shadowed lights' lookups deferred to a second loop over the
+/// lights that light each pixel (light_loop.inc.wgsl): chosen when the frame has 2 or more
+/// shadowed lights, every one a `FrameLights` entry below [`DEFER_MAX_LIGHTS`] (one bit each).
+pub const DEFER_FEATURE: &str = "SHADOW_DEFER";
+/// The deferred light loop marks lights in one u32.
+pub const DEFER_MAX_LIGHTS: u32 = 32;
+/// With [`PCF_ONLY_FEATURE`], when every shadowed light is `Hard` or `Pcf` with kernel ≤ 3:
+/// the gathered PCF's loops get constant bounds (unrolled; see `shadow_pcf`).
+pub const PCF3_FEATURE: &str = "SHADOW_PCF3";
 const FEATURES_ALL: &[&str] = &[FEATURE];
 const FEATURES_PCF_ONLY: &[&str] = &[FEATURE, PCF_ONLY_FEATURE];
+const FEATURES_PCF3: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE];
+const FEATURES_ALL_DEFER: &[&str] = &[FEATURE, DEFER_FEATURE];
+const FEATURES_PCF_ONLY_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, DEFER_FEATURE];
+const FEATURES_PCF3_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE, DEFER_FEATURE];
+/// Every shadow feature set a frame can ask for (naga validation).
+pub const FEATURE_SETS: &[&[&str]] = &[
+    FEATURES_ALL,
+    FEATURES_PCF_ONLY,
+    FEATURES_PCF3,
+    FEATURES_ALL_DEFER,
+    FEATURES_PCF_ONLY_DEFER,
+    FEATURES_PCF3_DEFER,
+];
 
 /// The bind group index of the sampling resources (see `shadow.inc.wgsl`).
 pub const GROUP: u32 = 3;
@@ -165,6 +215,10 @@ pub struct ShadowBindings<'a> {
     pub material_placeholder: &'a wgpu::BindGroup,
     /// Every shadowed light is `Hard` or `Pcf` this frame.
     pub pcf_only: bool,
+    /// With `pcf_only`: every PCF kernel is ≤ 3.
+    pub pcf3: bool,
+    /// Forward may defer the lookups ([`DEFER_FEATURE`]) this frame.
+    pub defer: bool,
 }
 
 impl ShadowBindings<'_> {
@@ -172,10 +226,21 @@ impl ShadowBindings<'_> {
     /// [`PCF_ONLY_FEATURE`] when no light needs the moment or PCSS paths (a mode that keys its
     /// pipelines by these gets the faster shader; one that only adds `FEATURE` stays correct).
     pub fn features(&self) -> &'static [&'static str] {
-        if self.pcf_only {
-            FEATURES_PCF_ONLY
-        } else {
-            FEATURES_ALL
+        match (self.pcf_only, self.pcf3) {
+            (true, true) => FEATURES_PCF3,
+            (true, false) => FEATURES_PCF_ONLY,
+            _ => FEATURES_ALL,
+        }
+    }
+
+    /// [`ShadowBindings::features`] plus [`DEFER_FEATURE`] when the frame allows it: for
+    /// shaders with Forward's light loop over every light (forward.wgsl).
+    pub fn light_loop_features(&self) -> &'static [&'static str] {
+        match (self.pcf_only, self.pcf3, self.defer) {
+            (true, true, true) => FEATURES_PCF3_DEFER,
+            (true, false, true) => FEATURES_PCF_ONLY_DEFER,
+            (false, _, true) => FEATURES_ALL_DEFER,
+            _ => self.features(),
         }
     }
 
@@ -230,9 +295,12 @@ pub struct ShadowStage {
     moments: moments::MomentStage,
     debug: ShadowDebug,
     pcf_only: bool,
+    pcf3: bool,
+    defer: bool,
     active: bool,
     profile: bool,
     lean: bool,
+    defer_allowed: bool,
 }
 
 impl ShadowStage {
@@ -287,9 +355,12 @@ impl ShadowStage {
             moments: moments::MomentStage::new(device),
             debug: ShadowDebug::Off,
             pcf_only: true,
+            pcf3: true,
+            defer: false,
             active: false,
             profile: false,
             lean: true,
+            defer_allowed: true,
         }
     }
 
@@ -319,6 +390,12 @@ impl ShadowStage {
         self.lean = on;
     }
 
+    /// Off: Forward never defers the shadow lookups ([`DEFER_FEATURE`]; tests compare the
+    /// two loops). On by default.
+    pub fn set_defer(&mut self, on: bool) {
+        self.defer_allowed = on;
+    }
+
     /// The moment atlas format, while the frame has a moment-technique light.
     pub fn moment_format(&self) -> Option<wgpu::TextureFormat> {
         self.moments.format()
@@ -331,6 +408,8 @@ impl ShadowStage {
             group,
             material_placeholder: &self.placeholder,
             pcf_only: self.pcf_only,
+            pcf3: self.pcf3,
+            defer: self.defer,
         })
     }
 
@@ -389,6 +468,22 @@ impl ShadowStage {
                         | crate::shadow::ShadowTechnique::Pcf { .. }
                 )
             });
+        self.pcf3 = shadows.lights.iter().all(|l| match l.technique {
+            crate::shadow::ShadowTechnique::Pcf { kernel } => kernel <= 3,
+            _ => true,
+        });
+        // Deferring pays for itself from two shadowed lights on (one: the second loop's
+        // bookkeeping and second BRDF evaluation cost more than nothing skipped; measured in
+        // "Cost" above).
+        let shadowed: Vec<u32> = shadows
+            .lights
+            .iter()
+            .filter(|l| !l.views.is_empty())
+            .map(|l| l.frame_light)
+            .collect();
+        self.defer = self.defer_allowed
+            && shadowed.len() >= 2
+            && shadowed.iter().all(|&i| i < DEFER_MAX_LIGHTS);
         // The moment atlas, only while a light uses moments.
         let techniques = || shadows.lights.iter().map(|l| &l.technique);
         let format = moments::moment_format(techniques(), self.moments.f32_filterable);

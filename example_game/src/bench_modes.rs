@@ -224,7 +224,11 @@ pub fn run(args: &Args, quick: bool) -> Result<(), String> {
         Some(m) => vec![RenderMode::Forward, m],
         // Forward first: every other mode's `vs_forward` divides by its time at the same N.
         None => std::iter::once(RenderMode::Forward)
-            .chain(RenderMode::ALL.into_iter().filter(|m| *m != RenderMode::Forward))
+            .chain(
+                RenderMode::ALL
+                    .into_iter()
+                    .filter(|m| *m != RenderMode::Forward),
+            )
             .collect(),
     };
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;

@@ -95,7 +95,18 @@ pub struct GpuClusterParams {
 /// Feature set of a permutation: the forward one plus `PUNCTUAL` when point or spot lights
 /// are present, plus `SHADOWS` when `shadows` (bind group 3).
 pub fn features(key: ForwardKey, shadows: bool) -> BTreeSet<&'static str> {
-    let mut f = stages::with_shadows(key.features(), shadows);
+    let shadow: &[&str] = if shadows {
+        &[crate::render::shadow::FEATURE]
+    } else {
+        &[]
+    };
+    features_with(key, shadow)
+}
+
+/// [`features`] with the frame's shadow features (`stages::shadow_features`: the lean build's
+/// when the frame allows it).
+pub fn features_with(key: ForwardKey, shadow: &[&'static str]) -> BTreeSet<&'static str> {
+    let mut f = stages::with_shadow_features(key.features(), shadow);
     if key.kinds.point || key.kinds.spot {
         f.insert("PUNCTUAL");
     }
@@ -111,7 +122,7 @@ pub fn source_with(key: ForwardKey, shadows: bool, count: bool) -> String {
     compose_features(&stages::with_counting(features(key, shadows), count))
 }
 
-fn compose_features(features: &BTreeSet<&'static str>) -> String {
+pub(crate) fn compose_features(features: &BTreeSet<&'static str>) -> String {
     let lookup = |name: &str| {
         if name == "clustered.wgsl" {
             Some(CLUSTERED_WGSL)
@@ -163,9 +174,11 @@ pub struct ClusteredMode {
     table: wgpu::Buffer,
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
-    /// By permutation and whether the frame has shadows.
-    /// By permutation, shadows on/off, MSAA samples and counting on/off.
-    pipelines: HashMap<(ForwardKey, bool, u32, stages::Instrument), wgpu::RenderPipeline>,
+    /// By permutation, shadow features (`stages::shadow_features`), MSAA samples and counting.
+    pipelines: HashMap<
+        (ForwardKey, &'static [&'static str], u32, stages::Instrument),
+        wgpu::RenderPipeline,
+    >,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
     counter: stages::EvalCounter,
     /// The transparent pass's.
@@ -260,14 +273,15 @@ impl ClusteredMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadows: bool,
+        shadow: &'static [&'static str],
         samples: u32,
         count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
         let prepass = self.prepass.is_some() && samples == 1;
         let own = &self.layout;
+        let shadows = !shadow.is_empty();
         self.pipelines
-            .entry((key, shadows, samples, count))
+            .entry((key, shadow, samples, count))
             .or_insert_with(|| {
                 let texture = key.base_color_texture.then_some(&layouts.material_texture);
                 let groups = stages::shadowed_layouts(
@@ -280,7 +294,7 @@ impl ClusteredMode {
                     stages::MeshPipelineDesc {
                         label: &label(key, shadows),
                         source: {
-                            let f = count.apply(features(key, shadows));
+                            let f = count.apply(features_with(key, shadow));
                             compose_features(&stages::with_early_depth(f, device))
                         },
                         layouts: &groups,
@@ -381,9 +395,11 @@ impl ClusteredMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let shadows = ctx.shadow.is_some();
+        // The lean shadow build when the frame allows it (`stages::shadow_features`).
+        let shadow = stages::shadow_features(ctx);
+        let shadows = !shadow.is_empty();
         let count = stages::Instrument::of(ctx);
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadows, samples, count);
+        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadow, samples, count);
         let textured = ctx.any_textured().then(|| {
             self.pipeline(
                 ctx.device,
@@ -392,7 +408,7 @@ impl ClusteredMode {
                     base_color_texture: true,
                     ..key
                 },
-                shadows,
+                shadow,
                 samples,
                 count,
             )

@@ -294,6 +294,11 @@ fn every_mode_validates_with_the_lean_builds() {
                 &with_shadow_features(key.features(), set),
             );
             validate(&format!("tiled forward {label}"), &tiled);
+            let clustered = crate::render::clustered::features_with(key, set);
+            validate(
+                &format!("clustered {label}"),
+                &crate::render::clustered::compose_features(&clustered),
+            );
         }
         for kinds in crate::render::stages::all_light_kinds() {
             let f = with_shadow_features(light_features(kinds), set);

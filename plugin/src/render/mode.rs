@@ -9,7 +9,7 @@
 //! | `TiledForward` | depth pre-pass, light lists per 8×8 list tile (compute, culled per 16×16 tile then per list tile), forward with the list tile's list | O(pixels·lights per list tile) |
 //! | `TiledDeferred` | G-buffer, one compute pass: cull per 16×16 tile and 8×8 list tile, shade its pixels | O(pixels·lights per list tile) |
 //! | `Clustered` | froxel light lists (16×16-px tiles × 96 depth slices, CPU), forward with the cluster's list | O(pixels·lights per cluster) |
-//! | `Auto` | `Forward` with no visible lights, `Clustered` otherwise (the measured crossover) | |
+//! | `Auto` | `Forward` with no visible lights, `Clustered` up to 3000, `TiledForward` beyond (the measured crossovers) | |
 
 use std::fmt;
 use std::str::FromStr;
@@ -62,10 +62,20 @@ impl RenderMode {
     /// never slower, so `Auto` uses it as soon as there is a light.
     pub const AUTO_CROSSOVER_LIGHTS: usize = 1;
 
+    /// Visible-light count from which `Auto` takes `TiledForward` instead of `Clustered`.
+    /// Quiet `bench modes` (lavapipe, 960×540, 2026-12-14), wall ms per frame (GPU plus the
+    /// clustered CPU light assignment, which grows with the list entries): N = 1024 clustered
+    /// 161 vs tiled-forward 183; N = 2048 310 vs 321; N = 4096 594 vs 558. The crossover lies
+    /// between 2048 and 4096; this is their geometric mean (≈ 2900), rounded.
+    pub const AUTO_TILED_LIGHTS: usize = 3000;
+
     /// The concrete mode `Auto` stands for with `visible_lights` lights.
     pub fn resolve(self, visible_lights: usize) -> RenderMode {
         match self {
             RenderMode::Auto if visible_lights < Self::AUTO_CROSSOVER_LIGHTS => RenderMode::Forward,
+            RenderMode::Auto if visible_lights >= Self::AUTO_TILED_LIGHTS => {
+                RenderMode::TiledForward
+            }
             RenderMode::Auto => RenderMode::Clustered,
             m => m,
         }
@@ -233,6 +243,8 @@ mod tests {
     fn auto_switches_at_the_crossover() {
         assert_eq!(RenderMode::Auto.resolve(0), RenderMode::Forward);
         assert_eq!(RenderMode::Auto.resolve(1000), RenderMode::Clustered);
+        assert_eq!(RenderMode::Auto.resolve(2999), RenderMode::Clustered);
+        assert_eq!(RenderMode::Auto.resolve(4096), RenderMode::TiledForward);
         assert_eq!(RenderMode::Deferred.resolve(1), RenderMode::Deferred);
     }
 }

@@ -280,10 +280,34 @@ pub fn prepare_shadow_views(
         );
         let li = lights_out.len();
         let mut views_out = Vec::with_capacity(keys.len());
+        // Casters whose shadow can reach no receiver are left out of every view of the light
+        // (`shadow_reaches_a_receiver`): e.g. a floor under everything, which would fill every
+        // tile for nothing.
+        // Only for depth-compare techniques: the moment techniques filter the receiver's own
+        // depth together with the occluders' (without it their penumbrae bleed).
+        let compares = matches!(
+            technique,
+            ShadowTechnique::Hard | ShadowTechnique::Pcf { .. } | ShadowTechnique::Pcss { .. }
+        );
+        let useful: Vec<bool> = (0..draws.items.len())
+            .map(|i| {
+                is_caster[i]
+                    && (!compares
+                        || shadow_reaches_a_receiver(
+                            c.kind,
+                            gpu,
+                            bounds[i],
+                            i,
+                            &bounds,
+                            &receives_shadow,
+                            scene,
+                        ))
+            })
+            .collect();
         for ((key, rect), g) in keys.into_iter().zip(rects).zip(geometry) {
             let frustum = Frustum::from_clip(&g.clip_from_world);
             let casters: Vec<u32> = (0..draws.items.len())
-                .filter(|&i| is_caster[i] && frustum.intersects_aabb(bounds[i].0, bounds[i].1))
+                .filter(|&i| useful[i] && frustum.intersects_aabb(bounds[i].0, bounds[i].1))
                 .map(|i| i as u32)
                 .collect();
             let entities: Vec<Entity> = casters
@@ -423,6 +447,64 @@ pub fn prepare_shadow_views(
         counts,
     });
     stats.record_cpu("prepare_shadow_views", start.elapsed());
+}
+
+/// Can the caster with world box `caster` (draw `index`) shadow any receiver of this light?
+/// Its shadow volume — the box swept away from the light, to the light's range for spot and
+/// point lights, across the casters' bounds for directional ones — is bounded by a box, which
+/// must overlap the box of some shadow receiver by more than a hair (1e-4 of its size) on every
+/// axis: touching, like a cube resting on a floor, is not shadowing. The caster counts as a
+/// receiver of itself unless its box is flat (an axis-aligned plane cannot shadow itself).
+/// Conservative: `true` when unsure (light inside the box, non-finite bounds, or more than
+/// 4096 draws, where the pairwise test would cost more than it saves).
+fn shadow_reaches_a_receiver(
+    kind: ShadowLightKind,
+    gpu: &GpuLight,
+    caster: (Vec3, Vec3),
+    index: usize,
+    bounds: &[(Vec3, Vec3)],
+    receives: &[bool],
+    scene: Option<(Vec3, Vec3)>,
+) -> bool {
+    let (lo, hi) = caster;
+    if bounds.len() > 4096 || !lo.is_finite() || !hi.is_finite() {
+        return true;
+    }
+    let (vlo, vhi) = match kind {
+        ShadowLightKind::Directional => {
+            let Some((slo, shi)) = scene else {
+                return true;
+            };
+            let sweep = Vec3::from_array(gpu.direction).normalize_or_zero() * (shi - slo).length();
+            (lo + sweep.min(Vec3::ZERO), hi + sweep.max(Vec3::ZERO))
+        }
+        ShadowLightKind::Spot | ShadowLightKind::Point => {
+            let p = Vec3::from_array(gpu.position);
+            if p.cmpge(lo).all() && p.cmple(hi).all() {
+                return true;
+            }
+            let (mut vlo, mut vhi) = (lo, hi);
+            for k in 0..8 {
+                let c = Vec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
+                let d = c - p;
+                let far = p + d.normalize_or_zero() * d.length().max(gpu.range);
+                (vlo, vhi) = (vlo.min(far), vhi.max(far));
+            }
+            (vlo, vhi)
+        }
+    };
+    let flat = (hi - lo).min_element() <= 0.0;
+    bounds
+        .iter()
+        .zip(receives)
+        .enumerate()
+        .any(|(j, (&(rlo, rhi), &receives))| {
+            if !receives || (j == index && flat) || !rlo.is_finite() || !rhi.is_finite() {
+                return false;
+            }
+            let eps = 1e-4 * (1.0 + (rhi - rlo).max_element());
+            (vhi.min(rhi) - vlo.max(rlo)).cmpgt(Vec3::splat(eps)).all()
+        })
 }
 
 /// The view-depth range (metres along the camera's forward axis, from the camera) of the

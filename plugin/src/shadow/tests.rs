@@ -254,10 +254,11 @@ fn a_thousand_spots_overflow_the_atlas_gracefully() {
 fn markers_exclude_casters_and_receivers() {
     let (mut world, mut schedule, cube) = setup();
     let a = spawn_cube(&mut world, cube, Vec3::ZERO);
+    // Between the spot and `a`, so that once it casts, its shadow reaches a receiver.
     let b = world
         .spawn((
             Mesh3d(cube),
-            Transform::from_translation(Vec3::X),
+            Transform::from_translation(Vec3::new(0.0, 2.0, 0.0)),
             NotShadowCaster,
             NotShadowReceiver,
         ))
@@ -368,4 +369,45 @@ fn pcf_bias_grows_with_the_kernel_footprint() {
         ..b
     };
     assert_eq!(big.for_technique(&pcf(7)).normal_offset_texels, 8.0);
+}
+
+/// A floor under everything casts onto no receiver, so it is in no view's caster list (it
+/// would fill every tile for nothing); a cube over it is. With a moment technique (VSM) the
+/// floor stays: its depth is what the moments blend with at the cube's shadow edge.
+#[test]
+fn casters_whose_shadow_reaches_no_receiver_are_left_out() {
+    for (technique, floor_listed) in [
+        (ShadowTechnique::Pcf { kernel: 3 }, false),
+        (ShadowTechnique::Hard, false),
+        (
+            ShadowTechnique::Vsm {
+                blur_radius: 1,
+                bleed_reduction: 0.2,
+            },
+            true,
+        ),
+    ] {
+        let (mut world, mut schedule, cube) = setup();
+        let plane = world
+            .resource_mut::<MeshStore>()
+            .add(primitives::plane(20.0, 20.0));
+        let floor = world.spawn((Mesh3d(plane), Transform::default())).id();
+        let c = spawn_cube(&mut world, cube, Vec3::new(0.0, 0.5, 0.0));
+        let spot = spot_at(&mut world, Vec3::new(0.0, 4.0, 0.0));
+        world.get_mut::<ShadowSettings>(spot).unwrap().technique = technique;
+        schedule.run(&mut world);
+        let items: Vec<Entity> = world
+            .resource::<FrameDraws>()
+            .items
+            .iter()
+            .map(|d| d.entity)
+            .collect();
+        let casters: Vec<Entity> = shadows(&world).lights[0].views[0]
+            .casters
+            .iter()
+            .map(|&i| items[i as usize])
+            .collect();
+        assert!(casters.contains(&c), "{technique:?}");
+        assert_eq!(casters.contains(&floor), floor_listed, "{technique:?}");
+    }
 }

@@ -258,11 +258,7 @@ pub fn compute_cascades(
             let mut reach = away;
             if let Some((lo, hi)) = casters {
                 for c in 0..8 {
-                    let p = DVec3::new(
-                        if c & 1 == 0 { lo.x } else { hi.x },
-                        if c & 2 == 0 { lo.y } else { hi.y },
-                        if c & 4 == 0 { lo.z } else { hi.z },
-                    );
+                    let p = super::views::box_corner(lo, hi, c);
                     // Distance toward the light from the (snapped) centre plane.
                     let toward = q.z - p.dot(fwd);
                     if toward.is_finite() {

@@ -40,6 +40,19 @@ fn spot_at(world: &mut World, at: Vec3) -> Entity {
         .id()
 }
 
+/// The entity of every draw, in `FrameDraws` order.
+fn draw_entities(world: &World) -> Vec<Entity> {
+    let items = &world.resource::<FrameDraws>().items;
+    items.iter().map(|d| d.entity).collect()
+}
+
+/// The casters of the first shadowed light's first view.
+fn first_view_casters(world: &World) -> Vec<Entity> {
+    let items = draw_entities(world);
+    let view = &shadows(world).lights[0].views[0];
+    view.casters.iter().map(|&i| items[i as usize]).collect()
+}
+
 fn shadows(world: &World) -> &FrameShadows {
     world.resource::<FrameShadows>()
 }
@@ -265,19 +278,9 @@ fn markers_exclude_casters_and_receivers() {
         .id();
     spot_at(&mut world, Vec3::new(0.0, 4.0, 0.0));
     schedule.run(&mut world);
-    let items: Vec<Entity> = world
-        .resource::<FrameDraws>()
-        .items
-        .iter()
-        .map(|d| d.entity)
-        .collect();
+    assert_eq!(first_view_casters(&world), vec![a]);
+    let items = draw_entities(&world);
     let s = shadows(&world);
-    let casters: Vec<Entity> = s.lights[0].views[0]
-        .casters
-        .iter()
-        .map(|&i| items[i as usize])
-        .collect();
-    assert_eq!(casters, vec![a]);
     let receives: Vec<(Entity, bool)> = items
         .iter()
         .copied()
@@ -396,17 +399,7 @@ fn casters_whose_shadow_reaches_no_receiver_are_left_out() {
         let spot = spot_at(&mut world, Vec3::new(0.0, 4.0, 0.0));
         world.get_mut::<ShadowSettings>(spot).unwrap().technique = technique;
         schedule.run(&mut world);
-        let items: Vec<Entity> = world
-            .resource::<FrameDraws>()
-            .items
-            .iter()
-            .map(|d| d.entity)
-            .collect();
-        let casters: Vec<Entity> = shadows(&world).lights[0].views[0]
-            .casters
-            .iter()
-            .map(|&i| items[i as usize])
-            .collect();
+        let casters = first_view_casters(&world);
         assert!(casters.contains(&c), "{technique:?}");
         assert_eq!(casters.contains(&floor), floor_listed, "{technique:?}");
     }

@@ -157,13 +157,7 @@ impl Frustum {
     /// extremes over the clipped polygons' vertices. For a floor reaching behind the camera
     /// this is the depth range the camera actually sees of it, not the box's.
     pub fn clipped_extent(&self, lo: DVec3, hi: DVec3, axis: DVec3) -> Option<(f64, f64)> {
-        let corner = |i: usize| {
-            DVec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            )
-        };
+        let corner = |i: usize| box_corner(lo, hi, i);
         // Faces as corner indices (x−, x+, y−, y+, z−, z+), each a loop.
         const FACES: [[usize; 4]; 6] = [
             [0, 2, 6, 4],
@@ -201,6 +195,15 @@ impl Frustum {
         }
         range
     }
+}
+
+/// Corner `i` (0..8) of the box `lo..hi`: bit 0 picks x, bit 1 y, bit 2 z (set: `hi`).
+pub fn box_corner(lo: DVec3, hi: DVec3, i: usize) -> DVec3 {
+    DVec3::new(
+        if i & 1 == 0 { lo.x } else { hi.x },
+        if i & 2 == 0 { lo.y } else { hi.y },
+        if i & 4 == 0 { lo.z } else { hi.z },
+    )
 }
 
 /// World AABB of a local AABB under `world_from_local` (Arvo's method).

@@ -21,6 +21,28 @@ pub struct Row {
     pub wall_ms: f64,
 }
 
+/// GPU ms per pass name over a run of frames (passes of one name in a frame summed).
+#[derive(Default)]
+pub struct PassTimes(std::collections::BTreeMap<String, Vec<f64>>);
+
+impl PassTimes {
+    /// Adds one frame's timed passes (`Renderer::wait_idle`).
+    pub fn add_frame(&mut self, timed: &[(String, f64)]) {
+        let mut frame: std::collections::BTreeMap<&str, f64> = Default::default();
+        for (name, ms) in timed {
+            *frame.entry(name).or_default() += ms;
+        }
+        for (name, ms) in frame {
+            self.0.entry(name.to_string()).or_default().push(ms);
+        }
+    }
+
+    /// The median of each pass, by name.
+    pub fn medians(self) -> impl Iterator<Item = (String, f64)> {
+        self.0.into_iter().map(|(k, v)| (k, median(v)))
+    }
+}
+
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     if v.is_empty() {

@@ -112,7 +112,7 @@ fn time_case(
     let view = crate::bench::offscreen_view(renderer, size, "bench modes target");
     let (mut warmup, mut frames) = if quick { (2, 10) } else { (5, 30) };
     let (mut gpu, mut wall, mut cpu_list) = (Vec::new(), Vec::new(), Vec::new());
-    let mut per_pass: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    let mut per_pass = crate::bench::PassTimes::default();
     let mut i = 0;
     while i < warmup + frames {
         // Mark the light list changed each frame so the renderer re-uploads it and rebuilds
@@ -143,13 +143,7 @@ fn time_case(
             if !passes.is_empty() {
                 gpu.push(passes.iter().map(|(_, ms)| ms).sum());
             }
-            let mut frame: std::collections::BTreeMap<String, f64> = Default::default();
-            for (name, ms) in &passes {
-                *frame.entry(name.clone()).or_default() += ms;
-            }
-            for (name, ms) in frame {
-                per_pass.entry(name).or_default().push(ms);
-            }
+            per_pass.add_frame(&passes);
         }
         i += 1;
     }
@@ -180,7 +174,7 @@ fn time_case(
         cpu_render_ms: median(cpu_list),
         pairs,
         evals,
-        passes: per_pass.into_iter().map(|(k, v)| (k, median(v))).collect(),
+        passes: per_pass.medians().collect(),
     })
 }
 

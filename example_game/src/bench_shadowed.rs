@@ -32,7 +32,7 @@ struct Timing {
 fn time_frames(r: &mut Renderer, game: &mut Game, warmup: usize, frames: usize) -> Timing {
     let view = crate::bench::offscreen_view(r, TIME_SIZE, "bench shadowed target");
     let (mut wall, mut gpu) = (Vec::new(), Vec::new());
-    let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut passes = crate::bench::PassTimes::default();
     for i in 0..warmup + frames {
         game.advance(1.0 / 60.0);
         let start = std::time::Instant::now();
@@ -45,19 +45,13 @@ fn time_frames(r: &mut Renderer, game: &mut Game, warmup: usize, frames: usize) 
         if i >= warmup {
             wall.push(start.elapsed().as_secs_f64() * 1e3);
             gpu.push(timed.iter().map(|p| p.1).sum());
-            let mut frame: BTreeMap<String, f64> = BTreeMap::new();
-            for (name, ms) in timed {
-                *frame.entry(name).or_default() += ms;
-            }
-            for (name, ms) in frame {
-                passes.entry(name).or_default().push(ms);
-            }
+            passes.add_frame(&timed);
         }
     }
     Timing {
         wall: median(wall),
         gpu: median(gpu),
-        passes: passes.into_iter().map(|(k, v)| (k, median(v))).collect(),
+        passes: passes.medians().collect(),
     }
 }
 

@@ -515,18 +515,21 @@ fn visible_receiver_depths(
     bounds: &[(Vec3, Vec3)],
     receives: &[bool],
 ) -> Option<(f64, f64)> {
-    let frustum = Frustum::from_clip(&view.clip_from_world.as_dmat4());
+    // Camera-relative, so the clip keeps its precision far from the origin.
+    let frustum = Frustum::from_clip(
+        &(view.clip_from_world.as_dmat4() * glam::DMat4::from_translation(cam.position)),
+    );
     let mut range: Option<(f64, f64)> = None;
     for (&(lo, hi), &receives) in bounds.iter().zip(receives) {
-        if !receives || !lo.is_finite() || !hi.is_finite() || !frustum.intersects_aabb(lo, hi) {
+        if !receives || !lo.is_finite() || !hi.is_finite() {
             continue;
         }
         let (lo, hi) = (lo.as_dvec3() - cam.position, hi.as_dvec3() - cam.position);
-        // Camera-relative, so the clip keeps its precision far from the origin.
-        let relative = Frustum::from_clip(
-            &(view.clip_from_world.as_dmat4() * glam::DMat4::from_translation(cam.position)),
-        );
-        if let Some((a, b)) = relative.clipped_extent(lo, hi, cam.forward) {
+        // The box test first: cheaper than clipping six faces, and rejects most boxes.
+        if !frustum.intersects_aabb(lo.as_vec3(), hi.as_vec3()) {
+            continue;
+        }
+        if let Some((a, b)) = frustum.clipped_extent(lo, hi, cam.forward) {
             let (a, b) = (a.max(cam.near_m), b.max(cam.near_m));
             range = Some(range.map_or((a, b), |(x, y)| (x.min(a), y.max(b))));
         }

@@ -190,7 +190,9 @@ pub fn slice_of(depth: f32, start: f32, scale: f32, slices: u32) -> u32 {
         .clamp(0.0, (slices - 1) as f32) as u32
 }
 
-/// View-space AABB (`x, y, depth`) of cluster (x, y, slice) with slice depths `zn..zf`.
+/// View-space AABB (`x, y, depth`) of cluster (x, y, slice) with slice depths `zn..zf`,
+/// computed cluster by cluster: the tests' oracle for [`SliceBoxes::bin`]'s per-row runs.
+#[cfg(test)]
 pub fn cluster_aabb(
     view: &ClusterView,
     grid: &ClusterGrid,
@@ -207,6 +209,7 @@ pub fn cluster_aabb(
 }
 
 /// View-space AABB of the screen rectangle `nx × ny` (NDC, ascending) between depths `zn..zf`.
+#[cfg(test)]
 fn ndc_box_aabb(view: &ClusterView, nx: [f32; 2], ny: [f32; 2], zn: f32, zf: f32) -> (Vec3, Vec3) {
     let (sx, sy) = (view.proj_scale.x, view.proj_scale.y);
     let lo = Vec3::new(
@@ -228,21 +231,20 @@ pub fn sphere_touches_aabb(center: Vec3, radius: f32, lo: Vec3, hi: Vec3) -> boo
     d.length_squared() <= radius * radius
 }
 
-/// The depth range `(start, far)` the slices span for these lights: the nearest and deepest
-/// reach of any light sphere, clamped to `near…` (`far` at least `2·near`, `start` below `far`).
-pub fn light_depth_range(view: &ClusterView, lights: &[GpuLight]) -> (f32, f32) {
-    let (lo, hi) = lights
-        .iter()
-        .filter_map(|l| view_sphere(view, l))
-        .filter(|(c, r)| c.z + r >= view.near)
+/// The depth range `(start, far)` the slices span for these view spheres (`view_sphere`): the
+/// nearest and deepest reach of any sphere, clamped to `near…` (`far` at least `2·near`,
+/// `start` below `far`).
+fn light_depth_range(near: f32, spheres: impl Iterator<Item = (Vec3, f32)>) -> (f32, f32) {
+    let (lo, hi) = spheres
+        .filter(|(c, r)| c.z + r >= near)
         .fold((f32::INFINITY, 0.0f32), |(lo, hi), (c, r)| {
             (lo.min(c.z - r), hi.max(c.z + r))
         });
-    let far = (hi * 1.001).max(2.0 * view.near);
+    let far = (hi * 1.001).max(2.0 * near);
     let start = if lo.is_finite() {
-        (lo * 0.999).max(view.near)
+        (lo * 0.999).max(near)
     } else {
-        view.near
+        near
     };
     (start.min(far / 1.01), far)
 }
@@ -261,7 +263,9 @@ pub fn light_depth_range(view: &ClusterView, lights: &[GpuLight]) -> (f32, f32) 
 /// lights are visited in list order, so each cluster's lights come out ascending.
 pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid) -> ClusterLists {
     let [gx, gy, gz] = grid.dims;
-    let (start, far) = light_depth_range(view, lights);
+    // Each light's view sphere once: the depth range and the binning both need it.
+    let spheres: Vec<Option<(Vec3, f32)>> = lights.iter().map(|l| view_sphere(view, l)).collect();
+    let (start, far) = light_depth_range(view.near, spheres.iter().flatten().copied());
     let mut lists = ClusterLists {
         start,
         far,
@@ -277,9 +281,10 @@ pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid
     // Per light in list order: its view sphere and slice span (`None`: in every cluster).
     let spans: Vec<(u32, Option<(Vec3, f32)>, u32, u32)> = lights
         .iter()
+        .zip(&spheres)
         .enumerate()
         .skip(lists.directional as usize)
-        .filter_map(|(li, light)| match view_sphere(view, light) {
+        .filter_map(|(li, (light, &sphere))| match sphere {
             None => (light.kind == LIGHT_DIRECTIONAL).then_some((li as u32, None, 0, gz - 1)),
             Some((c, r)) if c.z + r >= view.near => Some((
                 li as u32,

@@ -147,17 +147,15 @@ pub const SHADOW_DEBUG_CASCADES: u32 = 1;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuShadowGlobals {
     pub camera_position: [f32; 3],
-    /// 1 / atlas edge.
-    pub atlas_texel: f32,
-    /// Unit camera forward (cascade selection by view depth).
-    pub camera_forward: [f32; 3],
-    /// Atlas edge, texels.
-    pub atlas_size: f32,
     /// `SHADOW_DEBUG_*`: cascades = tint each pixel by the cascade it samples.
     pub debug: u32,
+    /// Unit camera forward (cascade selection by view depth).
+    pub camera_forward: [f32; 3],
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    /// 1 / atlas texture width, height.
+    pub atlas_texel: [f32; 2],
+    /// Atlas texture width, height, texels (`FrameShadows::atlas_extent`).
+    pub atlas_size: [f32; 2],
 }
 
 /// One moment-tile pass's uniform (one 256-byte dynamic-offset slot per tile): converts the

@@ -173,13 +173,11 @@ fn gpu_shadow_structs_match_wgsl_layout() {
         GpuShadowGlobals,
         [
             camera_position,
-            atlas_texel,
-            camera_forward,
-            atlas_size,
             debug,
+            camera_forward,
             _pad0,
-            _pad1,
-            _pad2
+            atlas_texel,
+            atlas_size
         ]
     );
     check_layout!(

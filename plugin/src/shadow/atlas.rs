@@ -134,6 +134,38 @@ pub struct AtlasAllocation {
     pub moved: Vec<TileKey>,
 }
 
+/// The atlas texture's width and height for `layout`: the bounding box of its rects, each
+/// axis rounded up to a multiple of `max_tile` (at least one), at most the square's edge.
+/// Largest-first placement at the lowest free `(y, x)` keeps the tiles in the top-left of the
+/// square, so the box is what they need: on lavapipe a render pass and a `LoadOp::Clear` cost
+/// per texel of the texture, and the square wasted most of it (16 spot maps and 4 cascades of
+/// 2048² need a 16384² square, 31 % used; their box is 12288 × 8192, 84 % used).
+/// Hysteresis: an axis keeps `previous` while the box fits in it and needs more than half of
+/// it, so a light that comes and goes does not recreate the texture (and re-render every tile)
+/// each frame.
+pub fn texture_extent(layout: &AtlasLayout, config: &AtlasConfig, previous: [u32; 2]) -> [u32; 2] {
+    let cfg = config.normalized();
+    let step = cfg.max_tile.max(1);
+    let (mut w, mut h) = (0, 0);
+    for r in layout.rects.values() {
+        w = w.max(r.x + r.size);
+        h = h.max(r.y + r.size);
+    }
+    let fit = |need: u32, prev: u32| {
+        let need = need
+            .div_ceil(step)
+            .max(1)
+            .saturating_mul(step)
+            .min(cfg.size);
+        if prev <= cfg.size && need <= prev && need * 2 > prev {
+            prev
+        } else {
+            need
+        }
+    };
+    [fit(w, previous[0]), fit(h, previous[1])]
+}
+
 /// Allocates this frame's tiles. Duplicate keys keep their first request.
 pub fn allocate(
     config: &AtlasConfig,

@@ -365,3 +365,70 @@ fn cube_faces_are_lowered_and_dropped_together() {
         assert!(sizes.iter().all(|s| *s == sizes[0]), "{sizes:?}");
     }
 }
+
+fn layout_of(rects: &[(u32, u32, u32)]) -> AtlasLayout {
+    AtlasLayout {
+        size: 16384,
+        rects: rects
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y, size))| {
+                let key = TileKey {
+                    light: Entity::from_raw_u32(i as u32 + 1).unwrap(),
+                    view: 0,
+                };
+                (key, AtlasRect { x, y, size })
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn the_texture_is_the_tiles_bounding_box_in_whole_max_tiles() {
+    let cfg = AtlasConfig {
+        size: 16384,
+        min_tile: 64,
+        max_tile: 2048,
+    };
+    // 20 tiles of 2048² as the allocator places them: the top-left 8192² quadrant, then the
+    // top-left 4096² of the top-right one.
+    let mut rects: Vec<(u32, u32, u32)> = Vec::new();
+    for q in 0..4u32 {
+        for t in 0..4u32 {
+            rects.push((
+                (q % 2) * 4096 + (t % 2) * 2048,
+                (q / 2) * 4096 + (t / 2) * 2048,
+                2048,
+            ));
+        }
+    }
+    for t in 0..4u32 {
+        rects.push((8192 + (t % 2) * 2048, (t / 2) * 2048, 2048));
+    }
+    let twenty = layout_of(&rects);
+    assert_eq!(texture_extent(&twenty, &cfg, [0, 0]), [12288, 8192]);
+    // A lone small tile still gets one max tile; nothing gets past the square.
+    assert_eq!(
+        texture_extent(&layout_of(&[(0, 0, 64)]), &cfg, [0, 0]),
+        [2048, 2048]
+    );
+    assert_eq!(texture_extent(&layout_of(&[]), &cfg, [0, 0]), [2048, 2048]);
+    let small = AtlasConfig { size: 1024, ..cfg };
+    assert_eq!(
+        texture_extent(&layout_of(&[(0, 0, 512)]), &small, [0, 0]),
+        [1024, 1024]
+    );
+    // Hysteresis: kept while the box fits and needs more than half; otherwise it follows.
+    assert_eq!(texture_extent(&twenty, &cfg, [16384, 8192]), [16384, 8192]);
+    assert_eq!(
+        texture_extent(&twenty, &cfg, [14336, 10240]),
+        [14336, 10240]
+    );
+    assert_eq!(texture_extent(&twenty, &cfg, [8192, 8192]), [12288, 8192]);
+    assert_eq!(texture_extent(&twenty, &cfg, [16384, 16384]), [16384, 8192]);
+    // A previous extent for a larger square is not kept.
+    assert_eq!(
+        texture_extent(&layout_of(&[(0, 0, 512)]), &small, [2048, 2048]),
+        [1024, 1024]
+    );
+}

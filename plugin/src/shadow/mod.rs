@@ -154,7 +154,11 @@ pub struct ShadowCounts {
 /// The frame's shadows, plain data for the renderer.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct FrameShadows {
+    /// Edge of the allocator's square (`AtlasConfig::size` normalized), texels.
     pub atlas_size: u32,
+    /// The atlas texture's width and height, texels: the part of the square the tiles use
+    /// ([`atlas::texture_extent`]). Rects and `uv_rect`s are within it.
+    pub atlas_extent: [u32; 2],
     /// Shadowed lights in `FrameLights` order.
     pub lights: Vec<ShadowedLight>,
     /// For each `FrameLights::lights` entry, its index in `lights` (None: unshadowed).
@@ -170,6 +174,8 @@ pub struct FrameShadows {
 #[derive(Resource, Debug, Default)]
 pub struct ShadowCache {
     pub(crate) layout: AtlasLayout,
+    /// Last frame's `FrameShadows::atlas_extent` (it shrinks with hysteresis).
+    pub(crate) extent: [u32; 2],
     pub(crate) views: HashMap<TileKey, CachedView>,
     pub(crate) mesh_aabbs: HashMap<MeshId, (Vec3, Vec3)>,
     pub(crate) mesh_store: u64,

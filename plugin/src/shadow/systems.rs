@@ -150,6 +150,7 @@ pub fn prepare_shadow_views(
         cache.views.clear();
         frame.set_if_neq(FrameShadows {
             atlas_size: atlas_config.size,
+            atlas_extent: cache.extent,
             light_shadow: vec![None; frame_lights.lights.len()],
             receives_shadow,
             ..Default::default()
@@ -236,7 +237,9 @@ pub fn prepare_shadow_views(
         .collect();
     let alloc = atlas::allocate(&atlas_config, &requests, &cache.layout);
     cache.layout = alloc.layout.clone();
-    let atlas_size = alloc.layout.size as f32;
+    let extent = atlas::texture_extent(&alloc.layout, &atlas_config, cache.extent);
+    cache.extent = extent;
+    let (atlas_w, atlas_h) = (extent[0] as f32, extent[1] as f32);
 
     // 4. Views, casters and their state.
     let cam = CascadeCamera::from_view(&view);
@@ -324,10 +327,10 @@ pub fn prepare_shadow_views(
                 texel_size_m: g.texel_size_m as f32,
                 rect,
                 uv_rect: [
-                    rect.x as f32 / atlas_size,
-                    rect.y as f32 / atlas_size,
-                    rect.size as f32 / atlas_size,
-                    rect.size as f32 / atlas_size,
+                    rect.x as f32 / atlas_w,
+                    rect.y as f32 / atlas_h,
+                    rect.size as f32 / atlas_w,
+                    rect.size as f32 / atlas_h,
                 ],
                 cascade: g.cascade,
                 casters,
@@ -439,6 +442,7 @@ pub fn prepare_shadow_views(
     };
     frame.set_if_neq(FrameShadows {
         atlas_size: alloc.layout.size,
+        atlas_extent: extent,
         lights: lights_out,
         light_shadow,
         receives_shadow,

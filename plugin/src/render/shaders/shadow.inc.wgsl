@@ -6,9 +6,12 @@
 #include "shadow_types.inc.wgsl"
 
 @group(3) @binding(0) var<uniform> shadow_globals: GpuShadowGlobals;
-// One record per FrameLights entry (view_count 0: not shadowed).
-@group(3) @binding(1) var<storage, read> shadow_lights: array<GpuShadowLight>;
-@group(3) @binding(2) var<storage, read> shadow_views: array<GpuShadowView>;
+// Record tables (render/shadow/table.rs): GpuShadowLight records, one per FrameLights entry
+// (view_count 0: not shadowed), and GpuShadowView records, each as SHADOW_*_TEXELS texels of
+// a row of SHADOW_TABLE_RECORDS_PER_ROW records. Textures, not storage buffers: llvmpipe
+// fetches a texel for all lanes at once but loads a storage buffer lane by lane.
+@group(3) @binding(1) var shadow_light_table: texture_2d<u32>;
+@group(3) @binding(2) var shadow_view_table: texture_2d<u32>;
 // One word per draw: 1 = receives shadows (NotShadowReceiver → 0).
 @group(3) @binding(3) var<storage, read> shadow_receivers: array<u32>;
 @group(3) @binding(4) var shadow_atlas: texture_depth_2d;
@@ -18,6 +21,52 @@
 // no VSM/ESM/EVSM/MSM light) and its bilinear sampler.
 @group(3) @binding(6) var shadow_moment_atlas: texture_2d<f32>;
 @group(3) @binding(7) var shadow_sampler_moments: sampler;
+
+const SHADOW_TABLE_RECORDS_PER_ROW: u32 = 1024u;
+const SHADOW_LIGHT_TEXELS: u32 = 5u;
+const SHADOW_VIEW_TEXELS: u32 = 7u;
+
+fn shadow_table_coord(record: u32, texels: u32, texel: u32) -> vec2<u32> {
+    return vec2<u32>((record % SHADOW_TABLE_RECORDS_PER_ROW) * texels + texel, record / SHADOW_TABLE_RECORDS_PER_ROW);
+}
+
+fn shadow_light_texel(i: u32, texel: u32) -> vec4<u32> {
+    return textureLoad(shadow_light_table, shadow_table_coord(i, SHADOW_LIGHT_TEXELS, texel), 0);
+}
+
+fn shadow_view_texel(vi: u32, texel: u32) -> vec4<u32> {
+    return textureLoad(shadow_view_table, shadow_table_coord(vi, SHADOW_VIEW_TEXELS, texel), 0);
+}
+
+// Fields a caller does not use are never fetched (the shader compiler drops unused loads).
+fn shadow_light(i: u32) -> GpuShadowLight {
+    let t0 = shadow_light_texel(i, 0u);
+    let t1 = shadow_light_texel(i, 1u);
+    let t2 = bitcast<vec4<f32>>(shadow_light_texel(i, 2u));
+    return GpuShadowLight(
+        bitcast<vec3<f32>>(t0.xyz), t0.w,
+        t1.x, t1.y, t1.z, t1.w,
+        t2.x, t2.y, t2.z, t2.w,
+        bitcast<vec4<f32>>(shadow_light_texel(i, 3u)),
+        bitcast<vec4<f32>>(shadow_light_texel(i, 4u)),
+    );
+}
+
+fn shadow_view(vi: u32) -> GpuShadowView {
+    let m = mat4x4<f32>(
+        bitcast<vec4<f32>>(shadow_view_texel(vi, 0u)),
+        bitcast<vec4<f32>>(shadow_view_texel(vi, 1u)),
+        bitcast<vec4<f32>>(shadow_view_texel(vi, 2u)),
+        bitcast<vec4<f32>>(shadow_view_texel(vi, 3u)),
+    );
+    let t5 = bitcast<vec4<f32>>(shadow_view_texel(vi, 5u));
+    let t6 = shadow_view_texel(vi, 6u);
+    return GpuShadowView(
+        m, bitcast<vec4<f32>>(shadow_view_texel(vi, 4u)),
+        t5.x, t5.y, t5.z, t5.w,
+        bitcast<f32>(t6.x), bitcast<f32>(t6.y), t6.z, t6.w,
+    );
+}
 
 fn shadow_receives(draw: u32) -> bool {
     return shadow_receivers[draw] != 0u;
@@ -117,45 +166,46 @@ fn shadow_dither(p: vec3<f32>) -> f32 {
 // cascade's blend band p moves to the next cascade with probability rising from 0 to 1 (a
 // dithered blend: one lookup per pixel instead of two). Returns view_count when p is beyond
 // every view.
-fn shadow_view_index(light_index: u32, p: vec3<f32>) -> u32 {
+fn shadow_view_index(light: GpuShadowLight, p: vec3<f32>) -> u32 {
     let depth = dot(p - shadow_globals.camera_position, shadow_globals.camera_forward);
-    let fars = shadow_lights[light_index].cascade_far_m;
+    let fars = light.cascade_far_m;
     let past = vec4<u32>(vec4<f32>(depth) > fars);
     let c = min(past.x + past.y + past.z + past.w, 3u);
-    let blend = shadow_lights[light_index].cascade_blend_start_m[c];
+    let blend = light.cascade_blend_start_m[c];
     let t = clamp((depth - blend) / max(fars[c] - blend, 1e-6), 0.0, 1.0);
     let cascade = past.x + past.y + past.z + past.w + u32(shadow_dither(p) < t);
-    let d = p - shadow_lights[light_index].position;
+    let d = p - light.position;
     let a = abs(d);
     let x_major = a.x >= a.y && a.x >= a.z;
     let y_major = !x_major && a.y >= a.z;
     let face = select(select(select(5u, 4u, d.z > 0.0), select(3u, 2u, d.y > 0.0), y_major), select(1u, 0u, d.x > 0.0), x_major);
-    return cascade + select(0u, face, shadow_lights[light_index].kind == LIGHT_POINT);
+    return cascade + select(0u, face, light.kind == LIGHT_POINT);
 }
 
 // V_L in [0, 1] of FrameLights entry `light_index` (Hard or Pcf) at world point p with unit
 // normal n, straight-line: one view, one coordinate, one filter. Unshadowed lights
 // (view_count 0) and points beyond every view read 1.
 fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let count = shadow_lights[light_index].view_count;
-    let index = shadow_view_index(light_index, p);
-    let vi = shadow_lights[light_index].first_view + min(index, max(count, 1u) - 1u);
-    // Field loads, not the whole struct (each load is a per-lane gather on SIMD CPUs).
-    let m = shadow_views[vi].clip_from_world;
+    let light = shadow_light(light_index);
+    let count = light.view_count;
+    let index = shadow_view_index(light, p);
+    let vi = light.first_view + min(index, max(count, 1u) - 1u);
+    let view = shadow_view(vi);
+    let m = view.clip_from_world;
     let w0 = dot(vec4<f32>(m[0].w, m[1].w, m[2].w, m[3].w), vec4<f32>(p, 1.0));
-    let offset = shadow_lights[light_index].normal_offset_texels * shadow_views[vi].texel_size_m;
+    let offset = light.normal_offset_texels * view.texel_size_m;
     let clip = m * vec4<f32>(p + n * (offset * max(w0, 0.0)), 1.0);
     let ndc = clip.xyz / clip.w;
     let covered = clip.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0 && ndc.z <= 1.0;
-    let rect = shadow_views[vi].uv_rect;
+    let rect = view.uv_rect;
     let uv = rect.xy + (ndc.xy * vec2<f32>(0.5, -0.5) + 0.5) * rect.zw;
     let texel = shadow_globals.atlas_texel;
     let lo = rect.xy + vec2<f32>(0.5 * texel);
     let hi = rect.xy + rect.zw - vec2<f32>(0.5 * texel);
     // Hard = kernel 1 at the centre of the texel holding uv (weights 1, 0: that texel alone).
-    let hard = shadow_lights[light_index].technique == SHADOW_TECHNIQUE_HARD;
+    let hard = light.technique == SHADOW_TECHNIQUE_HARD;
     let snapped = (floor(uv * shadow_globals.atlas_size) + 0.5) * texel;
-    let kernel = select(shadow_lights[light_index].kernel, 1u, hard);
+    let kernel = select(light.kernel, 1u, hard);
     let vis = shadow_pcf(select(uv, snapped, hard), ndc.z, lo, hi, kernel);
     return select(1.0, vis, covered && index < count);
 }
@@ -176,27 +226,27 @@ struct ShadowCoord {
 }
 
 fn shadow_coord(light: GpuShadowLight, vi: u32, p: vec3<f32>, n: vec3<f32>) -> ShadowCoord {
-    // Field loads, not the whole struct (each load is a per-lane gather on SIMD CPUs).
-    let m = shadow_views[vi].clip_from_world;
+    let view = shadow_view(vi);
+    let m = view.clip_from_world;
     // Normal offset: `normal_offset_texels` texels of this view at p (clip.w is the distance
     // along the view axis for perspective views, 1 for cascades).
     let w0 = dot(vec4<f32>(m[0].w, m[1].w, m[2].w, m[3].w), vec4<f32>(p, 1.0));
-    let q = p + n * (light.normal_offset_texels * shadow_views[vi].texel_size_m * max(w0, 0.0));
+    let q = p + n * (light.normal_offset_texels * view.texel_size_m * max(w0, 0.0));
     let clip = m * vec4<f32>(q, 1.0);
     let ndc = clip.xyz / clip.w;
     let covered = clip.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0 && ndc.z <= 1.0;
-    let rect = shadow_views[vi].uv_rect;
+    let rect = view.uv_rect;
     let uv = rect.xy + (ndc.xy * vec2<f32>(0.5, -0.5) + 0.5) * rect.zw;
-    let near = shadow_views[vi].depth_near_m;
-    let far = shadow_views[vi].depth_far_m;
-    let linear = select((clip.w - near) / (far - near), ndc.z, shadow_views[vi].orthographic != 0u);
+    let near = view.depth_near_m;
+    let far = view.depth_far_m;
+    let linear = select((clip.w - near) / (far - near), ndc.z, view.orthographic != 0u);
     return ShadowCoord(uv, ndc.z, linear, covered);
 }
 
 // Filtered visibility of one view (1 where the view does not hold p). The technique is the
 // same for every pixel of a light, so these branches never diverge.
 fn shadow_view_visibility(light: GpuShadowLight, vi: u32, c: ShadowCoord) -> f32 {
-    let rect = shadow_views[vi].uv_rect;
+    let rect = shadow_view(vi).uv_rect;
     // Taps stay half a texel inside the tile, so a 2×2 footprint never reads a neighbour.
     let texel = shadow_globals.atlas_texel;
     let lo = rect.xy + vec2<f32>(0.5 * texel);
@@ -307,9 +357,10 @@ fn shadow_disc(i: u32, n: u32) -> vec2<f32> {
 // directional light of angular diameter θ; then `kernel` comparison taps over a disc of
 // radius w / 2 (in texels at the receiver), at least one texel.
 fn shadow_pcss(light: GpuShadowLight, vi: u32, c: ShadowCoord, lo: vec2<f32>, hi: vec2<f32>) -> f32 {
-    let near = shadow_views[vi].depth_near_m;
-    let far = shadow_views[vi].depth_far_m;
-    let ortho = shadow_views[vi].orthographic != 0u;
+    let view = shadow_view(vi);
+    let near = view.depth_near_m;
+    let far = view.depth_far_m;
+    let ortho = view.orthographic != 0u;
     let texel = shadow_globals.atlas_texel;
     let max_radius = light.param1;
     let blockers = u32(light.param2);
@@ -329,7 +380,7 @@ fn shadow_pcss(light: GpuShadowLight, vi: u32, c: ShadowCoord, lo: vec2<f32>, hi
     let z_r = near + c.linear * span;
     let z_b = near + sum / found * span;
     let penumbra_m = select(light.param0 * (z_r - z_b) / max(z_b, 1e-6), light.param0 * (z_r - z_b), ortho);
-    let texel_m = shadow_views[vi].texel_size_m * select(z_r, 1.0, ortho);
+    let texel_m = view.texel_size_m * select(z_r, 1.0, ortho);
     let radius = clamp(0.5 * penumbra_m / texel_m, 1.0, max_radius);
     var vis = 0.0;
     for (var i = 0u; i < light.kernel; i++) {
@@ -381,7 +432,7 @@ fn shadow_cube_face(d: vec3<f32>) -> u32 {
 
 // V_L in [0, 1] of FrameLights entry `light_index` at world point p with unit normal n.
 fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let light = shadow_lights[light_index];
+    let light = shadow_light(light_index);
     if light.view_count == 0u {
         return 1.0;
     }
@@ -400,9 +451,10 @@ fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
             if c >= light.view_count {
                 return 1.0;
             }
-            let far = shadow_views[light.first_view + c].cascade_far_m;
+            let view = shadow_view(light.first_view + c);
+            let far = view.cascade_far_m;
             if depth <= far && shadow_coord(light, light.first_view + c, p, n).covered {
-                let blend = shadow_views[light.first_view + c].cascade_blend_start_m;
+                let blend = view.cascade_blend_start_m;
                 if c + 1u < light.view_count && depth > blend {
                     views = 2u;
                     t = clamp((depth - blend) / max(far - blend, 1e-6), 0.0, 1.0);
@@ -426,15 +478,16 @@ fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
 // Index of the cascade of directional light `light_index` that holds p (4 beyond the last;
 // 0 for spot and point lights).
 fn shadow_cascade(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> u32 {
-    let light = shadow_lights[light_index];
+    let light = shadow_light(light_index);
     if light.kind != LIGHT_DIRECTIONAL {
         return 0u;
     }
     let depth = dot(p - shadow_globals.camera_position, shadow_globals.camera_forward);
     for (var c = 0u; c < light.view_count; c++) {
         let vi = light.first_view + c;
-        if depth <= shadow_views[vi].cascade_far_m && shadow_coord(light, vi, p, n).covered {
-            return shadow_views[vi].cascade_index;
+        let view = shadow_view(vi);
+        if depth <= view.cascade_far_m && shadow_coord(light, vi, p, n).covered {
+            return view.cascade_index;
         }
     }
     return 4u;
@@ -446,7 +499,7 @@ fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var out = vec3<f32>(light_visibility(light_index, p, n));
     // (llvmpipe runs this loop's body once even when it is not taken: the lean build has no
     // debug view.)
-    let debug = shadow_globals.debug == SHADOW_DEBUG_CASCADES && shadow_lights[light_index].view_count != 0u;
+    let debug = shadow_globals.debug == SHADOW_DEBUG_CASCADES && shadow_light_texel(light_index, 1u).w != 0u;
     for (var k = u32(debug); k > 0u; k--) {
         out *= shadow_cascade_tint(light_index, p, n);
     }

@@ -43,13 +43,11 @@ struct GpuShadowView {
 
 struct GpuShadowGlobals {
     camera_position: vec3<f32>,
-    atlas_texel: f32,
-    camera_forward: vec3<f32>,
-    atlas_size: f32,
     debug: u32,
+    camera_forward: vec3<f32>,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    atlas_texel: vec2<f32>,
+    atlas_size: vec2<f32>,
 }
 
 struct GpuShadowPassView {

@@ -109,11 +109,11 @@ pub fn pack(
             .collect(),
         ..Default::default()
     };
-    let size = shadows.atlas_size.max(1) as f32;
+    let size = shadows.atlas_extent.map(|e| e.max(1) as f32);
     let forward = (-view.world_from_view.z_axis.truncate()).normalize_or(Vec3::NEG_Z);
     out.globals = GpuShadowGlobals {
         camera_position: view.position.to_array(),
-        atlas_texel: 1.0 / size,
+        atlas_texel: size.map(|e| 1.0 / e),
         camera_forward: forward.to_array(),
         atlas_size: size,
         debug: options.debug,

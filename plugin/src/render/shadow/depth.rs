@@ -145,16 +145,17 @@ impl ShadowStage {
                 pass.set_pipeline(&self.casters[&bias_key(*bias)]);
                 pass.set_bind_group(0, ctx.frame_group, &[]);
                 pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
-                for &c in &v.casters {
-                    let Some(item) = items.get(c as usize) else {
+                let mut bound = None;
+                for run in caster_runs(&v.casters, items) {
+                    let Some(mesh) = ctx.assets.uploaded_mesh(run.mesh) else {
                         continue;
                     };
-                    let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
-                        continue;
-                    };
-                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..mesh.index_count, 0, c..c + 1);
+                    if bound != Some(run.mesh) {
+                        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                        bound = Some(run.mesh);
+                    }
+                    pass.draw_indexed(0..mesh.index_count, 0, run.draws);
                     calls += 1;
                 }
             }
@@ -170,6 +171,34 @@ impl ShadowStage {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
     }
+}
+
+/// Consecutive draw indices of one mesh: one instanced `draw_indexed` (instance index = draw
+/// index). On lavapipe each draw call costs tens of µs whatever it covers, so 64 cubes drawn
+/// one by one into a view cost more than their texels (see the module docs of `shadow`).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct CasterRun {
+    pub mesh: crate::mesh::MeshId,
+    pub draws: std::ops::Range<u32>,
+}
+
+/// `casters` (ascending draw indices) as runs of consecutive indices sharing a mesh; indices
+/// past `items` are skipped.
+pub(super) fn caster_runs(casters: &[u32], items: &[crate::draws::DrawItem]) -> Vec<CasterRun> {
+    let mut runs: Vec<CasterRun> = Vec::new();
+    for &c in casters {
+        let Some(item) = items.get(c as usize) else {
+            continue;
+        };
+        match runs.last_mut() {
+            Some(r) if r.mesh == item.mesh && r.draws.end == c => r.draws.end = c + 1,
+            _ => runs.push(CasterRun {
+                mesh: item.mesh,
+                draws: c..c + 1,
+            }),
+        }
+    }
+    runs
 }
 
 /// What one `shadows` render pass draws of its views.

@@ -7,9 +7,12 @@
 //! `FrameCtx::shadow`) and `RenderReport::shadow_views_rendered`.
 //!
 //! ## The atlas
-//! One `Depth32Float` texture, `FrameShadows::atlas_size`² texels (from `ShadowConfig::atlas`),
-//! usage RENDER_ATTACHMENT | TEXTURE_BINDING | COPY_SRC. Each view owns a square tile
-//! (`ShadowView::rect`); sampling maps `uv = uv_rect.xy + (ndc.xy·(0.5, −0.5) + 0.5)·uv_rect.zw`.
+//! One `Depth32Float` texture of `FrameShadows::atlas_extent` texels: the part of the
+//! allocator's `atlas_size`² square (from `ShadowConfig::atlas`) that the tiles use
+//! (`shadow::atlas::texture_extent`), usage RENDER_ATTACHMENT | TEXTURE_BINDING | COPY_SRC. Each
+//! view owns a square tile (`ShadowView::rect`); sampling maps
+//! `uv = uv_rect.xy + (ndc.xy·(0.5, −0.5) + 0.5)·uv_rect.zw` (`atlas_texel`, `atlas_size` are
+//! per axis). The lights' and views' records the lookups read are textures too ([`table`]).
 //! **Conventional depth**: 0 at the view's near plane, 1 at far, cleared to 1, depth test
 //! `Less`, sampled with `LessEqual` comparison samplers (1 = lit). No moment atlas yet.
 //!
@@ -135,6 +138,7 @@ mod data;
 mod depth;
 pub mod moments;
 mod resources;
+pub mod table;
 #[cfg(test)]
 mod tests;
 
@@ -257,7 +261,7 @@ pub fn pass_source() -> String {
 }
 
 struct Atlas {
-    size: u32,
+    size: [u32; 2],
     texture: wgpu::Texture,
     view: wgpu::TextureView,
 }
@@ -280,8 +284,8 @@ pub enum ShadowDebug {
 pub struct ShadowStage {
     atlas: Option<Atlas>,
     globals: wgpu::Buffer,
-    lights: wgpu::Buffer,
-    views: wgpu::Buffer,
+    lights: table::RecordTable,
+    views: table::RecordTable,
     receivers: wgpu::Buffer,
     pass_views: wgpu::Buffer,
     pass_layout: wgpu::BindGroupLayout,
@@ -335,8 +339,16 @@ impl ShadowStage {
         Self {
             atlas: None,
             globals: buffer(device, "antumbra shadow globals", size, U::UNIFORM),
-            lights: buffer(device, "antumbra shadow lights", 1024, U::STORAGE),
-            views: buffer(device, "antumbra shadow views", 4096, U::STORAGE),
+            lights: table::RecordTable::new(
+                device,
+                "antumbra shadow light table",
+                std::mem::size_of::<crate::gpu_types::GpuShadowLight>(),
+            ),
+            views: table::RecordTable::new(
+                device,
+                "antumbra shadow view table",
+                std::mem::size_of::<crate::gpu_types::GpuShadowView>(),
+            ),
             receivers: buffer(device, "antumbra shadow receivers", 256, U::STORAGE),
             pass_views: buffer(
                 device,
@@ -429,14 +441,14 @@ impl ShadowStage {
             return false;
         }
         let (device, queue) = (ctx.device, ctx.queue);
-        let size = shadows.atlas_size.max(1);
+        let size = shadows.atlas_extent.map(|e| e.max(1));
         let fresh = self.atlas.as_ref().map(|a| a.size) != Some(size);
         if fresh {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("antumbra shadow atlas"),
                 size: wgpu::Extent3d {
-                    width: size,
-                    height: size,
+                    width: size[0],
+                    height: size[1],
                     depth_or_array_layers: 1,
                 },
                 mip_level_count: 1,
@@ -507,13 +519,19 @@ impl ShadowStage {
             },
         );
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&data.globals));
-        for (buf, bytes) in [
-            (&mut self.lights, bytemuck::cast_slice(&data.lights)),
-            (&mut self.views, bytemuck::cast_slice(&data.views)),
-            (&mut self.receivers, bytemuck::cast_slice(&data.receivers)),
-        ] {
-            write_grow(device, queue, buf, bytes, &mut regroup);
-        }
+        regroup |= self
+            .lights
+            .write(device, queue, bytemuck::cast_slice(&data.lights));
+        regroup |= self
+            .views
+            .write(device, queue, bytemuck::cast_slice(&data.views));
+        write_grow(
+            device,
+            queue,
+            &mut self.receivers,
+            bytemuck::cast_slice(&data.receivers),
+            &mut regroup,
+        );
         if regroup {
             self.sample_group = Some(self.make_sample_group(device, &ctx.layouts.shadow));
         }
@@ -537,7 +555,8 @@ impl ShadowStage {
         // a triangle clear costs about as much per texel as the casters; see `Cost` above).
         let tiles: u64 = todo.iter().map(|t| u64::from(t.1.rect.size).pow(2)).sum();
         let clear_all = fresh
-            || (todo.len() == flat as usize && 2 * tiles >= u64::from(size) * u64::from(size));
+            || (todo.len() == flat as usize
+                && 2 * tiles >= u64::from(size[0]) * u64::from(size[1]));
         if clear_all {
             self.content.clear();
         }

@@ -81,7 +81,7 @@ pub fn blur_radius(t: &ShadowTechnique) -> u32 {
 
 struct Atlas {
     format: wgpu::TextureFormat,
-    size: u32,
+    size: [u32; 2],
     view: wgpu::TextureView,
     _texture: wgpu::Texture,
 }
@@ -110,14 +110,14 @@ pub struct MomentStage {
 fn texture(
     device: &wgpu::Device,
     label: &str,
-    size: u32,
+    size: [u32; 2],
     format: wgpu::TextureFormat,
 ) -> (wgpu::Texture, wgpu::TextureView) {
     let t = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d {
-            width: size,
-            height: size,
+            width: size[0],
+            height: size[1],
             depth_or_array_layers: 1,
         },
         mip_level_count: 1,
@@ -177,7 +177,7 @@ impl MomentStage {
         let (_, placeholder) = texture(
             device,
             "antumbra moment placeholder",
-            1,
+            [1, 1],
             wgpu::TextureFormat::Rgba16Float,
         );
         let f32_filterable = device
@@ -228,7 +228,7 @@ impl MomentStage {
         &mut self,
         device: &wgpu::Device,
         format: Option<wgpu::TextureFormat>,
-        size: u32,
+        size: [u32; 2],
         wants_f32: bool,
     ) -> bool {
         if format == Some(wgpu::TextureFormat::Rgba16Float) && wants_f32 && !self.warned {
@@ -283,7 +283,7 @@ impl MomentStage {
             .as_ref()
             .is_none_or(|s| s.0 < edge || s.1 != format)
         {
-            let (t, v) = texture(device, "antumbra moment scratch", edge, format);
+            let (t, v) = texture(device, "antumbra moment scratch", [edge; 2], format);
             self.scratch = Some((edge, format, t, v));
         }
         let scratch = &self.scratch.as_ref().expect("created above").3;

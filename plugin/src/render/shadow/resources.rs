@@ -29,8 +29,8 @@ pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         label: Some("antumbra shadow sampling layout"),
         entries: &[
             buffer(0, wgpu::BufferBindingType::Uniform),
-            buffer(1, storage),
-            buffer(2, storage),
+            super::table::layout_entry(1, fragment),
+            super::table::layout_entry(2, fragment),
             buffer(3, storage),
             wgpu::BindGroupLayoutEntry {
                 binding: 4,
@@ -124,8 +124,14 @@ impl ShadowStage {
             layout,
             entries: &[
                 buf(0, &self.globals),
-                buf(1, &self.lights),
-                buf(2, &self.views),
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(self.lights.view()),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(self.views.view()),
+                },
                 buf(3, &self.receivers),
                 wgpu::BindGroupEntry {
                     binding: 4,

@@ -125,6 +125,7 @@ fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
     };
     let shadows = FrameShadows {
         atlas_size: 256,
+        atlas_extent: [256, 256],
         lights: vec![
             light(
                 0,
@@ -176,7 +177,7 @@ fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
     assert_eq!(d.views[2].uv_rect, [0.5, 0.0, 0.25, 0.25]);
     // A missing receiver entry defaults to receiving.
     assert_eq!(d.receivers, vec![1, 0, 1]);
-    assert_eq!(d.globals.atlas_texel, 1.0 / 256.0);
+    assert_eq!(d.globals.atlas_texel, [1.0 / 256.0; 2]);
     assert_eq!(
         gpu_technique(ShadowTechnique::Pcf { kernel: 5 }, false),
         (SHADOW_TECHNIQUE_PCF, 5, [0.0; 3])
@@ -321,5 +322,72 @@ fn every_mode_validates_with_the_lean_builds() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn casters_of_one_mesh_at_consecutive_draws_become_one_instanced_draw() {
+    use crate::draws::DrawItem;
+    use crate::mesh::MeshId;
+    use bevy_ecs::entity::Entity;
+    let item = |mesh| DrawItem {
+        entity: Entity::PLACEHOLDER,
+        mesh: MeshId(mesh),
+        textures: None,
+        blend: false,
+        gpu: Default::default(),
+    };
+    // Draws 0..3 share mesh 1, draw 3 is mesh 2, draw 4 mesh 1 again.
+    let items: Vec<DrawItem> = [1, 1, 1, 2, 1].into_iter().map(item).collect();
+    let runs = depth::caster_runs(&[0, 1, 2, 3, 4, 9], &items);
+    let got: Vec<(u32, std::ops::Range<u32>)> =
+        runs.into_iter().map(|r| (r.mesh.0, r.draws)).collect();
+    // A gap in the indices splits a run; an index past the items is skipped.
+    assert_eq!(got, vec![(1, 0..3), (2, 3..4), (1, 4..5)]);
+    let runs = depth::caster_runs(&[0, 2], &items);
+    assert_eq!(runs.len(), 2, "draw 1 is not a caster: no run may cover it");
+}
+
+#[test]
+fn record_tables_match_their_wgsl_readers() {
+    // The shader reads records as whole Rgba32Uint texels at these strides.
+    let light = std::mem::size_of::<GpuShadowLight>();
+    let view = std::mem::size_of::<GpuShadowView>();
+    assert_eq!((light % 16, view % 16), (0, 0));
+    let src = crate::render::shaders::SHADOW_INC;
+    for line in [
+        format!(
+            "const SHADOW_TABLE_RECORDS_PER_ROW: u32 = {}u;",
+            table::RECORDS_PER_ROW
+        ),
+        format!("const SHADOW_LIGHT_TEXELS: u32 = {}u;", light / 16),
+        format!("const SHADOW_VIEW_TEXELS: u32 = {}u;", view / 16),
+    ] {
+        assert!(src.contains(&line), "shadow.inc.wgsl lacks `{line}`");
+    }
+    // The widest table row fits wgpu's default texture limit.
+    assert!(
+        (view / 16) as u32 * table::RECORDS_PER_ROW
+            <= wgpu::Limits::default().max_texture_dimension_2d
+    );
+}
+
+#[test]
+fn table_uploads_cover_every_record_once() {
+    use table::{RECORDS_PER_ROW as R, row_writes};
+    assert!(row_writes(0).is_empty());
+    for records in [1, R - 1, R, R + 1, 3 * R + 17, 98 * R] {
+        let writes = row_writes(records);
+        let mut next = 0;
+        for w in &writes {
+            // Consecutive, in order, each starting its own row.
+            assert_eq!(w.first_record, next, "{records}: {writes:?}");
+            assert_eq!(w.first_record, w.y * R, "{records}: {writes:?}");
+            assert!(w.height >= 1 && (1..=R).contains(&w.per_row));
+            assert!(w.height == 1 || w.per_row == R, "only whole rows span rows");
+            next += w.height * w.per_row;
+        }
+        assert_eq!(next, records, "{writes:?}");
+        assert!(writes.len() <= 2);
     }
 }

@@ -92,11 +92,22 @@
 //! `SHADOW_PCF3`), unrolled 19.4–20.7; 16 `textureLoad` + manual compare 26.9; without the
 //! cascade dither −0.9. So about 60 % is the coordinate work, mostly the ~35 scalar loads from
 //! storage buffers (llvmpipe loads a storage buffer lane by lane with a branch per lane: 4
-//! matrices from storage cost ≈ 9 ms, from a uniform buffer ≈ 5 ms) — but moving the lights and
-//! views to uniform buffers gained nothing measurable in the real lookup (15.8 → 15.2 ms
-//! coordinates only, 22.3 → 22.3 whole), so they stay in storage buffers (no size cap).
+//! matrices from storage cost ≈ 9 ms, from a uniform buffer ≈ 5 ms) — moving them to uniform
+//! buffers gained nothing measurable in the real lookup (15.8 → 15.2 ms coordinates only).
+//! What does gain is a texture: the records now live in [`table`] textures, fetched with
+//! `textureLoad` (one texel fetch for all lanes). Measured 2026-12-17 on a slower lavapipe
+//! machine (AMD EPYC, 2 cores), (0, 0) forward-pass shading overhead: 72 ms with storage
+//! buffers, of which no lookup 7–8, coordinates without taps 43–50 (with the view record from
+//! a texture instead: 31–33), taps 22. Same-run A/B of the whole change, `bench shadows
+//! --scene shadowed`, shading overhead cache off (0, 0) / (4, 0) / (16, 0) / (4, 4):
+//! 59.4 / 102.8 / 163.9 / 149.0 → 23.3 / 53.6 / 97.4 / 81.6 ms.
 //!
 //! ## The `shadows` pass on lavapipe (`bench shadows --scene shadowed`, 2048² tiles, load ≈ 1)
+//! (Since 2026-12-17 the texture is only the tiles' bounding box, so the "atlas texel" costs
+//! below are paid on that box, and a view's casters of one mesh at consecutive draw indices
+//! are one instanced draw: 64 cubes drawn one by one cost more than their texels. Same-run
+//! A/B, `shadows` pass (0, 0) / (4, 0) / (16, 0) / (4, 4): 23.4 / 55.3 / 105.7 / 44.7 →
+//! 13.1 / 23.9 / 68.8 / 48.0 ms.)
 //! Per texel: `LoadOp::Clear` ≈ 0.4 ns, a tile's clear triangle ≈ 0.75 ns, the casters (floor
 //! and cubes) ≈ 0.8 ns per tile texel ((0, 0): 4 cascades 19.9 ms, without casters 7.6, with
 //! clear triangles instead of `LoadOp::Clear` 32.5). A render pass on the atlas also costs

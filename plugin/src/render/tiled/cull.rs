@@ -47,7 +47,7 @@ pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
         .unwrap_or_else(|e| panic!("tiled shader preprocess: {e}"))
 }
 
-/// Mirrors `TileParams` in tiled.inc.wgsl (160 bytes).
+/// Mirrors `TileParams` in tiled.inc.wgsl (176 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTileParams {
@@ -59,6 +59,21 @@ pub struct GpuTileParams {
     pub light_count: u32,
     /// The light-list grid, 2 × `tiles` (8×8-pixel lists).
     pub list_tiles: [u32; 2],
+    /// Slots per list ([`list_capacity`]): the list of list tile t starts at t × this.
+    pub list_capacity: u32,
+    pub _pad: [u32; 3],
+}
+
+/// Bytes the light-list buffer may take: wgpu's default `max_storage_buffer_binding_size`
+/// (128 MiB, lavapipe's limit too).
+pub const LIST_BUFFER_MAX_BYTES: u64 = 128 << 20;
+
+/// Slots per light list for a list grid: [`TILE_CAPACITY`], or fewer when that many would
+/// not fit [`LIST_BUFFER_MAX_BYTES`] (from 3840 × 2160 up: 4096² gets 128; further lights of a
+/// list are dropped and counted as overflow, as past `TILE_CAPACITY`).
+pub fn list_capacity(list_tiles: (u32, u32)) -> u32 {
+    let lists = (u64::from(list_tiles.0) * u64::from(list_tiles.1)).max(1);
+    (LIST_BUFFER_MAX_BYTES / 4 / lists).clamp(1, u64::from(TILE_CAPACITY)) as u32
 }
 
 /// Tile grid for a target size.
@@ -118,6 +133,8 @@ pub fn tile_params(view: &ExtractedView, lights: &[GpuLight], size: (u32, u32)) 
         first_punctual: first_punctual(lights),
         light_count: lights.len() as u32,
         list_tiles: [2 * tiles.0, 2 * tiles.1],
+        list_capacity: list_capacity((2 * tiles.0, 2 * tiles.1)),
+        _pad: [0; 3],
     }
 }
 
@@ -407,7 +424,7 @@ impl OverflowCounter {
 }
 
 /// Light lists of the 8×8 list tiles in storage (tiled forward; the debug readback).
-/// Memory: 4 B × list tiles × (TILE_CAPACITY + 1), e.g. 8.4 MB at 960×540 (120 × 68).
+/// Memory: 4 B × list tiles × ([`list_capacity`] + 1), e.g. 8.4 MB at 960×540 (120 × 68).
 pub struct TileLists {
     /// The list grid ([`list_grid`]).
     pub tiles: (u32, u32),
@@ -425,7 +442,7 @@ impl TileLists {
             lists: buffer(
                 device,
                 "tile light lists",
-                n * TILE_CAPACITY as u64 * 4,
+                n * u64::from(list_capacity(tiles)) * 4,
                 usage,
             ),
         }

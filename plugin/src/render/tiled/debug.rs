@@ -8,7 +8,7 @@ use crate::camera::ExtractedView;
 use crate::light::FrameLights;
 use crate::render::Renderer;
 
-use super::cull::{self, GpuTileParams, TILE_CAPACITY};
+use super::cull::{self, GpuTileParams};
 use super::forward::ListCull;
 
 /// The tile lists of one frame as the GPU built them.
@@ -16,9 +16,9 @@ use super::forward::ListCull;
 pub struct TileListsReadback {
     pub size: (u32, u32),
     pub tiles: (u32, u32),
-    /// Lights in each tile's list (row-major tiles), ≤ [`TILE_CAPACITY`].
+    /// Lights in each tile's list (row-major tiles), ≤ `params.list_capacity`.
     pub counts: Vec<u32>,
-    /// `TILE_CAPACITY` slots per tile; the first `counts[t]` are light indices.
+    /// `params.list_capacity` slots per tile; the first `counts[t]` are light indices.
     pub lists: Vec<u32>,
     /// (tile, light) pairs dropped because a list was full.
     pub overflow: u32,
@@ -33,7 +33,7 @@ impl TileListsReadback {
     /// The light indices listed for tile (x, y).
     pub fn tile(&self, x: u32, y: u32) -> &[u32] {
         let t = (y * self.tiles.0 + x) as usize;
-        let start = t * TILE_CAPACITY as usize;
+        let start = t * self.params.list_capacity as usize;
         &self.lists[start..start + self.counts[t] as usize]
     }
 }

@@ -23,7 +23,9 @@
 //! tile keeps the O(tiles × N) part as before (an 8×8 workgroup grid would make it 4×).
 //!
 //! A 16×16 tile keeps at most **[`TILE_CAPACITY`] = 256** light indices (and so does every
-//! list tile); further lights of that tile are dropped (never garbage) and counted in an
+//! list tile, except on targets so large that the lists would pass one storage binding's
+//! 128 MiB: then [`cull::list_capacity`], 128 at 4096²); further lights of that tile are
+//! dropped (never garbage) and counted in an
 //! atomic overflow counter, read back without
 //! stalling into `RenderReport::light_list_overflow` one (occasionally two) frames late
 //! ([`cull::OverflowCounter`]). The count is (tile, light) pairs dropped.

@@ -100,8 +100,36 @@ fn tile_params_match_the_wgsl_layout() {
     assert_eq!(*span as usize, size_of::<GpuTileParams>());
     assert_eq!(layouter[handle].size as usize, size_of::<GpuTileParams>());
     let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
-    assert_eq!(offsets, [0, 64, 128, 136, 144, 148, 152]);
+    assert_eq!(offsets, [0, 64, 128, 136, 144, 148, 152, 160]);
     assert_eq!(std::mem::offset_of!(GpuTileParams, first_punctual), 144);
+    assert_eq!(std::mem::offset_of!(GpuTileParams, list_capacity), 160);
+}
+
+#[test]
+fn light_lists_fit_one_storage_binding_at_any_target_size() {
+    for size in [
+        (1, 1),
+        (960, 540),
+        (1920, 1080),
+        (3840, 2160),
+        (4096, 4096),
+        (16384, 16384),
+    ] {
+        let lists = cull::list_grid(size);
+        let cap = cull::list_capacity(lists);
+        let bytes = u64::from(lists.0 * lists.1) * u64::from(cap) * 4;
+        assert!(
+            bytes <= cull::LIST_BUFFER_MAX_BYTES,
+            "{size:?}: {bytes} bytes"
+        );
+        assert!((1..=cull::TILE_CAPACITY).contains(&cap), "{size:?}: {cap}");
+    }
+    // Full capacity up to 1920×1080; 4096² gets half.
+    assert_eq!(
+        cull::list_capacity(cull::list_grid((1920, 1080))),
+        cull::TILE_CAPACITY
+    );
+    assert_eq!(cull::list_capacity(cull::list_grid((4096, 4096))), 128);
 }
 
 #[test]

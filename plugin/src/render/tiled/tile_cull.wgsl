@@ -214,7 +214,7 @@ fn sub_of(local: vec2<u32>) -> u32 {
 }
 
 #if TILE_LISTS
-// Per list tile t: tile_counts[t] lights at tile_lists[t * TILE_CAPACITY ..].
+// Per list tile t: tile_counts[t] lights at tile_lists[t * tile_params.list_capacity ..].
 @group(2) @binding(0) var<storage, read_write> tile_counts: array<u32>;
 @group(2) @binding(1) var<storage, read_write> tile_lists: array<u32>;
 // (tile, light) pairs dropped because a tile's level-1 list was full, summed over the frame.
@@ -232,12 +232,18 @@ fn cs_cull(
     let sub = local_index / 64u;
     let at = tile * 2u + vec2<u32>(sub % 2u, sub / 2u);
     let t = at.y * tile_params.list_tiles.x + at.x;
-    let n = sub_light_count(sub);
+    let cap = tile_params.list_capacity;
+    let listed = sub_light_count(sub);
+    let n = min(listed, cap);
     for (var j = local_index % 64u; j < n; j += 64u) {
-        tile_lists[t * TILE_CAPACITY + j] = wg_sub_list[sub][j];
+        tile_lists[t * cap + j] = wg_sub_list[sub][j];
     }
     if local_index % 64u == 0u {
         tile_counts[t] = n;
+        // A list shorter than TILE_CAPACITY (very large targets) drops the rest too.
+        if listed > n {
+            atomicAdd(&tile_overflow, listed - n);
+        }
     }
     let raw = atomicLoad(&wg_count);
     if local_index == 0u && raw > TILE_CAPACITY {

@@ -22,6 +22,8 @@ struct TileParams {
     light_count: u32,
     // Light-list tile grid (2 × tiles: 8×8-pixel lists).
     list_tiles: vec2<u32>,
+    // Slots per list (TILE_CAPACITY, fewer on very large targets: cull.rs list_capacity).
+    list_capacity: u32,
 }
 
 // Octahedral unit-vector encoding into [-1, 1]² (G-buffer normals).

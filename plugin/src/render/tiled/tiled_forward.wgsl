@@ -50,7 +50,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(heat(n), 1.0);
 #else
     for (var j = 0u; j < n; j++) {
-        color += shade_light_index(tile_lists[t * TILE_CAPACITY + j], sp, receives);
+        color += shade_light_index(tile_lists[t * tile_params.list_capacity + j], sp, receives);
     }
 #if TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);

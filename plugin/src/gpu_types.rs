@@ -142,6 +142,17 @@ pub struct GpuShadowView {
 pub const SHADOW_DEBUG_NONE: u32 = 0;
 pub const SHADOW_DEBUG_CASCADES: u32 = 1;
 
+/// One record of the shadow light table (render/shadow/table.rs), read texel by texel in
+/// shadow.inc.wgsl: texels 0–4 the light's [`GpuShadowLight`], 5–8 a copy of its
+/// [`GpuLight`], so that Forward's deferred shadowed loop (`SHADOW_DEFER`), which evaluates
+/// a shadowed light a second time, fetches it as 4 texels instead of 16 storage loads per lane.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowLightRecord {
+    pub shadow: GpuShadowLight,
+    pub light: GpuLight,
+}
+
 /// Frame-wide shadow constants (uniform, 48 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

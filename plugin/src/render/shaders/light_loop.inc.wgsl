@@ -75,7 +75,7 @@ fn shade_deferred_lights(sp: SurfacePoint, deferred: u32) -> vec3<f32> {
     while bits != 0u {
         let i = firstTrailingBit(bits);
         bits &= bits - 1u;
-        color += shade_light(lights[i], sp) * shadow_factor(i, sp.p, sp.n);
+        color += shade_light(shadow_light_source(i), sp) * shadow_factor(i, sp.p, sp.n);
     }
     return color;
 }

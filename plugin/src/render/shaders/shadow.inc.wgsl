@@ -22,8 +22,9 @@
 @group(3) @binding(6) var shadow_moment_atlas: texture_2d<f32>;
 @group(3) @binding(7) var shadow_sampler_moments: sampler;
 
-const SHADOW_TABLE_RECORDS_PER_ROW: u32 = 1024u;
-const SHADOW_LIGHT_TEXELS: u32 = 5u;
+const SHADOW_TABLE_RECORDS_PER_ROW: u32 = 512u;
+// GpuShadowLightRecord: GpuShadowLight (texels 0–4), then a copy of the GpuLight (5–8).
+const SHADOW_LIGHT_TEXELS: u32 = 9u;
 const SHADOW_VIEW_TEXELS: u32 = 7u;
 
 fn shadow_table_coord(record: u32, texels: u32, texel: u32) -> vec2<u32> {
@@ -49,6 +50,20 @@ fn shadow_light(i: u32) -> GpuShadowLight {
         t2.x, t2.y, t2.z, t2.w,
         bitcast<vec4<f32>>(shadow_light_texel(i, 3u)),
         bitcast<vec4<f32>>(shadow_light_texel(i, 4u)),
+    );
+}
+
+// The light's GpuLight, as `lights[i]` holds it (the deferred shadowed loop re-reads it).
+fn shadow_light_source(i: u32) -> GpuLight {
+    let t0 = shadow_light_texel(i, 5u);
+    let t1 = shadow_light_texel(i, 6u);
+    let t2 = bitcast<vec4<f32>>(shadow_light_texel(i, 7u));
+    let t3 = shadow_light_texel(i, 8u);
+    return GpuLight(
+        bitcast<vec3<f32>>(t0.xyz), bitcast<f32>(t0.w),
+        bitcast<vec3<f32>>(t1.xyz), t1.w,
+        t2.xyz, t2.w,
+        bitcast<f32>(t3.x), bitcast<f32>(t3.y), t3.z, t3.w,
     );
 }
 

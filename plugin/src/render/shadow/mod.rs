@@ -353,7 +353,7 @@ impl ShadowStage {
             lights: table::RecordTable::new(
                 device,
                 "antumbra shadow light table",
-                std::mem::size_of::<crate::gpu_types::GpuShadowLight>(),
+                std::mem::size_of::<crate::gpu_types::GpuShadowLightRecord>(),
             ),
             views: table::RecordTable::new(
                 device,
@@ -530,9 +530,15 @@ impl ShadowStage {
             },
         );
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&data.globals));
+        let records: Vec<crate::gpu_types::GpuShadowLightRecord> = data
+            .lights
+            .iter()
+            .zip(&ctx.input.lights.lights)
+            .map(|(&shadow, &light)| crate::gpu_types::GpuShadowLightRecord { shadow, light })
+            .collect();
         regroup |= self
             .lights
-            .write(device, queue, bytemuck::cast_slice(&data.lights));
+            .write(device, queue, bytemuck::cast_slice(&records));
         regroup |= self
             .views
             .write(device, queue, bytemuck::cast_slice(&data.views));

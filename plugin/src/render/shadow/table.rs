@@ -13,12 +13,12 @@
 //!
 //! Layout: record `i` is texels `(i % RECORDS_PER_ROW) · K + c`, row `i / RECORDS_PER_ROW`
 //! (`K` texels per record, `c` the texel within it: its bytes 16c..16c + 16). Rows keep every
-//! table at most `K · RECORDS_PER_ROW` = 7168 texels wide (under the 8192 of wgpu's default
-//! limits) however many lights a frame has. Integer texels keep every bit (float fields are
+//! table at most `K · RECORDS_PER_ROW` = 4608 texels wide (the light table, K = 9; under the
+//! 8192 of wgpu's default limits) however many lights a frame has. Integer texels keep every bit (float fields are
 //! bitcast in the shader): a float texture might flush the small integers' denormal bits.
 
 /// Records per table row (the WGSL side has the same constant, checked by a test).
-pub const RECORDS_PER_ROW: u32 = 1024;
+pub const RECORDS_PER_ROW: u32 = 512;
 /// Bytes per texel of `Rgba32Uint`.
 const TEXEL_BYTES: u32 = 16;
 

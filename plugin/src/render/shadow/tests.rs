@@ -351,7 +351,7 @@ fn casters_of_one_mesh_at_consecutive_draws_become_one_instanced_draw() {
 #[test]
 fn record_tables_match_their_wgsl_readers() {
     // The shader reads records as whole Rgba32Uint texels at these strides.
-    let light = std::mem::size_of::<GpuShadowLight>();
+    let light = std::mem::size_of::<GpuShadowLightRecord>();
     let view = std::mem::size_of::<GpuShadowView>();
     assert_eq!((light % 16, view % 16), (0, 0));
     let src = crate::render::shaders::SHADOW_INC;
@@ -367,7 +367,7 @@ fn record_tables_match_their_wgsl_readers() {
     }
     // The widest table row fits wgpu's default texture limit.
     assert!(
-        (view / 16) as u32 * table::RECORDS_PER_ROW
+        (light.max(view) / 16) as u32 * table::RECORDS_PER_ROW
             <= wgpu::Limits::default().max_texture_dimension_2d
     );
 }

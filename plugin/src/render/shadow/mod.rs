@@ -98,16 +98,19 @@
 //! `textureLoad` (one texel fetch for all lanes). Measured 2026-12-17 on a slower lavapipe
 //! machine (AMD EPYC, 2 cores), (0, 0) forward-pass shading overhead: 72 ms with storage
 //! buffers, of which no lookup 7–8, coordinates without taps 43–50 (with the view record from
-//! a texture instead: 31–33), taps 22. Same-run A/B of the whole change, `bench shadows
-//! --scene shadowed`, shading overhead cache off (0, 0) / (4, 0) / (16, 0) / (4, 4):
-//! 59.4 / 102.8 / 163.9 / 149.0 → 23.3 / 53.6 / 97.4 / 81.6 ms.
+//! a texture instead: 31–33), taps 22. Alternating A/B against the storage-buffer build
+//! (README "Shadows", run 2), `bench shadows --scene shadowed`, shading overhead cache off
+//! (0, 0) / (4, 0) / (16, 0) / (4, 4): 55.2 / 92.8 / 162.6 / 152.1 → 23.5 / 36.5 / 73.8 /
+//! 47.9 ms, this including the `SHADOW_DEFER` second loop reading its `GpuLight` from the
+//! light table (`GpuShadowLightRecord`; (16, 0) 86–97 → 59 ms by itself).
 //!
 //! ## The `shadows` pass on lavapipe (`bench shadows --scene shadowed`, 2048² tiles, load ≈ 1)
 //! (Since 2026-12-17 the texture is only the tiles' bounding box, so the "atlas texel" costs
 //! below are paid on that box, and a view's casters of one mesh at consecutive draw indices
-//! are one instanced draw: 64 cubes drawn one by one cost more than their texels. Same-run
-//! A/B, `shadows` pass (0, 0) / (4, 0) / (16, 0) / (4, 4): 23.4 / 55.3 / 105.7 / 44.7 →
-//! 13.1 / 23.9 / 68.8 / 48.0 ms.)
+//! are one instanced draw: 64 cubes drawn one by one cost more than their texels. Alternating
+//! A/B (README "Shadows", run 2), `shadows` pass (0, 0) / (4, 0) / (16, 0) / (4, 4): 21.9 /
+//! 41.2 / 233.7 / 42.7 → 13.3 / 24.2 / 66.5 / 44.8 ms; this machine's pass times drift up to 2×
+//! between runs.)
 //! Per texel: `LoadOp::Clear` ≈ 0.4 ns, a tile's clear triangle ≈ 0.75 ns, the casters (floor
 //! and cubes) ≈ 0.8 ns per tile texel ((0, 0): 4 cascades 19.9 ms, without casters 7.6, with
 //! clear triangles instead of `LoadOp::Clear` 32.5). A render pass on the atlas also costs

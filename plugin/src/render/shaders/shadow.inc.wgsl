@@ -514,7 +514,7 @@ fn shadow_factor(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var out = vec3<f32>(light_visibility(light_index, p, n));
     // (llvmpipe runs this loop's body once even when it is not taken: the lean build has no
     // debug view.)
-    let debug = shadow_globals.debug == SHADOW_DEBUG_CASCADES && shadow_light_texel(light_index, 1u).w != 0u;
+    let debug = shadow_globals.debug == SHADOW_DEBUG_CASCADES && shadow_light(light_index).view_count != 0u;
     for (var k = u32(debug); k > 0u; k--) {
         out *= shadow_cascade_tint(light_index, p, n);
     }

@@ -191,7 +191,7 @@ impl ShadowStage {
 
 /// Consecutive draw indices of one mesh: one instanced `draw_indexed` (instance index = draw
 /// index). On lavapipe each draw call costs tens of µs whatever it covers, so 64 cubes drawn
-/// one by one into a view cost more than their texels (see the module docs of `shadow`).
+/// one by one into a view cost more than their texels (see the module docs above).
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct CasterRun {
     pub mesh: crate::mesh::MeshId,

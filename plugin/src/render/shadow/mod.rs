@@ -22,8 +22,8 @@
 //!    when every view is re-rendered and their tiles fill ≥ half the atlas; then no tile
 //!    clears). For each view to render: viewport + scissor on its tile; a full-tile triangle
 //!    writing depth 1 with compare `Always` clears only that tile (cached tiles survive); then its
-//!    casters, one `draw_indexed` each, with instance index = draw index (the shared mesh
-//!    convention) and the view's `clip_from_world` from a 256-byte slot of a dynamic-offset
+//!    casters, one instanced `draw_indexed` per run of consecutive draw indices sharing a mesh
+//!    (`depth::caster_runs`), with instance index = draw index (the shared mesh convention) and the view's `clip_from_world` from a 256-byte slot of a dynamic-offset
 //!    uniform (`set_bind_group(1, …, &[view · 256])`): no per-view bind groups, no immediates.
 //!
 //! A view is rendered when the CPU marked it `dirty`, or when the atlas does not hold it as

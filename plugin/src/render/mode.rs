@@ -56,17 +56,14 @@ impl RenderMode {
         }
     }
 
-    /// Visible-light count from which `Auto` leaves `Forward`. `bench modes --lights 0,1,2,4,8`
-    /// on lavapipe (960×540, many-lights scene, same run): Clustered/Forward GPU time 0.91 at
-    /// N = 0, 0.92 at 1, 0.69 at 2, 0.55 at 4, 0.39 at 8, 0.15 at 16, 0.13 at 256 — clustered is
-    /// never slower, so `Auto` uses it as soon as there is a light.
+    /// Visible-light count from which `Auto` leaves `Forward`: `bench modes --lights 0,1,2,4,8`
+    /// found clustered never slower than forward once a light is visible (`docs/performance.md`).
     pub const AUTO_CROSSOVER_LIGHTS: usize = 1;
 
-    /// Visible-light count from which `Auto` takes `TiledForward` instead of `Clustered`.
-    /// Quiet `bench modes` (lavapipe, 960×540, 2026-12-14), wall ms per frame (GPU plus the
-    /// clustered CPU light assignment, which grows with the list entries): N = 1024 clustered
-    /// 161 vs tiled-forward 183; N = 2048 310 vs 321; N = 4096 594 vs 558. The crossover lies
-    /// between 2048 and 4096; this is their geometric mean (≈ 2900), rounded.
+    /// Visible-light count from which `Auto` takes `TiledForward` instead of `Clustered`: the
+    /// wall-time crossover of `bench modes` (GPU plus clustered's CPU light assignment, which
+    /// grows with the list entries) lies between 2048 and 4096 lights; this is their geometric
+    /// mean, rounded (`docs/performance.md`).
     pub const AUTO_TILED_LIGHTS: usize = 3000;
 
     /// The concrete mode `Auto` stands for with `visible_lights` lights.

@@ -11,18 +11,13 @@
 //! nearest (≥ camera near) reach of any point/spot bounding sphere. Beyond `far` and before
 //! `start` no punctual light reaches, so depths past `far` fall into the last slice and depths
 //! before `start` into the first at no loss, and every slice is spent where lights are
-//! (measured against slicing from the camera's near plane, 0.1 m: that was 1.27× slower on
-//! many_lights at N = 256 and 1024, whose nearest light reach is 3.2–3.7 m away).
+//! (slicing from the camera's near plane instead spends slices where no light reaches).
 //!
 //! *Why so fine.* A cluster lists every light touching its box, but a pixel only needs the
 //! lights reaching its surface point, and the floor seen at a slant crosses a box in a thin
-//! layer. Light evaluations per (covered pixel, light within range) pair on the bench scene
-//! (`bench modes`), by grid: 16×9 tiles × 24 slices (60×60-px tiles, the previous grid) 1.98–2.08;
-//! 32×18 × 48: 1.49–1.51; 16-px tiles × 48: 1.35–1.37; × 64: 1.30–1.32; × 96: **1.25–1.27**
-//! (the first four from a CPU simulation of the bench's depth buffer with the same
-//! assignment, the last measured on the GPU). The finer grid costs CPU time and memory
-//! (below), not GPU time: the clustered pass at N = 256 took 42.5 ms against 64.8 ms with the
-//! 16×9×24 grid (release, lavapipe, 2 cores).
+//! layer: finer froxels bring the light evaluations per (covered pixel, light within range)
+//! pair close to 1. The finer grid costs CPU time and memory (below), not GPU time. The
+//! measured evaluations per pair by grid are in `docs/performance.md`.
 //!
 //! **Assignment** ([`assign`], CPU, rayon over slices): each point/spot light's bounding
 //! sphere (spot: `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB
@@ -40,24 +35,12 @@
 //! (cluster, light) entry, grown by powers of two, at most 32 MiB (many_lights at 960×540:
 //! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters.
 //!
-//! **Cost** (`bench modes --quick --mode clustered --lights 16,256,1024,4096`, release,
-//! lavapipe, 2 cores, load average 3–3.5 from a build, medians; Forward from the same run):
-//!
-//! | N lights | CPU assign + upload | list entries | Forward GPU | Clustered GPU | ratio |
-//! | --- | --- | --- | --- | --- | --- |
-//! | 16 | 1.5 ms | — | 48.3 ms | 12.6 ms | 3.8× |
-//! | 256 | 4.5 ms | — | 606 ms | 45.8 ms | 13.2× |
-//! | 1024 | 19.2 ms | 1.88 M | 2367 ms | 248 ms | 9.6× |
-//!
-//! CPU or GPU assignment: only CPU assignment is implemented. The GPU alternative's price is
-//! known from the tiled modes' culling compute pass, which does comparable per-tile work: it
-//! took 26.6 ms at N = 16 and 30.4 ms at N = 256 at 960×540 on lavapipe (`passes` line of
-//! `bench modes`), against 1.5 and 4.5 ms for this CPU assignment, which also runs only when
-//! lights or the view change. At N = 4096 the CPU assignment (≈ 100 ms on a loaded machine)
-//! would lose to a compute pass; that case is left to the CPU. A depth pre-pass
-//! (`ANTUMBRA_CLUSTERED_PREPASS=1`) did not help: 0–4 % *slower* over three runs (the scenes
-//! have little overdraw and llvmpipe rejects occluded fragments before shading), so it is off
-//! by default ([`DEPTH_PREPASS_DEFAULT`]).
+//! **CPU or GPU assignment.** Only CPU assignment is implemented: it runs only when lights or
+//! the view change, and costs less than the tiled modes' comparable culling compute pass up to
+//! a few thousand lights (measured in `docs/performance.md`). A depth pre-pass
+//! (`ANTUMBRA_CLUSTERED_PREPASS=1`) did not help on the bench scenes (little overdraw, and a
+//! rasterizer rejects occluded fragments before shading), so it is off by default
+//! ([`DEPTH_PREPASS_DEFAULT`]).
 
 pub mod assign;
 #[cfg(test)]

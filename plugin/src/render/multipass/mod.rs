@@ -30,9 +30,8 @@
 //! with MSAA: 4 × 4 × 8 B = 128 B/px instead of the 32 B/px single-sample accumulators.
 //!
 //! Cost: draws = meshes + pairs (many_lights N = 256 at 480×270: 65 + 1217 draws); each light
-//! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light.
-//! GPU time at 960×540 (same run as the clustered table, dev profile, loaded lavapipe):
-//! N = 256: 2150 ms (Forward 1218 ms); N = 1024: 8045 ms (Forward 4739 ms).
+//! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light
+//! (measured times: `docs/benchmarks.md`, `bench modes`).
 
 pub mod pairs;
 #[cfg(test)]

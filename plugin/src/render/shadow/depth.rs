@@ -3,21 +3,12 @@
 //! Consumes the views chosen by `ShadowStage::record`; produces the atlas depth and the
 //! stage's record of what each tile holds.
 //!
-//! ## The `shadows` pass on lavapipe (`bench shadows --scene shadowed`, 2048² tiles, load ≈ 1)
-//! (Since 2026-12-17 the texture is only the tiles' bounding box, so the "atlas texel" costs
-//! below are paid on that box, and a view's casters of one mesh at consecutive draw indices
-//! are one instanced draw: 64 cubes drawn one by one cost more than their texels. Alternating
-//! A/B (README "Shadows", run 2), `shadows` pass (0, 0) / (4, 0) / (16, 0) / (4, 4): 21.9 /
-//! 41.2 / 233.7 / 42.7 → 13.3 / 24.2 / 66.5 / 44.8 ms; this machine's pass times drift up to 2×
-//! between runs.)
-//! Per texel: `LoadOp::Clear` ≈ 0.4 ns, a tile's clear triangle ≈ 0.75 ns, the casters (floor
-//! and cubes) ≈ 0.8 ns per tile texel ((0, 0): 4 cascades 19.9 ms, without casters 7.6, with
-//! clear triangles instead of `LoadOp::Clear` 32.5). A render pass on the atlas also costs
-//! ≈ 0.09 ns per *atlas* texel whatever it draws (`views` lines, one pass per view: a 2048²
-//! view's casters 6 ms in a 4096² atlas (cascade), 11 in 8192², 27 in 16384² (spots)): one pass
-//! holds all views. Tried and not taken: `Depth16Unorm` (−9 % on the pass, but a 16-bit depth
-//! changes what the hardware bias means and the measured errors), back-face culling (−3 %,
-//! but single-sided casters must cast, see "Culling and bias" in `mod.rs`).
+//! One render pass holds all views: on a software rasterizer a render pass on the atlas costs
+//! per *atlas* texel whatever it draws, so per-view passes would multiply that cost. A view's
+//! casters of one mesh at consecutive draw indices are one instanced draw. Tried and not
+//! taken: `Depth16Unorm` (a 16-bit depth changes what the hardware bias means and every
+//! measured error), back-face culling (single-sided casters must cast, see "Culling and bias"
+//! in `mod.rs`). The measured costs per texel, draw and pass are in `docs/performance.md`.
 
 use std::collections::HashMap;
 

@@ -14,7 +14,7 @@
 //! `uv = uv_rect.xy + (ndc.xy·(0.5, −0.5) + 0.5)·uv_rect.zw` (`atlas_texel`, `atlas_size` are
 //! per axis). The lights' and views' records the lookups read are textures too ([`table`]).
 //! **Conventional depth**: 0 at the view's near plane, 1 at far, cleared to 1, depth test
-//! `Less`, sampled with `LessEqual` comparison samplers (1 = lit). No moment atlas yet.
+//! `Less`, sampled with `LessEqual` comparison samplers (1 = lit).
 //!
 //! ## Passes (in `Renderer::render`, before the mode's passes)
 //! 1. `shadows` (debug group and timestamp; skipped when no view needs rendering): one render
@@ -76,47 +76,16 @@
 //!   llvmpipe nothing is skipped inside it (every branch and one iteration of every loop run
 //!   masked), so every shadowed light costs its whole lookup at every pixel: the
 //!   `SHADOW_PCF_ONLY` build is straight-line (arithmetic view choice, dithered cascade
-//!   blend, gathered PCF) — measured on `bench shadows --scene shadowed` (16, 0): shading
-//!   overhead 1470 → 592 ms (README "Benchmarks → Shadows"). Two more permutations:
-//!   `SHADOW_PCF3` (every kernel ≤ 3: the gathers' loops get constant bounds and unroll;
-//!   (0, 0) forward pass 22.7 → 20.7 ms) and, Forward only, `SHADOW_DEFER` (2 or more
-//!   shadowed lights, all `FrameLights` entries < 32): the light loop marks the shadowed lights
-//!   that light each pixel and a second loop looks only those up — a loop's trip count is the
-//!   one thing llvmpipe does not run regardless (the most any lane needs). (16, 0) shading
-//!   overhead 85.9 → 41.0 ms, (4, 4) 53.4 → 35.8 (lavapipe, 2 cores, load ≈ 1.5).
+//!   blend, gathered PCF). Two more permutations: `SHADOW_PCF3` (every kernel ≤ 3: the
+//!   gathers' loops get constant bounds and unroll) and, Forward only, `SHADOW_DEFER` (2 or
+//!   more shadowed lights, all `FrameLights` entries < 32): the light loop marks the shadowed
+//!   lights that light each pixel and a second loop looks only those up — a loop's trip count
+//!   is the one thing llvmpipe does not run regardless (the most any lane needs).
+//! - The lookups read their records from textures ([`table`]) because llvmpipe fetches a
+//!   texel for all lanes at once but loads a storage buffer lane by lane.
 //!
-//! ## Where a lookup's time goes (lavapipe, (0, 0), one sun, 960×540, forward pass ms)
-//! Measured by swapping the lean lookup for variants (2026-12-14, load ≈ 1.5): no lookup 7.4;
-//! view choice + matrix + coordinates but no tap 15.8; + one compare tap 17.3 or one gather
-//! 17.3; + 4 filtered compare taps 21.9; + 4 gathers in runtime loops 22.3 (the build before
-//! `SHADOW_PCF3`), unrolled 19.4–20.7; 16 `textureLoad` + manual compare 26.9; without the
-//! cascade dither −0.9. So about 60 % is the coordinate work, mostly the ~35 scalar loads from
-//! storage buffers (llvmpipe loads a storage buffer lane by lane with a branch per lane: 4
-//! matrices from storage cost ≈ 9 ms, from a uniform buffer ≈ 5 ms) — moving them to uniform
-//! buffers gained nothing measurable in the real lookup (15.8 → 15.2 ms coordinates only).
-//! What does gain is a texture: the records now live in [`table`] textures, fetched with
-//! `textureLoad` (one texel fetch for all lanes). Measured 2026-12-17 on a slower lavapipe
-//! machine (AMD EPYC, 2 cores), (0, 0) forward-pass shading overhead: 72 ms with storage
-//! buffers, of which no lookup 7–8, coordinates without taps 43–50 (with the view record from
-//! a texture instead: 31–33), taps 22. Alternating A/B against the storage-buffer build
-//! (README "Shadows", run 2), `bench shadows --scene shadowed`, shading overhead cache off
-//! (0, 0) / (4, 0) / (16, 0) / (4, 4): 55.2 / 92.8 / 162.6 / 152.1 → 23.5 / 36.5 / 73.8 /
-//! 47.9 ms, this including the `SHADOW_DEFER` second loop reading its `GpuLight` from the
-//! light table (`GpuShadowLightRecord`; (16, 0) 86–97 → 59 ms by itself).
-//!
-//! ## The `shadows` pass on lavapipe
-//! Measured costs per texel, per draw and per pass: see the module docs of `depth.rs`.
-//!
-//! ## Cost (lavapipe, 2 cores, 1024² tiles; `tests/shadows.rs`, test `timing`)
-//! - `shadows` pass, every view re-rendered: spot (1 tile) ≈ 5 ms, point (6) ≈ 13 ms,
-//!   directional (4 cascades) ≈ 11 ms, about 2 ns per tile texel, of which the tile clear is
-//!   over half (measured 11.3 → 4.3 ms without it; clearing the whole 4096² atlas instead
-//!   costs 40 ms). With static caching a static scene renders 0 views: no pass at all.
-//! - Sampling, 512², one shadowed light: forward pass ≈ 8 → 30 ms (PCF 3×3; hard −3 ms,
-//!   5×5 +5 ms). The shader is written for llvmpipe, which runs both sides of divergent
-//!   branches: one path per pixel to the taps, the second cascade of the blend band as a
-//!   second loop iteration, `Hard` as a PCF tap (one code path), PCF with 4 taps for 3×3
-//!   (from 9: the forward pass went 48 → 30 ms).
+//! What each of these choices measured, and where a lookup's and the `shadows` pass's time
+//! goes, is in `docs/performance.md`.
 //!
 //! ## Adopting shadows in a mode (Forward does this)
 //! ```text

@@ -8,8 +8,7 @@
 //! Why a texture and not a storage buffer: every lookup reads its light's and its view's
 //! record at an index that varies per pixel (cascade, cube face). llvmpipe loads a storage
 //! buffer lane by lane with a branch per lane (≈ 38 scalar loads per lookup), but fetches a
-//! texel for all 8 lanes at once. Measured on lavapipe, `bench shadows --scene shadowed`
-//! (0, 0), PCF 3×3 (see the module docs of `shadow` for the numbers).
+//! texel for all 8 lanes at once (measured: `docs/performance.md`).
 //!
 //! Layout: record `i` is texels `(i % RECORDS_PER_ROW) · K + c`, row `i / RECORDS_PER_ROW`
 //! (`K` texels per record, `c` the texel within it: its bytes 16c..16c + 16). Rows keep every

@@ -36,15 +36,8 @@
 //! | `TiledDeferred` ([`deferred`]) | `tiled g-buffer` (MRT: emitted + ambient → HDR, base+metallic `Rgba16Float` (see [`deferred::BASE_FORMAT`] for why not 8-bit sRGB), oct normal+roughness+reflectance `Rgba16Float`, depth), ONE compute pass `tile cull + shade` (lists stay in 5 KB of workgroup memory), `tiled deferred copy` (lit texture → HDR) | 24 B/px = 12.4 MB |
 //!
 //! Cost: culling is O(tiles × punctual lights) sphere tests (plus 4 workgroup barriers per
-//! tile); shading O(pixels × lights per tile) instead of forward's O(pixels × lights). GPU ms on
-//! lavapipe, 960×540 many-lights scene, medians of 7 frames on 2 shared, loaded cores (noise
-//! ±30 %; `tiled_timings` in `tests/tiled_oracle.rs`, ignored):
-//!
-//! | N lights | `Forward` | `TiledForward` | `TiledDeferred` |
-//! | --- | --- | --- | --- |
-//! | 16 | 91 | 60 (0.67×) | 92 (1.01×) |
-//! | 256 | 1323 | 139 (9.5× faster) | 198 (6.7× faster) |
-//! | 1024 | 4830 | 197 (25× faster) | 281 (17× faster) |
+//! tile); shading O(pixels × lights per tile) instead of forward's O(pixels × lights)
+//! (measured times: `docs/benchmarks.md`, `bench modes`).
 //!
 //! On lavapipe a pass's timestamps seem to include the rasterization of the render pass before
 //! it (the depth pre-pass reads ≈ 2 ms, the cull after it 20–40 ms, while a synthetic shader

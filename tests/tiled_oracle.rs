@@ -1,4 +1,4 @@
-//! Tile light culling against a CPU oracle, plus (ignored) images and timings of the tiled modes.
+//! Tile light culling against a CPU oracle.
 //!
 //! The oracle reads the GPU depth pre-pass back, rebuilds every tile's frustum in f64 from the
 //! same pixel bounds and depth bounds, and decides exactly (sphere vs convex polytope, by the
@@ -349,106 +349,6 @@ fn overflow_is_counted_and_lists_stay_valid() {
 
 fn many_lights_world(n: usize, size: UVec2) -> (World, Schedule) {
     world_with(&many_lights_scene(n), size)
-}
-
-/// Writes /tmp/<mode>.png of the many-lights scene (N = 256) for forward and both tiled modes.
-#[test]
-#[ignore]
-fn render_many_lights_images() {
-    let (mut world, mut schedule) = many_lights_world(256, UVec2::new(960, 540));
-    for mode in [
-        RenderMode::Forward,
-        RenderMode::TiledForward,
-        RenderMode::TiledDeferred,
-    ] {
-        schedule.run(&mut world);
-        let mut r = renderer();
-        r.set_mode(mode);
-        let img = r
-            .render_world_to_image(&mut world, 960, 540)
-            .expect("render");
-        let path = format!("/tmp/{}.png", mode.name());
-        img.save(&path).expect("write png");
-        println!("wrote {path}");
-    }
-}
-
-/// GPU ms (sum of the mode's passes, tonemap excluded; median) at 960×540 for N lights.
-/// Frames: ANTUMBRA_BENCH_FRAMES (default 7) after 2 warm-up frames; light counts:
-/// ANTUMBRA_BENCH_N (default "16,256,1024"); modes: ANTUMBRA_BENCH_MODES (default forward and
-/// both tiled modes; ratios need forward first).
-#[test]
-#[ignore]
-fn tiled_timings() {
-    let frames: usize = std::env::var("ANTUMBRA_BENCH_FRAMES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(7);
-    let ns: Vec<usize> = std::env::var("ANTUMBRA_BENCH_N")
-        .map(|v| v.split(',').filter_map(|n| n.trim().parse().ok()).collect())
-        .unwrap_or_else(|_| vec![16, 256, 1024]);
-    for n in ns {
-        let (mut world, mut schedule) = many_lights_world(n, UVec2::new(960, 540));
-        let mut forward_ms = 0.0;
-        let modes: Vec<RenderMode> = std::env::var("ANTUMBRA_BENCH_MODES")
-            .map(|v| v.split(',').filter_map(|m| m.trim().parse().ok()).collect())
-            .unwrap_or_else(|_| {
-                vec![
-                    RenderMode::Forward,
-                    RenderMode::TiledForward,
-                    RenderMode::TiledDeferred,
-                ]
-            });
-        for mode in modes {
-            let mut r = renderer();
-            assert!(r.has_gpu_timer(), "needs TIMESTAMP_QUERY");
-            r.set_mode(mode);
-            let mut samples = Vec::new();
-            let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
-            for f in 0..frames + 2 {
-                schedule.run(&mut world);
-                r.render_world_to_image(&mut world, 960, 540)
-                    .expect("render");
-                let passes = r.wait_idle();
-                if f >= 2 {
-                    samples.push(
-                        passes
-                            .iter()
-                            .filter(|(p, _)| p != "tonemap")
-                            .map(|(_, ms)| ms)
-                            .sum::<f64>(),
-                    );
-                    for (p, ms) in passes {
-                        match per_pass.iter_mut().find(|(q, _)| *q == p) {
-                            Some((_, v)) => v.push(ms),
-                            None => per_pass.push((p, vec![ms])),
-                        }
-                    }
-                }
-            }
-            r.set_mode(RenderMode::Forward);
-            drop(r);
-            let med = median(&mut samples);
-            if mode == RenderMode::Forward {
-                forward_ms = med;
-            }
-            let detail: Vec<String> = per_pass
-                .iter_mut()
-                .map(|(p, v)| format!("{p} {:.2}", median(v)))
-                .collect();
-            println!(
-                "N={n} {mode}: median {med:.2} ms, min {:.2} (×{:.2} of forward) [median per pass: {}]",
-                samples[0],
-                med / forward_ms,
-                detail.join(", ")
-            );
-        }
-    }
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// As `modes.rs`'s light-change test, for the tiled modes only (their per-mode light copies

@@ -5,6 +5,12 @@ use glam::Vec3;
 
 use crate::prelude::*;
 
+/// Whether asset-checking tests rewrite the committed generated assets from their generators
+/// before comparing (`ANTUMBRA_REGENERATE_ASSETS=1`): the one way to regenerate them.
+pub(crate) fn regenerate_assets() -> bool {
+    std::env::var_os("ANTUMBRA_REGENERATE_ASSETS").is_some_and(|v| v == "1")
+}
+
 fn setup() -> (World, Schedule) {
     let mut world = World::new();
     let mut schedule = Schedule::default();

@@ -358,19 +358,14 @@ fn asset_maps() -> [(&'static str, EnvironmentMap); 2] {
     ]
 }
 
-/// Regenerates the test maps in `assets/textures/`:
-/// `cargo test -p antumbra environment::tests::regenerate_test_maps -- --ignored`.
-#[test]
-#[ignore = "writes assets/textures/*.exr"]
-fn regenerate_test_maps() {
-    for (name, env) in asset_maps() {
-        env.save_exr(&asset(name)).unwrap();
-    }
-}
-
+/// With `ANTUMBRA_REGENERATE_ASSETS=1` this writes the test maps in `assets/textures/` from
+/// their generators first: `ANTUMBRA_REGENERATE_ASSETS=1 cargo test -p antumbra committed_test_maps`.
 #[test]
 fn committed_test_maps_match_their_generators() {
     for (name, env) in asset_maps() {
+        if crate::tests::regenerate_assets() {
+            env.save_exr(&asset(name)).unwrap();
+        }
         let loaded = EnvironmentMap::load(&asset(name)).unwrap();
         let worst = loaded
             .texels()

@@ -1,8 +1,8 @@
-//! Generator of `assets/models/lights_demo.gltf` + `lights_demo.bin` (test-only; run the
-//! ignored test to regenerate, a normal test checks the committed files match):
+//! Generator of `assets/models/lights_demo.gltf` + `lights_demo.bin` (test-only; a test checks
+//! the committed files match, and regenerates them first when asked):
 //!
 //! ```text
-//! cargo test -p antumbra regenerate_lights_demo -- --ignored
+//! ANTUMBRA_REGENERATE_ASSETS=1 cargo test -p antumbra committed_lights_demo_matches_the_generator
 //! ```
 //!
 //! Consumes nothing; produces a small KHR_lights_punctual scene whose values are easy to check
@@ -131,22 +131,18 @@ pub fn lights_demo() -> (String, Vec<u8>) {
     (json, bin)
 }
 
-#[test]
-#[ignore = "writes assets/models/lights_demo.gltf and .bin"]
-fn regenerate_lights_demo() {
-    let dir = super::tests::assets_root().join("models");
-    let (json, bin) = lights_demo();
-    std::fs::write(dir.join("lights_demo.gltf"), json).expect("write lights_demo.gltf");
-    std::fs::write(dir.join("lights_demo.bin"), bin).expect("write lights_demo.bin");
-}
-
+/// With `ANTUMBRA_REGENERATE_ASSETS=1` this writes `assets/models/lights_demo.{gltf,bin}` first.
 #[test]
 fn committed_lights_demo_matches_the_generator() {
     let dir = super::tests::assets_root().join("models");
     let (json, bin) = lights_demo();
+    if crate::tests::regenerate_assets() {
+        std::fs::write(dir.join("lights_demo.gltf"), &json).expect("write lights_demo.gltf");
+        std::fs::write(dir.join("lights_demo.bin"), &bin).expect("write lights_demo.bin");
+    }
     let on_disk = std::fs::read_to_string(dir.join("lights_demo.gltf")).unwrap();
     assert!(
         on_disk == json && std::fs::read(dir.join("lights_demo.bin")).unwrap() == bin,
-        "assets/models/lights_demo.* differ from the generator: rerun regenerate_lights_demo"
+        "assets/models/lights_demo.* differ from the generator: rerun with ANTUMBRA_REGENERATE_ASSETS=1"
     );
 }

@@ -1,7 +1,8 @@
-//! Generator of `assets/models/pillar.glb` (test-only; run the ignored test to regenerate):
+//! Generator of `assets/models/pillar.glb` (test-only; a test checks the committed
+//! file matches, and regenerates it first when asked):
 //!
 //! ```text
-//! cargo test -p antumbra regenerate_pillar_glb -- --ignored
+//! ANTUMBRA_REGENERATE_ASSETS=1 cargo test -p antumbra committed_pillar_glb_matches_the_generator
 //! ```
 //!
 //! Consumes nothing; produces a fluted Doric-style column, 2.96 m tall, standing on y = 0:
@@ -240,9 +241,15 @@ pub fn pillar_glb() -> Vec<u8> {
     b.glb(&rest)
 }
 
+/// With `ANTUMBRA_REGENERATE_ASSETS=1` this writes `assets/models/pillar.glb` first.
 #[test]
-#[ignore = "writes assets/models/pillar.glb"]
-fn regenerate_pillar_glb() {
+fn committed_pillar_glb_matches_the_generator() {
     let path = super::tests::assets_root().join("models/pillar.glb");
-    std::fs::write(&path, pillar_glb()).expect("write pillar.glb");
+    if crate::tests::regenerate_assets() {
+        std::fs::write(&path, pillar_glb()).expect("write pillar.glb");
+    }
+    assert!(
+        std::fs::read(&path).expect("read pillar.glb") == pillar_glb(),
+        "assets/models/pillar.glb differs from the generator: rerun with ANTUMBRA_REGENERATE_ASSETS=1"
+    );
 }

@@ -1,7 +1,7 @@
 //! Tests of the scene format's shaping fields (`format_shaping`, `scene::shaping`): the
 //! example scene `assets/scenes/shaping.ron` loads, spawns all four features and round-trips;
 //! bad values are errors at `file:line:column` naming the field; missing or mismatched files
-//! name the file. The `#[ignore]`d `bake_shaping_scene_volume` regenerates the scene's
+//! name the file. `committed_shaping_volume_matches_a_bake` checks (and regenerates) the scene's
 //! `shaping.irrvol` with the CPU reference.
 
 use bevy_ecs::prelude::*;
@@ -199,11 +199,11 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
     );
 }
 
-/// Regenerates `assets/scenes/shaping.irrvol`: the scene's volume baked with the CPU
-/// reference (one bounce + sky, 256 directions per probe).
+/// `assets/scenes/shaping.irrvol` is the scene's volume baked with the CPU reference (one
+/// bounce + sky, 256 directions per probe): bake it again and compare. With
+/// `ANTUMBRA_REGENERATE_ASSETS=1` the bake is written to the file first.
 #[test]
-#[ignore = "writes assets/scenes/shaping.irrvol"]
-fn bake_shaping_scene_volume() {
+fn committed_shaping_volume_matches_a_bake() {
     // Without the volume's file (it is what this writes).
     let text = std::fs::read_to_string(assets_root().join("scenes/shaping.ron")).unwrap();
     let text = text.replace("file: \"scenes/shaping.irrvol\",", "");
@@ -232,5 +232,22 @@ fn bake_shaping_scene_volume() {
         report.probes,
         report.ms_per_probe()
     );
-    crate::irradiance::file::save(&assets_root().join("scenes/shaping.irrvol"), &probes).unwrap();
+    let path = assets_root().join("scenes/shaping.irrvol");
+    if crate::tests::regenerate_assets() {
+        crate::irradiance::file::save(&path, &probes).unwrap();
+    }
+    let committed = crate::irradiance::file::load(&path).unwrap();
+    assert_eq!(committed.resolution, probes.resolution);
+    let worst = committed
+        .probes
+        .iter()
+        .zip(&probes.probes)
+        .flat_map(|(a, b)| a.coeffs.iter().zip(&b.coeffs))
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0f32, f32::max);
+    // The bake is deterministic (seeded per probe); the file stores f32 exactly.
+    assert!(
+        worst <= 1e-5,
+        "shaping.irrvol differs from a bake by {worst}: regenerate it"
+    );
 }

@@ -1,5 +1,5 @@
-//! naga validation of every clustered permutation, the params layout, and (ignored, GPU)
-//! renders to /tmp and the Forward-vs-Clustered timing run quoted in the module docs.
+//! naga validation of every clustered permutation, the params layout, the cluster capacity on
+//! the bench scene, and on the GPU: light and view changes show in the next frame.
 
 use bevy_ecs::prelude::*;
 use glam::UVec2;
@@ -8,7 +8,6 @@ use super::*;
 use crate::camera::{ExtractedView, ViewportSize};
 use crate::light::FrameLights;
 use crate::render::{RenderMode, Renderer};
-use crate::stats::FrameStats;
 
 pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(source)
@@ -93,120 +92,6 @@ pub(crate) fn scene_world(many_lights: Option<usize>, size: UVec2) -> (World, Sc
     crate::scene::spawn_scene(&mut world, &desc, &assets).expect("spawn");
     schedule.run(&mut world);
     (world, schedule)
-}
-
-/// Renders the showcase and many_lights N = 256 side by side in `mode` to /tmp/<mode>.png.
-pub(crate) fn render_montage(mode: RenderMode) {
-    let mut r = Renderer::headless().expect("adapter");
-    r.set_mode(mode);
-    let (w, h) = (480, 270);
-    let mut montage = image::RgbaImage::new(2 * w, h);
-    for (i, scene) in [None, Some(256)].into_iter().enumerate() {
-        let (mut world, _) = scene_world(scene, UVec2::new(w, h));
-        let img = r.render_world_to_image(&mut world, w, h).expect("render");
-        image::imageops::replace(&mut montage, &img, i as i64 * w as i64, 0);
-        let stats = world.resource::<FrameStats>();
-        println!(
-            "{mode} scene {i}: draws {} passes {} key {} overflow {}",
-            stats.draw_calls, stats.passes, stats.pipeline_key, stats.light_list_overflow
-        );
-    }
-    assert!(
-        r.validation_errors().lock().unwrap().is_empty(),
-        "{:?}",
-        r.validation_errors()
-    );
-    let path = format!("/tmp/{}.png", mode.name());
-    montage.save(&path).expect("save");
-    println!("wrote {path}");
-}
-
-#[test]
-#[ignore = "needs a GPU adapter; writes /tmp/clustered.png and /tmp/forward.png"]
-fn render_clustered_to_tmp() {
-    render_montage(RenderMode::Clustered);
-    render_montage(RenderMode::Forward);
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// GPU ms of one frame's passes (tonemap excluded).
-fn frame_gpu_ms(r: &mut Renderer, world: &mut World) -> f64 {
-    let size = world.resource::<ViewportSize>().0;
-    r.render_world_to_image(world, size.x, size.y)
-        .expect("render");
-    r.wait_idle()
-        .iter()
-        .filter(|(n, _)| n != "tonemap")
-        .map(|(_, ms)| ms)
-        .sum()
-}
-
-/// Forward, Clustered, Clustered + depth pre-pass and ForwardMultiPass on four renderers, frames interleaved
-/// (so machine load hits all alike); medians of the per-round times and ratios.
-#[test]
-#[ignore = "needs a GPU adapter; timing for the module docs (run alone)"]
-fn measure_forward_vs_clustered() {
-    let mut renderers: Vec<Renderer> = (0..4)
-        .map(|_| Renderer::headless().expect("adapter"))
-        .collect();
-    assert!(renderers[0].has_gpu_timer(), "no TIMESTAMP_QUERY");
-    renderers[0].set_mode(RenderMode::Forward);
-    renderers[1].set_mode(RenderMode::Clustered);
-    renderers[2].set_mode(RenderMode::Clustered);
-    renderers[3].set_mode(RenderMode::ForwardMultiPass);
-    for (n, rounds) in [(256, 7), (1024, 5)] {
-        let (mut world, _) = scene_world(Some(n), UVec2::new(960, 540));
-        let view = ClusterView::new(world.resource::<ExtractedView>());
-        let lights = world.resource::<FrameLights>().lights.clone();
-        let mut cpu = Vec::new();
-        let mut lists = assign::ClusterLists::default();
-        for _ in 0..31 {
-            let t = std::time::Instant::now();
-            lists = assign::assign_lights(
-                &view,
-                &lights,
-                &ClusterGrid::for_viewport(UVec2::new(960, 540)),
-            );
-            cpu.push(t.elapsed().as_secs_f64() * 1e3);
-        }
-        // Warm-up frames (pipelines); the third renderer's clustered state is made with the
-        // pre-pass on. SAFETY: this ignored test runs alone; nothing else reads the variable.
-        frame_gpu_ms(&mut renderers[0], &mut world);
-        frame_gpu_ms(&mut renderers[1], &mut world);
-        unsafe { std::env::set_var("ANTUMBRA_CLUSTERED_PREPASS", "1") };
-        frame_gpu_ms(&mut renderers[2], &mut world);
-        unsafe { std::env::remove_var("ANTUMBRA_CLUSTERED_PREPASS") };
-        frame_gpu_ms(&mut renderers[3], &mut world);
-        let mut ms = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
-        let (mut ratio, mut prepass_ratio) = (Vec::new(), Vec::new());
-        for _ in 0..rounds {
-            let t: Vec<f64> = renderers
-                .iter_mut()
-                .map(|r| frame_gpu_ms(r, &mut world))
-                .collect();
-            ratio.push(t[0] / t[1]);
-            prepass_ratio.push(t[2] / t[1]);
-            for (v, x) in ms.iter_mut().zip(t) {
-                v.push(x);
-            }
-        }
-        let [f, c, p, m] = ms.map(median);
-        println!(
-            "N={n} visible={} cpu_assign={:.3} ms entries={} overflow={} slices {:.1}..{:.1} m | GPU ms: forward {f:.1} clustered {c:.1} clustered+prepass {p:.1} multi-pass {m:.1} | forward/clustered {:.1}x, prepass/no-prepass {:.2}",
-            lights.len(),
-            median(cpu),
-            lists.indices.len(),
-            lists.overflow,
-            lists.start,
-            lists.far,
-            median(ratio),
-            median(prepass_ratio),
-        );
-    }
 }
 
 /// Renders `scene` in `mode`, applies `change`, renders again with the mode's state kept (so
@@ -296,7 +181,6 @@ pub(crate) fn light_and_view_changes_match_forward(mode: RenderMode) {
 }
 
 #[test]
-#[ignore = "needs a GPU adapter"]
 fn clustered_shows_light_changes_in_the_next_frame() {
     light_and_view_changes_match_forward(RenderMode::Clustered);
 }

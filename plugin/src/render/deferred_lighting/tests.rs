@@ -1,9 +1,9 @@
-//! Shader validation without a GPU (every permutation through naga) and `#[ignore]`d GPU checks
-//! that render the showcase in this mode (PNG in /tmp) and print its error.
+//! Shader validation without a GPU (every permutation through naga) and on the GPU: the camera
+//! inside light volumes matches Forward.
 
 use super::*;
 use crate::render::RenderMode;
-use crate::render::deferred::tests::{diagnose, showcase_report, validate};
+use crate::render::deferred::tests::validate;
 use crate::render::deferred::volumes::VolumeDraw;
 
 #[test]
@@ -46,19 +46,6 @@ fn every_deferred_lighting_permutation_validates() {
 }
 
 #[test]
-#[ignore = "needs a GPU adapter; writes /tmp/deferred-lighting.png"]
-fn deferred_lighting_showcase_png_and_error() {
-    showcase_report(RenderMode::DeferredLighting);
-}
-
-#[test]
-#[ignore = "needs a GPU adapter; debug aid"]
-fn deferred_lighting_diagnose() {
-    diagnose(RenderMode::DeferredLighting);
-}
-
-#[test]
-#[ignore = "needs a GPU adapter"]
 fn deferred_lighting_camera_inside_volumes_matches_forward() {
     // Measured 0.0055 / 0.0024 (metal tint at n·v, f16 truncation in the light buffer).
     crate::render::deferred::tests::inside_volumes_match_forward(

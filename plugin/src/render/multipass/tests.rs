@@ -1,5 +1,5 @@
-//! naga validation of every multi-pass permutation, the per-object light lists, and (ignored,
-//! GPU) renders to /tmp/forward-multi-pass.png.
+//! naga validation of every multi-pass permutation, the per-object light lists, and on the
+//! GPU: the accumulation bias against Forward and light changes in the next frame.
 
 use glam::{Mat4, Vec3};
 
@@ -7,7 +7,7 @@ use super::pairs::*;
 use super::*;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 use crate::render::RenderMode;
-use crate::render::clustered::tests::{render_montage, validate};
+use crate::render::clustered::tests::validate;
 
 #[test]
 fn every_multipass_permutation_validates() {
@@ -88,14 +88,8 @@ fn pairs_hold_each_light_touching_each_mesh() {
     assert_eq!(pairs, vec![[0, 0], [0, 1], [2, 0], [2, 3]]);
 }
 
+/// Four f16 accumulators keep lavapipe's truncating f16 blend from darkening the sum.
 #[test]
-#[ignore = "needs a GPU adapter; writes /tmp/forward-multi-pass.png"]
-fn render_multipass_to_tmp() {
-    render_montage(RenderMode::ForwardMultiPass);
-}
-
-#[test]
-#[ignore = "needs a GPU adapter; the accumulation bias quoted in the module docs"]
 fn accumulation_bias_against_forward() {
     use crate::render::clustered::tests::scene_world;
     let mut r = crate::render::Renderer::headless().unwrap();
@@ -122,14 +116,13 @@ fn accumulation_bias_against_forward() {
             }
         }
     }
-    println!(
-        "mean signed rel {:.5} pos {pos} neg {neg} n {n}",
-        sum / n as f64
-    );
+    let mean = sum / n as f64;
+    println!("mean signed rel {mean:.5} pos {pos} neg {neg} n {n}");
+    // Measured −0.0007 with four accumulators; one accumulator gave −0.0016 (module docs).
+    assert!(mean.abs() <= 0.0012, "accumulation bias {mean:.5}");
 }
 
 #[test]
-#[ignore = "needs a GPU adapter"]
 fn multipass_shows_light_changes_in_the_next_frame() {
     crate::render::clustered::tests::light_and_view_changes_match_forward(
         RenderMode::ForwardMultiPass,

@@ -262,3 +262,69 @@ fn a_static_scene_uploads_its_lights_once() {
     );
     assert_eq!(stats.draw_list_rebuilds, 1);
 }
+
+/// A glTF point light without `range` is infinite (KHR_lights_punctual): the GPU and the CPU
+/// reference both follow pure inverse-square out to 41 m. The light (10 cd, 6 m up, 30 m to
+/// the side of the view) is placed where the old derived range (√(10 cd / 0.01 lx) = 31.6 m,
+/// with its window) would have dimmed it by 63 % at 25 m and cut it beyond 31.6 m.
+#[test]
+fn gltf_light_without_range_follows_pure_inverse_square() {
+    let dir = std::env::temp_dir().join(format!("antumbra-unbounded-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bare.gltf");
+    std::fs::write(
+        &path,
+        r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_lights_punctual"],
+        "extensions":{"KHR_lights_punctual":{"lights":[{"type":"point","intensity":10}]}},
+        "scene":0,"scenes":[{"nodes":[0]}],
+        "nodes":[{"name":"bulb","translation":[-30,6,0],
+                  "extensions":{"KHR_lights_punctual":{"light":0}}}]}"#,
+    )
+    .unwrap();
+    let model = antumbra::scene::gltf::load_gltf(&path, None);
+    let _ = std::fs::remove_dir_all(&dir);
+    let model = model.unwrap();
+    let antumbra::scene::gltf::GltfLightKind::Point(light) = model.lights[0].light.clone() else {
+        panic!("{:?}", model.lights)
+    };
+    assert_eq!(light.range_m, f32::INFINITY);
+    let pos = model.lights[0].transform.translation;
+
+    let (mut world, mut schedule) = floor_scene();
+    // Exposure ×1000 keeps the dimmest pixels (~3·10⁻⁴ nits) well inside f16's normal range.
+    for mut camera in world.query::<&mut Camera>().iter_mut(&mut world) {
+        camera.exposure = Exposure::Multiplier(1000.0);
+    }
+    world.spawn((light, Transform::from_translation(pos)));
+    let img = render_hdr(&mut world, &mut schedule);
+    let view = world.resource::<ExtractedView>().clone();
+    let gpu = world.resource::<FrameLights>().lights[0];
+    assert!(gpu.flags & antumbra::gpu_types::LIGHT_FLAG_UNBOUNDED != 0);
+    assert!(gpu.range.is_finite() && gpu.range > 41.0, "{}", gpu.range);
+    let scene = antumbra::reference::ReferenceScene::from_world(&mut world).unwrap();
+    let options = antumbra::reference::ReferenceOptions {
+        shadows: false,
+        ..antumbra::reference::ReferenceOptions::matching(&scene)
+    };
+    let reference = antumbra::reference::trace(&scene, &options);
+    let (mut worst_gpu, mut worst_cpu, mut far) = (0.0f32, 0.0f32, 0.0f32);
+    for (x, y) in [(0, 32), (16, 10), (32, 32), (48, 60), (63, 32), (63, 0)] {
+        let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
+        let to = pos - p;
+        let expected = 10.0 / to.length_squared() * to.normalize().y * ALBEDO / PI;
+        let got = img.at(x, y)[0];
+        let cpu = reference.radiance[(y * SIZE.x + x) as usize][0];
+        far = far.max(to.length());
+        (worst_gpu, worst_cpu) = (
+            worst_gpu.max(rel(got, expected)),
+            worst_cpu.max(rel(cpu, expected)),
+        );
+        assert!(
+            rel(got, expected) < 0.01 && rel(cpu, expected) < 0.01,
+            "pixel ({x},{y}) at {:.1} m: gpu {got}, cpu {cpu}, inverse-square {expected}",
+            to.length()
+        );
+    }
+    assert!(far > 40.0, "farthest sample {far} m");
+    println!("worst relative error gpu {worst_gpu:.5} cpu {worst_cpu:.5} (to {far:.1} m)");
+}

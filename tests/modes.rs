@@ -751,3 +751,77 @@ fn debug_views_show_their_data_and_are_refused_elsewhere() {
     }
     assert_eq!(r.debug_view(), V::None);
 }
+
+/// An unbounded light (infinite range) is culled by tiles/clusters/light volumes only where
+/// its illuminance is below `shading::UNBOUNDED_CUTOFF_LUX`: against `Forward` (which shades
+/// every light at every pixel, no window) each mode's error is at most
+/// `UNBOUNDED_CUTOFF_LUX · albedo / π` nits, plus f16 rounding. The light (0.225 cd, culling
+/// radius √(0.225 / 0.001) = 15 m) sees the floor from 6 m to 23 m, so part of it is culled.
+/// Measured (lavapipe): every mode within 1.1·10⁻⁵ nits (the dropped light at 15 m), i.e.
+/// 7 % of the bound; clustered/tiled/deferred cut it beyond 15 m.
+#[test]
+fn unbounded_light_culling_error_stays_under_the_cutoff_in_every_mode() {
+    use antumbra::shading::{UNBOUNDED_CUTOFF_LUX, unbounded_cull_radius_m};
+    let size = UVec2::new(64, 64);
+    let albedo = 0.5;
+    let (mut world, mut schedule) = world(size);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(40.0, 40.0),
+        lambert(albedo),
+        Transform::default(),
+    );
+    world.spawn((
+        Camera {
+            fov_y_rad: 90f32.to_radians(),
+            near_m: 0.1,
+            // Keeps the dimmest pixels (~3·10⁻⁶ nits) in f16's normal range.
+            exposure: Exposure::Multiplier(1000.0),
+            active: true,
+        },
+        Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+    ));
+    let (light, cd) = (Vec3::new(-10.0, 6.0, 0.0), 0.225);
+    world.spawn((
+        PointLight {
+            intensity: LuminousIntensity::Candela(cd),
+            range_m: f32::INFINITY,
+            ..Default::default()
+        },
+        Transform::from_translation(light),
+    ));
+    let r_cull = unbounded_cull_radius_m(cd);
+    assert!((r_cull - 15.0).abs() < 1e-3, "{r_cull}");
+    let bound = UNBOUNDED_CUTOFF_LUX * albedo / std::f32::consts::PI;
+    let forward = render_hdr_mode(&mut world, &mut schedule, RenderMode::Forward);
+    let view = world.resource::<ExtractedView>().clone();
+    let mut failures = Vec::new();
+    let mut culling_modes = 0;
+    for mode in modes_under_test() {
+        let test = render_hdr_mode(&mut world, &mut schedule, mode);
+        let (mut worst, mut culled) = (0.0f32, 0u32);
+        for y in 0..size.y {
+            for x in 0..size.x {
+                let (f, t) = (forward.at(x, y)[0], test.at(x, y)[0]);
+                let err = (t - f).abs() - 2e-3 * f; // f16 rounding on either side
+                worst = worst.max((t - f).abs());
+                let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
+                culled += (f > 0.0 && t == 0.0 && (light - p).length() >= r_cull) as u32;
+                if err > bound {
+                    failures.push(format!("{mode} ({x},{y}): {t} vs forward {f}"));
+                }
+            }
+        }
+        culling_modes += (culled > 0) as u32;
+        println!("{mode}: worst |Δ| {worst:.3e} nits (bound {bound:.3e}), {culled} px culled");
+    }
+    assert!(
+        failures.is_empty(),
+        "{}",
+        failures[..failures.len().min(10)].join("\n")
+    );
+    assert!(
+        culling_modes >= 2,
+        "no mode culled the light beyond its radius"
+    );
+}

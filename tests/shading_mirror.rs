@@ -20,7 +20,7 @@ struct Sample([[f32; 4]; 10]);
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
-struct Output([[f32; 4]; 7]);
+struct Output([[f32; 4]; 8]);
 
 struct Rng(u32);
 impl Rng {
@@ -265,6 +265,13 @@ fn cpu(s: &Sample) -> Output {
         Vec4::from((tone, 0.0)).to_array(),
         Vec4::from((shading::normalize_or(v3(i8), Vec3::Z), 0.0)).to_array(),
         Vec4::from((shading::clamp_hdr(v3(i9)), 0.0)).to_array(),
+        // The WGSL side passes `unbounded = true` with the sample's finite range.
+        [
+            shading::range_window(i0[0], f32::INFINITY),
+            shading::punctual_attenuation(i0[0], f32::INFINITY, i0[2]),
+            0.0,
+            0.0,
+        ],
     ])
 }
 
@@ -345,7 +352,7 @@ fn wgsl_light_math_matches_rust() {
     let samples = samples();
     let results = gpu(&samples);
     // (name, output vector, lane, floor below which a value is tiny)
-    let checks: [(&str, usize, usize, f32); 22] = [
+    let checks: [(&str, usize, usize, f32); 24] = [
         ("range_window", 0, 0, 1e-3),
         ("inverse_square", 0, 1, 1e-3),
         ("punctual_attenuation", 0, 2, 1e-4),
@@ -368,6 +375,8 @@ fn wgsl_light_math_matches_rust() {
         ("clamp_hdr.r", 6, 0, 1e-3),
         ("clamp_hdr.g", 6, 1, 1e-3),
         ("clamp_hdr.b", 6, 2, 1e-3),
+        ("range_window_unbounded", 7, 0, 1e-3),
+        ("punctual_attenuation_unbounded", 7, 1, 1e-4),
     ];
     let mut failures = Vec::new();
     for (name, vec, lane, floor) in checks {

@@ -26,6 +26,7 @@ struct Result {
     o4: vec4<f32>, // tonemap_pbr_neutral
     o5: vec4<f32>, // normalize_or(i8, +Z)
     o6: vec4<f32>, // clamp_hdr(i9)
+    o7: vec4<f32>, // unbounded (Rust: range = +inf): range_window, punctual_attenuation, -, -
 }
 
 @group(0) @binding(0) var<storage, read> samples: array<Sample>;
@@ -40,9 +41,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let surface = SurfaceParams(s.i3.xyz, s.i3.w, s.i2.w, s.i4.w);
     var r: Result;
     r.o0 = vec4<f32>(
-        range_window(s.i0.x, s.i0.y),
+        range_window(s.i0.x, s.i0.y, false),
         inverse_square(s.i0.x, s.i0.z),
-        punctual_attenuation(s.i0.x, s.i0.y, s.i0.z),
+        punctual_attenuation(s.i0.x, s.i0.y, s.i0.z, false),
         spot_factor(s.i0.w, s.i1.x, s.i1.y, true),
     );
     r.o1 = vec4<f32>(
@@ -56,5 +57,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     r.o4 = vec4<f32>(tonemap_pbr_neutral(s.i7.xyz), 0.0);
     r.o5 = vec4<f32>(normalize_or(s.i8.xyz, vec3<f32>(0.0, 0.0, 1.0)), 0.0);
     r.o6 = vec4<f32>(clamp_hdr(s.i9.xyz), 0.0);
+    r.o7 = vec4<f32>(
+        range_window(s.i0.x, s.i0.y, true),
+        punctual_attenuation(s.i0.x, s.i0.y, s.i0.z, true),
+        0.0,
+        0.0,
+    );
     results[id.x] = r;
 }

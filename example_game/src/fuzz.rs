@@ -306,8 +306,9 @@ fn run_ies(bytes: &[u8], _scratch: &Path, file: &str) -> Verdict {
     }
 }
 
-/// Images: OpenEXR environment maps (`EnvironmentMap::load`) and 8-bit base-colour textures
-/// (decoded by `spawn_scene` for a one-object scene), chosen by the input's magic bytes.
+/// Images: OpenEXR and Radiance .hdr environment maps (`EnvironmentMap::load`) and 8-bit
+/// base-colour textures (decoded by `spawn_scene` for a one-object scene), chosen by the
+/// input's magic bytes.
 fn run_image(bytes: &[u8], scratch: &Path, file: &str) -> Verdict {
     let path = scratch.join(file);
     if std::fs::write(&path, bytes).is_err() {
@@ -344,8 +345,8 @@ pub fn targets() -> Vec<Target> {
     gltf.extend(read_dir_files(&extra, &["glb", "gltf"]));
     let mut ies = read_dir_files(&root.join("assets/profiles"), &["ies"]);
     ies.extend(read_dir_files(&extra, &["ies"]));
-    let mut image = read_dir_files(&root.join("assets/textures"), &["exr", "png"]);
-    image.extend(read_dir_files(&extra, &["exr", "png"]));
+    let mut image = read_dir_files(&root.join("assets/textures"), &["exr", "hdr", "png"]);
+    image.extend(read_dir_files(&extra, &["exr", "hdr", "png"]));
     // A tiny EXR written by the plugin itself (fast to decode, so most inputs go deep).
     let tiny = std::env::temp_dir().join(format!("antumbra-fuzz-seed-{}.exr", std::process::id()));
     let map = antumbra::environment::EnvironmentMap::from_fn(8, 4, |d| d.abs() * 10.0);
@@ -354,6 +355,17 @@ pub fn targets() -> Vec<Target> {
             image.push(("generated 8x4.exr".into(), bytes));
         }
         let _ = std::fs::remove_file(&tiny);
+    }
+    // And a Radiance .hdr with RLE scanlines (the encoder compresses widths 8..32768).
+    let rgb: Vec<image::Rgb<f32>> = (0..16 * 8)
+        .map(|i| image::Rgb([i as f32 * 0.5, 1.0, 100.0]))
+        .collect();
+    let mut hdr = Vec::new();
+    if image::codecs::hdr::HdrEncoder::new(&mut hdr)
+        .encode(&rgb, 16, 8)
+        .is_ok()
+    {
+        image.push(("generated 16x8.hdr".into(), hdr));
     }
     vec![
         Target {

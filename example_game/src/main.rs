@@ -55,7 +55,7 @@ fn main() {
         },
         args::Command::ShInfo => match &args.file {
             Some(f) => sh_info::run(f),
-            None => Err("sh-info needs a FILE (equirectangular .exr)".into()),
+            None => Err("sh-info needs a FILE (equirectangular .exr or .hdr)".into()),
         },
         args::Command::SceneInfo => match &args.file {
             Some(f) => scene_info::run(f),

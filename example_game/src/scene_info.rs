@@ -3,8 +3,9 @@
 //! understood:
 //! `light kind=spot pos=x,y,z dir=x,y,z color=r,g,b intensity_cd=… range_m=… inner_deg=… outer_deg=…`
 //! (`intensity_lux=… range_m=inf` for directional lights, which have no position). A glTF light
-//! without `range` gets the loader's cut-off range (where it falls to 0.01 lux), printed as
-//! such. A bad file prints the error and exits non-zero.
+//! without `range` is unbounded (KHR_lights_punctual: infinite, pure inverse-square) and prints
+//! `range_m=inf`, as does a RON light with `range_m: inf`. A bad file prints the error and
+//! exits non-zero.
 
 use std::path::Path;
 
@@ -172,8 +173,8 @@ mod tests {
             "light kind=point pos=2.0000,1.5000,1.0000 color=1.0000,0.8000,0.6000 intensity_cd=80.0000 range_m=6.0000",
             "light kind=spot pos=0.0000,3.0000,-1.0000 dir=-0.5000,-0.8660,0.0000 color=0.6000,0.8000,1.0000 intensity_cd=300.0000 range_m=8.0000 inner_deg=17.1887 outer_deg=28.6479",
             "light kind=directional dir=0.3536,-0.7071,-0.6124 color=1.0000,0.9500,0.9000 intensity_lux=2000.0000 range_m=inf",
-            // No `range` in the file: cut where 5 cd falls to 0.01 lux, √(5 / 0.01) m.
-            "light kind=point pos=-2.0000,0.3000,-1.0000 color=1.0000,0.3000,0.1000 intensity_cd=5.0000 range_m=22.3607",
+            // No `range` in the file: infinite (KHR_lights_punctual).
+            "light kind=point pos=-2.0000,0.3000,-1.0000 color=1.0000,0.3000,0.1000 intensity_cd=5.0000 range_m=inf",
         ];
         assert_eq!(lines[..4], expected, "{lines:#?}");
         assert_eq!(
@@ -194,6 +195,42 @@ mod tests {
             "{lines:#?}"
         );
         assert_eq!(lines.len(), 1 + 4 + 1, "{lines:#?}");
+    }
+
+    /// RON's `inf` literal is an unbounded light, the same as a glTF light without `range`;
+    /// a negative or NaN range is still refused.
+    #[test]
+    fn ron_range_inf_is_an_unbounded_light() {
+        let scene = |range: &str| {
+            format!(
+                "(camera: (position: (0, 2, 6), look_at: (0, 0, 0)), lights: [\
+                 Point(name: \"far\", position: (0, 2, 0), intensity: Candela(40), range_m: {range}),\
+                 Spot(name: \"cone\", position: (0, 3, 0), orientation: LookAt(0, 0, 0), \
+                 intensity: Candela(90), range_m: {range}, inner_angle_deg: 10, outer_angle_deg: 20)],\
+                 objects: [(name: \"floor\", mesh: Plane(4, 4))])"
+            )
+        };
+        let path = std::env::temp_dir().join(format!("antumbra-inf-{}.ron", std::process::id()));
+        std::fs::write(&path, scene("inf")).unwrap();
+        let lines = describe(&path);
+        let _ = std::fs::remove_file(&path);
+        let lines = lines.unwrap();
+        assert!(
+            lines[0].starts_with("light kind=point pos=0.0000,2.0000,0.0000 ")
+                && lines[0].ends_with("intensity_cd=40.0000 range_m=inf"),
+            "{lines:#?}"
+        );
+        assert!(
+            lines[1].starts_with("light kind=spot ") && lines[1].contains(" range_m=inf "),
+            "{lines:#?}"
+        );
+        for bad in ["-inf", "NaN", "0"] {
+            std::fs::write(&path, scene(bad)).unwrap();
+            let err = describe(&path);
+            let _ = std::fs::remove_file(&path);
+            let err = err.unwrap_err();
+            assert!(err.contains("range_m"), "{bad}: {err}");
+        }
     }
 
     #[test]

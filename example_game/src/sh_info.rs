@@ -1,8 +1,8 @@
 //! `sh-info FILE`: an environment map's SH9 coefficients and how well SH9 irradiance matches the
 //! exact convolution.
 //!
-//! Consumes an equirectangular OpenEXR radiance map (nits; +Y up, axes as documented in
-//! `antumbra::environment`). Produces ten lines on stdout:
+//! Consumes an equirectangular OpenEXR or Radiance `.hdr` radiance map (nits; +Y up, axes as
+//! documented in `antumbra::environment`; the format is recognised by its signature). Produces ten lines on stdout:
 //! ```text
 //! sh l=0 m=0 r=… g=… b=…            nine lines, l = 0..2, m = −l..l: radiance coefficients L_lm
 //! irradiance_error mean=… max=…     SH9 vs exact irradiance, as fractions of the peak irradiance

@@ -11,6 +11,10 @@ pub const LIGHT_SPOT: u32 = 2;
 
 /// `GpuLight::flags` bits. Must match `LIGHT_FLAG_*` in types.inc.wgsl.
 pub const LIGHT_FLAG_SPOT_HARD: u32 = 1;
+/// The light has no range window (its range is infinite, e.g. a glTF light without `range`):
+/// pure inverse-square, and `range` holds its finite culling radius
+/// (`shading::unbounded_cull_radius_m`). (Bit 2 is `light::shaping::LIGHT_FLAG_SHAPED`.)
+pub const LIGHT_FLAG_UNBOUNDED: u32 = 4;
 
 /// One light as the shaders see it (64 bytes).
 #[repr(C)]
@@ -18,7 +22,8 @@ pub const LIGHT_FLAG_SPOT_HARD: u32 = 1;
 pub struct GpuLight {
     /// World-space position, metres (unused for directional lights).
     pub position: [f32; 3],
-    /// Range, metres; the window reaches 0 here.
+    /// Range, metres; the window reaches 0 here. Always finite: with `LIGHT_FLAG_UNBOUNDED`
+    /// there is no window and this is the culling radius.
     pub range: f32,
     /// Unit direction the light travels (spot axis d; for directional lights, from the sun).
     pub direction: [f32; 3],

@@ -78,14 +78,17 @@ impl LuminousIntensity {
 }
 
 /// An omnidirectional light at the entity's position: `E = I/r² · window(r)`; the window
-/// `saturate(1 − (r/range)⁴)²` reaches exactly 0 at `range_m`.
+/// `saturate(1 − (r/range)⁴)²` reaches exactly 0 at `range_m`. `range_m = f32::INFINITY` is
+/// an unbounded light (glTF's undefined `range`): no window, pure inverse-square.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[require(Transform, LightBounds)]
 #[serde(default, deny_unknown_fields)]
 pub struct PointLight {
     pub color: Vec3,
     pub intensity: LuminousIntensity,
-    /// Distance at which the light's contribution reaches 0, metres (> 0).
+    /// Distance at which the light's contribution reaches 0, metres (> 0), or `f32::INFINITY`
+    /// for none (culled only where its illuminance is below
+    /// `shading::UNBOUNDED_CUTOFF_LUX`).
     pub range_m: f32,
     /// Radius of the emitting sphere, metres (≥ 0): the r → 0 clamp, and soft shadows.
     pub radius_m: f32,
@@ -122,6 +125,7 @@ pub enum SpotMode {
 pub struct SpotLight {
     pub color: Vec3,
     pub intensity: LuminousIntensity,
+    /// As [`PointLight::range_m`] (`f32::INFINITY`: unbounded).
     pub range_m: f32,
     pub radius_m: f32,
     /// Half-angle where the smooth falloff starts, radians, in [0, outer].
@@ -180,11 +184,15 @@ fn check_non_negative(field: &'static str, unit: &str, v: f32) -> Result<(), Lig
     Ok(())
 }
 
-fn check_positive(field: &'static str, unit: &str, v: f32) -> Result<(), LightError> {
+/// A range is finite and > 0, or +∞ (unbounded).
+fn check_range(v: f32) -> Result<(), LightError> {
+    if v == f32::INFINITY {
+        return Ok(());
+    }
     if !v.is_finite() || v <= 0.0 {
         return Err(err(
-            field,
-            format!("must be finite and > 0 {unit}, got {v}"),
+            "range_m",
+            format!("must be > 0 m (or inf for an unbounded light), got {v}"),
         ));
     }
     Ok(())
@@ -216,7 +224,7 @@ impl PointLight {
     pub fn validate(&self) -> Result<(), LightError> {
         check_color(self.color)?;
         check_intensity(&self.intensity)?;
-        check_positive("range_m", "m", self.range_m)?;
+        check_range(self.range_m)?;
         check_non_negative("radius_m", "m", self.radius_m)
     }
 }
@@ -225,7 +233,7 @@ impl SpotLight {
     pub fn validate(&self) -> Result<(), LightError> {
         check_color(self.color)?;
         check_intensity(&self.intensity)?;
-        check_positive("range_m", "m", self.range_m)?;
+        check_range(self.range_m)?;
         check_non_negative("radius_m", "m", self.radius_m)?;
         let o = self.outer_angle_rad;
         if !o.is_finite() || o <= 0.0 || o >= std::f32::consts::FRAC_PI_2 {
@@ -260,7 +268,9 @@ impl SpotLight {
 pub struct InvalidLight(pub LightError);
 
 /// World-space bounding sphere of a point or spot light's influence, kept up to date by
-/// `compute_light_bounds`.
+/// `compute_light_bounds`. An unbounded light (infinite range) has `radius = f32::INFINITY`
+/// around its position: its finite culling radius depends on its shaped intensity and is
+/// derived when the frame's light list is packed (`shading::unbounded_cull_radius_m`).
 #[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
 pub struct LightBounds {
     pub center: Vec3,

@@ -148,6 +148,8 @@ pub fn compute_light_bounds(
         ),
     >,
 ) {
+    // An unbounded light's sphere is infinite here (a spot's sector sphere would be NaN); its
+    // finite culling radius needs the shaped intensity and is applied in the packing below.
     for (light, transform, mut bounds) in &mut point {
         bounds.set_if_neq(LightBounds {
             center: transform.translation(),
@@ -155,12 +157,16 @@ pub fn compute_light_bounds(
         });
     }
     for (light, transform, mut bounds) in &mut spot {
-        let (center, radius) = spot_bounding_sphere(
-            transform.translation(),
-            transform.forward(),
-            light.range_m,
-            light.outer_angle_rad,
-        );
+        let (center, radius) = if light.range_m == f32::INFINITY {
+            (transform.translation(), f32::INFINITY)
+        } else {
+            spot_bounding_sphere(
+                transform.translation(),
+                transform.forward(),
+                light.range_m,
+                light.outer_angle_rad,
+            )
+        };
         bounds.set_if_neq(LightBounds { center, radius });
     }
 }

@@ -266,8 +266,9 @@ impl CookieImage {
         Ok(CookieImage { kind, levels })
     }
 
-    /// Reads a PNG (8/16-bit, sRGB-decoded to linear), an OpenEXR (linear) image or a KTX2
-    /// texture (see `cookie_ktx2`). A PNG/EXR cube cookie is a horizontal strip of six square
+    /// Reads a PNG (8/16-bit, sRGB-decoded to linear), an OpenEXR or Radiance `.hdr` (linear;
+    /// `.hdr` with its EXPOSURE/COLORCORR divided out) image or a KTX2 texture (see
+    /// `cookie_ktx2`). A PNG/EXR/.hdr cube cookie is a horizontal strip of six square
     /// faces (+X −X +Y −Y +Z −Z); a KTX2 cube cookie is a cube map (6 faces, same order).
     pub fn load(path: &Path, kind: CookieKind) -> Result<CookieImage, ShapingError> {
         let fail = |reason: String| ShapingError {
@@ -279,40 +280,11 @@ impl CookieImage {
             let layers = super::cookie_ktx2::decode(&bytes, kind).map_err(fail)?;
             return CookieImage::from_layers(kind, &layers).map_err(fail);
         }
-        let format = image::guess_format(&bytes)
-            .map_err(|e| fail(format!("not a PNG, EXR or KTX2 image: {e}")))?;
-        let linear = match format {
-            image::ImageFormat::Png => false,
-            image::ImageFormat::OpenExr => true,
-            other => {
-                return Err(fail(format!(
-                    "unsupported image format {other:?} (PNG, EXR or KTX2)"
-                )));
-            }
+        let (w, h, texels) = if bytes.starts_with(b"#?RADIANCE") || bytes.starts_with(b"#?RGBE") {
+            decode_radiance_cookie(&bytes).map_err(fail)?
+        } else {
+            decode_image_cookie(&bytes).map_err(fail)?
         };
-        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), format);
-        // Refuse absurd header sizes before decoding anything.
-        let mut limits = image::Limits::default();
-        limits.max_alloc = Some(512 << 20);
-        limits.max_image_width = Some(16384);
-        limits.max_image_height = Some(16384);
-        reader.limits(limits);
-        let img = reader
-            .decode()
-            .map_err(|e| fail(format!("decode failed: {e}")))?;
-        let rgba = img.to_rgba32f();
-        let (w, h) = rgba.dimensions();
-        let decode = |c: f32| {
-            if linear {
-                c
-            } else {
-                crate::reference::srgb_decode(c)
-            }
-        };
-        let texels: Vec<Vec4> = rgba
-            .pixels()
-            .map(|p| Vec4::new(decode(p.0[0]), decode(p.0[1]), decode(p.0[2]), p.0[3]))
-            .collect();
         let layers = match kind {
             CookieKind::Projected | CookieKind::Tiled => vec![(w, h, texels)],
             CookieKind::Cube => {
@@ -337,6 +309,65 @@ impl CookieImage {
     pub fn layer_count(&self) -> u32 {
         self.levels.len() as u32
     }
+}
+
+/// Largest cookie side accepted from a file.
+const MAX_COOKIE_SIDE: u32 = 16384;
+
+/// PNG or OpenEXR through `image`, with its limits refusing absurd header sizes before
+/// anything is decoded.
+fn decode_image_cookie(bytes: &[u8]) -> Result<(u32, u32, Vec<Vec4>), String> {
+    let format = image::guess_format(bytes)
+        .map_err(|e| format!("not a PNG, EXR, Radiance .hdr or KTX2 image: {e}"))?;
+    let linear = match format {
+        image::ImageFormat::Png => false,
+        image::ImageFormat::OpenExr => true,
+        other => {
+            return Err(format!(
+                "unsupported image format {other:?} (PNG, EXR, Radiance .hdr or KTX2)"
+            ));
+        }
+    };
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(512 << 20);
+    limits.max_image_width = Some(MAX_COOKIE_SIDE);
+    limits.max_image_height = Some(MAX_COOKIE_SIDE);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| format!("decode failed: {e}"))?;
+    let rgba = img.to_rgba32f();
+    let (w, h) = rgba.dimensions();
+    let decode = |c: f32| {
+        if linear {
+            c
+        } else {
+            crate::reference::srgb_decode(c)
+        }
+    };
+    let texels = rgba
+        .pixels()
+        .map(|p| Vec4::new(decode(p.0[0]), decode(p.0[1]), decode(p.0[2]), p.0[3]))
+        .collect();
+    Ok((w, h, texels))
+}
+
+/// Radiance `.hdr` through the environment maps' decoder (same header handling), opaque.
+fn decode_radiance_cookie(bytes: &[u8]) -> Result<(u32, u32, Vec<Vec4>), String> {
+    let strict = bytes.starts_with(b"#?RADIANCE");
+    let check = |w: u32, h: u32| {
+        if w == 0 || h == 0 || w > MAX_COOKIE_SIDE || h > MAX_COOKIE_SIDE {
+            Err(format!(
+                "{w}×{h} is empty or larger than {MAX_COOKIE_SIDE}×{MAX_COOKIE_SIDE}"
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    let decoded = std::panic::catch_unwind(|| {
+        crate::environment::io::decode_radiance(std::io::Cursor::new(bytes), strict, check)
+    });
+    let (w, h, rgb) = decoded.map_err(|_| "the Radiance .hdr decoder panicked".to_string())??;
+    Ok((w, h, rgb.into_iter().map(|c| c.extend(1.0)).collect()))
 }
 
 /// A coloured texture scaling a light's intensity: projected on a spot light, a cube on a
@@ -373,14 +404,16 @@ pub fn light_from_world(t: &GlobalTransform) -> Mat4 {
 }
 
 /// The spot's projector: world → clip space [−1, 1]² × [0, 1] (wgpu depth), field of view
-/// twice the outer angle, near 1 cm (points nearer than that are outside).
+/// twice the outer angle, near 1 cm (points nearer than that are outside). Depth is never
+/// tested, so an unbounded spot (`range_m` = +∞) gets a far plane of 10⁹ m: finite, and the
+/// matrix stays well-conditioned.
 pub fn projector_clip_from_world(
     light_from_world: Mat4,
     outer_angle_rad: f32,
     range_m: f32,
 ) -> Mat4 {
     let f = 1.0 / outer_angle_rad.tan();
-    let (near, far) = (0.01, range_m.max(0.02));
+    let (near, far) = (0.01, range_m.clamp(0.02, 1e9));
     let a = far / (near - far);
     let projection = Mat4::from_cols(
         Vec4::new(f, 0.0, 0.0, 0.0),

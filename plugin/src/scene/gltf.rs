@@ -104,9 +104,6 @@ pub struct GltfError {
     pub problem: String,
 }
 
-/// A glTF light without `range` is unbounded; ours need one. Cut it where its illuminance
-/// falls to this level (far below anything a display shows next to a lit scene).
-const UNBOUNDED_RANGE_CUTOFF_LUX: f32 = 0.01;
 /// Deeper node chains are treated as a cycle (the JSON can express one).
 const MAX_NODE_DEPTH: usize = 64;
 
@@ -541,11 +538,9 @@ fn read_light(
     let name = light.name().unwrap_or(node).to_owned();
     let color = Vec3::from(light.color());
     let i = light.intensity();
-    let range_m = light.range().unwrap_or_else(|| {
-        (i.max(0.0) / UNBOUNDED_RANGE_CUTOFF_LUX)
-            .sqrt()
-            .clamp(0.01, 1e4)
-    });
+    // KHR_lights_punctual: "When undefined, range is assumed to be infinite": no window, pure
+    // inverse-square (culled only below `shading::UNBOUNDED_CUTOFF_LUX`).
+    let range_m = light.range().unwrap_or(f32::INFINITY);
     let kind = match light.kind() {
         Kind::Directional => GltfLightKind::Directional(DirectionalLight {
             color,

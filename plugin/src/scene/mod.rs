@@ -24,8 +24,9 @@
 //!   Ev100(f)` (scale = 1/(1.2·2^EV100)) or `Multiplier(f)`.
 //! - `ambient`: `color`, `intensity_nits`.
 //! - `lights`: `Directional(...)` (`illuminance_lux`, `angular_diameter_deg`), `Point(...)`
-//!   and `Spot(...)` (`intensity: Lumens(f)` with cd = lm/4π, or `Candela(f)`; `range_m`,
-//!   `radius_m`; spots also `inner_angle_deg` ≤ `outer_angle_deg` < 90 and `mode: Hard|Smooth`).
+//!   and `Spot(...)` (`intensity: Lumens(f)` with cd = lm/4π, or `Candela(f)`; `range_m`
+//!   (`inf`: unbounded, pure inverse-square), `radius_m`; spots also `inner_angle_deg` ≤
+//!   `outer_angle_deg` < 90 and `mode: Hard|Smooth`).
 //!   All have `name`, `color`, `position`; directional and spot lights an `orientation`.
 //! - `orientation` (lights and objects): `LookAt(x, y, z)` (a target point), `Direction(x, y,
 //!   z)` or `YawPitchRollDeg(yaw, pitch, roll)`; see [`Orientation`]. Default: facing −Z.

@@ -9,7 +9,8 @@
 //! lux (lx), radiance/luminance in nits (cd/m²).
 //!
 //! Singularity guards live here, once (and in the WGSL mirror): r → 0 ([`inverse_square`]),
-//! range → 0 or NaN ([`range_window`]), roughness → 0 ([`d_ggx`], [`SurfaceParams::alpha`]),
+//! range → 0 or NaN ([`range_window`]; range = +∞, an unbounded light, has no window and a
+//! finite culling radius, [`unbounded_cull_radius_m`]), roughness → 0 ([`d_ggx`], [`SurfaceParams::alpha`]),
 //! grazing N·L / N·V ([`brdf_times_n_dot_l`]), zero and denormal normals ([`normalize_or`]),
 //! spot cones narrower than f32 resolves ([`spot_cone_cosines`]), NaN/Inf exposed radiance
 //! ([`clamp_hdr`], [`tonemap_pbr_neutral`], [`srgb_encode`]); and for the CPU light lists
@@ -68,8 +69,17 @@ pub fn spot_cone_cosines(outer_angle_rad: f32, inner_angle_rad: f32) -> (f32, f3
 ///
 /// It is 1 near the light, falls smoothly and reaches exactly 0 at `r = range` (and stays 0
 /// beyond), so a light's influence is bounded by its range sphere. `range <= 0` gives 0.
+///
+/// `range = +∞` is an unbounded light (KHR_lights_punctual: an undefined range "is assumed to
+/// be infinite"): the window is exactly 1 at every distance, so the light follows pure
+/// inverse-square. WGSL lets implementations assume no infinities, so GPU data never holds
+/// this one: the mirror takes `unbounded: bool` instead, set from `LIGHT_FLAG_UNBOUNDED`
+/// (see [`unbounded_cull_radius_m`] for the finite `range` such a light carries there).
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // the negation is what refuses NaN
 pub fn range_window(distance_sq: f32, range: f32) -> f32 {
+    if range == f32::INFINITY {
+        return 1.0;
+    }
     // `!(range > 0)` also refuses NaN.
     if !(range > 0.0) {
         return 0.0;
@@ -78,6 +88,41 @@ pub fn range_window(distance_sq: f32, range: f32) -> f32 {
     let ratio2 = distance_sq / (range * range).max(f32::MIN_POSITIVE);
     let f = (1.0 - ratio2 * ratio2).clamp(0.0, 1.0);
     f * f
+}
+
+/// Illuminance (lux, at normal incidence) below which an unbounded light is culled.
+///
+/// Dropping at most this much per light changes a white Lambertian surface's exposed
+/// radiance by at most `UNBOUNDED_CUTOFF_LUX / π · exposure`: under one 8-bit output step
+/// (1/255 after the sRGB curve, whose steepest slope is 12.92) for every EV100 ≥ 0: at EV100 0
+/// it is 2.65·10⁻⁴, 0.87 of a step. The tonemapper's toe has slope ≤ 1 per channel, so a
+/// saturated colour keeps that bound and white light lands far below it. See
+/// [`unbounded_cutoff_exposed_error`].
+pub const UNBOUNDED_CUTOFF_LUX: f32 = 1e-3;
+
+/// Culling radius of an unbounded light (`range = +∞`) whose brightest direction and channel
+/// emit `peak_cd` candela: `sqrt(peak_cd / UNBOUNDED_CUTOFF_LUX)`, where its inverse-square
+/// illuminance falls to [`UNBOUNDED_CUTOFF_LUX`]; at least [`MIN_LIGHT_DISTANCE_M`].
+///
+/// Inside it the light is shaded exactly (no window); outside it the light is left out, and
+/// the illuminance that leaves out is below [`UNBOUNDED_CUTOFF_LUX`]. Finite for every finite
+/// `peak_cd`; a non-finite one gives the largest finite radius.
+pub fn unbounded_cull_radius_m(peak_cd: f32) -> f32 {
+    let peak = if peak_cd.is_nan() {
+        0.0
+    } else {
+        peak_cd.max(0.0)
+    };
+    (peak / UNBOUNDED_CUTOFF_LUX)
+        .sqrt()
+        .clamp(MIN_LIGHT_DISTANCE_M, f32::MAX)
+}
+
+/// Upper bound of the exposed radiance that culling an unbounded light at
+/// [`unbounded_cull_radius_m`] removes from a Lambertian surface of albedo `albedo` (≤ 1):
+/// `UNBOUNDED_CUTOFF_LUX · albedo / π · exposure`.
+pub fn unbounded_cutoff_exposed_error(albedo: f32, exposure: f32) -> f32 {
+    UNBOUNDED_CUTOFF_LUX * albedo * std::f32::consts::FRAC_1_PI * exposure
 }
 
 /// Inverse-square falloff `1/r²` with r clamped to `max(source_radius, 1 cm)`.

@@ -4,14 +4,16 @@
 //! with every light the shaders could turn into Inf/NaN removed or made safe: non-finite
 //! positions, directions, ranges or cone cosines (a NaN transform, a zero quaternion) drop the
 //! light; intensities are capped at [`MAX_INTENSITY`]; directions are renormalised; spot cones
-//! narrower than f32 resolves are widened ([`super::spot_cone_cosines`]). Validation refuses bad
+//! narrower than f32 resolves are widened ([`super::spot_cone_cosines`]); an infinite range
+//! (an unbounded light) becomes `LIGHT_FLAG_UNBOUNDED` plus its finite culling radius
+//! ([`super::unbounded_cull_radius_m`]), so GPU data never holds an infinity. Validation refuses bad
 //! component values earlier; this catches what validation cannot see (transforms, products
 //! such as colour × intensity that overflow).
 
 use bevy_ecs::entity::Entity;
 use glam::Vec3;
 
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_SPOT};
+use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_FLAG_UNBOUNDED, LIGHT_SPOT};
 
 /// Largest per-channel light intensity (cd, or lux for directional lights) sent to the GPU.
 /// With the 1 cm distance clamp (×10⁴) and the GGX peak at minimum roughness (≈ 10⁵) the
@@ -46,8 +48,13 @@ pub fn sanitize_light(mut l: GpuLight) -> Option<GpuLight> {
         if !p.is_finite() || l.range.is_nan() || l.range <= 0.0 || !l.radius.is_finite() {
             return None;
         }
-        // An infinite range behaves as the largest finite one (the window is 1 everywhere).
-        l.range = l.range.min(f32::MAX);
+        // An unbounded light (range +∞): no window on the GPU (the flag) and, for culling,
+        // the finite radius where its brightest channel falls to the cut-off illuminance.
+        if l.range == f32::INFINITY {
+            let peak = Vec3::from_array(l.intensity).max_element();
+            l.range = super::unbounded_cull_radius_m(peak);
+            l.flags |= LIGHT_FLAG_UNBOUNDED;
+        }
     }
     if l.kind == LIGHT_SPOT {
         if !(l.spot_cos_outer.is_finite() && l.spot_cos_inner.is_finite()) {
@@ -137,6 +144,32 @@ mod tests {
         let s = sanitize_light(sun).unwrap();
         assert_eq!(s.intensity[0], MAX_INTENSITY);
         assert_eq!(s.direction, [0.0, -1.0, 0.0]);
+    }
+
+    /// An infinite range never reaches the GPU: it becomes the flag plus the finite culling
+    /// radius of the brightest channel (after the intensity cap).
+    #[test]
+    fn infinite_range_becomes_the_unbounded_flag_and_a_finite_radius() {
+        let mut l = point();
+        l.range = f32::INFINITY;
+        l.intensity = [40.0, 90.0, 10.0];
+        let s = sanitize_light(l).unwrap();
+        assert_ne!(s.flags & LIGHT_FLAG_UNBOUNDED, 0);
+        assert_eq!(s.range, super::super::unbounded_cull_radius_m(90.0));
+        assert!((s.range - 300.0).abs() < 1e-3, "{}", s.range);
+        l.intensity = [f32::INFINITY; 3];
+        let s = sanitize_light(l).unwrap();
+        assert!(
+            s.range.is_finite() && (s.range * s.range).is_finite(),
+            "{}",
+            s.range
+        );
+        // A finite range is left alone and unflagged.
+        let s = sanitize_light(point()).unwrap();
+        assert_eq!((s.range, s.flags & LIGHT_FLAG_UNBOUNDED), (5.0, 0));
+        // −∞ is not unbounded: dropped like any other non-positive range.
+        l.range = f32::NEG_INFINITY;
+        assert!(sanitize_light(l).is_none());
     }
 
     #[test]

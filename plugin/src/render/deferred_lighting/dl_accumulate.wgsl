@@ -78,7 +78,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #if LIGHT_POINT
     let to_light = light.position - p;
     let d2 = dot(to_light, to_light);
-    let att = punctual_attenuation(d2, light.range, light.radius);
+    let att = punctual_attenuation(d2, light.range, light.radius, light_unbounded(light));
     if att > 0.0 {
         t = light_terms(shaped_intensity(light, p) * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, f0_y);
     }
@@ -89,7 +89,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let l = to_light * inverseSqrt(max(d2, 1e-20));
     let cone = spot_factor(-dot(l, light.direction), light.spot_cos_outer, light.spot_cos_inner,
         (light.flags & LIGHT_FLAG_SPOT_HARD) != 0u);
-    let att = punctual_attenuation(d2, light.range, light.radius) * cone;
+    let att = punctual_attenuation(d2, light.range, light.radius, light_unbounded(light)) * cone;
     if att > 0.0 {
         t = light_terms(shaped_intensity(light, p) * att, l, n, v, alpha, f0_y);
     }

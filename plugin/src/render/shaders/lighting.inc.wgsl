@@ -35,7 +35,12 @@ fn clamp_hdr(exposed: vec3<f32>) -> vec3<f32> {
     return clamp(vec3<f32>(x, y, z), vec3<f32>(0.0), vec3<f32>(HDR_MAX));
 }
 
-fn range_window(distance_sq: f32, range: f32) -> f32 {
+// `unbounded` stands for Rust's `range = +inf` (WGSL may assume no infinities, so GPU data
+// never holds one): the window is exactly 1 and the light follows pure inverse-square.
+fn range_window(distance_sq: f32, range: f32, unbounded: bool) -> f32 {
+    if unbounded {
+        return 1.0;
+    }
     if !(range > 0.0) {
         return 0.0;
     }
@@ -49,8 +54,12 @@ fn inverse_square(distance_sq: f32, source_radius: f32) -> f32 {
     return 1.0 / max(distance_sq, r_min * r_min);
 }
 
-fn punctual_attenuation(distance_sq: f32, range: f32, source_radius: f32) -> f32 {
-    return inverse_square(distance_sq, source_radius) * range_window(distance_sq, range);
+fn punctual_attenuation(distance_sq: f32, range: f32, source_radius: f32, unbounded: bool) -> f32 {
+    return inverse_square(distance_sq, source_radius) * range_window(distance_sq, range, unbounded);
+}
+
+fn light_unbounded(light: GpuLight) -> bool {
+    return (light.flags & LIGHT_FLAG_UNBOUNDED) != 0u;
 }
 
 fn spot_factor(cd: f32, cos_outer: f32, cos_inner: f32, hard: bool) -> f32 {
@@ -141,7 +150,7 @@ fn shade_directional(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f3
 fn shade_point(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let to_light = light.position - p;
     let d2 = dot(to_light, to_light);
-    let att = punctual_attenuation(d2, light.range, light.radius);
+    let att = punctual_attenuation(d2, light.range, light.radius, light_unbounded(light));
     if att <= 0.0 {
         return vec3<f32>(0.0);
     }
@@ -159,7 +168,7 @@ fn shade_spot(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: 
     let l = to_light * inverseSqrt(max(d2, 1e-20));
     let cone = spot_factor(-dot(l, light.direction), light.spot_cos_outer, light.spot_cos_inner,
         (light.flags & LIGHT_FLAG_SPOT_HARD) != 0u);
-    let att = punctual_attenuation(d2, light.range, light.radius) * cone;
+    let att = punctual_attenuation(d2, light.range, light.radius, light_unbounded(light)) * cone;
     if att <= 0.0 {
         return vec3<f32>(0.0);
     }

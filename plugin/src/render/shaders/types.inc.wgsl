@@ -5,6 +5,9 @@ const LIGHT_DIRECTIONAL: u32 = 0u;
 const LIGHT_POINT: u32 = 1u;
 const LIGHT_SPOT: u32 = 2u;
 const LIGHT_FLAG_SPOT_HARD: u32 = 1u;
+// No range window (an infinite range); `range` is then the culling radius. Bit 2 is
+// LIGHT_FLAG_SHAPED (shaping.inc.wgsl).
+const LIGHT_FLAG_UNBOUNDED: u32 = 4u;
 
 struct GpuLight {
     position: vec3<f32>,

@@ -166,7 +166,8 @@ fn gltf_generates_indices_normals_and_reads_lights() {
         panic!()
     };
     assert_eq!((s.inner_angle_rad, s.outer_angle_rad), (0.2, 0.5));
-    assert!((s.range_m - (100.0f32 / 0.01).sqrt()).abs() < 1e-3);
+    // No `range`: infinite (KHR_lights_punctual), not a derived distance.
+    assert_eq!(s.range_m, f32::INFINITY);
     // −90° about X turns −Z (the spot's axis) to −Y: it points straight down.
     assert!((spot.transform.forward() - Vec3::NEG_Y).length() < 1e-5);
 
@@ -248,12 +249,12 @@ fn lights_demo_lights_and_materials_arrive() {
         sun.transform.forward()
     );
 
-    // Glow: no range (unbounded) → cut at 0.01 lux, √(5 cd / 0.01 lux) m; node scale dropped.
+    // Glow: no range → infinite; node scale dropped.
     let GltfLightKind::Point(g) = glow.light else {
         panic!("{glow:?}")
     };
     assert_eq!(g.intensity, LuminousIntensity::Candela(5.0));
-    assert!((g.range_m - 500f32.sqrt()).abs() < 1e-4, "{}", g.range_m);
+    assert_eq!(g.range_m, f32::INFINITY);
     assert_eq!(glow.transform.scale, Vec3::ONE);
     assert!(close(
         glow.transform.translation,

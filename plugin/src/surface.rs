@@ -13,15 +13,15 @@
 //!   (T, B = w·(N × T), N) with T the tangent Gram–Schmidt-orthogonalised against the
 //!   interpolated normal N.
 //!
-//! Tangents: a mesh's own (glTF `TANGENT`, MikkTSpace by the glTF spec) when it has one per
-//! vertex; otherwise generated per vertex by the per-triangle method (Lengyel 2001): each
-//! triangle's ∂p/∂u and ∂p/∂v from its positions and UVs, summed area-weighted at its vertices,
-//! Gram–Schmidt against the vertex normal, w from the bitangent's side. On planar or uniformly
-//! parameterised meshes (the primitives, the test assets) this equals MikkTSpace; on meshes with
-//! strongly varying UV density they differ slightly (MikkTSpace also weights by corner angle).
-//! glTF UVs have v pointing down the image while the normal map's "+Y" is up, so the generator
-//! works with `(u, 1 − v)` as MikkTSpace does for glTF. (The `mikktspace` crate 0.3 needs glam
-//! 0.15 or nalgebra 0.26 to build; not worth a second glam for a function this size.)
+//! Tangents: a mesh's own (glTF `TANGENT`) when it has one per vertex; otherwise MikkTSpace
+//! (`bevy_mikktspace`, byte-compatible with the reference C implementation): glTF 2.0 says
+//! "client implementations SHOULD calculate tangents using default MikkTSpace algorithms" for
+//! meshes without `TANGENT`, and it is what baking tools use, so the normal maps they bake
+//! decode with the tangents they assumed. glTF UVs have v pointing down the image while the normal map's "+Y" is up, so
+//! the generator is fed `(u, 1 − v)`: the tangent (∂p/∂u) is unchanged and the sign comes out
+//! for the image's "up" (the same as negating MikkTSpace's sign on the raw UVs, as three.js does
+//! for glTF). Vertices MikkTSpace leaves without a tangent space (every face degenerate) and
+//! non-finite results get a zero tangent; [`perturb_normal`] then picks a fixed orthogonal one.
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -63,40 +63,73 @@ pub fn mesh_tangents(mesh: &MeshData) -> Vec<[f32; 4]> {
         return mesh.tangents.clone();
     }
     let n = mesh.vertices.len();
-    let (mut tan, mut bit) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
-    for tri in mesh.indices.chunks_exact(3) {
-        if tri.iter().any(|&i| i as usize >= n) {
-            continue;
-        }
-        let v = [tri[0], tri[1], tri[2]].map(|i| &mesh.vertices[i as usize]);
-        let p = v.map(|v| Vec3::from_array(v.position));
-        // v up (MikkTSpace's and the normal map's convention): t = 1 − v.
-        let uv = v.map(|v| Vec2::new(v.uv[0], 1.0 - v.uv[1]));
-        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
-        let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
-        let det = d1.x * d2.y - d2.x * d1.y;
-        if det.abs() < 1e-20 || !det.is_finite() {
-            continue;
-        }
-        // The triangle's ∂p/∂s and ∂p/∂t directions, weighted by its area.
-        let area = e1.cross(e2).length();
-        let s_dir = (e1 * d2.y - e2 * d1.y) / det;
-        let t_dir = (e2 * d1.x - e1 * d2.x) / det;
-        for &i in tri {
-            tan[i as usize] += s_dir.normalize_or_zero() * area;
-            bit[i as usize] += t_dir.normalize_or_zero() * area;
+    let mut geometry = MikkGeometry {
+        mesh,
+        faces: mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .filter(|t| t.iter().all(|&i| (i as usize) < n))
+            .collect(),
+        tangents: vec![[0.0, 0.0, 0.0, 1.0]; n],
+    };
+    // The error type has no variants: generation cannot fail.
+    let _ = bevy_mikktspace::generate_tangents(&mut geometry);
+    geometry.tangents
+}
+
+/// [`MeshData`] as MikkTSpace sees it: the in-range triangles, UVs with v up.
+struct MikkGeometry<'a> {
+    mesh: &'a MeshData,
+    faces: Vec<[u32; 3]>,
+    tangents: Vec<[f32; 4]>,
+}
+
+impl MikkGeometry<'_> {
+    fn vertex(&self, face: usize, vert: usize) -> &crate::mesh::Vertex {
+        &self.mesh.vertices[self.faces[face][vert] as usize]
+    }
+}
+
+impl bevy_mikktspace::Geometry for MikkGeometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.faces.len()
+    }
+
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.vertex(face, vert).position
+    }
+
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.vertex(face, vert).normal
+    }
+
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        let uv = self.vertex(face, vert).uv;
+        [uv[0], 1.0 - uv[1]]
+    }
+
+    fn set_tangent(
+        &mut self,
+        tangent_space: Option<bevy_mikktspace::TangentSpace>,
+        face: usize,
+        vert: usize,
+    ) {
+        // Corners of one vertex index share its attributes, so MikkTSpace's welding gives
+        // them one tangent space (unless faces of both UV orientations meet there: then the
+        // last corner written wins, as in Bevy). A missing or non-finite one never
+        // overwrites a good one.
+        let Some(t) = tangent_space.map(|t| t.tangent_encoded()) else {
+            return;
+        };
+        if t.iter().all(|c| c.is_finite()) && t[..3] != [0.0; 3] {
+            self.tangents[self.faces[face][vert] as usize] = t;
         }
     }
-    mesh.vertices
-        .iter()
-        .zip(tan.iter().zip(&bit))
-        .map(|(vertex, (&t, &b))| {
-            let nrm = Vec3::from_array(vertex.normal).normalize_or_zero();
-            let t = (t - nrm * nrm.dot(t)).normalize_or_zero();
-            let w = if nrm.cross(t).dot(b) < 0.0 { -1.0 } else { 1.0 };
-            [t.x, t.y, t.z, w]
-        })
-        .collect()
 }
 
 /// The normal-mapped unit normal: `n` the interpolated normal (any length), `t` the

@@ -77,6 +77,12 @@ impl GlbBuilder {
         self.accessor(view, 5126, v.len(), "VEC2", String::new())
     }
 
+    /// A VEC4 float accessor (e.g. `TANGENT`).
+    pub fn vec4(&mut self, v: &[[f32; 4]]) -> usize {
+        let view = self.view(bytemuck::cast_slice(v), Some(ARRAY_BUFFER));
+        self.accessor(view, 5126, v.len(), "VEC4", String::new())
+    }
+
     pub fn indices_u16(&mut self, i: &[u16]) -> usize {
         let view = self.view(bytemuck::cast_slice(i), Some(ELEMENT_ARRAY_BUFFER));
         self.accessor(view, 5123, i.len(), "SCALAR", String::new())

@@ -19,6 +19,8 @@
 
 mod data;
 #[cfg(test)]
+mod tangent_tests;
+#[cfg(test)]
 mod tests;
 
 use std::collections::HashMap;

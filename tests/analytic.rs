@@ -1,5 +1,7 @@
 //! Analytic checks of the GPU forward path, read back from the linear HDR target:
-//! irradiance from each light kind on a Lambertian plane against closed-form values.
+//! irradiance from each light kind on a Lambertian plane against closed-form values, and an
+//! unbounded (infinite-range) light against pure inverse-square and its culling bound in
+//! every render mode.
 //!
 //! Tolerances: 1% (the HDR target is f16: 2⁻¹¹ ≈ 0.05% relative rounding, plus interpolation
 //! of positions across the plane's two triangles, measured ≤ 0.1%).
@@ -327,4 +329,70 @@ fn gltf_light_without_range_follows_pure_inverse_square() {
     }
     assert!(far > 40.0, "farthest sample {far} m");
     println!("worst relative error gpu {worst_gpu:.5} cpu {worst_cpu:.5} (to {far:.1} m)");
+}
+
+/// An unbounded light (infinite range) is culled by tiles/clusters/light volumes only where
+/// its illuminance is below `shading::UNBOUNDED_CUTOFF_LUX`: against `Forward` (which shades
+/// every light at every pixel, no window) each mode's error is at most
+/// `UNBOUNDED_CUTOFF_LUX · albedo / π` nits, plus f16 rounding. The light (0.225 cd, culling
+/// radius √(0.225 / 0.001) = 15 m) sees the floor from 6 m to 23 m, so part of it is culled.
+/// The threshold is the stated cut-off bound itself (not a measured value); the test also
+/// requires at least two modes to have culled pixels beyond the radius, so it cannot pass
+/// vacuously.
+#[test]
+fn unbounded_light_culling_error_stays_under_the_cutoff_in_every_mode() {
+    use antumbra::render::RenderMode;
+    use antumbra::shading::{UNBOUNDED_CUTOFF_LUX, unbounded_cull_radius_m};
+    let (size, albedo) = (SIZE, ALBEDO);
+    let (mut world, mut schedule) = floor_scene();
+    // Keeps the dimmest pixels (~3·10⁻⁶ nits) in f16's normal range.
+    for mut camera in world.query::<&mut Camera>().iter_mut(&mut world) {
+        camera.exposure = Exposure::Multiplier(1000.0);
+    }
+    let (light, cd) = (Vec3::new(-10.0, 6.0, 0.0), 0.225);
+    world.spawn((
+        PointLight {
+            intensity: LuminousIntensity::Candela(cd),
+            range_m: f32::INFINITY,
+            ..Default::default()
+        },
+        Transform::from_translation(light),
+    ));
+    let r_cull = unbounded_cull_radius_m(cd);
+    assert!((r_cull - 15.0).abs() < 1e-3, "{r_cull}");
+    let bound = UNBOUNDED_CUTOFF_LUX * albedo / PI;
+    let forward = render_hdr_mode(&mut world, &mut schedule, RenderMode::Forward);
+    let view = world.resource::<ExtractedView>().clone();
+    let mut failures = Vec::new();
+    let mut culling_modes = 0;
+    for mode in RenderMode::ALL
+        .into_iter()
+        .filter(|m| *m != RenderMode::Forward)
+    {
+        let test = render_hdr_mode(&mut world, &mut schedule, mode);
+        let (mut worst, mut culled) = (0.0f32, 0u32);
+        for y in 0..size.y {
+            for x in 0..size.x {
+                let (f, t) = (forward.at(x, y)[0], test.at(x, y)[0]);
+                let err = (t - f).abs() - 2e-3 * f; // f16 rounding on either side
+                worst = worst.max((t - f).abs());
+                let p = pixel_on_plane(&view, x, y, 0.0).unwrap();
+                culled += (f > 0.0 && t == 0.0 && (light - p).length() >= r_cull) as u32;
+                if err > bound {
+                    failures.push(format!("{mode} ({x},{y}): {t} vs forward {f}"));
+                }
+            }
+        }
+        culling_modes += (culled > 0) as u32;
+        println!("{mode}: worst |Δ| {worst:.3e} nits (bound {bound:.3e}), {culled} px culled");
+    }
+    assert!(
+        failures.is_empty(),
+        "{}",
+        failures[..failures.len().min(10)].join("\n")
+    );
+    assert!(
+        culling_modes >= 2,
+        "no mode culled the light beyond its radius"
+    );
 }

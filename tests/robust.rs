@@ -449,12 +449,18 @@ fn random_small_scenes_render_finite_in_every_mode() {
 // ---------------------------------------------------------------- regressions
 
 /// `stress` found: a shadowed light with a 1 µm range panicked in `shadow_near` (clamp with
-/// min > max).
+/// min > max; the near plane is now `views::fit_depth_range`'s).
 #[test]
 fn regression_shadowed_micrometre_range_does_not_panic() {
-    let near = antumbra::shadow::views::shadow_near(1e-6);
-    assert!(near > 0.0 && near.is_finite());
-    let v = antumbra::shadow::views::spot_view(Vec3::ZERO, Vec3::NEG_Y, 0.5, 1e-6, 256, 1);
+    use antumbra::shadow::views::{DepthBoxes, spot_view};
+    let floor = [(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, -1.0, 1.0))];
+    let boxes = DepthBoxes {
+        bounds: &floor,
+        casters: &[true],
+        receivers: &[true],
+    };
+    let v = spot_view(Vec3::ZERO, Vec3::NEG_Y, 0.5, 1e-6, 256, 1, boxes);
+    assert!(v.near_m > 0.0 && v.near_m < v.far_m && v.far_m.is_finite());
     assert!(v.clip_from_world.is_finite());
 }
 

@@ -30,7 +30,9 @@
 //!   covers every caster of the scene (from the casters' AABB; a tall object outside the sphere
 //!   still shadows into it), is at least `r + texel`, and is rounded up to a multiple of `r` so
 //!   it too stays constant under small moves. The far plane is `r + texel` beyond the centre.
-//!   Depth is conventional: 0 at the near plane (toward the light), 1 at the far plane.
+//!   So casters between the light and the cascade's sphere are inside the depth range, not
+//!   clipped ("pancaking" by extending the near plane, no depth-clamp feature needed).
+//!   Depth is reverse-Z (see `views`): 1 at the near plane (toward the light), 0 at the far.
 //! - Precision: all of this is computed in f64 relative to the snapped centre, so a camera
 //!   10⁶ m from the origin gives finite, consistent matrices. The f32 `clip_from_world` the GPU
 //!   gets then has ~6 cm absolute precision there (f32 ulp at 10⁶); a renderer drawing
@@ -166,14 +168,15 @@ fn view_matrix(basis: (DVec3, DVec3, DVec3), origin: DVec3) -> DMat4 {
     )
 }
 
-/// Orthographic box `x, y ∈ [−h, h]`, view z from `+near_z` (depth 0) to `−far_z` (depth 1).
+/// Orthographic box `x, y ∈ [−h, h]`, view z from `+near_z` (depth 1) to `−far_z` (depth 0):
+/// reverse-Z, like every shadow view.
 fn ortho(h: f64, near_z: f64, far_z: f64) -> DMat4 {
     let l = near_z + far_z;
     DMat4::from_cols(
         DVec4::new(1.0 / h, 0.0, 0.0, 0.0),
         DVec4::new(0.0, 1.0 / h, 0.0, 0.0),
-        DVec4::new(0.0, 0.0, -1.0 / l, 0.0),
-        DVec4::new(0.0, 0.0, near_z / l, 1.0),
+        DVec4::new(0.0, 0.0, 1.0 / l, 0.0),
+        DVec4::new(0.0, 0.0, far_z / l, 1.0),
     )
 }
 

@@ -125,7 +125,10 @@ fn casters_toward_the_light_are_inside_the_depth_range() {
     for c in &cascades {
         let top = c.center - dir * (c.reach_toward_light_m * 0.999);
         let q = c.clip_from_world.project_point3(top);
-        assert!(q.z >= 0.0 && q.z < 0.01, "{q}");
+        assert!(
+            q.z <= 1.0 && q.z > 0.99,
+            "{q} (reverse-Z: 1 at the near plane)"
+        );
         for corner in [bounds.0, bounds.1] {
             let toward = c.center.dot(dir) - corner.dot(dir);
             assert!(toward <= c.reach_toward_light_m + 1e-9);

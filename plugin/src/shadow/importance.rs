@@ -29,15 +29,17 @@ pub fn screen_coverage(extent: LightExtent, camera: Vec3, fov_y_rad: f32) -> f32
     match extent {
         LightExtent::Directional => 1.0,
         LightExtent::Sphere { center, radius } => {
-            let r = radius.max(0.0);
-            let d = (center - camera).length().max(r);
-            let t = (0.5 * fov_y_rad).tan().max(1e-6);
+            // f64: a light of `range_m: f32::MAX` has a sphere whose distance overflows f32
+            // (and would read as covering nothing).
+            let r = f64::from(radius.max(0.0));
+            let d = (center.as_dvec3() - camera.as_dvec3()).length().max(r);
+            let t = f64::from((0.5 * fov_y_rad).tan().max(1e-6));
             if d <= 0.0 {
                 return 1.0;
             }
             let s = r / (d * t);
             if s.is_finite() {
-                s.clamp(0.0, 1.0)
+                s.clamp(0.0, 1.0) as f32
             } else {
                 0.0
             }
@@ -113,6 +115,16 @@ mod tests {
             radius: f32::INFINITY,
         };
         assert!(!light_importance(e, Vec3::ZERO, 1.0, 1.0).is_nan());
+        // A spot of range f32::MAX: its sphere's centre is ~0.6·f32::MAX away, whose length
+        // overflows f32; it still covers the screen like one of range 1000.
+        let (center, radius) = crate::light::spot_bounding_sphere(
+            Vec3::ZERO,
+            Vec3::NEG_Y,
+            f32::MAX,
+            50f32.to_radians(),
+        );
+        let huge = LightExtent::Sphere { center, radius };
+        assert_eq!(screen_coverage(huge, Vec3::new(0.0, 4.0, 7.0), 1.0), 1.0);
         assert_eq!(
             light_importance(LightExtent::Directional, Vec3::ZERO, 1.0, 2.0),
             2.0

@@ -30,7 +30,8 @@
 //! misplaced one — and stays dirty-pending until rendered.
 //!
 //! Sampling a view: `uv = uv_rect.xy + (ndc.xy · (0.5, −0.5) + 0.5) · uv_rect.zw` (texture v
-//! grows downward), depth compared `LessEqual` (see `views` for the depth conventions).
+//! grows downward), depth compared `GreaterEqual`, reverse-Z (see `views` for the depth
+//! conventions and how each view's depth range is chosen).
 
 pub mod atlas;
 pub mod cascades;
@@ -99,7 +100,8 @@ pub struct ShadowView {
     pub clip_from_world: Mat4,
     pub light_from_world: Mat4,
     /// Near and far plane distances from the light (ortho: along the light direction from the
-    /// near plane), metres; depth 0 at near, 1 at far.
+    /// near plane), metres; depth 1 at near, 0 at far (reverse-Z). Spot and point views fit
+    /// them to their casters and receivers (`views::fit_depth_range`), not to the range.
     pub near_m: f32,
     pub far_m: f32,
     pub orthographic: bool,

@@ -16,7 +16,7 @@ use glam::{DMat4, Mat4, Vec3};
 use super::atlas::{self, TileRequest};
 use super::cascades::{CascadeCamera, compute_cascades, fit_split_range};
 use super::importance::{LightExtent, desired_tile_size, light_importance};
-use super::views::{Frustum, point_views, spot_view, world_aabb};
+use super::views::{DepthBoxes, Frustum, point_views, spot_view, world_aabb};
 use super::*;
 use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
@@ -272,15 +272,6 @@ pub fn prepare_shadow_views(
             _ => gpu.radius,
         };
         let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
-        let geometry = view_geometry(
-            c,
-            gpu,
-            &rects,
-            technique.filter_radius_texels(),
-            &cam,
-            scene64,
-            receivers,
-        );
         let li = lights_out.len();
         let mut views_out = Vec::with_capacity(keys.len());
         // Casters whose shadow can reach no receiver are left out of every view of the light
@@ -307,6 +298,20 @@ pub fn prepare_shadow_views(
                         ))
             })
             .collect();
+        // Spot and point views fit their depth range to these casters and the receivers.
+        let boxes = DepthBoxes {
+            bounds: &bounds,
+            casters: &useful,
+            receivers: &receives_shadow,
+        };
+        let geometry = view_geometry(
+            c,
+            gpu,
+            (&rects, technique.filter_radius_texels()),
+            &cam,
+            (scene64, receivers),
+            boxes,
+        );
         for ((key, rect), g) in keys.into_iter().zip(rects).zip(geometry) {
             let frustum = Frustum::from_clip(&g.clip_from_world);
             let casters: Vec<u32> = (0..draws.items.len())
@@ -546,15 +551,19 @@ fn spot_outer(gpu: &GpuLight) -> f32 {
 }
 
 /// One geometry per view of the light, for the tile edges the allocator granted.
+/// `tiles`: the granted rects and the filter's padding in texels; `fit`: the casters' union
+/// bounds and the visible receivers' view-depth range (cascades); `boxes`: every draw's bounds
+/// (spot and point depth ranges).
 fn view_geometry(
     c: &Candidate,
     gpu: &GpuLight,
-    rects: &[AtlasRect],
-    pad: u32,
+    tiles: (&[AtlasRect], u32),
     cam: &CascadeCamera,
-    scene: Option<(glam::DVec3, glam::DVec3)>,
-    receivers: Option<(f64, f64)>,
+    fit: (Option<(glam::DVec3, glam::DVec3)>, Option<(f64, f64)>),
+    boxes: DepthBoxes<'_>,
 ) -> Vec<Geometry> {
+    let (rects, pad) = tiles;
+    let (scene, receivers) = fit;
     let pos = Vec3::from_array(gpu.position);
     let dir = Vec3::from_array(gpu.direction);
     let perspective = |v: views::PerspectiveView, res: u32| Geometry {
@@ -570,14 +579,14 @@ fn view_geometry(
         ShadowLightKind::Spot => {
             let res = rects[0].size;
             vec![perspective(
-                spot_view(pos, dir, spot_outer(gpu), gpu.range, res, pad),
+                spot_view(pos, dir, spot_outer(gpu), gpu.range, res, pad, boxes),
                 res,
             )]
         }
         ShadowLightKind::Point => {
             // The allocator lowers a light's tiles together, so all faces share one edge.
             let res = rects[0].size;
-            point_views(pos, gpu.range, res, pad)
+            point_views(pos, gpu.range, res, pad, boxes)
                 .into_iter()
                 .map(|v| perspective(v, res))
                 .collect()

@@ -15,7 +15,7 @@
 // One word per draw: 1 = receives shadows (NotShadowReceiver → 0).
 @group(3) @binding(3) var<storage, read> shadow_receivers: array<u32>;
 @group(3) @binding(4) var shadow_atlas: texture_depth_2d;
-// LessEqual comparison sampler with linear filtering: hardware 2×2 PCF.
+// GreaterEqual comparison sampler (reverse-Z) with linear filtering: hardware 2×2 PCF.
 @group(3) @binding(5) var shadow_sampler_linear: sampler_comparison;
 // The moment atlas (same tile layout as the depth atlas; a 1×1 placeholder when the frame has
 // no VSM/ESM/EVSM/MSM light) and its bilinear sampler.
@@ -384,7 +384,8 @@ fn shadow_pcss(light: GpuShadowLight, vi: u32, c: ShadowCoord, lo: vec2<f32>, hi
     for (var i = 0u; i < blockers; i++) {
         let t = clamp(c.uv + shadow_disc(i, blockers) * max_radius * texel, lo, hi);
         let d = textureLoad(shadow_atlas, vec2<i32>(t * shadow_globals.atlas_size), 0);
-        let blocks = d < c.depth;
+        // Reverse-Z: a blocker is nearer the light, so its stored depth is greater.
+        let blocks = d > c.depth;
         sum += select(0.0, shadow_linear_depth(d, near, far, ortho), blocks);
         found += select(0.0, 1.0, blocks);
     }

@@ -65,11 +65,11 @@ struct GpuMomentTile {
     _pad: f32,
 }
 
-// Linear depth in [0, 1] over [near, far] from a stored conventional depth d (perspective:
-// d = f(z − n) / ((f − n) z), so z = f n / (f − d (f − n)); orthographic: d is linear).
+// Linear depth in [0, 1] over [near, far] from a stored reverse-Z depth d (perspective:
+// d = n (f − z) / ((f − n) z), so z = f n / (n + d (f − n)); orthographic: d = 1 − linear).
 fn shadow_linear_depth(d: f32, near: f32, far: f32, ortho: bool) -> f32 {
-    let z = far * near / max(far - d * (far - near), 1e-12);
-    return select((z - near) / (far - near), d, ortho);
+    let z = far * near / max(near + d * (far - near), 1e-30);
+    return select((z - near) / (far - near), 1.0 - d, ortho);
 }
 
 // The moments technique t stores for linear depth z ∈ [0, 1] (blurred, then sampled by

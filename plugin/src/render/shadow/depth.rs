@@ -125,7 +125,7 @@ impl ShadowStage {
                     view: &atlas.view,
                     depth_ops: Some(wgpu::Operations {
                         load: if clear_all && first {
-                            wgpu::LoadOp::Clear(1.0)
+                            wgpu::LoadOp::Clear(0.0)
                         } else {
                             wgpu::LoadOp::Load
                         },

@@ -13,15 +13,17 @@
 //! view owns a square tile (`ShadowView::rect`); sampling maps
 //! `uv = uv_rect.xy + (ndc.xy·(0.5, −0.5) + 0.5)·uv_rect.zw` (`atlas_texel`, `atlas_size` are
 //! per axis). The lights' and views' records the lookups read are textures too ([`table`]).
-//! **Conventional depth**: 0 at the view's near plane, 1 at far, cleared to 1, depth test
-//! `Less`, sampled with `LessEqual` comparison samplers (1 = lit). No moment atlas yet.
+//! **Reverse-Z depth**: 1 at the view's near plane, 0 at far, cleared to 0, depth test
+//! `Greater`, sampled with `GreaterEqual` comparison samplers (1 = lit); the depth ranges are
+//! fitted to the casters and receivers (`shadow::views`), so a tiny near plane costs no
+//! precision.
 //!
 //! ## Passes (in `Renderer::render`, before the mode's passes)
 //! 1. `shadows` (debug group and timestamp; skipped when no view needs rendering): one render
-//!    pass on the atlas with `LoadOp::Load` (`Clear(1.0)` when the atlas was just created, or
+//!    pass on the atlas with `LoadOp::Load` (`Clear(0.0)` when the atlas was just created, or
 //!    when every view is re-rendered and their tiles fill ≥ half the atlas; then no tile
 //!    clears). For each view to render: viewport + scissor on its tile; a full-tile triangle
-//!    writing depth 1 with compare `Always` clears only that tile (cached tiles survive); then its
+//!    writing depth 0 with compare `Always` clears only that tile (cached tiles survive); then its
 //!    casters, one instanced `draw_indexed` per run of consecutive draw indices sharing a mesh
 //!    (`depth::caster_runs`), with instance index = draw index (the shared mesh convention) and the view's `clip_from_world` from a 256-byte slot of a dynamic-offset
 //!    uniform (`set_bind_group(1, …, &[view · 256])`): no per-view bind groups, no immediates.
@@ -36,8 +38,10 @@
 //!   map then stores the surface nearest the light, which is what V_L sees. The acne this
 //!   leaves on lit faces is what the bias below removes.
 //! - `ShadowBias::constant` and `slope_scaled` are hardware depth bias (wgpu `DepthBiasState`,
-//!   constant rounded to an integer): positive pushes stored depth away from the light. Shadow
-//!   pipelines are cached per (constant, slope) pair.
+//!   constant rounded to an integer), applied negated (reverse-Z: away from the light is toward
+//!   0), so positive settings push stored depth away from the light. With a float format the
+//!   constant step is relative to the depth (2⁻²³ of its exponent), so its world size follows
+//!   the distance. Shadow pipelines are cached per (constant, slope) pair.
 //! - `ShadowBias::normal_offset_texels`, in the shader: the receiver moves along its shading
 //!   normal by that many texels of the view at the receiver (`texel_size_m · clip.w`: `w` is
 //!   the distance along the view axis for perspective views, 1 for cascades).
@@ -317,7 +321,7 @@ impl ShadowStage {
                 label: Some(label),
                 mag_filter: filter,
                 min_filter: filter,
-                compare: Some(wgpu::CompareFunction::LessEqual),
+                compare: Some(wgpu::CompareFunction::GreaterEqual),
                 ..Default::default()
             })
         };

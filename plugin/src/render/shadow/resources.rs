@@ -173,11 +173,13 @@ impl ShadowStage {
                     depth: Some(wgpu::DepthStencilState {
                         format: ATLAS_FORMAT,
                         depth_write_enabled: Some(true),
-                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        // Reverse-Z: nearer is greater, and the bias pushes depth away from
+                        // the light, i.e. toward 0, so both terms are negated.
+                        depth_compare: Some(wgpu::CompareFunction::Greater),
                         stencil: Default::default(),
                         bias: wgpu::DepthBiasState {
-                            constant,
-                            slope_scale: f32::from_bits(slope),
+                            constant: -constant,
+                            slope_scale: -f32::from_bits(slope),
                             clamp: 0.0,
                         },
                     }),

@@ -108,10 +108,15 @@ fn cube_scene(
 
 /// Upper bounds of (mean |ΔV|, fraction |ΔV| > 0.5) for every point/spot case, and how much
 /// the 1000 m and `f32::MAX` results may differ from the 10 m one. Measured on lavapipe
-/// (128×128, 1024² tiles, default bias), worst case over kinds, cases and techniques: see
-/// `point_and_spot_shadows_do_not_depend_on_the_range` for the table.
-const CUBE_LIMITS: (f32, f32) = (0.02, 0.02);
-const RANGE_NOISE: f32 = 0.002;
+/// (128×128, 1024² tiles, default bias), mean / fraction, the same at 10, 1000 and f32::MAX:
+/// point beside hard 0.0002 / 0.0002, pcf3 0.0005 / 0.0000; point edge 0.0001 / 0.0001,
+/// 0.0004 / 0.0003; point inside 0.0000 / 0.0000 (both); spot beside hard 0.0000 / 0.0000,
+/// pcf3 0.0010 / 0.0000; spot inside 0.0000 / 0.0000 (both). Differences between the ranges:
+/// below 0.0001 in every case.
+const CUBE_LIMITS: (f32, f32) = (0.004, 0.003);
+const RANGE_NOISE: f32 = 0.001;
+/// The pillar: measured hard 0.0053 / 0.0006, pcf3 0.0034 / 0.0000.
+const PILLAR_LIMITS: (f32, f32) = (0.01, 0.003);
 
 /// Before the fix, at `range_m: 1000` the floor around a light inside a closed cube read
 /// V ≈ 1 (mean |ΔV| ≈ 1 on the compared pixels), and a light beside a cube shone through it.
@@ -129,6 +134,8 @@ fn point_and_spot_shadows_do_not_depend_on_the_range() {
                 for range in RANGES {
                     let (mut world, mut schedule, light) = cube_scene(kind, case, range, technique);
                     let m = measure_with(&mut world, &mut schedule, light, false);
+                    // The last frame measured was unshadowed: prepare a shadowed one.
+                    schedule.run(&mut world);
                     let fs = world.resource::<FrameShadows>();
                     let near = fs.lights[0]
                         .views
@@ -152,7 +159,9 @@ fn point_and_spot_shadows_do_not_depend_on_the_range() {
                     if !finite {
                         failures.push(format!("{what}: non-finite view"));
                     }
-                    if m.vis.pixels < 1000 || m.shadowed_frac < 0.05 {
+                    // The spot inside lights a disc of the floor mostly hidden under the cube:
+                    // 330 pixels compared.
+                    if m.vis.pixels < 300 || m.shadowed_frac < 0.05 {
                         failures.push(format!(
                             "{what}: {} pixels, {} in shadow: no shadow to get right",
                             m.vis.pixels, m.shadowed_frac
@@ -239,7 +248,7 @@ fn directional_caster_outside_the_view_still_casts() {
             "{name}: the pillar's shadow is in view"
         );
         assert!(
-            m.vis.mean_abs <= CUBE_LIMITS.0 && m.vis.frac_over_half <= CUBE_LIMITS.1,
+            m.vis.mean_abs <= PILLAR_LIMITS.0 && m.vis.frac_over_half <= PILLAR_LIMITS.1,
             "{name}: mean |ΔV| {} / > 0.5 on {}",
             m.vis.mean_abs,
             m.vis.frac_over_half

@@ -254,7 +254,8 @@ fn shadow_coord(light: GpuShadowLight, vi: u32, p: vec3<f32>, n: vec3<f32>) -> S
     let uv = rect.xy + (ndc.xy * vec2<f32>(0.5, -0.5) + 0.5) * rect.zw;
     let near = view.depth_near_m;
     let far = view.depth_far_m;
-    let linear = select((clip.w - near) / (far - near), ndc.z, view.orthographic != 0u);
+    // Orthographic depth is linear but reversed (1 at the near plane).
+    let linear = select((clip.w - near) / (far - near), 1.0 - ndc.z, view.orthographic != 0u);
     return ShadowCoord(uv, ndc.z, linear, covered);
 }
 

@@ -1,112 +1,248 @@
-//! Command-line arguments (hand-parsed: a handful of flags needs no parser crate).
+//! Command-line arguments (clap derive): the window/headless flags at the top level, and one
+//! subcommand per tool, each with its own flags and `--help`.
+//!
+//! Consumes the process's arguments; produces a [`Cli`]: either no subcommand (open a window,
+//! or render headless when there is no display) with [`RunArgs`], or one [`Command`] whose
+//! struct holds exactly the flags that tool reads, defaults filled in. Each tool module takes
+//! its own struct. Flag names, defaults and value formats (`--size WxH`, `--lights 1,4,16`,
+//! `--mode NAME`) are the scripts' interface: keep them. A repeated flag takes its last value
+//! (`args_override_self` on every command: clap does not propagate it).
 
 use std::path::PathBuf;
 
+use antumbra::render::RenderMode;
+use clap::{Args, Parser, Subcommand};
 use glam::UVec2;
 
-pub const USAGE: &str = "\
-usage: example_game [COMMAND] [FLAGS]
+use crate::setup::DEFAULT_SCENE;
 
-commands:
-  (none)   open a window (or render headless when there is no display)
-  bench lights   cost per shaded pixel of cookies, IES and the environment modes, with errors
-  bench modes [--quick] [--mode M]
-           every render mode on the many-lights scene, N = 16 … 4096 (--quick: 16, 256):
-           table, bench_modes.csv, bench_modes.png
-  bench shadows [--quick] [--scene shadowed]
-           every shadow technique x setting vs the reference's V_L: table,
-           bench_shadows.csv, bench_shadows.png; --scene shadowed: the shadow cost
-           (--lights S,P: one configuration; --quick: 2 + 7 frames)
-  bench    time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540,
-           and the reference ray tracer
-  compare  GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr,
-           error.png, flip.png; prints flip_mean, flip_p95, hdr_rel_*, rmse, psnr_db
-  scene-info FILE
-           load a RON/.gltf/.glb scene without rendering; one line per light (SI units)
-  ies-info FILE
-           parse an IESNA LM-63 profile; one summary line (symmetry, max cd, lumens)
-  sh-info FILE
-           SH9 radiance coefficients of an equirectangular HDR map and SH9 irradiance error
-  stress [SCENE] [--quick] [--mode M] [--soak N]
-           hostile scenes in every render mode: one line per scene and mode with
-           nonfinite_pixels / validation_errors / warnings / ms; --soak N: N frames of churn
-  fuzz ron|gltf|ies|image [--count N] [--seed S]
-           seeded structure-aware mutations of the assets/ corpus through each loader
-  help     this text
+/// Antumbra's example game: a window with a fly/orbit camera over the showcase scene when a
+/// display exists, otherwise a headless render to PNG; plus benchmarks and asset tools.
+#[derive(Parser, Debug)]
+#[command(
+    name = "example_game",
+    args_conflicts_with_subcommands = true,
+    args_override_self = true,
+    after_help = crate::window::KEYS
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    // The flags of the window / headless run (no subcommand).
+    #[command(flatten)]
+    pub run: RunArgs,
+}
 
-flags:
-  --scene PATH    RON scene to load (default assets/scenes/showcase.ron)
-  --headless      render offscreen even when a display exists
-  --out PATH      PNG to write in headless mode, or with --screenshot-after (default showcase.png)
-  --frames N      frames to render headless (default 1; the light animates at 60 Hz)
-  --size WxH      image size (default 1280x720; bench uses 960x540)
-  --mode NAME     render mode: forward-multi-pass, forward, deferred, deferred-lighting,
-                  tiled-forward, tiled-deferred, clustered, auto (default: the scene's, else forward)
-  --inspector     window: open the inspector panel at start (F1 toggles it)
-  --screenshot-after N
-                  window: after N frames save a screenshot of the window (incl. the
-                  inspector) to --out and exit
-  --csv PATH      bench: CSV to write (default bench.csv)
-  --samples S     compare: shadow rays per light per pixel for sized lights (default 16)
-  --unshadowed    compare: the reference ignores shadows too
-  --no-mask       compare: keep silhouette-edge pixels in the metrics
-  --lights LIST   bench modes: light counts, e.g. 1,4,16 (default 16,64,256,1024,4096)
-
-window keys: drag/wheel orbit, WASD fly, click/L/G lights, T torch, P/N day-night, 1-7/0 mode,
-  M MSAA 1x/4x, F2 debug view, C cascade tint, F1 inspector, Esc quit (README \"Example game\")";
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Subcommand, Debug)]
 pub enum Command {
-    Run,
-    Bench,
-    Compare,
-    SceneInfo,
-    IesInfo,
-    ShInfo,
-    Stress,
-    Fuzz,
-    Help,
+    /// Time the showcase and the many-lights scene (N = 16, 64, 256) at 960x540, and the
+    /// reference ray tracer; `bench lights|modes|shadows` run the other benchmarks.
+    Bench(Bench),
+    /// GPU image vs the CPU ray-traced reference: writes gpu/reference .png/.exr, error.png,
+    /// flip.png; prints flip_mean, flip_p95, hdr_rel_*, rmse, psnr_db.
+    Compare(CompareArgs),
+    /// Load a RON/.gltf/.glb scene without rendering; one line per light (SI units).
+    SceneInfo(FileArgs),
+    /// Parse an IESNA LM-63 profile; one summary line (symmetry, max cd, lumens).
+    IesInfo(FileArgs),
+    /// SH9 radiance coefficients of an equirectangular HDR map and SH9 irradiance error.
+    ShInfo(FileArgs),
+    /// Hostile scenes in every render mode: one line per scene and mode with
+    /// nonfinite_pixels / validation_errors / warnings / ms.
+    Stress(StressArgs),
+    /// Seeded structure-aware mutations of the assets/ corpus through each loader.
+    Fuzz(FuzzArgs),
 }
 
-#[derive(Clone, Debug)]
-pub struct Args {
-    pub command: Command,
+// The window / headless run.
+#[derive(Args, Clone, Debug)]
+pub struct RunArgs {
+    /// RON scene to load (default assets/scenes/showcase.ron).
+    #[arg(long, value_name = "PATH", default_value = DEFAULT_SCENE, hide_default_value = true)]
     pub scene: PathBuf,
+    /// Render offscreen even when a display exists.
+    #[arg(long)]
     pub headless: bool,
+    /// PNG to write in headless mode, or with --screenshot-after.
+    #[arg(long, value_name = "PATH", default_value = "showcase.png")]
     pub out: PathBuf,
+    /// Frames to render headless (the light animates at 60 Hz).
+    #[arg(long, value_name = "N", default_value_t = 1)]
     pub frames: u32,
-    pub size: Option<UVec2>,
-    pub csv: PathBuf,
-    pub samples: u32,
-    pub unshadowed: bool,
-    pub no_mask: bool,
-    pub mode: Option<antumbra::render::RenderMode>,
-    /// `bench modes` → `Some("modes")`.
-    pub bench_target: Option<String>,
-    /// `--quick`: fewer cases and frames.
-    pub quick: bool,
-    /// The FILE of `scene-info`, `ies-info`, `sh-info`.
-    pub file: Option<PathBuf>,
-    /// `--inspector`: the window opens with the inspector panel shown.
+    /// Image (or window) size.
+    #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = parse_size)]
+    pub size: UVec2,
+    /// Render mode (default: the scene's, else forward).
+    #[arg(long, value_name = "NAME", long_help = MODE_HELP)]
+    pub mode: Option<RenderMode>,
+    /// Window: open the inspector panel at start (F1 toggles it).
+    #[arg(long)]
     pub inspector: bool,
-    /// `--screenshot-after N`: the window saves frame N (with its overlay) to `out` and exits.
+    /// Window: after N frames save a screenshot of the window (incl. the inspector) to --out
+    /// and exit (0 counts as 1).
+    #[arg(long, value_name = "N", value_parser = parse_frame_count)]
     pub screenshot_after: Option<u32>,
-    /// `bench modes --lights 1,2,4`: light counts instead of the default list.
-    pub lights: Option<Vec<usize>>,
-    /// `stress --soak N`, `fuzz --count N`, `fuzz --seed S` (robustness tools; see stress.rs, fuzz.rs).
-    pub soak: Option<u32>,
-    pub count: Option<u64>,
-    pub seed: u64,
 }
 
-impl Args {
+const MODE_HELP: &str = "Render mode: forward-multi-pass, forward, deferred, deferred-lighting, \
+tiled-forward, tiled-deferred, clustered, auto (default: the scene's, else forward)";
+
+impl RunArgs {
     /// The mode to render with: `--mode`, else the scene's `render_mode`, else `Forward`.
-    pub fn render_mode(
-        &self,
-        scene: Option<antumbra::render::RenderMode>,
-    ) -> antumbra::render::RenderMode {
+    pub fn render_mode(&self, scene: Option<RenderMode>) -> RenderMode {
         self.mode.or(scene).unwrap_or_default()
     }
+}
+
+// `bench`, or one of its targets.
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, args_override_self = true)]
+pub struct Bench {
+    #[command(subcommand)]
+    pub target: Option<BenchTarget>,
+    #[command(flatten)]
+    pub args: BenchArgs,
+}
+
+// The frame-time table of plain `bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Showcase scene to time (default assets/scenes/showcase.ron).
+    #[arg(long, value_name = "PATH", default_value = DEFAULT_SCENE, hide_default_value = true)]
+    pub scene: PathBuf,
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = parse_size)]
+    pub size: UVec2,
+    /// CSV to write.
+    #[arg(long, value_name = "PATH", default_value = "bench.csv")]
+    pub csv: PathBuf,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BenchTarget {
+    /// Cost per shaded pixel of cookies, IES and the environment modes, with errors.
+    Lights(BenchLightsArgs),
+    /// Every render mode on the many-lights scene, N = 16 … 4096: table, bench_modes.csv,
+    /// bench_modes.png.
+    Modes(BenchModesArgs),
+    /// Every shadow technique x setting vs the reference's V_L: table, bench_shadows.csv,
+    /// bench_shadows.png; --scene shadowed: the shadow cost.
+    Shadows(BenchShadowsArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchLightsArgs {
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    pub size: UVec2,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchModesArgs {
+    /// N = 16, 256 only.
+    #[arg(long)]
+    pub quick: bool,
+    /// Time only this mode (and forward, which the others are compared with).
+    #[arg(long, value_name = "NAME")]
+    pub mode: Option<RenderMode>,
+    /// Light counts, e.g. 1,4,16 (default 16,64,256,1024,4096).
+    #[arg(long, value_name = "LIST", value_parser = parse_lights)]
+    pub lights: Option<::std::vec::Vec<usize>>,
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = parse_size)]
+    pub size: UVec2,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchShadowsArgs {
+    /// Fewer scenes and settings (with --scene shadowed: 2 + 7 frames).
+    #[arg(long)]
+    pub quick: bool,
+    /// `shadowed`: the shadow cost on the shadowed-lights scene instead of the accuracy table.
+    #[arg(long, value_name = "SCENE", value_parser = ["shadowed"])]
+    pub scene: Option<String>,
+    /// CSV of the accuracy table.
+    #[arg(long, value_name = "PATH", default_value = "bench_shadows.csv")]
+    pub csv: PathBuf,
+    /// With --scene shadowed: one configuration of S shadowed spot and P shadowed point lights
+    /// (default 0,0 4,0 16,0 4,4).
+    #[arg(long, value_name = "S,P", value_parser = parse_lights)]
+    pub lights: Option<::std::vec::Vec<usize>>,
+    /// With --scene shadowed: the render mode (default forward).
+    #[arg(long, value_name = "NAME")]
+    pub mode: Option<RenderMode>,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct CompareArgs {
+    /// RON scene to render (default assets/scenes/showcase.ron).
+    #[arg(long, value_name = "PATH", default_value = DEFAULT_SCENE, hide_default_value = true)]
+    pub scene: PathBuf,
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "256x256", value_parser = parse_size)]
+    pub size: UVec2,
+    /// Render mode (default: the scene's, else forward).
+    #[arg(long, value_name = "NAME", long_help = MODE_HELP)]
+    pub mode: Option<RenderMode>,
+    /// Shadow rays per light per pixel for sized lights.
+    #[arg(long, value_name = "S", default_value_t = 16)]
+    pub samples: u32,
+    /// The reference ignores shadows too.
+    #[arg(long)]
+    pub unshadowed: bool,
+    /// Keep silhouette-edge pixels in the metrics.
+    #[arg(long)]
+    pub no_mask: bool,
+}
+
+impl CompareArgs {
+    /// The mode to render with: `--mode`, else the scene's `render_mode`, else `Forward`.
+    pub fn render_mode(&self, scene: Option<RenderMode>) -> RenderMode {
+        self.mode.or(scene).unwrap_or_default()
+    }
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct FileArgs {
+    /// The file to read.
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct StressArgs {
+    /// Only the scene of this name.
+    #[arg(value_name = "SCENE")]
+    pub scene: Option<String>,
+    /// Smaller images.
+    #[arg(long)]
+    pub quick: bool,
+    /// Only this render mode (default: every mode).
+    #[arg(long, value_name = "NAME")]
+    pub mode: Option<RenderMode>,
+    /// N frames of churn on one renderer instead: memory, live buffers/textures, atlas tiles.
+    #[arg(long, value_name = "N")]
+    pub soak: Option<u32>,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct FuzzArgs {
+    /// The loader to fuzz.
+    #[arg(value_name = "TARGET", value_parser = ["ron", "gltf", "ies", "image"])]
+    pub target: String,
+    /// Mutated inputs to try.
+    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    pub count: u64,
+    /// Seed of the mutations.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
 }
 
 fn parse_size(s: &str) -> Result<UVec2, String> {
@@ -121,113 +257,20 @@ fn parse_size(s: &str) -> Result<UVec2, String> {
     Ok(UVec2::new(w, h))
 }
 
-impl Args {
-    pub fn parse(mut it: impl Iterator<Item = String>) -> Result<Self, String> {
-        let mut a = Args {
-            command: Command::Run,
-            scene: PathBuf::from(crate::setup::DEFAULT_SCENE),
-            headless: false,
-            out: PathBuf::from("showcase.png"),
-            frames: 1,
-            size: None,
-            csv: PathBuf::from("bench.csv"),
-            samples: 16,
-            unshadowed: false,
-            no_mask: false,
-            mode: None,
-            bench_target: None,
-            quick: false,
-            file: None,
-            inspector: false,
-            screenshot_after: None,
-            lights: None,
-            soak: None,
-            count: None,
-            seed: 1,
-        };
-        let mut first = true;
-        while let Some(arg) = it.next() {
-            let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
-            match arg.as_str() {
-                "bench" if first => a.command = Command::Bench,
-                "compare" if first => a.command = Command::Compare,
-                "scene-info" if first => a.command = Command::SceneInfo,
-                "ies-info" if first => a.command = Command::IesInfo,
-                "sh-info" if first => a.command = Command::ShInfo,
-                "stress" if first => a.command = Command::Stress,
-                "fuzz" if first => a.command = Command::Fuzz,
-                "--soak" | "--count" | "--seed" => {
-                    let n: u64 = value(&arg)?
-                        .parse()
-                        .map_err(|_| format!("{arg} wants a number"))?;
-                    match arg.as_str() {
-                        "--soak" => a.soak = Some(n as u32),
-                        "--count" => a.count = Some(n),
-                        _ => a.seed = n,
-                    }
-                }
-                "--samples" => {
-                    a.samples = value("--samples")?
-                        .parse()
-                        .map_err(|_| "--samples wants a number".to_string())?
-                }
-                "--unshadowed" => a.unshadowed = true,
-                "--no-mask" => a.no_mask = true,
-                "--mode" => a.mode = Some(value("--mode")?.parse()?),
-                "--quick" => a.quick = true,
-                "--lights" => {
-                    let list = value("--lights")?;
-                    let ns: Result<Vec<usize>, _> =
-                        list.split(',').map(|n| n.trim().parse::<usize>()).collect();
-                    a.lights =
-                        Some(ns.map_err(|_| {
-                            format!("--lights wants numbers like 1,4,16, got {list}")
-                        })?);
-                }
-                "modes" if a.command == Command::Bench && a.bench_target.is_none() => {
-                    a.bench_target = Some("modes".into())
-                }
-                "shadows" if a.command == Command::Bench && a.bench_target.is_none() => {
-                    a.bench_target = Some("shadows".into())
-                }
-                "lights" if a.command == Command::Bench && a.bench_target.is_none() => {
-                    a.bench_target = Some("lights".into())
-                }
-                "help" | "--help" | "-h" => a.command = Command::Help,
-                "--scene" => a.scene = PathBuf::from(value("--scene")?),
-                "--headless" => a.headless = true,
-                "--out" => a.out = PathBuf::from(value("--out")?),
-                "--frames" => {
-                    a.frames = value("--frames")?
-                        .parse()
-                        .map_err(|_| "--frames wants a number".to_string())?
-                }
-                "--size" => a.size = Some(parse_size(&value("--size")?)?),
-                "--csv" => a.csv = PathBuf::from(value("--csv")?),
-                "--inspector" => a.inspector = true,
-                "--screenshot-after" => {
-                    let n: u32 = value("--screenshot-after")?
-                        .parse()
-                        .map_err(|_| "--screenshot-after wants a frame count".to_string())?;
-                    a.screenshot_after = Some(n.max(1));
-                }
-                other
-                    if matches!(
-                        a.command,
-                        Command::SceneInfo
-                            | Command::IesInfo
-                            | Command::ShInfo
-                            | Command::Fuzz
-                            | Command::Stress
-                    ) && a.file.is_none()
-                        && !other.starts_with("--") =>
-                {
-                    a.file = Some(PathBuf::from(other))
-                }
-                other => return Err(format!("unknown argument {other}")),
-            }
-            first = false;
-        }
-        Ok(a)
-    }
+fn parse_lights(list: &str) -> Result<Vec<usize>, String> {
+    list.split(',')
+        .map(|n| n.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--lights wants numbers like 1,4,16, got {list}"))
 }
+
+fn parse_frame_count(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .parse()
+        .map_err(|_| "--screenshot-after wants a frame count".to_string())?;
+    Ok(n.max(1))
+}
+
+#[cfg(test)]
+#[path = "args_tests.rs"]
+mod tests;

@@ -8,7 +8,7 @@ use std::io::Write;
 use antumbra::render::Renderer;
 use glam::UVec2;
 
-use crate::args::Args;
+use crate::args::BenchArgs;
 use crate::setup::Game;
 
 const WARMUP: usize = 5;
@@ -95,8 +95,8 @@ pub fn time_game(renderer: &mut Renderer, game: &mut Game, size: UVec2) -> (Opti
     ((!gpu.is_empty()).then(|| median(gpu)), median(wall))
 }
 
-pub fn run(args: &Args) -> Result<(), String> {
-    let size = args.size.unwrap_or(UVec2::new(960, 540));
+pub fn run(args: &BenchArgs) -> Result<(), String> {
+    let size = args.size;
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     println!(
         "bench: adapter {} size {}x{} warmup {WARMUP} frames {FRAMES} (medians)",
@@ -172,7 +172,7 @@ pub fn run(args: &Args) -> Result<(), String> {
 }
 
 /// The CPU reference on the showcase: seconds per image and rays per second (all cores).
-fn bench_reference(args: &Args) -> Result<(), String> {
+fn bench_reference(args: &BenchArgs) -> Result<(), String> {
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);

@@ -24,7 +24,7 @@ use antumbra::render::Renderer;
 use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3, Vec4};
 
-use crate::args::Args;
+use crate::args::BenchLightsArgs;
 use crate::bench::{median, offscreen_view};
 
 const WARMUP: usize = 5;
@@ -223,8 +223,8 @@ fn mirror_error(
     (errs[errs.len() * 99 / 100], errs[errs.len() - 1])
 }
 
-pub fn run(args: &Args) -> Result<(), String> {
-    let size = args.size.unwrap_or(UVec2::new(512, 512));
+pub fn run(args: &BenchLightsArgs) -> Result<(), String> {
+    let size = args.size;
     let pixels = (size.x * size.y) as f64;
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     let ies_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

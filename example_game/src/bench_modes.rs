@@ -24,7 +24,7 @@ use antumbra::render::{RenderMode, Renderer};
 use bevy_ecs::change_detection::DetectChangesMut;
 use glam::{UVec2, Vec3, Vec4};
 
-use crate::args::Args;
+use crate::args::BenchModesArgs;
 use crate::bench::median;
 use crate::setup::Game;
 
@@ -203,8 +203,9 @@ fn replot(path: &str, size: UVec2) -> Result<(), String> {
     Ok(())
 }
 
-pub fn run(args: &Args, quick: bool) -> Result<(), String> {
-    let size = args.size.unwrap_or(UVec2::new(960, 540));
+pub fn run(args: &BenchModesArgs) -> Result<(), String> {
+    let size = args.size;
+    let quick = args.quick;
     if let Ok(path) = std::env::var("ANTUMBRA_BENCH_REPLOT") {
         return replot(&path, size);
     }

@@ -15,7 +15,7 @@ use antumbra::prelude::*;
 use antumbra::render::{RenderMode, Renderer};
 use antumbra::shadow::{AtlasConfig, ShadowConfig};
 
-use crate::args::Args;
+use crate::args::BenchShadowsArgs;
 use crate::bench::median;
 use crate::bench_shadows::{TIME_SIZE, set_all, spawn};
 use crate::bench_shadows_scenes as scenes;
@@ -90,7 +90,7 @@ fn views_line(t: &Timing) -> String {
         .join(" ")
 }
 
-pub fn run(args: &Args) -> Result<(), String> {
+pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     let mut r = Renderer::headless().map_err(|e| e.to_string())?;
     let mode = args.mode.unwrap_or(RenderMode::Forward);
     r.set_mode(mode);

@@ -29,7 +29,7 @@ use antumbra::shadow::{FrameShadows, MomentFormat, ShadowConfig, ShadowSettings}
 use bevy_ecs::prelude::*;
 use glam::UVec2;
 
-use crate::args::Args;
+use crate::args::BenchShadowsArgs;
 use crate::bench::median;
 use crate::bench_shadows_scenes as scenes;
 use crate::setup::Game;
@@ -341,8 +341,8 @@ fn measure(
     })
 }
 
-pub fn run(args: &Args) -> Result<(), String> {
-    if args.scene.as_os_str() == "shadowed" {
+pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
+    if args.scene.as_deref() == Some("shadowed") {
         return crate::bench_shadowed::run(args);
     }
     let quick = args.quick;
@@ -396,12 +396,8 @@ pub fn run(args: &Args) -> Result<(), String> {
             rows.push(row);
         }
     }
-    let csv_path = if args.csv == Path::new("bench.csv") {
-        std::path::PathBuf::from("bench_shadows.csv")
-    } else {
-        args.csv.clone()
-    };
-    let mut csv = std::fs::File::create(&csv_path).map_err(|e| e.to_string())?;
+    let csv_path = &args.csv;
+    let mut csv = std::fs::File::create(csv_path).map_err(|e| e.to_string())?;
     writeln!(
         csv,
         "scene,technique,setting,tile,mean_abs_dv,frac_dv_over_half,acne_frac,peter_panning_frac,shadow_gpu_ms,shading_overhead_ms"

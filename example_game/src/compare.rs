@@ -9,13 +9,12 @@
 use antumbra::metrics::{self, CompareOptions, output};
 use antumbra::reference::{self, ReferenceOptions};
 use antumbra::render::Renderer;
-use glam::UVec2;
 
-use crate::args::Args;
+use crate::args::CompareArgs;
 use crate::setup::Game;
 
-pub fn run(args: &Args) -> Result<(), String> {
-    let size = args.size.unwrap_or(UVec2::new(256, 256));
+pub fn run(args: &CompareArgs) -> Result<(), String> {
+    let size = args.size;
     let mut game = Game::load(&args.scene, size, false)?;
     game.advance(0.0);
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;

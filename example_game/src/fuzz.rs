@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use crate::args::Args;
+use crate::args::FuzzArgs;
 
 /// Largest single allocation a loader may make for one input (the image crate's own limit is
 /// 512 MiB; ours are lower).
@@ -478,12 +478,8 @@ pub fn fuzz(target: &Target, count: u64, seed: u64, scratch: &Path, failures: &P
     s
 }
 
-pub fn run(args: &Args) -> Result<(), String> {
-    let which = args
-        .file
-        .as_ref()
-        .map(|f| f.to_string_lossy().into_owned())
-        .ok_or("fuzz needs a target: ron, gltf, ies or image")?;
+pub fn run(args: &FuzzArgs) -> Result<(), String> {
+    let which = &args.target;
     let target = targets()
         .into_iter()
         .find(|t| t.name == which)
@@ -493,7 +489,7 @@ pub fn run(args: &Args) -> Result<(), String> {
     if target.corpus.is_empty() {
         return Err(format!("fuzz {which}: empty corpus"));
     }
-    let count = args.count.unwrap_or(10_000);
+    let count = args.count;
     let scratch =
         std::env::temp_dir().join(format!("antumbra-fuzz-{}-{which}", std::process::id()));
     std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;

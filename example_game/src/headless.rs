@@ -1,12 +1,10 @@
 //! Headless mode: render the scene offscreen for `--frames` frames and write the last as PNG.
 
-use glam::UVec2;
-
-use crate::args::Args;
+use crate::args::RunArgs;
 use crate::setup::Game;
 
-pub fn run(args: &Args) -> Result<(), String> {
-    let size = args.size.unwrap_or(UVec2::new(1280, 720));
+pub fn run(args: &RunArgs) -> Result<(), String> {
+    let size = args.size;
     let mut game = Game::load(&args.scene, size, true)?;
     let mut renderer = antumbra::render::Renderer::headless().map_err(|e| e.to_string())?;
     renderer.set_mode(args.render_mode(game.scene_mode));

@@ -1,7 +1,8 @@
 //! Antumbra's example game: a window with a fly/orbit camera over the showcase scene when a
 //! display exists, otherwise a headless render to PNG; plus the `bench` tool.
 //!
-//! Usage: `example_game [bench|compare] [--scene PATH] [--headless] [--out PNG] [--frames N] [--size WxH]`
+//! Usage: `example_game [COMMAND] [FLAGS]`; `example_game --help` lists the commands and
+//! `example_game COMMAND --help` each one's flags ([`args`]).
 
 mod args;
 mod bench;
@@ -22,51 +23,32 @@ mod sh_info;
 mod stress;
 mod window;
 
+use args::{BenchTarget, Command};
+
 fn main() {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let args = match args::Args::parse(std::env::args().skip(1)) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("error: {e}\n\n{}", args::USAGE);
-            std::process::exit(2);
-        }
-    };
-    let result = match args.command {
-        args::Command::Run => {
-            if args.headless || !window::display_available() {
-                headless::run(&args)
+    // Help and usage errors print and exit here (status 0 and 2).
+    let cli = <args::Cli as clap::Parser>::parse();
+    let result = match &cli.command {
+        None => {
+            if cli.run.headless || !window::display_available() {
+                headless::run(&cli.run)
             } else {
-                window::run(&args)
+                window::run(&cli.run)
             }
         }
-        args::Command::Bench => match args.bench_target.as_deref() {
-            Some("modes") => bench_modes::run(&args, args.quick),
-            Some("shadows") => bench_shadows::run(&args),
-            Some("lights") => bench_lights::run(&args),
-            Some(other) => Err(format!(
-                "unknown bench {other:?}; expected `bench` or `bench modes`"
-            )),
-            None => bench::run(&args),
+        Some(Command::Bench(bench)) => match &bench.target {
+            None => bench::run(&bench.args),
+            Some(BenchTarget::Lights(a)) => bench_lights::run(a),
+            Some(BenchTarget::Modes(a)) => bench_modes::run(a),
+            Some(BenchTarget::Shadows(a)) => bench_shadows::run(a),
         },
-        args::Command::Compare => compare::run(&args),
-        args::Command::IesInfo => match &args.file {
-            Some(f) => ies_info::run(f),
-            None => Err("ies-info needs a FILE (.ies)".into()),
-        },
-        args::Command::ShInfo => match &args.file {
-            Some(f) => sh_info::run(f),
-            None => Err("sh-info needs a FILE (equirectangular .exr)".into()),
-        },
-        args::Command::SceneInfo => match &args.file {
-            Some(f) => scene_info::run(f),
-            None => Err("scene-info needs a FILE (RON, .gltf or .glb)".into()),
-        },
-        args::Command::Stress => stress::run(&args),
-        args::Command::Fuzz => fuzz::run(&args),
-        args::Command::Help => {
-            println!("{}", args::USAGE);
-            Ok(())
-        }
+        Some(Command::Compare(a)) => compare::run(a),
+        Some(Command::SceneInfo(a)) => scene_info::run(&a.file),
+        Some(Command::IesInfo(a)) => ies_info::run(&a.file),
+        Some(Command::ShInfo(a)) => sh_info::run(&a.file),
+        Some(Command::Stress(a)) => stress::run(a),
+        Some(Command::Fuzz(a)) => fuzz::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

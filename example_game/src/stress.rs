@@ -16,7 +16,7 @@ use antumbra::render::{RenderMode, Renderer};
 use antumbra::scene::format::{Orientation, SceneDesc};
 use glam::{UVec2, Vec3};
 
-use crate::args::Args;
+use crate::args::StressArgs;
 use crate::setup::Game;
 
 // Shared with tests/robust.rs (included there by path), so it uses only the plugin's API.
@@ -677,7 +677,7 @@ fn warnings_of(game: &mut Game) -> Vec<String> {
     out
 }
 
-pub fn run(args: &Args) -> Result<(), String> {
+pub fn run(args: &StressArgs) -> Result<(), String> {
     if let Some(n) = args.soak {
         return soak(n);
     }
@@ -690,9 +690,9 @@ pub fn run(args: &Args) -> Result<(), String> {
     let start = std::time::Instant::now();
     let mut said = BTreeSet::new();
     let mut failures = 0;
-    let only = args.file.as_ref().map(|f| f.to_string_lossy().into_owned());
+    let only = args.scene.as_deref();
     for scene in scenes(args.quick) {
-        if only.as_ref().is_some_and(|o| o != scene.name) {
+        if only.is_some_and(|o| o != scene.name) {
             continue;
         }
         let mut game = Game::empty(scene.size);

@@ -21,6 +21,9 @@ mod overlay;
 mod play;
 mod render_keys;
 
+/// The window's keys, for `example_game --help`.
+pub const KEYS: &str = render_keys::HELP;
+
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::Instant;
@@ -41,7 +44,7 @@ use winit::window::{Window, WindowId};
 
 use antumbra::scene::{HotReload, ReloadEvent};
 
-use crate::args::Args;
+use crate::args::RunArgs;
 use crate::setup::{Game, assets_root};
 use overlay::{Overlay, Routed};
 use play::Play;
@@ -199,7 +202,7 @@ impl Gpu {
         el: &ActiveEventLoop,
         display: OwnedDisplayHandle,
         size: UVec2,
-        args: &Args,
+        args: &RunArgs,
         mode: antumbra::render::RenderMode,
     ) -> Result<Self, String> {
         let attrs = Window::default_attributes()
@@ -285,7 +288,7 @@ struct App {
     clock: (Instant, Instant, Instant, u32),
     /// Render mode (keys 1–7, 0 = auto, or the inspector's combo).
     mode: antumbra::render::RenderMode,
-    args: Args,
+    args: RunArgs,
     /// Frames presented so far.
     frames: u32,
     /// Watches the scene file; `None` when watching failed (then the game runs without it).
@@ -578,8 +581,8 @@ pub fn mode_for_key(code: KeyCode) -> Option<antumbra::render::RenderMode> {
 }
 
 /// Opens the window and runs until it closes or `Esc`; scene, device and render errors are `Err`.
-pub fn run(args: &Args) -> Result<(), String> {
-    let size = args.size.unwrap_or(UVec2::new(1280, 720));
+pub fn run(args: &RunArgs) -> Result<(), String> {
+    let size = args.size;
     let mut game = Game::load(&args.scene, size, true)?;
     let mut cameras = game.world.query::<(Entity, &Camera, &Transform)>();
     let active = cameras.iter(&game.world).filter(|(_, c, _)| c.active);

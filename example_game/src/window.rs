@@ -1,6 +1,6 @@
 //! Windowed mode: a winit window with a wgpu surface, an orbit/fly camera and a stats title.
 //!
-//! Consumes the command-line `Args` (scene path, initial size), keyboard and mouse events;
+//! Consumes the command-line `RunArgs` (scene path, initial size), keyboard and mouse events;
 //! produces frames presented to the window (the scene advanced by the real frame time), edits
 //! of the active camera's `Transform`, and `FrameStats` in the title (twice a second) and on
 //! stdout (once a second). Orbit (default): left-drag rotates around the initial look target,

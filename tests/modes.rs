@@ -427,7 +427,7 @@ fn ron_alpha_is_validated_and_makes_objects_blended() {
             &format!("material: (base_color: (0.6, 0.4, 0.25), roughness: 0.7, alpha: {alpha})"),
         )
     };
-    let root = assets_dir();
+    let root = assets_dir().join("scenes");
     let err = antumbra::scene::load_scene_str(&with("1.5"), "t.ron", &root).unwrap_err();
     assert!(err.to_string().contains("material.alpha"), "{err}");
     let desc = antumbra::scene::load_scene_str(&with("0.4"), "t.ron", &root).unwrap();

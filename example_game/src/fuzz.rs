@@ -271,7 +271,8 @@ pub fn repo_root() -> PathBuf {
 
 fn run_ron(bytes: &[u8], scratch: &Path, file: &str) -> Verdict {
     let text = String::from_utf8_lossy(bytes);
-    let root = repo_root().join("assets");
+    // The seeds are the shipped scenes, whose paths are relative to their folder.
+    let root = repo_root().join("assets/scenes");
     match antumbra::scene::load_scene_str(&text, file, &root) {
         Ok(desc) => {
             // Accepted scenes are spawned too (meshes, glTF, textures decoded).

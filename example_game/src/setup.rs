@@ -38,14 +38,11 @@ pub struct Game {
     pub scene: Option<(antumbra::scene::SceneDesc, antumbra::scene::SpawnedScene)>,
 }
 
-/// The assets folder for a scene file: the parent of its `scenes/` folder, else its folder.
+/// The folder a scene file's asset paths are relative to: the library's rule
+/// (`antumbra::scene::scene_assets_root`, the file's own folder), so a scene that loads here
+/// loads in any program that uses `load_scene_file`.
 pub fn assets_root(scene: &Path) -> PathBuf {
-    let dir = scene.parent().unwrap_or(Path::new("."));
-    if dir.file_name().is_some_and(|n| n == "scenes") {
-        dir.parent().unwrap_or(dir).to_path_buf()
-    } else {
-        dir.to_path_buf()
-    }
+    antumbra::scene::scene_assets_root(scene)
 }
 
 impl Game {

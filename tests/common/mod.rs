@@ -94,7 +94,7 @@ pub fn load_scene(name: &str, size: UVec2) -> (World, Schedule) {
     let (mut world, schedule) = world(size);
     let path = assets_dir().join("scenes").join(name);
     let desc = antumbra::scene::load_scene_file(&path).unwrap_or_else(|e| panic!("{e}"));
-    antumbra::scene::spawn_scene(&mut world, &desc, &assets_dir())
+    antumbra::scene::spawn_scene(&mut world, &desc, &assets_dir().join("scenes"))
         .unwrap_or_else(|e| panic!("{e}"));
     (world, schedule)
 }

@@ -314,8 +314,8 @@ fn save_now_writes_a_file_that_loads_back() {
 #[test]
 fn shadow_edits_reach_the_saved_scene() {
     use crate::shadow::{NotShadowCaster, NotShadowReceiver, ShadowTechnique};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
-    let base = crate::scene::load_scene_file(root.join("scenes/showcase.ron")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenes");
+    let base = crate::scene::load_scene_file(root.join("showcase.ron")).unwrap();
     let mut world = World::new();
     let mut schedule = Schedule::default();
     crate::add_plugin(&mut world, &mut schedule);

@@ -35,9 +35,6 @@
 //!   `base_color`, `metallic`, `roughness`, `reflectance` (all in [0, 1]), `emissive_nits` and
 //!   `base_color_texture: "textures/x.png"`; a `Gltf` object without one keeps the file's.
 //!
-//! Paths are relative to the assets root. Errors carry `file:line:column` for syntax and
-//! unknown fields, and the entity (`lights[2] "lamp"`) and field for bad values.
-//!
 //! ```ron
 //! (
 //!     camera: (position: (0, 4, 11), look_at: (0, 1, 0), fov_y_deg: 60, exposure: Ev100(12)),
@@ -59,6 +56,24 @@
 //!     ],
 //! )
 //! ```
+//!
+//! # Asset paths
+//!
+//! Every file path in a scene (glTF `path`, `base_color_texture`, cookie and profile `path`,
+//! the environment's `path`, a volume's `file`) is relative to one folder, the *assets root*:
+//! - [`load_scene_file`] and the example game (which passes the same folder to
+//!   [`spawn_scene`] and [`HotReload`]): the scene file's own folder ([`scene_assets_root`]);
+//!   so `assets/scenes/showcase.ron` names `../models/pillar.glb`.
+//! - [`load_scene_file_in`] and [`load_scene_str`]: the root the caller passes.
+//!
+//! [`spawn_scene`] must get the same root the scene was loaded with. Absolute paths are used
+//! as they are. glTF files resolve their own buffers and images relative to themselves (glTF
+//! 2.0 §3.8.3). See also `docs/scenes.md`.
+//!
+//! # Errors
+//!
+//! Errors carry `file:line:column` for syntax and unknown fields, and the entity
+//! (`lights[2] "lamp"`) and field for bad values.
 
 pub mod format;
 mod format_shaping;
@@ -74,6 +89,8 @@ mod glb_writer;
 #[cfg(test)]
 mod lights_demo;
 #[cfg(test)]
+mod paths_tests;
+#[cfg(test)]
 mod pillar;
 #[cfg(test)]
 mod shaping_tests;
@@ -81,7 +98,7 @@ mod shaping_tests;
 mod tests;
 
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use ron::extensions::Extensions;
 
@@ -184,13 +201,21 @@ pub fn load_scene_str(
     Ok(scene)
 }
 
-/// [`load_scene_str`] on a file, with the assets root taken as the parent of the file's
-/// directory (the layout `assets/scenes/x.ron` + `assets/models/...`).
+/// [`load_scene_str`] on a file, its asset paths relative to the file's own folder
+/// ([`scene_assets_root`]); spawn the result with that same root.
 pub fn load_scene_file(path: impl AsRef<Path>) -> Result<SceneDesc, SceneError> {
     let path = path.as_ref();
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let root = dir.parent().unwrap_or(Path::new("."));
-    load_scene_file_in(path, root)
+    load_scene_file_in(path, &scene_assets_root(path))
+}
+
+/// The folder a scene file's asset paths are relative to when the caller names no assets
+/// root: the file's own folder (`.` for a bare file name). [`load_scene_file`], the example
+/// game and hot reload all use it, so a scene that loads in one loads in the others.
+pub fn scene_assets_root(scene_file: &Path) -> PathBuf {
+    match scene_file.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
 }
 
 /// [`load_scene_str`] on a file with an explicit assets root.

@@ -7,13 +7,13 @@
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
-use super::tests::{assets_root, count};
+use super::tests::{assets_root, count, scenes_dir};
 use super::*;
 use crate::irradiance::IrradianceVolume;
 use crate::light::{Cookie, CookieKind, EnvironmentLight, FrameLights, LightProfile};
 
 fn shaping_scene() -> SceneDesc {
-    load_scene_file(assets_root().join("scenes/shaping.ron")).unwrap_or_else(|e| panic!("{e}"))
+    load_scene_file(scenes_dir().join("shaping.ron")).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
@@ -22,7 +22,7 @@ fn shaping_scene_spawns_all_four_features_and_round_trips() {
     let mut world = World::new();
     let mut schedule = Schedule::default();
     crate::add_plugin(&mut world, &mut schedule);
-    let spawned = spawn_scene(&mut world, &scene, &assets_root()).unwrap_or_else(|e| panic!("{e}"));
+    let spawned = spawn_scene(&mut world, &scene, &scenes_dir()).unwrap_or_else(|e| panic!("{e}"));
     let mut kinds: Vec<CookieKind> = world
         .query::<&Cookie>()
         .iter(&world)
@@ -76,7 +76,7 @@ fn shaping_scene_spawns_all_four_features_and_round_trips() {
     for needle in ["cookie:", "profile:", "environment:", "irradiance_volumes:"] {
         assert!(text.contains(needle), "{needle} missing from\n{text}");
     }
-    let again = load_scene_str(&text, "saved.ron", &assets_root()).unwrap();
+    let again = load_scene_str(&text, "saved.ron", &scenes_dir()).unwrap();
     assert_eq!(again, scene);
     assert_eq!(
         despawn_scene(&mut world, &spawned),
@@ -173,10 +173,10 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
     let mut scene = shaping_scene();
     scene.irradiance_volumes[0].resolution = (4, 4, 4);
     let mut world = World::new();
-    let err = spawn_scene(&mut world, &scene, &assets_root()).unwrap_err();
+    let err = spawn_scene(&mut world, &scene, &scenes_dir()).unwrap_err();
     let msg = err.to_string();
     assert!(
-        msg.contains("scenes/shaping.irrvol") && msg.contains("resolution"),
+        msg.contains("shaping.irrvol") && msg.contains("resolution"),
         "{msg}"
     );
     assert_eq!(
@@ -189,8 +189,8 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
     let LightDesc::Point(p) = &mut scene.lights[2] else {
         panic!("lantern third")
     };
-    p.cookie.as_mut().unwrap().path = "textures/cookie_window.png".into();
-    let msg = spawn_scene(&mut World::new(), &scene, &assets_root())
+    p.cookie.as_mut().unwrap().path = "../textures/cookie_window.png".into();
+    let msg = spawn_scene(&mut World::new(), &scene, &scenes_dir())
         .unwrap_err()
         .to_string();
     assert!(
@@ -205,16 +205,16 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
 #[ignore = "writes assets/scenes/shaping.irrvol"]
 fn bake_shaping_scene_volume() {
     // Without the volume's file (it is what this writes).
-    let text = std::fs::read_to_string(assets_root().join("scenes/shaping.ron")).unwrap();
-    let text = text.replace("file: \"scenes/shaping.irrvol\",", "");
-    let mut scene = load_scene_str(&text, "shaping.ron", &assets_root()).unwrap();
+    let text = std::fs::read_to_string(scenes_dir().join("shaping.ron")).unwrap();
+    let text = text.replace("file: \"shaping.irrvol\",", "");
+    let mut scene = load_scene_str(&text, "shaping.ron", &scenes_dir()).unwrap();
     let v = scene.irradiance_volumes[0].clone();
     assert!(v.file.is_none());
     scene.irradiance_volumes.clear();
     let mut world = World::new();
     let mut schedule = Schedule::default();
     crate::add_plugin(&mut world, &mut schedule);
-    spawn_scene(&mut world, &scene, &assets_root()).unwrap();
+    spawn_scene(&mut world, &scene, &scenes_dir()).unwrap();
     schedule.run(&mut world);
     let reference = crate::reference::ReferenceScene::from_world(&mut world).unwrap();
     let (probes, report) = crate::irradiance::bake::bake_volume(
@@ -232,5 +232,5 @@ fn bake_shaping_scene_volume() {
         report.probes,
         report.ms_per_probe()
     );
-    crate::irradiance::file::save(&assets_root().join("scenes/shaping.irrvol"), &probes).unwrap();
+    crate::irradiance::file::save(&scenes_dir().join("shaping.irrvol"), &probes).unwrap();
 }

@@ -19,6 +19,11 @@ pub(crate) fn assets_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
 }
 
+/// `assets/scenes`: the assets root of the shipped scenes (paths relative to the scene file).
+pub(crate) fn scenes_dir() -> PathBuf {
+    assets_root().join("scenes")
+}
+
 pub(crate) fn temp_dir(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("antumbra-scene-{}-{test}", std::process::id()));
     std::fs::create_dir_all(dir.join("models")).unwrap();
@@ -40,7 +45,7 @@ fn showcase_loads_and_spawns() {
     let mut world = World::new();
     let mut schedule = Schedule::default();
     crate::add_plugin(&mut world, &mut schedule);
-    let spawned = spawn_scene(&mut world, &scene, &assets_root()).unwrap_or_else(|e| panic!("{e}"));
+    let spawned = spawn_scene(&mut world, &scene, &scenes_dir()).unwrap_or_else(|e| panic!("{e}"));
 
     assert_eq!(count::<Camera>(&mut world), 1);
     assert_eq!(count::<AmbientLight>(&mut world), 1);
@@ -115,7 +120,8 @@ fn round_trip_gives_the_same_scene() {
     let shaping = load_scene_file(assets_root().join("scenes/shaping.ron")).unwrap();
     for scene in [showcase, many_lights_scene(5), shaping] {
         let text = scene_to_ron(&scene).unwrap();
-        assert_eq!(load(&text).unwrap_or_else(|e| panic!("{e}\n{text}")), scene);
+        let back = load_scene_str(&text, "test.ron", &scenes_dir());
+        assert_eq!(back.unwrap_or_else(|e| panic!("{e}\n{text}")), scene);
     }
 }
 

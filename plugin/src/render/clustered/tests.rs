@@ -90,7 +90,7 @@ pub(crate) fn scene_world(many_lights: Option<usize>, size: UVec2) -> (World, Sc
             crate::scene::load_scene_file(assets.join("scenes/showcase.ron")).expect("showcase")
         }
     };
-    crate::scene::spawn_scene(&mut world, &desc, &assets).expect("spawn");
+    crate::scene::spawn_scene(&mut world, &desc, &assets.join("scenes")).expect("spawn");
     schedule.run(&mut world);
     (world, schedule)
 }

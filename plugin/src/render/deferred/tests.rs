@@ -80,7 +80,7 @@ pub(crate) fn showcase(size: UVec2) -> (World, Schedule) {
     world.insert_resource(crate::camera::ViewportSize(size));
     let desc =
         crate::scene::load_scene_file(assets_dir().join("scenes/showcase.ron")).expect("showcase");
-    crate::scene::spawn_scene(&mut world, &desc, &assets_dir()).expect("spawn");
+    crate::scene::spawn_scene(&mut world, &desc, &assets_dir().join("scenes")).expect("spawn");
     schedule.run(&mut world);
     (world, schedule)
 }
@@ -165,7 +165,7 @@ pub(crate) fn many_lights(n: usize, size: UVec2) -> (World, Schedule) {
     crate::add_plugin(&mut world, &mut schedule);
     world.insert_resource(crate::camera::ViewportSize(size));
     let desc = crate::scene::many_lights_scene(n);
-    crate::scene::spawn_scene(&mut world, &desc, &assets_dir()).expect("spawn");
+    crate::scene::spawn_scene(&mut world, &desc, &assets_dir().join("scenes")).expect("spawn");
     schedule.run(&mut world);
     (world, schedule)
 }

@@ -297,7 +297,7 @@ fn gltf_lights_scene_spawns_the_files_lights() {
     let scene = crate::scene::load_scene_file(assets_root().join("scenes/gltf_lights.ron"))
         .unwrap_or_else(|e| panic!("{e}"));
     let mut world = World::new();
-    let spawned = spawn_scene(&mut world, &scene, &assets_root()).unwrap();
+    let spawned = spawn_scene(&mut world, &scene, &assets_root().join("scenes")).unwrap();
     assert_eq!(spawned.lights.len(), 4);
     assert_eq!(count::<PointLight>(&mut world), 2);
     assert_eq!(count::<SpotLight>(&mut world), 1);

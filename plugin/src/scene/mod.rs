@@ -72,12 +72,15 @@
 //!
 //! # Errors
 //!
-//! Errors carry `file:line:column` for syntax and unknown fields, and the entity
-//! (`lights[2] "lamp"`) and field for bad values.
+//! Every refusal names `file:line:column`, the field's path, the value and the rule:
+//! `scene.ron:12:29: lights[1].cookie.path (light "lamp"): "textures/x.png": file not found`.
+//! Syntax errors carry `ron`'s position; bad values and files are located by their field's
+//! path in the text, structurally ([`locate`]), so duplicate or missing names cannot mislead.
 
 pub mod format;
 mod format_shaping;
 pub mod gltf;
+pub mod locate;
 mod many_lights;
 mod shaping;
 mod spawn;
@@ -92,6 +95,8 @@ mod lights_demo;
 mod paths_tests;
 #[cfg(test)]
 mod pillar;
+#[cfg(test)]
+mod position_tests;
 #[cfg(test)]
 mod shaping_tests;
 #[cfg(test)]
@@ -109,7 +114,8 @@ pub use validate::validate_scene;
 pub use watch::{HotReload, ReloadEvent, SceneWatcher};
 
 /// Why a scene could not be loaded or spawned. `origin` (the scene file name) is empty for
-/// errors from [`spawn_scene`], which sees only the `SceneDesc`.
+/// errors from [`spawn_scene`], which sees only the `SceneDesc`; so is `at` (see
+/// [`SceneError::located`]).
 #[derive(Clone, Debug, PartialEq)]
 pub enum SceneError {
     /// The scene file could not be read.
@@ -122,32 +128,101 @@ pub enum SceneError {
         field: Option<String>,
         message: String,
     },
-    /// A value that parses but cannot be spawned: `entity` is `camera`, `ambient`,
-    /// `lights[i] "name"` or `objects[i] "name"`, `field` the scene-format field.
+    /// A value that parses but cannot be spawned. `entity` is the entry's path (`camera`,
+    /// `ambient`, `environment`, `lights[2]`, `objects[0]`, `irradiance_volumes[1]`), `name`
+    /// its `name` (empty if none), `field` the scene-format field inside it (`cookie.scale_m`),
+    /// `reason` the rule and the value found; `at` the 1-based line and column of the field.
     Invalid {
         origin: String,
+        at: Option<(usize, usize)>,
         entity: String,
+        name: String,
         field: String,
         reason: String,
     },
-    /// A referenced glTF file or image is missing or malformed.
+    /// A file the scene names (`field`, e.g. `cookie.path`, holding `path`) is missing, not a
+    /// file, or malformed (`problem`); the other fields as for `Invalid`.
     Asset {
         origin: String,
+        at: Option<(usize, usize)>,
         entity: String,
+        name: String,
+        field: String,
         path: String,
         problem: String,
     },
 }
 
+impl SceneError {
+    /// The field's path in the document, `lights[2].cookie.path` (values and files only).
+    pub fn field_path(&self) -> Option<String> {
+        match self {
+            SceneError::Invalid { entity, field, .. } | SceneError::Asset { entity, field, .. } => {
+                Some(if field.is_empty() {
+                    entity.clone()
+                } else {
+                    format!("{entity}.{field}")
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// Fills in the position of the field (from the scene's `text`, by its structure: see
+    /// [`locate::locate_path`]) where it is not known yet.
+    pub fn located(mut self, text: &str) -> Self {
+        let path = self.field_path();
+        if let (SceneError::Invalid { at, .. } | SceneError::Asset { at, .. }, Some(path)) =
+            (&mut self, path)
+            && at.is_none()
+        {
+            *at = locate::locate_path(text, &path);
+        }
+        self
+    }
+
+    /// Sets the origin (the file name) where it is empty (errors from [`spawn_scene`]).
+    pub fn with_origin(mut self, name: &str) -> Self {
+        if let SceneError::Invalid { origin, .. } | SceneError::Asset { origin, .. } = &mut self
+            && origin.is_empty()
+        {
+            *origin = name.to_owned();
+        }
+        self
+    }
+}
+
+/// `origin:line:column: ` (the parts that are known), then `lights[2].cookie.path (light
+/// "lamp")`.
+fn write_subject(
+    f: &mut fmt::Formatter<'_>,
+    origin: &str,
+    at: Option<(usize, usize)>,
+    path: &str,
+    name: &str,
+) -> fmt::Result {
+    match (origin.is_empty(), at) {
+        (false, Some((line, col))) => write!(f, "{origin}:{line}:{col}: ")?,
+        (false, None) => write!(f, "{origin}: ")?,
+        (true, Some((line, col))) => write!(f, "{line}:{col}: ")?,
+        (true, None) => {}
+    }
+    write!(f, "{path}")?;
+    if !name.is_empty() {
+        let kind = match path.split('[').next() {
+            Some("lights") => "light",
+            Some("objects") => "object",
+            Some("irradiance_volumes") => "volume",
+            _ => "entry",
+        };
+        write!(f, " ({kind} \"{name}\")")?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let prefix = |f: &mut fmt::Formatter<'_>, origin: &str| {
-            if origin.is_empty() {
-                Ok(())
-            } else {
-                write!(f, "{origin}: ")
-            }
-        };
+        let path = self.field_path().unwrap_or_default();
         match self {
             SceneError::Io { path, message } => write!(f, "{path}: cannot read scene: {message}"),
             SceneError::Syntax {
@@ -159,21 +234,24 @@ impl fmt::Display for SceneError {
             } => write!(f, "{origin}:{line}:{column}: {message}"),
             SceneError::Invalid {
                 origin,
-                entity,
-                field,
+                at,
+                name,
                 reason,
+                ..
             } => {
-                prefix(f, origin)?;
-                write!(f, "{entity}: {field}: {reason}")
+                write_subject(f, origin, *at, &path, name)?;
+                write!(f, ": {reason}")
             }
             SceneError::Asset {
                 origin,
-                entity,
-                path,
+                at,
+                name,
+                path: file,
                 problem,
+                ..
             } => {
-                prefix(f, origin)?;
-                write!(f, "{entity}: {path}: {problem}")
+                write_subject(f, origin, *at, &path, name)?;
+                write!(f, ": {file:?}: {problem}")
             }
         }
     }
@@ -187,7 +265,8 @@ fn ron_options() -> ron::Options {
 }
 
 /// Parses and validates a scene. `origin` names the text in messages (`showcase.ron:12:5: ...`);
-/// asset paths are checked to exist under `assets_root` (they are decoded by [`spawn_scene`]).
+/// asset paths are checked to be files under `assets_root` (they are decoded by
+/// [`spawn_scene`]). Every error carries the line and column of the field at fault.
 pub fn load_scene_str(
     text: &str,
     origin: &str,
@@ -196,8 +275,9 @@ pub fn load_scene_str(
     let scene: SceneDesc = ron_options()
         .from_str(text)
         .map_err(|e| syntax_error(origin, e))?;
-    validate_scene(&scene, origin)?;
-    spawn::check_assets_exist(&scene, origin, assets_root)?;
+    validate_scene(&scene, origin)
+        .and_then(|()| spawn::check_assets_exist(&scene, origin, assets_root))
+        .map_err(|e| e.located(text))?;
     Ok(scene)
 }
 

@@ -2,9 +2,9 @@
 //! `profile` fields of lights and the scene's `environment` and `irradiance_volumes`
 //! (`format_shaping`).
 //!
-//! Consumes a `SceneDesc` and the assets root; produces `SceneError::Invalid` (entity + field,
-//! located in the text by `watch::with_position`) for bad values, `SceneError::Asset` naming
-//! the file for unreadable ones, and otherwise a [`ShapingPlan`] of loaded components that
+//! Consumes a `SceneDesc` and the assets root; produces `SceneError::Invalid` (entry + field,
+//! located in the text by `SceneError::located`) for bad values, `SceneError::Asset` naming
+//! the field and the file for missing or unreadable ones, and otherwise a [`ShapingPlan`] of loaded components that
 //! `spawn` inserts only once everything else loaded too (a bad scene changes nothing).
 
 use std::path::Path;
@@ -17,6 +17,7 @@ use super::format::*;
 use super::validate::{Ctx, label};
 use crate::irradiance::IrradianceVolume;
 use crate::light::{Cookie, CookieKind, EnvironmentLight, LightProfile};
+use std::path::PathBuf;
 
 /// Probes per axis a scene may ask for (32³ = 32 768 probes, 9 SH texels each).
 pub const MAX_VOLUME_RESOLUTION: u32 = 32;
@@ -24,10 +25,7 @@ pub const MAX_VOLUME_RESOLUTION: u32 = 32;
 /// Checks the shaping fields (called by `validate_scene`).
 pub(crate) fn validate_shaping(scene: &SceneDesc, origin: &str) -> Result<(), SceneError> {
     for (i, light) in scene.lights.iter().enumerate() {
-        let cx = Ctx {
-            origin,
-            entity: label("lights", i, light.name()),
-        };
+        let cx = Ctx::item(origin, "lights", i, light.name());
         if let Some(c) = light.cookie() {
             path(&cx, "cookie.path", &c.path)?;
             if !(c.scale_m.is_finite() && c.scale_m > 0.0) {
@@ -49,10 +47,7 @@ pub(crate) fn validate_shaping(scene: &SceneDesc, origin: &str) -> Result<(), Sc
         }
     }
     if let Some(e) = &scene.environment {
-        let cx = Ctx {
-            origin,
-            entity: "environment".into(),
-        };
+        let cx = Ctx::top(origin, "environment");
         path(&cx, "path", &e.path)?;
         if !(e.intensity_scale.is_finite() && e.intensity_scale >= 0.0) {
             return Err(cx.err(
@@ -70,10 +65,7 @@ pub(crate) fn validate_shaping(scene: &SceneDesc, origin: &str) -> Result<(), Sc
         }
     }
     for (i, v) in scene.irradiance_volumes.iter().enumerate() {
-        let cx = Ctx {
-            origin,
-            entity: label("irradiance_volumes", i, &v.name),
-        };
+        let cx = Ctx::item(origin, "irradiance_volumes", i, &v.name);
         cx.finite3("position", v.position)?;
         cx.orientation(v.position, &v.orientation)?;
         if !(v.size_m.is_finite() && v.size_m.min_element() > 0.0) {
@@ -109,61 +101,60 @@ pub(crate) fn validate_shaping(scene: &SceneDesc, origin: &str) -> Result<(), Sc
 
 fn path(cx: &Ctx, field: &str, p: &str) -> Result<(), SceneError> {
     if p.trim().is_empty() {
-        Err(cx.err(field, "path is empty"))
+        Err(cx.err(field, format!("path is empty, got {p:?}")))
     } else {
         Ok(())
     }
 }
 
-/// Every shaping file the scene references, with the entity that references it.
-fn files(scene: &SceneDesc) -> Vec<(String, &str)> {
+/// Every shaping file the scene references: the entry naming it, the field and the path.
+fn files<'a>(scene: &'a SceneDesc, origin: &'a str) -> Vec<(Ctx<'a>, &'static str, &'a str)> {
     let mut out = Vec::new();
     for (i, light) in scene.lights.iter().enumerate() {
-        let entity = label("lights", i, light.name());
         if let Some(c) = light.cookie() {
-            out.push((entity.clone(), c.path.as_str()));
+            let cx = Ctx::item(origin, "lights", i, light.name());
+            out.push((cx, "cookie.path", c.path.as_str()));
         }
         if let Some(p) = light.profile() {
-            out.push((entity, p.path.as_str()));
+            let cx = Ctx::item(origin, "lights", i, light.name());
+            out.push((cx, "profile.path", p.path.as_str()));
         }
     }
     if let Some(e) = &scene.environment {
-        out.push(("environment".into(), e.path.as_str()));
+        out.push((Ctx::top(origin, "environment"), "path", e.path.as_str()));
     }
     for (i, v) in scene.irradiance_volumes.iter().enumerate() {
         if let Some(f) = &v.file {
-            out.push((label("irradiance_volumes", i, &v.name), f.as_str()));
+            let cx = Ctx::item(origin, "irradiance_volumes", i, &v.name);
+            out.push((cx, "file", f.as_str()));
         }
     }
     out
 }
 
-/// Fails on the first referenced shaping file that does not exist (no decoding).
+/// Fails on the first referenced shaping file that is not a file (no decoding).
 pub(crate) fn check_files_exist(
     scene: &SceneDesc,
     origin: &str,
     root: &Path,
 ) -> Result<(), SceneError> {
-    for (entity, p) in files(scene) {
-        let full = root.join(p);
-        if !full.is_file() {
-            return Err(asset(
-                origin,
-                entity,
-                p,
-                format!("file not found ({})", full.display()),
-            ));
+    for (cx, field, p) in files(scene, origin) {
+        if let Some(problem) = not_a_file(&root.join(p)) {
+            return Err(cx.asset(field, p, problem));
         }
     }
     Ok(())
 }
 
-fn asset(origin: &str, entity: String, path: &str, problem: impl Into<String>) -> SceneError {
-    SceneError::Asset {
-        origin: origin.to_owned(),
-        entity,
-        path: path.to_owned(),
-        problem: problem.into(),
+/// Why `full` cannot be read as a file (missing, a folder), if it cannot.
+pub(crate) fn not_a_file(full: &Path) -> Option<String> {
+    if full.is_file() {
+        None
+    } else if full.is_dir() {
+        Some(format!("is a folder, not a file ({})", full.display()))
+    } else {
+        let full: PathBuf = std::path::absolute(full).unwrap_or_else(|_| full.to_path_buf());
+        Some(format!("file not found ({})", full.display()))
     }
 }
 
@@ -182,7 +173,7 @@ pub(crate) fn prepare(scene: &SceneDesc, root: &Path) -> Result<ShapingPlan, Sce
     // The files' reasons already start with the full path: keep only the problem.
     let problem = |e: crate::light::ShapingError| e.reason;
     for (i, light) in scene.lights.iter().enumerate() {
-        let entity = label("lights", i, light.name());
+        let cx = Ctx::item("", "lights", i, light.name());
         let cookie = match light.cookie() {
             Some(c) => {
                 let kind = match light {
@@ -191,7 +182,7 @@ pub(crate) fn prepare(scene: &SceneDesc, root: &Path) -> Result<ShapingPlan, Sce
                     LightDesc::Spot(_) => CookieKind::Projected,
                 };
                 let cookie = Cookie::load(&root.join(&c.path), kind)
-                    .map_err(|e| asset("", entity.clone(), &c.path, problem(e)))?;
+                    .map_err(|e| cx.asset("cookie.path", &c.path, problem(e)))?;
                 Some(cookie.with_tiling(c.tiling()))
             }
             None => None,
@@ -199,7 +190,7 @@ pub(crate) fn prepare(scene: &SceneDesc, root: &Path) -> Result<ShapingPlan, Sce
         let profile = match light.profile() {
             Some(p) => Some(
                 LightProfile::load(&root.join(&p.path), p.intensity.to_component())
-                    .map_err(|e| asset("", entity.clone(), &p.path, problem(e)))?,
+                    .map_err(|e| cx.asset("profile.path", &p.path, problem(e)))?,
             ),
             None => None,
         };
@@ -207,13 +198,14 @@ pub(crate) fn prepare(scene: &SceneDesc, root: &Path) -> Result<ShapingPlan, Sce
     }
     if let Some(e) = &scene.environment {
         let map = crate::environment::EnvironmentMap::load(&root.join(&e.path))
-            .map_err(|err| asset("", "environment".into(), &e.path, err.to_string()))?;
+            .map_err(|err| Ctx::top("", "environment").asset("path", &e.path, err.to_string()))?;
         let mut light = EnvironmentLight::new(&map, e.window.to_window(), e.diffuse);
         light.intensity_scale = e.intensity_scale;
         plan.environment = Some(light);
     }
     for (i, v) in scene.irradiance_volumes.iter().enumerate() {
         let entity = label("irradiance_volumes", i, &v.name);
+        let cx = Ctx::item("", "irradiance_volumes", i, &v.name);
         let resolution = UVec3::new(v.resolution.0, v.resolution.1, v.resolution.2);
         let mut volume = IrradianceVolume {
             resolution,
@@ -223,11 +215,10 @@ pub(crate) fn prepare(scene: &SceneDesc, root: &Path) -> Result<ShapingPlan, Sce
         };
         if let Some(f) = &v.file {
             let probes = crate::irradiance::file::load(&root.join(f))
-                .map_err(|e| asset("", entity.clone(), f, e.to_string()))?;
+                .map_err(|e| cx.asset("file", f, e.to_string()))?;
             if probes.resolution != resolution {
-                return Err(asset(
-                    "",
-                    entity,
+                return Err(cx.asset(
+                    "file",
                     f,
                     format!(
                         "holds {} probes per axis, the scene's resolution is {resolution}",

@@ -120,32 +120,32 @@ fn bad_shaping_values_are_located_and_name_the_field() {
         (
             "    lights: [\n        Directional(\n            name: \"sun\",\n            cookie: (path: \"textures/cookie_clouds.png\", scale_m: -2),\n        ),\n    ],\n)\n",
             "scale_m",
-            "lights[0] \"sun\": cookie.scale_m: must be finite and > 0 m, got -2",
+            "lights[0].cookie.scale_m (light \"sun\"): must be finite and > 0 m, got -2",
         ),
         (
             "    lights: [\n        Spot(\n            name: \"s\",\n            profile: (path: \" \"),\n        ),\n    ],\n)\n",
             "path",
-            "lights[0] \"s\": profile.path: path is empty",
+            "lights[0].profile.path (light \"s\"): path is empty, got \" \"",
         ),
         (
             "    environment: (\n        path: \"textures/sky_gradient_sun.exr\",\n        intensity_scale: -1,\n    ),\n)\n",
             "intensity_scale",
-            "environment: intensity_scale: must be finite and ≥ 0, got -1",
+            "environment.intensity_scale: must be finite and ≥ 0, got -1",
         ),
         (
             "    environment: (\n        path: \"textures/sky_gradient_sun.exr\",\n        window: Lanczos(0),\n    ),\n)\n",
             "window",
-            "environment: window: strength must be finite and > 0, got 0",
+            "environment.window: strength must be finite and > 0, got 0",
         ),
         (
             "    irradiance_volumes: [\n        (\n            name: \"v\",\n            resolution: (1, 4, 4),\n        ),\n    ],\n)\n",
             "resolution",
-            "irradiance_volumes[0] \"v\": resolution: probes per axis must be in 2..=32, got (1, 4, 4)",
+            "irradiance_volumes[0].resolution (volume \"v\"): probes per axis must be in 2..=32, got (1, 4, 4)",
         ),
         (
             "    irradiance_volumes: [\n        (\n            name: \"v\",\n            size_m: (1, 0, 1),\n        ),\n    ],\n)\n",
             "size_m",
-            "irradiance_volumes[0] \"v\": size_m: every extent must be finite and > 0 m",
+            "irradiance_volumes[0].size_m (volume \"v\"): every extent must be finite and > 0 m",
         ),
     ];
     for (body, field, expected) in cases {
@@ -166,7 +166,7 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
     );
     let msg = positioned(&text);
     assert!(
-        msg.contains("lights[0] \"p\": textures/nope.png: file not found"),
+        msg.contains("lights[0].cookie.path (light \"p\"): \"textures/nope.png\": file not found"),
         "{msg}"
     );
     // A volume whose file holds another resolution: an asset error at spawn, naming the file.

@@ -16,7 +16,7 @@ use glam::Vec3;
 use super::SceneError;
 use super::format::*;
 use super::gltf::{GltfLight, GltfLightKind, MaterialMaps, load_gltf};
-use super::validate::{label, validate_scene};
+use super::validate::{Ctx, label, validate_scene};
 use crate::mesh::{
     Material, Mesh3d, MeshData, MeshId, MeshStore, TextureData, TextureId, TextureStore, primitives,
 };
@@ -109,7 +109,7 @@ pub fn despawn_scene(world: &mut World, spawned: &SpawnedScene) -> usize {
     n
 }
 
-/// Fails on the first referenced asset file that does not exist (cheap; no decoding).
+/// Fails on the first referenced asset that is not a file (cheap; no decoding).
 pub(crate) fn check_assets_exist(
     scene: &SceneDesc,
     origin: &str,
@@ -117,35 +117,22 @@ pub(crate) fn check_assets_exist(
 ) -> Result<(), SceneError> {
     for (i, o) in scene.objects.iter().enumerate() {
         let gltf = match &o.mesh {
-            MeshDesc::Gltf { path, .. } => Some(path),
+            MeshDesc::Gltf { path, .. } => Some(("mesh.path", path)),
             _ => None,
         };
         let texture = o
             .material
             .as_ref()
-            .and_then(|m| m.base_color_texture.as_ref());
-        for path in gltf.into_iter().chain(texture) {
-            let full = assets_root.join(path);
-            if !full.is_file() {
-                return Err(asset_error(
-                    origin,
-                    label("objects", i, &o.name),
-                    path,
-                    format!("file not found ({})", full.display()),
-                ));
+            .and_then(|m| m.base_color_texture.as_ref())
+            .map(|p| ("material.base_color_texture", p));
+        for (field, path) in gltf.into_iter().chain(texture) {
+            if let Some(problem) = super::shaping::not_a_file(&assets_root.join(path)) {
+                let cx = Ctx::item(origin, "objects", i, &o.name);
+                return Err(cx.asset(field, path, problem));
             }
         }
     }
     super::shaping::check_files_exist(scene, origin, assets_root)
-}
-
-fn asset_error(origin: &str, entity: String, path: &str, problem: impl Into<String>) -> SceneError {
-    SceneError::Asset {
-        origin: origin.to_owned(),
-        entity,
-        path: path.to_owned(),
-        problem: problem.into(),
-    }
 }
 
 fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
@@ -155,9 +142,9 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
     let mut images: HashMap<String, usize> = HashMap::new();
 
     for (i, object) in scene.objects.iter().enumerate() {
-        let entity = label("objects", i, &object.name);
+        let cx = Ctx::item("", "objects", i, &object.name);
         let name = if object.name.is_empty() {
-            entity.clone()
+            label("objects", i, "")
         } else {
             object.name.clone()
         };
@@ -166,7 +153,7 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
         let scene_material = match &object.material {
             Some(m) => {
                 let texture = match &m.base_color_texture {
-                    Some(path) => Some(load_image(&mut plan, &mut images, root, path, &entity)?),
+                    Some(path) => Some(load_image(&mut plan, &mut images, root, path, &cx)?),
                     None => None,
                 };
                 Some((m.to_component(), texture))
@@ -215,15 +202,17 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
         };
         let key = (path.clone(), node.clone());
         if !files.contains_key(&key) {
-            let model = load_gltf(&root.join(path), node.as_deref())
-                .map_err(|e| asset_error("", entity.clone(), path, e.problem))?;
+            let model = load_gltf(&root.join(path), node.as_deref()).map_err(|e| {
+                // The file is fine but has no such node: the `node` field is at fault.
+                let field = if e.problem.starts_with("no node named") {
+                    "mesh.node"
+                } else {
+                    "mesh.path"
+                };
+                cx.asset(field, path, e.problem)
+            })?;
             if model.primitives.is_empty() && model.lights.is_empty() {
-                return Err(asset_error(
-                    "",
-                    entity.clone(),
-                    path,
-                    "contains no triangle meshes",
-                ));
+                return Err(cx.asset("mesh.path", path, "contains no triangle meshes"));
             }
             // Textures are keyed by (file, image) so two node selections of a file share them.
             let texture_ids: Vec<usize> = model
@@ -327,13 +316,13 @@ fn load_image(
     cache: &mut HashMap<String, usize>,
     root: &Path,
     path: &str,
-    entity: &str,
+    cx: &Ctx,
 ) -> Result<usize, SceneError> {
     if let Some(&i) = cache.get(path) {
         return Ok(i);
     }
     let full = root.join(path);
-    let fail = |problem: String| asset_error("", entity.to_owned(), path, problem);
+    let fail = |problem: String| cx.asset("material.base_color_texture", path, problem);
     let reader = image::ImageReader::open(&full).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => fail(format!("file not found ({})", full.display())),
         _ => fail(format!("cannot read: {e}")),

@@ -209,31 +209,31 @@ fn bad_values_name_the_entity_and_field() {
         (
             "Point(name: \"lamp\", intensity: Lumens(NaN))",
             "",
-            "lights[0] \"lamp\"",
+            "lights[0]",
             "intensity",
         ),
         (
             "Point(name: \"lamp\", intensity: Candela(-5))",
             "",
-            "lights[0] \"lamp\"",
+            "lights[0]",
             "intensity",
         ),
         (
             "Point(), Point(name: \"far\", range_m: -1)",
             "",
-            "lights[1] \"far\"",
+            "lights[1]",
             "range_m",
         ),
         (
             "Spot(name: \"s\", inner_angle_deg: 40, outer_angle_deg: 30)",
             "",
-            "lights[0] \"s\"",
+            "lights[0]",
             "inner_angle_deg",
         ),
         (
             "Spot(name: \"s\", outer_angle_deg: 90)",
             "",
-            "lights[0] \"s\"",
+            "lights[0]",
             "outer_angle_deg",
         ),
         (
@@ -245,34 +245,35 @@ fn bad_values_name_the_entity_and_field() {
         (
             "Directional(name: \"sun\", orientation: Direction(0, 0, 0))",
             "",
-            "lights[0] \"sun\"",
+            "lights[0]",
             "orientation",
         ),
         (
             "Directional(name: \"sun\", illuminance_lux: inf)",
             "",
-            "lights[0] \"sun\"",
+            "lights[0]",
             "illuminance_lux",
         ),
         (
             "",
             "(name: \"ball\", mesh: Sphere(1), material: (roughness: 2))",
-            "objects[0] \"ball\"",
+            "objects[0]",
             "material.roughness",
         ),
         ("", "(mesh: Sphere(-1))", "objects[0]", "mesh"),
         (
             "",
             "(name: \"flat\", mesh: Cube(1, 1, 1), scale: (1, 0, 1))",
-            "objects[0] \"flat\"",
+            "objects[0]",
             "scale",
         ),
     ];
     for (lights, objects, entity, field) in cases {
         let (e, f, msg) = invalid(lights, objects);
         assert_eq!((e.as_str(), f.as_str()), (entity, field), "{msg}");
+        // One line of text: line 1, and the field's path in the message.
         assert!(
-            msg.starts_with("test.ron: ") && msg.contains(entity) && msg.contains(field),
+            msg.starts_with("test.ron:1:") && msg.contains(&format!("{entity}.{field}")),
             "{msg}"
         );
     }
@@ -295,7 +296,7 @@ fn invalid_scene_spawns_nothing() {
     let err = spawn_scene(&mut world, &scene, &assets_root()).unwrap_err();
     assert!(
         err.to_string()
-            .starts_with("lights[2] \"light_2\": range_m: "),
+            .starts_with("lights[2].range_m (light \"light_2\"): "),
         "{err}"
     );
     assert_eq!(world.entity_count(), before);
@@ -353,13 +354,18 @@ fn missing_gltf_is_a_clear_error() {
     let text = scene_to_ron(&scene).unwrap();
     let err = load(&text).unwrap_err();
     let msg = err.to_string();
-    assert!(
-        msg.starts_with("test.ron: objects[3] \"bad\": models/nope.glb: file not found"),
-        "{msg}"
+    let (line, col) = text
+        .lines()
+        .enumerate()
+        .find_map(|(i, l)| l.find("path: \"models/nope.glb\"").map(|c| (i + 1, c + 1)))
+        .unwrap();
+    let expected = format!(
+        "test.ron:{line}:{col}: objects[3].mesh.path (object \"bad\"): \"models/nope.glb\": file not found"
     );
+    assert!(msg.starts_with(&expected), "{msg}\nexpected {expected}");
     let msg = spawn_fails_cleanly(&scene, &assets_root()).to_string();
     assert!(
-        msg.contains("objects[3] \"bad\"")
+        msg.contains("objects[3].mesh.path (object \"bad\")")
             && msg.contains("nope.glb")
             && msg.contains("file not found"),
         "{msg}"
@@ -378,7 +384,7 @@ fn truncated_glb_is_a_clear_error() {
     std::fs::write(dir.join("models/cut.glb"), &full[..full.len() / 2]).unwrap();
     let msg = spawn_fails_cleanly(&scene_with_gltf("models/cut.glb"), &dir).to_string();
     assert!(
-        msg.contains("objects[3] \"bad\"") && msg.contains("cut.glb"),
+        msg.contains("objects[3].mesh.path (object \"bad\")") && msg.contains("cut.glb"),
         "{msg}"
     );
     assert!(msg.contains("truncated"), "{msg}");
@@ -425,7 +431,9 @@ fn base_color_textures_load_once_and_bad_images_fail_cleanly() {
         .base_color_texture = Some("textures/broken.png".into());
     let msg = spawn_fails_cleanly(&scene, &dir).to_string();
     assert!(
-        msg.contains("objects[2] \"cube_0_1\": textures/broken.png: cannot decode image"),
+        msg.contains(
+            "objects[2].material.base_color_texture (object \"cube_0_1\"): \"textures/broken.png\": cannot decode image"
+        ),
         "{msg}"
     );
 }
@@ -562,5 +570,8 @@ fn shadow_fields_spawn_their_components() {
     )
     .unwrap_err()
     .to_string();
-    assert!(bad.contains("\"p\"") && bad.contains("shadows"), "{bad}");
+    assert!(
+        bad.contains("lights[0].shadows.resolution (light \"p\")") && bad.contains("got 3"),
+        "{bad}"
+    );
 }

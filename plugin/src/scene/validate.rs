@@ -1,7 +1,8 @@
 //! Semantic validation of a parsed [`SceneDesc`], before anything is spawned.
 //!
 //! Consumes a `SceneDesc`; produces `Ok(())` or the first problem as a `SceneError::Invalid`
-//! naming the entity (`lights[2] "lamp"`), the scene-format field and why. Physical checks
+//! naming the entry (`lights[2]`, its name), the scene-format field, the rule and the value
+//! found (`load_scene_str` then adds the field's line and column). Physical checks
 //! reuse the components' own `validate()` so the loader and the runtime refuse the same
 //! values; only what those cannot see (degrees, directions, mesh sizes, scale) is checked here.
 
@@ -12,7 +13,7 @@ use super::format::*;
 use crate::camera::Exposure;
 use crate::light::LightError;
 
-/// `lights[3] "name"`, or `lights[3]` for an unnamed entry: the index always locates it.
+/// `lights[3] "name"`, or `lights[3]` for an unnamed entry (names of spawned entities).
 pub(crate) fn label(list: &str, index: usize, name: &str) -> String {
     if name.is_empty() {
         format!("{list}[{index}]")
@@ -21,18 +22,53 @@ pub(crate) fn label(list: &str, index: usize, name: &str) -> String {
     }
 }
 
+/// The entry whose fields are being checked: its path in the document and its name.
 pub(crate) struct Ctx<'a> {
     pub(crate) origin: &'a str,
     pub(crate) entity: String,
+    pub(crate) name: String,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// An entry that is a field of the scene (`camera`, `ambient`, `environment`).
+    pub(crate) fn top(origin: &'a str, entity: &str) -> Self {
+        Self {
+            origin,
+            entity: entity.to_owned(),
+            name: String::new(),
+        }
+    }
+
+    /// Entry `index` of the list `list` (`lights[2]`), named `name`.
+    pub(crate) fn item(origin: &'a str, list: &str, index: usize, name: &str) -> Self {
+        Self {
+            origin,
+            entity: format!("{list}[{index}]"),
+            name: name.to_owned(),
+        }
+    }
+
     pub(crate) fn err(&self, field: &str, reason: impl Into<String>) -> SceneError {
         SceneError::Invalid {
             origin: self.origin.to_owned(),
+            at: None,
             entity: self.entity.clone(),
+            name: self.name.clone(),
             field: field.to_owned(),
             reason: reason.into(),
+        }
+    }
+
+    /// A problem with the file `path` named by `field`.
+    pub(crate) fn asset(&self, field: &str, path: &str, problem: impl Into<String>) -> SceneError {
+        SceneError::Asset {
+            origin: self.origin.to_owned(),
+            at: None,
+            entity: self.entity.clone(),
+            name: self.name.clone(),
+            field: field.to_owned(),
+            path: path.to_owned(),
+            problem: problem.into(),
         }
     }
 
@@ -59,9 +95,10 @@ impl Ctx<'_> {
                 "orientation",
                 format!("LookAt target {v} equals the position: the direction has zero length"),
             )),
-            Orientation::Direction(..) if v.length() < 1e-9 => {
-                Err(self.err("orientation", "Direction has zero length"))
-            }
+            Orientation::Direction(..) if v.length() < 1e-9 => Err(self.err(
+                "orientation",
+                format!("Direction must have a non-zero length, got {v}"),
+            )),
             _ => Ok(()),
         }
     }
@@ -71,6 +108,7 @@ impl Ctx<'_> {
         let field = match e.field {
             "inner_angle" => "inner_angle_deg",
             "outer_angle" => "outer_angle_deg",
+            "angular_diameter_rad" => "angular_diameter_deg",
             f => f,
         };
         self.err(field, e.reason)
@@ -79,37 +117,16 @@ impl Ctx<'_> {
 
 /// Checks everything a scene's values must satisfy to spawn; `origin` prefixes messages.
 pub fn validate_scene(scene: &SceneDesc, origin: &str) -> Result<(), SceneError> {
-    validate_camera(
-        &scene.camera,
-        &Ctx {
-            origin,
-            entity: "camera".into(),
-        },
-    )?;
+    validate_camera(&scene.camera, &Ctx::top(origin, "camera"))?;
     if let Some(ambient) = &scene.ambient {
-        let cx = Ctx {
-            origin,
-            entity: "ambient".into(),
-        };
+        let cx = Ctx::top(origin, "ambient");
         ambient.to_component().validate().map_err(|e| cx.light(e))?;
     }
     for (i, light) in scene.lights.iter().enumerate() {
-        validate_light(
-            light,
-            &Ctx {
-                origin,
-                entity: label("lights", i, light.name()),
-            },
-        )?;
+        validate_light(light, &Ctx::item(origin, "lights", i, light.name()))?;
     }
     for (i, object) in scene.objects.iter().enumerate() {
-        validate_object(
-            object,
-            &Ctx {
-                origin,
-                entity: label("objects", i, &object.name),
-            },
-        )?;
+        validate_object(object, &Ctx::item(origin, "objects", i, &object.name))?;
     }
     super::shaping::validate_shaping(scene, origin)
 }
@@ -156,11 +173,17 @@ fn validate_camera(c: &CameraDesc, cx: &Ctx) -> Result<(), SceneError> {
 }
 
 fn validate_light(light: &LightDesc, cx: &Ctx) -> Result<(), SceneError> {
+    if let Some(Err(e)) = light.shadows().map(|s| s.validate()) {
+        // `pcf.kernel` is written `technique: Pcf(kernel: ...)`.
+        let field = match e.field.split_once('.') {
+            Some((technique, rest)) if !matches!(technique, "bias" | "cascades") => {
+                format!("shadows.technique.{rest}")
+            }
+            _ => format!("shadows.{}", e.field),
+        };
+        return Err(cx.err(&field, e.reason));
+    }
     match light {
-        _ if light.shadows().is_some_and(|s| s.validate().is_err()) => {
-            let e = light.shadows().map(|s| s.validate()).and_then(|r| r.err());
-            Err(cx.err("shadows", e.map(|e| e.to_string()).unwrap_or_default()))
-        }
         LightDesc::Directional(d) => {
             cx.finite3("position", d.position)?;
             cx.orientation(d.position, &d.orientation)?;
@@ -201,12 +224,12 @@ fn validate_object(o: &ObjectDesc, cx: &Ctx) -> Result<(), SceneError> {
         MeshDesc::Sphere(r) => positive("mesh", *r)?,
         MeshDesc::Gltf { path, node, .. } => {
             if path.trim().is_empty() {
-                return Err(cx.err("mesh", "Gltf path is empty"));
+                return Err(cx.err("mesh.path", format!("path is empty, got {path:?}")));
             }
             if node.as_deref().is_some_and(|n| n.is_empty()) {
                 return Err(cx.err(
-                    "mesh",
-                    "Gltf node name is empty (leave it out to take every node)",
+                    "mesh.node",
+                    "node name is empty, got \"\" (leave it out to take every node)",
                 ));
             }
         }
@@ -229,7 +252,13 @@ fn validate_object(o: &ObjectDesc, cx: &Ctx) -> Result<(), SceneError> {
             .as_deref()
             .is_some_and(|p| p.trim().is_empty())
         {
-            return Err(cx.err("material.base_color_texture", "path is empty"));
+            return Err(cx.err(
+                "material.base_color_texture",
+                format!(
+                    "path is empty, got {:?}",
+                    m.base_color_texture.as_deref().unwrap_or("")
+                ),
+            ));
         }
         m.to_component().validate().map_err(|e| {
             // `Material::validate` starts its message with the offending field's name.
@@ -241,12 +270,12 @@ fn validate_object(o: &ObjectDesc, cx: &Ctx) -> Result<(), SceneError> {
                 "reflectance",
                 "emissive_nits",
             ];
-            let field = if known.contains(&field) {
-                format!("material.{field}")
+            if known.contains(&field) {
+                let rule = e[field.len()..].trim_start();
+                cx.err(&format!("material.{field}"), rule)
             } else {
-                "material".into()
-            };
-            cx.err(&field, e)
+                cx.err("material", e)
+            }
         })?;
     }
     cx.finite3("position", o.position)?;

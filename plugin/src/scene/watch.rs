@@ -253,85 +253,11 @@ impl HotReload {
     }
 }
 
-/// The error as `file:line:column: …`: syntax errors carry their position; for a bad value the
-/// entity's entry and the field are looked up in `text` ([`locate`]); otherwise `file: …`.
+/// The error as `file:line:column: …`: syntax errors carry their position; a bad value or file
+/// is located by its field's path in `text` ([`SceneError::located`], structural); `file: …`
+/// only where nothing of the path is written.
 pub fn with_position(text: &str, origin: &str, e: &SceneError) -> String {
-    let bare = |e: &SceneError| match e {
-        SceneError::Invalid {
-            entity,
-            field,
-            reason,
-            ..
-        } => format!("{entity}: {field}: {reason}"),
-        SceneError::Asset {
-            entity,
-            path,
-            problem,
-            ..
-        } => format!("{entity}: {path}: {problem}"),
-        other => other.to_string(),
-    };
-    match e {
-        SceneError::Syntax { .. } | SceneError::Io { .. } => e.to_string(),
-        SceneError::Invalid { entity, field, .. } => match locate(text, entity, field) {
-            Some((line, col)) => format!("{origin}:{line}:{col}: {}", bare(e)),
-            None => format!("{origin}: {}", bare(e)),
-        },
-        SceneError::Asset { entity, .. } => match locate(text, entity, "mesh") {
-            Some((line, col)) => format!("{origin}:{line}:{col}: {}", bare(e)),
-            None => format!("{origin}: {}", bare(e)),
-        },
-    }
-}
-
-/// Best-effort 1-based (line, column) of `field` inside the entry `entity` (`camera`,
-/// `ambient`, `lights[2] "lamp"`, `objects[0] "floor"`) of a scene's RON text: the entry is
-/// found by its key or its quoted name, the field as `name:` after it and before the next
-/// entry's `name:`; falls back to the entry itself. `None` for unnamed list entries.
-pub fn locate(text: &str, entity: &str, field: &str) -> Option<(usize, usize)> {
-    let (start, end) = if let Some(name) = entity.split_once(" \"").map(|(_, n)| n) {
-        let quoted = format!("\"{}", name);
-        let at = text.find(&quoted)?;
-        let next = text[at + quoted.len()..]
-            .find("name:")
-            .map_or(text.len(), |p| at + quoted.len() + p);
-        // The entry starts at its opening bracket before the name.
-        let open = text[..at].rfind(['(', ',', '[']).unwrap_or(at);
-        (open, next)
-    } else if entity == "camera" || entity == "ambient" || entity == "environment" {
-        let at = find_key(text, entity, 0, text.len())?;
-        (at, text.len())
-    } else {
-        return None;
-    };
-    // `material.base_color` → `base_color`, within the entry.
-    let key = field.rsplit('.').next().unwrap_or(field);
-    let at = find_key(text, key, start, end).unwrap_or(start);
-    Some(line_col(text, at))
-}
-
-/// The byte offset of `key:` (as a whole identifier) in `text[from..to]`.
-fn find_key(text: &str, key: &str, from: usize, to: usize) -> Option<usize> {
-    let hay = &text[from..to];
-    let mut search = 0;
-    while let Some(p) = hay[search..].find(key) {
-        let at = search + p;
-        let before = hay[..at].chars().next_back();
-        let after = hay[at + key.len()..].trim_start().chars().next();
-        let ident = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
-        if !ident(before) && after == Some(':') {
-            return Some(from + at);
-        }
-        search = at + key.len();
-    }
-    None
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
+    e.clone().with_origin(origin).located(text).to_string()
 }
 
 #[cfg(test)]
@@ -434,7 +360,7 @@ mod tests {
         let col = SCENE.lines().nth(3).unwrap().find("intensity").unwrap() + 1;
         assert!(
             msg.starts_with(&format!(
-                "{}:4:{col}: lights[0] \"lamp\": intensity:",
+                "{}:4:{col}: lights[0].intensity (light \"lamp\"): ",
                 path.display()
             )),
             "{msg}"
@@ -477,18 +403,5 @@ mod tests {
         assert!(world.get_entity(camera).is_err());
         assert_eq!(count::<crate::camera::Camera>(&mut world), 1);
         assert_eq!(lamp_lumens(&mut world), [LuminousIntensity::Lumens(900.0)]);
-    }
-
-    #[test]
-    fn locate_finds_fields_of_named_entries_and_the_camera() {
-        let text = scene("1");
-        assert_eq!(locate(&text, "camera", "look_at"), Some((2, 35)));
-        assert_eq!(locate(&text, "objects[0] \"floor\"", "mesh"), Some((6, 31)));
-        // A field the entry does not spell out: the entry itself.
-        assert_eq!(
-            locate(&text, "lights[0] \"lamp\"", "radius_m"),
-            Some((4, 14))
-        );
-        assert_eq!(locate(&text, "lights[3]", "range_m"), None);
     }
 }

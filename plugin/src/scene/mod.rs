@@ -36,9 +36,6 @@
 //!   `base_color`, `metallic`, `roughness`, `reflectance` (all in [0, 1]), `emissive_nits` and
 //!   `base_color_texture: "textures/x.png"`; a `Gltf` object without one keeps the file's.
 //!
-//! Paths are relative to the assets root. Errors carry `file:line:column` for syntax and
-//! unknown fields, and the entity (`lights[2] "lamp"`) and field for bad values.
-//!
 //! ```ron
 //! (
 //!     camera: (position: (0, 4, 11), look_at: (0, 1, 0), fov_y_deg: 60, exposure: Ev100(12)),
@@ -60,10 +57,31 @@
 //!     ],
 //! )
 //! ```
+//!
+//! # Asset paths
+//!
+//! Every file path in a scene (glTF `path`, `base_color_texture`, cookie and profile `path`,
+//! the environment's `path`, a volume's `file`) is relative to one folder, the *assets root*:
+//! - [`load_scene_file`] and the example game (which passes the same folder to
+//!   [`spawn_scene`] and [`HotReload`]): the scene file's own folder ([`scene_assets_root`]);
+//!   so `assets/scenes/showcase.ron` names `../models/pillar.glb`.
+//! - [`load_scene_file_in`] and [`load_scene_str`]: the root the caller passes.
+//!
+//! [`spawn_scene`] must get the same root the scene was loaded with. Absolute paths are used
+//! as they are. glTF files resolve their own buffers and images relative to themselves (glTF
+//! 2.0 §3.8.3). See also `docs/scenes.md`.
+//!
+//! # Errors
+//!
+//! Every refusal names `file:line:column`, the field's path, the value and the rule:
+//! `scene.ron:12:29: lights[1].cookie.path (light "lamp"): "textures/x.png": file not found`.
+//! Syntax errors carry `ron`'s position; bad values and files are located by their field's
+//! path in the text, structurally ([`locate`]), so duplicate or missing names cannot mislead.
 
 pub mod format;
 mod format_shaping;
 pub mod gltf;
+pub mod locate;
 mod many_lights;
 mod shaping;
 mod spawn;
@@ -75,14 +93,18 @@ mod glb_writer;
 #[cfg(test)]
 mod lights_demo;
 #[cfg(test)]
+mod paths_tests;
+#[cfg(test)]
 mod pillar;
+#[cfg(test)]
+mod position_tests;
 #[cfg(test)]
 mod shaping_tests;
 #[cfg(test)]
 mod tests;
 
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use ron::extensions::Extensions;
 
@@ -93,7 +115,8 @@ pub use validate::validate_scene;
 pub use watch::{HotReload, ReloadEvent, SceneWatcher};
 
 /// Why a scene could not be loaded or spawned. `origin` (the scene file name) is empty for
-/// errors from [`spawn_scene`], which sees only the `SceneDesc`.
+/// errors from [`spawn_scene`], which sees only the `SceneDesc`; so is `at` (see
+/// [`SceneError::located`]).
 #[derive(Clone, Debug, PartialEq)]
 pub enum SceneError {
     /// The scene file could not be read.
@@ -106,32 +129,101 @@ pub enum SceneError {
         field: Option<String>,
         message: String,
     },
-    /// A value that parses but cannot be spawned: `entity` is `camera`, `ambient`,
-    /// `lights[i] "name"` or `objects[i] "name"`, `field` the scene-format field.
+    /// A value that parses but cannot be spawned. `entity` is the entry's path (`camera`,
+    /// `ambient`, `environment`, `lights[2]`, `objects[0]`, `irradiance_volumes[1]`), `name`
+    /// its `name` (empty if none), `field` the scene-format field inside it (`cookie.scale_m`),
+    /// `reason` the rule and the value found; `at` the 1-based line and column of the field.
     Invalid {
         origin: String,
+        at: Option<(usize, usize)>,
         entity: String,
+        name: String,
         field: String,
         reason: String,
     },
-    /// A referenced glTF file or image is missing or malformed.
+    /// A file the scene names (`field`, e.g. `cookie.path`, holding `path`) is missing, not a
+    /// file, or malformed (`problem`); the other fields as for `Invalid`.
     Asset {
         origin: String,
+        at: Option<(usize, usize)>,
         entity: String,
+        name: String,
+        field: String,
         path: String,
         problem: String,
     },
 }
 
+impl SceneError {
+    /// The field's path in the document, `lights[2].cookie.path` (values and files only).
+    pub fn field_path(&self) -> Option<String> {
+        match self {
+            SceneError::Invalid { entity, field, .. } | SceneError::Asset { entity, field, .. } => {
+                Some(if field.is_empty() {
+                    entity.clone()
+                } else {
+                    format!("{entity}.{field}")
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// Fills in the position of the field (from the scene's `text`, by its structure: see
+    /// [`locate::locate_path`]) where it is not known yet.
+    pub fn located(mut self, text: &str) -> Self {
+        let path = self.field_path();
+        if let (SceneError::Invalid { at, .. } | SceneError::Asset { at, .. }, Some(path)) =
+            (&mut self, path)
+            && at.is_none()
+        {
+            *at = locate::locate_path(text, &path);
+        }
+        self
+    }
+
+    /// Sets the origin (the file name) where it is empty (errors from [`spawn_scene`]).
+    pub fn with_origin(mut self, name: &str) -> Self {
+        if let SceneError::Invalid { origin, .. } | SceneError::Asset { origin, .. } = &mut self
+            && origin.is_empty()
+        {
+            *origin = name.to_owned();
+        }
+        self
+    }
+}
+
+/// `origin:line:column: ` (the parts that are known), then `lights[2].cookie.path (light
+/// "lamp")`.
+fn write_subject(
+    f: &mut fmt::Formatter<'_>,
+    origin: &str,
+    at: Option<(usize, usize)>,
+    path: &str,
+    name: &str,
+) -> fmt::Result {
+    match (origin.is_empty(), at) {
+        (false, Some((line, col))) => write!(f, "{origin}:{line}:{col}: ")?,
+        (false, None) => write!(f, "{origin}: ")?,
+        (true, Some((line, col))) => write!(f, "{line}:{col}: ")?,
+        (true, None) => {}
+    }
+    write!(f, "{path}")?;
+    if !name.is_empty() {
+        let kind = match path.split('[').next() {
+            Some("lights") => "light",
+            Some("objects") => "object",
+            Some("irradiance_volumes") => "volume",
+            _ => "entry",
+        };
+        write!(f, " ({kind} \"{name}\")")?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let prefix = |f: &mut fmt::Formatter<'_>, origin: &str| {
-            if origin.is_empty() {
-                Ok(())
-            } else {
-                write!(f, "{origin}: ")
-            }
-        };
+        let path = self.field_path().unwrap_or_default();
         match self {
             SceneError::Io { path, message } => write!(f, "{path}: cannot read scene: {message}"),
             SceneError::Syntax {
@@ -143,21 +235,24 @@ impl fmt::Display for SceneError {
             } => write!(f, "{origin}:{line}:{column}: {message}"),
             SceneError::Invalid {
                 origin,
-                entity,
-                field,
+                at,
+                name,
                 reason,
+                ..
             } => {
-                prefix(f, origin)?;
-                write!(f, "{entity}: {field}: {reason}")
+                write_subject(f, origin, *at, &path, name)?;
+                write!(f, ": {reason}")
             }
             SceneError::Asset {
                 origin,
-                entity,
-                path,
+                at,
+                name,
+                path: file,
                 problem,
+                ..
             } => {
-                prefix(f, origin)?;
-                write!(f, "{entity}: {path}: {problem}")
+                write_subject(f, origin, *at, &path, name)?;
+                write!(f, ": {file:?}: {problem}")
             }
         }
     }
@@ -171,7 +266,8 @@ fn ron_options() -> ron::Options {
 }
 
 /// Parses and validates a scene. `origin` names the text in messages (`showcase.ron:12:5: ...`);
-/// asset paths are checked to exist under `assets_root` (they are decoded by [`spawn_scene`]).
+/// asset paths are checked to be files under `assets_root` (they are decoded by
+/// [`spawn_scene`]). Every error carries the line and column of the field at fault.
 pub fn load_scene_str(
     text: &str,
     origin: &str,
@@ -180,18 +276,27 @@ pub fn load_scene_str(
     let scene: SceneDesc = ron_options()
         .from_str(text)
         .map_err(|e| syntax_error(origin, e))?;
-    validate_scene(&scene, origin)?;
-    spawn::check_assets_exist(&scene, origin, assets_root)?;
+    validate_scene(&scene, origin)
+        .and_then(|()| spawn::check_assets_exist(&scene, origin, assets_root))
+        .map_err(|e| e.located(text))?;
     Ok(scene)
 }
 
-/// [`load_scene_str`] on a file, with the assets root taken as the parent of the file's
-/// directory (the layout `assets/scenes/x.ron` + `assets/models/...`).
+/// [`load_scene_str`] on a file, its asset paths relative to the file's own folder
+/// ([`scene_assets_root`]); spawn the result with that same root.
 pub fn load_scene_file(path: impl AsRef<Path>) -> Result<SceneDesc, SceneError> {
     let path = path.as_ref();
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let root = dir.parent().unwrap_or(Path::new("."));
-    load_scene_file_in(path, root)
+    load_scene_file_in(path, &scene_assets_root(path))
+}
+
+/// The folder a scene file's asset paths are relative to when the caller names no assets
+/// root: the file's own folder (`.` for a bare file name). [`load_scene_file`], the example
+/// game and hot reload all use it, so a scene that loads in one loads in the others.
+pub fn scene_assets_root(scene_file: &Path) -> PathBuf {
+    match scene_file.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
 }
 
 /// [`load_scene_str`] on a file with an explicit assets root.

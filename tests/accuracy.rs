@@ -79,6 +79,22 @@ fn assert_within(name: &str, r: &CompareReport, limits: &Limits) {
 #[test]
 fn showcase_unshadowed_matches_reference() {
     let (mut world, mut schedule) = load_scene("showcase.ron", UVec2::new(192, 128));
+    // Unshadowed on both sides (the showcase's shadowed lights lose their settings), and its
+    // lights only: the environment's split sum is measured by tests/environment_specular.rs.
+    let shadowed: Vec<Entity> = world
+        .query_filtered::<Entity, With<ShadowSettings>>()
+        .iter(&world)
+        .collect();
+    for e in shadowed {
+        world.entity_mut(e).remove::<ShadowSettings>();
+    }
+    let environments: Vec<Entity> = world
+        .query_filtered::<Entity, With<antumbra::light::EnvironmentLight>>()
+        .iter(&world)
+        .collect();
+    for e in environments {
+        world.despawn(e);
+    }
     let r = gpu_vs_reference(&mut world, &mut schedule);
     assert_within("showcase", &r, &SHOWCASE_LIMITS);
 }

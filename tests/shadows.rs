@@ -511,12 +511,20 @@ fn not_shadow_caster_and_receiver_are_honoured() {
 }
 
 /// The showcase with `ShadowSettings` on every light: much closer to the shadowed reference
-/// than without. Also guards group 3 across the textured/untextured pipeline switch (the
-/// pillars are textured). Measured FLIP mean (192×128): 0.111 without shadows, 0.021 with.
+/// than with none (its own three shadowed lights removed first). Also guards group 3 across
+/// the textured/untextured pipeline switch (the pillars are textured). Measured FLIP mean
+/// (192×128): 0.111 without shadows, 0.021 with.
 #[test]
 fn showcase_with_shadows_is_much_closer_to_the_reference() {
     let size = UVec2::new(192, 128);
     let (mut world, mut schedule) = load_scene("showcase.ron", size);
+    let shadowed: Vec<Entity> = world
+        .query_filtered::<Entity, With<ShadowSettings>>()
+        .iter(&world)
+        .collect();
+    for e in shadowed {
+        world.entity_mut(e).remove::<ShadowSettings>();
+    }
     let flip = |world: &mut World, schedule: &mut Schedule| {
         let gpu = render_hdr(world, schedule);
         let reference = reference::render_world(

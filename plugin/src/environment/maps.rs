@@ -92,3 +92,30 @@ pub fn single_sun(width: u32, height: u32, x: u32, y: u32, illuminance: f32) -> 
     env.add_disc(dir, SUN_ANGULAR_RADIUS, Vec3::splat(illuminance));
     env
 }
+
+/// Direction toward the sun of the showcase scene (its `sun` light shines along
+/// (−0.75, −0.36, −0.55)): ≈ 21° above the horizon.
+pub fn dusk_sun_dir() -> Vec3 {
+    Vec3::new(0.75, 0.36, 0.55).normalize()
+}
+
+/// An evening sky without a sun disc (the scene's directional light is the sun): a deep blue
+/// zenith (≈ 45 nits) over a pale horizon (≈ 75 nits), a warm glow around [`dusk_sun_dir`]
+/// (a spherical Gaussian of sharpness 6, +240 nits at its centre) and a dim ground (≤ 18 nits).
+/// Saved as `assets/textures/sky_dusk.exr` at 128×64 (the showcase's environment).
+pub fn dusk_sky(width: u32, height: u32) -> EnvironmentMap {
+    let zenith = Vec3::new(0.22, 0.36, 0.80) * 56.0;
+    let horizon = Vec3::new(0.80, 0.78, 0.80) * 75.0;
+    let ground = Vec3::new(0.30, 0.26, 0.22) * 60.0;
+    let glow = Vec3::new(1.0, 0.62, 0.32) * 240.0;
+    let sun = dusk_sun_dir();
+    EnvironmentMap::from_fn(width, height, |d| {
+        let sky = if d.y >= 0.0 {
+            horizon.lerp(zenith, d.y.sqrt())
+        } else {
+            ground * (1.0 + 0.5 * d.y)
+        };
+        let elevation = d.y.max(0.0);
+        sky + glow * (6.0 * (d.dot(sun) - 1.0)).exp() * (1.0 - 0.5 * elevation)
+    })
+}

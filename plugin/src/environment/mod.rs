@@ -39,6 +39,7 @@ pub mod io;
 pub mod irradiance;
 pub mod maps;
 pub mod sh;
+pub mod specular;
 #[cfg(test)]
 mod tests;
 

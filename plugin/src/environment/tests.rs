@@ -351,10 +351,11 @@ fn asset(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn asset_maps() -> [(&'static str, EnvironmentMap); 2] {
+fn asset_maps() -> [(&'static str, EnvironmentMap); 3] {
     [
         ("sky_gradient_sun.exr", maps::sky_gradient_sun(128, 64)),
         ("soft_lobes.exr", maps::soft_lobes(128, 64)),
+        ("sky_dusk.exr", maps::dusk_sky(128, 64)),
     ]
 }
 

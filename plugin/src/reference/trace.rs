@@ -22,6 +22,8 @@ use crate::shading::{self, SurfaceParams};
 /// point and its distance from the camera (where f32 rounding of the hit lives): ~170 ulps,
 /// enough to clear the surface, small enough (1 mm at 50 m) not to shift shadow edges.
 const SHADOW_OFFSET_REL: f32 = 1e-5;
+/// GGX samples per pixel of the environment's specular term (rotated per pixel).
+pub const ENV_SPECULAR_SAMPLES: u32 = 256;
 
 /// The ray through the centre of pixel (x, y) of a `width × height` image, as the rasterizer
 /// samples it: NDC x = (x+0.5)/w·2−1, y = 1−(y+0.5)/h·2. Unprojects NDC z = 1 (the near plane,
@@ -155,6 +157,11 @@ fn trace_pixel(ctx: &Ctx, x: u32, y: u32, vis: &mut [f32]) -> Pixel {
         shadow_rays: 0,
     };
     let Some(hit) = ctx.bvh.closest_hit(origin, dir, f32::INFINITY) else {
+        // The sky the GPU draws behind the scene (`EnvironmentLight::sky_radiance`).
+        if let Some(env) = &ctx.scene.shaping.environment {
+            out.radiance = env.light.sky_radiance(dir);
+            out.unshadowed = out.radiance;
+        }
         return out;
     };
     shade(ctx, x, y, origin, dir, hit, vis, &mut out);
@@ -250,6 +257,18 @@ fn shade(
     // Lambert: radiance = diffuse colour × E(n) / π (unshadowed, as on the GPU).
     ambient_and_emissive +=
         surface.diffuse_color() * (diffuse_irradiance(scene, p, n) * std::f32::consts::FRAC_1_PI);
+    // The environment's specular term, integrated over the map itself (the GPU's split sum is
+    // measured against it); not in bounce rays, so probe bakes stay diffuse-only.
+    if let Some(env) = &scene.shaping.environment
+        && !ctx.bounce
+        && surface.f0().max_element() > 0.0
+    {
+        let mut rng = Pcg32::new(pixel_seed(px, py, u32::MAX));
+        let rotation = Vec2::new(rng.next_f32(), rng.next_f32());
+        ambient_and_emissive +=
+            env.light
+                .specular_reference(&surface, n, v, ENV_SPECULAR_SAMPLES, rotation);
+    }
     let mut radiance = ambient_and_emissive;
     let mut unshadowed = ambient_and_emissive;
     for (i, light) in scene.lights.iter().enumerate() {

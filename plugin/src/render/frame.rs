@@ -45,6 +45,9 @@ pub struct FrameCtx<'a> {
     pub count_evals: bool,
     /// The debug view to draw (only ones the mode shows; `None`: the lit image).
     pub debug_view: crate::render::mode::DebugView,
+    /// The sky pipeline when the frame draws one (an environment and no debug view); modes
+    /// call `sky::record_sky` between their opaque and transparent passes.
+    pub sky: Option<wgpu::RenderPipeline>,
 }
 
 impl FrameCtx<'_> {

@@ -27,6 +27,7 @@ pub mod readback;
 pub mod shaders;
 pub mod shadow;
 pub mod shaping;
+pub mod sky;
 pub mod stages;
 pub mod targets;
 pub mod tiled;
@@ -132,6 +133,7 @@ pub struct Renderer {
     /// The world whose shadow views the atlas holds (another world invalidates it).
     shadow_world: Option<bevy_ecs::world::WorldId>,
     tonemap: tonemap::TonemapPass,
+    sky: sky::SkyPass,
     sampler: wgpu::Sampler,
     timer: Option<timing::GpuTimer>,
     last_exposure: f32,
@@ -190,6 +192,7 @@ impl Renderer {
         Self {
             timer: timing::GpuTimer::new(&device, &queue),
             tonemap: tonemap::TonemapPass::new(&device),
+            sky: Default::default(),
             device,
             queue,
             context: None,
@@ -400,6 +403,18 @@ impl Renderer {
         self.upload_assets(input);
         // 2. Shadow maps, then 3. the mode's passes, into the HDR target.
         self.modes.retain_only(mode);
+        let debug_view = if self.debug_view.available_in(mode) {
+            self.debug_view
+        } else {
+            mode::DebugView::None
+        };
+        let sky = (input.lights.kinds.environment.is_some()
+            && debug_view == mode::DebugView::None
+            && !self.shaping.is_unbound())
+        .then(|| {
+            self.sky
+                .pipeline(&self.device, &self.layouts.frame, samples)
+        });
         let names = {
             let mut ctx = frame::FrameCtx {
                 device: &self.device,
@@ -422,11 +437,8 @@ impl Renderer {
                 report: &mut report,
                 msaa_samples: samples,
                 count_evals: self.count_evals,
-                debug_view: if self.debug_view.available_in(mode) {
-                    self.debug_view
-                } else {
-                    mode::DebugView::None
-                },
+                debug_view,
+                sky,
             };
             if self.shadow.record(&mut ctx, &mut encoder) {
                 ctx.shadow = self.shadow.bindings();

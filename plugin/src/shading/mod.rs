@@ -238,6 +238,7 @@ pub fn srgb_encode(x: f32) -> f32 {
     }
 }
 
+pub mod ibl;
 pub mod sanitize;
 
 #[cfg(test)]

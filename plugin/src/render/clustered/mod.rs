@@ -440,6 +440,7 @@ impl ClusteredMode {
             source: transparent_source,
         };
         let group = &self.group;
+        crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder, &shader, &|pass| {
             pass.set_bind_group(2, group, &[])
         });

@@ -288,6 +288,7 @@ impl DeferredMode {
             self.record_lights(ctx, encoder, lights);
         }
         self.record_resolve(ctx, encoder);
+        crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`): the channel over HDR.
         let g = self.gbuffer.as_ref().expect("G-buffer exists");

@@ -405,6 +405,7 @@ impl DeferredLightingMode {
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.passes += 3;
+        crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`).
         let b = self.buffers.as_ref().expect("buffers exist");

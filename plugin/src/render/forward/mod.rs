@@ -254,6 +254,7 @@ impl ForwardMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+        crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
     }
 }

@@ -585,6 +585,7 @@ impl ForwardMultiPassMode {
             &acc.resolve_group,
             false,
         );
+        crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
     }
 }

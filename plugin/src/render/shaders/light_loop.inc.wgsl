@@ -21,7 +21,10 @@ fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
     return c;
 }
 
-// Emitted plus ambient radiance (the parts that do not depend on any light).
+// Emitted plus ambient radiance (the parts that do not depend on any light), and the
+// environment's diffuse and specular terms. Every mode computes it where the whole surface
+// is known (forward passes, G-buffer passes, the deferred-lighting material pass), so the
+// environment's specular is the same in all of them.
 fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
     var c = sp.emissive;
 #if AMBIENT
@@ -29,6 +32,9 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 #endif
 #if DIFFUSE_GI
     c += surface_diffuse_color(sp.s) * (diffuse_irradiance(sp.p, sp.n) * (1.0 / PI));
+#endif
+#if ENVIRONMENT
+    c += environment_specular(sp.s, sp.n, sp.v);
 #endif
     return c;
 }

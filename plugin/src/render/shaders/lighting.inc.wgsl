@@ -170,6 +170,10 @@ fn shade_spot(light: GpuLight, s: SurfaceParams, p: vec3<f32>, n: vec3<f32>, v: 
     return intensity * (att * brdf_times_n_dot_l(s, n, v, l));
 }
 
+#if ENVIRONMENT
+#include "ibl.inc.wgsl"
+#endif
+
 #if SHAPING_ANY
 #include "shaping.inc.wgsl"
 #endif

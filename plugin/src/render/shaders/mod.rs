@@ -18,6 +18,8 @@ pub const SHADOW_TYPES: &str = include_str!("shadow_types.inc.wgsl");
 pub const SHADOW_INC: &str = include_str!("shadow.inc.wgsl");
 pub const SHADOW_PASS: &str = include_str!("../shadow/shadow_pass.wgsl");
 pub const SHAPING_INC: &str = include_str!("../shaping/shaping.inc.wgsl");
+pub const IBL_INC: &str = include_str!("ibl.inc.wgsl");
+pub const SKY: &str = include_str!("../sky.wgsl");
 
 /// Include files by the name used in `#include "…"`.
 pub fn include(name: &str) -> Option<&'static str> {
@@ -30,6 +32,7 @@ pub fn include(name: &str) -> Option<&'static str> {
         "shadow_types.inc.wgsl" => Some(SHADOW_TYPES),
         "shadow.inc.wgsl" => Some(SHADOW_INC),
         "shaping.inc.wgsl" => Some(SHAPING_INC),
+        "ibl.inc.wgsl" => Some(IBL_INC),
         _ => None,
     }
 }

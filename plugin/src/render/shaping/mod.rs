@@ -1,5 +1,5 @@
 //! GPU side of light shaping and the environment light: permutation features, the group-0
-//! bindings 3–9 and their resources.
+//! bindings 3–12 and their resources.
 //!
 //! Consumes `FrameLights::shaping` (records, IES atlas, cookie array, environment) and
 //! `LightKinds`; produces the feature names of the frame's permutation, the layout entries
@@ -14,7 +14,10 @@
 //! - 6 `environment`: uniform `GpuEnvironment` (SH9 coefficients, mode, ambient);
 //! - 7 `irradiance_map`: Rgba32Float equirect exact irradiance (lux);
 //! - 8 `irradiance_volumes`: uniform `GpuIrradianceVolumes` (≤ 8 volumes, lookup order);
-//! - 9 `probe_texels`: Rgba32Float, 9 texels (SH9 radiance) per probe, 64 probes per row.
+//! - 9 `probe_texels`: Rgba32Float, 9 texels (SH9 radiance) per probe, 64 probes per row;
+//! - 10–12 `env_radiance`, `env_dfg`, `env_sampler`: the environment's prefiltered radiance
+//!   cube (mip 0 is the drawn sky), the split-sum DFG table and their sampler (see
+//!   [`specular`], the one part sampled with hardware filtering).
 //!
 //! Storage buffers are the scarce binding (8 per stage by default, and the modes and shadows
 //! use most of them), so only the per-light records are one; the rest are uniforms/textures.
@@ -37,6 +40,8 @@ use std::sync::Arc;
 use crate::light::shaping::{COOKIE_LEVELS, COOKIE_SIZE, CookieArray, IES_THETA_SAMPLES, IesAtlas};
 use crate::light::shaping::{GpuEnvironment, GpuLightShaping};
 use crate::light::{EnvironmentDiffuse, FrameShaping, LightKinds};
+
+pub mod specular;
 
 /// First binding of group 0 used here.
 pub const FIRST_BINDING: u32 = 3;
@@ -171,6 +176,9 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
         },
         texture(9, wgpu::TextureViewDimension::D2),
     ]
+    .into_iter()
+    .chain(specular::layout_entries(visibility))
+    .collect()
 }
 
 /// Layout entries 3–5 (see [`ShapingGpu::light_entries`]).
@@ -189,6 +197,8 @@ pub struct ShapingGpu {
     irradiance_map: wgpu::TextureView,
     volumes: wgpu::Buffer,
     probes: wgpu::TextureView,
+    /// Bindings 10–12: the environment's radiance cube, DFG table and sampler.
+    specular: specular::SpecularGpu,
     /// What is uploaded, by identity (re-uploaded only when another table arrives).
     uploaded_ies: Option<Arc<IesAtlas>>,
     uploaded_cookies: Option<Arc<CookieArray>>,
@@ -325,6 +335,7 @@ impl ShapingGpu {
                 wgpu::TextureFormat::Rgba32Float,
             )
             .create_view(&Default::default()),
+            specular: specular::SpecularGpu::new(device),
             uploaded_ies: None,
             uploaded_cookies: None,
             uploaded_map: None,
@@ -453,6 +464,8 @@ impl ShapingGpu {
                     .collect();
                 write(queue, &t, 0, 0, w, h, 16, bytemuck::cast_slice(&texels));
                 self.irradiance_map = t.create_view(&Default::default());
+                self.specular
+                    .upload(device, queue, &env.light.data.specular);
                 self.uploaded_map = Some(env.light.data.0.clone());
                 regroup = true;
             }
@@ -496,7 +509,12 @@ impl ShapingGpu {
         self
     }
 
-    /// Bind-group entries 3–9 (none when [`ShapingGpu::unbound`]).
+    /// Whether the frame layout lacks bindings 3–12 ([`ShapingGpu::unbound`]).
+    pub fn is_unbound(&self) -> bool {
+        self.unbound
+    }
+
+    /// Bind-group entries 3–12 (none when [`ShapingGpu::unbound`]).
     pub fn entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
         if self.unbound {
             return Vec::new();
@@ -531,6 +549,9 @@ impl ShapingGpu {
                 resource: wgpu::BindingResource::TextureView(&self.probes),
             },
         ]
+        .into_iter()
+        .chain(self.specular.entries())
+        .collect()
     }
 }
 

@@ -4,7 +4,8 @@
 // frame's own (view 0, lights 1, draws 2), each declared only under its feature:
 //   3 light_shaping (LIGHT_SHAPING), 4 ies_atlas (IES), 5 cookies (COOKIES),
 //   6 environment (ENVIRONMENT), 7 irradiance_map (ENV_MAP), 8 irradiance_volumes and
-//   9 probe_texels (IRRADIANCE_VOLUME).
+//   9 probe_texels (IRRADIANCE_VOLUME), 10–12 env_radiance, env_dfg, env_sampler
+//   (ENVIRONMENT: the specular term and the sky, hardware-filtered).
 // Everything is read with textureLoad and filtered by hand, so it is exact against the CPU
 // and works in compute shaders and divergent loops (no derivatives, no uniformity rules).
 
@@ -282,6 +283,29 @@ fn sh9_irradiance_of(L: array<vec3<f32>, 9>, n_world: vec3<f32>) -> vec3<f32> {
 
 #if ENVIRONMENT
 @group(0) @binding(6) var<uniform> environment: GpuEnvironment;
+// The prefiltered radiance chain (mip 0 = the sky), the DFG table and their trilinear
+// sampler (render/shaping/specular.rs): sampled with explicit LOD, so valid anywhere.
+@group(0) @binding(10) var env_radiance: texture_cube<f32>;
+@group(0) @binding(11) var env_dfg: texture_2d<f32>;
+@group(0) @binding(12) var env_sampler: sampler;
+
+// EnvironmentLight::sky_radiance: the radiance (nits, scaled) of the drawn sky toward dir.
+fn environment_sky(dir: vec3<f32>) -> vec3<f32> {
+    return textureSampleLevel(env_radiance, env_sampler, dir, 0.0).rgb * environment.map_scale;
+}
+
+// The environment's specular radiance toward v (split sum, shading::ibl::env_specular):
+// the chain at the roughness's mip toward the reflection, times the DFG table at (N·V, r).
+fn environment_specular(s: SurfaceParams, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let n_dot_v = clamp(abs(dot(n, v)), 1e-4, 1.0);
+    let lod = specular_lod(s.perceptual_roughness, textureNumLevels(env_radiance));
+    let r = reflect_view(v, n);
+    let prefiltered = textureSampleLevel(env_radiance, env_sampler, r, lod).rgb * environment.map_scale;
+    let size = f32(textureDimensions(env_dfg).x);
+    let t = vec2<f32>(n_dot_v, clamp(s.perceptual_roughness, 0.0, 1.0));
+    let ab = textureSampleLevel(env_dfg, env_sampler, (t * (size - 1.0) + 0.5) / size, 0.0).rg;
+    return env_specular(s, ab, prefiltered);
+}
 #if ENV_MAP
 @group(0) @binding(7) var irradiance_map: texture_2d<f32>;
 

@@ -558,6 +558,7 @@ impl TiledDeferredMode {
             &textures.blit_group,
             true,
         );
+        crate::render::sky::record_sky(ctx, encoder);
         if ctx.any_transparent() {
             self.transparent
                 .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))

@@ -377,6 +377,7 @@ impl TiledForwardMode {
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
+        crate::render::sky::record_sky(ctx, encoder);
         if ctx.any_transparent() {
             self.transparent
                 .get_or_insert_with(|| TransparentTiles::new(ctx.device))

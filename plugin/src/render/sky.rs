@@ -1,0 +1,126 @@
+//! The sky pass: draws the environment light's radiance as the background, in every mode.
+//!
+//! Consumes the frame bind group (view, environment bindings 6 and 10–12), the HDR target and
+//! the frame's depth (the multisampled ones with MSAA); produces the sky's exposed radiance in
+//! the pixels (samples) where no opaque surface was drawn: the far plane, depth 0 in reverse Z.
+//! Each mode records it after its opaque passes and before its transparent pass
+//! ([`record_sky`]), so transparent surfaces blend over the sky as over any surface. Frames
+//! without an environment, and debug views, draw no sky (the background stays black).
+
+use std::collections::{BTreeSet, HashMap};
+
+use crate::render::frame::FrameCtx;
+use crate::render::{shaders, stages, targets};
+
+/// The sky's WGSL (features SHAPING_ANY + ENVIRONMENT).
+pub fn source() -> String {
+    let features: BTreeSet<&str> = ["SHAPING_ANY", "ENVIRONMENT"].into();
+    shaders::compose(shaders::SKY, &features)
+}
+
+/// Sky pipelines by MSAA sample count, built on first use.
+#[derive(Default)]
+pub struct SkyPass {
+    pipelines: HashMap<u32, wgpu::RenderPipeline>,
+}
+
+impl SkyPass {
+    pub fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        frame_layout: &wgpu::BindGroupLayout,
+        samples: u32,
+    ) -> wgpu::RenderPipeline {
+        self.pipelines
+            .entry(samples)
+            .or_insert_with(|| build(device, frame_layout, samples))
+            .clone()
+    }
+}
+
+fn build(
+    device: &wgpu::Device,
+    frame_layout: &wgpu::BindGroupLayout,
+    samples: u32,
+) -> wgpu::RenderPipeline {
+    let label = "antumbra sky";
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source().into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(frame_layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        // Passes only where the stored depth is still the cleared far plane (0).
+        depth_stencil: Some(stages::depth_state(
+            false,
+            wgpu::CompareFunction::GreaterEqual,
+        )),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: targets::HDR_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Records the `sky` pass when the frame has one (`FrameCtx::sky`): HDR and depth loaded.
+pub fn record_sky(ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+    let Some(pipeline) = ctx.sky.clone() else {
+        return;
+    };
+    encoder.push_debug_group("sky");
+    let timestamp_writes = ctx.timer.render("sky");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("sky"),
+        color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: ctx
+                .msaa()
+                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
+            depth_ops: None,
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(&pipeline);
+    pass.set_bind_group(0, ctx.frame_group, &[]);
+    pass.draw(0..3, 0..1);
+    drop(pass);
+    encoder.pop_debug_group();
+    ctx.report.draw_calls += 1;
+    ctx.report.passes += 1;
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn sky_shader_validates() {
+        crate::render::tests::validate("sky", &super::source());
+    }
+}

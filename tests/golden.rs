@@ -1,8 +1,9 @@
-//! Golden images: the showcase at 256×256 through the forward renderer, compared with FLIP.
+//! Golden images: the showcase (shadowed, under its sky) at 256×256 through the forward
+//! renderer, compared with FLIP.
 //!
 //! Threshold: FLIP mean ≤ 0.002. Measured on lavapipe: 0.00000 run-to-run (deterministic);
-//! moving the hard spot light 0.5 m gives 0.0068 (the second test checks that it fails the
-//! threshold), so 0.002 catches a real change with a 3× margin.
+//! moving the hard spot light 0.5 m gives 0.0053 (the second test checks that it fails the
+//! threshold), so 0.002 catches a real change with a 2.6× margin.
 
 use antumbra_tests::*;
 use glam::UVec2;

@@ -9,6 +9,7 @@
 use antumbra::metrics::{self, CompareOptions, output};
 use antumbra::reference::{self, ReferenceOptions};
 use antumbra::render::Renderer;
+use antumbra::shadow::ShadowSettings;
 
 use crate::args::CompareArgs;
 use crate::setup::Game;
@@ -16,6 +17,17 @@ use crate::setup::Game;
 pub fn run(args: &CompareArgs) -> Result<(), String> {
     let size = args.size;
     let mut game = Game::load(&args.scene, size, false)?;
+    if args.unshadowed {
+        // Both renderers without shadows: the GPU one draws what the lights' settings ask for.
+        let shadowed: Vec<_> = game
+            .world
+            .query_filtered::<bevy_ecs::entity::Entity, bevy_ecs::query::With<ShadowSettings>>()
+            .iter(&game.world)
+            .collect();
+        for e in shadowed {
+            game.world.entity_mut(e).remove::<ShadowSettings>();
+        }
+    }
     game.advance(0.0);
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     renderer.set_mode(args.render_mode(game.scene_mode));

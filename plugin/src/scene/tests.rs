@@ -48,10 +48,10 @@ fn showcase_loads_and_spawns() {
     let spawned = spawn_scene(&mut world, &scene, &scenes_dir()).unwrap_or_else(|e| panic!("{e}"));
 
     assert_eq!(count::<Camera>(&mut world), 1);
-    // The evening sky replaces a constant ambient; three lights cast shadows.
+    // The evening sky replaces a constant ambient; every light casts shadows.
     assert_eq!(count::<AmbientLight>(&mut world), 0);
     assert_eq!(count::<crate::light::EnvironmentLight>(&mut world), 1);
-    assert_eq!(count::<crate::shadow::ShadowSettings>(&mut world), 3);
+    assert_eq!(count::<crate::shadow::ShadowSettings>(&mut world), 6);
     assert_eq!(count::<DirectionalLight>(&mut world), 1);
     assert_eq!(count::<PointLight>(&mut world), 3);
     let modes: Vec<SpotMode> = world

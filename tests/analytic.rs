@@ -286,7 +286,7 @@ fn gltf_light_without_range_follows_pure_inverse_square() {
     let model = antumbra::scene::gltf::load_gltf(&path, None);
     let _ = std::fs::remove_dir_all(&dir);
     let model = model.unwrap();
-    let antumbra::scene::gltf::GltfLightKind::Point(light) = model.lights[0].light.clone() else {
+    let antumbra::scene::gltf::GltfLightKind::Point(light) = model.lights[0].light else {
         panic!("{:?}", model.lights)
     };
     assert_eq!(light.range_m, f32::INFINITY);

@@ -16,7 +16,7 @@
 //! functions). Switching a light off parks its component in [`DisabledLight`] ([`world`]).
 //!
 //! A game with neither egui-winit nor egui-wgpu uses [`EguiIntegration`]:
-//! ```ignore
+//! ```text
 //! let mut egui = EguiIntegration::new(&window, &device, surface_view_format);
 //! let mut inspector = InspectorState::new(renderer.mode());
 //! // in window_event: if egui.on_window_event(&window, &event) { return } // consumed

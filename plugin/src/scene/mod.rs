@@ -78,6 +78,10 @@
 //! Syntax errors carry `ron`'s position; bad values and files are located by their field's
 //! path in the text, structurally ([`locate`]), so duplicate or missing names cannot mislead.
 
+// `SceneError` carries the whole position and field path of a refusal (several strings); it is
+// returned on the loading path only, never per frame, so its size is not worth boxing.
+#![allow(clippy::result_large_err)]
+
 pub mod format;
 mod format_shaping;
 pub mod gltf;

@@ -3,7 +3,7 @@
 //!
 //! Consumes `IrradianceVolume` components (the box is the entity's transform applied to the
 //! unit cube [−½, ½]³; probes sit on a `resolution` grid from corner to corner) and their
-//! baked [`VolumeProbes`] (see [`bake`] and the file format in [`file`]); produces the
+//! baked [`VolumeProbes`] (see [`bake`] and the file format in [`file`](mod@file)); produces the
 //! frame's volume list ([`FrameVolumes`], GPU structs [`GpuIrradianceVolume`]) and
 //! [`volume_irradiance`], the one function the GPU (`render/shaping/shaping.inc.wgsl`) and
 //! the CPU reference evaluate.

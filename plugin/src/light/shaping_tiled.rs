@@ -8,7 +8,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use super::shaping::{COOKIE_LEVELS, COOKIE_SIZE};
 
-/// How a [`CookieKind::Tiled`] cookie covers light space.
+/// How a `CookieKind::Tiled` cookie covers light space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CookieTiling {
     /// Edge of one tile of the image in light space, metres (> 0).
@@ -51,7 +51,7 @@ pub fn cookie_uv_tiled(uv_from_world: Mat4, p: Vec3) -> Vec2 {
     uv_from_world.transform_point3(p).truncate()
 }
 
-/// [`cookie_sample`] with repeat addressing (tiled cookies).
+/// `cookie_sample` with repeat addressing (tiled cookies).
 pub fn cookie_sample_wrapped(levels: &[Vec<Vec4>], uv: Vec2, lod: f32) -> Vec3 {
     let l0 = lod.floor().max(0.0) as u32;
     let l1 = (l0 + 1).min(COOKIE_LEVELS - 1);

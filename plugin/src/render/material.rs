@@ -1,6 +1,6 @@
 //! Bind group 1, the material: layout, placeholders and per-draw groups.
 //!
-//! Consumes a draw's [`MaterialTextures`] and its mesh; produces the group the textured
+//! Consumes a draw's `MaterialTextures` and its mesh; produces the group the textured
 //! permutations (`BASE_COLOR_TEXTURE`, i.e. "the material has any texture") read:
 //! 0 base colour (sRGB), 1 sampler, 2 metallic-roughness, 3 normal (linear), 4 emissive (sRGB),
 //! 5 the mesh's tangents (storage, read by the vertex stage at `vertex_index`).

@@ -272,7 +272,7 @@ pub fn tonemap_pbr_neutral(color: Vec3) -> Vec3 {
     c * (1.0 - g) + Vec3::splat(new_peak * g)
 }
 
-/// sRGB opto-electronic transfer function (linear [0,1] → encoded [0,1]).
+/// sRGB opto-electronic transfer function (linear \[0, 1\] → encoded \[0, 1\]).
 pub fn srgb_encode(x: f32) -> f32 {
     // NaN → 0 (clamp would pass NaN through).
     let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };

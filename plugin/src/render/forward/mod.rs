@@ -32,7 +32,7 @@ pub fn include(name: &str) -> Option<&'static str> {
     }
 }
 
-/// Preprocesses a forward-family shader with [`include`].
+/// Preprocesses a forward-family shader with [`include`](fn@include).
 pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
     preprocess::preprocess(source, features, &include)
         .unwrap_or_else(|e| panic!("shader preprocess: {e}"))

@@ -123,7 +123,7 @@ pub struct GpuShadowLight {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuShadowView {
-    /// Conventional depth (0 near, 1 far); `w` is the distance along the view axis for
+    /// Reverse-Z depth (1 at the near plane, 0 at far); `w` is the distance along the view axis for
     /// perspective views and 1 for cascades.
     pub clip_from_world: [[f32; 4]; 4],
     /// Tile in atlas UV: (u0, v0, width, height).

@@ -13,8 +13,7 @@ use std::collections::BTreeSet;
 
 use antumbra::prelude::*;
 use antumbra::render::{RenderMode, Renderer};
-use antumbra::scene::format::{Orientation, SceneDesc};
-use glam::{UVec2, Vec3};
+use glam::UVec2;
 
 use crate::args::StressArgs;
 use crate::setup::Game;

@@ -8,14 +8,10 @@
 //! within 3e-3 absolute: measured worst 1.9e-3 (dfg.b at N·V = 0, roughness 0.045, where the
 //! integrand is a spike), 1.1e-4 elsewhere. Measured worst cases are printed.
 
-use std::collections::BTreeSet;
-
-use antumbra::render::shaders;
 use antumbra::shading::{SurfaceParams, ibl};
-use antumbra_tests::renderer;
+use antumbra_tests::run_mirror_kernel;
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec3, Vec4};
-use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
@@ -110,79 +106,7 @@ fn cpu(s: &Sample) -> Output {
 }
 
 fn gpu(samples: &[Sample]) -> Vec<Output> {
-    let r = renderer();
-    let (device, queue) = (&r.device, &r.queue);
-    let source = shaders::compose(include_str!("ibl_mirror.wgsl"), &BTreeSet::new());
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("ibl mirror"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("ibl mirror"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("ibl mirror samples"),
-        contents: bytemuck::cast_slice(samples),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let size = (samples.len() * std::mem::size_of::<Output>()) as u64;
-    let buffer = |label, usage| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size,
-            usage,
-            mapped_at_creation: false,
-        })
-    };
-    let output = buffer(
-        "ibl mirror results",
-        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-    );
-    let staging = buffer(
-        "ibl mirror staging",
-        wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-    );
-    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("ibl mirror group"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: input.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: output.as_entire_binding(),
-            },
-        ],
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("ibl mirror"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups((samples.len() as u32).div_ceil(64), 1, 1);
-    }
-    enc.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
-    queue.submit([enc.finish()]);
-    let slice = staging.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |_| {});
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .unwrap();
-    let data = slice.get_mapped_range().unwrap();
-    bytemuck::cast_slice(&data).to_vec()
+    run_mirror_kernel("ibl mirror", include_str!("ibl_mirror.wgsl"), samples)
 }
 
 #[test]

@@ -5,14 +5,10 @@
 //! Criterion: |gpu − cpu| ≤ 1e-4 · max(|cpu|, floor), where `floor` (per function, below) is
 //! the magnitude under which a value counts as tiny. Measured worst cases are printed.
 
-use std::collections::BTreeSet;
-
-use antumbra::render::shaders;
 use antumbra::shading::{self, SurfaceParams};
-use antumbra_tests::renderer;
+use antumbra_tests::run_mirror_kernel;
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec3, Vec4};
-use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
@@ -276,75 +272,11 @@ fn cpu(s: &Sample) -> Output {
 }
 
 fn gpu(samples: &[Sample]) -> Vec<Output> {
-    let r = renderer();
-    let (device, queue) = (&r.device, &r.queue);
-    let source = shaders::compose(include_str!("shading_mirror.wgsl"), &BTreeSet::new());
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("shading mirror"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("shading mirror"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("mirror samples"),
-        contents: bytemuck::cast_slice(samples),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let size = std::mem::size_of_val(&vec![Output::default(); samples.len()][..]) as u64;
-    let output = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("mirror results"),
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let staging = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("mirror staging"),
-        size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("mirror group"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: input.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: output.as_entire_binding(),
-            },
-        ],
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("mirror"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups((samples.len() as u32).div_ceil(64), 1, 1);
-    }
-    enc.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
-    queue.submit([enc.finish()]);
-    let slice = staging.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |_| {});
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .unwrap();
-    let data = slice.get_mapped_range().unwrap();
-    bytemuck::cast_slice(&data).to_vec()
+    run_mirror_kernel(
+        "shading mirror",
+        include_str!("shading_mirror.wgsl"),
+        samples,
+    )
 }
 
 #[test]

@@ -172,3 +172,87 @@ pub fn render_hdr_mode(
     r.set_mode(antumbra::render::RenderMode::Forward);
     img
 }
+
+/// Runs a mirror test's compute shader (`wgsl`, composed like the renderer's, entry `main`,
+/// group 0: binding 0 the inputs, binding 1 one output per input, 64 per workgroup) on the
+/// shared renderer's device and reads the outputs back.
+pub fn run_mirror_kernel<I: bytemuck::Pod, O: bytemuck::Pod>(
+    label: &str,
+    wgsl: &str,
+    samples: &[I],
+) -> Vec<O> {
+    use wgpu::util::DeviceExt;
+    let r = renderer();
+    let (device, queue) = (&r.device, &r.queue);
+    let source = antumbra::render::shaders::compose(wgsl, &std::collections::BTreeSet::new());
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("mirror samples"),
+        contents: bytemuck::cast_slice(samples),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let size = (samples.len() * std::mem::size_of::<O>()) as u64;
+    let buffer = |label, usage| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let output = buffer(
+        "mirror results",
+        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+    );
+    let staging = buffer(
+        "mirror staging",
+        wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+    );
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("mirror group"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: input.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: output.as_entire_binding(),
+            },
+        ],
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups((samples.len() as u32).div_ceil(64), 1, 1);
+    }
+    enc.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
+    queue.submit([enc.finish()]);
+    let slice = staging.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |_| {});
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .unwrap();
+    let data = slice.get_mapped_range().unwrap();
+    bytemuck::cast_slice(&data).to_vec()
+}

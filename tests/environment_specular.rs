@@ -5,10 +5,12 @@
 //! reference's miss radiance). Silhouette pixels are masked (`metrics::edge_mask`).
 //!
 //! Thresholds from measured values (lavapipe, 96×96; printed by the test), Forward vs the
-//! reference: roughness 0.2 FLIP mean 0.0429, HDR relative error p99 0.154; roughness 0.6
-//! FLIP mean 0.163, p99 0.342 (the split sum's N = V = R lobe, and mips of 32² … 1² faces
-//! from a 128×64 map, vs the exact integral); every mode within 0.00012 FLIP of Forward (the
-//! same `unlit_radiance`). Bounds ≈ 1.25× the worst measured: FLIP mean ≤ 0.2, p99 ≤ 0.43.
+//! reference: roughness 0.2 FLIP mean 0.0424, HDR relative error p99 0.133; roughness 0.6
+//! FLIP mean 0.101, p99 0.259 (the split sum's N = V = R lobe read toward the lobe's dominant
+//! direction, from a 128×64 map on 128² … 4² faces, vs the exact integral; reading along the
+//! mirror direction from 32² … 1² faces measured 0.043 / 0.154 and 0.163 / 0.342); every mode
+//! within 0.00012 FLIP of Forward (the same `unlit_radiance`). Bounds ≈ 1.25× the worst
+//! measured: FLIP mean ≤ 0.13, p99 ≤ 0.33.
 //! The sphere's mean luminance is 1.09× the sky's at roughness 0.2 (a metal without the
 //! specular term would be black: the test fails below 0.3).
 
@@ -25,8 +27,8 @@ use glam::{UVec2, Vec3, Vec4};
 
 const SIZE: UVec2 = UVec2::new(96, 96);
 const EXPOSURE: f32 = 0.008;
-const MAX_FLIP_MEAN: f32 = 0.2;
-const MAX_HDR_P99: f32 = 0.43;
+const MAX_FLIP_MEAN: f32 = 0.13;
+const MAX_HDR_P99: f32 = 0.33;
 const MAX_MODE_FLIP: f32 = 0.002;
 
 fn sphere_world(roughness: f32) -> (World, Schedule) {

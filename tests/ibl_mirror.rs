@@ -19,7 +19,7 @@ struct Sample([[f32; 4]; 7]);
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
-struct Output([[f32; 4]; 6]);
+struct Output([[f32; 4]; 7]);
 
 struct Rng(u32);
 impl Rng {
@@ -102,6 +102,7 @@ fn cpu(s: &Sample) -> Output {
         Vec4::from((spec, 0.0)).to_array(),
         Vec4::from((ibl::reflect_view(v3(i6), v3(i1)), 0.0)).to_array(),
         [h.x, h.y, 0.0, 0.0],
+        Vec4::from((ibl::specular_dominant_direction(v3(i1), v3(i6), i0[1]), 0.0)).to_array(),
     ])
 }
 
@@ -120,13 +121,18 @@ fn wgsl_ibl_math_matches_rust() {
         ["env_specular.r", "env_specular.g", "env_specular.b", ""],
         ["reflect_view.x", "reflect_view.y", "reflect_view.z", ""],
         ["hammersley.x", "hammersley.y", "", ""],
+        ["dominant_dir.x", "dominant_dir.y", "dominant_dir.z", ""],
     ];
     let mut failures = Vec::new();
     for (vec, lanes) in names.iter().enumerate() {
         for (lane, name) in lanes.iter().enumerate().filter(|(_, n)| !n.is_empty()) {
             // Unit vectors and the DFG sums are compared absolutely (floor 1): lavapipe's sin/cos
             // differ from libm by ~5e-5 absolute, which is large relative to a component near 0.
-            let floor = if vec <= 2 || vec == 4 { 1.0 } else { 1e-3 };
+            let floor = if vec <= 2 || vec == 4 || vec == 6 {
+                1.0
+            } else {
+                1e-3
+            };
             let tolerance = if vec == 0 && lane < 2 { 3e-3 } else { 2e-4 };
             let mut worst = (0.0f32, 0usize);
             for (i, (s, g)) in samples.iter().zip(&results).enumerate() {

@@ -22,6 +22,7 @@ struct Result {
     o3: vec4<f32>, // env_specular(surface, dfg, prefiltered), -
     o4: vec4<f32>, // reflect_view(v, n), -
     o5: vec4<f32>, // hammersley(i, count), -
+    o6: vec4<f32>, // specular_dominant_direction(n, v as r, roughness), -
 }
 
 @group(0) @binding(0) var<storage, read> samples: array<Sample>;
@@ -41,5 +42,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     r.o3 = vec4<f32>(env_specular(surface, s.i4.yz, s.i5.xyz), 0.0);
     r.o4 = vec4<f32>(reflect_view(s.i6.xyz, s.i1.xyz), 0.0);
     r.o5 = vec4<f32>(hammersley(u32(s.i4.w), u32(s.i5.w)), 0.0, 0.0);
+    r.o6 = vec4<f32>(specular_dominant_direction(s.i1.xyz, s.i6.xyz, s.i0.y), 0.0);
     results[id.x] = r;
 }

@@ -128,6 +128,23 @@ pub enum BenchTarget {
     /// Every shadow technique x setting vs the reference's V_L: table, bench_shadows.csv,
     /// bench_shadows.png; --scene shadowed: the shadow cost.
     Shadows(BenchShadowsArgs),
+    /// The frame on which a scene first uses a feature (cookie, IES, shadowed point,
+    /// environment, MSAA) vs its steady frames: `hitch feature=… first_ms=… steady_ms=…`.
+    Hitch(BenchHitchArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchHitchArgs {
+    /// The render mode (default forward).
+    #[arg(long, value_name = "NAME")]
+    pub mode: Option<RenderMode>,
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "480x270", value_parser = parse_size)]
+    pub size: UVec2,
+    /// CSV to write.
+    #[arg(long, value_name = "PATH", default_value = "bench_hitch.csv")]
+    pub csv: PathBuf,
 }
 
 #[derive(Args, Debug)]

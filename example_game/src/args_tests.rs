@@ -36,6 +36,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
         "bench shadows",
         &["quick", "scene", "csv", "lights", "mode"],
     ),
+    ("bench hitch", &["mode", "size", "csv"]),
     (
         "compare",
         &["scene", "size", "mode", "samples", "unshadowed", "no-mask"],

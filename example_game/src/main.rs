@@ -6,6 +6,7 @@
 
 mod args;
 mod bench;
+mod bench_hitch;
 mod bench_lights;
 mod bench_modes;
 mod bench_shadowed;
@@ -42,6 +43,7 @@ fn main() {
             Some(BenchTarget::Lights(a)) => bench_lights::run(a),
             Some(BenchTarget::Modes(a)) => bench_modes::run(a),
             Some(BenchTarget::Shadows(a)) => bench_shadows::run(a),
+            Some(BenchTarget::Hitch(a)) => bench_hitch::run(a),
         },
         Some(Command::Compare(a)) => compare::run(a),
         Some(Command::SceneInfo(a)) => scene_info::run(&a.file),

@@ -34,13 +34,18 @@ pub struct PrefilteredCube {
     pub levels: Vec<CubeMap>,
 }
 
+/// Smallest face edge of mip 0, texels: the chain then ends at 4² faces (roughness 1), and
+/// roughness 0.2 reads 64² (see docs/accuracy.md: a chain from 32² measured FLIP 0.043 on the
+/// metallic sphere at roughness 0.2, from 128² 0.035).
+pub const MIN_CUBE_SIZE: u32 = 128;
+
 /// Face edge of mip 0 for a map `width` texels wide: a cube texel no larger than an equirect
-/// texel (≈ width / 4), a power of two in 2^(levels − 1)..=[`MAX_CUBE_SIZE`] (so the chain of
-/// [`SPECULAR_LEVELS`] mips is a valid texture mip chain, ending at 1×1 or larger).
+/// texel (≈ width / 4), a power of two in [`MIN_CUBE_SIZE`]..=[`MAX_CUBE_SIZE`] (so the chain
+/// of [`SPECULAR_LEVELS`] mips is a valid texture mip chain with wide lobes still resolved).
 pub fn cube_size_for(width: u32) -> u32 {
     (width / 4)
         .next_power_of_two()
-        .clamp(1 << (SPECULAR_LEVELS - 1), MAX_CUBE_SIZE)
+        .clamp(MIN_CUBE_SIZE, MAX_CUBE_SIZE)
 }
 
 impl PrefilteredCube {
@@ -154,7 +159,11 @@ mod tests {
             assert_eq!(level.size(), cube.size() >> k, "a valid mip chain");
         }
         // Small maps still get a full chain.
-        assert_eq!(cube_size_for(16), 1 << (SPECULAR_LEVELS - 1));
+        assert_eq!(cube_size_for(16), MIN_CUBE_SIZE);
+        assert!(
+            MIN_CUBE_SIZE >> (SPECULAR_LEVELS - 1) >= 4,
+            "roughness 1 keeps 4² faces"
+        );
         for lod in [0.0, 1.5, 5.0] {
             let s = cube.sample(Vec3::new(0.2, 0.9, -0.3), lod);
             assert!(

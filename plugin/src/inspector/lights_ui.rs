@@ -261,15 +261,30 @@ fn light_fields(ui: &mut Ui, state: &InspectorState, v: &LightValue, edit: &mut 
     }
     match v {
         LightValue::Point(_) | LightValue::Spot(_) => {
-            let (range, radius) = match v {
-                LightValue::Point(l) => (l.range_m, l.radius_m),
-                LightValue::Spot(l) => (l.range_m, l.radius_m),
+            let (range, radius, peak_cd) = match v {
+                LightValue::Point(l) => (l.range_m, l.radius_m, l.intensity.candela()),
+                LightValue::Spot(l) => (l.range_m, l.radius_m, l.intensity.candela()),
                 _ => unreachable!(),
             };
             row(ui, state, "Range (m)", "range_m", |ui, id| {
-                let mut x = range;
-                if drag(ui, id, &mut x, 0.05).changed() {
-                    set(LightEdit::RangeM(x));
+                let mut unbounded = range.is_infinite();
+                if !unbounded {
+                    let mut x = range;
+                    if drag(ui, id, &mut x, 0.05).changed() {
+                        set(LightEdit::RangeM(x));
+                    }
+                }
+                // ∞ is glTF's undefined range (pure inverse square); turning it off starts
+                // the window where the unbounded light was culled anyway.
+                let toggle = ui
+                    .checkbox(&mut unbounded, "∞")
+                    .on_hover_text("Unbounded range: pure inverse-square falloff");
+                if toggle.changed() {
+                    set(LightEdit::RangeM(if unbounded {
+                        f32::INFINITY
+                    } else {
+                        crate::shading::unbounded_cull_radius_m(peak_cd)
+                    }));
                 }
             });
             row(ui, state, "Source radius (m)", "radius_m", |ui, id| {

@@ -128,6 +128,21 @@ fn intensity_and_colour_edits_reach_the_ecs_and_invalid_ones_are_refused() {
     h.get_by_label("Range (m)").set_value_accesskit(3.5);
     h.run();
     assert_eq!(lamp(&mut h).1.range_m, 3.5);
+    // ∞ makes the range unbounded, and back to a finite window at
+    // the distance where the unbounded light would have been culled.
+    h.get_by_label("∞").click();
+    h.run();
+    assert_eq!(lamp(&mut h).1.range_m, f32::INFINITY);
+    h.get_by_label("∞").click();
+    h.run();
+    let light = lamp(&mut h).1;
+    let expected = crate::shading::unbounded_cull_radius_m(light.intensity.candela());
+    assert!(light.range_m.is_finite(), "{}", light.range_m);
+    assert!(
+        (light.range_m - expected).abs() <= 1e-3 * expected,
+        "{}",
+        light.range_m
+    );
     h.get_by_label("position y").set_value_accesskit(2.0);
     h.run();
     assert_eq!(

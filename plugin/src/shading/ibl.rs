@@ -129,6 +129,18 @@ pub fn reflect_view(v: Vec3, n: Vec3) -> Vec3 {
     n * (2.0 * n.dot(v)) - v
 }
 
+/// The direction a prefiltered lookup reads for unit normal n and reflection r: the GGX
+/// lobe's dominant direction, which leans from r toward n as roughness grows (the lobe of a
+/// rough surface seen at an angle is cut by the horizon and its peak moves toward the normal,
+/// which prefiltering at N = V = R cannot know). Lagarde & de Rousiers 2014 ("Moving
+/// Frostbite to PBR", §4.9.3) fit the lerp factor s = (1 − α)(√(1 − α) + α); normalised.
+pub fn specular_dominant_direction(n: Vec3, r: Vec3, perceptual_roughness: f32) -> Vec3 {
+    let alpha = ibl_alpha(perceptual_roughness);
+    let smooth = 1.0 - alpha;
+    let s = smooth * (smooth.sqrt() + alpha);
+    n.lerp(r, s).normalize_or(n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -186,5 +198,25 @@ mod tests {
             (reflect_view(Vec3::new(0.6, 0.8, 0.0), Vec3::Y) - Vec3::new(-0.6, 0.8, 0.0)).length()
                 < 1e-6
         );
+    }
+
+    #[test]
+    fn the_dominant_direction_is_the_mirror_when_smooth_and_leans_to_the_normal_when_rough() {
+        let n = Vec3::Y;
+        let r = Vec3::new(0.8, 0.6, 0.0);
+        // Perceptual 0 clamps to the BRDF's minimum roughness: within 0.1 % of the mirror.
+        assert!((specular_dominant_direction(n, r, 0.0) - r).length() < 1e-3);
+        let mut last = 0.6;
+        for roughness in [0.3, 0.6, 1.0] {
+            let d = specular_dominant_direction(n, r, roughness);
+            assert!((d.length() - 1.0).abs() < 1e-6, "{d}");
+            assert!(d.y > last, "roughness {roughness}: {d}");
+            last = d.y;
+        }
+        // Fully rough: s = 0, the normal itself.
+        assert!((specular_dominant_direction(n, r, 1.0) - n).length() < 1e-6);
+        // Opposite n and r (a grazing, back-facing sample) still returns a unit vector.
+        let d = specular_dominant_direction(n, -n, 0.9);
+        assert!(d.is_finite() && (d.length() - 1.0).abs() < 1e-5, "{d}");
     }
 }

@@ -71,3 +71,14 @@ fn env_specular(s: SurfaceParams, dfg_ab: vec2<f32>, prefiltered: vec3<f32>) -> 
 fn reflect_view(v: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return n * (2.0 * dot(n, v)) - v;
 }
+
+// ibl::specular_dominant_direction: the lookup direction, r leaning toward n with roughness
+// (Lagarde & de Rousiers 2014); n when the lerp cancels out.
+fn specular_dominant_direction(n: vec3<f32>, r: vec3<f32>, perceptual_roughness: f32) -> vec3<f32> {
+    let alpha = ibl_alpha(perceptual_roughness);
+    let smooth_ = 1.0 - alpha;
+    let s = smooth_ * (sqrt(smooth_) + alpha);
+    let d = mix(n, r, s);
+    let len2 = dot(d, d);
+    return select(n, d * inverseSqrt(len2), len2 > 1e-20);
+}

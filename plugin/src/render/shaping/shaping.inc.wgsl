@@ -295,11 +295,12 @@ fn environment_sky(dir: vec3<f32>) -> vec3<f32> {
 }
 
 // The environment's specular radiance toward v (split sum, shading::ibl::env_specular):
-// the chain at the roughness's mip toward the reflection, times the DFG table at (N·V, r).
+// the chain at the roughness's mip toward the lobe's dominant direction, times the DFG table
+// at (N·V, r).
 fn environment_specular(s: SurfaceParams, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let n_dot_v = clamp(abs(dot(n, v)), 1e-4, 1.0);
     let lod = specular_lod(s.perceptual_roughness, textureNumLevels(env_radiance));
-    let r = reflect_view(v, n);
+    let r = specular_dominant_direction(n, reflect_view(v, n), s.perceptual_roughness);
     let prefiltered = textureSampleLevel(env_radiance, env_sampler, r, lod).rgb * environment.map_scale;
     let size = f32(textureDimensions(env_dfg).x);
     let t = vec2<f32>(n_dot_v, clamp(s.perceptual_roughness, 0.0, 1.0));

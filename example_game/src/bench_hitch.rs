@@ -1,0 +1,203 @@
+//! `bench hitch`: the frame on which a running scene first uses a feature, against its
+//! steady frames.
+//!
+//! Per feature — `cookie` (a projected cookie on the spot), `ies` (an IES profile on a point
+//! light), `shadowed-point` (shadows on a point light), `environment` (an evening-sky
+//! environment light), `msaa` (4× MSAA switched on) — a fresh renderer renders the base scene
+//! (the many-lights floor with 16 point lights plus one plain spot: no shaping, no shadows, 1×)
+//! for 5 warm-up frames; then the feature is added and each frame is timed wall-clock from
+//! `render_world` to queue idle (pipeline compilation included). `first_ms` is the frame on
+//! which the feature first appears, `steady_ms` the median of the 10 frames after 3 more.
+//! Prints one line per feature, `hitch feature=NAME first_ms=… steady_ms=…`, and writes
+//! `bench_hitch.csv`. The target (#16) is first_ms ≤ 2 × steady_ms.
+
+use std::io::Write;
+use std::path::Path;
+
+use antumbra::environment::Window;
+use antumbra::environment::maps;
+use antumbra::light::{
+    Cookie, CookieKind, EnvironmentDiffuse, EnvironmentLight, LightProfile, ProfileIntensity,
+};
+use antumbra::prelude::*;
+use antumbra::render::{RenderMode, Renderer};
+use bevy_ecs::prelude::*;
+use glam::{UVec2, Vec3};
+
+use crate::args::BenchHitchArgs;
+use crate::bench::median;
+use crate::setup::Game;
+
+const WARMUP: usize = 5;
+const SETTLE: usize = 3;
+const STEADY: usize = 10;
+
+/// The features `bench hitch` adds, in order.
+pub const FEATURES: [&str; 5] = ["cookie", "ies", "shadowed-point", "environment", "msaa"];
+
+fn assets() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets"))
+}
+
+/// The base scene: many_lights (16 point lights) plus one plain spot light.
+fn base(size: UVec2) -> Result<Game, String> {
+    let mut game = Game::many_lights(16, size)?;
+    game.world.spawn((
+        SpotLight {
+            intensity: LuminousIntensity::Candela(400.0),
+            range_m: 20.0,
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 6.0, 2.0), Vec3::ZERO, Vec3::Y),
+    ));
+    Ok(game)
+}
+
+/// Adds `feature` to the running scene (or renderer).
+fn add(feature: &str, game: &mut Game, renderer: &mut Renderer) -> Result<(), String> {
+    let world = &mut game.world;
+    match feature {
+        "cookie" => {
+            let cookie = Cookie::load(
+                &assets().join("textures/cookie_window.png"),
+                CookieKind::Projected,
+            )
+            .map_err(|e| e.to_string())?;
+            let spot = world
+                .query_filtered::<Entity, With<SpotLight>>()
+                .iter(world)
+                .next()
+                .ok_or("no spot light")?;
+            world.entity_mut(spot).insert(cookie);
+        }
+        "ies" | "shadowed-point" => {
+            let point = world
+                .query_filtered::<Entity, With<PointLight>>()
+                .iter(world)
+                .min()
+                .ok_or("no point light")?;
+            if feature == "ies" {
+                let profile = LightProfile::load(
+                    &assets().join("profiles/absolute_photometry_full360.ies"),
+                    ProfileIntensity::PeakIsLightIntensity,
+                )
+                .map_err(|e| e.to_string())?;
+                world.entity_mut(point).insert(profile);
+            } else {
+                world.entity_mut(point).insert(ShadowSettings::default());
+            }
+        }
+        "environment" => {
+            world.spawn(EnvironmentLight::new(
+                &maps::dusk_sky(256, 128),
+                Window::None,
+                EnvironmentDiffuse::Sh9,
+            ));
+        }
+        "msaa" => renderer.set_msaa(4).map_err(|e| e.to_string())?,
+        other => return Err(format!("unknown feature {other}")),
+    }
+    Ok(())
+}
+
+/// Wall ms of one frame: `render_world` to queue idle.
+fn frame_ms(
+    renderer: &mut Renderer,
+    game: &mut Game,
+    view: &wgpu::TextureView,
+    size: UVec2,
+) -> Result<f64, String> {
+    game.advance(1.0 / 60.0);
+    let start = std::time::Instant::now();
+    renderer
+        .render_world(&mut game.world, view, size.x, size.y)
+        .map_err(|e| e.to_string())?;
+    renderer.wait_idle();
+    Ok(start.elapsed().as_secs_f64() * 1e3)
+}
+
+pub struct Hitch {
+    pub feature: &'static str,
+    pub first_ms: f64,
+    pub steady_ms: f64,
+}
+
+/// The `hitch …` line of one feature (the format scripts read).
+pub fn line(h: &Hitch) -> String {
+    format!(
+        "hitch feature={} first_ms={:.2} steady_ms={:.2}",
+        h.feature, h.first_ms, h.steady_ms
+    )
+}
+
+pub fn measure(feature: &'static str, size: UVec2, mode: RenderMode) -> Result<Hitch, String> {
+    let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    renderer.set_mode(mode);
+    let view = crate::bench::offscreen_view(&renderer, size, "bench hitch target");
+    let mut game = base(size)?;
+    for _ in 0..WARMUP {
+        frame_ms(&mut renderer, &mut game, &view, size)?;
+    }
+    add(feature, &mut game, &mut renderer)?;
+    let first_ms = frame_ms(&mut renderer, &mut game, &view, size)?;
+    for _ in 0..SETTLE {
+        frame_ms(&mut renderer, &mut game, &view, size)?;
+    }
+    let steady = (0..STEADY)
+        .map(|_| frame_ms(&mut renderer, &mut game, &view, size))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Hitch {
+        feature,
+        first_ms,
+        steady_ms: median(steady),
+    })
+}
+
+pub fn run(args: &BenchHitchArgs) -> Result<(), String> {
+    let mode = args.mode.unwrap_or(RenderMode::Forward);
+    let probe = Renderer::headless().map_err(|e| e.to_string())?;
+    println!(
+        "bench hitch: adapter {} mode {} size {}x{} warmup {WARMUP} steady {STEADY} (wall ms, render_world to idle)",
+        probe.adapter_name(),
+        mode.name(),
+        args.size.x,
+        args.size.y
+    );
+    drop(probe);
+    let mut csv = String::from("feature,mode,first_ms,steady_ms,ratio\n");
+    for feature in FEATURES {
+        let h = measure(feature, args.size, mode)?;
+        println!("{}", line(&h));
+        csv.push_str(&format!(
+            "{},{},{:.3},{:.3},{:.3}\n",
+            h.feature,
+            mode.name(),
+            h.first_ms,
+            h.steady_ms,
+            h.first_ms / h.steady_ms
+        ));
+    }
+    std::fs::File::create(&args.csv)
+        .and_then(|mut f| f.write_all(csv.as_bytes()))
+        .map_err(|e| format!("{}: {e}", args.csv.display()))?;
+    println!("wrote {}", args.csv.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hitch_line_has_the_issue_format() {
+        let h = Hitch {
+            feature: "cookie",
+            first_ms: 12.345,
+            steady_ms: 6.0,
+        };
+        assert_eq!(
+            line(&h),
+            "hitch feature=cookie first_ms=12.35 steady_ms=6.00"
+        );
+    }
+}

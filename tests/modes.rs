@@ -1,6 +1,7 @@
 //! Equal images: every render mode against single-pass `Forward` on the showcase and on the
 //! many-lights scene (N = 256), light changes showing in the next frame in every mode, shadows;
-//! transparency ([`transparency`]), MSAA and debug views ([`msaa_debug`]).
+//! transparency ([`transparency`]), MSAA and debug views ([`msaa_debug`]), the driver
+//! workarounds forced off ([`workarounds`]).
 //!
 //! Thresholds (issue): FLIP mean ≤ 0.005 and HDR relative error p99 ≤ 1 % against `Forward`.
 //! Measured worst (lavapipe): forward-multi-pass 0.0035 / 0.0016, deferred 0.0020 / 0.0008,
@@ -19,6 +20,8 @@ use glam::{UVec2, Vec3, Vec4};
 mod msaa_debug;
 #[path = "modes/transparency.rs"]
 mod transparency;
+#[path = "modes/workarounds.rs"]
+mod workarounds;
 
 const MAX_FLIP_MEAN: f32 = 0.005;
 const MAX_HDR_REL_P99: f32 = 0.01;

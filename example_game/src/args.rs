@@ -52,6 +52,9 @@ pub enum Command {
     Stress(StressArgs),
     /// Seeded structure-aware mutations of the assets/ corpus through each loader.
     Fuzz(FuzzArgs),
+    /// GPU bytes per pixel of each render mode's targets with the driver workarounds on and
+    /// off, and what the adapter's blend probe chose.
+    Memory(MemoryArgs),
 }
 
 // The window / headless run.
@@ -135,6 +138,14 @@ pub enum BenchTarget {
 pub struct BenchLightsArgs {
     /// Image size.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    pub size: UVec2,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct MemoryArgs {
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "256x144", value_parser = parse_size)]
     pub size: UVec2,
 }
 

@@ -45,6 +45,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("sh-info", &[]),
     ("stress", &["quick", "mode", "soak"]),
     ("fuzz", &["count", "seed"]),
+    ("memory", &["size"]),
 ];
 
 #[test]

@@ -17,6 +17,7 @@ mod compare;
 mod fuzz;
 mod headless;
 mod ies_info;
+mod memory;
 mod scene_info;
 mod setup;
 mod sh_info;
@@ -49,6 +50,7 @@ fn main() {
         Some(Command::ShInfo(a)) => sh_info::run(&a.file),
         Some(Command::Stress(a)) => stress::run(a),
         Some(Command::Fuzz(a)) => fuzz::run(a),
+        Some(Command::Memory(a)) => memory::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

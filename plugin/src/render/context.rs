@@ -11,11 +11,23 @@ pub const NO_ADAPTER_HELP: &str = "no wgpu adapter found. Antumbra needs a Vulka
 driver. On machines without a GPU install Mesa's software Vulkan driver (lavapipe): \
 `sudo apt-get install -y mesa-vulkan-drivers libvulkan1`";
 
-/// Instance flags: the build's defaults without `DEBUG` (debug labels), then the `WGPU_*`
-/// environment variables. Mesa 22.3's lavapipe crashes inside vkCmdBeginDebugUtilsLabelEXT, so
-/// pass labels and debug groups reach the driver only when `WGPU_DEBUG=1` asks for them.
+/// Instance flags before the adapter is known: the build's defaults without `DEBUG` (debug
+/// labels), then the `WGPU_*` environment variables. Mesa 22.3's lavapipe crashes inside
+/// vkCmdBeginDebugUtilsLabelEXT (`workarounds::debug_labels_crash`), so until the adapter is
+/// known pass labels and debug groups reach the driver only when `WGPU_DEBUG=1` asks for them;
+/// [`GpuContext::new_headless`] then turns them on for every other adapter.
 pub fn instance_flags() -> wgpu::InstanceFlags {
-    (wgpu::InstanceFlags::default() - wgpu::InstanceFlags::DEBUG).with_env()
+    instance_flags_for(true)
+}
+
+/// Instance flags for an adapter whose driver crashes on debug labels (`labels_crash`) or not.
+pub fn instance_flags_for(labels_crash: bool) -> wgpu::InstanceFlags {
+    let defaults = wgpu::InstanceFlags::default();
+    if labels_crash {
+        (defaults - wgpu::InstanceFlags::DEBUG).with_env()
+    } else {
+        defaults.with_env()
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -41,13 +53,25 @@ pub struct GpuContext {
 
 impl GpuContext {
     /// Creates a headless context on the best available adapter (`WGPU_BACKEND` and
-    /// `WGPU_ADAPTER_NAME` are honoured).
+    /// `WGPU_ADAPTER_NAME` are honoured). The instance starts without debug labels; when the
+    /// adapter's driver does not crash on them (`workarounds::debug_labels_crash`) and the
+    /// build wants them, the context is made again on an instance that has them.
     pub fn new_headless() -> Result<Self, ContextError> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.flags = instance_flags();
-        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
-        let instance = wgpu::Instance::new(desc);
-        Self::from_instance(instance, None)
+        let make = |flags| {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+            desc.flags = flags;
+            desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+            wgpu::Instance::new(desc)
+        };
+        let safe = instance_flags_for(true);
+        let context = Self::from_instance(make(safe), None)?;
+        let crash = crate::render::workarounds::debug_labels_crash(&context.adapter.get_info());
+        let wanted = instance_flags_for(crash);
+        if wanted == safe {
+            return Ok(context);
+        }
+        drop(context);
+        Self::from_instance(make(wanted), None)
     }
 
     /// Creates a context whose adapter can present to `surface`.

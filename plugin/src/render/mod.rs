@@ -19,6 +19,7 @@ pub mod deferred_lighting;
 pub mod forward;
 pub mod frame;
 pub mod material;
+pub mod memory;
 pub mod mode;
 mod modes;
 pub mod multipass;
@@ -36,6 +37,7 @@ pub mod timing;
 pub mod tonemap;
 pub mod transparent;
 mod upload;
+pub mod workarounds;
 
 #[cfg(test)]
 mod tests;
@@ -150,10 +152,14 @@ pub struct Renderer {
     count_evals: bool,
     /// `set_debug_view`.
     debug_view: mode::DebugView,
+    /// The driver workarounds the modes are built with, and the probe that chose them.
+    workarounds: workarounds::Workarounds,
+    blend_probe: Option<workarounds::BlendProbe>,
 }
 
 impl Renderer {
-    /// A renderer on the game's device, drawing into targets of `output_format`.
+    /// A renderer on the game's device, drawing into targets of `output_format`. Probes the
+    /// device's f16 blending first (`workarounds::Workarounds::probe`: one tiny pass).
     pub fn new(
         device: wgpu::Device,
         queue: wgpu::Queue,
@@ -190,6 +196,7 @@ impl Renderer {
             ..Default::default()
         });
         let shadow = shadow::ShadowStage::new(&device, &layouts.material_texture);
+        let (workarounds, blend_probe) = workarounds::Workarounds::probe(&device, &queue);
         Self {
             timer: timing::GpuTimer::new(&device, &queue),
             tonemap: tonemap::TonemapPass::new(&device),
@@ -202,7 +209,7 @@ impl Renderer {
             frame,
             assets: Default::default(),
             layouts,
-            modes: Default::default(),
+            modes: modes::Modes::new(workarounds),
             mode: RenderMode::default(),
             shadow,
             shaping,
@@ -216,6 +223,8 @@ impl Renderer {
             msaa_warned: false,
             count_evals: false,
             debug_view: mode::DebugView::None,
+            workarounds,
+            blend_probe,
         }
     }
 

@@ -3,10 +3,13 @@
 
 use crate::render::frame::FrameCtx;
 use crate::render::mode::RenderMode;
+use crate::render::workarounds::Workarounds;
 use crate::render::{clustered, deferred, deferred_lighting, forward, multipass, tiled};
 
 #[derive(Default)]
 pub struct Modes {
+    /// What the modes are built with (`Renderer::set_workarounds` makes a new `Modes`).
+    workarounds: Workarounds,
     forward_multi_pass: Option<multipass::ForwardMultiPassMode>,
     forward: Option<forward::ForwardMode>,
     deferred: Option<deferred::DeferredMode>,
@@ -17,6 +20,42 @@ pub struct Modes {
 }
 
 impl Modes {
+    pub fn new(workarounds: Workarounds) -> Self {
+        Self {
+            workarounds,
+            ..Default::default()
+        }
+    }
+
+    /// The screen-sized textures `mode` allocated itself (after it drew a frame; not the
+    /// shared HDR and depth targets), for `Renderer::screen_bytes_per_px`.
+    pub fn screen_textures(&self, mode: RenderMode) -> Vec<wgpu::Texture> {
+        match mode {
+            RenderMode::ForwardMultiPass => self
+                .forward_multi_pass
+                .as_ref()
+                .map(|m| m.screen_textures())
+                .unwrap_or_default(),
+            RenderMode::Deferred => self
+                .deferred
+                .as_ref()
+                .map(|m| m.screen_textures())
+                .unwrap_or_default(),
+            RenderMode::DeferredLighting => self
+                .deferred_lighting
+                .as_ref()
+                .map(|m| m.screen_textures())
+                .unwrap_or_default(),
+            RenderMode::TiledDeferred => self
+                .tiled_deferred
+                .as_ref()
+                .map(|m| m.screen_textures())
+                .unwrap_or_default(),
+            // Forward, tiled forward and clustered draw into the shared targets only.
+            _ => Vec::new(),
+        }
+    }
+
     /// Drops the state of every mode but `mode` (pipelines, G-buffers, light-list buffers).
     pub fn retain_only(&mut self, mode: RenderMode) {
         let keep = |m: RenderMode| m == mode;
@@ -61,10 +100,11 @@ impl Modes {
         encoder: &mut wgpu::CommandEncoder,
     ) {
         let d = ctx.device;
+        let w = self.workarounds;
         match mode {
             RenderMode::ForwardMultiPass => self
                 .forward_multi_pass
-                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts))
+                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts, w))
                 .record(ctx, encoder),
             RenderMode::Forward | RenderMode::Auto => self
                 .forward
@@ -72,7 +112,7 @@ impl Modes {
                 .record(ctx, encoder),
             RenderMode::Deferred => self
                 .deferred
-                .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts))
+                .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts, w))
                 .record(ctx, encoder),
             RenderMode::DeferredLighting => self
                 .deferred_lighting

@@ -2,7 +2,8 @@
 // that needs no light (emitted + ambient + environment / irradiance volume) straight into the
 // HDR target, so the light passes only add. Permutations: the unlit kinds (AMBIENT,
 // ENVIRONMENT/ENV_*, IRRADIANCE_VOLUME), BASE_COLOR_TEXTURE (adds bind group 1), SHADOWS (bind
-// group 3: the draw's receives-shadows bit goes into the sign of RT1.a, receives.inc.wgsl).
+// group 3: the draw's receives-shadows bit goes into the sign of RT1.a, receives.inc.wgsl),
+// NO_REMAINDER (no remainder target: the whole unlit radiance into HDR, see render::workarounds).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -19,8 +20,10 @@ struct GBufferOut {
     @location(1) normal_roughness: vec4<f32>,
     // The HDR target: exposed unlit radiance, split (see split_sum.inc.wgsl).
     @location(2) unlit_hi: vec4<f32>,
+#if !NO_REMAINDER
     // Rgba16Float remainder target, resolved into HDR after the lights.
     @location(3) unlit_lo: vec4<f32>,
+#endif
 }
 
 @fragment
@@ -36,8 +39,12 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     out.normal_roughness = f16_nearest(vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness,
         gbuffer_pack_receives(sp.s.reflectance, receives)));
     let unlit = exposed(unlit_radiance(sp));
+#if NO_REMAINDER
+    out.unlit_hi = vec4<f32>(unlit.rgb, 1.0);
+#else
     let hi = split_hi(unlit.rgb);
     out.unlit_hi = vec4<f32>(hi, 1.0);
     out.unlit_lo = vec4<f32>(unlit.rgb - hi, 0.0);
+#endif
     return out;
 }

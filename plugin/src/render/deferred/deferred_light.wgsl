@@ -2,7 +2,8 @@
 // G-buffer surface under each covered pixel with the same shade_* functions as Forward and adds
 // the exposed result to the HDR target (split, see split_sum.inc.wgsl). One light-kind feature per module:
 // LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT; SHADOWS (bind group 3): times the light's
-// shadow visibility where the G-buffer's receives bit is set.
+// shadow visibility where the G-buffer's receives bit is set; NO_REMAINDER: the whole sum into
+// HDR (no remainder target, see render::workarounds).
 
 #include "types.inc.wgsl"
 #include "lighting.inc.wgsl"
@@ -24,7 +25,9 @@
 // Alpha 0: the G-buffer pass wrote alpha 1 and the additive light passes keep it.
 struct LightOut {
     @location(0) hi: vec4<f32>,
+#if !NO_REMAINDER
     @location(1) lo: vec4<f32>,
+#endif
 }
 
 @fragment
@@ -53,6 +56,10 @@ fn fs_main(in: VolumeOut) -> LightOut {
     }
 #endif
     let e = clamp_hdr(c * view.exposure);
+#if NO_REMAINDER
+    return LightOut(vec4<f32>(e, 0.0));
+#else
     let hi = split_hi(e);
     return LightOut(vec4<f32>(hi, 0.0), vec4<f32>(e - hi, 0.0));
+#endif
 }

@@ -16,7 +16,10 @@
 //! | remainder | `Rgba16Float` | MRT 3: the split sums' small parts (`split_sum.inc.wgsl`) | 8 |
 //!
 //! 20 B/px of G-buffer proper (RT0 + RT1 + depth) + 8 B/px remainder; the G-buffer pass writes
-//! 36 B/px, each light fragment reads 20 B/px and blends 16. Ambient has no pass of its own: it
+//! 36 B/px, each light fragment reads 20 B/px and blends 16. The remainder target (and the
+//! resolve) exist only where `Workarounds::deferred_remainder` is on (`render::workarounds`: an
+//! adapter whose f16 blends truncate); without it the `NO_REMAINDER` permutations add the
+//! whole sums into HDR (28 B/px, the light fragments blend 8). Ambient has no pass of its own: it
 //! is part of `unlit_radiance`, written by the G-buffer pass, so the light passes only add.
 //! The environment light and irradiance volumes are unlit too (`diffuse_irradiance` at the
 //! mesh's own position and normal, so no G-buffer rounding enters them): the G-buffer pass's
@@ -60,6 +63,9 @@ pub const BASE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The remainder target of the split sums (`split_sum.inc.wgsl`).
 pub const LO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// The feature of the G-buffer and light shaders without the remainder target (whole sums
+/// into HDR, no resolve): adapters whose f16 blends round (`Workarounds::deferred_remainder`).
+pub const NO_REMAINDER: &str = "NO_REMAINDER";
 
 /// Which permutation of the G-buffer shader to build: of the kinds only the unlit ones
 /// (`LightKinds::unlit_only`: ambient, environment, irradiance volumes) affect it.
@@ -69,17 +75,20 @@ pub struct GBufferKey {
     pub base_color_texture: bool,
     /// `SHADOWS`: the receives-shadows bit is read from group 3 and stored in RT1's sign.
     pub shadows: bool,
+    /// [`NO_REMAINDER`]: no remainder target (`Workarounds::deferred_remainder` off).
+    pub no_remainder: bool,
 }
 
 impl GBufferKey {
     pub fn all() -> Vec<GBufferKey> {
         let unlit = unlit_kinds_to_validate();
-        (0..4u32)
+        (0..8u32)
             .flat_map(|b| {
                 unlit.iter().map(move |&unlit| GBufferKey {
                     unlit,
                     base_color_texture: b & 1 != 0,
                     shadows: b & 2 != 0,
+                    no_remainder: b & 4 != 0,
                 })
             })
             .collect()
@@ -89,6 +98,9 @@ impl GBufferKey {
         let mut f = stages::with_shadows(stages::light_features(self.unlit), self.shadows);
         if self.base_color_texture {
             f.insert("BASE_COLOR_TEXTURE");
+        }
+        if self.no_remainder {
+            f.insert(NO_REMAINDER);
         }
         f
     }
@@ -122,6 +134,13 @@ pub fn light_source(features: &BTreeSet<&str>) -> String {
     volumes::compose(LIGHT_SOURCE, features)
 }
 
+/// [`light_source`] with [`NO_REMAINDER`]: the whole sum into HDR.
+pub fn light_source_no_remainder(features: &BTreeSet<&str>) -> String {
+    let mut features = features.clone();
+    features.insert(NO_REMAINDER);
+    volumes::compose(LIGHT_SOURCE, &features)
+}
+
 /// The size-dependent textures and the bind group (group 1) the light pass reads them through.
 struct GBuffer {
     /// The shared depth texture the group binds (the renderer recreates it on resize).
@@ -129,10 +148,9 @@ struct GBuffer {
     size: (u32, u32),
     base: wgpu::TextureView,
     normal: wgpu::TextureView,
-    lo: wgpu::TextureView,
+    /// The remainder target and the resolve's read of it (with `deferred_remainder` only).
+    lo: Option<(wgpu::TextureView, wgpu::BindGroup)>,
     group: wgpu::BindGroup,
-    /// The resolve's read of `lo`.
-    lo_group: wgpu::BindGroup,
 }
 
 pub struct DeferredMode {
@@ -142,6 +160,8 @@ pub struct DeferredMode {
     resolve_layout: wgpu::BindGroupLayout,
     resolve: wgpu::RenderPipeline,
     gbuffer: Option<GBuffer>,
+    /// `Workarounds::deferred_remainder`: the split sums, their remainder target and resolve.
+    remainder: bool,
     /// Alpha-blended draws: forward over every light after the resolve.
     transparent: crate::render::forward::transparent::ForwardTransparent,
     /// The G-buffer debug views.
@@ -149,7 +169,12 @@ pub struct DeferredMode {
 }
 
 impl DeferredMode {
-    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        layouts: &SharedLayouts,
+        workarounds: crate::render::workarounds::Workarounds,
+    ) -> Self {
+        let remainder = workarounds.deferred_remainder;
         let gbuffer_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("deferred G-buffer layout"),
             entries: &[
@@ -158,13 +183,21 @@ impl DeferredMode {
                 load_entry(2, wgpu::TextureSampleType::Depth),
             ],
         });
+        let (compose, targets) = if remainder {
+            (
+                light_source as fn(&BTreeSet<&str>) -> String,
+                vec![additive(HDR_FORMAT), additive(LO_FORMAT)],
+            )
+        } else {
+            (light_source_no_remainder as _, vec![additive(HDR_FORMAT)])
+        };
         let volumes = LightVolumes::new(
             device,
             "deferred lights",
-            light_source,
+            compose,
             &[Some(&layouts.frame), Some(&gbuffer_layout)],
             &layouts.shadow,
-            vec![additive(HDR_FORMAT), additive(LO_FORMAT)],
+            targets,
         );
         let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("deferred resolve layout"),
@@ -187,6 +220,7 @@ impl DeferredMode {
             resolve_layout,
             resolve,
             gbuffer: None,
+            remainder,
             transparent: Default::default(),
             debug: Default::default(),
         }
@@ -215,6 +249,14 @@ impl DeferredMode {
                     &with_texture[..1]
                 };
                 let groups = stages::shadowed_layouts(base, key.shadows, layouts);
+                let mut targets = vec![
+                    target(BASE_FORMAT),
+                    target(NORMAL_FORMAT),
+                    target(HDR_FORMAT),
+                ];
+                if !key.no_remainder {
+                    targets.push(target(LO_FORMAT));
+                }
                 stages::mesh_pipeline(
                     device,
                     stages::MeshPipelineDesc {
@@ -222,12 +264,7 @@ impl DeferredMode {
                         source: key.source(),
                         layouts: &groups,
                         fragment: Some("fs_main"),
-                        targets: &[
-                            target(BASE_FORMAT),
-                            target(NORMAL_FORMAT),
-                            target(HDR_FORMAT),
-                            target(LO_FORMAT),
-                        ],
+                        targets: &targets,
                         depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
                         cull: Some(wgpu::Face::Back),
                     },
@@ -242,17 +279,20 @@ impl DeferredMode {
         if self.gbuffer.as_ref().is_some_and(fresh) {
             return;
         }
-        let [base, normal, lo] = common::screen_views(
+        let [base, normal] = common::screen_views(
             ctx,
             [
                 ("deferred RT0 base+metallic", BASE_FORMAT),
                 ("deferred RT1 normal+roughness", NORMAL_FORMAT),
-                ("deferred split-sum remainder", LO_FORMAT),
             ],
         );
         let device = ctx.device;
-        let lo_group =
-            common::views_group(device, "deferred resolve", &self.resolve_layout, &[&lo]);
+        let lo = self.remainder.then(|| {
+            let [lo] = common::screen_views(ctx, [("deferred split-sum remainder", LO_FORMAT)]);
+            let group =
+                common::views_group(device, "deferred resolve", &self.resolve_layout, &[&lo]);
+            (lo, group)
+        });
         let depth = &ctx.targets.depth_view;
         let group = common::views_group(
             device,
@@ -267,8 +307,19 @@ impl DeferredMode {
             normal,
             lo,
             group,
-            lo_group,
         });
+    }
+
+    /// The G-buffer's own textures (RT0, RT1, the remainder), once a frame was drawn.
+    pub fn screen_textures(&self) -> Vec<wgpu::Texture> {
+        let Some(g) = &self.gbuffer else {
+            return Vec::new();
+        };
+        let lo = g.lo.iter().map(|(v, _)| v.texture().clone());
+        [g.base.texture().clone(), g.normal.texture().clone()]
+            .into_iter()
+            .chain(lo)
+            .collect()
     }
 
     /// The frame:
@@ -277,7 +328,8 @@ impl DeferredMode {
     /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
     ///    reading the G-buffer at the pixel, times the light's shadow visibility on receivers
     ///    when the frame has shadows (skipped without lights);
-    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once;
+    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once (with
+    ///    `Workarounds::deferred_remainder` only);
     /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds(), ctx.shadow.is_some());
@@ -287,7 +339,9 @@ impl DeferredMode {
         if !lights.is_empty() {
             self.record_lights(ctx, encoder, lights);
         }
-        self.record_resolve(ctx, encoder);
+        if self.remainder {
+            self.record_resolve(ctx, encoder);
+        }
         crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`): the channel over HDR.
@@ -301,6 +355,7 @@ impl DeferredMode {
             unlit: ctx.kinds().unlit_only(),
             base_color_texture: false,
             shadows: ctx.shadow.is_some(),
+            no_remainder: !self.remainder,
         };
         let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key);
         let textured = ctx.any_textured().then(|| {
@@ -325,8 +380,8 @@ impl DeferredMode {
                 Some(cleared(&g.base)),
                 Some(cleared(&g.normal)),
                 Some(stages::hdr_attachment(ctx, true)),
-                Some(cleared(&g.lo)),
-            ],
+                g.lo.as_ref().map(|(lo, _)| cleared(lo)),
+            ][..3 + g.lo.is_some() as usize],
             depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
             timestamp_writes,
             occlusion_query_set: None,
@@ -356,8 +411,8 @@ impl DeferredMode {
             label: Some("lights"),
             color_attachments: &[
                 Some(stages::hdr_attachment(ctx, false)),
-                Some(loaded(&g.lo)),
-            ],
+                g.lo.as_ref().map(|(lo, _)| loaded(lo)),
+            ][..1 + g.lo.is_some() as usize],
             // Read-only: the volumes test against it while the shader loads it.
             depth_stencil_attachment: Some(read_only_depth(ctx)),
             timestamp_writes,
@@ -384,13 +439,7 @@ impl DeferredMode {
             .gbuffer
             .as_ref()
             .expect("G-buffer exists after ensure_gbuffer");
-        stages::record_fullscreen_to_hdr(
-            ctx,
-            encoder,
-            "resolve",
-            &self.resolve,
-            &g.lo_group,
-            false,
-        );
+        let (_, lo_group) = g.lo.as_ref().expect("remainder target exists");
+        stages::record_fullscreen_to_hdr(ctx, encoder, "resolve", &self.resolve, lo_group, false);
     }
 }

@@ -32,7 +32,30 @@ fn every_gbuffer_permutation_validates() {
 }
 
 #[test]
+fn every_gbuffer_permutation_writes_the_remainder_unless_told_not_to() {
+    for key in GBufferKey::all() {
+        let source = key.source();
+        assert_eq!(source.contains("unlit_lo"), !key.no_remainder, "{key:?}");
+    }
+}
+
+#[test]
 fn every_light_volume_permutation_validates() {
+    for compose in [light_source, light_source_no_remainder] {
+        light_volume_permutations_validate(compose);
+    }
+    let plain = LightVolumes::source_of(
+        light_source_no_remainder,
+        VolumeDraw::Point,
+        true,
+        Default::default(),
+    );
+    assert!(!plain.contains("@location(1) lo:") && !plain.contains("split_hi(e)"));
+    let split = LightVolumes::source_of(light_source, VolumeDraw::Point, true, Default::default());
+    assert!(split.contains("@location(1) lo:") && split.contains("split_hi(e)"));
+}
+
+fn light_volume_permutations_validate(light_source: fn(&BTreeSet<&str>) -> String) {
     // Shaped permutations: each draw with every shaping feature its kind can have.
     for kinds in crate::render::shaping::validation_kinds() {
         for draw in VolumeDraw::ALL {

@@ -158,6 +158,14 @@ pub struct DeferredLightingMode {
 }
 
 impl DeferredLightingMode {
+    /// The thin G-buffer and the light buffers, once a frame was drawn.
+    pub fn screen_textures(&self) -> Vec<wgpu::Texture> {
+        self.buffers
+            .iter()
+            .flat_map(|b| [&b.thin, &b.light, &b.light_rb].map(|v| v.texture().clone()))
+            .collect()
+    }
+
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
         let float = wgpu::TextureSampleType::Float { filterable: false };
         let thin_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

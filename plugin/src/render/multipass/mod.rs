@@ -19,7 +19,10 @@
 //! smaller partial sums. Measured (`accumulation_bias_against_forward`, modes tests): mean
 //! bias −0.16 % → −0.07 %, FLIP mean 0.0056 → 0.0035 (showcase 0.0020). Memory: 32 B/px (16.6 MB at
 //! 960×540). With `FLOAT32_BLENDABLE` enabled on the device one `Rgba32Float` accumulator
-//! would do (the device is created without it today).
+//! would do (the device is created without it today). The accumulators exist only where
+//! `Workarounds::multipass_accumulators` is on (`render::workarounds`: an adapter whose f16
+//! blends truncate); without it the base and light passes draw straight into HDR (no resolve,
+//! no accumulator memory).
 //!
 //! **MSAA** (`Renderer::set_msaa(4)`): the base and light passes draw into four 4× accumulators
 //! (one texture each: multisampled textures cannot be arrays) and the multisampled depth, and
@@ -105,6 +108,9 @@ struct Accumulators {
 }
 
 pub struct ForwardMultiPassMode {
+    /// Accumulators the lights are spread over: [`ACCUMULATORS`] with
+    /// `Workarounds::multipass_accumulators`, else 1, which is the HDR target itself.
+    slots: usize,
     /// Group 2: the (draw, light) pairs.
     layout: wgpu::BindGroupLayout,
     pairs_buffer: wgpu::Buffer,
@@ -147,7 +153,16 @@ fn target(
 }
 
 impl ForwardMultiPassMode {
-    pub fn new(device: &wgpu::Device, _layouts: &SharedLayouts) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        _layouts: &SharedLayouts,
+        workarounds: crate::render::workarounds::Workarounds,
+    ) -> Self {
+        let slots = if workarounds.multipass_accumulators {
+            ACCUMULATORS
+        } else {
+            1
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("multipass pairs layout"),
             entries: &[stages::storage_entry(0, wgpu::ShaderStages::VERTEX)],
@@ -174,16 +189,17 @@ impl ForwardMultiPassMode {
             resolve_layout(wgpu::TextureViewDimension::D2Array, false, 1),
             resolve_layout(wgpu::TextureViewDimension::D2, true, ACCUMULATORS as u32),
         ];
-        let resolve = Self::resolve_pipeline(device, &resolve_layouts, 1);
+        let resolve = (slots > 1).then(|| (1, Self::resolve_pipeline(device, &resolve_layouts, 1)));
         let pairs_buffer = pairs_buffer(device, 4096);
         let group = Self::make_group(device, &layout, &pairs_buffer);
         Self {
+            slots,
             layout,
             pairs_buffer,
             group,
             pipelines: HashMap::new(),
             resolve_layouts,
-            resolve: [(1, resolve)].into(),
+            resolve: resolve.into_iter().collect(),
             accumulators: None,
             pairs: Vec::new(),
             aabbs: HashMap::new(),
@@ -221,6 +237,17 @@ impl ForwardMultiPassMode {
                 resource: buffer.as_entire_binding(),
             }],
         })
+    }
+
+    /// The accumulator textures, once a frame was drawn (none without the workaround).
+    pub fn screen_textures(&self) -> Vec<wgpu::Texture> {
+        let mut textures: Vec<wgpu::Texture> = Vec::new();
+        for view in self.accumulators.iter().flat_map(|a| &a.layers) {
+            if !textures.contains(view.texture()) {
+                textures.push(view.texture().clone());
+            }
+        }
+        textures
     }
 
     fn ensure_accumulators(&mut self, device: &wgpu::Device, size: (u32, u32), samples: u32) {
@@ -300,6 +327,7 @@ impl ForwardMultiPassMode {
         samples: u32,
     ) -> &Pipelines {
         let own = &self.layout;
+        let slots = self.slots;
         let shadows = !shadow.is_empty();
         self.pipelines
             .entry((key, shadow, samples))
@@ -355,9 +383,9 @@ impl ForwardMultiPassMode {
                         })
                     };
                 let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
-                let light = (0..ACCUMULATORS)
+                let light = (0..slots)
                     .map(|slot| {
-                        let targets: Vec<_> = (0..ACCUMULATORS)
+                        let targets: Vec<_> = (0..slots)
                             .map(|i| {
                                 let mask = if i == slot {
                                     wgpu::ColorWrites::COLOR
@@ -419,7 +447,7 @@ impl ForwardMultiPassMode {
             .collect();
         self.pairs = pairs::object_light_pairs(&bounds, &input.lights.lights);
         self.pairs
-            .sort_by_key(|&[draw, light]| (light as usize % ACCUMULATORS, draw, light));
+            .sort_by_key(|&[draw, light]| (light as usize % self.slots, draw, light));
         let bytes = (self.pairs.len() * 8) as u64;
         if bytes > self.pairs_buffer.size() {
             self.pairs_buffer = pairs_buffer(ctx.device, bytes.next_power_of_two());
@@ -438,11 +466,17 @@ impl ForwardMultiPassMode {
     ///    `light mod 4`, depth `Equal`, no write (multisampled with MSAA);
     /// 3. `resolve`: the accumulators' sum into HDR (with MSAA per sample, into the MSAA HDR
     ///    target resolved into HDR);
+    ///
+    /// Without `Workarounds::multipass_accumulators` the one "accumulator" is the HDR target
+    /// (through the MSAA target with MSAA) and there is no `resolve`.
     /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_pairs(ctx);
         let samples = ctx.msaa_samples;
-        self.ensure_accumulators(ctx.device, ctx.size(), samples);
+        let direct = self.slots == 1;
+        if !direct {
+            self.ensure_accumulators(ctx.device, ctx.size(), samples);
+        }
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
@@ -468,15 +502,19 @@ impl ForwardMultiPassMode {
             (p.base.clone(), p.light.clone())
         });
         ctx.report.pipeline_key = label(key, shadows);
-        let resolve = {
+        let resolve = (!direct).then(|| {
             let layout = &self.resolve_layouts;
             self.resolve
                 .entry(samples)
                 .or_insert_with(|| Self::resolve_pipeline(ctx.device, layout, samples))
                 .clone()
-        };
-        let acc = self.accumulators.as_ref().expect("accumulators exist");
+        });
+        let acc = self.accumulators.as_ref().filter(|_| !direct);
+        let hdr = [false, true].map(|clear| stages::hdr_attachment(ctx, clear));
         let layer = |i: usize, clear: bool| {
+            let Some(acc) = acc else {
+                return Some(hdr[clear as usize].clone());
+            };
             Some(wgpu::RenderPassColorAttachment {
                 view: &acc.layers[i],
                 depth_slice: None,
@@ -516,7 +554,7 @@ impl ForwardMultiPassMode {
 
         encoder.push_debug_group("lights");
         let timestamp_writes = ctx.timer.render("lights");
-        let attachments: Vec<_> = (0..ACCUMULATORS).map(|i| layer(i, i > 0)).collect();
+        let attachments: Vec<_> = (0..self.slots).map(|i| layer(i, i > 0)).collect();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lights"),
             color_attachments: &attachments,
@@ -550,7 +588,7 @@ impl ForwardMultiPassMode {
             let texture = textured
                 .as_ref()
                 .and(ctx.assets.uploaded_material(item.mesh, item.textures));
-            let slot = light as usize % ACCUMULATORS;
+            let slot = light as usize % self.slots;
             let wanted = (slot, texture.is_some());
             if bound_pipeline != Some(wanted) {
                 let set = match &textured {
@@ -576,14 +614,16 @@ impl ForwardMultiPassMode {
         ctx.report.draw_calls += calls;
         ctx.report.passes += 1;
 
-        stages::record_fullscreen_to_hdr(
-            ctx,
-            encoder,
-            "resolve",
-            &resolve,
-            &acc.resolve_group,
-            false,
-        );
+        if let (Some(resolve), Some(acc)) = (&resolve, acc) {
+            stages::record_fullscreen_to_hdr(
+                ctx,
+                encoder,
+                "resolve",
+                resolve,
+                &acc.resolve_group,
+                false,
+            );
+        }
         crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
     }

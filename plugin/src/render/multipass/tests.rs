@@ -88,11 +88,13 @@ fn pairs_hold_each_light_touching_each_mesh() {
     assert_eq!(pairs, vec![[0, 0], [0, 1], [2, 0], [2, 3]]);
 }
 
-/// Four f16 accumulators keep lavapipe's truncating f16 blend from darkening the sum.
-#[test]
-fn accumulation_bias_against_forward() {
+/// Mean signed relative error of multi-pass against Forward on many_lights_256 (256×144),
+/// with the given workarounds, and whether this adapter's blends truncate (its probe).
+fn accumulation_bias(workarounds: crate::render::workarounds::Workarounds) -> (f64, bool) {
     use crate::render::clustered::tests::scene_world;
     let mut r = crate::render::Renderer::headless().unwrap();
+    r.set_workarounds(workarounds);
+    let truncates = r.blend_probe().expect("probe ran").truncates();
     let (mut world, _) = scene_world(Some(256), glam::UVec2::new(256, 144));
     let mut hdr = |mode| {
         r.set_mode(mode);
@@ -117,9 +119,36 @@ fn accumulation_bias_against_forward() {
         }
     }
     let mean = sum / n as f64;
-    println!("mean signed rel {mean:.5} pos {pos} neg {neg} n {n}");
+    println!("{workarounds:?}: mean signed rel {mean:.5} pos {pos} neg {neg} n {n}");
+    (mean, truncates)
+}
+
+/// Four f16 accumulators keep lavapipe's truncating f16 blend from darkening the sum.
+#[test]
+fn accumulation_bias_against_forward() {
+    let (mean, _) = accumulation_bias(crate::render::workarounds::Workarounds::ALL);
     // Measured −0.0007 with four accumulators; one accumulator gave −0.0016 (module docs).
     assert!(mean.abs() <= 0.0012, "accumulation bias {mean:.5}");
+}
+
+/// Without `multipass_accumulators` the lights add straight into HDR: on a truncating adapter
+/// (lavapipe) darker than with the accumulators, within the bias the truncation explains.
+#[test]
+fn without_accumulators_the_bias_is_the_blend_truncation() {
+    use crate::render::workarounds::Workarounds;
+    let (with, _) = accumulation_bias(Workarounds::ALL);
+    let (without, truncates) = accumulation_bias(Workarounds::NONE);
+    // Measured on lavapipe: −0.0016 (docs/driver-workarounds.md); an adapter that rounds
+    // blends to nearest has no bias to speak of.
+    assert!(
+        without.abs() <= 0.0025,
+        "bias without accumulators {without:.5}"
+    );
+    if truncates {
+        assert!(without < with, "{without:.5} vs {with:.5}");
+    } else {
+        assert!(without.abs() <= 0.0012, "bias {without:.5}");
+    }
 }
 
 #[test]

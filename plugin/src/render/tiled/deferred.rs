@@ -25,6 +25,8 @@ struct Textures {
     size: (u32, u32),
     base: wgpu::TextureView,
     normal: wgpu::TextureView,
+    /// The compute pass's output (bound through the groups below).
+    lit: wgpu::Texture,
     /// The bind groups: compute group 2 (reads the HDR target it was made for) and the copy's.
     hdr: wgpu::Texture,
     shade_group: wgpu::BindGroup,
@@ -94,6 +96,20 @@ fn shade_kinds(kinds: LightKinds) -> LightKinds {
 }
 
 impl TiledDeferredMode {
+    /// The G-buffer and the lit texture, once a frame was drawn.
+    pub fn screen_textures(&self) -> Vec<wgpu::Texture> {
+        self.textures
+            .iter()
+            .flat_map(|t| {
+                [
+                    t.base.texture().clone(),
+                    t.normal.texture().clone(),
+                    t.lit.clone(),
+                ]
+            })
+            .collect()
+    }
+
     /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
     pub fn eval_counter(&self) -> &stages::EvalCounter {
         &self.counter
@@ -432,6 +448,7 @@ impl TiledDeferredMode {
             size,
             base,
             normal,
+            lit: lit.texture().clone(),
             hdr: ctx.targets.hdr.clone(),
             shade_group,
             blit_group,

@@ -1,0 +1,84 @@
+//! The driver workarounds (`antumbra::render::workarounds`) both ways on the test adapter.
+//! On lavapipe, whose f16 blends truncate, the probe turns them on, so the shared renderer of
+//! `every_mode_matches_forward_*` tests the workaround paths with today's bounds; here they
+//! are forced off: Deferred without its remainder target and multi-pass without accumulators
+//! must still match Forward, within what the measured truncation explains.
+
+use super::*;
+use antumbra::render::workarounds::{BlendProbe, Workarounds};
+use antumbra::render::{HdrImage, Renderer};
+
+/// FLIP mean / HDR rel p99 against Forward with the workarounds off. Measured on lavapipe
+/// (truncating blends, `docs/driver-workarounds.md`): see the table there; the bounds leave
+/// ~25 % of room above the worst of showcase and many_lights_256.
+const NO_WORKAROUND_MAX_FLIP_MEAN: f32 = 0.0075;
+const NO_WORKAROUND_MAX_HDR_REL_P99: f32 = 0.01;
+
+fn hdr(r: &mut Renderer, world: &mut World, schedule: &mut Schedule, mode: RenderMode) -> HdrImage {
+    schedule.run(world);
+    let size = world.resource::<ViewportSize>().0;
+    r.set_mode(mode);
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
+    r.read_hdr().expect("hdr readback")
+}
+
+#[test]
+fn without_workarounds_deferred_and_multi_pass_match_forward() {
+    let mut r = Renderer::headless().expect("adapter");
+    r.set_workarounds(Workarounds::NONE);
+    let mut failures = Vec::new();
+    let scenes = [
+        ("showcase", load_scene("showcase.ron", UVec2::new(256, 192))),
+        (
+            "many_lights_256",
+            many_lights_world(256, UVec2::new(256, 144)),
+        ),
+    ];
+    for (scene, (mut world, mut schedule)) in scenes {
+        let forward = hdr(&mut r, &mut world, &mut schedule, RenderMode::Forward);
+        for mode in [RenderMode::Deferred, RenderMode::ForwardMultiPass] {
+            let test = hdr(&mut r, &mut world, &mut schedule, mode);
+            let size = world.resource::<ViewportSize>().0;
+            let exposure = world.resource::<ExtractedView>().exposure;
+            let c = metrics::compare(
+                size.x,
+                size.y,
+                &forward.rgb,
+                &test.rgb,
+                &CompareOptions::new(exposure),
+            );
+            println!(
+                "{scene} mode={mode} workarounds=off flip_mean={:.5} hdr_rel_p99={:.5} bytes_per_px={}",
+                c.flip_mean,
+                c.hdr_rel_p99,
+                r.screen_bytes_per_px()
+            );
+            if c.flip_mean > NO_WORKAROUND_MAX_FLIP_MEAN
+                || c.hdr_rel_p99 > NO_WORKAROUND_MAX_HDR_REL_P99
+                || !c.flip_mean.is_finite()
+            {
+                failures.push(format!("{scene} {mode}: {c:?}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The probe keeps the workarounds exactly where blends truncate; lavapipe's do.
+#[test]
+fn the_probe_keeps_the_workarounds_where_blends_truncate() {
+    let r = Renderer::headless().expect("adapter");
+    let info = r.context.as_ref().expect("own device").adapter.get_info();
+    let probe: BlendProbe = r.blend_probe().expect("the probe ran");
+    println!("{info:?}: {probe:?}");
+    if std::env::var(antumbra::render::workarounds::ENV).is_err() {
+        assert_eq!(r.workarounds(), Workarounds::from_probe(&probe));
+    }
+    if info.driver.contains("llvmpipe") || info.name.contains("llvmpipe") {
+        assert!(
+            probe.truncates(),
+            "lavapipe's f16 blends truncate: {probe:?}"
+        );
+    }
+}

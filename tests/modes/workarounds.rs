@@ -9,8 +9,10 @@ use antumbra::render::workarounds::{BlendProbe, Workarounds};
 use antumbra::render::{HdrImage, Renderer};
 
 /// FLIP mean / HDR rel p99 against Forward with the workarounds off. Measured on lavapipe
-/// (truncating blends, `docs/driver-workarounds.md`): see the table there; the bounds leave
-/// ~25 % of room above the worst of showcase and many_lights_256.
+/// (truncating blends): showcase deferred 0.0035 / 0.0012, multi-pass 0.0033 / 0.0012;
+/// many_lights_256 deferred 0.0059 / 0.0041, multi-pass 0.0056 / 0.0039 (with them on
+/// 0.0020 / 0.0008 and 0.0035 / 0.0016, under `MAX_FLIP_MEAN`). The FLIP bound is the worst
+/// plus ~25 %.
 const NO_WORKAROUND_MAX_FLIP_MEAN: f32 = 0.0075;
 const NO_WORKAROUND_MAX_HDR_REL_P99: f32 = 0.01;
 

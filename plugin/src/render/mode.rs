@@ -63,7 +63,8 @@ impl RenderMode {
     /// Visible-light count from which `Auto` takes `TiledForward` instead of `Clustered`: the
     /// wall-time crossover of `bench modes` (GPU plus clustered's CPU light assignment, which
     /// grows with the list entries) lies between 2048 and 4096 lights; this is their geometric
-    /// mean, rounded (`docs/performance.md`).
+    /// mean, rounded (`docs/performance.md`). Both thresholds are lavapipe's crossovers, used
+    /// for every adapter until measured on others (`docs/driver-workarounds.md`).
     pub const AUTO_TILED_LIGHTS: usize = 3000;
 
     /// The concrete mode `Auto` stands for with `visible_lights` lights.

@@ -3,15 +3,15 @@
 //! Each module's own `//!` says what it checks and against what; shared helpers live in
 //! the `antumbra_tests` library (`common/mod.rs`).
 
-mod accuracy;
 mod analytic;
+mod shading_mirror;
+mod ibl_mirror;
 mod environment_specular;
 mod golden;
-mod ibl_mirror;
-mod material_maps;
+mod accuracy;
 mod modes;
-mod robust;
-mod shading_mirror;
+mod tiled_oracle;
 mod shadows;
 mod shaping;
-mod tiled_oracle;
+mod robust;
+mod material_maps;

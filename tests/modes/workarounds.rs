@@ -64,6 +64,28 @@ fn without_workarounds_deferred_and_multi_pass_match_forward() {
             }
         }
     }
+    // Multi-pass with MSAA straight into the multisampled HDR target.
+    let (mut world, mut schedule) = load_scene("showcase.ron", UVec2::new(256, 192));
+    r.set_msaa(4).expect("forward takes MSAA");
+    let forward = hdr(&mut r, &mut world, &mut schedule, RenderMode::Forward);
+    let multipass = hdr(
+        &mut r,
+        &mut world,
+        &mut schedule,
+        RenderMode::ForwardMultiPass,
+    );
+    let exposure = world.resource::<ExtractedView>().exposure;
+    let opts = CompareOptions::new(exposure);
+    let c = metrics::compare(256, 192, &forward.rgb, &multipass.rgb, &opts);
+    println!(
+        "showcase msaa=4 mode=forward-multi-pass workarounds=off flip_mean={:.5} hdr_rel_p99={:.5}",
+        c.flip_mean, c.hdr_rel_p99
+    );
+    // HDR + depth and their 4× twins, no accumulators: the frame was drawn multisampled.
+    assert_eq!(r.screen_bytes_per_px(), 60.0);
+    if c.flip_mean > NO_WORKAROUND_MAX_FLIP_MEAN || c.hdr_rel_p99 > NO_WORKAROUND_MAX_HDR_REL_P99 {
+        failures.push(format!("showcase msaa forward-multi-pass: {c:?}"));
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

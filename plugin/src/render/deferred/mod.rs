@@ -13,7 +13,7 @@
 //! | RT1 | `Rgba16Float` | octahedral world normal xy, perceptual roughness, reflectance (its sign: receives shadows, `receives.inc.wgsl`) | 8 |
 //! | depth | `Depth32Float` (shared) | reverse-Z depth; world position from `world_from_clip` | 4 |
 //! | HDR | `Rgba16Float` (shared) | MRT 2: exposed emitted + ambient radiance, then + lights | 8 |
-//! | remainder | `Rgba16Float` | MRT 3: the split sums' small parts (`split_sum.inc.wgsl`) | 8 |
+//! | remainder | `Rgba16Float` | MRT 3: the split sums' small parts (`split_sum.inc.wgsl`); only with `Workarounds::deferred_remainder` | 8 |
 //!
 //! 20 B/px of G-buffer proper (RT0 + RT1 + depth) + 8 B/px remainder; the G-buffer pass writes
 //! 36 B/px, each light fragment reads 20 B/px and blends 16. The remainder target (and the

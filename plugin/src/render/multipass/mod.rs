@@ -466,10 +466,10 @@ impl ForwardMultiPassMode {
     ///    `light mod 4`, depth `Equal`, no write (multisampled with MSAA);
     /// 3. `resolve`: the accumulators' sum into HDR (with MSAA per sample, into the MSAA HDR
     ///    target resolved into HDR);
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     ///
     /// Without `Workarounds::multipass_accumulators` the one "accumulator" is the HDR target
     /// (through the MSAA target with MSAA) and there is no `resolve`.
-    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_pairs(ctx);
         let samples = ctx.msaa_samples;

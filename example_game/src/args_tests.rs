@@ -46,6 +46,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("sh-info", &[]),
     ("stress", &["quick", "mode", "soak"]),
     ("fuzz", &["count", "seed"]),
+    ("memory", &["size"]),
 ];
 
 #[test]

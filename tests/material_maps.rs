@@ -136,7 +136,7 @@ fn emissive_texture_shows_its_value_times_strength() {
         Transform::default(),
     );
     let img = render_hdr(&mut world, &mut schedule);
-    let decode = |v: u8| antumbra::reference::srgb_decode(v as f32 / 255.0);
+    let decode = |v: u8| antumbra::shading::srgb_decode(v as f32 / 255.0);
     let expected = Vec3::new(decode(188), decode(128) * 0.5, decode(64)) * strength;
     let got = centre_mean(&img, 8);
     let err = ((got - expected).abs() / expected).max_element();

@@ -349,7 +349,8 @@ fn a_bad_cookie_file_names_the_file() {
 /// at 64 rays on this 14-triangle scene.
 #[test]
 fn irradiance_volume_bakes_reloads_and_matches_the_reference() {
-    use antumbra::irradiance::{IrradianceVolume, bake, file};
+    use antumbra::irradiance::{IrradianceVolume, file};
+    use antumbra::reference::bake;
     let (mut world, mut schedule) = floor_world(8.0);
     let red = Material {
         base_color: Vec4::new(0.9, 0.1, 0.1, 1.0),

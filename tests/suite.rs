@@ -3,15 +3,16 @@
 //! Each module's own `//!` says what it checks and against what; shared helpers live in
 //! the `antumbra_tests` library (`common/mod.rs`).
 
-mod analytic;
-mod shading_mirror;
-mod ibl_mirror;
-mod environment_specular;
-mod golden;
 mod accuracy;
+mod analytic;
+mod environment_specular;
+mod features;
+mod golden;
+mod ibl_mirror;
+mod material_maps;
 mod modes;
-mod tiled_oracle;
+mod robust;
+mod shading_mirror;
 mod shadows;
 mod shaping;
-mod robust;
-mod material_maps;
+mod tiled_oracle;

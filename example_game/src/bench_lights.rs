@@ -417,7 +417,8 @@ fn volume_transform() -> Transform {
 
 /// Bakes the benchmark's volume with a progress bar and reports its cost per probe.
 fn bake_bench_volume(env: &EnvironmentLight) -> Result<Volume, String> {
-    use antumbra::irradiance::{IrradianceVolume, bake};
+    use antumbra::irradiance::IrradianceVolume;
+    use antumbra::reference::bake;
     let scene = gi_scene(env)?;
     let res = glam::UVec3::new(4, 3, 4);
     let bar = indicatif::ProgressBar::new((res.x * res.y * res.z) as u64);
@@ -449,7 +450,8 @@ fn bake_bench_volume(env: &EnvironmentLight) -> Result<Volume, String> {
 /// Irradiance from volumes of several probe spacings vs probes baked directly at the same
 /// points (both from the reference), mean and max relative to the mean exact value.
 fn spacing_table(env: &EnvironmentLight) -> Result<(), String> {
-    use antumbra::irradiance::{FrameVolumes, IrradianceVolume, bake};
+    use antumbra::irradiance::{FrameVolumes, IrradianceVolume};
+    use antumbra::reference::bake;
     let scene = gi_scene(env)?;
     let bvh = antumbra::reference::SceneBvh::build(&scene.triangles);
     let options = ReferenceOptions {

@@ -64,7 +64,7 @@ impl Game {
 
     /// Loads a RON scene file. Errors carry file:line:column and the field.
     pub fn load(scene: &Path, size: UVec2, animate: bool) -> Result<Self, String> {
-        use antumbra::scene::watch::with_position;
+        use antumbra::scene::with_position;
         let text = std::fs::read_to_string(scene)
             .map_err(|e| format!("{}: cannot read scene: {e}", scene.display()))?;
         let (origin, root) = (scene.display().to_string(), assets_root(scene));

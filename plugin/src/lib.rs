@@ -19,6 +19,14 @@
 //! schedule.run(&mut world);
 //! // renderer.render_world(&mut world, &target_view)?;
 //! ```
+//!
+//! # Runtime and lab
+//!
+//! The runtime (components, systems, `render`, `environment`, `irradiance` volumes, `shading`)
+//! is always built. The lab and the tools sit above it behind cargo features and depend on it,
+//! never the other way round: `scene` (RON + glTF loaders, default), `hot-reload`
+//! (`scene::watch`), `reference` (the CPU reference renderer and the irradiance bake),
+//! `metrics` (FLIP, PSNR and HDR error of an image against the reference) and `inspector`. See `docs/cargo-features.md`.
 
 // ECS queries with filters are naturally long types; naming each one would hide what it reads.
 #![allow(clippy::type_complexity)]
@@ -32,13 +40,17 @@ pub mod inspector;
 pub mod irradiance;
 pub mod light;
 pub mod mesh;
+#[cfg(feature = "metrics")]
 pub mod metrics;
 pub mod photometry;
+#[cfg(feature = "reference")]
 pub mod reference;
 pub mod render;
+#[cfg(feature = "scene")]
 pub mod scene;
 pub mod shading;
 pub mod shadow;
+pub mod shared;
 pub mod stats;
 pub mod surface;
 pub mod transform;

@@ -35,7 +35,8 @@ mod shadows_ui;
 pub mod shaping_ui;
 pub mod world;
 
-#[cfg(test)]
+// The snapshot is compared with FLIP.
+#[cfg(all(test, feature = "metrics"))]
 mod snapshot_tests;
 #[cfg(test)]
 mod tests;

@@ -398,7 +398,7 @@ fn start_bake(world: &mut World, s: &mut ShapingUi, e: Entity) {
         let progress = move |n: u32, _total: u32| {
             counter.fetch_max(n, Ordering::Relaxed);
         };
-        let (probes, _) = crate::irradiance::bake::bake_volume(
+        let (probes, _) = crate::reference::bake::bake_volume(
             &scene,
             glam::Mat4::from(g.0),
             volume.resolution,

@@ -3,7 +3,8 @@
 //!
 //! Consumes `IrradianceVolume` components (the box is the entity's transform applied to the
 //! unit cube [−½, ½]³; probes sit on a `resolution` grid from corner to corner) and their
-//! baked [`VolumeProbes`] (see [`bake`] and the file format in [`file`](mod@file)); produces the
+//! baked [`VolumeProbes`] (loaded from the file format in [`file`](mod@file), or baked by
+//! `reference::bake` with the `reference` feature); produces the
 //! frame's volume list ([`FrameVolumes`], GPU structs [`GpuIrradianceVolume`]) and
 //! [`volume_irradiance`], the one function the GPU (`render/shaping/shaping.inc.wgsl`) and
 //! the CPU reference evaluate.
@@ -23,9 +24,7 @@
 //!    Ramamoorthi & Hanrahan's c1..c5 quadratic form (`Sh9::irradiance`), blended with the
 //!    normalised weights. A Lambertian surface reflects `diffuse_colour · E / π`.
 
-pub mod bake;
 pub mod file;
-pub mod rebake;
 
 use std::sync::Arc;
 
@@ -34,7 +33,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, UVec3, Vec3};
 
 use crate::environment::Sh9;
-use crate::light::shaping::Shared;
+use crate::shared::Shared;
 use crate::transform::GlobalTransform;
 
 /// Most volumes one frame uses (the uniform's array size). Must match shaping.inc.wgsl.

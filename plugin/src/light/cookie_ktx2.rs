@@ -74,7 +74,7 @@ pub fn decode(bytes: &[u8], kind: CookieKind) -> Result<Vec<(u32, u32, Vec<Vec4>
             Vec4::new(b[0] as f32, b[1] as f32, b[2] as f32, b[3] as f32) / 255.0
         }),
         Some(F::R8G8B8A8_SRGB) => (4, |b| {
-            let c = |v: u8| crate::reference::srgb_decode(v as f32 / 255.0);
+            let c = |v: u8| crate::shading::srgb_decode(v as f32 / 255.0);
             Vec4::new(c(b[0]), c(b[1]), c(b[2]), b[3] as f32 / 255.0)
         }),
         Some(F::R16G16B16A16_SFLOAT) => (8, |b| {

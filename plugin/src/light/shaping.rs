@@ -54,27 +54,7 @@ pub const COOKIE_SIZE: u32 = 128;
 /// Mip levels of a cookie layer (128 → 1).
 pub const COOKIE_LEVELS: u32 = COOKIE_SIZE.ilog2() + 1;
 
-/// An `Arc` compared by identity: frame resources hold large shared tables, and "changed"
-/// means "another table", never a deep comparison.
-#[derive(Debug)]
-pub struct Shared<T>(pub Arc<T>);
-
-impl<T> Clone for Shared<T> {
-    fn clone(&self) -> Self {
-        Shared(self.0.clone())
-    }
-}
-impl<T> PartialEq for Shared<T> {
-    fn eq(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.0, &other.0)
-    }
-}
-impl<T> std::ops::Deref for Shared<T> {
-    type Target = T;
-    fn deref(&self) -> &T {
-        &self.0
-    }
-}
+pub use crate::shared::Shared;
 
 /// How a [`LightProfile`] sets the light's intensity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -341,7 +321,7 @@ fn decode_image_cookie(bytes: &[u8]) -> Result<(u32, u32, Vec<Vec4>), String> {
         if linear {
             c
         } else {
-            crate::reference::srgb_decode(c)
+            crate::shading::srgb_decode(c)
         }
     };
     let texels = rgba

@@ -1,4 +1,5 @@
 //! Image error metrics: how far a rendered image is from the reference.
+//! Feature `metrics` (nv-flip builds FLIP's C++ source); the runtime never depends on it.
 //!
 //! Consumes two linear-RGB radiance images in nits (row-major, top row first; usually the
 //! `reference::ReferenceImage` and a GPU readback), the camera's exposure, and optionally an

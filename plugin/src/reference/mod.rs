@@ -24,6 +24,9 @@
 //! need no conversion. Shadow rays dominate the cost, and any-hit traversal
 //! (`ray_traverse_miss`) stops at the first occluder.
 //!
+//! The irradiance-volume bake traces with it: [`bake`] (one volume's probes) and [`rebake`]
+//! (only the volumes a change touches). Feature `reference`; the runtime never depends on it.
+//!
 //! ```no_run
 //! # use bevy_ecs::prelude::*;
 //! # let mut world = World::new();
@@ -32,7 +35,9 @@
 //! # Ok::<(), antumbra::reference::ReferenceError>(())
 //! ```
 
+pub mod bake;
 mod bvh;
+pub mod rebake;
 mod sampling;
 mod scene;
 mod trace;
@@ -44,7 +49,7 @@ pub use bvh::{Hit, SceneBvh};
 pub use sampling::Pcg32;
 pub use scene::{
     ReferenceCamera, ReferenceDraw, ReferenceError, ReferenceLight, ReferenceLightKind,
-    ReferenceScene, ReferenceTriangle, sample_bilinear, srgb_decode,
+    ReferenceScene, ReferenceTriangle, sample_bilinear,
 };
 pub use trace::{
     diffuse_irradiance, direct_light, light_visibility, primary_ray, shape_factor, trace,

@@ -23,6 +23,7 @@ use crate::light::{
     SpotMode,
 };
 use crate::mesh::{MeshData, MeshId, MeshStore, TextureData, TextureId, TextureStore};
+use crate::shading::srgb_decode;
 use crate::shadow::{NotShadowCaster, NotShadowReceiver};
 use crate::transform::GlobalTransform;
 
@@ -462,17 +463,6 @@ fn connected_surfaces(mesh: &MeshData) -> Vec<u32> {
             dense[root]
         })
         .collect()
-}
-
-/// sRGB EOTF (encoded → linear), the exact inverse of `shading::srgb_encode`. `shading` has no
-/// decode because the GPU decodes in the texture unit (`Rgba8UnormSrgb`); the reference needs
-/// it for base-colour textures and tabulates the 256 possible 8-bit inputs.
-pub fn srgb_decode(x: f32) -> f32 {
-    if x <= 0.040_45 {
-        x / 12.92
-    } else {
-        ((x + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 fn srgb_lut() -> &'static [f32; 256] {

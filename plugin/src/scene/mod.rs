@@ -1,4 +1,5 @@
 //! Scenes: a RON scene format, its loader, glTF import and the benchmark scene generator.
+//! Feature `scene` (on by default); the file watcher `watch` needs `hot-reload`.
 //!
 //! Consumes RON text (or a file) plus an assets root; produces a validated [`SceneDesc`], and
 //! from it entities and store entries in a `World` ([`spawn_scene`] → [`SpawnedScene`]).
@@ -63,7 +64,7 @@
 //! Every file path in a scene (glTF `path`, `base_color_texture`, cookie and profile `path`,
 //! the environment's `path`, a volume's `file`) is relative to one folder, the *assets root*:
 //! - [`load_scene_file`] and the example game (which passes the same folder to
-//!   [`spawn_scene`] and [`HotReload`]): the scene file's own folder ([`scene_assets_root`]);
+//!   [`spawn_scene`] and `HotReload`): the scene file's own folder ([`scene_assets_root`]);
 //!   so `assets/scenes/showcase.ron` names `../models/pillar.glb`.
 //! - [`load_scene_file_in`] and [`load_scene_str`]: the root the caller passes.
 //!
@@ -90,6 +91,7 @@ mod many_lights;
 mod shaping;
 mod spawn;
 mod validate;
+#[cfg(feature = "hot-reload")]
 pub mod watch;
 
 #[cfg(test)]
@@ -116,6 +118,7 @@ pub use format::*;
 pub use many_lights::{MANY_LIGHTS_EV100, many_lights_scene};
 pub use spawn::{SpawnedScene, despawn_scene, spawn_scene};
 pub use validate::validate_scene;
+#[cfg(feature = "hot-reload")]
 pub use watch::{HotReload, ReloadEvent, SceneWatcher};
 
 /// Why a scene could not be loaded or spawned. `origin` (the scene file name) is empty for
@@ -263,6 +266,13 @@ impl fmt::Display for SceneError {
 }
 
 impl std::error::Error for SceneError {}
+
+/// The error as `file:line:column: …`: syntax errors carry their position; a bad value or file
+/// is located by its field's path in `text` ([`SceneError::located`], structural); `file: …`
+/// only where nothing of the path is written.
+pub fn with_position(text: &str, origin: &str, e: &SceneError) -> String {
+    e.clone().with_origin(origin).located(text).to_string()
+}
 
 fn ron_options() -> ron::Options {
     ron::Options::default()

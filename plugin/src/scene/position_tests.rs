@@ -32,7 +32,7 @@ fn refusal(marked: &str) -> (SceneError, String, (usize, usize)) {
             Ok(_) => panic!("accepted:\n{text}"),
         },
     };
-    let msg = watch::with_position(&text, "test.ron", &err);
+    let msg = super::with_position(&text, "test.ron", &err);
     assert_eq!(msg, err.to_string(), "already located");
     (err, msg, at)
 }

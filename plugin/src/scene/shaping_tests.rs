@@ -102,7 +102,7 @@ const BASE: &str = "(\n    camera: (look_at: (0, 1, 0)),\n";
 /// `with_position`'s message for `text`, which must fail validation or asset checks.
 fn positioned(text: &str) -> String {
     let err = load_scene_str(text, "test.ron", &assets_root()).unwrap_err();
-    watch::with_position(text, "test.ron", &err)
+    super::with_position(text, "test.ron", &err)
 }
 
 fn line_col(text: &str, needle: &str) -> (usize, usize) {
@@ -202,6 +202,7 @@ fn missing_or_mismatched_shaping_files_name_the_file() {
 /// `assets/scenes/shaping.irrvol` is the scene's volume baked with the CPU reference (one
 /// bounce + sky, 256 directions per probe): bake it again and compare. With
 /// `ANTUMBRA_REGENERATE_ASSETS=1` the bake is written to the file first.
+#[cfg(feature = "reference")]
 #[test]
 fn committed_shaping_volume_matches_a_bake() {
     // Without the volume's file (it is what this writes).
@@ -217,11 +218,11 @@ fn committed_shaping_volume_matches_a_bake() {
     spawn_scene(&mut world, &scene, &scenes_dir()).unwrap();
     schedule.run(&mut world);
     let reference = crate::reference::ReferenceScene::from_world(&mut world).unwrap();
-    let (probes, report) = crate::irradiance::bake::bake_volume(
+    let (probes, report) = crate::reference::bake::bake_volume(
         &reference,
         v.to_transform().to_affine().into(),
         glam::UVec3::new(v.resolution.0, v.resolution.1, v.resolution.2),
-        crate::irradiance::bake::BakeOptions {
+        crate::reference::bake::BakeOptions {
             directions: 256,
             samples_per_light: 1,
         },

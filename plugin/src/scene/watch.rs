@@ -26,7 +26,7 @@ use std::time::{Duration, Instant};
 use bevy_ecs::prelude::*;
 use notify::{EventKind, RecursiveMode, Watcher};
 
-use super::{SceneDesc, SceneError, SpawnedScene, despawn_scene, load_scene_str, spawn_scene};
+use super::{SceneDesc, SpawnedScene, despawn_scene, load_scene_str, spawn_scene, with_position};
 
 /// How long the file must be quiet before it is read: an editor's save is often several
 /// events (truncate, write, close, rename) and reading after the first may see half a file.
@@ -251,13 +251,6 @@ impl HotReload {
         self.error = Some(message.clone());
         ReloadEvent::Failed(message)
     }
-}
-
-/// The error as `file:line:column: …`: syntax errors carry their position; a bad value or file
-/// is located by its field's path in `text` ([`SceneError::located`], structural); `file: …`
-/// only where nothing of the path is written.
-pub fn with_position(text: &str, origin: &str, e: &SceneError) -> String {
-    e.clone().with_origin(origin).located(text).to_string()
 }
 
 #[cfg(test)]

@@ -283,6 +283,17 @@ pub fn srgb_encode(x: f32) -> f32 {
     }
 }
 
+/// sRGB EOTF (encoded \[0, 1\] → linear), the exact inverse of [`srgb_encode`]. The GPU decodes
+/// in the texture unit (`Rgba8UnormSrgb`); the CPU needs it for cookie images and the
+/// reference's base-colour textures.
+pub fn srgb_decode(x: f32) -> f32 {
+    if x <= 0.040_45 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 pub mod ibl;
 pub mod sanitize;
 

@@ -1,5 +1,7 @@
 //! naga validation of every clustered permutation, the params layout, the cluster capacity on
 //! the bench scene, and on the GPU: light and view changes show in the next frame.
+// The scene (and metrics) tests below need those features (`cargo test --workspace` has them).
+#![cfg_attr(not(all(feature = "scene", feature = "metrics")), allow(unused_imports))]
 
 use bevy_ecs::prelude::*;
 use glam::UVec2;
@@ -76,6 +78,7 @@ fn cluster_params_match_wgsl_layout() {
     );
 }
 
+#[cfg(feature = "scene")]
 /// The scenes of the mode tests: the showcase or `many_lights_scene(n)`.
 pub(crate) fn scene_world(many_lights: Option<usize>, size: UVec2) -> (World, Schedule) {
     let mut world = World::new();
@@ -94,6 +97,7 @@ pub(crate) fn scene_world(many_lights: Option<usize>, size: UVec2) -> (World, Sc
     (world, schedule)
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 /// Renders `scene` in `mode`, applies `change`, renders again with the mode's state kept (so
 /// its change detection is what gets tested) and compares that frame with Forward's.
 fn changed_frame_matches_forward(
@@ -147,6 +151,7 @@ fn changed_frame_matches_forward(
     (before, after)
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 /// The mode tests' light change (remove one, move one, add one), then a camera turn that
 /// keeps the visible lights (only the view changes).
 pub(crate) fn light_and_view_changes_match_forward(mode: RenderMode) {
@@ -180,11 +185,13 @@ pub(crate) fn light_and_view_changes_match_forward(mode: RenderMode) {
     assert!(before.rgb != after.rgb, "the turn changes the image");
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 #[test]
 fn clustered_shows_light_changes_in_the_next_frame() {
     light_and_view_changes_match_forward(RenderMode::Clustered);
 }
 
+#[cfg(feature = "scene")]
 /// The renderer's grid holds the benchmark's densest case without dropping a light: at
 /// N = 4096 on the many-lights scene at 960×540 (about 200 lights reach each floor point)
 /// no cluster reaches its capacity (512 lights) and the index list stays inside its budget.

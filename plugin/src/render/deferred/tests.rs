@@ -1,12 +1,18 @@
 //! Shader validation without a GPU (every permutation through naga), the volume meshes, and
 //! on the GPU: the camera inside light volumes matches Forward. Helpers are shared with
 //! deferred_lighting.
+// The scene-and-metrics tests below need both features (`cargo test --workspace` has them).
+#![cfg_attr(
+    not(all(feature = "scene", feature = "metrics")),
+    allow(unused_imports)
+)]
 
 use bevy_ecs::prelude::*;
 use glam::UVec2;
 
 use super::volumes::{LightVolumes, VolumeDraw};
 use super::*;
+#[cfg(all(feature = "scene", feature = "metrics"))]
 use crate::metrics::{self, CompareOptions};
 use crate::render::{RenderMode, Renderer};
 
@@ -69,10 +75,12 @@ fn every_light_volume_permutation_validates() {
     }
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 fn assets_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 fn render(
     r: &mut Renderer,
     world: &mut World,
@@ -88,6 +96,7 @@ fn render(
     r.read_hdr().expect("hdr")
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 /// The camera within every light's range and inside the cones of a narrow (pyramid) and a wide
 /// (sphere-bounded) spot, plus a hard spot edge across the floor: volumes seen from inside.
 const INSIDE_VOLUMES_RON: &str = r#"(
@@ -110,6 +119,7 @@ const INSIDE_VOLUMES_RON: &str = r#"(
     ],
 )"#;
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 /// `mode` against Forward with the camera inside light volumes, within FLIP mean / HDR p99.
 pub(crate) fn inside_volumes_match_forward(mode: RenderMode, max_flip: f32, max_p99: f32) {
     let size = UVec2::new(160, 120);
@@ -153,6 +163,7 @@ pub(crate) fn inside_volumes_match_forward(mode: RenderMode, max_flip: f32, max_
     );
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 #[test]
 fn deferred_camera_inside_volumes_matches_forward() {
     // Measured 0.0020 / 0.0008; the bounds are tests/modes.rs's for every mode but DL.

@@ -2,6 +2,7 @@
 //! inside light volumes matches Forward.
 
 use super::*;
+#[cfg(all(feature = "scene", feature = "metrics"))]
 use crate::render::RenderMode;
 use crate::render::deferred::tests::validate;
 use crate::render::deferred::volumes::VolumeDraw;
@@ -45,6 +46,7 @@ fn every_deferred_lighting_permutation_validates() {
     }
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 #[test]
 fn deferred_lighting_camera_inside_volumes_matches_forward() {
     // Measured 0.0055 / 0.0024 (metal tint at n·v, f16 truncation in the light buffer).

@@ -6,6 +6,7 @@ use glam::{Mat4, Vec3};
 use super::pairs::*;
 use super::*;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+#[cfg(feature = "scene")]
 use crate::render::RenderMode;
 use crate::render::clustered::tests::validate;
 
@@ -88,6 +89,7 @@ fn pairs_hold_each_light_touching_each_mesh() {
     assert_eq!(pairs, vec![[0, 0], [0, 1], [2, 0], [2, 3]]);
 }
 
+#[cfg(feature = "scene")]
 /// Four f16 accumulators keep lavapipe's truncating f16 blend from darkening the sum.
 #[test]
 fn accumulation_bias_against_forward() {
@@ -122,6 +124,7 @@ fn accumulation_bias_against_forward() {
     assert!(mean.abs() <= 0.0012, "accumulation bias {mean:.5}");
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 #[test]
 fn multipass_shows_light_changes_in_the_next_frame() {
     crate::render::clustered::tests::light_and_view_changes_match_forward(

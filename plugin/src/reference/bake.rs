@@ -16,9 +16,9 @@ use std::time::Instant;
 use glam::{Mat4, UVec3, Vec3};
 use rayon::prelude::*;
 
-use super::{VolumeProbes, probe_position};
+use super::{ReferenceOptions, ReferenceScene, SceneBvh, trace_radiance};
 use crate::environment::{Sh9, fibonacci_sphere, sh9_basis};
-use crate::reference::{ReferenceOptions, ReferenceScene, SceneBvh, trace_radiance};
+use crate::irradiance::{VolumeProbes, probe_position};
 
 #[derive(Clone, Copy, Debug)]
 pub struct BakeOptions {

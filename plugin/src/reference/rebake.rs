@@ -17,9 +17,9 @@
 
 use glam::{Mat4, Vec3};
 
-use super::VolumeProbes;
+use super::ReferenceScene;
 use super::bake::{BakeOptions, BakeReport, bake_volume};
-use crate::reference::ReferenceScene;
+use crate::irradiance::VolumeProbes;
 
 /// World-space bounds of something that changed.
 #[derive(Clone, Copy, Debug, PartialEq)]

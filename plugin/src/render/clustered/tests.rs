@@ -1,7 +1,10 @@
 //! naga validation of every clustered permutation, the params layout, the cluster capacity on
 //! the bench scene, and on the GPU: light and view changes show in the next frame.
-// The scene (and metrics) tests below need those features (`cargo test --workspace` has them).
-#![cfg_attr(not(all(feature = "scene", feature = "metrics")), allow(unused_imports))]
+// The scene-and-metrics tests below need both features (`cargo test --workspace` has them).
+#![cfg_attr(
+    not(all(feature = "scene", feature = "metrics")),
+    allow(unused_imports)
+)]
 
 use bevy_ecs::prelude::*;
 use glam::UVec2;

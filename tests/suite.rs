@@ -6,6 +6,7 @@
 mod accuracy;
 mod analytic;
 mod environment_specular;
+mod features;
 mod golden;
 mod ibl_mirror;
 mod material_maps;

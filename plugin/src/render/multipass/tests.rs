@@ -6,6 +6,7 @@ use glam::{Mat4, Vec3};
 use super::pairs::*;
 use super::*;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+#[cfg(feature = "scene")]
 use crate::render::RenderMode;
 use crate::render::clustered::tests::validate;
 
@@ -90,6 +91,7 @@ fn pairs_hold_each_light_touching_each_mesh() {
 
 /// Mean signed relative error of multi-pass against Forward on many_lights_256 (256×144),
 /// with the given workarounds, and whether this adapter's blends truncate (its probe).
+#[cfg(feature = "scene")]
 fn accumulation_bias(workarounds: crate::render::workarounds::Workarounds) -> (f64, bool) {
     use crate::render::clustered::tests::scene_world;
     let mut r = crate::render::Renderer::headless().unwrap();
@@ -124,6 +126,7 @@ fn accumulation_bias(workarounds: crate::render::workarounds::Workarounds) -> (f
 }
 
 /// Four f16 accumulators keep lavapipe's truncating f16 blend from darkening the sum.
+#[cfg(feature = "scene")]
 #[test]
 fn accumulation_bias_against_forward() {
     let (mean, _) = accumulation_bias(crate::render::workarounds::Workarounds::ALL);
@@ -133,6 +136,7 @@ fn accumulation_bias_against_forward() {
 
 /// Without `multipass_accumulators` the lights add straight into HDR: on a truncating adapter
 /// (lavapipe) darker than with the accumulators, within the bias the truncation explains.
+#[cfg(feature = "scene")]
 #[test]
 fn without_accumulators_the_bias_is_the_blend_truncation() {
     use crate::render::workarounds::Workarounds;
@@ -151,6 +155,7 @@ fn without_accumulators_the_bias_is_the_blend_truncation() {
     }
 }
 
+#[cfg(all(feature = "scene", feature = "metrics"))]
 #[test]
 fn multipass_shows_light_changes_in_the_next_frame() {
     crate::render::clustered::tests::light_and_view_changes_match_forward(

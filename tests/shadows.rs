@@ -18,6 +18,8 @@ use glam::{UVec2, Vec3, Vec4};
 
 #[path = "shadows/lean.rs"]
 mod lean;
+#[path = "shadows/mask.rs"]
+mod mask;
 #[path = "shadows/range.rs"]
 mod range;
 #[path = "shadows/techniques.rs"]

@@ -1,6 +1,7 @@
 //! `bench shadows --scene shadowed`: the shadow cost on shared/bench/shadowed-scene.md.
 //!
-//! (S, P) = (0,0), (4,0), (16,0), (4,4) (`--lights S,P` runs one), PCF 3×3, caching off then
+//! (S, P) = (0,0), (4,0), (16,0), (4,4) (`--lights S,P` runs one), PCF 3×3 (`--technique
+//! mask`: screen-space masks, half shadowed, from one `ImageMaskWriter` each), caching off then
 //! on, each with shadows off in the same run: 5 warm-up + 30 frames (`--quick`: 2 + 7), medians,
 //! one line each in the format. After each shadows-on line a `breakdown` line gives the
 //! median GPU ms of every pass of the same frames (`shadows`, `moments`, `forward`, …, and the
@@ -12,6 +13,7 @@
 use std::collections::BTreeMap;
 
 use antumbra::prelude::*;
+use antumbra::render::shadow::mask::ImageMaskWriter;
 use antumbra::render::{RenderMode, Renderer};
 use antumbra::shadow::{AtlasConfig, ShadowConfig};
 
@@ -94,10 +96,13 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     let mut r = Renderer::headless().map_err(|e| e.to_string())?;
     let mode = args.mode.unwrap_or(RenderMode::Forward);
     r.set_mode(mode);
-    let technique = ShadowTechnique::Pcf { kernel: 3 };
+    let technique = match args.technique.as_str() {
+        "mask" => ShadowTechnique::ScreenMask,
+        _ => ShadowTechnique::Pcf { kernel: 3 },
+    };
     let (warmup, frames) = if args.quick { (2, 7) } else { (5, 30) };
     println!(
-        "bench shadows --scene shadowed: adapter {} {}x{} mode {mode:?} technique {} (pcf 3x3), {warmup} warm-up + {frames} frames, medians",
+        "bench shadows --scene shadowed: adapter {} {}x{} mode {mode:?} technique {}, {warmup} warm-up + {frames} frames, medians",
         r.adapter_name(),
         TIME_SIZE.x,
         TIME_SIZE.y,
@@ -126,6 +131,9 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
             max_tile: 2048,
         };
         game.world.resource_mut::<ShadowConfig>().update_budget = u32::MAX;
+        if technique.uses_screen_mask() {
+            add_half_masks(&mut r, &mut game.world);
+        }
         for cache in [false, true] {
             game.world.resource_mut::<ShadowConfig>().static_caching = cache;
             let cache_word = if cache { "on" } else { "off" };
@@ -185,5 +193,18 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
             texels_rendered as f64 / 1e6
         );
     }
+    r.clear_shadow_mask_writers();
     Ok(())
+}
+
+/// One `ImageMaskWriter` per shadowed light: its left half shadowed.
+fn add_half_masks(r: &mut Renderer, world: &mut bevy_ecs::world::World) {
+    r.clear_shadow_mask_writers();
+    let mut q =
+        world.query_filtered::<bevy_ecs::entity::Entity, bevy_ecs::query::With<ShadowSettings>>();
+    for light in q.iter(world) {
+        r.add_shadow_mask_writer(Box::new(ImageMaskWriter::new(light, |x, _, w, _| {
+            if 2 * x < w { 0 } else { 255 }
+        })));
+    }
 }

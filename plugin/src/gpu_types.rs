@@ -85,9 +85,12 @@ pub const SHADOW_TECHNIQUE_ESM: u32 = 3;
 pub const SHADOW_TECHNIQUE_EVSM: u32 = 4;
 pub const SHADOW_TECHNIQUE_MSM: u32 = 5;
 pub const SHADOW_TECHNIQUE_PCSS: u32 = 6;
+/// Visibility from the screen-space shadow mask (layer in `GpuShadowLight::first_view`).
+pub const SHADOW_TECHNIQUE_MASK: u32 = 7;
 
 /// Shadow record of one `FrameLights` entry (48 bytes; storage array indexed like `lights`).
-/// `view_count == 0`: the light is not shadowed this frame (visibility 1, no lookup).
+/// `view_count == 0`: the light is not shadowed this frame (visibility 1, no lookup), unless
+/// `technique == SHADOW_TECHNIQUE_MASK` (visibility from its screen-mask layer).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuShadowLight {
@@ -99,7 +102,8 @@ pub struct GpuShadowLight {
     pub technique: u32,
     /// PCF kernel edge (odd); 1 for `Hard`; PCSS: filter taps.
     pub kernel: u32,
-    /// Index of the light's first view in the shadow view array.
+    /// Index of the light's first view in the shadow view array; `SHADOW_TECHNIQUE_MASK`:
+    /// the light's layer of the screen-space shadow mask.
     pub first_view: u32,
     /// 1 spot, 6 point (cube faces in `shadow::views::CUBE_FACES` order), N cascades.
     pub view_count: u32,

@@ -125,6 +125,23 @@ impl Renderer {
         self.shadow.atlas()
     }
 
+    /// Adds a pass that writes the screen-space shadow mask layers of `ScreenMask` lights
+    /// before lighting, every frame from the next one on, after the ones added before
+    /// (see `render::shadow::mask` for what it receives and must do).
+    pub fn add_shadow_mask_writer(&mut self, writer: Box<dyn shadow::mask::ShadowMaskWriter>) {
+        self.shadow.add_mask_writer(writer);
+    }
+
+    /// Removes every shadow mask writer: masked lights then read lit.
+    pub fn clear_shadow_mask_writers(&mut self) {
+        self.shadow.clear_mask_writers();
+    }
+
+    /// The screen-space shadow mask texture, while the last frame had masked lights (tests).
+    pub fn shadow_mask(&self) -> Option<&wgpu::Texture> {
+        self.shadow.mask()
+    }
+
     /// Shadow debug view (e.g. tint by cascade), every mode, from the next frame.
     pub fn set_shadow_debug(&mut self, debug: shadow::ShadowDebug) {
         self.shadow.set_debug(debug);

@@ -76,6 +76,12 @@ pub enum ShadowTechnique {
         filter_samples: u32,
         max_penumbra_texels: u32,
     },
+    /// Visibility from a per-light **screen-space mask** (`render::shadow::mask`): an R8 layer
+    /// at the render target's size, written each frame before lighting by the renderer's
+    /// registered mask writers (`Renderer::add_shadow_mask_writer`), read at the shaded
+    /// pixel. No shadow-map tiles. A layer no writer touches reads 1 (lit). Transparent
+    /// surfaces read 1 too (the mask describes the opaque surface behind them).
+    ScreenMask,
 }
 
 impl Default for ShadowTechnique {
@@ -95,7 +101,14 @@ impl ShadowTechnique {
             ShadowTechnique::Evsm { .. } => "evsm",
             ShadowTechnique::Msm { .. } => "msm",
             ShadowTechnique::Pcss { .. } => "pcss",
+            ShadowTechnique::ScreenMask => "mask",
         }
+    }
+
+    /// Does this light take its visibility from a screen-space mask instead of shadow maps
+    /// (no atlas tiles; a mask layer instead)?
+    pub fn uses_screen_mask(&self) -> bool {
+        matches!(self, ShadowTechnique::ScreenMask)
     }
 
     /// Does this technique render into the moment atlas (and so need a blur/resolve pass)?
@@ -123,6 +136,7 @@ impl ShadowTechnique {
                 max_penumbra_texels,
                 ..
             } => max_penumbra_texels + 1,
+            ShadowTechnique::ScreenMask => 0,
         }
     }
 
@@ -198,6 +212,7 @@ impl ShadowTechnique {
                 }
                 Ok(())
             }
+            ShadowTechnique::ScreenMask => Ok(()),
         }
     }
 }
@@ -431,6 +446,7 @@ mod tests {
                 filter_samples: 16,
                 max_penumbra_texels: 8,
             },
+            ShadowTechnique::ScreenMask,
         ] {
             t.validate().unwrap();
         }

@@ -130,7 +130,25 @@ pub struct ShadowedLight {
     pub technique: ShadowTechnique,
     pub bias: ShadowBias,
     /// Spot: 1; point: 6 cube faces (`views::CUBE_FACES` order); directional: the cascades.
+    /// Empty for screen-mask lights.
     pub views: Vec<ShadowView>,
+    /// The light's layer of the frame's screen-space shadow mask when its technique
+    /// [`uses_screen_mask`](ShadowTechnique::uses_screen_mask) ([`assign_mask_layers`]).
+    pub mask_layer: Option<u32>,
+}
+
+/// Gives each screen-mask light (in `lights` order) the next mask layer, 0, 1, …, and every
+/// other light none; returns the number of layers. Stable while the set of masked lights
+/// and their `FrameLights` order are.
+pub fn assign_mask_layers(lights: &mut [ShadowedLight]) -> u32 {
+    let mut next = 0;
+    for light in lights {
+        light.mask_layer = light.technique.uses_screen_mask().then(|| {
+            next += 1;
+            next - 1
+        });
+    }
+    next
 }
 
 /// What the shadow preparation did this frame.
@@ -170,6 +188,24 @@ pub struct FrameShadows {
     pub lowered: Vec<Lowered>,
     pub dropped: Vec<TileKey>,
     pub counts: ShadowCounts,
+}
+
+impl FrameShadows {
+    /// Layers of the frame's screen-space shadow mask (one per screen-mask light).
+    pub fn mask_layer_count(&self) -> u32 {
+        self.lights
+            .iter()
+            .filter_map(|l| l.mask_layer)
+            .max()
+            .map_or(0, |l| l + 1)
+    }
+
+    /// Whether any light needs a shadow lookup this frame (atlas views or a mask layer).
+    pub fn any_shadowed(&self) -> bool {
+        self.lights
+            .iter()
+            .any(|l| !l.views.is_empty() || l.mask_layer.is_some())
+    }
 }
 
 /// Last frame's state that makes tiles stable and caching possible (internal).

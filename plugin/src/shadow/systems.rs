@@ -216,7 +216,12 @@ pub fn prepare_shadow_views(
             kind,
             settings: *s,
             importance: light_importance(extent, view.position, view.fov_y_rad, s.priority),
-            views,
+            // Screen-mask lights ask the atlas for nothing.
+            views: if s.technique.uses_screen_mask() {
+                0
+            } else {
+                views
+            },
         });
     }
 
@@ -256,6 +261,20 @@ pub fn prepare_shadow_views(
                 view: v,
             })
             .collect();
+        if c.settings.technique.uses_screen_mask() {
+            // No atlas tiles: the layer comes from `assign_mask_layers` below.
+            light_shadow[c.frame_light] = Some(lights_out.len() as u32);
+            lights_out.push(ShadowedLight {
+                entity: c.entity,
+                frame_light: c.frame_light as u32,
+                kind: c.kind,
+                technique: c.settings.technique,
+                bias: c.settings.bias,
+                views: Vec::new(),
+                mask_layer: None,
+            });
+            continue;
+        }
         let Some(rects) = keys
             .iter()
             .map(|k| alloc.layout.rects.get(k).copied())
@@ -373,8 +392,10 @@ pub fn prepare_shadow_views(
             technique,
             bias: c.settings.bias.for_technique(&technique),
             views: views_out,
+            mask_layer: None,
         });
     }
+    assign_mask_layers(&mut lights_out);
 
     // 5. The update budget: views without content first (always), then the longest-waiting,
     // most important stale views.

@@ -404,3 +404,33 @@ fn casters_whose_shadow_reaches_no_receiver_are_left_out() {
         assert_eq!(casters.contains(&floor), floor_listed, "{technique:?}");
     }
 }
+
+#[test]
+fn screen_mask_lights_take_layers_and_no_atlas_tiles() {
+    let (mut world, mut schedule, cube) = setup();
+    spawn_cube(&mut world, cube, Vec3::ZERO);
+    let masked = |world: &mut World, at: Vec3| {
+        let e = spot_at(world, at);
+        world.get_mut::<ShadowSettings>(e).unwrap().technique = ShadowTechnique::ScreenMask;
+        e
+    };
+    let a = masked(&mut world, Vec3::new(-2.0, 5.0, 0.0));
+    let mapped = spot_at(&mut world, Vec3::new(0.0, 5.0, 0.0));
+    let b = masked(&mut world, Vec3::new(2.0, 5.0, 0.0));
+    schedule.run(&mut world);
+    let s = shadows(&world);
+    let by_entity = |e| s.lights.iter().find(|l| l.entity == e).expect("shadowed");
+    let layers: BTreeSet<u32> = [a, b]
+        .iter()
+        .map(|&e| {
+            let l = by_entity(e);
+            assert!(l.views.is_empty(), "a masked light has no atlas views");
+            l.mask_layer.expect("a masked light has a layer")
+        })
+        .collect();
+    assert_eq!(layers, BTreeSet::from([0, 1]));
+    assert_eq!(s.mask_layer_count(), 2);
+    let m = by_entity(mapped);
+    assert_eq!((m.views.len(), m.mask_layer), (1, None));
+    assert_eq!(world.resource::<ShadowCache>().tiles_allocated(), 1);
+}

@@ -49,6 +49,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 #if SHADOWS
     if gbuffer_receives(nr.w) && any(c > vec3<f32>(0.0)) {
+        shadow_at_pixel(vec2<u32>(px));
         c *= shadow_factor(in.light, p, n);
     }
 #endif

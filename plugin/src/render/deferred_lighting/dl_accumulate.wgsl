@@ -96,6 +96,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 #if SHADOWS
     if gbuffer_receives(g.w) && (any(t.diffuse > vec3<f32>(0.0)) || any(t.specular > vec3<f32>(0.0))) {
+        shadow_at_pixel(vec2<u32>(px));
         let vis = shadow_factor(in.light, p, n);
         t = LightTerms(t.diffuse * vis, t.specular * vis);
     }

@@ -81,6 +81,7 @@ fn fs_light(in: MultiPassOut) -> Accumulate {
     let sp = surface(in);
 #if SHADOWS
     let receives = shadow_receives(in.draw);
+    shadow_at_pixel(vec2<u32>(in.clip.xy));
 #else
     let receives = false;
 #endif

@@ -67,7 +67,7 @@ fn shade_light_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
 // that light this pixel; the second loop evaluates only those, each with its lookup.
 fn shade_light_or_defer(i: u32, sp: SurfacePoint, receives: bool, deferred: ptr<function, u32>) -> vec3<f32> {
     let c = shade_light(lights[i], sp);
-    let shadowed = receives && shadow_light(i).view_count != 0u;
+    let shadowed = receives && shadow_is_shadowed(shadow_light(i));
     *deferred |= select(0u, 1u << i, shadowed && any(c > vec3<f32>(0.0)));
     return select(c, vec3<f32>(0.0), shadowed);
 }

@@ -22,6 +22,33 @@
 @group(3) @binding(6) var shadow_moment_atlas: texture_2d<f32>;
 @group(3) @binding(7) var shadow_sampler_moments: sampler;
 
+// Screen-space shadow masks (render/shadow/mask.rs): one R8Unorm layer per screen-mask light
+// at the render target's size, written before lighting (a 1×1×1 placeholder when no light is
+// masked). Read at the pixel the entry point set with `shadow_at_pixel`.
+@group(3) @binding(8) var shadow_mask: texture_2d_array<f32>;
+var<private> shadow_mask_pixel: vec2<u32>;
+// False until `shadow_at_pixel`: entry points that do not shade the depth buffer's surface
+// (the transparent pass) leave it unset, and masked lights read lit there.
+var<private> shadow_mask_on: bool;
+
+// The pixel whose mask texels masked lights read (fragment position or compute pixel).
+fn shadow_at_pixel(pixel: vec2<u32>) {
+    shadow_mask_pixel = pixel;
+    shadow_mask_on = true;
+}
+
+// V of a screen-mask light (`technique == SHADOW_TECHNIQUE_MASK`) from its layer.
+fn shadow_mask_visibility(layer: u32) -> f32 {
+    let px = min(shadow_mask_pixel, textureDimensions(shadow_mask) - vec2<u32>(1u));
+    let v = textureLoad(shadow_mask, px, layer, 0).r;
+    return select(1.0, v, shadow_mask_on);
+}
+
+// Whether the light has a visibility lookup: shadow-map views or a mask layer.
+fn shadow_is_shadowed(light: GpuShadowLight) -> bool {
+    return light.view_count != 0u || light.technique == SHADOW_TECHNIQUE_MASK;
+}
+
 const SHADOW_TABLE_RECORDS_PER_ROW: u32 = 512u;
 // GpuShadowLightRecord: GpuShadowLight (texels 0–4), then a copy of the GpuLight (5–8).
 const SHADOW_LIGHT_TEXELS: u32 = 9u;
@@ -199,7 +226,7 @@ fn shadow_view_index(light: GpuShadowLight, p: vec3<f32>) -> u32 {
 
 // V_L in [0, 1] of FrameLights entry `light_index` (Hard or Pcf) at world point p with unit
 // normal n, straight-line: one view, one coordinate, one filter. Unshadowed lights
-// (view_count 0) and points beyond every view read 1.
+// (view_count 0) and points beyond every view read 1; screen-mask lights read their layer.
 fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let light = shadow_light(light_index);
     let count = light.view_count;
@@ -222,7 +249,10 @@ fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let snapped = (floor(uv * shadow_globals.atlas_size) + 0.5) * texel;
     let kernel = select(light.kernel, 1u, hard);
     let vis = shadow_pcf(select(uv, snapped, hard), ndc.z, lo, hi, kernel);
-    return select(1.0, vis, covered && index < count);
+    let mapped = select(1.0, vis, covered && index < count);
+    // Screen-mask lights (no views): their layer (`first_view`) at this pixel.
+    let masked = light.technique == SHADOW_TECHNIQUE_MASK;
+    return select(mapped, shadow_mask_visibility(light.first_view), masked);
 }
 
 // What a light's radiance is multiplied by (no debug view in this build).
@@ -450,6 +480,9 @@ fn shadow_cube_face(d: vec3<f32>) -> u32 {
 // V_L in [0, 1] of FrameLights entry `light_index` at world point p with unit normal n.
 fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let light = shadow_light(light_index);
+    if light.technique == SHADOW_TECHNIQUE_MASK {
+        return shadow_mask_visibility(light.first_view);
+    }
     if light.view_count == 0u {
         return 1.0;
     }

@@ -9,6 +9,8 @@ const SHADOW_TECHNIQUE_ESM: u32 = 3u;
 const SHADOW_TECHNIQUE_EVSM: u32 = 4u;
 const SHADOW_TECHNIQUE_MSM: u32 = 5u;
 const SHADOW_TECHNIQUE_PCSS: u32 = 6u;
+// The screen-space shadow mask (layer in `first_view`, no views).
+const SHADOW_TECHNIQUE_MASK: u32 = 7u;
 
 const SHADOW_DEBUG_NONE: u32 = 0u;
 const SHADOW_DEBUG_CASCADES: u32 = 1u;

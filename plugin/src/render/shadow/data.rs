@@ -3,15 +3,16 @@
 //! Consumes `FrameShadows`, the frame's light and draw counts and the camera; produces one
 //! [`GpuShadowLight`] per `FrameLights` entry (indexed like `lights`), the flat
 //! [`GpuShadowView`] list (lights in `FrameShadows` order, views in each light's order), one
-//! receiver word per draw and the frame constants.
+//! receiver word per draw and the frame constants. A screen-mask light's record has
+//! `SHADOW_TECHNIQUE_MASK`, no views, and its mask layer in `first_view`.
 
 use glam::Vec3;
 
 use crate::camera::ExtractedView;
 use crate::gpu_types::{
     GpuShadowGlobals, GpuShadowLight, GpuShadowView, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT,
-    SHADOW_TECHNIQUE_ESM, SHADOW_TECHNIQUE_EVSM, SHADOW_TECHNIQUE_HARD, SHADOW_TECHNIQUE_MSM,
-    SHADOW_TECHNIQUE_PCF, SHADOW_TECHNIQUE_PCSS, SHADOW_TECHNIQUE_VSM,
+    SHADOW_TECHNIQUE_ESM, SHADOW_TECHNIQUE_EVSM, SHADOW_TECHNIQUE_HARD, SHADOW_TECHNIQUE_MASK,
+    SHADOW_TECHNIQUE_MSM, SHADOW_TECHNIQUE_PCF, SHADOW_TECHNIQUE_PCSS, SHADOW_TECHNIQUE_VSM,
 };
 use crate::light::FrameLights;
 use crate::shadow::{FrameShadows, MomentFormat, ShadowLightKind, ShadowTechnique};
@@ -74,6 +75,7 @@ pub fn gpu_technique(t: ShadowTechnique, f16_moments: bool) -> (u32, u32, [f32; 
                 blocker_samples.max(1) as f32,
             ],
         ),
+        ShadowTechnique::ScreenMask => (SHADOW_TECHNIQUE_MASK, 1, [0.0; 3]),
     }
 }
 
@@ -142,7 +144,8 @@ pub fn pack(
             },
             technique,
             kernel,
-            first_view: out.views.len() as u32,
+            // Screen-mask lights: `first_view` is the mask layer (no views).
+            first_view: light.mask_layer.unwrap_or(out.views.len() as u32),
             view_count: light.views.len() as u32,
             normal_offset_texels: light.bias.normal_offset_texels,
             param0,

@@ -70,7 +70,8 @@
 //!   `filter_samples` comparison taps over a disc of radius w/2 (≥ 1 texel).
 //! - One code path: the technique is a per-light uniform (`GpuShadowLight::technique`), so
 //!   the branches between techniques never diverge within a light, and no other mode needs a
-//!   new permutation: moments live in group 3 (bindings 6, 7).
+//!   new permutation: moments live in group 3 (bindings 6, 7), the screen-space masks of
+//!   `ScreenMask` lights at binding 8 ([`mask`]).
 //! - Debug: [`ShadowDebug::Cascades`] (`Renderer::set_shadow_debug`) tints directional
 //!   lights' contribution by cascade through `shadow_factor` (a uniform flag in the globals).
 //! - View choice: spot = its view; point = the cube face of the major axis of `p − light`;
@@ -110,6 +111,7 @@
 
 mod data;
 mod depth;
+pub mod mask;
 pub mod moments;
 mod resources;
 pub mod table;
@@ -271,6 +273,7 @@ pub struct ShadowStage {
     clear: Option<wgpu::RenderPipeline>,
     content: HashMap<TileKey, Content>,
     moments: moments::MomentStage,
+    masks: mask::MaskStage,
     debug: ShadowDebug,
     pcf_only: bool,
     pcf3: bool,
@@ -339,6 +342,7 @@ impl ShadowStage {
             clear: None,
             content: HashMap::new(),
             moments: moments::MomentStage::new(device),
+            masks: mask::MaskStage::new(device),
             debug: ShadowDebug::Off,
             pcf_only: true,
             pcf3: true,
@@ -411,7 +415,7 @@ impl ShadowStage {
         let Some(shadows) = ctx.input.shadows else {
             return false;
         };
-        if shadows.lights.iter().all(|l| l.views.is_empty()) {
+        if !shadows.any_shadowed() {
             return false;
         }
         let (device, queue) = (ctx.device, ctx.queue);
@@ -452,6 +456,7 @@ impl ShadowStage {
                     l.technique,
                     crate::shadow::ShadowTechnique::Hard
                         | crate::shadow::ShadowTechnique::Pcf { .. }
+                        | crate::shadow::ShadowTechnique::ScreenMask
                 )
             });
         self.pcf3 = shadows.lights.iter().all(|l| match l.technique {
@@ -464,7 +469,7 @@ impl ShadowStage {
         let shadowed: Vec<u32> = shadows
             .lights
             .iter()
-            .filter(|l| !l.views.is_empty())
+            .filter(|l| !l.views.is_empty() || l.mask_layer.is_some())
             .map(|l| l.frame_light)
             .collect();
         self.defer = self.defer_allowed
@@ -477,6 +482,9 @@ impl ShadowStage {
             moments::moment_format(techniques(), true) == Some(wgpu::TextureFormat::Rgba32Float);
         let mut regroup = self.sample_group.is_none();
         regroup |= self.moments.ensure(device, format, size, wants_f32);
+        regroup |= self
+            .masks
+            .ensure(device, ctx.size(), shadows.mask_layer_count());
 
         // 1. Sampling data, every frame (a few hundred bytes).
         let data = pack(
@@ -581,6 +589,8 @@ impl ShadowStage {
                 self.moments
                     .record(device, queue, encoder, &atlas.view, &jobs, timer);
         }
+        // 5. Screen-space masks: cleared to lit, then written by the mask writers.
+        self.masks.record(ctx, encoder, shadows);
         true
     }
 }

@@ -122,6 +122,7 @@ fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
         technique,
         bias: Default::default(),
         views,
+        mask_layer: None,
     };
     let shadows = FrameShadows {
         atlas_size: 256,
@@ -390,4 +391,66 @@ fn table_uploads_cover_every_record_once() {
         assert_eq!(next, records, "{writes:?}");
         assert!(writes.len() <= 2);
     }
+}
+
+#[test]
+fn screen_mask_lights_get_layers_in_order_and_pack_them() {
+    let light = |frame_light, technique| ShadowedLight {
+        entity: bevy_ecs::entity::Entity::from_raw_u32(frame_light + 1).unwrap(),
+        frame_light,
+        kind: ShadowLightKind::Spot,
+        technique,
+        bias: Default::default(),
+        views: Vec::new(),
+        // A stale layer is overwritten.
+        mask_layer: Some(9),
+    };
+    let mut lights = vec![
+        light(0, ShadowTechnique::ScreenMask),
+        light(1, ShadowTechnique::Hard),
+        light(2, ShadowTechnique::ScreenMask),
+    ];
+    assert_eq!(crate::shadow::assign_mask_layers(&mut lights), 2);
+    let layers: Vec<_> = lights.iter().map(|l| l.mask_layer).collect();
+    assert_eq!(layers, [Some(0), None, Some(1)]);
+    assert_eq!(crate::shadow::assign_mask_layers(&mut []), 0);
+    let shadows = FrameShadows {
+        lights,
+        light_shadow: vec![Some(0), Some(1), Some(2)],
+        ..Default::default()
+    };
+    assert_eq!(shadows.mask_layer_count(), 2);
+    assert!(shadows.any_shadowed());
+    let frame = FrameLights {
+        lights: vec![GpuLight::default(); 3],
+        ..Default::default()
+    };
+    let d = pack(
+        &shadows,
+        &frame,
+        0,
+        &ExtractedView::default(),
+        PackOptions::default(),
+    );
+    let record = |i: usize| {
+        (
+            d.lights[i].technique,
+            d.lights[i].first_view,
+            d.lights[i].view_count,
+        )
+    };
+    assert_eq!(record(0), (SHADOW_TECHNIQUE_MASK, 0, 0));
+    assert_eq!(record(2), (SHADOW_TECHNIQUE_MASK, 1, 0));
+    // The Hard light without views stays unshadowed: no mask, no views.
+    assert_eq!(record(1), (SHADOW_TECHNIQUE_HARD, 0, 0));
+    assert!(d.views.is_empty());
+    // Without any masked or mapped light there is nothing to look up.
+    let mut unmasked = vec![light(1, ShadowTechnique::Hard)];
+    crate::shadow::assign_mask_layers(&mut unmasked);
+    let none = FrameShadows {
+        lights: unmasked,
+        ..Default::default()
+    };
+    assert_eq!(none.mask_layer_count(), 0);
+    assert!(!none.any_shadowed());
 }

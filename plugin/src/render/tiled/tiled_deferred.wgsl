@@ -70,6 +70,9 @@ fn cs_shade(
 #endif
         let sp = gbuffer_surface(pixel, depth);
         let receives = gbuffer_receives(textureLoad(gbuffer_normal, pixel, 0).w);
+#if SHADOWS
+        shadow_at_pixel(pixel);
+#endif
         var c = vec3<f32>(0.0);
         for (var i = 0u; i < tile_params.first_punctual; i++) {
             c += shade_light_index(i, sp, receives);

@@ -33,6 +33,10 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     var color = unlit_radiance(sp);
 #if SHADOWS
     let receives = shadow_receives(in.draw);
+#if !TRANSPARENT
+    // Screen-mask lights read this pixel (the transparent pass leaves them lit).
+    shadow_at_pixel(vec2<u32>(in.clip.xy));
+#endif
 #else
     let receives = false;
 #endif

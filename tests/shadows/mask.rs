@@ -192,3 +192,100 @@ fn unwritten_mask_reads_lit() {
     let a = render(&mut r, RenderMode::Forward, &mut dark, &mut s_dark);
     assert!(mixed_error(&m, &a, &a).1 > 0.1);
 }
+
+/// A half-transparent pane over an (optional) floor under one sun; `sun` as in [`scene`].
+fn glass_scene(
+    floor: bool,
+    sun: Option<Option<ShadowSettings>>,
+) -> (World, Schedule, Option<Entity>) {
+    let (mut world, schedule) = world(MASK_SIZE);
+    if floor {
+        spawn_mesh(
+            &mut world,
+            primitives::plane(30.0, 30.0),
+            lambert(0.6),
+            Transform::default(),
+        );
+    }
+    let mut glass = lambert(0.8);
+    glass.base_color.w = 0.5;
+    glass.blend = true;
+    spawn_mesh(
+        &mut world,
+        primitives::plane(3.0, 3.0),
+        glass,
+        Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)),
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 6.0, 5.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let sun = sun.map(|settings| {
+        let light = DirectionalLight {
+            illuminance_lux: 200.0,
+            ..Default::default()
+        };
+        let at = Transform::looking_at(Vec3::new(2.0, 4.0, 1.5), Vec3::ZERO, Vec3::Y);
+        match settings {
+            Some(s) => world.spawn((light, at, s)).id(),
+            None => world.spawn((light, at)).id(),
+        }
+    });
+    (world, schedule, sun)
+}
+
+/// The transparent pass leaves masked lights unshadowed (the mask is the opaque surface's):
+/// under a mask of 0 everywhere, the floor gets nothing from the sun but the pane all of it,
+/// so (masked − sun-less) = (pane alone, sun − pane alone, no sun) = α × the pane's sun
+/// light, in every mode. Measured on lavapipe (2026-12), 96×64 (the pane 7 % of it): largest
+/// |Δ| relative to the pane's mean sun light 0.00000 in every mode (the same sums).
+#[test]
+fn transparent_surfaces_ignore_the_mask() {
+    let masked_settings = ShadowSettings {
+        technique: ShadowTechnique::ScreenMask,
+        ..Default::default()
+    };
+    let (mut masked, mut s_masked, sun) = glass_scene(true, Some(Some(masked_settings)));
+    let (mut dark, mut s_dark, _) = glass_scene(true, None);
+    let (mut pane_lit, mut s_pane_lit, _) = glass_scene(false, Some(None));
+    let (mut pane_dark, mut s_pane_dark, _) = glass_scene(false, None);
+    let mut r = renderer();
+    r.add_shadow_mask_writer(Box::new(ImageMaskWriter::new(
+        sun.expect("sun"),
+        |_, _, _, _| 0,
+    )));
+    let mut failures = Vec::new();
+    for mode in RenderMode::ALL {
+        let m = render(&mut r, mode, &mut masked, &mut s_masked);
+        let a = render(&mut r, mode, &mut dark, &mut s_dark);
+        let p1 = render(&mut r, mode, &mut pane_lit, &mut s_pane_lit);
+        let p0 = render(&mut r, mode, &mut pane_dark, &mut s_pane_dark);
+        let lum = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        for i in 0..m.rgb.len() {
+            want.push(lum(p1.rgb[i]) - lum(p0.rgb[i]));
+            got.push(lum(m.rgb[i]) - lum(a.rgb[i]));
+        }
+        let pane: Vec<f32> = want.iter().copied().filter(|&w| w > 0.0).collect();
+        let scale = pane.iter().sum::<f32>() / pane.len().max(1) as f32;
+        let max = got
+            .iter()
+            .zip(&want)
+            .map(|(g, w)| (g - w).abs() / scale.max(1e-12))
+            .fold(0.0, f32::max);
+        let coverage = pane.len() as f32 / want.len() as f32;
+        println!("transparent {mode:?}: pane {coverage:.3} of the image, max {max:.5}");
+        if coverage < 0.05 || max > TRANSPARENT_LIMIT {
+            failures.push(format!("{mode:?}: pane {coverage} max {max}"));
+        }
+    }
+    r.clear_shadow_mask_writers();
+    r.set_mode(RenderMode::Forward);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Largest |Δ| relative to the pane's mean sun light in [`transparent_surfaces_ignore_the_mask`].
+const TRANSPARENT_LIMIT: f32 = 0.005;

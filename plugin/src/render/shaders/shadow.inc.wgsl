@@ -229,6 +229,11 @@ fn shadow_view_index(light: GpuShadowLight, p: vec3<f32>) -> u32 {
 // (view_count 0) and points beyond every view read 1; screen-mask lights read their layer.
 fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let light = shadow_light(light_index);
+    // Screen-mask lights (no views): their layer (`first_view`) at this pixel. A uniform
+    // branch: GPUs skip the map lookup below; llvmpipe runs both sides (see `Cost`).
+    if light.technique == SHADOW_TECHNIQUE_MASK {
+        return shadow_mask_visibility(light.first_view);
+    }
     let count = light.view_count;
     let index = shadow_view_index(light, p);
     let vi = light.first_view + min(index, max(count, 1u) - 1u);
@@ -249,10 +254,7 @@ fn light_visibility(light_index: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let snapped = (floor(uv * shadow_globals.atlas_size) + 0.5) * texel;
     let kernel = select(light.kernel, 1u, hard);
     let vis = shadow_pcf(select(uv, snapped, hard), ndc.z, lo, hi, kernel);
-    let mapped = select(1.0, vis, covered && index < count);
-    // Screen-mask lights (no views): their layer (`first_view`) at this pixel.
-    let masked = light.technique == SHADOW_TECHNIQUE_MASK;
-    return select(mapped, shadow_mask_visibility(light.first_view), masked);
+    return select(1.0, vis, covered && index < count);
 }
 
 // What a light's radiance is multiplied by (no debug view in this build).

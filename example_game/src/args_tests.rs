@@ -34,7 +34,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("bench modes", &["quick", "mode", "lights", "size"]),
     (
         "bench shadows",
-        &["quick", "scene", "csv", "lights", "mode"],
+        &["quick", "scene", "csv", "lights", "mode", "technique"],
     ),
     ("bench hitch", &["mode", "size", "csv"]),
     (

@@ -37,6 +37,8 @@ pub mod atlas;
 pub mod cascades;
 mod components;
 pub mod importance;
+mod reach;
+mod refresh;
 mod systems;
 pub mod views;
 

@@ -1,4 +1,4 @@
-//! `prepare_shadow_views`: the one ECS system of the shadow module.
+//! `prepare_shadow_views`: the one ECS system of the shadow module, as its steps.
 //!
 //! Consumes `FrameLights` (which lights, in which order, and their GPU-ready position,
 //! direction, range and cone), `ShadowSettings` on those lights, `FrameDraws` + `MeshStore`
@@ -16,6 +16,8 @@ use glam::{DMat4, Mat4, Vec3};
 use super::atlas::{self, TileRequest};
 use super::cascades::{CascadeCamera, compute_cascades, fit_split_range};
 use super::importance::{LightExtent, desired_tile_size, light_importance};
+use super::reach::{shadow_reaches_a_receiver, visible_receiver_depths};
+use super::refresh::{Built, Changes, refresh_views, view_state};
 use super::views::{DepthBoxes, Frustum, point_views, spot_view, world_aabb};
 use super::*;
 use crate::camera::ExtractedView;
@@ -68,15 +70,6 @@ struct Geometry {
     cascade: Option<CascadeRange>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum State {
-    /// No valid content in the tile: always rendered.
-    Must,
-    /// Valid but outdated content: rendered within the budget.
-    Stale,
-    Clean,
-}
-
 /// Collects shadowed lights, allocates atlas tiles, computes every view, culls casters per
 /// view and decides which views to re-render. Runs in `AntumbraSystems::FramePrepared` after
 /// `cull_and_collect_lights` and `prepare_frame_draws`.
@@ -112,6 +105,182 @@ pub fn prepare_shadow_views(
     changed.extend(removed.1.read());
 
     // 1. World bounds of every draw; the casters' union bounds the cascades' depth range.
+    let DrawBounds {
+        bounds,
+        is_caster,
+        scene,
+        receives_shadow,
+    } = collect_draw_bounds(cache, &meshes, &draws, &markers.0, &markers.1);
+    let atlas_config = config.atlas.normalized();
+    if !view.valid {
+        cache.views.clear();
+        frame.set_if_neq(FrameShadows {
+            atlas_size: atlas_config.size,
+            atlas_extent: cache.extent,
+            light_shadow: vec![None; frame_lights.lights.len()],
+            receives_shadow,
+            ..Default::default()
+        });
+        return;
+    }
+
+    // 2. Shadowed lights in FrameLights order, with importance and desired tile size.
+    let (candidates, invalid) =
+        collect_candidates(&frame_lights, &settings, &changed_lights, &view);
+
+    // 3. Atlas tiles, keeping last frame's rects where sizes are unchanged.
+    let requests: Vec<TileRequest> = candidates
+        .iter()
+        .flat_map(|c| {
+            let size = desired_tile_size(c.settings.resolution, c.importance);
+            (0..c.views).map(move |v| TileRequest {
+                key: TileKey {
+                    light: c.entity,
+                    view: v,
+                },
+                size,
+                importance: c.importance,
+            })
+        })
+        .collect();
+    let alloc = atlas::allocate(&atlas_config, &requests, &cache.layout);
+    cache.layout = alloc.layout.clone();
+    let extent = atlas::texture_extent(&alloc.layout, &atlas_config, cache.extent);
+    cache.extent = extent;
+    let (atlas_w, atlas_h) = (extent[0] as f32, extent[1] as f32);
+
+    // 4. Views, casters and their state.
+    let cam = CascadeCamera::from_view(&view);
+    let receivers = visible_receiver_depths(&view, &cam, &bounds, &receives_shadow);
+    let mut lights_out: Vec<ShadowedLight> = Vec::new();
+    let mut light_shadow = vec![None; frame_lights.lights.len()];
+    let mut built: Vec<Built> = Vec::new();
+    let inputs = ViewInputs {
+        draws: &draws,
+        bounds: &bounds,
+        is_caster: &is_caster,
+        receives_shadow: &receives_shadow,
+        scene,
+        cam: &cam,
+        receivers,
+        atlas_px: (atlas_w, atlas_h),
+    };
+    for c in &candidates {
+        let changes = Changes {
+            static_caching: config.static_caching,
+            light_changed: changed_lights.contains(&c.entity),
+            drawables: &changed,
+        };
+        let keys: Vec<TileKey> = (0..c.views)
+            .map(|v| TileKey {
+                light: c.entity,
+                view: v,
+            })
+            .collect();
+        if c.settings.technique.uses_screen_mask() {
+            // No atlas tiles: the layer comes from `assign_mask_layers` below.
+            light_shadow[c.frame_light] = Some(lights_out.len() as u32);
+            lights_out.push(ShadowedLight {
+                entity: c.entity,
+                frame_light: c.frame_light as u32,
+                kind: c.kind,
+                technique: c.settings.technique,
+                bias: c.settings.bias,
+                views: Vec::new(),
+                mask_layer: None,
+            });
+            continue;
+        }
+        let Some(rects) = keys
+            .iter()
+            .map(|k| alloc.layout.rects.get(k).copied())
+            .collect::<Option<Vec<_>>>()
+        else {
+            continue; // dropped by the allocator (whole lights are dropped)
+        };
+        let gpu = &frame_lights.lights[c.frame_light];
+        let own_size = match c.kind {
+            ShadowLightKind::Directional => markers
+                .2
+                .get(c.entity)
+                .map_or(0.0, |l| l.angular_diameter_rad),
+            _ => gpu.radius,
+        };
+        let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
+        let views = light_views(
+            c,
+            gpu,
+            technique,
+            (keys, rects),
+            &inputs,
+            |key, fresh, casters| {
+                let state = view_state(cache.views.get(&key), fresh, casters, technique, &changes);
+                built.push(Built {
+                    key,
+                    casters: casters.to_vec(),
+                    state,
+                    importance: c.importance,
+                });
+            },
+        );
+        light_shadow[c.frame_light] = Some(lights_out.len() as u32);
+        lights_out.push(ShadowedLight {
+            entity: c.entity,
+            frame_light: c.frame_light as u32,
+            kind: c.kind,
+            technique,
+            bias: c.settings.bias.for_technique(&technique),
+            views,
+            mask_layer: None,
+        });
+    }
+    assign_mask_layers(&mut lights_out);
+
+    // 5. The update budget and the cache (`refresh`).
+    let refreshed = refresh_views(&built, &mut lights_out, cache, config.update_budget);
+
+    let dropped_lights: HashSet<Entity> = alloc.dropped.iter().map(|k| k.light).collect();
+    let counts = ShadowCounts {
+        lights: lights_out.len() as u32,
+        views_total: refreshed.present as u32,
+        views_rendered: refreshed.rendered,
+        views_deferred: refreshed.deferred,
+        views_lowered: alloc.lowered.len() as u32,
+        views_dropped: alloc.dropped.len() as u32,
+        lights_dropped: dropped_lights.len() as u32,
+        invalid_settings: invalid,
+        tiles_moved: alloc.moved.len() as u32,
+    };
+    frame.set_if_neq(FrameShadows {
+        atlas_size: alloc.layout.size,
+        atlas_extent: extent,
+        lights: lights_out,
+        light_shadow,
+        receives_shadow,
+        lowered: alloc.lowered,
+        dropped: alloc.dropped,
+        counts,
+    });
+    stats.record_cpu("prepare_shadow_views", start.elapsed());
+}
+
+/// Every draw's world bounds, whether it casts (finite bounds, no `NotShadowCaster`) and
+/// receives, and the casters' union box.
+struct DrawBounds {
+    bounds: Vec<(Vec3, Vec3)>,
+    is_caster: Vec<bool>,
+    scene: Option<(Vec3, Vec3)>,
+    receives_shadow: Vec<bool>,
+}
+
+/// Step 1: [`DrawBounds`] of `draws`, with mesh boxes cached per mesh in `cache`.
+fn collect_draw_bounds(
+    cache: &mut ShadowCache,
+    meshes: &MeshStore,
+    draws: &FrameDraws,
+    not_caster: &Query<(), With<NotShadowCaster>>,
+    not_receiver: &Query<(), With<NotShadowReceiver>>,
+) -> DrawBounds {
     if cache.mesh_store != meshes.store_id() {
         cache.mesh_aabbs.clear();
         cache.mesh_store = meshes.store_id();
@@ -133,32 +302,35 @@ pub fn prepare_shadow_views(
             local.1,
             &Mat4::from_cols_array_2d(&item.gpu.world_from_local),
         );
-        let caster = !markers.0.contains(item.entity) && world.0.is_finite() && world.1.is_finite();
+        let caster =
+            !not_caster.contains(item.entity) && world.0.is_finite() && world.1.is_finite();
         if caster {
             scene = Some(scene.map_or(world, |(lo, hi)| (lo.min(world.0), hi.max(world.1))));
         }
         bounds.push(world);
         is_caster.push(caster);
     }
-    let receives_shadow: Vec<bool> = draws
+    let receives_shadow = draws
         .items
         .iter()
-        .map(|d| !markers.1.contains(d.entity))
+        .map(|d| !not_receiver.contains(d.entity))
         .collect();
-    let atlas_config = config.atlas.normalized();
-    if !view.valid {
-        cache.views.clear();
-        frame.set_if_neq(FrameShadows {
-            atlas_size: atlas_config.size,
-            atlas_extent: cache.extent,
-            light_shadow: vec![None; frame_lights.lights.len()],
-            receives_shadow,
-            ..Default::default()
-        });
-        return;
+    DrawBounds {
+        bounds,
+        is_caster,
+        scene,
+        receives_shadow,
     }
+}
 
-    // 2. Shadowed lights in FrameLights order, with importance and desired tile size.
+/// Step 2: the shadowed lights of `frame_lights`, in its order, with their importance and
+/// view counts, and how many were refused for invalid settings.
+fn collect_candidates(
+    frame_lights: &FrameLights,
+    settings: &Query<&ShadowSettings>,
+    changed_lights: &HashSet<Entity>,
+    view: &ExtractedView,
+) -> (Vec<Candidate>, u32) {
     let mut candidates = Vec::new();
     let mut seen = HashSet::new();
     let mut invalid = 0;
@@ -224,347 +396,109 @@ pub fn prepare_shadow_views(
             },
         });
     }
-
-    // 3. Atlas tiles, keeping last frame's rects where sizes are unchanged.
-    let requests: Vec<TileRequest> = candidates
-        .iter()
-        .flat_map(|c| {
-            let size = desired_tile_size(c.settings.resolution, c.importance);
-            (0..c.views).map(move |v| TileRequest {
-                key: TileKey {
-                    light: c.entity,
-                    view: v,
-                },
-                size,
-                importance: c.importance,
-            })
-        })
-        .collect();
-    let alloc = atlas::allocate(&atlas_config, &requests, &cache.layout);
-    cache.layout = alloc.layout.clone();
-    let extent = atlas::texture_extent(&alloc.layout, &atlas_config, cache.extent);
-    cache.extent = extent;
-    let (atlas_w, atlas_h) = (extent[0] as f32, extent[1] as f32);
-
-    // 4. Views, casters and their state.
-    let cam = CascadeCamera::from_view(&view);
-    let receivers = visible_receiver_depths(&view, &cam, &bounds, &receives_shadow);
-    let scene64 = scene.map(|(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
-    let mut lights_out: Vec<ShadowedLight> = Vec::new();
-    let mut light_shadow = vec![None; frame_lights.lights.len()];
-    // (key, caster entities, state, importance) per view, in output order.
-    let mut built: Vec<(TileKey, Vec<Entity>, State, f32)> = Vec::new();
-    for c in &candidates {
-        let keys: Vec<TileKey> = (0..c.views)
-            .map(|v| TileKey {
-                light: c.entity,
-                view: v,
-            })
-            .collect();
-        if c.settings.technique.uses_screen_mask() {
-            // No atlas tiles: the layer comes from `assign_mask_layers` below.
-            light_shadow[c.frame_light] = Some(lights_out.len() as u32);
-            lights_out.push(ShadowedLight {
-                entity: c.entity,
-                frame_light: c.frame_light as u32,
-                kind: c.kind,
-                technique: c.settings.technique,
-                bias: c.settings.bias,
-                views: Vec::new(),
-                mask_layer: None,
-            });
-            continue;
-        }
-        let Some(rects) = keys
-            .iter()
-            .map(|k| alloc.layout.rects.get(k).copied())
-            .collect::<Option<Vec<_>>>()
-        else {
-            continue; // dropped by the allocator (whole lights are dropped)
-        };
-        let gpu = &frame_lights.lights[c.frame_light];
-        let own_size = match c.kind {
-            ShadowLightKind::Directional => markers
-                .2
-                .get(c.entity)
-                .map_or(0.0, |l| l.angular_diameter_rad),
-            _ => gpu.radius,
-        };
-        let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
-        let li = lights_out.len();
-        let mut views_out = Vec::with_capacity(keys.len());
-        // Casters whose shadow can reach no receiver are left out of every view of the light
-        // (`shadow_reaches_a_receiver`): e.g. a floor under everything, which would fill every
-        // tile for nothing.
-        // Only for depth-compare techniques: the moment techniques filter the receiver's own
-        // depth together with the occluders' (without it their penumbrae bleed).
-        let compares = matches!(
-            technique,
-            ShadowTechnique::Hard | ShadowTechnique::Pcf { .. } | ShadowTechnique::Pcss { .. }
-        );
-        let useful: Vec<bool> = (0..draws.items.len())
-            .map(|i| {
-                is_caster[i]
-                    && (!compares
-                        || shadow_reaches_a_receiver(
-                            c.kind,
-                            gpu,
-                            bounds[i],
-                            i,
-                            &bounds,
-                            &receives_shadow,
-                            scene,
-                        ))
-            })
-            .collect();
-        // Spot and point views fit their depth range to these casters and the receivers.
-        let boxes = DepthBoxes {
-            bounds: &bounds,
-            casters: &useful,
-            receivers: &receives_shadow,
-        };
-        let geometry = view_geometry(
-            c,
-            gpu,
-            (&rects, technique.filter_radius_texels()),
-            &cam,
-            (scene64, receivers),
-            boxes,
-        );
-        for ((key, rect), g) in keys.into_iter().zip(rects).zip(geometry) {
-            let frustum = Frustum::from_clip(&g.clip_from_world);
-            let casters: Vec<u32> = (0..draws.items.len())
-                .filter(|&i| useful[i] && frustum.intersects_aabb(bounds[i].0, bounds[i].1))
-                .map(|i| i as u32)
-                .collect();
-            let entities: Vec<Entity> = casters
-                .iter()
-                .map(|&i| draws.items[i as usize].entity)
-                .collect();
-            let fresh = ShadowView {
-                key,
-                clip_from_world: g.clip_from_world.as_mat4(),
-                light_from_world: g.light_from_world.as_mat4(),
-                near_m: g.near_m as f32,
-                far_m: g.far_m as f32,
-                orthographic: g.orthographic,
-                texel_size_m: g.texel_size_m as f32,
-                rect,
-                uv_rect: [
-                    rect.x as f32 / atlas_w,
-                    rect.y as f32 / atlas_h,
-                    rect.size as f32 / atlas_w,
-                    rect.size as f32 / atlas_h,
-                ],
-                cascade: g.cascade,
-                casters,
-                dirty: true,
-            };
-            let state = match cache.views.get(&key) {
-                None => State::Must,
-                Some(old)
-                    if !config.static_caching
-                        || old.rendered.rect != rect
-                        || old.technique != technique =>
-                {
-                    State::Must
-                }
-                Some(old) => {
-                    let stale = old.pending > 0
-                        || changed_lights.contains(&c.entity)
-                        || old.rendered.clip_from_world != fresh.clip_from_world
-                        || old.casters != entities
-                        || entities
-                            .iter()
-                            .chain(&old.casters)
-                            .any(|e| changed.contains(e));
-                    if stale { State::Stale } else { State::Clean }
-                }
-            };
-            built.push((key, entities, state, c.importance));
-            views_out.push(fresh);
-        }
-        light_shadow[c.frame_light] = Some(li as u32);
-        lights_out.push(ShadowedLight {
-            entity: c.entity,
-            frame_light: c.frame_light as u32,
-            kind: c.kind,
-            technique,
-            bias: c.settings.bias.for_technique(&technique),
-            views: views_out,
-            mask_layer: None,
-        });
-    }
-    assign_mask_layers(&mut lights_out);
-
-    // 5. The update budget: views without content first (always), then the longest-waiting,
-    // most important stale views.
-    let must = built.iter().filter(|b| b.2 == State::Must).count();
-    let mut stale: Vec<usize> = (0..built.len())
-        .filter(|&i| built[i].2 == State::Stale)
-        .collect();
-    stale.sort_by(|&a, &b| {
-        let (ka, kb) = (built[a].0, built[b].0);
-        let pa = cache.views.get(&ka).map_or(0, |v| v.pending);
-        let pb = cache.views.get(&kb).map_or(0, |v| v.pending);
-        pb.cmp(&pa)
-            .then(built[b].3.total_cmp(&built[a].3))
-            .then(ka.cmp(&kb))
-    });
-    let room = (config.update_budget as usize).saturating_sub(must);
-    let chosen: HashSet<usize> = stale.iter().take(room).copied().collect();
-
-    // 6. Mark dirty views, keep deferred ones on their old content, refresh the cache.
-    let (mut rendered, mut deferred) = (0, 0);
-    let mut present = HashSet::new();
-    let mut flat = 0;
-    for light in &mut lights_out {
-        for v in &mut light.views {
-            let (_, entities, state, _) = &built[flat];
-            let render = *state == State::Must || chosen.contains(&flat);
-            flat += 1;
-            present.insert(v.key);
-            if render {
-                rendered += 1;
-                let mut stored = v.clone();
-                stored.casters.clear();
-                cache.views.insert(
-                    v.key,
-                    CachedView {
-                        rendered: stored,
-                        casters: entities.clone(),
-                        technique: light.technique,
-                        pending: 0,
-                    },
-                );
-            } else if *state == State::Stale {
-                deferred += 1;
-                let old = cache.views.get_mut(&v.key).expect("stale views are cached");
-                old.pending += 1;
-                let casters = std::mem::take(&mut v.casters);
-                *v = ShadowView {
-                    casters,
-                    dirty: false,
-                    ..old.rendered.clone()
-                };
-            } else {
-                v.dirty = false;
-            }
-        }
-    }
-    cache.views.retain(|k, _| present.contains(k));
-
-    let dropped_lights: HashSet<Entity> = alloc.dropped.iter().map(|k| k.light).collect();
-    let counts = ShadowCounts {
-        lights: lights_out.len() as u32,
-        views_total: present.len() as u32,
-        views_rendered: rendered,
-        views_deferred: deferred,
-        views_lowered: alloc.lowered.len() as u32,
-        views_dropped: alloc.dropped.len() as u32,
-        lights_dropped: dropped_lights.len() as u32,
-        invalid_settings: invalid,
-        tiles_moved: alloc.moved.len() as u32,
-    };
-    frame.set_if_neq(FrameShadows {
-        atlas_size: alloc.layout.size,
-        atlas_extent: extent,
-        lights: lights_out,
-        light_shadow,
-        receives_shadow,
-        lowered: alloc.lowered,
-        dropped: alloc.dropped,
-        counts,
-    });
-    stats.record_cpu("prepare_shadow_views", start.elapsed());
+    (candidates, invalid)
 }
 
-/// Can the caster with world box `caster` (draw `index`) shadow any receiver of this light?
-/// Its shadow volume — the box swept away from the light, to the light's range for spot and
-/// point lights, across the casters' bounds for directional ones — is bounded by a box, which
-/// must overlap the box of some shadow receiver by more than a hair (1e-4 of its size) on every
-/// axis: touching, like a cube resting on a floor, is not shadowing. The caster counts as a
-/// receiver of itself unless its box is flat (an axis-aligned plane cannot shadow itself).
-/// Conservative: `true` when unsure (light inside the box, non-finite bounds, or more than
-/// 4096 draws, where the pairwise test would cost more than it saves).
-fn shadow_reaches_a_receiver(
-    kind: ShadowLightKind,
-    gpu: &GpuLight,
-    caster: (Vec3, Vec3),
-    index: usize,
-    bounds: &[(Vec3, Vec3)],
-    receives: &[bool],
+/// What step 4 reads for every light: the frame's draws with their bounds and flags, the
+/// casters' union box, the camera and its visible receivers' depth range, the atlas size.
+struct ViewInputs<'a> {
+    draws: &'a FrameDraws,
+    bounds: &'a [(Vec3, Vec3)],
+    is_caster: &'a [bool],
+    receives_shadow: &'a [bool],
     scene: Option<(Vec3, Vec3)>,
-) -> bool {
-    let (lo, hi) = caster;
-    if bounds.len() > 4096 || !lo.is_finite() || !hi.is_finite() {
-        return true;
-    }
-    let (vlo, vhi) = match kind {
-        ShadowLightKind::Directional => {
-            let Some((slo, shi)) = scene else {
-                return true;
-            };
-            let sweep = Vec3::from_array(gpu.direction).normalize_or_zero() * (shi - slo).length();
-            (lo + sweep.min(Vec3::ZERO), hi + sweep.max(Vec3::ZERO))
-        }
-        ShadowLightKind::Spot | ShadowLightKind::Point => {
-            let p = Vec3::from_array(gpu.position);
-            if p.cmpge(lo).all() && p.cmple(hi).all() {
-                return true;
-            }
-            let (mut vlo, mut vhi) = (lo, hi);
-            for k in 0..8 {
-                let c = Vec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
-                let d = c - p;
-                let far = p + d.normalize_or_zero() * d.length().max(gpu.range);
-                (vlo, vhi) = (vlo.min(far), vhi.max(far));
-            }
-            (vlo, vhi)
-        }
-    };
-    let flat = (hi - lo).min_element() <= 0.0;
-    bounds
-        .iter()
-        .zip(receives)
-        .enumerate()
-        .any(|(j, (&(rlo, rhi), &receives))| {
-            if !receives || (j == index && flat) || !rlo.is_finite() || !rhi.is_finite() {
-                return false;
-            }
-            let eps = 1e-4 * (1.0 + (rhi - rlo).max_element());
-            (vhi.min(rhi) - vlo.max(rlo)).cmpgt(Vec3::splat(eps)).all()
-        })
+    cam: &'a CascadeCamera,
+    receivers: Option<(f64, f64)>,
+    atlas_px: (f32, f32),
 }
 
-/// The view-depth range (metres along the camera's forward axis, from the camera) of the
-/// shadow receivers whose world bounds meet the view frustum, or `None` when none do.
-fn visible_receiver_depths(
-    view: &ExtractedView,
-    cam: &CascadeCamera,
-    bounds: &[(Vec3, Vec3)],
-    receives: &[bool],
-) -> Option<(f64, f64)> {
-    // Camera-relative, so the clip keeps its precision far from the origin.
-    let frustum = Frustum::from_clip(
-        &(view.clip_from_world.as_dmat4() * glam::DMat4::from_translation(cam.position)),
+/// Step 4 for one light: its views on the granted `tiles` (keys and rects), each with the
+/// casters that can shadow a receiver inside it; `built` sees each view and its caster
+/// entities as it is made (the caller decides its render state).
+fn light_views(
+    c: &Candidate,
+    gpu: &GpuLight,
+    technique: ShadowTechnique,
+    tiles: (Vec<TileKey>, Vec<AtlasRect>),
+    inputs: &ViewInputs,
+    mut built: impl FnMut(TileKey, &ShadowView, &[Entity]),
+) -> Vec<ShadowView> {
+    let (keys, rects) = tiles;
+    let (bounds, draws) = (inputs.bounds, inputs.draws);
+    let (atlas_w, atlas_h) = inputs.atlas_px;
+    let mut views_out = Vec::with_capacity(keys.len());
+    // Casters whose shadow can reach no receiver are left out of every view of the light
+    // (`shadow_reaches_a_receiver`): e.g. a floor under everything, which would fill every
+    // tile for nothing.
+    // Only for depth-compare techniques: the moment techniques filter the receiver's own
+    // depth together with the occluders' (without it their penumbrae bleed).
+    let compares = matches!(
+        technique,
+        ShadowTechnique::Hard | ShadowTechnique::Pcf { .. } | ShadowTechnique::Pcss { .. }
     );
-    let mut range: Option<(f64, f64)> = None;
-    for (&(lo, hi), &receives) in bounds.iter().zip(receives) {
-        if !receives || !lo.is_finite() || !hi.is_finite() {
-            continue;
-        }
-        let (lo, hi) = (lo.as_dvec3() - cam.position, hi.as_dvec3() - cam.position);
-        // The box test first: cheaper than clipping six faces, and rejects most boxes.
-        if !frustum.intersects_aabb(lo.as_vec3(), hi.as_vec3()) {
-            continue;
-        }
-        if let Some((a, b)) = frustum.clipped_extent(lo, hi, cam.forward) {
-            let (a, b) = (a.max(cam.near_m), b.max(cam.near_m));
-            range = Some(range.map_or((a, b), |(x, y)| (x.min(a), y.max(b))));
-        }
+    let useful: Vec<bool> = (0..draws.items.len())
+        .map(|i| {
+            inputs.is_caster[i]
+                && (!compares
+                    || shadow_reaches_a_receiver(
+                        c.kind,
+                        gpu,
+                        bounds[i],
+                        i,
+                        bounds,
+                        inputs.receives_shadow,
+                        inputs.scene,
+                    ))
+        })
+        .collect();
+    // Spot and point views fit their depth range to these casters and the receivers.
+    let boxes = DepthBoxes {
+        bounds,
+        casters: &useful,
+        receivers: inputs.receives_shadow,
+    };
+    let scene64 = inputs.scene.map(|(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
+    let geometry = view_geometry(
+        c,
+        gpu,
+        (&rects, technique.filter_radius_texels()),
+        inputs.cam,
+        (scene64, inputs.receivers),
+        boxes,
+    );
+    for ((key, rect), g) in keys.into_iter().zip(rects).zip(geometry) {
+        let frustum = Frustum::from_clip(&g.clip_from_world);
+        let casters: Vec<u32> = (0..draws.items.len())
+            .filter(|&i| useful[i] && frustum.intersects_aabb(bounds[i].0, bounds[i].1))
+            .map(|i| i as u32)
+            .collect();
+        let entities: Vec<Entity> = casters
+            .iter()
+            .map(|&i| draws.items[i as usize].entity)
+            .collect();
+        let fresh = ShadowView {
+            key,
+            clip_from_world: g.clip_from_world.as_mat4(),
+            light_from_world: g.light_from_world.as_mat4(),
+            near_m: g.near_m as f32,
+            far_m: g.far_m as f32,
+            orthographic: g.orthographic,
+            texel_size_m: g.texel_size_m as f32,
+            rect,
+            uv_rect: [
+                rect.x as f32 / atlas_w,
+                rect.y as f32 / atlas_h,
+                rect.size as f32 / atlas_w,
+                rect.size as f32 / atlas_h,
+            ],
+            cascade: g.cascade,
+            casters,
+            dirty: true,
+        };
+        built(key, &fresh, &entities);
+        views_out.push(fresh);
     }
-    range
+    views_out
 }
 
 fn spot_outer(gpu: &GpuLight) -> f32 {

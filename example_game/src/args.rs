@@ -52,6 +52,9 @@ pub enum Command {
     Stress(StressArgs),
     /// Seeded structure-aware mutations of the assets/ corpus through each loader.
     Fuzz(FuzzArgs),
+    /// Validate every shader variant the renderer can request with naga (lavapipe's and a
+    /// downlevel adapter's capabilities); prints `variants reachable=N validated=N`.
+    Variants,
 }
 
 // The window / headless run.
@@ -128,11 +131,21 @@ pub enum BenchTarget {
     /// Every shadow technique x setting vs the reference's V_L: table, bench_shadows.csv,
     /// bench_shadows.png; --scene shadowed: the shadow cost.
     Shadows(BenchShadowsArgs),
+    /// What compiling a shader def out saves vs the code compiled in and never taken.
+    Variants(BenchVariantsArgs),
 }
 
 #[derive(Args, Debug)]
 #[command(args_override_self = true)]
 pub struct BenchLightsArgs {
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    pub size: UVec2,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchVariantsArgs {
     /// Image size.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: UVec2,

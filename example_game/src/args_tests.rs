@@ -36,6 +36,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
         "bench shadows",
         &["quick", "scene", "csv", "lights", "mode"],
     ),
+    ("bench variants", &["size"]),
     (
         "compare",
         &["scene", "size", "mode", "samples", "unshadowed", "no-mask"],
@@ -45,6 +46,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("sh-info", &[]),
     ("stress", &["quick", "mode", "soak"]),
     ("fuzz", &["count", "seed"]),
+    ("variants", &[]),
 ];
 
 #[test]
@@ -205,6 +207,15 @@ fn bench_targets_parse_with_their_defaults() {
         panic!("bench lights")
     };
     assert_eq!(l.size, UVec2::new(512, 512));
+    let cli = parse(&["bench", "variants"]).unwrap();
+    let Some(Command::Bench(Bench {
+        target: Some(BenchTarget::Variants(v)),
+        ..
+    })) = cli.command
+    else {
+        panic!("bench variants")
+    };
+    assert_eq!(v.size, UVec2::new(512, 512));
 }
 
 #[test]
@@ -263,6 +274,13 @@ fn tool_subcommands_parse_with_their_defaults() {
         panic!("fuzz")
     };
     assert_eq!((f.target.as_str(), f.count, f.seed), ("ies", 5, 7));
+
+    assert!(matches!(
+        parse(&["variants"]).unwrap().command,
+        Some(Command::Variants)
+    ));
+    let err = parse(&["variants", "--quick"]).unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::UnknownArgument);
 }
 
 #[test]

@@ -12,6 +12,7 @@ mod bench_shadowed;
 mod bench_shadows;
 mod bench_shadows_chart;
 mod bench_shadows_scenes;
+mod bench_variants;
 mod chart;
 mod compare;
 mod fuzz;
@@ -21,6 +22,7 @@ mod scene_info;
 mod setup;
 mod sh_info;
 mod stress;
+mod variants;
 mod window;
 
 use args::{BenchTarget, Command};
@@ -42,6 +44,7 @@ fn main() {
             Some(BenchTarget::Lights(a)) => bench_lights::run(a),
             Some(BenchTarget::Modes(a)) => bench_modes::run(a),
             Some(BenchTarget::Shadows(a)) => bench_shadows::run(a),
+            Some(BenchTarget::Variants(a)) => bench_variants::run(a),
         },
         Some(Command::Compare(a)) => compare::run(a),
         Some(Command::SceneInfo(a)) => scene_info::run(&a.file),
@@ -49,6 +52,7 @@ fn main() {
         Some(Command::ShInfo(a)) => sh_info::run(&a.file),
         Some(Command::Stress(a)) => stress::run(a),
         Some(Command::Fuzz(a)) => fuzz::run(a),
+        Some(Command::Variants) => variants::run(),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

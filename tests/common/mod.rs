@@ -184,7 +184,8 @@ pub fn run_mirror_kernel<I: bytemuck::Pod, O: bytemuck::Pod>(
     use wgpu::util::DeviceExt;
     let r = renderer();
     let (device, queue) = (&r.device, &r.queue);
-    let source = antumbra::render::shaders::compose(wgsl, &std::collections::BTreeSet::new());
+    let source =
+        antumbra::render::shaders::compose(wgsl, antumbra::render::shaders::ShaderDefs::empty());
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(source.into()),

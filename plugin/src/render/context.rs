@@ -39,6 +39,16 @@ pub struct GpuContext {
     pub lost: Arc<Mutex<Option<String>>>,
 }
 
+/// The optional device features the renderer asks for (those the adapter has).
+/// FLOAT32_FILTERABLE: the shadow moment atlas is Rgba32Float where it is (see
+/// render/shadow/moments.rs), Rgba16Float otherwise.
+/// SHADER_EARLY_DEPTH_TEST: the benchmark's light-evaluation counting permutations
+/// (`stages::EvalCounter`) keep the early depth test their atomics would disable.
+pub const WANTED_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
+    .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
+    .union(wgpu::Features::FLOAT32_FILTERABLE)
+    .union(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
+
 impl GpuContext {
     /// Creates a headless context on the best available adapter (`WGPU_BACKEND` and
     /// `WGPU_ADAPTER_NAME` are honoured).
@@ -62,15 +72,7 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| ContextError::NoAdapter(e.to_string()))?;
-        // FLOAT32_FILTERABLE: the shadow moment atlas is Rgba32Float where it is (see
-        // render/shadow/moments.rs), Rgba16Float otherwise.
-        // SHADER_EARLY_DEPTH_TEST: the benchmark's light-evaluation counting permutations
-        // (`stages::EvalCounter`) keep the early depth test their atomics would disable.
-        let wanted = wgpu::Features::TIMESTAMP_QUERY
-            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
-            | wgpu::Features::FLOAT32_FILTERABLE
-            | wgpu::Features::SHADER_EARLY_DEPTH_TEST;
-        let required_features = adapter.features() & wanted;
+        let required_features = adapter.features() & WANTED_FEATURES;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("antumbra device"),
             required_features,

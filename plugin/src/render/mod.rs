@@ -36,6 +36,7 @@ pub mod timing;
 pub mod tonemap;
 pub mod transparent;
 mod upload;
+pub mod variants;
 
 #[cfg(test)]
 mod tests;

@@ -1,16 +1,30 @@
 //! A tiny WGSL preprocessor for feature permutations.
 //!
-//! Consumes shader source with `#include "name"`, `#if FEATURE`, `#if !FEATURE`, `#else` and
-//! `#endif` lines, plus the set of enabled features; produces plain WGSL in which disabled code
-//! is simply absent (an absent feature costs no binding and no branch). Includes resolve from
-//! the embedded table in [`crate::render::shaders`]. Other lines are copied unchanged.
+//! Consumes shader source with `#include "name"`, `#if DEF`, `#if !DEF`, `#else` and
+//! `#endif` lines, plus the enabled [`ShaderDefs`]; produces plain WGSL in which disabled code
+//! is simply absent (an absent def costs no binding and no branch). A `DEF` that is not a
+//! [`ShaderDefs`] name is an error, not an absent def. Includes resolve from the embedded
+//! table in [`crate::render::shaders`]. Other lines are copied unchanged.
 
-use std::collections::BTreeSet;
+use crate::render::shaders::ShaderDefs;
+
+/// The definition names `source`'s `#if` lines test, with their 1-based line numbers (no
+/// include is followed).
+pub fn tested_names(source: &str) -> Vec<(usize, &str)> {
+    source
+        .lines()
+        .enumerate()
+        .filter_map(|(n, line)| {
+            let cond = line.trim().strip_prefix("#if ")?.trim();
+            Some((n + 1, cond.strip_prefix('!').unwrap_or(cond).trim()))
+        })
+        .collect()
+}
 
 /// Expands `source`. `lookup` returns an include's text by name.
 pub fn preprocess(
     source: &str,
-    features: &BTreeSet<&str>,
+    features: ShaderDefs,
     lookup: &dyn Fn(&str) -> Option<&'static str>,
 ) -> Result<String, String> {
     let mut out = String::with_capacity(source.len() * 2);
@@ -20,7 +34,7 @@ pub fn preprocess(
 
 fn expand(
     source: &str,
-    features: &BTreeSet<&str>,
+    features: ShaderDefs,
     lookup: &dyn Fn(&str) -> Option<&'static str>,
     out: &mut String,
     depth: u32,
@@ -35,10 +49,13 @@ fn expand(
         let t = line.trim();
         if let Some(cond) = t.strip_prefix("#if ") {
             let cond = cond.trim();
-            let value = match cond.strip_prefix('!') {
-                Some(name) => !features.contains(name.trim()),
-                None => features.contains(cond),
+            let (negated, name) = match cond.strip_prefix('!') {
+                Some(name) => (true, name.trim()),
+                None => (false, cond),
             };
+            let def = ShaderDefs::from_name(name)
+                .ok_or(format!("line {}: unknown shader def {name}", n + 1))?;
+            let value = features.contains(def) != negated;
             stack.push((value, value));
         } else if t == "#else" {
             let top = stack
@@ -73,15 +90,23 @@ mod tests {
 
     #[test]
     fn branches_and_includes() {
-        let src = "a\n#if X\nb\n#else\nc\n#endif\n#if !X\nd\n#endif\n#include \"inc\"\n";
+        let src = "a\n#if THIN\nb\n#else\nc\n#endif\n#if !THIN\nd\n#endif\n#include \"inc\"\n";
         let lookup = |n: &str| if n == "inc" { Some("e") } else { None };
-        let on: BTreeSet<&str> = ["X"].into();
-        assert_eq!(preprocess(src, &on, &lookup).unwrap(), "a\nb\ne\n");
+        let on = ShaderDefs::THIN;
+        assert_eq!(preprocess(src, on, &lookup).unwrap(), "a\nb\ne\n");
         assert_eq!(
-            preprocess(src, &BTreeSet::new(), &lookup).unwrap(),
+            preprocess(src, ShaderDefs::empty(), &lookup).unwrap(),
             "a\nc\nd\ne\n"
         );
-        assert!(preprocess("#if X\n", &on, &lookup).is_err());
-        assert!(preprocess("#include \"nope\"\n", &on, &lookup).is_err());
+        assert!(preprocess("#if THIN\n", on, &lookup).is_err());
+        assert!(preprocess("#include \"nope\"\n", on, &lookup).is_err());
+        assert_eq!(tested_names(src), [(2, "THIN"), (7, "THIN")]);
+    }
+
+    #[test]
+    fn an_unknown_def_is_an_error_not_an_absent_feature() {
+        let err =
+            preprocess("a\n#if SHADOW\nb\n#endif\n", ShaderDefs::all(), &|_| None).unwrap_err();
+        assert!(err.contains("line 2: unknown shader def SHADOW"), "{err}");
     }
 }

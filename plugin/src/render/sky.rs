@@ -7,15 +7,18 @@
 //! ([`record_sky`]), so transparent surfaces blend over the sky as over any surface. Frames
 //! without an environment, and debug views, draw no sky (the background stays black).
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::render::frame::FrameCtx;
+use crate::render::shaders::ShaderDefs;
 use crate::render::{shaders, stages, targets};
 
 /// The sky's WGSL (features SHAPING_ANY + ENVIRONMENT).
 pub fn source() -> String {
-    let features: BTreeSet<&str> = ["SHAPING_ANY", "ENVIRONMENT"].into();
-    shaders::compose(shaders::SKY, &features)
+    shaders::compose(
+        shaders::SKY,
+        ShaderDefs::SHAPING_ANY | ShaderDefs::ENVIRONMENT,
+    )
 }
 
 /// Sky pipelines by MSAA sample count, built on first use.

@@ -1,52 +1,41 @@
 //! Stage functions shared by the render modes: pipeline builders, drawing every mesh, the depth
 //! pre-pass and full-screen passes. Modes compose these; none of them knows about modes.
 
-use std::collections::BTreeSet;
-
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::targets::DEPTH_FORMAT;
 use crate::render::{shaders, shadow};
 
-/// Feature names of the light kinds present (for `#if` permutations).
-pub fn light_features(kinds: LightKinds) -> BTreeSet<&'static str> {
-    let mut f = BTreeSet::new();
-    for (on, name) in [
-        (kinds.ambient, "AMBIENT"),
-        (kinds.directional, "LIGHT_DIRECTIONAL"),
-        (kinds.point, "LIGHT_POINT"),
-        (kinds.spot, "LIGHT_SPOT"),
+/// Shader defs of the light kinds present (for `#if` permutations).
+pub fn light_features(kinds: LightKinds) -> ShaderDefs {
+    let mut f = ShaderDefs::empty();
+    for (on, def) in [
+        (kinds.ambient, ShaderDefs::AMBIENT),
+        (kinds.directional, ShaderDefs::LIGHT_DIRECTIONAL),
+        (kinds.point, ShaderDefs::LIGHT_POINT),
+        (kinds.spot, ShaderDefs::LIGHT_SPOT),
     ] {
-        if on {
-            f.insert(name);
-        }
+        f.set(def, on);
     }
-    f.extend(crate::render::shaping::features(kinds));
-    f
+    f | crate::render::shaping::features(kinds)
 }
 
 /// `features` plus `SHADOWS` when the frame has shadowed lights (see `render::shadow`).
-pub fn with_shadows(mut features: BTreeSet<&'static str>, shadows: bool) -> BTreeSet<&'static str> {
-    if shadows {
-        features.insert(shadow::FEATURE);
-    }
-    features
+pub fn with_shadows(features: ShaderDefs, shadows: bool) -> ShaderDefs {
+    features.with_if(shadow::FEATURE, shadows)
 }
 
 /// The frame's shadow features (`ShadowBindings::features`: `SHADOWS`, plus the lean build's
 /// when every shadowed light allows it); empty without shadows. Key pipelines by this slice,
 /// not by a bool, so a frame that needs the general build never gets a lean pipeline.
-pub fn shadow_features(ctx: &FrameCtx) -> &'static [&'static str] {
-    ctx.shadow.map_or(&[], |s| s.features())
+pub fn shadow_features(ctx: &FrameCtx) -> ShaderDefs {
+    ctx.shadow.map_or(ShaderDefs::empty(), |s| s.features())
 }
 
 /// `features` plus `shadow` (from [`shadow_features`]).
-pub fn with_shadow_features(
-    mut features: BTreeSet<&'static str>,
-    shadow: &[&'static str],
-) -> BTreeSet<&'static str> {
-    features.extend(shadow.iter().copied());
-    features
+pub fn with_shadow_features(features: ShaderDefs, shadow: ShaderDefs) -> ShaderDefs {
+    features | shadow
 }
 
 /// The bind group layouts of a permutation: `base` as it is, or with the shadow group at 3 and
@@ -297,7 +286,7 @@ pub fn depth_prepass_pipeline_samples(
         device,
         MeshPipelineDesc {
             label: "depth pre-pass",
-            source: shaders::compose(shaders::DEPTH_PREPASS, &BTreeSet::new()),
+            source: shaders::compose(shaders::DEPTH_PREPASS, ShaderDefs::empty()),
             layouts: &[Some(frame_layout)],
             fragment: None,
             targets: &[],
@@ -464,29 +453,26 @@ impl EvalCounter {
 }
 
 /// `features` plus `COUNT_EVALS` when the frame counts light evaluations.
-pub fn with_counting(mut features: BTreeSet<&'static str>, count: bool) -> BTreeSet<&'static str> {
-    if count {
-        features.insert("COUNT_EVALS");
-    }
-    features
+pub fn with_counting(features: ShaderDefs, count: bool) -> ShaderDefs {
+    features.with_if(ShaderDefs::COUNT_EVALS, count)
+}
+
+/// Whether `device` has `SHADER_EARLY_DEPTH_TEST` (see [`early_depth_for`]).
+pub fn has_early_depth(device: &wgpu::Device) -> bool {
+    device
+        .features()
+        .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST)
 }
 
 /// `features` plus `FORCE_EARLY_DEPTH` for a fragment-stage counting permutation on a device
-/// with `SHADER_EARLY_DEPTH_TEST`: a fragment shader with atomics otherwise runs its depth
+/// with `SHADER_EARLY_DEPTH_TEST` (`early_depth_test`): a fragment shader with atomics otherwise runs its depth
 /// test late (measured on lavapipe: tiled-forward counted 17 % more evaluations than the
 /// early-tested shader makes), so the count would include occluded fragments.
-pub fn with_early_depth(
-    mut features: BTreeSet<&'static str>,
-    device: &wgpu::Device,
-) -> BTreeSet<&'static str> {
-    if features.contains("COUNT_EVALS")
-        && device
-            .features()
-            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST)
-    {
-        features.insert("FORCE_EARLY_DEPTH");
-    }
-    features
+pub fn early_depth_for(features: ShaderDefs, early_depth_test: bool) -> ShaderDefs {
+    features.with_if(
+        ShaderDefs::FORCE_EARLY_DEPTH,
+        features.contains(ShaderDefs::COUNT_EVALS) && early_depth_test,
+    )
 }
 
 /// The culled modes' instrumented permutations: `COUNT_EVALS` (benchmark counter) and
@@ -510,13 +496,29 @@ impl Instrument {
     }
 
     /// `features` with this permutation's flags.
-    pub fn apply(self, features: BTreeSet<&'static str>) -> BTreeSet<&'static str> {
-        let mut f = with_counting(features, self.count);
-        if self.heat {
-            f.insert("DEBUG_HEATMAP");
-        }
-        f
+    pub fn apply(self, features: ShaderDefs) -> ShaderDefs {
+        with_counting(features, self.count).with_if(ShaderDefs::DEBUG_HEATMAP, self.heat)
     }
+
+    /// Every permutation (for the reachable set).
+    pub const ALL: [Instrument; 4] = [
+        Instrument {
+            count: false,
+            heat: false,
+        },
+        Instrument {
+            count: true,
+            heat: false,
+        },
+        Instrument {
+            count: false,
+            heat: true,
+        },
+        Instrument {
+            count: true,
+            heat: true,
+        },
+    ];
 }
 
 /// A read-only storage buffer binding (light lists, pairs, tangents, IES rows…).

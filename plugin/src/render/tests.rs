@@ -1,9 +1,8 @@
 //! Shader safety net without a GPU: every permutation parses and validates with naga, and every
 //! `Gpu*` struct matches naga's layout of its WGSL twin.
 
-use std::collections::BTreeSet;
-
 use crate::gpu_types::*;
+use crate::render::shaders::ShaderDefs;
 use crate::render::{forward::ForwardKey, shaders, tonemap};
 
 pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
@@ -11,7 +10,7 @@ pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
+        crate::render::variants::lavapipe_capabilities(),
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
@@ -29,7 +28,7 @@ fn every_forward_permutation_validates() {
 fn depth_prepass_validates() {
     validate(
         "depth pre-pass",
-        &shaders::compose(shaders::DEPTH_PREPASS, &BTreeSet::new()),
+        &shaders::compose(shaders::DEPTH_PREPASS, ShaderDefs::empty()),
     );
 }
 
@@ -79,7 +78,7 @@ macro_rules! check_layout {
 
 #[test]
 fn gpu_structs_match_wgsl_layout() {
-    let src = shaders::compose(shaders::TYPES, &BTreeSet::new());
+    let src = shaders::compose(shaders::TYPES, ShaderDefs::empty());
     let module = validate("types", &src);
     check_layout!(
         module,
@@ -131,7 +130,7 @@ fn gpu_structs_match_wgsl_layout() {
 fn gpu_shadow_structs_match_wgsl_layout() {
     let src = shaders::compose(
         "#include \"types.inc.wgsl\"\n#include \"shadow_types.inc.wgsl\"",
-        &BTreeSet::new(),
+        ShaderDefs::empty(),
     );
     let module = validate("shadow types", &src);
     check_layout!(

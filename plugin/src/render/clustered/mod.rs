@@ -46,12 +46,13 @@ pub mod assign;
 #[cfg(test)]
 pub(crate) mod tests;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use bytemuck::{Pod, Zeroable};
 
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
 use assign::{ClusterGrid, ClusterView};
@@ -77,21 +78,16 @@ pub struct GpuClusterParams {
 
 /// Feature set of a permutation: the forward one plus `PUNCTUAL` when point or spot lights
 /// are present, plus `SHADOWS` when `shadows` (bind group 3).
-pub fn features(key: ForwardKey, shadows: bool) -> BTreeSet<&'static str> {
-    let shadow: &[&str] = if shadows {
-        &[crate::render::shadow::FEATURE]
-    } else {
-        &[]
-    };
-    features_with(key, shadow)
+pub fn features(key: ForwardKey, shadows: bool) -> ShaderDefs {
+    features_with(key, stages::with_shadows(ShaderDefs::empty(), shadows))
 }
 
 /// [`features`] with the frame's shadow features (`stages::shadow_features`: the lean build's
 /// when the frame allows it).
-pub fn features_with(key: ForwardKey, shadow: &[&'static str]) -> BTreeSet<&'static str> {
+pub fn features_with(key: ForwardKey, shadow: ShaderDefs) -> ShaderDefs {
     let mut f = stages::with_shadow_features(key.features(), shadow);
     if key.kinds.point || key.kinds.spot {
-        f.insert("PUNCTUAL");
+        f.insert(ShaderDefs::PUNCTUAL);
     }
     f
 }
@@ -102,10 +98,22 @@ pub fn source(key: ForwardKey, shadows: bool) -> String {
 
 /// [`source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter) when `count`.
 pub fn source_with(key: ForwardKey, shadows: bool, count: bool) -> String {
-    compose_features(&stages::with_counting(features(key, shadows), count))
+    compose_features(stages::with_counting(features(key, shadows), count))
 }
 
-pub(crate) fn compose_features(features: &BTreeSet<&'static str>) -> String {
+/// The opaque pass's WGSL as `pipeline` builds it: `key`, the frame's shadow defs, the
+/// instrumentation, and `FORCE_EARLY_DEPTH` on a device with `early_depth_test`.
+pub fn pipeline_source(
+    key: ForwardKey,
+    shadow: ShaderDefs,
+    count: stages::Instrument,
+    early_depth_test: bool,
+) -> String {
+    let f = count.apply(features_with(key, shadow));
+    compose_features(stages::early_depth_for(f, early_depth_test))
+}
+
+pub(crate) fn compose_features(features: ShaderDefs) -> String {
     let lookup = |name: &str| {
         if name == "clustered.wgsl" {
             Some(CLUSTERED_WGSL)
@@ -121,19 +129,11 @@ pub(crate) fn compose_features(features: &BTreeSet<&'static str>) -> String {
 /// fragment's cluster list as for opaque fragments — clusters span every depth, so they hold
 /// the lights of surfaces in front of the opaque ones too).
 pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
-    let mut f = features(key, shadows);
-    f.insert("TRANSPARENT");
-    compose_features(&f)
+    compose_features(features(key, shadows) | ShaderDefs::TRANSPARENT)
 }
 
 pub fn label(key: ForwardKey, shadows: bool) -> String {
-    format!(
-        "clustered[{}]",
-        features(key, shadows)
-            .into_iter()
-            .collect::<Vec<_>>()
-            .join(",")
-    )
+    format!("clustered[{}]", features(key, shadows).label())
 }
 
 fn buffer(
@@ -158,10 +158,7 @@ pub struct ClusteredMode {
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation, shadow features (`stages::shadow_features`), MSAA samples and counting.
-    pipelines: HashMap<
-        (ForwardKey, &'static [&'static str], u32, stages::Instrument),
-        wgpu::RenderPipeline,
-    >,
+    pipelines: HashMap<(ForwardKey, ShaderDefs, u32, stages::Instrument), wgpu::RenderPipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
     counter: stages::EvalCounter,
     /// The transparent pass's.
@@ -256,7 +253,7 @@ impl ClusteredMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadow: &'static [&'static str],
+        shadow: ShaderDefs,
         samples: u32,
         count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
@@ -276,10 +273,12 @@ impl ClusteredMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &label(key, shadows),
-                        source: {
-                            let f = count.apply(features_with(key, shadow));
-                            compose_features(&stages::with_early_depth(f, device))
-                        },
+                        source: pipeline_source(
+                            key,
+                            shadow,
+                            count,
+                            stages::has_early_depth(device),
+                        ),
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {

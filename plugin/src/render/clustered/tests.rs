@@ -14,7 +14,7 @@ pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
+        crate::render::variants::lavapipe_capabilities(),
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
@@ -43,8 +43,8 @@ fn every_clustered_permutation_validates() {
             label(key, shadows)
         );
         let mut f = stages::with_counting(features(key, shadows), true);
-        f.insert("FORCE_EARLY_DEPTH");
-        let counting = compose_features(&f);
+        f.insert(ShaderDefs::FORCE_EARLY_DEPTH);
+        let counting = compose_features(f);
         validate(&format!("{} counting", label(key, shadows)), &counting);
         assert!(!src.contains("eval_count"));
         assert_eq!(counting.contains("atomicAdd(&eval_count"), punctual);

@@ -8,9 +8,8 @@ use crate::render::stages;
 
 /// `name[FEATURE,…]` (+`+shadows`) for `FrameStats::pipeline_key`.
 pub(crate) fn pipeline_key(name: &str, kinds: LightKinds, shadows: bool) -> String {
-    let f: Vec<_> = stages::light_features(kinds).into_iter().collect();
     let suffix = if shadows { "+shadows" } else { "" };
-    format!("{name}[{}]{suffix}", f.join(","))
+    format!("{name}[{}]{suffix}", stages::light_features(kinds).label())
 }
 
 /// A `TEXTURE_BINDING` render target of the current size.

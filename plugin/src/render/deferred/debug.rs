@@ -5,10 +5,11 @@
 //! Consumes the mode's G-buffer bind group (Deferred's layout: base, normal, depth; or, with
 //! `thin`, DeferredLighting's: thin G-buffer, depth); produces the channel in HDR.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::render::frame::FrameCtx;
 use crate::render::mode::DebugView;
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -18,17 +19,16 @@ pub const SOURCE: &str = include_str!("gbuffer_debug.wgsl");
 /// G-buffer channel.
 pub fn source(view: DebugView, thin: bool) -> Option<String> {
     let feature = match view {
-        DebugView::Depth => "DEBUG_DEPTH",
-        DebugView::Normal => "DEBUG_NORMAL",
-        DebugView::BaseColor if !thin => "DEBUG_BASE_COLOR",
-        DebugView::MetallicRoughness => "DEBUG_METALLIC_ROUGHNESS",
+        DebugView::Depth => ShaderDefs::DEBUG_DEPTH,
+        DebugView::Normal => ShaderDefs::DEBUG_NORMAL,
+        DebugView::BaseColor if !thin => ShaderDefs::DEBUG_BASE_COLOR,
+        DebugView::MetallicRoughness => ShaderDefs::DEBUG_METALLIC_ROUGHNESS,
         _ => return None,
     };
-    let mut f: BTreeSet<&str> = [feature].into();
-    if thin {
-        f.insert("THIN");
-    }
-    Some(super::volumes::compose(SOURCE, &f))
+    Some(super::volumes::compose(
+        SOURCE,
+        feature.with_if(ShaderDefs::THIN, thin),
+    ))
 }
 
 /// Pipelines by view, built on first use.

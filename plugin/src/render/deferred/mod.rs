@@ -41,11 +41,12 @@ pub(crate) mod volumes;
 #[cfg(test)]
 pub(crate) mod tests;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::gpu_types::GpuLight;
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 use common::*;
@@ -85,16 +86,16 @@ impl GBufferKey {
             .collect()
     }
 
-    pub fn features(&self) -> BTreeSet<&'static str> {
+    pub fn features(&self) -> ShaderDefs {
         let mut f = stages::with_shadows(stages::light_features(self.unlit), self.shadows);
         if self.base_color_texture {
-            f.insert("BASE_COLOR_TEXTURE");
+            f.insert(ShaderDefs::BASE_COLOR_TEXTURE);
         }
         f
     }
 
     pub fn source(&self) -> String {
-        volumes::compose(GBUFFER_SOURCE, &self.features())
+        volumes::compose(GBUFFER_SOURCE, self.features())
     }
 }
 
@@ -118,7 +119,7 @@ pub fn unlit_kinds_to_validate() -> Vec<LightKinds> {
 }
 
 /// The light pass's WGSL for one light-kind feature set.
-pub fn light_source(features: &BTreeSet<&str>) -> String {
+pub fn light_source(features: ShaderDefs) -> String {
     volumes::compose(LIGHT_SOURCE, features)
 }
 

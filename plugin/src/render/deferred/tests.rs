@@ -15,7 +15,7 @@ pub(crate) fn validate(label: &str, source: &str) {
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
+        crate::render::variants::lavapipe_capabilities(),
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));

@@ -17,13 +17,14 @@
 //! every test. Full-screen triangles (directional lights) sit at depth 0 and test `Less`, so
 //! they shade every pixel but the sky.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::light::LightKinds;
+use crate::render::shaders::ShaderDefs;
 use crate::render::{preprocess, shaders, stages};
 
 pub(crate) const LIGHT_VOLUME_INC: &str = include_str!("light_volume.inc.wgsl");
@@ -43,14 +44,14 @@ pub(crate) fn include(name: &str) -> Option<&'static str> {
 }
 
 /// Preprocesses `source` with [`include`].
-pub(crate) fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+pub(crate) fn compose(source: &str, features: ShaderDefs) -> String {
     compose_with(source, features, &include)
 }
 
 /// Preprocesses `source` with a caller's include lookup (ours are composed in `lookup`).
 pub(crate) fn compose_with(
     source: &str,
-    features: &BTreeSet<&str>,
+    features: ShaderDefs,
     lookup: &dyn Fn(&str) -> Option<&'static str>,
 ) -> String {
     preprocess::preprocess(source, features, lookup)
@@ -74,7 +75,6 @@ pub(crate) enum VolumeDraw {
 }
 
 impl VolumeDraw {
-    #[cfg(test)]
     pub(crate) const ALL: [VolumeDraw; 4] = [
         VolumeDraw::Directional,
         VolumeDraw::Point,
@@ -83,11 +83,11 @@ impl VolumeDraw {
     ];
 
     /// The one light-kind feature its shader module is composed with.
-    pub(crate) fn feature(self) -> &'static str {
+    pub(crate) fn feature(self) -> ShaderDefs {
         match self {
-            VolumeDraw::Directional => "LIGHT_DIRECTIONAL",
-            VolumeDraw::Point => "LIGHT_POINT",
-            VolumeDraw::SpotCone | VolumeDraw::SpotSphere => "LIGHT_SPOT",
+            VolumeDraw::Directional => ShaderDefs::LIGHT_DIRECTIONAL,
+            VolumeDraw::Point => ShaderDefs::LIGHT_POINT,
+            VolumeDraw::SpotCone | VolumeDraw::SpotSphere => ShaderDefs::LIGHT_SPOT,
         }
     }
 
@@ -270,7 +270,7 @@ pub(crate) fn kind_ranges(lights: &[GpuLight]) -> [u32; 4] {
 pub(crate) struct LightVolumes {
     label: &'static str,
     /// Composes the light pass's WGSL for one light-kind feature set (+ `SHADOWS`).
-    compose: fn(&BTreeSet<&str>) -> String,
+    compose: fn(ShaderDefs) -> String,
     layout: wgpu::PipelineLayout,
     /// The `SHADOWS` permutations' layout: the same groups 0 and 1, the shadow group at 3.
     shadowed_layout: wgpu::PipelineLayout,
@@ -279,7 +279,7 @@ pub(crate) struct LightVolumes {
     cone: VolumeMesh,
     /// By draw, shadow features (`stages::shadow_features`) and the shaping features of that
     /// draw (`VolumeDraw::shaping_of`).
-    pipelines: HashMap<(VolumeDraw, &'static [&'static str], LightKinds), wgpu::RenderPipeline>,
+    pipelines: HashMap<(VolumeDraw, ShaderDefs, LightKinds), wgpu::RenderPipeline>,
 }
 
 impl LightVolumes {
@@ -290,7 +290,7 @@ impl LightVolumes {
     pub(crate) fn new(
         device: &wgpu::Device,
         label: &'static str,
-        compose: fn(&BTreeSet<&str>) -> String,
+        compose: fn(ShaderDefs) -> String,
         layouts: &[Option<&wgpu::BindGroupLayout>],
         shadow: &wgpu::BindGroupLayout,
         targets: Vec<Option<wgpu::ColorTargetState>>,
@@ -322,37 +322,32 @@ impl LightVolumes {
     /// feature, the frame's shaping features that kind uses, `SHADOWS`.
     #[cfg(test)]
     pub(crate) fn source_of(
-        compose: fn(&BTreeSet<&str>) -> String,
+        compose: fn(ShaderDefs) -> String,
         draw: VolumeDraw,
         shadows: bool,
         kinds: LightKinds,
     ) -> String {
-        let shadow: &[&str] = if shadows {
-            &[crate::render::shadow::FEATURE]
-        } else {
-            &[]
-        };
+        let shadow = stages::with_shadows(ShaderDefs::empty(), shadows);
         Self::source_with(compose, draw, shadow, kinds)
     }
 
     /// [`LightVolumes::source_of`] with the frame's shadow features (`stages::shadow_features`:
     /// the lean build when the frame allows it).
     pub(crate) fn source_with(
-        compose: fn(&BTreeSet<&str>) -> String,
+        compose: fn(ShaderDefs) -> String,
         draw: VolumeDraw,
-        shadow: &[&'static str],
+        shadow: ShaderDefs,
         kinds: LightKinds,
     ) -> String {
-        let mut f: BTreeSet<&str> = [draw.feature()].into();
-        f.extend(crate::render::shaping::features(draw.shaping_of(kinds)));
-        compose(&stages::with_shadow_features(f, shadow))
+        let f = draw.feature() | crate::render::shaping::features(draw.shaping_of(kinds));
+        compose(stages::with_shadow_features(f, shadow))
     }
 
     fn pipeline(
         &mut self,
         device: &wgpu::Device,
         draw: VolumeDraw,
-        shadow: &'static [&'static str],
+        shadow: ShaderDefs,
         kinds: LightKinds,
     ) -> &wgpu::RenderPipeline {
         let shadows = !shadow.is_empty();
@@ -424,7 +419,7 @@ impl LightVolumes {
         device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         lights: &[GpuLight],
-        shadow: &'static [&'static str],
+        shadow: ShaderDefs,
         kinds: LightKinds,
     ) -> u32 {
         let [dir, point, spot, end] = kind_ranges(lights);

@@ -36,7 +36,7 @@
 #[cfg(test)]
 mod tests;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::light::LightKinds;
 use crate::render::deferred::common::{
@@ -44,6 +44,7 @@ use crate::render::deferred::common::{
 };
 use crate::render::deferred::volumes::{self, LightVolumes};
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -59,7 +60,7 @@ pub const LIGHT_BUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16
 pub const LIGHT_RB_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
 
 /// Preprocesses one of this mode's shaders (its include, then Deferred's and the shared ones).
-pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+pub fn compose(source: &str, features: ShaderDefs) -> String {
     let lookup = |name: &str| {
         if name == "dl_common.inc.wgsl" {
             Some(COMMON_INC)
@@ -71,16 +72,13 @@ pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
 }
 
 /// The accumulation pass's WGSL for one light-kind feature set.
-pub fn accumulate_source(features: &BTreeSet<&str>) -> String {
+pub fn accumulate_source(features: ShaderDefs) -> String {
     compose(ACCUMULATE_SOURCE, features)
 }
 
 /// Features of the normals pass: `BASE_COLOR_TEXTURE`, `SHADOWS` (reads the receives bit).
-pub fn normals_features(textured: bool, shadows: bool) -> BTreeSet<&'static str> {
-    let f = textured
-        .then_some("BASE_COLOR_TEXTURE")
-        .into_iter()
-        .collect();
+pub fn normals_features(textured: bool, shadows: bool) -> ShaderDefs {
+    let f = ShaderDefs::empty().with_if(ShaderDefs::BASE_COLOR_TEXTURE, textured);
     stages::with_shadows(f, shadows)
 }
 
@@ -107,16 +105,16 @@ impl MaterialKey {
             .collect()
     }
 
-    pub fn features(&self) -> BTreeSet<&'static str> {
+    pub fn features(&self) -> ShaderDefs {
         let mut f = stages::light_features(self.unlit);
         if self.base_color_texture {
-            f.insert("BASE_COLOR_TEXTURE");
+            f.insert(ShaderDefs::BASE_COLOR_TEXTURE);
         }
         f
     }
 
     pub fn source(&self) -> String {
-        compose(MATERIAL_SOURCE, &self.features())
+        compose(MATERIAL_SOURCE, self.features())
     }
 }
 
@@ -214,7 +212,7 @@ impl DeferredLightingMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &format!("deferred lighting normals {features:?}"),
-                        source: compose(NORMALS_SOURCE, &features),
+                        source: compose(NORMALS_SOURCE, features),
                         layouts: &groups,
                         fragment: Some("fs_main"),
                         targets: &[Some(wgpu::ColorTargetState {

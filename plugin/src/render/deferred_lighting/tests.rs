@@ -12,7 +12,7 @@ fn every_deferred_lighting_permutation_validates() {
         let features = normals_features(textured, shadows);
         validate(
             &format!("deferred lighting normals {features:?}"),
-            &compose(NORMALS_SOURCE, &features),
+            &compose(NORMALS_SOURCE, features),
         );
     }
     for kinds in crate::render::shaping::validation_kinds() {

@@ -10,11 +10,12 @@
 
 pub mod transparent;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::shadow;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -33,7 +34,7 @@ pub fn include(name: &str) -> Option<&'static str> {
 }
 
 /// Preprocesses a forward-family shader with [`include`](fn@include).
-pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+pub fn compose(source: &str, features: ShaderDefs) -> String {
     preprocess::preprocess(source, features, &include)
         .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
 }
@@ -46,10 +47,10 @@ pub struct ForwardKey {
 }
 
 impl ForwardKey {
-    pub fn features(&self) -> BTreeSet<&'static str> {
+    pub fn features(&self) -> ShaderDefs {
         let mut f = stages::light_features(self.kinds);
         if self.base_color_texture {
-            f.insert("BASE_COLOR_TEXTURE");
+            f.insert(ShaderDefs::BASE_COLOR_TEXTURE);
         }
         f
     }
@@ -68,28 +69,21 @@ impl ForwardKey {
     }
 
     pub fn label(&self) -> String {
-        let f: Vec<_> = self.features().into_iter().collect();
-        if f.is_empty() {
-            "forward[]".into()
-        } else {
-            format!("forward[{}]", f.join(","))
-        }
+        format!("forward[{}]", self.features().label())
     }
 
     pub fn source(&self) -> String {
-        compose(shaders::FORWARD, &self.features())
+        compose(shaders::FORWARD, self.features())
     }
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
     pub fn source_shadowed(&self, shadows: bool) -> String {
-        self.source_with(if shadows { &[shadow::FEATURE] } else { &[] })
+        self.source_with(ShaderDefs::empty().with_if(shadow::FEATURE, shadows))
     }
 
     /// [`ForwardKey::source`] with extra features (`shadow::features`).
-    pub fn source_with(&self, extra: &[&'static str]) -> String {
-        let mut f = self.features();
-        f.extend(extra);
-        compose(shaders::FORWARD, &f)
+    pub fn source_with(&self, extra: ShaderDefs) -> String {
+        compose(shaders::FORWARD, self.features() | extra)
     }
 
     pub fn label_shadowed(&self, shadows: bool) -> String {
@@ -156,7 +150,7 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 #[derive(Default)]
 pub struct ForwardMode {
     /// By permutation, shadow features (`ShadowBindings::features`) and MSAA samples.
-    pipelines: HashMap<(ForwardKey, &'static [&'static str], u32), wgpu::RenderPipeline>,
+    pipelines: HashMap<(ForwardKey, ShaderDefs, u32), wgpu::RenderPipeline>,
     transparent: transparent::ForwardTransparent,
 }
 
@@ -166,7 +160,7 @@ impl ForwardMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadow_features: &'static [&'static str],
+        shadow_features: ShaderDefs,
         samples: u32,
     ) -> wgpu::RenderPipeline {
         let shadows = !shadow_features.is_empty();
@@ -216,7 +210,9 @@ impl ForwardMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let features = ctx.shadow.map_or(&[][..], |s| s.light_loop_features());
+        let features = ctx
+            .shadow
+            .map_or(ShaderDefs::empty(), |s| s.light_loop_features());
         let samples = ctx.msaa_samples;
         let plain = self.pipeline(ctx.device, ctx.layouts, key, features, samples);
         let textured = ctx.any_textured().then(|| {
@@ -232,7 +228,7 @@ impl ForwardMode {
             )
         });
         ctx.report.pipeline_key = key.label_shadowed(shadows);
-        if features.contains(&shadow::DEFER_FEATURE) {
+        if features.contains(shadow::DEFER_FEATURE) {
             ctx.report.pipeline_key.push_str("+defer");
         }
         encoder.push_debug_group("forward");

@@ -16,19 +16,20 @@
 
 use super::ForwardKey;
 use crate::render::frame::FrameCtx;
+use crate::render::shaders::ShaderDefs;
 use crate::render::transparent::{TransparentPipelines, TransparentShader};
 use crate::render::{shaders, stages};
 
 /// Features of the transparent permutation of `forward.wgsl`.
-pub fn features(key: ForwardKey, shadows: bool) -> std::collections::BTreeSet<&'static str> {
+pub fn features(key: ForwardKey, shadows: bool) -> ShaderDefs {
     let mut f = stages::with_shadows(key.features(), shadows);
-    f.insert("TRANSPARENT");
+    f.insert(ShaderDefs::TRANSPARENT);
     f
 }
 
 /// The transparent permutation's WGSL.
 pub fn source(key: ForwardKey, shadows: bool) -> String {
-    super::compose(shaders::FORWARD, &features(key, shadows))
+    super::compose(shaders::FORWARD, features(key, shadows))
 }
 
 /// Forward's transparent pass (no group 2): [`TransparentPipelines`] with this shader.

@@ -44,6 +44,7 @@ use glam::{Mat4, Vec3};
 use crate::mesh::MeshId;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
 
@@ -54,39 +55,27 @@ pub const ACCUMULATORS: usize = 4;
 
 /// The WGSL of a permutation (`shadows`: the `SHADOWS` one, bind group 3).
 pub fn source(key: ForwardKey, shadows: bool) -> String {
-    let shadow: &[&str] = if shadows {
-        &[crate::render::shadow::FEATURE]
-    } else {
-        &[]
-    };
-    source_with(key, shadow)
+    source_with(key, stages::with_shadows(ShaderDefs::empty(), shadows))
 }
 
 /// [`source`] with the frame's shadow features (`stages::shadow_features`: the lean build when
 /// the frame allows it).
-pub fn source_with(key: ForwardKey, shadow: &[&'static str]) -> String {
+pub fn source_with(key: ForwardKey, shadow: ShaderDefs) -> String {
     let features = stages::with_shadow_features(key.features(), shadow);
-    preprocess::preprocess(MULTIPASS_WGSL, &features, &crate::render::forward::include)
+    preprocess::preprocess(MULTIPASS_WGSL, features, &crate::render::forward::include)
         .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
 }
 
 /// The resolve pass's WGSL for `samples`-sample accumulators (`MSAA`: per-sample sums).
 pub fn resolve_source(samples: u32) -> String {
-    let features = if samples > 1 {
-        ["MSAA"].into()
-    } else {
-        Default::default()
-    };
-    preprocess::preprocess(RESOLVE_WGSL, &features, &|_| None)
+    let features = ShaderDefs::empty().with_if(ShaderDefs::MSAA, samples > 1);
+    preprocess::preprocess(RESOLVE_WGSL, features, &|_| None)
         .unwrap_or_else(|e| panic!("multipass resolve preprocess: {e}"))
 }
 
 pub fn label(key: ForwardKey, shadows: bool) -> String {
     let features = stages::with_shadows(key.features(), shadows);
-    format!(
-        "forward-multi-pass[{}]",
-        features.into_iter().collect::<Vec<_>>().join(",")
-    )
+    format!("forward-multi-pass[{}]", features.label())
 }
 
 struct Pipelines {
@@ -110,7 +99,7 @@ pub struct ForwardMultiPassMode {
     pairs_buffer: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation, shadow features (`stages::shadow_features`) and MSAA samples.
-    pipelines: HashMap<(ForwardKey, &'static [&'static str], u32), Pipelines>,
+    pipelines: HashMap<(ForwardKey, ShaderDefs, u32), Pipelines>,
     /// For 1 and 4 samples (a 2D array; four multisampled textures).
     resolve_layouts: [wgpu::BindGroupLayout; 2],
     /// By MSAA samples (1 built up front).
@@ -296,7 +285,7 @@ impl ForwardMultiPassMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadow: &'static [&'static str],
+        shadow: ShaderDefs,
         samples: u32,
     ) -> &Pipelines {
         let own = &self.layout;

@@ -1,10 +1,14 @@
 //! The embedded WGSL sources and permutation composition.
 //!
-//! Consumes a shader name and a feature set; produces preprocessed WGSL (see
+//! Consumes a shader name and a [`ShaderDefs`] set; produces preprocessed WGSL (see
 //! [`super::preprocess`]). Every shader and include is compiled into the binary, so renderers
 //! need no asset files at run time.
 
-use std::collections::BTreeSet;
+mod defs;
+#[cfg(test)]
+mod defs_tests;
+
+pub use defs::ShaderDefs;
 
 pub const TYPES: &str = include_str!("types.inc.wgsl");
 pub const LIGHTING: &str = include_str!("lighting.inc.wgsl");
@@ -39,7 +43,7 @@ pub fn include(name: &str) -> Option<&'static str> {
 
 /// Preprocesses `source` with `features`. The sources are ours, so failure is a bug: it
 /// panics with the reason (and the naga tests catch it in `cargo test`).
-pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+pub fn compose(source: &str, features: ShaderDefs) -> String {
     super::preprocess::preprocess(source, features, &include)
         .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
 }

@@ -116,7 +116,7 @@ pub mod table;
 #[cfg(test)]
 mod tests;
 
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::collections::{HashMap, HashSet};
 
 pub use data::{
     ESM_MAX_EXPONENT_F16, PackOptions, ShadowData, VSM_MIN_VARIANCE, gpu_technique, pack,
@@ -130,31 +130,32 @@ use crate::gpu_types::{
 };
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::shaders;
+use crate::render::shaders::ShaderDefs;
 use crate::shadow::{AtlasRect, ShadowLightKind, TileKey};
 
 /// The shader feature of the shadowed permutations.
-pub const FEATURE: &str = "SHADOWS";
+pub const FEATURE: ShaderDefs = ShaderDefs::SHADOWS;
 /// With [`FEATURE`], when every shadowed light of the frame is `Hard` or `Pcf`: compiles the
 /// moment and PCSS paths out of `shadow.inc.wgsl` (llvmpipe runs untaken branches masked;
 /// they made the PCF forward pass 2.6× slower). Modes get both from [`ShadowBindings::features`].
-pub const PCF_ONLY_FEATURE: &str = "SHADOW_PCF_ONLY";
+pub const PCF_ONLY_FEATURE: ShaderDefs = ShaderDefs::SHADOW_PCF_ONLY;
 /// Forward's light loop with the shadowed lights' lookups deferred to a second loop over the
 /// lights that light each pixel (light_loop.inc.wgsl): chosen when the frame has 2 or more
 /// shadowed lights, every one a `FrameLights` entry below [`DEFER_MAX_LIGHTS`] (one bit each).
-pub const DEFER_FEATURE: &str = "SHADOW_DEFER";
+pub const DEFER_FEATURE: ShaderDefs = ShaderDefs::SHADOW_DEFER;
 /// The deferred light loop marks lights in one u32.
 pub const DEFER_MAX_LIGHTS: u32 = 32;
 /// With [`PCF_ONLY_FEATURE`], when every shadowed light is `Hard` or `Pcf` with kernel ≤ 3:
 /// the gathered PCF's loops get constant bounds (unrolled; see `shadow_pcf`).
-pub const PCF3_FEATURE: &str = "SHADOW_PCF3";
-const FEATURES_ALL: &[&str] = &[FEATURE];
-const FEATURES_PCF_ONLY: &[&str] = &[FEATURE, PCF_ONLY_FEATURE];
-const FEATURES_PCF3: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE];
-const FEATURES_ALL_DEFER: &[&str] = &[FEATURE, DEFER_FEATURE];
-const FEATURES_PCF_ONLY_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, DEFER_FEATURE];
-const FEATURES_PCF3_DEFER: &[&str] = &[FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE, DEFER_FEATURE];
+pub const PCF3_FEATURE: ShaderDefs = ShaderDefs::SHADOW_PCF3;
+const FEATURES_ALL: ShaderDefs = FEATURE;
+const FEATURES_PCF_ONLY: ShaderDefs = FEATURE.union(PCF_ONLY_FEATURE);
+const FEATURES_PCF3: ShaderDefs = FEATURES_PCF_ONLY.union(PCF3_FEATURE);
+const FEATURES_ALL_DEFER: ShaderDefs = FEATURE.union(DEFER_FEATURE);
+const FEATURES_PCF_ONLY_DEFER: ShaderDefs = FEATURES_PCF_ONLY.union(DEFER_FEATURE);
+const FEATURES_PCF3_DEFER: ShaderDefs = FEATURES_PCF3.union(DEFER_FEATURE);
 /// Every shadow feature set a frame can ask for (naga validation).
-pub const FEATURE_SETS: &[&[&str]] = &[
+pub const FEATURE_SETS: &[ShaderDefs] = &[
     FEATURES_ALL,
     FEATURES_PCF_ONLY,
     FEATURES_PCF3,
@@ -203,7 +204,7 @@ impl ShadowBindings<'_> {
     /// The shader features of this frame's shadowed permutation: [`FEATURE`], plus
     /// [`PCF_ONLY_FEATURE`] when no light needs the moment or PCSS paths (a mode that keys its
     /// pipelines by these gets the faster shader; one that only adds `FEATURE` stays correct).
-    pub fn features(&self) -> &'static [&'static str] {
+    pub fn features(&self) -> ShaderDefs {
         match (self.pcf_only, self.pcf3) {
             (true, true) => FEATURES_PCF3,
             (true, false) => FEATURES_PCF_ONLY,
@@ -213,7 +214,7 @@ impl ShadowBindings<'_> {
 
     /// [`ShadowBindings::features`] plus [`DEFER_FEATURE`] when the frame allows it: for
     /// shaders with Forward's light loop over every light (forward.wgsl).
-    pub fn light_loop_features(&self) -> &'static [&'static str] {
+    pub fn light_loop_features(&self) -> ShaderDefs {
         match (self.pcf_only, self.pcf3, self.defer) {
             (true, true, true) => FEATURES_PCF3_DEFER,
             (true, false, true) => FEATURES_PCF_ONLY_DEFER,
@@ -231,7 +232,7 @@ impl ShadowBindings<'_> {
 
 /// The shadow pass pipeline's source.
 pub fn pass_source() -> String {
-    shaders::compose(shaders::SHADOW_PASS, &BTreeSet::new())
+    shaders::compose(shaders::SHADOW_PASS, ShaderDefs::empty())
 }
 
 struct Atlas {

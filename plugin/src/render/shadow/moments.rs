@@ -43,7 +43,7 @@ const SOURCE: &str = include_str!("moments.wgsl");
 
 /// The moment pass's shader source.
 pub fn pass_source() -> String {
-    shaders::compose(SOURCE, &Default::default())
+    shaders::compose(SOURCE, shaders::ShaderDefs::empty())
 }
 
 /// The moment atlas format for a frame whose moment lights use `techniques`, on a device that

@@ -1,8 +1,6 @@
 //! Without a GPU: every shadowed permutation validates with naga, the shadow structs match
 //! their WGSL twins, and `FrameShadows` packs into the records the shaders index.
 
-use std::collections::BTreeSet;
-
 use glam::{Mat4, Vec3};
 
 use super::*;
@@ -10,6 +8,7 @@ use crate::camera::ExtractedView;
 use crate::gpu_types::*;
 use crate::light::FrameLights;
 use crate::render::forward::ForwardKey;
+use crate::render::shaders::ShaderDefs;
 use crate::render::tests::validate;
 use crate::shadow::{
     CascadeRange, FrameShadows, ShadowLightKind, ShadowTechnique, ShadowView, ShadowedLight,
@@ -24,7 +23,7 @@ fn every_shadowed_forward_permutation_validates() {
         // Unshadowed permutations carry no shadow binding at all.
         assert!(!key.source_shadowed(false).contains("shadow_atlas"));
         // The PCF-only variant has no moment or PCSS sampling.
-        let fast = key.source_with(&[FEATURE, PCF_ONLY_FEATURE]);
+        let fast = key.source_with(FEATURE | PCF_ONLY_FEATURE);
         validate(&format!("{}+pcf-only", key.label()), &fast);
         assert!(src.contains("vis = shadow_pcss(") && !fast.contains("vis = shadow_pcss("));
         // Every other feature set a frame can ask for (deferred light loop, PCF 3×3 build).
@@ -32,7 +31,7 @@ fn every_shadowed_forward_permutation_validates() {
             let source = key.source_with(extra);
             validate(&format!("{}+{extra:?}", key.label()), &source);
             let deferred = source.contains("shade_deferred_lights(sp, deferred)");
-            assert_eq!(deferred, extra.contains(&DEFER_FEATURE), "{extra:?}");
+            assert_eq!(deferred, extra.contains(DEFER_FEATURE), "{extra:?}");
         }
         assert!(!src.contains("shade_deferred_lights"));
     }
@@ -59,7 +58,7 @@ fn shadow_include_validates_with_every_light_kind() {
             "{}\n@fragment fn fs(@location(0) p: vec3<f32>) -> @location(0) vec4<f32> {{ return vec4<f32>(light_visibility(0u, p, vec3<f32>(0.0, 1.0, 0.0))); }}",
             shaders::compose(
                 "#include \"types.inc.wgsl\"\n#include \"shadow.inc.wgsl\"",
-                &f
+                f
             )
         );
         validate("shadow.inc", &src);
@@ -265,8 +264,8 @@ fn pcf_only_forward_shader_has_no_moment_code() {
             .collect::<Vec<_>>()
             .join("\n")
     };
-    let lean = code(key.source_with(&[super::FEATURE, super::PCF_ONLY_FEATURE]));
-    let full = code(key.source_with(&[super::FEATURE]));
+    let lean = code(key.source_with(super::FEATURE | super::PCF_ONLY_FEATURE));
+    let full = code(key.source_with(super::FEATURE));
     for name in general {
         assert!(!lean.contains(name), "lean shader has {name}");
         assert!(full.contains(name), "general shader lacks {name}");
@@ -292,32 +291,32 @@ fn every_mode_validates_with_the_lean_builds() {
             );
             let tiled = cull::compose(
                 cull::TILED_FORWARD,
-                &with_shadow_features(key.features(), set),
+                with_shadow_features(key.features(), set),
             );
             validate(&format!("tiled forward {label}"), &tiled);
             let clustered = crate::render::clustered::features_with(key, set);
             validate(
                 &format!("clustered {label}"),
-                &crate::render::clustered::compose_features(&clustered),
+                &crate::render::clustered::compose_features(clustered),
             );
         }
         for kinds in crate::render::stages::all_light_kinds() {
             let f = with_shadow_features(light_features(kinds), set);
             validate(
                 &format!("tiled deferred {kinds:?}{set:?}"),
-                &cull::compose(cull::TILED_DEFERRED, &f),
+                &cull::compose(cull::TILED_DEFERRED, f),
             );
         }
         for draw in VolumeDraw::ALL {
             for compose in [
-                crate::render::deferred::light_source as fn(&BTreeSet<&str>) -> String,
+                crate::render::deferred::light_source as fn(ShaderDefs) -> String,
                 crate::render::deferred_lighting::accumulate_source,
             ] {
                 let source = LightVolumes::source_with(compose, draw, set, Default::default());
                 validate(&format!("light volume {draw:?}{set:?}"), &source);
                 assert_eq!(
                     source.contains("fn shadow_cascade_tint"),
-                    !set.contains(&PCF_ONLY_FEATURE),
+                    !set.contains(PCF_ONLY_FEATURE),
                     "{draw:?}{set:?}"
                 );
             }

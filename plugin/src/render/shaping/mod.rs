@@ -34,12 +34,12 @@
 //! term (`LightKinds::unlit_only`) in the pass that writes unlit radiance (forward passes,
 //! the deferred G-buffer pass, the deferred-lighting material pass).
 
-use std::collections::BTreeSet;
 use std::sync::Arc;
 
 use crate::light::shaping::{COOKIE_LEVELS, COOKIE_SIZE, CookieArray, IES_THETA_SAMPLES, IesAtlas};
 use crate::light::shaping::{GpuEnvironment, GpuLightShaping};
 use crate::light::{EnvironmentDiffuse, FrameShaping, LightKinds};
+use crate::render::shaders::ShaderDefs;
 
 pub mod specular;
 
@@ -47,42 +47,42 @@ pub mod specular;
 pub const FIRST_BINDING: u32 = 3;
 
 /// Feature names of the frame's shaping and environment (see shaping.inc.wgsl).
-pub fn features(kinds: LightKinds) -> BTreeSet<&'static str> {
-    let mut f = BTreeSet::new();
+pub fn features(kinds: LightKinds) -> ShaderDefs {
+    let mut f = ShaderDefs::empty();
     if kinds.shaped() {
-        f.insert("LIGHT_SHAPING");
+        f.insert(ShaderDefs::LIGHT_SHAPING);
     }
     if kinds.ies {
-        f.insert("IES");
+        f.insert(ShaderDefs::IES);
     }
     if kinds.cookie_projected || kinds.cookie_cube || kinds.cookie_tiled {
-        f.insert("COOKIES");
+        f.insert(ShaderDefs::COOKIES);
     }
     if kinds.cookie_tiled {
-        f.insert("COOKIE_TILED");
+        f.insert(ShaderDefs::COOKIE_TILED);
     }
     if kinds.cookie_projected {
-        f.insert("COOKIE_PROJECTED");
+        f.insert(ShaderDefs::COOKIE_PROJECTED);
     }
     if kinds.cookie_cube {
-        f.insert("COOKIE_CUBE");
+        f.insert(ShaderDefs::COOKIE_CUBE);
     }
     if let Some(mode) = kinds.environment {
-        f.insert("ENVIRONMENT");
+        f.insert(ShaderDefs::ENVIRONMENT);
         f.insert(match mode {
-            EnvironmentDiffuse::Sh9 => "ENV_SH9",
-            EnvironmentDiffuse::IrradianceMap => "ENV_MAP",
-            EnvironmentDiffuse::Ambient => "ENV_AMBIENT",
+            EnvironmentDiffuse::Sh9 => ShaderDefs::ENV_SH9,
+            EnvironmentDiffuse::IrradianceMap => ShaderDefs::ENV_MAP,
+            EnvironmentDiffuse::Ambient => ShaderDefs::ENV_AMBIENT,
         });
     }
     if kinds.irradiance_volume {
-        f.insert("IRRADIANCE_VOLUME");
+        f.insert(ShaderDefs::IRRADIANCE_VOLUME);
     }
     if kinds.environment.is_some() || kinds.irradiance_volume {
-        f.insert("DIFFUSE_GI");
+        f.insert(ShaderDefs::DIFFUSE_GI);
     }
     if !f.is_empty() {
-        f.insert("SHAPING_ANY");
+        f.insert(ShaderDefs::SHAPING_ANY);
     }
     f
 }

@@ -1,32 +1,28 @@
 //! naga layout checks of the shaping structs and validation of the shaping permutations.
 
-use std::collections::BTreeSet;
+use crate::render::shaders::ShaderDefs;
 
 use crate::light::shaping::{GpuEnvironment, GpuLightShaping};
 use crate::render::shaders;
 
 fn full_module() -> naga::Module {
-    let mut f: BTreeSet<&str> = [
-        "LIGHT_SHAPING",
-        "IES",
-        "COOKIES",
-        "COOKIE_PROJECTED",
-        "COOKIE_CUBE",
-        "ENVIRONMENT",
-        "ENV_SH9",
-        "SHAPING_ANY",
-        "IRRADIANCE_VOLUME",
-        "DIFFUSE_GI",
-    ]
-    .into_iter()
-    .collect();
-    f.insert("LIGHT_POINT");
+    let f = ShaderDefs::LIGHT_SHAPING
+        | ShaderDefs::IES
+        | ShaderDefs::COOKIES
+        | ShaderDefs::COOKIE_PROJECTED
+        | ShaderDefs::COOKIE_CUBE
+        | ShaderDefs::ENVIRONMENT
+        | ShaderDefs::ENV_SH9
+        | ShaderDefs::SHAPING_ANY
+        | ShaderDefs::IRRADIANCE_VOLUME
+        | ShaderDefs::DIFFUSE_GI
+        | ShaderDefs::LIGHT_POINT;
     let src = shaders::compose(
         "#include \"types.inc.wgsl\"\n#include \"lighting.inc.wgsl\"\n#include \"mesh.inc.wgsl\"\n\
          @group(0) @binding(8) var<storage, read_write> sink: array<GpuLightShaping>;\n\
          @group(0) @binding(10) var<storage, read_write> sink_env: array<GpuEnvironment>;\n\
          @group(0) @binding(11) var<storage, read_write> sink_vol: array<GpuIrradianceVolumes>;\n",
-        &f,
+        f,
     );
     crate::render::tests::validate("shaping layout", &src)
 }
@@ -144,7 +140,7 @@ fn shaping_features_leave_no_trace_when_absent() {
     assert!(!plain.contains("light_shaping") && !plain.contains("diffuse_irradiance"));
     for kinds in super::validation_kinds() {
         let f = super::features(kinds);
-        assert!(f.contains("SHAPING_ANY"));
+        assert!(f.contains(ShaderDefs::SHAPING_ANY));
         let src = crate::render::forward::ForwardKey {
             kinds,
             base_color_texture: false,

@@ -9,7 +9,6 @@
 //! punctual light ([`cull_spheres`]: point = position + range, spot = the tightest sphere
 //! around its cone, [`crate::light::spot_bounding_sphere`]), 16 B per light.
 
-use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -19,6 +18,7 @@ use glam::{Mat4, Vec3};
 use crate::camera::ExtractedView;
 use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_SPOT};
 use crate::render::preprocess;
+use crate::render::shaders::ShaderDefs;
 
 /// Tile edge, pixels. Must match `TILE_SIZE` in tiled.inc.wgsl.
 pub const TILE_SIZE: u32 = 16;
@@ -36,7 +36,7 @@ pub const BLIT: &str = include_str!("blit.wgsl");
 
 /// Preprocesses one of this folder's shaders; includes resolve here first, then in
 /// [`crate::render::forward::include`] (the forward-family and shared includes).
-pub fn compose(source: &str, features: &BTreeSet<&str>) -> String {
+pub fn compose(source: &str, features: ShaderDefs) -> String {
     let lookup = |name: &str| match name {
         "tiled.inc.wgsl" => Some(TILED_INC),
         "tile_cull.wgsl" => Some(TILE_CULL),
@@ -190,15 +190,8 @@ pub fn texture_ty(sample_type: wgpu::TextureSampleType) -> wgpu::BindingType {
 }
 
 /// The cull's feature set: `base` plus `MSAA_DEPTH` for a multisampled depth buffer.
-pub fn cull_features(
-    base: &[&'static str],
-    samples: u32,
-) -> std::collections::BTreeSet<&'static str> {
-    let mut f: BTreeSet<&'static str> = base.iter().copied().collect();
-    if samples > 1 {
-        f.insert("MSAA_DEPTH");
-    }
-    f
+pub fn cull_features(base: ShaderDefs, samples: u32) -> ShaderDefs {
+    base.with_if(ShaderDefs::MSAA_DEPTH, samples > 1)
 }
 
 pub fn compute_pipeline(

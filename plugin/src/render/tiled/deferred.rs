@@ -8,6 +8,7 @@ use crate::light::LightKinds;
 use crate::render::deferred::common::views_group;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -57,8 +58,7 @@ pub struct TiledDeferredMode {
     /// By permutation and whether the frame has shadows.
     gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
     /// By light kinds, shadow features (`stages::shadow_features`) and instrumentation.
-    shade_pipelines:
-        HashMap<(LightKinds, &'static [&'static str], stages::Instrument), wgpu::ComputePipeline>,
+    shade_pipelines: HashMap<(LightKinds, ShaderDefs, stages::Instrument), wgpu::ComputePipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 5).
     counter: stages::EvalCounter,
     blit: wgpu::RenderPipeline,
@@ -72,7 +72,7 @@ pub struct TiledDeferredMode {
 /// The tiled G-buffer pass's WGSL (only the unlit kinds matter: ambient, environment,
 /// volumes; `SHADOWS`: group 3).
 pub fn gbuffer_source(key: ForwardKey, shadows: bool) -> String {
-    cull::compose(GBUFFER, &stages::with_shadows(key.features(), shadows))
+    cull::compose(GBUFFER, stages::with_shadows(key.features(), shadows))
 }
 
 /// The cull + shade compute pass's WGSL (`SHADOWS`: group 3).
@@ -83,7 +83,18 @@ pub fn shade_source(kinds: LightKinds, shadows: bool) -> String {
 /// [`shade_source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter).
 pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> String {
     let f = stages::with_shadows(stages::light_features(shade_kinds(kinds)), shadows);
-    cull::compose(TILED_DEFERRED, &stages::with_counting(f, count))
+    cull::compose(TILED_DEFERRED, stages::with_counting(f, count))
+}
+
+/// The compute pass's WGSL as its pipeline cache builds it: the frame's `kinds` (of which
+/// [`shade_kinds`] matter), shadow defs and instrumentation.
+pub fn shade_pipeline_source(
+    kinds: LightKinds,
+    shadow: ShaderDefs,
+    count: stages::Instrument,
+) -> String {
+    let f = stages::with_shadow_features(stages::light_features(shade_kinds(kinds)), shadow);
+    cull::compose(TILED_DEFERRED, count.apply(f))
 }
 
 /// The kinds the compute pass evaluates: the per-light ones with their IES / cookies (its
@@ -157,7 +168,7 @@ impl TiledDeferredMode {
         let blit = stages::fullscreen_pipeline(
             device,
             "tiled deferred copy",
-            cull::compose(BLIT, &Default::default()),
+            cull::compose(BLIT, ShaderDefs::empty()),
             &[Some(&blit_layout)],
             &[Some(HDR_FORMAT.into())],
         );
@@ -226,7 +237,7 @@ impl TiledDeferredMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         kinds: LightKinds,
-        shadow: &'static [&'static str],
+        shadow: ShaderDefs,
         count: stages::Instrument,
     ) -> wgpu::ComputePipeline {
         let shadows = !shadow.is_empty();
@@ -254,8 +265,7 @@ impl TiledDeferredMode {
                 } else {
                     "tile cull + shade"
                 };
-                let f = stages::with_shadow_features(stages::light_features(kinds), shadow);
-                let source = cull::compose(TILED_DEFERRED, &count.apply(f));
+                let source = shade_pipeline_source(kinds, shadow, count);
                 cull::compute_pipeline(device, label, source, "cs_shade", &groups)
             })
             .clone()

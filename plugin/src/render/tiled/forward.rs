@@ -7,6 +7,7 @@ use crate::camera::ExtractedView;
 use crate::gpu_types::GpuLight;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -88,12 +89,7 @@ impl ListCull {
         self.pipelines
             .entry(samples)
             .or_insert_with(|| {
-                let base: &[&'static str] = if transparent {
-                    &["TILE_LISTS", "TRANSPARENT_BOUNDS"]
-                } else {
-                    &["TILE_LISTS"]
-                };
-                let features = cull::cull_features(base, samples);
+                let features = cull::cull_features(cull_base(transparent), samples);
                 let inputs = if samples > 1 {
                     &culler.layout_msaa
                 } else {
@@ -102,7 +98,7 @@ impl ListCull {
                 cull::compute_pipeline(
                     device,
                     "tile cull",
-                    cull::compose(TILE_CULL, &features),
+                    cull::compose(TILE_CULL, features),
                     "cs_cull",
                     &[None, Some(inputs), Some(write_layout)],
                 )
@@ -224,10 +220,7 @@ pub struct TiledForwardMode {
     cull: ListCull,
     transparent: Option<TransparentTiles>,
     /// By key, shadow features (`stages::shadow_features`), samples and instrumentation.
-    pipelines: HashMap<
-        (ForwardKey, &'static [&'static str], u32, stages::Instrument),
-        wgpu::RenderPipeline,
-    >,
+    pipelines: HashMap<(ForwardKey, ShaderDefs, u32, stages::Instrument), wgpu::RenderPipeline>,
 }
 
 impl TiledForwardMode {
@@ -250,7 +243,7 @@ impl TiledForwardMode {
         device: &wgpu::Device,
         layouts: &SharedLayouts,
         key: ForwardKey,
-        shadow: &'static [&'static str],
+        shadow: ShaderDefs,
         samples: u32,
         count: stages::Instrument,
     ) -> wgpu::RenderPipeline {
@@ -270,12 +263,11 @@ impl TiledForwardMode {
                     device,
                     stages::MeshPipelineDesc {
                         label: &label,
-                        source: cull::compose(
-                            TILED_FORWARD,
-                            &stages::with_early_depth(
-                                count.apply(stages::with_shadow_features(key.features(), shadow)),
-                                device,
-                            ),
+                        source: pipeline_source(
+                            key,
+                            shadow,
+                            count,
+                            stages::has_early_depth(device),
                         ),
                         layouts: &groups,
                         fragment: Some("fs_main"),
@@ -391,17 +383,31 @@ pub fn label(key: ForwardKey, shadows: bool) -> String {
         .replacen("forward", "tiled-forward", 1)
 }
 
+/// The opaque pass's WGSL as the pipeline cache builds it: `key`, the frame's shadow defs,
+/// the instrumentation, and `FORCE_EARLY_DEPTH` on a device with `early_depth_test`.
+pub fn pipeline_source(
+    key: ForwardKey,
+    shadow: ShaderDefs,
+    count: stages::Instrument,
+    early_depth_test: bool,
+) -> String {
+    let f = count.apply(stages::with_shadow_features(key.features(), shadow));
+    cull::compose(TILED_FORWARD, stages::early_depth_for(f, early_depth_test))
+}
+
 /// The tiled forward pass's WGSL (`shadows`: the `SHADOWS` permutation, bind group 3).
 pub fn source(key: ForwardKey, shadows: bool) -> String {
-    cull::compose(
-        TILED_FORWARD,
-        &stages::with_shadows(key.features(), shadows),
-    )
+    cull::compose(TILED_FORWARD, stages::with_shadows(key.features(), shadows))
+}
+
+/// The tile cull's defs before MSAA (`transparent`: it also writes the transparent bounds).
+pub fn cull_base(transparent: bool) -> ShaderDefs {
+    ShaderDefs::TILE_LISTS.with_if(ShaderDefs::TRANSPARENT_BOUNDS, transparent)
 }
 
 /// The transparent pass's WGSL ([`source`] with `TRANSPARENT`).
 pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
     let mut f = stages::with_shadows(key.features(), shadows);
-    f.insert("TRANSPARENT");
-    cull::compose(TILED_FORWARD, &f)
+    f.insert(ShaderDefs::TRANSPARENT);
+    cull::compose(TILED_FORWARD, f)
 }

@@ -1,11 +1,10 @@
 //! Every WGSL permutation of the tiled modes parses and validates with naga; the params struct
 //! matches naga's layout.
 
-use std::collections::BTreeSet;
-
 use super::cull::{self, GpuTileParams};
 use super::{deferred, forward};
 use crate::render::forward::ForwardKey;
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 
 fn validate(label: &str, source: &str) -> naga::Module {
@@ -13,7 +12,7 @@ fn validate(label: &str, source: &str) -> naga::Module {
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
+        crate::render::variants::lavapipe_capabilities(),
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
@@ -45,12 +44,12 @@ fn every_tiled_permutation_validates() {
     }
     validate(
         "tile cull",
-        &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
+        &cull::compose(cull::TILE_CULL, ShaderDefs::TILE_LISTS),
     );
     for key in ForwardKey::all() {
         let mut f = stages::with_counting(key.features(), true);
-        f.insert("FORCE_EARLY_DEPTH");
-        let counting = cull::compose(cull::TILED_FORWARD, &f);
+        f.insert(ShaderDefs::FORCE_EARLY_DEPTH);
+        let counting = cull::compose(cull::TILED_FORWARD, f);
         assert!(counting.contains("@early_depth_test(force)"));
         validate(
             &format!("tiled forward counting {}", key.label()),
@@ -66,18 +65,21 @@ fn every_tiled_permutation_validates() {
     }
     let transparent = cull::compose(
         cull::TILE_CULL,
-        &["TILE_LISTS", "TRANSPARENT_BOUNDS"].into(),
+        ShaderDefs::TILE_LISTS | ShaderDefs::TRANSPARENT_BOUNDS,
     );
     validate("tile cull (transparent bounds)", &transparent);
     assert!(transparent.contains("tile_frustum(lo, hi, 1.0"));
-    for base in [&["TILE_LISTS"][..], &["TILE_LISTS", "TRANSPARENT_BOUNDS"]] {
-        let msaa = cull::compose(cull::TILE_CULL, &cull::cull_features(base, 4));
+    for base in [
+        ShaderDefs::TILE_LISTS,
+        ShaderDefs::TILE_LISTS | ShaderDefs::TRANSPARENT_BOUNDS,
+    ] {
+        let msaa = cull::compose(cull::TILE_CULL, cull::cull_features(base, 4));
         validate(&format!("tile cull msaa {base:?}"), &msaa);
         assert!(msaa.contains("texture_depth_multisampled_2d"));
     }
     validate(
         "tiled deferred copy",
-        &cull::compose(cull::BLIT, &BTreeSet::new()),
+        &cull::compose(cull::BLIT, ShaderDefs::empty()),
     );
 }
 
@@ -85,7 +87,7 @@ fn every_tiled_permutation_validates() {
 fn tile_params_match_the_wgsl_layout() {
     let module = validate(
         "tile cull",
-        &cull::compose(cull::TILE_CULL, &["TILE_LISTS"].into()),
+        &cull::compose(cull::TILE_CULL, ShaderDefs::TILE_LISTS),
     );
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();

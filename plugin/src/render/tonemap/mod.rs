@@ -4,9 +4,10 @@
 //! the hardware encodes; for others the `SRGB_ENCODE` permutation applies the sRGB OETF.
 //! Pipelines are cached per output format.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::render::shaders;
+use crate::render::shaders::ShaderDefs;
 
 pub struct TonemapPass {
     layout: wgpu::BindGroupLayout,
@@ -15,12 +16,10 @@ pub struct TonemapPass {
 
 /// The shader source for a target format.
 pub fn source(srgb_encode: bool) -> String {
-    let features: BTreeSet<&str> = if srgb_encode {
-        ["SRGB_ENCODE"].into()
-    } else {
-        BTreeSet::new()
-    };
-    shaders::compose(shaders::TONEMAP, &features)
+    shaders::compose(
+        shaders::TONEMAP,
+        ShaderDefs::empty().with_if(ShaderDefs::SRGB_ENCODE, srgb_encode),
+    )
 }
 
 impl TonemapPass {

@@ -22,8 +22,11 @@ use crate::bench::{median, offscreen_view};
 const WARMUP: usize = 5;
 const FRAMES: usize = 30;
 
-/// (def name, the kinds that turn it on without a light using it).
-const DEFS: [(&str, fn(&mut LightKinds)); 3] = [
+/// Turns one def on in a frame's kinds without a light using it.
+type Force = fn(&mut LightKinds);
+
+/// (def name, how to force it on).
+const DEFS: [(&str, Force); 3] = [
     ("LIGHT_SPOT", |k| k.spot = true),
     ("IES", |k| k.ies = true),
     ("COOKIE_CUBE", |k| k.cookie_cube = true),
@@ -75,7 +78,7 @@ fn time(
     renderer: &mut Renderer,
     size: UVec2,
     def: &str,
-    force: Option<fn(&mut LightKinds)>,
+    force: Option<Force>,
 ) -> Result<f64, String> {
     let (mut world, mut schedule) = world(size);
     schedule.run(&mut world);

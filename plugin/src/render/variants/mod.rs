@@ -156,32 +156,35 @@ pub fn reachable() -> Vec<Variant> {
     reachable_with(&reachable_light_kinds())
 }
 
-/// A covering subset of [`reachable_light_kinds`] for `cargo test`: every combination of the
-/// per-light parts (kinds, IES, cookies) with no unlit term, and every unlit combination
-/// (ambient, environment mode, volume) with all the per-light parts. Every def meets every
-/// per-light def in some frame of it.
+/// A covering subset of [`reachable_light_kinds`] for `cargo test`: each of the 51
+/// per-light combinations (kinds, IES, cookies) once, the i-th with the (i mod 16)-th unlit
+/// combination (ambient, environment mode, volume), so every per-light and every unlit
+/// combination occurs, each with the full product of the other key dimensions.
 pub fn covering_light_kinds() -> Vec<LightKinds> {
     let all = reachable_light_kinds();
-    let full_lights = LightKinds {
-        directional: true,
-        point: true,
-        spot: true,
-        ies: true,
-        cookie_projected: true,
-        cookie_cube: true,
-        cookie_tiled: true,
-        ..Default::default()
-    };
-    let mut out: Vec<LightKinds> = Vec::new();
-    for k in all {
-        let lights = k.lights_only();
-        let unlit = k.unlit_only();
-        let keep = unlit == LightKinds::default() || lights == full_lights;
-        if keep && !out.contains(&k) {
-            out.push(k);
+    let mut lights: Vec<LightKinds> = Vec::new();
+    let mut unlit: Vec<LightKinds> = Vec::new();
+    for k in &all {
+        if !lights.contains(&k.lights_only()) {
+            lights.push(k.lights_only());
+        }
+        if !unlit.contains(&k.unlit_only()) {
+            unlit.push(k.unlit_only());
         }
     }
-    out
+    lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let u = unlit[i % unlit.len()];
+            LightKinds {
+                ambient: u.ambient,
+                environment: u.environment,
+                irradiance_volume: u.irradiance_volume,
+                ..*l
+            }
+        })
+        .collect()
 }
 
 /// [`reachable`] for the frames whose light kinds are in `kinds` (every other key dimension

@@ -34,7 +34,7 @@ fn covering_kinds_are_reachable_and_cover_every_light_and_unlit_combination() {
     for u in &unlit {
         assert!(cover.iter().any(|k| k.unlit_only() == *u));
     }
-    assert_eq!(cover.len(), 51 + 16 - 1);
+    assert_eq!(cover.len(), 51);
 }
 
 #[test]

@@ -55,6 +55,9 @@ pub enum Command {
     /// GPU bytes per pixel of each render mode's targets with the driver workarounds on and
     /// off, and what the adapter's blend probe chose.
     Memory(MemoryArgs),
+    /// Validate every shader variant the renderer can request with naga (lavapipe's and a
+    /// downlevel adapter's capabilities); prints `variants reachable=N validated=N`.
+    Variants,
 }
 
 // The window / headless run.
@@ -131,6 +134,8 @@ pub enum BenchTarget {
     /// Every shadow technique x setting vs the reference's V_L: table, bench_shadows.csv,
     /// bench_shadows.png; --scene shadowed: the shadow cost.
     Shadows(BenchShadowsArgs),
+    /// What compiling a shader def out saves vs the code compiled in and never taken.
+    Variants(BenchVariantsArgs),
     /// The frame on which a scene first uses a feature (cookie, IES, shadowed point,
     /// environment, MSAA) vs its steady frames: `hitch feature=… first_ms=… steady_ms=…`.
     Hitch(BenchHitchArgs),
@@ -163,6 +168,14 @@ pub struct BenchLightsArgs {
 pub struct MemoryArgs {
     /// Image size.
     #[arg(long, value_name = "WxH", default_value = "256x144", value_parser = parse_size)]
+    pub size: UVec2,
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchVariantsArgs {
+    /// Image size.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: UVec2,
 }
 

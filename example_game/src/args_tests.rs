@@ -37,6 +37,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
         &["quick", "scene", "csv", "lights", "mode", "technique"],
     ),
     ("bench hitch", &["mode", "size", "csv"]),
+    ("bench variants", &["size"]),
     (
         "compare",
         &["scene", "size", "mode", "samples", "unshadowed", "no-mask"],
@@ -47,6 +48,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("stress", &["quick", "mode", "soak"]),
     ("fuzz", &["count", "seed"]),
     ("memory", &["size"]),
+    ("variants", &[]),
 ];
 
 #[test]
@@ -207,6 +209,15 @@ fn bench_targets_parse_with_their_defaults() {
         panic!("bench lights")
     };
     assert_eq!(l.size, UVec2::new(512, 512));
+    let cli = parse(&["bench", "variants"]).unwrap();
+    let Some(Command::Bench(Bench {
+        target: Some(BenchTarget::Variants(v)),
+        ..
+    })) = cli.command
+    else {
+        panic!("bench variants")
+    };
+    assert_eq!(v.size, UVec2::new(512, 512));
 }
 
 #[test]
@@ -265,6 +276,13 @@ fn tool_subcommands_parse_with_their_defaults() {
         panic!("fuzz")
     };
     assert_eq!((f.target.as_str(), f.count, f.seed), ("ies", 5, 7));
+
+    assert!(matches!(
+        parse(&["variants"]).unwrap().command,
+        Some(Command::Variants)
+    ));
+    let err = parse(&["variants", "--quick"]).unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::UnknownArgument);
 }
 
 #[test]

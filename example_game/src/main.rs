@@ -13,6 +13,7 @@ mod bench_shadowed;
 mod bench_shadows;
 mod bench_shadows_chart;
 mod bench_shadows_scenes;
+mod bench_variants;
 mod chart;
 mod compare;
 mod fuzz;
@@ -23,6 +24,7 @@ mod scene_info;
 mod setup;
 mod sh_info;
 mod stress;
+mod variants;
 mod window;
 
 use args::{BenchTarget, Command};
@@ -45,6 +47,7 @@ fn main() {
             Some(BenchTarget::Modes(a)) => bench_modes::run(a),
             Some(BenchTarget::Shadows(a)) => bench_shadows::run(a),
             Some(BenchTarget::Hitch(a)) => bench_hitch::run(a),
+            Some(BenchTarget::Variants(a)) => bench_variants::run(a),
         },
         Some(Command::Compare(a)) => compare::run(a),
         Some(Command::SceneInfo(a)) => scene_info::run(&a.file),
@@ -53,6 +56,7 @@ fn main() {
         Some(Command::Stress(a)) => stress::run(a),
         Some(Command::Fuzz(a)) => fuzz::run(a),
         Some(Command::Memory(a)) => memory::run(a),
+        Some(Command::Variants) => variants::run(),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -37,6 +37,7 @@ pub mod timing;
 pub mod tonemap;
 pub mod transparent;
 mod upload;
+pub mod variants;
 pub mod workarounds;
 
 #[cfg(test)]

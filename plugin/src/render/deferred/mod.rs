@@ -44,11 +44,12 @@ pub(crate) mod volumes;
 #[cfg(test)]
 pub(crate) mod tests;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 use crate::gpu_types::GpuLight;
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 use common::*;
@@ -65,7 +66,7 @@ pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const LO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The feature of the G-buffer and light shaders without the remainder target (whole sums
 /// into HDR, no resolve): adapters whose f16 blends round (`Workarounds::deferred_remainder`).
-pub const NO_REMAINDER: &str = "NO_REMAINDER";
+pub const NO_REMAINDER: ShaderDefs = ShaderDefs::NO_REMAINDER;
 
 /// Which permutation of the G-buffer shader to build: of the kinds only the unlit ones
 /// (`LightKinds::unlit_only`: ambient, environment, irradiance volumes) affect it.
@@ -94,10 +95,10 @@ impl GBufferKey {
             .collect()
     }
 
-    pub fn features(&self) -> BTreeSet<&'static str> {
+    pub fn features(&self) -> ShaderDefs {
         let mut f = stages::with_shadows(stages::light_features(self.unlit), self.shadows);
         if self.base_color_texture {
-            f.insert("BASE_COLOR_TEXTURE");
+            f.insert(ShaderDefs::BASE_COLOR_TEXTURE);
         }
         if self.no_remainder {
             f.insert(NO_REMAINDER);
@@ -106,7 +107,7 @@ impl GBufferKey {
     }
 
     pub fn source(&self) -> String {
-        volumes::compose(GBUFFER_SOURCE, &self.features())
+        volumes::compose(GBUFFER_SOURCE, self.features())
     }
 }
 
@@ -130,15 +131,13 @@ pub fn unlit_kinds_to_validate() -> Vec<LightKinds> {
 }
 
 /// The light pass's WGSL for one light-kind feature set.
-pub fn light_source(features: &BTreeSet<&str>) -> String {
+pub fn light_source(features: ShaderDefs) -> String {
     volumes::compose(LIGHT_SOURCE, features)
 }
 
 /// [`light_source`] with [`NO_REMAINDER`]: the whole sum into HDR.
-pub fn light_source_no_remainder(features: &BTreeSet<&str>) -> String {
-    let mut features = features.clone();
-    features.insert(NO_REMAINDER);
-    volumes::compose(LIGHT_SOURCE, &features)
+pub fn light_source_no_remainder(features: ShaderDefs) -> String {
+    volumes::compose(LIGHT_SOURCE, features | NO_REMAINDER)
 }
 
 /// The size-dependent textures and the bind group (group 1) the light pass reads them through.
@@ -185,7 +184,7 @@ impl DeferredMode {
         });
         let (compose, targets) = if remainder {
             (
-                light_source as fn(&BTreeSet<&str>) -> String,
+                light_source as fn(ShaderDefs) -> String,
                 vec![additive(HDR_FORMAT), additive(LO_FORMAT)],
             )
         } else {

@@ -21,7 +21,7 @@ pub(crate) fn validate(label: &str, source: &str) {
         .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
+        crate::render::variants::lavapipe_capabilities(),
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
@@ -61,7 +61,7 @@ fn every_light_volume_permutation_validates() {
     assert!(split.contains("@location(1) lo:") && split.contains("split_hi(e)"));
 }
 
-fn light_volume_permutations_validate(light_source: fn(&BTreeSet<&str>) -> String) {
+fn light_volume_permutations_validate(light_source: fn(ShaderDefs) -> String) {
     // Shaped permutations: each draw with every shaping feature its kind can have.
     for kinds in crate::render::shaping::validation_kinds() {
         for draw in VolumeDraw::ALL {

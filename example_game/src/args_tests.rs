@@ -36,8 +36,8 @@ const INTERFACE: &[(&str, &[&str])] = &[
         "bench shadows",
         &["quick", "scene", "csv", "lights", "mode", "technique"],
     ),
-    ("bench hitch", &["mode", "size", "csv"]),
     ("bench variants", &["size"]),
+    ("bench hitch", &["mode", "size", "csv"]),
     (
         "compare",
         &["scene", "size", "mode", "samples", "unshadowed", "no-mask"],

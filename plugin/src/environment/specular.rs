@@ -38,6 +38,10 @@ pub struct PrefilteredCube {
 /// roughness 0.2 reads 64² (see docs/accuracy.md: a chain from 32² measured FLIP 0.043 on the
 /// metallic sphere at roughness 0.2, from 128² 0.035).
 pub const MIN_CUBE_SIZE: u32 = 128;
+const _: () = assert!(
+    MIN_CUBE_SIZE >> (SPECULAR_LEVELS - 1) >= 4,
+    "roughness 1 keeps 4² faces"
+);
 
 /// Face edge of mip 0 for a map `width` texels wide: a cube texel no larger than an equirect
 /// texel (≈ width / 4), a power of two in [`MIN_CUBE_SIZE`]..=[`MAX_CUBE_SIZE`] (so the chain
@@ -160,10 +164,6 @@ mod tests {
         }
         // Small maps still get a full chain.
         assert_eq!(cube_size_for(16), MIN_CUBE_SIZE);
-        assert!(
-            MIN_CUBE_SIZE >> (SPECULAR_LEVELS - 1) >= 4,
-            "roughness 1 keeps 4² faces"
-        );
         for lod in [0.0, 1.5, 5.0] {
             let s = cube.sample(Vec3::new(0.2, 0.9, -0.3), lod);
             assert!(

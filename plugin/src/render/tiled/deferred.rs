@@ -89,7 +89,7 @@ pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> Strin
 }
 
 /// The compute pass's WGSL as its pipeline cache builds it: the frame's `kinds` (of which
-/// [`shade_kinds`] matter), shadow defs and instrumentation.
+/// `shade_kinds` matter), shadow defs and instrumentation.
 pub fn shade_pipeline_source(
     kinds: LightKinds,
     shadow: ShaderDefs,

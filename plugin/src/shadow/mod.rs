@@ -36,6 +36,7 @@
 pub mod atlas;
 pub mod cascades;
 mod components;
+mod frustum;
 pub mod importance;
 mod reach;
 mod refresh;

@@ -37,12 +37,13 @@
 //! (measured times: `docs/benchmarks.md`, `bench modes`).
 
 pub mod pairs;
+mod pairs_gpu;
 #[cfg(test)]
 mod tests;
 
 use std::collections::HashMap;
 
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 use crate::mesh::MeshId;
 use crate::render::forward::ForwardKey;
@@ -50,6 +51,7 @@ use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
+use pairs_gpu::pairs_buffer;
 
 pub const MULTIPASS_WGSL: &str = include_str!("multipass.wgsl");
 pub const RESOLVE_WGSL: &str = include_str!("resolve.wgsl");
@@ -119,15 +121,6 @@ pub struct ForwardMultiPassMode {
     /// Alpha-blended draws: one forward pass over every light after the resolve (additive
     /// per-light passes cannot blend "over").
     transparent: crate::render::forward::transparent::ForwardTransparent,
-}
-
-fn pairs_buffer(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("multipass pairs"),
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
 }
 
 fn target(
@@ -402,51 +395,6 @@ impl ForwardMultiPassMode {
                     light,
                 }
             })
-    }
-
-    /// Rebuilds and uploads the (draw, light) pairs when lights or draws changed.
-    fn update_pairs(&mut self, ctx: &FrameCtx) {
-        let input = ctx.input;
-        if self.built && !input.lights_changed && !input.draws_changed {
-            return;
-        }
-        let store = input.meshes.store_id();
-        let bounds: Vec<_> = input
-            .draws
-            .items
-            .iter()
-            .map(|item| {
-                let local = match self.aabbs.get(&(store, item.mesh)) {
-                    Some(b) => *b,
-                    None => {
-                        let mesh = input
-                            .meshes
-                            .get(item.mesh)
-                            .filter(|m| !m.indices.is_empty())?;
-                        let b = mesh.aabb();
-                        self.aabbs.insert((store, item.mesh), b);
-                        b
-                    }
-                };
-                Some(pairs::world_aabb(
-                    &Mat4::from_cols_array_2d(&item.gpu.world_from_local),
-                    local,
-                ))
-            })
-            .collect();
-        self.pairs = pairs::object_light_pairs(&bounds, &input.lights.lights);
-        self.pairs
-            .sort_by_key(|&[draw, light]| (light as usize % self.slots, draw, light));
-        let bytes = (self.pairs.len() * 8) as u64;
-        if bytes > self.pairs_buffer.size() {
-            self.pairs_buffer = pairs_buffer(ctx.device, bytes.next_power_of_two());
-            self.group = Self::make_group(ctx.device, &self.layout, &self.pairs_buffer);
-        }
-        if !self.pairs.is_empty() {
-            ctx.queue
-                .write_buffer(&self.pairs_buffer, 0, bytemuck::cast_slice(&self.pairs));
-        }
-        self.built = true;
     }
 
     /// The frame:

@@ -109,6 +109,8 @@
 //! wgpu 30 does not rebind after a `Some → None` change (measured: shadows vanished on the
 //! untextured draws after the first textured one).
 
+mod bindings;
+pub use bindings::ShadowBindings;
 mod data;
 mod depth;
 pub mod mask;
@@ -185,51 +187,6 @@ pub fn pipeline_layouts<'a>(
     out[1] = Some(&shared.material_texture);
     out.push(Some(&shared.shadow));
     out
-}
-
-/// What a mode binds to sample shadows (`FrameCtx::shadow`, set when the frame has them).
-#[derive(Clone, Copy)]
-pub struct ShadowBindings<'a> {
-    /// Bind group 3 (`shadow.inc.wgsl`).
-    pub group: &'a wgpu::BindGroup,
-    /// A 1×1 material group for group 1 of untextured shadowed pipelines.
-    pub material_placeholder: &'a wgpu::BindGroup,
-    /// Every shadowed light is `Hard` or `Pcf` this frame.
-    pub pcf_only: bool,
-    /// With `pcf_only`: every PCF kernel is ≤ 3.
-    pub pcf3: bool,
-    /// Forward may defer the lookups ([`DEFER_FEATURE`]) this frame.
-    pub defer: bool,
-}
-
-impl ShadowBindings<'_> {
-    /// The shader features of this frame's shadowed permutation: [`FEATURE`], plus
-    /// [`PCF_ONLY_FEATURE`] when no light needs the moment or PCSS paths (a mode that keys its
-    /// pipelines by these gets the faster shader; one that only adds `FEATURE` stays correct).
-    pub fn features(&self) -> ShaderDefs {
-        match (self.pcf_only, self.pcf3) {
-            (true, true) => FEATURES_PCF3,
-            (true, false) => FEATURES_PCF_ONLY,
-            _ => FEATURES_ALL,
-        }
-    }
-
-    /// [`ShadowBindings::features`] plus [`DEFER_FEATURE`] when the frame allows it: for
-    /// shaders with Forward's light loop over every light (forward.wgsl).
-    pub fn light_loop_features(&self) -> ShaderDefs {
-        match (self.pcf_only, self.pcf3, self.defer) {
-            (true, true, true) => FEATURES_PCF3_DEFER,
-            (true, false, true) => FEATURES_PCF_ONLY_DEFER,
-            (false, _, true) => FEATURES_ALL_DEFER,
-            _ => self.features(),
-        }
-    }
-
-    /// Binds the placeholder material group at 1 and the sampling group at 3.
-    pub fn bind(&self, pass: &mut wgpu::RenderPass<'_>) {
-        pass.set_bind_group(1, self.material_placeholder, &[]);
-        pass.set_bind_group(GROUP, self.group, &[]);
-    }
 }
 
 /// The shadow pass pipeline's source.

@@ -77,6 +77,30 @@ fn checker(kind: CookieKind) -> Cookie {
     Cookie::new(CookieImage::from_layers(kind, &all).expect("checker cookie"))
 }
 
+/// The benches' floor scene: the plugin, a 40 m plane of `floor`, and a camera 10 m above
+/// it looking straight down (90° field of view, exposure 0.01: the sky's bounce light reaches
+/// ~10⁵ nits, which keeps the f16 HDR target below 65504).
+pub fn floor_world(size: UVec2, floor: Material) -> (World, Schedule) {
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    add_plugin(&mut world, &mut schedule);
+    world.insert_resource(ViewportSize(size));
+    let mesh = world
+        .resource_mut::<MeshStore>()
+        .add(primitives::plane(40.0, 40.0));
+    world.spawn((antumbra::mesh::Mesh3d(mesh), floor, Transform::default()));
+    world.spawn((
+        Camera {
+            fov_y_rad: 90f32.to_radians(),
+            near_m: 0.1,
+            exposure: Exposure::Multiplier(0.01),
+            active: true,
+        },
+        Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+    ));
+    (world, schedule)
+}
+
 type Volume = (antumbra::irradiance::IrradianceVolume, Transform);
 
 fn world(
@@ -86,15 +110,8 @@ fn world(
     env: &EnvironmentLight,
     volume: &Volume,
 ) -> (World, Schedule) {
-    let mut world = World::new();
-    let mut schedule = Schedule::default();
-    add_plugin(&mut world, &mut schedule);
-    world.insert_resource(ViewportSize(size));
-    let mesh = world
-        .resource_mut::<MeshStore>()
-        .add(primitives::plane(40.0, 40.0));
-    world.spawn((
-        antumbra::mesh::Mesh3d(mesh),
+    let (mut world, schedule) = floor_world(
+        size,
         Material {
             base_color: Vec4::new(0.5, 0.5, 0.5, 1.0),
             metallic: 0.0,
@@ -102,18 +119,7 @@ fn world(
             reflectance: 0.0,
             ..Default::default()
         },
-        Transform::default(),
-    ));
-    world.spawn((
-        Camera {
-            fov_y_rad: 90f32.to_radians(),
-            near_m: 0.1,
-            // The sky's bounce light reaches ~10⁵ nits: keep the f16 HDR target below 65504.
-            exposure: Exposure::Multiplier(0.01),
-            active: true,
-        },
-        Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
-    ));
+    );
     let down = Transform::looking_at(Vec3::new(0.0, 4.0, 0.0), Vec3::ZERO, Vec3::NEG_Z);
     let spot = SpotLight {
         intensity: LuminousIntensity::Candela(500.0),

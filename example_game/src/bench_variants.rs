@@ -10,7 +10,6 @@
 //! `variant def=NAME out_ms=… in_ms=… saved_pct=… noise_pct=…`.
 
 use antumbra::light::{FrameLights, LightKinds};
-use antumbra::mesh::primitives;
 use antumbra::prelude::*;
 use antumbra::render::Renderer;
 use bevy_ecs::prelude::*;
@@ -33,31 +32,14 @@ const DEFS: [(&str, Force); 3] = [
 ];
 
 fn world(size: UVec2) -> (World, Schedule) {
-    let mut world = World::new();
-    let mut schedule = Schedule::default();
-    add_plugin(&mut world, &mut schedule);
-    world.insert_resource(ViewportSize(size));
-    let mesh = world
-        .resource_mut::<MeshStore>()
-        .add(primitives::plane(40.0, 40.0));
-    world.spawn((
-        antumbra::mesh::Mesh3d(mesh),
+    let (mut world, schedule) = crate::bench_lights::floor_world(
+        size,
         Material {
             base_color: Vec4::new(0.5, 0.5, 0.5, 1.0),
             roughness: 0.5,
             ..Default::default()
         },
-        Transform::default(),
-    ));
-    world.spawn((
-        Camera {
-            fov_y_rad: 90f32.to_radians(),
-            near_m: 0.1,
-            exposure: Exposure::Multiplier(0.01),
-            active: true,
-        },
-        Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
-    ));
+    );
     for i in 0..8 {
         let a = i as f32 * std::f32::consts::TAU / 8.0;
         world.spawn((

@@ -20,6 +20,32 @@ fn pattern(x: u32, y: u32) -> u8 {
     [0, 255, 128][((x / 8 + 2 * (y / 8)) % 3) as usize]
 }
 
+/// The camera both scenes are seen from.
+fn spawn_camera(world: &mut World) {
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 6.0, 5.0), Vec3::ZERO, Vec3::Y),
+    ));
+}
+
+/// The sun: None (absent), Some(None) unshadowed, Some(Some(s)) with `s`.
+fn spawn_sun(world: &mut World, sun: Option<Option<ShadowSettings>>) -> Option<Entity> {
+    sun.map(|settings| {
+        let light = DirectionalLight {
+            illuminance_lux: 200.0,
+            ..Default::default()
+        };
+        let at = Transform::looking_at(Vec3::new(2.0, 4.0, 1.5), Vec3::ZERO, Vec3::Y);
+        match settings {
+            Some(s) => world.spawn((light, at, s)).id(),
+            None => world.spawn((light, at)).id(),
+        }
+    })
+}
+
 /// The floor-and-cube scene; `sun`: None (absent), Some(None) unshadowed, Some(Some(s)).
 fn scene(sun: Option<Option<ShadowSettings>>) -> (World, Schedule, Option<Entity>) {
     let (mut world, schedule) = world(MASK_SIZE);
@@ -35,13 +61,7 @@ fn scene(sun: Option<Option<ShadowSettings>>) -> (World, Schedule, Option<Entity
         lambert(0.4),
         Transform::from_translation(Vec3::new(0.5, 0.5, 0.0)),
     );
-    world.spawn((
-        Camera {
-            exposure: Exposure::Ev100(6.0),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(0.0, 6.0, 5.0), Vec3::ZERO, Vec3::Y),
-    ));
+    spawn_camera(&mut world);
     world.spawn((
         SpotLight {
             intensity: LuminousIntensity::Candela(1500.0),
@@ -53,17 +73,7 @@ fn scene(sun: Option<Option<ShadowSettings>>) -> (World, Schedule, Option<Entity
         Transform::looking_at(Vec3::new(-2.0, 5.0, 1.0), Vec3::ZERO, Vec3::Y),
         pcf(),
     ));
-    let sun = sun.map(|settings| {
-        let light = DirectionalLight {
-            illuminance_lux: 200.0,
-            ..Default::default()
-        };
-        let at = Transform::looking_at(Vec3::new(2.0, 4.0, 1.5), Vec3::ZERO, Vec3::Y);
-        match settings {
-            Some(s) => world.spawn((light, at, s)).id(),
-            None => world.spawn((light, at)).id(),
-        }
-    });
+    let sun = spawn_sun(&mut world, sun);
     (world, schedule, sun)
 }
 
@@ -216,24 +226,8 @@ fn glass_scene(
         glass,
         Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)),
     );
-    world.spawn((
-        Camera {
-            exposure: Exposure::Ev100(6.0),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(0.0, 6.0, 5.0), Vec3::ZERO, Vec3::Y),
-    ));
-    let sun = sun.map(|settings| {
-        let light = DirectionalLight {
-            illuminance_lux: 200.0,
-            ..Default::default()
-        };
-        let at = Transform::looking_at(Vec3::new(2.0, 4.0, 1.5), Vec3::ZERO, Vec3::Y);
-        match settings {
-            Some(s) => world.spawn((light, at, s)).id(),
-            None => world.spawn((light, at)).id(),
-        }
-    });
+    spawn_camera(&mut world);
+    let sun = spawn_sun(&mut world, sun);
     (world, schedule, sun)
 }
 

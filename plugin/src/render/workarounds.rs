@@ -177,19 +177,24 @@ fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
 }
 "#;
 
-/// The value pixel `x` adds in channel `c` (mirrored by the WGSL `PROBE_VALUES`): not
-/// representable in f16, so every add rounds.
+/// Per channel (r, g, b), pixel `x` adds `a + b·x`: not representable in f16, so every add
+/// rounds. The one table behind [`probe_value`] and the probe shader.
+const PROBE_COEFFS: [(f32, f32); 3] = [(0.0101, 0.00731), (0.0173, 0.0119), (0.0057, 0.0031)];
+
+/// The value pixel `x` adds in channel `c`.
 pub fn probe_value(x: u32, c: usize) -> f32 {
-    let x = x as f32;
-    [
-        0.0101 + 0.00731 * x,
-        0.0173 + 0.0119 * x,
-        0.0057 + 0.0031 * x,
-    ][c]
+    let (a, b) = PROBE_COEFFS[c];
+    a + b * x as f32
 }
 
-const PROBE_VALUES_WGSL: &str =
-    "0.0101 + 0.00731 * x, 0.0173 + 0.0119 * x, 0.0057 + 0.0031 * x, 0.0";
+/// [`PROBE_COEFFS`] as the shader's `vec4` components (alpha adds 0).
+fn probe_values_wgsl() -> String {
+    let terms: Vec<String> = PROBE_COEFFS
+        .iter()
+        .map(|(a, b)| format!("{a:?} + {b:?} * x"))
+        .collect();
+    format!("{}, 0.0", terms.join(", "))
+}
 
 /// The f16 ulp at `v` (normal range).
 fn f16_ulp(v: f64) -> f64 {
@@ -218,7 +223,7 @@ impl BlendProbe {
         let pipeline = crate::render::stages::fullscreen_pipeline(
             device,
             "antumbra f16 blend probe",
-            PROBE_WGSL.replace("PROBE_VALUES", PROBE_VALUES_WGSL),
+            PROBE_WGSL.replace("PROBE_VALUES", &probe_values_wgsl()),
             &[],
             &[Some(wgpu::ColorTargetState {
                 format,

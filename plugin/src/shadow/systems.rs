@@ -214,10 +214,10 @@ pub fn prepare_shadow_views(
             (keys, rects),
             &inputs,
             |key, fresh, casters| {
-                let state = view_state(cache.views.get(&key), fresh, casters, technique, &changes);
+                let state = view_state(cache.views.get(&key), fresh, &casters, technique, &changes);
                 built.push(Built {
                     key,
-                    casters: casters.to_vec(),
+                    casters,
                     state,
                     importance: c.importance,
                 });
@@ -421,7 +421,7 @@ fn light_views(
     technique: ShadowTechnique,
     tiles: (Vec<TileKey>, Vec<AtlasRect>),
     inputs: &ViewInputs,
-    mut built: impl FnMut(TileKey, &ShadowView, &[Entity]),
+    mut built: impl FnMut(TileKey, &ShadowView, Vec<Entity>),
 ) -> Vec<ShadowView> {
     let (keys, rects) = tiles;
     let (bounds, draws) = (inputs.bounds, inputs.draws);
@@ -495,7 +495,7 @@ fn light_views(
             casters,
             dirty: true,
         };
-        built(key, &fresh, &entities);
+        built(key, &fresh, entities);
         views_out.push(fresh);
     }
     views_out

@@ -139,6 +139,38 @@ pub enum BenchTarget {
     /// The frame on which a scene first uses a feature (cookie, IES, shadowed point,
     /// environment, MSAA) vs its steady frames: `hitch feature=… first_ms=… steady_ms=…`.
     Hitch(BenchHitchArgs),
+    /// Our frame times beside a peer engine's on the bench scenes, alternated in one run:
+    /// `versus case=… ours_ms=… peer_ms=… ratio=…`, bench_versus.csv.
+    Versus(BenchVersusArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchVersusArgs {
+    /// The peer program (shared/peers/bevy_many_lights, built as its README says).
+    #[arg(long, value_name = "PATH")]
+    pub peer: PathBuf,
+    /// Which cases: many, shadowed or all.
+    #[arg(long, value_name = "WHICH", default_value = "all")]
+    pub cases: String,
+    /// Light counts of the many-lights cases (default 0,256,1024,4096).
+    #[arg(long, value_name = "LIST", value_parser = parse_lights)]
+    pub lights: Option<::std::vec::Vec<usize>>,
+    /// Our render mode (default auto).
+    #[arg(long, value_name = "NAME")]
+    pub mode: Option<RenderMode>,
+    /// Repetitions of each case, alternating which program runs first.
+    #[arg(long, default_value_t = 3)]
+    pub reps: u32,
+    /// Timed frames per run.
+    #[arg(long, default_value_t = 30)]
+    pub frames: u32,
+    /// Frames dropped before timing.
+    #[arg(long, default_value_t = 5)]
+    pub warmup: u32,
+    /// CSV to write.
+    #[arg(long, value_name = "PATH", default_value = "bench_versus.csv")]
+    pub csv: PathBuf,
 }
 
 #[derive(Args, Debug)]

@@ -39,6 +39,12 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("bench variants", &["size"]),
     ("bench hitch", &["mode", "size", "csv"]),
     (
+        "bench versus",
+        &[
+            "peer", "cases", "lights", "mode", "reps", "frames", "warmup", "csv",
+        ],
+    ),
+    (
         "compare",
         &["scene", "size", "mode", "samples", "unshadowed", "no-mask"],
     ),

@@ -119,18 +119,8 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     };
     let lighting = lighting_pass(mode);
     for (s, p) in configs {
-        let mut game = spawn(&scenes::shadowed(s, p, technique), TIME_SIZE)?;
-        // The smallest power-of-two atlas that holds every view at full size (power-of-two
-        // tiles pack a quadtree exactly): on lavapipe every pass over the atlas costs in
-        // proportion to its area, not to the tiles drawn (see README "Benchmarks → Shadows").
-        let texels = (4 + s as u64) * 2048 * 2048 + p as u64 * 6 * 1024 * 1024;
-        let side = ((texels as f64).sqrt().ceil() as u32).next_power_of_two();
-        game.world.resource_mut::<ShadowConfig>().atlas = AtlasConfig {
-            size: side,
-            min_tile: 64,
-            max_tile: 2048,
-        };
-        game.world.resource_mut::<ShadowConfig>().update_budget = u32::MAX;
+        let mut game = shadowed_game(s, p, technique)?;
+        let side = game.world.resource::<ShadowConfig>().atlas.size;
         if technique.uses_screen_mask() {
             add_half_masks(&mut r, &mut game.world);
         }
@@ -195,6 +185,29 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     }
     r.clear_shadow_mask_writers();
     Ok(())
+}
+
+/// The shadowed scene with `spots` spots and `points` point lights, every light's technique
+/// `technique`, in an atlas that holds every view at full size (no view lowered or dropped).
+pub(crate) fn shadowed_game(
+    spots: usize,
+    points: usize,
+    technique: ShadowTechnique,
+) -> Result<Game, String> {
+    let mut game = spawn(&scenes::shadowed(spots, points, technique), TIME_SIZE)?;
+    // The smallest power-of-two atlas that holds every view at full size (power-of-two
+    // tiles pack a quadtree exactly): on lavapipe every pass over the atlas costs in
+    // proportion to its area, not to the tiles drawn (see README "Benchmarks → Shadows").
+    let texels = (4 + spots as u64) * 2048 * 2048 + points as u64 * 6 * 1024 * 1024;
+    let side = ((texels as f64).sqrt().ceil() as u32).next_power_of_two();
+    let mut config = game.world.resource_mut::<ShadowConfig>();
+    config.atlas = AtlasConfig {
+        size: side,
+        min_tile: 64,
+        max_tile: 2048,
+    };
+    config.update_budget = u32::MAX;
+    Ok(game)
 }
 
 /// One `ImageMaskWriter` per shadowed light: its left half shadowed.

@@ -61,69 +61,70 @@ pub fn time_vs_error(path: &str, points: &[Point]) -> Result<(), String> {
         y_lo = y_lo.min(p.err);
         y_hi = y_hi.max(p.err);
     }
-    let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Antumbra shadows: visibility error vs GPU time (lavapipe)",
-            ("sans-serif", 22),
-        )
-        .margin(16)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            0f64..x_hi * 1.1 + 1.0,
-            ((y_lo * 0.8).max(1e-5)..y_hi * 1.25).log_scale(),
-        )
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("GPU ms: shadow passes + shading overhead (960x540, median, caching off)")
-        .y_desc("mean |dV| vs reference (mean of scenes)")
-        .draw()
-        .map_err(|e| e.to_string())?;
-    let techniques = ["hard", "pcf", "vsm", "esm", "evsm", "msm", "pcss"];
-    for (i, t) in techniques.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let pts: Vec<(f64, f64)> = points
-            .iter()
-            .filter(|p| p.technique == *t)
-            .map(|p| (p.ms, p.err))
-            .collect();
-        if pts.is_empty() {
-            continue;
+    crate::chart::save_png(path, (960, 600), |root| {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Antumbra shadows: visibility error vs GPU time (lavapipe)",
+                ("sans-serif", 22),
+            )
+            .margin(16)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                0f64..x_hi * 1.1 + 1.0,
+                ((y_lo * 0.8).max(1e-5)..y_hi * 1.25).log_scale(),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("GPU ms: shadow passes + shading overhead (960x540, median, caching off)")
+            .y_desc("mean |dV| vs reference (mean of scenes)")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let techniques = ["hard", "pcf", "vsm", "esm", "evsm", "msm", "pcss"];
+        for (i, t) in techniques.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            let pts: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|p| p.technique == *t)
+                .map(|p| (p.ms, p.err))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| e.to_string())?
+                .label(*t)
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+        }
+        let mut front: Vec<&Point> = points.iter().filter(|p| p.pareto).collect();
+        front.sort_by(|a, b| a.ms.total_cmp(&b.ms));
+        chart
+            .draw_series(LineSeries::new(
+                front.iter().map(|p| (p.ms, p.err)),
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        for p in &front {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{} {}", p.technique, p.setting),
+                    (p.ms, p.err),
+                    ("sans-serif", 12),
+                )))
+                .map_err(|e| e.to_string())?;
         }
         chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-            .map_err(|e| e.to_string())?
-            .label(*t)
-            .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
-    }
-    let mut front: Vec<&Point> = points.iter().filter(|p| p.pareto).collect();
-    front.sort_by(|a, b| a.ms.total_cmp(&b.ms));
-    chart
-        .draw_series(LineSeries::new(
-            front.iter().map(|p| (p.ms, p.err)),
-            BLACK.stroke_width(1),
-        ))
-        .map_err(|e| e.to_string())?
-        .label("Pareto front")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    for p in &front {
-        chart
-            .draw_series(std::iter::once(Text::new(
-                format!("{} {}", p.technique, p.setting),
-                (p.ms, p.err),
-                ("sans-serif", 12),
-            )))
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
             .map_err(|e| e.to_string())?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        root.present().map_err(|e| e.to_string())
+    })
 }

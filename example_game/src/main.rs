@@ -14,6 +14,7 @@ mod bench_shadows;
 mod bench_shadows_chart;
 mod bench_shadows_scenes;
 mod bench_variants;
+mod bench_versus;
 mod chart;
 mod compare;
 mod fuzz;
@@ -48,6 +49,7 @@ fn main() {
             Some(BenchTarget::Shadows(a)) => bench_shadows::run(a),
             Some(BenchTarget::Hitch(a)) => bench_hitch::run(a),
             Some(BenchTarget::Variants(a)) => bench_variants::run(a),
+            Some(BenchTarget::Versus(a)) => bench_versus::run(a),
         },
         Some(Command::Compare(a)) => compare::run(a),
         Some(Command::SceneInfo(a)) => scene_info::run(&a.file),

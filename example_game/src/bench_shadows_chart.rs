@@ -63,7 +63,7 @@ pub fn time_vs_error(path: &str, points: &[Point]) -> Result<(), String> {
     }
     crate::chart::save_png(path, (960, 600), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 "Antumbra shadows: visibility error vs GPU time (lavapipe)",
                 ("sans-serif", 22),

@@ -14,7 +14,7 @@ pub fn time_vs_n(path: &str, cases: &[Case], size: glam::UVec2) -> Result<(), St
     let n_max = cases.iter().map(|c| c.n).max().unwrap_or(16) as f64;
     crate::chart::save_png(path, (960, 600), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!(
                     "Antumbra render modes: many-lights scene, {}x{}",

@@ -300,8 +300,11 @@ fn gltf_light_without_range_follows_pure_inverse_square() {
     world.spawn((light, Transform::from_translation(pos)));
     let img = render_hdr(&mut world, &mut schedule);
     let view = world.resource::<ExtractedView>().clone();
-    let gpu = world.resource::<FrameLights>().lights[0];
-    assert!(gpu.flags & antumbra::gpu_types::LIGHT_FLAG_UNBOUNDED != 0);
+    let gpu = antumbra::render::prepare::pack_lights(
+        &world.resource::<FrameLights>().lights,
+        glam::DVec3::ZERO,
+    )[0];
+    assert!(gpu.flags & antumbra::render::gpu_types::LIGHT_FLAG_UNBOUNDED != 0);
     assert!(gpu.range.is_finite() && gpu.range > 41.0, "{}", gpu.range);
     let scene = antumbra::reference::ReferenceScene::from_world(&mut world).unwrap();
     let options = antumbra::reference::ReferenceOptions {

@@ -4,13 +4,15 @@
 //! Bounded for CI: the CPU properties run 48 cases each, the GPU property 4 random scenes ×
 //! every mode at 64×64, the soak 500 frames at 48×32.
 
-use antumbra::gpu_types::{GpuLight, LIGHT_POINT, LIGHT_SPOT};
 use antumbra::light::FrameLights;
 use antumbra::prelude::*;
 use antumbra::render::RenderMode;
 use antumbra::render::clustered::assign::{ClusterGrid, ClusterView, assign_lights, slice_depth};
+use antumbra::render::gpu_types::{GpuLight, LIGHT_POINT, LIGHT_SPOT};
+use antumbra::render::prepare::pack_lights;
 use antumbra_tests::{flip_mean, lambert, renderer, spawn_mesh, world};
 use bevy_ecs::prelude::*;
+use glam::DVec3;
 use glam::{Quat, UVec2, Vec3, Vec4};
 use proptest::prelude::*;
 
@@ -315,7 +317,7 @@ proptest! {
         s.run(&mut w);
         s.run(&mut w);
         let frame = w.resource::<FrameLights>();
-        for l in &frame.lights {
+        for l in &pack_lights(&frame.lights, DVec3::ZERO) {
             prop_assert!(light_is_finite(l), "non-finite light {l:?}");
         }
         prop_assert!(frame.ambient_nits.is_finite());
@@ -343,7 +345,7 @@ proptest! {
         spawn_camera(&mut w, &CameraCase { eye: [cam.eye[0] % 30.0, cam.eye[1] % 30.0, cam.eye[2] % 30.0], ..cam });
         s.run(&mut w);
         let view = w.resource::<ExtractedView>().clone();
-        let lights: Vec<GpuLight> = w.resource::<FrameLights>().lights.clone();
+        let lights: Vec<GpuLight> = pack_lights(&w.resource::<FrameLights>().lights, DVec3::ZERO);
         let cv = ClusterView::new(&view);
         // A small grid keeps the oracle cheap; capacities as in the renderer.
         let grid = ClusterGrid::uniform([8, 6, 8]);
@@ -489,7 +491,7 @@ fn regression_tiny_spot_cone_is_not_lost() {
         Transform::looking_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y),
     ));
     s.run(&mut w);
-    let l = w.resource::<FrameLights>().lights[0];
+    let l = pack_lights(&w.resource::<FrameLights>().lights, DVec3::ZERO)[0];
     assert!(l.spot_cos_outer < 1.0, "{l:?}");
 }
 
@@ -510,7 +512,7 @@ fn regression_overflowing_intensity_is_capped() {
         Transform::looking_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y),
     ));
     s.run(&mut w);
-    let l = w.resource::<FrameLights>().lights[0];
+    let l = pack_lights(&w.resource::<FrameLights>().lights, DVec3::ZERO)[0];
     assert_eq!(l.intensity, [antumbra::shading::sanitize::MAX_INTENSITY; 3]);
 }
 

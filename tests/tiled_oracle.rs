@@ -428,8 +428,8 @@ fn in_range_pairs(depth: &[f32], size: UVec2, world: &World) -> u64 {
             let p = w.truncate() / w.w;
             pairs += lights
                 .iter()
-                .filter(|l| l.kind != antumbra::gpu_types::LIGHT_DIRECTIONAL)
-                .filter(|l| (p - Vec3::from_array(l.position)).length_squared() < l.range * l.range)
+                .filter(|l| !l.is_directional())
+                .filter(|l| (p - l.position_f32()).length_squared() < l.range_m * l.range_m)
                 .count() as u64;
         }
     }

@@ -54,10 +54,10 @@ pub fn in_range_pairs(
     const CELL: f32 = 2.0;
     let mut grid: std::collections::HashMap<(i32, i32), Vec<(Vec3, f32)>> = Default::default();
     for l in &lights.lights {
-        if l.kind == antumbra::gpu_types::LIGHT_DIRECTIONAL {
+        if l.is_directional() {
             continue;
         }
-        let (p, r) = (Vec3::from_array(l.position), l.range);
+        let (p, r) = (l.position_f32(), l.range_m);
         let (lo, hi) = (
             ((p.x - r) / CELL).floor() as i32,
             ((p.x + r) / CELL).floor() as i32,

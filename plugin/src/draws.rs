@@ -6,8 +6,8 @@
 use bevy_ecs::prelude::*;
 use glam::{Mat3, Mat4};
 
-use crate::gpu_types::GpuDraw;
 use crate::mesh::{Material, Mesh3d, MeshId};
+use crate::render::gpu_types::GpuDraw;
 use crate::stats::FrameStats;
 use crate::surface::MaterialTextures;
 use crate::transform::GlobalTransform;

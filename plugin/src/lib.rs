@@ -34,7 +34,6 @@
 pub mod camera;
 pub mod draws;
 pub mod environment;
-pub mod gpu_types;
 #[cfg(feature = "inspector")]
 pub mod inspector;
 pub mod irradiance;

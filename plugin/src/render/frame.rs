@@ -22,6 +22,10 @@ pub struct FrameCtx<'a> {
     pub device: &'a wgpu::Device,
     pub queue: &'a wgpu::Queue,
     pub input: &'a FrameInput<'a>,
+    /// This frame's packed GPU data (`render::prepare`): what passes read instead of
+    /// decoding `input`'s CPU types; positions are relative to `prepared.origin`, as is
+    /// `input.view`.
+    pub prepared: &'a crate::render::prepare::Prepared,
     pub targets: &'a Targets,
     /// Bind group 0 (see [`SharedLayouts::frame`]).
     pub frame_group: &'a wgpu::BindGroup,

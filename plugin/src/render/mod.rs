@@ -5,6 +5,7 @@
 //! the game provides (its swapchain, or an offscreen texture), plus `FrameStats`.
 //!
 //! Every frame, as recorded by [`Renderer::render`]:
+//! 0. [`prepare`]: the frame's GPU structs packed camera-relative (lights, draws, shaping);
 //! 1. upload: view constants always; lights and draws only when their resources changed;
 //! 2. `shadows`: the shadow views that need it into the shadow atlas ([`shadow`]), when the
 //!    frame has shadowed lights; modes then find the sampling groups in `FrameCtx::shadow`;
@@ -18,11 +19,13 @@ pub mod deferred;
 pub mod deferred_lighting;
 pub mod forward;
 pub mod frame;
+pub mod gpu_types;
 pub mod material;
 pub mod memory;
 pub mod mode;
 mod modes;
 pub mod multipass;
+pub mod prepare;
 pub mod preprocess;
 pub mod readback;
 mod readback_api;
@@ -127,6 +130,8 @@ pub struct Renderer {
     output_format: wgpu::TextureFormat,
     targets: Option<targets::Targets>,
     frame: upload::FrameBuffers,
+    /// This frame's packed, camera-relative GPU data ([`prepare`]).
+    prepared: prepare::Prepared,
     assets: assets::GpuAssets,
     layouts: frame::SharedLayouts,
     modes: modes::Modes,
@@ -208,6 +213,7 @@ impl Renderer {
             output_format,
             targets: None,
             frame,
+            prepared: Default::default(),
             assets: Default::default(),
             layouts,
             modes: modes::Modes::new(workarounds),
@@ -379,10 +385,16 @@ impl Renderer {
             );
         }
         self.ensure_targets(width, height, samples);
-        // Camera-relative rendering: from here on positions are relative to a render origin
-        // near the camera (upload::Rebase).
-        let rebase = upload::Rebase::new(input, &mut self.frame.origin);
-        let input = &rebase.input(input);
+        // Prepare: pack this frame's GPU structs, camera-relative (positions from a render
+        // origin near the camera), into persistent lists; modes then only record.
+        let mut prepared = std::mem::take(&mut self.prepared);
+        prepared.prepare(input);
+        let input = &FrameInput {
+            view: &prepared.view,
+            lights_changed: prepared.lights_changed,
+            draws_changed: prepared.draws_changed,
+            ..*input
+        };
         if let Some(timer) = &mut self.timer {
             timer.collect(&self.device, false);
         }
@@ -401,12 +413,13 @@ impl Renderer {
         let shaping_replaced = (input.lights_changed || self.frame.is_stale())
             && self
                 .shaping
-                .upload(&self.device, &self.queue, &input.lights.shaping);
+                .upload(&self.device, &self.queue, &input.lights.shaping, &prepared);
         report.lights_uploaded = self.frame.upload(
             &self.device,
             &self.queue,
             &self.layouts.frame,
             input,
+            &prepared,
             (width, height),
             &self.shaping,
             shaping_replaced,
@@ -431,6 +444,7 @@ impl Renderer {
                 device: &self.device,
                 queue: &self.queue,
                 input,
+                prepared: &prepared,
                 targets: self
                     .targets
                     .as_ref()
@@ -451,6 +465,7 @@ impl Renderer {
                 debug_view,
                 sky,
             };
+            self.modes.prepare(mode, &ctx);
             if self.shadow.record(&mut ctx, &mut encoder) {
                 ctx.shadow = self.shadow.bindings();
             }
@@ -467,6 +482,7 @@ impl Renderer {
         if let Some(timer) = &mut self.timer {
             timer.after_submit();
         }
+        self.prepared = prepared;
         report
     }
 

@@ -92,7 +92,28 @@ impl Modes {
         }
     }
 
-    /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller).
+    /// `mode`'s prepare step (creates its state on first use): the CPU work its passes read,
+    /// done before any pass of the frame is recorded — the clustered light lists
+    /// (`clustered::assign`) and the multi-pass (draw, light) pairs (`multipass::pairs`), each
+    /// rebuilt only when its inputs changed. The other modes cull on the GPU.
+    pub fn prepare(&mut self, mode: RenderMode, ctx: &FrameCtx) {
+        let d = ctx.device;
+        let w = self.workarounds;
+        match mode {
+            RenderMode::ForwardMultiPass => self
+                .forward_multi_pass
+                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts, w))
+                .prepare(ctx),
+            RenderMode::Clustered => self
+                .clustered
+                .get_or_insert_with(|| clustered::ClusteredMode::new(d, ctx.layouts))
+                .prepare(ctx),
+            _ => {}
+        }
+    }
+
+    /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller), from
+    /// what [`Modes::prepare`] and `render::prepare` made.
     pub fn record(
         &mut self,
         mode: RenderMode,

@@ -1,7 +1,7 @@
 //! Shader safety net without a GPU: every permutation parses and validates with naga, and every
 //! `Gpu*` struct matches naga's layout of its WGSL twin.
 
-use crate::gpu_types::*;
+use crate::render::gpu_types::*;
 use crate::render::shaders::ShaderDefs;
 use crate::render::{forward::ForwardKey, shaders, tonemap};
 

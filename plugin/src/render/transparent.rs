@@ -33,7 +33,7 @@ pub const ALPHA_BLEND: wgpu::BlendState = wgpu::BlendState {
 pub fn transparent_order(ctx: &FrameCtx) -> Vec<usize> {
     let eye = ctx.input.view.position;
     let distance = |i: usize| {
-        let m = &ctx.input.draws.items[i].gpu.world_from_local;
+        let m = &ctx.prepared.draws[i].world_from_local;
         glam::Vec3::new(m[3][0], m[3][1], m[3][2]).distance_squared(eye)
     };
     let mut order: Vec<usize> = (0..ctx.input.draws.items.len())

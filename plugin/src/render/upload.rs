@@ -1,7 +1,8 @@
-//! Per-frame GPU buffers: view uniform, light list and draw constants; and camera-relative
-//! rendering ([`Rebase`]).
+//! Per-frame GPU buffers: view uniform, light list and draw constants; and the render origin
+//! of camera-relative rendering.
 //!
-//! Consumes `FrameInput`; produces one bind group (group 0). Storage buffers grow by powers of
+//! Consumes `FrameInput` and the `Prepared` (packed, rebased) lists of `render::prepare`;
+//! produces one bind group (group 0). Storage buffers grow by powers of
 //! two and are rewritten only when their source resource changed, so a static scene uploads
 //! lights and draws once.
 //!
@@ -11,18 +12,16 @@
 //! the same f32 precision in the shaders) as one at the origin. Snapping (instead of the exact
 //! camera position) keeps uploads and the shadow cache stable while the camera moves inside a
 //! cell. The view matrices, draw transforms, light positions, light-shaping and irradiance-volume
-//! matrices and shadow `clip_from_world`s are rebased together, so no shader changes; deferred
-//! reconstruction uses the rebased inverse.
+//! matrices (all packed by `render::prepare`) and shadow `clip_from_world`s (packed by
+//! `render::shadow` with the prepared origin) are rebased together, so no shader changes;
+//! deferred reconstruction uses the rebased inverse.
 
 use glam::{DMat4, DVec3, Mat4};
 
-use crate::camera::ExtractedView;
-use crate::draws::FrameDraws;
-use crate::gpu_types::{GpuDraw, GpuLight, GpuView};
-use crate::light::FrameLights;
 use crate::render::FrameInput;
+use crate::render::gpu_types::{GpuDraw, GpuLight, GpuView};
+use crate::render::prepare::Prepared;
 use crate::render::shaping::ShapingGpu;
-use crate::shadow::FrameShadows;
 
 /// Grid the render origin snaps to, metres. Relative coordinates stay below a cell plus the
 /// scene's extent around the camera (f32 ulp ≈ 4 µm at 64 m).
@@ -45,86 +44,6 @@ pub fn rebase_from_world(m: &Mat4, origin: DVec3) -> Mat4 {
         .as_mat4()
 }
 
-/// The frame's data with positions relative to the render origin (owned copies, made only
-/// when the origin is not the world origin).
-pub struct Rebase {
-    /// Whether the origin moved since the previous frame (everything must be re-uploaded).
-    pub moved: bool,
-    copies: Option<(ExtractedView, FrameLights, FrameDraws, Option<FrameShadows>)>,
-}
-
-impl Rebase {
-    /// Rebases `input` around the camera; `last_origin` is the previous frame's origin and is
-    /// updated.
-    pub fn new(input: &FrameInput, last_origin: &mut Option<DVec3>) -> Self {
-        let origin = render_origin(input.view.position);
-        let moved = *last_origin != Some(origin);
-        *last_origin = Some(origin);
-        let copies = (origin != DVec3::ZERO).then(|| {
-            let mut lights = input.lights.clone();
-            for l in &mut lights.lights {
-                if l.kind != crate::gpu_types::LIGHT_DIRECTIONAL {
-                    l.position = rebase_point(l.position, origin);
-                }
-            }
-            // Light shaping (cookies, IES) and irradiance volumes carry world-space matrices.
-            for shape in &mut lights.shaping.shapes {
-                shape.light_from_world = rebase_from_world(&shape.light_from_world, origin);
-                shape.clip_from_world = rebase_from_world(&shape.clip_from_world, origin);
-            }
-            for v in &mut lights.shaping.volumes.volumes {
-                v.local_from_world = rebase_from_world(&v.local_from_world, origin);
-            }
-            let mut draws = input.draws.clone();
-            for d in &mut draws.items {
-                let t = &mut d.gpu.world_from_local[3];
-                let p = rebase_point([t[0], t[1], t[2]], origin);
-                t[..3].copy_from_slice(&p);
-            }
-            let shadows = input.shadows.map(|s| {
-                let mut s = s.clone();
-                for light in &mut s.lights {
-                    for v in &mut light.views {
-                        v.clip_from_world = rebase_from_world(&v.clip_from_world, origin);
-                        v.light_from_world = rebase_from_world(&v.light_from_world, origin);
-                    }
-                }
-                s
-            });
-            (input.view.rebased(origin), lights, draws, shadows)
-        });
-        Self { moved, copies }
-    }
-
-    /// The frame input the renderer records from: the rebased copies, or `input` itself.
-    pub fn input<'a>(&'a self, input: &FrameInput<'a>) -> FrameInput<'a> {
-        match &self.copies {
-            None => FrameInput {
-                lights_changed: input.lights_changed || self.moved,
-                draws_changed: input.draws_changed || self.moved,
-                ..*input
-            },
-            Some((view, lights, draws, shadows)) => FrameInput {
-                view,
-                lights,
-                draws,
-                meshes: input.meshes,
-                textures: input.textures,
-                lights_changed: input.lights_changed || self.moved,
-                draws_changed: input.draws_changed || self.moved,
-                shadows: shadows.as_ref(),
-            },
-        }
-    }
-}
-
-/// `p − origin` in f64, back to f32.
-fn rebase_point(p: [f32; 3], origin: DVec3) -> [f32; 3] {
-    (glam::Vec3::from_array(p).as_dvec3() - origin)
-        .as_vec3()
-        .to_array()
-}
-
 pub struct FrameBuffers {
     view: wgpu::Buffer,
     lights: wgpu::Buffer,
@@ -132,8 +51,6 @@ pub struct FrameBuffers {
     bind_group: wgpu::BindGroup,
     /// Set when buffers were reallocated (their contents are gone).
     stale: bool,
-    /// The render origin of the last frame ([`Rebase`]).
-    pub origin: Option<DVec3>,
 }
 
 fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -174,7 +91,6 @@ impl FrameBuffers {
             draws,
             bind_group,
             stale: true,
-            origin: None,
         }
     }
 
@@ -226,12 +142,13 @@ impl FrameBuffers {
         queue: &wgpu::Queue,
         layout: &wgpu::BindGroupLayout,
         input: &FrameInput,
+        prepared: &Prepared,
         size: (u32, u32),
         shaping: &ShapingGpu,
         shaping_replaced: bool,
     ) -> bool {
-        let light_bytes = std::mem::size_of_val(input.lights.lights.as_slice()) as u64;
-        let draw_bytes = (input.draws.items.len() * std::mem::size_of::<GpuDraw>()) as u64;
+        let light_bytes = std::mem::size_of_val(prepared.lights.as_slice()) as u64;
+        let draw_bytes = std::mem::size_of_val(prepared.draws.as_slice()) as u64;
         let mut regroup = shaping_replaced;
         if light_bytes > self.lights.size() {
             self.lights = storage(device, "antumbra lights", light_bytes.next_power_of_two());
@@ -260,17 +177,16 @@ impl FrameBuffers {
             camera_position: v.position.to_array(),
             exposure: v.exposure,
             ambient: input.lights.ambient_nits.to_array(),
-            light_count: input.lights.lights.len() as u32,
+            light_count: prepared.lights.len() as u32,
             viewport: [w, h, 1.0 / w, 1.0 / h],
         };
         queue.write_buffer(&self.view, 0, bytemuck::bytes_of(&gpu_view));
-        let upload_lights = (input.lights_changed || self.stale) && !input.lights.lights.is_empty();
+        let upload_lights = (input.lights_changed || self.stale) && !prepared.lights.is_empty();
         if upload_lights {
-            queue.write_buffer(&self.lights, 0, bytemuck::cast_slice(&input.lights.lights));
+            queue.write_buffer(&self.lights, 0, bytemuck::cast_slice(&prepared.lights));
         }
-        if (input.draws_changed || self.stale) && !input.draws.items.is_empty() {
-            let draws: Vec<GpuDraw> = input.draws.items.iter().map(|d| d.gpu).collect();
-            queue.write_buffer(&self.draws, 0, bytemuck::cast_slice(&draws));
+        if (input.draws_changed || self.stale) && !prepared.draws.is_empty() {
+            queue.write_buffer(&self.draws, 0, bytemuck::cast_slice(&prepared.draws));
         }
         self.stale = false;
         upload_lights

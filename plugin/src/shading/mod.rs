@@ -14,7 +14,8 @@
 //! grazing N·L / N·V ([`brdf_times_n_dot_l`]), zero and denormal normals ([`normalize_or`]),
 //! spot cones narrower than f32 resolves ([`spot_cone_cosines`]), NaN/Inf exposed radiance
 //! ([`clamp_hdr`], [`tonemap_pbr_neutral`], [`srgb_encode`]); and for the CPU light lists
-//! [`sanitize::sanitize_frame_lights`] (non-finite lights dropped, intensities capped).
+//! `light::sanitize_frame_lights` (non-finite lights dropped, intensities capped; limits in
+//! [`sanitize`]).
 
 use glam::Vec3;
 

@@ -44,7 +44,7 @@ mod systems;
 pub mod views;
 
 #[cfg(test)]
-mod test_rng;
+pub(crate) mod test_rng;
 #[cfg(test)]
 mod tests;
 

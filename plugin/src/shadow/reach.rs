@@ -12,7 +12,7 @@ use super::ShadowLightKind;
 use super::cascades::CascadeCamera;
 use super::views::Frustum;
 use crate::camera::ExtractedView;
-use crate::gpu_types::GpuLight;
+use crate::light::ExtractedLight;
 
 /// Can the caster with world box `caster` (draw `index`) shadow any receiver of this light?
 /// Its shadow volume — the box swept away from the light, to the light's range for spot and
@@ -24,7 +24,7 @@ use crate::gpu_types::GpuLight;
 /// 4096 draws, where the pairwise test would cost more than it saves).
 pub(super) fn shadow_reaches_a_receiver(
     kind: ShadowLightKind,
-    gpu: &GpuLight,
+    light: &ExtractedLight,
     caster: (Vec3, Vec3),
     index: usize,
     bounds: &[(Vec3, Vec3)],
@@ -40,11 +40,11 @@ pub(super) fn shadow_reaches_a_receiver(
             let Some((slo, shi)) = scene else {
                 return true;
             };
-            let sweep = Vec3::from_array(gpu.direction).normalize_or_zero() * (shi - slo).length();
+            let sweep = light.direction.normalize_or_zero() * (shi - slo).length();
             (lo + sweep.min(Vec3::ZERO), hi + sweep.max(Vec3::ZERO))
         }
         ShadowLightKind::Spot | ShadowLightKind::Point => {
-            let p = Vec3::from_array(gpu.position);
+            let p = light.position_f32();
             if p.cmpge(lo).all() && p.cmple(hi).all() {
                 return true;
             }
@@ -52,7 +52,7 @@ pub(super) fn shadow_reaches_a_receiver(
             for k in 0..8 {
                 let c = Vec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
                 let d = c - p;
-                let far = p + d.normalize_or_zero() * d.length().max(gpu.range);
+                let far = p + d.normalize_or_zero() * d.length().max(light.range_m);
                 (vlo, vhi) = (vlo.min(far), vhi.max(far));
             }
             (vlo, vhi)

@@ -1,7 +1,7 @@
 //! `prepare_shadow_views`: the one ECS system of the shadow module, as its steps.
 //!
-//! Consumes `FrameLights` (which lights, in which order, and their GPU-ready position,
-//! direction, range and cone), `ShadowSettings` on those lights, `FrameDraws` + `MeshStore`
+//! Consumes `FrameLights` (which lights, in which order, and their CPU-typed position,
+//! direction, range and cone angle), `ShadowSettings` on those lights, `FrameDraws` + `MeshStore`
 //! (caster bounds), the shadow markers, `ExtractedView`, `ShadowConfig`, and ECS change
 //! detection on lights and drawables; produces `FrameShadows` and updates `ShadowCache` (last
 //! frame's atlas layout and each view as last rendered). See the module docs of `shadow` for
@@ -22,8 +22,10 @@ use super::views::{DepthBoxes, Frustum, point_views, spot_view, world_aabb};
 use super::*;
 use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
-use crate::light::{DirectionalLight, FrameLights, PointLight, SpotLight, spot_bounding_sphere};
+use crate::light::{
+    DirectionalLight, ExtractedLight, ExtractedLightKind, FrameLights, PointLight, SpotLight,
+    spot_bounding_sphere,
+};
 use crate::mesh::{Material, Mesh3d, MeshStore};
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
@@ -198,18 +200,18 @@ pub fn prepare_shadow_views(
         else {
             continue; // dropped by the allocator (whole lights are dropped)
         };
-        let gpu = &frame_lights.lights[c.frame_light];
+        let light = &frame_lights.lights[c.frame_light];
         let own_size = match c.kind {
             ShadowLightKind::Directional => markers
                 .2
                 .get(c.entity)
                 .map_or(0.0, |l| l.angular_diameter_rad),
-            _ => gpu.radius,
+            _ => light.radius_m,
         };
         let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
         let views = light_views(
             c,
-            gpu,
+            light,
             technique,
             (keys, rects),
             &inputs,
@@ -334,7 +336,7 @@ fn collect_candidates(
     let mut candidates = Vec::new();
     let mut seen = HashSet::new();
     let mut invalid = 0;
-    for (i, (&e, gpu)) in frame_lights
+    for (i, (&e, light)) in frame_lights
         .entities
         .iter()
         .zip(&frame_lights.lights)
@@ -352,35 +354,32 @@ fn collect_candidates(
             }
             continue;
         }
-        let pos = Vec3::from_array(gpu.position);
-        let (kind, extent, views) = match gpu.kind {
-            LIGHT_DIRECTIONAL => (
+        let pos = light.position_f32();
+        let (kind, extent, views) = match light.kind {
+            ExtractedLightKind::Directional => (
                 ShadowLightKind::Directional,
                 LightExtent::Directional,
                 s.cascades.count,
             ),
-            LIGHT_POINT => (
+            ExtractedLightKind::Point => (
                 ShadowLightKind::Point,
                 LightExtent::Sphere {
                     center: pos,
-                    radius: gpu.range,
+                    radius: light.range_m,
                 },
                 6,
             ),
-            LIGHT_SPOT => {
-                let (center, radius) = spot_bounding_sphere(
-                    pos,
-                    Vec3::from_array(gpu.direction),
-                    gpu.range,
-                    spot_outer(gpu),
-                );
+            ExtractedLightKind::Spot {
+                outer_angle_rad, ..
+            } => {
+                let (center, radius) =
+                    spot_bounding_sphere(pos, light.direction, light.range_m, outer_angle_rad);
                 (
                     ShadowLightKind::Spot,
                     LightExtent::Sphere { center, radius },
                     1,
                 )
             }
-            _ => continue,
         };
         candidates.push(Candidate {
             entity: e,
@@ -417,7 +416,7 @@ struct ViewInputs<'a> {
 /// entities as it is made (the caller decides its render state).
 fn light_views(
     c: &Candidate,
-    gpu: &GpuLight,
+    light: &ExtractedLight,
     technique: ShadowTechnique,
     tiles: (Vec<TileKey>, Vec<AtlasRect>),
     inputs: &ViewInputs,
@@ -442,7 +441,7 @@ fn light_views(
                 && (!compares
                     || shadow_reaches_a_receiver(
                         c.kind,
-                        gpu,
+                        light,
                         bounds[i],
                         i,
                         bounds,
@@ -460,7 +459,7 @@ fn light_views(
     let scene64 = inputs.scene.map(|(lo, hi)| (lo.as_dvec3(), hi.as_dvec3()));
     let geometry = view_geometry(
         c,
-        gpu,
+        light,
         (&rects, technique.filter_radius_texels()),
         inputs.cam,
         (scene64, inputs.receivers),
@@ -501,17 +500,13 @@ fn light_views(
     views_out
 }
 
-fn spot_outer(gpu: &GpuLight) -> f32 {
-    gpu.spot_cos_outer.clamp(-1.0, 1.0).acos()
-}
-
 /// One geometry per view of the light, for the tile edges the allocator granted.
 /// `tiles`: the granted rects and the filter's padding in texels; `fit`: the casters' union
 /// bounds and the visible receivers' view-depth range (cascades); `boxes`: every draw's bounds
 /// (spot and point depth ranges).
 fn view_geometry(
     c: &Candidate,
-    gpu: &GpuLight,
+    light: &ExtractedLight,
     tiles: (&[AtlasRect], u32),
     cam: &CascadeCamera,
     fit: (Option<(glam::DVec3, glam::DVec3)>, Option<(f64, f64)>),
@@ -519,8 +514,10 @@ fn view_geometry(
 ) -> Vec<Geometry> {
     let (rects, pad) = tiles;
     let (scene, receivers) = fit;
-    let pos = Vec3::from_array(gpu.position);
-    let dir = Vec3::from_array(gpu.direction);
+    let pos = light.position_f32();
+    let dir = light.direction;
+    // The cone as extracted (radians; never decoded from a cosine).
+    let outer_angle_rad = light.spot_angles_rad().map_or(0.0, |(_, outer)| outer);
     let perspective = |v: views::PerspectiveView, res: u32| Geometry {
         light_from_world: v.light_from_world,
         clip_from_world: v.clip_from_world,
@@ -534,14 +531,14 @@ fn view_geometry(
         ShadowLightKind::Spot => {
             let res = rects[0].size;
             vec![perspective(
-                spot_view(pos, dir, spot_outer(gpu), gpu.range, res, pad, boxes),
+                spot_view(pos, dir, outer_angle_rad, light.range_m, res, pad, boxes),
                 res,
             )]
         }
         ShadowLightKind::Point => {
             // The allocator lowers a light's tiles together, so all faces share one edge.
             let res = rects[0].size;
-            point_views(pos, gpu.range, res, pad, boxes)
+            point_views(pos, light.range_m, res, pad, boxes)
                 .into_iter()
                 .map(|v| perspective(v, res))
                 .collect()

@@ -16,8 +16,8 @@ use glam::{Mat4, UVec2, Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::camera::ExtractedView;
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 use crate::light::spot_bounding_sphere;
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 
 /// Pixels per side of a cluster's screen tile, at most [`MAX_TILES`] across: larger targets
 /// get tiles of a multiple of this size, so the grid (and its CPU cost and memory) stays that

@@ -299,15 +299,16 @@ impl ClusteredMode {
             .clone()
     }
 
-    /// Rebuilds and uploads the cluster lists when the lights or the view changed.
-    fn update_lists(&mut self, ctx: &FrameCtx) {
+    /// The prepare step of this mode (`Modes::prepare`, before any pass is recorded):
+    /// rebuilds and uploads the cluster lists when the lights or the view changed.
+    pub fn prepare(&mut self, ctx: &FrameCtx) {
         let view = ClusterView::new(ctx.input.view);
         let size = glam::UVec2::new(ctx.targets.size.0, ctx.targets.size.1);
         let grid = ClusterGrid::for_viewport(size);
         if !ctx.input.lights_changed && self.built_for == Some((view, size)) {
             return;
         }
-        let lights = &ctx.input.lights.lights;
+        let lights = &ctx.prepared.lights;
         let lists = assign::assign_lights(&view, lights, &grid);
         self.overflow = lists.overflow;
         let index_bytes = (lists.indices.len() * 4) as u64;
@@ -358,13 +359,13 @@ impl ClusteredMode {
     }
 
     /// The frame:
-    /// 1. `assign` (CPU): froxel light lists, rebuilt and uploaded only when lights/view moved;
+    /// 1. `assign` (CPU, in [`ClusteredMode::prepare`] before any pass is recorded): froxel
+    ///    light lists, rebuilt and uploaded only when lights/view moved;
     /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
     /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their
     ///    shadow visibility when the frame has shadows), into HDR;
     /// 4. `transparent`: alpha-blended meshes, back to front, with the same cluster lists.
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        self.update_lists(ctx);
         ctx.report.light_list_overflow += self.overflow;
         // The pre-pass writes the single-sample depth: not with MSAA.
         let samples = ctx.msaa_samples;

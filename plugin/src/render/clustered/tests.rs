@@ -203,7 +203,10 @@ fn the_bench_scene_fits_the_cluster_capacity() {
     for n in [1024, 4096] {
         let (world, _) = scene_world(Some(n), UVec2::new(960, 540));
         let view = ClusterView::new(world.resource::<ExtractedView>());
-        let lights = &world.resource::<FrameLights>().lights;
+        let lights = &crate::render::prepare::pack_lights(
+            &world.resource::<FrameLights>().lights,
+            glam::DVec3::ZERO,
+        );
         let grid = ClusterGrid::for_viewport(UVec2::new(960, 540));
         let lists = assign::assign_lights(&view, lights, &grid);
         let fullest = lists.offsets_counts.iter().map(|oc| oc[1]).max().unwrap();

@@ -46,9 +46,9 @@ pub(crate) mod tests;
 
 use std::collections::HashMap;
 
-use crate::gpu_types::GpuLight;
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::gpu_types::GpuLight;
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -334,7 +334,7 @@ impl DeferredMode {
         ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds(), ctx.shadow.is_some());
         self.ensure_gbuffer(ctx);
         self.record_gbuffer(ctx, encoder);
-        let lights = ctx.input.lights.lights.as_slice();
+        let lights = ctx.prepared.lights.as_slice();
         if !lights.is_empty() {
             self.record_lights(ctx, encoder, lights);
         }

@@ -157,12 +157,9 @@ pub(crate) fn inside_volumes_match_forward(mode: RenderMode, max_flip: f32, max_
     let view = world.resource::<crate::camera::ExtractedView>().clone();
     let lights = world.resource::<crate::light::FrameLights>().lights.clone();
     assert_eq!(lights.len(), 5, "no light is culled");
-    for l in lights
-        .iter()
-        .filter(|l| l.kind != crate::gpu_types::LIGHT_DIRECTIONAL)
-    {
+    for l in lights.iter().filter(|l| !l.is_directional()) {
         assert!(
-            glam::Vec3::from(l.position).distance(view.position) < l.range,
+            l.position_f32().distance(view.position) < l.range_m,
             "camera inside each range"
         );
     }

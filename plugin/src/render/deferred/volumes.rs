@@ -22,8 +22,8 @@ use std::collections::HashMap;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::light::LightKinds;
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::render::shaders::ShaderDefs;
 use crate::render::{preprocess, shaders, stages};
 

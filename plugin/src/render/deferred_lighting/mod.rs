@@ -387,7 +387,7 @@ impl DeferredLightingMode {
         ctx.report.draw_calls += self.volumes.draw(
             ctx.device,
             &mut pass,
-            &ctx.input.lights.lights,
+            &ctx.prepared.lights,
             stages::shadow_features(ctx),
             kinds,
         );

@@ -407,8 +407,9 @@ impl ForwardMultiPassMode {
     ///
     /// Without `Workarounds::multipass_accumulators` the one "accumulator" is the HDR target
     /// (through the MSAA target with MSAA) and there is no `resolve`.
+    ///
+    /// The pairs are built before (`prepare`, from `Modes::prepare`).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        self.update_pairs(ctx);
         let samples = ctx.msaa_samples;
         let direct = self.slots == 1;
         if !direct {

@@ -2,8 +2,8 @@
 
 use glam::{Mat4, Vec3};
 
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL};
 use crate::render::clustered::assign::{light_sphere, sphere_touches_aabb};
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL};
 
 /// World-space AABB of a local AABB under `world_from_local`.
 pub fn world_aabb(world_from_local: &Mat4, (lo, hi): (Vec3, Vec3)) -> (Vec3, Vec3) {

@@ -21,8 +21,9 @@ pub(super) fn pairs_buffer(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
 }
 
 impl ForwardMultiPassMode {
-    /// Rebuilds and uploads the (draw, light) pairs when lights or draws changed.
-    pub(super) fn update_pairs(&mut self, ctx: &FrameCtx) {
+    /// The prepare step of this mode (`Modes::prepare`, before any pass is recorded):
+    /// rebuilds and uploads the (draw, light) pairs when lights or draws changed.
+    pub fn prepare(&mut self, ctx: &FrameCtx) {
         let input = ctx.input;
         if self.built && !input.lights_changed && !input.draws_changed {
             return;
@@ -32,7 +33,8 @@ impl ForwardMultiPassMode {
             .draws
             .items
             .iter()
-            .map(|item| {
+            .zip(&ctx.prepared.draws)
+            .map(|(item, gpu)| {
                 let local = match self.aabbs.get(&(store, item.mesh)) {
                     Some(b) => *b,
                     None => {
@@ -46,12 +48,12 @@ impl ForwardMultiPassMode {
                     }
                 };
                 Some(pairs::world_aabb(
-                    &Mat4::from_cols_array_2d(&item.gpu.world_from_local),
+                    &Mat4::from_cols_array_2d(&gpu.world_from_local),
                     local,
                 ))
             })
             .collect();
-        self.pairs = pairs::object_light_pairs(&bounds, &input.lights.lights);
+        self.pairs = pairs::object_light_pairs(&bounds, &ctx.prepared.lights);
         self.pairs
             .sort_by_key(|&[draw, light]| (light as usize % self.slots, draw, light));
         let bytes = (self.pairs.len() * 8) as u64;

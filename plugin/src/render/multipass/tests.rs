@@ -5,10 +5,10 @@ use glam::{Mat4, Vec3};
 
 use super::pairs::*;
 use super::*;
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 #[cfg(feature = "scene")]
 use crate::render::RenderMode;
 use crate::render::clustered::tests::validate;
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 
 #[test]
 fn every_multipass_permutation_validates() {

@@ -1,20 +1,22 @@
 //! `FrameShadows` → the sampling shaders' plain data (pure; no device).
 //!
-//! Consumes `FrameShadows`, the frame's light and draw counts and the camera; produces one
+//! Consumes `FrameShadows` (world space), the frame's packed lights, draw count, camera and
+//! render origin (view matrices are rebased while packing); produces one
 //! [`GpuShadowLight`] per `FrameLights` entry (indexed like `lights`), the flat
 //! [`GpuShadowView`] list (lights in `FrameShadows` order, views in each light's order), one
 //! receiver word per draw and the frame constants. A screen-mask light's record has
 //! `SHADOW_TECHNIQUE_MASK`, no views, and its mask layer in `first_view`.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::camera::ExtractedView;
-use crate::gpu_types::{
+use crate::render::gpu_types::GpuLight;
+use crate::render::gpu_types::{
     GpuShadowGlobals, GpuShadowLight, GpuShadowView, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT,
     SHADOW_TECHNIQUE_ESM, SHADOW_TECHNIQUE_EVSM, SHADOW_TECHNIQUE_HARD, SHADOW_TECHNIQUE_MASK,
     SHADOW_TECHNIQUE_MSM, SHADOW_TECHNIQUE_PCF, SHADOW_TECHNIQUE_PCSS, SHADOW_TECHNIQUE_VSM,
 };
-use crate::light::FrameLights;
+use crate::render::prepare::rebase_matrix;
 use crate::shadow::{FrameShadows, MomentFormat, ShadowLightKind, ShadowTechnique};
 
 /// Minimum variance of the VSM Chebyshev bound, in linear depth² (depth over the view's
@@ -95,17 +97,21 @@ pub struct PackOptions {
     pub f16_moments: bool,
     /// `SHADOW_DEBUG_*`.
     pub debug: u32,
+    /// The render origin (`render::prepare`): view matrices are packed relative to it.
+    pub origin: DVec3,
 }
 
+/// `lights`: the frame's packed lights (`Prepared::lights`, already relative to
+/// `options.origin`), indexed like `FrameLights`.
 pub fn pack(
     shadows: &FrameShadows,
-    lights: &FrameLights,
+    lights: &[GpuLight],
     draw_count: usize,
     view: &ExtractedView,
     options: PackOptions,
 ) -> ShadowData {
     let mut out = ShadowData {
-        lights: vec![GpuShadowLight::default(); lights.lights.len()],
+        lights: vec![GpuShadowLight::default(); lights.len()],
         receivers: (0..draw_count)
             .map(|i| u32::from(shadows.receives_shadow.get(i).copied().unwrap_or(true)))
             .collect(),
@@ -134,7 +140,7 @@ pub fn pack(
             } else {
                 param0
             };
-        let gpu_light = &lights.lights[light.frame_light as usize];
+        let gpu_light = &lights[light.frame_light as usize];
         *slot = GpuShadowLight {
             position: gpu_light.position,
             kind: match light.kind {
@@ -169,7 +175,8 @@ pub fn pack(
                 .cascade
                 .map_or((0.0, 0.0, 0.0), |c| (c.near_m, c.far_m, c.blend_start_m));
             out.views.push(GpuShadowView {
-                clip_from_world: v.clip_from_world.to_cols_array_2d(),
+                clip_from_world: rebase_matrix(&v.clip_from_world, options.origin)
+                    .to_cols_array_2d(),
                 uv_rect: v.uv_rect,
                 texel_size_m: v.texel_size_m,
                 cascade_near_m: near,

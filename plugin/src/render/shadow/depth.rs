@@ -12,9 +12,9 @@
 
 use std::collections::HashMap;
 
-use super::{PASS_SLOT, ShadowStage, Todo, bias_key};
-use crate::gpu_types::GpuShadowPassView;
+use super::{PASS_SLOT, ShadowStage, Todo, bias_key, content_clip};
 use crate::render::frame::FrameCtx;
+use crate::render::gpu_types::GpuShadowPassView;
 use crate::shadow::ShadowLightKind;
 
 use super::resources::write_grow;
@@ -32,10 +32,11 @@ impl ShadowStage {
         let (device, queue) = (ctx.device, ctx.queue);
         let slots: Vec<u8> = todo
             .iter()
-            .flat_map(|(_, v, _, _, _)| {
+            .flat_map(|(_, _, _, content, _)| {
                 let mut slot = vec![0u8; PASS_SLOT as usize];
+                // The rebased matrix (`content_of`): what the tile will hold.
                 let m = GpuShadowPassView {
-                    clip_from_world: v.clip_from_world.to_cols_array_2d(),
+                    clip_from_world: content_clip(content).to_cols_array_2d(),
                 };
                 slot[..std::mem::size_of::<GpuShadowPassView>()]
                     .copy_from_slice(bytemuck::bytes_of(&m));

@@ -129,10 +129,10 @@ pub use resources::layout;
 
 use resources::{bias_key, buffer, placeholder_material, write_grow};
 
-use crate::gpu_types::{
+use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::gpu_types::{
     GpuMomentTile, GpuShadowGlobals, GpuShadowPassView, SHADOW_DEBUG_CASCADES, SHADOW_DEBUG_NONE,
 };
-use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::shaders;
 use crate::render::shaders::ShaderDefs;
 use crate::shadow::{AtlasRect, ShadowLightKind, TileKey};
@@ -277,12 +277,12 @@ impl ShadowStage {
             lights: table::RecordTable::new(
                 device,
                 "antumbra shadow light table",
-                std::mem::size_of::<crate::gpu_types::GpuShadowLightRecord>(),
+                std::mem::size_of::<crate::render::gpu_types::GpuShadowLightRecord>(),
             ),
             views: table::RecordTable::new(
                 device,
                 "antumbra shadow view table",
-                std::mem::size_of::<crate::gpu_types::GpuShadowView>(),
+                std::mem::size_of::<crate::render::gpu_types::GpuShadowView>(),
             ),
             receivers: buffer(device, "antumbra shadow receivers", 256, U::STORAGE),
             pass_views: buffer(
@@ -447,10 +447,11 @@ impl ShadowStage {
         // 1. Sampling data, every frame (a few hundred bytes).
         let data = pack(
             shadows,
-            ctx.input.lights,
+            &ctx.prepared.lights,
             ctx.input.draws.items.len(),
             ctx.input.view,
             PackOptions {
+                origin: ctx.prepared.origin,
                 f16_moments: data_f16(format),
                 debug: match self.debug {
                     ShadowDebug::Off => SHADOW_DEBUG_NONE,
@@ -459,11 +460,16 @@ impl ShadowStage {
             },
         );
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&data.globals));
-        let records: Vec<crate::gpu_types::GpuShadowLightRecord> = data
+        let records: Vec<crate::render::gpu_types::GpuShadowLightRecord> = data
             .lights
             .iter()
-            .zip(&ctx.input.lights.lights)
-            .map(|(&shadow, &light)| crate::gpu_types::GpuShadowLightRecord { shadow, light })
+            .zip(&ctx.prepared.lights)
+            .map(
+                |(&shadow, &light)| crate::render::gpu_types::GpuShadowLightRecord {
+                    shadow,
+                    light,
+                },
+            )
             .collect();
         regroup |= self
             .lights
@@ -486,9 +492,10 @@ impl ShadowStage {
         // 2. Which views to render: dirty, or not what the atlas holds.
         let mut todo = Vec::new();
         let mut flat = 0u32;
+        let origin = ctx.prepared.origin;
         for light in &shadows.lights {
             for v in &light.views {
-                let content = (v.rect, v.clip_from_world.to_cols_array().map(f32::to_bits));
+                let content = content_of(v, origin);
                 if fresh || v.dirty || self.content.get(&v.key) != Some(&content) {
                     todo.push((flat, v, light.bias, content, light.kind));
                 }
@@ -519,7 +526,7 @@ impl ShadowStage {
             let (technique, _, params) = gpu_technique(light.technique, data_f16(format));
             for v in &light.views {
                 keys.insert(v.key);
-                let content = (v.rect, v.clip_from_world.to_cols_array().map(f32::to_bits));
+                let content = content_of(v, origin);
                 if rendered.contains(&v.key) || !self.moments.holds(&v.key, &content) {
                     let radius = moments::blur_radius(&light.technique);
                     jobs.push(moments::MomentJob {
@@ -561,6 +568,18 @@ type Todo<'a> = (
     Content,
     ShadowLightKind,
 );
+
+/// What a tile holds once `v` is rendered: its rect and its matrix as sampled, relative to
+/// the render origin (the depth pass draws with exactly this matrix).
+fn content_of(v: &crate::shadow::ShadowView, origin: glam::DVec3) -> Content {
+    let clip = crate::render::prepare::rebase_matrix(&v.clip_from_world, origin);
+    (v.rect, clip.to_cols_array().map(f32::to_bits))
+}
+
+/// The clip matrix a tile's content was rendered with.
+fn content_clip(content: &Content) -> glam::Mat4 {
+    glam::Mat4::from_cols_array(&content.1.map(f32::from_bits))
+}
 
 fn data_f16(format: Option<wgpu::TextureFormat>) -> bool {
     format == Some(wgpu::TextureFormat::Rgba16Float)

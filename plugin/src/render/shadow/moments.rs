@@ -32,7 +32,7 @@
 use std::collections::{HashMap, HashSet};
 
 use super::{Content, PASS_SLOT, resources::buffer, resources::write_grow};
-use crate::gpu_types::GpuMomentTile;
+use crate::render::gpu_types::GpuMomentTile;
 use crate::render::shaders;
 use crate::shadow::{ShadowTechnique, ShadowView, TileKey};
 

@@ -5,9 +5,8 @@ use glam::{Mat4, Vec3};
 
 use super::*;
 use crate::camera::ExtractedView;
-use crate::gpu_types::*;
-use crate::light::FrameLights;
 use crate::render::forward::ForwardKey;
+use crate::render::gpu_types::*;
 use crate::render::shaders::ShaderDefs;
 use crate::render::tests::validate;
 use crate::shadow::{
@@ -91,24 +90,21 @@ fn view(cascade: Option<CascadeRange>, x: u32) -> ShadowView {
 
 #[test]
 fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
-    let lights = FrameLights {
-        lights: vec![
-            GpuLight {
-                kind: LIGHT_DIRECTIONAL,
-                ..Default::default()
-            },
-            GpuLight {
-                kind: LIGHT_POINT,
-                position: [1.0, 2.0, 3.0],
-                ..Default::default()
-            },
-            GpuLight {
-                kind: LIGHT_SPOT,
-                ..Default::default()
-            },
-        ],
-        ..Default::default()
-    };
+    let lights = vec![
+        GpuLight {
+            kind: LIGHT_DIRECTIONAL,
+            ..Default::default()
+        },
+        GpuLight {
+            kind: LIGHT_POINT,
+            position: [1.0, 2.0, 3.0],
+            ..Default::default()
+        },
+        GpuLight {
+            kind: LIGHT_SPOT,
+            ..Default::default()
+        },
+    ];
     let cascade = CascadeRange {
         near_m: 0.1,
         far_m: 5.0,
@@ -420,10 +416,7 @@ fn screen_mask_lights_get_layers_in_order_and_pack_them() {
     };
     assert_eq!(shadows.mask_layer_count(), 2);
     assert!(shadows.any_shadowed());
-    let frame = FrameLights {
-        lights: vec![GpuLight::default(); 3],
-        ..Default::default()
-    };
+    let frame = vec![GpuLight::default(); 3];
     let d = pack(
         &shadows,
         &frame,

@@ -359,10 +359,17 @@ impl ShapingGpu {
     }
 
     /// Uploads what changed; returns true when a resource was replaced (the frame bind group
-    /// must be rebuilt). Call only when `FrameLights` changed.
-    pub fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, s: &FrameShaping) -> bool {
+    /// must be rebuilt). Call only when `FrameLights` changed; the records and volumes come
+    /// packed and rebased from `prepared`.
+    pub fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        s: &FrameShaping,
+        prepared: &crate::render::prepare::Prepared,
+    ) -> bool {
         let mut regroup = false;
-        let records = s.records();
+        let records = &prepared.shaping;
         if !records.is_empty() {
             let bytes = std::mem::size_of_val(records.as_slice()) as u64;
             if bytes > self.records.size() {
@@ -374,7 +381,7 @@ impl ShapingGpu {
                 });
                 regroup = true;
             }
-            queue.write_buffer(&self.records, 0, bytemuck::cast_slice(&records));
+            queue.write_buffer(&self.records, 0, bytemuck::cast_slice(records));
         }
         if let Some(atlas) = &s.ies
             && self
@@ -472,7 +479,7 @@ impl ShapingGpu {
         }
         let v = &s.volumes;
         if !v.volumes.is_empty() {
-            queue.write_buffer(&self.volumes, 0, bytemuck::bytes_of(&v.to_gpu()));
+            queue.write_buffer(&self.volumes, 0, bytemuck::bytes_of(&prepared.volumes));
             // The probes change only with another set of baked volumes.
             let same = self.uploaded_volumes.as_ref().is_some_and(|u| {
                 u.volumes.len() == v.volumes.len()

@@ -16,7 +16,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 
 use crate::camera::ExtractedView;
-use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_SPOT};
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_SPOT};
 use crate::render::preprocess;
 use crate::render::shaders::ShaderDefs;
 

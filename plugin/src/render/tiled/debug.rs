@@ -49,10 +49,14 @@ pub fn debug_read_tile_lists(
     let view = world
         .get_resource::<ExtractedView>()
         .ok_or("no ExtractedView")?;
-    let lights = &world
-        .get_resource::<FrameLights>()
-        .ok_or("no FrameLights")?
-        .lights;
+    // World space, like `view` (packed at the world origin).
+    let lights = &crate::render::prepare::pack_lights(
+        &world
+            .get_resource::<FrameLights>()
+            .ok_or("no FrameLights")?
+            .lights,
+        glam::DVec3::ZERO,
+    );
     let mut cull = ListCull::new(device);
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("tile lists readback"),

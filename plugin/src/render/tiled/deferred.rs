@@ -3,11 +3,11 @@
 
 use std::collections::HashMap;
 
-use crate::gpu_types::{GpuLight, GpuView};
 use crate::light::LightKinds;
 use crate::render::deferred::common::views_group;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::gpu_types::{GpuLight, GpuView};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -289,7 +289,7 @@ impl TiledDeferredMode {
 
     /// Uploads the view (every frame) and the lights (when changed) into this mode's copies.
     fn upload_frame(&mut self, ctx: &FrameCtx) {
-        let lights = &ctx.input.lights.lights;
+        let lights = &ctx.prepared.lights;
         let bytes = (std::mem::size_of_val(lights.as_slice()) as u64)
             .max(64 * size_of::<GpuLight>() as u64);
         if self.frame.as_ref().is_none_or(|f| f.lights.size() < bytes) {
@@ -542,7 +542,7 @@ impl TiledDeferredMode {
 
         encoder.push_debug_group("tile cull + shade");
         self.culler.overflow.begin(ctx.device, encoder);
-        let lights = &ctx.input.lights.lights;
+        let lights = &ctx.prepared.lights;
         let inputs = self
             .culler
             .prepare(

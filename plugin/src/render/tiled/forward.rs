@@ -4,9 +4,9 @@
 use std::collections::HashMap;
 
 use crate::camera::ExtractedView;
-use crate::gpu_types::GpuLight;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::gpu_types::GpuLight;
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -193,7 +193,7 @@ impl TransparentTiles {
             ctx.device,
             ctx.queue,
             ctx.input.view,
-            &ctx.input.lights.lights,
+            &ctx.prepared.lights,
             stages::depth_texture(ctx),
             encoder,
             timestamps,
@@ -312,7 +312,7 @@ impl TiledForwardMode {
 
         encoder.push_debug_group("tile cull");
         let timestamps = ctx.timer.compute("tile cull");
-        let lights = &ctx.input.lights.lights;
+        let lights = &ctx.prepared.lights;
         self.cull.record(
             ctx.device,
             ctx.queue,

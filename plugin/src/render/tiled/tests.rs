@@ -155,7 +155,7 @@ fn wgsl_constants_match_rust() {
 
 #[test]
 fn spot_spheres_and_directional_split() {
-    use crate::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+    use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
     let lights = [
         GpuLight {
             kind: LIGHT_DIRECTIONAL,

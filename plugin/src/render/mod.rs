@@ -385,8 +385,7 @@ impl Renderer {
             );
         }
         self.ensure_targets(width, height, samples);
-        // Prepare: pack this frame's GPU structs, camera-relative (positions from a render
-        // origin near the camera), into persistent lists; modes then only record.
+        // Prepare: the frame's GPU structs, camera-relative, into persistent lists.
         let mut prepared = std::mem::take(&mut self.prepared);
         prepared.prepare(input);
         let input = &FrameInput {
@@ -465,8 +464,10 @@ impl Renderer {
                 debug_view,
                 sky,
             };
+            // Prepare (mode light lists, shadow data and plan), then record.
             self.modes.prepare(mode, &ctx);
-            if self.shadow.record(&mut ctx, &mut encoder) {
+            if let Some(plan) = self.shadow.prepare(&ctx) {
+                self.shadow.record(&mut ctx, &mut encoder, plan);
                 ctx.shadow = self.shadow.bindings();
             }
             self.modes.record(mode, &mut ctx, &mut encoder);

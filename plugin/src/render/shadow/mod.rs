@@ -113,6 +113,9 @@ mod bindings;
 pub use bindings::ShadowBindings;
 mod data;
 mod depth;
+mod prepare;
+pub use prepare::ShadowPlan;
+use prepare::{content_clip, content_of};
 pub mod mask;
 pub mod moments;
 mod resources;
@@ -366,155 +369,33 @@ impl ShadowStage {
         self.atlas.as_ref().map(|a| &a.texture)
     }
 
-    /// Uploads the sampling data and renders the views that need it. Returns whether the frame
-    /// has shadows (then [`ShadowStage::bindings`] is `Some`).
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) -> bool {
-        self.active = false;
+    /// Records `plan` (from [`ShadowStage::prepare`]): the depth tiles, their moments and the
+    /// screen masks. Then [`ShadowStage::bindings`] is `Some`.
+    pub fn record(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        plan: ShadowPlan,
+    ) {
         let Some(shadows) = ctx.input.shadows else {
-            return false;
+            return;
         };
-        if !shadows.any_shadowed() {
-            return false;
-        }
         let (device, queue) = (ctx.device, ctx.queue);
-        let size = shadows.atlas_extent.map(|e| e.max(1));
-        let fresh = self.atlas.as_ref().map(|a| a.size) != Some(size);
-        if fresh {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("antumbra shadow atlas"),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: ATLAS_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&Default::default());
-            self.atlas = Some(Atlas {
-                size,
-                texture,
-                view,
-            });
-            self.content.clear();
-            self.sample_group = None;
-        }
-
-        // The lean shader also leaves the cascade debug view out (see `shadow_factor`).
-        self.pcf_only = self.lean
-            && self.debug == ShadowDebug::Off
-            && shadows.lights.iter().all(|l| {
-                matches!(
-                    l.technique,
-                    crate::shadow::ShadowTechnique::Hard
-                        | crate::shadow::ShadowTechnique::Pcf { .. }
-                        | crate::shadow::ShadowTechnique::ScreenMask
-                )
-            });
-        self.pcf3 = shadows.lights.iter().all(|l| match l.technique {
-            crate::shadow::ShadowTechnique::Pcf { kernel } => kernel <= 3,
-            _ => true,
-        });
-        // Deferring pays for itself from two shadowed lights on (one: the second loop's
-        // bookkeeping and second BRDF evaluation cost more than nothing skipped; measured in
-        // "Cost" above).
-        let shadowed: Vec<u32> = shadows
-            .lights
+        let (origin, format) = (ctx.prepared.origin, plan.format);
+        let todo: Vec<Todo> = plan
+            .todo
             .iter()
-            .filter(|l| !l.views.is_empty() || l.mask_layer.is_some())
-            .map(|l| l.frame_light)
+            .map(|&(flat, l, v, content)| {
+                let light = &shadows.lights[l];
+                (flat, &light.views[v], light.bias, content, light.kind)
+            })
             .collect();
-        self.defer = self.defer_allowed
-            && shadowed.len() >= 2
-            && shadowed.iter().all(|&i| i < DEFER_MAX_LIGHTS);
-        // The moment atlas, only while a light uses moments.
-        let techniques = || shadows.lights.iter().map(|l| &l.technique);
-        let format = moments::moment_format(techniques(), self.moments.f32_filterable);
-        let wants_f32 =
-            moments::moment_format(techniques(), true) == Some(wgpu::TextureFormat::Rgba32Float);
-        let mut regroup = self.sample_group.is_none();
-        regroup |= self.moments.ensure(device, format, size, wants_f32);
-        regroup |= self
-            .masks
-            .ensure(device, ctx.size(), shadows.mask_layer_count());
-
-        // 1. Sampling data, every frame (a few hundred bytes).
-        let data = pack(
-            shadows,
-            &ctx.prepared.lights,
-            ctx.input.draws.items.len(),
-            ctx.input.view,
-            PackOptions {
-                origin: ctx.prepared.origin,
-                f16_moments: data_f16(format),
-                debug: match self.debug {
-                    ShadowDebug::Off => SHADOW_DEBUG_NONE,
-                    ShadowDebug::Cascades => SHADOW_DEBUG_CASCADES,
-                },
-            },
-        );
-        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&data.globals));
-        let records: Vec<crate::render::gpu_types::GpuShadowLightRecord> = data
-            .lights
-            .iter()
-            .zip(&ctx.prepared.lights)
-            .map(
-                |(&shadow, &light)| crate::render::gpu_types::GpuShadowLightRecord {
-                    shadow,
-                    light,
-                },
-            )
-            .collect();
-        regroup |= self
-            .lights
-            .write(device, queue, bytemuck::cast_slice(&records));
-        regroup |= self
-            .views
-            .write(device, queue, bytemuck::cast_slice(&data.views));
-        write_grow(
-            device,
-            queue,
-            &mut self.receivers,
-            bytemuck::cast_slice(&data.receivers),
-            &mut regroup,
-        );
-        if regroup {
-            self.sample_group = Some(self.make_sample_group(device, &ctx.layouts.shadow));
-        }
-        self.active = true;
-
-        // 2. Which views to render: dirty, or not what the atlas holds.
-        let mut todo = Vec::new();
-        let mut flat = 0u32;
-        let origin = ctx.prepared.origin;
-        for light in &shadows.lights {
-            for v in &light.views {
-                let content = content_of(v, origin);
-                if fresh || v.dirty || self.content.get(&v.key) != Some(&content) {
-                    todo.push((flat, v, light.bias, content, light.kind));
-                }
-                flat += 1;
-            }
-        }
         ctx.report.shadow_views_rendered = todo.len() as u32;
-        // When every view is re-rendered and their tiles fill at least half the atlas, one
-        // `LoadOp::Clear` of the whole atlas replaces the per-tile clear triangles (on lavapipe
-        // a triangle clear costs about as much per texel as the casters; see `Cost` above).
-        let tiles: u64 = todo.iter().map(|t| u64::from(t.1.rect.size).pow(2)).sum();
-        let clear_all = fresh
-            || (todo.len() == flat as usize
-                && 2 * tiles >= u64::from(size[0]) * u64::from(size[1]));
-        if clear_all {
+        if plan.clear_all {
             self.content.clear();
         }
         if !todo.is_empty() {
-            self.render_depth(ctx, encoder, &todo, clear_all);
+            self.render_depth(ctx, encoder, &todo, plan.clear_all);
         }
 
         // 4. Moments of the moment-technique tiles whose depth changed or that the moment
@@ -556,7 +437,6 @@ impl ShadowStage {
         }
         // 5. Screen-space masks: cleared to lit, then written by the mask writers.
         self.masks.record(ctx, encoder, shadows);
-        true
     }
 }
 
@@ -568,18 +448,6 @@ type Todo<'a> = (
     Content,
     ShadowLightKind,
 );
-
-/// What a tile holds once `v` is rendered: its rect and its matrix as sampled, relative to
-/// the render origin (the depth pass draws with exactly this matrix).
-fn content_of(v: &crate::shadow::ShadowView, origin: glam::DVec3) -> Content {
-    let clip = crate::render::prepare::rebase_matrix(&v.clip_from_world, origin);
-    (v.rect, clip.to_cols_array().map(f32::to_bits))
-}
-
-/// The clip matrix a tile's content was rendered with.
-fn content_clip(content: &Content) -> glam::Mat4 {
-    glam::Mat4::from_cols_array(&content.1.map(f32::from_bits))
-}
 
 fn data_f16(format: Option<wgpu::TextureFormat>) -> bool {
     format == Some(wgpu::TextureFormat::Rgba16Float)

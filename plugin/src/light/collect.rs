@@ -298,3 +298,55 @@ pub fn cull_and_collect_lights(
     stats.light_list_rebuilds += 1;
     stats.record_cpu("cull_and_collect_lights", start.elapsed());
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The extraction keeps physical units: radians, metres, colour × lux or cd, f64
+    /// positions exact for any f32 transform.
+    #[test]
+    fn extraction_keeps_units_angles_and_positions() {
+        let sun = DirectionalLight {
+            color: Vec3::new(1.0, 0.5, 0.25),
+            illuminance_lux: 1000.0,
+            ..Default::default()
+        };
+        let d = extract_directional(&sun, Vec3::NEG_Y, Some(3));
+        assert_eq!(d.kind, ExtractedLightKind::Directional);
+        assert_eq!(d.intensity, Vec3::new(1000.0, 500.0, 250.0));
+        assert_eq!((d.direction, d.shaping), (Vec3::NEG_Y, Some(3)));
+        let p = Vec3::new(1e6 + 0.25, -3.5, 7.0);
+        let point = PointLight {
+            range_m: 12.0,
+            radius_m: 0.1,
+            ..Default::default()
+        };
+        let l = extract_point(&point, p, Vec3::splat(40.0), None);
+        assert_eq!(l.position.as_vec3(), p, "f32 → f64 is exact");
+        assert_eq!(
+            (l.range_m, l.radius_m, l.direction),
+            (12.0, 0.1, Vec3::ZERO)
+        );
+        let soft = SpotLight {
+            inner_angle_rad: 0.2,
+            outer_angle_rad: 0.6,
+            mode: SpotMode::Smooth,
+            ..Default::default()
+        };
+        let s = extract_spot(&soft, p, Vec3::X, Vec3::ONE, None);
+        assert_eq!(s.spot_angles_rad(), Some((0.2, 0.6)));
+        assert_eq!(s.direction, Vec3::X);
+        // A hard spot has no falloff: its inner angle is the outer one.
+        let hard = SpotLight {
+            mode: SpotMode::Hard,
+            ..soft
+        };
+        let h = extract_spot(&hard, p, Vec3::X, Vec3::ONE, None);
+        assert_eq!(h.spot_angles_rad(), Some((0.6, 0.6)));
+        assert!(matches!(
+            h.kind,
+            ExtractedLightKind::Spot { hard: true, .. }
+        ));
+    }
+}

@@ -31,6 +31,7 @@ fn floor_scene() -> (bevy_ecs::world::World, bevy_ecs::schedule::Schedule) {
             near_m: 0.1,
             exposure: Exposure::Multiplier(1.0),
             active: true,
+            ..Default::default()
         },
         Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
     ));

@@ -50,6 +50,7 @@ fn sphere_world(roughness: f32) -> (World, Schedule) {
             near_m: 0.1,
             exposure: Exposure::Multiplier(EXPOSURE),
             active: true,
+            ..Default::default()
         },
         Transform::looking_at(Vec3::new(0.0, 1.0, 4.5), Vec3::ZERO, Vec3::Y),
     ));

@@ -257,7 +257,7 @@ fn not_shadow_receiver_stays_unshadowed_in_every_mode() {
         .flat_map(|y| (0..size.x).map(move |x| (x, y)))
         .filter(|&(x, y)| {
             pixel_on_plane(&view, x, y, 0.0).is_some_and(|q| {
-                let (a, d) = (view.position, q - view.position);
+                let (a, d) = (view.position_f32(), q - view.position_f32());
                 let t = ((centre - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
                 q.x.abs() < 9.5 && q.z.abs() < 9.5 && (a + d * t - centre).length() > 1.1
             })

@@ -50,6 +50,7 @@ fn floor_world(camera_height: f32) -> (World, Schedule) {
             near_m: 0.1,
             exposure: Exposure::Multiplier(1.0),
             active: true,
+            ..Default::default()
         },
         Transform::looking_at(Vec3::new(0.0, camera_height, 0.0), Vec3::ZERO, Vec3::NEG_Z),
     ));

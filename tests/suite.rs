@@ -16,3 +16,4 @@ mod shading_mirror;
 mod shadows;
 mod shaping;
 mod tiled_oracle;
+mod views;

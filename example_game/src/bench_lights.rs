@@ -95,6 +95,7 @@ pub fn floor_world(size: UVec2, floor: Material) -> (World, Schedule) {
             near_m: 0.1,
             exposure: Exposure::Multiplier(0.01),
             active: true,
+            ..Default::default()
         },
         Transform::looking_at(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
     ));

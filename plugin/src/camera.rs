@@ -1,7 +1,9 @@
 //! The camera component and the per-frame view it produces.
 //!
-//! Consumes the one active `Camera` (+ `GlobalTransform`) and the `ViewportSize`; produces the
-//! `ExtractedView` resource (matrices, exposure, frustum) that culling and the renderer read.
+//! Consumes a `Camera` (+ `GlobalTransform`) and the size of its viewport; produces an
+//! `ExtractedView` (matrices, exposure, frustum, where it is drawn) that culling and the renderer
+//! read. Every active camera is a view: [`crate::views`] extracts them all into `ExtractedViews`
+//! and keeps the `ExtractedView` resource as the first one (the single-camera API).
 //! Projection: reverse-Z with an infinite far plane (depth 1 at the near plane, → 0 at
 //! infinity), which keeps Depth32Float precise from centimetres to kilometres.
 
@@ -38,7 +40,53 @@ impl Exposure {
     }
 }
 
-/// A perspective camera looking along its transform's −Z.
+/// A pixel rectangle inside a camera's target (origin top left).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct ViewportRect {
+    pub x: u32,
+    pub y: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl ViewportRect {
+    pub fn new(x: u32, y: u32, width: u32, height: u32) -> Self {
+        Self {
+            x,
+            y,
+            width,
+            height,
+        }
+    }
+
+    /// The whole of a `size` target.
+    pub fn full(size: UVec2) -> Self {
+        Self::new(0, 0, size.x, size.y)
+    }
+
+    pub fn origin(&self) -> UVec2 {
+        UVec2::new(self.x, self.y)
+    }
+
+    pub fn size(&self) -> UVec2 {
+        UVec2::new(self.width, self.height)
+    }
+}
+
+/// Where a camera's image goes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum CameraTarget {
+    /// The target the game passes to `Renderer::render_world` (its size is `ViewportSize`).
+    #[default]
+    Main,
+    /// A `width × height` texture the renderer owns for this camera (the renderer's output
+    /// format), readable with `Renderer::camera_texture`: picture-in-picture, reflection
+    /// captures.
+    Offscreen { width: u32, height: u32 },
+}
+
+/// A perspective camera looking along its transform's −Z. Every active camera is a view of
+/// the frame (see [`crate::views`]).
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 #[require(Transform)]
 pub struct Camera {
@@ -47,8 +95,19 @@ pub struct Camera {
     /// Near plane, metres (> 0). There is no far plane.
     pub near_m: f32,
     pub exposure: Exposure,
-    /// The first active camera (in entity order) is the one rendered.
+    /// Inactive cameras are not rendered. The first active camera (by `order`, then entity)
+    /// is also the `ExtractedView` resource.
     pub active: bool,
+    /// The pixel rectangle of the target this camera draws into; None: the whole target. A
+    /// rectangle reaching past the target is clamped (with a warning); one starting outside
+    /// it leaves the camera out (with an error).
+    pub viewport: Option<ViewportRect>,
+    /// Draw order among the frame's cameras (lower first; ties by entity). A later camera on
+    /// the same target draws over an earlier one inside its viewport and keeps the rest.
+    pub order: i32,
+    /// The render mode of this camera's view; None: the renderer's (`Renderer::set_mode`).
+    pub mode: Option<crate::render::RenderMode>,
+    pub target: CameraTarget,
 }
 
 impl Default for Camera {
@@ -58,6 +117,10 @@ impl Default for Camera {
             near_m: 0.1,
             exposure: Exposure::default(),
             active: true,
+            viewport: None,
+            order: 0,
+            mode: None,
+            target: CameraTarget::Main,
         }
     }
 }
@@ -85,6 +148,13 @@ impl Camera {
                 "exposure must give a finite positive scale, got {s}"
             ));
         }
+        if let CameraTarget::Offscreen { width, height } = self.target
+            && (width == 0 || height == 0 || width > 8192 || height > 8192)
+        {
+            return Err(format!(
+                "an offscreen camera target must be 1..=8192 px on each side, got {width}×{height}"
+            ));
+        }
         Ok(())
     }
 }
@@ -109,19 +179,30 @@ impl Plane {
     }
 }
 
-/// The view the frame is rendered from (plain data for culling and the renderer).
+/// One view of the frame (plain data for culling and the renderer).
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct ExtractedView {
     pub clip_from_world: Mat4,
     pub clip_from_view: Mat4,
     pub view_from_world: Mat4,
     pub world_from_view: Mat4,
-    /// Camera position, metres, world space.
-    pub position: Vec3,
+    /// Camera position, metres, world space, in f64 (the renderer rebases around it; the f32
+    /// matrices above are only precise near the world origin).
+    pub position: DVec3,
     pub exposure: f32,
     pub fov_y_rad: f32,
     pub near_m: f32,
+    /// Size of the view, pixels (its viewport's size).
     pub viewport: UVec2,
+    /// Top-left corner of the viewport in its target, pixels.
+    pub viewport_origin: UVec2,
+    /// The camera entity (`Entity::PLACEHOLDER` for views not made from a camera).
+    pub entity: Entity,
+    /// `Camera::order`.
+    pub order: i32,
+    /// `Camera::mode` (None: the renderer's mode).
+    pub mode: Option<crate::render::RenderMode>,
+    pub target: CameraTarget,
     /// Left, right, bottom, top, near (no far plane), inside ≥ 0, normalised.
     pub frustum: [Plane; 5],
     /// False until a valid active camera exists.
@@ -153,14 +234,24 @@ impl ExtractedView {
             clip_from_view,
             view_from_world,
             world_from_view,
-            position: translation,
+            position: translation.as_dvec3(),
             exposure: camera.exposure.scale(),
             fov_y_rad: camera.fov_y_rad,
             near_m: camera.near_m,
             viewport,
+            viewport_origin: UVec2::ZERO,
+            entity: Entity::PLACEHOLDER,
+            order: camera.order,
+            mode: camera.mode,
+            target: camera.target,
             frustum: frustum_planes(&clip_from_world),
             valid: true,
         }
+    }
+
+    /// The camera position in f32 (precise near the world origin only).
+    pub fn position_f32(&self) -> Vec3 {
+        self.position.as_vec3()
     }
 
     /// The same view with world coordinates measured from `origin` (camera-relative
@@ -168,7 +259,7 @@ impl ExtractedView {
     /// rebuilt from the rotation and that small offset, so they hold no large translation whose
     /// f32 products would cancel on the GPU.
     pub fn rebased(&self, origin: DVec3) -> ExtractedView {
-        let offset = (self.position.as_dvec3() - origin).as_vec3();
+        let offset = (self.position - origin).as_vec3();
         let mut world_from_view = self.world_from_view;
         world_from_view.w_axis = offset.extend(1.0);
         let view_from_world = world_from_view.inverse();
@@ -177,7 +268,7 @@ impl ExtractedView {
             clip_from_world,
             view_from_world,
             world_from_view,
-            position: offset,
+            position: offset.as_dvec3(),
             frustum: frustum_planes(&clip_from_world),
             ..self.clone()
         }
@@ -219,34 +310,6 @@ fn frustum_planes(clip_from_world: &Mat4) -> [Plane; 5] {
         norm(r3 - r1),
         norm(r3 - r2),
     ]
-}
-
-/// Writes `ExtractedView` from the first active, valid camera.
-pub fn prepare_view(
-    cameras: Query<(Entity, &Camera, &GlobalTransform)>,
-    viewport: Res<ViewportSize>,
-    mut view: ResMut<ExtractedView>,
-) {
-    let mut active: Vec<_> = cameras
-        .iter()
-        // A camera with a non-finite transform (NaN/Inf, zero quaternion) is skipped: its
-        // matrices would be NaN.
-        .filter(|(_, c, t)| {
-            c.active
-                && c.validate().is_ok()
-                && t.0.is_finite()
-                && t.0.matrix3.determinant().abs() > 1e-30
-        })
-        .collect();
-    active.sort_by_key(|(e, _, _)| *e);
-    let next = match active.first() {
-        Some((_, camera, transform)) => ExtractedView::new(camera, transform, viewport.0),
-        None => ExtractedView {
-            valid: false,
-            ..ExtractedView::default()
-        },
-    };
-    view.set_if_neq(next);
 }
 
 #[cfg(test)]

@@ -54,11 +54,14 @@ pub mod shared;
 pub mod stats;
 pub mod surface;
 pub mod transform;
+pub mod views;
 
 use bevy_ecs::prelude::*;
 
 pub mod prelude {
-    pub use crate::camera::{Camera, Exposure, ExtractedView, ViewportSize};
+    pub use crate::camera::{
+        Camera, CameraTarget, Exposure, ExtractedView, ViewportRect, ViewportSize,
+    };
     pub use crate::draws::FrameDraws;
     pub use crate::light::{
         AmbientLight, DirectionalLight, FrameLights, InvalidLight, LuminousIntensity, PointLight,
@@ -68,6 +71,7 @@ pub mod prelude {
     pub use crate::shadow::{NotShadowCaster, NotShadowReceiver, ShadowSettings, ShadowTechnique};
     pub use crate::stats::FrameStats;
     pub use crate::transform::{GlobalTransform, Transform};
+    pub use crate::views::ExtractedViews;
     pub use crate::{AntumbraSystems, add_plugin};
 }
 
@@ -80,7 +84,7 @@ pub enum AntumbraSystems {
     /// After this set, every `GlobalTransform` matches its `Transform` and parent chain.
     TransformsPropagated,
     /// After this set, every punctual light has current world-space `LightBounds`, and
-    /// `ExtractedView` describes the active camera.
+    /// `ExtractedViews` holds every active camera's view (`ExtractedView` the first).
     BoundsAndViewReady,
     /// After this set, `FrameLights` holds exactly the valid lights that can affect the view,
     /// `FrameDraws` every drawable and `FrameShadows` every shadow view with its atlas tile:
@@ -95,6 +99,7 @@ pub enum AntumbraSystems {
 pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
     world.init_resource::<camera::ViewportSize>();
     world.init_resource::<camera::ExtractedView>();
+    world.init_resource::<views::ExtractedViews>();
     world.init_resource::<light::FrameLights>();
     world.init_resource::<light::CookieClock>();
     world.init_resource::<draws::FrameDraws>();
@@ -114,7 +119,7 @@ pub fn add_plugin(world: &mut World, schedule: &mut Schedule) {
     schedule.add_systems((
         light::validate_lights.in_set(AntumbraSystems::LightsValidated),
         transform::propagate_transforms.in_set(AntumbraSystems::TransformsPropagated),
-        (light::compute_light_bounds, camera::prepare_view)
+        (light::compute_light_bounds, views::prepare_views)
             .in_set(AntumbraSystems::BoundsAndViewReady),
         (light::cull_and_collect_lights, draws::prepare_frame_draws)
             .in_set(AntumbraSystems::FramePrepared),

@@ -12,6 +12,10 @@ pub struct FrameStats {
     pub lights_visible: u32,
     pub lights_culled: u32,
     pub lights_invalid: u32,
+    /// Views (cameras) rendered this frame. With several, `draw_calls`, `passes`,
+    /// `light_list_overflow` and `shadow_views_rendered` are sums over the views; `mode`,
+    /// `pipeline_key`, `msaa_samples` and `gpu_ms` are the first view's.
+    pub views: u32,
     pub draw_calls: u32,
     pub passes: u32,
     /// Human-readable key of the main pipeline permutation used.

@@ -1,8 +1,8 @@
 //! Lights: components, validation, bounds, culling and the per-frame light list.
 //!
-//! Consumes light components (+ `GlobalTransform`) and the `ExtractedView`; produces
+//! Consumes light components (+ `GlobalTransform`) and the `ExtractedViews`; produces
 //! `LightBounds` on each punctual light and the `FrameLights` resource: GPU-ready structs for
-//! exactly the valid lights that can affect the view. When no light, transform or the view
+//! exactly the valid lights that can affect any view. When no light, transform or view
 //! changed, `FrameLights` is left untouched (its change tick does not move).
 
 mod bounds;
@@ -26,10 +26,10 @@ pub use shaping_frame::{FrameEnvironment, FrameShaping, ShapingBuilder, ShapingC
 use bevy_ecs::prelude::*;
 use glam::Vec3;
 
-use crate::camera::ExtractedView;
 use crate::gpu_types::*;
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
+use crate::views::ExtractedViews;
 use shaping::LIGHT_FLAG_SHAPED;
 
 /// Which kinds of light a frame contains: the renderer builds shader permutations from it.
@@ -218,7 +218,7 @@ pub fn cull_and_collect_lights(
         RemovedComponents<EnvironmentLight>,
         RemovedComponents<crate::irradiance::IrradianceVolume>,
     ),
-    view: Res<ExtractedView>,
+    view: Res<ExtractedViews>,
     ambient: Query<&AmbientLight, Without<InvalidLight>>,
     directional: Query<
         (Entity, &DirectionalLight, &GlobalTransform, Option<&Cookie>),

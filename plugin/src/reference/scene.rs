@@ -238,7 +238,7 @@ impl ReferenceScene {
         }
         let camera = ReferenceCamera {
             clip_from_world: view.clip_from_world,
-            position: view.position,
+            position: view.position_f32(),
             exposure: view.exposure,
             viewport: view.viewport,
         };

@@ -56,6 +56,8 @@ impl Renderer {
     pub fn set_workarounds(&mut self, workarounds: Workarounds) {
         self.workarounds = workarounds;
         self.modes = super::modes::Modes::new(workarounds);
+        // The other views' modes are rebuilt too (with their state, on their next frame).
+        self.view_states.clear();
     }
 
     /// The screen-sized textures of the last frame: shared targets, then the mode's own.

@@ -4,12 +4,16 @@
 //! `FrameDraws`) and the asset stores — never ECS queries; produces an image in a texture view
 //! the game provides (its swapchain, or an offscreen texture), plus `FrameStats`.
 //!
-//! Every frame, as recorded by [`Renderer::render`]:
+//! Every view of the frame (each active `Camera`, see [`views`]), as recorded by
+//! [`Renderer::render`]:
 //! 1. upload: view constants always; lights and draws only when their resources changed;
 //! 2. `shadows`: the shadow views that need it into the shadow atlas ([`shadow`]), when the
 //!    frame has shadowed lights; modes then find the sampling groups in `FrameCtx::shadow`;
 //! 3. the [`RenderMode`]'s passes (each mode's `record` lists them) into the HDR target;
-//! 4. `tonemap`: exposed HDR → PBR Neutral → the game's target.
+//! 4. `tonemap`: exposed HDR → PBR Neutral → the view's rectangle of its target.
+//!
+//! The shadow atlas is shared: spot and point views are rendered once per frame (by the first
+//! view), cascades per view.
 
 pub mod assets;
 pub mod clustered;
@@ -38,6 +42,7 @@ pub mod tonemap;
 pub mod transparent;
 mod upload;
 pub mod variants;
+pub mod views;
 pub mod workarounds;
 
 #[cfg(test)]
@@ -48,12 +53,11 @@ use std::sync::{Arc, Mutex};
 use bevy_ecs::prelude::*;
 use glam::Mat4;
 
-use crate::camera::ExtractedView;
+use crate::camera::{ExtractedView, ViewportRect};
 use crate::draws::FrameDraws;
 use crate::light::FrameLights;
 use crate::mesh::{MeshStore, TextureStore};
 use crate::shadow::FrameShadows;
-use crate::stats::FrameStats;
 
 pub use context::{ContextError, GpuContext, NO_ADAPTER_HELP};
 pub use mode::{DebugView, DebugViewError, MsaaError, RenderMode};
@@ -90,6 +94,8 @@ pub struct FrameInput<'a> {
 /// What the renderer did this frame (merged into `FrameStats`).
 #[derive(Clone, Debug, Default)]
 pub struct RenderReport {
+    /// Views rendered (see `FrameStats::views` for which fields are sums over them).
+    pub views: u32,
     pub draw_calls: u32,
     pub passes: u32,
     pub pipeline_key: String,
@@ -156,6 +162,14 @@ pub struct Renderer {
     /// The driver workarounds the modes are built with, and the probe that chose them.
     workarounds: workarounds::Workarounds,
     blend_probe: Option<workarounds::BlendProbe>,
+    /// The size-dependent state of every view but the frame's first (which uses the fields
+    /// above), by camera entity.
+    view_states: std::collections::HashMap<Entity, views::ViewState>,
+    /// Offscreen camera targets (`CameraTarget::Offscreen`), by camera entity.
+    camera_targets: std::collections::HashMap<Entity, wgpu::Texture>,
+    /// Whether this frame's first view reallocated a shaping resource (later views rebuild
+    /// their frame bind groups too).
+    shaping_replaced: bool,
 }
 
 impl Renderer {
@@ -226,6 +240,9 @@ impl Renderer {
             debug_view: mode::DebugView::None,
             workarounds,
             blend_probe,
+            view_states: Default::default(),
+            camera_targets: Default::default(),
+            shaping_replaced: false,
         }
     }
 
@@ -368,6 +385,22 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> RenderReport {
+        let rect = ViewportRect::new(0, 0, width, height);
+        self.render_view(input, target, rect, views::ViewOrder::First)
+    }
+
+    /// Records and submits one view into `rect` of `target`: the first view of a frame also
+    /// uploads the light shaping, clears the target and is timed; a later one loads the target
+    /// (and `Load`s it when it shares the first one's) — see [`views::ViewOrder`].
+    fn render_view(
+        &mut self,
+        input: &FrameInput,
+        target: &wgpu::TextureView,
+        rect: ViewportRect,
+        order: views::ViewOrder,
+    ) -> RenderReport {
+        let (width, height) = (rect.width, rect.height);
+        let first = order == views::ViewOrder::First;
         let mode = self.mode.resolve(input.lights.lights.len());
         let samples = if mode.supports_msaa() { self.msaa } else { 1 };
         if samples < self.msaa && !self.msaa_warned {
@@ -383,7 +416,7 @@ impl Renderer {
         // near the camera (upload::Rebase).
         let rebase = upload::Rebase::new(input, &mut self.frame.origin);
         let input = &rebase.input(input);
-        if let Some(timer) = &mut self.timer {
+        if let Some(timer) = self.timer.as_mut().filter(|_| first) {
             timer.collect(&self.device, false);
         }
         let mut report = RenderReport::default();
@@ -398,10 +431,15 @@ impl Renderer {
 
         // 1. Upload: view always, lights (and their shaping) and draws when they changed;
         // meshes/textures once.
-        let shaping_replaced = (input.lights_changed || self.frame.is_stale())
-            && self
-                .shaping
-                .upload(&self.device, &self.queue, &input.lights.shaping);
+        let shaping_replaced = if first {
+            self.shaping_replaced = (input.lights_changed || self.frame.is_stale())
+                && self
+                    .shaping
+                    .upload(&self.device, &self.queue, &input.lights.shaping);
+            self.shaping_replaced
+        } else {
+            self.shaping_replaced
+        };
         report.lights_uploaded = self.frame.upload(
             &self.device,
             &self.queue,
@@ -443,6 +481,7 @@ impl Renderer {
                 timer: self
                     .timer
                     .as_ref()
+                    .filter(|_| first)
                     .map(|t| t.frame())
                     .unwrap_or_else(timing::PassTimer::none),
                 report: &mut report,
@@ -456,17 +495,24 @@ impl Renderer {
             }
             self.modes.record(mode, &mut ctx, &mut encoder);
             // 4. Tonemap: exposed HDR → the game's target.
-            self.tonemap
-                .record(&mut ctx, &mut encoder, target, self.output_format);
+            let clear = order != views::ViewOrder::SharedTarget;
+            self.tonemap.record(
+                &mut ctx,
+                &mut encoder,
+                target,
+                self.output_format,
+                (rect, clear),
+            );
             std::mem::take(&mut ctx.timer.names)
         };
-        if let Some(timer) = &mut self.timer {
+        if let Some(timer) = self.timer.as_mut().filter(|_| first) {
             timer.resolve(&mut encoder, names);
         }
         self.queue.submit([encoder.finish()]);
-        if let Some(timer) = &mut self.timer {
+        if let Some(timer) = self.timer.as_mut().filter(|_| first) {
             timer.after_submit();
         }
+        report.views = 1;
         report
     }
 
@@ -500,88 +546,6 @@ impl Renderer {
 
     pub fn mode(&self) -> RenderMode {
         self.mode
-    }
-
-    /// Renders the world's current frame resources into `target` and updates its `FrameStats`.
-    /// Run the plugin's schedule first.
-    pub fn render_world(
-        &mut self,
-        world: &mut World,
-        target: &wgpu::TextureView,
-        width: u32,
-        height: u32,
-    ) -> Result<RenderReport, RenderError> {
-        if let Some(reason) = self.device_lost() {
-            return Err(RenderError::DeviceLost(reason));
-        }
-        let start = std::time::Instant::now();
-        let lights = world
-            .get_resource_ref::<FrameLights>()
-            .ok_or(RenderError::MissingResource("FrameLights"))?;
-        let draws = world
-            .get_resource_ref::<FrameDraws>()
-            .ok_or(RenderError::MissingResource("FrameDraws"))?;
-        let lights_tick = (world.id(), lights.last_changed());
-        let draws_tick = (world.id(), draws.last_changed());
-        let input = FrameInput {
-            view: world
-                .get_resource::<ExtractedView>()
-                .ok_or(RenderError::MissingResource("ExtractedView"))?,
-            lights: &lights,
-            draws: &draws,
-            meshes: world
-                .get_resource::<MeshStore>()
-                .ok_or(RenderError::MissingResource("MeshStore"))?,
-            textures: world
-                .get_resource::<TextureStore>()
-                .ok_or(RenderError::MissingResource("TextureStore"))?,
-            lights_changed: self.lights_tick != Some(lights_tick),
-            draws_changed: self.draws_tick != Some(draws_tick),
-            shadows: world.get_resource::<FrameShadows>(),
-        };
-        if self.shadow_world != Some(world.id()) {
-            self.shadow.invalidate();
-            self.shadow_world = Some(world.id());
-        }
-        let shadow_counts = input.shadows.map(|s| s.counts).unwrap_or_default();
-        let report = self.render(&input, target, width, height);
-        self.lights_tick = Some(lights_tick);
-        self.draws_tick = Some(draws_tick);
-        let summary = (
-            input.lights.total,
-            input.lights.lights.len() as u32,
-            input.lights.culled,
-            input.lights.invalid,
-        );
-        let gpu = self
-            .timer
-            .as_ref()
-            .map(|t| t.last.clone())
-            .unwrap_or_default();
-        let mut stats = world
-            .get_resource_mut::<FrameStats>()
-            .ok_or(RenderError::MissingResource("FrameStats"))?;
-        stats.frame += 1;
-        (
-            stats.lights_total,
-            stats.lights_visible,
-            stats.lights_culled,
-            stats.lights_invalid,
-        ) = summary;
-        stats.draw_calls = report.draw_calls;
-        stats.passes = report.passes;
-        stats.pipeline_key = report.pipeline_key.clone();
-        stats.mode = report.mode.name();
-        stats.light_list_overflow = report.light_list_overflow;
-        stats.shadow_views_total = shadow_counts.views_total;
-        stats.shadow_views_rendered = report.shadow_views_rendered;
-        stats.msaa_samples = report.msaa_samples;
-        stats.shadow_views_lowered = shadow_counts.views_lowered;
-        stats.shadow_views_dropped = shadow_counts.views_dropped;
-        stats.light_uploads += report.lights_uploaded as u64;
-        stats.gpu_ms = gpu;
-        stats.record_cpu("render", start.elapsed());
-        Ok(report)
     }
 }
 

@@ -31,7 +31,7 @@ pub const ALPHA_BLEND: wgpu::BlendState = wgpu::BlendState {
 /// The alpha-blended draws, farthest first (by the view distance of each draw's origin,
 /// `world_from_local`'s translation; ties keep entity order).
 pub fn transparent_order(ctx: &FrameCtx) -> Vec<usize> {
-    let eye = ctx.input.view.position;
+    let eye = ctx.input.view.position_f32();
     let distance = |i: usize| {
         let m = &ctx.input.draws.items[i].gpu.world_from_local;
         glam::Vec3::new(m[3][0], m[3][1], m[3][2]).distance_squared(eye)

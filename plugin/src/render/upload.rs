@@ -29,8 +29,8 @@ use crate::shadow::FrameShadows;
 pub const ORIGIN_CELL_M: f64 = 64.0;
 
 /// The render origin for a camera at `camera` (world, metres).
-pub fn render_origin(camera: glam::Vec3) -> DVec3 {
-    let c = camera.as_dvec3();
+pub fn render_origin(camera: DVec3) -> DVec3 {
+    let c = camera;
     if !c.is_finite() {
         return DVec3::ZERO;
     }
@@ -257,7 +257,7 @@ impl FrameBuffers {
         let gpu_view = GpuView {
             clip_from_world: v.clip_from_world.to_cols_array_2d(),
             world_from_clip: v.clip_from_world.inverse().to_cols_array_2d(),
-            camera_position: v.position.to_array(),
+            camera_position: v.position.as_vec3().to_array(),
             exposure: v.exposure,
             ambient: input.lights.ambient_nits.to_array(),
             light_count: input.lights.lights.len() as u32,

@@ -77,6 +77,7 @@ impl CameraDesc {
             near_m: self.near_m,
             exposure: self.exposure,
             active: true,
+            ..Default::default()
         }
     }
     pub fn to_transform(&self) -> Transform {

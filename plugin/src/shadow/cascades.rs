@@ -61,7 +61,7 @@ impl CascadeCamera {
     pub fn from_view(view: &ExtractedView) -> Self {
         let m = view.world_from_view.as_dmat4();
         Self {
-            position: view.position.as_dvec3(),
+            position: view.position,
             right: m.x_axis.truncate().normalize(),
             up: m.y_axis.truncate().normalize(),
             forward: -m.z_axis.truncate().normalize(),

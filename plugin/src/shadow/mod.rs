@@ -34,6 +34,7 @@
 //! conventions and how each view's depth range is chosen).
 
 pub mod atlas;
+mod bounds;
 pub mod cascades;
 mod components;
 mod frustum;
@@ -116,6 +117,9 @@ pub struct ShadowView {
     /// Tile in atlas UV: (u0, v0, width, height).
     pub uv_rect: [f32; 4],
     pub cascade: Option<CascadeRange>,
+    /// The camera a cascade was fitted to (each view of the frame has its own cascades);
+    /// None for spot and point views, which every view shares (rendered once per frame).
+    pub camera: Option<Entity>,
     /// Indices into `FrameDraws::items` of the casters whose world AABB meets this view.
     pub casters: Vec<u32>,
     /// Render this view this frame (otherwise its tile still holds valid content).
@@ -201,6 +205,23 @@ impl FrameShadows {
             .filter_map(|l| l.mask_layer)
             .max()
             .map_or(0, |l| l + 1)
+    }
+
+    /// The shadows one view samples and renders: directional lights keep only the cascades
+    /// fitted to `camera`; spot and point views are shared by every view, so a view after the
+    /// frame's first (`first == false`) does not mark them dirty again (they are rendered
+    /// once per frame, by the first view).
+    pub fn for_camera(&self, camera: Entity, first: bool) -> FrameShadows {
+        let mut out = self.clone();
+        for light in &mut out.lights {
+            light.views.retain(|v| v.camera.is_none_or(|c| c == camera));
+            if !first {
+                for v in light.views.iter_mut().filter(|v| v.camera.is_none()) {
+                    v.dirty = false;
+                }
+            }
+        }
+        out
     }
 
     /// Whether any light needs a shadow lookup this frame (atlas views or a mask layer).

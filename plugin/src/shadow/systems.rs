@@ -2,23 +2,29 @@
 //!
 //! Consumes `FrameLights` (which lights, in which order, and their GPU-ready position,
 //! direction, range and cone), `ShadowSettings` on those lights, `FrameDraws` + `MeshStore`
-//! (caster bounds), the shadow markers, `ExtractedView`, `ShadowConfig`, and ECS change
+//! (caster bounds), the shadow markers, `ExtractedViews`, `ShadowConfig`, and ECS change
 //! detection on lights and drawables; produces `FrameShadows` and updates `ShadowCache` (last
 //! frame's atlas layout and each view as last rendered). See the module docs of `shadow` for
 //! the dirty / budget rules; the steps are in the function body.
+//!
+//! Several views: a spot or point light's views do not depend on the camera and are made once
+//! (shared by every view; importance is the largest any view gives); a directional light gets
+//! `cascades.count` views per camera, fitted to that camera (`ShadowView::camera`; tile keys
+//! `slot · count + cascade`, slot = the camera's index in `ExtractedViews`).
 
 use std::collections::HashSet;
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
-use glam::{DMat4, Mat4, Vec3};
+use glam::{DMat4, Vec3};
 
 use super::atlas::{self, TileRequest};
+use super::bounds::{DrawBounds, collect_draw_bounds};
 use super::cascades::{CascadeCamera, compute_cascades, fit_split_range};
 use super::importance::{LightExtent, desired_tile_size, light_importance};
 use super::reach::{shadow_reaches_a_receiver, visible_receiver_depths};
 use super::refresh::{Built, Changes, refresh_views, view_state};
-use super::views::{DepthBoxes, Frustum, point_views, spot_view, world_aabb};
+use super::views::{DepthBoxes, Frustum, point_views, spot_view};
 use super::*;
 use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
@@ -27,6 +33,7 @@ use crate::light::{DirectionalLight, FrameLights, PointLight, SpotLight, spot_bo
 use crate::mesh::{Material, Mesh3d, MeshStore};
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
+use crate::views::ExtractedViews;
 
 type LightChanged = (
     With<ShadowSettings>,
@@ -76,7 +83,7 @@ struct Geometry {
 #[allow(clippy::too_many_arguments)]
 pub fn prepare_shadow_views(
     config: Res<ShadowConfig>,
-    view: Res<ExtractedView>,
+    views: Res<ExtractedViews>,
     frame_lights: Res<FrameLights>,
     draws: Res<FrameDraws>,
     meshes: Res<MeshStore>,
@@ -112,7 +119,7 @@ pub fn prepare_shadow_views(
         receives_shadow,
     } = collect_draw_bounds(cache, &meshes, &draws, &markers.0, &markers.1);
     let atlas_config = config.atlas.normalized();
-    if !view.valid {
+    if views.views.is_empty() {
         cache.views.clear();
         frame.set_if_neq(FrameShadows {
             atlas_size: atlas_config.size,
@@ -126,7 +133,7 @@ pub fn prepare_shadow_views(
 
     // 2. Shadowed lights in FrameLights order, with importance and desired tile size.
     let (candidates, invalid) =
-        collect_candidates(&frame_lights, &settings, &changed_lights, &view);
+        collect_candidates(&frame_lights, &settings, &changed_lights, &views.views);
 
     // 3. Atlas tiles, keeping last frame's rects where sizes are unchanged.
     let requests: Vec<TileRequest> = candidates
@@ -149,9 +156,16 @@ pub fn prepare_shadow_views(
     cache.extent = extent;
     let (atlas_w, atlas_h) = (extent[0] as f32, extent[1] as f32);
 
-    // 4. Views, casters and their state.
-    let cam = CascadeCamera::from_view(&view);
-    let receivers = visible_receiver_depths(&view, &cam, &bounds, &receives_shadow);
+    // 4. Views, casters and their state; cascades once per camera.
+    let cams: Vec<(Entity, CascadeCamera, Option<(f64, f64)>)> = views
+        .views
+        .iter()
+        .map(|v| {
+            let cam = CascadeCamera::from_view(v);
+            let receivers = visible_receiver_depths(v, &cam, &bounds, &receives_shadow);
+            (v.entity, cam, receivers)
+        })
+        .collect();
     let mut lights_out: Vec<ShadowedLight> = Vec::new();
     let mut light_shadow = vec![None; frame_lights.lights.len()];
     let mut built: Vec<Built> = Vec::new();
@@ -161,8 +175,9 @@ pub fn prepare_shadow_views(
         is_caster: &is_caster,
         receives_shadow: &receives_shadow,
         scene,
-        cam: &cam,
-        receivers,
+        cam: &cams[0].1,
+        receivers: cams[0].2,
+        camera: None,
         atlas_px: (atlas_w, atlas_h),
     };
     for c in &candidates {
@@ -207,22 +222,41 @@ pub fn prepare_shadow_views(
             _ => gpu.radius,
         };
         let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
-        let views = light_views(
-            c,
-            gpu,
-            technique,
-            (keys, rects),
-            &inputs,
-            |key, fresh, casters| {
-                let state = view_state(cache.views.get(&key), fresh, &casters, technique, &changes);
-                built.push(Built {
-                    key,
-                    casters,
-                    state,
-                    importance: c.importance,
-                });
-            },
-        );
+        let mut on_built = |key, fresh: &ShadowView, casters: Vec<Entity>| {
+            let state = view_state(cache.views.get(&key), fresh, &casters, technique, &changes);
+            built.push(Built {
+                key,
+                casters,
+                state,
+                importance: c.importance,
+            });
+        };
+        let views = if c.kind == ShadowLightKind::Directional {
+            // `c.views` = cascades × cameras, in camera order.
+            let per = keys.len() / cams.len().max(1);
+            let mut out = Vec::with_capacity(keys.len());
+            for (slot, (entity, cam, receivers)) in cams.iter().enumerate() {
+                let range = slot * per..(slot + 1) * per;
+                let inputs = ViewInputs {
+                    cam,
+                    receivers: *receivers,
+                    camera: Some(*entity),
+                    ..inputs
+                };
+                let tiles = (keys[range.clone()].to_vec(), rects[range].to_vec());
+                out.extend(light_views(
+                    c,
+                    gpu,
+                    technique,
+                    tiles,
+                    &inputs,
+                    &mut on_built,
+                ));
+            }
+            out
+        } else {
+            light_views(c, gpu, technique, (keys, rects), &inputs, &mut on_built)
+        };
         light_shadow[c.frame_light] = Some(lights_out.len() as u32);
         lights_out.push(ShadowedLight {
             entity: c.entity,
@@ -264,72 +298,13 @@ pub fn prepare_shadow_views(
     stats.record_cpu("prepare_shadow_views", start.elapsed());
 }
 
-/// Every draw's world bounds, whether it casts (finite bounds, no `NotShadowCaster`) and
-/// receives, and the casters' union box.
-struct DrawBounds {
-    bounds: Vec<(Vec3, Vec3)>,
-    is_caster: Vec<bool>,
-    scene: Option<(Vec3, Vec3)>,
-    receives_shadow: Vec<bool>,
-}
-
-/// Step 1: [`DrawBounds`] of `draws`, with mesh boxes cached per mesh in `cache`.
-fn collect_draw_bounds(
-    cache: &mut ShadowCache,
-    meshes: &MeshStore,
-    draws: &FrameDraws,
-    not_caster: &Query<(), With<NotShadowCaster>>,
-    not_receiver: &Query<(), With<NotShadowReceiver>>,
-) -> DrawBounds {
-    if cache.mesh_store != meshes.store_id() {
-        cache.mesh_aabbs.clear();
-        cache.mesh_store = meshes.store_id();
-    }
-    let mut bounds = Vec::with_capacity(draws.items.len());
-    let mut is_caster = Vec::with_capacity(draws.items.len());
-    let mut scene: Option<(Vec3, Vec3)> = None;
-    for item in &draws.items {
-        let local = match cache.mesh_aabbs.get(&item.mesh) {
-            Some(b) => *b,
-            // Stores are append-only, so a mesh's bounds never change once it exists.
-            None => match meshes.get(item.mesh) {
-                Some(m) => *cache.mesh_aabbs.entry(item.mesh).or_insert(m.aabb()),
-                None => (Vec3::ZERO, Vec3::ZERO),
-            },
-        };
-        let world = world_aabb(
-            local.0,
-            local.1,
-            &Mat4::from_cols_array_2d(&item.gpu.world_from_local),
-        );
-        let caster =
-            !not_caster.contains(item.entity) && world.0.is_finite() && world.1.is_finite();
-        if caster {
-            scene = Some(scene.map_or(world, |(lo, hi)| (lo.min(world.0), hi.max(world.1))));
-        }
-        bounds.push(world);
-        is_caster.push(caster);
-    }
-    let receives_shadow = draws
-        .items
-        .iter()
-        .map(|d| !not_receiver.contains(d.entity))
-        .collect();
-    DrawBounds {
-        bounds,
-        is_caster,
-        scene,
-        receives_shadow,
-    }
-}
-
 /// Step 2: the shadowed lights of `frame_lights`, in its order, with their importance and
 /// view counts, and how many were refused for invalid settings.
 fn collect_candidates(
     frame_lights: &FrameLights,
     settings: &Query<&ShadowSettings>,
     changed_lights: &HashSet<Entity>,
-    view: &ExtractedView,
+    cameras: &[ExtractedView],
 ) -> (Vec<Candidate>, u32) {
     let mut candidates = Vec::new();
     let mut seen = HashSet::new();
@@ -357,7 +332,7 @@ fn collect_candidates(
             LIGHT_DIRECTIONAL => (
                 ShadowLightKind::Directional,
                 LightExtent::Directional,
-                s.cascades.count,
+                s.cascades.count * cameras.len() as u32,
             ),
             LIGHT_POINT => (
                 ShadowLightKind::Point,
@@ -387,7 +362,11 @@ fn collect_candidates(
             frame_light: i,
             kind,
             settings: *s,
-            importance: light_importance(extent, view.position, view.fov_y_rad, s.priority),
+            // Shared by every view: as important as the view it matters most to.
+            importance: cameras
+                .iter()
+                .map(|v| light_importance(extent, v.position_f32(), v.fov_y_rad, s.priority))
+                .fold(0.0, f32::max),
             // Screen-mask lights ask the atlas for nothing.
             views: if s.technique.uses_screen_mask() {
                 0
@@ -399,6 +378,7 @@ fn collect_candidates(
     (candidates, invalid)
 }
 
+#[derive(Clone, Copy)]
 /// What step 4 reads for every light: the frame's draws with their bounds and flags, the
 /// casters' union box, the camera and its visible receivers' depth range, the atlas size.
 struct ViewInputs<'a> {
@@ -409,6 +389,8 @@ struct ViewInputs<'a> {
     scene: Option<(Vec3, Vec3)>,
     cam: &'a CascadeCamera,
     receivers: Option<(f64, f64)>,
+    /// The camera `cam` is (set for directional lights' cascades).
+    camera: Option<Entity>,
     atlas_px: (f32, f32),
 }
 
@@ -492,6 +474,7 @@ fn light_views(
                 rect.size as f32 / atlas_h,
             ],
             cascade: g.cascade,
+            camera: inputs.camera,
             casters,
             dirty: true,
         };

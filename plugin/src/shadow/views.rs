@@ -502,7 +502,7 @@ mod tests {
         );
         let frustum = Frustum::from_clip(&cam.clip_from_world.as_dmat4());
         let forward = (cam.world_from_view.z_axis.truncate() * -1.0).as_dvec3();
-        let eye = cam.position.as_dvec3();
+        let eye = cam.position;
         let (lo, hi) = (DVec3::new(-10.0, 0.0, -10.0), DVec3::new(10.0, 0.0, 10.0));
         let (a, b) = frustum.clipped_extent(lo, hi, forward).unwrap();
         let (a, b) = (a - forward.dot(eye), b - forward.dot(eye));

@@ -162,7 +162,7 @@ pub(crate) fn inside_volumes_match_forward(mode: RenderMode, max_flip: f32, max_
         .filter(|l| l.kind != crate::gpu_types::LIGHT_DIRECTIONAL)
     {
         assert!(
-            glam::Vec3::from(l.position).distance(view.position) < l.range,
+            glam::Vec3::from(l.position).distance(view.position_f32()) < l.range,
             "camera inside each range"
         );
     }

@@ -114,7 +114,7 @@ pub fn pack(
     let size = shadows.atlas_extent.map(|e| e.max(1) as f32);
     let forward = (-view.world_from_view.z_axis.truncate()).normalize_or(Vec3::NEG_Z);
     out.globals = GpuShadowGlobals {
-        camera_position: view.position.to_array(),
+        camera_position: view.position.as_vec3().to_array(),
         atlas_texel: size.map(|e| 1.0 / e),
         camera_forward: forward.to_array(),
         atlas_size: size,

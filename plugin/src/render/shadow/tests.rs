@@ -84,6 +84,7 @@ fn view(cascade: Option<CascadeRange>, x: u32) -> ShadowView {
         },
         uv_rect: [x as f32 * 0.25, 0.0, 0.25, 0.25],
         cascade,
+        camera: None,
         casters: vec![0],
         dirty: true,
     }

@@ -356,7 +356,7 @@ impl TiledDeferredMode {
         let gpu_view = GpuView {
             clip_from_world: v.clip_from_world.to_cols_array_2d(),
             world_from_clip: v.clip_from_world.inverse().to_cols_array_2d(),
-            camera_position: v.position.to_array(),
+            camera_position: v.position.as_vec3().to_array(),
             exposure: v.exposure,
             ambient: ctx.input.lights.ambient_nits.to_array(),
             light_count: lights.len() as u32,

@@ -2,7 +2,9 @@
 //!
 //! Consumes the HDR target; produces display colour in the target format. For `*Srgb` targets
 //! the hardware encodes; for others the `SRGB_ENCODE` permutation applies the sRGB OETF.
-//! Pipelines are cached per output format.
+//! Pipelines are cached per output format. A view draws into its viewport rectangle of the
+//! target (`set_viewport`); the shader reads the view-sized HDR target at the fragment's
+//! position minus the viewport's origin (binding 1).
 
 use std::collections::HashMap;
 
@@ -26,16 +28,28 @@ impl TonemapPass {
     pub fn new(device: &wgpu::Device) -> Self {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("antumbra tonemap layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(16),
+                    },
+                    count: None,
+                },
+            ],
         });
         Self {
             layout,
@@ -43,14 +57,32 @@ impl TonemapPass {
         }
     }
 
-    pub fn bind_group(&self, device: &wgpu::Device, hdr: &wgpu::TextureView) -> wgpu::BindGroup {
+    /// The bind group reading `hdr` for a viewport whose top-left corner is `origin`.
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        hdr: &wgpu::TextureView,
+        origin: [u32; 2],
+    ) -> wgpu::BindGroup {
+        use wgpu::util::DeviceExt;
+        let origin = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("antumbra tonemap viewport origin"),
+            contents: bytemuck::cast_slice(&[origin[0], origin[1], 0, 0]),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("antumbra tonemap bind group"),
             layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(hdr),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(hdr),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: origin.as_entire_binding(),
+                },
+            ],
         })
     }
 
@@ -108,8 +140,10 @@ impl TonemapPass {
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
+        viewport: (crate::camera::ViewportRect, bool),
     ) {
-        let group = self.bind_group(ctx.device, &ctx.targets.hdr_view);
+        let (rect, clear) = viewport;
+        let group = self.bind_group(ctx.device, &ctx.targets.hdr_view, [rect.x, rect.y]);
         let pipeline = self.pipeline(ctx.device, format).clone();
         encoder.push_debug_group("tonemap");
         let timestamp_writes = ctx.timer.render("tonemap");
@@ -120,7 +154,12 @@ impl TonemapPass {
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    // A later view on a shared target keeps what the earlier ones drew.
+                    load: if clear {
+                        wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+                    } else {
+                        wgpu::LoadOp::Load
+                    },
                     store: wgpu::StoreOp::Store,
                 },
             })],
@@ -129,6 +168,10 @@ impl TonemapPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        let (x, y) = (rect.x as f32, rect.y as f32);
+        let (w, h) = (rect.width as f32, rect.height as f32);
+        pass.set_viewport(x, y, w, h, 0.0, 1.0);
+        pass.set_scissor_rect(rect.x, rect.y, rect.width, rect.height);
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &group, &[]);
         pass.draw(0..3, 0..1);

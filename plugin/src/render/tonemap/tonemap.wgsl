@@ -6,6 +6,8 @@
 #include "tonemap.inc.wgsl"
 
 @group(0) @binding(0) var hdr: texture_2d<f32>;
+// xy: the viewport's top-left corner in the target (the HDR target is the viewport's size).
+@group(0) @binding(1) var<uniform> viewport_origin: vec4<u32>;
 
 @vertex
 fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -16,7 +18,8 @@ fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
 
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let exposed = textureLoad(hdr, vec2<i32>(frag.xy), 0).rgb;
+    let texel = vec2<i32>(frag.xy) - vec2<i32>(viewport_origin.xy);
+    let exposed = textureLoad(hdr, texel, 0).rgb;
     let mapped = tonemap_pbr_neutral(exposed);
 #if SRGB_ENCODE
     return vec4<f32>(srgb_encode(mapped.r), srgb_encode(mapped.g), srgb_encode(mapped.b), 1.0);

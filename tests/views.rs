@@ -200,6 +200,20 @@ fn two_cameras_split_one_target_in_every_mode() {
             spot + cascades[0] + cascades[1],
             "{mode}: the spot's shadow view must be rendered once per frame, not per view"
         );
+        // The halves are two different, lit images (else the comparison proves nothing).
+        let (left, right) = (half(&split, 0), half(&split, 1));
+        let lit = |img: &image::RgbaImage| {
+            img.pixels()
+                .map(|p| u64::from(p[0]) + u64::from(p[1]))
+                .sum::<u64>()
+                / u64::from(HALF * HALF)
+        };
+        assert!(
+            lit(&left) > 40 && lit(&right) > 40,
+            "{mode}: a half is dark"
+        );
+        let between = flip_mean(&left, &right);
+        assert!(between > 0.05, "{mode}: the halves look alike ({between})");
         for i in 0..2 {
             let single = single_render(i, mode);
             let flip = flip_mean(&single, &half(&split, i as u32));

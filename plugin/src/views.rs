@@ -207,9 +207,13 @@ mod tests {
         let (views, problems) = extract_views(input, UVec2::new(64, 32));
         assert!(problems.is_empty());
         let order: Vec<Entity> = views.iter().map(|v| v.entity).collect();
-        assert_eq!(order, vec![b, d, a]);
+        // Order 0 before order 1; ties by entity (`Entity`'s `Ord`); the inactive one left out.
+        assert_eq!(order.len(), 3);
+        assert_eq!(order[2], a);
+        assert!(order[0] < order[1] && order[..2].contains(&b) && order[..2].contains(&d));
         assert!(views.iter().all(|v| v.viewport == UVec2::new(64, 32)));
-        assert_eq!(views[0].position, t[1].0.translation.as_dvec3());
+        let bv = views.iter().find(|v| v.entity == b).unwrap();
+        assert_eq!(bv.position, glam::Vec3::from(t[1].0.translation).as_dvec3());
     }
 
     #[test]
@@ -265,8 +269,9 @@ mod tests {
                 < 1e-5
         );
         assert_eq!(problems.len(), 2);
-        assert!(problems[0].2 && problems[0].0 == a);
-        assert!(!problems[1].2 && problems[1].0 == b);
+        let problem = |e| problems.iter().find(|p| p.0 == e).unwrap();
+        assert!(problem(a).2, "outside: an error");
+        assert!(!problem(b).2, "clamped: a warning");
         // Offscreen targets are measured against their own size.
         let off = Camera {
             target: CameraTarget::Offscreen {

@@ -309,10 +309,11 @@ mod tests {
 
     #[test]
     fn camera_view_rects_stay_inside_the_target() {
-        let mut v = ExtractedView::default();
-        v.valid = true;
-        v.viewport = UVec2::new(64, 64);
-        v.viewport_origin = UVec2::new(64, 0);
+        let mut v = ExtractedView {
+            viewport: UVec2::new(64, 64),
+            viewport_origin: UVec2::new(64, 0),
+            ..Default::default()
+        };
         let r = view_rect(&v, UVec2::new(128, 64), UVec2::new(128, 64), true);
         assert_eq!(r, Some(ViewportRect::new(64, 0, 64, 64)));
         // A smaller target than the extraction assumed: clamped, or skipped.

@@ -1,11 +1,11 @@
 //! `cull_and_collect_lights`: the per-frame light list, as its steps.
 //!
 //! Consumes light components (+ `GlobalTransform`, `LightBounds`, shaping components), the
-//! `ExtractedView`, the environment light and irradiance volumes; produces `FrameLights`:
+//! `ExtractedViews`, the environment light and irradiance volumes; produces `FrameLights`:
 //! CPU-typed [`ExtractedLight`]s (f64 positions, radians, an enum kind) for exactly the valid
-//! lights that can affect the view, directional first, then point, then spot, each group in
+//! lights that can affect any view, directional first, then point, then spot, each group in
 //! entity order. Steps: (1) skip when nothing that affects the result changed, (2) ambient sum,
-//! (3) directional lights, (4) point and (5) spot lights culled against the view, (6) the last
+//! (3) directional lights, (4) point and (5) spot lights culled against every view (kept if one sees them), (6) the last
 //! guard (`sanitize_frame_lights`), (7) shaping, environment and volumes, and the kinds.
 //! The per-light extraction ([`extract_directional`], [`extract_point`], [`extract_spot`]) is
 //! pure. No GPU layout here: the renderer packs these (`render::prepare`).
@@ -14,9 +14,9 @@ use bevy_ecs::prelude::*;
 use glam::Vec3;
 
 use super::*;
-use crate::camera::ExtractedView;
 use crate::stats::FrameStats;
 use crate::transform::GlobalTransform;
+use crate::views::ExtractedViews;
 
 pub(super) type LightChanged = Or<(
     Changed<AmbientLight>,
@@ -176,7 +176,7 @@ fn collect_directional(
 /// entity order; `parts` gives a light's colour, candela and cone, `extract` makes one from (light, transform, shaped intensity, shaping index).
 fn collect_punctual<L: Component>(
     lights: &PunctualQuery<L>,
-    view: &ExtractedView,
+    view: &ExtractedViews,
     shaping: &mut ShapingBuilder,
     next: &mut FrameLights,
     parts: impl Fn(&L) -> (Vec3, f32, Option<SpotCone>),
@@ -207,7 +207,7 @@ pub fn cull_and_collect_lights(
     changed: Query<(), LightChanged>,
     mut removed_invalid: RemovedComponents<InvalidLight>,
     mut removed_lights: Removed,
-    view: Res<ExtractedView>,
+    view: Res<ExtractedViews>,
     ambient: Query<&AmbientLight, Without<InvalidLight>>,
     directional: DirectionalQuery,
     clock: Res<CookieClock>,

@@ -1,9 +1,9 @@
 //! Lights: components, validation, bounds, culling and the per-frame light list.
 //!
-//! Consumes light components (+ `GlobalTransform`) and the `ExtractedView`; produces
+//! Consumes light components (+ `GlobalTransform`) and the `ExtractedViews`; produces
 //! `LightBounds` on each punctual light and the `FrameLights` resource: CPU-typed
 //! [`ExtractedLight`]s (world f64 positions, radians, an enum kind; no GPU layout) for exactly
-//! the valid lights that can affect the view (`collect`). When no light, transform or the view
+//! the valid lights that can affect any view (`collect`). When no light, transform or view
 //! changed, `FrameLights` is left untouched (its change tick does not move).
 
 mod bounds;

@@ -185,7 +185,7 @@ fn packing_equals_the_old_path_bit_for_bit_on_random_lights() {
         let mut rng = Rng::new(seed);
         let input = random_input(&mut rng);
         let origin = if rng.chance(0.5) {
-            crate::render::upload::render_origin(input.position)
+            crate::render::upload::render_origin(input.position.as_dvec3())
         } else {
             DVec3::ZERO
         };
@@ -262,7 +262,7 @@ fn draws_rebase_like_the_old_path() {
             world_from_local: m.to_cols_array_2d(),
             ..Default::default()
         };
-        let origin = crate::render::upload::render_origin(t);
+        let origin = crate::render::upload::render_origin(t.as_dvec3());
         let packed = pack_draw(&gpu, origin);
         let expected = (t.as_dvec3() - origin).as_vec3();
         assert_eq!(&packed.world_from_local[3][..3], &expected.to_array());

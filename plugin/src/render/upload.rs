@@ -28,8 +28,8 @@ use crate::render::shaping::ShapingGpu;
 pub const ORIGIN_CELL_M: f64 = 64.0;
 
 /// The render origin for a camera at `camera` (world, metres).
-pub fn render_origin(camera: glam::Vec3) -> DVec3 {
-    let c = camera.as_dvec3();
+pub fn render_origin(camera: DVec3) -> DVec3 {
+    let c = camera;
     if !c.is_finite() {
         return DVec3::ZERO;
     }
@@ -51,6 +51,8 @@ pub struct FrameBuffers {
     bind_group: wgpu::BindGroup,
     /// Set when buffers were reallocated (their contents are gone).
     stale: bool,
+    /// The renderer's shaping generation the bind group was built with.
+    pub shaping_generation: u64,
 }
 
 fn storage(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -91,6 +93,7 @@ impl FrameBuffers {
             draws,
             bind_group,
             stale: true,
+            shaping_generation: 0,
         }
     }
 
@@ -174,7 +177,7 @@ impl FrameBuffers {
         let gpu_view = GpuView {
             clip_from_world: v.clip_from_world.to_cols_array_2d(),
             world_from_clip: v.clip_from_world.inverse().to_cols_array_2d(),
-            camera_position: v.position.to_array(),
+            camera_position: v.position.as_vec3().to_array(),
             exposure: v.exposure,
             ambient: input.lights.ambient_nits.to_array(),
             light_count: prepared.lights.len() as u32,

@@ -159,7 +159,7 @@ pub(crate) fn inside_volumes_match_forward(mode: RenderMode, max_flip: f32, max_
     assert_eq!(lights.len(), 5, "no light is culled");
     for l in lights.iter().filter(|l| !l.is_directional()) {
         assert!(
-            l.position_f32().distance(view.position) < l.range_m,
+            l.position_f32().distance(view.position_f32()) < l.range_m,
             "camera inside each range"
         );
     }

@@ -6,7 +6,10 @@
 //! environment light), `msaa` (4× MSAA switched on) — a fresh renderer renders the base scene
 //! (the many-lights floor with 16 point lights plus one plain spot: no shaping, no shadows, 1×)
 //! for 5 warm-up frames; then the feature is added and each frame is timed wall-clock from
-//! `render_world` to queue idle (pipeline compilation included). `first_ms` is the frame on
+//! `render_world` to queue idle (whatever pipeline compilation the frame waits for included).
+//! The renderer compiles in the background, as a game's (`Renderer::new`) does: a frame whose
+//! exact pipelines are not ready draws with stand-ins (`render::pipeline_cache`); the CSV has
+//! how many the first frame used (`first_fallbacks`) and the run's `fallback_frames`. `first_ms` is the frame on
 //! which the feature first appears, `steady_ms` the median of the 10 frames after 3 more.
 //! Prints one line per feature, `hitch feature=NAME first_ms=… steady_ms=…`, and writes
 //! `bench_hitch.csv`. The target (#16) is first_ms ≤ 2 × steady_ms.
@@ -20,7 +23,9 @@ use antumbra::light::{
     Cookie, CookieKind, EnvironmentDiffuse, EnvironmentLight, LightProfile, ProfileIntensity,
 };
 use antumbra::prelude::*;
+use antumbra::render::pipeline_cache::Compilation;
 use antumbra::render::{RenderMode, Renderer};
+use antumbra::stats::FrameStats;
 use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3};
 
@@ -120,6 +125,10 @@ pub struct Hitch {
     pub feature: &'static str,
     pub first_ms: f64,
     pub steady_ms: f64,
+    /// Stand-in pipelines the first frame drew with (`FrameStats::fallback_pipelines`).
+    pub first_fallbacks: u32,
+    /// Frames of the whole run drawn with a stand-in (`FrameStats::fallback_frames`).
+    pub fallback_frames: u64,
 }
 
 /// The `hitch …` line of one feature (the format scripts read).
@@ -132,6 +141,8 @@ pub fn line(h: &Hitch) -> String {
 
 pub fn measure(feature: &'static str, size: UVec2, mode: RenderMode) -> Result<Hitch, String> {
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
+    // As a game's renderer: new variants compile off the frame (`render::pipeline_cache`).
+    renderer.set_pipeline_compilation(Compilation::Background);
     renderer.set_mode(mode);
     let view = crate::bench::offscreen_view(&renderer, size, "bench hitch target");
     let mut game = base(size)?;
@@ -140,6 +151,7 @@ pub fn measure(feature: &'static str, size: UVec2, mode: RenderMode) -> Result<H
     }
     add(feature, &mut game, &mut renderer)?;
     let first_ms = frame_ms(&mut renderer, &mut game, &view, size)?;
+    let first_fallbacks = game.world.resource::<FrameStats>().fallback_pipelines;
     for _ in 0..SETTLE {
         frame_ms(&mut renderer, &mut game, &view, size)?;
     }
@@ -150,6 +162,8 @@ pub fn measure(feature: &'static str, size: UVec2, mode: RenderMode) -> Result<H
         feature,
         first_ms,
         steady_ms: median(steady),
+        first_fallbacks,
+        fallback_frames: game.world.resource::<FrameStats>().fallback_frames,
     })
 }
 
@@ -164,17 +178,20 @@ pub fn run(args: &BenchHitchArgs) -> Result<(), String> {
         args.size.y
     );
     drop(probe);
-    let mut csv = String::from("feature,mode,first_ms,steady_ms,ratio\n");
+    let mut csv =
+        String::from("feature,mode,first_ms,steady_ms,ratio,first_fallbacks,fallback_frames\n");
     for feature in FEATURES {
         let h = measure(feature, args.size, mode)?;
         println!("{}", line(&h));
         csv.push_str(&format!(
-            "{},{},{:.3},{:.3},{:.3}\n",
+            "{},{},{:.3},{:.3},{:.3},{},{}\n",
             h.feature,
             mode.name(),
             h.first_ms,
             h.steady_ms,
-            h.first_ms / h.steady_ms
+            h.first_ms / h.steady_ms,
+            h.first_fallbacks,
+            h.fallback_frames
         ));
     }
     std::fs::File::create(&args.csv)
@@ -194,6 +211,8 @@ mod tests {
             feature: "cookie",
             first_ms: 12.345,
             steady_ms: 6.0,
+            first_fallbacks: 1,
+            fallback_frames: 1,
         };
         assert_eq!(
             line(&h),

@@ -21,6 +21,11 @@ pub struct FrameStats {
     /// MSAA samples the frame was drawn with (1 when off or the mode cannot; see
     /// `Renderer::set_msaa`).
     pub msaa_samples: u32,
+    /// Pipelines drawn this frame as a stand-in while the exact one compiles off the frame
+    /// (`RenderReport::fallback_pipelines`).
+    pub fallback_pipelines: u32,
+    /// Cumulative: frames drawn with at least one stand-in pipeline.
+    pub fallback_frames: u64,
     /// Lights that did not fit a tile or cluster list this frame (dropped from that tile).
     pub light_list_overflow: u32,
     /// Cumulative: how often the light list was rebuilt on the CPU.

@@ -9,6 +9,7 @@ use crate::render::timing::PassTimer;
 use crate::render::{FrameInput, RenderReport};
 
 /// Bind group layouts shared by every geometry pass (groups 0 and 1).
+#[derive(Clone)]
 pub struct SharedLayouts {
     /// Group 0: view uniform, lights, draws.
     pub frame: wgpu::BindGroupLayout,
@@ -48,6 +49,9 @@ pub struct FrameCtx<'a> {
     /// The sky pipeline when the frame draws one (an environment and no debug view); modes
     /// call `sky::record_sky` between their opaque and transparent passes.
     pub sky: Option<wgpu::RenderPipeline>,
+    /// The renderer's pipeline compiler (`render::pipeline_cache`): modes look their pipelines
+    /// up in their `PipelineCache` with it.
+    pub pipelines: &'a crate::render::pipeline_cache::PipelineCompiler,
 }
 
 impl FrameCtx<'_> {

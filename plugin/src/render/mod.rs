@@ -23,6 +23,8 @@ pub mod memory;
 pub mod mode;
 mod modes;
 pub mod multipass;
+pub mod pipeline_cache;
+pub mod pipeline_fallback;
 pub mod preprocess;
 pub mod readback;
 mod readback_api;
@@ -102,6 +104,9 @@ pub struct RenderReport {
     pub shadow_views_rendered: u32,
     /// MSAA samples the frame was drawn with (1 where the mode cannot, see `set_msaa`).
     pub msaa_samples: u32,
+    /// Pipelines drawn this frame as a stand-in while the exact one compiles (a superset
+    /// variant, or 1× while the MSAA pipelines compile; `render::pipeline_cache`).
+    pub fallback_pipelines: u32,
 }
 
 /// Linear radiance read back from the HDR target.
@@ -156,6 +161,8 @@ pub struct Renderer {
     /// The driver workarounds the modes are built with, and the probe that chose them.
     workarounds: workarounds::Workarounds,
     blend_probe: Option<workarounds::BlendProbe>,
+    /// Compiles the modes' pipelines (`set_pipeline_compilation`).
+    pipelines: pipeline_cache::PipelineCompiler,
 }
 
 impl Renderer {
@@ -198,6 +205,7 @@ impl Renderer {
         });
         let shadow = shadow::ShadowStage::new(&device, &layouts.material_texture);
         let (workarounds, blend_probe) = workarounds::Workarounds::probe(&device, &queue);
+        let pipelines = pipeline_cache::PipelineCompiler::for_device(&device);
         Self {
             timer: timing::GpuTimer::new(&device, &queue),
             tonemap: tonemap::TonemapPass::new(&device),
@@ -226,6 +234,7 @@ impl Renderer {
             debug_view: mode::DebugView::None,
             workarounds,
             blend_probe,
+            pipelines,
         }
     }
 
@@ -250,6 +259,9 @@ impl Renderer {
             wgpu::TextureFormat::Rgba8UnormSrgb,
             shaping_bindings,
         );
+        r.pipelines
+            .set_compilation(pipeline_cache::Compilation::Synchronous);
+        r.pipelines.report_errors_to(context.errors.clone());
         r.context = Some(context);
         Ok(r)
     }
@@ -450,6 +462,7 @@ impl Renderer {
                 count_evals: self.count_evals,
                 debug_view,
                 sky,
+                pipelines: &self.pipelines,
             };
             if self.shadow.record(&mut ctx, &mut encoder) {
                 ctx.shadow = self.shadow.bindings();
@@ -576,6 +589,8 @@ impl Renderer {
         stats.shadow_views_total = shadow_counts.views_total;
         stats.shadow_views_rendered = report.shadow_views_rendered;
         stats.msaa_samples = report.msaa_samples;
+        stats.fallback_pipelines = report.fallback_pipelines;
+        stats.fallback_frames += u64::from(report.fallback_pipelines > 0);
         stats.shadow_views_lowered = shadow_counts.views_lowered;
         stats.shadow_views_dropped = shadow_counts.views_dropped;
         stats.light_uploads += report.lights_uploaded as u64;

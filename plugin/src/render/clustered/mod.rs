@@ -46,12 +46,12 @@ pub mod assign;
 #[cfg(test)]
 pub(crate) mod tests;
 
-use std::collections::HashMap;
-
 use bytemuck::{Pod, Zeroable};
 
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pipeline_cache::{Compilation, PipelineCache};
+use crate::render::pipeline_fallback;
 use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
@@ -150,6 +150,9 @@ fn buffer(
     })
 }
 
+/// An opaque pipeline's key: permutation, shadow features, MSAA samples, instrumentation.
+type PipelineKey = (ForwardKey, ShaderDefs, u32, stages::Instrument);
+
 pub struct ClusteredMode {
     /// Group 2: parameters, cluster table, index list.
     layout: wgpu::BindGroupLayout,
@@ -158,7 +161,9 @@ pub struct ClusteredMode {
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation, shadow features (`stages::shadow_features`), MSAA samples and counting.
-    pipelines: HashMap<(ForwardKey, ShaderDefs, u32, stages::Instrument), wgpu::RenderPipeline>,
+    pipelines: PipelineCache<PipelineKey, wgpu::RenderPipeline>,
+    /// Whether the fallback supersets were requested (`warm`).
+    warmed: bool,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
     counter: stages::EvalCounter,
     /// The transparent pass's.
@@ -217,7 +222,8 @@ impl ClusteredMode {
             table,
             indices,
             group,
-            pipelines: HashMap::new(),
+            pipelines: PipelineCache::new("clustered"),
+            warmed: false,
             counter,
             transparent: Default::default(),
             built_for: None,
@@ -248,55 +254,96 @@ impl ClusteredMode {
         })
     }
 
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadow: ShaderDefs,
-        samples: u32,
-        count: stages::Instrument,
-    ) -> wgpu::RenderPipeline {
+    /// The build of one opaque pipeline, to run on the compiling thread.
+    fn pipeline_build(
+        &self,
+        ctx: &FrameCtx,
+        key: PipelineKey,
+    ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+        let (key, shadow, samples, count) = key;
         let prepass = self.prepass.is_some() && samples == 1;
-        let own = &self.layout;
-        let shadows = !shadow.is_empty();
+        let (device, layouts, own) = (ctx.device.clone(), ctx.layouts.clone(), self.layout.clone());
+        let early = stages::has_early_depth(ctx.device);
+        move || {
+            let shadows = !shadow.is_empty();
+            let texture = key.base_color_texture.then_some(&layouts.material_texture);
+            let groups = stages::shadowed_layouts(
+                &[Some(&layouts.frame), texture, Some(&own)],
+                shadows,
+                &layouts,
+            );
+            stages::mesh_pipeline_samples(
+                &device,
+                stages::MeshPipelineDesc {
+                    label: &label(key, shadows),
+                    source: pipeline_source(key, shadow, count, early),
+                    layouts: &groups,
+                    fragment: Some("fs_main"),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: HDR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                    depth: Some(if prepass {
+                        stages::depth_state(false, wgpu::CompareFunction::GreaterEqual)
+                    } else {
+                        stages::depth_state(true, wgpu::CompareFunction::Greater)
+                    }),
+                    cull: Some(wgpu::Face::Back),
+                },
+                samples,
+            )
+        }
+    }
+
+    /// The pipeline of `key`, or a ready superset while it compiles (`.1`: a fallback).
+    fn pipeline(&self, ctx: &FrameCtx, key: PipelineKey) -> Option<(wgpu::RenderPipeline, bool)> {
+        let needed = features_with(key.0, key.1);
+        let covers = |c: &PipelineKey| {
+            (c.0.base_color_texture == key.0.base_color_texture && (c.2, c.3) == (key.2, key.3))
+                .then(|| {
+                    pipeline_fallback::stand_in_cost(
+                        ctx.pipelines.supersets(),
+                        features_with(c.0, c.1),
+                        needed,
+                    )
+                })
+                .flatten()
+        };
+        let build = self.pipeline_build(ctx, key);
         self.pipelines
-            .entry((key, shadow, samples, count))
-            .or_insert_with(|| {
-                let texture = key.base_color_texture.then_some(&layouts.material_texture);
-                let groups = stages::shadowed_layouts(
-                    &[Some(&layouts.frame), texture, Some(own)],
-                    shadows,
-                    layouts,
-                );
-                stages::mesh_pipeline_samples(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &label(key, shadows),
-                        source: pipeline_source(
-                            key,
-                            shadow,
-                            count,
-                            stages::has_early_depth(device),
-                        ),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: HDR_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                        depth: Some(if prepass {
-                            stages::depth_state(false, wgpu::CompareFunction::GreaterEqual)
-                        } else {
-                            stages::depth_state(true, wgpu::CompareFunction::Greater)
-                        }),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                    samples,
-                )
-            })
-            .clone()
+            .get(ctx.pipelines, ctx.device, key, build, covers)
+            .pipeline()
+    }
+
+    /// Background compilation: the per-light superset of this frame's key (as
+    /// `ForwardMode::warm`), unshadowed and with the lean shadow build, 1×, not counting.
+    fn warm(&mut self, ctx: &FrameCtx, textured: bool) {
+        if self.warmed || ctx.shaping.is_unbound() {
+            return;
+        }
+        self.warmed = true;
+        let kinds = if ctx.pipelines.supersets() {
+            pipeline_fallback::superset_kinds(ctx.kinds())
+        } else {
+            ctx.kinds()
+        };
+        let lean = crate::render::shadow::FEATURE
+            | crate::render::shadow::PCF_ONLY_FEATURE
+            | crate::render::shadow::PCF3_FEATURE;
+        for (textured, shadow) in [
+            (false, ShaderDefs::empty()),
+            (false, lean),
+            (textured, ShaderDefs::empty()),
+        ] {
+            let key = ForwardKey {
+                kinds,
+                base_color_texture: textured,
+            };
+            let key = (key, shadow, 1, stages::Instrument::default());
+            let build = self.pipeline_build(ctx, key);
+            self.pipelines.warm(ctx.pipelines, ctx.device, key, build);
+        }
     }
 
     /// Rebuilds and uploads the cluster lists when the lights or the view changed.
@@ -366,13 +413,6 @@ impl ClusteredMode {
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         self.update_lists(ctx);
         ctx.report.light_list_overflow += self.overflow;
-        // The pre-pass writes the single-sample depth: not with MSAA.
-        let samples = ctx.msaa_samples;
-        let prepass = self.prepass.as_ref().filter(|_| samples == 1);
-        if let Some(prepass) = prepass {
-            stages::record_depth_prepass(ctx, encoder, prepass);
-        }
-        let prepassed = prepass.is_some();
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
@@ -381,20 +421,52 @@ impl ClusteredMode {
         let shadow = stages::shadow_features(ctx);
         let shadows = !shadow.is_empty();
         let count = stages::Instrument::of(ctx);
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadow, samples, count);
-        let textured = ctx.any_textured().then(|| {
-            self.pipeline(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
+        let any_textured = ctx.any_textured();
+        // MSAA switched on while its pipelines compile: this frame draws 1×.
+        if ctx.msaa_samples > 1
+            && ctx.sky.is_none()
+            && ctx.pipelines.compilation() == Compilation::Background
+        {
+            let mut ready = true;
+            for t in [false, any_textured] {
+                let k = ForwardKey {
+                    base_color_texture: t,
                     ..key
-                },
-                shadow,
-                samples,
-                count,
-            )
-        });
+                };
+                let k = (k, shadow, ctx.msaa_samples, count);
+                let build = self.pipeline_build(ctx, k);
+                ready &= self
+                    .pipelines
+                    .ready(ctx.pipelines, ctx.device, k, build)
+                    .is_some();
+            }
+            if !ready {
+                ctx.msaa_samples = 1;
+                ctx.report.msaa_samples = 1;
+                ctx.report.fallback_pipelines += 1;
+            }
+        }
+        // The pre-pass writes the single-sample depth: not with MSAA.
+        let samples = ctx.msaa_samples;
+        let prepass = self.prepass.as_ref().filter(|_| samples == 1);
+        if let Some(prepass) = prepass {
+            stages::record_depth_prepass(ctx, encoder, prepass);
+        }
+        let prepassed = prepass.is_some();
+        let plain = self.pipeline(ctx, (key, shadow, samples, count));
+        let textured = if any_textured {
+            let t = ForwardKey {
+                base_color_texture: true,
+                ..key
+            };
+            self.pipeline(ctx, (t, shadow, samples, count))
+        } else {
+            None
+        };
+        self.warm(ctx, any_textured);
+        for (_, fallback) in plain.iter().chain(textured.iter()) {
+            ctx.report.fallback_pipelines += u32::from(*fallback);
+        }
         ctx.report.pipeline_key = label(key, shadows);
         self.counter.begin(ctx, encoder);
         encoder.push_debug_group("clustered");
@@ -410,7 +482,12 @@ impl ClusteredMode {
         pass.set_bind_group(0, ctx.frame_group, &[]);
         stages::bind_shadows(&mut pass, ctx);
         pass.set_bind_group(2, &self.group, &[]);
-        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        let calls = match &plain {
+            Some((plain, _)) => {
+                stages::draw_meshes(&mut pass, ctx, plain, textured.as_ref().map(|t| &t.0))
+            }
+            None => 0,
+        };
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;

@@ -3,18 +3,19 @@
 //!
 //! Consumes the frame bind group (view, lights, draws), GPU meshes and textures; produces
 //! exposed HDR radiance in the HDR target and depth in the reverse-Z depth buffer.
-//! Pipelines are built lazily per [`ForwardKey`] (the light kinds present, whether the
-//! material is textured, whether the frame has shadows) and cached. With shadows, the
+//! Pipelines are compiled per [`ForwardKey`] (the light kinds present, whether the
+//! material is textured, whether the frame has shadows) off the frame by the renderer's
+//! pipeline compiler (`render::pipeline_cache`; a superset variant stands in meanwhile). With shadows, the
 //! `SHADOWS` permutation binds `FrameCtx::shadow_group` at group 3 and multiplies each light by
 //! its shadow-map visibility on draws that receive shadows (see `render::shadow`).
 
 pub mod transparent;
 
-use std::collections::HashMap;
-
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pipeline_cache::{Compilation, PipelineCache};
+use crate::render::pipeline_fallback;
 use crate::render::shaders::ShaderDefs;
 use crate::render::shadow;
 use crate::render::stages;
@@ -146,64 +147,159 @@ pub fn material_texture_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     crate::render::material::layout(device)
 }
 
-/// The single-pass forward mode: pipelines built lazily per [`ForwardKey`] and shadows on/off.
-#[derive(Default)]
+/// A forward pipeline's key: permutation, shadow features (`ShadowBindings::light_loop_features`)
+/// and MSAA samples.
+pub type PipelineKey = (ForwardKey, ShaderDefs, u32);
+
+/// The build of one forward pipeline, to run on the compiling thread.
+pub fn pipeline_build(
+    device: &wgpu::Device,
+    layouts: &SharedLayouts,
+    (key, shadow_features, samples): PipelineKey,
+) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+    let (device, layouts) = (device.clone(), layouts.clone());
+    move || {
+        let shadows = !shadow_features.is_empty();
+        let label = key.label_shadowed(shadows);
+        let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
+        let base = if key.base_color_texture {
+            &with_texture[..]
+        } else {
+            &with_texture[..1]
+        };
+        let groups = if shadows {
+            shadow::pipeline_layouts(base, &layouts)
+        } else {
+            base.to_vec()
+        };
+        stages::mesh_pipeline_samples(
+            &device,
+            stages::MeshPipelineDesc {
+                label: &label,
+                source: key.source_with(shadow_features),
+                layouts: &groups,
+                fragment: Some("fs_main"),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: HDR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+                depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                cull: Some(wgpu::Face::Back),
+            },
+            samples,
+        )
+    }
+}
+
+/// The single-pass forward mode: pipelines compiled by the renderer's pipeline compiler per
+/// [`PipelineKey`]. While a new key compiles, a ready superset variant draws
+/// (`pipeline_fallback`): the per-light superset is warmed on the mode's first frame.
 pub struct ForwardMode {
-    /// By permutation, shadow features (`ShadowBindings::features`) and MSAA samples.
-    pipelines: HashMap<(ForwardKey, ShaderDefs, u32), wgpu::RenderPipeline>,
+    pipelines: PipelineCache<PipelineKey, wgpu::RenderPipeline>,
     transparent: transparent::ForwardTransparent,
+    warmed: bool,
+}
+
+impl Default for ForwardMode {
+    fn default() -> Self {
+        Self {
+            pipelines: PipelineCache::new("forward"),
+            transparent: Default::default(),
+            warmed: false,
+        }
+    }
 }
 
 impl ForwardMode {
+    /// The pipeline of `key`, or a ready superset while it compiles (`.1`: a fallback).
     pub fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadow_features: ShaderDefs,
-        samples: u32,
-    ) -> wgpu::RenderPipeline {
-        let shadows = !shadow_features.is_empty();
+        &self,
+        ctx: &FrameCtx,
+        key: PipelineKey,
+    ) -> Option<(wgpu::RenderPipeline, bool)> {
+        let needed = key.0.features() | key.1;
+        let covers = |c: &PipelineKey| {
+            (c.0.base_color_texture == key.0.base_color_texture && c.2 == key.2)
+                .then(|| {
+                    pipeline_fallback::stand_in_cost(
+                        ctx.pipelines.supersets(),
+                        c.0.features() | c.1,
+                        needed,
+                    )
+                })
+                .flatten()
+        };
+        let build = pipeline_build(ctx.device, ctx.layouts, key);
         self.pipelines
-            .entry((key, shadow_features, samples))
-            .or_insert_with(|| {
-                let label = key.label_shadowed(shadows);
-                let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
-                let base = if key.base_color_texture {
-                    &with_texture[..]
-                } else {
-                    &with_texture[..1]
-                };
-                let groups = if shadows {
-                    shadow::pipeline_layouts(base, layouts)
-                } else {
-                    base.to_vec()
-                };
-                stages::mesh_pipeline_samples(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &label,
-                        source: key.source_with(shadow_features),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: HDR_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                    samples,
-                )
-            })
-            .clone()
+            .get(ctx.pipelines, ctx.device, key, build, covers)
+            .pipeline()
+    }
+
+    /// Background compilation: the per-light superset of this frame's key, unshadowed and
+    /// with the lean shadow build a default `ShadowSettings` light uses, so a new light kind,
+    /// IES profile, cookie or shadowed light draws with it while its own variant compiles.
+    fn warm(&mut self, ctx: &FrameCtx, textured: bool) {
+        if self.warmed || ctx.shaping.is_unbound() {
+            return;
+        }
+        self.warmed = true;
+        let kinds = if ctx.pipelines.supersets() {
+            pipeline_fallback::superset_kinds(ctx.kinds())
+        } else {
+            ctx.kinds()
+        };
+        for (textured, shadows) in [(false, false), (false, true), (textured, false)] {
+            let key = ForwardKey {
+                kinds,
+                base_color_texture: textured,
+            };
+            let features = if shadows {
+                shadow::FEATURE | shadow::PCF_ONLY_FEATURE | shadow::PCF3_FEATURE
+            } else {
+                ShaderDefs::empty()
+            };
+            let key = (key, features, 1);
+            let build = pipeline_build(ctx.device, ctx.layouts, key);
+            self.pipelines.warm(ctx.pipelines, ctx.device, key, build);
+        }
+    }
+
+    /// Whether the exact `samples`× pipelines of this frame are ready (requests them if not).
+    fn msaa_ready(
+        &self,
+        ctx: &FrameCtx,
+        key: ForwardKey,
+        features: ShaderDefs,
+        textured: bool,
+    ) -> bool {
+        let mut ready = true;
+        for t in [false, textured] {
+            let key = (
+                ForwardKey {
+                    base_color_texture: t,
+                    ..key
+                },
+                features,
+                ctx.msaa_samples,
+            );
+            let build = pipeline_build(ctx.device, ctx.layouts, key);
+            ready &= self
+                .pipelines
+                .ready(ctx.pipelines, ctx.device, key, build)
+                .is_some();
+        }
+        ready
     }
 
     /// The frame:
     /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
     ///    shadow visibility when the frame has shadows), into HDR;
     /// 2. `transparent`: alpha-blended meshes, back to front ([`transparent`]).
+    ///
+    /// When the frame switches MSAA on and its multisampled pipelines are still compiling, it
+    /// draws 1× (no fallback draws into 4× targets; the sky, chosen before, must then be
+    /// absent, else it waits).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
@@ -213,20 +309,31 @@ impl ForwardMode {
         let features = ctx
             .shadow
             .map_or(ShaderDefs::empty(), |s| s.light_loop_features());
+        let any_textured = ctx.any_textured();
+        if ctx.msaa_samples > 1
+            && ctx.sky.is_none()
+            && ctx.pipelines.compilation() == Compilation::Background
+            && !self.msaa_ready(ctx, key, features, any_textured)
+        {
+            ctx.msaa_samples = 1;
+            ctx.report.msaa_samples = 1;
+            ctx.report.fallback_pipelines += 1;
+        }
         let samples = ctx.msaa_samples;
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, features, samples);
-        let textured = ctx.any_textured().then(|| {
-            self.pipeline(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
-                    ..key
-                },
-                features,
-                samples,
-            )
-        });
+        let plain = self.pipeline(ctx, (key, features, samples));
+        let textured = if any_textured {
+            let t = ForwardKey {
+                base_color_texture: true,
+                ..key
+            };
+            self.pipeline(ctx, (t, features, samples))
+        } else {
+            None
+        };
+        self.warm(ctx, any_textured);
+        for (_, fallback) in plain.iter().chain(textured.iter()) {
+            ctx.report.fallback_pipelines += u32::from(*fallback);
+        }
         ctx.report.pipeline_key = key.label_shadowed(shadows);
         if features.contains(shadow::DEFER_FEATURE) {
             ctx.report.pipeline_key.push_str("+defer");
@@ -245,7 +352,12 @@ impl ForwardMode {
         if let Some(shadows) = ctx.shadow {
             shadows.bind(&mut pass);
         }
-        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
+        let calls = match &plain {
+            Some((plain, _)) => {
+                stages::draw_meshes(&mut pass, ctx, plain, textured.as_ref().map(|t| &t.0))
+            }
+            None => 0,
+        };
         drop(pass);
         encoder.pop_debug_group();
         ctx.report.draw_calls += calls;

@@ -332,9 +332,9 @@ impl<K: Hash + Eq + Clone + std::fmt::Debug, P: Clone + Send + 'static> Pipeline
             return;
         }
         let mut slots = self.slots.lock().expect("cache lock");
-        if !slots.contains_key(&key) {
-            let slot = self.spawn(compiler, device, &key, build, false);
-            slots.insert(key, slot);
+        if let std::collections::hash_map::Entry::Vacant(entry) = slots.entry(key) {
+            let slot = self.spawn(compiler, device, entry.key(), build, false);
+            entry.insert(slot);
         }
     }
 

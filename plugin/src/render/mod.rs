@@ -29,6 +29,8 @@ pub mod memory;
 pub mod mode;
 mod modes;
 pub mod multipass;
+pub mod pipeline_cache;
+pub mod pipeline_fallback;
 pub mod prepare;
 pub mod preprocess;
 pub mod readback;
@@ -111,6 +113,9 @@ pub struct RenderReport {
     pub shadow_views_rendered: u32,
     /// MSAA samples the frame was drawn with (1 where the mode cannot, see `set_msaa`).
     pub msaa_samples: u32,
+    /// Pipelines drawn this frame as a stand-in while the exact one compiles (a superset
+    /// variant, or 1× while the MSAA pipelines compile; `render::pipeline_cache`).
+    pub fallback_pipelines: u32,
 }
 
 /// Linear radiance read back from the HDR target.
@@ -177,6 +182,8 @@ pub struct Renderer {
     shaping_generation: u64,
     /// The render origin the shaping records were last packed for.
     shaping_origin: Option<glam::DVec3>,
+    /// Compiles the modes' pipelines (`set_pipeline_compilation`).
+    pipelines: pipeline_cache::PipelineCompiler,
 }
 
 impl Renderer {
@@ -219,6 +226,7 @@ impl Renderer {
         });
         let shadow = shadow::ShadowStage::new(&device, &layouts.material_texture);
         let (workarounds, blend_probe) = workarounds::Workarounds::probe(&device, &queue);
+        let pipelines = pipeline_cache::PipelineCompiler::for_device(&device);
         Self {
             timer: timing::GpuTimer::new(&device, &queue),
             tonemap: tonemap::TonemapPass::new(&device),
@@ -252,6 +260,7 @@ impl Renderer {
             camera_targets: Default::default(),
             shaping_generation: 0,
             shaping_origin: None,
+            pipelines,
         }
     }
 
@@ -276,6 +285,9 @@ impl Renderer {
             wgpu::TextureFormat::Rgba8UnormSrgb,
             shaping_bindings,
         );
+        r.pipelines
+            .set_compilation(pipeline_cache::Compilation::Synchronous);
+        r.pipelines.report_errors_to(context.errors.clone());
         r.context = Some(context);
         Ok(r)
     }
@@ -511,6 +523,7 @@ impl Renderer {
                 count_evals: self.count_evals,
                 debug_view,
                 sky,
+                pipelines: &self.pipelines,
             };
             // Prepare (mode light lists, shadow data and plan), then record.
             self.modes.prepare(mode, &ctx);

@@ -263,6 +263,8 @@ impl Renderer {
         stats.shadow_views_total = shadow_counts.views_total;
         stats.shadow_views_rendered = report.shadow_views_rendered;
         stats.msaa_samples = report.msaa_samples;
+        stats.fallback_pipelines = report.fallback_pipelines;
+        stats.fallback_frames += u64::from(report.fallback_pipelines > 0);
         stats.shadow_views_lowered = shadow_counts.views_lowered;
         stats.shadow_views_dropped = shadow_counts.views_dropped;
         stats.light_uploads += report.lights_uploaded as u64;
@@ -304,6 +306,7 @@ fn merge(total: &mut RenderReport, one: RenderReport) {
     total.passes += one.passes;
     total.light_list_overflow += one.light_list_overflow;
     total.shadow_views_rendered += one.shadow_views_rendered;
+    total.fallback_pipelines += one.fallback_pipelines;
     total.lights_uploaded |= one.lights_uploaded;
 }
 

@@ -88,6 +88,33 @@ pub fn stand_in_cost(supersets: bool, candidate: ShaderDefs, needed: ShaderDefs)
     superset_cost(candidate, needed).filter(|&cost| supersets || cost == 0)
 }
 
+/// The forward-family variants worth compiling in the background after a mode's first
+/// frame: the frame's light kinds (their superset where [`supersets_pay`] said so),
+/// unshadowed and with the lean shadow build a default `ShadowSettings` light uses, plain and
+/// (when the frame draws textures) textured — so a new light kind, IES profile, cookie or
+/// shadowed light finds a ready pipeline.
+pub fn warm_keys(
+    ctx: &crate::render::frame::FrameCtx,
+    textured: bool,
+) -> [(crate::render::forward::ForwardKey, ShaderDefs); 3] {
+    use crate::render::shadow::{FEATURE, PCF_ONLY_FEATURE, PCF3_FEATURE};
+    let kinds = if ctx.pipelines.supersets() {
+        superset_kinds(ctx.kinds())
+    } else {
+        ctx.kinds()
+    };
+    let key = |base_color_texture| crate::render::forward::ForwardKey {
+        kinds,
+        base_color_texture,
+    };
+    let lean = FEATURE | PCF_ONLY_FEATURE | PCF3_FEATURE;
+    [
+        (key(false), ShaderDefs::empty()),
+        (key(false), lean),
+        (key(textured), ShaderDefs::empty()),
+    ]
+}
+
 /// `kinds` with every per-light def a frame may add without a new environment or volume:
 /// every light kind, IES and each cookie kind (the variant warmed as the fallback).
 pub fn superset_kinds(kinds: LightKinds) -> LightKinds {

@@ -316,30 +316,14 @@ impl ClusteredMode {
             .pipeline()
     }
 
-    /// Background compilation: the per-light superset of this frame's key (as
-    /// `ForwardMode::warm`), unshadowed and with the lean shadow build, 1×, not counting.
+    /// Background compilation of [`pipeline_fallback::warm_keys`] (1×, not counting; as
+    /// `ForwardMode::warm`).
     fn warm(&mut self, ctx: &FrameCtx, textured: bool) {
         if self.warmed || ctx.shaping.is_unbound() {
             return;
         }
         self.warmed = true;
-        let kinds = if ctx.pipelines.supersets() {
-            pipeline_fallback::superset_kinds(ctx.kinds())
-        } else {
-            ctx.kinds()
-        };
-        let lean = crate::render::shadow::FEATURE
-            | crate::render::shadow::PCF_ONLY_FEATURE
-            | crate::render::shadow::PCF3_FEATURE;
-        for (textured, shadow) in [
-            (false, ShaderDefs::empty()),
-            (false, lean),
-            (textured, ShaderDefs::empty()),
-        ] {
-            let key = ForwardKey {
-                kinds,
-                base_color_texture: textured,
-            };
+        for (key, shadow) in pipeline_fallback::warm_keys(ctx, textured) {
             let key = (key, shadow, 1, stages::Instrument::default());
             let build = self.pipeline_build(ctx, key);
             self.pipelines.warm(ctx.pipelines, ctx.device, key, build);

@@ -236,29 +236,14 @@ impl ForwardMode {
             .pipeline()
     }
 
-    /// Background compilation: the per-light superset of this frame's key, unshadowed and
-    /// with the lean shadow build a default `ShadowSettings` light uses, so a new light kind,
-    /// IES profile, cookie or shadowed light draws with it while its own variant compiles.
+    /// Background compilation of [`pipeline_fallback::warm_keys`] (1×), so a new light kind,
+    /// IES profile, cookie or shadowed light finds a ready pipeline.
     fn warm(&mut self, ctx: &FrameCtx, textured: bool) {
         if self.warmed || ctx.shaping.is_unbound() {
             return;
         }
         self.warmed = true;
-        let kinds = if ctx.pipelines.supersets() {
-            pipeline_fallback::superset_kinds(ctx.kinds())
-        } else {
-            ctx.kinds()
-        };
-        for (textured, shadows) in [(false, false), (false, true), (textured, false)] {
-            let key = ForwardKey {
-                kinds,
-                base_color_texture: textured,
-            };
-            let features = if shadows {
-                shadow::FEATURE | shadow::PCF_ONLY_FEATURE | shadow::PCF3_FEATURE
-            } else {
-                ShaderDefs::empty()
-            };
+        for (key, features) in pipeline_fallback::warm_keys(ctx, textured) {
             let key = (key, features, 1);
             let build = pipeline_build(ctx.device, ctx.layouts, key);
             self.pipelines.warm(ctx.pipelines, ctx.device, key, build);

@@ -14,7 +14,7 @@ use antumbra::render::{HdrImage, Renderer};
 use antumbra::shadow::{FrameShadows, ShadowConfig};
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
-use glam::{UVec2, Vec3, Vec4};
+use glam::{UVec2, Vec3};
 
 #[path = "shadows/lean.rs"]
 mod lean;
@@ -46,29 +46,7 @@ fn pcf() -> ShadowSettings {
 /// Returns the world, its schedule, the light and the sphere.
 fn sphere_over_plane(kind: &str, settings: ShadowSettings) -> (World, Schedule, Entity, Entity) {
     let (mut world, schedule) = world(SIZE);
-    spawn_mesh(
-        &mut world,
-        primitives::plane(20.0, 20.0),
-        lambert(0.7),
-        Transform::default(),
-    );
-    let ball = Material {
-        base_color: Vec4::new(0.9, 0.3, 0.2, 1.0),
-        roughness: 0.6,
-        ..Default::default()
-    };
-    let sphere = spawn_mesh(
-        &mut world,
-        primitives::uv_sphere(1.0, 64, 32),
-        ball,
-        Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)),
-    );
-    spawn_mesh(
-        &mut world,
-        primitives::cuboid(Vec3::splat(0.8)),
-        lambert(0.5),
-        Transform::from_translation(Vec3::new(-2.2, 0.4, 0.8)),
-    );
+    let sphere = spawn_sphere_and_cube_over_plane(&mut world, (64, 32));
     world.spawn((
         Camera {
             exposure: Exposure::Ev100(6.0),

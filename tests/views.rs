@@ -3,13 +3,12 @@
 //! shared by the views, rendered once per frame) and a shadowed sun (cascades per view); and
 //! an offscreen camera target against the same camera drawn into the main target.
 
-use antumbra::mesh::primitives;
 use antumbra::prelude::*;
 use antumbra::render::RenderMode;
 use antumbra::shadow::{FrameShadows, ShadowLightKind};
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
-use glam::{UVec2, Vec3, Vec4};
+use glam::{UVec2, Vec3};
 
 const HALF: u32 = 64;
 
@@ -43,29 +42,7 @@ fn camera(
 /// A sphere and a cube over a plane, a shadowed spot and a shadowed sun; no camera.
 fn scene(size: UVec2) -> (World, Schedule) {
     let (mut world, schedule) = world(size);
-    spawn_mesh(
-        &mut world,
-        primitives::plane(20.0, 20.0),
-        lambert(0.7),
-        Transform::default(),
-    );
-    let ball = Material {
-        base_color: Vec4::new(0.9, 0.3, 0.2, 1.0),
-        roughness: 0.6,
-        ..Default::default()
-    };
-    spawn_mesh(
-        &mut world,
-        primitives::uv_sphere(1.0, 32, 16),
-        ball,
-        Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)),
-    );
-    spawn_mesh(
-        &mut world,
-        primitives::cuboid(Vec3::splat(0.8)),
-        lambert(0.5),
-        Transform::from_translation(Vec3::new(-2.2, 0.4, 0.8)),
-    );
+    spawn_sphere_and_cube_over_plane(&mut world, (32, 16));
     // A high priority: the spot's tile has its full resolution whichever camera looks, so
     // the shared map is the one each single-camera render makes.
     let shadows = ShadowSettings {

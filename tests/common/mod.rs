@@ -3,6 +3,7 @@
 
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
+use antumbra::mesh::primitives;
 use antumbra::prelude::*;
 use antumbra::render::{HdrImage, Renderer};
 use bevy_ecs::prelude::*;
@@ -51,6 +52,36 @@ pub fn lambert(albedo: f32) -> Material {
         reflectance: 0.0,
         ..Default::default()
     }
+}
+
+/// The shadow tests' stage: a 20 m grey plane, a red sphere of radius 1 m floating at
+/// y = 1.5 m (`segments` = (longitude, latitude) of its UV mesh) and a 0.8 m cube beside it.
+/// Returns the sphere.
+pub fn spawn_sphere_and_cube_over_plane(world: &mut World, segments: (u32, u32)) -> Entity {
+    spawn_mesh(
+        world,
+        primitives::plane(20.0, 20.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    let ball = Material {
+        base_color: Vec4::new(0.9, 0.3, 0.2, 1.0),
+        roughness: 0.6,
+        ..Default::default()
+    };
+    let sphere = spawn_mesh(
+        world,
+        primitives::uv_sphere(1.0, segments.0, segments.1),
+        ball,
+        Transform::from_translation(Vec3::new(0.0, 1.5, 0.0)),
+    );
+    spawn_mesh(
+        world,
+        primitives::cuboid(Vec3::splat(0.8)),
+        lambert(0.5),
+        Transform::from_translation(Vec3::new(-2.2, 0.4, 0.8)),
+    );
+    sphere
 }
 
 /// Runs the schedule, renders and returns the linear radiance image.

@@ -18,6 +18,8 @@ use glam::{UVec2, Vec3, Vec4};
 
 #[path = "modes/msaa_debug.rs"]
 mod msaa_debug;
+#[path = "modes/passes.rs"]
+mod passes;
 #[path = "modes/transparency.rs"]
 mod transparency;
 #[path = "modes/workarounds.rs"]

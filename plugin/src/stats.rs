@@ -18,6 +18,8 @@ pub struct FrameStats {
     pub views: u32,
     pub draw_calls: u32,
     pub passes: u32,
+    /// The names of this frame's passes in recording order (every view's; `render::pass`).
+    pub pass_names: Vec<&'static str>,
     /// Human-readable key of the main pipeline permutation used.
     pub pipeline_key: String,
     /// The render mode that drew the frame (`auto` resolved), e.g. `tiled-deferred`.

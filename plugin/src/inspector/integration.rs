@@ -87,22 +87,10 @@ impl EguiIntegration {
             .renderer
             .update_buffers(device, queue, &mut encoder, &jobs, &screen);
         {
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui overlay"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            use crate::render::pass;
+            let color = [Some(pass::color(target, None))];
+            let spec = pass::RenderPassSpec::new("egui overlay", &color, None);
+            let pass = pass::begin_render(&mut encoder, pass::Labels::for_device(device), &spec);
             self.renderer
                 .render(&mut pass.forget_lifetime(), &jobs, &screen);
         }

@@ -117,22 +117,10 @@ fn render_panel(lumens: f32) -> image::RgbaImage {
     let mut encoder = device.create_command_encoder(&Default::default());
     let mut commands = renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
     {
-        let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: None,
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        use crate::render::pass;
+        let color = [Some(pass::color(&view, Some(wgpu::Color::BLACK)))];
+        let spec = pass::RenderPassSpec::new("egui snapshot", &color, None);
+        let pass = pass::begin_render(&mut encoder, pass::Labels::for_device(device), &spec);
         renderer.render(&mut pass.forget_lifetime(), &jobs, &screen);
     }
     commands.push(encoder.finish());

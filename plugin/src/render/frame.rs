@@ -41,6 +41,8 @@ pub struct FrameCtx<'a> {
     pub shaping: &'a crate::render::shaping::ShapingGpu,
     pub timer: PassTimer<'a>,
     pub report: &'a mut RenderReport,
+    /// Whether debug groups and labels reach the driver (`render::pass` decides with it).
+    pub labels: crate::render::pass::Labels,
     /// MSAA samples of this frame's forward passes: the renderer's count in modes that
     /// support it (`RenderMode::supports_msaa`), else 1. Above 1, `stages::hdr_attachment` /
     /// `depth_attachment` return the multisampled targets (colour resolved into HDR).

@@ -29,6 +29,7 @@ pub mod memory;
 pub mod mode;
 mod modes;
 pub mod multipass;
+pub mod pass;
 pub mod pipeline_cache;
 pub mod pipeline_fallback;
 pub mod prepare;
@@ -103,6 +104,8 @@ pub struct RenderReport {
     pub views: u32,
     pub draw_calls: u32,
     pub passes: u32,
+    /// The names of the frame's passes in recording order (`render::pass` counts them).
+    pub pass_names: Vec<&'static str>,
     pub pipeline_key: String,
     pub lights_uploaded: bool,
     /// The concrete mode that drew the frame (`Auto` resolved).
@@ -184,6 +187,8 @@ pub struct Renderer {
     shaping_origin: Option<glam::DVec3>,
     /// Compiles the modes' pipelines (`set_pipeline_compilation`).
     pipelines: pipeline_cache::PipelineCompiler,
+    /// Whether debug groups and labels reach the driver (`pass::Labels`).
+    labels: pass::Labels,
 }
 
 impl Renderer {
@@ -228,6 +233,7 @@ impl Renderer {
         let (workarounds, blend_probe) = workarounds::Workarounds::probe(&device, &queue);
         let pipelines = pipeline_cache::PipelineCompiler::for_device(&device);
         Self {
+            labels: pass::Labels::for_device(&device),
             timer: timing::GpuTimer::new(&device, &queue),
             tonemap: tonemap::TonemapPass::new(&device),
             sky: Default::default(),
@@ -519,6 +525,7 @@ impl Renderer {
                     .map(|t| t.frame())
                     .unwrap_or_else(timing::PassTimer::none),
                 report: &mut report,
+                labels: self.labels,
                 msaa_samples: samples,
                 count_evals: self.count_evals,
                 debug_view,

@@ -10,6 +10,7 @@
 use std::collections::HashMap;
 
 use crate::render::frame::FrameCtx;
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::{shaders, stages, targets};
 
@@ -95,29 +96,14 @@ pub fn record_sky(ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
     let Some(pipeline) = ctx.sky.clone() else {
         return;
     };
-    encoder.push_debug_group("sky");
-    let timestamp_writes = ctx.timer.render("sky");
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("sky"),
-        color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: ctx
-                .msaa()
-                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
-            depth_ops: None,
-            stencil_ops: None,
-        }),
-        timestamp_writes,
-        occlusion_query_set: None,
-        multiview_mask: None,
+    let color = [Some(stages::hdr_attachment(ctx, false))];
+    let spec = RenderPassSpec::new("sky", &color, Some(stages::depth_read_only(ctx)));
+    pass::render(ctx, encoder, spec, |pass, ctx| {
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        pass.draw(0..3, 0..1);
+        1
     });
-    pass.set_pipeline(&pipeline);
-    pass.set_bind_group(0, ctx.frame_group, &[]);
-    pass.draw(0..3, 0..1);
-    drop(pass);
-    encoder.pop_debug_group();
-    ctx.report.draw_calls += 1;
-    ctx.report.passes += 1;
 }
 
 #[cfg(test)]

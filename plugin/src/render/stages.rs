@@ -3,6 +3,7 @@
 
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::targets::DEPTH_FORMAT;
 use crate::render::{shaders, shadow};
@@ -313,51 +314,35 @@ pub fn record_depth_prepass(
     encoder: &mut wgpu::CommandEncoder,
     pipeline: &wgpu::RenderPipeline,
 ) {
-    encoder.push_debug_group("depth pre-pass");
-    let timestamp_writes = ctx.timer.render("depth pre-pass");
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("depth pre-pass"),
-        color_attachments: &[],
-        depth_stencil_attachment: Some(depth_attachment(ctx, true)),
-        timestamp_writes,
-        occlusion_query_set: None,
-        multiview_mask: None,
+    let spec = RenderPassSpec::new("depth pre-pass", &[], Some(depth_attachment(ctx, true)));
+    pass::render(ctx, encoder, spec, |pass, ctx| {
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        draw_meshes(pass, ctx, pipeline, None)
     });
-    pass.set_bind_group(0, ctx.frame_group, &[]);
-    let calls = draw_meshes(&mut pass, ctx, pipeline, None);
-    drop(pass);
-    encoder.pop_debug_group();
-    ctx.report.draw_calls += calls;
-    ctx.report.passes += 1;
 }
 
 /// Records a full-screen triangle into the HDR target (cleared or loaded) with `group` at 0,
-/// in its own debug group and timestamp named `label`; counts one pass and one draw call.
+/// as the pass `name` (`render::pass`: debug group, timestamp, one pass and one draw call).
 pub fn record_fullscreen_to_hdr(
     ctx: &mut FrameCtx,
     encoder: &mut wgpu::CommandEncoder,
-    label: &str,
+    name: &'static str,
     pipeline: &wgpu::RenderPipeline,
     group: &wgpu::BindGroup,
     clear: bool,
 ) {
-    encoder.push_debug_group(label);
-    let timestamp_writes = ctx.timer.render(label);
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some(label),
-        color_attachments: &[Some(hdr_attachment(ctx, clear))],
-        depth_stencil_attachment: None,
-        timestamp_writes,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
-    pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, group, &[]);
-    pass.draw(0..3, 0..1);
-    drop(pass);
-    encoder.pop_debug_group();
-    ctx.report.draw_calls += 1;
-    ctx.report.passes += 1;
+    let color = [Some(hdr_attachment(ctx, clear))];
+    pass::render(
+        ctx,
+        encoder,
+        RenderPassSpec::new(name, &color, None),
+        |pass, _| {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &[]);
+            pass.draw(0..3, 0..1);
+            1
+        },
+    );
 }
 
 /// A colour attachment on the HDR target, cleared to black or loaded. With MSAA this frame
@@ -402,6 +387,18 @@ pub fn depth_attachment<'a>(
             },
             store: wgpu::StoreOp::Store,
         }),
+        stencil_ops: None,
+    }
+}
+
+/// The shared depth buffer, read-only (tested, not written: sky, transparent; the
+/// multisampled one with MSAA this frame).
+pub fn depth_read_only<'a>(ctx: &FrameCtx<'a>) -> wgpu::RenderPassDepthStencilAttachment<'a> {
+    let targets: &'a crate::render::targets::Targets = ctx.targets;
+    let msaa = targets.msaa.as_ref().filter(|_| ctx.msaa_samples > 1);
+    wgpu::RenderPassDepthStencilAttachment {
+        view: msaa.map_or(&targets.depth_view, |m| &m.depth_view),
+        depth_ops: None,
         stencil_ops: None,
     }
 }

@@ -11,6 +11,7 @@ use std::collections::HashMap;
 
 use crate::render::forward::ForwardKey;
 use crate::render::frame::FrameCtx;
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::stages;
 
 /// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
@@ -96,30 +97,14 @@ pub fn record_transparent(
     if !ctx.any_transparent() {
         return;
     }
-    encoder.push_debug_group("transparent");
-    let timestamp_writes = ctx.timer.render("transparent");
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("transparent"),
-        color_attachments: &[Some(stages::hdr_attachment(ctx, false))],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: ctx
-                .msaa()
-                .map_or(&ctx.targets.depth_view, |m| &m.depth_view),
-            depth_ops: None,
-            stencil_ops: None,
-        }),
-        timestamp_writes,
-        occlusion_query_set: None,
-        multiview_mask: None,
+    let color = [Some(stages::hdr_attachment(ctx, false))];
+    let spec = RenderPassSpec::new("transparent", &color, Some(stages::depth_read_only(ctx)));
+    pass::render(ctx, encoder, spec, |pass, ctx| {
+        pass.set_bind_group(0, ctx.frame_group, &[]);
+        stages::bind_shadows(pass, ctx);
+        bind(pass);
+        draw_transparent(pass, ctx, plain, textured)
     });
-    pass.set_bind_group(0, ctx.frame_group, &[]);
-    stages::bind_shadows(&mut pass, ctx);
-    bind(&mut pass);
-    let calls = draw_transparent(&mut pass, ctx, plain, textured);
-    drop(pass);
-    encoder.pop_debug_group();
-    ctx.report.draw_calls += calls;
-    ctx.report.passes += 1;
 }
 
 /// What distinguishes a mode's transparent pass: its bind group 2 layout (`None`: none) and the

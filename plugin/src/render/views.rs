@@ -257,6 +257,7 @@ impl Renderer {
         stats.views = report.views;
         stats.draw_calls = report.draw_calls;
         stats.passes = report.passes;
+        stats.pass_names = report.pass_names.clone();
         stats.pipeline_key = report.pipeline_key.clone();
         stats.mode = report.mode.name();
         stats.light_list_overflow = report.light_list_overflow;
@@ -304,6 +305,7 @@ fn merge(total: &mut RenderReport, one: RenderReport) {
     total.views += one.views;
     total.draw_calls += one.draw_calls;
     total.passes += one.passes;
+    total.pass_names.extend(one.pass_names);
     total.light_list_overflow += one.light_list_overflow;
     total.shadow_views_rendered += one.shadow_views_rendered;
     total.fallback_pipelines += one.fallback_pipelines;

@@ -235,14 +235,11 @@ impl BlendProbe {
             label: Some("antumbra f16 blend probe"),
         });
         {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("f16 blend probe"),
-                color_attachments: &[Some(crate::render::deferred::common::cleared(&view))],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            use crate::render::pass;
+            let color = [Some(crate::render::deferred::common::cleared(&view))];
+            let spec = pass::RenderPassSpec::new("f16 blend probe", &color, None);
+            let labels = pass::Labels::for_device(device);
+            let mut pass = pass::begin_render(&mut encoder, labels, &spec);
             pass.set_pipeline(&pipeline);
             pass.draw(0..3, 0..PROBE_ADDS);
         }

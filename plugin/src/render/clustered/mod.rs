@@ -50,6 +50,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_cache::{Compilation, PipelineCache};
 use crate::render::pipeline_fallback;
 use crate::render::shaders::ShaderDefs;
@@ -454,36 +455,31 @@ impl ClusteredMode {
         }
         ctx.report.pipeline_key = label(key, shadows);
         self.counter.begin(ctx, encoder);
-        encoder.push_debug_group("clustered");
-        let timestamp_writes = ctx.timer.render("clustered");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("clustered"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, !prepassed)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        stages::bind_shadows(&mut pass, ctx);
-        pass.set_bind_group(2, &self.group, &[]);
-        let calls = match &plain {
-            Some((plain, _)) => {
-                stages::draw_meshes(&mut pass, ctx, plain, textured.as_ref().map(|t| &t.0))
-            }
-            None => 0,
-        };
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
+        let color = [Some(stages::hdr_attachment(ctx, true))];
+        let depth = Some(stages::depth_attachment(ctx, !prepassed));
+        let group = &self.group;
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("clustered", &color, depth),
+            |pass, ctx| {
+                pass.set_bind_group(0, ctx.frame_group, &[]);
+                stages::bind_shadows(pass, ctx);
+                pass.set_bind_group(2, group, &[]);
+                match &plain {
+                    Some((plain, _)) => {
+                        stages::draw_meshes(pass, ctx, plain, textured.as_ref().map(|t| &t.0))
+                    }
+                    None => 0,
+                }
+            },
+        );
 
         let shader = crate::render::transparent::TransparentShader {
             group2: Some(&self.layout),
             label,
             source: transparent_source,
         };
-        let group = &self.group;
         crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder, &shader, &|pass| {
             pass.set_bind_group(2, group, &[])

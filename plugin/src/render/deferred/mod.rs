@@ -49,6 +49,7 @@ use std::collections::HashMap;
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::GpuLight;
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -371,27 +372,24 @@ impl DeferredMode {
             .gbuffer
             .as_ref()
             .expect("G-buffer exists after ensure_gbuffer");
-        encoder.push_debug_group("gbuffer");
-        let timestamp_writes = ctx.timer.render("gbuffer");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("gbuffer"),
-            color_attachments: &[
-                Some(cleared(&g.base)),
-                Some(cleared(&g.normal)),
-                Some(stages::hdr_attachment(ctx, true)),
-                g.lo.as_ref().map(|(lo, _)| cleared(lo)),
-            ][..3 + g.lo.is_some() as usize],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        stages::bind_shadows(&mut pass, ctx);
-        ctx.report.draw_calls += stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
+        let color = [
+            Some(cleared(&g.base)),
+            Some(cleared(&g.normal)),
+            Some(stages::hdr_attachment(ctx, true)),
+            g.lo.as_ref().map(|(lo, _)| cleared(lo)),
+        ];
+        let color = &color[..3 + g.lo.is_some() as usize];
+        let depth = Some(stages::depth_attachment(ctx, true));
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("gbuffer", color, depth),
+            |pass, ctx| {
+                pass.set_bind_group(0, ctx.frame_group, &[]);
+                stages::bind_shadows(pass, ctx);
+                stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
+            },
+        );
     }
 
     fn record_lights(
@@ -404,33 +402,29 @@ impl DeferredMode {
             .gbuffer
             .as_ref()
             .expect("G-buffer exists after ensure_gbuffer");
-        encoder.push_debug_group("lights");
-        let timestamp_writes = ctx.timer.render("lights");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("lights"),
-            color_attachments: &[
-                Some(stages::hdr_attachment(ctx, false)),
-                g.lo.as_ref().map(|(lo, _)| loaded(lo)),
-            ][..1 + g.lo.is_some() as usize],
-            // Read-only: the volumes test against it while the shader loads it.
-            depth_stencil_attachment: Some(read_only_depth(ctx)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        pass.set_bind_group(1, &g.group, &[]);
-        if let Some(s) = ctx.shadow {
-            pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
-        }
-        // The lean shadow build when the frame allows it.
-        let shadow = stages::shadow_features(ctx);
-        ctx.report.draw_calls +=
-            self.volumes
-                .draw(ctx.device, &mut pass, lights, shadow, ctx.kinds());
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
+        let color = [
+            Some(stages::hdr_attachment(ctx, false)),
+            g.lo.as_ref().map(|(lo, _)| loaded(lo)),
+        ];
+        let color = &color[..1 + g.lo.is_some() as usize];
+        // Read-only: the volumes test against it while the shader loads it.
+        let depth = Some(read_only_depth(ctx));
+        let volumes = &mut self.volumes;
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("lights", color, depth),
+            |pass, ctx| {
+                pass.set_bind_group(0, ctx.frame_group, &[]);
+                pass.set_bind_group(1, &g.group, &[]);
+                if let Some(s) = ctx.shadow {
+                    pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+                }
+                // The lean shadow build when the frame allows it.
+                let shadow = stages::shadow_features(ctx);
+                volumes.draw(ctx.device, pass, lights, shadow, ctx.kinds())
+            },
+        );
     }
 
     fn record_resolve(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {

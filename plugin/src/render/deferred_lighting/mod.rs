@@ -44,6 +44,7 @@ use crate::render::deferred::common::{
 };
 use crate::render::deferred::volumes::{self, LightVolumes};
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -351,66 +352,47 @@ impl DeferredLightingMode {
             .as_ref()
             .expect("buffers exist after ensure_buffers");
 
-        encoder.push_debug_group("normals");
-        let timestamp_writes = ctx.timer.render("normals");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("normals"),
-            color_attachments: &[Some(cleared(&b.thin))],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        stages::bind_shadows(&mut pass, ctx);
-        ctx.report.draw_calls +=
-            stages::draw_meshes(&mut pass, ctx, &normals, normals_textured.as_ref());
-        drop(pass);
-        encoder.pop_debug_group();
-
-        encoder.push_debug_group("light accumulation");
-        let timestamp_writes = ctx.timer.render("light accumulation");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("light accumulation"),
-            color_attachments: &[Some(cleared(&b.light)), Some(cleared(&b.light_rb))],
-            depth_stencil_attachment: Some(read_only_depth(ctx)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        pass.set_bind_group(1, &b.thin_group, &[]);
-        if let Some(s) = ctx.shadow {
-            pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
-        }
-        // The lean shadow build when the frame allows it.
-        ctx.report.draw_calls += self.volumes.draw(
-            ctx.device,
-            &mut pass,
-            &ctx.prepared.lights,
-            stages::shadow_features(ctx),
-            kinds,
+        let color = [Some(cleared(&b.thin))];
+        let depth = Some(stages::depth_attachment(ctx, true));
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("normals", &color, depth),
+            |pass, ctx| {
+                pass.set_bind_group(0, ctx.frame_group, &[]);
+                stages::bind_shadows(pass, ctx);
+                stages::draw_meshes(pass, ctx, &normals, normals_textured.as_ref())
+            },
         );
-        drop(pass);
-        encoder.pop_debug_group();
 
-        encoder.push_debug_group("material");
-        let timestamp_writes = ctx.timer.render("material");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("material"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: Some(read_only_depth(ctx)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
+        let color = [Some(cleared(&b.light)), Some(cleared(&b.light_rb))];
+        let spec = RenderPassSpec::new("light accumulation", &color, Some(read_only_depth(ctx)));
+        let volumes = &mut self.volumes;
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            pass.set_bind_group(1, &b.thin_group, &[]);
+            if let Some(s) = ctx.shadow {
+                pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+            }
+            // The lean shadow build when the frame allows it.
+            volumes.draw(
+                ctx.device,
+                pass,
+                &ctx.prepared.lights,
+                stages::shadow_features(ctx),
+                kinds,
+            )
         });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        pass.set_bind_group(1, &self.no_texture, &[]);
-        pass.set_bind_group(2, &b.light_group, &[]);
-        ctx.report.draw_calls += stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.passes += 3;
+
+        let color = [Some(stages::hdr_attachment(ctx, true))];
+        let spec = RenderPassSpec::new("material", &color, Some(read_only_depth(ctx)));
+        let no_texture = &self.no_texture;
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            pass.set_bind_group(1, no_texture, &[]);
+            pass.set_bind_group(2, &b.light_group, &[]);
+            stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
+        });
         crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`).

@@ -14,6 +14,7 @@ pub mod transparent;
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_cache::{Compilation, PipelineCache};
 use crate::render::pipeline_fallback;
 use crate::render::shaders::ShaderDefs;
@@ -323,30 +324,23 @@ impl ForwardMode {
         if features.contains(shadow::DEFER_FEATURE) {
             ctx.report.pipeline_key.push_str("+defer");
         }
-        encoder.push_debug_group("forward");
-        let timestamp_writes = ctx.timer.render("forward");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("forward"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        if let Some(shadows) = ctx.shadow {
-            shadows.bind(&mut pass);
-        }
-        let calls = match &plain {
-            Some((plain, _)) => {
-                stages::draw_meshes(&mut pass, ctx, plain, textured.as_ref().map(|t| &t.0))
-            }
-            None => 0,
-        };
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
+        let color = [Some(stages::hdr_attachment(ctx, true))];
+        let depth = Some(stages::depth_attachment(ctx, true));
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("forward", &color, depth),
+            |pass, ctx| {
+                pass.set_bind_group(0, ctx.frame_group, &[]);
+                stages::bind_shadows(pass, ctx);
+                match &plain {
+                    Some((plain, _)) => {
+                        stages::draw_meshes(pass, ctx, plain, textured.as_ref().map(|t| &t.0))
+                    }
+                    None => 0,
+                }
+            },
+        );
         crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
     }

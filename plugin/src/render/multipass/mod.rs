@@ -48,6 +48,7 @@ use glam::Vec3;
 use crate::mesh::MeshId;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
@@ -468,89 +469,76 @@ impl ForwardMultiPassMode {
             })
         };
 
-        encoder.push_debug_group("base");
-        let timestamp_writes = ctx.timer.render("base");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("base"),
-            color_attachments: &[layer(0, true)],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        if let Some(p) = ctx.assets.placeholder_material() {
-            pass.set_bind_group(1, p, &[]); // keeps slot 1 bound: see `placeholder_material`
-        }
-        stages::bind_shadows(&mut pass, ctx);
-        pass.set_bind_group(2, &self.group, &[]);
-        let calls = stages::draw_meshes(&mut pass, ctx, &plain.0, textured.as_ref().map(|t| &t.0));
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
+        let group = &self.group;
+        let bind = |pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx| {
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            if let Some(p) = ctx.assets.placeholder_material() {
+                pass.set_bind_group(1, p, &[]); // keeps slot 1 bound: see `placeholder_material`
+            }
+            stages::bind_shadows(pass, ctx);
+            pass.set_bind_group(2, group, &[]);
+        };
+        let base = [layer(0, true)];
+        let depth = Some(stages::depth_attachment(ctx, true));
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("base", &base, depth),
+            |pass, ctx| {
+                bind(pass, ctx);
+                stages::draw_meshes(pass, ctx, &plain.0, textured.as_ref().map(|t| &t.0))
+            },
+        );
 
-        encoder.push_debug_group("lights");
-        let timestamp_writes = ctx.timer.render("lights");
         let attachments: Vec<_> = (0..self.slots).map(|i| layer(i, i > 0)).collect();
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("lights"),
-            color_attachments: &attachments,
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, false)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        if let Some(p) = ctx.assets.placeholder_material() {
-            pass.set_bind_group(1, p, &[]); // keeps slot 1 bound: see `placeholder_material`
-        }
-        stages::bind_shadows(&mut pass, ctx);
-        pass.set_bind_group(2, &self.group, &[]);
-        let mut calls = 0;
-        // (accumulator, textured) of the bound pipeline; draw of the bound buffers.
-        let (mut bound_pipeline, mut bound_draw) = (None, None);
-        for (k, &[draw, light]) in self.pairs.iter().enumerate() {
-            let Some(item) = ctx
-                .input
-                .draws
-                .items
-                .get(draw as usize)
-                .filter(|i| !i.blend)
-            else {
-                continue;
-            };
-            let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
-                continue;
-            };
-            let texture = textured
-                .as_ref()
-                .and(ctx.assets.uploaded_material(item.mesh, item.textures));
-            let slot = light as usize % self.slots;
-            let wanted = (slot, texture.is_some());
-            if bound_pipeline != Some(wanted) {
-                let set = match &textured {
-                    Some(t) if wanted.1 => &t.1,
-                    _ => &plain.1,
+        let depth = Some(stages::depth_attachment(ctx, false));
+        let pairs = &self.pairs;
+        let slots = self.slots;
+        let spec = RenderPassSpec::new("lights", &attachments, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            bind(pass, ctx);
+            let mut calls = 0;
+            // (accumulator, textured) of the bound pipeline; draw of the bound buffers.
+            let (mut bound_pipeline, mut bound_draw) = (None, None);
+            for (k, &[draw, light]) in pairs.iter().enumerate() {
+                let Some(item) = ctx
+                    .input
+                    .draws
+                    .items
+                    .get(draw as usize)
+                    .filter(|i| !i.blend)
+                else {
+                    continue;
                 };
-                pass.set_pipeline(&set[slot]);
-                bound_pipeline = Some(wanted);
-            }
-            if bound_draw != Some(draw) {
-                if let Some(group) = texture {
-                    pass.set_bind_group(1, group, &[]);
+                let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
+                    continue;
+                };
+                let texture = textured
+                    .as_ref()
+                    .and(ctx.assets.uploaded_material(item.mesh, item.textures));
+                let slot = light as usize % slots;
+                let wanted = (slot, texture.is_some());
+                if bound_pipeline != Some(wanted) {
+                    let set = match &textured {
+                        Some(t) if wanted.1 => &t.1,
+                        _ => &plain.1,
+                    };
+                    pass.set_pipeline(&set[slot]);
+                    bound_pipeline = Some(wanted);
                 }
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                bound_draw = Some(draw);
+                if bound_draw != Some(draw) {
+                    if let Some(group) = texture {
+                        pass.set_bind_group(1, group, &[]);
+                    }
+                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    bound_draw = Some(draw);
+                }
+                pass.draw_indexed(0..mesh.index_count, 0, k as u32..k as u32 + 1);
+                calls += 1;
             }
-            pass.draw_indexed(0..mesh.index_count, 0, k as u32..k as u32 + 1);
-            calls += 1;
-        }
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
+            calls
+        });
 
         if let (Some(resolve), Some(acc)) = (&resolve, acc) {
             stages::record_fullscreen_to_hdr(

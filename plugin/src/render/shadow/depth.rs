@@ -15,6 +15,7 @@ use std::collections::HashMap;
 use super::{PASS_SLOT, ShadowStage, Todo, bias_key, content_clip};
 use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::GpuShadowPassView;
+use crate::render::pass::{self, RenderPassSpec, Timing};
 use crate::shadow::ShadowLightKind;
 
 use super::resources::write_grow;
@@ -75,7 +76,6 @@ impl ShadowStage {
             self.clear = Some(self.clear_pipeline(device));
         }
 
-        encoder.push_debug_group("shadows");
         let atlas = self.atlas.as_ref().expect("atlas created above");
         let pass_group = self.pass_group.as_ref().expect("created above");
         let items = &ctx.input.draws.items;
@@ -106,68 +106,67 @@ impl ShadowStage {
         } else {
             vec![(0..todo.len(), Part::Both, "shadows".into())]
         };
-        let mut calls = 0;
         let mut first = true;
         for (range, part, name) in parts {
-            let timestamp_writes = ctx.timer.render(&name);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadows"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &atlas.view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: if clear_all && first {
-                            wgpu::LoadOp::Clear(0.0)
-                        } else {
-                            wgpu::LoadOp::Load
-                        },
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
+            let depth = wgpu::RenderPassDepthStencilAttachment {
+                view: &atlas.view,
+                depth_ops: Some(wgpu::Operations {
+                    load: if clear_all && first {
+                        wgpu::LoadOp::Clear(0.0)
+                    } else {
+                        wgpu::LoadOp::Load
+                    },
+                    store: wgpu::StoreOp::Store,
                 }),
-                timestamp_writes,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+                stencil_ops: None,
+            };
             first = false;
-            for slot in range {
-                let (_, v, bias, _, _) = &todo[slot];
-                let r = v.rect;
-                pass.set_viewport(
-                    r.x as f32,
-                    r.y as f32,
-                    r.size as f32,
-                    r.size as f32,
-                    0.0,
-                    1.0,
-                );
-                pass.set_scissor_rect(r.x, r.y, r.size, r.size);
-                if let Some(clear) = clear.filter(|_| part != Part::Casters) {
-                    pass.set_pipeline(clear);
-                    pass.draw(0..3, 0..1);
-                    calls += 1;
-                }
-                if part == Part::Clear {
-                    continue;
-                }
-                pass.set_pipeline(&self.casters[&bias_key(*bias)]);
-                pass.set_bind_group(0, ctx.frame_group, &[]);
-                pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
-                let mut bound = None;
-                for run in caster_runs(&v.casters, items) {
-                    let Some(mesh) = ctx.assets.uploaded_mesh(run.mesh) else {
-                        continue;
-                    };
-                    if bound != Some(run.mesh) {
-                        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                        bound = Some(run.mesh);
+            let spec = RenderPassSpec::new("shadows", &[], Some(depth)).timing(Timing::As(&name));
+            let casters = &self.casters;
+            pass::render(ctx, encoder, spec, |pass, ctx| {
+                let mut calls = 0;
+                for slot in range {
+                    let (_, v, bias, _, _) = &todo[slot];
+                    let r = v.rect;
+                    pass.set_viewport(
+                        r.x as f32,
+                        r.y as f32,
+                        r.size as f32,
+                        r.size as f32,
+                        0.0,
+                        1.0,
+                    );
+                    pass.set_scissor_rect(r.x, r.y, r.size, r.size);
+                    if let Some(clear) = clear.filter(|_| part != Part::Casters) {
+                        pass.set_pipeline(clear);
+                        pass.draw(0..3, 0..1);
+                        calls += 1;
                     }
-                    pass.draw_indexed(0..mesh.index_count, 0, run.draws);
-                    calls += 1;
+                    if part == Part::Clear {
+                        continue;
+                    }
+                    pass.set_pipeline(&casters[&bias_key(*bias)]);
+                    pass.set_bind_group(0, ctx.frame_group, &[]);
+                    pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
+                    let mut bound = None;
+                    for run in caster_runs(&v.casters, items) {
+                        let Some(mesh) = ctx.assets.uploaded_mesh(run.mesh) else {
+                            continue;
+                        };
+                        if bound != Some(run.mesh) {
+                            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                            pass.set_index_buffer(
+                                mesh.indices.slice(..),
+                                wgpu::IndexFormat::Uint32,
+                            );
+                            bound = Some(run.mesh);
+                        }
+                        pass.draw_indexed(0..mesh.index_count, 0, run.draws);
+                        calls += 1;
+                    }
                 }
-            }
-            ctx.report.passes += 1;
+                calls
+            });
         }
         for (_, v, _, content, _) in todo {
             // Another tile drawn over an old rect invalidates what was cached there.
@@ -176,8 +175,6 @@ impl ShadowStage {
                 .retain(|k, (old, _)| *k == v.key || !old.overlaps(&r));
             self.content.insert(v.key, *content);
         }
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
     }
 }
 

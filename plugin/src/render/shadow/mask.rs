@@ -16,11 +16,11 @@
 //!
 //! ## Each frame (in `ShadowStage::record`, before the mode's passes)
 //! Debug group `shadow masks`: every layer is cleared to 1 (one render pass per layer,
-//! labelled `shadow mask clear L`), so a layer no writer touches reads lit, never last
+//! named `shadow mask clear`, untimed), so a layer no writer touches reads lit, never last
 //! frame's or garbage; then each writer, in registration order, is called once with every
 //! masked light's [`MaskLayer`] and writes the layers it owns (by technique or entity),
-//! recording into the frame's encoder. Its passes must be labelled and debug-grouped like the
-//! renderer's (the writer gets `FrameCtx::timer` for timestamps).
+//! recording into the frame's encoder. Its passes go through `render::pass` like the
+//! renderer's (debug group, label, timestamps and counters come with it).
 //!
 //! What a writer can use: `FrameCtx` (device, queue, the frame's rebased `FrameInput` — view,
 //! lights, draws, shadows —, the frame bind group 0 and its layout, uploaded meshes, the
@@ -43,6 +43,7 @@
 use bevy_ecs::entity::Entity;
 
 use crate::render::frame::FrameCtx;
+use crate::render::pass::{self, RenderPassSpec, Timing};
 use crate::shadow::{FrameShadows, ShadowTechnique};
 
 /// Format of the screen-space shadow mask.
@@ -192,47 +193,33 @@ impl MaskStage {
         if self.layers.is_empty() {
             return;
         }
-        encoder.push_debug_group("shadow masks");
-        for (layer, view) in self.layers.iter().enumerate() {
-            let label = format!("shadow mask clear {layer}");
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some(&label),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            drop(pass);
-            ctx.report.passes += 1;
-        }
-        let layers: Vec<MaskLayer> = shadows
-            .lights
-            .iter()
-            .filter_map(|l| {
-                let layer = l.mask_layer?;
-                Some(MaskLayer {
-                    entity: l.entity,
-                    frame_light: l.frame_light,
-                    technique: l.technique,
-                    layer,
-                    view: self.layers.get(layer as usize)?,
-                    texture: &self.texture,
+        let writers = &mut self.writers;
+        let (views, texture) = (&self.layers, &self.texture);
+        pass::group(ctx, encoder, "shadow masks", |ctx, encoder| {
+            for view in views {
+                let color = [Some(pass::color(view, Some(wgpu::Color::WHITE)))];
+                let spec = RenderPassSpec::new("shadow mask clear", &color, None);
+                pass::render(ctx, encoder, spec.timing(Timing::Off), |_, _| 0);
+            }
+            let layers: Vec<MaskLayer> = shadows
+                .lights
+                .iter()
+                .filter_map(|l| {
+                    let layer = l.mask_layer?;
+                    Some(MaskLayer {
+                        entity: l.entity,
+                        frame_light: l.frame_light,
+                        technique: l.technique,
+                        layer,
+                        view: views.get(layer as usize)?,
+                        texture,
+                    })
                 })
-            })
-            .collect();
-        for writer in &mut self.writers {
-            writer.write(ctx, encoder, &layers);
-        }
-        encoder.pop_debug_group();
+                .collect();
+            for writer in writers.iter_mut() {
+                writer.write(ctx, encoder, &layers);
+            }
+        });
     }
 }
 
@@ -295,25 +282,25 @@ impl ShadowMaskWriter for ImageMaskWriter {
             self.staging = Some(([w, h], texture));
         }
         let (_, staging) = self.staging.as_ref().expect("made above");
-        encoder.push_debug_group("image mask");
-        encoder.copy_texture_to_texture(
-            staging.as_image_copy(),
-            wgpu::TexelCopyTextureInfo {
-                texture: target.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d {
-                    x: 0,
-                    y: 0,
-                    z: target.layer,
+        pass::group(ctx, encoder, "image mask", |_, encoder| {
+            encoder.copy_texture_to_texture(
+                staging.as_image_copy(),
+                wgpu::TexelCopyTextureInfo {
+                    texture: target.texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: 0,
+                        y: 0,
+                        z: target.layer,
+                    },
+                    aspect: wgpu::TextureAspect::All,
                 },
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
-        encoder.pop_debug_group();
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+            );
+        });
     }
 }

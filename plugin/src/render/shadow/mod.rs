@@ -380,7 +380,6 @@ impl ShadowStage {
         let Some(shadows) = ctx.input.shadows else {
             return;
         };
-        let (device, queue) = (ctx.device, ctx.queue);
         let (origin, format) = (ctx.prepared.origin, plan.format);
         let todo: Vec<Todo> = plan
             .todo
@@ -430,10 +429,7 @@ impl ShadowStage {
         self.moments.retain(&keys);
         if !jobs.is_empty() {
             let atlas = self.atlas.as_ref().expect("atlas created above");
-            let timer = ctx.timer.render("moments");
-            ctx.report.passes +=
-                self.moments
-                    .record(device, queue, encoder, &atlas.view, &jobs, timer);
+            self.moments.record(ctx, encoder, &atlas.view, &jobs);
         }
         // 5. Screen-space masks: cleared to lit, then written by the mask writers.
         self.masks.record(ctx, encoder, shadows);

@@ -32,7 +32,9 @@
 use std::collections::{HashMap, HashSet};
 
 use super::{Content, PASS_SLOT, resources::buffer, resources::write_grow};
+use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::GpuMomentTile;
+use crate::render::pass::{self, RenderPassSpec, Timing};
 use crate::render::shaders;
 use crate::shadow::{ShadowTechnique, ShadowView, TileKey};
 
@@ -260,21 +262,21 @@ impl MomentStage {
         self.content.get(key) == Some(content)
     }
 
-    /// Converts and blurs `jobs` from `depth` into the moment atlas. Returns the pass count.
+    /// Converts and blurs `jobs` from `depth` into the moment atlas: two `moments` passes a
+    /// job, timed as one span (their draws are not counted as draw calls, as before).
     pub fn record(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        ctx: &mut FrameCtx,
         encoder: &mut wgpu::CommandEncoder,
         depth: &wgpu::TextureView,
         jobs: &[MomentJob<'_>],
-        timer: Option<wgpu::RenderPassTimestampWrites<'_>>,
-    ) -> u32 {
+    ) {
+        let (device, queue) = (ctx.device, ctx.queue);
         let Some(atlas) = self.atlas.as_ref() else {
-            return 0;
+            return;
         };
         if jobs.is_empty() {
-            return 0;
+            return;
         }
         let format = atlas.format;
         let edge = jobs.iter().map(|j| j.view.rect.size).max().unwrap_or(1);
@@ -326,58 +328,41 @@ impl MomentStage {
             .pipelines
             .entry(format)
             .or_insert_with(|| pipelines(device, layout_h, layout_v, format));
-        encoder.push_debug_group("moments");
-        let mut passes = 0;
-        let last = 2 * jobs.len() as u32 - 1;
+        // One timestamp span over all the moment passes: begin on the first, end on the last.
+        let span = pass::span(ctx, "moments");
+        let last = 2 * jobs.len() - 1;
         for (i, job) in jobs.iter().enumerate() {
             let offset = (i as u64 * PASS_SLOT) as u32;
             let r = job.view.rect;
-            for (target, pipeline, group, origin) in [
+            for (k, (target, pipeline, group, origin)) in [
                 (scratch, &*h, &group_h, (0, 0)),
                 (&atlas.view, &*v, &group_v, (r.x, r.y)),
-            ] {
-                // One timestamp span over all the moment passes: begin on the first, end on
-                // the last.
-                let timestamp_writes = timer.as_ref().and_then(|t| {
-                    let begin = t.beginning_of_pass_write_index.filter(|_| passes == 0);
-                    let end = t.end_of_pass_write_index.filter(|_| passes == last);
-                    (begin.is_some() || end.is_some()).then_some(wgpu::RenderPassTimestampWrites {
-                        query_set: t.query_set,
-                        beginning_of_pass_write_index: begin,
-                        end_of_pass_write_index: end,
-                    })
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let part = 2 * i + k;
+                let color = [Some(pass::color(target, None))];
+                let spec = RenderPassSpec::new("moments", &color, None).timing(Timing::Part {
+                    span: span.clone(),
+                    first: part == 0,
+                    last: part == last,
                 });
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("moments"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: target,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Load,
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
+                pass::render(ctx, encoder, spec, |pass, _| {
+                    let s = r.size as f32;
+                    pass.set_viewport(origin.0 as f32, origin.1 as f32, s, s, 0.0, 1.0);
+                    pass.set_scissor_rect(origin.0, origin.1, r.size, r.size);
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, group, &[offset]);
+                    pass.draw(0..3, 0..1);
+                    0
                 });
-                let s = r.size as f32;
-                pass.set_viewport(origin.0 as f32, origin.1 as f32, s, s, 0.0, 1.0);
-                pass.set_scissor_rect(origin.0, origin.1, r.size, r.size);
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, group, &[offset]);
-                pass.draw(0..3, 0..1);
-                passes += 1;
             }
             // Another tile written over an old rect invalidates what was cached there.
             self.content
                 .retain(|k, (old, _)| *k == job.view.key || !old.overlaps(&r));
             self.content.insert(job.view.key, job.content);
         }
-        encoder.pop_debug_group();
-        passes
     }
 
     /// Forgets tiles that are no longer moment tiles this frame.

@@ -61,15 +61,7 @@ pub fn debug_read_tile_lists(
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("tile lists readback"),
     });
-    cull.record(
-        device,
-        queue,
-        view,
-        lights,
-        &targets.depth,
-        &mut encoder,
-        None,
-    );
+    cull.record_outside_frame(device, queue, view, lights, &targets.depth, &mut encoder);
     let (lists, _) = cull.lists().ok_or("no lists")?;
     let map = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
     let staging = |src: &wgpu::Buffer, encoder: &mut wgpu::CommandEncoder| {

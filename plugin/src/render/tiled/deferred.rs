@@ -8,6 +8,7 @@ use crate::render::deferred::common::views_group;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::{GpuLight, GpuView};
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -509,38 +510,20 @@ impl TiledDeferredMode {
                 .replacen("forward", "tiled-deferred", 1);
         let textures = self.textures.as_ref().expect("textures were just made");
 
-        encoder.push_debug_group("tiled g-buffer");
-        let clear = |view| wgpu::RenderPassColorAttachment {
-            view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                store: wgpu::StoreOp::Store,
-            },
-        };
-        let timestamp_writes = ctx.timer.render("tiled g-buffer");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tiled g-buffer"),
-            color_attachments: &[
-                Some(stages::hdr_attachment(ctx, true)),
-                Some(clear(&textures.base)),
-                Some(clear(&textures.normal)),
-            ],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, true)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
+        let clear = |view| pass::color(view, Some(wgpu::Color::TRANSPARENT));
+        let color = [
+            Some(stages::hdr_attachment(ctx, true)),
+            Some(clear(&textures.base)),
+            Some(clear(&textures.normal)),
+        ];
+        let depth = Some(stages::depth_attachment(ctx, true));
+        let spec = RenderPassSpec::new("tiled g-buffer", &color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            stages::bind_shadows(pass, ctx);
+            stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
         });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        stages::bind_shadows(&mut pass, ctx);
-        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
 
-        encoder.push_debug_group("tile cull + shade");
         self.culler.overflow.begin(ctx.device, encoder);
         let lights = &ctx.prepared.lights;
         let inputs = self
@@ -553,28 +536,23 @@ impl TiledDeferredMode {
                 &ctx.targets.depth,
             )
             .clone();
-        let timestamp_writes = ctx.timer.compute("tile cull + shade");
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("tile cull + shade"),
-            timestamp_writes,
-        });
-        pass.set_pipeline(&shade);
         let frame = self.frame.as_ref().expect("uploaded");
         let frame_group = match &frame.shaped {
             Some((_, g)) if shade_kinds(key.kinds).shaped() => g,
             _ => &frame.group,
         };
-        pass.set_bind_group(0, frame_group, &[]);
-        pass.set_bind_group(1, &inputs, &[]);
-        pass.set_bind_group(2, &textures.shade_group, &[]);
-        if let Some(s) = ctx.shadow {
-            pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
-        }
-        pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
-        drop(pass);
+        let tiles = self.culler.tiles;
+        pass::compute(ctx, encoder, "tile cull + shade", |pass, ctx| {
+            pass.set_pipeline(&shade);
+            pass.set_bind_group(0, frame_group, &[]);
+            pass.set_bind_group(1, &inputs, &[]);
+            pass.set_bind_group(2, &textures.shade_group, &[]);
+            if let Some(s) = ctx.shadow {
+                pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+            }
+            pass.dispatch_workgroups(tiles.0, tiles.1, 1);
+        });
         self.culler.overflow.end(encoder);
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
         ctx.report.light_list_overflow = self.culler.overflow.last;
 
         stages::record_fullscreen_to_hdr(

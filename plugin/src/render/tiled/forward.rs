@@ -7,6 +7,7 @@ use crate::camera::ExtractedView;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::GpuLight;
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -134,9 +135,32 @@ impl ListCull {
         self.lists = Some((lists, write, read));
     }
 
-    /// Records the culling compute pass over `depth` (single- or multisampled).
-    #[allow(clippy::too_many_arguments)]
+    /// Records the culling compute pass over the frame's depth (single- or multisampled) as
+    /// the frame's pass `name` (`render::pass`).
     pub fn record(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        name: &'static str,
+    ) {
+        let depth = stages::depth_texture(ctx);
+        let lights = &ctx.prepared.lights;
+        let (pipeline, inputs) = self.begin(
+            ctx.device,
+            ctx.queue,
+            ctx.input.view,
+            lights,
+            depth,
+            encoder,
+        );
+        pass::compute(ctx, encoder, name, |pass, _| {
+            self.dispatch(pass, &pipeline, &inputs)
+        });
+        self.culler.overflow.end(encoder);
+    }
+
+    /// [`ListCull::record`] outside a frame (the tile-list readback): untimed, not counted.
+    pub fn record_outside_frame(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -144,26 +168,44 @@ impl ListCull {
         lights: &[GpuLight],
         depth: &wgpu::Texture,
         encoder: &mut wgpu::CommandEncoder,
-        timestamp_writes: Option<wgpu::ComputePassTimestampWrites>,
     ) {
+        let (pipeline, inputs) = self.begin(device, queue, view, lights, depth, encoder);
+        let mut pass = pass::begin_compute(encoder, pass::Labels::for_device(device), "tile cull");
+        self.dispatch(&mut pass, &pipeline, &inputs);
+        drop(pass);
+        self.culler.overflow.end(encoder);
+    }
+
+    /// Before the pass: the overflow counter cleared, the inputs, lists and pipeline.
+    fn begin(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        view: &ExtractedView,
+        lights: &[GpuLight],
+        depth: &wgpu::Texture,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> (wgpu::ComputePipeline, wgpu::BindGroup) {
         self.culler.overflow.begin(device, encoder);
         let inputs = self
             .culler
             .prepare(device, queue, view, lights, depth)
             .clone();
         self.ensure_lists(device);
-        let pipeline = self.pipeline(device, depth.sample_count());
-        let (_, write, _) = self.lists.as_ref().expect("lists were just made");
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("tile cull"),
-            timestamp_writes,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(1, &inputs, &[]);
+        (self.pipeline(device, depth.sample_count()), inputs)
+    }
+
+    fn dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        pipeline: &wgpu::ComputePipeline,
+        inputs: &wgpu::BindGroup,
+    ) {
+        let (_, write, _) = self.lists.as_ref().expect("lists were made in begin");
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(1, inputs, &[]);
         pass.set_bind_group(2, write, &[]);
         pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
-        drop(pass);
-        self.culler.overflow.end(encoder);
     }
 }
 
@@ -187,19 +229,7 @@ impl TransparentTiles {
     /// Records `transparent tile cull` and `transparent` (the caller checked that the frame
     /// has blended draws).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        encoder.push_debug_group("transparent tile cull");
-        let timestamps = ctx.timer.compute("transparent tile cull");
-        self.cull.record(
-            ctx.device,
-            ctx.queue,
-            ctx.input.view,
-            &ctx.prepared.lights,
-            stages::depth_texture(ctx),
-            encoder,
-            timestamps,
-        );
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
+        self.cull.record(ctx, encoder, "transparent tile cull");
         ctx.report.light_list_overflow += self.cull.culler.overflow.last;
         let shader = crate::render::transparent::TransparentShader {
             group2: Some(self.cull.read_layout()),
@@ -310,20 +340,7 @@ impl TiledForwardMode {
             .clone();
         stages::record_depth_prepass(ctx, encoder, &prepass);
 
-        encoder.push_debug_group("tile cull");
-        let timestamps = ctx.timer.compute("tile cull");
-        let lights = &ctx.prepared.lights;
-        self.cull.record(
-            ctx.device,
-            ctx.queue,
-            ctx.input.view,
-            lights,
-            stages::depth_texture(ctx),
-            encoder,
-            timestamps,
-        );
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
+        self.cull.record(ctx, encoder, "tile cull");
         ctx.report.light_list_overflow = self.cull.culler.overflow.last;
 
         let key = ForwardKey {
@@ -350,25 +367,16 @@ impl TiledForwardMode {
             )
         });
         ctx.report.pipeline_key = label(key, shadows);
-        encoder.push_debug_group("tiled forward");
-        let timestamp_writes = ctx.timer.render("tiled forward");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tiled forward"),
-            color_attachments: &[Some(stages::hdr_attachment(ctx, true))],
-            depth_stencil_attachment: Some(stages::depth_attachment(ctx, false)),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        stages::bind_shadows(&mut pass, ctx);
+        let color = [Some(stages::hdr_attachment(ctx, true))];
+        let depth = Some(stages::depth_attachment(ctx, false));
         let (_, lists_group) = self.cull.lists().expect("the cull pass made the lists");
-        pass.set_bind_group(2, lists_group, &[]);
-        let calls = stages::draw_meshes(&mut pass, ctx, &plain, textured.as_ref());
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.draw_calls += calls;
-        ctx.report.passes += 1;
+        let spec = RenderPassSpec::new("tiled forward", &color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            stages::bind_shadows(pass, ctx);
+            pass.set_bind_group(2, lists_group, &[]);
+            stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
+        });
         crate::render::sky::record_sky(ctx, encoder);
         if ctx.any_transparent() {
             self.transparent

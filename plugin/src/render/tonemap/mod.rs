@@ -8,6 +8,7 @@
 
 use std::collections::HashMap;
 
+use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders;
 use crate::render::shaders::ShaderDefs;
 
@@ -145,39 +146,25 @@ impl TonemapPass {
         let (rect, clear) = viewport;
         let group = self.bind_group(ctx.device, &ctx.targets.hdr_view, [rect.x, rect.y]);
         let pipeline = self.pipeline(ctx.device, format).clone();
-        encoder.push_debug_group("tonemap");
-        let timestamp_writes = ctx.timer.render("tonemap");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tonemap"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    // A later view on a shared target keeps what the earlier ones drew.
-                    load: if clear {
-                        wgpu::LoadOp::Clear(wgpu::Color::BLACK)
-                    } else {
-                        wgpu::LoadOp::Load
-                    },
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        let (x, y) = (rect.x as f32, rect.y as f32);
-        let (w, h) = (rect.width as f32, rect.height as f32);
-        pass.set_viewport(x, y, w, h, 0.0, 1.0);
-        pass.set_scissor_rect(rect.x, rect.y, rect.width, rect.height);
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.draw(0..3, 0..1);
-        drop(pass);
-        encoder.pop_debug_group();
-        ctx.report.passes += 1;
-        ctx.report.draw_calls += 1;
+        // A later view on a shared target keeps what the earlier ones drew.
+        let color = [Some(pass::color(
+            target,
+            clear.then_some(wgpu::Color::BLACK),
+        ))];
+        pass::render(
+            ctx,
+            encoder,
+            RenderPassSpec::new("tonemap", &color, None),
+            |pass, _| {
+                let (x, y) = (rect.x as f32, rect.y as f32);
+                let (w, h) = (rect.width as f32, rect.height as f32);
+                pass.set_viewport(x, y, w, h, 0.0, 1.0);
+                pass.set_scissor_rect(rect.x, rect.y, rect.width, rect.height);
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &group, &[]);
+                pass.draw(0..3, 0..1);
+                1
+            },
+        );
     }
 }

@@ -9,7 +9,11 @@ use super::*;
 fn expected(mode: RenderMode) -> Vec<&'static str> {
     let own: &[&str] = match mode {
         RenderMode::Forward => &["forward", "transparent"],
-        RenderMode::Clustered => &["depth pre-pass", "clustered", "transparent"],
+        // Its depth pre-pass is opt-in (`ANTUMBRA_CLUSTERED_PREPASS`).
+        RenderMode::Clustered if clustered_prepass() => {
+            &["depth pre-pass", "clustered", "transparent"]
+        }
+        RenderMode::Clustered => &["clustered", "transparent"],
         RenderMode::ForwardMultiPass => &["base", "lights", "resolve", "transparent"],
         RenderMode::Deferred => &["gbuffer", "lights", "resolve", "transparent"],
         RenderMode::DeferredLighting => {
@@ -35,6 +39,13 @@ fn expected(mode: RenderMode) -> Vec<&'static str> {
     all.extend_from_slice(own);
     all.push("tonemap");
     all
+}
+
+/// Whether Clustered runs its depth pre-pass (as `ClusteredMode::new` decides).
+fn clustered_prepass() -> bool {
+    std::env::var("ANTUMBRA_CLUSTERED_PREPASS")
+        .map(|v| v == "1")
+        .unwrap_or(antumbra::render::clustered::DEPTH_PREPASS_DEFAULT)
 }
 
 fn frame_passes(mode: RenderMode) -> (Vec<&'static str>, u32) {

@@ -233,16 +233,7 @@ fn not_shadow_receiver_stays_unshadowed_in_every_mode() {
             },
             Transform::looking_at(Vec3::new(0.0, 4.0, 7.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
         ));
-        let mut light = world.spawn((
-            SpotLight {
-                intensity: LuminousIntensity::Candela(2000.0),
-                range_m: 15.0,
-                inner_angle_rad: 30f32.to_radians(),
-                outer_angle_rad: 45f32.to_radians(),
-                ..Default::default()
-            },
-            Transform::looking_at(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, Vec3::Y),
-        ));
+        let mut light = world.spawn(stage_spot());
         if shadows {
             light.insert(ShadowSettings::default());
         }

@@ -56,17 +56,8 @@ fn sphere_over_plane(kind: &str, settings: ShadowSettings) -> (World, Schedule, 
     ));
     let above = Transform::looking_at(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, Vec3::Y);
     let light = match kind {
-        "spot" => world.spawn((
-            SpotLight {
-                intensity: LuminousIntensity::Candela(2000.0),
-                range_m: 15.0,
-                inner_angle_rad: 30f32.to_radians(),
-                outer_angle_rad: 45f32.to_radians(),
-                ..Default::default()
-            },
-            above,
-            settings,
-        )),
+        // `above` is the stage spot's transform.
+        "spot" => world.spawn((stage_spot(), settings)),
         "point" => world.spawn((
             PointLight {
                 intensity: LuminousIntensity::Lumens(12000.0),

@@ -51,17 +51,7 @@ fn scene(size: UVec2) -> (World, Schedule) {
         priority: 100.0,
         ..Default::default()
     };
-    world.spawn((
-        SpotLight {
-            intensity: LuminousIntensity::Candela(2000.0),
-            range_m: 15.0,
-            inner_angle_rad: 30f32.to_radians(),
-            outer_angle_rad: 45f32.to_radians(),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, Vec3::Y),
-        shadows,
-    ));
+    world.spawn((stage_spot(), shadows));
     world.spawn((
         DirectionalLight {
             illuminance_lux: 300.0,

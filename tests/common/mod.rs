@@ -84,6 +84,21 @@ pub fn spawn_sphere_and_cube_over_plane(world: &mut World, segments: (u32, u32))
     sphere
 }
 
+/// The shadow stage's spot light: 2000 cd, 15 m range, cone 30°/45°, above the stage at
+/// (1.5, 5, 1) looking at the origin (add `ShadowSettings` for its shadows).
+pub fn stage_spot() -> (SpotLight, Transform) {
+    (
+        SpotLight {
+            intensity: LuminousIntensity::Candela(2000.0),
+            range_m: 15.0,
+            inner_angle_rad: 30f32.to_radians(),
+            outer_angle_rad: 45f32.to_radians(),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, Vec3::Y),
+    )
+}
+
 /// Runs the schedule, renders and returns the linear radiance image.
 pub fn render_hdr(world: &mut World, schedule: &mut Schedule) -> HdrImage {
     schedule.run(world);

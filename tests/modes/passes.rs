@@ -66,17 +66,7 @@ fn frame_passes(mode: RenderMode) -> (Vec<&'static str>, u32) {
         Camera::default(),
         Transform::looking_at(Vec3::new(0.0, 4.0, 7.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
     ));
-    world.spawn((
-        SpotLight {
-            intensity: LuminousIntensity::Candela(2000.0),
-            range_m: 15.0,
-            inner_angle_rad: 30f32.to_radians(),
-            outer_angle_rad: 45f32.to_radians(),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, Vec3::Y),
-        ShadowSettings::default(),
-    ));
+    world.spawn((stage_spot(), ShadowSettings::default()));
     schedule.run(&mut world);
     let mut r = renderer();
     r.set_mode(mode);

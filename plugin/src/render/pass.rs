@@ -30,10 +30,14 @@ pub struct Labels {
 }
 
 impl Labels {
-    /// On unless the device's driver crashes on debug labels (`workarounds::debug_labels_crash`).
+    /// On unless the device's driver crashes on debug labels (`workarounds::debug_labels_crash`)
+    /// and `WGPU_DEBUG=1` does not ask for them anyway (as for the instance flags,
+    /// `context::instance_flags_for`).
     pub fn for_device(device: &wgpu::Device) -> Self {
+        let crash = crate::render::workarounds::debug_labels_crash(&device.adapter_info());
+        let forced = std::env::var("WGPU_DEBUG").is_ok_and(|v| v == "1");
         Self {
-            on: !crate::render::workarounds::debug_labels_crash(&device.adapter_info()),
+            on: !crash || forced,
         }
     }
 

@@ -62,6 +62,13 @@ pub fn bind_shadows(pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx) {
     }
 }
 
+/// Binds the frame group at 0 and, when the frame has shadows, the shadow groups
+/// ([`bind_shadows`]): what every geometry pass binds first.
+pub fn bind_frame(pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx) {
+    pass.set_bind_group(0, ctx.frame_group, &[]);
+    bind_shadows(pass, ctx);
+}
+
 /// Every combination of light kinds, then each light-shaping feature with all kinds (for naga
 /// validation of all permutations).
 pub fn all_light_kinds() -> Vec<LightKinds> {
@@ -355,17 +362,8 @@ pub fn hdr_attachment<'a>(ctx: &FrameCtx<'a>, clear: bool) -> wgpu::RenderPassCo
         None => (&targets.hdr_view, None),
     };
     wgpu::RenderPassColorAttachment {
-        view,
-        depth_slice: None,
         resolve_target,
-        ops: wgpu::Operations {
-            load: if clear {
-                wgpu::LoadOp::Clear(wgpu::Color::BLACK)
-            } else {
-                wgpu::LoadOp::Load
-            },
-            store: wgpu::StoreOp::Store,
-        },
+        ..pass::color(view, clear.then_some(wgpu::Color::BLACK))
     }
 }
 

@@ -100,8 +100,7 @@ pub fn record_transparent(
     let color = [Some(stages::hdr_attachment(ctx, false))];
     let spec = RenderPassSpec::new("transparent", &color, Some(stages::depth_read_only(ctx)));
     pass::render(ctx, encoder, spec, |pass, ctx| {
-        pass.set_bind_group(0, ctx.frame_group, &[]);
-        stages::bind_shadows(pass, ctx);
+        stages::bind_frame(pass, ctx);
         bind(pass);
         draw_transparent(pass, ctx, plain, textured)
     });

@@ -458,22 +458,17 @@ impl ClusteredMode {
         let color = [Some(stages::hdr_attachment(ctx, true))];
         let depth = Some(stages::depth_attachment(ctx, !prepassed));
         let group = &self.group;
-        pass::render(
-            ctx,
-            encoder,
-            RenderPassSpec::new("clustered", &color, depth),
-            |pass, ctx| {
-                pass.set_bind_group(0, ctx.frame_group, &[]);
-                stages::bind_shadows(pass, ctx);
-                pass.set_bind_group(2, group, &[]);
-                match &plain {
-                    Some((plain, _)) => {
-                        stages::draw_meshes(pass, ctx, plain, textured.as_ref().map(|t| &t.0))
-                    }
-                    None => 0,
+        let spec = RenderPassSpec::new("clustered", &color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            stages::bind_frame(pass, ctx);
+            pass.set_bind_group(2, group, &[]);
+            match &plain {
+                Some((plain, _)) => {
+                    stages::draw_meshes(pass, ctx, plain, textured.as_ref().map(|t| &t.0))
                 }
-            },
-        );
+                None => 0,
+            }
+        });
 
         let shader = crate::render::transparent::TransparentShader {
             group2: Some(&self.layout),

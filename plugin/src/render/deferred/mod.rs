@@ -380,16 +380,11 @@ impl DeferredMode {
         ];
         let color = &color[..3 + g.lo.is_some() as usize];
         let depth = Some(stages::depth_attachment(ctx, true));
-        pass::render(
-            ctx,
-            encoder,
-            RenderPassSpec::new("gbuffer", color, depth),
-            |pass, ctx| {
-                pass.set_bind_group(0, ctx.frame_group, &[]);
-                stages::bind_shadows(pass, ctx);
-                stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
-            },
-        );
+        let spec = RenderPassSpec::new("gbuffer", color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            stages::bind_frame(pass, ctx);
+            stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
+        });
     }
 
     fn record_lights(
@@ -410,21 +405,17 @@ impl DeferredMode {
         // Read-only: the volumes test against it while the shader loads it.
         let depth = Some(read_only_depth(ctx));
         let volumes = &mut self.volumes;
-        pass::render(
-            ctx,
-            encoder,
-            RenderPassSpec::new("lights", color, depth),
-            |pass, ctx| {
-                pass.set_bind_group(0, ctx.frame_group, &[]);
-                pass.set_bind_group(1, &g.group, &[]);
-                if let Some(s) = ctx.shadow {
-                    pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
-                }
-                // The lean shadow build when the frame allows it.
-                let shadow = stages::shadow_features(ctx);
-                volumes.draw(ctx.device, pass, lights, shadow, ctx.kinds())
-            },
-        );
+        let spec = RenderPassSpec::new("lights", color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            pass.set_bind_group(1, &g.group, &[]);
+            if let Some(s) = ctx.shadow {
+                pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
+            }
+            // The lean shadow build when the frame allows it.
+            let shadow = stages::shadow_features(ctx);
+            volumes.draw(ctx.device, pass, lights, shadow, ctx.kinds())
+        });
     }
 
     fn record_resolve(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {

@@ -354,16 +354,11 @@ impl DeferredLightingMode {
 
         let color = [Some(cleared(&b.thin))];
         let depth = Some(stages::depth_attachment(ctx, true));
-        pass::render(
-            ctx,
-            encoder,
-            RenderPassSpec::new("normals", &color, depth),
-            |pass, ctx| {
-                pass.set_bind_group(0, ctx.frame_group, &[]);
-                stages::bind_shadows(pass, ctx);
-                stages::draw_meshes(pass, ctx, &normals, normals_textured.as_ref())
-            },
-        );
+        let spec = RenderPassSpec::new("normals", &color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            stages::bind_frame(pass, ctx);
+            stages::draw_meshes(pass, ctx, &normals, normals_textured.as_ref())
+        });
 
         let color = [Some(cleared(&b.light)), Some(cleared(&b.light_rb))];
         let spec = RenderPassSpec::new("light accumulation", &color, Some(read_only_depth(ctx)));

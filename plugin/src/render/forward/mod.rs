@@ -326,21 +326,16 @@ impl ForwardMode {
         }
         let color = [Some(stages::hdr_attachment(ctx, true))];
         let depth = Some(stages::depth_attachment(ctx, true));
-        pass::render(
-            ctx,
-            encoder,
-            RenderPassSpec::new("forward", &color, depth),
-            |pass, ctx| {
-                pass.set_bind_group(0, ctx.frame_group, &[]);
-                stages::bind_shadows(pass, ctx);
-                match &plain {
-                    Some((plain, _)) => {
-                        stages::draw_meshes(pass, ctx, plain, textured.as_ref().map(|t| &t.0))
-                    }
-                    None => 0,
+        let spec = RenderPassSpec::new("forward", &color, depth);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            stages::bind_frame(pass, ctx);
+            match &plain {
+                Some((plain, _)) => {
+                    stages::draw_meshes(pass, ctx, plain, textured.as_ref().map(|t| &t.0))
                 }
-            },
-        );
+                None => 0,
+            }
+        });
         crate::render::sky::record_sky(ctx, encoder);
         self.transparent.record(ctx, encoder);
     }

@@ -454,19 +454,10 @@ impl ForwardMultiPassMode {
             let Some(acc) = acc else {
                 return Some(hdr[clear as usize].clone());
             };
-            Some(wgpu::RenderPassColorAttachment {
-                view: &acc.layers[i],
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: if clear {
-                        wgpu::LoadOp::Clear(wgpu::Color::BLACK)
-                    } else {
-                        wgpu::LoadOp::Load
-                    },
-                    store: wgpu::StoreOp::Store,
-                },
-            })
+            Some(pass::color(
+                &acc.layers[i],
+                clear.then_some(wgpu::Color::BLACK),
+            ))
         };
 
         let group = &self.group;

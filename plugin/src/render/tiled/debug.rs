@@ -61,7 +61,14 @@ pub fn debug_read_tile_lists(
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("tile lists readback"),
     });
-    cull.record_outside_frame(device, queue, view, lights, &targets.depth, &mut encoder);
+    let source = super::forward::CullSource {
+        device,
+        queue,
+        view,
+        lights,
+        depth: &targets.depth,
+    };
+    cull.record_outside_frame(source, &mut encoder);
     let (lists, _) = cull.lists().ok_or("no lists")?;
     let map = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
     let staging = |src: &wgpu::Buffer, encoder: &mut wgpu::CommandEncoder| {

@@ -519,8 +519,7 @@ impl TiledDeferredMode {
         let depth = Some(stages::depth_attachment(ctx, true));
         let spec = RenderPassSpec::new("tiled g-buffer", &color, depth);
         pass::render(ctx, encoder, spec, |pass, ctx| {
-            pass.set_bind_group(0, ctx.frame_group, &[]);
-            stages::bind_shadows(pass, ctx);
+            stages::bind_frame(pass, ctx);
             stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
         });
 

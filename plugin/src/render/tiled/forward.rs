@@ -143,16 +143,14 @@ impl ListCull {
         encoder: &mut wgpu::CommandEncoder,
         name: &'static str,
     ) {
-        let depth = stages::depth_texture(ctx);
-        let lights = &ctx.prepared.lights;
-        let (pipeline, inputs) = self.begin(
-            ctx.device,
-            ctx.queue,
-            ctx.input.view,
-            lights,
-            depth,
-            encoder,
-        );
+        let source = CullSource {
+            device: ctx.device,
+            queue: ctx.queue,
+            view: ctx.input.view,
+            lights: &ctx.prepared.lights,
+            depth: stages::depth_texture(ctx),
+        };
+        let (pipeline, inputs) = self.begin(source, encoder);
         pass::compute(ctx, encoder, name, |pass, _| {
             self.dispatch(pass, &pipeline, &inputs)
         });
@@ -160,17 +158,10 @@ impl ListCull {
     }
 
     /// [`ListCull::record`] outside a frame (the tile-list readback): untimed, not counted.
-    pub fn record_outside_frame(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        view: &ExtractedView,
-        lights: &[GpuLight],
-        depth: &wgpu::Texture,
-        encoder: &mut wgpu::CommandEncoder,
-    ) {
-        let (pipeline, inputs) = self.begin(device, queue, view, lights, depth, encoder);
-        let mut pass = pass::begin_compute(encoder, pass::Labels::for_device(device), "tile cull");
+    pub fn record_outside_frame(&mut self, source: CullSource, encoder: &mut wgpu::CommandEncoder) {
+        let labels = pass::Labels::for_device(source.device);
+        let (pipeline, inputs) = self.begin(source, encoder);
+        let mut pass = pass::begin_compute(encoder, labels, "tile cull");
         self.dispatch(&mut pass, &pipeline, &inputs);
         drop(pass);
         self.culler.overflow.end(encoder);
@@ -179,20 +170,16 @@ impl ListCull {
     /// Before the pass: the overflow counter cleared, the inputs, lists and pipeline.
     fn begin(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        view: &ExtractedView,
-        lights: &[GpuLight],
-        depth: &wgpu::Texture,
+        s: CullSource,
         encoder: &mut wgpu::CommandEncoder,
     ) -> (wgpu::ComputePipeline, wgpu::BindGroup) {
-        self.culler.overflow.begin(device, encoder);
+        self.culler.overflow.begin(s.device, encoder);
         let inputs = self
             .culler
-            .prepare(device, queue, view, lights, depth)
+            .prepare(s.device, s.queue, s.view, s.lights, s.depth)
             .clone();
-        self.ensure_lists(device);
-        (self.pipeline(device, depth.sample_count()), inputs)
+        self.ensure_lists(s.device);
+        (self.pipeline(s.device, s.depth.sample_count()), inputs)
     }
 
     fn dispatch(
@@ -207,6 +194,16 @@ impl ListCull {
         pass.set_bind_group(2, write, &[]);
         pass.dispatch_workgroups(self.culler.tiles.0, self.culler.tiles.1, 1);
     }
+}
+
+/// What a tile cull reads: the device and queue, the view, its packed lights and the depth
+/// buffer (single- or multisampled).
+pub struct CullSource<'s> {
+    pub device: &'s wgpu::Device,
+    pub queue: &'s wgpu::Queue,
+    pub view: &'s ExtractedView,
+    pub lights: &'s [GpuLight],
+    pub depth: &'s wgpu::Texture,
 }
 
 /// The transparent pass of both tiled modes: a second tile cull whose tile ranges start at the
@@ -372,8 +369,7 @@ impl TiledForwardMode {
         let (_, lists_group) = self.cull.lists().expect("the cull pass made the lists");
         let spec = RenderPassSpec::new("tiled forward", &color, depth);
         pass::render(ctx, encoder, spec, |pass, ctx| {
-            pass.set_bind_group(0, ctx.frame_group, &[]);
-            stages::bind_shadows(pass, ctx);
+            stages::bind_frame(pass, ctx);
             pass.set_bind_group(2, lists_group, &[]);
             stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
         });

@@ -5,7 +5,7 @@
 //! bindings: it drops unused globals), and prints the per-variant times. A standalone crate
 //! (its own `[workspace]`), so naga_oil never enters Antumbra's build.
 //!
-//! `cargo run --manifest-path bench/naga-oil/Cargo.toml` from the repository root.
+//! `cargo run --manifest-path example_game/tools/naga-oil-bench/Cargo.toml` from the repository root.
 
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;

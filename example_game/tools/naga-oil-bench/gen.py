@@ -1,5 +1,5 @@
 import re, os, sys
-R = os.path.join(os.path.dirname(os.path.abspath(__file__)), '../../plugin/src/render/') + '/'
+R = os.path.join(os.path.dirname(os.path.abspath(__file__)), '../../../plugin/src/render/') + '/'
 def lines(path, a=None, b=None):
     L = open(R + path).read().split('\n')
     return L[(a or 1) - 1:(b or len(L))]

@@ -421,12 +421,19 @@ fn static_scene_renders_no_views_and_moving_a_caster_only_its_views() {
     world.get_mut::<Transform>(sphere).unwrap().translation = Vec3::new(0.3, 1.5, 0.0);
     let moved = frame(&mut r, &mut world, &mut schedule);
     let shadows = world.resource::<FrameShadows>();
-    let dirty = shadows.lights[0].views.iter().filter(|v| v.dirty).count() as u32;
+    let changed: Vec<_> = shadows.lights[0]
+        .views
+        .iter()
+        .filter(|v| v.changed)
+        .map(|v| v.key)
+        .collect();
     // The views that saw the sphere before the move or see it now.
     let seeing = (views_seeing(&world, sphere) | seeing_before).count_ones();
     let rendered = world.resource::<FrameStats>().shadow_views_rendered;
     println!("moved sphere: {rendered} of 6 views re-rendered ({seeing} see it)");
-    assert_eq!(rendered, dirty, "the GPU renders exactly the dirty views");
+    let mut tiles = r.shadow_tiles_rendered().to_vec();
+    tiles.sort();
+    assert_eq!(tiles, changed, "the GPU renders exactly the changed views");
     assert!((1..6).contains(&rendered), "{rendered}");
     assert_eq!(
         rendered, seeing,

@@ -13,7 +13,7 @@ pub struct FrameStats {
     pub lights_culled: u32,
     pub lights_invalid: u32,
     /// Views (cameras) rendered this frame. With several, `draw_calls`, `passes`,
-    /// `light_list_overflow` and `shadow_views_rendered` are sums over the views; `mode`,
+    /// `light_list_overflow`, `shadow_views_rendered` and `shadow_views_deferred` are sums over the views; `mode`,
     /// `pipeline_key`, `msaa_samples` and `gpu_ms` are the first view's.
     pub views: u32,
     pub draw_calls: u32,
@@ -42,6 +42,8 @@ pub struct FrameStats {
     pub shadow_views_total: u32,
     /// Shadow views the GPU rendered this frame (0 for a static scene after frame 1).
     pub shadow_views_rendered: u32,
+    /// Stale shadow views the renderer's update budget left for a later frame.
+    pub shadow_views_deferred: u32,
     /// Shadow views given less than their desired resolution by atlas overflow.
     pub shadow_views_lowered: u32,
     /// Shadow views dropped by atlas overflow (their lights draw unshadowed).

@@ -308,7 +308,7 @@ fn sub_texel_camera_steps_keep_the_cascade_map() {
         world.get_mut::<Transform>(camera).unwrap().translation.x += 0.1 * texel;
         frame(&mut r, &mut world, &mut schedule);
         let views = &world.resource::<FrameShadows>().lights[0].views;
-        rerendered += u32::from(views[0].dirty);
+        rerendered += u32::from(r.shadow_tiles_rendered().contains(&views[0].key));
     }
     println!("10 steps of 0.1 texel ({texel:.4} m): cascade 0 re-rendered {rerendered} times");
     assert!(rerendered <= 2, "{rerendered}");

@@ -5,7 +5,7 @@
 //! unit cube [−½, ½]³; probes sit on a `resolution` grid from corner to corner) and their
 //! baked [`VolumeProbes`] (loaded from the file format in [`file`](mod@file), or baked by
 //! `reference::bake` with the `reference` feature); produces the
-//! frame's volume list ([`FrameVolumes`], GPU structs [`GpuIrradianceVolume`]) and
+//! frame's volume list ([`FrameVolumes`]; the renderer packs it, `render::shaping::gpu`) and
 //! [`volume_irradiance`], the one function the GPU (`render/shaping/shaping.inc.wgsl`) and
 //! the CPU reference evaluate.
 //!
@@ -29,7 +29,6 @@ pub mod file;
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, UVec3, Vec3};
 
 use crate::environment::Sh9;
@@ -158,22 +157,6 @@ impl FrameVolumes {
             .sum()
     }
 
-    pub fn to_gpu(&self) -> GpuIrradianceVolumes {
-        let mut g = GpuIrradianceVolumes {
-            count: [self.volumes.len() as u32, 0, 0, 0],
-            ..Default::default()
-        };
-        for (i, v) in self.volumes.iter().enumerate() {
-            let r = v.probes.resolution;
-            g.volumes[i] = GpuIrradianceVolume {
-                local_from_world: v.local_from_world.to_cols_array_2d(),
-                resolution: [r.x, r.y, r.z, v.first_probe],
-                params: [v.normal_offset_m, 0.0, 0.0, 0.0],
-            };
-        }
-        g
-    }
-
     /// Probe texels: `PROBES_PER_ROW × 9` wide, rgb + unused w, coefficient c of probe i at
     /// (i mod PROBES_PER_ROW)·9 + c, row i / PROBES_PER_ROW.
     pub fn texels(&self) -> (u32, u32, Vec<[f32; 4]>) {
@@ -233,27 +216,6 @@ pub fn volume_irradiance(v: &FrameVolume, p: Vec3, n: Vec3) -> Option<Vec3> {
         weight += w;
     }
     Some((sum / weight.max(1e-12)).max(Vec3::ZERO))
-}
-
-/// The frame's volumes as the shader sees them (uniform, 16 + 8 × 96 bytes).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuIrradianceVolumes {
-    /// x: number of volumes.
-    pub count: [u32; 4],
-    pub volumes: [GpuIrradianceVolume; MAX_VOLUMES],
-}
-
-/// One volume (96 bytes).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuIrradianceVolume {
-    /// World → the unit cube [−½, ½]³.
-    pub local_from_world: [[f32; 4]; 4],
-    /// Probes per axis, then the first probe index.
-    pub resolution: [u32; 4],
-    /// x: normal offset, metres.
-    pub params: [f32; 4],
 }
 
 #[cfg(test)]

@@ -14,7 +14,6 @@ pub mod environment_light;
 mod extracted;
 pub mod shaping;
 mod shaping_frame;
-mod shaping_gpu;
 mod shaping_tiled;
 
 pub use bounds::spot_bounding_sphere;

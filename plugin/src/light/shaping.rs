@@ -4,7 +4,8 @@
 //!
 //! Consumes `IesProfile`s and cookie images (PNG, sRGB → linear; EXR, linear); produces
 //! `LightProfile` / `Cookie` components whose tables are computed once, and the per-frame
-//! atlases ([`IesAtlas`], [`CookieArray`]) and per-light records ([`GpuLightShaping`]).
+//! atlases ([`IesAtlas`], [`CookieArray`]) and per-light [`LightShape`]s (packed for the GPU by
+//! `render::shaping::gpu`).
 //!
 //! **IES table**: each profile is resampled (with the profile's own bilinear interpolation and
 //! symmetry unfolding, `IesProfile::bake_table`) onto a regular grid of [`IES_THETA_SAMPLES`]
@@ -42,7 +43,6 @@ use crate::environment::cube::CubeFace;
 use crate::photometry::IesProfile;
 use crate::transform::GlobalTransform;
 
-pub use super::shaping_gpu::*;
 pub use super::shaping_tiled::*;
 
 /// θ samples per IES row (columns of the atlas).
@@ -515,26 +515,6 @@ pub struct LightShape {
 }
 
 impl LightShape {
-    pub fn to_gpu(&self) -> GpuLightShaping {
-        let (cookie_kind, cookie_layer) = match self.cookie {
-            None => (COOKIE_NONE, 0),
-            Some((CookieKind::Projected, l)) => (COOKIE_PROJECTED, l),
-            Some((CookieKind::Cube, l)) => (COOKIE_CUBE, l),
-            Some((CookieKind::Tiled, l)) => (COOKIE_TILED, l),
-        };
-        let (ies_first_row, ies_rows) = self.ies.unwrap_or((0, 0));
-        GpuLightShaping {
-            light_from_world: self.light_from_world.to_cols_array_2d(),
-            clip_from_world: self.clip_from_world.to_cols_array_2d(),
-            cookie_kind,
-            cookie_layer,
-            cookie_texel_at_1m: self.cookie_texel_at_1m,
-            ies_first_row,
-            ies_rows,
-            _pad: [0; 3],
-        }
-    }
-
     /// The RGB factor on the light's intensity at world point p (the GPU's
     /// `light_shaping_factor`). `pixel_m`: the pixel's world footprint at p.
     pub fn factor(&self, atlas: &IesAtlas, cookies: &CookieArray, p: Vec3, pixel_m: f32) -> Vec3 {

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
-use super::environment_light::{EnvironmentDiffuse, EnvironmentLight};
+use super::environment_light::EnvironmentLight;
 use super::shaping::*;
 use crate::transform::GlobalTransform;
 
@@ -19,29 +19,6 @@ use crate::transform::GlobalTransform;
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameEnvironment {
     pub light: EnvironmentLight,
-}
-
-impl FrameEnvironment {
-    pub fn to_gpu(&self) -> GpuEnvironment {
-        let s = self.light.intensity_scale.max(0.0);
-        let d = &self.light.data;
-        let mut sh = [[0.0; 4]; 9];
-        for (i, c) in d.sh.coeffs.iter().enumerate() {
-            sh[i] = (*c * s).extend(0.0).to_array();
-        }
-        GpuEnvironment {
-            sh,
-            ambient_irradiance: (d.ambient_irradiance * s).extend(0.0).to_array(),
-            mode: match self.light.diffuse {
-                EnvironmentDiffuse::Sh9 => ENV_MODE_SH9,
-                EnvironmentDiffuse::IrradianceMap => ENV_MODE_MAP,
-                EnvironmentDiffuse::Ambient => ENV_MODE_AMBIENT,
-            },
-            map_width: d.irradiance_map.width(),
-            map_height: d.irradiance_map.height(),
-            map_scale: s,
-        }
-    }
 }
 
 /// The shaping data of one frame (part of `FrameLights`).
@@ -57,9 +34,6 @@ pub struct FrameShaping {
 }
 
 impl FrameShaping {
-    pub fn records(&self) -> Vec<GpuLightShaping> {
-        self.shapes.iter().map(LightShape::to_gpu).collect()
-    }
     pub fn has_cookie(&self, kind: CookieKind) -> bool {
         self.shapes
             .iter()

@@ -36,7 +36,7 @@ pub struct GpuLight {
     pub radius: f32,
     pub flags: u32,
     /// Index of the light's `GpuLightShaping` record when `flags` has `LIGHT_FLAG_SHAPED`
-    /// (light/shaping_gpu.rs), else 0.
+    /// (render/shaping/gpu.rs), else 0.
     pub shaping: u32,
 }
 

@@ -111,6 +111,8 @@ pub struct RenderReport {
     pub light_list_overflow: u32,
     /// Shadow views rendered into the atlas this frame (the rest were cached).
     pub shadow_views_rendered: u32,
+    /// Stale shadow views the update budget left for a later frame.
+    pub shadow_views_deferred: u32,
     /// MSAA samples the frame was drawn with (1 where the mode cannot, see `set_msaa`).
     pub msaa_samples: u32,
     /// Pipelines drawn this frame as a stand-in while the exact one compiles (a superset
@@ -527,6 +529,9 @@ impl Renderer {
             };
             // Prepare (mode light lists, shadow data and plan), then record.
             self.modes.prepare(mode, &ctx);
+            if first {
+                self.shadow.begin_frame();
+            }
             if let Some(plan) = self.shadow.prepare(&ctx) {
                 self.shadow.record(&mut ctx, &mut encoder, plan);
                 ctx.shadow = self.shadow.bindings();

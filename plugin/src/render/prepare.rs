@@ -16,13 +16,15 @@ use glam::{DVec3, Mat4, Vec3};
 
 use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
-use crate::irradiance::{FrameVolumes, GpuIrradianceVolumes};
-use crate::light::shaping::{GpuLightShaping, LIGHT_FLAG_SHAPED};
+use crate::irradiance::FrameVolumes;
 use crate::light::{ExtractedLight, ExtractedLightKind, FrameShaping};
 use crate::render::FrameInput;
 use crate::render::gpu_types::{
     GpuDraw, GpuLight, LIGHT_DIRECTIONAL, LIGHT_FLAG_SPOT_HARD, LIGHT_FLAG_UNBOUNDED, LIGHT_POINT,
     LIGHT_SPOT,
+};
+use crate::render::shaping::gpu::{
+    GpuIrradianceVolumes, GpuLightShaping, LIGHT_FLAG_SHAPED, pack_shape, pack_volume_records,
 };
 use crate::render::upload::{rebase_from_world, render_origin};
 
@@ -120,7 +122,7 @@ pub fn pack_draw(gpu: &GpuDraw, origin: DVec3) -> GpuDraw {
 pub fn pack_shaping_into(s: &FrameShaping, origin: DVec3, out: &mut Vec<GpuLightShaping>) {
     out.clear();
     out.extend(s.shapes.iter().map(|shape| {
-        let mut g = shape.to_gpu();
+        let mut g = pack_shape(shape);
         if origin != DVec3::ZERO {
             g.light_from_world = rebase_matrix(&shape.light_from_world, origin).to_cols_array_2d();
             g.clip_from_world = rebase_matrix(&shape.clip_from_world, origin).to_cols_array_2d();
@@ -131,7 +133,7 @@ pub fn pack_shaping_into(s: &FrameShaping, origin: DVec3, out: &mut Vec<GpuLight
 
 /// The irradiance volumes' record with their `local_from_world` rebased.
 pub fn pack_volumes(v: &FrameVolumes, origin: DVec3) -> GpuIrradianceVolumes {
-    let mut g = v.to_gpu();
+    let mut g = pack_volume_records(v);
     if origin != DVec3::ZERO {
         for (out, volume) in g.volumes.iter_mut().zip(&v.volumes) {
             out.local_from_world =

@@ -120,6 +120,12 @@ impl Renderer {
         self.shadow.invalidate();
     }
 
+    /// The shadow views (tile keys) the last frame rendered into the atlas, over its views
+    /// (tests, benchmarks).
+    pub fn shadow_tiles_rendered(&self) -> &[crate::shadow::TileKey] {
+        self.shadow.rendered()
+    }
+
     /// The shadow atlas texture, once a frame had shadows (tests, debug views).
     pub fn shadow_atlas(&self) -> Option<&wgpu::Texture> {
         self.shadow.atlas()

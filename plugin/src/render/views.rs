@@ -191,7 +191,7 @@ impl Renderer {
             };
             drawn.push(id);
             let own_shadows = (views.len() > 1)
-                .then(|| shadows.map(|s| s.for_camera(view.entity, order == ViewOrder::First)))
+                .then(|| shadows.map(|s| s.for_camera(view.entity)))
                 .flatten();
             let input = FrameInput {
                 view,
@@ -262,6 +262,7 @@ impl Renderer {
         stats.light_list_overflow = report.light_list_overflow;
         stats.shadow_views_total = shadow_counts.views_total;
         stats.shadow_views_rendered = report.shadow_views_rendered;
+        stats.shadow_views_deferred = report.shadow_views_deferred;
         stats.msaa_samples = report.msaa_samples;
         stats.fallback_pipelines = report.fallback_pipelines;
         stats.fallback_frames += u64::from(report.fallback_pipelines > 0);
@@ -306,6 +307,7 @@ fn merge(total: &mut RenderReport, one: RenderReport) {
     total.passes += one.passes;
     total.light_list_overflow += one.light_list_overflow;
     total.shadow_views_rendered += one.shadow_views_rendered;
+    total.shadow_views_deferred += one.shadow_views_deferred;
     total.fallback_pipelines += one.fallback_pipelines;
     total.lights_uploaded |= one.lights_uploaded;
 }

@@ -4,13 +4,13 @@
 //! Consumes `ShadowSettings` on lights, `NotShadowCaster` / `NotShadowReceiver` on drawables,
 //! `FrameLights`, `FrameDraws`, `ExtractedView`, `MeshStore` and the [`ShadowConfig`] resource;
 //! produces the [`FrameShadows`] resource: per shadowed light its technique and bias and its
-//! views (matrices, atlas rect in texels and UV, caster list, `dirty` flag), per draw whether it
-//! receives shadows, and the counts a HUD or `FrameStats` reports.
+//! views (matrices, atlas rect in texels and UV, caster list, `changed` flag), per draw whether
+//! it receives shadows, the caching settings and the counts a HUD or `FrameStats` reports.
 //!
 //! ```text
 //! FrameLights + ShadowSettings ─▶ importance ─▶ atlas::allocate (keeps last frame's rects)
-//!   ─▶ cascades / spot / cube views ─▶ caster culling per view ─▶ dirty (change detection,
-//!   update budget) ─▶ FrameShadows
+//!   ─▶ cascades / spot / cube views ─▶ caster culling per view ─▶ changed (change detection)
+//!   ─▶ FrameShadows ─▶ (renderer) render::shadow::schedule: which tiles are re-rendered
 //! ```
 //!
 //! Registration: [`init_shadow_resources`] and [`add_shadow_systems`] after `crate::add_plugin`.
@@ -19,15 +19,18 @@
 //! can run" still holds.
 //!
 //! ## Static caching and the update budget
-//! A view must be re-rendered (`dirty`) when its tile has no valid content — new view, moved or
-//! resized rect, changed technique, caching off — or when its content is stale: the light (its
-//! settings, light component or transform) changed, its matrix changed (cascades follow the
-//! camera), its caster set changed, or a caster inside it (now or when last rendered) changed
-//! its `GlobalTransform`, `Mesh3d` or `Material`, or was removed. Views without valid content
-//! are always rendered; stale views are rendered while `ShadowConfig::update_budget` (counting
-//! the former) allows, longest-waiting first, then most important. A deferred view keeps the
-//! matrices it was last rendered with, so it is sampled consistently — an outdated shadow, not a
-//! misplaced one — and stays dirty-pending until rendered.
+//! This module only extracts what the ECS knows: `ShadowView::changed` (the light — its
+//! settings, light component or transform — changed, its caster set changed, or a caster inside
+//! it, now or last frame, changed its `GlobalTransform`, `Mesh3d` or `Material`, or was removed;
+//! see `changes`), each light's importance and `ShadowConfig`'s `update_budget` and
+//! `static_caching` (copied into [`FrameShadows`]). The one owner of the atlas cache is the
+//! renderer's prepare step (`render::shadow::schedule`): a view is re-rendered when its tile
+//! has no valid content — new view, moved or resized rect, changed technique, caching off, or
+//! GPU facts such as a new atlas, another world or a moved render origin — and always then;
+//! stale views (`changed`, a changed matrix, or deferred before) are rendered while the budget
+//! (counting the former) allows, longest-waiting first, then most important. A deferred view is
+//! sampled with the matrices it was last rendered with — an outdated shadow, not a misplaced
+//! one — and stays pending until rendered.
 //!
 //! Sampling a view: `uv = uv_rect.xy + (ndc.xy · (0.5, −0.5) + 0.5) · uv_rect.zw` (texture v
 //! grows downward), depth compared `GreaterEqual`, reverse-Z (see `views` for the depth
@@ -36,11 +39,11 @@
 pub mod atlas;
 mod bounds;
 pub mod cascades;
+mod changes;
 mod components;
 mod frustum;
 pub mod importance;
 mod reach;
-mod refresh;
 mod systems;
 pub mod views;
 
@@ -122,8 +125,10 @@ pub struct ShadowView {
     pub camera: Option<Entity>,
     /// Indices into `FrameDraws::items` of the casters whose world AABB meets this view.
     pub casters: Vec<u32>,
-    /// Render this view this frame (otherwise its tile still holds valid content).
-    pub dirty: bool,
+    /// Its light, its caster set or a caster in it (now or last frame) changed since last
+    /// frame (a new view counts as changed). The renderer's atlas cache reads it; whether the
+    /// view is rendered is the renderer's decision (`render::shadow::schedule`).
+    pub changed: bool,
 }
 
 /// A light that casts shadows this frame.
@@ -136,6 +141,9 @@ pub struct ShadowedLight {
     /// As the renderer must apply it (EVSM exponents clamped to the moment format).
     pub technique: ShadowTechnique,
     pub bias: ShadowBias,
+    /// `importance::light_importance` (the renderer's update budget renders the more
+    /// important of equally-waiting stale views first).
+    pub importance: f32,
     /// Spot: 1; point: 6 cube faces (`views::CUBE_FACES` order); directional: the cascades.
     /// Empty for screen-mask lights.
     pub views: Vec<ShadowView>,
@@ -163,10 +171,6 @@ pub fn assign_mask_layers(lights: &mut [ShadowedLight]) -> u32 {
 pub struct ShadowCounts {
     pub lights: u32,
     pub views_total: u32,
-    /// Views marked dirty (to render this frame).
-    pub views_rendered: u32,
-    /// Stale views left cached by the update budget.
-    pub views_deferred: u32,
     /// Views given less than their desired size by atlas overflow.
     pub views_lowered: u32,
     /// Views (and lights) dropped by atlas overflow.
@@ -195,6 +199,34 @@ pub struct FrameShadows {
     pub lowered: Vec<Lowered>,
     pub dropped: Vec<TileKey>,
     pub counts: ShadowCounts,
+    /// The caching settings of `ShadowConfig`, for the renderer's atlas cache.
+    pub caching: ShadowCaching,
+}
+
+/// `ShadowConfig`'s caching settings as the renderer's atlas cache applies them
+/// (`render::shadow::schedule`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowCaching {
+    /// `ShadowConfig::update_budget`.
+    pub update_budget: u32,
+    /// `ShadowConfig::static_caching`.
+    pub static_caching: bool,
+}
+
+impl Default for ShadowCaching {
+    fn default() -> Self {
+        ShadowConfig::default().caching()
+    }
+}
+
+impl ShadowConfig {
+    /// The settings the renderer's atlas cache reads.
+    pub fn caching(&self) -> ShadowCaching {
+        ShadowCaching {
+            update_budget: self.update_budget,
+            static_caching: self.static_caching,
+        }
+    }
 }
 
 impl FrameShadows {
@@ -208,18 +240,12 @@ impl FrameShadows {
     }
 
     /// The shadows one view samples and renders: directional lights keep only the cascades
-    /// fitted to `camera`; spot and point views are shared by every view, so a view after the
-    /// frame's first (`first == false`) does not mark them dirty again (they are rendered
-    /// once per frame, by the first view).
-    pub fn for_camera(&self, camera: Entity, first: bool) -> FrameShadows {
+    /// fitted to `camera`; spot and point views are shared by every view (the renderer's atlas
+    /// cache renders them once per frame, for the first view that has them).
+    pub fn for_camera(&self, camera: Entity) -> FrameShadows {
         let mut out = self.clone();
         for light in &mut out.lights {
             light.views.retain(|v| v.camera.is_none_or(|c| c == camera));
-            if !first {
-                for v in light.views.iter_mut().filter(|v| v.camera.is_none()) {
-                    v.dirty = false;
-                }
-            }
         }
         out
     }
@@ -238,7 +264,8 @@ pub struct ShadowCache {
     pub(crate) layout: AtlasLayout,
     /// Last frame's `FrameShadows::atlas_extent` (it shrinks with hysteresis).
     pub(crate) extent: [u32; 2],
-    pub(crate) views: HashMap<TileKey, CachedView>,
+    /// Each view's caster entities last frame (`changes`).
+    pub(crate) casters: HashMap<TileKey, Vec<Entity>>,
     pub(crate) mesh_aabbs: HashMap<MeshId, (Vec3, Vec3)>,
     pub(crate) mesh_store: u64,
 }
@@ -248,16 +275,6 @@ impl ShadowCache {
     pub fn tiles_allocated(&self) -> usize {
         self.layout.rects.len()
     }
-}
-
-/// A view as last rendered.
-#[derive(Debug, Clone)]
-pub(crate) struct CachedView {
-    pub rendered: ShadowView,
-    pub casters: Vec<Entity>,
-    pub technique: ShadowTechnique,
-    /// Frames this view has been stale but deferred by the budget.
-    pub pending: u32,
 }
 
 /// Inserts `ShadowConfig` (unless the game already did), `FrameShadows` and `ShadowCache`.

@@ -4,8 +4,9 @@
 //! direction, range and cone angle), `ShadowSettings` on those lights, `FrameDraws` + `MeshStore`
 //! (caster bounds), the shadow markers, `ExtractedViews`, `ShadowConfig`, and ECS change
 //! detection on lights and drawables; produces `FrameShadows` and updates `ShadowCache` (last
-//! frame's atlas layout and each view as last rendered). See the module docs of `shadow` for
-//! the dirty / budget rules; the steps are in the function body.
+//! frame's atlas layout and each view's casters). See the module docs of `shadow` for what
+//! `changed` means (the renderer decides what is re-rendered); the steps are in the function
+//! body.
 //!
 //! Several views: a spot or point light's views do not depend on the camera and are made once
 //! (shared by every view; importance is the largest any view gives); a directional light gets
@@ -21,9 +22,9 @@ use glam::{DMat4, Vec3};
 use super::atlas::{self, TileRequest};
 use super::bounds::{DrawBounds, collect_draw_bounds};
 use super::cascades::{CascadeCamera, compute_cascades, fit_split_range};
+use super::changes::{Changes, remember_casters, view_changed};
 use super::importance::{LightExtent, desired_tile_size, light_importance};
 use super::reach::{shadow_reaches_a_receiver, visible_receiver_depths};
-use super::refresh::{Built, Changes, refresh_views, view_state};
 use super::views::{DepthBoxes, Frustum, point_views, spot_view};
 use super::*;
 use crate::camera::ExtractedView;
@@ -122,12 +123,13 @@ pub fn prepare_shadow_views(
     } = collect_draw_bounds(cache, &meshes, &draws, &markers.0, &markers.1);
     let atlas_config = config.atlas.normalized();
     if views.views.is_empty() {
-        cache.views.clear();
+        cache.casters.clear();
         frame.set_if_neq(FrameShadows {
             atlas_size: atlas_config.size,
             atlas_extent: cache.extent,
             light_shadow: vec![None; frame_lights.lights.len()],
             receives_shadow,
+            caching: config.caching(),
             ..Default::default()
         });
         return;
@@ -170,7 +172,7 @@ pub fn prepare_shadow_views(
         .collect();
     let mut lights_out: Vec<ShadowedLight> = Vec::new();
     let mut light_shadow = vec![None; frame_lights.lights.len()];
-    let mut built: Vec<Built> = Vec::new();
+    let mut built: Vec<(TileKey, Vec<Entity>)> = Vec::new();
     let inputs = ViewInputs {
         draws: &draws,
         bounds: &bounds,
@@ -184,7 +186,6 @@ pub fn prepare_shadow_views(
     };
     for c in &candidates {
         let changes = Changes {
-            static_caching: config.static_caching,
             light_changed: changed_lights.contains(&c.entity),
             drawables: &changed,
         };
@@ -203,6 +204,7 @@ pub fn prepare_shadow_views(
                 kind: c.kind,
                 technique: c.settings.technique,
                 bias: c.settings.bias,
+                importance: c.importance,
                 views: Vec::new(),
                 mask_layer: None,
             });
@@ -224,14 +226,11 @@ pub fn prepare_shadow_views(
             _ => light.radius_m,
         };
         let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
-        let mut on_built = |key, fresh: &ShadowView, casters: Vec<Entity>| {
-            let state = view_state(cache.views.get(&key), fresh, &casters, technique, &changes);
-            built.push(Built {
-                key,
-                casters,
-                state,
-                importance: c.importance,
-            });
+        let mut on_built = |key, casters: Vec<Entity>| {
+            let last = cache.casters.get(&key).map(Vec::as_slice);
+            let changed = view_changed(last, &casters, &changes);
+            built.push((key, casters));
+            changed
         };
         let views = if c.kind == ShadowLightKind::Directional {
             // `c.views` = cascades × cameras, in camera order.
@@ -266,21 +265,21 @@ pub fn prepare_shadow_views(
             kind: c.kind,
             technique,
             bias: c.settings.bias.for_technique(&technique),
+            importance: c.importance,
             views,
             mask_layer: None,
         });
     }
     assign_mask_layers(&mut lights_out);
 
-    // 5. The update budget and the cache (`refresh`).
-    let refreshed = refresh_views(&built, &mut lights_out, cache, config.update_budget);
+    // 5. This frame's casters, for next frame's `changed` (`changes`).
+    let views_total = built.len() as u32;
+    remember_casters(&mut cache.casters, built);
 
     let dropped_lights: HashSet<Entity> = alloc.dropped.iter().map(|k| k.light).collect();
     let counts = ShadowCounts {
         lights: lights_out.len() as u32,
-        views_total: refreshed.present as u32,
-        views_rendered: refreshed.rendered,
-        views_deferred: refreshed.deferred,
+        views_total,
         views_lowered: alloc.lowered.len() as u32,
         views_dropped: alloc.dropped.len() as u32,
         lights_dropped: dropped_lights.len() as u32,
@@ -296,6 +295,7 @@ pub fn prepare_shadow_views(
         lowered: alloc.lowered,
         dropped: alloc.dropped,
         counts,
+        caching: config.caching(),
     });
     stats.record_cpu("prepare_shadow_views", start.elapsed());
 }
@@ -394,15 +394,15 @@ struct ViewInputs<'a> {
 }
 
 /// Step 4 for one light: its views on the granted `tiles` (keys and rects), each with the
-/// casters that can shadow a receiver inside it; `built` sees each view and its caster
-/// entities as it is made (the caller decides its render state).
+/// casters that can shadow a receiver inside it; `built` gets each view's key and caster
+/// entities as it is made and answers its `changed` flag.
 fn light_views(
     c: &Candidate,
     light: &ExtractedLight,
     technique: ShadowTechnique,
     tiles: (Vec<TileKey>, Vec<AtlasRect>),
     inputs: &ViewInputs,
-    mut built: impl FnMut(TileKey, &ShadowView, Vec<Entity>),
+    mut built: impl FnMut(TileKey, Vec<Entity>) -> bool,
 ) -> Vec<ShadowView> {
     let (keys, rects) = tiles;
     let (bounds, draws) = (inputs.bounds, inputs.draws);
@@ -457,7 +457,8 @@ fn light_views(
             .iter()
             .map(|&i| draws.items[i as usize].entity)
             .collect();
-        let fresh = ShadowView {
+        let changed = built(key, entities);
+        views_out.push(ShadowView {
             key,
             clip_from_world: g.clip_from_world.as_mat4(),
             light_from_world: g.light_from_world.as_mat4(),
@@ -475,10 +476,8 @@ fn light_views(
             cascade: g.cascade,
             camera: inputs.camera,
             casters,
-            dirty: true,
-        };
-        built(key, &fresh, entities);
-        views_out.push(fresh);
+            changed,
+        });
     }
     views_out
 }

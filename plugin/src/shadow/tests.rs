@@ -9,6 +9,7 @@ use super::views::{Frustum, world_aabb};
 use super::*;
 use crate::mesh::{MeshId, primitives};
 use crate::prelude::*;
+use crate::render::shadow::schedule::{CpuAtlas, Scheduled};
 
 fn setup() -> (World, Schedule, MeshId) {
     let mut world = World::new();
@@ -57,14 +58,15 @@ fn shadows(world: &World) -> &FrameShadows {
     world.resource::<FrameShadows>()
 }
 
-fn dirty_keys(world: &World) -> BTreeSet<TileKey> {
-    shadows(world)
-        .lights
-        .iter()
-        .flat_map(|l| &l.views)
-        .filter(|v| v.dirty)
-        .map(|v| v.key)
-        .collect()
+/// One frame: the ECS systems, then what a renderer's atlas cache renders of it (the keys
+/// and the plan; `CpuAtlas` stands in for the atlas).
+fn run(
+    world: &mut World,
+    schedule: &mut Schedule,
+    atlas: &mut CpuAtlas,
+) -> (BTreeSet<TileKey>, Scheduled) {
+    schedule.run(world);
+    atlas.frame(shadows(world))
 }
 
 /// A plane, three cubes, a spot, a point and a 4-cascade directional light.
@@ -92,19 +94,17 @@ fn static_scene(world: &mut World, cube: MeshId) {
 #[test]
 fn static_scene_renders_every_view_once_then_none() {
     let (mut world, mut schedule, cube) = setup();
+    let mut atlas = CpuAtlas::default();
     static_scene(&mut world, cube);
-    schedule.run(&mut world);
+    let (_, plan) = run(&mut world, &mut schedule, &mut atlas);
     let c = shadows(&world).counts;
     assert_eq!(c.lights, 3);
     assert_eq!(c.views_total, 1 + 6 + 4);
-    assert_eq!(c.views_rendered, c.views_total);
+    assert_eq!(plan.rendered, c.views_total);
     for _ in 0..3 {
-        schedule.run(&mut world);
+        let (_, plan) = run(&mut world, &mut schedule, &mut atlas);
         let c = shadows(&world).counts;
-        assert_eq!(
-            (c.views_total, c.views_rendered, c.views_deferred),
-            (11, 0, 0)
-        );
+        assert_eq!((c.views_total, plan.rendered, plan.deferred), (11, 0, 0));
     }
     // Every view has casters (the plane is under all of them) and lies inside the atlas.
     let s = shadows(&world);
@@ -123,6 +123,7 @@ fn static_scene_renders_every_view_once_then_none() {
 #[test]
 fn moving_one_caster_marks_only_the_views_that_see_it() {
     let (mut world, mut schedule, cube) = setup();
+    let mut atlas = CpuAtlas::default();
     let plane = world
         .resource_mut::<MeshStore>()
         .add(primitives::plane(4.0, 4.0));
@@ -143,15 +144,15 @@ fn moving_one_caster_marks_only_the_views_that_see_it() {
         ShadowSettings::default(),
         Transform::from_translation(Vec3::new(10.0, 2.0, 2.0)),
     ));
-    schedule.run(&mut world);
-    schedule.run(&mut world);
-    assert!(dirty_keys(&world).is_empty());
+    run(&mut world, &mut schedule, &mut atlas);
+    let (dirty, _) = run(&mut world, &mut schedule, &mut atlas);
+    assert!(dirty.is_empty());
     let before = shadows(&world).clone();
 
     let target = movers[2];
     let old = world.get::<GlobalTransform>(target).unwrap().0;
     world.get_mut::<Transform>(target).unwrap().translation.x += 0.25;
-    schedule.run(&mut world);
+    let (dirty, _) = run(&mut world, &mut schedule, &mut atlas);
     let new = world.get::<GlobalTransform>(target).unwrap().0;
 
     // Expected: every view whose frustum meets the cube's old or new bounds.
@@ -169,7 +170,7 @@ fn moving_one_caster_marks_only_the_views_that_see_it() {
         })
         .map(|v| v.key)
         .collect();
-    let dirty = dirty_keys(&world);
+
     assert_eq!(dirty, expected);
     assert!(
         !expected.is_empty() && expected.len() < before.counts.views_total as usize,
@@ -183,13 +184,13 @@ fn moving_one_caster_marks_only_the_views_that_see_it() {
         .filter(|l| !dirty.contains(&l.views[0].key))
         .count();
     assert_eq!(untouched, 2);
-    schedule.run(&mut world);
-    assert!(dirty_keys(&world).is_empty());
+    run(&mut world, &mut schedule, &mut atlas);
+    assert!(run(&mut world, &mut schedule, &mut atlas).0.is_empty());
 
     // Despawning a caster dirties the views that contained it, and only those.
     world.despawn(movers[0]);
-    schedule.run(&mut world);
-    let dirty = dirty_keys(&world);
+    let (dirty, _) = run(&mut world, &mut schedule, &mut atlas);
+
     assert_eq!(dirty.len(), 1, "{dirty:?}");
 }
 
@@ -228,6 +229,7 @@ fn directional_light_gets_count_cascades() {
 #[test]
 fn a_thousand_spots_overflow_the_atlas_gracefully() {
     let (mut world, mut schedule, cube) = setup();
+    let mut atlas = CpuAtlas::default();
     world.resource_mut::<ShadowConfig>().atlas = AtlasConfig {
         size: 1024,
         min_tile: 64,
@@ -239,7 +241,7 @@ fn a_thousand_spots_overflow_the_atlas_gracefully() {
         spot_at(&mut world, Vec3::new(x, 4.0, z));
     }
     for frame in 0..2 {
-        schedule.run(&mut world);
+        let (_, plan) = run(&mut world, &mut schedule, &mut atlas);
         let s = shadows(&world);
         let visible = world.resource::<FrameLights>().lights.len() as u32;
         let c = s.counts;
@@ -247,7 +249,7 @@ fn a_thousand_spots_overflow_the_atlas_gracefully() {
         assert_eq!(c.lights + c.lights_dropped, visible);
         assert_eq!(c.views_total, 256, "every 64² tile of the 1024² atlas used");
         assert!(c.views_lowered > 0 && c.views_dropped > 0, "{c:?}");
-        assert_eq!(c.views_rendered, if frame == 0 { 256 } else { 0 });
+        assert_eq!(plan.rendered, if frame == 0 { 256 } else { 0 });
         let rects: Vec<AtlasRect> = s.lights.iter().map(|l| l.views[0].rect).collect();
         for (i, a) in rects.iter().enumerate() {
             assert!(rects[i + 1..].iter().all(|b| !a.overlaps(b)));
@@ -292,24 +294,21 @@ fn markers_exclude_casters_and_receivers() {
     schedule.run(&mut world);
     let s = shadows(&world);
     assert_eq!(s.lights[0].views[0].casters.len(), 2);
-    assert!(s.lights[0].views[0].dirty);
+    assert!(s.lights[0].views[0].changed);
 }
 
 #[test]
 fn update_budget_defers_stale_views_on_their_old_matrices() {
     let (mut world, mut schedule, cube) = setup();
+    let mut atlas = CpuAtlas::default();
     world.resource_mut::<ShadowConfig>().update_budget = 2;
     let mover = spawn_cube(&mut world, cube, Vec3::new(0.0, 0.5, 0.0));
     let mut spots = Vec::new();
     for x in [-1.0, 0.0, 1.0, 2.0, -2.0] {
         spots.push(spot_at(&mut world, Vec3::new(x, 5.0, 0.0)));
     }
-    schedule.run(&mut world);
-    assert_eq!(
-        shadows(&world).counts.views_rendered,
-        5,
-        "tiles without content ignore the budget"
-    );
+    let (_, plan) = run(&mut world, &mut schedule, &mut atlas);
+    assert_eq!(plan.rendered, 5, "tiles without content ignore the budget");
     let before = shadows(&world).clone();
     // Move every light a little: all five views are stale.
     for &s in &spots {
@@ -318,24 +317,25 @@ fn update_budget_defers_stale_views_on_their_old_matrices() {
     let _ = mover;
     let mut total = 0;
     for frame in 0..3 {
-        schedule.run(&mut world);
+        let (rendered, plan) = run(&mut world, &mut schedule, &mut atlas);
         let s = shadows(&world);
-        assert_eq!(s.counts.views_rendered, 2.min(5 - total), "frame {frame}");
-        total += s.counts.views_rendered;
-        assert_eq!(s.counts.views_deferred, 5 - total);
+        assert_eq!(plan.rendered, 2.min(5 - total), "frame {frame}");
+        total += plan.rendered;
+        assert_eq!(plan.deferred, 5 - total);
         for (l, old) in s.lights.iter().zip(&before.lights) {
             let v = &l.views[0];
-            if frame == 0 && !v.dirty {
+            if frame == 0 && !rendered.contains(&v.key) {
                 assert_eq!(
-                    v.clip_from_world, old.views[0].clip_from_world,
+                    atlas.schedule.sampled(v).clip_from_world,
+                    old.views[0].clip_from_world,
                     "deferred keeps its content's matrix"
                 );
             }
         }
     }
     assert_eq!(total, 5);
-    schedule.run(&mut world);
-    assert_eq!(shadows(&world).counts.views_rendered, 0);
+    let (_, plan) = run(&mut world, &mut schedule, &mut atlas);
+    assert_eq!(plan.rendered, 0);
 }
 
 #[test]

@@ -17,7 +17,7 @@ use crate::render::gpu_types::{
     SHADOW_TECHNIQUE_MSM, SHADOW_TECHNIQUE_PCF, SHADOW_TECHNIQUE_PCSS, SHADOW_TECHNIQUE_VSM,
 };
 use crate::render::prepare::rebase_matrix;
-use crate::shadow::{FrameShadows, MomentFormat, ShadowLightKind, ShadowTechnique};
+use crate::shadow::{FrameShadows, MomentFormat, ShadowLightKind, ShadowTechnique, ShadowView};
 
 /// Minimum variance of the VSM Chebyshev bound, in linear depth² (depth over the view's
 /// [near, far]): 1e-6 = a standard deviation of 0.1 % of the range (1.5 cm for a 15 m spot),
@@ -102,9 +102,12 @@ pub struct PackOptions {
 }
 
 /// `lights`: the frame's packed lights (`Prepared::lights`, already relative to
-/// `options.origin`), indexed like `FrameLights`.
-pub fn pack(
-    shadows: &FrameShadows,
+/// `options.origin`), indexed like `FrameLights`; `sampled`: the view as its tile holds it
+/// (the atlas cache's `Schedule::sampled`: a deferred view's last rendered copy; `|v| v`
+/// when every tile holds its view).
+pub fn pack<'a>(
+    shadows: &'a FrameShadows,
+    sampled: impl Fn(&'a ShadowView) -> &'a ShadowView,
     lights: &[GpuLight],
     draw_count: usize,
     view: &ExtractedView,
@@ -163,14 +166,14 @@ pub fn pack(
         for (i, c) in light
             .views
             .iter()
-            .filter_map(|v| v.cascade)
+            .filter_map(|v| sampled(v).cascade)
             .take(4)
             .enumerate()
         {
             slot.cascade_far_m[i] = c.far_m;
             slot.cascade_blend_start_m[i] = c.blend_start_m;
         }
-        for (index, v) in light.views.iter().enumerate() {
+        for (index, v) in light.views.iter().map(&sampled).enumerate() {
             let (near, far, blend) = v
                 .cascade
                 .map_or((0.0, 0.0, 0.0), |c| (c.near_m, c.far_m, c.blend_start_m));

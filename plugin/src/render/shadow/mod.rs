@@ -2,9 +2,10 @@
 //! what the lighting shaders need to sample them (`shadow.inc.wgsl`, bind group 3).
 //!
 //! Consumes `FrameInput::shadows` (the CPU side's views, matrices, atlas rects, caster lists,
-//! `dirty` flags, receivers), `FrameDraws` (casters are `items` indices), the uploaded meshes
-//! and the frame bind group; produces the atlas contents, [`ShadowBindings`] (set as
-//! `FrameCtx::shadow`) and `RenderReport::shadow_views_rendered`.
+//! `changed` flags, caching settings, receivers), `FrameDraws` (casters are `items` indices),
+//! the uploaded meshes and the frame bind group; produces the atlas contents,
+//! [`ShadowBindings`] (set as `FrameCtx::shadow`) and `RenderReport::shadow_views_rendered` /
+//! `shadow_views_deferred`.
 //!
 //! ## The atlas
 //! One `Depth32Float` texture of `FrameShadows::atlas_extent` texels: the part of the
@@ -28,9 +29,11 @@
 //!    (`depth::caster_runs`), with instance index = draw index (the shared mesh convention) and the view's `clip_from_world` from a 256-byte slot of a dynamic-offset
 //!    uniform (`set_bind_group(1, …, &[view · 256])`): no per-view bind groups, no immediates.
 //!
-//! A view is rendered when the CPU marked it `dirty`, or when the atlas does not hold it as
-//! sampled (new atlas, another world rendered in between — see `invalidate` — or another
-//! tile drawn over its rect): static caching needs every frame prepared to be rendered.
+//! Which views are rendered is decided in one place, the prepare step's atlas cache
+//! ([`schedule`]): from the CPU side's `changed` flags, the update budget and static caching,
+//! and what the atlas holds (new atlas, another world rendered in between — see `invalidate` —
+//! another tile drawn over its rect, a moved render origin); static caching needs every frame
+//! prepared to be rendered.
 //!
 //! ## Culling and bias
 //! - **No face culling**: both faces are rendered. The reference's shadow rays are blocked by
@@ -119,6 +122,7 @@ use prepare::{content_clip, content_of};
 pub mod mask;
 pub mod moments;
 mod resources;
+pub(crate) mod schedule;
 pub mod table;
 #[cfg(test)]
 mod tests;
@@ -233,6 +237,9 @@ pub struct ShadowStage {
     casters: HashMap<(i32, u32), wgpu::RenderPipeline>,
     clear: Option<wgpu::RenderPipeline>,
     content: HashMap<TileKey, Content>,
+    schedule: schedule::Schedule,
+    /// The tiles rendered by the last view's plan.
+    rendered: Vec<TileKey>,
     moments: moments::MomentStage,
     masks: mask::MaskStage,
     debug: ShadowDebug,
@@ -302,6 +309,8 @@ impl ShadowStage {
             casters: HashMap::new(),
             clear: None,
             content: HashMap::new(),
+            schedule: schedule::Schedule::default(),
+            rendered: Vec::new(),
             moments: moments::MomentStage::new(device),
             masks: mask::MaskStage::new(device),
             debug: ShadowDebug::Off,
@@ -319,7 +328,20 @@ impl ShadowStage {
     /// `FrameShadows` rendered next come from another world).
     pub fn invalidate(&mut self) {
         self.content.clear();
+        self.schedule.clear();
         self.moments.invalidate();
+    }
+
+    /// Starts a frame, before its first view's [`ShadowStage::prepare`]: the atlas cache's
+    /// budget is per frame ([`schedule::Schedule::begin_frame`]).
+    pub fn begin_frame(&mut self) {
+        self.schedule.begin_frame();
+        self.rendered.clear();
+    }
+
+    /// The tiles rendered this frame, over its views (tests, benchmarks).
+    pub fn rendered(&self) -> &[TileKey] {
+        &self.rendered
     }
 
     /// Selects the shadow debug view (applies from the next frame).
@@ -391,6 +413,8 @@ impl ShadowStage {
             })
             .collect();
         ctx.report.shadow_views_rendered = todo.len() as u32;
+        ctx.report.shadow_views_deferred = plan.deferred;
+        self.rendered.extend(todo.iter().map(|t| t.1.key));
         if plan.clear_all {
             self.content.clear();
         }
@@ -405,7 +429,7 @@ impl ShadowStage {
         let mut jobs = Vec::new();
         for light in shadows.lights.iter().filter(|l| l.technique.uses_moments()) {
             let (technique, _, params) = gpu_technique(light.technique, data_f16(format));
-            for v in &light.views {
+            for v in light.views.iter().map(|v| self.schedule.sampled(v)) {
                 keys.insert(v.key);
                 let content = content_of(v, origin);
                 if rendered.contains(&v.key) || !self.moments.holds(&v.key, &content) {

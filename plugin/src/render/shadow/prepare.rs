@@ -4,9 +4,11 @@
 //! Consumes `FrameShadows` (world space), the prepared lights and render origin
 //! (`render::prepare`) and what the atlas holds; produces the atlas (re)allocation, the shader
 //! variant flags (`pcf_only`, `pcf3`, `defer`), the uploaded sampling data (`data::pack`, view
-//! matrices rebased while packing) and a [`ShadowPlan`]: which views to render (dirty, or not
-//! what the atlas holds) and whether to clear the whole atlas. Invariant: a tile's recorded
-//! content is its rect and the rebased matrix it is rendered with, so a moved origin re-renders.
+//! matrices rebased while packing, deferred views on the matrices their tile holds) and a
+//! [`ShadowPlan`]: which views to render — decided here, once, by the atlas cache
+//! ([`super::schedule`]: static caching, the update budget and what the atlas holds) — and
+//! whether to clear the whole atlas. Invariant: a tile's recorded content is its rect and the
+//! rebased matrix it is rendered with, so a moved origin re-renders.
 
 use super::*;
 
@@ -18,6 +20,8 @@ pub struct ShadowPlan {
     pub(super) todo: Vec<(u32, usize, usize, Content)>,
     /// One clear of the whole atlas instead of per-tile clears.
     pub(super) clear_all: bool,
+    /// Stale views the update budget left for a later frame.
+    pub(super) deferred: u32,
 }
 
 /// What a tile holds once `v` is rendered: its rect and its matrix as sampled, relative to
@@ -68,6 +72,9 @@ impl ShadowStage {
             self.content.clear();
             self.sample_group = None;
         }
+        // Which views to render (the one decision about the atlas cache, `schedule`).
+        let origin = ctx.prepared.origin;
+        let scheduled = self.schedule.plan(shadows, &self.content, origin);
 
         // The lean shader also leaves the cascade debug view out (see `shadow_factor`).
         self.pcf_only = self.lean
@@ -108,8 +115,10 @@ impl ShadowStage {
             .ensure(device, ctx.size(), shadows.mask_layer_count());
 
         // 1. Sampling data, every frame (a few hundred bytes).
+        let schedule = &self.schedule;
         let data = pack(
             shadows,
+            |v| schedule.sampled(v),
             &ctx.prepared.lights,
             ctx.input.draws.items.len(),
             ctx.input.view,
@@ -152,15 +161,14 @@ impl ShadowStage {
         }
         self.active = true;
 
-        // 2. Which views to render: dirty, or not what the atlas holds.
+        // 2. The views the schedule renders.
         let mut todo = Vec::new();
         let mut flat = 0u32;
-        let origin = ctx.prepared.origin;
+        let mut decisions = scheduled.decisions.iter();
         for (l, light) in shadows.lights.iter().enumerate() {
             for (i, v) in light.views.iter().enumerate() {
-                let content = content_of(v, origin);
-                if fresh || v.dirty || self.content.get(&v.key) != Some(&content) {
-                    todo.push((flat, l, i, content));
+                if decisions.next() == Some(&super::schedule::Decision::Render) {
+                    todo.push((flat, l, i, content_of(v, origin)));
                 }
                 flat += 1;
             }
@@ -176,6 +184,7 @@ impl ShadowStage {
             format,
             todo,
             clear_all,
+            deferred: scheduled.deferred,
         })
     }
 }

@@ -85,7 +85,7 @@ fn view(cascade: Option<CascadeRange>, x: u32) -> ShadowView {
         cascade,
         camera: None,
         casters: vec![0],
-        dirty: true,
+        changed: true,
     }
 }
 
@@ -117,6 +117,7 @@ fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
         kind,
         technique,
         bias: Default::default(),
+        importance: 1.0,
         views,
         mask_layer: None,
     };
@@ -146,6 +147,7 @@ fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
     };
     let d = pack(
         &shadows,
+        |v| v,
         &lights,
         3,
         &ExtractedView::default(),
@@ -397,6 +399,7 @@ fn screen_mask_lights_get_layers_in_order_and_pack_them() {
         kind: ShadowLightKind::Spot,
         technique,
         bias: Default::default(),
+        importance: 1.0,
         views: Vec::new(),
         // A stale layer is overwritten.
         mask_layer: Some(9),
@@ -420,6 +423,7 @@ fn screen_mask_lights_get_layers_in_order_and_pack_them() {
     let frame = vec![GpuLight::default(); 3];
     let d = pack(
         &shadows,
+        |v| v,
         &frame,
         0,
         &ExtractedView::default(),

@@ -37,10 +37,11 @@
 use std::sync::Arc;
 
 use crate::light::shaping::{COOKIE_LEVELS, COOKIE_SIZE, CookieArray, IES_THETA_SAMPLES, IesAtlas};
-use crate::light::shaping::{GpuEnvironment, GpuLightShaping};
 use crate::light::{EnvironmentDiffuse, FrameShaping, LightKinds};
 use crate::render::shaders::ShaderDefs;
+use gpu::{GpuEnvironment, GpuLightShaping};
 
+pub mod gpu;
 pub mod specular;
 
 /// First binding of group 0 used here.
@@ -324,7 +325,7 @@ impl ShapingGpu {
             .create_view(&Default::default()),
             volumes: buffer(
                 "antumbra irradiance volumes",
-                size_of::<crate::irradiance::GpuIrradianceVolumes>() as u64,
+                size_of::<gpu::GpuIrradianceVolumes>() as u64,
                 wgpu::BufferUsages::UNIFORM,
             ),
             probes: texture(
@@ -449,7 +450,11 @@ impl ShapingGpu {
             regroup = true;
         }
         if let Some(env) = &s.environment {
-            queue.write_buffer(&self.environment, 0, bytemuck::bytes_of(&env.to_gpu()));
+            queue.write_buffer(
+                &self.environment,
+                0,
+                bytemuck::bytes_of(&gpu::pack_environment(env)),
+            );
             if self
                 .uploaded_map
                 .as_ref()

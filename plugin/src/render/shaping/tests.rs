@@ -2,7 +2,7 @@
 
 use crate::render::shaders::ShaderDefs;
 
-use crate::light::shaping::{GpuEnvironment, GpuLightShaping};
+use super::gpu::{GpuEnvironment, GpuLightShaping};
 use crate::render::shaders;
 
 fn full_module() -> naga::Module {
@@ -103,7 +103,7 @@ fn shaping_structs_match_wgsl_layout() {
         let m = members.iter().find(|(n, _)| n == name).unwrap();
         assert_eq!(m.1 as usize, off, "GpuEnvironment.{name}");
     }
-    use crate::irradiance::{GpuIrradianceVolume, GpuIrradianceVolumes};
+    use super::gpu::{GpuIrradianceVolume, GpuIrradianceVolumes};
     let (size, members) = layout_of(&module, "GpuIrradianceVolume");
     assert_eq!(size as usize, size_of::<GpuIrradianceVolume>());
     for (name, off) in [

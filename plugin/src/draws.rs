@@ -1,13 +1,15 @@
 //! The per-frame draw list: plain data the renderer consumes instead of querying the ECS.
 //!
-//! Consumes `Mesh3d` + `Material` + `GlobalTransform`; produces `FrameDraws`. Rebuilt only
-//! when a drawable, its material or its transform changed (or one was removed).
+//! Consumes `Mesh3d` + `Material` + `GlobalTransform`; produces `FrameDraws`, CPU-typed: each
+//! draw's `world_from_local` and material factors ([`DrawFactors`]). The renderer packs the
+//! shader constants (`GpuDraw`, rebased) in its prepare step (`render::prepare::pack_draw`);
+//! the CPU reference reads the same items. Rebuilt only when a drawable, its material or its
+//! transform changed (or one was removed).
 
 use bevy_ecs::prelude::*;
-use glam::{Mat3, Mat4};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::mesh::{Material, Mesh3d, MeshId};
-use crate::render::gpu_types::GpuDraw;
 use crate::stats::FrameStats;
 use crate::surface::MaterialTextures;
 use crate::transform::GlobalTransform;
@@ -21,8 +23,39 @@ pub struct DrawItem {
     pub textures: Option<MaterialTextures>,
     /// Alpha-blended (`Material::blend`): opaque passes skip it, the transparent pass draws it.
     pub blend: bool,
-    /// Shader constants for this draw.
-    pub gpu: GpuDraw,
+    /// World from mesh-local (f32, as `GlobalTransform`).
+    pub world_from_local: Mat4,
+    pub factors: DrawFactors,
+}
+
+/// A draw's material factors (what the shader constants hold besides the transform).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DrawFactors {
+    /// Linear RGBA.
+    pub base_color: Vec4,
+    pub emissive_nits: Vec3,
+    pub metallic: f32,
+    pub perceptual_roughness: f32,
+    pub reflectance: f32,
+    /// `Material::normal_scale`, 0 without a normal map (the shader's switch).
+    pub normal_scale: f32,
+}
+
+impl DrawFactors {
+    pub fn of(material: &Material) -> Self {
+        Self {
+            base_color: material.base_color,
+            emissive_nits: material.emissive_nits,
+            metallic: material.metallic,
+            perceptual_roughness: material.roughness,
+            reflectance: material.reflectance,
+            normal_scale: if material.normal_texture.is_some() {
+                material.normal_scale
+            } else {
+                0.0
+            },
+        }
+    }
 }
 
 /// Every opaque drawable of the frame, in entity order.
@@ -31,34 +64,15 @@ pub struct FrameDraws {
     pub items: Vec<DrawItem>,
 }
 
-/// Packs a material and transform into shader constants.
-pub fn gpu_draw(material: &Material, world_from_local: Mat4) -> GpuDraw {
+/// The normal matrix of `world_from_local` (inverse transpose of its 3×3 part), the one the GPU
+/// and the CPU reference use. Degenerate (zero-scale) transforms have no inverse: the matrix
+/// itself, and the shader's normalize_or guard turns the zero normal into a harmless one.
+pub fn normal_from_local(world_from_local: Mat4) -> Mat3 {
     let normal = Mat3::from_mat4(world_from_local);
-    // Degenerate (zero-scale) transforms have no inverse: fall back to the matrix itself, and
-    // the shader's normalize_or guard turns the zero normal into a harmless one.
-    let normal_from_local = if normal.determinant().abs() > 1e-30 {
+    if normal.determinant().abs() > 1e-30 {
         normal.inverse().transpose()
     } else {
         normal
-    };
-    GpuDraw {
-        world_from_local: world_from_local.to_cols_array_2d(),
-        normal_from_local: [
-            normal_from_local.x_axis.extend(0.0).to_array(),
-            normal_from_local.y_axis.extend(0.0).to_array(),
-            normal_from_local.z_axis.extend(0.0).to_array(),
-        ],
-        base_color: material.base_color.to_array(),
-        emissive: material.emissive_nits.to_array(),
-        metallic: material.metallic,
-        perceptual_roughness: material.roughness,
-        reflectance: material.reflectance,
-        normal_scale: if material.normal_texture.is_some() {
-            material.normal_scale
-        } else {
-            0.0
-        },
-        _pad: 0.0,
     }
 }
 
@@ -81,7 +95,8 @@ pub fn prepare_frame_draws(
             mesh: mesh.0,
             textures: material.textures(),
             blend: material.blend,
-            gpu: gpu_draw(material, Mat4::from(transform.0)),
+            world_from_local: Mat4::from(transform.0),
+            factors: DrawFactors::of(material),
         })
         .collect();
     items.sort_by_key(|d| d.entity);

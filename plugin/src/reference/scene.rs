@@ -259,18 +259,13 @@ impl ReferenceScene {
                 None => Ok(None),
             };
             let texture = get(set.base_color)?;
-            let g = &item.gpu;
+            let g = &item.factors;
             // The GPU's own matrices, so positions and normals are transformed identically.
-            let world_from_local = Mat4::from_cols_array_2d(&g.world_from_local);
-            let n = g.normal_from_local;
-            let normal_from_local = Mat3::from_cols(
-                Vec4::from_array(n[0]).truncate(),
-                Vec4::from_array(n[1]).truncate(),
-                Vec4::from_array(n[2]).truncate(),
-            );
+            let world_from_local = item.world_from_local;
+            let normal_from_local = crate::draws::normal_from_local(world_from_local);
             let draw = ReferenceDraw {
                 entity: Some(item.entity),
-                base_color: Vec4::from_array(g.base_color),
+                base_color: g.base_color,
                 base_color_texture: texture,
                 metallic_roughness_texture: get(set.metallic_roughness)?,
                 normal_texture: get(set.normal)?,
@@ -279,7 +274,7 @@ impl ReferenceScene {
                 metallic: g.metallic,
                 perceptual_roughness: g.perceptual_roughness,
                 reflectance: g.reflectance,
-                emissive: Vec3::from_array(g.emissive),
+                emissive: g.emissive_nits,
                 // The same markers the GPU shadow passes honour.
                 receives_shadow: world.get::<NotShadowReceiver>(item.entity).is_none(),
                 casts_shadow: world.get::<NotShadowCaster>(item.entity).is_none(),

@@ -15,7 +15,7 @@
 use glam::{DVec3, Mat4, Vec3};
 
 use crate::camera::ExtractedView;
-use crate::draws::FrameDraws;
+use crate::draws::{DrawItem, FrameDraws, normal_from_local};
 use crate::irradiance::FrameVolumes;
 use crate::light::{ExtractedLight, ExtractedLightKind, FrameShaping};
 use crate::render::FrameInput;
@@ -106,15 +106,32 @@ pub fn pack_lights(lights: &[ExtractedLight], origin: DVec3) -> Vec<GpuLight> {
     out
 }
 
-/// A draw's constants with its translation relative to `origin`.
-pub fn pack_draw(gpu: &GpuDraw, origin: DVec3) -> GpuDraw {
-    if origin == DVec3::ZERO {
-        return *gpu;
+/// A draw's shader constants (material factors, matrices) with its translation relative to
+/// `origin`; the normal matrix is `draws::normal_from_local` of the world matrix.
+pub fn pack_draw(item: &DrawItem, origin: DVec3) -> GpuDraw {
+    let m = item.world_from_local;
+    let n = normal_from_local(m);
+    let f = &item.factors;
+    let mut d = GpuDraw {
+        world_from_local: m.to_cols_array_2d(),
+        normal_from_local: [
+            n.x_axis.extend(0.0).to_array(),
+            n.y_axis.extend(0.0).to_array(),
+            n.z_axis.extend(0.0).to_array(),
+        ],
+        base_color: f.base_color.to_array(),
+        emissive: f.emissive_nits.to_array(),
+        metallic: f.metallic,
+        perceptual_roughness: f.perceptual_roughness,
+        reflectance: f.reflectance,
+        normal_scale: f.normal_scale,
+        _pad: 0.0,
+    };
+    if origin != DVec3::ZERO {
+        let t = &mut d.world_from_local[3];
+        let p = rebase_point(Vec3::new(t[0], t[1], t[2]).as_dvec3(), origin);
+        t[..3].copy_from_slice(&p.to_array());
     }
-    let mut d = *gpu;
-    let t = &mut d.world_from_local[3];
-    let p = rebase_point(Vec3::new(t[0], t[1], t[2]).as_dvec3(), origin);
-    t[..3].copy_from_slice(&p.to_array());
     d
 }
 
@@ -188,7 +205,7 @@ impl Prepared {
         if self.draws_changed {
             self.draws.clear();
             self.draws
-                .extend(input.draws.items.iter().map(|d| pack_draw(&d.gpu, origin)));
+                .extend(input.draws.items.iter().map(|d| pack_draw(d, origin)));
         }
     }
 
@@ -200,11 +217,7 @@ impl Prepared {
 
 /// The packed draws of `draws` (tests).
 pub fn pack_draws(draws: &FrameDraws, origin: DVec3) -> Vec<GpuDraw> {
-    draws
-        .items
-        .iter()
-        .map(|d| pack_draw(&d.gpu, origin))
-        .collect()
+    draws.items.iter().map(|d| pack_draw(d, origin)).collect()
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! them in cosine space and the renderer rebased copies of them (`upload::Rebase`). That old
 //! path is written out here once, as the reference the packing must equal bit for bit.
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 
 use super::*;
 use crate::light::{ExtractedLightKind, sanitize_light};
@@ -247,26 +247,105 @@ fn cone_angles_round_trip_through_extraction_and_packing() {
     );
 }
 
-/// A draw's translation is rebased exactly as `Rebase` did; at the world origin nothing moves.
+/// The old draw path: `draws::gpu_draw` (the ECS packed the constants) then `pack_draw` on the
+/// packed struct (translation rebased), as they were before the draw list became CPU-typed.
+fn old_draw(material: &crate::mesh::Material, world_from_local: Mat4, origin: DVec3) -> GpuDraw {
+    let normal = glam::Mat3::from_mat4(world_from_local);
+    let normal_from_local = if normal.determinant().abs() > 1e-30 {
+        normal.inverse().transpose()
+    } else {
+        normal
+    };
+    let mut d = GpuDraw {
+        world_from_local: world_from_local.to_cols_array_2d(),
+        normal_from_local: [
+            normal_from_local.x_axis.extend(0.0).to_array(),
+            normal_from_local.y_axis.extend(0.0).to_array(),
+            normal_from_local.z_axis.extend(0.0).to_array(),
+        ],
+        base_color: material.base_color.to_array(),
+        emissive: material.emissive_nits.to_array(),
+        metallic: material.metallic,
+        perceptual_roughness: material.roughness,
+        reflectance: material.reflectance,
+        normal_scale: if material.normal_texture.is_some() {
+            material.normal_scale
+        } else {
+            0.0
+        },
+        _pad: 0.0,
+    };
+    if origin == DVec3::ZERO {
+        return d;
+    }
+    let t = &mut d.world_from_local[3];
+    let p = rebase_point(Vec3::new(t[0], t[1], t[2]).as_dvec3(), origin);
+    t[..3].copy_from_slice(&p.to_array());
+    d
+}
+
+/// 4,000 seeded random draws (near and far from the origin, rotated, scaled, mirrored and
+/// zero-scale transforms, with and without a normal map) pack byte for byte like the old path.
 #[test]
-fn draws_rebase_like_the_old_path() {
-    let mut rng = Rng::new(3);
-    for _ in 0..200 {
+fn draws_pack_byte_for_byte_like_the_old_path() {
+    for seed in 0..4000u64 {
+        let mut rng = Rng::new(seed);
+        let far = if rng.chance(0.5) { 1e6 } else { 50.0 };
         let t = Vec3::new(
-            rng.f32_in(-1e6, 1e6),
-            rng.f32_in(-1e6, 1e6),
-            rng.f32_in(-1e6, 1e6),
+            rng.f32_in(-far, far),
+            rng.f32_in(-far, far),
+            rng.f32_in(-far, far),
         );
-        let m = Mat4::from_translation(t) * Mat4::from_rotation_y(rng.f32_in(0.0, 6.0));
-        let gpu = GpuDraw {
-            world_from_local: m.to_cols_array_2d(),
+        let scale = match rng.range(0, 4) {
+            0 => Vec3::ZERO,
+            1 => Vec3::new(-1.0, 2.0, 0.5),
+            _ => Vec3::new(
+                rng.f32_in(0.01, 10.0),
+                rng.f32_in(0.01, 10.0),
+                rng.f32_in(0.01, 10.0),
+            ),
+        };
+        let rotation = glam::Quat::from_euler(
+            glam::EulerRot::XYZ,
+            rng.f32_in(-3.2, 3.2),
+            rng.f32_in(-3.2, 3.2),
+            rng.f32_in(-3.2, 3.2),
+        );
+        let m = Mat4::from_scale_rotation_translation(scale, rotation, t);
+        let material = crate::mesh::Material {
+            base_color: glam::Vec4::new(
+                rng.f32_in(0.0, 1.0),
+                rng.f32_in(0.0, 1.0),
+                rng.f32_in(0.0, 1.0),
+                rng.f32_in(0.0, 1.0),
+            ),
+            emissive_nits: Vec3::splat(rng.f32_in(0.0, 1e4)),
+            metallic: rng.f32_in(0.0, 1.0),
+            roughness: rng.f32_in(0.0, 1.0),
+            reflectance: rng.f32_in(0.0, 1.0),
+            normal_scale: rng.f32_in(0.0, 2.0),
+            normal_texture: rng.chance(0.5).then_some(crate::mesh::TextureId(1)),
             ..Default::default()
         };
-        let origin = crate::render::upload::render_origin(t.as_dvec3());
-        let packed = pack_draw(&gpu, origin);
-        let expected = (t.as_dvec3() - origin).as_vec3();
-        assert_eq!(&packed.world_from_local[3][..3], &expected.to_array());
-        assert_eq!(&packed.world_from_local[..3], &gpu.world_from_local[..3]);
-        assert_eq!(pack_draw(&gpu, DVec3::ZERO), gpu);
+        let item = crate::draws::DrawItem {
+            entity: bevy_ecs::entity::Entity::PLACEHOLDER,
+            mesh: crate::mesh::MeshId(0),
+            textures: None,
+            blend: false,
+            world_from_local: m,
+            factors: crate::draws::DrawFactors::of(&material),
+        };
+        for origin in [
+            DVec3::ZERO,
+            crate::render::upload::render_origin(t.as_dvec3()),
+        ] {
+            let new = pack_draw(&item, origin);
+            let old = old_draw(&material, m, origin);
+            assert_eq!(
+                bytemuck::bytes_of(&new),
+                bytemuck::bytes_of(&old),
+                "seed {seed}, origin {origin}"
+            );
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! casters' union box. Views do not enter: every view of the frame shares these.
 
 use bevy_ecs::prelude::*;
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 use super::views::world_aabb;
 use super::{NotShadowCaster, NotShadowReceiver, ShadowCache};
@@ -45,11 +45,7 @@ pub(super) fn collect_draw_bounds(
                 None => (Vec3::ZERO, Vec3::ZERO),
             },
         };
-        let world = world_aabb(
-            local.0,
-            local.1,
-            &Mat4::from_cols_array_2d(&item.gpu.world_from_local),
-        );
+        let world = world_aabb(local.0, local.1, &item.world_from_local);
         let caster =
             !not_caster.contains(item.entity) && world.0.is_finite() && world.1.is_finite();
         if caster {

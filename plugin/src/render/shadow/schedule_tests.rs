@@ -103,7 +103,7 @@ fn tiles_without_content_ignore_the_budget_and_stale_ones_wait_longest_first() {
     // then the longest waiting.
     let mut moved = frame(5, 2);
     for v in moved.lights.iter_mut().flat_map(|l| &mut l.views) {
-        v.clip_from_world = v.clip_from_world * Mat4::from_scale(Vec3::splat(2.0));
+        v.clip_from_world *= Mat4::from_scale(Vec3::splat(2.0));
     }
     let (rendered, plan) = atlas.frame(&moved);
     assert_eq!((rendered, plan.deferred), (keys(&[5, 4]), 3));

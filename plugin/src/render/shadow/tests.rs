@@ -334,7 +334,8 @@ fn casters_of_one_mesh_at_consecutive_draws_become_one_instanced_draw() {
         mesh: MeshId(mesh),
         textures: None,
         blend: false,
-        gpu: Default::default(),
+        world_from_local: Default::default(),
+        factors: Default::default(),
     };
     // Draws 0..3 share mesh 1, draw 3 is mesh 2, draw 4 mesh 1 again.
     let items: Vec<DrawItem> = [1, 1, 1, 2, 1].into_iter().map(item).collect();

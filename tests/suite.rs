@@ -7,6 +7,7 @@ mod accuracy;
 mod analytic;
 mod environment_specular;
 mod features;
+mod first_use;
 mod golden;
 mod ibl_mirror;
 mod material_maps;

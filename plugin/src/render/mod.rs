@@ -31,6 +31,7 @@ mod modes;
 pub mod multipass;
 pub mod pipeline_cache;
 pub mod pipeline_fallback;
+pub mod pipeline_variants;
 pub mod prepare;
 pub mod preprocess;
 pub mod readback;
@@ -227,9 +228,12 @@ impl Renderer {
         let shadow = shadow::ShadowStage::new(&device, &layouts.material_texture);
         let (workarounds, blend_probe) = workarounds::Workarounds::probe(&device, &queue);
         let pipelines = pipeline_cache::PipelineCompiler::for_device(&device);
+        // Keyed by target format only: the output format's is built here, at creation.
+        let mut tonemap = tonemap::TonemapPass::new(&device);
+        tonemap.pipeline(&device, output_format);
         Self {
             timer: timing::GpuTimer::new(&device, &queue),
-            tonemap: tonemap::TonemapPass::new(&device),
+            tonemap,
             sky: Default::default(),
             device,
             queue,
@@ -490,13 +494,9 @@ impl Renderer {
         } else {
             mode::DebugView::None
         };
-        let sky = (input.lights.kinds.environment.is_some()
+        let wants_sky = input.lights.kinds.environment.is_some()
             && debug_view == mode::DebugView::None
-            && !self.shaping.is_unbound())
-        .then(|| {
-            self.sky
-                .pipeline(&self.device, &self.layouts.frame, samples)
-        });
+            && !self.shaping.is_unbound();
         let names = {
             let mut ctx = frame::FrameCtx {
                 device: &self.device,
@@ -522,9 +522,16 @@ impl Renderer {
                 msaa_samples: samples,
                 count_evals: self.count_evals,
                 debug_view,
-                sky,
+                sky: None,
                 pipelines: &self.pipelines,
             };
+            // The sky's pipeline (chosen before the mode records, for the frame's samples),
+            // and what the next first-use features need, compiled in the background.
+            if wants_sky {
+                ctx.sky = self.sky.pipeline(&ctx, samples);
+            }
+            self.sky.warm(&ctx);
+            self.shadow.warm(&ctx);
             // Prepare (mode light lists, shadow data and plan), then record.
             self.modes.prepare(mode, &ctx);
             if let Some(plan) = self.shadow.prepare(&ctx) {

@@ -103,6 +103,8 @@ struct Shared {
     /// Compile errors, appended to the renderer's validation errors where it has a list.
     errors: Mutex<Option<Arc<Mutex<Vec<String>>>>>,
     compiled: Mutex<u64>,
+    /// Background lookups that found nothing usable and waited for (or ran) their compile.
+    waits: Mutex<u64>,
 }
 
 /// The renderer's pipeline compiler: a worker thread (started on the first background
@@ -142,6 +144,17 @@ impl PipelineCompiler {
     /// an equivalent build does, and the warm set is the next likely exact variants).
     pub fn supersets(&self) -> bool {
         self.supersets
+    }
+
+    /// Overrides the probe (tests: superset stand-ins on lavapipe, to check every mode's).
+    pub fn set_supersets(&mut self, supersets: bool) {
+        self.supersets = supersets;
+    }
+
+    /// Background lookups so far that blocked their frame on a compile (the first frame of a
+    /// mode, or a key with no ready stand-in); 0 in `Synchronous`.
+    pub fn waits(&self) -> u64 {
+        *self.shared.waits.lock().expect("waits lock")
     }
 
     pub fn compilation(&self) -> Compilation {
@@ -338,6 +351,21 @@ impl<K: Hash + Eq + Clone + std::fmt::Debug, P: Clone + Send + 'static> Pipeline
         }
     }
 
+    /// Stores `pipeline` as `key`'s, ready (one built at creation, on the caller's thread).
+    pub fn insert(&self, key: K, pipeline: P) {
+        let mut slots = self.slots.lock().expect("cache lock");
+        slots.insert(key, Slot::Ready(pipeline));
+    }
+
+    /// `key`'s pipeline if it is ready now (requests nothing).
+    pub fn ready_now(&self, key: &K) -> Option<P> {
+        let mut slots = self.slots.lock().expect("cache lock");
+        match Self::collect(&mut slots, key) {
+            Some(Slot::Ready(p)) => Some(p.clone()),
+            _ => None,
+        }
+    }
+
     /// `key`'s state, after collecting a finished compile.
     pub fn state(&self, key: &K) -> SlotState {
         let mut slots = self.slots.lock().expect("cache lock");
@@ -384,6 +412,7 @@ impl<K: Hash + Eq + Clone + std::fmt::Debug, P: Clone + Send + 'static> Pipeline
         };
         let task = task.clone();
         drop(slots);
+        *compiler.shared.waits.lock().expect("waits lock") += 1;
         task.run_or_wait();
         let mut slots = self.slots.lock().expect("cache lock");
         match Self::collect(&mut slots, &key) {
@@ -536,6 +565,19 @@ impl super::Renderer {
     /// Pipelines compiled since creation.
     pub fn pipelines_compiled(&self) -> u64 {
         self.pipelines.compiled()
+    }
+
+    /// Lookups that blocked a frame on a compile in `Background` so far
+    /// (`PipelineCompiler::waits`): tests check a new feature adds none.
+    pub fn pipeline_waits(&self) -> u64 {
+        self.pipelines.waits()
+    }
+
+    /// Whether superset variants stand in (default: `pipeline_fallback::supersets_pay`, not on
+    /// a CPU adapter); tests switch them on to check every mode's stand-ins on lavapipe.
+    #[doc(hidden)]
+    pub fn set_pipeline_supersets(&mut self, supersets: bool) {
+        self.pipelines.set_supersets(supersets);
     }
 }
 

@@ -7,9 +7,8 @@
 //! ([`record_sky`]), so transparent surfaces blend over the sky as over any surface. Frames
 //! without an environment, and debug views, draw no sky (the background stays black).
 
-use std::collections::HashMap;
-
 use crate::render::frame::FrameCtx;
+use crate::render::pipeline_variants::Variants;
 use crate::render::shaders::ShaderDefs;
 use crate::render::{shaders, stages, targets};
 
@@ -21,23 +20,37 @@ pub fn source() -> String {
     )
 }
 
-/// Sky pipelines by MSAA sample count, built on first use.
-#[derive(Default)]
+/// Sky pipelines by MSAA sample count, compiled by the renderer's compiler: warmed for the
+/// frame's sample count from the renderer's first frame on ([`SkyPass::warm`]), so the frame
+/// an environment first appears on finds it ready; no stand-in otherwise (that frame waits).
 pub struct SkyPass {
-    pipelines: HashMap<u32, wgpu::RenderPipeline>,
+    pipelines: Variants<u32, wgpu::RenderPipeline>,
+}
+
+impl Default for SkyPass {
+    fn default() -> Self {
+        Self {
+            pipelines: Variants::exact("sky"),
+        }
+    }
 }
 
 impl SkyPass {
-    pub fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
-        samples: u32,
-    ) -> wgpu::RenderPipeline {
+    fn build_of(ctx: &FrameCtx, samples: u32) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+        let (device, frame) = (ctx.device.clone(), ctx.layouts.frame.clone());
+        move || build(&device, &frame, samples)
+    }
+
+    /// The sky pipeline for `samples` (`None`: it failed to compile; no sky drawn).
+    pub fn pipeline(&self, ctx: &FrameCtx, samples: u32) -> Option<wgpu::RenderPipeline> {
+        self.pipelines.pipeline(ctx, samples, Self::build_of(ctx, samples))
+    }
+
+    /// Requests the frame's sample count in the background, once.
+    pub fn warm(&self, ctx: &FrameCtx) {
+        let samples = ctx.msaa_samples;
         self.pipelines
-            .entry(samples)
-            .or_insert_with(|| build(device, frame_layout, samples))
-            .clone()
+            .warm_once(ctx, [samples], |s| Self::build_of(ctx, s));
     }
 }
 

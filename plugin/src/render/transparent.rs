@@ -7,10 +7,10 @@
 //! bind group 2 it reads: [`TransparentPipelines`] is the one keyed pipeline cache they share,
 //! given a [`TransparentShader`] (group-2 layout, label and source of a permutation).
 
-use std::collections::HashMap;
-
 use crate::render::forward::ForwardKey;
 use crate::render::frame::FrameCtx;
+use crate::render::pipeline_fallback;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::stages;
 
 /// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
@@ -130,40 +130,58 @@ pub struct TransparentShader<'a> {
     pub source: fn(ForwardKey, bool) -> String,
 }
 
-/// Transparent-pass pipelines by (permutation, shadows on/off, MSAA samples), built on first
-/// use.
-#[derive(Default)]
+/// A transparent pipeline's key: permutation, shadows on/off, MSAA samples.
+type Key = (ForwardKey, bool, u32);
+
+/// Transparent-pass pipelines by (permutation, shadows on/off, MSAA samples), compiled by the
+/// renderer's compiler (`pipeline_variants`): the first frame with blended draws waits for its
+/// exact pipelines and warms the forward warm set's transparent variants, which stand in for a
+/// new light kind, IES profile or cookie where supersets pay.
 pub struct TransparentPipelines {
-    pipelines: HashMap<(ForwardKey, bool, u32), wgpu::RenderPipeline>,
+    pipelines: Variants<Key, wgpu::RenderPipeline>,
+}
+
+impl Default for TransparentPipelines {
+    fn default() -> Self {
+        Self {
+            pipelines: Variants::new(
+                "transparent",
+                |k| stages::with_shadows(k.0.features(), k.1),
+                |c, k| (c.0.base_color_texture, c.2) == (k.0.base_color_texture, k.2),
+            ),
+        }
+    }
+}
+
+/// The build of one transparent pipeline, to run on the compiling thread.
+fn build(
+    ctx: &FrameCtx,
+    shader: &TransparentShader,
+    (key, shadows, samples): Key,
+) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+    let (device, layouts) = (ctx.device.clone(), ctx.layouts.clone());
+    let (own, label, source) = (shader.group2.cloned(), shader.label, shader.source);
+    move || {
+        let material = key.base_color_texture.then_some(&layouts.material_texture);
+        let mut base = vec![Some(&layouts.frame), material];
+        if let Some(own) = &own {
+            base.push(Some(own));
+        }
+        let groups = stages::shadowed_layouts(&base, shadows, &layouts);
+        let label = format!("{}+transparent", label(key, shadows));
+        transparent_pipeline(&device, &label, source(key, shadows), &groups, samples)
+    }
 }
 
 impl TransparentPipelines {
     fn pipeline(
-        &mut self,
+        &self,
         ctx: &FrameCtx,
         shader: &TransparentShader,
         key: ForwardKey,
-    ) -> wgpu::RenderPipeline {
-        let (layouts, shadows) = (ctx.layouts, ctx.shadow.is_some());
-        self.pipelines
-            .entry((key, shadows, ctx.msaa_samples))
-            .or_insert_with(|| {
-                let material = key.base_color_texture.then_some(&layouts.material_texture);
-                let mut base = vec![Some(&layouts.frame), material];
-                if let Some(own) = shader.group2 {
-                    base.push(Some(own));
-                }
-                let groups = stages::shadowed_layouts(&base, shadows, layouts);
-                let label = format!("{}+transparent", (shader.label)(key, shadows));
-                transparent_pipeline(
-                    ctx.device,
-                    &label,
-                    (shader.source)(key, shadows),
-                    &groups,
-                    ctx.msaa_samples,
-                )
-            })
-            .clone()
+    ) -> Option<(wgpu::RenderPipeline, bool)> {
+        let key = (key, ctx.shadow.is_some(), ctx.msaa_samples);
+        self.pipelines.get(ctx, key, build(ctx, shader, key))
     }
 
     /// Records the `transparent` pass with `shader`'s permutations (plain, and textured when
@@ -184,13 +202,26 @@ impl TransparentPipelines {
             base_color_texture: false,
         };
         let plain = self.pipeline(ctx, shader, key);
-        let textured = ctx.any_textured().then(|| {
-            let key = ForwardKey {
-                base_color_texture: true,
-                ..key
-            };
-            self.pipeline(ctx, shader, key)
-        });
+        let any_textured = ctx.any_textured();
+        let textured = any_textured
+            .then(|| {
+                let key = ForwardKey {
+                    base_color_texture: true,
+                    ..key
+                };
+                self.pipeline(ctx, shader, key)
+            })
+            .flatten();
+        let keys = pipeline_fallback::warm_keys(ctx, any_textured)
+            .map(|(k, f)| (k, !f.is_empty(), 1));
+        self.pipelines
+            .warm_once(ctx, keys, |key| build(ctx, shader, key));
+        pipeline_variants::count(ctx, [&plain, &textured]);
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let Some((plain, _)) = plain else {
+            return;
+        };
+        let textured = textured.map(|(t, _)| t);
         record_transparent(ctx, encoder, &plain, textured.as_ref(), bind);
     }
 }

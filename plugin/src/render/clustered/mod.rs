@@ -50,8 +50,8 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
-use crate::render::pipeline_cache::{Compilation, PipelineCache};
 use crate::render::pipeline_fallback;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
@@ -161,9 +161,7 @@ pub struct ClusteredMode {
     indices: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation, shadow features (`stages::shadow_features`), MSAA samples and counting.
-    pipelines: PipelineCache<PipelineKey, wgpu::RenderPipeline>,
-    /// Whether the fallback supersets were requested (`warm`).
-    warmed: bool,
+    pipelines: Variants<PipelineKey, wgpu::RenderPipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 3).
     counter: stages::EvalCounter,
     /// The transparent pass's.
@@ -222,8 +220,11 @@ impl ClusteredMode {
             table,
             indices,
             group,
-            pipelines: PipelineCache::new("clustered"),
-            warmed: false,
+            pipelines: Variants::new(
+                "clustered",
+                |k| features_with(k.0, k.1),
+                |c, k| (c.0.base_color_texture, c.2, c.3) == (k.0.base_color_texture, k.2, k.3),
+            ),
             counter,
             transparent: Default::default(),
             built_for: None,
@@ -298,36 +299,17 @@ impl ClusteredMode {
 
     /// The pipeline of `key`, or a ready superset while it compiles (`.1`: a fallback).
     fn pipeline(&self, ctx: &FrameCtx, key: PipelineKey) -> Option<(wgpu::RenderPipeline, bool)> {
-        let needed = features_with(key.0, key.1);
-        let covers = |c: &PipelineKey| {
-            (c.0.base_color_texture == key.0.base_color_texture && (c.2, c.3) == (key.2, key.3))
-                .then(|| {
-                    pipeline_fallback::stand_in_cost(
-                        ctx.pipelines.supersets(),
-                        features_with(c.0, c.1),
-                        needed,
-                    )
-                })
-                .flatten()
-        };
         let build = self.pipeline_build(ctx, key);
-        self.pipelines
-            .get(ctx.pipelines, ctx.device, key, build, covers)
-            .pipeline()
+        self.pipelines.get(ctx, key, build)
     }
 
     /// Background compilation of [`pipeline_fallback::warm_keys`] (1×, not counting; as
     /// `ForwardMode::warm`).
-    fn warm(&mut self, ctx: &FrameCtx, textured: bool) {
-        if self.warmed || ctx.shaping.is_unbound() {
-            return;
-        }
-        self.warmed = true;
-        for (key, shadow) in pipeline_fallback::warm_keys(ctx, textured) {
-            let key = (key, shadow, 1, stages::Instrument::default());
-            let build = self.pipeline_build(ctx, key);
-            self.pipelines.warm(ctx.pipelines, ctx.device, key, build);
-        }
+    fn warm(&self, ctx: &FrameCtx, textured: bool) {
+        let keys = pipeline_fallback::warm_keys(ctx, textured)
+            .map(|(k, f)| (k, f, 1, stages::Instrument::default()));
+        self.pipelines
+            .warm_once(ctx, keys, |key| self.pipeline_build(ctx, key));
     }
 
     /// The prepare step of this mode (`Modes::prepare`, before any pass is recorded):
@@ -408,29 +390,16 @@ impl ClusteredMode {
         let count = stages::Instrument::of(ctx);
         let any_textured = ctx.any_textured();
         // MSAA switched on while its pipelines compile: this frame draws 1×.
-        if ctx.msaa_samples > 1
-            && ctx.sky.is_none()
-            && ctx.pipelines.compilation() == Compilation::Background
-        {
-            let mut ready = true;
-            for t in [false, any_textured] {
-                let k = ForwardKey {
-                    base_color_texture: t,
-                    ..key
-                };
-                let k = (k, shadow, ctx.msaa_samples, count);
-                let build = self.pipeline_build(ctx, k);
-                ready &= self
-                    .pipelines
-                    .ready(ctx.pipelines, ctx.device, k, build)
-                    .is_some();
-            }
-            if !ready {
-                ctx.msaa_samples = 1;
-                ctx.report.msaa_samples = 1;
-                ctx.report.fallback_pipelines += 1;
-            }
-        }
+        pipeline_variants::msaa_until_ready(ctx, |ctx| {
+            // Both requested (no short cut).
+            [false, any_textured]
+                .map(|t| {
+                    let k = (pipeline_variants::forward_key(ctx, t), shadow, ctx.msaa_samples, count);
+                    self.pipelines.ready(ctx, k, self.pipeline_build(ctx, k))
+                })
+                .into_iter()
+                .all(|ready| ready)
+        });
         // The pre-pass writes the single-sample depth: not with MSAA.
         let samples = ctx.msaa_samples;
         let prepass = self.prepass.as_ref().filter(|_| samples == 1);
@@ -449,9 +418,7 @@ impl ClusteredMode {
             None
         };
         self.warm(ctx, any_textured);
-        for (_, fallback) in plain.iter().chain(textured.iter()) {
-            ctx.report.fallback_pipelines += u32::from(*fallback);
-        }
+        pipeline_variants::count(ctx, [&plain, &textured]);
         ctx.report.pipeline_key = label(key, shadows);
         self.counter.begin(ctx, encoder);
         encoder.push_debug_group("clustered");

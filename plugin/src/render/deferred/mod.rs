@@ -44,11 +44,10 @@ pub(crate) mod volumes;
 #[cfg(test)]
 pub(crate) mod tests;
 
-use std::collections::HashMap;
-
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::GpuLight;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -152,9 +151,66 @@ struct GBuffer {
     group: wgpu::BindGroup,
 }
 
+/// The build of one G-buffer pipeline, to run on the compiling thread.
+fn gbuffer_build(
+    device: &wgpu::Device,
+    layouts: &SharedLayouts,
+    key: GBufferKey,
+) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+    let (device, layouts) = (device.clone(), layouts.clone());
+    move || {
+        let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
+        let target = |format| {
+            Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })
+        };
+        let base = if key.base_color_texture {
+            &with_texture[..]
+        } else {
+            &with_texture[..1]
+        };
+        let groups = stages::shadowed_layouts(base, key.shadows, &layouts);
+        let mut targets = vec![
+            target(BASE_FORMAT),
+            target(NORMAL_FORMAT),
+            target(HDR_FORMAT),
+        ];
+        if !key.no_remainder {
+            targets.push(target(LO_FORMAT));
+        }
+        stages::mesh_pipeline(
+            &device,
+            stages::MeshPipelineDesc {
+                label: &format!("deferred gbuffer {:?}", key.features()),
+                source: key.source(),
+                layouts: &groups,
+                fragment: Some("fs_main"),
+                targets: &targets,
+                depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                cull: Some(wgpu::Face::Back),
+            },
+        )
+    }
+}
+
+/// The G-buffer keys worth compiling in the background after the mode's first frame: the
+/// frame's with and without shadows (a first shadowed light), plain and textured.
+fn gbuffer_warm(key: GBufferKey) -> impl Iterator<Item = GBufferKey> {
+    [false, true].into_iter().flat_map(move |shadows| {
+        [false, true].map(|base_color_texture| GBufferKey {
+            shadows,
+            base_color_texture,
+            ..key
+        })
+    })
+}
+
 pub struct DeferredMode {
     gbuffer_layout: wgpu::BindGroupLayout,
-    gbuffer_pipelines: HashMap<GBufferKey, wgpu::RenderPipeline>,
+    gbuffer_pipelines: Variants<GBufferKey, wgpu::RenderPipeline>,
     volumes: LightVolumes,
     resolve_layout: wgpu::BindGroupLayout,
     resolve: wgpu::RenderPipeline,
@@ -214,7 +270,11 @@ impl DeferredMode {
         );
         Self {
             gbuffer_layout,
-            gbuffer_pipelines: HashMap::new(),
+            gbuffer_pipelines: Variants::new(
+                "deferred gbuffer",
+                GBufferKey::features,
+                |c, k| (c.base_color_texture, c.no_remainder) == (k.base_color_texture, k.no_remainder),
+            ),
             volumes,
             resolve_layout,
             resolve,
@@ -225,51 +285,15 @@ impl DeferredMode {
         }
     }
 
+    /// The G-buffer pipeline of `key`, or a ready stand-in while it compiles (only an
+    /// `AMBIENT` superset can: every other G-buffer def must match).
     fn gbuffer_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
+        &self,
+        ctx: &FrameCtx,
         key: GBufferKey,
-    ) -> wgpu::RenderPipeline {
+    ) -> Option<(wgpu::RenderPipeline, bool)> {
         self.gbuffer_pipelines
-            .entry(key)
-            .or_insert_with(|| {
-                let with_texture = [Some(&layouts.frame), Some(&layouts.material_texture)];
-                let target = |format| {
-                    Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })
-                };
-                let base = if key.base_color_texture {
-                    &with_texture[..]
-                } else {
-                    &with_texture[..1]
-                };
-                let groups = stages::shadowed_layouts(base, key.shadows, layouts);
-                let mut targets = vec![
-                    target(BASE_FORMAT),
-                    target(NORMAL_FORMAT),
-                    target(HDR_FORMAT),
-                ];
-                if !key.no_remainder {
-                    targets.push(target(LO_FORMAT));
-                }
-                stages::mesh_pipeline(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &format!("deferred gbuffer {:?}", key.features()),
-                        source: key.source(),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &targets,
-                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                )
-            })
-            .clone()
+            .get(ctx, key, gbuffer_build(ctx.device, ctx.layouts, key))
     }
 
     /// (Re)creates the G-buffer when the target size (or the shared depth texture) changed.
@@ -356,17 +380,28 @@ impl DeferredMode {
             shadows: ctx.shadow.is_some(),
             no_remainder: !self.remainder,
         };
-        let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key);
-        let textured = ctx.any_textured().then(|| {
-            self.gbuffer_pipeline(
-                ctx.device,
-                ctx.layouts,
-                GBufferKey {
-                    base_color_texture: true,
-                    ..key
-                },
-            )
+        let plain = self.gbuffer_pipeline(ctx, key);
+        let textured = ctx
+            .any_textured()
+            .then(|| {
+                self.gbuffer_pipeline(
+                    ctx,
+                    GBufferKey {
+                        base_color_texture: true,
+                        ..key
+                    },
+                )
+            })
+            .flatten();
+        self.gbuffer_pipelines.warm_once(ctx, gbuffer_warm(key), |k| {
+            gbuffer_build(ctx.device, ctx.layouts, k)
         });
+        pipeline_variants::count(ctx, [&plain, &textured]);
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let Some((plain, _)) = plain else {
+            return;
+        };
+        let textured = textured.map(|(t, _)| t);
         let g = self
             .gbuffer
             .as_ref()
@@ -400,6 +435,9 @@ impl DeferredMode {
         encoder: &mut wgpu::CommandEncoder,
         lights: &[GpuLight],
     ) {
+        let kinds = ctx.kinds();
+        let shadow = stages::shadow_features(ctx);
+        self.volumes.select(ctx, shadow, kinds);
         let g = self
             .gbuffer
             .as_ref()

@@ -20,6 +20,9 @@
 use std::collections::HashMap;
 
 use glam::Vec3;
+
+use crate::render::frame::FrameCtx;
+use crate::render::pipeline_variants::Variants;
 use wgpu::util::DeviceExt;
 
 use crate::light::LightKinds;
@@ -278,9 +281,14 @@ pub(crate) struct LightVolumes {
     sphere: VolumeMesh,
     cone: VolumeMesh,
     /// By draw, shadow features (`stages::shadow_features`) and the shaping features of that
-    /// draw (`VolumeDraw::shaping_of`).
-    pipelines: HashMap<(VolumeDraw, ShaderDefs, LightKinds), wgpu::RenderPipeline>,
+    /// draw (`VolumeDraw::shaping_of`); a superset of the shaping stands in (`pipeline_variants`).
+    pipelines: Variants<VolumeKey, wgpu::RenderPipeline>,
+    /// This frame's pipeline per draw ([`LightVolumes::select`], in `VolumeDraw::ALL` order).
+    selected: [Option<wgpu::RenderPipeline>; 4],
 }
+
+/// A volume pipeline's key: draw, shadow features, the draw's shaping kinds.
+type VolumeKey = (VolumeDraw, ShaderDefs, LightKinds);
 
 impl LightVolumes {
     /// `layouts`: group 0 = frame, group 1 = the mode's G-buffer reads; `shadow`: the shadow
@@ -314,7 +322,15 @@ impl LightVolumes {
             targets,
             sphere: VolumeMesh::new(device, "light volume: icosphere", unit_icosphere()),
             cone: VolumeMesh::new(device, "light volume: spot pyramid", unit_spot_pyramid()),
-            pipelines: HashMap::new(),
+            pipelines: Variants::new(
+                "light volume",
+                |(draw, shadow, shaping)| {
+                    let f = draw.feature() | crate::render::shaping::features(*shaping);
+                    stages::with_shadow_features(f, *shadow)
+                },
+                |c, k| c.0 == k.0,
+            ),
+            selected: Default::default(),
         }
     }
 
@@ -343,84 +359,115 @@ impl LightVolumes {
         compose(stages::with_shadow_features(f, shadow))
     }
 
-    fn pipeline(
-        &mut self,
+    /// The build of one draw's pipeline, to run on the compiling thread.
+    fn build(
+        &self,
         device: &wgpu::Device,
-        draw: VolumeDraw,
-        shadow: ShaderDefs,
-        kinds: LightKinds,
-    ) -> &wgpu::RenderPipeline {
+        (draw, shadow, shaping): VolumeKey,
+    ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
         let shadows = !shadow.is_empty();
-        let (label, compose, targets) = (self.label, self.compose, &self.targets);
+        let (label, compose, targets) = (self.label, self.compose, self.targets.clone());
         let layout = if shadows {
-            &self.shadowed_layout
+            self.shadowed_layout.clone()
         } else {
-            &self.layout
+            self.layout.clone()
         };
-        let shaping = draw.shaping_of(kinds);
-        self.pipelines
-            .entry((draw, shadow, shaping))
-            .or_insert_with(|| {
-                let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
-                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(&label),
-                    source: wgpu::ShaderSource::Wgsl(
-                        Self::source_with(compose, draw, shadow, shaping).into(),
-                    ),
-                });
-                let fullscreen = draw == VolumeDraw::Directional;
-                let positions = wgpu::VertexBufferLayout {
-                    array_stride: 12,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-                };
-                let buffers = [Some(positions)];
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(&label),
-                    layout: Some(layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(draw.entry()),
-                        compilation_options: Default::default(),
-                        buffers: if fullscreen { &[] } else { &buffers },
+        let device = device.clone();
+        move || {
+            let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&label),
+                source: wgpu::ShaderSource::Wgsl(
+                    Self::source_with(compose, draw, shadow, shaping).into(),
+                ),
+            });
+            let fullscreen = draw == VolumeDraw::Directional;
+            let positions = wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+            };
+            let buffers = [Some(positions)];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(draw.entry()),
+                    compilation_options: Default::default(),
+                    buffers: if fullscreen { &[] } else { &buffers },
+                },
+                primitive: wgpu::PrimitiveState {
+                    // Back faces only: see the module docs.
+                    cull_mode: (!fullscreen).then_some(wgpu::Face::Front),
+                    ..Default::default()
+                },
+                depth_stencil: Some(stages::depth_state(
+                    false,
+                    if fullscreen {
+                        wgpu::CompareFunction::Less
+                    } else {
+                        wgpu::CompareFunction::LessEqual
                     },
-                    primitive: wgpu::PrimitiveState {
-                        // Back faces only: see the module docs.
-                        cull_mode: (!fullscreen).then_some(wgpu::Face::Front),
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(stages::depth_state(
-                        false,
-                        if fullscreen {
-                            wgpu::CompareFunction::Less
-                        } else {
-                            wgpu::CompareFunction::LessEqual
-                        },
-                    )),
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some("fs_main"),
-                        compilation_options: Default::default(),
-                        targets,
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
+                )),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
             })
+        }
     }
 
-    /// Records one instanced draw per light kind present (the caller set groups 0 and 1 —
-    /// and 3 when `shadow` is not empty — and began a pass with a read-only depth attachment).
-    /// `shadow`: `stages::shadow_features` of the frame; `kinds`: the frame's, for the
-    /// shaping permutations. Returns the draw calls.
+    /// Looks this frame's pipelines up (before its light pass; stand-ins counted): one per
+    /// light kind present in `ctx.prepared.lights`, with `shadow` (`stages::shadow_features`)
+    /// and the shaping of `kinds` that draw uses; then warms each draw's forward warm set
+    /// (`pipeline_fallback::warm_keys`: the superset shaping where supersets pay, unshadowed
+    /// and with the lean shadow build).
+    pub(crate) fn select(&mut self, ctx: &mut FrameCtx, shadow: ShaderDefs, kinds: LightKinds) {
+        let [dir, point, spot, end] = kind_ranges(&ctx.prepared.lights);
+        let ranges = [dir..point, point..spot, spot..end, spot..end];
+        let mut fallbacks = 0;
+        for (i, draw) in VolumeDraw::ALL.into_iter().enumerate() {
+            let selected = (!ranges[i].is_empty())
+                .then(|| {
+                    let key = (draw, shadow, draw.shaping_of(kinds));
+                    self.pipelines.get(ctx, key, self.build(ctx.device, key))
+                })
+                .flatten()
+                .map(|(p, fallback)| {
+                    fallbacks += u32::from(fallback);
+                    p
+                });
+            self.selected[i] = selected;
+        }
+        ctx.report.fallback_pipelines += fallbacks;
+        let warm = crate::render::pipeline_fallback::warm_keys(ctx, false);
+        let keys = VolumeDraw::ALL.into_iter().flat_map(|draw| {
+            warm[..2]
+                .iter()
+                .map(move |(k, f)| (draw, *f, draw.shaping_of(k.kinds)))
+        });
+        let device = ctx.device;
+        self.pipelines
+            .warm_once(ctx, keys, |key| self.build(device, key));
+    }
+
+    /// Records one instanced draw per light kind present with the pipelines
+    /// [`LightVolumes::select`] chose for the same `shadow` and `kinds` (the caller set groups
+    /// 0 and 1 — and 3 when `shadow` is not empty — and began a pass with a read-only depth
+    /// attachment). Returns the draw calls.
     pub(crate) fn draw(
         &mut self,
-        device: &wgpu::Device,
+        _device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         lights: &[GpuLight],
-        shadow: ShaderDefs,
-        kinds: LightKinds,
+        _shadow: ShaderDefs,
+        _kinds: LightKinds,
     ) -> u32 {
         let [dir, point, spot, end] = kind_ranges(lights);
         let mut calls = 0;
@@ -433,7 +480,11 @@ impl LightVolumes {
             if instances.is_empty() {
                 continue;
             }
-            pass.set_pipeline(self.pipeline(device, draw, shadow, kinds));
+            // A pipeline that failed to compile (reported): that kind is not drawn.
+            let Some(pipeline) = self.selected[draw as usize].as_ref() else {
+                continue;
+            };
+            pass.set_pipeline(pipeline);
             let mesh = match draw {
                 VolumeDraw::Directional => {
                     pass.draw(0..3, instances);

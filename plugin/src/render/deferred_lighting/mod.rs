@@ -36,14 +36,13 @@
 #[cfg(test)]
 mod tests;
 
-use std::collections::HashMap;
-
 use crate::light::LightKinds;
 use crate::render::deferred::common::{
     additive, cleared, load_entry, pipeline_key, read_only_depth, screen_views, views_group,
 };
 use crate::render::deferred::volumes::{self, LightVolumes};
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -138,16 +137,86 @@ struct Buffers {
     light_group: wgpu::BindGroup,
 }
 
+/// The build of one normals pipeline (textured, shadows), on the compiling thread.
+fn normals_build(
+    ctx: &FrameCtx,
+    (textured, shadows): (bool, bool),
+) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+    let (device, layouts) = (ctx.device.clone(), ctx.layouts.clone());
+    move || {
+        let features = normals_features(textured, shadows);
+        let groups = [Some(&layouts.frame), Some(&layouts.material_texture)];
+        let groups = stages::shadowed_layouts(
+            if textured { &groups } else { &groups[..1] },
+            shadows,
+            &layouts,
+        );
+        stages::mesh_pipeline(
+            &device,
+            stages::MeshPipelineDesc {
+                label: &format!("deferred lighting normals {features:?}"),
+                source: compose(NORMALS_SOURCE, features),
+                layouts: &groups,
+                fragment: Some("fs_main"),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: THIN_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+                depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
+                cull: Some(wgpu::Face::Back),
+            },
+        )
+    }
+}
+
+/// The build of one material pipeline, on the compiling thread.
+fn material_build(
+    ctx: &FrameCtx,
+    light_layout: &wgpu::BindGroupLayout,
+    key: MaterialKey,
+) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+    let (device, layouts, light_layout) = (ctx.device.clone(), ctx.layouts.clone(), light_layout.clone());
+    move || {
+        // Both permutations take group 1 (plain draws bind a placeholder): with a gap
+        // there, wgpu 30 does not re-bind group 2 after a textured → plain switch (its
+        // Vulkan backend fills the gap with an empty set layout, which disturbs set 2),
+        // and plain meshes read the last material texture instead of the light buffer.
+        let groups = [
+            Some(&layouts.frame),
+            Some(&layouts.material_texture),
+            Some(&light_layout),
+        ];
+        stages::mesh_pipeline(
+            &device,
+            stages::MeshPipelineDesc {
+                label: &format!("deferred lighting material {:?}", key.features()),
+                source: key.source(),
+                layouts: &groups,
+                fragment: Some("fs_main"),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: HDR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+                // The same vertex stage as the normals pass gives the same depth.
+                depth: Some(stages::depth_state(false, wgpu::CompareFunction::Equal)),
+                cull: Some(wgpu::Face::Back),
+            },
+        )
+    }
+}
+
 pub struct DeferredLightingMode {
     /// Normals-pass pipelines by (`BASE_COLOR_TEXTURE` (metals' F0 is their base colour),
     /// `SHADOWS` (the receives bit)).
-    normals: HashMap<(bool, bool), wgpu::RenderPipeline>,
+    normals: Variants<(bool, bool), wgpu::RenderPipeline>,
     thin_layout: wgpu::BindGroupLayout,
     light_layout: wgpu::BindGroupLayout,
     /// Group 1 of plain material draws (see [`DeferredLightingMode::material`]).
     no_texture: wgpu::BindGroup,
     volumes: LightVolumes,
-    materials: HashMap<MaterialKey, wgpu::RenderPipeline>,
+    materials: Variants<MaterialKey, wgpu::RenderPipeline>,
     buffers: Option<Buffers>,
     /// Alpha-blended draws: forward over every light after the material pass.
     transparent: crate::render::forward::transparent::ForwardTransparent,
@@ -187,93 +256,47 @@ impl DeferredLightingMode {
         );
         let no_texture = placeholder_material_group(device, layouts);
         Self {
-            normals: HashMap::new(),
+            normals: Variants::exact("deferred lighting normals"),
             thin_layout,
             light_layout,
             no_texture,
             volumes,
-            materials: HashMap::new(),
+            materials: Variants::new(
+                "deferred lighting material",
+                MaterialKey::features,
+                |c, k| c.base_color_texture == k.base_color_texture,
+            ),
             buffers: None,
             transparent: Default::default(),
             debug: Default::default(),
         }
     }
 
-    fn normals(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        textured: bool,
-        shadows: bool,
-    ) -> wgpu::RenderPipeline {
-        self.normals
-            .entry((textured, shadows))
-            .or_insert_with(|| {
-                let features = normals_features(textured, shadows);
-                let groups = [Some(&layouts.frame), Some(&layouts.material_texture)];
-                let groups = stages::shadowed_layouts(
-                    if textured { &groups } else { &groups[..1] },
-                    shadows,
-                    layouts,
-                );
-                stages::mesh_pipeline(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &format!("deferred lighting normals {features:?}"),
-                        source: compose(NORMALS_SOURCE, features),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: THIN_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                )
-            })
-            .clone()
+    /// The normals pipeline (no stand-in: both defs must match).
+    fn normals(&self, ctx: &FrameCtx, textured: bool, shadows: bool) -> Option<wgpu::RenderPipeline> {
+        let key = (textured, shadows);
+        self.normals.pipeline(ctx, key, normals_build(ctx, key))
     }
 
-    fn material(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: MaterialKey,
-    ) -> wgpu::RenderPipeline {
-        let light_layout = &self.light_layout;
+    /// The material pipeline of `key`, or a ready `AMBIENT` superset while it compiles.
+    fn material(&self, ctx: &FrameCtx, key: MaterialKey) -> Option<(wgpu::RenderPipeline, bool)> {
         self.materials
-            .entry(key)
-            .or_insert_with(|| {
-                // Both permutations take group 1 (plain draws bind a placeholder): with a gap
-                // there, wgpu 30 does not re-bind group 2 after a textured → plain switch (its
-                // Vulkan backend fills the gap with an empty set layout, which disturbs set 2),
-                // and plain meshes read the last material texture instead of the light buffer.
-                let groups = [
-                    Some(&layouts.frame),
-                    Some(&layouts.material_texture),
-                    Some(light_layout),
-                ];
-                stages::mesh_pipeline(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &format!("deferred lighting material {:?}", key.features()),
-                        source: key.source(),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: HDR_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                        // The same vertex stage as the normals pass gives the same depth.
-                        depth: Some(stages::depth_state(false, wgpu::CompareFunction::Equal)),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                )
-            })
-            .clone()
+            .get(ctx, key, material_build(ctx, &self.light_layout, key))
+    }
+
+    /// Background compilation after the first frame: the normals pipelines with shadows (a
+    /// first shadowed light) and the textured ones; the textured material.
+    fn warm(&self, ctx: &FrameCtx, key: MaterialKey) {
+        let normals = [(false, true), (true, false), (true, true)];
+        self.normals
+            .warm_once(ctx, normals, |k| normals_build(ctx, k));
+        let textured = MaterialKey {
+            base_color_texture: true,
+            ..key
+        };
+        self.materials.warm_once(ctx, [textured], |k| {
+            material_build(ctx, &self.light_layout, k)
+        });
     }
 
     /// (Re)creates the targets when the size (or the shared depth texture) changed.
@@ -328,22 +351,34 @@ impl DeferredLightingMode {
             unlit: kinds.unlit_only(),
             base_color_texture: false,
         };
-        let plain = self.material(ctx.device, ctx.layouts, key);
-        let textured = ctx.any_textured().then(|| {
-            self.material(
-                ctx.device,
-                ctx.layouts,
-                MaterialKey {
-                    base_color_texture: true,
-                    ..key
-                },
-            )
-        });
+        let plain = self.material(ctx, key);
+        let textured = ctx
+            .any_textured()
+            .then(|| {
+                self.material(
+                    ctx,
+                    MaterialKey {
+                        base_color_texture: true,
+                        ..key
+                    },
+                )
+            })
+            .flatten();
         let shadows = ctx.shadow.is_some();
-        let normals = self.normals(ctx.device, ctx.layouts, false, shadows);
+        let normals = self.normals(ctx, false, shadows);
         let normals_textured = ctx
             .any_textured()
-            .then(|| self.normals(ctx.device, ctx.layouts, true, shadows));
+            .then(|| self.normals(ctx, true, shadows))
+            .flatten();
+        let shadow = stages::shadow_features(ctx);
+        self.volumes.select(ctx, shadow, kinds);
+        self.warm(ctx, key);
+        pipeline_variants::count(ctx, [&plain, &textured]);
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let (Some((plain, _)), Some(normals)) = (plain, normals) else {
+            return;
+        };
+        let textured = textured.map(|(t, _)| t);
         ctx.report.pipeline_key = pipeline_key("deferred-lighting", kinds, ctx.shadow.is_some());
         self.ensure_buffers(ctx);
         let b = self

@@ -14,8 +14,8 @@ pub mod transparent;
 use crate::light::LightKinds;
 use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
-use crate::render::pipeline_cache::{Compilation, PipelineCache};
 use crate::render::pipeline_fallback;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::shadow;
 use crate::render::stages;
@@ -194,21 +194,28 @@ pub fn pipeline_build(
 
 /// The single-pass forward mode: pipelines compiled by the renderer's pipeline compiler per
 /// [`PipelineKey`]. While a new key compiles, a ready superset variant draws
-/// (`pipeline_fallback`): the per-light superset is warmed on the mode's first frame.
+/// (`pipeline_variants`): the per-light superset is warmed on the mode's first frame.
 pub struct ForwardMode {
-    pipelines: PipelineCache<PipelineKey, wgpu::RenderPipeline>,
+    pipelines: Variants<PipelineKey, wgpu::RenderPipeline>,
     transparent: transparent::ForwardTransparent,
-    warmed: bool,
 }
 
 impl Default for ForwardMode {
     fn default() -> Self {
         Self {
-            pipelines: PipelineCache::new("forward"),
+            pipelines: variants(),
             transparent: Default::default(),
-            warmed: false,
         }
     }
+}
+
+/// Forward's variants: a stand-in must match the material and the samples.
+fn variants() -> Variants<PipelineKey, wgpu::RenderPipeline> {
+    Variants::new(
+        "forward",
+        |k| k.0.features() | k.1,
+        |c, k| (c.0.base_color_texture, c.2) == (k.0.base_color_texture, k.2),
+    )
 }
 
 impl ForwardMode {
@@ -218,61 +225,25 @@ impl ForwardMode {
         ctx: &FrameCtx,
         key: PipelineKey,
     ) -> Option<(wgpu::RenderPipeline, bool)> {
-        let needed = key.0.features() | key.1;
-        let covers = |c: &PipelineKey| {
-            (c.0.base_color_texture == key.0.base_color_texture && c.2 == key.2)
-                .then(|| {
-                    pipeline_fallback::stand_in_cost(
-                        ctx.pipelines.supersets(),
-                        c.0.features() | c.1,
-                        needed,
-                    )
-                })
-                .flatten()
-        };
         let build = pipeline_build(ctx.device, ctx.layouts, key);
-        self.pipelines
-            .get(ctx.pipelines, ctx.device, key, build, covers)
-            .pipeline()
+        self.pipelines.get(ctx, key, build)
     }
 
     /// Background compilation of [`pipeline_fallback::warm_keys`] (1×), so a new light kind,
     /// IES profile, cookie or shadowed light finds a ready pipeline.
-    fn warm(&mut self, ctx: &FrameCtx, textured: bool) {
-        if self.warmed || ctx.shaping.is_unbound() {
-            return;
-        }
-        self.warmed = true;
-        for (key, features) in pipeline_fallback::warm_keys(ctx, textured) {
-            let key = (key, features, 1);
-            let build = pipeline_build(ctx.device, ctx.layouts, key);
-            self.pipelines.warm(ctx.pipelines, ctx.device, key, build);
-        }
+    fn warm(&self, ctx: &FrameCtx, textured: bool) {
+        let keys = pipeline_fallback::warm_keys(ctx, textured).map(|(k, f)| (k, f, 1));
+        self.pipelines
+            .warm_once(ctx, keys, |key| pipeline_build(ctx.device, ctx.layouts, key));
     }
 
     /// Whether the exact `samples`× pipelines of this frame are ready (requests them if not).
-    fn msaa_ready(
-        &self,
-        ctx: &FrameCtx,
-        key: ForwardKey,
-        features: ShaderDefs,
-        textured: bool,
-    ) -> bool {
+    fn msaa_ready(&self, ctx: &FrameCtx, features: ShaderDefs, textured: bool) -> bool {
         let mut ready = true;
         for t in [false, textured] {
-            let key = (
-                ForwardKey {
-                    base_color_texture: t,
-                    ..key
-                },
-                features,
-                ctx.msaa_samples,
-            );
+            let key = (pipeline_variants::forward_key(ctx, t), features, ctx.msaa_samples);
             let build = pipeline_build(ctx.device, ctx.layouts, key);
-            ready &= self
-                .pipelines
-                .ready(ctx.pipelines, ctx.device, key, build)
-                .is_some();
+            ready &= self.pipelines.ready(ctx, key, build);
         }
         ready
     }
@@ -295,15 +266,9 @@ impl ForwardMode {
             .shadow
             .map_or(ShaderDefs::empty(), |s| s.light_loop_features());
         let any_textured = ctx.any_textured();
-        if ctx.msaa_samples > 1
-            && ctx.sky.is_none()
-            && ctx.pipelines.compilation() == Compilation::Background
-            && !self.msaa_ready(ctx, key, features, any_textured)
-        {
-            ctx.msaa_samples = 1;
-            ctx.report.msaa_samples = 1;
-            ctx.report.fallback_pipelines += 1;
-        }
+        pipeline_variants::msaa_until_ready(ctx, |ctx| {
+            self.msaa_ready(ctx, features, any_textured)
+        });
         let samples = ctx.msaa_samples;
         let plain = self.pipeline(ctx, (key, features, samples));
         let textured = if any_textured {
@@ -316,9 +281,7 @@ impl ForwardMode {
             None
         };
         self.warm(ctx, any_textured);
-        for (_, fallback) in plain.iter().chain(textured.iter()) {
-            ctx.report.fallback_pipelines += u32::from(*fallback);
-        }
+        pipeline_variants::count(ctx, [&plain, &textured]);
         ctx.report.pipeline_key = key.label_shadowed(shadows);
         if features.contains(shadow::DEFER_FEATURE) {
             ctx.report.pipeline_key.push_str("+defer");

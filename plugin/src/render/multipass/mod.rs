@@ -48,6 +48,8 @@ use glam::Vec3;
 use crate::mesh::MeshId;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::pipeline_fallback;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
@@ -83,6 +85,10 @@ pub fn label(key: ForwardKey, shadows: bool) -> String {
     format!("forward-multi-pass[{}]", features.label())
 }
 
+/// A pipeline key: permutation, shadow features, MSAA samples.
+type PipelineKey = (ForwardKey, ShaderDefs, u32);
+
+#[derive(Clone)]
 struct Pipelines {
     base: wgpu::RenderPipeline,
     /// One per accumulator (the only layer its write mask lets through).
@@ -107,11 +113,11 @@ pub struct ForwardMultiPassMode {
     pairs_buffer: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation, shadow features (`stages::shadow_features`) and MSAA samples.
-    pipelines: HashMap<(ForwardKey, ShaderDefs, u32), Pipelines>,
+    pipelines: Variants<PipelineKey, Pipelines>,
     /// For 1 and 4 samples (a 2D array; four multisampled textures).
     resolve_layouts: [wgpu::BindGroupLayout; 2],
     /// By MSAA samples (1 built up front).
-    resolve: HashMap<u32, wgpu::RenderPipeline>,
+    resolve: Variants<u32, wgpu::RenderPipeline>,
     accumulators: Option<Accumulators>,
     /// Accumulator-major, then draw, then light.
     pairs: Vec<[u32; 2]>,
@@ -171,7 +177,12 @@ impl ForwardMultiPassMode {
             resolve_layout(wgpu::TextureViewDimension::D2Array, false, 1),
             resolve_layout(wgpu::TextureViewDimension::D2, true, ACCUMULATORS as u32),
         ];
-        let resolve = (slots > 1).then(|| (1, Self::resolve_pipeline(device, &resolve_layouts, 1)));
+        let resolve = Variants::exact("multipass resolve");
+        if slots > 1 {
+            // Built up front (the mode's creation), as before.
+            let (d, layouts) = (device.clone(), resolve_layouts.clone());
+            resolve.build_now(1, move || Self::resolve_pipeline(&d, &layouts, 1));
+        }
         let pairs_buffer = pairs_buffer(device, 4096);
         let group = Self::make_group(device, &layout, &pairs_buffer);
         Self {
@@ -179,9 +190,13 @@ impl ForwardMultiPassMode {
             layout,
             pairs_buffer,
             group,
-            pipelines: HashMap::new(),
+            pipelines: Variants::new(
+                "multipass",
+                |k| k.0.features() | k.1,
+                |c, k| (c.0.base_color_texture, c.2) == (k.0.base_color_texture, k.2),
+            ),
             resolve_layouts,
-            resolve: resolve.into_iter().collect(),
+            resolve,
             accumulators: None,
             pairs: Vec::new(),
             aabbs: HashMap::new(),
@@ -300,101 +315,130 @@ impl ForwardMultiPassMode {
         });
     }
 
-    fn pipelines(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadow: ShaderDefs,
-        samples: u32,
-    ) -> &Pipelines {
-        let own = &self.layout;
-        let slots = self.slots;
-        let shadows = !shadow.is_empty();
-        self.pipelines
-            .entry((key, shadow, samples))
-            .or_insert_with(|| {
-                let label = label(key, shadows);
-                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(&label),
-                    source: wgpu::ShaderSource::Wgsl(source_with(key, shadow).into()),
-                });
-                // Group 1 is the material layout for plain pipelines too (bound to a
-                // placeholder): its draws alternate plain and textured pipelines, and a layout
-                // change at 1 lost group 2 for the plain draws before the first textured one
-                // (measured).
-                let texture = Some(&layouts.material_texture);
-                let groups = stages::shadowed_layouts(
-                    &[Some(&layouts.frame), texture, Some(own)],
-                    shadows,
-                    layouts,
-                );
-                let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some(&label),
-                    bind_group_layouts: &groups,
-                    immediate_size: 0,
-                });
-                let make =
-                    |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
-                        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                            label: Some(&format!("{label} {fs}")),
-                            layout: Some(&layout),
-                            vertex: wgpu::VertexState {
-                                module: &module,
-                                entry_point: Some(vs),
-                                compilation_options: Default::default(),
-                                buffers: &[Some(crate::render::forward::vertex_layout())],
-                            },
-                            primitive: wgpu::PrimitiveState {
-                                cull_mode: Some(wgpu::Face::Back),
-                                ..Default::default()
-                            },
-                            depth_stencil: Some(depth),
-                            multisample: wgpu::MultisampleState {
-                                count: samples,
-                                ..Default::default()
-                            },
-                            fragment: Some(wgpu::FragmentState {
-                                module: &module,
-                                entry_point: Some(fs),
-                                compilation_options: Default::default(),
-                                targets,
-                            }),
-                            multiview_mask: None,
-                            cache: None,
+    /// The build of one key's base and light pipelines, to run on the compiling thread.
+    fn pipelines_build(
+        &self,
+        ctx: &FrameCtx,
+        (key, shadow, samples): PipelineKey,
+    ) -> impl FnOnce() -> Pipelines + Send + 'static {
+        let (device, layouts) = (ctx.device.clone(), ctx.layouts.clone());
+        let (own, slots) = (self.layout.clone(), self.slots);
+        move || {
+            let shadows = !shadow.is_empty();
+            let label = label(key, shadows);
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&label),
+                source: wgpu::ShaderSource::Wgsl(source_with(key, shadow).into()),
+            });
+            // Group 1 is the material layout for plain pipelines too (bound to a
+            // placeholder): its draws alternate plain and textured pipelines, and a layout
+            // change at 1 lost group 2 for the plain draws before the first textured one
+            // (measured).
+            let texture = Some(&layouts.material_texture);
+            let groups = stages::shadowed_layouts(
+                &[Some(&layouts.frame), texture, Some(&own)],
+                shadows,
+                &layouts,
+            );
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(&label),
+                bind_group_layouts: &groups,
+                immediate_size: 0,
+            });
+            let make = |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], depth| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&format!("{label} {fs}")),
+                    layout: Some(&layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vs),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(crate::render::forward::vertex_layout())],
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        cull_mode: Some(wgpu::Face::Back),
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(depth),
+                    multisample: wgpu::MultisampleState {
+                        count: samples,
+                        ..Default::default()
+                    },
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fs),
+                        compilation_options: Default::default(),
+                        targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+            let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
+            let light = (0..slots)
+                .map(|slot| {
+                    let targets: Vec<_> = (0..slots)
+                        .map(|i| {
+                            let mask = if i == slot {
+                                wgpu::ColorWrites::COLOR
+                            } else {
+                                wgpu::ColorWrites::empty()
+                            };
+                            target(Some(stages::ADDITIVE), mask)
                         })
-                    };
-                let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
-                let light = (0..slots)
-                    .map(|slot| {
-                        let targets: Vec<_> = (0..slots)
-                            .map(|i| {
-                                let mask = if i == slot {
-                                    wgpu::ColorWrites::COLOR
-                                } else {
-                                    wgpu::ColorWrites::empty()
-                                };
-                                target(Some(stages::ADDITIVE), mask)
-                            })
-                            .collect();
-                        make(
-                            "vs_light",
-                            "fs_light",
-                            &targets,
-                            stages::depth_state(false, wgpu::CompareFunction::Equal),
-                        )
-                    })
-                    .collect();
-                Pipelines {
-                    base: make(
-                        "vs_base",
-                        "fs_base",
-                        &[target(None, wgpu::ColorWrites::ALL)],
-                        base_depth,
-                    ),
-                    light,
-                }
-            })
+                        .collect();
+                    make(
+                        "vs_light",
+                        "fs_light",
+                        &targets,
+                        stages::depth_state(false, wgpu::CompareFunction::Equal),
+                    )
+                })
+                .collect();
+            Pipelines {
+                base: make(
+                    "vs_base",
+                    "fs_base",
+                    &[target(None, wgpu::ColorWrites::ALL)],
+                    base_depth,
+                ),
+                light,
+            }
+        }
+    }
+
+    /// The base and light pipelines of `key`, or a ready superset while they compile.
+    fn pipelines(&self, ctx: &FrameCtx, key: PipelineKey) -> Option<(Pipelines, bool)> {
+        self.pipelines.get(ctx, key, self.pipelines_build(ctx, key))
+    }
+
+    /// The resolve pipeline for `samples` (exact: keyed by samples only).
+    fn resolve(&self, ctx: &FrameCtx, samples: u32) -> Option<wgpu::RenderPipeline> {
+        let (device, layouts) = (ctx.device.clone(), self.resolve_layouts.clone());
+        let build = move || Self::resolve_pipeline(&device, &layouts, samples);
+        self.resolve.pipeline(ctx, samples, build)
+    }
+
+    /// Background compilation of [`pipeline_fallback::warm_keys`] (1×, as `ForwardMode`).
+    fn warm(&self, ctx: &FrameCtx, textured: bool) {
+        let keys = pipeline_fallback::warm_keys(ctx, textured).map(|(k, f)| (k, f, 1));
+        self.pipelines
+            .warm_once(ctx, keys, |key| self.pipelines_build(ctx, key));
+    }
+
+    /// Whether the exact multisampled pipelines of this frame are ready (requests them).
+    fn msaa_ready(&self, ctx: &FrameCtx, shadow: ShaderDefs, textured: bool) -> bool {
+        let samples = ctx.msaa_samples;
+        let mut ready = self.slots == 1 || {
+            let (device, layouts) = (ctx.device.clone(), self.resolve_layouts.clone());
+            let build = move || Self::resolve_pipeline(&device, &layouts, samples);
+            self.resolve.ready(ctx, samples, build)
+        };
+        for t in [false, textured] {
+            let key = (pipeline_variants::forward_key(ctx, t), shadow, samples);
+            ready &= self.pipelines.ready(ctx, key, self.pipelines_build(ctx, key));
+        }
+        ready
     }
 
     /// The frame:
@@ -410,43 +454,30 @@ impl ForwardMultiPassMode {
     ///
     /// The pairs are built before (`prepare`, from `Modes::prepare`).
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        // The lean shadow build when the frame allows it.
+        let shadow = stages::shadow_features(ctx);
+        let shadows = !shadow.is_empty();
+        let any_textured = ctx.any_textured();
+        pipeline_variants::msaa_until_ready(ctx, |ctx| self.msaa_ready(ctx, shadow, any_textured));
         let samples = ctx.msaa_samples;
         let direct = self.slots == 1;
         if !direct {
             self.ensure_accumulators(ctx.device, ctx.size(), samples);
         }
-        let key = ForwardKey {
-            kinds: ctx.kinds(),
-            base_color_texture: false,
-        };
-        // The lean shadow build when the frame allows it.
-        let shadow = stages::shadow_features(ctx);
-        let shadows = !shadow.is_empty();
-        let plain = {
-            let p = self.pipelines(ctx.device, ctx.layouts, key, shadow, samples);
-            (p.base.clone(), p.light.clone())
-        };
-        let textured = ctx.any_textured().then(|| {
-            let p = self.pipelines(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
-                    ..key
-                },
-                shadow,
-                samples,
-            );
-            (p.base.clone(), p.light.clone())
-        });
+        let key = pipeline_variants::forward_key(ctx, false);
+        let plain = self.pipelines(ctx, (key, shadow, samples));
+        let textured = any_textured
+            .then(|| self.pipelines(ctx, (pipeline_variants::forward_key(ctx, true), shadow, samples)))
+            .flatten();
+        self.warm(ctx, any_textured);
+        pipeline_variants::count(ctx, [&plain, &textured]);
         ctx.report.pipeline_key = label(key, shadows);
-        let resolve = (!direct).then(|| {
-            let layout = &self.resolve_layouts;
-            self.resolve
-                .entry(samples)
-                .or_insert_with(|| Self::resolve_pipeline(ctx.device, layout, samples))
-                .clone()
-        });
+        let resolve = (!direct).then(|| self.resolve(ctx, samples)).flatten();
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let Some(plain) = plain.map(|(p, _)| (p.base, p.light)) else {
+            return;
+        };
+        let textured = textured.map(|(p, _)| (p.base, p.light));
         let acc = self.accumulators.as_ref().filter(|_| !direct);
         let hdr = [false, true].map(|clear| stages::hdr_attachment(ctx, clear));
         let layer = |i: usize, clear: bool| {

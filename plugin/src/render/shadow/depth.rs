@@ -69,10 +69,10 @@ impl ShadowStage {
                 }));
         }
         for (_, _, bias, _, _) in todo {
-            self.caster_pipeline(device, ctx.layouts, *bias);
+            self.caster_pipeline(ctx, *bias);
         }
         if !clear_all && self.clear.is_none() {
-            self.clear = Some(self.clear_pipeline(device));
+            self.clear = self.clear_pipeline(ctx);
         }
 
         encoder.push_debug_group("shadows");
@@ -150,7 +150,10 @@ impl ShadowStage {
                 if part == Part::Clear {
                     continue;
                 }
-                pass.set_pipeline(&self.casters[&bias_key(*bias)]);
+                let Some(casters) = self.casters.get(&bias_key(*bias)) else {
+                    continue;
+                };
+                pass.set_pipeline(casters);
                 pass.set_bind_group(0, ctx.frame_group, &[]);
                 pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
                 let mut bound = None;

@@ -2,7 +2,7 @@
 //! group and the pipelines (the caster pipeline per depth bias, the tile clear).
 
 use super::{ATLAS_FORMAT, ShadowStage, pass_source};
-use crate::render::frame::SharedLayouts;
+use crate::render::frame::FrameCtx;
 use crate::shadow::ShadowBias;
 
 /// Layout of bind group 3 (see `shadow.inc.wgsl`).
@@ -168,21 +168,22 @@ impl ShadowStage {
         })
     }
 
-    pub(super) fn caster_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        b: ShadowBias,
-    ) {
-        let pass_layout = &self.pass_layout;
-        self.casters.entry(bias_key(b)).or_insert_with(|| {
-            let (constant, slope) = bias_key(b);
+    /// The build of the caster pipeline of one bias key, on the compiling thread.
+    fn caster_build(
+        &self,
+        ctx: &FrameCtx,
+        (constant, slope): (i32, u32),
+    ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+        let (device, frame) = (ctx.device.clone(), ctx.layouts.frame.clone());
+        let pass_layout = self.pass_layout.clone();
+        move || {
+            let slope = f32::from_bits(slope);
             crate::render::stages::mesh_pipeline(
-                device,
+                &device,
                 crate::render::stages::MeshPipelineDesc {
-                    label: &format!("shadow casters[bias {constant}, slope {}]", b.slope_scaled),
+                    label: &format!("shadow casters[bias {constant}, slope {slope}]"),
                     source: pass_source(),
-                    layouts: &[Some(&layouts.frame), Some(pass_layout)],
+                    layouts: &[Some(&frame), Some(&pass_layout)],
                     fragment: None,
                     targets: &[],
                     depth: Some(wgpu::DepthStencilState {
@@ -194,17 +195,54 @@ impl ShadowStage {
                         stencil: Default::default(),
                         bias: wgpu::DepthBiasState {
                             constant: -constant,
-                            slope_scale: -f32::from_bits(slope),
+                            slope_scale: -slope,
                             clamp: 0.0,
                         },
                     }),
                     cull: None,
                 },
             )
-        });
+        }
     }
 
-    pub(super) fn clear_pipeline(&self, device: &wgpu::Device) -> wgpu::RenderPipeline {
+    /// Puts bias `b`'s caster pipeline into `casters` for this frame's pass (compiled by the
+    /// renderer's compiler; no stand-in: the frame waits unless [`ShadowStage::warm`] had it
+    /// compiled ahead). A pipeline that failed to compile is left out (its views not drawn).
+    pub(super) fn caster_pipeline(&mut self, ctx: &FrameCtx, b: ShadowBias) {
+        let key = bias_key(b);
+        if self.casters.contains_key(&key) {
+            return;
+        }
+        let build = self.caster_build(ctx, key);
+        if let Some(p) = self.caster_cache.pipeline(ctx, key, build) {
+            self.casters.insert(key, p);
+        }
+    }
+
+    /// Background compilation, from the renderer's first frame on, of what a first shadowed
+    /// light needs: the caster pipeline of a default `ShadowSettings`' bias and the tile clear.
+    pub fn warm(&self, ctx: &FrameCtx) {
+        let s = crate::shadow::ShadowSettings::default();
+        let key = bias_key(s.bias.for_technique(&s.technique));
+        self.caster_cache
+            .warm_once(ctx, [key], |key| self.caster_build(ctx, key));
+        let device = ctx.device.clone();
+        self.clear_cache
+            .warm_once(ctx, [()], |()| {
+                let device = device.clone();
+                move || Self::clear_build(&device)
+            });
+    }
+
+    /// The tile-clear pipeline (compiled by the renderer's compiler, warmed by
+    /// [`ShadowStage::warm`]).
+    pub(super) fn clear_pipeline(&self, ctx: &FrameCtx) -> Option<wgpu::RenderPipeline> {
+        let device = ctx.device.clone();
+        self.clear_cache
+            .pipeline(ctx, (), move || Self::clear_build(&device))
+    }
+
+    fn clear_build(device: &wgpu::Device) -> wgpu::RenderPipeline {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadow tile clear"),
             source: wgpu::ShaderSource::Wgsl(pass_source().into()),

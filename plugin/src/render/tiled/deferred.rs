@@ -1,18 +1,22 @@
 //! `TiledDeferredMode`: G-buffer (MRT), one compute pass that culls per tile and shades the
 //! tile's pixels, then a copy of the result into the HDR target.
 
-use std::collections::HashMap;
-
 use crate::light::LightKinds;
 use crate::render::deferred::common::views_group;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::{GpuLight, GpuView};
+use crate::render::pipeline_fallback;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
 use super::cull::{self, BLIT, GBUFFER, TILED_DEFERRED, TileCuller};
+
+#[path = "deferred_pipelines.rs"]
+mod pipelines;
+use pipelines::ShadeKey;
 
 /// Base colour + metallic. `Rgba16Float`, not `Rgba8UnormSrgb`: the 8-bit sRGB quantization of
 /// base colour (up to ≈ 0.5 % per channel) alone gave FLIP mean 0.0125 against `Forward` on the
@@ -57,10 +61,10 @@ pub struct TiledDeferredMode {
     blit_layout: wgpu::BindGroupLayout,
     frame: Option<FrameCopy>,
     textures: Option<Textures>,
-    /// By permutation and whether the frame has shadows.
-    gbuffer_pipelines: HashMap<(ForwardKey, bool), wgpu::RenderPipeline>,
+    /// By permutation (its unlit kinds) and whether the frame has shadows.
+    gbuffer_pipelines: Variants<(ForwardKey, bool), wgpu::RenderPipeline>,
     /// By light kinds, shadow features (`stages::shadow_features`) and instrumentation.
-    shade_pipelines: HashMap<(LightKinds, ShaderDefs, stages::Instrument), wgpu::ComputePipeline>,
+    shade_pipelines: Variants<ShadeKey, wgpu::ComputePipeline>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 5).
     counter: stages::EvalCounter,
     blit: wgpu::RenderPipeline,
@@ -105,6 +109,7 @@ pub fn shade_pipeline_source(
 fn shade_kinds(kinds: LightKinds) -> LightKinds {
     kinds.lights_only()
 }
+
 
 impl TiledDeferredMode {
     /// The G-buffer and the lit texture, once a frame was drawn.
@@ -196,95 +201,23 @@ impl TiledDeferredMode {
             blit_layout,
             frame: None,
             textures: None,
-            gbuffer_pipelines: HashMap::new(),
-            shade_pipelines: HashMap::new(),
+            gbuffer_pipelines: Variants::new(
+                "tiled g-buffer",
+                |k| stages::with_shadows(k.0.features(), k.1),
+                |c, k| c.0.base_color_texture == k.0.base_color_texture,
+            ),
+            // A stand-in must bind the same frame layout (shaped or not).
+            shade_pipelines: Variants::new(
+                "tile cull + shade",
+                |k| stages::with_shadow_features(stages::light_features(k.0), k.1),
+                |c, k| (c.0.shaped(), c.2) == (k.0.shaped(), k.2),
+            ),
             counter: stages::EvalCounter::new(device),
             blit,
             transparent: None,
             debug_layout,
             debug: Default::default(),
         }
-    }
-
-    fn gbuffer_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadows: bool,
-    ) -> wgpu::RenderPipeline {
-        // Only the unlit kinds change the G-buffer shader.
-        let key = ForwardKey {
-            kinds: key.kinds.unlit_only(),
-            ..key
-        };
-        self.gbuffer_pipelines
-            .entry((key, shadows))
-            .or_insert_with(|| {
-                let label = key
-                    .label_shadowed(shadows)
-                    .replacen("forward", "tiled g-buffer", 1);
-                let material = key.base_color_texture.then_some(&layouts.material_texture);
-                let target = |format: wgpu::TextureFormat| Some(format.into());
-                let groups =
-                    stages::shadowed_layouts(&[Some(&layouts.frame), material], shadows, layouts);
-                stages::mesh_pipeline(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &label,
-                        source: gbuffer_source(key, shadows),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &[
-                            target(HDR_FORMAT),
-                            target(BASE_FORMAT),
-                            target(NORMAL_FORMAT),
-                        ],
-                        depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                )
-            })
-            .clone()
-    }
-
-    fn shade_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        kinds: LightKinds,
-        shadow: ShaderDefs,
-        count: stages::Instrument,
-    ) -> wgpu::ComputePipeline {
-        let shadows = !shadow.is_empty();
-        // Group 1 is the culling inputs in both permutations (never empty), the shadow group
-        // (compute-visible) follows the mode's group 2.
-        let kinds = shade_kinds(kinds);
-        let frame_layout = if kinds.shaped() {
-            &self.shaped_frame_layout
-        } else {
-            &self.frame_layout
-        };
-        let mut groups = vec![
-            Some(frame_layout),
-            Some(&self.culler.layout),
-            Some(&self.shade_layout),
-        ];
-        if shadows {
-            groups.push(Some(&layouts.shadow));
-        }
-        self.shade_pipelines
-            .entry((kinds, shadow, count))
-            .or_insert_with(|| {
-                let label = if shadows {
-                    "tile cull + shade+shadows"
-                } else {
-                    "tile cull + shade"
-                };
-                let source = shade_pipeline_source(kinds, shadow, count);
-                cull::compute_pipeline(device, label, source, "cs_shade", &groups)
-            })
-            .clone()
     }
 
     /// Uploads the view (every frame) and the lights (when changed) into this mode's copies.
@@ -483,26 +416,26 @@ impl TiledDeferredMode {
             base_color_texture: false,
         };
         let shadows = ctx.shadow.is_some();
-        let plain = self.gbuffer_pipeline(ctx.device, ctx.layouts, key, shadows);
-        let textured = ctx.any_textured().then(|| {
-            self.gbuffer_pipeline(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
-                    ..key
-                },
-                shadows,
-            )
-        });
+        let plain = self.gbuffer_pipeline(ctx, key, shadows);
+        let textured = ctx
+            .any_textured()
+            .then(|| self.gbuffer_pipeline(ctx, pipeline_variants::forward_key(ctx, true), shadows))
+            .flatten();
         // The lean shadow build when the frame allows it.
         let shade = self.shade_pipeline(
-            ctx.device,
-            ctx.layouts,
+            ctx,
             key.kinds,
             stages::shadow_features(ctx),
             stages::Instrument::of(ctx),
         );
+        self.warm(ctx);
+        pipeline_variants::count(ctx, [&plain, &textured]);
+        pipeline_variants::count(ctx, [&shade]);
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let (Some((plain, _)), Some((shade, _))) = (plain, shade) else {
+            return;
+        };
+        let textured = textured.map(|(t, _)| t);
         self.counter.begin(ctx, encoder);
         ctx.report.pipeline_key =
             key.label_shadowed(shadows)

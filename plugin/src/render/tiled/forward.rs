@@ -1,12 +1,12 @@
 //! `TiledForwardMode`: depth pre-pass, tile light lists (compute), forward shading with the
 //! tile's list.
 
-use std::collections::HashMap;
-
 use crate::camera::ExtractedView;
 use crate::render::forward::ForwardKey;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::GpuLight;
+use crate::render::pipeline_fallback;
+use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -17,8 +17,9 @@ use super::cull::{self, TILE_CULL, TILED_FORWARD, TileCuller, TileLists};
 /// Also run on its own by [`super::debug_read_tile_lists`].
 pub struct ListCull {
     pub culler: TileCuller,
-    /// By depth samples: 1, and 4 (`MSAA_DEPTH`, built on the first MSAA frame).
-    pipelines: HashMap<u32, wgpu::ComputePipeline>,
+    /// By depth samples: 1 (built with the cull), and 4 (`MSAA_DEPTH`, requested by the
+    /// mode's MSAA check, [`ListCull::msaa_ready`]).
+    pipelines: Variants<u32, wgpu::ComputePipeline>,
     transparent: bool,
     write_layout: wgpu::BindGroupLayout,
     read_layout: wgpu::BindGroupLayout,
@@ -63,9 +64,11 @@ impl ListCull {
             ],
         });
         let culler = TileCuller::new(device);
+        let pipelines = Variants::exact("tile cull");
+        pipelines.build_now(1, Self::build(device, &culler, &write_layout, transparent, 1));
         Self {
             culler,
-            pipelines: HashMap::new(),
+            pipelines,
             transparent,
             write_layout,
             read_layout,
@@ -83,27 +86,56 @@ impl ListCull {
         self.lists.as_ref().map(|(l, _, g)| (l, g))
     }
 
+    /// The build of the cull pipeline for `samples`-sample depth.
+    fn build(
+        device: &wgpu::Device,
+        culler: &TileCuller,
+        write_layout: &wgpu::BindGroupLayout,
+        transparent: bool,
+        samples: u32,
+    ) -> impl FnOnce() -> wgpu::ComputePipeline + Send + 'static {
+        let (device, write_layout) = (device.clone(), write_layout.clone());
+        let inputs = if samples > 1 {
+            culler.layout_msaa.clone()
+        } else {
+            culler.layout.clone()
+        };
+        move || {
+            let features = cull::cull_features(cull_base(transparent), samples);
+            cull::compute_pipeline(
+                &device,
+                "tile cull",
+                cull::compose(TILE_CULL, features),
+                "cs_cull",
+                &[None, Some(&inputs), Some(&write_layout)],
+            )
+        }
+    }
+
+    /// Whether the cull pipeline for the frame's samples is ready (requests it if not).
+    pub fn msaa_ready(&self, ctx: &FrameCtx) -> bool {
+        let samples = ctx.msaa_samples;
+        let build = Self::build(
+            ctx.device,
+            &self.culler,
+            &self.write_layout,
+            self.transparent,
+            samples,
+        );
+        self.pipelines.ready(ctx, samples, build)
+    }
+
+    /// The cull pipeline for `samples`: ready (1× from creation, 4× once
+    /// [`ListCull::msaa_ready`] said so), else built here.
     fn pipeline(&mut self, device: &wgpu::Device, samples: u32) -> wgpu::ComputePipeline {
-        let (culler, write_layout) = (&self.culler, &self.write_layout);
-        let transparent = self.transparent;
-        self.pipelines
-            .entry(samples)
-            .or_insert_with(|| {
-                let features = cull::cull_features(cull_base(transparent), samples);
-                let inputs = if samples > 1 {
-                    &culler.layout_msaa
-                } else {
-                    &culler.layout
-                };
-                cull::compute_pipeline(
-                    device,
-                    "tile cull",
-                    cull::compose(TILE_CULL, features),
-                    "cs_cull",
-                    &[None, Some(inputs), Some(write_layout)],
-                )
-            })
-            .clone()
+        let build = Self::build(
+            device,
+            &self.culler,
+            &self.write_layout,
+            self.transparent,
+            samples,
+        );
+        self.pipelines.ready_or_build_now(samples, build)
     }
 
     fn ensure_lists(&mut self, device: &wgpu::Device) {
@@ -215,13 +247,16 @@ impl TransparentTiles {
 
 /// Tiled forward: see the module docs of [`super`].
 pub struct TiledForwardMode {
-    /// Depth pre-pass by MSAA samples (1 built up front, 4 on the first MSAA frame).
-    prepass: HashMap<u32, wgpu::RenderPipeline>,
+    /// Depth pre-pass by MSAA samples (1 built up front, 4 requested by the MSAA check).
+    prepass: Variants<u32, wgpu::RenderPipeline>,
     cull: ListCull,
     transparent: Option<TransparentTiles>,
     /// By key, shadow features (`stages::shadow_features`), samples and instrumentation.
-    pipelines: HashMap<(ForwardKey, ShaderDefs, u32, stages::Instrument), wgpu::RenderPipeline>,
+    pipelines: Variants<PipelineKey, wgpu::RenderPipeline>,
 }
+
+/// An opaque pipeline's key: permutation, shadow features, MSAA samples, instrumentation.
+type PipelineKey = (ForwardKey, ShaderDefs, u32, stages::Instrument);
 
 impl TiledForwardMode {
     /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).
@@ -230,62 +265,92 @@ impl TiledForwardMode {
     }
 
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        let prepass = Variants::exact("tiled forward depth pre-pass");
+        prepass.build_now(1, || stages::depth_prepass_pipeline(device, &layouts.frame));
         Self {
-            prepass: [(1, stages::depth_prepass_pipeline(device, &layouts.frame))].into(),
+            prepass,
             cull: ListCull::new(device),
             transparent: None,
-            pipelines: HashMap::new(),
+            pipelines: Variants::new(
+                "tiled forward",
+                |k| stages::with_shadow_features(k.0.features(), k.1),
+                |c, k| (c.0.base_color_texture, c.2, c.3) == (k.0.base_color_texture, k.2, k.3),
+            ),
         }
     }
 
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        layouts: &SharedLayouts,
-        key: ForwardKey,
-        shadow: ShaderDefs,
+    /// The build of one opaque pipeline, to run on the compiling thread.
+    fn pipeline_build(
+        &self,
+        ctx: &FrameCtx,
+        (key, shadow, samples, count): PipelineKey,
+    ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+        let (device, layouts) = (ctx.device.clone(), ctx.layouts.clone());
+        let read_layout = self.cull.read_layout().clone();
+        move || {
+            let shadows = !shadow.is_empty();
+            let label = label(key, shadows);
+            let material = key.base_color_texture.then_some(&layouts.material_texture);
+            let groups = stages::shadowed_layouts(
+                &[Some(&layouts.frame), material, Some(&read_layout)],
+                shadows,
+                &layouts,
+            );
+            stages::mesh_pipeline_samples(
+                &device,
+                stages::MeshPipelineDesc {
+                    label: &label,
+                    source: pipeline_source(key, shadow, count, stages::has_early_depth(&device)),
+                    layouts: &groups,
+                    fragment: Some("fs_main"),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: HDR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                    depth: Some(stages::depth_state(
+                        false,
+                        wgpu::CompareFunction::GreaterEqual,
+                    )),
+                    cull: Some(wgpu::Face::Back),
+                },
+                samples,
+            )
+        }
+    }
+
+    /// The pipeline of `key`, or a ready superset while it compiles (`.1`: a stand-in).
+    fn pipeline(&self, ctx: &FrameCtx, key: PipelineKey) -> Option<(wgpu::RenderPipeline, bool)> {
+        self.pipelines.get(ctx, key, self.pipeline_build(ctx, key))
+    }
+
+    fn prepass_build(
+        ctx: &FrameCtx,
         samples: u32,
-        count: stages::Instrument,
-    ) -> wgpu::RenderPipeline {
-        let read_layout = self.cull.read_layout();
-        let shadows = !shadow.is_empty();
+    ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+        let (device, frame) = (ctx.device.clone(), ctx.layouts.frame.clone());
+        move || stages::depth_prepass_pipeline_samples(&device, &frame, samples)
+    }
+
+    /// Whether this frame's multisampled pipelines (pre-pass, cull, shading) are ready
+    /// (requests them if not).
+    fn msaa_ready(&self, ctx: &FrameCtx, shadow: ShaderDefs, count: stages::Instrument) -> bool {
+        let samples = ctx.msaa_samples;
+        let mut ready = self.prepass.ready(ctx, samples, Self::prepass_build(ctx, samples));
+        ready &= self.cull.msaa_ready(ctx);
+        for t in [false, ctx.any_textured()] {
+            let key = (pipeline_variants::forward_key(ctx, t), shadow, samples, count);
+            ready &= self.pipelines.ready(ctx, key, self.pipeline_build(ctx, key));
+        }
+        ready
+    }
+
+    /// Background compilation of [`pipeline_fallback::warm_keys`] (1×, as `ForwardMode`).
+    fn warm(&self, ctx: &FrameCtx) {
+        let keys = pipeline_fallback::warm_keys(ctx, ctx.any_textured())
+            .map(|(k, f)| (k, f, 1, stages::Instrument::default()));
         self.pipelines
-            .entry((key, shadow, samples, count))
-            .or_insert_with(|| {
-                let label = label(key, shadows);
-                let material = key.base_color_texture.then_some(&layouts.material_texture);
-                let groups = stages::shadowed_layouts(
-                    &[Some(&layouts.frame), material, Some(read_layout)],
-                    shadows,
-                    layouts,
-                );
-                stages::mesh_pipeline_samples(
-                    device,
-                    stages::MeshPipelineDesc {
-                        label: &label,
-                        source: pipeline_source(
-                            key,
-                            shadow,
-                            count,
-                            stages::has_early_depth(device),
-                        ),
-                        layouts: &groups,
-                        fragment: Some("fs_main"),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: HDR_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                        depth: Some(stages::depth_state(
-                            false,
-                            wgpu::CompareFunction::GreaterEqual,
-                        )),
-                        cull: Some(wgpu::Face::Back),
-                    },
-                    samples,
-                )
-            })
-            .clone()
+            .warm_once(ctx, keys, |key| self.pipeline_build(ctx, key));
     }
 
     /// The frame:
@@ -299,15 +364,15 @@ impl TiledForwardMode {
     /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): see
     ///    [`TransparentTiles`].
     pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        // The lean shadow build when the frame allows it (`stages::shadow_features`).
+        let shadow = stages::shadow_features(ctx);
+        let count = stages::Instrument::of(ctx);
+        pipeline_variants::msaa_until_ready(ctx, |ctx| self.msaa_ready(ctx, shadow, count));
         let samples = ctx.msaa_samples;
-        let frame_layout = &ctx.layouts.frame;
-        let prepass = self
-            .prepass
-            .entry(samples)
-            .or_insert_with(|| {
-                stages::depth_prepass_pipeline_samples(ctx.device, frame_layout, samples)
-            })
-            .clone();
+        let Some(prepass) = self.prepass.pipeline(ctx, samples, Self::prepass_build(ctx, samples))
+        else {
+            return;
+        };
         stages::record_depth_prepass(ctx, encoder, &prepass);
 
         encoder.push_debug_group("tile cull");
@@ -330,25 +395,20 @@ impl TiledForwardMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        // The lean shadow build when the frame allows it (`stages::shadow_features`).
-        let shadow = stages::shadow_features(ctx);
         let shadows = !shadow.is_empty();
-        let count = stages::Instrument::of(ctx);
         self.cull.counter.begin(ctx, encoder);
-        let plain = self.pipeline(ctx.device, ctx.layouts, key, shadow, samples, count);
-        let textured = ctx.any_textured().then(|| {
-            self.pipeline(
-                ctx.device,
-                ctx.layouts,
-                ForwardKey {
-                    base_color_texture: true,
-                    ..key
-                },
-                shadow,
-                samples,
-                count,
-            )
-        });
+        let plain = self.pipeline(ctx, (key, shadow, samples, count));
+        let textured = ctx
+            .any_textured()
+            .then(|| self.pipeline(ctx, (pipeline_variants::forward_key(ctx, true), shadow, samples, count)))
+            .flatten();
+        self.warm(ctx);
+        pipeline_variants::count(ctx, [&plain, &textured]);
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let Some((plain, _)) = plain else {
+            return;
+        };
+        let textured = textured.map(|(t, _)| t);
         ctx.report.pipeline_key = label(key, shadows);
         encoder.push_debug_group("tiled forward");
         let timestamp_writes = ctx.timer.render("tiled forward");

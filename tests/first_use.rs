@@ -1,0 +1,176 @@
+//! No frame compiles a pipeline when a scene first uses a feature (issue #16 item 2), in every
+//! mode whose pipelines go through `render::pipeline_variants`: on a renderer compiling in the
+//! background with superset stand-ins on (`set_pipeline_supersets`: lavapipe's probe turns them
+//! off, so the GPU policy is what these tests check), after the mode's first frame and its warm
+//! set (`finish_pipelines`), the first frame with a cookie spot light (a new light kind and
+//! cookie) and then the first with a shadowed point light return without a lookup that waited
+//! (`pipeline_waits`) and draw with stand-ins; after `finish_pipelines` the exact pipelines
+//! draw (no stand-in). In the MSAA modes, switching 4× on draws the first frame 1× and the
+//! next, once compiled, 4×. Headless renderers compile synchronously and stay bit-identical
+//! (every other test).
+
+use antumbra::light::{Cookie, CookieKind};
+use antumbra::prelude::*;
+use antumbra::render::pipeline_cache::Compilation;
+use antumbra::render::{RenderMode, Renderer};
+use antumbra::stats::FrameStats;
+use antumbra_tests::*;
+use bevy_ecs::prelude::*;
+use glam::{UVec2, Vec3};
+
+const SIZE: UVec2 = UVec2::new(64, 48);
+
+/// One frame; returns (stand-ins drawn, lookups that waited during it, MSAA samples drawn).
+fn frame(r: &mut Renderer, world: &mut World, schedule: &mut Schedule) -> (u32, u64, u32) {
+    schedule.run(world);
+    let waits = r.pipeline_waits();
+    r.render_world_to_image(world, SIZE.x, SIZE.y)
+        .expect("render");
+    let stats = world.resource::<FrameStats>();
+    (
+        stats.fallback_pipelines,
+        r.pipeline_waits() - waits,
+        stats.msaa_samples,
+    )
+}
+
+fn scene() -> (World, Schedule, Entity) {
+    let (mut world, schedule) = world(SIZE);
+    spawn_sphere_and_cube_over_plane(&mut world, (16, 8));
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 4.0, 7.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y),
+    ));
+    let point = world
+        .spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(12000.0),
+                range_m: 14.0,
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(1.5, 5.0, 1.0)),
+        ))
+        .id();
+    (world, schedule, point)
+}
+
+fn renderer(mode: RenderMode) -> Renderer {
+    let mut r = Renderer::headless().unwrap_or_else(|e| panic!("GPU test cannot run: {e}"));
+    r.set_pipeline_compilation(Compilation::Background);
+    r.set_pipeline_supersets(true);
+    r.set_mode(mode);
+    r
+}
+
+/// The first frame with a feature waits for nothing and draws stand-ins; once compiled, the
+/// exact pipelines draw.
+fn first_use_draws_stand_ins(mode: RenderMode) {
+    let mut r = renderer(mode);
+    let (mut world, mut schedule, point) = scene();
+    frame(&mut r, &mut world, &mut schedule);
+    r.finish_pipelines();
+    let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!((stand_ins, waits), (0, 0), "{mode:?}: a steady frame");
+
+    let cookie = Cookie::load(
+        &assets_dir().join("textures/cookie_window.png"),
+        CookieKind::Projected,
+    )
+    .expect("cookie");
+    world.spawn((
+        SpotLight {
+            intensity: LuminousIntensity::Candela(400.0),
+            range_m: 20.0,
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 6.0, 2.0), Vec3::ZERO, Vec3::Y),
+        cookie,
+    ));
+    let compiled = r.pipelines_compiled();
+    let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!(waits, 0, "{mode:?}: the first cookie spot frame waited for a compile");
+    assert!(stand_ins > 0, "{mode:?}: the first cookie spot frame drew no stand-in");
+    r.finish_pipelines();
+    assert!(r.pipelines_compiled() > compiled, "{mode:?}: nothing compiled");
+    let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!((stand_ins, waits), (0, 0), "{mode:?}: the exact cookie pipelines");
+
+    world.entity_mut(point).insert(ShadowSettings::default());
+    let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!(waits, 0, "{mode:?}: the first shadowed frame waited for a compile");
+    r.finish_pipelines();
+    let (stand_ins_after, waits, _) = frame(&mut r, &mut world, &mut schedule);
+    assert_eq!(
+        (stand_ins_after, waits),
+        (0, 0),
+        "{mode:?}: the exact shadowed pipelines (first frame: {stand_ins} stand-ins)"
+    );
+    let errors = r.validation_errors();
+    let errors = errors.lock().unwrap();
+    assert!(errors.is_empty(), "{mode:?}: {errors:?}");
+}
+
+#[test]
+fn forward_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::Forward);
+}
+
+#[test]
+fn multipass_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::ForwardMultiPass);
+}
+
+#[test]
+fn tiled_forward_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::TiledForward);
+}
+
+#[test]
+fn clustered_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::Clustered);
+}
+
+#[test]
+fn tiled_deferred_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::TiledDeferred);
+}
+
+#[test]
+fn deferred_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::Deferred);
+}
+
+#[test]
+fn deferred_lighting_first_use_draws_stand_ins() {
+    first_use_draws_stand_ins(RenderMode::DeferredLighting);
+}
+
+/// MSAA switched on: the first frame draws 1× (one stand-in) without waiting, the next after
+/// the compile 4×.
+#[test]
+fn msaa_switched_on_draws_one_frame_single_sampled() {
+    for mode in [
+        RenderMode::Forward,
+        RenderMode::ForwardMultiPass,
+        RenderMode::TiledForward,
+        RenderMode::Clustered,
+    ] {
+        let mut r = renderer(mode);
+        let (mut world, mut schedule, _) = scene();
+        frame(&mut r, &mut world, &mut schedule);
+        r.finish_pipelines();
+        r.set_msaa(4).expect("msaa");
+        let (stand_ins, waits, samples) = frame(&mut r, &mut world, &mut schedule);
+        assert_eq!(
+            (stand_ins, waits, samples),
+            (1, 0, 1),
+            "{mode:?}: the first MSAA frame"
+        );
+        r.finish_pipelines();
+        let (stand_ins, waits, samples) = frame(&mut r, &mut world, &mut schedule);
+        assert_eq!((stand_ins, waits, samples), (0, 0, 4), "{mode:?}: the next");
+    }
+}

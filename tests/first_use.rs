@@ -91,16 +91,32 @@ fn first_use_draws_stand_ins(mode: RenderMode) {
     ));
     let compiled = r.pipelines_compiled();
     let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
-    assert_eq!(waits, 0, "{mode:?}: the first cookie spot frame waited for a compile");
-    assert!(stand_ins > 0, "{mode:?}: the first cookie spot frame drew no stand-in");
+    assert_eq!(
+        waits, 0,
+        "{mode:?}: the first cookie spot frame waited for a compile"
+    );
+    assert!(
+        stand_ins > 0,
+        "{mode:?}: the first cookie spot frame drew no stand-in"
+    );
     r.finish_pipelines();
-    assert!(r.pipelines_compiled() > compiled, "{mode:?}: nothing compiled");
+    assert!(
+        r.pipelines_compiled() > compiled,
+        "{mode:?}: nothing compiled"
+    );
     let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
-    assert_eq!((stand_ins, waits), (0, 0), "{mode:?}: the exact cookie pipelines");
+    assert_eq!(
+        (stand_ins, waits),
+        (0, 0),
+        "{mode:?}: the exact cookie pipelines"
+    );
 
     world.entity_mut(point).insert(ShadowSettings::default());
     let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
-    assert_eq!(waits, 0, "{mode:?}: the first shadowed frame waited for a compile");
+    assert_eq!(
+        waits, 0,
+        "{mode:?}: the first shadowed frame waited for a compile"
+    );
     r.finish_pipelines();
     let (stand_ins_after, waits, _) = frame(&mut r, &mut world, &mut schedule);
     assert_eq!(

@@ -3,7 +3,7 @@
 //!
 //! Per feature — `cookie` (a projected cookie on the spot), `ies` (an IES profile on a point
 //! light), `shadowed-point` (shadows on a point light), `environment` (an evening-sky
-//! environment light), `msaa` (4× MSAA switched on) — a fresh renderer renders the base scene
+//! environment light), `msaa` (4× MSAA switched on; skipped in a mode without MSAA) — a fresh renderer renders the base scene
 //! (the many-lights floor with 16 point lights plus one plain spot: no shaping, no shadows, 1×)
 //! for 5 warm-up frames; then the feature is added and each frame is timed wall-clock from
 //! `render_world` to queue idle (whatever pipeline compilation the frame waits for included).
@@ -181,6 +181,10 @@ pub fn run(args: &BenchHitchArgs) -> Result<(), String> {
     let mut csv =
         String::from("feature,mode,first_ms,steady_ms,ratio,first_fallbacks,fallback_frames\n");
     for feature in FEATURES {
+        if feature == "msaa" && !mode.supports_msaa() {
+            println!("hitch feature=msaa skipped: {} has no MSAA", mode.name());
+            continue;
+        }
         let h = measure(feature, args.size, mode)?;
         println!("{}", line(&h));
         csv.push_str(&format!(

@@ -33,6 +33,8 @@ pub struct Variants<K, P> {
     /// Whether a candidate agrees with the needed key on everything but the defs.
     same: fn(&K, &K) -> bool,
     warmed: AtomicBool,
+    /// Whether the warm set is requested on a CPU adapter too ([`Variants::warm_on_cpu`]).
+    cpu_warm: bool,
 }
 
 impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
@@ -44,6 +46,7 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
             defs: Some(defs),
             same,
             warmed: AtomicBool::new(false),
+            cpu_warm: false,
         }
     }
 
@@ -54,7 +57,17 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
             defs: None,
             same: |_, _| false,
             warmed: AtomicBool::new(false),
+            cpu_warm: false,
         }
+    }
+
+    /// Requests the warm set on a CPU adapter too (Forward's and Clustered's lean shadow
+    /// variant). Otherwise a CPU adapter warms nothing: there a background compile competes
+    /// with the frames for the same cores (`bench hitch` on lavapipe drew first-use frames up
+    /// to 10× slower while the other modes' warm sets compiled, docs/pipeline-compilation.md).
+    pub fn warm_on_cpu(mut self) -> Self {
+        self.cpu_warm = true;
+        self
     }
 
     /// The pipeline of `key`, or a ready stand-in while it compiles (`.1`: a stand-in); `None`
@@ -80,20 +93,31 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
     }
 
     /// [`Variants::get`] without the stand-in flag (its callers count nothing).
-    pub fn pipeline(&self, ctx: &FrameCtx, key: K, build: impl FnOnce() -> P + Send + 'static) -> Option<P> {
+    pub fn pipeline(
+        &self,
+        ctx: &FrameCtx,
+        key: K,
+        build: impl FnOnce() -> P + Send + 'static,
+    ) -> Option<P> {
         self.get(ctx, key, build).map(|(p, _)| p)
     }
 
     /// Whether `key` is ready now (requests it if not; never waits in `Background`).
-    pub fn ready(&self, ctx: &FrameCtx, key: K, build: impl FnOnce() -> P + Send + 'static) -> bool {
+    pub fn ready(
+        &self,
+        ctx: &FrameCtx,
+        key: K,
+        build: impl FnOnce() -> P + Send + 'static,
+    ) -> bool {
         self.cache
             .ready(ctx.pipelines, ctx.device, key, build)
             .is_some()
     }
 
     /// Requests `keys` in the background, the first time only (a no-op when compiling
-    /// synchronously, and on a frame layout without the shaping bindings, where the superset
-    /// variants would not match). `build` makes a key's build closure.
+    /// synchronously, on a frame layout without the shaping bindings, where the superset
+    /// variants would not match, and on a CPU adapter unless [`Variants::warm_on_cpu`]).
+    /// `build` makes a key's build closure.
     pub fn warm_once<B: FnOnce() -> P + Send + 'static>(
         &self,
         ctx: &FrameCtx,
@@ -102,6 +126,7 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
     ) {
         if ctx.pipelines.compilation() == Compilation::Synchronous
             || ctx.shaping.is_unbound()
+            || !(self.cpu_warm || ctx.pipelines.supersets())
             || self.warmed.swap(true, Ordering::Relaxed)
         {
             return;
@@ -135,7 +160,10 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
 }
 
 /// Adds the stand-ins among `lookups` to the frame's `fallback_pipelines`.
-pub fn count<'a, P: 'a>(ctx: &mut FrameCtx, lookups: impl IntoIterator<Item = &'a Option<(P, bool)>>) {
+pub fn count<'a, P: 'a>(
+    ctx: &mut FrameCtx,
+    lookups: impl IntoIterator<Item = &'a Option<(P, bool)>>,
+) {
     for (_, fallback) in lookups.into_iter().flatten() {
         ctx.report.fallback_pipelines += u32::from(*fallback);
     }

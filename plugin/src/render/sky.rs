@@ -36,14 +36,18 @@ impl Default for SkyPass {
 }
 
 impl SkyPass {
-    fn build_of(ctx: &FrameCtx, samples: u32) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
+    fn build_of(
+        ctx: &FrameCtx,
+        samples: u32,
+    ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
         let (device, frame) = (ctx.device.clone(), ctx.layouts.frame.clone());
         move || build(&device, &frame, samples)
     }
 
     /// The sky pipeline for `samples` (`None`: it failed to compile; no sky drawn).
     pub fn pipeline(&self, ctx: &FrameCtx, samples: u32) -> Option<wgpu::RenderPipeline> {
-        self.pipelines.pipeline(ctx, samples, Self::build_of(ctx, samples))
+        self.pipelines
+            .pipeline(ctx, samples, Self::build_of(ctx, samples))
     }
 
     /// Requests the frame's sample count in the background, once.

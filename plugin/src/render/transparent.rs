@@ -212,8 +212,8 @@ impl TransparentPipelines {
                 self.pipeline(ctx, shader, key)
             })
             .flatten();
-        let keys = pipeline_fallback::warm_keys(ctx, any_textured)
-            .map(|(k, f)| (k, !f.is_empty(), 1));
+        let keys =
+            pipeline_fallback::warm_keys(ctx, any_textured).map(|(k, f)| (k, !f.is_empty(), 1));
         self.pipelines
             .warm_once(ctx, keys, |key| build(ctx, shader, key));
         pipeline_variants::count(ctx, [&plain, &textured]);

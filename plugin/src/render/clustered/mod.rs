@@ -220,11 +220,12 @@ impl ClusteredMode {
             table,
             indices,
             group,
-            pipelines: Variants::new(
+            pipelines: Variants::<PipelineKey, _>::new(
                 "clustered",
                 |k| features_with(k.0, k.1),
                 |c, k| (c.0.base_color_texture, c.2, c.3) == (k.0.base_color_texture, k.2, k.3),
-            ),
+            )
+            .warm_on_cpu(),
             counter,
             transparent: Default::default(),
             built_for: None,
@@ -394,7 +395,12 @@ impl ClusteredMode {
             // Both requested (no short cut).
             [false, any_textured]
                 .map(|t| {
-                    let k = (pipeline_variants::forward_key(ctx, t), shadow, ctx.msaa_samples, count);
+                    let k = (
+                        pipeline_variants::forward_key(ctx, t),
+                        shadow,
+                        ctx.msaa_samples,
+                        count,
+                    );
                     self.pipelines.ready(ctx, k, self.pipeline_build(ctx, k))
                 })
                 .into_iter()

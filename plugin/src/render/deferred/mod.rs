@@ -270,11 +270,9 @@ impl DeferredMode {
         );
         Self {
             gbuffer_layout,
-            gbuffer_pipelines: Variants::new(
-                "deferred gbuffer",
-                GBufferKey::features,
-                |c, k| (c.base_color_texture, c.no_remainder) == (k.base_color_texture, k.no_remainder),
-            ),
+            gbuffer_pipelines: Variants::new("deferred gbuffer", GBufferKey::features, |c, k| {
+                (c.base_color_texture, c.no_remainder) == (k.base_color_texture, k.no_remainder)
+            }),
             volumes,
             resolve_layout,
             resolve,
@@ -393,9 +391,10 @@ impl DeferredMode {
                 )
             })
             .flatten();
-        self.gbuffer_pipelines.warm_once(ctx, gbuffer_warm(key), |k| {
-            gbuffer_build(ctx.device, ctx.layouts, k)
-        });
+        self.gbuffer_pipelines
+            .warm_once(ctx, gbuffer_warm(key), |k| {
+                gbuffer_build(ctx.device, ctx.layouts, k)
+            });
         pipeline_variants::count(ctx, [&plain, &textured]);
         // A pipeline that failed to compile (reported): nothing drawn.
         let Some((plain, _)) = plain else {

@@ -176,7 +176,11 @@ fn material_build(
     light_layout: &wgpu::BindGroupLayout,
     key: MaterialKey,
 ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
-    let (device, layouts, light_layout) = (ctx.device.clone(), ctx.layouts.clone(), light_layout.clone());
+    let (device, layouts, light_layout) = (
+        ctx.device.clone(),
+        ctx.layouts.clone(),
+        light_layout.clone(),
+    );
     move || {
         // Both permutations take group 1 (plain draws bind a placeholder): with a gap
         // there, wgpu 30 does not re-bind group 2 after a textured → plain switch (its
@@ -273,7 +277,12 @@ impl DeferredLightingMode {
     }
 
     /// The normals pipeline (no stand-in: both defs must match).
-    fn normals(&self, ctx: &FrameCtx, textured: bool, shadows: bool) -> Option<wgpu::RenderPipeline> {
+    fn normals(
+        &self,
+        ctx: &FrameCtx,
+        textured: bool,
+        shadows: bool,
+    ) -> Option<wgpu::RenderPipeline> {
         let key = (textured, shadows);
         self.normals.pipeline(ctx, key, normals_build(ctx, key))
     }

@@ -211,11 +211,12 @@ impl Default for ForwardMode {
 
 /// Forward's variants: a stand-in must match the material and the samples.
 fn variants() -> Variants<PipelineKey, wgpu::RenderPipeline> {
-    Variants::new(
+    Variants::<PipelineKey, _>::new(
         "forward",
         |k| k.0.features() | k.1,
         |c, k| (c.0.base_color_texture, c.2) == (k.0.base_color_texture, k.2),
     )
+    .warm_on_cpu()
 }
 
 impl ForwardMode {
@@ -233,15 +234,20 @@ impl ForwardMode {
     /// IES profile, cookie or shadowed light finds a ready pipeline.
     fn warm(&self, ctx: &FrameCtx, textured: bool) {
         let keys = pipeline_fallback::warm_keys(ctx, textured).map(|(k, f)| (k, f, 1));
-        self.pipelines
-            .warm_once(ctx, keys, |key| pipeline_build(ctx.device, ctx.layouts, key));
+        self.pipelines.warm_once(ctx, keys, |key| {
+            pipeline_build(ctx.device, ctx.layouts, key)
+        });
     }
 
     /// Whether the exact `samples`× pipelines of this frame are ready (requests them if not).
     fn msaa_ready(&self, ctx: &FrameCtx, features: ShaderDefs, textured: bool) -> bool {
         let mut ready = true;
         for t in [false, textured] {
-            let key = (pipeline_variants::forward_key(ctx, t), features, ctx.msaa_samples);
+            let key = (
+                pipeline_variants::forward_key(ctx, t),
+                features,
+                ctx.msaa_samples,
+            );
             let build = pipeline_build(ctx.device, ctx.layouts, key);
             ready &= self.pipelines.ready(ctx, key, build);
         }

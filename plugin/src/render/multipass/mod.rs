@@ -436,7 +436,9 @@ impl ForwardMultiPassMode {
         };
         for t in [false, textured] {
             let key = (pipeline_variants::forward_key(ctx, t), shadow, samples);
-            ready &= self.pipelines.ready(ctx, key, self.pipelines_build(ctx, key));
+            ready &= self
+                .pipelines
+                .ready(ctx, key, self.pipelines_build(ctx, key));
         }
         ready
     }
@@ -467,7 +469,12 @@ impl ForwardMultiPassMode {
         let key = pipeline_variants::forward_key(ctx, false);
         let plain = self.pipelines(ctx, (key, shadow, samples));
         let textured = any_textured
-            .then(|| self.pipelines(ctx, (pipeline_variants::forward_key(ctx, true), shadow, samples)))
+            .then(|| {
+                self.pipelines(
+                    ctx,
+                    (pipeline_variants::forward_key(ctx, true), shadow, samples),
+                )
+            })
             .flatten();
         self.warm(ctx, any_textured);
         pipeline_variants::count(ctx, [&plain, &textured]);

@@ -227,11 +227,10 @@ impl ShadowStage {
         self.caster_cache
             .warm_once(ctx, [key], |key| self.caster_build(ctx, key));
         let device = ctx.device.clone();
-        self.clear_cache
-            .warm_once(ctx, [()], |()| {
-                let device = device.clone();
-                move || Self::clear_build(&device)
-            });
+        self.clear_cache.warm_once(ctx, [()], |()| {
+            let device = device.clone();
+            move || Self::clear_build(&device)
+        });
     }
 
     /// The tile-clear pipeline (compiled by the renderer's compiler, warmed by

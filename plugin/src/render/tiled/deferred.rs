@@ -110,7 +110,6 @@ fn shade_kinds(kinds: LightKinds) -> LightKinds {
     kinds.lights_only()
 }
 
-
 impl TiledDeferredMode {
     /// The G-buffer and the lit texture, once a frame was drawn.
     pub fn screen_textures(&self) -> Vec<wgpu::Texture> {

@@ -33,7 +33,11 @@ pub(super) fn gbuffer_build(
                 source: gbuffer_source(key, shadows),
                 layouts: &groups,
                 fragment: Some("fs_main"),
-                targets: &[target(HDR_FORMAT), target(BASE_FORMAT), target(NORMAL_FORMAT)],
+                targets: &[
+                    target(HDR_FORMAT),
+                    target(BASE_FORMAT),
+                    target(NORMAL_FORMAT),
+                ],
                 depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
                 cull: Some(wgpu::Face::Back),
             },
@@ -101,7 +105,8 @@ impl TiledDeferredMode {
         count: stages::Instrument,
     ) -> Option<(wgpu::ComputePipeline, bool)> {
         let key = (shade_kinds(kinds), shadow, count);
-        self.shade_pipelines.get(ctx, key, self.shade_build(ctx, key))
+        self.shade_pipelines
+            .get(ctx, key, self.shade_build(ctx, key))
     }
 
     /// Background compilation of [`pipeline_fallback::warm_keys`] for both passes (as
@@ -118,11 +123,9 @@ impl TiledDeferredMode {
         let none = stages::Instrument::default();
         let shade = keys.map(|(k, f)| (shade_kinds(k.kinds), f, none));
         let own = (shade_kinds(ctx.kinds()), lean, none);
-        self.shade_pipelines.warm_once(
-            ctx,
-            shade.into_iter().chain([own]),
-            |key| self.shade_build(ctx, key),
-        );
+        self.shade_pipelines
+            .warm_once(ctx, shade.into_iter().chain([own]), |key| {
+                self.shade_build(ctx, key)
+            });
     }
-
 }

@@ -65,7 +65,10 @@ impl ListCull {
         });
         let culler = TileCuller::new(device);
         let pipelines = Variants::exact("tile cull");
-        pipelines.build_now(1, Self::build(device, &culler, &write_layout, transparent, 1));
+        pipelines.build_now(
+            1,
+            Self::build(device, &culler, &write_layout, transparent, 1),
+        );
         Self {
             culler,
             pipelines,
@@ -336,11 +339,20 @@ impl TiledForwardMode {
     /// (requests them if not).
     fn msaa_ready(&self, ctx: &FrameCtx, shadow: ShaderDefs, count: stages::Instrument) -> bool {
         let samples = ctx.msaa_samples;
-        let mut ready = self.prepass.ready(ctx, samples, Self::prepass_build(ctx, samples));
+        let mut ready = self
+            .prepass
+            .ready(ctx, samples, Self::prepass_build(ctx, samples));
         ready &= self.cull.msaa_ready(ctx);
         for t in [false, ctx.any_textured()] {
-            let key = (pipeline_variants::forward_key(ctx, t), shadow, samples, count);
-            ready &= self.pipelines.ready(ctx, key, self.pipeline_build(ctx, key));
+            let key = (
+                pipeline_variants::forward_key(ctx, t),
+                shadow,
+                samples,
+                count,
+            );
+            ready &= self
+                .pipelines
+                .ready(ctx, key, self.pipeline_build(ctx, key));
         }
         ready
     }
@@ -369,7 +381,9 @@ impl TiledForwardMode {
         let count = stages::Instrument::of(ctx);
         pipeline_variants::msaa_until_ready(ctx, |ctx| self.msaa_ready(ctx, shadow, count));
         let samples = ctx.msaa_samples;
-        let Some(prepass) = self.prepass.pipeline(ctx, samples, Self::prepass_build(ctx, samples))
+        let Some(prepass) = self
+            .prepass
+            .pipeline(ctx, samples, Self::prepass_build(ctx, samples))
         else {
             return;
         };
@@ -400,7 +414,17 @@ impl TiledForwardMode {
         let plain = self.pipeline(ctx, (key, shadow, samples, count));
         let textured = ctx
             .any_textured()
-            .then(|| self.pipeline(ctx, (pipeline_variants::forward_key(ctx, true), shadow, samples, count)))
+            .then(|| {
+                self.pipeline(
+                    ctx,
+                    (
+                        pipeline_variants::forward_key(ctx, true),
+                        shadow,
+                        samples,
+                        count,
+                    ),
+                )
+            })
             .flatten();
         self.warm(ctx);
         pipeline_variants::count(ctx, [&plain, &textured]);

@@ -70,10 +70,10 @@ impl ShadowStage {
                 }));
         }
         for (_, _, bias, _, _) in todo {
-            self.caster_pipeline(device, ctx.layouts, *bias);
+            self.caster_pipeline(ctx, *bias);
         }
         if !clear_all && self.clear.is_none() {
-            self.clear = Some(self.clear_pipeline(device));
+            self.clear = self.clear_pipeline(ctx);
         }
 
         let atlas = self.atlas.as_ref().expect("atlas created above");
@@ -145,7 +145,10 @@ impl ShadowStage {
                     if part == Part::Clear {
                         continue;
                     }
-                    pass.set_pipeline(&casters[&bias_key(*bias)]);
+                    let Some(pipeline) = casters.get(&bias_key(*bias)) else {
+                        continue;
+                    };
+                    pass.set_pipeline(pipeline);
                     pass.set_bind_group(0, ctx.frame_group, &[]);
                     pass.set_bind_group(1, pass_group, &[(slot as u64 * PASS_SLOT) as u32]);
                     let mut bound = None;

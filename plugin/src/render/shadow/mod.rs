@@ -234,8 +234,11 @@ pub struct ShadowStage {
     sample_group: Option<wgpu::BindGroup>,
     placeholder: wgpu::BindGroup,
     linear: wgpu::Sampler,
+    /// This frame's caster pipelines by bias key (from `caster_cache`).
     casters: HashMap<(i32, u32), wgpu::RenderPipeline>,
+    caster_cache: crate::render::pipeline_variants::Variants<(i32, u32), wgpu::RenderPipeline>,
     clear: Option<wgpu::RenderPipeline>,
+    clear_cache: crate::render::pipeline_variants::Variants<(), wgpu::RenderPipeline>,
     content: HashMap<TileKey, Content>,
     schedule: schedule::Schedule,
     /// The tiles rendered by the last view's plan.
@@ -307,7 +310,9 @@ impl ShadowStage {
             placeholder: placeholder_material(device, material_layout),
             linear: comparison("antumbra shadow pcf sampler", wgpu::FilterMode::Linear),
             casters: HashMap::new(),
+            caster_cache: crate::render::pipeline_variants::Variants::exact("shadow casters"),
             clear: None,
+            clear_cache: crate::render::pipeline_variants::Variants::exact("shadow tile clear"),
             content: HashMap::new(),
             schedule: schedule::Schedule::default(),
             rendered: Vec::new(),

@@ -85,6 +85,13 @@ pub fn all_light_kinds() -> Vec<LightKinds> {
     all
 }
 
+/// The colour target of an opaque lighting pass: the HDR target, no blending.
+pub const HDR_OPAQUE_TARGET: [Option<wgpu::ColorTargetState>; 1] = [Some(wgpu::ColorTargetState {
+    format: crate::render::targets::HDR_FORMAT,
+    blend: None,
+    write_mask: wgpu::ColorWrites::ALL,
+})];
+
 /// Reverse-Z depth state: `Greater` passes (`GreaterEqual` for passes after a pre-pass).
 pub fn depth_state(write: bool, compare: wgpu::CompareFunction) -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {

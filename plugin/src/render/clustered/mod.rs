@@ -54,7 +54,6 @@ use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
-use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, stages};
 use assign::{ClusterGrid, ClusterView};
 
@@ -282,11 +281,7 @@ impl ClusteredMode {
                     source: pipeline_source(key, shadow, count, early),
                     layouts: &groups,
                     fragment: Some("fs_main"),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: HDR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
+                    targets: &stages::HDR_OPAQUE_TARGET,
                     depth: Some(if prepass {
                         stages::depth_state(false, wgpu::CompareFunction::GreaterEqual)
                     } else {

@@ -46,7 +46,6 @@ use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
-use crate::render::targets::HDR_FORMAT;
 
 pub const NORMALS_SOURCE: &str = include_str!("dl_normals.wgsl");
 pub const ACCUMULATE_SOURCE: &str = include_str!("dl_accumulate.wgsl");
@@ -199,11 +198,7 @@ fn material_build(
                 source: key.source(),
                 layouts: &groups,
                 fragment: Some("fs_main"),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: HDR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &stages::HDR_OPAQUE_TARGET,
                 // The same vertex stage as the normals pass gives the same depth.
                 depth: Some(stages::depth_state(false, wgpu::CompareFunction::Equal)),
                 cull: Some(wgpu::Face::Back),

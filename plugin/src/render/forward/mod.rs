@@ -20,7 +20,6 @@ use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::shadow;
 use crate::render::stages;
-use crate::render::targets::HDR_FORMAT;
 use crate::render::{preprocess, shaders};
 
 pub const OPACITY_INC: &str = include_str!("opacity.inc.wgsl");
@@ -180,11 +179,7 @@ pub fn pipeline_build(
                 source: key.source_with(shadow_features),
                 layouts: &groups,
                 fragment: Some("fs_main"),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: HDR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &stages::HDR_OPAQUE_TARGET,
                 depth: Some(stages::depth_state(true, wgpu::CompareFunction::Greater)),
                 cull: Some(wgpu::Face::Back),
             },

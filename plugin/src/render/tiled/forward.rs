@@ -10,7 +10,6 @@ use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
-use crate::render::targets::HDR_FORMAT;
 
 use super::cull::{self, TILE_CULL, TILED_FORWARD, TileCuller, TileLists};
 
@@ -333,11 +332,7 @@ impl TiledForwardMode {
                     source: pipeline_source(key, shadow, count, stages::has_early_depth(&device)),
                     layouts: &groups,
                     fragment: Some("fs_main"),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: HDR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
+                    targets: &stages::HDR_OPAQUE_TARGET,
                     depth: Some(stages::depth_state(
                         false,
                         wgpu::CompareFunction::GreaterEqual,

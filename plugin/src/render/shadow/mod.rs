@@ -30,7 +30,7 @@
 //!    uniform (`set_bind_group(1, …, &[view · 256])`): no per-view bind groups, no immediates.
 //!
 //! Which views are rendered is decided in one place, the prepare step's atlas cache
-//! ([`schedule`]): from the CPU side's `changed` flags, the update budget and static caching,
+//! (`schedule`): from the CPU side's `changed` flags, the update budget and static caching,
 //! and what the atlas holds (new atlas, another world rendered in between — see `invalidate` —
 //! another tile drawn over its rect, a moved render origin); static caching needs every frame
 //! prepared to be rendered.
@@ -338,7 +338,7 @@ impl ShadowStage {
     }
 
     /// Starts a frame, before its first view's [`ShadowStage::prepare`]: the atlas cache's
-    /// budget is per frame ([`schedule::Schedule::begin_frame`]).
+    /// budget is per frame (`schedule::Schedule::begin_frame`).
     pub fn begin_frame(&mut self) {
         self.schedule.begin_frame();
         self.rendered.clear();

@@ -12,9 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::transform::Transform;
 
-/// One vertex as uploaded (32 bytes).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+/// One vertex of a mesh (CPU data; the renderer packs it into `render::GpuVertex` when it
+/// uploads the mesh).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Vertex {
     /// Local-space position, metres.
     pub position: [f32; 3],

@@ -9,6 +9,7 @@ use std::collections::hash_map::Entry;
 
 use wgpu::util::DeviceExt;
 
+use super::gpu_types::GpuVertex;
 use super::material;
 use crate::mesh::{MeshId, MeshStore, TextureId, TextureStore};
 use crate::surface::MaterialTextures;
@@ -63,9 +64,10 @@ impl GpuAssets {
             if data.indices.is_empty() || data.vertices.is_empty() {
                 return None;
             }
+            let packed: Vec<GpuVertex> = data.vertices.iter().map(GpuVertex::from).collect();
             let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&format!("mesh {} vertices", data.name)),
-                contents: bytemuck::cast_slice(&data.vertices),
+                contents: bytemuck::cast_slice(&packed),
                 usage: wgpu::BufferUsages::VERTEX,
             });
             let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -4,6 +4,26 @@
 
 use bytemuck::{Pod, Zeroable};
 
+/// One mesh vertex as uploaded (32 bytes): `mesh::Vertex` packed by `GpuAssets::mesh`; the
+/// vertex layout is `forward::VERTEX_ATTRIBUTES` (a test checks the offsets).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub uv: [f32; 2],
+}
+
+impl From<&crate::mesh::Vertex> for GpuVertex {
+    fn from(v: &crate::mesh::Vertex) -> Self {
+        Self {
+            position: v.position,
+            normal: v.normal,
+            uv: v.uv,
+        }
+    }
+}
+
 /// `GpuLight::kind` values. Must match `LIGHT_*` in types.inc.wgsl.
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;

@@ -200,7 +200,7 @@ fn gpu_shadow_structs_match_wgsl_layout() {
 
 #[test]
 fn vertex_layout_matches_vertex_struct() {
-    use crate::mesh::Vertex;
+    use crate::render::gpu_types::GpuVertex as Vertex;
     let attrs = super::forward::VERTEX_ATTRIBUTES;
     assert_eq!(
         attrs[0].offset as usize,

@@ -12,8 +12,8 @@
 pub mod transparent;
 
 use crate::light::LightKinds;
-use crate::mesh::Vertex;
 use crate::render::frame::{FrameCtx, SharedLayouts};
+use crate::render::gpu_types::GpuVertex;
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
@@ -101,7 +101,7 @@ pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
 
 pub fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
     wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<Vertex>() as u64,
+        array_stride: std::mem::size_of::<GpuVertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
         attributes: &VERTEX_ATTRIBUTES,
     }

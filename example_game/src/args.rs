@@ -185,6 +185,10 @@ pub struct BenchHitchArgs {
     /// CSV to write.
     #[arg(long, value_name = "PATH", default_value = "bench_hitch.csv")]
     pub csv: PathBuf,
+    /// Also print, per frame, where its time went (recording thread, GPU passes, pipelines
+    /// compiled and waited for); `ANTUMBRA_TRACE_PIPELINES=1` prints each compile.
+    #[arg(long)]
+    pub trace: bool,
 }
 
 #[derive(Args, Debug)]

@@ -105,20 +105,39 @@ fn add(feature: &str, game: &mut Game, renderer: &mut Renderer) -> Result<(), St
     Ok(())
 }
 
-/// Wall ms of one frame: `render_world` to queue idle.
+/// Wall ms of one frame: `render_world` to queue idle. With `trace`, prints where it went:
+/// the recording thread's ms (`render_world` returning), the GPU passes, and the pipelines
+/// compiled and waited for during the frame.
 fn frame_ms(
     renderer: &mut Renderer,
     game: &mut Game,
     view: &wgpu::TextureView,
     size: UVec2,
+    trace: Option<&str>,
 ) -> Result<f64, String> {
     game.advance(1.0 / 60.0);
+    let (compiled, waits) = (renderer.pipelines_compiled(), renderer.pipeline_waits());
     let start = std::time::Instant::now();
     renderer
         .render_world(&mut game.world, view, size.x, size.y)
         .map_err(|e| e.to_string())?;
-    renderer.wait_idle();
-    Ok(start.elapsed().as_secs_f64() * 1e3)
+    let cpu_ms = start.elapsed().as_secs_f64() * 1e3;
+    let passes = renderer.wait_idle();
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    if let Some(what) = trace {
+        let passes: Vec<String> = passes
+            .iter()
+            .map(|(name, ms)| format!("{name}={ms:.1}"))
+            .collect();
+        println!(
+            "trace {what}: wall_ms={ms:.1} record_ms={cpu_ms:.1} compiled={} waits={} fallbacks={} passes: {}",
+            renderer.pipelines_compiled() - compiled,
+            renderer.pipeline_waits() - waits,
+            game.world.resource::<FrameStats>().fallback_pipelines,
+            passes.join(" ")
+        );
+    }
+    Ok(ms)
 }
 
 pub struct Hitch {
@@ -139,24 +158,43 @@ pub fn line(h: &Hitch) -> String {
     )
 }
 
-pub fn measure(feature: &'static str, size: UVec2, mode: RenderMode) -> Result<Hitch, String> {
+pub fn measure(
+    feature: &'static str,
+    size: UVec2,
+    mode: RenderMode,
+    trace: bool,
+) -> Result<Hitch, String> {
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     // As a game's renderer: new variants compile off the frame (`render::pipeline_cache`).
     renderer.set_pipeline_compilation(Compilation::Background);
     renderer.set_mode(mode);
     let view = crate::bench::offscreen_view(&renderer, size, "bench hitch target");
     let mut game = base(size)?;
-    for _ in 0..WARMUP {
-        frame_ms(&mut renderer, &mut game, &view, size)?;
+    let tr = |what: &'static str| trace.then_some(what);
+    for i in 0..WARMUP {
+        let what = if i + 1 == WARMUP {
+            "last warm-up"
+        } else {
+            "warm-up"
+        };
+        frame_ms(&mut renderer, &mut game, &view, size, tr(what))?;
     }
     add(feature, &mut game, &mut renderer)?;
-    let first_ms = frame_ms(&mut renderer, &mut game, &view, size)?;
+    let first_ms = frame_ms(&mut renderer, &mut game, &view, size, tr("first"))?;
     let first_fallbacks = game.world.resource::<FrameStats>().fallback_pipelines;
     for _ in 0..SETTLE {
-        frame_ms(&mut renderer, &mut game, &view, size)?;
+        frame_ms(&mut renderer, &mut game, &view, size, tr("settle"))?;
     }
     let steady = (0..STEADY)
-        .map(|_| frame_ms(&mut renderer, &mut game, &view, size))
+        .map(|i| {
+            frame_ms(
+                &mut renderer,
+                &mut game,
+                &view,
+                size,
+                if i == 0 { tr("steady") } else { None },
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Hitch {
         feature,
@@ -185,7 +223,10 @@ pub fn run(args: &BenchHitchArgs) -> Result<(), String> {
             println!("hitch feature=msaa skipped: {} has no MSAA", mode.name());
             continue;
         }
-        let h = measure(feature, args.size, mode)?;
+        if args.trace {
+            println!("trace feature={feature}");
+        }
+        let h = measure(feature, args.size, mode, args.trace)?;
         println!("{}", line(&h));
         csv.push_str(&format!(
             "{},{},{:.3},{:.3},{:.3},{},{}\n",

@@ -151,6 +151,15 @@ impl Renderer {
             material_texture: forward::material_texture_layout(&device),
             shadow: shadow::layout(&device),
         };
+        // The environment's DFG table (the same for every environment) is computed at load on
+        // a worker, not on the frame an environment first appears on (4–8 ms on lavapipe's
+        // machine, docs/pipeline-compilation.md); that frame only uploads it.
+        std::thread::Builder::new()
+            .name("antumbra dfg table".into())
+            .spawn(|| {
+                crate::environment::specular::DfgTable::shared();
+            })
+            .ok();
         let mut shaping = shaping::ShapingGpu::new(&device);
         if !shaping_bindings {
             shaping = shaping.unbound();
@@ -469,7 +478,7 @@ impl Renderer {
             // The sky's pipeline (chosen before the mode records, for the frame's samples),
             // and what the next first-use features need, compiled in the background.
             if wants_sky {
-                ctx.sky = self.sky.pipeline(&ctx, samples);
+                ctx.sky = self.sky.pipeline(&mut ctx, samples);
             }
             self.sky.warm(&ctx);
             self.shadow.warm(&ctx);

@@ -272,6 +272,24 @@ pub fn compile_scoped<P>(device: &wgpu::Device, build: impl FnOnce() -> P) -> Re
     }
 }
 
+/// Runs a compile; with `ANTUMBRA_TRACE_PIPELINES` set, prints what, where and how long
+/// (`bench hitch` diagnostics).
+fn traced<R>(what: &str, compile: impl FnOnce() -> R) -> R {
+    static TRACE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    if !*TRACE.get_or_init(|| std::env::var_os("ANTUMBRA_TRACE_PIPELINES").is_some()) {
+        return compile();
+    }
+    let start = std::time::Instant::now();
+    let result = compile();
+    let thread = std::thread::current();
+    eprintln!(
+        "pipeline compiled: {what} on {} in {:.1} ms",
+        thread.name().unwrap_or("?"),
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    result
+}
+
 type Outcome<P> = Arc<Mutex<Option<Result<P, String>>>>;
 
 enum Slot<P> {
@@ -515,7 +533,7 @@ impl<K: Hash + Eq + Clone + std::fmt::Debug, P: Clone + Send + 'static> Pipeline
     ) -> Slot<P> {
         let what = format!("{} {key:?}", self.label);
         if compiler.compilation == Compilation::Synchronous {
-            let result = compile_scoped(device, build);
+            let result = traced(&what, || compile_scoped(device, build));
             *compiler.shared.compiled.lock().expect("compiled lock") += 1;
             return match result {
                 Ok(p) => Slot::Ready(p),
@@ -531,7 +549,7 @@ impl<K: Hash + Eq + Clone + std::fmt::Debug, P: Clone + Send + 'static> Pipeline
         let reporter = compiler.clone();
         let task = compiler.submit(
             Box::new(move || {
-                let result = compile_scoped(&device, build);
+                let result = traced(&what, || compile_scoped(&device, build));
                 if let Err(e) = &result {
                     reporter.report(&format!("pipeline {what} failed to compile: {e}"));
                 }

@@ -1,16 +1,21 @@
 //! Which compiled variant may stand in for another while the exact one compiles
-//! (`render::pipeline_cache`): the superset rule over [`ShaderDefs`].
+//! (`render::pipeline_cache`): the superset rule, then the subset rule, over [`ShaderDefs`].
 //!
 //! Consumes the defs a frame needs and those of a ready candidate; produces the candidate's
-//! cost (defs it compiles in beyond the need) or `None` when it would draw a different image.
-//! A def may be compiled in unused only where the shader tests the light's own data before
-//! using it, so an unused branch costs time, not correctness ([`SUPERSET_SAFE`], checked def by
-//! def in docs/pipeline-compilation.md). Everything else must match exactly: the environment
-//! and irradiance-volume defs (their uniforms keep the last environment's values when it is
-//! gone), material and pass defs (other bind groups), instrumentation, debug views. Shadows: a
-//! frame with shadows needs a shadowed candidate whose build is at least as general (the full
-//! build ⊒ `SHADOW_PCF_ONLY` ⊒ `SHADOW_PCF3`; the deferred-lookup loop and the plain loop are
-//! both correct), a frame without shadows an unshadowed one (group 3 is not bound).
+//! cost or `None` when it may not stand in. **Superset** (same image): a def may be compiled
+//! in unused only where the shader tests the light's own data before using it, so an unused
+//! branch costs time, not correctness ([`SUPERSET_SAFE`], checked def by def in
+//! docs/pipeline-compilation.md); the environment and irradiance-volume defs must not be extra
+//! (their uniforms keep the last environment's values when it is gone). Shadows: a shadowed
+//! candidate's build must be at least as general (the full build ⊒ `SHADOW_PCF_ONLY` ⊒
+//! `SHADOW_PCF3`; the deferred-lookup loop and the plain loop are both correct).
+//! **Subset** (render with what is ready, the feature a few frames late): a candidate may
+//! *lack* defs of [`DROPPABLE`] — a light kind (those lights not drawn yet), IES or cookies
+//! (the light unshaped), the environment, ambient or irradiance volume (that term missing),
+//! shadows (the lights unshadowed; group 3 stays bound, which a pipeline without it ignores).
+//! A subset always costs more than any superset ([`SUBSET_COST`] per missing def), so it
+//! draws only when no same-image stand-in is ready. Everything else must match exactly:
+//! material and pass defs (other bind groups), `PUNCTUAL`, instrumentation, debug views.
 
 use crate::light::LightKinds;
 use crate::render::shaders::ShaderDefs;
@@ -30,6 +35,20 @@ pub const SUPERSET_SAFE: ShaderDefs = ShaderDefs::AMBIENT
     .union(ShaderDefs::COOKIE_PROJECTED)
     .union(ShaderDefs::COOKIE_CUBE)
     .union(ShaderDefs::SHAPING_ANY);
+
+/// Defs a stand-in may lack (the subset rule): without them a shader skips a term whose data
+/// it would read from bindings every frame layout has (frame group 0's shaping and
+/// environment bindings, shadow group 3), so the frame draws the scene without that feature.
+pub const DROPPABLE: ShaderDefs = SUPERSET_SAFE
+    .union(ShaderDefs::ENVIRONMENT)
+    .union(ShaderDefs::ENV_SH9)
+    .union(ShaderDefs::ENV_MAP)
+    .union(ShaderDefs::ENV_AMBIENT)
+    .union(ShaderDefs::IRRADIANCE_VOLUME)
+    .union(ShaderDefs::DIFFUSE_GI);
+
+/// The cost of each def a subset stand-in lacks: more than any superset's extra defs.
+pub const SUBSET_COST: u32 = 1000;
 
 const SHADOW_DEFS: ShaderDefs = ShaderDefs::SHADOWS
     .union(ShaderDefs::SHADOW_PCF_ONLY)
@@ -82,10 +101,42 @@ pub fn supersets_pay(adapter: &wgpu::AdapterInfo) -> bool {
     adapter.device_type != wgpu::DeviceType::Cpu
 }
 
-/// [`superset_cost`] where `supersets` (the adapter's [`supersets_pay`]), else only builds
-/// that cost nothing extra (an equivalent shadow loop).
+/// The cost of drawing a frame that needs `needed` with `candidate`, which lacks some
+/// [`DROPPABLE`] defs (and, where `supersets`, may compile in extra superset-safe ones):
+/// [`SUBSET_COST`] per lacking def (shadows count one) plus the extra defs; `None` when it
+/// lacks another def, has an extra one that is not safe, or a shadow build less general than
+/// the need's.
+pub fn subset_cost(supersets: bool, candidate: ShaderDefs, needed: ShaderDefs) -> Option<u32> {
+    let (c, n) = (candidate - SHADOW_DEFS, needed - SHADOW_DEFS);
+    let (missing, extra) = (n - c, c - n);
+    if !DROPPABLE.contains(missing) || !SUPERSET_SAFE.contains(extra) {
+        return None;
+    }
+    let (cs, ns) = (candidate & SHADOW_DEFS, needed & SHADOW_DEFS);
+    let (shadows_dropped, shadow_extra) = match (
+        cs.contains(ShaderDefs::SHADOWS),
+        ns.contains(ShaderDefs::SHADOWS),
+    ) {
+        (false, needs) if cs.is_empty() => (u32::from(needs), 0),
+        (true, true) => (0, superset_cost(cs, ns)?),
+        _ => return None,
+    };
+    let dropped = missing.bits().count_ones() + shadows_dropped;
+    let extra = extra.bits().count_ones() + shadow_extra;
+    if dropped == 0 || (!supersets && extra > 0) {
+        return None;
+    }
+    Some(SUBSET_COST * dropped + extra)
+}
+
+/// The cost of `candidate` standing in for `needed`: [`superset_cost`] where `supersets`
+/// (the adapter's [`supersets_pay`]), else only builds that cost nothing extra (an equivalent
+/// shadow loop); failing that, [`subset_cost`] (the frame without the features the candidate
+/// lacks).
 pub fn stand_in_cost(supersets: bool, candidate: ShaderDefs, needed: ShaderDefs) -> Option<u32> {
-    superset_cost(candidate, needed).filter(|&cost| supersets || cost == 0)
+    superset_cost(candidate, needed)
+        .filter(|&cost| supersets || cost == 0)
+        .or_else(|| subset_cost(supersets, candidate, needed))
 }
 
 /// The forward-family variants worth compiling in the background after a mode's first
@@ -170,6 +221,56 @@ mod tests {
             None,
             "no shadows drawn"
         );
+    }
+
+    #[test]
+    fn a_subset_stands_in_without_droppable_features_only() {
+        let point = light_features(LightKinds {
+            point: true,
+            ..Default::default()
+        });
+        let ies = light_features(LightKinds {
+            point: true,
+            ies: true,
+            ..Default::default()
+        });
+        let env = light_features(LightKinds {
+            point: true,
+            environment: Some(crate::light::EnvironmentDiffuse::Sh9),
+            ..Default::default()
+        });
+        let lean = ShaderDefs::SHADOWS | ShaderDefs::SHADOW_PCF_ONLY | ShaderDefs::SHADOW_PCF3;
+        // IES and the environment drop; so do shadows (one def).
+        let cost = stand_in_cost(false, point, ies).expect("unshaped stands in");
+        assert!(cost >= SUBSET_COST, "{cost}");
+        assert!(stand_in_cost(false, point, env).is_some());
+        assert_eq!(
+            stand_in_cost(false, point, point | lean),
+            Some(SUBSET_COST),
+            "unshadowed"
+        );
+        // A same-image superset is always cheaper than a subset.
+        let superset = stand_in_cost(true, ies, point).expect("superset");
+        assert!(superset < SUBSET_COST);
+        // Not: a missing material def, a leaner shadow build than needed, an extra def on a
+        // CPU adapter, an extra environment, or nothing missing at all.
+        let textured = point | ShaderDefs::BASE_COLOR_TEXTURE;
+        assert_eq!(subset_cost(false, point, textured), None, "bind group 1");
+        assert_eq!(
+            subset_cost(false, point | lean, ies | ShaderDefs::SHADOWS),
+            None,
+            "the lean build lacks moments and PCSS"
+        );
+        assert_eq!(subset_cost(false, ies, env), None, "extra IES on a CPU adapter");
+        assert!(subset_cost(true, ies, env).is_some(), "extra IES on a GPU");
+        assert_eq!(subset_cost(true, env, ies), None, "stale environment uniforms");
+        assert_eq!(subset_cost(true, point, point), None, "nothing dropped");
+        let map = light_features(LightKinds {
+            point: true,
+            environment: Some(crate::light::EnvironmentDiffuse::Map),
+            ..Default::default()
+        });
+        assert_eq!(subset_cost(true, env, map), None, "another diffuse mode");
     }
 
     #[test]

@@ -109,9 +109,18 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
         key: K,
         build: impl FnOnce() -> P + Send + 'static,
     ) -> bool {
-        self.cache
-            .ready(ctx.pipelines, ctx.device, key, build)
-            .is_some()
+        self.if_ready(ctx, key, build).is_some()
+    }
+
+    /// `key`'s pipeline if it is ready now, else `None` and it is requested (never waits in
+    /// `Background`; compiled here in `Synchronous`): for passes a frame can skip meanwhile.
+    pub fn if_ready(
+        &self,
+        ctx: &FrameCtx,
+        key: K,
+        build: impl FnOnce() -> P + Send + 'static,
+    ) -> Option<P> {
+        self.cache.ready(ctx.pipelines, ctx.device, key, build)
     }
 
     /// Requests `keys` in the background, the first time only (a no-op when compiling

@@ -9,6 +9,7 @@
 
 use crate::render::frame::FrameCtx;
 use crate::render::pass::{self, RenderPassSpec};
+use crate::render::pipeline_cache::Compilation;
 use crate::render::pipeline_variants::Variants;
 use crate::render::shaders::ShaderDefs;
 use crate::render::{shaders, stages, targets};
@@ -22,8 +23,10 @@ pub fn source() -> String {
 }
 
 /// Sky pipelines by MSAA sample count, compiled by the renderer's compiler: warmed for the
-/// frame's sample count from the renderer's first frame on ([`SkyPass::warm`]), so the frame
-/// an environment first appears on finds it ready; no stand-in otherwise (that frame waits).
+/// frame's sample count from the renderer's first frame on, on every adapter (one small
+/// pipeline; [`SkyPass::warm`]), so the frame an environment first appears on finds it ready.
+/// In `Compilation::Background` a frame never waits for it: until it is ready the frame draws
+/// no sky (the background stays black, one stand-in counted).
 pub struct SkyPass {
     pipelines: Variants<u32, wgpu::RenderPipeline>,
 }
@@ -31,7 +34,7 @@ pub struct SkyPass {
 impl Default for SkyPass {
     fn default() -> Self {
         Self {
-            pipelines: Variants::exact("sky"),
+            pipelines: Variants::exact("sky").warm_on_cpu(),
         }
     }
 }
@@ -45,10 +48,16 @@ impl SkyPass {
         move || build(&device, &frame, samples)
     }
 
-    /// The sky pipeline for `samples` (`None`: it failed to compile; no sky drawn).
-    pub fn pipeline(&self, ctx: &FrameCtx, samples: u32) -> Option<wgpu::RenderPipeline> {
-        self.pipelines
-            .pipeline(ctx, samples, Self::build_of(ctx, samples))
+    /// The sky pipeline for `samples`, `None` while it compiles in the background (requested
+    /// here; the frame draws no sky and counts one stand-in) or when it failed to compile.
+    pub fn pipeline(&self, ctx: &mut FrameCtx, samples: u32) -> Option<wgpu::RenderPipeline> {
+        let pipeline = self
+            .pipelines
+            .if_ready(ctx, samples, Self::build_of(ctx, samples));
+        if pipeline.is_none() && ctx.pipelines.compilation() == Compilation::Background {
+            ctx.report.fallback_pipelines += 1;
+        }
+        pipeline
     }
 
     /// Requests the frame's sample count in the background, once.

@@ -3,12 +3,15 @@
 //! with the channel (`gbuffer_debug.wgsl`).
 //!
 //! Consumes the mode's G-buffer bind group (Deferred's layout: base, normal, depth; or, with
-//! `thin`, DeferredLighting's: thin G-buffer, depth); produces the channel in HDR.
-
-use std::collections::HashMap;
+//! `thin`, DeferredLighting's: thin G-buffer, depth); produces the channel in HDR. The
+//! pipelines compile through the renderer's compiler: in `Compilation::Background` the frames
+//! while a view's pipeline compiles show the lit image (the pass is skipped, one stand-in
+//! counted), never a stalled frame.
 
 use crate::render::frame::FrameCtx;
 use crate::render::mode::DebugView;
+use crate::render::pipeline_cache::Compilation;
+use crate::render::pipeline_variants::Variants;
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
@@ -18,23 +21,35 @@ pub const SOURCE: &str = include_str!("gbuffer_debug.wgsl");
 /// The WGSL of `view` (`thin`: DeferredLighting's thin G-buffer); `None` for views without a
 /// G-buffer channel.
 pub fn source(view: DebugView, thin: bool) -> Option<String> {
-    let feature = match view {
-        DebugView::Depth => ShaderDefs::DEBUG_DEPTH,
-        DebugView::Normal => ShaderDefs::DEBUG_NORMAL,
-        DebugView::BaseColor if !thin => ShaderDefs::DEBUG_BASE_COLOR,
-        DebugView::MetallicRoughness => ShaderDefs::DEBUG_METALLIC_ROUGHNESS,
-        _ => return None,
-    };
+    let feature = feature(view, thin)?;
     Some(super::volumes::compose(
         SOURCE,
         feature.with_if(ShaderDefs::THIN, thin),
     ))
 }
 
-/// Pipelines by view, built on first use.
-#[derive(Default)]
+/// The def of `view`'s channel, `None` for views without one.
+fn feature(view: DebugView, thin: bool) -> Option<ShaderDefs> {
+    Some(match view {
+        DebugView::Depth => ShaderDefs::DEBUG_DEPTH,
+        DebugView::Normal => ShaderDefs::DEBUG_NORMAL,
+        DebugView::BaseColor if !thin => ShaderDefs::DEBUG_BASE_COLOR,
+        DebugView::MetallicRoughness => ShaderDefs::DEBUG_METALLIC_ROUGHNESS,
+        _ => return None,
+    })
+}
+
+/// Pipelines by view, compiled on first use (off the frame in `Background`).
 pub struct GBufferDebug {
-    pipelines: HashMap<DebugView, wgpu::RenderPipeline>,
+    pipelines: Variants<DebugView, wgpu::RenderPipeline>,
+}
+
+impl Default for GBufferDebug {
+    fn default() -> Self {
+        Self {
+            pipelines: Variants::exact("gbuffer debug"),
+        }
+    }
 }
 
 impl GBufferDebug {
@@ -48,20 +63,26 @@ impl GBufferDebug {
         thin: bool,
     ) {
         let view = ctx.debug_view;
-        let Some(source) = source(view, thin) else {
+        if feature(view, thin).is_none() {
             return;
-        };
-        let device = ctx.device;
-        let pipeline = self.pipelines.entry(view).or_insert_with(|| {
+        }
+        let (device, layout) = (ctx.device.clone(), layout.clone());
+        let build = move || {
             stages::fullscreen_pipeline(
-                device,
+                &device,
                 &format!("gbuffer debug {view}"),
-                source,
-                &[Some(layout)],
+                source(view, thin).expect("a view with a channel"),
+                &[Some(&layout)],
                 &[Some(HDR_FORMAT.into())],
             )
-        });
-        stages::record_fullscreen_to_hdr(ctx, encoder, "gbuffer debug", pipeline, group, true);
+        };
+        let Some(pipeline) = self.pipelines.if_ready(ctx, view, build) else {
+            // Compiling (the lit image stays this frame) or failed to compile (reported).
+            ctx.report.fallback_pipelines +=
+                u32::from(ctx.pipelines.compilation() == Compilation::Background);
+            return;
+        };
+        stages::record_fullscreen_to_hdr(ctx, encoder, "gbuffer debug", &pipeline, group, true);
     }
 }
 

@@ -256,7 +256,13 @@ impl DeferredLightingMode {
         );
         let no_texture = placeholder_material_group(device, layouts);
         Self {
-            normals: Variants::exact("deferred lighting normals"),
+            // Unshadowed normals stand in for shadowed ones (every draw receives shadows
+            // until the exact pipeline is ready, `pipeline_fallback::subset_cost`).
+            normals: Variants::new(
+                "deferred lighting normals",
+                |&(textured, shadows)| normals_features(textured, shadows),
+                |c, k| c.0 == k.0,
+            ),
             thin_layout,
             light_layout,
             no_texture,
@@ -272,7 +278,7 @@ impl DeferredLightingMode {
         }
     }
 
-    /// The normals pipeline (no stand-in: both defs must match).
+    /// The normals pipeline, or the unshadowed one while the shadowed one compiles.
     fn normals(
         &self,
         ctx: &FrameCtx,

@@ -310,9 +310,11 @@ impl ShadowStage {
             placeholder: placeholder_material(device, material_layout),
             linear: comparison("antumbra shadow pcf sampler", wgpu::FilterMode::Linear),
             casters: HashMap::new(),
-            caster_cache: crate::render::pipeline_variants::Variants::exact("shadow casters"),
+            caster_cache: crate::render::pipeline_variants::Variants::exact("shadow casters")
+                .warm_on_cpu(),
             clear: None,
-            clear_cache: crate::render::pipeline_variants::Variants::exact("shadow tile clear"),
+            clear_cache: crate::render::pipeline_variants::Variants::exact("shadow tile clear")
+                .warm_on_cpu(),
             content: HashMap::new(),
             schedule: schedule::Schedule::default(),
             rendered: Vec::new(),

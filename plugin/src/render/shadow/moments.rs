@@ -35,6 +35,7 @@ use super::{Content, PASS_SLOT, resources::buffer, resources::write_grow};
 use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::GpuMomentTile;
 use crate::render::pass::{self, RenderPassSpec, Timing};
+use crate::render::pipeline_variants::Variants;
 use crate::render::shaders;
 use crate::shadow::{ShadowTechnique, ShadowView, TileKey};
 
@@ -103,7 +104,11 @@ pub struct MomentStage {
     layout_h: wgpu::BindGroupLayout,
     layout_v: wgpu::BindGroupLayout,
     tiles: wgpu::Buffer,
-    pipelines: HashMap<wgpu::TextureFormat, (wgpu::RenderPipeline, wgpu::RenderPipeline)>,
+    /// The horizontal and vertical pass by moment format, compiled by the renderer's
+    /// compiler: both formats warmed from the renderer's first frame ([`MomentStage::warm`]),
+    /// so the first moment-shadowed frame finds them ready; otherwise that frame waits (a
+    /// moment tile has no stand-in: unconverted, it would hold the last contents).
+    pipelines: Variants<wgpu::TextureFormat, (wgpu::RenderPipeline, wgpu::RenderPipeline)>,
     content: HashMap<TileKey, Content>,
     pub(super) f32_filterable: bool,
     warned: bool,
@@ -203,7 +208,7 @@ impl MomentStage {
                 16 * PASS_SLOT,
                 wgpu::BufferUsages::UNIFORM,
             ),
-            pipelines: HashMap::new(),
+            pipelines: Variants::exact("shadow moments").warm_on_cpu(),
             content: HashMap::new(),
             f32_filterable,
             warned: false,
@@ -323,11 +328,12 @@ impl MomentStage {
         };
         let group_h = group(&self.layout_h, 1, depth);
         let group_v = group(&self.layout_v, 2, scratch);
-        let (layout_h, layout_v) = (&self.layout_h, &self.layout_v);
-        let (h, v) = self
+        // A pipeline that failed to compile (reported): no tile converted.
+        let Some((h, v)) = self
             .pipelines
-            .entry(format)
-            .or_insert_with(|| pipelines(device, layout_h, layout_v, format));
+            .pipeline(ctx, format, self.build(ctx, format)) else {
+            return;
+        };
         // One timestamp span over all the moment passes: begin on the first, end on the last.
         let span = pass::span(ctx, "moments");
         let last = 2 * jobs.len() - 1;
@@ -335,8 +341,8 @@ impl MomentStage {
             let offset = (i as u64 * PASS_SLOT) as u32;
             let r = job.view.rect;
             for (k, (target, pipeline, group, origin)) in [
-                (scratch, &*h, &group_h, (0, 0)),
-                (&atlas.view, &*v, &group_v, (r.x, r.y)),
+                (scratch, &h, &group_h, (0, 0)),
+                (&atlas.view, &v, &group_v, (r.x, r.y)),
             ]
             .into_iter()
             .enumerate()
@@ -363,6 +369,28 @@ impl MomentStage {
                 .retain(|k, (old, _)| *k == job.view.key || !old.overlaps(&r));
             self.content.insert(job.view.key, job.content);
         }
+    }
+
+    /// The build of `format`'s pipelines, to run on the compiling thread.
+    fn build(
+        &self,
+        ctx: &FrameCtx,
+        format: wgpu::TextureFormat,
+    ) -> impl FnOnce() -> (wgpu::RenderPipeline, wgpu::RenderPipeline) + Send + 'static {
+        let device = ctx.device.clone();
+        let (h, v) = (self.layout_h.clone(), self.layout_v.clone());
+        move || pipelines(&device, &h, &v, format)
+    }
+
+    /// Requests both moment formats' pipelines in the background, once (from the renderer's
+    /// first frame; two small fullscreen pipelines each).
+    pub fn warm(&self, ctx: &FrameCtx) {
+        let formats = [
+            wgpu::TextureFormat::Rgba16Float,
+            wgpu::TextureFormat::Rgba32Float,
+        ];
+        self.pipelines
+            .warm_once(ctx, formats, |f| self.build(ctx, f));
     }
 
     /// Forgets tiles that are no longer moment tiles this frame.

@@ -65,7 +65,8 @@ pub struct TiledDeferredMode {
     /// By permutation (its unlit kinds) and whether the frame has shadows.
     gbuffer_pipelines: Variants<(ForwardKey, bool), wgpu::RenderPipeline>,
     /// By light kinds, shadow features (`stages::shadow_features`) and instrumentation.
-    shade_pipelines: Variants<ShadeKey, wgpu::ComputePipeline>,
+    /// With whether each binds the shaped frame layout.
+    shade_pipelines: Variants<ShadeKey, (wgpu::ComputePipeline, bool)>,
     /// Light evaluations of the `COUNT_EVALS` permutation (group 2, binding 5).
     counter: stages::EvalCounter,
     blit: wgpu::RenderPipeline,
@@ -206,11 +207,12 @@ impl TiledDeferredMode {
                 |k| stages::with_shadows(k.0.features(), k.1),
                 |c, k| c.0.base_color_texture == k.0.base_color_texture,
             ),
-            // A stand-in must bind the same frame layout (shaped or not).
+            // A shaped stand-in needs a shaped frame (its group exists only then); the pass
+            // binds the frame layout the pipeline was built for.
             shade_pipelines: Variants::new(
                 "tile cull + shade",
                 |k| stages::with_shadow_features(stages::light_features(k.0), k.1),
-                |c, k| (c.0.shaped(), c.2) == (k.0.shaped(), k.2),
+                |c, k| c.2 == k.2 && (!c.0.shaped() || k.0.shaped()),
             ),
             counter: stages::EvalCounter::new(device),
             blit,
@@ -468,8 +470,9 @@ impl TiledDeferredMode {
             )
             .clone();
         let frame = self.frame.as_ref().expect("uploaded");
+        let (shade, shaped) = shade;
         let frame_group = match &frame.shaped {
-            Some((_, g)) if shade_kinds(key.kinds).shaped() => g,
+            Some((_, g)) if shaped => g,
             _ => &frame.group,
         };
         let tiles = self.culler.tiles;

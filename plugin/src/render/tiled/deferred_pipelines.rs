@@ -4,8 +4,10 @@
 //! ready superset stands in while a new key compiles; warmed after the mode's first frame).
 //!
 //! Consumes the frame's context (device, shared layouts, compiler) and the mode's own layouts;
-//! produces pipelines. Invariant: a shade stand-in binds the same frame layout (shaped or not)
-//! as the key it stands in for.
+//! produces pipelines. Invariant: a shade pipeline comes with whether it was built for the
+//! shaped frame layout, and the pass binds that layout's group; a shaped stand-in only stands
+//! in for a shaped key (the shaped group exists only on a shaped frame), an unshaped one for
+//! either (the frame without its IES and cookies while the shaped build compiles).
 
 use super::*;
 
@@ -66,11 +68,12 @@ impl TiledDeferredMode {
         &self,
         ctx: &FrameCtx,
         (kinds, shadow, count): ShadeKey,
-    ) -> impl FnOnce() -> wgpu::ComputePipeline + Send + 'static {
+    ) -> impl FnOnce() -> (wgpu::ComputePipeline, bool) + Send + 'static {
         let shadows = !shadow.is_empty();
+        let shaped = kinds.shaped();
         // Group 1 is the culling inputs in both permutations (never empty), the shadow group
         // (compute-visible) follows the mode's group 2.
-        let frame_layout = if kinds.shaped() {
+        let frame_layout = if shaped {
             &self.shaped_frame_layout
         } else {
             &self.frame_layout
@@ -92,18 +95,20 @@ impl TiledDeferredMode {
             };
             let source = shade_pipeline_source(kinds, shadow, count);
             let groups: Vec<_> = groups.iter().map(Some).collect();
-            cull::compute_pipeline(&device, label, source, "cs_shade", &groups)
+            let pipeline = cull::compute_pipeline(&device, label, source, "cs_shade", &groups);
+            (pipeline, shaped)
         }
     }
 
-    /// The cull + shade pipeline of `kinds` (their `shade_kinds`), or a ready superset.
+    /// The cull + shade pipeline of `kinds` (their `shade_kinds`) with whether it binds the
+    /// shaped frame layout, or a ready stand-in (`.1`).
     pub(super) fn shade_pipeline(
         &self,
         ctx: &FrameCtx,
         kinds: LightKinds,
         shadow: ShaderDefs,
         count: stages::Instrument,
-    ) -> Option<(wgpu::ComputePipeline, bool)> {
+    ) -> Option<((wgpu::ComputePipeline, bool), bool)> {
         let key = (shade_kinds(kinds), shadow, count);
         self.shade_pipelines
             .get(ctx, key, self.shade_build(ctx, key))

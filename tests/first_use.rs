@@ -6,10 +6,16 @@
 //! cookie) and then the first with a shadowed point light return without a lookup that waited
 //! (`pipeline_waits`) and draw with stand-ins; after `finish_pipelines` the exact pipelines
 //! draw (no stand-in). In the MSAA modes, switching 4× on draws the first frame 1× and the
-//! next, once compiled, 4×. Headless renderers compile synchronously and stay bit-identical
-//! (every other test).
+//! next, once compiled, 4×. With superset stand-ins off (a CPU adapter's policy), the first
+//! frame with an IES profile, a shadowed light and an environment waits for nothing either: it
+//! draws a *subset* stand-in (the frame without the new feature), with no validation error in
+//! any mode (the stand-in's layouts must accept the frame's bind groups). Headless renderers
+//! compile synchronously and stay bit-identical (every other test).
 
-use antumbra::light::{Cookie, CookieKind};
+use antumbra::environment::{Window, maps};
+use antumbra::light::{
+    Cookie, CookieKind, EnvironmentDiffuse, EnvironmentLight, LightProfile, ProfileIntensity,
+};
 use antumbra::prelude::*;
 use antumbra::render::pipeline_cache::Compilation;
 use antumbra::render::{RenderMode, Renderer};
@@ -188,5 +194,64 @@ fn msaa_switched_on_draws_one_frame_single_sampled() {
         r.finish_pipelines();
         let (stand_ins, waits, samples) = frame(&mut r, &mut world, &mut schedule);
         assert_eq!((stand_ins, waits, samples), (0, 0, 4), "{mode:?}: the next");
+    }
+}
+
+/// Superset stand-ins off (the CPU adapter's policy): each new feature's first frame draws a
+/// subset stand-in without waiting, and the exact pipelines once compiled, in every mode.
+#[test]
+fn without_supersets_first_use_draws_the_frame_without_the_feature() {
+    for mode in RenderMode::ALL {
+        let mut r = renderer(mode);
+        r.set_pipeline_supersets(false);
+        let (mut world, mut schedule, point) = scene();
+        frame(&mut r, &mut world, &mut schedule);
+        r.finish_pipelines();
+        let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
+        assert_eq!((stand_ins, waits), (0, 0), "{mode:?}: a steady frame");
+        let profile = LightProfile::load(
+            &assets_dir().join("profiles/absolute_photometry_full360.ies"),
+            ProfileIntensity::PeakIsLightIntensity,
+        )
+        .expect("profile");
+        let features: [(&str, Box<dyn Fn(&mut World)>); 3] = [
+            (
+                "ies",
+                Box::new(move |w: &mut World| {
+                    w.entity_mut(point).insert(profile.clone());
+                }),
+            ),
+            (
+                "shadows",
+                Box::new(move |w: &mut World| {
+                    w.entity_mut(point).insert(ShadowSettings::default());
+                }),
+            ),
+            (
+                "environment",
+                Box::new(|w: &mut World| {
+                    w.spawn(EnvironmentLight::new(
+                        &maps::dusk_sky(64, 32),
+                        Window::None,
+                        EnvironmentDiffuse::Sh9,
+                    ));
+                }),
+            ),
+        ];
+        for (name, add) in features {
+            add(&mut world);
+            let (stand_ins, waits, _) = frame(&mut r, &mut world, &mut schedule);
+            assert_eq!(waits, 0, "{mode:?}: the first {name} frame waited");
+            r.finish_pipelines();
+            let (after, waits, _) = frame(&mut r, &mut world, &mut schedule);
+            assert_eq!(
+                (after, waits),
+                (0, 0),
+                "{mode:?}: the exact {name} pipelines (first frame: {stand_ins} stand-ins)"
+            );
+        }
+        let errors = r.validation_errors();
+        let errors = errors.lock().unwrap();
+        assert!(errors.is_empty(), "{mode:?}: {errors:?}");
     }
 }

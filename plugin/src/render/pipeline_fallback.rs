@@ -267,7 +267,7 @@ mod tests {
         assert_eq!(subset_cost(true, point, point), None, "nothing dropped");
         let map = light_features(LightKinds {
             point: true,
-            environment: Some(crate::light::EnvironmentDiffuse::Map),
+            environment: Some(crate::light::EnvironmentDiffuse::IrradianceMap),
             ..Default::default()
         });
         assert_eq!(subset_cost(true, env, map), None, "another diffuse mode");

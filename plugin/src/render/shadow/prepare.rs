@@ -11,6 +11,12 @@
 //! rebased matrix it is rendered with, so a moved origin re-renders.
 
 use super::*;
+use crate::render::pipeline_cache::Compilation;
+
+/// Never-rendered shadow views a frame of a game's renderer renders (the rest wait for the
+/// next frames, their light unshadowed meanwhile; `schedule::Schedule::set_new_view_limit`):
+/// a new point light's six faces over three frames.
+pub const NEW_VIEWS_PER_FRAME: u32 = 2;
 
 /// What [`ShadowStage::prepare`] decided: the moment format and the views to render.
 pub struct ShadowPlan {
@@ -72,7 +78,12 @@ impl ShadowStage {
             self.content.clear();
             self.sample_group = None;
         }
-        // Which views to render (the one decision about the atlas cache, `schedule`).
+        // Which views to render (the one decision about the atlas cache, `schedule`). A
+        // game's renderer (`Compilation::Background`) spreads a new light's first views over
+        // frames; headless renderers draw every frame complete.
+        let spread = ctx.pipelines.compilation() == Compilation::Background;
+        self.schedule
+            .set_new_view_limit(spread.then_some(NEW_VIEWS_PER_FRAME));
         let origin = ctx.prepared.origin;
         let scheduled = self.schedule.plan(shadows, &self.content, origin);
 
@@ -116,7 +127,7 @@ impl ShadowStage {
 
         // 1. Sampling data, every frame (a few hundred bytes).
         let schedule = &self.schedule;
-        let data = pack(
+        let mut data = pack(
             shadows,
             |v| schedule.sampled(v),
             &ctx.prepared.lights,
@@ -131,6 +142,12 @@ impl ShadowStage {
                 },
             },
         );
+        // A light whose first views are still to come is drawn unshadowed (an empty record).
+        for light in shadows.lights.iter().filter(|l| !schedule.complete(l)) {
+            if let Some(slot) = data.lights.get_mut(light.frame_light as usize) {
+                *slot = Default::default();
+            }
+        }
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&data.globals));
         let records: Vec<crate::render::gpu_types::GpuShadowLightRecord> = data
             .lights

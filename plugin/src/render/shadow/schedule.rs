@@ -17,6 +17,13 @@
 //!   camera), or deferred before;
 //! - otherwise **Clean**: the tile is sampled as it is.
 //!
+//! **New views spread over frames** ([`Schedule::set_new_view_limit`], the renderer's
+//! `Compilation::Background`): a view never rendered before (a light's first shadow maps)
+//! counts against a per-frame allowance instead of rendering whatever it costs; one beyond it
+//! waits for a later frame, and a light with such a view is drawn unshadowed until all its
+//! views have been rendered once ([`Schedule::complete`]) — a new point light's six faces
+//! over three frames instead of one frame paying all six.
+//!
 //! Several views per frame: the budget is the frame's (spent view after view), and a tile
 //! decided by an earlier view this frame keeps that decision, so views shared between cameras
 //! (spot, point) are rendered once per frame. A tile not in the previous frame leaves the
@@ -61,6 +68,8 @@ enum State {
     Clean,
     /// Planned by an earlier view this frame.
     Planned,
+    /// Never rendered, beyond the frame's allowance of new views.
+    Later,
 }
 
 /// The decisions of one [`Schedule::plan`], in flat view order (lights, then their views).
@@ -79,6 +88,9 @@ pub struct Schedule {
     tiles: HashMap<TileKey, Tile>,
     frame: u64,
     budget_used: u32,
+    /// Never-rendered views a frame may render (`None`: all of them).
+    new_limit: Option<u32>,
+    new_used: u32,
 }
 
 impl Schedule {
@@ -87,6 +99,7 @@ impl Schedule {
     pub fn begin_frame(&mut self) {
         self.frame += 1;
         self.budget_used = 0;
+        self.new_used = 0;
         let frame = self.frame;
         self.tiles.retain(|_, t| t.seen + 1 >= frame);
     }
@@ -126,6 +139,18 @@ impl Schedule {
             }
         }
 
+        // New views beyond the frame's allowance wait (no record: still new next frame).
+        if let Some(limit) = self.new_limit {
+            for s in states.iter_mut() {
+                if s.0 == State::Must && !self.tiles.contains_key(&s.1.key) {
+                    if self.new_used < limit {
+                        self.new_used += 1;
+                    } else {
+                        s.0 = State::Later;
+                    }
+                }
+            }
+        }
         // The budget: views without content first (always), then the longest-waiting, most
         // important stale views.
         let must = states.iter().filter(|s| s.0 == State::Must).count() as u32;
@@ -161,6 +186,8 @@ impl Schedule {
                         seen: self.frame,
                     },
                 );
+            } else if state == State::Later {
+                out.deferred += 1;
             } else if state != State::Planned {
                 let t = self
                     .tiles
@@ -188,6 +215,18 @@ impl Schedule {
             Some(t) if t.pending > 0 => &t.rendered,
             _ => v,
         }
+    }
+
+    /// Limits the never-rendered views a frame renders (`None`: no limit, every frame complete;
+    /// see the module docs).
+    pub fn set_new_view_limit(&mut self, limit: Option<u32>) {
+        self.new_limit = limit;
+    }
+
+    /// Whether every view of `light` has been rendered at least once (else the light is drawn
+    /// unshadowed this frame).
+    pub fn complete(&self, light: &crate::shadow::ShadowedLight) -> bool {
+        light.views.iter().all(|v| self.tiles.contains_key(&v.key))
     }
 
     /// Forgets every tile (the next plan renders every view).

@@ -199,3 +199,32 @@ fn a_view_absent_for_a_frame_leaves_the_record() {
     assert!(atlas.frame(&one).0.is_empty());
     assert_eq!(atlas.frame(&settled(frame(2, 32))).0, keys(&[2]));
 }
+
+#[test]
+fn with_a_limit_new_views_spread_over_frames_and_their_light_waits_for_all() {
+    // Five new spot lights, two new views a frame: 2, 2, 1 rendered; each light complete
+    // from the frame its view was rendered on; nothing waits without a limit.
+    let mut atlas = CpuAtlas::default();
+    atlas.schedule.set_new_view_limit(Some(2));
+    let s = frame(5, 1);
+    let (rendered, plan) = atlas.frame(&s);
+    assert_eq!((rendered.len(), plan.deferred), (2, 3));
+    let complete = |a: &CpuAtlas| {
+        s.lights
+            .iter()
+            .filter(|l| a.schedule.complete(l))
+            .count()
+    };
+    assert_eq!(complete(&atlas), 2);
+    let (rendered, _) = atlas.frame(&settled(frame(5, 1)));
+    assert_eq!(rendered.len(), 2, "two more new views, the first two cached");
+    assert_eq!(complete(&atlas), 4);
+    let (rendered, plan) = atlas.frame(&settled(frame(5, 1)));
+    assert_eq!((rendered.len(), plan.deferred), (1, 0));
+    assert_eq!(complete(&atlas), 5);
+
+    let mut unlimited = CpuAtlas::default();
+    let (rendered, plan) = unlimited.frame(&s);
+    assert_eq!((rendered.len(), plan.deferred), (5, 0));
+    assert_eq!(complete(&unlimited), 5);
+}

@@ -197,6 +197,9 @@ fn msaa_switched_on_draws_one_frame_single_sampled() {
     }
 }
 
+/// Adds a feature to the running scene.
+type AddFeature = Box<dyn Fn(&mut World)>;
+
 /// Superset stand-ins off (the CPU adapter's policy): each new feature's first frame draws a
 /// subset stand-in without waiting, and the exact pipelines once compiled, in every mode.
 #[test]
@@ -214,7 +217,7 @@ fn without_supersets_first_use_draws_the_frame_without_the_feature() {
             ProfileIntensity::PeakIsLightIntensity,
         )
         .expect("profile");
-        let features: [(&str, Box<dyn Fn(&mut World)>); 3] = [
+        let features: [(&str, AddFeature); 3] = [
             (
                 "ies",
                 Box::new(move |w: &mut World| {

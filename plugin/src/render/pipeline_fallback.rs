@@ -261,9 +261,17 @@ mod tests {
             None,
             "the lean build lacks moments and PCSS"
         );
-        assert_eq!(subset_cost(false, ies, env), None, "extra IES on a CPU adapter");
+        assert_eq!(
+            subset_cost(false, ies, env),
+            None,
+            "extra IES on a CPU adapter"
+        );
         assert!(subset_cost(true, ies, env).is_some(), "extra IES on a GPU");
-        assert_eq!(subset_cost(true, env, ies), None, "stale environment uniforms");
+        assert_eq!(
+            subset_cost(true, env, ies),
+            None,
+            "stale environment uniforms"
+        );
         assert_eq!(subset_cost(true, point, point), None, "nothing dropped");
         let map = light_features(LightKinds {
             point: true,

@@ -9,10 +9,12 @@
 //! defs `pipeline_fallback::stand_in_cost` accepts and that agrees on everything else (`same`:
 //! targets, samples, material, instrumentation); one made with [`Variants::exact`] never takes
 //! a stand-in (keyed by targets or samples only, or by defs that must match), so its lookups
-//! wait in `Compilation::Background` unless the key was warmed ahead. Invariants: a frame never
-//! draws with a pipeline whose image differs (except the documented 1× MSAA frame,
-//! [`msaa_until_ready`]); in `Compilation::Synchronous` every lookup is exact and warm requests
-//! are ignored. What each mode shows meanwhile: docs/pipeline-compilation.md.
+//! wait in `Compilation::Background` unless the key was warmed ahead. Invariants: a stand-in
+//! draws the same image (a superset) or the frame without features it lacks (a subset: a
+//! light unshaped or unshadowed, no environment term — `pipeline_fallback::subset_cost`;
+//! chosen only when no same-image one is ready), or 1× while MSAA compiles
+//! ([`msaa_until_ready`]); in `Compilation::Synchronous` every lookup is exact and warm
+//! requests are ignored. What each mode shows meanwhile: docs/pipeline-compilation.md.
 
 use std::fmt::Debug;
 use std::hash::Hash;

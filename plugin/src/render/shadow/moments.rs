@@ -331,7 +331,8 @@ impl MomentStage {
         // A pipeline that failed to compile (reported): no tile converted.
         let Some((h, v)) = self
             .pipelines
-            .pipeline(ctx, format, self.build(ctx, format)) else {
+            .pipeline(ctx, format, self.build(ctx, format))
+        else {
             return;
         };
         // One timestamp span over all the moment passes: begin on the first, end on the last.

@@ -209,15 +209,14 @@ fn with_a_limit_new_views_spread_over_frames_and_their_light_waits_for_all() {
     let s = frame(5, 1);
     let (rendered, plan) = atlas.frame(&s);
     assert_eq!((rendered.len(), plan.deferred), (2, 3));
-    let complete = |a: &CpuAtlas| {
-        s.lights
-            .iter()
-            .filter(|l| a.schedule.complete(l))
-            .count()
-    };
+    let complete = |a: &CpuAtlas| s.lights.iter().filter(|l| a.schedule.complete(l)).count();
     assert_eq!(complete(&atlas), 2);
     let (rendered, _) = atlas.frame(&settled(frame(5, 1)));
-    assert_eq!(rendered.len(), 2, "two more new views, the first two cached");
+    assert_eq!(
+        rendered.len(),
+        2,
+        "two more new views, the first two cached"
+    );
     assert_eq!(complete(&atlas), 4);
     let (rendered, plan) = atlas.frame(&settled(frame(5, 1)));
     assert_eq!((rendered.len(), plan.deferred), (1, 0));

@@ -37,7 +37,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
         &["quick", "scene", "csv", "lights", "mode", "technique"],
     ),
     ("bench variants", &["size"]),
-    ("bench hitch", &["mode", "size", "csv"]),
+    ("bench hitch", &["mode", "size", "csv", "trace"]),
     (
         "bench versus",
         &[

@@ -272,21 +272,16 @@ pub fn compile_scoped<P>(device: &wgpu::Device, build: impl FnOnce() -> P) -> Re
     }
 }
 
-/// Runs a compile; with `ANTUMBRA_TRACE_PIPELINES` set, prints what, where and how long
-/// (`bench hitch` diagnostics).
+/// Runs a compile; with `ANTUMBRA_TRACE_PIPELINES` set, prints what, where and how long.
 fn traced<R>(what: &str, compile: impl FnOnce() -> R) -> R {
     static TRACE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    if !*TRACE.get_or_init(|| std::env::var_os("ANTUMBRA_TRACE_PIPELINES").is_some()) {
-        return compile();
+    let trace = *TRACE.get_or_init(|| std::env::var_os("ANTUMBRA_TRACE_PIPELINES").is_some());
+    let (start, result) = (std::time::Instant::now(), compile());
+    if trace {
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let thread = std::thread::current().name().unwrap_or("?").to_owned();
+        eprintln!("pipeline compiled: {what} on {thread} in {ms:.1} ms");
     }
-    let start = std::time::Instant::now();
-    let result = compile();
-    let thread = std::thread::current();
-    eprintln!(
-        "pipeline compiled: {what} on {} in {:.1} ms",
-        thread.name().unwrap_or("?"),
-        start.elapsed().as_secs_f64() * 1e3
-    );
     result
 }
 

@@ -15,11 +15,11 @@ use super::edit::LightKind;
 use super::lights_ui::ERROR_RED;
 use crate::mesh::Mesh3d;
 use crate::shadow::{
-    MomentFormat, NotShadowCaster, NotShadowReceiver, ShadowSettings, ShadowTechnique,
+    MomentFormat, NotShadowCaster, NotShadowReceiver, PlanarMode, ShadowSettings, ShadowTechnique,
 };
 
 /// Each technique with the parameters it starts with when picked in the panel.
-pub const TECHNIQUES: [ShadowTechnique; 8] = [
+pub const TECHNIQUES: [ShadowTechnique; 10] = [
     ShadowTechnique::Hard,
     ShadowTechnique::Pcf { kernel: 3 },
     ShadowTechnique::Vsm {
@@ -39,6 +39,12 @@ pub const TECHNIQUES: [ShadowTechnique; 8] = [
         max_penumbra_texels: 16,
     },
     ShadowTechnique::ScreenMask,
+    ShadowTechnique::Planar {
+        mode: PlanarMode::Correct,
+    },
+    ShadowTechnique::Planar {
+        mode: PlanarMode::Cheap { opacity: 0.75 },
+    },
 ];
 
 /// Applies `edit` to a copy of `current` (the defaults when the light has none) and validates
@@ -175,7 +181,14 @@ pub(super) fn shadow_editor(
 fn technique_rows(ui: &mut Ui, t: ShadowTechnique) -> Option<ShadowTechnique> {
     let mut next = t;
     match &mut next {
-        ShadowTechnique::Hard | ShadowTechnique::ScreenMask => return None,
+        ShadowTechnique::Hard
+        | ShadowTechnique::ScreenMask
+        | ShadowTechnique::Planar {
+            mode: PlanarMode::Correct,
+        } => return None,
+        ShadowTechnique::Planar {
+            mode: PlanarMode::Cheap { opacity },
+        } => *opacity = drag_row(ui, "Shadow opacity", *opacity, 0.01)?,
         ShadowTechnique::Pcf { kernel } => *kernel = drag_row(ui, "PCF kernel", *kernel, 0.05)?,
         ShadowTechnique::Vsm {
             blur_radius,

@@ -82,6 +82,30 @@ pub enum ShadowTechnique {
     /// pixel. No shadow-map tiles. A layer no writer touches reads 1 (lit). Transparent
     /// surfaces read 1 too (the mask describes the opaque surface behind them).
     ScreenMask,
+    /// **Planar projected shadows** (seed §3; Blinn 1988) onto the `PlanarShadowReceiver`s:
+    /// exact hard shadows on flat receivers, nothing on other surfaces (they read lit).
+    /// Through the screen-space mask (so every render mode): the renderer's planar writer
+    /// (`render::shadow::planar`) projects the casters onto each receiver's plane and writes
+    /// V = 0 where they land on its pixels. No shadow-map tiles.
+    Planar {
+        #[serde(default)]
+        mode: PlanarMode,
+    },
+}
+
+/// Which of the seed's two planar-shadow recipes (`ShadowTechnique::Planar`).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub enum PlanarMode {
+    /// The seed's correct one: the receivers' pixels marked in a stencil (depth pre-pass,
+    /// receivers drawn depth-`Equal`), the projected casters written only there and each
+    /// pixel once; the light's contribution removed exactly (V = 0).
+    #[default]
+    Correct,
+    /// The seed's hack: the casters projected once into a stencil with no receiver test and
+    /// no depth, then one alpha-blended full-screen pass darkens the marked pixels to
+    /// V = 1 − `opacity` (0 < opacity ≤ 1): shadows spill off the receiver and over whatever
+    /// is in front of it.
+    Cheap { opacity: f32 },
 }
 
 impl Default for ShadowTechnique {
@@ -91,7 +115,8 @@ impl Default for ShadowTechnique {
 }
 
 impl ShadowTechnique {
-    /// Short name used by benchmarks and logs (`hard`, `pcf`, `vsm`, `esm`, `evsm`, `msm`, `pcss`).
+    /// Short name used by benchmarks and logs (`hard`, `pcf`, `vsm`, `esm`, `evsm`, `msm`, `pcss`,
+    /// `mask`, `planar`, `planar-cheap`).
     pub fn name(&self) -> &'static str {
         match self {
             ShadowTechnique::Hard => "hard",
@@ -102,13 +127,22 @@ impl ShadowTechnique {
             ShadowTechnique::Msm { .. } => "msm",
             ShadowTechnique::Pcss { .. } => "pcss",
             ShadowTechnique::ScreenMask => "mask",
+            ShadowTechnique::Planar {
+                mode: PlanarMode::Correct,
+            } => "planar",
+            ShadowTechnique::Planar {
+                mode: PlanarMode::Cheap { .. },
+            } => "planar-cheap",
         }
     }
 
     /// Does this light take its visibility from a screen-space mask instead of shadow maps
     /// (no atlas tiles; a mask layer instead)?
     pub fn uses_screen_mask(&self) -> bool {
-        matches!(self, ShadowTechnique::ScreenMask)
+        matches!(
+            self,
+            ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. }
+        )
     }
 
     /// Does this technique render into the moment atlas (and so need a blur/resolve pass)?
@@ -136,7 +170,7 @@ impl ShadowTechnique {
                 max_penumbra_texels,
                 ..
             } => max_penumbra_texels + 1,
-            ShadowTechnique::ScreenMask => 0,
+            ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. } => 0,
         }
     }
 
@@ -213,6 +247,19 @@ impl ShadowTechnique {
                 Ok(())
             }
             ShadowTechnique::ScreenMask => Ok(()),
+            ShadowTechnique::Planar { mode } => match mode {
+                PlanarMode::Correct => Ok(()),
+                PlanarMode::Cheap { opacity } => {
+                    if opacity.is_finite() && opacity > 0.0 && opacity <= 1.0 {
+                        Ok(())
+                    } else {
+                        Err(err(
+                            "planar.opacity",
+                            format!("must be in (0, 1], got {opacity}"),
+                        ))
+                    }
+                }
+            },
         }
     }
 }
@@ -447,6 +494,12 @@ mod tests {
                 max_penumbra_texels: 8,
             },
             ShadowTechnique::ScreenMask,
+            ShadowTechnique::Planar {
+                mode: PlanarMode::Correct,
+            },
+            ShadowTechnique::Planar {
+                mode: PlanarMode::Cheap { opacity: 0.75 },
+            },
         ] {
             t.validate().unwrap();
         }

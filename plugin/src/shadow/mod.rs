@@ -43,6 +43,7 @@ mod changes;
 mod components;
 mod frustum;
 pub mod importance;
+pub mod planar;
 mod reach;
 mod systems;
 pub mod views;
@@ -59,6 +60,7 @@ use glam::{Mat4, Vec3};
 
 pub use atlas::{AtlasConfig, AtlasLayout, AtlasRect, Lowered, TileKey};
 pub use components::*;
+pub use planar::{FramePlanar, PlanarReceiver, PlanarShadowReceiver, ReceiverPlane};
 pub use systems::prepare_shadow_views;
 
 use crate::mesh::MeshId;
@@ -201,6 +203,9 @@ pub struct FrameShadows {
     pub counts: ShadowCounts,
     /// The caching settings of `ShadowConfig`, for the renderer's atlas cache.
     pub caching: ShadowCaching,
+    /// Planar receivers and casters, for `ShadowTechnique::Planar` lights (`planar`; empty
+    /// without such lights).
+    pub planar: FramePlanar,
 }
 
 /// `ShadowConfig`'s caching settings as the renderer's atlas cache applies them
@@ -292,5 +297,10 @@ pub fn add_shadow_systems(schedule: &mut Schedule) {
             .in_set(crate::AntumbraSystems::FramePrepared)
             .after(crate::light::cull_and_collect_lights)
             .after(crate::draws::prepare_frame_draws),
+    );
+    schedule.add_systems(
+        planar::prepare_planar_receivers
+            .in_set(crate::AntumbraSystems::FramePrepared)
+            .after(prepare_shadow_views),
     );
 }

@@ -130,6 +130,7 @@ pub fn prepare_shadow_views(
             light_shadow: vec![None; frame_lights.lights.len()],
             receives_shadow,
             caching: config.caching(),
+            planar: frame.planar.clone(),
             ..Default::default()
         });
         return;
@@ -296,6 +297,7 @@ pub fn prepare_shadow_views(
         dropped: alloc.dropped,
         counts,
         caching: config.caching(),
+        planar: frame.planar.clone(),
     });
     stats.record_cpu("prepare_shadow_views", start.elapsed());
 }

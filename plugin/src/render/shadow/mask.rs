@@ -17,7 +17,8 @@
 //! ## Each frame (in `ShadowStage::record`, before the mode's passes)
 //! Debug group `shadow masks`: every layer is cleared to 1 (one render pass per layer,
 //! named `shadow mask clear`, untimed), so a layer no writer touches reads lit, never last
-//! frame's or garbage; then each writer, in registration order, is called once with every
+//! frame's or garbage; then the renderer's own writers (`planar`: `ShadowTechnique::Planar`
+//! lights), then each registered writer, in registration order, is called once with every
 //! masked light's [`MaskLayer`] and writes the layers it owns (by technique or entity),
 //! recording into the frame's encoder. Its passes go through `render::pass` like the
 //! renderer's (debug group, label, timestamps and counters come with it).
@@ -101,7 +102,15 @@ pub(super) struct MaskStage {
     layers: Vec<wgpu::TextureView>,
     /// (width, height, layers); `None` for the placeholder.
     size: Option<[u32; 3]>,
+    /// The renderer's own writers, by technique ([`builtin_writers`]); run first.
+    builtin: Vec<Box<dyn ShadowMaskWriter>>,
     writers: Vec<Box<dyn ShadowMaskWriter>>,
+}
+
+/// The renderer's writers, one per mask technique (each writes only its technique's
+/// layers): planar shadows. One line per technique.
+fn builtin_writers() -> Vec<Box<dyn ShadowMaskWriter>> {
+    vec![Box::new(super::planar::PlanarMaskWriter::default())]
 }
 
 fn texture(device: &wgpu::Device, size: [u32; 3], label: &str) -> wgpu::Texture {
@@ -140,6 +149,7 @@ impl MaskStage {
             texture: placeholder,
             layers: Vec::new(),
             size: None,
+            builtin: builtin_writers(),
             writers: Vec::new(),
         }
     }
@@ -193,7 +203,7 @@ impl MaskStage {
         if self.layers.is_empty() {
             return;
         }
-        let writers = &mut self.writers;
+        let (builtin, writers) = (&mut self.builtin, &mut self.writers);
         let (views, texture) = (&self.layers, &self.texture);
         pass::group(ctx, encoder, "shadow masks", |ctx, encoder| {
             for view in views {
@@ -216,7 +226,7 @@ impl MaskStage {
                     })
                 })
                 .collect();
-            for writer in writers.iter_mut() {
+            for writer in builtin.iter_mut().chain(writers.iter_mut()) {
                 writer.write(ctx, encoder, &layers);
             }
         });

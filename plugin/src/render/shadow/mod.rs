@@ -121,6 +121,7 @@ pub use prepare::ShadowPlan;
 use prepare::{content_clip, content_of};
 pub mod mask;
 pub mod moments;
+pub mod planar;
 mod resources;
 pub(crate) mod schedule;
 pub mod table;

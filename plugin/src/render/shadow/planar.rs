@@ -1,0 +1,495 @@
+//! Planar projected shadows into the screen-space shadow mask: the renderer's built-in
+//! [`ShadowMaskWriter`] for `ShadowTechnique::Planar` lights (seed §3, both recipes).
+//!
+//! Consumes the frame's `FrameShadows::planar` (receivers with their world planes, casters;
+//! `shadow::planar`), the lights (`FrameInput::lights`, positions rebased here with
+//! `Prepared::origin`), the uploaded meshes and bind group 0; produces, in each planar light's
+//! mask layer (cleared to 1 by the mask stage), V = 0 where a caster's projection covers a
+//! receiver pixel. Passes (all through `render::pass`, timed under these names):
+//!
+//! | pass | when | what |
+//! |---|---|---|
+//! | `planar depth` | once per frame with a `Correct` light | depth pre-pass of every opaque draw into the writer's own `Depth24PlusStencil8` texture |
+//! | `planar shadow` | per `Correct` light | stencil cleared; each receiver drawn depth-`Equal` writing its stencil id (r + 1); then per receiver every caster but itself projected by `S` with stencil `Equal r + 1`, pass op `Zero`: each receiver pixel written once, V = 0 |
+//! | `planar shadow cheap` | per `Cheap` light | stencil cleared; the casters projected once per receiver with no depth or receiver test, stencil `Replace 1`; one full-screen triangle blended `SrcAlpha, OneMinusSrcAlpha` with (0, opacity) where the stencil is 1 |
+//!
+//! Invariants. `S = (P·L)·I − L·Pᵀ` (`shadow::planar::planar_projection`) with the plane
+//! turned toward the light, rebased to the render origin in f64 and scaled to unit max entry
+//! before the cast to f32. A projected fragment is kept only where `w(S·x) > 0` (the caster
+//! point is below the light: not an anti-shadow through the light) and `P·x ≥
+//! MIN_CASTER_HEIGHT_M` (on the light's side, not in the plane), both interpolated exactly
+//! (they are affine in the caster's triangle): casters behind the plane or beyond the light
+//! are clipped per fragment, and the clipper removes what is behind the camera. No depth test
+//! and no polygon offset for the casters: the stencil says where the receiver is, so there is
+//! no z-fighting. A receiver never casts onto its own plane.
+//!
+//! Why through the mask: every render mode reads it, so one writer serves all seven. The
+//! native variants (stencil-tested light passes in forward multi-pass and deferred light
+//! volumes) are not built; see docs/planar-shadows.md.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{DVec3, DVec4};
+
+use super::mask::{MaskLayer, ShadowMaskWriter};
+use crate::light::{ExtractedLight, ExtractedLightKind};
+use crate::render::frame::FrameCtx;
+use crate::render::pass::{self, RenderPassSpec};
+use crate::shadow::planar::{
+    MIN_CASTER_HEIGHT_M, light_vector, normalized_projection, orient_toward_light, rebase_plane,
+};
+use crate::shadow::{PlanarMode, ShadowTechnique};
+
+/// The WGSL of the writer (self-contained).
+pub const SOURCE: &str = include_str!("planar.wgsl");
+
+/// The writer's depth-stencil format (core WebGPU, stencil 8 bits).
+pub const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+
+/// One (light, receiver) projection as `planar.wgsl` reads it (group 1, binding 0, dynamic
+/// offset). Must match `GpuPlanarProjection` there (checked with naga).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPlanarProjection {
+    /// `S`, origin-relative, unit max entry.
+    pub shadow_from_world: [[f32; 4]; 4],
+    /// The receiver's plane, origin-relative, unit normal, light on its positive side.
+    pub plane: [f32; 4],
+    /// x: `MIN_CASTER_HEIGHT_M`; y: the cheap variant's opacity; zw: 0.
+    pub params: [f32; 4],
+}
+
+/// The projection of `light` onto the world plane `plane` (unit normal) for a frame rendered
+/// relative to `origin`; `None` when the light lies in the plane (nothing to project).
+pub fn pack_projection(
+    plane: DVec4,
+    light: &ExtractedLight,
+    origin: DVec3,
+    opacity: f32,
+) -> Option<GpuPlanarProjection> {
+    let directional = matches!(light.kind, ExtractedLightKind::Directional);
+    let l = light_vector(
+        light.position - origin,
+        -light.direction.as_dvec3(),
+        directional,
+    );
+    let plane = orient_toward_light(rebase_plane(plane, origin), l)?;
+    let s = normalized_projection(plane, l).as_mat4();
+    if !s.is_finite() {
+        return None;
+    }
+    Some(GpuPlanarProjection {
+        shadow_from_world: s.to_cols_array_2d(),
+        plane: plane.as_vec4().to_array(),
+        params: [MIN_CASTER_HEIGHT_M as f32, opacity, 0.0, 0.0],
+    })
+}
+
+struct Pipelines {
+    layout: wgpu::BindGroupLayout,
+    prepass: wgpu::RenderPipeline,
+    mark: wgpu::RenderPipeline,
+    caster: wgpu::RenderPipeline,
+    cheap_caster: wgpu::RenderPipeline,
+    darken: wgpu::RenderPipeline,
+}
+
+fn stencil(compare: wgpu::CompareFunction, pass_op: wgpu::StencilOperation) -> wgpu::StencilState {
+    let face = wgpu::StencilFaceState {
+        compare,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op,
+    };
+    wgpu::StencilState {
+        front: face,
+        back: face,
+        read_mask: 0xff,
+        write_mask: 0xff,
+    }
+}
+
+struct PipelineDesc<'a> {
+    label: &'a str,
+    vertex: &'a str,
+    fragment: Option<&'a str>,
+    depth_write: bool,
+    depth: wgpu::CompareFunction,
+    stencil: wgpu::StencilState,
+    cull: Option<wgpu::Face>,
+    color: Option<wgpu::ColorTargetState>,
+    mesh: bool,
+}
+
+impl Pipelines {
+    fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("antumbra planar shadows"),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("antumbra planar projection layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(
+                        std::mem::size_of::<GpuPlanarProjection>() as u64,
+                    ),
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("antumbra planar shadows"),
+            bind_group_layouts: &[Some(frame), Some(&layout)],
+            immediate_size: 0,
+        });
+        let make = |d: PipelineDesc| {
+            let vertex_layout = wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &[wgpu::VertexAttribute {
+                    format: wgpu::VertexFormat::Float32x3,
+                    offset: 0,
+                    shader_location: 0,
+                }],
+            };
+            let buffers = [Some(vertex_layout)];
+            let targets = [d.color.clone()];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(d.label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(d.vertex),
+                    compilation_options: Default::default(),
+                    buffers: if d.mesh { &buffers } else { &[] },
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: d.cull,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_STENCIL_FORMAT,
+                    depth_write_enabled: Some(d.depth_write),
+                    depth_compare: Some(d.depth),
+                    stencil: d.stencil,
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: d.fragment.map(|entry| wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: if d.color.is_some() { &targets } else { &[] },
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        use wgpu::{CompareFunction as C, StencilOperation as S};
+        let mask = |write, blend| {
+            Some(wgpu::ColorTargetState {
+                format: super::mask::MASK_FORMAT,
+                blend,
+                write_mask: write,
+            })
+        };
+        let keep = wgpu::StencilState::default();
+        let prepass = make(PipelineDesc {
+            label: "antumbra planar depth",
+            vertex: "vs_scene",
+            fragment: None,
+            depth_write: true,
+            depth: C::Greater,
+            stencil: keep.clone(),
+            cull: Some(wgpu::Face::Back),
+            color: None,
+            mesh: true,
+        });
+        // The receiver marking runs in the light's pass, which has the mask layer attached:
+        // its colour target is there with no writes.
+        let mark = make(PipelineDesc {
+            label: "antumbra planar receivers",
+            vertex: "vs_scene",
+            fragment: Some("fs_mark"),
+            depth_write: false,
+            depth: C::Equal,
+            stencil: stencil(C::Always, S::Replace),
+            cull: Some(wgpu::Face::Back),
+            color: mask(wgpu::ColorWrites::empty(), None),
+            mesh: true,
+        });
+        let caster = make(PipelineDesc {
+            label: "antumbra planar casters",
+            vertex: "vs_caster",
+            fragment: Some("fs_caster"),
+            depth_write: false,
+            depth: C::Always,
+            stencil: stencil(C::Equal, S::Zero),
+            cull: None,
+            color: mask(wgpu::ColorWrites::RED, None),
+            mesh: true,
+        });
+        let cheap_caster = make(PipelineDesc {
+            label: "antumbra planar casters cheap",
+            vertex: "vs_caster",
+            fragment: Some("fs_caster"),
+            depth_write: false,
+            depth: C::Always,
+            stencil: stencil(C::Always, S::Replace),
+            cull: None,
+            color: mask(wgpu::ColorWrites::empty(), None),
+            mesh: true,
+        });
+        let darken = make(PipelineDesc {
+            label: "antumbra planar darken",
+            vertex: "vs_fullscreen",
+            fragment: Some("fs_darken"),
+            depth_write: false,
+            depth: C::Always,
+            stencil: stencil(C::Equal, S::Keep),
+            cull: None,
+            color: mask(
+                wgpu::ColorWrites::RED,
+                Some(wgpu::BlendState::ALPHA_BLENDING),
+            ),
+            mesh: false,
+        });
+        Self {
+            layout,
+            prepass,
+            mark,
+            caster,
+            cheap_caster,
+            darken,
+        }
+    }
+}
+
+/// The planar writer (registered by the mask stage; it writes only `Planar` lights' layers).
+#[derive(Default)]
+pub struct PlanarMaskWriter {
+    pipelines: Option<Pipelines>,
+    /// The depth-stencil target and its size.
+    depth: Option<([u32; 2], wgpu::TextureView)>,
+    /// The projections' uniform buffer, its capacity in entries and its bind group.
+    uniforms: Option<(usize, wgpu::Buffer, wgpu::BindGroup)>,
+}
+
+/// One planar light's work: its layer, mode, and (receiver index, projection entry) pairs.
+struct Job<'l> {
+    layer: &'l MaskLayer<'l>,
+    mode: PlanarMode,
+    pairs: Vec<(usize, usize)>,
+}
+
+fn draw_one(pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx, draw: u32) -> u32 {
+    let Some(item) = ctx.input.draws.items.get(draw as usize) else {
+        return 0;
+    };
+    let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
+        return 0;
+    };
+    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+    pass.draw_indexed(0..mesh.index_count, 0, draw..draw + 1);
+    1
+}
+
+impl PlanarMaskWriter {
+    fn ensure_depth(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+        let want = [size.0.max(1), size.1.max(1)];
+        if self.depth.as_ref().map(|d| d.0) == Some(want) {
+            return;
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("antumbra planar depth-stencil"),
+            size: wgpu::Extent3d {
+                width: want[0],
+                height: want[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_STENCIL_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        self.depth = Some((want, view));
+    }
+
+    /// Uploads `entries` at the device's uniform offset alignment; returns that stride.
+    fn upload(&mut self, ctx: &FrameCtx, entries: &[GpuPlanarProjection]) -> u64 {
+        let align = ctx.device.limits().min_uniform_buffer_offset_alignment as u64;
+        let size = std::mem::size_of::<GpuPlanarProjection>() as u64;
+        let stride = size.div_ceil(align) * align;
+        let pipelines = self.pipelines.as_ref().expect("made before upload");
+        if self.uniforms.as_ref().is_none_or(|u| u.0 < entries.len()) {
+            let capacity = entries.len().next_power_of_two();
+            let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra planar projections"),
+                size: stride * capacity as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("antumbra planar projections"),
+                layout: &pipelines.layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &buffer,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(size),
+                    }),
+                }],
+            });
+            self.uniforms = Some((capacity, buffer, group));
+        }
+        let mut bytes = vec![0u8; stride as usize * entries.len()];
+        for (i, e) in entries.iter().enumerate() {
+            let at = i * stride as usize;
+            bytes[at..at + size as usize].copy_from_slice(bytemuck::bytes_of(e));
+        }
+        let (_, buffer, _) = self.uniforms.as_ref().expect("made above");
+        // Queue writes land before the frame's commands.
+        ctx.queue.write_buffer(buffer, 0, &bytes);
+        stride
+    }
+}
+
+impl ShadowMaskWriter for PlanarMaskWriter {
+    fn write(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        layers: &[MaskLayer],
+    ) {
+        let Some(shadows) = ctx.input.shadows else {
+            return;
+        };
+        let planar = &shadows.planar;
+        let origin = ctx.prepared.origin;
+        let mut entries = Vec::new();
+        let mut jobs = Vec::new();
+        for layer in layers {
+            let ShadowTechnique::Planar { mode } = layer.technique else {
+                continue;
+            };
+            let Some(light) = ctx.input.lights.lights.get(layer.frame_light as usize) else {
+                continue;
+            };
+            let opacity = match mode {
+                PlanarMode::Correct => 1.0,
+                PlanarMode::Cheap { opacity } => opacity,
+            };
+            let mut pairs = Vec::new();
+            for (r, receiver) in planar.receivers.iter().enumerate() {
+                if let Some(e) = pack_projection(receiver.plane, light, origin, opacity) {
+                    pairs.push((r, entries.len()));
+                    entries.push(e);
+                }
+            }
+            if !pairs.is_empty() {
+                jobs.push(Job { layer, mode, pairs });
+            }
+        }
+        if jobs.is_empty() {
+            return;
+        }
+        if self.pipelines.is_none() {
+            self.pipelines = Some(Pipelines::new(ctx.device, &ctx.layouts.frame));
+        }
+        self.ensure_depth(ctx.device, ctx.size());
+        let stride = self.upload(ctx, &entries);
+        let (Some(p), Some((_, depth)), Some((_, _, group))) =
+            (&self.pipelines, &self.depth, &self.uniforms)
+        else {
+            return;
+        };
+        let ds = |depth_clear: Option<f32>| wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: depth_clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0),
+                store: wgpu::StoreOp::Store,
+            }),
+        };
+        pass::group(ctx, encoder, "planar shadows", |ctx, encoder| {
+            if jobs.iter().any(|j| j.mode == PlanarMode::Correct) {
+                let spec = RenderPassSpec::new("planar depth", &[], Some(ds(Some(0.0))));
+                pass::render(ctx, encoder, spec, |pass, ctx| {
+                    pass.set_pipeline(&p.prepass);
+                    pass.set_bind_group(0, ctx.frame_group, &[]);
+                    pass.set_bind_group(1, group, &[0]);
+                    (0..ctx.input.draws.items.len() as u32)
+                        .filter(|&i| !ctx.input.draws.items[i as usize].blend)
+                        .map(|i| draw_one(pass, ctx, i))
+                        .sum()
+                });
+            }
+            for job in &jobs {
+                // Stencil ids are 8-bit: receivers go 255 to a pass (the stencil is cleared).
+                for chunk in job.pairs.chunks(255) {
+                    let color = [Some(pass::color(job.layer.view, None))];
+                    let name = match job.mode {
+                        PlanarMode::Correct => "planar shadow",
+                        PlanarMode::Cheap { .. } => "planar shadow cheap",
+                    };
+                    let spec = RenderPassSpec::new(name, &color, Some(ds(None)));
+                    pass::render(ctx, encoder, spec, |pass, ctx| {
+                        pass.set_bind_group(0, ctx.frame_group, &[]);
+                        let offset = |e: usize| [(e as u64 * stride) as u32];
+                        let casters = &planar.casters;
+                        let mut calls = 0;
+                        match job.mode {
+                            PlanarMode::Correct => {
+                                pass.set_pipeline(&p.mark);
+                                for (id, &(r, e)) in chunk.iter().enumerate() {
+                                    pass.set_bind_group(1, group, &offset(e));
+                                    pass.set_stencil_reference(id as u32 + 1);
+                                    calls += draw_one(pass, ctx, planar.receivers[r].draw);
+                                }
+                                pass.set_pipeline(&p.caster);
+                            }
+                            PlanarMode::Cheap { .. } => {
+                                pass.set_pipeline(&p.cheap_caster);
+                            }
+                        }
+                        for (id, &(r, e)) in chunk.iter().enumerate() {
+                            let receiver = planar.receivers[r].draw;
+                            pass.set_bind_group(1, group, &offset(e));
+                            pass.set_stencil_reference(match job.mode {
+                                PlanarMode::Correct => id as u32 + 1,
+                                PlanarMode::Cheap { .. } => 1,
+                            });
+                            for &c in casters.iter().filter(|&&c| c != receiver) {
+                                calls += draw_one(pass, ctx, c);
+                            }
+                        }
+                        if let PlanarMode::Cheap { .. } = job.mode {
+                            pass.set_pipeline(&p.darken);
+                            pass.set_bind_group(1, group, &offset(chunk[0].1));
+                            pass.set_stencil_reference(1);
+                            pass.draw(0..3, 0..1);
+                            calls += 1;
+                        }
+                        calls
+                    });
+                }
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+#[path = "planar_tests.rs"]
+mod tests;

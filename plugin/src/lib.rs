@@ -67,7 +67,10 @@ pub mod prelude {
         SpotLight, SpotMode,
     };
     pub use crate::mesh::{Material, Mesh3d, MeshData, MeshStore, TextureStore};
-    pub use crate::shadow::{NotShadowCaster, NotShadowReceiver, ShadowSettings, ShadowTechnique};
+    pub use crate::shadow::{
+        NotShadowCaster, NotShadowReceiver, PlanarMode, PlanarShadowReceiver, ShadowSettings,
+        ShadowTechnique,
+    };
     pub use crate::stats::FrameStats;
     pub use crate::transform::{GlobalTransform, Transform};
     pub use crate::views::ExtractedViews;

@@ -24,6 +24,10 @@
 //!   selects the pixels pooled.
 
 pub mod output;
+#[cfg(feature = "reference")]
+pub mod visibility;
+#[cfg(feature = "reference")]
+pub use visibility::{LightMismatch, SceneMismatch, visibility_mismatch};
 
 #[cfg(test)]
 mod tests;

@@ -47,6 +47,7 @@ fn oracle_scene(n: usize, seed: u32) -> SceneDesc {
             scale: Vec3::ONE,
             casts_shadows: true,
             receives_shadows: true,
+            planar_receiver: None,
         });
     }
     for i in 0..16 {

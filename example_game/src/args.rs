@@ -274,6 +274,14 @@ pub struct CompareArgs {
     /// Keep silhouette-edge pixels in the metrics.
     #[arg(long)]
     pub no_mask: bool,
+    /// Override the technique of every shadowed light of the scene (hard, pcf, vsm, esm,
+    /// evsm, msm, pcss, mask, planar, planar-cheap: `antumbra::shadow::TECHNIQUES_BY_NAME`).
+    #[arg(long, value_name = "NAME", value_parser = parse_technique)]
+    pub technique: Option<antumbra::shadow::ShadowTechnique>,
+}
+
+fn parse_technique(s: &str) -> Result<antumbra::shadow::ShadowTechnique, String> {
+    antumbra::shadow::technique_by_name(s)
 }
 
 impl CompareArgs {

@@ -46,7 +46,15 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ),
     (
         "compare",
-        &["scene", "size", "mode", "samples", "unshadowed", "no-mask"],
+        &[
+            "scene",
+            "size",
+            "mode",
+            "samples",
+            "unshadowed",
+            "no-mask",
+            "technique",
+        ],
     ),
     ("scene-info", &[]),
     ("ies-info", &[]),
@@ -323,4 +331,35 @@ fn bad_values_and_misplaced_flags_are_refused_with_the_reason() {
         assert!(text.contains(says), "{argv:?}: {text}");
         assert_eq!(err.exit_code(), 2, "{argv:?}");
     }
+}
+
+#[test]
+fn compare_technique_is_a_name_from_the_table_and_unknown_names_list_the_valid_ones() {
+    let Some(Command::Compare(c)) = parse(&["compare", "--technique", "planar"])
+        .unwrap()
+        .command
+    else {
+        panic!("compare")
+    };
+    assert_eq!(
+        c.technique,
+        Some(antumbra::shadow::ShadowTechnique::Planar {
+            mode: antumbra::shadow::PlanarMode::Correct
+        })
+    );
+    for (name, t) in antumbra::shadow::TECHNIQUES_BY_NAME {
+        let Some(Command::Compare(c)) = parse(&["compare", "--technique", name]).unwrap().command
+        else {
+            panic!("compare")
+        };
+        assert_eq!(c.technique, Some(*t));
+    }
+    let err = parse(&["compare", "--technique", "blobs"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("\"blobs\"")
+            && err.contains("hard, pcf, vsm, esm, evsm, msm, pcss, mask, planar"),
+        "{err}"
+    );
 }

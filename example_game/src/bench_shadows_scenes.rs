@@ -23,6 +23,7 @@ fn object(name: &str, mesh: MeshDesc, position: Vec3, grey: f32) -> ObjectDesc {
         scale: Vec3::ONE,
         casts_shadows: true,
         receives_shadows: true,
+        planar_receiver: None,
     }
 }
 

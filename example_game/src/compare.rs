@@ -4,10 +4,14 @@
 //! `reference.exr` (linear radiance in nits, before exposure and tonemapping), `error.png`
 //! (relative HDR error heatmap, magma, 0–10 %) and `flip.png` (the FLIP map), then prints one
 //! line per metric (`flip_mean 0.0042`, …). Metrics exclude silhouette/crease pixels (the
-//! reference's edge mask) unless `--no-mask`. Exits non-zero only when rendering fails.
+//! reference's edge mask) unless `--no-mask`. With shadows, `visibility_mismatch=F` is the
+//! fraction of the shadowed lights' receiver pixels whose GPU V differs from the reference's
+//! by more than 0.5, silhouettes ±1 px excluded (`metrics::visibility_mismatch_against`; one
+//! `light … visibility_mismatch=` line per light follows). `--technique NAME` sets every
+//! shadowed light's technique first. Exits non-zero only when rendering fails.
 
 use antumbra::metrics::{self, CompareOptions, output};
-use antumbra::reference::{self, ReferenceOptions};
+use antumbra::reference::{self, ReferenceOptions, ReferenceScene};
 use antumbra::render::Renderer;
 use antumbra::shadow::ShadowSettings;
 
@@ -28,6 +32,12 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             game.world.entity_mut(e).remove::<ShadowSettings>();
         }
     }
+    if let Some(technique) = args.technique {
+        let mut q = game.world.query::<&mut ShadowSettings>();
+        for mut s in q.iter_mut(&mut game.world) {
+            s.technique = technique;
+        }
+    }
     game.advance(0.0);
     let mut renderer = Renderer::headless().map_err(|e| e.to_string())?;
     renderer.set_mode(args.render_mode(game.scene_mode));
@@ -43,8 +53,8 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         samples_per_light: args.samples.max(1),
         shadows: !args.unshadowed,
     };
-    let reference =
-        reference::render_world(&mut game.world, &options).map_err(|e| e.to_string())?;
+    let scene = ReferenceScene::from_world(&mut game.world).map_err(|e| e.to_string())?;
+    let reference = reference::trace(&scene, &options);
     let mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
     let mut compare = CompareOptions::new(reference.exposure);
     if !args.no_mask {
@@ -101,6 +111,24 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
     );
     for line in result.report.lines() {
         println!("{line}");
+    }
+    if !args.unshadowed {
+        let schedule = &mut game.schedule;
+        let mut run = |w: &mut bevy_ecs::world::World| schedule.run(w);
+        let m = metrics::visibility_mismatch_against(
+            &mut renderer,
+            &mut game.world,
+            &mut run,
+            &scene,
+            &reference,
+        )?;
+        println!("{}", m.line());
+        for l in &m.lights {
+            println!(
+                "light {:?} technique={} visibility_mismatch={:.5} pixels={} vis_mean_abs={:.4}",
+                l.light, l.technique, l.fraction, l.pixels, l.mean_abs
+            );
+        }
     }
     println!(
         "timing gpu_s={gpu_s:.3} reference_s={:.3} reference_mrays_per_s={:.2}",

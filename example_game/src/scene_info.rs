@@ -51,6 +51,7 @@ fn gltf_scene(path: &Path) -> SceneDesc {
             scale: Vec3::ONE,
             casts_shadows: true,
             receives_shadows: true,
+            planar_receiver: None,
         }],
         render_mode: None,
         environment: None,
@@ -143,13 +144,25 @@ pub fn describe(path: &Path) -> Result<Vec<String>, String> {
             num(a.intensity_nits)
         ));
     }
+    // ` shadows=NAME` (`ShadowTechnique::name`) on the lights whose shadows are on.
+    for (e, line) in &mut lines {
+        if let Some(s) = world.get::<ShadowSettings>(*e).filter(|s| s.enabled) {
+            line.push_str(&format!(" shadows={}", s.technique.name()));
+        }
+    }
     lines.sort_by_key(|(e, _)| (order.iter().position(|o| o == e).unwrap_or(usize::MAX), *e));
     let n = lines.len();
     out.extend(lines.into_iter().map(|(_, l)| l));
     let meshes = world.resource::<MeshStore>().len();
+    let planar = world.query::<&PlanarShadowReceiver>().iter(world).count();
     out.push(format!(
-        "scene file={} lights={n} meshes={meshes}",
-        path.display()
+        "scene file={} lights={n} meshes={meshes}{}",
+        path.display(),
+        if planar > 0 {
+            format!(" planar_receivers={planar}")
+        } else {
+            String::new()
+        }
     ));
     Ok(out)
 }

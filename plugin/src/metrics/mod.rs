@@ -27,7 +27,9 @@ pub mod output;
 #[cfg(feature = "reference")]
 pub mod visibility;
 #[cfg(feature = "reference")]
-pub use visibility::{LightMismatch, SceneMismatch, visibility_mismatch};
+pub use visibility::{
+    LightMismatch, SceneMismatch, visibility_mismatch, visibility_mismatch_against,
+};
 
 #[cfg(test)]
 mod tests;

@@ -22,7 +22,7 @@ use glam::UVec2;
 
 use super::{edge_mask, luminance, visibility_error};
 use crate::light::{DirectionalLight, PointLight, SpotLight};
-use crate::reference::{self, ReferenceOptions, ReferenceScene};
+use crate::reference::{self, ReferenceImage, ReferenceOptions, ReferenceScene};
 use crate::render::Renderer;
 use crate::shadow::{NotShadowReceiver, PlanarShadowReceiver, ShadowSettings, ShadowTechnique};
 
@@ -133,6 +133,19 @@ pub fn visibility_mismatch(
         shadows: true,
     };
     let image = reference::trace(&scene, &options);
+    visibility_mismatch_against(renderer, world, run, &scene, &image)
+}
+
+/// [`visibility_mismatch`] against a reference already traced from `world` (`scene` its
+/// snapshot, `image` traced with shadows at the world's viewport size).
+pub fn visibility_mismatch_against(
+    renderer: &mut Renderer,
+    world: &mut World,
+    run: &mut dyn FnMut(&mut World),
+    scene: &ReferenceScene,
+    image: &ReferenceImage,
+) -> Result<SceneMismatch, String> {
+    let size = UVec2::new(image.width, image.height);
     let edges = edge_mask(size.x, size.y, &image.hit_id);
     let hit_entity: Vec<Option<Entity>> = image
         .hit_draw

@@ -464,6 +464,11 @@ pub struct ObjectDesc {
     /// Whether shadows fall on the object. Default true.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub receives_shadows: bool,
+    /// Receive planar projected shadows (`ShadowTechnique::Planar` lights): `()` fits the
+    /// plane to the mesh, which must be flat; `(plane: (normal: (0, 1, 0), offset_m: 0))`
+    /// gives it in the object's local space. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planar_receiver: Option<crate::shadow::PlanarShadowReceiver>,
     /// Default: the glTF file's own materials for `Gltf`, `MaterialDesc::default()` otherwise.
     /// Given for a `Gltf` mesh, it replaces every material of the file.
     #[serde(default)]

@@ -66,6 +66,7 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
         scale: Vec3::ONE,
         casts_shadows: true,
         receives_shadows: true,
+        planar_receiver: None,
     }];
     let grid = [-14.0, -10.0, -6.0, -2.0, 2.0, 6.0, 10.0, 14.0];
     for (row, &z) in grid.iter().enumerate() {
@@ -79,6 +80,7 @@ pub fn many_lights_scene(n: usize) -> SceneDesc {
                 scale: Vec3::ONE,
                 casts_shadows: true,
                 receives_shadows: true,
+                planar_receiver: None,
             });
         }
     }

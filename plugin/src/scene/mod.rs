@@ -103,6 +103,8 @@ mod paths_tests;
 #[cfg(test)]
 mod pillar;
 #[cfg(test)]
+mod planar_tests;
+#[cfg(test)]
 mod position_tests;
 #[cfg(test)]
 mod shaping_tests;

@@ -18,7 +18,7 @@ fn unmark(marked: &str) -> (String, (usize, usize)) {
     (marked.replacen('@', "", 1), locate::line_col(marked, at))
 }
 
-fn scene(body: &str) -> String {
+pub(super) fn scene(body: &str) -> String {
     format!("(\n    camera: (look_at: (0, 1, 0)),\n{body})\n")
 }
 
@@ -39,7 +39,7 @@ fn refusal(marked: &str) -> (SceneError, String, (usize, usize)) {
 
 /// Asserts the error of `marked` is at its `@`, names `path` first (a name may follow it:
 /// `objects[0].scale (object "flat")`), and mentions `value`.
-fn check(marked: &str, path: &str, value: &str) {
+pub(super) fn check(marked: &str, path: &str, value: &str) {
     let (err, msg, (line, col)) = refusal(marked);
     let head = format!("test.ron:{line}:{col}: {path}");
     assert!(

@@ -64,6 +64,7 @@ struct Draw {
     transform: Transform,
     casts_shadows: bool,
     receives_shadows: bool,
+    planar_receiver: Option<crate::shadow::PlanarShadowReceiver>,
 }
 
 /// Everything the scene needs, loaded but not yet in the world.
@@ -189,6 +190,7 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                 transform,
                 casts_shadows: object.casts_shadows,
                 receives_shadows: object.receives_shadows,
+                planar_receiver: object.planar_receiver,
             });
             continue;
         }
@@ -285,6 +287,7 @@ fn prepare(scene: &SceneDesc, root: &Path) -> Result<Plan, SceneError> {
                 transform,
                 casts_shadows: object.casts_shadows,
                 receives_shadows: object.receives_shadows,
+                planar_receiver: object.planar_receiver,
             });
         }
         if *import_lights {
@@ -428,6 +431,9 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
             }
             if !d.receives_shadows {
                 e.insert(crate::shadow::NotShadowReceiver);
+            }
+            if let Some(receiver) = d.planar_receiver {
+                e.insert(receiver);
             }
             e.id()
         })

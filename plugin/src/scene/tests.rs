@@ -330,6 +330,7 @@ pub(crate) fn scene_with_gltf(path: &str) -> SceneDesc {
             scale: Vec3::ONE,
             casts_shadows: true,
             receives_shadows: true,
+            planar_receiver: None,
         });
     }
     scene

@@ -234,6 +234,25 @@ fn validate_object(o: &ObjectDesc, cx: &Ctx) -> Result<(), SceneError> {
             }
         }
     }
+    if let Some(receiver) = &o.planar_receiver {
+        match (&receiver.plane, &o.mesh) {
+            (Some(plane), _) => plane
+                .validate()
+                .map_err(|e| cx.err("planar_receiver.plane.normal", e))?,
+            (None, MeshDesc::Cube(..) | MeshDesc::Sphere(_)) => {
+                return Err(cx.err(
+                    "planar_receiver",
+                    format!(
+                        "a planar shadow receiver must be flat: its plane is fitted to the mesh, \
+                         and {:?} is not flat (use a Plane mesh or give `plane`)",
+                        o.mesh
+                    ),
+                ));
+            }
+            // Planes are flat; glTF meshes are checked when spawned (a warning names them).
+            (None, _) => {}
+        }
+    }
     if let Some(m) = &o.material {
         let c = m.base_color;
         if !(c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= 1.0) {

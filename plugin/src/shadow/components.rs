@@ -254,7 +254,7 @@ impl ShadowTechnique {
                         Ok(())
                     } else {
                         Err(err(
-                            "planar.opacity",
+                            "planar.mode.opacity",
                             format!("must be in (0, 1], got {opacity}"),
                         ))
                     }

@@ -46,6 +46,7 @@ pub mod importance;
 pub mod planar;
 mod reach;
 mod systems;
+pub mod technique_names;
 pub mod views;
 
 #[cfg(test)]
@@ -62,6 +63,7 @@ pub use atlas::{AtlasConfig, AtlasLayout, AtlasRect, Lowered, TileKey};
 pub use components::*;
 pub use planar::{FramePlanar, PlanarReceiver, PlanarShadowReceiver, ReceiverPlane};
 pub use systems::prepare_shadow_views;
+pub use technique_names::{TECHNIQUES_BY_NAME, technique_by_name};
 
 use crate::mesh::MeshId;
 

@@ -268,3 +268,92 @@ fn given_planes_are_validated() {
         .is_err()
     );
 }
+
+/// In a World: the floor is a receiver (plane y = 0.25 through its transform), a cube marked
+/// as receiver is refused by name, the `NotShadowCaster` cube casts nothing, and without a
+/// planar light nothing is collected.
+#[test]
+fn the_system_collects_receivers_refuses_bent_ones_and_honours_caster_flags() {
+    use bevy_ecs::prelude::*;
+
+    use crate::mesh::{Mesh3d, primitives};
+    use crate::prelude::*;
+
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    crate::add_plugin(&mut world, &mut schedule);
+    world.spawn((
+        Camera::default(),
+        Transform::looking_at(Vec3::new(0.0, 8.0, 20.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let (floor_mesh, cube_mesh) = {
+        let mut store = world.resource_mut::<MeshStore>();
+        let mut cube = primitives::cuboid(Vec3::ONE);
+        cube.name = "crate".into();
+        (store.add(primitives::plane(10.0, 10.0)), store.add(cube))
+    };
+    let floor = world
+        .spawn((
+            Mesh3d(floor_mesh),
+            Transform::from_translation(Vec3::new(0.0, 0.25, 0.0)),
+            PlanarShadowReceiver::default(),
+        ))
+        .id();
+    let bent = world
+        .spawn((
+            Mesh3d(cube_mesh),
+            Transform::from_translation(Vec3::new(2.0, 0.5, 0.0)),
+            PlanarShadowReceiver::default(),
+        ))
+        .id();
+    let ghost = world
+        .spawn((
+            Mesh3d(cube_mesh),
+            Transform::from_translation(Vec3::new(-2.0, 0.5, 0.0)),
+            NotShadowCaster,
+        ))
+        .id();
+    let light = world
+        .spawn((
+            PointLight::default(),
+            ShadowSettings {
+                technique: ShadowTechnique::Planar {
+                    mode: PlanarMode::Correct,
+                },
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(0.0, 4.0, 0.0)),
+        ))
+        .id();
+    schedule.run(&mut world);
+    let fs = world.resource::<FrameShadows>();
+    let items = &world.resource::<FrameDraws>().items;
+    assert_eq!(fs.lights.len(), 1);
+    assert!(fs.lights[0].views.is_empty() && fs.lights[0].mask_layer == Some(0));
+    assert_eq!(fs.planar.receivers.len(), 1);
+    let r = fs.planar.receivers[0];
+    assert_eq!(r.entity, floor);
+    assert_eq!(items[r.draw as usize].entity, floor);
+    assert!((r.plane.dot(DVec4::new(3.0, 0.25, -1.0, 1.0))).abs() < 1e-6);
+    assert_eq!(fs.planar.refused.len(), 1);
+    assert_eq!(fs.planar.refused[0].0, bent);
+    assert!(
+        fs.planar.refused[0].1.contains("\"crate\" is not flat"),
+        "{:?}",
+        fs.planar.refused
+    );
+    let casters: Vec<Entity> = fs
+        .planar
+        .casters
+        .iter()
+        .map(|&i| items[i as usize].entity)
+        .collect();
+    assert!(casters.contains(&floor) && casters.contains(&bent) && !casters.contains(&ghost));
+    // Another technique: nothing planar is collected.
+    world.get_mut::<ShadowSettings>(light).unwrap().technique = ShadowTechnique::Hard;
+    schedule.run(&mut world);
+    assert_eq!(
+        world.resource::<FrameShadows>().planar,
+        FramePlanar::default()
+    );
+}

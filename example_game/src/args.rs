@@ -234,8 +234,9 @@ pub struct BenchShadowsArgs {
     /// Fewer scenes and settings (with --scene shadowed: 2 + 7 frames).
     #[arg(long)]
     pub quick: bool,
-    /// `shadowed`: the shadow cost on the shadowed-lights scene instead of the accuracy table.
-    #[arg(long, value_name = "SCENE", value_parser = ["shadowed"])]
+    /// `shadowed`: the shadow cost on the shadowed-lights scene instead of the accuracy table;
+    /// `planar`: planar shadows against shadow maps on assets/scenes/planar.ron.
+    #[arg(long, value_name = "SCENE", value_parser = ["shadowed", "planar"])]
     pub scene: Option<String>,
     /// CSV of the accuracy table.
     #[arg(long, value_name = "PATH", default_value = "bench_shadows.csv")]

@@ -25,13 +25,18 @@ use crate::setup::Game;
 
 /// Medians of a run of frames: wall ms, GPU ms (summed over passes), GPU ms per pass name
 /// (passes of one name in a frame summed).
-struct Timing {
-    wall: f64,
-    gpu: f64,
-    passes: BTreeMap<String, f64>,
+pub(crate) struct Timing {
+    pub(crate) wall: f64,
+    pub(crate) gpu: f64,
+    pub(crate) passes: BTreeMap<String, f64>,
 }
 
-fn time_frames(r: &mut Renderer, game: &mut Game, warmup: usize, frames: usize) -> Timing {
+pub(crate) fn time_frames(
+    r: &mut Renderer,
+    game: &mut Game,
+    warmup: usize,
+    frames: usize,
+) -> Timing {
     let view = crate::bench::offscreen_view(r, TIME_SIZE, "bench shadowed target");
     let (mut wall, mut gpu) = (Vec::new(), Vec::new());
     let mut passes = crate::bench::PassTimes::default();
@@ -58,7 +63,7 @@ fn time_frames(r: &mut Renderer, game: &mut Game, warmup: usize, frames: usize) 
 }
 
 /// The pass that shades lights in `mode` (its shading overhead is on − off of this pass).
-fn lighting_pass(mode: RenderMode) -> &'static str {
+pub(crate) fn lighting_pass(mode: RenderMode) -> &'static str {
     match mode {
         RenderMode::ForwardMultiPass => "lights",
         RenderMode::Deferred => "lights",

@@ -345,6 +345,9 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     if args.scene.as_deref() == Some("shadowed") {
         return crate::bench_shadowed::run(args);
     }
+    if args.scene.as_deref() == Some("planar") {
+        return crate::bench_planar::run(args);
+    }
     let quick = args.quick;
     let frames = if quick { 3 } else { 5 };
     let mut r = Renderer::headless().map_err(|e| e.to_string())?;

@@ -9,6 +9,7 @@ mod bench;
 mod bench_hitch;
 mod bench_lights;
 mod bench_modes;
+mod bench_planar;
 mod bench_shadowed;
 mod bench_shadows;
 mod bench_shadows_chart;

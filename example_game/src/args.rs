@@ -238,8 +238,9 @@ pub struct BenchShadowsArgs {
     /// Fewer scenes and settings (with --scene shadowed: 2 + 7 frames).
     #[arg(long)]
     pub quick: bool,
-    /// `shadowed`: the shadow cost on the shadowed-lights scene instead of the accuracy table.
-    #[arg(long, value_name = "SCENE", value_parser = ["shadowed"])]
+    /// `shadowed`: the shadow cost on the shadowed-lights scene instead of the accuracy table;
+    /// `planar`: planar shadows against shadow maps on assets/scenes/planar.ron.
+    #[arg(long, value_name = "SCENE", value_parser = ["shadowed", "planar"])]
     pub scene: Option<String>,
     /// CSV of the accuracy table.
     #[arg(long, value_name = "PATH", default_value = "bench_shadows.csv")]
@@ -278,6 +279,14 @@ pub struct CompareArgs {
     /// Keep silhouette-edge pixels in the metrics.
     #[arg(long)]
     pub no_mask: bool,
+    /// Override the technique of every shadowed light of the scene (hard, pcf, vsm, esm,
+    /// evsm, msm, pcss, mask, planar, planar-cheap: `antumbra::shadow::TECHNIQUES_BY_NAME`).
+    #[arg(long, value_name = "NAME", value_parser = parse_technique)]
+    pub technique: Option<antumbra::shadow::ShadowTechnique>,
+}
+
+fn parse_technique(s: &str) -> Result<antumbra::shadow::ShadowTechnique, String> {
+    antumbra::shadow::technique_by_name(s)
 }
 
 impl CompareArgs {

@@ -24,6 +24,12 @@
 //!   selects the pixels pooled.
 
 pub mod output;
+#[cfg(feature = "reference")]
+pub mod visibility;
+#[cfg(feature = "reference")]
+pub use visibility::{
+    LightMismatch, SceneMismatch, visibility_mismatch, visibility_mismatch_against,
+};
 
 #[cfg(test)]
 mod tests;

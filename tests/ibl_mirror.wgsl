@@ -1,9 +1,8 @@
 // Evaluates the image-based specular functions of ibl.inc.wgsl on a batch of inputs, for
 // comparison with plugin/src/shading/ibl.rs (see ibl_mirror.rs).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "ibl.inc.wgsl"
+#import antumbra::brdf::{SurfaceParams}
+#import antumbra::ibl::{dfg, env_specular, hammersley, ibl_alpha, importance_sample_ggx, reflect_view, specular_dominant_direction, specular_lod, to_world}
 
 struct Sample {
     i0: vec4<f32>, // n_dot_v, perceptual roughness, xi

@@ -1,9 +1,8 @@
 // Evaluates every shared light/BRDF/tonemap function of lighting.inc.wgsl and tonemap.inc.wgsl
 // on a batch of inputs, for comparison with plugin/src/shading (see shading_mirror.rs).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "tonemap.inc.wgsl"
+#import antumbra::brdf::{SurfaceParams, brdf_times_n_dot_l, clamp_hdr, d_ggx, f_schlick, inverse_square, normalize_or, punctual_attenuation, range_window, spot_factor, surface_f0, v_smith_ggx_correlated}
+#import antumbra::tonemap::{srgb_encode, tonemap_pbr_neutral}
 
 struct Sample {
     i0: vec4<f32>, // distance_sq, range, radius, cd

@@ -40,12 +40,16 @@ mod tests {
             reachable: 12,
             validated: 12,
             errors: vec![],
+            compose_time: Default::default(),
+            validate_time: Default::default(),
         };
         assert_eq!(outcome(&ok).unwrap(), "variants reachable=12 validated=12");
         let bad = Report {
             reachable: 12,
             validated: 11,
             errors: vec!["x".into()],
+            compose_time: Default::default(),
+            validate_time: Default::default(),
         };
         let err = outcome(&bad).unwrap_err();
         assert!(

@@ -224,7 +224,7 @@ pub fn render_hdr_mode(
 /// shared renderer's device and reads the outputs back.
 pub fn run_mirror_kernel<I: bytemuck::Pod, O: bytemuck::Pod>(
     label: &str,
-    wgsl: &str,
+    wgsl: &'static str,
     samples: &[I],
 ) -> Vec<O> {
     use wgpu::util::DeviceExt;
@@ -234,7 +234,7 @@ pub fn run_mirror_kernel<I: bytemuck::Pod, O: bytemuck::Pod>(
         antumbra::render::shaders::compose(wgsl, antumbra::render::shaders::ShaderDefs::empty());
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source: source.wgpu_source(),
     });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),

@@ -35,7 +35,6 @@ pub mod pipeline_cache;
 pub mod pipeline_fallback;
 pub mod pipeline_variants;
 pub mod prepare;
-pub mod preprocess;
 pub mod readback;
 mod readback_api;
 pub mod shaders;

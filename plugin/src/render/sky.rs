@@ -10,11 +10,11 @@
 use crate::render::frame::FrameCtx;
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_variants::Variants;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::{shaders, stages, targets};
 
 /// The sky's WGSL (features SHAPING_ANY + ENVIRONMENT).
-pub fn source() -> String {
+pub fn source() -> ShaderSpec {
     shaders::compose(
         shaders::SKY,
         ShaderDefs::SHAPING_ANY | ShaderDefs::ENVIRONMENT,
@@ -67,7 +67,7 @@ fn build(
     let label = "antumbra sky";
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source().into()),
+        source: source().wgpu_source(),
     });
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),

@@ -5,8 +5,11 @@
 // (`exposed` in mesh.inc.wgsl); the tonemapper then treats it like the rest of the frame.
 // Permutation: SHAPING_ANY + ENVIRONMENT (only frames with an environment draw a sky).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
+#import antumbra::types::{GpuView}
+#import antumbra::brdf::{clamp_hdr}
+#ifdef SHAPING_ANY
+#import antumbra::shaping::{environment_sky}
+#endif
 
 @group(0) @binding(0) var<uniform> view: GpuView;
 

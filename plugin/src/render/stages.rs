@@ -4,7 +4,7 @@
 use crate::light::LightKinds;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::pass::{self, RenderPassSpec};
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::targets::DEPTH_FORMAT;
 use crate::render::{shaders, shadow};
 
@@ -105,7 +105,7 @@ pub fn depth_state(write: bool, compare: wgpu::CompareFunction) -> wgpu::DepthSt
 
 pub struct MeshPipelineDesc<'a> {
     pub label: &'a str,
-    pub source: String,
+    pub source: ShaderSpec,
     pub layouts: &'a [Option<&'a wgpu::BindGroupLayout>],
     /// `None`: depth only.
     pub fragment: Option<&'a str>,
@@ -127,7 +127,7 @@ pub fn mesh_pipeline_samples(
 ) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(desc.label),
-        source: wgpu::ShaderSource::Wgsl(desc.source.into()),
+        source: desc.source.wgpu_source(),
     });
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(desc.label),
@@ -167,7 +167,7 @@ pub fn mesh_pipeline_samples(
 pub fn fullscreen_pipeline(
     device: &wgpu::Device,
     label: &str,
-    source: String,
+    source: ShaderSpec,
     layouts: &[Option<&wgpu::BindGroupLayout>],
     targets: &[Option<wgpu::ColorTargetState>],
 ) -> wgpu::RenderPipeline {
@@ -178,14 +178,27 @@ pub fn fullscreen_pipeline(
 pub fn fullscreen_pipeline_samples(
     device: &wgpu::Device,
     label: &str,
-    source: String,
+    source: ShaderSpec,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    targets: &[Option<wgpu::ColorTargetState>],
+    samples: u32,
+) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_from(device, label, source.wgpu_source(), layouts, targets, samples)
+}
+
+/// [`fullscreen_pipeline_samples`] from a ready wgpu shader source (the adapter probe's
+/// generated WGSL, `render::workarounds`).
+pub fn fullscreen_pipeline_from(
+    device: &wgpu::Device,
+    label: &str,
+    source: wgpu::ShaderSource<'static>,
     layouts: &[Option<&wgpu::BindGroupLayout>],
     targets: &[Option<wgpu::ColorTargetState>],
     samples: u32,
 ) -> wgpu::RenderPipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source,
     });
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),

@@ -5,15 +5,16 @@ use crate::render::gpu_types::*;
 use crate::render::shaders::ShaderDefs;
 use crate::render::{forward::ForwardKey, shaders, tonemap};
 
-pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
-    let module = naga::front::wgsl::parse_str(source)
-        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
+pub(crate) fn validate(label: &str, source: &crate::render::shaders::ShaderSpec) -> naga::Module {
+    let module = source
+        .try_module()
+        .unwrap_or_else(|e| panic!("{label}: compose error:\n{e}"));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         crate::render::variants::lavapipe_capabilities(),
     )
     .validate(&module)
-    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
+    .unwrap_or_else(|e| panic!("{label}: validation error:\n{e:?}"));
     module
 }
 
@@ -53,6 +54,15 @@ fn absent_features_leave_no_trace_in_the_shader() {
     assert!(full.contains("base_color_texture") && full.contains("kind == LIGHT_SPOT"));
 }
 
+/// The Rust mirror's field name of WGSL member `name`: naga_oil writes imported structs back
+/// to WGSL, where naga's namer appends `_` to a name ending in a digit, so such members are
+/// spelled with an `_m` suffix in WGSL (`param0_m` mirrors `param0`).
+pub(crate) fn wgsl_member(name: &str) -> &str {
+    name.strip_suffix("_m")
+        .filter(|n| n.ends_with(|c: char| c.is_ascii_digit()))
+        .unwrap_or(name)
+}
+
 /// (field name, Rust offset) for each field, checked against naga's member offsets.
 macro_rules! check_layout {
     ($module:expr, $ty:ident, [$($field:ident),* $(,)?]) => {{
@@ -62,7 +72,7 @@ macro_rules! check_layout {
         let (handle, ty) = module
             .types
             .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(stringify!($ty)))
+            .find(|(_, t)| t.name.as_deref().map(crate::render::shaders::compose::undecorate).as_deref() == Some(stringify!($ty)))
             .expect(concat!(stringify!($ty), " not found in WGSL"));
         let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("not a struct") };
         assert_eq!(*span as usize, std::mem::size_of::<$ty>(), "{} size", stringify!($ty));
@@ -70,7 +80,7 @@ macro_rules! check_layout {
         let rust: Vec<(&str, usize)> = vec![$((stringify!($field), std::mem::offset_of!($ty, $field))),*];
         assert_eq!(members.len(), rust.len(), "{} field count", stringify!($ty));
         for (m, (name, offset)) in members.iter().zip(rust) {
-            assert_eq!(m.name.as_deref(), Some(name), "{} field order", stringify!($ty));
+            assert_eq!(m.name.as_deref().map(wgsl_member), Some(name), "{} field order", stringify!($ty));
             assert_eq!(m.offset as usize, offset, "{}.{} offset", stringify!($ty), name);
         }
     }};
@@ -78,7 +88,7 @@ macro_rules! check_layout {
 
 #[test]
 fn gpu_structs_match_wgsl_layout() {
-    let src = shaders::compose(shaders::TYPES, ShaderDefs::empty());
+    let src = shaders::compose(shaders::compose::module_source("types").unwrap(), ShaderDefs::empty());
     let module = validate("types", &src);
     check_layout!(
         module,
@@ -129,7 +139,7 @@ fn gpu_structs_match_wgsl_layout() {
 #[test]
 fn gpu_shadow_structs_match_wgsl_layout() {
     let src = shaders::compose(
-        "#include \"types.inc.wgsl\"\n#include \"shadow_types.inc.wgsl\"",
+        shaders::compose::module_source("shadow_types").unwrap(),
         ShaderDefs::empty(),
     );
     let module = validate("shadow types", &src);

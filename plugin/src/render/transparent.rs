@@ -59,7 +59,7 @@ pub fn draw_transparent(
 pub fn transparent_pipeline(
     device: &wgpu::Device,
     label: &str,
-    source: String,
+    source: crate::render::shaders::ShaderSpec,
     layouts: &[Option<&wgpu::BindGroupLayout>],
     samples: u32,
 ) -> wgpu::RenderPipeline {
@@ -111,7 +111,7 @@ pub fn record_transparent(
 pub struct TransparentShader<'a> {
     pub group2: Option<&'a wgpu::BindGroupLayout>,
     pub label: fn(ForwardKey, bool) -> String,
-    pub source: fn(ForwardKey, bool) -> String,
+    pub source: fn(ForwardKey, bool) -> crate::render::shaders::ShaderSpec,
 }
 
 /// A transparent pipeline's key: permutation, shadows on/off, MSAA samples.

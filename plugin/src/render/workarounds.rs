@@ -220,16 +220,21 @@ impl BlendProbe {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        let pipeline = crate::render::stages::fullscreen_pipeline(
+        let pipeline = crate::render::stages::fullscreen_pipeline_from(
             device,
             "antumbra f16 blend probe",
-            PROBE_WGSL.replace("PROBE_VALUES", &probe_values_wgsl()),
+            wgpu::ShaderSource::Wgsl(
+                PROBE_WGSL
+                    .replace("PROBE_VALUES", &probe_values_wgsl())
+                    .into(),
+            ),
             &[],
             &[Some(wgpu::ColorTargetState {
                 format,
                 blend: Some(crate::render::stages::ADDITIVE),
                 write_mask: wgpu::ColorWrites::ALL,
             })],
+            1,
         );
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("antumbra f16 blend probe"),

@@ -6,12 +6,13 @@
 // pass: alpha out, blended over the opaque frame), COUNT_EVALS (benchmarks: counts the
 // punctual-light evaluations).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_loop.inc.wgsl"
-#include "opacity.inc.wgsl"
-#include "heat.inc.wgsl"
+#import antumbra::mesh::{VertexIn, VertexOut, exposed, mesh_vertex, surface_point}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_at_pixel, shadow_receives}
+#endif
+#import antumbra::light_loop::{shade_light_index, unlit_radiance}
+#import antumbra::opacity::{opacity}
+#import antumbra::heat::{heat}
 
 // Mirrors `GpuClusterParams` in clustered/mod.rs.
 struct ClusterParams {
@@ -28,7 +29,7 @@ struct ClusterParams {
 // Per cluster: offset into cluster_light_indices, count.
 @group(2) @binding(1) var<storage, read> cluster_lists: array<vec2<u32>>;
 @group(2) @binding(2) var<storage, read> cluster_light_indices: array<u32>;
-#if COUNT_EVALS
+#ifdef COUNT_EVALS
 // Benchmarks: (fragment, punctual light) evaluations (stages::EvalCounter).
 @group(2) @binding(3) var<storage, read_write> eval_count: atomic<u32>;
 #endif
@@ -45,41 +46,41 @@ fn cluster_index(frag: vec4<f32>) -> u32 {
     return (z * g.y + y) * g.x + x;
 }
 
-#if FORCE_EARLY_DEPTH
+#ifdef FORCE_EARLY_DEPTH
 @early_depth_test(force)
 #endif
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-#if TRANSPARENT
+#ifdef TRANSPARENT
     let alpha = opacity(in);
 #endif
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
-#if SHADOWS
+#ifdef SHADOWS
     let receives = shadow_receives(in.draw);
-#if !TRANSPARENT
+#ifndef TRANSPARENT
     // Screen-mask lights read this pixel (the transparent pass leaves them lit).
     shadow_at_pixel(vec2<u32>(in.clip.xy));
 #endif
 #else
     let receives = false;
 #endif
-#if LIGHT_DIRECTIONAL
+#ifdef LIGHT_DIRECTIONAL
     for (var i = 0u; i < cluster_params.grid.w; i++) {
         color += shade_light_index(i, sp, receives);
     }
 #endif
-#if DEBUG_HEATMAP
-#if !PUNCTUAL
+#ifdef DEBUG_HEATMAP
+#ifndef PUNCTUAL
     return vec4<f32>(heat(0u), 1.0);
 #endif
 #endif
-#if PUNCTUAL
+#ifdef PUNCTUAL
     let list = cluster_lists[cluster_index(in.clip)];
-#if COUNT_EVALS
+#ifdef COUNT_EVALS
     atomicAdd(&eval_count, list.y);
 #endif
-#if DEBUG_HEATMAP
+#ifdef DEBUG_HEATMAP
     // DebugView::ClusterLightCount: the cluster's list length instead of the shading.
     return vec4<f32>(heat(list.y), 1.0);
 #endif
@@ -87,9 +88,14 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         color += shade_light_index(cluster_light_indices[list.x + k], sp, receives);
     }
 #endif
-#if TRANSPARENT
+#ifdef TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);
 #else
     return exposed(color);
 #endif
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
 }

@@ -53,8 +53,8 @@ use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
-use crate::render::shaders::ShaderDefs;
-use crate::render::{preprocess, stages};
+use crate::render::shaders::{self, ShaderDefs, ShaderSpec};
+use crate::render::stages;
 use assign::{ClusterGrid, ClusterView};
 
 pub const CLUSTERED_WGSL: &str = include_str!("clustered.wgsl");
@@ -92,12 +92,12 @@ pub fn features_with(key: ForwardKey, shadow: ShaderDefs) -> ShaderDefs {
     f
 }
 
-pub fn source(key: ForwardKey, shadows: bool) -> String {
+pub fn source(key: ForwardKey, shadows: bool) -> ShaderSpec {
     source_with(key, shadows, false)
 }
 
 /// [`source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter) when `count`.
-pub fn source_with(key: ForwardKey, shadows: bool, count: bool) -> String {
+pub fn source_with(key: ForwardKey, shadows: bool, count: bool) -> ShaderSpec {
     compose_features(stages::with_counting(features(key, shadows), count))
 }
 
@@ -108,27 +108,19 @@ pub fn pipeline_source(
     shadow: ShaderDefs,
     count: stages::Instrument,
     early_depth_test: bool,
-) -> String {
+) -> ShaderSpec {
     let f = count.apply(features_with(key, shadow));
     compose_features(stages::early_depth_for(f, early_depth_test))
 }
 
-pub(crate) fn compose_features(features: ShaderDefs) -> String {
-    let lookup = |name: &str| {
-        if name == "clustered.wgsl" {
-            Some(CLUSTERED_WGSL)
-        } else {
-            crate::render::forward::include(name)
-        }
-    };
-    preprocess::preprocess(CLUSTERED_WGSL, features, &lookup)
-        .unwrap_or_else(|e| panic!("clustered shader preprocess: {e}"))
+pub(crate) fn compose_features(features: ShaderDefs) -> ShaderSpec {
+    shaders::compose(CLUSTERED_WGSL, features)
 }
 
 /// The transparent pass's WGSL: [`source`]'s shader with `TRANSPARENT` (alpha out; the
 /// fragment's cluster list as for opaque fragments — clusters span every depth, so they hold
 /// the lights of surfaces in front of the opaque ones too).
-pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
+pub fn transparent_source(key: ForwardKey, shadows: bool) -> ShaderSpec {
     compose_features(features(key, shadows) | ShaderDefs::TRANSPARENT)
 }
 

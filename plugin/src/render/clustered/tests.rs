@@ -14,16 +14,8 @@ use crate::camera::{ExtractedView, ViewportSize};
 use crate::light::FrameLights;
 use crate::render::{RenderMode, Renderer};
 
-pub(crate) fn validate(label: &str, source: &str) -> naga::Module {
-    let module = naga::front::wgsl::parse_str(source)
-        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        crate::render::variants::lavapipe_capabilities(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
-    module
+pub(crate) fn validate(label: &str, source: &crate::render::shaders::ShaderSpec) -> naga::Module {
+    crate::render::tests::validate(label, source)
 }
 
 #[test]
@@ -52,7 +44,7 @@ fn every_clustered_permutation_validates() {
         let counting = compose_features(f);
         validate(&format!("{} counting", label(key, shadows)), &counting);
         assert!(!src.contains("eval_count"));
-        assert_eq!(counting.contains("atomicAdd(&eval_count"), punctual);
+        assert_eq!(counting.contains("atomicAdd((&eval_count"), punctual);
     }
 }
 

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 use crate::render::frame::FrameCtx;
 use crate::render::mode::DebugView;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -17,7 +17,7 @@ pub const SOURCE: &str = include_str!("gbuffer_debug.wgsl");
 
 /// The WGSL of `view` (`thin`: DeferredLighting's thin G-buffer); `None` for views without a
 /// G-buffer channel.
-pub fn source(view: DebugView, thin: bool) -> Option<String> {
+pub fn source(view: DebugView, thin: bool) -> Option<ShaderSpec> {
     let feature = match view {
         DebugView::Depth => ShaderDefs::DEBUG_DEPTH,
         DebugView::Normal => ShaderDefs::DEBUG_NORMAL,

@@ -5,15 +5,18 @@
 // shadow visibility where the G-buffer's receives bit is set; NO_REMAINDER: the whole sum into
 // HDR (no remainder target, see render::workarounds).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_volume.inc.wgsl"
-#include "octahedral.inc.wgsl"
-#include "split_sum.inc.wgsl"
-#include "receives.inc.wgsl"
-#if SHADOWS
-#include "shadow.inc.wgsl"
+#import antumbra::frame::{lights, view}
+#import antumbra::brdf::{SurfaceParams, clamp_hdr}
+#import antumbra::lighting::{shade_directional, shade_point, shade_spot}
+#import antumbra::mesh::{VertexIn, VertexOut, mesh_vertex}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_at_pixel, shadow_factor}
+#endif
+#import antumbra::receives::{gbuffer_receives, gbuffer_unpack}
+#import antumbra::octahedral::{oct_decode}
+#import antumbra::split_sum::{split_hi}
+#import antumbra::light_volume::{VolumeOut, volume_fullscreen, volume_point, volume_spot_cone, volume_spot_sphere, world_at_pixel}
+#ifdef SHADOWS
 #endif
 
 // Group 1, not 2: light shaders have no material texture, and a gap at group 1 is what
@@ -25,7 +28,7 @@
 // Alpha 0: the G-buffer pass wrote alpha 1 and the additive light passes keep it.
 struct LightOut {
     @location(0) hi: vec4<f32>,
-#if !NO_REMAINDER
+#ifndef NO_REMAINDER
     @location(1) lo: vec4<f32>,
 #endif
 }
@@ -41,26 +44,59 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let v = normalize(view.camera_position - p);
     let light = lights[in.light];
     var c = vec3<f32>(0.0);
-#if LIGHT_DIRECTIONAL
+#ifdef LIGHT_DIRECTIONAL
     c = shade_directional(light, s, p, n, v);
 #endif
-#if LIGHT_POINT
+#ifdef LIGHT_POINT
     c = shade_point(light, s, p, n, v);
 #endif
-#if LIGHT_SPOT
+#ifdef LIGHT_SPOT
     c = shade_spot(light, s, p, n, v);
 #endif
-#if SHADOWS
+#ifdef SHADOWS
     if gbuffer_receives(nr.w) && any(c > vec3<f32>(0.0)) {
         shadow_at_pixel(vec2<u32>(px));
         c *= shadow_factor(in.light, p, n);
     }
 #endif
     let e = clamp_hdr(c * view.exposure);
-#if NO_REMAINDER
+#ifdef NO_REMAINDER
     return LightOut(vec4<f32>(e, 0.0));
 #else
     let hi = split_hi(e);
     return LightOut(vec4<f32>(hi, 0.0), vec4<f32>(e - hi, 0.0));
 #endif
 }
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
+}
+
+#ifdef LIGHT_DIRECTIONAL
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) vertex: u32, @builtin(instance_index) light: u32) -> VolumeOut {
+    return volume_fullscreen(vertex, light);
+}
+#endif
+
+#ifdef LIGHT_POINT
+@vertex
+fn vs_point(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_point(unit, i);
+}
+#endif
+
+#ifdef LIGHT_SPOT
+@vertex
+fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_spot_cone(unit, i);
+}
+#endif
+
+#ifdef LIGHT_SPOT
+@vertex
+fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_spot_sphere(unit, i);
+}
+#endif

@@ -4,10 +4,10 @@
 // DEBUG_METALLIC_ROUGHNESS; THIN: DeferredLighting's thin G-buffer (normal, roughness, Y(F0);
 // no base colour or metallic). Sky pixels (depth 0) are black.
 
-#include "octahedral.inc.wgsl"
-#include "receives.inc.wgsl"
+#import antumbra::receives::{gbuffer_unpack}
+#import antumbra::octahedral::{oct_decode}
 
-#if THIN
+#ifdef THIN
 @group(0) @binding(0) var thin_gbuffer: texture_2d<f32>;
 @group(0) @binding(1) var gbuffer_depth: texture_depth_2d;
 #else
@@ -29,24 +29,24 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if depth <= 0.0 {
         return vec4<f32>(0.0, 0.0, 0.0, 1.0);
     }
-#if THIN
+#ifdef THIN
     let nr = textureLoad(thin_gbuffer, px, 0);
 #else
     let base = textureLoad(gbuffer_base, px, 0);
     let nr = textureLoad(gbuffer_normal, px, 0);
 #endif
     var c = vec3<f32>(0.0);
-#if DEBUG_DEPTH
+#ifdef DEBUG_DEPTH
     c = vec3<f32>(sqrt(sqrt(depth)));
 #endif
-#if DEBUG_NORMAL
+#ifdef DEBUG_NORMAL
     c = oct_decode(nr.xy) * 0.5 + 0.5;
 #endif
-#if DEBUG_BASE_COLOR
+#ifdef DEBUG_BASE_COLOR
     c = base.rgb;
 #endif
-#if DEBUG_METALLIC_ROUGHNESS
-#if THIN
+#ifdef DEBUG_METALLIC_ROUGHNESS
+#ifdef THIN
     c = vec3<f32>(0.0, nr.z, gbuffer_unpack(nr.w));
 #else
     c = vec3<f32>(base.a, nr.z, 0.0);

@@ -1,3 +1,7 @@
+#define_import_path antumbra::light_volume
+#import antumbra::types::{GpuLight}
+#import antumbra::frame::{lights, view}
+
 // Light volumes: vertex stages that place a unit mesh around one light of `lights` (instance
 // index = light index), and the world-position reconstruction of the light passes.
 // Needs types, lighting and mesh includes (group 0). One light-kind feature per module.
@@ -37,11 +41,10 @@ fn world_at_pixel(frag_xy: vec2<f32>, depth: f32) -> vec3<f32> {
     return w.xyz / w.w;
 }
 
-#if LIGHT_DIRECTIONAL
+#ifdef LIGHT_DIRECTIONAL
 // A triangle covering the screen at depth 0 (the far plane); the pipeline tests `Less`, so the
 // sky (stored depth 0) is skipped.
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) vertex: u32, @builtin(instance_index) light: u32) -> VolumeOut {
+fn volume_fullscreen(vertex: u32, light: u32) -> VolumeOut {
     let uv = vec2<f32>(f32((vertex << 1u) & 2u), f32(vertex & 2u));
     var out: VolumeOut;
     out.clip = vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
@@ -50,16 +53,15 @@ fn vs_fullscreen(@builtin(vertex_index) vertex: u32, @builtin(instance_index) li
 }
 #endif
 
-#if LIGHT_POINT
+#ifdef LIGHT_POINT
 // The unit icosphere already circumscribes the unit sphere: scale it to the range.
-@vertex
-fn vs_point(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+fn volume_point(unit: vec3<f32>, i: u32) -> VolumeOut {
     let l = lights[i];
     return volume_vertex(l.position + unit * (l.range * VOLUME_MARGIN), i);
 }
 #endif
 
-#if LIGHT_SPOT
+#ifdef LIGHT_SPOT
 fn spot_is_wide(l: GpuLight) -> bool {
     return l.spot_cos_outer * l.spot_cos_outer < SPOT_WIDE_COS2;
 }
@@ -74,8 +76,7 @@ fn tangent_of(d: vec3<f32>) -> vec3<f32> {
 
 // The unit pyramid (apex at 0, axis +z, tangent to the 45° cone, base at z = 1): lateral axes
 // scaled by tan θ_outer, all by the range.
-@vertex
-fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+fn volume_spot_cone(unit: vec3<f32>, i: u32) -> VolumeOut {
     let l = lights[i];
     if spot_is_wide(l) {
         return volume_skip(i);
@@ -89,8 +90,7 @@ fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -
 }
 
 // Wide spots: the icosphere around the spot's bounding sphere (light::spot_bounding_sphere).
-@vertex
-fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+fn volume_spot_sphere(unit: vec3<f32>, i: u32) -> VolumeOut {
     let l = lights[i];
     if !spot_is_wide(l) {
         return volume_skip(i);

@@ -49,7 +49,7 @@ use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::gpu_types::GpuLight;
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_variants::{self, Variants};
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 use common::*;
@@ -106,7 +106,7 @@ impl GBufferKey {
         f
     }
 
-    pub fn source(&self) -> String {
+    pub fn source(&self) -> ShaderSpec {
         volumes::compose(GBUFFER_SOURCE, self.features())
     }
 }
@@ -131,12 +131,12 @@ pub fn unlit_kinds_to_validate() -> Vec<LightKinds> {
 }
 
 /// The light pass's WGSL for one light-kind feature set.
-pub fn light_source(features: ShaderDefs) -> String {
+pub fn light_source(features: ShaderDefs) -> ShaderSpec {
     volumes::compose(LIGHT_SOURCE, features)
 }
 
 /// [`light_source`] with [`NO_REMAINDER`]: the whole sum into HDR.
-pub fn light_source_no_remainder(features: ShaderDefs) -> String {
+pub fn light_source_no_remainder(features: ShaderDefs) -> ShaderSpec {
     volumes::compose(LIGHT_SOURCE, features | NO_REMAINDER)
 }
 
@@ -241,7 +241,7 @@ impl DeferredMode {
         });
         let (compose, targets) = if remainder {
             (
-                light_source as fn(ShaderDefs) -> String,
+                light_source as fn(ShaderDefs) -> ShaderSpec,
                 vec![additive(HDR_FORMAT), additive(LO_FORMAT)],
             )
         } else {
@@ -265,7 +265,7 @@ impl DeferredMode {
         let resolve = stages::fullscreen_pipeline(
             device,
             "deferred resolve",
-            RESOLVE_SOURCE.to_string(),
+            crate::render::shaders::compose(RESOLVE_SOURCE, ShaderDefs::empty()),
             &[Some(&resolve_layout)],
             &[additive(HDR_FORMAT)],
         );

@@ -1,3 +1,5 @@
+#define_import_path antumbra::octahedral
+
 // Octahedral unit-vector encoding (Cigolle et al. 2014): two numbers in [-1, 1] per normal, so a
 // two-channel half-float target keeps ~1e-3 rad of precision at 4 bytes per normal.
 

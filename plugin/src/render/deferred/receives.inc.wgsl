@@ -1,3 +1,5 @@
+#define_import_path antumbra::receives
+
 // The receives-shadows bit of the deferred G-buffers (NotShadowReceiver → 0), kept in the sign
 // of a channel that is otherwise ≥ 0: reflectance (Deferred, TiledDeferred) or Y(F0)
 // (DeferredLighting). Non-receivers store −max(x, GBUFFER_SIGN_MIN), so even x = 0 keeps its

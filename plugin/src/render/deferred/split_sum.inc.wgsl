@@ -1,3 +1,5 @@
+#define_import_path antumbra::split_sum
+
 // Exact sums under f16 additive blending. The adapter rounds blend results (and stores) to f16
 // by truncation, so adding n lights into one Rgba16Float target loses ~n/2 ulp (measured:
 // −0.12 % mean luminance on many_lights_256). Each exposed value is split into `hi`, a

@@ -16,15 +16,8 @@ use super::*;
 use crate::metrics::{self, CompareOptions};
 use crate::render::{RenderMode, Renderer};
 
-pub(crate) fn validate(label: &str, source: &str) {
-    let module = naga::front::wgsl::parse_str(source)
-        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        crate::render::variants::lavapipe_capabilities(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
+pub(crate) fn validate(label: &str, source: &crate::render::shaders::ShaderSpec) {
+    crate::render::tests::validate(label, source);
 }
 
 #[test]
@@ -56,19 +49,19 @@ fn every_light_volume_permutation_validates() {
         true,
         Default::default(),
     );
-    assert!(!plain.contains("@location(1) lo:") && !plain.contains("split_hi(e)"));
+    assert!(!plain.contains("@location(1) lo:") && !plain.contains("= split_hi("));
     let split = LightVolumes::source_of(light_source, VolumeDraw::Point, true, Default::default());
-    assert!(split.contains("@location(1) lo:") && split.contains("split_hi(e)"));
+    assert!(split.contains("@location(1) lo:") && split.contains("= split_hi("));
 }
 
-fn light_volume_permutations_validate(light_source: fn(ShaderDefs) -> String) {
+fn light_volume_permutations_validate(light_source: fn(ShaderDefs) -> ShaderSpec) {
     // Shaped permutations: each draw with every shaping feature its kind can have.
     for kinds in crate::render::shaping::validation_kinds() {
         for draw in VolumeDraw::ALL {
             let source = LightVolumes::source_of(light_source, draw, false, kinds);
             validate(&format!("deferred light {draw:?} {kinds:?}"), &source);
             let shaped = draw.shaping_of(kinds).shaped();
-            assert_eq!(source.contains("light_shaping_factor(light, p)"), shaped);
+            assert_eq!(source.contains("= light_shaping_factor("), shaped);
         }
     }
     for draw in VolumeDraw::ALL {
@@ -80,17 +73,17 @@ fn light_volume_permutations_validate(light_source: fn(ShaderDefs) -> String) {
         assert!(!source.contains("shadow_atlas"));
         // One kind per module: the other kinds' code is absent.
         for other in [
-            "shade_directional(light",
-            "shade_point(light",
-            "shade_spot(light",
+            "= shade_directional(",
+            "= shade_point(",
+            "= shade_spot(",
         ] {
             let here = match draw {
-                VolumeDraw::Directional => "shade_directional(light",
-                VolumeDraw::Point => "shade_point(light",
-                _ => "shade_spot(light",
+                VolumeDraw::Directional => "= shade_directional(",
+                VolumeDraw::Point => "= shade_point(",
+                _ => "= shade_spot(",
             };
             assert_eq!(
-                source.contains(&format!("c = {other}")),
+                source.contains(other),
                 other == here,
                 "{draw:?}"
             );

@@ -27,39 +27,10 @@ use wgpu::util::DeviceExt;
 
 use crate::light::LightKinds;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
-use crate::render::shaders::ShaderDefs;
-use crate::render::{preprocess, shaders, stages};
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
+use crate::render::stages;
 
-pub(crate) const LIGHT_VOLUME_INC: &str = include_str!("light_volume.inc.wgsl");
-pub(crate) const OCTAHEDRAL_INC: &str = include_str!("octahedral.inc.wgsl");
-pub(crate) const SPLIT_SUM_INC: &str = include_str!("split_sum.inc.wgsl");
-pub(crate) const RECEIVES_INC: &str = include_str!("receives.inc.wgsl");
-
-/// Include lookup: this folder's includes, then the shared ones.
-pub(crate) fn include(name: &str) -> Option<&'static str> {
-    match name {
-        "light_volume.inc.wgsl" => Some(LIGHT_VOLUME_INC),
-        "octahedral.inc.wgsl" => Some(OCTAHEDRAL_INC),
-        "split_sum.inc.wgsl" => Some(SPLIT_SUM_INC),
-        "receives.inc.wgsl" => Some(RECEIVES_INC),
-        other => shaders::include(other),
-    }
-}
-
-/// Preprocesses `source` with [`include`].
-pub(crate) fn compose(source: &str, features: ShaderDefs) -> String {
-    compose_with(source, features, &include)
-}
-
-/// Preprocesses `source` with a caller's include lookup (ours are composed in `lookup`).
-pub(crate) fn compose_with(
-    source: &str,
-    features: ShaderDefs,
-    lookup: &dyn Fn(&str) -> Option<&'static str>,
-) -> String {
-    preprocess::preprocess(source, features, lookup)
-        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
-}
+pub(crate) use crate::render::shaders::compose;
 
 /// Sides of the spot pyramid (its faces are tangent to the true cone).
 const SPOT_SIDES: u32 = 16;
@@ -273,7 +244,7 @@ pub(crate) fn kind_ranges(lights: &[GpuLight]) -> [u32; 4] {
 pub(crate) struct LightVolumes {
     label: &'static str,
     /// Composes the light pass's WGSL for one light-kind feature set (+ `SHADOWS`).
-    compose: fn(ShaderDefs) -> String,
+    compose: fn(ShaderDefs) -> ShaderSpec,
     layout: wgpu::PipelineLayout,
     /// The `SHADOWS` permutations' layout: the same groups 0 and 1, the shadow group at 3.
     shadowed_layout: wgpu::PipelineLayout,
@@ -298,7 +269,7 @@ impl LightVolumes {
     pub(crate) fn new(
         device: &wgpu::Device,
         label: &'static str,
-        compose: fn(ShaderDefs) -> String,
+        compose: fn(ShaderDefs) -> ShaderSpec,
         layouts: &[Option<&wgpu::BindGroupLayout>],
         shadow: &wgpu::BindGroupLayout,
         targets: Vec<Option<wgpu::ColorTargetState>>,
@@ -338,11 +309,11 @@ impl LightVolumes {
     /// feature, the frame's shaping features that kind uses, `SHADOWS`.
     #[cfg(test)]
     pub(crate) fn source_of(
-        compose: fn(ShaderDefs) -> String,
+        compose: fn(ShaderDefs) -> ShaderSpec,
         draw: VolumeDraw,
         shadows: bool,
         kinds: LightKinds,
-    ) -> String {
+    ) -> ShaderSpec {
         let shadow = stages::with_shadows(ShaderDefs::empty(), shadows);
         Self::source_with(compose, draw, shadow, kinds)
     }
@@ -350,11 +321,11 @@ impl LightVolumes {
     /// [`LightVolumes::source_of`] with the frame's shadow features (`stages::shadow_features`:
     /// the lean build when the frame allows it).
     pub(crate) fn source_with(
-        compose: fn(ShaderDefs) -> String,
+        compose: fn(ShaderDefs) -> ShaderSpec,
         draw: VolumeDraw,
         shadow: ShaderDefs,
         kinds: LightKinds,
-    ) -> String {
+    ) -> ShaderSpec {
         let f = draw.feature() | crate::render::shaping::features(draw.shaping_of(kinds));
         compose(stages::with_shadow_features(f, shadow))
     }
@@ -377,9 +348,7 @@ impl LightVolumes {
             let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(
-                    Self::source_with(compose, draw, shadow, shaping).into(),
-                ),
+                source: Self::source_with(compose, draw, shadow, shaping).wgpu_source(),
             });
             let fullscreen = draw == VolumeDraw::Directional;
             let positions = wgpu::VertexBufferLayout {

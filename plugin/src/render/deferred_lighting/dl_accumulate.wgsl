@@ -9,15 +9,21 @@
 // SHADOWS (bind group 3): times the light's visibility where the receives bit is set;
 // LIGHT_SHAPING: times the light's IES / cookie factor (light_shaping_factor), as shade_*.
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_volume.inc.wgsl"
-#include "octahedral.inc.wgsl"
-#include "dl_common.inc.wgsl"
-#include "receives.inc.wgsl"
-#if SHADOWS
-#include "shadow.inc.wgsl"
+#import antumbra::types::{GpuLight, LIGHT_FLAG_SPOT_HARD}
+#import antumbra::frame::{lights, view}
+#import antumbra::brdf::{SurfaceParams, clamp_hdr, d_ggx, f_schlick, light_unbounded, punctual_attenuation, spot_factor, surface_alpha, v_smith_ggx_correlated}
+#ifdef SHAPING_ANY
+#import antumbra::shaping::{light_shaping_factor}
+#endif
+#import antumbra::mesh::{VertexIn, VertexOut, mesh_vertex}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_at_pixel, shadow_factor}
+#endif
+#import antumbra::receives::{gbuffer_receives, gbuffer_unpack}
+#import antumbra::octahedral::{oct_decode}
+#import antumbra::light_volume::{VolumeOut, volume_fullscreen, volume_point, volume_spot_cone, volume_spot_sphere, world_at_pixel}
+#import antumbra::dl_common::{luminance}
+#ifdef SHADOWS
 #endif
 
 @group(1) @binding(0) var thin_gbuffer: texture_2d<f32>;
@@ -49,7 +55,7 @@ fn light_terms(e: vec3<f32>, l: vec3<f32>, n: vec3<f32>, v: vec3<f32>, alpha: f3
 // The light's intensity times its IES / cookie factor at p (evaluated only where the light
 // reaches p).
 fn shaped_intensity(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
-#if LIGHT_SHAPING
+#ifdef LIGHT_SHAPING
     return light.intensity * light_shaping_factor(light, p);
 #else
     return light.intensity;
@@ -72,10 +78,10 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let light = lights[in.light];
     let f0_y = gbuffer_unpack(g.w);
     var t = LightTerms(vec3<f32>(0.0), vec3<f32>(0.0));
-#if LIGHT_DIRECTIONAL
+#ifdef LIGHT_DIRECTIONAL
     t = light_terms(shaped_intensity(light, p), -light.direction, n, v, alpha, f0_y);
 #endif
-#if LIGHT_POINT
+#ifdef LIGHT_POINT
     let to_light = light.position - p;
     let d2 = dot(to_light, to_light);
     let att = punctual_attenuation(d2, light.range, light.radius, light_unbounded(light));
@@ -83,7 +89,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
         t = light_terms(shaped_intensity(light, p) * att, to_light * inverseSqrt(max(d2, 1e-20)), n, v, alpha, f0_y);
     }
 #endif
-#if LIGHT_SPOT
+#ifdef LIGHT_SPOT
     let to_light = light.position - p;
     let d2 = dot(to_light, to_light);
     let l = to_light * inverseSqrt(max(d2, 1e-20));
@@ -94,7 +100,7 @@ fn fs_main(in: VolumeOut) -> LightOut {
         t = light_terms(shaped_intensity(light, p) * att, l, n, v, alpha, f0_y);
     }
 #endif
-#if SHADOWS
+#ifdef SHADOWS
     if gbuffer_receives(g.w) && (any(t.diffuse > vec3<f32>(0.0)) || any(t.specular > vec3<f32>(0.0))) {
         shadow_at_pixel(vec2<u32>(px));
         let vis = shadow_factor(in.light, p, n);
@@ -106,3 +112,36 @@ fn fs_main(in: VolumeOut) -> LightOut {
     let sp = clamp_hdr(t.specular * view.exposure);
     return LightOut(vec4<f32>(d, luminance(sp)), sp.rb);
 }
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
+}
+
+#ifdef LIGHT_DIRECTIONAL
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) vertex: u32, @builtin(instance_index) light: u32) -> VolumeOut {
+    return volume_fullscreen(vertex, light);
+}
+#endif
+
+#ifdef LIGHT_POINT
+@vertex
+fn vs_point(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_point(unit, i);
+}
+#endif
+
+#ifdef LIGHT_SPOT
+@vertex
+fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_spot_cone(unit, i);
+}
+#endif
+
+#ifdef LIGHT_SPOT
+@vertex
+fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_spot_sphere(unit, i);
+}
+#endif

@@ -1,3 +1,5 @@
+#define_import_path antumbra::dl_common
+
 // Shared by the light-accumulation and material passes of deferred lighting.
 
 // Rec. 709 luminance (the weights metrics::luminance uses).

@@ -6,11 +6,11 @@
 // Permutations: the unlit kinds (AMBIENT, ENVIRONMENT/ENV_*, IRRADIANCE_VOLUME: unlit_radiance
 // at the mesh's own position and normal), BASE_COLOR_TEXTURE (adds bind group 1).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_loop.inc.wgsl"
-#include "dl_common.inc.wgsl"
+#import antumbra::frame::{view}
+#import antumbra::brdf::{PI, f_schlick, surface_diffuse_color, surface_f0}
+#import antumbra::mesh::{VertexIn, VertexOut, exposed, mesh_vertex, surface_point}
+#import antumbra::light_loop::{unlit_radiance}
+#import antumbra::dl_common::{luminance}
 
 @group(2) @binding(0) var light_buffer: texture_2d<f32>;
 @group(2) @binding(1) var light_buffer_rb: texture_2d<f32>;
@@ -31,4 +31,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let specular = tint * spec;
     let diffuse = surface_diffuse_color(sp.s) * (1.0 / PI) * lb.rgb;
     return exposed(diffuse + specular + unlit_radiance(sp));
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
 }

@@ -4,25 +4,31 @@
 // Permutations: BASE_COLOR_TEXTURE (metals take F0 from the base colour), SHADOWS (bind group
 // 3: the draw's receives-shadows bit goes into the sign of Y(F0), receives.inc.wgsl).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "octahedral.inc.wgsl"
-#include "split_sum.inc.wgsl"
-#include "dl_common.inc.wgsl"
-#include "receives.inc.wgsl"
-#if SHADOWS
-#include "shadow.inc.wgsl"
+#import antumbra::brdf::{surface_f0}
+#import antumbra::mesh::{VertexIn, VertexOut, mesh_vertex, surface_point}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_receives}
+#endif
+#import antumbra::receives::{gbuffer_pack_receives}
+#import antumbra::octahedral::{oct_encode}
+#import antumbra::split_sum::{f16_nearest}
+#import antumbra::dl_common::{luminance}
+#ifdef SHADOWS
 #endif
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let sp = surface_point(in);
-#if SHADOWS
+#ifdef SHADOWS
     let receives = shadow_receives(in.draw);
 #else
     let receives = true;
 #endif
     return f16_nearest(vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness,
         gbuffer_pack_receives(luminance(surface_f0(sp.s)), receives)));
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
 }

@@ -40,17 +40,16 @@ use crate::light::LightKinds;
 use crate::render::deferred::common::{
     additive, cleared, load_entry, pipeline_key, read_only_depth, screen_views, views_group,
 };
-use crate::render::deferred::volumes::{self, LightVolumes};
+use crate::render::deferred::volumes::LightVolumes;
 use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_variants::{self, Variants};
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 
 pub const NORMALS_SOURCE: &str = include_str!("dl_normals.wgsl");
 pub const ACCUMULATE_SOURCE: &str = include_str!("dl_accumulate.wgsl");
 pub const MATERIAL_SOURCE: &str = include_str!("dl_material.wgsl");
-const COMMON_INC: &str = include_str!("dl_common.inc.wgsl");
 /// Thin G-buffer: octahedral normal, perceptual roughness.
 pub const THIN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Light buffer: diffuse irradiance rgb, monochrome specular a.
@@ -58,20 +57,10 @@ pub const LIGHT_BUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16
 /// Light buffer 1: specular red and blue.
 pub const LIGHT_RB_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
 
-/// Preprocesses one of this mode's shaders (its include, then Deferred's and the shared ones).
-pub fn compose(source: &str, features: ShaderDefs) -> String {
-    let lookup = |name: &str| {
-        if name == "dl_common.inc.wgsl" {
-            Some(COMMON_INC)
-        } else {
-            volumes::include(name)
-        }
-    };
-    volumes::compose_with(source, features, &lookup)
-}
+pub use crate::render::shaders::compose;
 
 /// The accumulation pass's WGSL for one light-kind feature set.
-pub fn accumulate_source(features: ShaderDefs) -> String {
+pub fn accumulate_source(features: ShaderDefs) -> ShaderSpec {
     compose(ACCUMULATE_SOURCE, features)
 }
 
@@ -112,7 +101,7 @@ impl MaterialKey {
         f
     }
 
-    pub fn source(&self) -> String {
+    pub fn source(&self) -> ShaderSpec {
         compose(MATERIAL_SOURCE, self.features())
     }
 }

@@ -24,7 +24,7 @@ fn every_deferred_lighting_permutation_validates() {
                 &source,
             );
             let shaped = draw.shaping_of(kinds).shaped();
-            assert_eq!(source.contains("light_shaping_factor(light, p)"), shaped);
+            assert_eq!(source.contains("= light_shaping_factor("), shaped);
         }
     }
     for draw in VolumeDraw::ALL {

@@ -6,30 +6,32 @@
 // alpha = the material's opacity, blended over the opaque frame).
 // The forward-family shaders (clustered, tiled forward, multipass) share `opacity` below.
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_loop.inc.wgsl"
+#import antumbra::frame::{view}
+#import antumbra::mesh::{VertexIn, VertexOut, exposed, mesh_vertex, surface_point}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_at_pixel, shadow_receives}
+#endif
+#import antumbra::light_loop::{shade_deferred_lights, shade_light_index, shade_light_or_defer, unlit_radiance}
+#import antumbra::opacity::{opacity}
 
-#include "opacity.inc.wgsl"
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-#if TRANSPARENT
+#ifdef TRANSPARENT
     let alpha = opacity(in);
 #endif
     let sp = surface_point(in);
     var color = unlit_radiance(sp);
-#if SHADOWS
+#ifdef SHADOWS
     let receives = shadow_receives(in.draw);
-#if !TRANSPARENT
+#ifndef TRANSPARENT
     // Screen-mask lights read this pixel (the transparent pass leaves them lit).
     shadow_at_pixel(vec2<u32>(in.clip.xy));
 #endif
 #else
     let receives = false;
 #endif
-#if SHADOW_DEFER
+#ifdef SHADOW_DEFER
     // Shadowed lights are looked up only where they light the pixel (light_loop.inc.wgsl).
     var deferred = 0u;
     for (var i = 0u; i < view.light_count; i++) {
@@ -41,9 +43,14 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         color += shade_light_index(i, sp, receives);
     }
 #endif
-#if TRANSPARENT
+#ifdef TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);
 #else
     return exposed(color);
 #endif
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
 }

@@ -1,3 +1,6 @@
+#define_import_path antumbra::heat
+#import antumbra::frame::{lights}
+
 // The light-count heatmap of the debug views (DebugView::TileLightCount / ClusterLightCount):
 // dark blue for 0 lights to yellow for 64 or more, luminance growing linearly with the count.
 

@@ -20,25 +20,7 @@ use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
 use crate::render::shadow;
 use crate::render::stages;
-use crate::render::{preprocess, shaders};
-
-pub const OPACITY_INC: &str = include_str!("opacity.inc.wgsl");
-pub const HEAT_INC: &str = include_str!("heat.inc.wgsl");
-
-/// Include lookup of the forward-family shaders: `opacity.inc.wgsl`, then the shared ones.
-pub fn include(name: &str) -> Option<&'static str> {
-    match name {
-        "opacity.inc.wgsl" => Some(OPACITY_INC),
-        "heat.inc.wgsl" => Some(HEAT_INC),
-        other => shaders::include(other),
-    }
-}
-
-/// Preprocesses a forward-family shader with [`include`](fn@include).
-pub fn compose(source: &str, features: ShaderDefs) -> String {
-    preprocess::preprocess(source, features, &include)
-        .unwrap_or_else(|e| panic!("shader preprocess: {e}"))
-}
+use crate::render::shaders::{self, ShaderSpec, compose};
 
 /// Which permutation of `forward.wgsl` to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -73,17 +55,17 @@ impl ForwardKey {
         format!("forward[{}]", self.features().label())
     }
 
-    pub fn source(&self) -> String {
+    pub fn source(&self) -> ShaderSpec {
         compose(shaders::FORWARD, self.features())
     }
 
     /// The `SHADOWS` permutation of [`ForwardKey::source`] when `shadows` (bind group 3).
-    pub fn source_shadowed(&self, shadows: bool) -> String {
+    pub fn source_shadowed(&self, shadows: bool) -> ShaderSpec {
         self.source_with(ShaderDefs::empty().with_if(shadow::FEATURE, shadows))
     }
 
     /// [`ForwardKey::source`] with extra features (`shadow::features`).
-    pub fn source_with(&self, extra: ShaderDefs) -> String {
+    pub fn source_with(&self, extra: ShaderDefs) -> ShaderSpec {
         compose(shaders::FORWARD, self.features() | extra)
     }
 

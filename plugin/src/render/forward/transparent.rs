@@ -16,7 +16,7 @@
 
 use super::ForwardKey;
 use crate::render::frame::FrameCtx;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::transparent::{TransparentPipelines, TransparentShader};
 use crate::render::{shaders, stages};
 
@@ -28,8 +28,8 @@ pub fn features(key: ForwardKey, shadows: bool) -> ShaderDefs {
 }
 
 /// The transparent permutation's WGSL.
-pub fn source(key: ForwardKey, shadows: bool) -> String {
-    super::compose(shaders::FORWARD, features(key, shadows))
+pub fn source(key: ForwardKey, shadows: bool) -> ShaderSpec {
+    shaders::compose(shaders::FORWARD, features(key, shadows))
 }
 
 /// Forward's transparent pass (no group 2): [`TransparentPipelines`] with this shader.

@@ -51,9 +51,9 @@ use crate::render::frame::{FrameCtx, SharedLayouts};
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{self, ShaderDefs, ShaderSpec};
 use crate::render::targets::HDR_FORMAT;
-use crate::render::{preprocess, stages};
+use crate::render::stages;
 use pairs_gpu::pairs_buffer;
 
 pub const MULTIPASS_WGSL: &str = include_str!("multipass.wgsl");
@@ -62,23 +62,21 @@ pub const RESOLVE_WGSL: &str = include_str!("resolve.wgsl");
 pub const ACCUMULATORS: usize = 4;
 
 /// The WGSL of a permutation (`shadows`: the `SHADOWS` one, bind group 3).
-pub fn source(key: ForwardKey, shadows: bool) -> String {
+pub fn source(key: ForwardKey, shadows: bool) -> ShaderSpec {
     source_with(key, stages::with_shadows(ShaderDefs::empty(), shadows))
 }
 
 /// [`source`] with the frame's shadow features (`stages::shadow_features`: the lean build when
 /// the frame allows it).
-pub fn source_with(key: ForwardKey, shadow: ShaderDefs) -> String {
+pub fn source_with(key: ForwardKey, shadow: ShaderDefs) -> ShaderSpec {
     let features = stages::with_shadow_features(key.features(), shadow);
-    preprocess::preprocess(MULTIPASS_WGSL, features, &crate::render::forward::include)
-        .unwrap_or_else(|e| panic!("multipass shader preprocess: {e}"))
+    shaders::compose(MULTIPASS_WGSL, features)
 }
 
 /// The resolve pass's WGSL for `samples`-sample accumulators (`MSAA`: per-sample sums).
-pub fn resolve_source(samples: u32) -> String {
+pub fn resolve_source(samples: u32) -> ShaderSpec {
     let features = ShaderDefs::empty().with_if(ShaderDefs::MSAA, samples > 1);
-    preprocess::preprocess(RESOLVE_WGSL, features, &|_| None)
-        .unwrap_or_else(|e| panic!("multipass resolve preprocess: {e}"))
+    shaders::compose(RESOLVE_WGSL, features)
 }
 
 pub fn label(key: ForwardKey, shadows: bool) -> String {
@@ -329,7 +327,7 @@ impl ForwardMultiPassMode {
             let label = label(key, shadows);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(source_with(key, shadow).into()),
+                source: source_with(key, shadow).wgpu_source(),
             });
             // Group 1 is the material layout for plain pipelines too (bound to a
             // placeholder): its draws alternate plain and textured pipelines, and a layout

@@ -5,10 +5,12 @@
 // Both passes use the same vertex function with an @invariant position, so Equal holds.
 // Radiance accumulates in 4 f16 accumulators (light i → i mod 4), summed by resolve.wgsl.
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_loop.inc.wgsl"
+#import antumbra::frame::{draws, view}
+#import antumbra::mesh::{SurfacePoint, VertexIn, VertexOut, exposed, surface_point, world_tangent}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_at_pixel, shadow_receives}
+#endif
+#import antumbra::light_loop::{shade_light_index, unlit_radiance}
 
 // Per light-pass instance: (draw index, light index).
 @group(2) @binding(0) var<storage, read> pairs: array<vec2<u32>>;
@@ -20,8 +22,8 @@ struct MultiPassOut {
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) draw: u32,
     @location(4) @interpolate(flat) light: u32,
-#if BASE_COLOR_TEXTURE
-    @location(5) world_tangent: vec4<f32>,
+#ifdef BASE_COLOR_TEXTURE
+    @location(5) tangent: vec4<f32>,
 #endif
 }
 
@@ -35,8 +37,8 @@ fn mesh_vertex(in: VertexIn, draw: u32, light: u32) -> MultiPassOut {
     out.uv = in.uv;
     out.draw = draw;
     out.light = light;
-#if BASE_COLOR_TEXTURE
-    out.world_tangent = world_tangent(d, in.vertex);
+#ifdef BASE_COLOR_TEXTURE
+    out.tangent = world_tangent(d, in.vertex);
 #endif
     return out;
 }
@@ -55,9 +57,9 @@ fn vs_light(in: VertexIn) -> MultiPassOut {
 }
 
 fn surface(in: MultiPassOut) -> SurfacePoint {
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
     return surface_point(VertexOut(in.clip, in.world_position, in.world_normal, in.uv, in.draw,
-        in.world_tangent));
+        in.tangent));
 #else
     return surface_point(VertexOut(in.clip, in.world_position, in.world_normal, in.uv, in.draw));
 #endif
@@ -79,7 +81,7 @@ struct Accumulate {
 @fragment
 fn fs_light(in: MultiPassOut) -> Accumulate {
     let sp = surface(in);
-#if SHADOWS
+#ifdef SHADOWS
     let receives = shadow_receives(in.draw);
     shadow_at_pixel(vec2<u32>(in.clip.xy));
 #else

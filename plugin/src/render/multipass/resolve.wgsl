@@ -2,7 +2,7 @@
 // MSAA: the accumulators are four multisampled textures; the pass runs per sample (it reads
 // `sample_index`) into the multisampled HDR target, which is then resolved as in Forward.
 
-#if MSAA
+#ifdef MSAA
 @group(0) @binding(0) var accumulator0: texture_multisampled_2d<f32>;
 @group(0) @binding(1) var accumulator1: texture_multisampled_2d<f32>;
 @group(0) @binding(2) var accumulator2: texture_multisampled_2d<f32>;
@@ -18,7 +18,7 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> 
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
-#if MSAA
+#ifdef MSAA
 @fragment
 fn fs_main(
     @builtin(position) frag: vec4<f32>,

@@ -34,7 +34,7 @@ fn every_multipass_permutation_validates() {
     );
 }
 
-fn module_uses_shadows(source: &str) -> bool {
+fn module_uses_shadows(source: &crate::render::shaders::ShaderSpec) -> bool {
     source.contains("shadow_atlas")
 }
 

@@ -1,4 +1,4 @@
-//! Every `#if` name of every embedded WGSL source is a [`ShaderDefs`] flag, and every flag is
+//! Every `#ifdef` / `#ifndef` name of every embedded WGSL source is a [`ShaderDefs`] flag, and every flag is
 //! tested by some shader. The sources are found the way the crate embeds them: each
 //! `include_str!` of a `.wgsl` file in a Rust file under `src/`, resolved beside that file.
 
@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::ShaderDefs;
-use crate::render::preprocess::tested_names;
+use super::compose::tested_names;
 
 fn files_ending(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {

@@ -1,3 +1,6 @@
+#define_import_path antumbra::ibl
+#import antumbra::brdf::{MIN_PERCEPTUAL_ROUGHNESS, PI, SurfaceParams, surface_f0, v_smith_ggx_correlated}
+
 // Image-based specular light, mirrored from plugin/src/shading/ibl.rs (same names, same steps;
 // tests/ibl_mirror.rs compares both on random inputs). The split sum: prefiltered radiance
 // toward the reflection times F0·A + F90·B. Included by lighting.inc.wgsl in ENVIRONMENT

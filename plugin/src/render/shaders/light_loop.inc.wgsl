@@ -1,19 +1,32 @@
+#define_import_path antumbra::light_loop
+#import antumbra::types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT}
+#import antumbra::frame::{lights, view}
+#import antumbra::brdf::{PI, surface_diffuse_color}
+#ifdef SHAPING_ANY
+#import antumbra::shaping::{diffuse_irradiance, environment_specular}
+#endif
+#import antumbra::lighting::{shade_directional, shade_point, shade_spot}
+#import antumbra::mesh::{SurfacePoint}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_factor, shadow_is_shadowed, shadow_light, shadow_light_source}
+#endif
+
 // One light's reflected radiance, dispatched on its kind. Only the kinds present in the frame
 // are compiled in (LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT), so absent kinds cost no branch.
 
 fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
     var c = vec3<f32>(0.0);
-#if LIGHT_DIRECTIONAL
+#ifdef LIGHT_DIRECTIONAL
     if light.kind == LIGHT_DIRECTIONAL {
         c = shade_directional(light, sp.s, sp.p, sp.n, sp.v);
     }
 #endif
-#if LIGHT_POINT
+#ifdef LIGHT_POINT
     if light.kind == LIGHT_POINT {
         c = shade_point(light, sp.s, sp.p, sp.n, sp.v);
     }
 #endif
-#if LIGHT_SPOT
+#ifdef LIGHT_SPOT
     if light.kind == LIGHT_SPOT {
         c = shade_spot(light, sp.s, sp.p, sp.n, sp.v);
     }
@@ -27,20 +40,19 @@ fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
 // environment's specular is the same in all of them.
 fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
     var c = sp.emissive;
-#if AMBIENT
+#ifdef AMBIENT
     c += surface_diffuse_color(sp.s) * view.ambient;
 #endif
-#if DIFFUSE_GI
+#ifdef DIFFUSE_GI
     c += surface_diffuse_color(sp.s) * (diffuse_irradiance(sp.p, sp.n) * (1.0 / PI));
 #endif
-#if ENVIRONMENT
+#ifdef ENVIRONMENT
     c += environment_specular(sp.s, sp.n, sp.v);
 #endif
     return c;
 }
 
-#if SHADOWS
-#include "shadow.inc.wgsl"
+#ifdef SHADOWS
 #endif
 
 // Light i of `lights` at sp, times its shadow visibility where `receives` (SHADOWS only:
@@ -48,7 +60,7 @@ fn unlit_radiance(sp: SurfacePoint) -> vec3<f32> {
 // light contributes nothing (back-facing, outside the cone or range).
 fn shade_light_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
     var c = shade_light(lights[i], sp);
-#if SHADOWS
+#ifdef SHADOWS
     if receives && any(c > vec3<f32>(0.0)) {
         c *= shadow_factor(i, sp.p, sp.n);
     }
@@ -56,7 +68,7 @@ fn shade_light_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
     return c;
 }
 
-#if SHADOW_DEFER
+#ifdef SHADOW_DEFER
 // Forward's light loop with several shadowed lights (`SHADOW_DEFER`, chosen by the renderer
 // when the frame has 2 or more shadowed lights, all FrameLights entries below 32; see
 // render/shadow/mod.rs "Cost"). llvmpipe runs both sides of every `if` and at least one

@@ -1,13 +1,15 @@
+#define_import_path antumbra::mesh
+#import antumbra::types::{GpuDraw}
+#import antumbra::frame::{draws, view}
+#import antumbra::brdf::{SurfaceParams, clamp_hdr}
+
 // The mesh vertex stage and surface decoding shared by every geometry pass.
 // Bindings: group 0 = frame (view, lights, draws); group 1 = the material's textures and the
 // mesh's tangents (BASE_COLOR_TEXTURE permutations, i.e. the material has any texture; see
 // render/material.rs). Modes put their own bindings at group 2+. `surface_point` mirrors
 // `surface::apply_maps` (Rust), which the CPU reference calls.
 
-@group(0) @binding(0) var<uniform> view: GpuView;
-@group(0) @binding(1) var<storage, read> lights: array<GpuLight>;
-@group(0) @binding(2) var<storage, read> draws: array<GpuDraw>;
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
 @group(1) @binding(0) var base_color_texture: texture_2d<f32>;
 @group(1) @binding(1) var base_color_sampler: sampler;
 @group(1) @binding(2) var metallic_roughness_texture: texture_2d<f32>;
@@ -21,7 +23,7 @@ struct VertexIn {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @builtin(instance_index) draw: u32,
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
     @builtin(vertex_index) vertex: u32,
 #endif
 }
@@ -32,13 +34,13 @@ struct VertexOut {
     @location(1) world_normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) draw: u32,
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
     // xyz: world tangent (along +u); w: bitangent sign, flipped by mirroring transforms.
     @location(4) world_tangent: vec4<f32>,
 #endif
 }
 
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
 fn world_tangent(d: GpuDraw, vertex: u32) -> vec4<f32> {
     let t = tangents[vertex];
     let linear = mat3x3<f32>(d.world_from_local[0].xyz, d.world_from_local[1].xyz,
@@ -67,8 +69,7 @@ fn perturb_normal(n: vec3<f32>, t: vec4<f32>, texel: vec3<f32>, scale: f32) -> v
 }
 #endif
 
-@vertex
-fn vs_main(in: VertexIn) -> VertexOut {
+fn mesh_vertex(in: VertexIn) -> VertexOut {
     let d = draws[in.draw];
     let world = d.world_from_local * vec4<f32>(in.position, 1.0);
     var out: VertexOut;
@@ -77,7 +78,7 @@ fn vs_main(in: VertexIn) -> VertexOut {
     out.world_normal = d.normal_from_local * in.normal;
     out.uv = in.uv;
     out.draw = in.draw;
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
     out.world_tangent = world_tangent(d, in.vertex);
 #endif
     return out;
@@ -102,7 +103,7 @@ fn surface_point(in: VertexOut) -> SurfacePoint {
     // Zero or denormal interpolated normals (degenerate geometry) fall back to facing the viewer.
     let nl = length(in.world_normal);
     var n = select(v, in.world_normal / nl, nl > 1e-20);
-#if BASE_COLOR_TEXTURE
+#ifdef BASE_COLOR_TEXTURE
     // glTF: factors × texels (absent maps are white placeholders; normal_scale 0 = no map).
     base = base * textureSample(base_color_texture, base_color_sampler, in.uv);
     let mr = textureSample(metallic_roughness_texture, base_color_sampler, in.uv);

@@ -1,9 +1,13 @@
+#define_import_path antumbra::shadow
+#import antumbra::types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT}
+#import antumbra::frame::{view}
+#import antumbra::shadow_types::{GpuShadowGlobals, GpuShadowLight, GpuShadowView, SHADOW_DEBUG_CASCADES, SHADOW_TECHNIQUE_ESM, SHADOW_TECHNIQUE_EVSM, SHADOW_TECHNIQUE_HARD, SHADOW_TECHNIQUE_MASK, SHADOW_TECHNIQUE_MSM, SHADOW_TECHNIQUE_PCSS, SHADOW_TECHNIQUE_VSM, shadow_linear_depth}
+
 // Shadow-map sampling (the SHADOWS permutation): the visibility V_L(x) of one light.
 // Bind group 3 (never used by a mode's own bindings, which start at group 2). See
 // plugin/src/render/shadow/mod.rs for the atlas, the depth and bias conventions.
 // Needs types.inc.wgsl (LIGHT_* kinds) before it.
 
-#include "shadow_types.inc.wgsl"
 
 @group(3) @binding(0) var<uniform> shadow_globals: GpuShadowGlobals;
 // Record tables (render/shadow/table.rs): GpuShadowLight records, one per FrameLights entry
@@ -125,7 +129,7 @@ fn shadow_receives(draw: u32) -> bool {
 // Two builds of the same visibility: SHADOW_PCF_ONLY (every shadowed light Hard or Pcf, no
 // debug view) gets the lean path below; otherwise the general path that has every technique.
 
-#if SHADOW_PCF_ONLY
+#ifdef SHADOW_PCF_ONLY
 // PCF over `kernel` (odd) texels: the compare results of the (kernel + 1)² texels around uv,
 // weighted by the tent [1 − f, 1, …, 1, f] per axis (f: uv's fraction between texel centres),
 // i.e. the average of kernel² bilinear compare taps one texel apart (a 5×5 kernel: 25 taps),
@@ -133,7 +137,7 @@ fn shadow_receives(draw: u32) -> bool {
 // Gathers, not bilinear taps placed by their weights: on llvmpipe a gather costs less than a
 // filtered tap and needs no weight-placement arithmetic (measured in README "Shadows"); the
 // test `cheap_pcf_matches_the_tap_by_tap_kernel` checks it against the kernel² taps.
-#if SHADOW_PCF3
+#ifdef SHADOW_PCF3
 // Every light Hard or PCF 3×3 (`SHADOW_PCF3`): the same sum over a constant 2×2 gathers (Hard:
 // r = 0, the second row and column weighted 0). Constant loop bounds let LLVM unroll them:
 // measured on lavapipe, `bench shadows --scene shadowed` (0, 0), forward pass 22.7 → 20.7 ms
@@ -371,24 +375,24 @@ fn shadow_msm(moments: vec4<f32>, z: f32, bias: f32) -> f32 {
 fn shadow_moment_visibility(light: GpuShadowLight, uv: vec2<f32>, z: f32) -> f32 {
     let m = textureSampleLevel(shadow_moment_atlas, shadow_sampler_moments, uv, 0.0);
     if light.technique == SHADOW_TECHNIQUE_VSM {
-        return shadow_chebyshev(m.xy, z, light.param1, light.param0);
+        return shadow_chebyshev(m.xy, z, light.param1_m, light.param0_m);
     }
     if light.technique == SHADOW_TECHNIQUE_ESM {
         // m = E[exp(c (d − 1))]: V = E[exp(c (d − z))], exact for a plane, clamped above.
-        return clamp(m.x * exp(light.param0 * (1.0 - z)), 0.0, 1.0);
+        return clamp(m.x * exp(light.param0_m * (1.0 - z)), 0.0, 1.0);
     }
     if light.technique == SHADOW_TECHNIQUE_EVSM {
         let w = 2.0 * z - 1.0;
-        let pos = exp(light.param0 * w);
-        let neg = -exp(-light.param1 * w);
+        let pos = exp(light.param0_m * w);
+        let neg = -exp(-light.param1_m * w);
         // Minimum variance scaled by the warp's derivative at z (d pos / dz etc.).
-        let dp = light.param0 * pos;
-        let dn = light.param1 * neg;
-        let vp = shadow_chebyshev(m.xy, pos, 1e-6 * dp * dp, light.param2);
-        let vn = shadow_chebyshev(m.zw, neg, 1e-6 * dn * dn, light.param2);
+        let dp = light.param0_m * pos;
+        let dn = light.param1_m * neg;
+        let vp = shadow_chebyshev(m.xy, pos, 1e-6 * dp * dp, light.param2_m);
+        let vn = shadow_chebyshev(m.zw, neg, 1e-6 * dn * dn, light.param2_m);
         return min(vp, vn);
     }
-    return shadow_msm(m, z, light.param0);
+    return shadow_msm(m, z, light.param0_m);
 }
 
 // Tap i of n of a Vogel (golden-angle) disc of radius 1: even coverage for any n.
@@ -399,8 +403,8 @@ fn shadow_disc(i: u32, n: u32) -> vec2<f32> {
 }
 
 // Percentage-closer soft shadows (Fernando 2005). Distances along the view axis in metres:
-// receiver z_r, average blocker z_b. Blocker search: `param2` depth reads over a disc of
-// `param1` (max penumbra) texels; penumbra width on the receiver by similar triangles,
+// receiver z_r, average blocker z_b. Blocker search: `param2_m` depth reads over a disc of
+// `param1_m` (max penumbra) texels; penumbra width on the receiver by similar triangles,
 // w = L (z_r − z_b) / z_b for a light of diameter L (spot, point), w = θ (z_r − z_b) for a
 // directional light of angular diameter θ; then `kernel` comparison taps over a disc of
 // radius w / 2 (in texels at the receiver), at least one texel.
@@ -410,8 +414,8 @@ fn shadow_pcss(light: GpuShadowLight, vi: u32, c: ShadowCoord, lo: vec2<f32>, hi
     let far = view.depth_far_m;
     let ortho = view.orthographic != 0u;
     let texel = shadow_globals.atlas_texel;
-    let max_radius = light.param1;
-    let blockers = u32(light.param2);
+    let max_radius = light.param1_m;
+    let blockers = u32(light.param2_m);
     var sum = 0.0;
     var found = 0.0;
     for (var i = 0u; i < blockers; i++) {
@@ -428,7 +432,7 @@ fn shadow_pcss(light: GpuShadowLight, vi: u32, c: ShadowCoord, lo: vec2<f32>, hi
     let span = far - near;
     let z_r = near + c.linear * span;
     let z_b = near + sum / found * span;
-    let penumbra_m = select(light.param0 * (z_r - z_b) / max(z_b, 1e-6), light.param0 * (z_r - z_b), ortho);
+    let penumbra_m = select(light.param0_m * (z_r - z_b) / max(z_b, 1e-6), light.param0_m * (z_r - z_b), ortho);
     let texel_m = view.texel_size_m * select(z_r, 1.0, ortho);
     let radius = clamp(0.5 * penumbra_m / texel_m, 1.0, max_radius);
     var vis = 0.0;

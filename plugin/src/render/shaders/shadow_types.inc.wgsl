@@ -1,3 +1,5 @@
+#define_import_path antumbra::shadow_types
+
 // Shader-side mirrors of the Gpu*Shadow* structs of plugin/src/gpu_types.rs (a test checks
 // sizes and offsets with naga). Included by shadow.inc.wgsl, the shadow pass and the moment
 // pass.
@@ -23,9 +25,9 @@ struct GpuShadowLight {
     first_view: u32,
     view_count: u32,
     normal_offset_texels: f32,
-    param0: f32,
-    param1: f32,
-    param2: f32,
+    param0_m: f32,
+    param1_m: f32,
+    param2_m: f32,
     cascade_far_m: vec4<f32>,
     cascade_blend_start_m: vec4<f32>,
 }
@@ -47,7 +49,7 @@ struct GpuShadowGlobals {
     camera_position: vec3<f32>,
     debug: u32,
     camera_forward: vec3<f32>,
-    _pad0: u32,
+    _pad0_m: u32,
     atlas_texel: vec2<f32>,
     atlas_size: vec2<f32>,
 }

@@ -1,3 +1,5 @@
+#define_import_path antumbra::types
+
 // Shader-side mirrors of plugin/src/gpu_types.rs. Must match the Rust structs field by field;
 // a test checks sizes and offsets with naga.
 

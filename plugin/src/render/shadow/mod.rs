@@ -141,7 +141,7 @@ use crate::render::gpu_types::{
     GpuMomentTile, GpuShadowGlobals, GpuShadowPassView, SHADOW_DEBUG_CASCADES, SHADOW_DEBUG_NONE,
 };
 use crate::render::shaders;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::shadow::{AtlasRect, ShadowLightKind, TileKey};
 
 /// The shader feature of the shadowed permutations.
@@ -197,7 +197,7 @@ pub fn pipeline_layouts<'a>(
 }
 
 /// The shadow pass pipeline's source.
-pub fn pass_source() -> String {
+pub fn pass_source() -> ShaderSpec {
     shaders::compose(shaders::SHADOW_PASS, ShaderDefs::empty())
 }
 

@@ -44,7 +44,7 @@ pub const DEFAULT_BLUR_RADIUS: u32 = 2;
 const SOURCE: &str = include_str!("moments.wgsl");
 
 /// The moment pass's shader source.
-pub fn pass_source() -> String {
+pub fn pass_source() -> shaders::ShaderSpec {
     shaders::compose(SOURCE, shaders::ShaderDefs::empty())
 }
 
@@ -379,7 +379,7 @@ fn pipelines(
 ) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("moment pass"),
-        source: wgpu::ShaderSource::Wgsl(pass_source().into()),
+        source: pass_source().wgpu_source(),
     });
     let make = |layout: &wgpu::BindGroupLayout, entry: &str| {
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -8,7 +8,7 @@
 // Bindings: group 0 = the tile's GpuMomentTile (dynamic offset, one 256-byte slot per tile) and
 // the source texture (binding 1: depth atlas; binding 2: scratch).
 
-#include "shadow_types.inc.wgsl"
+#import antumbra::shadow_types::{GpuMomentTile, shadow_linear_depth, shadow_moments}
 
 @group(0) @binding(0) var<uniform> tile: GpuMomentTile;
 @group(0) @binding(1) var depth_atlas: texture_depth_2d;

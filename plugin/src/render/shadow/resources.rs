@@ -244,7 +244,7 @@ impl ShadowStage {
     fn clear_build(device: &wgpu::Device) -> wgpu::RenderPipeline {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadow tile clear"),
-            source: wgpu::ShaderSource::Wgsl(pass_source().into()),
+            source: pass_source().wgpu_source(),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shadow tile clear"),

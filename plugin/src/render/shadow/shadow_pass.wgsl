@@ -3,8 +3,8 @@
 // Bindings: group 0 = the frame group (only `draws` is read); group 1 = this view's
 // GpuShadowPassView (dynamic offset, one 256-byte slot per view). Depth only: no fragment stage.
 
-#include "types.inc.wgsl"
-#include "shadow_types.inc.wgsl"
+#import antumbra::types::{GpuDraw}
+#import antumbra::shadow_types::{GpuShadowPassView}
 
 @group(0) @binding(2) var<storage, read> draws: array<GpuDraw>;
 @group(1) @binding(0) var<uniform> shadow_view: GpuShadowPassView;

@@ -7,7 +7,7 @@ use super::*;
 use crate::camera::ExtractedView;
 use crate::render::forward::ForwardKey;
 use crate::render::gpu_types::*;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::tests::validate;
 use crate::shadow::{
     CascadeRange, FrameShadows, ShadowLightKind, ShadowTechnique, ShadowView, ShadowedLight,
@@ -24,12 +24,12 @@ fn every_shadowed_forward_permutation_validates() {
         // The PCF-only variant has no moment or PCSS sampling.
         let fast = key.source_with(FEATURE | PCF_ONLY_FEATURE);
         validate(&format!("{}+pcf-only", key.label()), &fast);
-        assert!(src.contains("vis = shadow_pcss(") && !fast.contains("vis = shadow_pcss("));
+        assert!(src.contains("= shadow_pcss(") && !fast.contains("= shadow_pcss("));
         // Every other feature set a frame can ask for (deferred light loop, PCF 3×3 build).
         for &extra in FEATURE_SETS {
             let source = key.source_with(extra);
             validate(&format!("{}+{extra:?}", key.label()), &source);
-            let deferred = source.contains("shade_deferred_lights(sp, deferred)");
+            let deferred = source.contains("fn shade_deferred_lights(");
             assert_eq!(deferred, extra.contains(DEFER_FEATURE), "{extra:?}");
         }
         assert!(!src.contains("shade_deferred_lights"));
@@ -53,12 +53,9 @@ fn shadow_include_validates_with_every_light_kind() {
     for kinds in crate::render::stages::all_light_kinds() {
         let mut f = crate::render::stages::light_features(kinds);
         f.insert(FEATURE);
-        let src = format!(
-            "{}\n@fragment fn fs(@location(0) p: vec3<f32>) -> @location(0) vec4<f32> {{ return vec4<f32>(light_visibility(0u, p, vec3<f32>(0.0, 1.0, 0.0))); }}",
-            shaders::compose(
-                "#include \"types.inc.wgsl\"\n#include \"shadow.inc.wgsl\"",
-                f
-            )
+        let src = shaders::compose(
+            "#import antumbra::shadow::{light_visibility}\n@fragment fn fs(@location(0) p: vec3<f32>) -> @location(0) vec4<f32> { return vec4<f32>(light_visibility(0u, p, vec3<f32>(0.0, 1.0, 0.0))); }",
+            f,
         );
         validate("shadow.inc", &src);
     }
@@ -258,8 +255,9 @@ fn pcf_only_forward_shader_has_no_moment_code() {
         "textureSampleLevel(shadow_moment_atlas",
     ];
     // Code only: comments may name anything.
-    let code = |src: String| -> String {
-        src.lines()
+    let code = |src: ShaderSpec| -> String {
+        src.text()
+            .lines()
             .map(|l| l.split("//").next().unwrap_or(""))
             .collect::<Vec<_>>()
             .join("\n")
@@ -309,7 +307,7 @@ fn every_mode_validates_with_the_lean_builds() {
         }
         for draw in VolumeDraw::ALL {
             for compose in [
-                crate::render::deferred::light_source as fn(ShaderDefs) -> String,
+                crate::render::deferred::light_source as fn(ShaderDefs) -> ShaderSpec,
                 crate::render::deferred_lighting::accumulate_source,
             ] {
                 let source = LightVolumes::source_with(compose, draw, set, Default::default());
@@ -354,7 +352,7 @@ fn record_tables_match_their_wgsl_readers() {
     let light = std::mem::size_of::<GpuShadowLightRecord>();
     let view = std::mem::size_of::<GpuShadowView>();
     assert_eq!((light % 16, view % 16), (0, 0));
-    let src = crate::render::shaders::SHADOW_INC;
+    let src = crate::render::shaders::compose::module_source("shadow").unwrap();
     for line in [
         format!(
             "const SHADOW_TABLE_RECORDS_PER_ROW: u32 = {}u;",

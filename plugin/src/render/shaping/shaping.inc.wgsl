@@ -1,3 +1,11 @@
+#define_import_path antumbra::shaping
+#import antumbra::types::{GpuLight}
+#import antumbra::frame::{view}
+#import antumbra::brdf::{SurfaceParams}
+#ifdef ENVIRONMENT
+#import antumbra::ibl::{env_specular, reflect_view, specular_dominant_direction, specular_lod}
+#endif
+
 // Light shaping (IES profiles, cookies) and the environment light's diffuse term, mirrored
 // from plugin/src/light/shaping.rs and environment_light.rs (same names, same steps; a GPU
 // test compares both sides). Included by lighting.inc.wgsl. Bindings in group 0 after the
@@ -31,9 +39,9 @@ struct GpuLightShaping {
     cookie_texel_at_1m: f32,
     ies_first_row: u32,
     ies_rows: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    _pad0_m: u32,
+    _pad1_m: u32,
+    _pad2_m: u32,
 }
 
 struct GpuEnvironment {
@@ -45,11 +53,11 @@ struct GpuEnvironment {
     map_scale: f32,
 }
 
-#if LIGHT_SHAPING
+#ifdef LIGHT_SHAPING
 @group(0) @binding(3) var<storage, read> light_shaping: array<GpuLightShaping>;
 #endif
 
-#if IES
+#ifdef IES
 @group(0) @binding(4) var ies_atlas: texture_2d<f32>;
 
 // Bilinear lookup of a light-local direction in rows first_row.. (θ clamped, φ wrapped).
@@ -82,7 +90,7 @@ fn ies_sample(first_row: u32, rows: u32, local_dir: vec3<f32>) -> f32 {
 }
 #endif
 
-#if COOKIES
+#ifdef COOKIES
 @group(0) @binding(5) var cookies: texture_2d_array<f32>;
 
 fn cookie_bilinear(layer: u32, level: u32, uv: vec2<f32>) -> vec3<f32> {
@@ -127,7 +135,7 @@ fn pixel_footprint_m(distance_m: f32) -> f32 {
 }
 #endif
 
-#if COOKIE_PROJECTED
+#ifdef COOKIE_PROJECTED
 // (uv, 1) inside the projector's frustum, (0, 0, 0) outside.
 fn cookie_uv_projected(clip_from_world: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
     let clip = clip_from_world * vec4<f32>(p, 1.0);
@@ -142,7 +150,7 @@ fn cookie_uv_projected(clip_from_world: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> 
 }
 #endif
 
-#if COOKIE_TILED
+#ifdef COOKIE_TILED
 // cookie_sample_wrapped: repeat addressing for tiled (directional) cookies.
 fn cookie_bilinear_wrapped(layer: u32, level: u32, uv: vec2<f32>) -> vec3<f32> {
     let size = COOKIE_SIZE >> level;
@@ -179,7 +187,7 @@ fn cookie_sample_wrapped(layer: u32, uv_in: vec2<f32>, lod: f32) -> vec3<f32> {
 }
 #endif
 
-#if COOKIE_CUBE
+#ifdef COOKIE_CUBE
 // (uv, face) of a light-local direction: environment::cube::CubeFace::from_direction.
 fn cookie_uv_cube(d: vec3<f32>) -> vec3<f32> {
     let a = abs(d);
@@ -214,7 +222,7 @@ fn cookie_uv_cube(d: vec3<f32>) -> vec3<f32> {
 }
 #endif
 
-#if LIGHT_SHAPING
+#ifdef LIGHT_SHAPING
 // The RGB factor on a light's intensity at world point p (light::shaping::LightShape::factor).
 fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
     if (light.flags & LIGHT_FLAG_SHAPED) == 0u {
@@ -223,19 +231,19 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
     let s = light_shaping[light.shaping];
     let local = (s.light_from_world * vec4<f32>(p, 1.0)).xyz;
     var f = vec3<f32>(1.0);
-#if IES
+#ifdef IES
     if s.ies_rows > 0u {
         f *= ies_sample(s.ies_first_row, s.ies_rows, local);
     }
 #endif
-#if COOKIES
+#ifdef COOKIES
     if s.cookie_kind != COOKIE_NONE {
         // Tiled: parallel light, the texel footprint does not grow with distance.
         let texel = select(s.cookie_texel_at_1m * length(local), s.cookie_texel_at_1m,
             s.cookie_kind == COOKIE_TILED);
         let lod = cookie_lod(pixel_footprint_m(distance(view.camera_position, p)), texel);
         var c = vec3<f32>(0.0);
-#if COOKIE_PROJECTED
+#ifdef COOKIE_PROJECTED
         if s.cookie_kind == COOKIE_PROJECTED {
             let uv = cookie_uv_projected(s.clip_from_world, p);
             if uv.z > 0.0 {
@@ -243,13 +251,13 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
             }
         }
 #endif
-#if COOKIE_CUBE
+#ifdef COOKIE_CUBE
         if s.cookie_kind == COOKIE_CUBE {
             let fu = cookie_uv_cube(local);
             c = cookie_sample(s.cookie_layer + u32(fu.z), fu.xy, lod);
         }
 #endif
-#if COOKIE_TILED
+#ifdef COOKIE_TILED
         if s.cookie_kind == COOKIE_TILED {
             let uv = (s.clip_from_world * vec4<f32>(p, 1.0)).xy;
             c = cookie_sample_wrapped(s.cookie_layer, uv, lod);
@@ -262,7 +270,7 @@ fn light_shaping_factor(light: GpuLight, p: vec3<f32>) -> vec3<f32> {
 }
 #endif
 
-#if DIFFUSE_GI
+#ifdef DIFFUSE_GI
 // Sh9::irradiance: Ramamoorthi & Hanrahan eq. 13 (c1..c5) in the SH frame (x, −z, y), for
 // radiance coefficients L in SH_LM order.
 fn sh9_irradiance_of(L: array<vec3<f32>, 9>, n_world: vec3<f32>) -> vec3<f32> {
@@ -281,7 +289,7 @@ fn sh9_irradiance_of(L: array<vec3<f32>, 9>, n_world: vec3<f32>) -> vec3<f32> {
 }
 #endif
 
-#if ENVIRONMENT
+#ifdef ENVIRONMENT
 @group(0) @binding(6) var<uniform> environment: GpuEnvironment;
 // The prefiltered radiance chain (mip 0 = the sky), the DFG table and their trilinear
 // sampler (render/shaping/specular.rs): sampled with explicit LOD, so valid anywhere.
@@ -307,7 +315,7 @@ fn environment_specular(s: SurfaceParams, n: vec3<f32>, v: vec3<f32>) -> vec3<f3
     let ab = textureSampleLevel(env_dfg, env_sampler, (t * (size - 1.0) + 0.5) / size, 0.0).rg;
     return env_specular(s, ab, prefiltered);
 }
-#if ENV_MAP
+#ifdef ENV_MAP
 @group(0) @binding(7) var irradiance_map: texture_2d<f32>;
 
 // EnvironmentMap::sample: equirect bilinear, wrapped in u, clamped in v.
@@ -342,7 +350,7 @@ fn irradiance_map_sample(dir: vec3<f32>) -> vec3<f32> {
 }
 #endif
 
-#if ENV_SH9
+#ifdef ENV_SH9
 fn sh9_irradiance(n_world: vec3<f32>) -> vec3<f32> {
     var c: array<vec3<f32>, 9>;
     for (var i = 0u; i < 9u; i++) {
@@ -355,20 +363,20 @@ fn sh9_irradiance(n_world: vec3<f32>) -> vec3<f32> {
 // EnvironmentData::irradiance (lux, scale applied on upload), for the permutation's mode.
 fn environment_irradiance(n: vec3<f32>) -> vec3<f32> {
     var e = vec3<f32>(0.0);
-#if ENV_SH9
+#ifdef ENV_SH9
     e = sh9_irradiance(n);
 #endif
-#if ENV_MAP
+#ifdef ENV_MAP
     e = irradiance_map_sample(n) * environment.map_scale;
 #endif
-#if ENV_AMBIENT
+#ifdef ENV_AMBIENT
     e = environment.ambient_irradiance.rgb;
 #endif
     return max(e, vec3<f32>(0.0));
 }
 #endif
 
-#if IRRADIANCE_VOLUME
+#ifdef IRRADIANCE_VOLUME
 const MAX_VOLUMES: u32 = 8u;
 const PROBES_PER_ROW: u32 = 64u;
 
@@ -434,10 +442,10 @@ fn volume_irradiance(vi: u32, p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
 }
 #endif
 
-#if DIFFUSE_GI
+#ifdef DIFFUSE_GI
 // reference::diffuse_irradiance: the first volume holding p, else the environment.
 fn diffuse_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-#if IRRADIANCE_VOLUME
+#ifdef IRRADIANCE_VOLUME
     for (var vi = 0u; vi < min(irradiance_volumes.count.x, MAX_VOLUMES); vi++) {
         let e = volume_irradiance(vi, p, n);
         if e.w > 0.0 {
@@ -445,7 +453,7 @@ fn diffuse_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
         }
     }
 #endif
-#if ENVIRONMENT
+#ifdef ENVIRONMENT
     return environment_irradiance(n);
 #else
     return vec3<f32>(0.0);

@@ -18,7 +18,7 @@ fn full_module() -> naga::Module {
         | ShaderDefs::DIFFUSE_GI
         | ShaderDefs::LIGHT_POINT;
     let src = shaders::compose(
-        "#include \"types.inc.wgsl\"\n#include \"lighting.inc.wgsl\"\n#include \"mesh.inc.wgsl\"\n\
+        "#import antumbra::shaping::{GpuLightShaping, GpuEnvironment, GpuIrradianceVolumes}\n\
          @group(0) @binding(8) var<storage, read_write> sink: array<GpuLightShaping>;\n\
          @group(0) @binding(10) var<storage, read_write> sink_env: array<GpuEnvironment>;\n\
          @group(0) @binding(11) var<storage, read_write> sink_vol: array<GpuIrradianceVolumes>;\n",
@@ -33,7 +33,7 @@ fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     let (handle, ty) = module
         .types
         .iter()
-        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .find(|(_, t)| t.name.as_deref().map(shaders::compose::undecorate).as_deref() == Some(name))
         .unwrap_or_else(|| panic!("{name} not in module"));
     let naga::TypeInner::Struct { members, .. } = &ty.inner else {
         panic!("not a struct")
@@ -42,7 +42,7 @@ fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
         layouter[handle].size,
         members
             .iter()
-            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+            .map(|m| (crate::render::tests::wgsl_member(m.name.as_deref().unwrap_or_default()).to_string(), m.offset))
             .collect(),
     )
 }
@@ -147,7 +147,7 @@ fn shaping_features_leave_no_trace_when_absent() {
         }
         .source();
         assert_eq!(
-            src.contains("light_shaping_factor(light, p)"),
+            src.contains("= light_shaping_factor("),
             kinds.shaped()
         );
         assert_eq!(

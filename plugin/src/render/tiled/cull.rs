@@ -17,8 +17,7 @@ use glam::{Mat4, Vec3};
 
 use crate::camera::ExtractedView;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_SPOT};
-use crate::render::preprocess;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 
 /// Tile edge, pixels. Must match `TILE_SIZE` in tiled.inc.wgsl.
 pub const TILE_SIZE: u32 = 16;
@@ -27,25 +26,13 @@ pub const TILE_CAPACITY: u32 = 256;
 /// Edge of a light-list tile, pixels (2×2 per cull tile). Must match `LIST_TILE_SIZE`.
 pub const LIST_TILE_SIZE: u32 = 8;
 
-pub const TILED_INC: &str = include_str!("tiled.inc.wgsl");
 pub const TILE_CULL: &str = include_str!("tile_cull.wgsl");
 pub const TILED_FORWARD: &str = include_str!("tiled_forward.wgsl");
 pub const GBUFFER: &str = include_str!("gbuffer.wgsl");
 pub const TILED_DEFERRED: &str = include_str!("tiled_deferred.wgsl");
 pub const BLIT: &str = include_str!("blit.wgsl");
 
-/// Preprocesses one of this folder's shaders; includes resolve here first, then in
-/// [`crate::render::forward::include`] (the forward-family and shared includes).
-pub fn compose(source: &str, features: ShaderDefs) -> String {
-    let lookup = |name: &str| match name {
-        "tiled.inc.wgsl" => Some(TILED_INC),
-        "tile_cull.wgsl" => Some(TILE_CULL),
-        "receives.inc.wgsl" => Some(crate::render::deferred::volumes::RECEIVES_INC),
-        _ => crate::render::forward::include(name),
-    };
-    preprocess::preprocess(source, features, &lookup)
-        .unwrap_or_else(|e| panic!("tiled shader preprocess: {e}"))
-}
+pub use crate::render::shaders::compose;
 
 /// Mirrors `TileParams` in tiled.inc.wgsl (176 bytes).
 #[repr(C)]
@@ -197,13 +184,13 @@ pub fn cull_features(base: ShaderDefs, samples: u32) -> ShaderDefs {
 pub fn compute_pipeline(
     device: &wgpu::Device,
     label: &str,
-    source: String,
+    source: ShaderSpec,
     entry: &str,
     layouts: &[Option<&wgpu::BindGroupLayout>],
 ) -> wgpu::ComputePipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source: source.wgpu_source(),
     });
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),

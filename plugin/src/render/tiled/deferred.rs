@@ -9,7 +9,7 @@ use crate::render::gpu_types::{GpuLight, GpuView};
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -78,17 +78,17 @@ pub struct TiledDeferredMode {
 
 /// The tiled G-buffer pass's WGSL (only the unlit kinds matter: ambient, environment,
 /// volumes; `SHADOWS`: group 3).
-pub fn gbuffer_source(key: ForwardKey, shadows: bool) -> String {
+pub fn gbuffer_source(key: ForwardKey, shadows: bool) -> ShaderSpec {
     cull::compose(GBUFFER, stages::with_shadows(key.features(), shadows))
 }
 
 /// The cull + shade compute pass's WGSL (`SHADOWS`: group 3).
-pub fn shade_source(kinds: LightKinds, shadows: bool) -> String {
+pub fn shade_source(kinds: LightKinds, shadows: bool) -> ShaderSpec {
     shade_source_with(kinds, shadows, false)
 }
 
 /// [`shade_source`], with `COUNT_EVALS` (the benchmark's light-evaluation counter).
-pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> String {
+pub fn shade_source_with(kinds: LightKinds, shadows: bool, count: bool) -> ShaderSpec {
     let f = stages::with_shadows(stages::light_features(shade_kinds(kinds)), shadows);
     cull::compose(TILED_DEFERRED, stages::with_counting(f, count))
 }
@@ -99,7 +99,7 @@ pub fn shade_pipeline_source(
     kinds: LightKinds,
     shadow: ShaderDefs,
     count: stages::Instrument,
-) -> String {
+) -> ShaderSpec {
     let f = stages::with_shadow_features(stages::light_features(shade_kinds(kinds)), shadow);
     cull::compose(TILED_DEFERRED, count.apply(f))
 }

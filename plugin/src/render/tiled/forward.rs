@@ -8,7 +8,7 @@ use crate::render::gpu_types::GpuLight;
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 
 use super::cull::{self, TILE_CULL, TILED_FORWARD, TileCuller, TileLists};
@@ -473,13 +473,13 @@ pub fn pipeline_source(
     shadow: ShaderDefs,
     count: stages::Instrument,
     early_depth_test: bool,
-) -> String {
+) -> ShaderSpec {
     let f = count.apply(stages::with_shadow_features(key.features(), shadow));
     cull::compose(TILED_FORWARD, stages::early_depth_for(f, early_depth_test))
 }
 
 /// The tiled forward pass's WGSL (`shadows`: the `SHADOWS` permutation, bind group 3).
-pub fn source(key: ForwardKey, shadows: bool) -> String {
+pub fn source(key: ForwardKey, shadows: bool) -> ShaderSpec {
     cull::compose(TILED_FORWARD, stages::with_shadows(key.features(), shadows))
 }
 
@@ -489,7 +489,7 @@ pub fn cull_base(transparent: bool) -> ShaderDefs {
 }
 
 /// The transparent pass's WGSL ([`source`] with `TRANSPARENT`).
-pub fn transparent_source(key: ForwardKey, shadows: bool) -> String {
+pub fn transparent_source(key: ForwardKey, shadows: bool) -> ShaderSpec {
     let mut f = stages::with_shadows(key.features(), shadows);
     f.insert(ShaderDefs::TRANSPARENT);
     cull::compose(TILED_FORWARD, f)

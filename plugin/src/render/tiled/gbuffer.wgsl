@@ -7,12 +7,13 @@
 // light kinds add nothing here), BASE_COLOR_TEXTURE, SHADOWS
 // (bind group 3: reads the draw's receives bit).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_loop.inc.wgsl"
-#include "tiled.inc.wgsl"
-#include "receives.inc.wgsl"
+#import antumbra::mesh::{VertexIn, VertexOut, exposed, mesh_vertex, surface_point}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_receives}
+#endif
+#import antumbra::light_loop::{unlit_radiance}
+#import antumbra::receives::{gbuffer_pack_receives}
+#import antumbra::tiled::{oct_encode}
 
 struct GBufferOut {
     @location(0) unlit: vec4<f32>,
@@ -26,7 +27,7 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     var out: GBufferOut;
     out.unlit = exposed(unlit_radiance(sp));
     out.base_metallic = vec4<f32>(sp.s.base_color, sp.s.metallic);
-#if SHADOWS
+#ifdef SHADOWS
     let receives = shadow_receives(in.draw);
 #else
     let receives = true;
@@ -34,4 +35,9 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     out.normal_roughness_reflectance = vec4<f32>(oct_encode(sp.n), sp.s.perceptual_roughness,
         gbuffer_pack_receives(sp.s.reflectance, receives));
     return out;
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
 }

@@ -7,16 +7,8 @@ use crate::render::forward::ForwardKey;
 use crate::render::shaders::ShaderDefs;
 use crate::render::stages;
 
-fn validate(label: &str, source: &str) -> naga::Module {
-    let module = naga::front::wgsl::parse_str(source)
-        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(source)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        crate::render::variants::lavapipe_capabilities(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{label}: validation error:\n{}", e.emit_to_string(source)));
-    module
+fn validate(label: &str, source: &crate::render::shaders::ShaderSpec) -> naga::Module {
+    crate::render::tests::validate(label, source)
 }
 
 #[test]
@@ -50,25 +42,25 @@ fn every_tiled_permutation_validates() {
         let mut f = stages::with_counting(key.features(), true);
         f.insert(ShaderDefs::FORCE_EARLY_DEPTH);
         let counting = cull::compose(cull::TILED_FORWARD, f);
-        assert!(counting.contains("@early_depth_test(force)"));
+        assert!(counting.module().entry_points.iter().any(|e| e.early_depth_test.is_some()));
         validate(
             &format!("tiled forward counting {}", key.label()),
             &counting,
         );
-        assert!(counting.contains("atomicAdd(&eval_count"));
+        assert!(counting.contains("atomicAdd((&eval_count"));
         assert!(!forward::source(key, false).contains("eval_count"));
     }
     for kinds in stages::all_light_kinds() {
         let counting = deferred::shade_source_with(kinds, false, true);
         validate(&format!("tiled deferred counting {kinds:?}"), &counting);
-        assert!(counting.contains("atomicAdd(&eval_count"));
+        assert!(counting.contains("atomicAdd((&eval_count"));
     }
     let transparent = cull::compose(
         cull::TILE_CULL,
         ShaderDefs::TILE_LISTS | ShaderDefs::TRANSPARENT_BOUNDS,
     );
     validate("tile cull (transparent bounds)", &transparent);
-    assert!(transparent.contains("tile_frustum(lo, hi, 1.0"));
+    assert!(transparent.contains("tile_frustum(lo, hi, 1f"));
     for base in [
         ShaderDefs::TILE_LISTS,
         ShaderDefs::TILE_LISTS | ShaderDefs::TRANSPARENT_BOUNDS,
@@ -94,7 +86,7 @@ fn tile_params_match_the_wgsl_layout() {
     let (handle, ty) = module
         .types
         .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("TileParams"))
+        .find(|(_, t)| t.name.as_deref().map(crate::render::shaders::compose::undecorate).as_deref() == Some("TileParams"))
         .expect("TileParams");
     let naga::TypeInner::Struct { members, span } = &ty.inner else {
         panic!("not a struct")
@@ -136,7 +128,7 @@ fn light_lists_fit_one_storage_binding_at_any_target_size() {
 
 #[test]
 fn wgsl_constants_match_rust() {
-    let inc = cull::TILED_INC;
+    let inc = crate::render::shaders::compose::module_source("tiled").unwrap();
     assert!(inc.contains(&format!("const TILE_SIZE: u32 = {}u;", cull::TILE_SIZE)));
     assert!(inc.contains(&format!(
         "const LIST_TILE_SIZE: u32 = {}u;",

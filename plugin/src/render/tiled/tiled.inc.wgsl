@@ -1,3 +1,5 @@
+#define_import_path antumbra::tiled
+
 // Types and helpers shared by the tiled modes (no bindings: safe to include anywhere).
 // Must match plugin/src/render/tiled/cull.rs (TILE_SIZE, TILE_CAPACITY, GpuTileParams).
 

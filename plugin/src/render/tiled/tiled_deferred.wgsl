@@ -8,20 +8,24 @@
 // group 3 = shadows (SHADOWS only: each light times its visibility where the G-buffer's
 // receives bit is set).
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
-#include "light_loop.inc.wgsl"
-#include "tile_cull.wgsl"
-#include "receives.inc.wgsl"
-#include "heat.inc.wgsl"
+#import antumbra::frame::{view}
+#import antumbra::brdf::{SurfaceParams, clamp_hdr}
+#import antumbra::mesh::{SurfacePoint}
+#ifdef SHADOWS
+#import antumbra::shadow::{shadow_at_pixel}
+#endif
+#import antumbra::light_loop::{shade_light_index}
+#import antumbra::heat::{heat}
+#import antumbra::receives::{gbuffer_receives, gbuffer_unpack}
+#import antumbra::tiled::{TILE_CAPACITY, TILE_SIZE, oct_decode}
+#import antumbra::tile_cull::{cull_tile, sub_light_count, sub_of, tile_params, wg_count, wg_sub_list}
 
 @group(2) @binding(0) var gbuffer_base: texture_2d<f32>;
 @group(2) @binding(1) var gbuffer_normal: texture_2d<f32>;
 @group(2) @binding(2) var unlit_texture: texture_2d<f32>;
 @group(2) @binding(3) var lit_output: texture_storage_2d<rgba16float, write>;
 @group(2) @binding(4) var<storage, read_write> tile_overflow: atomic<u32>;
-#if COUNT_EVALS
+#ifdef COUNT_EVALS
 // Benchmarks: (pixel, punctual light) evaluations (stages::EvalCounter).
 @group(2) @binding(5) var<storage, read_write> eval_count: atomic<u32>;
 #endif
@@ -57,7 +61,7 @@ fn cs_shade(
     if any(pixel >= tile_params.size) {
         return;
     }
-#if DEBUG_HEATMAP
+#ifdef DEBUG_HEATMAP
     // DebugView::TileLightCount: the tile's list length instead of the shading.
     textureStore(lit_output, pixel, vec4<f32>(heat(n), 1.0));
     return;
@@ -65,12 +69,12 @@ fn cs_shade(
     var out = textureLoad(unlit_texture, pixel, 0);
     // List tiles no light reaches (uniform over 64 threads) skip the G-buffer reads.
     if depth > 0.0 && (n > 0u || tile_params.first_punctual > 0u) {
-#if COUNT_EVALS
+#ifdef COUNT_EVALS
         atomicAdd(&eval_count, n);
 #endif
         let sp = gbuffer_surface(pixel, depth);
         let receives = gbuffer_receives(textureLoad(gbuffer_normal, pixel, 0).w);
-#if SHADOWS
+#ifdef SHADOWS
         shadow_at_pixel(pixel);
 #endif
         var c = vec3<f32>(0.0);

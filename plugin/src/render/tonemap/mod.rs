@@ -10,7 +10,7 @@ use std::collections::HashMap;
 
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shaders;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 
 pub struct TonemapPass {
     layout: wgpu::BindGroupLayout,
@@ -18,7 +18,7 @@ pub struct TonemapPass {
 }
 
 /// The shader source for a target format.
-pub fn source(srgb_encode: bool) -> String {
+pub fn source(srgb_encode: bool) -> ShaderSpec {
     shaders::compose(
         shaders::TONEMAP,
         ShaderDefs::empty().with_if(ShaderDefs::SRGB_ENCODE, srgb_encode),
@@ -97,7 +97,7 @@ impl TonemapPass {
             let label = format!("tonemap[{format:?}]");
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
-                source: wgpu::ShaderSource::Wgsl(source(!format.is_srgb()).into()),
+                source: source(!format.is_srgb()).wgpu_source(),
             });
             let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(&label),

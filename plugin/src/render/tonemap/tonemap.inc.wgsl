@@ -1,3 +1,6 @@
+#define_import_path antumbra::tonemap
+#import antumbra::brdf::{clamp_hdr, is_nan_f32}
+
 // Mirrors tonemap_pbr_neutral and srgb_encode in plugin/src/shading/mod.rs.
 // Needs lighting.inc.wgsl (clamp_hdr, is_nan_f32) included first.
 

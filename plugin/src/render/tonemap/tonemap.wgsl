@@ -1,9 +1,7 @@
 // Full-screen pass: exposed HDR radiance → PBR Neutral → display target.
 // Permutation SRGB_ENCODE: the target is not an *Srgb format, so encode in the shader.
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "tonemap.inc.wgsl"
+#import antumbra::tonemap::{srgb_encode, tonemap_pbr_neutral}
 
 @group(0) @binding(0) var hdr: texture_2d<f32>;
 // xy: the viewport's top-left corner in the target (the HDR target is the viewport's size).
@@ -21,7 +19,7 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let texel = vec2<i32>(frag.xy) - vec2<i32>(viewport_origin.xy);
     let exposed = textureLoad(hdr, texel, 0).rgb;
     let mapped = tonemap_pbr_neutral(exposed);
-#if SRGB_ENCODE
+#ifdef SRGB_ENCODE
     return vec4<f32>(srgb_encode(mapped.r), srgb_encode(mapped.g), srgb_encode(mapped.b), 1.0);
 #else
     return vec4<f32>(mapped, 1.0);

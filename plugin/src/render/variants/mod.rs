@@ -12,6 +12,7 @@
 //! the fullest device the renderer asks for) and [`downlevel_capabilities`].
 
 use std::collections::HashSet;
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -19,20 +20,20 @@ use crate::light::{EnvironmentDiffuse, LightKinds};
 use crate::render::deferred::volumes::{LightVolumes, VolumeDraw};
 use crate::render::forward::ForwardKey;
 use crate::render::mode::DebugView;
-use crate::render::shaders::{self, ShaderDefs};
+use crate::render::shaders::{self, ShaderDefs, ShaderSpec};
 use crate::render::stages::Instrument;
 use crate::render::{
     clustered, deferred, deferred_lighting, forward, multipass, shadow, sky, tiled, tonemap,
 };
 
-/// One reachable variant: the pipeline kind that builds it and its WGSL.
+/// One reachable variant: the pipeline kind that builds it and its shader.
 #[derive(Clone, Debug)]
 pub struct Variant {
-    /// `mode/pass` (the first that reaches this source).
+    /// `mode/pass` (the first that reaches this shader).
     pub pipeline: &'static str,
     /// The key it was made from, for error messages.
     pub key: String,
-    pub source: String,
+    pub source: ShaderSpec,
     /// Needs `SHADER_EARLY_DEPTH_TEST` (only requested on a device with it).
     pub needs_early_depth: bool,
 }
@@ -113,25 +114,16 @@ fn forward_keys(kinds: &[LightKinds]) -> Vec<ForwardKey> {
         .collect()
 }
 
-/// Collects variants, dropping a source already seen (by a 128-bit hash of it: two sources
-/// colliding is out of reach at this count).
+/// Collects variants, dropping a shader already seen: the same top-level source with the same
+/// defs it tests ([`ShaderSpec`] equality), i.e. the same composed module.
 struct Set {
-    seen: HashSet<u128>,
+    seen: HashSet<ShaderSpec>,
     out: Vec<Variant>,
 }
 
-fn source_hash(source: &str) -> u128 {
-    use std::hash::{Hash, Hasher};
-    let mut a = std::collections::hash_map::DefaultHasher::new();
-    let mut b = std::collections::hash_map::DefaultHasher::new();
-    source.hash(&mut a);
-    (source.len(), source).hash(&mut b);
-    ((a.finish() as u128) << 64) | b.finish() as u128
-}
-
 impl Set {
-    fn add(&mut self, pipeline: &'static str, key: impl FnOnce() -> String, source: String) {
-        if self.seen.insert(source_hash(&source)) {
+    fn add(&mut self, pipeline: &'static str, key: impl FnOnce() -> String, source: ShaderSpec) {
+        if self.seen.insert(source) {
             self.out.push(Variant {
                 pipeline,
                 key: key(),
@@ -142,7 +134,7 @@ impl Set {
     }
 
     /// Like [`Set::add`], for a source composed with `defs` (marks `FORCE_EARLY_DEPTH`).
-    fn add_defs(&mut self, pipeline: &'static str, defs: ShaderDefs, source: String) {
+    fn add_defs(&mut self, pipeline: &'static str, defs: ShaderDefs, source: ShaderSpec) {
         let before = self.out.len();
         self.add(pipeline, || defs.label(), source);
         if self.out.len() > before {
@@ -361,7 +353,7 @@ pub fn reachable_with(kinds: &[LightKinds]) -> Vec<Variant> {
         };
         set.add_defs("deferred-lighting/material", m.features(), m.source());
     }
-    let light_passes: [(&'static str, fn(ShaderDefs) -> String); 3] = [
+    let light_passes: [(&'static str, fn(ShaderDefs) -> ShaderSpec); 3] = [
         ("deferred/light", deferred::light_source),
         ("deferred/light", deferred::light_source_no_remainder),
         (
@@ -385,7 +377,7 @@ pub fn reachable_with(kinds: &[LightKinds]) -> Vec<Variant> {
     set.add_defs(
         "deferred/resolve",
         none,
-        deferred::RESOLVE_SOURCE.to_string(),
+        shaders::compose(deferred::RESOLVE_SOURCE, none),
     );
     for view in DebugView::ALL {
         for thin in [false, true] {
@@ -416,30 +408,39 @@ pub fn downlevel_capabilities() -> naga::valid::Capabilities {
     )
 }
 
-/// Parses `v` and validates it with each capability set it can meet at run time (variants
+/// Composes `v` and validates it with each capability set it can meet at run time (variants
 /// that need the early depth test only with [`lavapipe_capabilities`]). Err: the first failure.
 pub fn validate(v: &Variant) -> Result<(), String> {
-    let module = naga::front::wgsl::parse_str(&v.source).map_err(|e| {
-        format!(
-            "{} [{}]: WGSL parse error:\n{}",
-            v.pipeline,
-            v.key,
-            e.emit_to_string(&v.source)
-        )
-    })?;
+    validate_timed(v).0
+}
+
+/// [`validate`], with the time composing took and the time validating took.
+fn validate_timed(v: &Variant) -> (Result<(), String>, Duration, Duration) {
+    let t = Instant::now();
+    let r = v.source.try_module();
+    let composed = t.elapsed();
+    let module = match r {
+        Ok(m) => m,
+        Err(e) => return (Err(format!("{} [{}]: compose error:\n{e}", v.pipeline, v.key)), composed, Duration::ZERO),
+    };
+    let r = check(v, &module);
+    (r, composed, t.elapsed() - composed)
+}
+
+fn check(v: &Variant, module: &naga::Module) -> Result<(), String> {
+    let _ = v
+        .pipeline;
     let mut sets = vec![("lavapipe", lavapipe_capabilities())];
     if !v.needs_early_depth {
         sets.push(("downlevel", downlevel_capabilities()));
     }
     for (name, caps) in sets {
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
-            .validate(&module)
+            .validate(module)
             .map_err(|e| {
                 format!(
-                    "{} [{}] with the {name} capabilities:\n{}",
-                    v.pipeline,
-                    v.key,
-                    e.emit_to_string(&v.source)
+                    "{} [{}] with the {name} capabilities:\n{e:?}",
+                    v.pipeline, v.key,
                 )
             })?;
     }
@@ -453,6 +454,10 @@ pub struct Report {
     pub validated: usize,
     /// The failures' messages (at most the first few).
     pub errors: Vec<String>,
+    /// Time spent composing (naga_oil) and validating (naga, both capability sets), summed
+    /// over the threads.
+    pub compose_time: Duration,
+    pub validate_time: Duration,
 }
 
 impl Report {
@@ -472,15 +477,17 @@ pub fn validate_reachable() -> Report {
 
 /// Validates `variants` on rayon's pool.
 pub fn validate_all(variants: &[Variant]) -> Report {
-    let results: Vec<Result<(), String>> = variants.par_iter().map(validate).collect();
+    let results: Vec<_> = variants.par_iter().map(validate_timed).collect();
     let errors: Vec<String> = results
         .iter()
-        .filter_map(|r| r.as_ref().err().cloned())
+        .filter_map(|(r, _, _)| r.as_ref().err().cloned())
         .collect();
     Report {
         reachable: variants.len(),
         validated: variants.len() - errors.len(),
         errors: errors.into_iter().take(5).collect(),
+        compose_time: results.iter().map(|r| r.1).sum(),
+        validate_time: results.iter().map(|r| r.2).sum(),
     }
 }
 

@@ -3,7 +3,7 @@
 use super::*;
 
 /// The reachable variants of the covering light kinds (every other key dimension complete)
-/// parse and validate with both capability sets; `example_game variants` validates the whole
+/// compose and validate with both capability sets; `example_game variants` validates the whole
 /// reachable set (too large for the suite: counts and times in docs/shader-variants.md).
 #[test]
 fn every_covering_variant_validates_with_lavapipe_and_downlevel_capabilities() {
@@ -11,10 +11,14 @@ fn every_covering_variant_validates_with_lavapipe_and_downlevel_capabilities() {
     let variants = reachable_with(&covering_light_kinds());
     let composed = t.elapsed();
     let report = validate_all(&variants);
+    let n = report.reachable.max(1) as f64;
     eprintln!(
-        "covering variants: {} composed in {composed:?}, validated in {:?}",
+        "covering variants: {} enumerated in {composed:?}, composed + validated in {:?} \
+         (per variant, summed over threads: compose {:.3} ms, validate x2 {:.3} ms)",
         report.reachable,
-        t.elapsed() - composed
+        t.elapsed() - composed,
+        report.compose_time.as_secs_f64() * 1e3 / n,
+        report.validate_time.as_secs_f64() * 1e3 / n,
     );
     assert!(report.errors.is_empty(), "{:#?}", report.errors);
     assert_eq!(report.validated, report.reachable);
@@ -60,7 +64,7 @@ fn reachable_light_kinds_respect_what_a_frame_can_have() {
 #[test]
 fn reachable_set_has_every_pipeline_kind_and_no_duplicate_source() {
     let variants = reachable_with(&covering_light_kinds());
-    let sources: HashSet<&str> = variants.iter().map(|v| v.source.as_str()).collect();
+    let sources: HashSet<ShaderSpec> = variants.iter().map(|v| v.source).collect();
     assert_eq!(sources.len(), variants.len());
     let kinds: HashSet<&str> = variants.iter().map(|v| v.pipeline).collect();
     for kind in [

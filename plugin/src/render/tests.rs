@@ -27,10 +27,13 @@ fn every_forward_permutation_validates() {
 
 #[test]
 fn depth_prepass_validates() {
-    validate(
+    let module = validate(
         "depth pre-pass",
         &shaders::compose(shaders::DEPTH_PREPASS, ShaderDefs::empty()),
     );
+    // naga_oil makes an imported module's entry points plain functions: the top file must
+    // declare the one `stages::mesh_pipeline` asks for.
+    assert!(module.entry_points.iter().any(|e| e.name == "vs_main"));
 }
 
 #[test]

@@ -183,7 +183,14 @@ pub fn fullscreen_pipeline_samples(
     targets: &[Option<wgpu::ColorTargetState>],
     samples: u32,
 ) -> wgpu::RenderPipeline {
-    fullscreen_pipeline_from(device, label, source.wgpu_source(), layouts, targets, samples)
+    fullscreen_pipeline_from(
+        device,
+        label,
+        source.wgpu_source(),
+        layouts,
+        targets,
+        samples,
+    )
 }
 
 /// [`fullscreen_pipeline_samples`] from a ready wgpu shader source (the adapter probe's

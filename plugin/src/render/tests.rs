@@ -91,7 +91,10 @@ macro_rules! check_layout {
 
 #[test]
 fn gpu_structs_match_wgsl_layout() {
-    let src = shaders::compose(shaders::compose::module_source("types").unwrap(), ShaderDefs::empty());
+    let src = shaders::compose(
+        shaders::compose::module_source("types").unwrap(),
+        ShaderDefs::empty(),
+    );
     let module = validate("types", &src);
     check_layout!(
         module,

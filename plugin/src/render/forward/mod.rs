@@ -18,9 +18,9 @@ use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{self, ShaderSpec, compose};
 use crate::render::shadow;
 use crate::render::stages;
-use crate::render::shaders::{self, ShaderSpec, compose};
 
 /// Which permutation of `forward.wgsl` to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]

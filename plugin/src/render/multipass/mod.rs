@@ -52,8 +52,8 @@ use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::{self, ShaderDefs, ShaderSpec};
-use crate::render::targets::HDR_FORMAT;
 use crate::render::stages;
+use crate::render::targets::HDR_FORMAT;
 use pairs_gpu::pairs_buffer;
 
 pub const MULTIPASS_WGSL: &str = include_str!("multipass.wgsl");

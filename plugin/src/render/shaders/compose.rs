@@ -38,10 +38,19 @@ pub const MODULES: [(&str, &str); 20] = [
     ("heat", include_str!("../forward/heat.inc.wgsl")),
     ("tonemap", include_str!("../tonemap/tonemap.inc.wgsl")),
     ("receives", include_str!("../deferred/receives.inc.wgsl")),
-    ("octahedral", include_str!("../deferred/octahedral.inc.wgsl")),
+    (
+        "octahedral",
+        include_str!("../deferred/octahedral.inc.wgsl"),
+    ),
     ("split_sum", include_str!("../deferred/split_sum.inc.wgsl")),
-    ("light_volume", include_str!("../deferred/light_volume.inc.wgsl")),
-    ("dl_common", include_str!("../deferred_lighting/dl_common.inc.wgsl")),
+    (
+        "light_volume",
+        include_str!("../deferred/light_volume.inc.wgsl"),
+    ),
+    (
+        "dl_common",
+        include_str!("../deferred_lighting/dl_common.inc.wgsl"),
+    ),
     ("tiled", include_str!("../tiled/tiled.inc.wgsl")),
     ("tile_cull", include_str!("../tiled/tile_cull.inc.wgsl")),
 ];

@@ -33,7 +33,13 @@ fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     let (handle, ty) = module
         .types
         .iter()
-        .find(|(_, t)| t.name.as_deref().map(shaders::compose::undecorate).as_deref() == Some(name))
+        .find(|(_, t)| {
+            t.name
+                .as_deref()
+                .map(shaders::compose::undecorate)
+                .as_deref()
+                == Some(name)
+        })
         .unwrap_or_else(|| panic!("{name} not in module"));
     let naga::TypeInner::Struct { members, .. } = &ty.inner else {
         panic!("not a struct")
@@ -42,7 +48,13 @@ fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
         layouter[handle].size,
         members
             .iter()
-            .map(|m| (crate::render::tests::wgsl_member(m.name.as_deref().unwrap_or_default()).to_string(), m.offset))
+            .map(|m| {
+                (
+                    crate::render::tests::wgsl_member(m.name.as_deref().unwrap_or_default())
+                        .to_string(),
+                    m.offset,
+                )
+            })
             .collect(),
     )
 }
@@ -146,10 +158,7 @@ fn shaping_features_leave_no_trace_when_absent() {
             base_color_texture: false,
         }
         .source();
-        assert_eq!(
-            src.contains("= light_shaping_factor("),
-            kinds.shaped()
-        );
+        assert_eq!(src.contains("= light_shaping_factor("), kinds.shaped());
         assert_eq!(
             src.contains("diffuse_irradiance(sp.p, sp.n)"),
             kinds.environment.is_some() || kinds.irradiance_volume

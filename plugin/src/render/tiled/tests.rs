@@ -42,7 +42,13 @@ fn every_tiled_permutation_validates() {
         let mut f = stages::with_counting(key.features(), true);
         f.insert(ShaderDefs::FORCE_EARLY_DEPTH);
         let counting = cull::compose(cull::TILED_FORWARD, f);
-        assert!(counting.module().entry_points.iter().any(|e| e.early_depth_test.is_some()));
+        assert!(
+            counting
+                .module()
+                .entry_points
+                .iter()
+                .any(|e| e.early_depth_test.is_some())
+        );
         validate(
             &format!("tiled forward counting {}", key.label()),
             &counting,
@@ -86,7 +92,13 @@ fn tile_params_match_the_wgsl_layout() {
     let (handle, ty) = module
         .types
         .iter()
-        .find(|(_, t)| t.name.as_deref().map(crate::render::shaders::compose::undecorate).as_deref() == Some("TileParams"))
+        .find(|(_, t)| {
+            t.name
+                .as_deref()
+                .map(crate::render::shaders::compose::undecorate)
+                .as_deref()
+                == Some("TileParams")
+        })
         .expect("TileParams");
     let naga::TypeInner::Struct { members, span } = &ty.inner else {
         panic!("not a struct")

@@ -421,15 +421,20 @@ fn validate_timed(v: &Variant) -> (Result<(), String>, Duration, Duration) {
     let composed = t.elapsed();
     let module = match r {
         Ok(m) => m,
-        Err(e) => return (Err(format!("{} [{}]: compose error:\n{e}", v.pipeline, v.key)), composed, Duration::ZERO),
+        Err(e) => {
+            return (
+                Err(format!("{} [{}]: compose error:\n{e}", v.pipeline, v.key)),
+                composed,
+                Duration::ZERO,
+            );
+        }
     };
     let r = check(v, &module);
     (r, composed, t.elapsed() - composed)
 }
 
 fn check(v: &Variant, module: &naga::Module) -> Result<(), String> {
-    let _ = v
-        .pipeline;
+    let _ = v.pipeline;
     let mut sets = vec![("lavapipe", lavapipe_capabilities())];
     if !v.needs_early_depth {
         sets.push(("downlevel", downlevel_capabilities()));

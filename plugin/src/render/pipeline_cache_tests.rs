@@ -115,13 +115,13 @@ fn a_compile_error_is_reported_not_a_panic_in_both_compilations() {
             &compiler,
             device,
             2,
-            || -> wgpu::ComputePipeline { panic!("shader preprocess: line 1") },
+            || -> wgpu::ComputePipeline { panic!("shader compose: line 1") },
             |_| None,
         );
         assert!(matches!(found, Lookup::Missing));
         let errors = errors.lock().unwrap();
         assert_eq!(errors.len(), 2, "{compilation:?}: {errors:?}");
-        assert!(errors[1].contains("shader preprocess"), "{errors:?}");
+        assert!(errors[1].contains("shader compose"), "{errors:?}");
         assert!(
             gpu.errors.lock().unwrap().is_empty(),
             "the scope caught the validation error: {:?}",

@@ -1,11 +1,12 @@
-//! Typed shader definitions: the one table of the names that `#if NAME` / `#if !NAME` lines of
-//! the embedded WGSL test (see [`super::super::preprocess`]).
+//! Typed shader definitions: the one table of the names that `#ifdef NAME` / `#ifndef NAME`
+//! lines of the embedded WGSL test (composed by naga_oil, see [`super::compose`]).
 //!
 //! Consumes nothing; produces [`ShaderDefs`], a bit set with one flag per definition whose
 //! Rust name *is* its WGSL name (bitflags' name table: [`ShaderDefs::from_name`],
-//! [`ShaderDefs::names`]). Invariants: the preprocessor rejects a name that is not here (a typo
-//! fails to compose instead of silently compiling code out), and the `every_def_is_used…` test
-//! scans every embedded source so a def no shader tests fails `cargo test`. Permutation keys
+//! [`ShaderDefs::names`]). Invariants: the def map naga_oil composes with is built only from
+//! these flags (`ShaderSpec::def_map`); naga_oil takes an unknown `#ifdef` name as absent, so
+//! the `every_shader_def_name_is_known_and_every_def_is_used` test scans every embedded source
+//! and fails on a name that is not here (a typo) and on a def no shader tests. Permutation keys
 //! are `ShaderDefs` values, so two equal sets are one pipeline.
 
 bitflags::bitflags! {

@@ -77,3 +77,30 @@ fn every_shader_def_name_is_known_and_every_def_is_used() {
     let dead = ShaderDefs::all() - used;
     assert!(dead.is_empty(), "defs no shader tests: {}", dead.label());
 }
+
+#[test]
+fn the_scan_reads_ifdef_and_ifndef_and_an_unknown_name_is_not_a_def() {
+    let src = "a\n#ifdef SHADOW\nb\n#else\nc\n#endif\n  #ifndef THIN\nd\n#endif\n";
+    assert_eq!(tested_names(src), [(2, "SHADOW"), (7, "THIN")]);
+    // A typo names no flag, so the scan above reports it (naga_oil alone would compile the
+    // block out silently).
+    assert!(ShaderDefs::from_name("SHADOW").is_none());
+    assert_eq!(ShaderDefs::from_name("THIN"), Some(ShaderDefs::THIN));
+}
+
+#[test]
+fn a_spec_keeps_only_the_defs_its_shader_and_imports_test() {
+    use super::compose::{tested_defs, undecorate};
+    // The tonemap shader tests SRGB_ENCODE and imports nothing that tests SHADOWS.
+    let spec = super::compose(
+        super::TONEMAP,
+        ShaderDefs::SRGB_ENCODE | ShaderDefs::SHADOWS,
+    );
+    assert_eq!(spec.defs, ShaderDefs::SRGB_ENCODE);
+    // Forward reaches the shadow module through its imports.
+    assert!(tested_defs(super::FORWARD).contains(ShaderDefs::SHADOWS | ShaderDefs::SHADOW_PCF3));
+    assert_eq!(
+        undecorate("let x = shadow_pcssX_naga_oil_mod_XMFXW4ZDPO5ZQX(a);"),
+        "let x = shadow_pcss(a);"
+    );
+}

@@ -12,7 +12,7 @@ use crate::render::frame::FrameCtx;
 use crate::render::mode::DebugView;
 use crate::render::pipeline_cache::Compilation;
 use crate::render::pipeline_variants::Variants;
-use crate::render::shaders::ShaderDefs;
+use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 
@@ -20,7 +20,7 @@ pub const SOURCE: &str = include_str!("gbuffer_debug.wgsl");
 
 /// The WGSL of `view` (`thin`: DeferredLighting's thin G-buffer); `None` for views without a
 /// G-buffer channel.
-pub fn source(view: DebugView, thin: bool) -> Option<String> {
+pub fn source(view: DebugView, thin: bool) -> Option<ShaderSpec> {
     let feature = feature(view, thin)?;
     Some(super::volumes::compose(
         SOURCE,

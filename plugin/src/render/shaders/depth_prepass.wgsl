@@ -1,5 +1,7 @@
 // Depth only: the mesh vertex stage, no fragment stage (tiled forward, clustered).
+#import antumbra::mesh::{VertexIn, VertexOut, mesh_vertex}
 
-#include "types.inc.wgsl"
-#include "lighting.inc.wgsl"
-#include "mesh.inc.wgsl"
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    return mesh_vertex(in);
+}

@@ -42,6 +42,11 @@ use crate::shadow::{PlanarMode, ShadowTechnique};
 /// The WGSL of the writer (self-contained).
 pub const SOURCE: &str = include_str!("planar.wgsl");
 
+/// The writer's shader (no defs: one variant), composed like every other.
+pub fn source() -> crate::render::shaders::ShaderSpec {
+    crate::render::shaders::compose(SOURCE, crate::render::shaders::ShaderDefs::empty())
+}
+
 /// The writer's depth-stencil format (core WebGPU, stencil 8 bits).
 pub const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 
@@ -124,7 +129,7 @@ impl Pipelines {
     fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("antumbra planar shadows"),
-            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
+            source: source().wgpu_source(),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("antumbra planar projection layout"),

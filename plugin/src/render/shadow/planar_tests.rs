@@ -35,7 +35,7 @@ macro_rules! offsets {
 
 #[test]
 fn planar_wgsl_validates_and_its_structs_match_rust() {
-    let module = crate::render::tests::validate("planar shadows", SOURCE);
+    let module = crate::render::tests::validate("planar shadows", &super::source());
     assert!(
         !SOURCE.contains("#include") && !SOURCE.contains("#if"),
         "self-contained"

@@ -19,7 +19,7 @@ use crate::shadow::{
 };
 
 /// Each technique with the parameters it starts with when picked in the panel.
-pub const TECHNIQUES: [ShadowTechnique; 8] = [
+pub const TECHNIQUES: [ShadowTechnique; 9] = [
     ShadowTechnique::Hard,
     ShadowTechnique::Pcf { kernel: 3 },
     ShadowTechnique::Vsm {
@@ -39,6 +39,7 @@ pub const TECHNIQUES: [ShadowTechnique; 8] = [
         max_penumbra_texels: 16,
     },
     ShadowTechnique::ScreenMask,
+    ShadowTechnique::Volume,
 ];
 
 /// Applies `edit` to a copy of `current` (the defaults when the light has none) and validates
@@ -175,7 +176,9 @@ pub(super) fn shadow_editor(
 fn technique_rows(ui: &mut Ui, t: ShadowTechnique) -> Option<ShadowTechnique> {
     let mut next = t;
     match &mut next {
-        ShadowTechnique::Hard | ShadowTechnique::ScreenMask => return None,
+        ShadowTechnique::Hard | ShadowTechnique::ScreenMask | ShadowTechnique::Volume => {
+            return None;
+        }
         ShadowTechnique::Pcf { kernel } => *kernel = drag_row(ui, "PCF kernel", *kernel, 0.05)?,
         ShadowTechnique::Vsm {
             blur_radius,

@@ -59,7 +59,9 @@ pub struct GpuContext {
 pub const WANTED_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
     .union(wgpu::Features::FLOAT32_FILTERABLE)
-    .union(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
+    .union(wgpu::Features::SHADER_EARLY_DEPTH_TEST)
+    // Shadow volumes' depth-stencil texture at the scene depth's precision (else D24S8).
+    .union(wgpu::Features::DEPTH32FLOAT_STENCIL8);
 
 impl GpuContext {
     /// Creates a headless context on the best available adapter (`WGPU_BACKEND` and

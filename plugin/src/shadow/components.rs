@@ -82,6 +82,11 @@ pub enum ShadowTechnique {
     /// pixel. No shadow-map tiles. A layer no writer touches reads 1 (lit). Transparent
     /// surfaces read 1 too (the mask describes the opaque surface behind them).
     ScreenMask,
+    /// Stencil shadow volumes (Crow 1977; z-fail: Everitt & Kilgard 2002): exact hard
+    /// shadows from the casters' silhouettes, extruded on the GPU each frame and counted in
+    /// the stencil, written into the light's screen-space mask layer
+    /// (`render::shadow::volume`, docs/shadow-volumes.md). No shadow-map tiles.
+    Volume,
 }
 
 impl Default for ShadowTechnique {
@@ -102,13 +107,14 @@ impl ShadowTechnique {
             ShadowTechnique::Msm { .. } => "msm",
             ShadowTechnique::Pcss { .. } => "pcss",
             ShadowTechnique::ScreenMask => "mask",
+            ShadowTechnique::Volume => "volume",
         }
     }
 
     /// Does this light take its visibility from a screen-space mask instead of shadow maps
     /// (no atlas tiles; a mask layer instead)?
     pub fn uses_screen_mask(&self) -> bool {
-        matches!(self, ShadowTechnique::ScreenMask)
+        matches!(self, ShadowTechnique::ScreenMask | ShadowTechnique::Volume)
     }
 
     /// Does this technique render into the moment atlas (and so need a blur/resolve pass)?
@@ -136,7 +142,7 @@ impl ShadowTechnique {
                 max_penumbra_texels,
                 ..
             } => max_penumbra_texels + 1,
-            ShadowTechnique::ScreenMask => 0,
+            ShadowTechnique::ScreenMask | ShadowTechnique::Volume => 0,
         }
     }
 
@@ -212,7 +218,7 @@ impl ShadowTechnique {
                 }
                 Ok(())
             }
-            ShadowTechnique::ScreenMask => Ok(()),
+            ShadowTechnique::ScreenMask | ShadowTechnique::Volume => Ok(()),
         }
     }
 }
@@ -447,6 +453,7 @@ mod tests {
                 max_penumbra_texels: 8,
             },
             ShadowTechnique::ScreenMask,
+            ShadowTechnique::Volume,
         ] {
             t.validate().unwrap();
         }

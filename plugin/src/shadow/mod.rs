@@ -196,6 +196,9 @@ pub struct FrameShadows {
     pub light_shadow: Vec<Option<u32>>,
     /// For each `FrameDraws::items` entry: does it receive shadows?
     pub receives_shadow: Vec<bool>,
+    /// For each `FrameDraws::items` entry: does it cast shadows (no `NotShadowCaster`, finite
+    /// bounds)? Read by the passes that find casters themselves (shadow volumes).
+    pub casts_shadow: Vec<bool>,
     pub lowered: Vec<Lowered>,
     pub dropped: Vec<TileKey>,
     pub counts: ShadowCounts,

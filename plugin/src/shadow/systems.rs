@@ -292,6 +292,7 @@ pub fn prepare_shadow_views(
         lights: lights_out,
         light_shadow,
         receives_shadow,
+        casts_shadow: is_caster,
         lowered: alloc.lowered,
         dropped: alloc.dropped,
         counts,

@@ -87,6 +87,11 @@ impl super::ShadowStage {
         self.masks.writers.clear();
     }
 
+    /// What the shadow volumes did in the last frame with masked lights.
+    pub fn volume_counts(&self) -> super::volume::VolumeCounts {
+        self.masks.volumes.counts
+    }
+
     /// The screen-space mask texture while the frame has masked lights (tests, debug views).
     pub fn mask(&self) -> Option<&wgpu::Texture> {
         self.masks.size.map(|_| &self.masks.texture)
@@ -102,6 +107,8 @@ pub(super) struct MaskStage {
     /// (width, height, layers); `None` for the placeholder.
     size: Option<[u32; 3]>,
     writers: Vec<Box<dyn ShadowMaskWriter>>,
+    /// The built-in writer of `ShadowTechnique::Volume` lights (runs before `writers`).
+    volumes: super::volume::VolumeStage,
 }
 
 fn texture(device: &wgpu::Device, size: [u32; 3], label: &str) -> wgpu::Texture {
@@ -141,6 +148,7 @@ impl MaskStage {
             layers: Vec::new(),
             size: None,
             writers: Vec::new(),
+            volumes: Default::default(),
         }
     }
 
@@ -193,7 +201,7 @@ impl MaskStage {
         if self.layers.is_empty() {
             return;
         }
-        let writers = &mut self.writers;
+        let (writers, volumes) = (&mut self.writers, &mut self.volumes);
         let (views, texture) = (&self.layers, &self.texture);
         pass::group(ctx, encoder, "shadow masks", |ctx, encoder| {
             for view in views {
@@ -216,6 +224,7 @@ impl MaskStage {
                     })
                 })
                 .collect();
+            volumes.write(ctx, encoder, &layers);
             for writer in writers.iter_mut() {
                 writer.write(ctx, encoder, &layers);
             }

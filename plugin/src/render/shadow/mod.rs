@@ -126,6 +126,7 @@ pub(crate) mod schedule;
 pub mod table;
 #[cfg(test)]
 mod tests;
+pub mod volume;
 
 use std::collections::{HashMap, HashSet};
 

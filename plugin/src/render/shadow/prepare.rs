@@ -85,6 +85,7 @@ impl ShadowStage {
                     crate::shadow::ShadowTechnique::Hard
                         | crate::shadow::ShadowTechnique::Pcf { .. }
                         | crate::shadow::ShadowTechnique::ScreenMask
+                        | crate::shadow::ShadowTechnique::Volume
                 )
             });
         self.pcf3 = shadows.lights.iter().all(|l| match l.technique {

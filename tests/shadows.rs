@@ -24,6 +24,8 @@ mod mask;
 mod range;
 #[path = "shadows/techniques.rs"]
 mod techniques;
+#[path = "shadows/volumes.rs"]
+mod volumes;
 
 const SIZE: UVec2 = UVec2::new(128, 128);
 

@@ -143,6 +143,15 @@ pub fn describe(path: &Path) -> Result<Vec<String>, String> {
             num(a.intensity_nits)
         ));
     }
+    // Shadowed lights say how: ` shadow=NAME` (`ShadowTechnique::name`: pcf, volume, ...).
+    for (e, line) in &mut lines {
+        if let Some(s) = world
+            .get::<antumbra::shadow::ShadowSettings>(*e)
+            .filter(|s| s.enabled)
+        {
+            line.push_str(&format!(" shadow={}", s.technique.name()));
+        }
+    }
     lines.sort_by_key(|(e, _)| (order.iter().position(|o| o == e).unwrap_or(usize::MAX), *e));
     let n = lines.len();
     out.extend(lines.into_iter().map(|(_, l)| l));
@@ -195,6 +204,28 @@ mod tests {
             "{lines:#?}"
         );
         assert_eq!(lines.len(), 1 + 4 + 1, "{lines:#?}");
+    }
+
+    /// A shadowed light's line ends with its technique's name: `shadow=volume` for stencil
+    /// shadow volumes, nothing for an unshadowed light.
+    #[test]
+    fn shadowed_lights_print_their_technique() {
+        let text = "(camera: (position: (0, 2, 6), look_at: (0, 0, 0)), lights: [\
+             Point(name: \"p\", position: (0, 2, 0), intensity: Candela(40), range_m: 5,\
+             shadows: (technique: Volume)),\
+             Spot(name: \"s\", position: (0, 3, 0), orientation: LookAt(0, 0, 0), \
+             intensity: Candela(90), range_m: 5, inner_angle_deg: 10, outer_angle_deg: 20)],\
+             objects: [(name: \"floor\", mesh: Plane(4, 4))])";
+        let path = std::env::temp_dir().join(format!("antumbra-vol-{}.ron", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let lines = describe(&path);
+        let _ = std::fs::remove_file(&path);
+        let lines = lines.unwrap();
+        assert!(
+            lines[0].ends_with(" range_m=5.0000 shadow=volume"),
+            "{lines:#?}"
+        );
+        assert!(!lines[1].contains("shadow="), "{lines:#?}");
     }
 
     /// RON's `inf` literal is an unbounded light, the same as a glTF light without `range`;

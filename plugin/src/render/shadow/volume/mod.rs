@@ -18,9 +18,11 @@
 //!    writing 0 where the stencil is not 0.
 //!
 //! Invariants: a mesh's edge list is built once, at its first use (`edges::VolumeMesh`);
-//! open meshes are shadowed correctly by per-triangle volumes, with a warning naming them;
-//! per caster and light `choice::choose_method` picks z-pass only where it is provably
-//! exact. The 8-bit stencil counts modulo 256 (wrap ops): a pixel inside a multiple of 256
+//! open meshes are shadowed correctly by per-triangle volumes, with a warning naming them,
+//! always counted z-fail (the eye can see through their culled back side, which z-pass
+//! would miscount; blended casters likewise: they are not in the depth); for closed opaque
+//! casters, per caster and light, `choice::choose_method` picks z-pass only where it is
+//! provably exact. The 8-bit stencil counts modulo 256 (wrap ops): a pixel inside a multiple of 256
 //! volumes reads lit. Why in the mask: every mode reads the mask the same way, so one writer
 //! serves all seven.
 
@@ -208,7 +210,14 @@ impl VolumeStage {
                 if sphere.is_some_and(|(c, r)| !sphere_meets_box(c, r, aabb)) {
                     continue;
                 }
-                let method = choose_method(aabb, geometry, eye, near);
+                // z-pass assumes the eye ray never crosses the caster before the visible
+                // surface. An open mesh's culled back side and a blended caster (not in the
+                // depth) can be crossed unseen: z-fail, which counts only what lies behind.
+                let method = if mesh.data.closed && !item.blend {
+                    choose_method(aabb, geometry, eye, near)
+                } else {
+                    Method::ZFail
+                };
                 jobs.push(Job {
                     region: 2 * slot + u32::from(method == Method::ZFail),
                     draw: i,
@@ -452,6 +461,13 @@ impl VolumeStage {
     }
 }
 
+impl crate::render::Renderer {
+    /// What the shadow volumes did in the last frame (tests, benchmarks).
+    pub fn shadow_volume_counts(&self) -> VolumeCounts {
+        self.shadow.volume_counts()
+    }
+}
+
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
@@ -467,5 +483,33 @@ fn job_vertices(m: &VolumeMesh, method: Method) -> u64 {
         (true, Method::ZFail) => 6 * e + 6 * t,
         (false, Method::ZPass) => 18 * t,
         (false, Method::ZFail) => 24 * t,
+    }
+}
+
+#[cfg(all(test, feature = "scene"))]
+mod tests {
+    use super::*;
+
+    /// `technique: Volume` in a scene file spawns a light whose settings say `Volume`, and
+    /// the technique takes a mask layer and no atlas tiles.
+    #[test]
+    fn volume_technique_loads_from_ron_and_uses_the_mask() {
+        let text = r#"(
+            camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
+            lights: [Spot(name: "s", position: (0, 3, 0), orientation: LookAt(0, 0, 0),
+                          shadows: (technique: Volume))],
+        )"#;
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
+        let scene = crate::scene::load_scene_str(text, "test.ron", &root).unwrap();
+        let mut world = bevy_ecs::world::World::new();
+        let mut schedule = bevy_ecs::schedule::Schedule::default();
+        crate::add_plugin(&mut world, &mut schedule);
+        crate::scene::spawn_scene(&mut world, &scene, &root).unwrap();
+        let mut q = world.query::<&crate::shadow::ShadowSettings>();
+        let techniques: Vec<ShadowTechnique> = q.iter(&world).map(|s| s.technique).collect();
+        assert_eq!(techniques, vec![ShadowTechnique::Volume]);
+        assert!(ShadowTechnique::Volume.uses_screen_mask());
+        assert_eq!(ShadowTechnique::Volume.name(), "volume");
+        assert_eq!(ShadowTechnique::Volume.filter_radius_texels(), 0);
     }
 }

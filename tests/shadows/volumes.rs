@@ -1,0 +1,582 @@
+//! Stencil shadow volumes (`ShadowTechnique::Volume`, `render::shadow::volume`) against the
+//! reference's ray-traced hard shadows, through the screen-space mask every mode reads.
+//!
+//! GPU V of a light L per pixel = (S − A) / (U − A): S the frame with L's volumes, U with L
+//! unshadowed, A without L — so other lights, ambient and sky cancel and one scene can test
+//! each of its lights. Compared where L contributes (U − A above the dark threshold and the
+//! reference's unshadowed radiance lit), outside the reference's silhouette edges ±1 px
+//! (`metrics::edge_mask`). The issue's bound: |ΔV| > 0.5 on at most 0.2 % of those pixels.
+//! Every scene asserts it has shadow to get right and, where it matters, which counting
+//! method (z-pass / z-fail) the pass chose.
+
+use antumbra::render::RenderMode;
+
+use super::*;
+
+/// The issue's bound on the fraction of compared pixels with |ΔV| > 0.5.
+const MAX_FRAC_OVER_HALF: f32 = 0.002;
+
+fn volume() -> ShadowSettings {
+    ShadowSettings {
+        technique: ShadowTechnique::Volume,
+        ..Default::default()
+    }
+}
+
+/// Takes the light's component off (`on = false`) or puts it back.
+fn set_light_on(world: &mut World, light: Entity, saved: &mut Option<LightComponent>, on: bool) {
+    let mut e = world.entity_mut(light);
+    if on {
+        match saved.take() {
+            Some(LightComponent::Directional(l)) => e.insert(l),
+            Some(LightComponent::Point(l)) => e.insert(l),
+            Some(LightComponent::Spot(l)) => e.insert(l),
+            None => &mut e,
+        };
+    } else {
+        *saved = e
+            .take::<DirectionalLight>()
+            .map(LightComponent::Directional)
+            .or_else(|| e.take::<PointLight>().map(LightComponent::Point))
+            .or_else(|| e.take::<SpotLight>().map(LightComponent::Spot));
+    }
+}
+
+enum LightComponent {
+    Directional(DirectionalLight),
+    Point(PointLight),
+    Spot(SpotLight),
+}
+
+fn frame_in(
+    r: &mut Renderer,
+    mode: RenderMode,
+    world: &mut World,
+    schedule: &mut Schedule,
+) -> HdrImage {
+    schedule.run(world);
+    r.set_mode(mode);
+    let size = world.resource::<ViewportSize>().0;
+    r.render_world_to_image(world, size.x, size.y)
+        .expect("render");
+    r.read_hdr().expect("hdr readback")
+}
+
+/// One light in one mode against the reference.
+struct VolumeCheck {
+    mode: RenderMode,
+    vis: VisibilityReport,
+    /// Fraction of the compared pixels the reference has in shadow.
+    shadowed: f32,
+    counts: antumbra::render::shadow::volume::VolumeCounts,
+}
+
+/// Measures `light` (already `Volume`) in each of `modes` against the reference.
+fn check_light(
+    world: &mut World,
+    schedule: &mut Schedule,
+    light: Entity,
+    modes: &[RenderMode],
+) -> Vec<VolumeCheck> {
+    // Volumes cast the hard shadow of a point (or a direction): the reference's light gets
+    // no size, so its V is the hard shadow too.
+    if let Some(mut l) = world.get_mut::<DirectionalLight>(light) {
+        l.angular_diameter_rad = 0.0;
+    }
+    if let Some(mut l) = world.get_mut::<PointLight>(light) {
+        l.radius_m = 0.0;
+    }
+    if let Some(mut l) = world.get_mut::<SpotLight>(light) {
+        l.radius_m = 0.0;
+    }
+    schedule.run(world);
+    let size = world.resource::<ViewportSize>().0;
+    let reference = reference::render_world(
+        world,
+        &ReferenceOptions {
+            width: size.x,
+            height: size.y,
+            samples_per_light: 1,
+            shadows: true,
+        },
+    )
+    .expect("reference");
+    let li = reference
+        .light_entities
+        .iter()
+        .position(|e| *e == Some(light))
+        .expect("light traced");
+    let dark = 1e-3 / reference.exposure;
+    let mut r = renderer();
+    let mut out = Vec::new();
+    for &mode in modes {
+        let shadowed = frame_in(&mut r, mode, world, schedule);
+        let counts = r.shadow_volume_counts();
+        set_shadows(world, light, false);
+        let unshadowed = frame_in(&mut r, mode, world, schedule);
+        set_shadows(world, light, true);
+        let mut saved = None;
+        set_light_on(world, light, &mut saved, false);
+        let absent = frame_in(&mut r, mode, world, schedule);
+        set_light_on(world, light, &mut saved, true);
+        let mut mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
+        let gpu_v: Vec<f32> = (0..mask.len())
+            .map(|i| {
+                let a = metrics::luminance(absent.rgb[i]);
+                let (s, u) = (
+                    metrics::luminance(shadowed.rgb[i]) - a,
+                    metrics::luminance(unshadowed.rgb[i]) - a,
+                );
+                if metrics::luminance(reference.unshadowed[i]) < dark || u < dark {
+                    mask[i] = true;
+                }
+                if u > 0.0 {
+                    (s / u).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let vis = metrics::visibility_error(&reference.visibility[li], &gpu_v, Some(&mask));
+        dump(size, &reference.visibility[li], &gpu_v, &mask);
+        let in_shadow = (0..mask.len())
+            .filter(|&i| !mask[i] && reference.visibility[li][i] < 0.5)
+            .count();
+        out.push(VolumeCheck {
+            mode,
+            vis,
+            shadowed: in_shadow as f32 / vis.pixels.max(1) as f32,
+            counts,
+        });
+    }
+    r.set_mode(RenderMode::Forward);
+    out
+}
+
+/// With `ANTUMBRA_VOLUME_DUMP=DIR`: writes reference V | GPU V | mismatches (red: |ΔV| >
+/// 0.5, blue: excluded) as one PNG per call, for looking at a failure.
+fn dump(size: UVec2, reference: &[f32], gpu: &[f32], excluded: &[bool]) {
+    let Ok(dir) = std::env::var("ANTUMBRA_VOLUME_DUMP") else {
+        return;
+    };
+    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut img = image::RgbImage::new(size.x * 3, size.y);
+    for y in 0..size.y {
+        for x in 0..size.x {
+            let i = (y * size.x + x) as usize;
+            let g = |v: f32| image::Rgb([(v * 255.0) as u8; 3]);
+            img.put_pixel(x, y, g(reference[i]));
+            img.put_pixel(x + size.x, y, g(gpu[i]));
+            let d = if excluded[i] {
+                image::Rgb([0, 0, 90])
+            } else if (reference[i] - gpu[i]).abs() > 0.5 {
+                image::Rgb([255, 0, 0])
+            } else {
+                g(0.5 * gpu[i])
+            };
+            img.put_pixel(x + 2 * size.x, y, d);
+        }
+    }
+    img.save(format!("{dir}/volume-{n:02}.png")).expect("dump");
+}
+
+/// Asserts every check is within the bound, has `min_pixels` compared and a shadowed
+/// fraction in `shadowed`.
+fn assert_checks(name: &str, checks: &[VolumeCheck], min_pixels: usize, shadowed: (f32, f32)) {
+    let mut failures = Vec::new();
+    for c in checks {
+        println!(
+            "volume {name} {:?}: vis_frac_over_half {:.5} mean_abs {:.5} pixels {} in_shadow {:.3} zpass {} zfail {} open {}",
+            c.mode,
+            c.vis.frac_over_half,
+            c.vis.mean_abs,
+            c.vis.pixels,
+            c.shadowed,
+            c.counts.zpass,
+            c.counts.zfail,
+            c.counts.open
+        );
+        if c.vis.frac_over_half > MAX_FRAC_OVER_HALF
+            || c.vis.pixels < min_pixels
+            || !(shadowed.0..=shadowed.1).contains(&c.shadowed)
+        {
+            failures.push(format!(
+                "{:?}: frac {} pixels {} shadowed {}",
+                c.mode, c.vis.frac_over_half, c.vis.pixels, c.shadowed
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{name}: {failures:#?}");
+}
+
+/// The sphere-and-cube stage under each light kind (Forward), and the spot in all seven
+/// modes: every mode reads the mask the volumes wrote.
+#[test]
+fn volumes_match_the_reference_for_each_light_kind_and_mode() {
+    for kind in ["directional", "point", "spot"] {
+        let (mut world, mut schedule, light, _) = sphere_over_plane(kind, volume());
+        let modes: &[RenderMode] = if kind == "spot" {
+            &RenderMode::ALL
+        } else {
+            &[RenderMode::Forward]
+        };
+        let checks = check_light(&mut world, &mut schedule, light, modes);
+        assert_eq!(checks.len(), modes.len());
+        assert!(
+            checks
+                .iter()
+                .all(|c| c.counts.zpass == 2 && c.counts.zfail == 1),
+            "{kind}: the camera is outside every volume: z-pass for the sphere and cube, \
+             z-fail for the open floor"
+        );
+        assert_checks(kind, &checks, 4000, (0.02, 0.9));
+    }
+}
+
+/// A floor, a slab overhead and a sun straight down: the camera stands in the slab's shadow
+/// (inside its volume), or at its edge (the volume's side crosses the near plane). z-fail
+/// for the slab in both.
+#[test]
+fn camera_inside_a_volume_and_a_volume_across_the_near_plane() {
+    for (name, eye, at) in [
+        (
+            "camera-inside",
+            Vec3::new(0.0, 1.5, 2.0),
+            Vec3::new(0.0, 0.0, -8.0),
+        ),
+        (
+            "near-plane",
+            Vec3::new(3.0, 1.5, 2.0),
+            Vec3::new(3.0, 0.0, -8.0),
+        ),
+    ] {
+        let (mut world, mut schedule) = world(SIZE);
+        spawn_mesh(
+            &mut world,
+            primitives::plane(40.0, 40.0),
+            lambert(0.7),
+            Transform::default(),
+        );
+        spawn_mesh(
+            &mut world,
+            primitives::cuboid(Vec3::new(6.0, 0.2, 6.0)),
+            lambert(0.5),
+            Transform::from_translation(Vec3::new(0.0, 3.0, 0.0)),
+        );
+        spawn_mesh(
+            &mut world,
+            primitives::uv_sphere(0.6, 32, 16),
+            lambert(0.5),
+            Transform::from_translation(Vec3::new(1.5, 0.6, -6.0)),
+        );
+        world.spawn((
+            Camera {
+                exposure: Exposure::Ev100(6.0),
+                ..Default::default()
+            },
+            Transform::looking_at(eye, at, Vec3::Y),
+        ));
+        let light = world
+            .spawn((
+                DirectionalLight {
+                    illuminance_lux: 300.0,
+                    ..Default::default()
+                },
+                // Not exactly in the x = 0 plane: the reference's BVH misses shadow rays with a
+                // zero direction component (seen here: V = 1 under the slab).
+                Transform::looking_at(Vec3::new(0.02, 10.0, 0.3), Vec3::ZERO, Vec3::Y),
+                volume(),
+            ))
+            .id();
+        let checks = check_light(&mut world, &mut schedule, light, &[RenderMode::Forward]);
+        let c = checks[0].counts;
+        assert!(
+            (c.zpass, c.zfail) == (1, 2),
+            "{name}: the slab (and the open floor) z-fail, the sphere z-pass: {c:?}"
+        );
+        assert_checks(name, &checks, 4000, (0.1, 0.95));
+    }
+}
+
+/// A point light inside a closed cube: every face faces away from it, the volume is all
+/// outside the cube (the back-facing caps make it so), the floor around it is dark. A second,
+/// spot light outside lights the same floor with the cube's ordinary shadow.
+#[test]
+fn a_light_inside_a_closed_caster_shadows_everything_outside() {
+    let (mut world, mut schedule) = world(SIZE);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(20.0, 20.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    spawn_mesh(
+        &mut world,
+        primitives::cuboid(Vec3::new(1.0, 1.0, 1.0)),
+        lambert(0.5),
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let inside = world
+        .spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(12000.0),
+                range_m: 14.0,
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(0.1, 1.05, -0.1)),
+            volume(),
+        ))
+        .id();
+    let (spot, at) = stage_spot();
+    let outside = world.spawn((spot, at, volume())).id();
+    let checks = check_light(&mut world, &mut schedule, inside, &[RenderMode::Forward]);
+    let c = checks[0].counts;
+    assert!(
+        (c.zpass, c.zfail) == (1, 3),
+        "z-fail: the cube for the light inside it, the open floor for both; z-pass: the \
+         cube for the spot: {c:?}"
+    );
+    assert_checks("light-inside", &checks, 4000, (0.98, 1.0));
+    let checks = check_light(&mut world, &mut schedule, outside, &[RenderMode::Forward]);
+    assert_checks("light-inside-spot", &checks, 4000, (0.01, 0.5));
+}
+
+/// Overlapping casters: boxes that intersect each other and a row of spheres whose shadows
+/// overlap on the floor (stencil counts of 2 and more), under a point light.
+#[test]
+fn overlapping_casters_and_intersecting_volumes() {
+    let (mut world, mut schedule) = world(SIZE);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(20.0, 20.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    for (x, y, z) in [(-1.0, 1.2, 0.0), (-0.6, 1.5, 0.3), (-0.3, 1.1, -0.2)] {
+        spawn_mesh(
+            &mut world,
+            primitives::cuboid(Vec3::new(0.8, 0.4, 0.8)),
+            lambert(0.5),
+            Transform::from_translation(Vec3::new(x, y, z)),
+        );
+    }
+    for i in 0..3 {
+        spawn_mesh(
+            &mut world,
+            primitives::uv_sphere(0.35, 24, 12),
+            lambert(0.5),
+            Transform::from_translation(Vec3::new(1.0, 1.0 + 0.6 * i as f32, 0.2 * i as f32)),
+        );
+    }
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 6.0, 6.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let light = world
+        .spawn((
+            PointLight {
+                intensity: LuminousIntensity::Lumens(12000.0),
+                range_m: 14.0,
+                ..Default::default()
+            },
+            Transform::from_translation(Vec3::new(0.5, 4.5, 0.5)),
+            volume(),
+        ))
+        .id();
+    let checks = check_light(&mut world, &mut schedule, light, &[RenderMode::Forward]);
+    assert_eq!(
+        checks[0].counts.zpass + checks[0].counts.zfail,
+        7,
+        "floor, 3 boxes, 3 spheres"
+    );
+    assert_checks("overlapping", &checks, 4000, (0.03, 0.6));
+}
+
+/// The lower half of a UV sphere: a bowl, open at its rim.
+fn bowl() -> MeshData {
+    let mut m = primitives::uv_sphere(0.8, 32, 16);
+    let lower: Vec<u32> = m
+        .indices
+        .chunks_exact(3)
+        .filter(|t| {
+            t.iter()
+                .all(|&i| m.vertices[i as usize].position[1] <= 1e-4)
+        })
+        .flatten()
+        .copied()
+        .collect();
+    m.indices = lower;
+    m.name = "bowl".into();
+    m
+}
+
+/// Open meshes (a bowl, a tilted card, and the floor itself) get per-triangle volumes: the
+/// same shadows as the reference under a spot light and a sun.
+#[test]
+fn open_meshes_are_shadowed_correctly() {
+    for kind in ["spot", "directional"] {
+        let (mut world, mut schedule) = world(SIZE);
+        spawn_mesh(
+            &mut world,
+            primitives::plane(20.0, 20.0),
+            lambert(0.7),
+            Transform::default(),
+        );
+        spawn_mesh(
+            &mut world,
+            bowl(),
+            lambert(0.5),
+            Transform::from_translation(Vec3::new(-1.0, 1.6, 0.0)),
+        );
+        spawn_mesh(
+            &mut world,
+            primitives::plane(1.2, 0.8),
+            lambert(0.5),
+            Transform {
+                translation: Vec3::new(1.3, 1.2, 0.5),
+                rotation: glam::Quat::from_rotation_z(0.5) * glam::Quat::from_rotation_x(0.3),
+                ..Default::default()
+            },
+        );
+        world.spawn((
+            Camera {
+                exposure: Exposure::Ev100(6.0),
+                ..Default::default()
+            },
+            Transform::looking_at(Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO, Vec3::Y),
+        ));
+        let light = if kind == "spot" {
+            let (spot, at) = stage_spot();
+            world.spawn((spot, at, volume())).id()
+        } else {
+            world
+                .spawn((
+                    DirectionalLight {
+                        illuminance_lux: 300.0,
+                        ..Default::default()
+                    },
+                    Transform::looking_at(Vec3::new(2.0, 4.0, 1.5), Vec3::ZERO, Vec3::Y),
+                    volume(),
+                ))
+                .id()
+        };
+        let checks = check_light(&mut world, &mut schedule, light, &[RenderMode::Forward]);
+        assert_eq!(
+            checks[0].counts.open, 3,
+            "{kind}: floor, bowl, card are open"
+        );
+        assert_checks(&format!("open-{kind}"), &checks, 4000, (0.02, 0.6));
+    }
+}
+
+/// The shipped showcase with every shadowed light switched to volumes: each light's V
+/// against the reference, in Forward and Deferred.
+#[test]
+fn showcase_with_volumes_matches_the_reference() {
+    let (mut world, mut schedule) = load_scene("showcase.ron", SIZE);
+    let lights: Vec<Entity> = world
+        .query::<(Entity, &ShadowSettings)>()
+        .iter(&world)
+        .filter(|(_, s)| s.enabled)
+        .map(|(e, _)| e)
+        .collect();
+    assert!(lights.len() >= 4, "the showcase shadows several lights");
+    for &l in &lights {
+        world.get_mut::<ShadowSettings>(l).unwrap().technique = ShadowTechnique::Volume;
+    }
+    let mut shadowed_somewhere = 0;
+    for &l in &lights {
+        let checks = check_light(
+            &mut world,
+            &mut schedule,
+            l,
+            &[RenderMode::Forward, RenderMode::Deferred],
+        );
+        shadowed_somewhere += u32::from(checks[0].shadowed > 0.01);
+        assert_checks(&format!("showcase {l:?}"), &checks, 300, (0.0, 1.0));
+    }
+    assert!(
+        shadowed_somewhere >= 2,
+        "the showcase has shadows to get right"
+    );
+}
+
+/// One open mesh of `n` stacked cards over a floor under a sun straight down: floor pixels
+/// under the stack are inside `n` volumes.
+fn stack(n: u32) -> Vec<VolumeCheck> {
+    let (mut world, mut schedule) = world(SIZE);
+    spawn_mesh(
+        &mut world,
+        primitives::plane(20.0, 20.0),
+        lambert(0.7),
+        Transform::default(),
+    );
+    let card = primitives::plane(2.0, 2.0);
+    let mut cards = MeshData {
+        name: format!("{n} cards"),
+        ..Default::default()
+    };
+    for k in 0..n {
+        let base = cards.vertices.len() as u32;
+        cards.vertices.extend(card.vertices.iter().map(|v| {
+            let mut v = *v;
+            v.position[1] += 0.002 * k as f32;
+            v
+        }));
+        cards.indices.extend(card.indices.iter().map(|i| i + base));
+    }
+    spawn_mesh(
+        &mut world,
+        cards,
+        lambert(0.5),
+        Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+    );
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO, Vec3::Y),
+    ));
+    let light = world
+        .spawn((
+            DirectionalLight {
+                illuminance_lux: 300.0,
+                ..Default::default()
+            },
+            Transform::looking_at(Vec3::new(0.3, 10.0, 0.2), Vec3::ZERO, Vec3::Y),
+            volume(),
+        ))
+        .id();
+    check_light(&mut world, &mut schedule, light, &[RenderMode::Forward])
+}
+
+/// The 8-bit stencil counts modulo 256 (wrap ops): 255 overlapping volumes still count as
+/// shadow; at exactly 256 the count wraps to 0 and the floor under the stack reads lit (the
+/// documented limit: docs/shadow-volumes.md). 257 is shadow again.
+#[test]
+fn stencil_counts_wrap_at_256_overlapping_volumes() {
+    for n in [255, 257] {
+        assert_checks(&format!("stack {n}"), &stack(n), 4000, (0.02, 0.5));
+    }
+    let wrapped = stack(256);
+    println!(
+        "volume stack 256: vis_frac_over_half {:.4} in_shadow {:.3}",
+        wrapped[0].vis.frac_over_half, wrapped[0].shadowed
+    );
+    assert!(
+        wrapped[0].vis.frac_over_half > 0.5 * wrapped[0].shadowed,
+        "256 volumes wrap to 0: the stack's shadow reads lit"
+    );
+}

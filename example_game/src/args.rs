@@ -247,9 +247,10 @@ pub struct BenchShadowsArgs {
     /// With --scene shadowed: the render mode (default forward).
     #[arg(long, value_name = "NAME")]
     pub mode: Option<RenderMode>,
-    /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3) or `mask` (a
-    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`).
-    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask"])]
+    /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3), `mask` (a
+    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`) or `volume`
+    /// (stencil shadow volumes).
+    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume"])]
     pub technique: String,
 }
 

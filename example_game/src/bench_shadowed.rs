@@ -98,6 +98,7 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     r.set_mode(mode);
     let technique = match args.technique.as_str() {
         "mask" => ShadowTechnique::ScreenMask,
+        "volume" => ShadowTechnique::Volume,
         _ => ShadowTechnique::Pcf { kernel: 3 },
     };
     let (warmup, frames) = if args.quick { (2, 7) } else { (5, 30) };
@@ -121,7 +122,7 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     for (s, p) in configs {
         let mut game = shadowed_game(s, p, technique)?;
         let side = game.world.resource::<ShadowConfig>().atlas.size;
-        if technique.uses_screen_mask() {
+        if technique == ShadowTechnique::ScreenMask {
             add_half_masks(&mut r, &mut game.world);
         }
         for cache in [false, true] {
@@ -161,6 +162,13 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 on.wall - off.wall,
                 on.gpu - off.gpu,
                 on.wall / off.wall
+            );
+        }
+        if technique == ShadowTechnique::Volume {
+            let c = r.shadow_volume_counts();
+            println!(
+                "  volumes spots={s} points={p} lights={} pairs_zpass={} pairs_zfail={} pairs_open={} vertex_capacity={}",
+                c.lights, c.zpass, c.zfail, c.open, c.vertex_capacity
             );
         }
         // Per view: a few cache-off frames with one timed pass per view part.

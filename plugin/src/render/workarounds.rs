@@ -17,6 +17,11 @@
 //! Not switched (kept for every adapter, see the doc): the shadow record tables in textures
 //! (`render/shadow/table.rs`), the f16 rounding of G-buffer stores (`f16_nearest`, a no-op
 //! where stores round) and the `auto` thresholds (`render/mode.rs`, measured on lavapipe only).
+//! Not needed: `unclipped_depth` for shadow volumes (`render/shadow/volume`). Their points at
+//! infinity (w = 0) land at depth 0 exactly under the camera's infinite reverse-Z projection
+//! (clip z = near · w), inside the clip volume on every adapter, so no far plane clips them
+//! and no feature is probed. Their depth-stencil texture is `Depth32FloatStencil8` where the
+//! adapter has it, else `Depth24PlusStencil8` (`volume::gpu::depth_stencil_format`).
 
 use crate::render::readback;
 

@@ -243,8 +243,10 @@ impl VolumeStage {
             total += region_size[r];
         }
         let limits = ctx.device.limits();
-        let max_vertices =
-            (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size) / 16;
+        let max_vertices = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+            / 16;
         if total > max_vertices || total > u32::MAX as u64 {
             log::warn!(
                 "shadow volumes: {total} volume vertices exceed the device's buffer limit \

@@ -166,8 +166,9 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
         }
         if technique == ShadowTechnique::Volume {
             let c = r.shadow_volume_counts();
+            let fill = r.shadow_volume_fill().unwrap_or(f64::NAN);
             println!(
-                "  volumes spots={s} points={p} lights={} pairs_zpass={} pairs_zfail={} pairs_open={} vertex_capacity={}",
+                "  volumes spots={s} points={p} lights={} pairs_zpass={} pairs_zfail={} pairs_open={} vertex_capacity={} stencil_fill={fill:.2}",
                 c.lights, c.zpass, c.zfail, c.open, c.vertex_capacity
             );
         }

@@ -580,3 +580,22 @@ fn stencil_counts_wrap_at_256_overlapping_volumes() {
         "256 volumes wrap to 0: the stack's shadow reads lit"
     );
 }
+
+/// Stencil fill (volume pixels rasterized per screen pixel, `Renderer::shadow_volume_fill`)
+/// of the sphere-and-cube stage under the spot, at 960×540 and 1920×1080: a ratio, so the
+/// same at both sizes (within 3 %), and not nothing (measured 2.494 at both).
+#[test]
+fn stencil_fill_is_measured_per_screen_pixel() {
+    let (mut world, mut schedule, _, _) = sphere_over_plane("spot", volume());
+    let mut fills = Vec::new();
+    for size in [UVec2::new(960, 540), UVec2::new(1920, 1080)] {
+        world.insert_resource(ViewportSize(size));
+        let mut r = renderer();
+        frame_in(&mut r, RenderMode::Forward, &mut world, &mut schedule);
+        let fill = r.shadow_volume_fill().expect("a volume frame");
+        println!("volume stencil_fill {}x{} = {fill:.3}", size.x, size.y);
+        fills.push(fill);
+    }
+    assert!(fills[0] > 0.05 && fills[0].is_finite(), "{fills:?}");
+    assert!((fills[1] / fills[0] - 1.0).abs() < 0.03, "{fills:?}");
+}

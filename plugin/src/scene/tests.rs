@@ -576,3 +576,30 @@ fn shadow_fields_spawn_their_components() {
         "{bad}"
     );
 }
+
+/// `technique: Volume` in a scene file spawns a light whose settings say `Volume`, and
+/// the technique takes a mask layer and no atlas tiles.
+#[test]
+fn volume_technique_loads_from_ron_and_uses_the_mask() {
+    let text = r#"(
+        camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
+        lights: [Spot(name: "s", position: (0, 3, 0), orientation: LookAt(0, 0, 0),
+                      shadows: (technique: Volume))],
+    )"#;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
+    let scene = load_scene_str(text, "test.ron", &root).unwrap();
+    let mut world = bevy_ecs::world::World::new();
+    let mut schedule = bevy_ecs::schedule::Schedule::default();
+    crate::add_plugin(&mut world, &mut schedule);
+    spawn_scene(&mut world, &scene, &root).unwrap();
+    let mut q = world.query::<&crate::shadow::ShadowSettings>();
+    let techniques: Vec<crate::shadow::ShadowTechnique> =
+        q.iter(&world).map(|s| s.technique).collect();
+    assert_eq!(techniques, vec![crate::shadow::ShadowTechnique::Volume]);
+    assert!(crate::shadow::ShadowTechnique::Volume.uses_screen_mask());
+    assert_eq!(crate::shadow::ShadowTechnique::Volume.name(), "volume");
+    assert_eq!(
+        crate::shadow::ShadowTechnique::Volume.filter_radius_texels(),
+        0
+    );
+}

@@ -87,9 +87,9 @@ impl super::ShadowStage {
         self.masks.writers.clear();
     }
 
-    /// What the shadow volumes did in the last frame with masked lights.
-    pub fn volume_counts(&self) -> super::volume::VolumeCounts {
-        self.masks.volumes.counts
+    /// The built-in shadow-volume writer (its counts, its fill read-back).
+    pub fn volume_stage(&self) -> &super::volume::VolumeStage {
+        &self.masks.volumes
     }
 
     /// The screen-space mask texture while the frame has masked lights (tests, debug views).

@@ -28,6 +28,7 @@
 
 pub mod choice;
 pub mod edges;
+pub mod fill;
 pub mod gpu;
 
 use std::collections::{HashMap, HashSet};
@@ -93,6 +94,8 @@ pub struct VolumeStage {
     depth: Option<((u32, u32), wgpu::TextureView)>,
     /// Volume vertex buffer and its capacity, vertices.
     vertices: Option<(u64, wgpu::Buffer)>,
+    /// The last frame's draw arguments (`fill::fill` reads them back).
+    last_args: Option<wgpu::Buffer>,
     pub counts: VolumeCounts,
 }
 
@@ -290,7 +293,9 @@ impl VolumeStage {
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("antumbra volume vertices"),
                 size: capacity * 16,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::VERTEX
+                    | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             });
             self.vertices = Some((capacity, buffer));
@@ -304,7 +309,9 @@ impl VolumeStage {
         let args = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("antumbra volume draw args"),
             contents: bytemuck::cast_slice(&args),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::INDIRECT
+                | wgpu::BufferUsages::COPY_SRC,
         });
         let stride = (size_of::<VolumeJob>() as u64)
             .next_multiple_of(limits.min_uniform_buffer_offset_alignment as u64);
@@ -439,6 +446,7 @@ impl VolumeStage {
                 pass.dispatch_workgroups(groups_x, 1, 1);
             }
         });
+        self.last_args = Some(args.clone());
         for (slot, light) in passes.iter().enumerate() {
             let color = [Some(pass::color(light.layer.view, None))];
             let spec = RenderPassSpec::new(
@@ -463,10 +471,56 @@ impl VolumeStage {
     }
 }
 
+impl VolumeStage {
+    /// Volume pixels the last frame's stencil passes rasterized per screen pixel
+    /// ([`fill::fill`]; reads the volumes back, blocking). `None` before any volume frame.
+    pub fn read_fill(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<f64> {
+        let (args, (_, vertices), (size, _)) = (
+            self.last_args.as_ref()?,
+            self.vertices.as_ref()?,
+            self.depth.as_ref()?,
+        );
+        let read = |src: &wgpu::Buffer| {
+            let staging = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra volume fill readback"),
+                size: src.size(),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            let mut encoder = device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(src, 0, &staging, 0, src.size());
+            queue.submit([encoder.finish()]);
+            crate::render::readback::read_buffer(device, &staging).ok()
+        };
+        let args: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&read(args)?);
+        let vertices: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read(vertices)?);
+        let drawn: Vec<[f32; 4]> = args
+            .iter()
+            .flat_map(|a| {
+                let (n, first) = (a[0] as usize, a[2] as usize);
+                vertices
+                    .get(first..first + n)
+                    .unwrap_or(&[])
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        Some(fill::fill(&drawn, *size))
+    }
+}
+
 impl crate::render::Renderer {
     /// What the shadow volumes did in the last frame (tests, benchmarks).
     pub fn shadow_volume_counts(&self) -> VolumeCounts {
-        self.shadow.volume_counts()
+        self.shadow.volume_stage().counts
+    }
+
+    /// The last frame's shadow-volume stencil fill: volume pixels rasterized per screen
+    /// pixel, over every volume light (benchmarks; reads back, blocking).
+    pub fn shadow_volume_fill(&self) -> Option<f64> {
+        self.shadow
+            .volume_stage()
+            .read_fill(&self.device, &self.queue)
     }
 }
 
@@ -485,33 +539,5 @@ fn job_vertices(m: &VolumeMesh, method: Method) -> u64 {
         (true, Method::ZFail) => 6 * e + 6 * t,
         (false, Method::ZPass) => 18 * t,
         (false, Method::ZFail) => 24 * t,
-    }
-}
-
-#[cfg(all(test, feature = "scene"))]
-mod tests {
-    use super::*;
-
-    /// `technique: Volume` in a scene file spawns a light whose settings say `Volume`, and
-    /// the technique takes a mask layer and no atlas tiles.
-    #[test]
-    fn volume_technique_loads_from_ron_and_uses_the_mask() {
-        let text = r#"(
-            camera: (position: (0, 1, 5), look_at: (0, 0, 0)),
-            lights: [Spot(name: "s", position: (0, 3, 0), orientation: LookAt(0, 0, 0),
-                          shadows: (technique: Volume))],
-        )"#;
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets");
-        let scene = crate::scene::load_scene_str(text, "test.ron", &root).unwrap();
-        let mut world = bevy_ecs::world::World::new();
-        let mut schedule = bevy_ecs::schedule::Schedule::default();
-        crate::add_plugin(&mut world, &mut schedule);
-        crate::scene::spawn_scene(&mut world, &scene, &root).unwrap();
-        let mut q = world.query::<&crate::shadow::ShadowSettings>();
-        let techniques: Vec<ShadowTechnique> = q.iter(&world).map(|s| s.technique).collect();
-        assert_eq!(techniques, vec![ShadowTechnique::Volume]);
-        assert!(ShadowTechnique::Volume.uses_screen_mask());
-        assert_eq!(ShadowTechnique::Volume.name(), "volume");
-        assert_eq!(ShadowTechnique::Volume.filter_radius_texels(), 0);
     }
 }

@@ -2,7 +2,7 @@
 //! `silhouette.wgsl`'s layout by naga), each mesh's uploaded edge list, and the pipelines.
 //!
 //! Consumes [`VolumeMesh`]es and the device; produces storage buffers (positions as vec4,
-//! triangles and edges as vec4<u32>), the two compute pipelines (`edge_main`, `tri_main`),
+//! triangles and edges as `vec4<u32>`), the two compute pipelines (`edge_main`, `tri_main`),
 //! the depth pre-pass into the volume stage's own depth-stencil texture, the z-pass and
 //! z-fail stencil pipelines and the mask-writing pipeline. Invariants: no buffer binding is
 //! empty (a 16-byte placeholder where a mesh has no edges); every pipeline targets

@@ -26,6 +26,8 @@ mod planar;
 mod range;
 #[path = "shadows/techniques.rs"]
 mod techniques;
+#[path = "shadows/volumes.rs"]
+mod volumes;
 
 const SIZE: UVec2 = UVec2::new(128, 128);
 

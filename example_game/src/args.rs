@@ -252,9 +252,10 @@ pub struct BenchShadowsArgs {
     /// With --scene shadowed: the render mode (default forward).
     #[arg(long, value_name = "NAME")]
     pub mode: Option<RenderMode>,
-    /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3) or `mask` (a
-    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`).
-    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask"])]
+    /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3), `mask` (a
+    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`) or `volume`
+    /// (stencil shadow volumes).
+    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume"])]
     pub technique: String,
 }
 
@@ -280,7 +281,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub no_mask: bool,
     /// Override the technique of every shadowed light of the scene (hard, pcf, vsm, esm,
-    /// evsm, msm, pcss, mask, planar, planar-cheap: `antumbra::shadow::TECHNIQUES_BY_NAME`).
+    /// evsm, msm, pcss, mask, planar, planar-cheap, volume: `antumbra::shadow::TECHNIQUES_BY_NAME`).
     #[arg(long, value_name = "NAME", value_parser = parse_technique)]
     pub technique: Option<antumbra::shadow::ShadowTechnique>,
 }

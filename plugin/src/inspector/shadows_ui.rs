@@ -19,7 +19,7 @@ use crate::shadow::{
 };
 
 /// Each technique with the parameters it starts with when picked in the panel.
-pub const TECHNIQUES: [ShadowTechnique; 10] = [
+pub const TECHNIQUES: [ShadowTechnique; 11] = [
     ShadowTechnique::Hard,
     ShadowTechnique::Pcf { kernel: 3 },
     ShadowTechnique::Vsm {
@@ -45,6 +45,7 @@ pub const TECHNIQUES: [ShadowTechnique; 10] = [
     ShadowTechnique::Planar {
         mode: PlanarMode::Cheap { opacity: 0.75 },
     },
+    ShadowTechnique::Volume,
 ];
 
 /// Applies `edit` to a copy of `current` (the defaults when the light has none) and validates
@@ -183,6 +184,7 @@ fn technique_rows(ui: &mut Ui, t: ShadowTechnique) -> Option<ShadowTechnique> {
     match &mut next {
         ShadowTechnique::Hard
         | ShadowTechnique::ScreenMask
+        | ShadowTechnique::Volume
         | ShadowTechnique::Planar {
             mode: PlanarMode::Correct,
         } => return None,

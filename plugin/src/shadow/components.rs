@@ -91,6 +91,11 @@ pub enum ShadowTechnique {
         #[serde(default)]
         mode: PlanarMode,
     },
+    /// Stencil shadow volumes (Crow 1977; z-fail: Everitt & Kilgard 2002): exact hard
+    /// shadows from the casters' silhouettes, extruded on the GPU each frame and counted in
+    /// the stencil, written into the light's screen-space mask layer
+    /// (`render::shadow::volume`, docs/shadow-volumes.md). No shadow-map tiles.
+    Volume,
 }
 
 /// Which of the seed's two planar-shadow recipes (`ShadowTechnique::Planar`).
@@ -133,6 +138,7 @@ impl ShadowTechnique {
             ShadowTechnique::Planar {
                 mode: PlanarMode::Cheap { .. },
             } => "planar-cheap",
+            ShadowTechnique::Volume => "volume",
         }
     }
 
@@ -141,7 +147,7 @@ impl ShadowTechnique {
     pub fn uses_screen_mask(&self) -> bool {
         matches!(
             self,
-            ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. }
+            ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. } | ShadowTechnique::Volume
         )
     }
 
@@ -170,7 +176,9 @@ impl ShadowTechnique {
                 max_penumbra_texels,
                 ..
             } => max_penumbra_texels + 1,
-            ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. } => 0,
+            ShadowTechnique::ScreenMask
+            | ShadowTechnique::Planar { .. }
+            | ShadowTechnique::Volume => 0,
         }
     }
 
@@ -246,7 +254,7 @@ impl ShadowTechnique {
                 }
                 Ok(())
             }
-            ShadowTechnique::ScreenMask => Ok(()),
+            ShadowTechnique::ScreenMask | ShadowTechnique::Volume => Ok(()),
             ShadowTechnique::Planar { mode } => match mode {
                 PlanarMode::Correct => Ok(()),
                 PlanarMode::Cheap { opacity } => {
@@ -500,6 +508,7 @@ mod tests {
             ShadowTechnique::Planar {
                 mode: PlanarMode::Cheap { opacity: 0.75 },
             },
+            ShadowTechnique::Volume,
         ] {
             t.validate().unwrap();
         }

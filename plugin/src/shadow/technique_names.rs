@@ -50,6 +50,7 @@ pub const TECHNIQUES_BY_NAME: &[(&str, ShadowTechnique)] = &[
             mode: PlanarMode::Cheap { opacity: 0.75 },
         },
     ),
+    ("volume", ShadowTechnique::Volume),
 ];
 
 /// The technique named `name` (case-insensitive), or an error naming the valid ones.

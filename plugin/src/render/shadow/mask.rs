@@ -88,6 +88,11 @@ impl super::ShadowStage {
         self.masks.writers.clear();
     }
 
+    /// The built-in shadow-volume writer (its counts, its fill read-back).
+    pub fn volume_stage(&self) -> &super::volume::VolumeStage {
+        &self.masks.volumes
+    }
+
     /// The screen-space mask texture while the frame has masked lights (tests, debug views).
     pub fn mask(&self) -> Option<&wgpu::Texture> {
         self.masks.size.map(|_| &self.masks.texture)
@@ -105,6 +110,8 @@ pub(super) struct MaskStage {
     /// The renderer's own writers, by technique ([`builtin_writers`]); run first.
     builtin: Vec<Box<dyn ShadowMaskWriter>>,
     writers: Vec<Box<dyn ShadowMaskWriter>>,
+    /// The built-in writer of `ShadowTechnique::Volume` lights (runs before `writers`).
+    volumes: super::volume::VolumeStage,
 }
 
 /// The renderer's writers, one per mask technique (each writes only its technique's
@@ -151,6 +158,7 @@ impl MaskStage {
             size: None,
             builtin: builtin_writers(),
             writers: Vec::new(),
+            volumes: Default::default(),
         }
     }
 
@@ -203,7 +211,7 @@ impl MaskStage {
         if self.layers.is_empty() {
             return;
         }
-        let (builtin, writers) = (&mut self.builtin, &mut self.writers);
+        let (builtin, writers, volumes) = (&mut self.builtin, &mut self.writers, &mut self.volumes);
         let (views, texture) = (&self.layers, &self.texture);
         pass::group(ctx, encoder, "shadow masks", |ctx, encoder| {
             for view in views {
@@ -226,6 +234,7 @@ impl MaskStage {
                     })
                 })
                 .collect();
+            volumes.write(ctx, encoder, &layers);
             for writer in builtin.iter_mut().chain(writers.iter_mut()) {
                 writer.write(ctx, encoder, &layers);
             }

@@ -97,6 +97,7 @@ impl ShadowStage {
                         | crate::shadow::ShadowTechnique::Pcf { .. }
                         | crate::shadow::ShadowTechnique::ScreenMask
                         | crate::shadow::ShadowTechnique::Planar { .. }
+                        | crate::shadow::ShadowTechnique::Volume
                 )
             });
         self.pcf3 = shadows.lights.iter().all(|l| match l.technique {

@@ -201,6 +201,16 @@ pub fn reachable_with(kinds: &[LightKinds]) -> Vec<Variant> {
     set.add_defs("shadow moments", none, shadow::moments::pass_source());
     set.add_defs("sky", none, sky::source());
     set.add_defs("planar shadows", none, shadow::planar::source());
+    set.add_defs(
+        "shadow volumes/extrude",
+        none,
+        shadow::volume::gpu::silhouette_source(),
+    );
+    set.add_defs(
+        "shadow volumes/stencil",
+        none,
+        shadow::volume::gpu::stencil_source(),
+    );
     for srgb in [false, true] {
         set.add(
             "tonemap",

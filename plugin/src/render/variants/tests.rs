@@ -82,6 +82,8 @@ fn reachable_set_has_every_pipeline_kind_and_no_duplicate_source() {
         "deferred/debug",
         "sky",
         "planar shadows",
+        "shadow volumes/extrude",
+        "shadow volumes/stencil",
         "tonemap",
     ] {
         assert!(kinds.contains(kind), "{kind} missing from {kinds:?}");

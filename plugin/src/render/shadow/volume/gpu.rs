@@ -1,8 +1,11 @@
-//! GPU side of the shadow volumes: the per-dispatch [`VolumeJob`] (checked against
-//! `silhouette.wgsl`'s layout by naga), each mesh's uploaded edge list, and the pipelines.
+//! GPU side of the shadow volumes: the job table's [`VolumeJob`] (checked against
+//! `silhouette.wgsl`'s layout by naga), the mesh store's concatenated edge lists
+//! ([`SharedMeshes`]), and the pipelines.
 //!
 //! Consumes [`VolumeMesh`]es and the device; produces storage buffers (positions as vec4,
-//! triangles and edges as `vec4<u32>`), the two compute pipelines (`edge_main`, `tri_main`),
+//! triangles and edges as `vec4<u32>`, mesh-local indices, every mesh appended once at its
+//! first use: a [`MeshBase`] says where), the one compute pipeline (`extrude_main`: one
+//! dispatch per frame, per-dispatch cost dominated the extrusion on CPU drivers),
 //! the depth pre-pass into the volume stage's own depth-stencil texture, the z-pass and
 //! z-fail stencil pipelines and the mask-writing pipeline. Invariants: no buffer binding is
 //! empty (a 16-byte placeholder where a mesh has no edges); every pipeline targets
@@ -33,8 +36,11 @@ pub fn depth_stencil_format(device: &wgpu::Device) -> wgpu::TextureFormat {
 pub const FLAG_CAPS: u32 = 1;
 /// Bit of [`VolumeJob::info`]`[3]`: the mesh is open, every triangle gets its own volume.
 pub const FLAG_OPEN: u32 = 2;
+/// Bit of [`VolumeJob::info`]`[3]`: the items are edges (sides), else triangles.
+pub const FLAG_EDGES: u32 = 4;
 
-/// One dispatch: a caster's extrusion from one light (`silhouette.wgsl` `VolumeJob`).
+/// One row of the job table: part of a caster's extrusion from one light
+/// (`silhouette.wgsl` `VolumeJob`; workgroup row y runs job y).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct VolumeJob {
@@ -46,13 +52,93 @@ pub struct VolumeJob {
     pub light: [f32; 4],
     /// Items (edges or triangles), region (args slot), region's first vertex, flags.
     pub info: [u32; 4],
+    /// The mesh's [`MeshBase`]: first position, triangle, edge; 0.
+    pub base: [u32; 4],
 }
 
-/// A mesh's edge list on the GPU.
+/// Where a mesh starts in the [`SharedMeshes`] lists.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeshBase {
+    pub positions: u32,
+    pub triangles: u32,
+    pub edges: u32,
+}
+
+/// One mesh store's volume meshes, concatenated: the CPU lists (appended at a mesh's first
+/// use) and their GPU copy (re-uploaded at the next frame after an append, so a scene
+/// whose meshes are all known uploads nothing).
+#[derive(Default)]
+pub struct SharedMeshes {
+    positions: Vec<[f32; 4]>,
+    triangles: Vec<[u32; 4]>,
+    edges: Vec<[u32; 4]>,
+    gpu: Option<MeshBuffers>,
+}
+
+/// The shared lists on the GPU.
 pub struct MeshBuffers {
     pub positions: wgpu::Buffer,
     pub triangles: wgpu::Buffer,
     pub edges: wgpu::Buffer,
+}
+
+impl SharedMeshes {
+    /// Appends `mesh`; `None` (nothing appended) where an index would pass `u32`.
+    pub fn append(&mut self, mesh: &VolumeMesh) -> Option<MeshBase> {
+        let fits = |len: usize, more: usize| u32::try_from(len + more).is_ok();
+        if !fits(self.positions.len(), mesh.positions.len())
+            || !fits(self.triangles.len(), mesh.triangles.len())
+            || !fits(self.edges.len(), mesh.edges.len())
+        {
+            return None;
+        }
+        let base = MeshBase {
+            positions: self.positions.len() as u32,
+            triangles: self.triangles.len() as u32,
+            edges: self.edges.len() as u32,
+        };
+        self.positions
+            .extend(mesh.positions.iter().map(|p| [p[0], p[1], p[2], 1.0]));
+        self.triangles
+            .extend(mesh.triangles.iter().map(|t| [t[0], t[1], t[2], 0]));
+        self.edges.extend(
+            mesh.edges
+                .iter()
+                .map(|e| [e.v[0], e.v[1], e.faces[0], e.faces[1]]),
+        );
+        self.gpu = None;
+        Some(base)
+    }
+
+    /// The largest list, bytes (checked against the device's binding limit).
+    pub fn largest_bytes(&self) -> u64 {
+        16 * self
+            .positions
+            .len()
+            .max(self.triangles.len())
+            .max(self.edges.len()) as u64
+    }
+
+    /// The GPU copy, uploaded if an append came since the last.
+    pub fn buffers(&mut self, device: &wgpu::Device) -> &MeshBuffers {
+        self.gpu.get_or_insert_with(|| MeshBuffers {
+            positions: storage(
+                device,
+                "antumbra volume positions",
+                bytemuck::cast_slice(&self.positions),
+            ),
+            triangles: storage(
+                device,
+                "antumbra volume triangles",
+                bytemuck::cast_slice(&self.triangles),
+            ),
+            edges: storage(
+                device,
+                "antumbra volume edges",
+                bytemuck::cast_slice(&self.edges),
+            ),
+        })
+    }
 }
 
 fn storage(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
@@ -66,43 +152,6 @@ fn storage(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
         },
         usage: wgpu::BufferUsages::STORAGE,
     })
-}
-
-impl MeshBuffers {
-    pub fn upload(device: &wgpu::Device, mesh: &VolumeMesh) -> Self {
-        let positions: Vec<[f32; 4]> = mesh
-            .positions
-            .iter()
-            .map(|p| [p[0], p[1], p[2], 1.0])
-            .collect();
-        let triangles: Vec<[u32; 4]> = mesh
-            .triangles
-            .iter()
-            .map(|t| [t[0], t[1], t[2], 0])
-            .collect();
-        let edges: Vec<[u32; 4]> = mesh
-            .edges
-            .iter()
-            .map(|e| [e.v[0], e.v[1], e.faces[0], e.faces[1]])
-            .collect();
-        Self {
-            positions: storage(
-                device,
-                "antumbra volume positions",
-                bytemuck::cast_slice(&positions),
-            ),
-            triangles: storage(
-                device,
-                "antumbra volume triangles",
-                bytemuck::cast_slice(&triangles),
-            ),
-            edges: storage(
-                device,
-                "antumbra volume edges",
-                bytemuck::cast_slice(&edges),
-            ),
-        }
-    }
 }
 
 /// WGSL of the extrusion compute pass.
@@ -123,8 +172,7 @@ pub fn stencil_source() -> ShaderSpec {
 /// Every pipeline of the stage.
 pub struct Pipelines {
     pub layout: wgpu::BindGroupLayout,
-    pub edge: wgpu::ComputePipeline,
-    pub tri: wgpu::ComputePipeline,
+    pub extrude: wgpu::ComputePipeline,
     pub depth: wgpu::RenderPipeline,
     pub zpass: wgpu::RenderPipeline,
     pub zfail: wgpu::RenderPipeline,
@@ -138,17 +186,13 @@ pub struct Pipelines {
 /// 32-bit float depth are ~2e-6 of the depth: micrometres at metres, far below a pixel.
 pub const VOLUME_DEPTH_BIAS: i32 = -16;
 
-fn layout_entry(
-    binding: u32,
-    ty: wgpu::BufferBindingType,
-    dynamic: bool,
-) -> wgpu::BindGroupLayoutEntry {
+fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Buffer {
             ty,
-            has_dynamic_offset: dynamic,
+            has_dynamic_offset: false,
             min_binding_size: None,
         },
         count: None,
@@ -175,12 +219,12 @@ impl Pipelines {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("antumbra volume extrude"),
             entries: &[
-                layout_entry(0, B::Uniform, true),
-                layout_entry(1, B::Storage { read_only: true }, false),
-                layout_entry(2, B::Storage { read_only: true }, false),
-                layout_entry(3, B::Storage { read_only: true }, false),
-                layout_entry(4, B::Storage { read_only: false }, false),
-                layout_entry(5, B::Storage { read_only: false }, false),
+                layout_entry(0, B::Storage { read_only: true }),
+                layout_entry(1, B::Storage { read_only: true }),
+                layout_entry(2, B::Storage { read_only: true }),
+                layout_entry(3, B::Storage { read_only: true }),
+                layout_entry(4, B::Storage { read_only: false }),
+                layout_entry(5, B::Storage { read_only: false }),
             ],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -192,17 +236,14 @@ impl Pipelines {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let compute = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&compute_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let (edge, tri) = (compute("edge_main"), compute("tri_main"));
+        let extrude = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("antumbra volume extrude"),
+            layout: Some(&compute_layout),
+            module: &module,
+            entry_point: Some("extrude_main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
 
         let depth = crate::render::stages::mesh_pipeline(
             device,
@@ -341,8 +382,7 @@ impl Pipelines {
         );
         Self {
             layout,
-            edge,
-            tri,
+            extrude,
             depth,
             zpass,
             zfail,
@@ -391,6 +431,7 @@ mod tests {
                 ),
                 ("light".into(), std::mem::offset_of!(VolumeJob, light)),
                 ("info".into(), std::mem::offset_of!(VolumeJob, info)),
+                ("base".into(), std::mem::offset_of!(VolumeJob, base)),
             ]
         );
     }

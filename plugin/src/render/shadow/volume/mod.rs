@@ -8,7 +8,8 @@
 //! cleared to 1 before). Per frame, in the `shadow masks` group:
 //! 1. `shadow volume depth`: the scene's opaque depth into the stage's own depth-stencil
 //!    texture (the scene's `Depth32Float` has no stencil), the standard depth pre-pass shader;
-//! 2. `shadow volume extrude` (compute): per caster and light, the silhouette edges' sides
+//! 2. `shadow volume extrude` (compute, one dispatch per frame over a job table of every
+//!    caster and light): the silhouette edges' sides
 //!    (and the caps for z-fail) as clip-space triangles, extruded to infinity (w = 0) — the
 //!    infinite reverse-Z projection puts w = 0 at depth 0 exactly, so the far plane clips
 //!    nothing and `unclipped_depth` is not needed (`render/workarounds.rs`);
@@ -17,7 +18,8 @@
 //!    (`draw_indirect`, counts from the compute pass's atomics), then a full-screen triangle
 //!    writing 0 where the stencil is not 0.
 //!
-//! Invariants: a mesh's edge list is built once, at its first use (`edges::VolumeMesh`);
+//! Invariants: a mesh's edge list is built once, at its first use (`edges::VolumeMesh`), and
+//! appended to its mesh store's shared lists (`gpu::SharedMeshes`);
 //! open meshes are shadowed correctly by per-triangle volumes, with a warning naming them,
 //! always counted z-fail (the eye can see through their culled back side, which z-pass
 //! would miscount; blended casters likewise: they are not in the depth); for closed opaque
@@ -39,7 +41,7 @@ use wgpu::util::DeviceExt;
 
 use self::choice::{LightGeometry, Method, Scissor, choose_method, light_scissor, near_radius};
 use self::edges::VolumeMesh;
-use self::gpu::{FLAG_CAPS, FLAG_OPEN, MeshBuffers, Pipelines, VolumeJob};
+use self::gpu::{FLAG_CAPS, FLAG_EDGES, FLAG_OPEN, MeshBase, Pipelines, SharedMeshes, VolumeJob};
 use crate::mesh::MeshId;
 use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::{LIGHT_DIRECTIONAL, LIGHT_FLAG_UNBOUNDED};
@@ -47,8 +49,11 @@ use crate::render::pass::{self, RenderPassSpec};
 use crate::render::shadow::mask::MaskLayer;
 use crate::shadow::ShadowTechnique;
 
-/// Threads per workgroup of both extrusion entry points.
+/// Threads per workgroup of `extrude_main`.
 const WORKGROUP: u32 = 64;
+/// The most workgroups per job (dispatch x): a bigger job's threads loop. Rows of a job
+/// with fewer items exit at once.
+const MAX_GROUPS_PER_JOB: u32 = 64;
 
 /// What the last frame's volumes did (tests, benchmarks).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -65,9 +70,8 @@ pub struct VolumeCounts {
 }
 
 struct Mesh {
-    name: String,
     data: VolumeMesh,
-    gpu: MeshBuffers,
+    base: MeshBase,
 }
 
 /// One caster's extrusion from one light.
@@ -90,6 +94,8 @@ pub struct VolumeStage {
     pipelines: Option<Pipelines>,
     /// Per (mesh store, mesh): the edge list and its buffers (`None`: no triangles).
     meshes: HashMap<(u64, MeshId), Option<Arc<Mesh>>>,
+    /// Per mesh store: its used meshes' lists, concatenated.
+    shared: HashMap<u64, SharedMeshes>,
     warned: HashSet<(u64, MeshId)>,
     depth: Option<((u32, u32), wgpu::TextureView)>,
     /// Volume vertex buffer and its capacity, vertices.
@@ -126,11 +132,19 @@ impl VolumeStage {
         if let Some(m) = self.meshes.get(&key) {
             return m.clone();
         }
+        let shared = self.shared.entry(key.0).or_default();
         let made = ctx.input.meshes.get(id).and_then(|data| {
             let v = VolumeMesh::build(data);
             if v.triangles.is_empty() {
                 return None;
             }
+            let Some(base) = shared.append(&v) else {
+                log::warn!(
+                    "shadow volumes: mesh {:?} does not fit the shared edge lists: not shadowed",
+                    data.name
+                );
+                return None;
+            };
             if !v.closed && self.warned.insert(key) {
                 log::warn!(
                     "shadow volumes: mesh {:?} is not closed ({} boundary, {} non-manifold edges): \
@@ -140,11 +154,7 @@ impl VolumeStage {
                     v.nonmanifold_edges
                 );
             }
-            Some(Arc::new(Mesh {
-                name: data.name.clone(),
-                gpu: MeshBuffers::upload(ctx.device, &v),
-                data: v,
-            }))
+            Some(Arc::new(Mesh { data: v, base }))
         });
         self.meshes.insert(key, made.clone());
         made
@@ -313,21 +323,10 @@ impl VolumeStage {
                 | wgpu::BufferUsages::INDIRECT
                 | wgpu::BufferUsages::COPY_SRC,
         });
-        let stride = (size_of::<VolumeJob>() as u64)
-            .next_multiple_of(limits.min_uniform_buffer_offset_alignment as u64);
-        let mut uniforms: Vec<u8> = Vec::new();
-        // (mesh index into `used`, pipeline is edge_main, uniform offset, items).
-        let mut dispatches: Vec<(usize, bool, u32, u32)> = Vec::new();
-        let mut used: Vec<Arc<Mesh>> = Vec::new();
+        // The job table: per pair, its edges (closed) and its triangles (caps or open).
+        let mut table: Vec<VolumeJob> = Vec::new();
         for job in &jobs {
             let m = &job.mesh.data;
-            let mesh_index = match used.iter().position(|u| Arc::ptr_eq(u, &job.mesh)) {
-                Some(i) => i,
-                None => {
-                    used.push(job.mesh.clone());
-                    used.len() - 1
-                }
-            };
             let light =
                 &ctx.prepared.lights[passes[(job.region / 2) as usize].layer.frame_light as usize];
             let light = if light.kind == LIGHT_DIRECTIONAL {
@@ -340,17 +339,20 @@ impl VolumeStage {
             } else {
                 [light.position[0], light.position[1], light.position[2], 1.0]
             };
-            let mut push = |edge: bool, items: u32, flags: u32| {
-                let job_gpu = VolumeJob {
+            let base = job.mesh.base;
+            let mut push = |items: usize, flags: u32| {
+                table.push(VolumeJob {
                     clip_from_world: clip_from_world.to_cols_array_2d(),
                     world_from_local: ctx.prepared.draws[job.draw].world_from_local,
                     light,
-                    info: [items, job.region, first[job.region as usize] as u32, flags],
-                };
-                let offset = uniforms.len() as u32;
-                uniforms.extend_from_slice(bytemuck::bytes_of(&job_gpu));
-                uniforms.resize(offset as usize + stride as usize, 0);
-                dispatches.push((mesh_index, edge, offset, items));
+                    info: [
+                        items as u32,
+                        job.region,
+                        first[job.region as usize] as u32,
+                        flags,
+                    ],
+                    base: [base.positions, base.triangles, base.edges, 0],
+                });
             };
             let caps = if job.method == Method::ZFail {
                 FLAG_CAPS
@@ -358,46 +360,75 @@ impl VolumeStage {
                 0
             };
             if m.closed {
-                push(true, m.edges.len() as u32, 0);
+                push(m.edges.len(), FLAG_EDGES);
                 if caps != 0 {
-                    push(false, m.triangles.len() as u32, caps);
+                    push(m.triangles.len(), caps);
                 }
             } else {
-                push(false, m.triangles.len() as u32, FLAG_OPEN | caps);
+                push(m.triangles.len(), FLAG_OPEN | caps);
             }
         }
-        let job_buffer = (!uniforms.is_empty()).then(|| {
+        table.retain(|j| j.info[0] > 0);
+        let shared = self
+            .shared
+            .get_mut(&ctx.input.meshes.store_id())
+            .expect("made by mesh()");
+        if shared.largest_bytes() > limits.max_storage_buffer_binding_size {
+            log::warn!(
+                "shadow volumes: the casters' edge lists ({} bytes) exceed the device's binding \
+                 limit: the volume lights are drawn unshadowed this frame",
+                shared.largest_bytes()
+            );
+            return;
+        }
+        let meshes = shared.buffers(device);
+        // Dispatch y is the job; chunks of at most `max_groups` rows, bound at an offset the
+        // device's storage alignment allows.
+        let max_groups = limits.max_compute_workgroups_per_dimension;
+        let job_size = size_of::<VolumeJob>() as u64;
+        let align = limits.min_storage_buffer_offset_alignment as u64;
+        let step = align / gcd(job_size, align);
+        let chunk = ((max_groups as u64 / step) * step).max(step) as usize;
+        let groups_x = table
+            .iter()
+            .map(|j| j.info[0].div_ceil(WORKGROUP))
+            .max()
+            .unwrap_or(0)
+            .clamp(1, MAX_GROUPS_PER_JOB.min(max_groups));
+        let job_buffer = (!table.is_empty()).then(|| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("antumbra volume jobs"),
-                contents: &uniforms,
-                usage: wgpu::BufferUsages::UNIFORM,
+                contents: bytemuck::cast_slice(&table),
+                usage: wgpu::BufferUsages::STORAGE,
             })
         });
-        let groups: Vec<wgpu::BindGroup> = match &job_buffer {
+        let dispatches: Vec<(wgpu::BindGroup, u32)> = match &job_buffer {
             None => Vec::new(),
-            Some(job_buffer) => used
-                .iter()
-                .map(|m| {
+            Some(job_buffer) => (0..table.len())
+                .step_by(chunk)
+                .map(|start| {
+                    let rows = chunk.min(table.len() - start);
                     let entries = [
                         wgpu::BindGroupEntry {
                             binding: 0,
                             resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                                 buffer: job_buffer,
-                                offset: 0,
-                                size: wgpu::BufferSize::new(size_of::<VolumeJob>() as u64),
+                                offset: start as u64 * job_size,
+                                size: wgpu::BufferSize::new(rows as u64 * job_size),
                             }),
                         },
-                        entry(1, &m.gpu.positions),
-                        entry(2, &m.gpu.triangles),
-                        entry(3, &m.gpu.edges),
+                        entry(1, &meshes.positions),
+                        entry(2, &meshes.triangles),
+                        entry(3, &meshes.edges),
                         entry(4, vertices),
                         entry(5, &args),
                     ];
-                    device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                         label: Some("antumbra volume extrude"),
                         layout: &pipelines.layout,
                         entries: &entries,
-                    })
+                    });
+                    (group, rows as u32)
                 })
                 .collect(),
         };
@@ -423,27 +454,11 @@ impl VolumeStage {
             pass.set_bind_group(0, ctx.frame_group, &[]);
             crate::render::stages::draw_meshes(pass, ctx, depth_pipeline, None)
         });
-        let max_groups = limits.max_compute_workgroups_per_dimension;
         pass::compute(ctx, encoder, "shadow volume extrude", |pass, _| {
-            for &(mesh, edge, offset, items) in &dispatches {
-                let groups_x = items.div_ceil(WORKGROUP);
-                if groups_x == 0 {
-                    continue;
-                }
-                if groups_x > max_groups {
-                    log::warn!(
-                        "shadow volumes: mesh {:?}: {items} items exceed one dispatch; not shadowed",
-                        used[mesh].name
-                    );
-                    continue;
-                }
-                pass.set_pipeline(if edge {
-                    &pipelines.edge
-                } else {
-                    &pipelines.tri
-                });
-                pass.set_bind_group(0, &groups[mesh], &[offset]);
-                pass.dispatch_workgroups(groups_x, 1, 1);
+            pass.set_pipeline(&pipelines.extrude);
+            for (group, rows) in &dispatches {
+                pass.set_bind_group(0, group, &[]);
+                pass.dispatch_workgroups(groups_x, *rows, 1);
             }
         });
         self.last_args = Some(args.clone());
@@ -540,4 +555,8 @@ fn job_vertices(m: &VolumeMesh, method: Method) -> u64 {
         (false, Method::ZPass) => 18 * t,
         (false, Method::ZFail) => 24 * t,
     }
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 { a } else { gcd(b, a % b) }
 }

@@ -1,9 +1,12 @@
 // Shadow-volume extrusion (compute; WGSL has no geometry shaders). Self-contained: no
-// #include, no #if. One dispatch per (caster, light) job, `VolumeJob` below.
+// #include, no #if. One dispatch per frame: `jobs` holds one `VolumeJob` per (caster, light,
+// part) — workgroup row `workgroup_id.y` runs job y, its threads striding over the job's
+// items (edges or triangles), so one dispatch serves meshes of any size.
 //
-// Consumes the caster's welded mesh (positions, triangles, edges with both faces; built at
-// load by `volume/edges.rs`), its rebased world matrix, the camera-relative light and the
-// frame's rebased clip_from_world. Produces clip-space triangles (vec4, w = 0 for points at
+// Consumes every used caster mesh's welded data concatenated (positions, triangles, edges
+// with both faces, all mesh-local indices; built at first use by `volume/edges.rs`; the job's
+// `base` says where its mesh starts), its rebased world matrix, the camera-relative light and
+// the frame's rebased clip_from_world. Produces clip-space triangles (vec4, w = 0 for points at
 // infinity) appended to `out_vertices` at `info.z + atomicAdd(args[4·info.y])`, the vertex
 // count of the region's `draw_indirect` arguments.
 //
@@ -23,11 +26,13 @@ struct VolumeJob {
     // camera-relative.
     light: vec4<f32>,
     // x: items (edges or triangles), y: region (args slot), z: region's first vertex,
-    // w: flags (1: caps, 2: open mesh, every triangle its own volume).
+    // w: flags (1: caps, 2: open mesh, every triangle its own volume, 4: edge job).
     info: vec4<u32>,
+    // x: the mesh's first position, y: first triangle, z: first edge (in the shared lists).
+    base: vec4<u32>,
 }
 
-@group(0) @binding(0) var<uniform> job: VolumeJob;
+@group(0) @binding(0) var<storage, read> jobs: array<VolumeJob>;
 @group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> triangles: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> edges: array<vec4<u32>>;
@@ -36,9 +41,14 @@ struct VolumeJob {
 
 const FLAG_CAPS: u32 = 1u;
 const FLAG_OPEN: u32 = 2u;
+const FLAG_EDGES: u32 = 4u;
+const WORKGROUP: u32 = 64u;
+
+// This invocation's job (every helper reads it).
+var<private> job: VolumeJob;
 
 fn world(i: u32) -> vec3<f32> {
-    return (job.world_from_local * vec4<f32>(positions[i].xyz, 1.0)).xyz;
+    return (job.world_from_local * vec4<f32>(positions[job.base.x + i].xyz, 1.0)).xyz;
 }
 
 fn to_light(p: vec3<f32>) -> vec3<f32> {
@@ -78,18 +88,13 @@ fn side(base: u32, a: vec3<f32>, b: vec3<f32>) {
 }
 
 fn back_facing(f: u32) -> bool {
-    let t = triangles[f];
+    let t = triangles[job.base.y + f];
     return !faces_light(world(t.x), world(t.y), world(t.z));
 }
 
-// Closed meshes: one thread per edge, a side where exactly one face faces the light.
-@compute @workgroup_size(64)
-fn edge_main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if i >= job.info.x {
-        return;
-    }
-    let e = edges[i];
+// Closed meshes: per edge, a side where exactly one face faces the light.
+fn edge(i: u32) {
+    let e = edges[job.base.z + i];
     let back0 = back_facing(e.z);
     let back1 = back_facing(e.w);
     if back0 == back1 {
@@ -105,15 +110,10 @@ fn edge_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     side(reserve(6u), a, b);
 }
 
-// One thread per triangle: the caps of a closed mesh's back-facing triangles (z-fail), or
-// an open mesh's per-triangle volume (oriented back-facing; sides always, caps for z-fail).
-@compute @workgroup_size(64)
-fn tri_main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if i >= job.info.x {
-        return;
-    }
-    let t = triangles[i];
+// Per triangle: the caps of a closed mesh's back-facing triangles (z-fail), or an open
+// mesh's per-triangle volume (oriented back-facing; sides always, caps for z-fail).
+fn tri(i: u32) {
+    let t = triangles[job.base.y + i];
     let a = world(t.x);
     var b = world(t.y);
     var c = world(t.z);
@@ -150,5 +150,28 @@ fn tri_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         side(k, a, b);
         side(k + 6u, b, c);
         side(k + 12u, c, a);
+    }
+}
+
+// Workgroup (x, y) runs job y; its threads take items x·64 + lane, then every
+// num_workgroups.x·64 after. Uniform per workgroup: a job's kind never diverges.
+@compute @workgroup_size(64)
+fn extrude_main(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_index) lane: u32,
+    @builtin(num_workgroups) groups: vec3<u32>,
+) {
+    if wid.y >= arrayLength(&jobs) {
+        return;
+    }
+    job = jobs[wid.y];
+    let stride = groups.x * WORKGROUP;
+    let edges_job = (job.info.w & FLAG_EDGES) != 0u;
+    for (var i = wid.x * WORKGROUP + lane; i < job.info.x; i += stride) {
+        if edges_job {
+            edge(i);
+        } else {
+            tri(i);
+        }
     }
 }

@@ -8,7 +8,7 @@
 //! oriented 2-manifold); `edges[i].faces[0]` traverses `v[0] → v[1]`, `faces[1]` the
 //! reverse. Open meshes (an edge with one face, more than two, or two faces in the same
 //! direction) keep no edge list: the GPU pass gives each of their triangles its own closed
-//! volume (`silhouette.wgsl`, `tri_main`), which is correct for any triangle soup.
+//! volume (`silhouette.wgsl`, `tri`), which is correct for any triangle soup.
 //! Why: a silhouette edge is an edge between a light-facing and a back-facing face; that
 //! needs both faces per edge, and welding first, or a UV seam would look like a boundary.
 

@@ -369,10 +369,7 @@ impl VolumeStage {
             }
         }
         table.retain(|j| j.info[0] > 0);
-        let shared = self
-            .shared
-            .get_mut(&ctx.input.meshes.store_id())
-            .expect("made by mesh()");
+        let shared = self.shared.entry(ctx.input.meshes.store_id()).or_default();
         if shared.largest_bytes() > limits.max_storage_buffer_binding_size {
             log::warn!(
                 "shadow volumes: the casters' edge lists ({} bytes) exceed the device's binding \

@@ -92,7 +92,8 @@ struct LightPass<'a> {
 #[derive(Default)]
 pub struct VolumeStage {
     pipelines: Option<Pipelines>,
-    /// Per (mesh store, mesh): the edge list and its buffers (`None`: no triangles).
+    /// Per (mesh store, mesh): the edge list and where it starts in `shared` (`None`: no
+    /// triangles, or too big for the shared lists).
     meshes: HashMap<(u64, MeshId), Option<Arc<Mesh>>>,
     /// Per mesh store: its used meshes' lists, concatenated.
     shared: HashMap<u64, SharedMeshes>,

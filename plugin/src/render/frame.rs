@@ -34,6 +34,10 @@ pub struct FrameCtx<'a> {
     /// shadowed lights: build the `SHADOWS` permutation and bind them (see `render::shadow`
     /// for the three lines a mode adds).
     pub shadow: Option<ShadowBindings<'a>>,
+    /// The frame's shadow features, set right after `ShadowStage::prepare` (before the shadow
+    /// stage and the mode record): what the modes' `select` keys their pipelines by
+    /// (`stages::shadow_features`). `None`: no shadows.
+    pub shadow_defs: Option<crate::render::shadow::ShadowDefs>,
     pub layouts: &'a SharedLayouts,
     pub assets: &'a GpuAssets,
     /// The shaping resources bound at group 0, bindings 3–9 (for passes with their own
@@ -68,6 +72,11 @@ impl FrameCtx<'_> {
 
     pub fn size(&self) -> (u32, u32) {
         self.targets.size
+    }
+
+    /// Whether the frame has shadowed lights (known from `ShadowStage::prepare` on).
+    pub fn shadowed(&self) -> bool {
+        self.shadow_defs.is_some()
     }
 
     pub fn kinds(&self) -> LightKinds {

@@ -10,7 +10,9 @@
 //! 1. upload: view constants always; lights and draws only when their resources changed;
 //! 2. `shadows`: the shadow views that need it into the shadow atlas ([`shadow`]), when the
 //!    frame has shadowed lights; modes then find the sampling groups in `FrameCtx::shadow`;
-//! 3. the [`RenderMode`]'s passes (each mode's `record` lists them) into the HDR target;
+//! 3. the [`RenderMode`]'s passes (each mode's `record` lists them) into the HDR target, with
+//!    the pipelines its `select` chose (`Modes::select`: after the shadow prepare, before the
+//!    shadow stage records; `FrameCtx::shadow_defs` gives the frame's shadow defs);
 //! 4. `tonemap`: exposed HDR → PBR Neutral → the view's rectangle of its target.
 //!
 //! The shadow atlas is shared: spot and point views are rendered once per frame (by the first
@@ -457,6 +459,7 @@ impl Renderer {
                     .expect("targets exist after ensure_targets"),
                 frame_group: self.frame.bind_group(),
                 shadow: None,
+                shadow_defs: None,
                 layouts: &self.layouts,
                 assets: &self.assets,
                 shaping: &self.shaping,
@@ -481,12 +484,16 @@ impl Renderer {
             }
             self.sky.warm(&ctx);
             self.shadow.warm(&ctx);
-            // Prepare (mode light lists, shadow data and plan), then record.
+            // Prepare (mode light lists, shadow data and plan), select, then record.
             self.modes.prepare(mode, &ctx);
             if first {
                 self.shadow.begin_frame();
             }
-            if let Some(plan) = self.shadow.prepare(&ctx) {
+            let plan = self.shadow.prepare(&ctx);
+            ctx.shadow_defs = self.shadow.defs();
+            // The mode's pipeline variants (and MSAA switch-over), chosen before any pass.
+            self.modes.select(mode, &mut ctx);
+            if let Some(plan) = plan {
                 self.shadow.record(&mut ctx, &mut encoder, plan);
                 ctx.shadow = self.shadow.bindings();
             }

@@ -112,6 +112,46 @@ impl Modes {
         }
     }
 
+    /// `mode`'s variant choice (creates its state on first use), after the shadow stage's
+    /// prepare (`FrameCtx::shadow_defs` is set) and before any pass is recorded: the MSAA
+    /// switch-over (`pipeline_variants::msaa_until_ready`, which may lower
+    /// `ctx.msaa_samples`), the pipelines its passes draw with, its warm set and the report's
+    /// `pipeline_key` and stand-in count. Its `record` then only records.
+    pub fn select(&mut self, mode: RenderMode, ctx: &mut FrameCtx) {
+        let d = ctx.device;
+        let w = self.workarounds;
+        match mode {
+            RenderMode::ForwardMultiPass => self
+                .forward_multi_pass
+                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts, w))
+                .select(ctx),
+            RenderMode::Forward | RenderMode::Auto => self
+                .forward
+                .get_or_insert_with(Default::default)
+                .select(ctx),
+            RenderMode::Deferred => self
+                .deferred
+                .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts, w))
+                .select(ctx),
+            RenderMode::DeferredLighting => self
+                .deferred_lighting
+                .get_or_insert_with(|| deferred_lighting::DeferredLightingMode::new(d, ctx.layouts))
+                .select(ctx),
+            RenderMode::TiledForward => self
+                .tiled_forward
+                .get_or_insert_with(|| tiled::TiledForwardMode::new(d, ctx.layouts))
+                .select(ctx),
+            RenderMode::TiledDeferred => self
+                .tiled_deferred
+                .get_or_insert_with(|| tiled::TiledDeferredMode::new(d, ctx.layouts))
+                .select(ctx),
+            RenderMode::Clustered => self
+                .clustered
+                .get_or_insert_with(|| clustered::ClusteredMode::new(d, ctx.layouts))
+                .select(ctx),
+        }
+    }
+
     /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller), from
     /// what [`Modes::prepare`] and `render::prepare` made.
     pub fn record(

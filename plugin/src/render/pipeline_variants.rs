@@ -170,6 +170,15 @@ impl<K: Hash + Eq + Clone + Debug, P: Clone + Send + 'static> Variants<K, P> {
     }
 }
 
+/// A forward-family mode's pipelines for one frame, chosen in its `select` before any pass is
+/// recorded (cheap clones; `.1`: a stand-in) and taken by its `record`: the untextured one and,
+/// when a draw is textured, the textured one.
+#[derive(Default)]
+pub struct Chosen {
+    pub plain: Option<(wgpu::RenderPipeline, bool)>,
+    pub textured: Option<(wgpu::RenderPipeline, bool)>,
+}
+
 /// Adds the stand-ins among `lookups` to the frame's `fallback_pipelines`.
 pub fn count<'a, P: 'a>(
     ctx: &mut FrameCtx,

@@ -31,7 +31,7 @@ pub fn with_shadows(features: ShaderDefs, shadows: bool) -> ShaderDefs {
 /// when every shadowed light allows it); empty without shadows. Key pipelines by this slice,
 /// not by a bool, so a frame that needs the general build never gets a lean pipeline.
 pub fn shadow_features(ctx: &FrameCtx) -> ShaderDefs {
-    ctx.shadow.map_or(ShaderDefs::empty(), |s| s.features())
+    ctx.shadow_defs.map_or(ShaderDefs::empty(), |s| s.features)
 }
 
 /// `features` plus `shadow` (from [`shadow_features`]).

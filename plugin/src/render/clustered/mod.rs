@@ -159,6 +159,8 @@ pub struct ClusteredMode {
     /// The transparent pass's.
     transparent: crate::render::transparent::TransparentPipelines,
     prepass: Option<wgpu::RenderPipeline>,
+    /// This frame's pipelines ([`ClusteredMode::select`]).
+    chosen: pipeline_variants::Chosen,
     /// The view the uploaded lists were built for (`None`: nothing uploaded yet).
     /// The view and target size the uploaded lists were built for.
     built_for: Option<(ClusterView, glam::UVec2)>,
@@ -222,6 +224,7 @@ impl ClusteredMode {
             transparent: Default::default(),
             built_for: None,
             overflow: 0,
+            chosen: Default::default(),
         }
     }
 
@@ -360,25 +363,20 @@ impl ClusteredMode {
         self.built_for = Some((view, size));
     }
 
-    /// The frame:
-    /// 1. `assign` (CPU, in [`ClusteredMode::prepare`] before any pass is recorded): froxel
-    ///    light lists, rebuilt and uploaded only when lights/view moved;
-    /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
-    /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their
-    ///    shadow visibility when the frame has shadows), into HDR;
-    /// 4. `transparent`: alpha-blended meshes, back to front, with the same cluster lists.
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        ctx.report.light_list_overflow += self.overflow;
+    /// The frame's variant choice, before any pass is recorded: the MSAA switch-over (its
+    /// pipelines still compiling: this frame draws 1×), the plain and textured pipelines for
+    /// the frame's light kinds, shadow features (the lean build when the frame allows it,
+    /// `stages::shadow_features`), samples and instrumentation, the warm set, and the report's
+    /// `pipeline_key` and stand-in count.
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        // The lean shadow build when the frame allows it (`stages::shadow_features`).
         let shadow = stages::shadow_features(ctx);
         let shadows = !shadow.is_empty();
         let count = stages::Instrument::of(ctx);
         let any_textured = ctx.any_textured();
-        // MSAA switched on while its pipelines compile: this frame draws 1×.
         pipeline_variants::msaa_until_ready(ctx, |ctx| {
             // Both requested (no short cut).
             [false, any_textured]
@@ -394,13 +392,7 @@ impl ClusteredMode {
                 .into_iter()
                 .all(|ready| ready)
         });
-        // The pre-pass writes the single-sample depth: not with MSAA.
         let samples = ctx.msaa_samples;
-        let prepass = self.prepass.as_ref().filter(|_| samples == 1);
-        if let Some(prepass) = prepass {
-            stages::record_depth_prepass(ctx, encoder, prepass);
-        }
-        let prepassed = prepass.is_some();
         let plain = self.pipeline(ctx, (key, shadow, samples, count));
         let textured = if any_textured {
             let t = ForwardKey {
@@ -414,6 +406,26 @@ impl ClusteredMode {
         self.warm(ctx, any_textured);
         pipeline_variants::count(ctx, [&plain, &textured]);
         ctx.report.pipeline_key = label(key, shadows);
+        self.chosen = pipeline_variants::Chosen { plain, textured };
+    }
+
+    /// The frame, with the pipelines [`ClusteredMode::select`] chose:
+    /// 1. `assign` (CPU, in [`ClusteredMode::prepare`] before any pass is recorded): froxel
+    ///    light lists, rebuilt and uploaded only when lights/view moved;
+    /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
+    /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 4. `transparent`: alpha-blended meshes, back to front, with the same cluster lists.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        ctx.report.light_list_overflow += self.overflow;
+        let pipeline_variants::Chosen { plain, textured } = std::mem::take(&mut self.chosen);
+        // The pre-pass writes the single-sample depth: not with MSAA.
+        let samples = ctx.msaa_samples;
+        let prepass = self.prepass.as_ref().filter(|_| samples == 1);
+        if let Some(prepass) = prepass {
+            stages::record_depth_prepass(ctx, encoder, prepass);
+        }
+        let prepassed = prepass.is_some();
         self.counter.begin(ctx, encoder);
         let color = [Some(stages::hdr_attachment(ctx, true))];
         let depth = Some(stages::depth_attachment(ctx, !prepassed));

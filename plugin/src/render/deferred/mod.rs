@@ -222,6 +222,8 @@ pub struct DeferredMode {
     transparent: crate::render::forward::transparent::ForwardTransparent,
     /// The G-buffer debug views.
     debug: debug::GBufferDebug,
+    /// This frame's G-buffer pipelines ([`DeferredMode::select`]).
+    chosen: pipeline_variants::Chosen,
 }
 
 impl DeferredMode {
@@ -281,6 +283,7 @@ impl DeferredMode {
             remainder,
             transparent: Default::default(),
             debug: Default::default(),
+            chosen: Default::default(),
         }
     }
 
@@ -344,39 +347,15 @@ impl DeferredMode {
             .collect()
     }
 
-    /// The frame:
-    /// 1. `gbuffer`: every mesh → RT0, RT1 (+ the receives-shadows bit in RT1.a's sign),
-    ///    depth, and unlit radiance into HDR (cleared);
-    /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
-    ///    reading the G-buffer at the pixel, times the light's shadow visibility on receivers
-    ///    when the frame has shadows (skipped without lights);
-    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once (with
-    ///    `Workarounds::deferred_remainder` only);
-    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds(), ctx.shadow.is_some());
-        self.ensure_gbuffer(ctx);
-        self.record_gbuffer(ctx, encoder);
-        let lights = ctx.prepared.lights.as_slice();
-        if !lights.is_empty() {
-            self.record_lights(ctx, encoder, lights);
-        }
-        if self.remainder {
-            self.record_resolve(ctx, encoder);
-        }
-        crate::render::sky::record_sky(ctx, encoder);
-        self.transparent.record(ctx, encoder);
-        // 5. `gbuffer debug` (only with a G-buffer `DebugView`): the channel over HDR.
-        let g = self.gbuffer.as_ref().expect("G-buffer exists");
-        self.debug
-            .record(ctx, encoder, &self.gbuffer_layout, &g.group, false);
-    }
-
-    fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+    /// The frame's variant choice, before any pass is recorded: the report's `pipeline_key`,
+    /// the plain and textured G-buffer pipelines (stand-ins counted) and their warm set, and,
+    /// with lights, the light volumes' pipelines (`LightVolumes::select`).
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
+        ctx.report.pipeline_key = pipeline_key("deferred", ctx.kinds(), ctx.shadowed());
         let key = GBufferKey {
             unlit: ctx.kinds().unlit_only(),
             base_color_texture: false,
-            shadows: ctx.shadow.is_some(),
+            shadows: ctx.shadowed(),
             no_remainder: !self.remainder,
         };
         let plain = self.gbuffer_pipeline(ctx, key);
@@ -397,6 +376,43 @@ impl DeferredMode {
                 gbuffer_build(ctx.device, ctx.layouts, k)
             });
         pipeline_variants::count(ctx, [&plain, &textured]);
+        self.chosen = pipeline_variants::Chosen { plain, textured };
+        if !ctx.prepared.lights.as_slice().is_empty() {
+            let kinds = ctx.kinds();
+            let shadow = stages::shadow_features(ctx);
+            self.volumes.select(ctx, shadow, kinds);
+        }
+    }
+
+    /// The frame, with the pipelines [`DeferredMode::select`] chose:
+    /// 1. `gbuffer`: every mesh → RT0, RT1 (+ the receives-shadows bit in RT1.a's sign),
+    ///    depth, and unlit radiance into HDR (cleared);
+    /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
+    ///    reading the G-buffer at the pixel, times the light's shadow visibility on receivers
+    ///    when the frame has shadows (skipped without lights);
+    /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once (with
+    ///    `Workarounds::deferred_remainder` only);
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.ensure_gbuffer(ctx);
+        self.record_gbuffer(ctx, encoder);
+        let lights = ctx.prepared.lights.as_slice();
+        if !lights.is_empty() {
+            self.record_lights(ctx, encoder, lights);
+        }
+        if self.remainder {
+            self.record_resolve(ctx, encoder);
+        }
+        crate::render::sky::record_sky(ctx, encoder);
+        self.transparent.record(ctx, encoder);
+        // 5. `gbuffer debug` (only with a G-buffer `DebugView`): the channel over HDR.
+        let g = self.gbuffer.as_ref().expect("G-buffer exists");
+        self.debug
+            .record(ctx, encoder, &self.gbuffer_layout, &g.group, false);
+    }
+
+    fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let pipeline_variants::Chosen { plain, textured } = std::mem::take(&mut self.chosen);
         // A pipeline that failed to compile (reported): nothing drawn.
         let Some((plain, _)) = plain else {
             return;
@@ -427,9 +443,6 @@ impl DeferredMode {
         encoder: &mut wgpu::CommandEncoder,
         lights: &[GpuLight],
     ) {
-        let kinds = ctx.kinds();
-        let shadow = stages::shadow_features(ctx);
-        self.volumes.select(ctx, shadow, kinds);
         let g = self
             .gbuffer
             .as_ref()

@@ -211,6 +211,19 @@ pub struct DeferredLightingMode {
     transparent: crate::render::forward::transparent::ForwardTransparent,
     /// The thin G-buffer's debug views (normal, roughness, depth).
     debug: crate::render::deferred::debug::GBufferDebug,
+    /// This frame's pipelines ([`DeferredLightingMode::select`]).
+    chosen: Chosen,
+}
+
+/// The pipelines one frame draws with, chosen before any pass is recorded (`None`: failed to
+/// compile, nothing drawn).
+#[derive(Default)]
+struct Chosen {
+    /// The material pass's, plain and textured.
+    material: pipeline_variants::Chosen,
+    /// The normals pass's, plain and textured.
+    normals: Option<wgpu::RenderPipeline>,
+    normals_textured: Option<wgpu::RenderPipeline>,
 }
 
 impl DeferredLightingMode {
@@ -264,6 +277,7 @@ impl DeferredLightingMode {
             buffers: None,
             transparent: Default::default(),
             debug: Default::default(),
+            chosen: Default::default(),
         }
     }
 
@@ -337,15 +351,10 @@ impl DeferredLightingMode {
         });
     }
 
-    /// The frame:
-    /// 1. `normals`: every mesh → depth + thin G-buffer (+ the receives-shadows bit in the
-    ///    sign of Y(F0));
-    /// 2. `light accumulation`: per light kind one instanced volume draw, additive into the
-    ///    light buffer (cleared; drawn even without lights, so the buffer is zero), each light
-    ///    times its shadow visibility on receivers when the frame has shadows;
-    /// 3. `material`: every mesh again, depth `Equal`, light buffer × material + unlit → HDR;
-    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+    /// The frame's variant choice, before any pass is recorded: the material and normals
+    /// pipelines (plain and textured), the light volumes' (`LightVolumes::select`), the warm
+    /// set, the stand-in count and, when every pass can draw, the report's `pipeline_key`.
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let kinds = ctx.kinds();
         let key = MaterialKey {
             unlit: kinds.unlit_only(),
@@ -364,7 +373,7 @@ impl DeferredLightingMode {
                 )
             })
             .flatten();
-        let shadows = ctx.shadow.is_some();
+        let shadows = ctx.shadowed();
         let normals = self.normals(ctx, false, shadows);
         let normals_textured = ctx
             .any_textured()
@@ -374,12 +383,33 @@ impl DeferredLightingMode {
         self.volumes.select(ctx, shadow, kinds);
         self.warm(ctx, key);
         pipeline_variants::count(ctx, [&plain, &textured]);
+        if plain.is_some() && normals.is_some() {
+            ctx.report.pipeline_key = pipeline_key("deferred-lighting", kinds, shadows);
+        }
+        self.chosen = Chosen {
+            material: pipeline_variants::Chosen { plain, textured },
+            normals,
+            normals_textured,
+        };
+    }
+
+    /// The frame, with the pipelines [`DeferredLightingMode::select`] chose:
+    /// 1. `normals`: every mesh → depth + thin G-buffer (+ the receives-shadows bit in the
+    ///    sign of Y(F0));
+    /// 2. `light accumulation`: per light kind one instanced volume draw, additive into the
+    ///    light buffer (cleared; drawn even without lights, so the buffer is zero), each light
+    ///    times its shadow visibility on receivers when the frame has shadows;
+    /// 3. `material`: every mesh again, depth `Equal`, light buffer × material + unlit → HDR;
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let kinds = ctx.kinds();
+        let chosen = std::mem::take(&mut self.chosen);
+        let normals_textured = chosen.normals_textured;
         // A pipeline that failed to compile (reported): nothing drawn.
-        let (Some((plain, _)), Some(normals)) = (plain, normals) else {
+        let (Some((plain, _)), Some(normals)) = (chosen.material.plain, chosen.normals) else {
             return;
         };
-        let textured = textured.map(|(t, _)| t);
-        ctx.report.pipeline_key = pipeline_key("deferred-lighting", kinds, ctx.shadow.is_some());
+        let textured = chosen.material.textured.map(|(t, _)| t);
         self.ensure_buffers(ctx);
         let b = self
             .buffers

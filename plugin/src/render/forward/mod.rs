@@ -176,6 +176,8 @@ pub fn pipeline_build(
 pub struct ForwardMode {
     pipelines: Variants<PipelineKey, wgpu::RenderPipeline>,
     transparent: transparent::ForwardTransparent,
+    /// This frame's pipelines ([`ForwardMode::select`]).
+    chosen: pipeline_variants::Chosen,
 }
 
 impl Default for ForwardMode {
@@ -183,6 +185,7 @@ impl Default for ForwardMode {
         Self {
             pipelines: variants(),
             transparent: Default::default(),
+            chosen: Default::default(),
         }
     }
 }
@@ -232,23 +235,20 @@ impl ForwardMode {
         ready
     }
 
-    /// The frame:
-    /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
-    ///    shadow visibility when the frame has shadows), into HDR;
-    /// 2. `transparent`: alpha-blended meshes, back to front ([`transparent`]).
-    ///
-    /// When the frame switches MSAA on and its multisampled pipelines are still compiling, it
-    /// draws 1× (no fallback draws into 4× targets; the sky, chosen before, must then be
-    /// absent, else it waits).
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+    /// The frame's variant choice, before any pass is recorded: the MSAA switch-over (when
+    /// the frame switches MSAA on and its multisampled pipelines are still compiling, it
+    /// draws 1×: no fallback draws into 4× targets; the sky, chosen before, must then be
+    /// absent, else it waits), the plain and textured pipelines for the frame's light kinds and
+    /// shadow features, the warm set, and the report's `pipeline_key` and stand-in count.
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let shadows = ctx.shadow.is_some();
+        let shadows = ctx.shadowed();
         let features = ctx
-            .shadow
-            .map_or(ShaderDefs::empty(), |s| s.light_loop_features());
+            .shadow_defs
+            .map_or(ShaderDefs::empty(), |s| s.light_loop);
         let any_textured = ctx.any_textured();
         pipeline_variants::msaa_until_ready(ctx, |ctx| {
             self.msaa_ready(ctx, features, any_textured)
@@ -270,6 +270,15 @@ impl ForwardMode {
         if features.contains(shadow::DEFER_FEATURE) {
             ctx.report.pipeline_key.push_str("+defer");
         }
+        self.chosen = pipeline_variants::Chosen { plain, textured };
+    }
+
+    /// The frame, with the pipelines [`ForwardMode::select`] chose:
+    /// 1. `forward`: opaque meshes, each fragment shaded by every visible light (times its
+    ///    shadow visibility when the frame has shadows), into HDR;
+    /// 2. `transparent`: alpha-blended meshes, back to front ([`transparent`]).
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let pipeline_variants::Chosen { plain, textured } = std::mem::take(&mut self.chosen);
         let color = [Some(stages::hdr_attachment(ctx, true))];
         let depth = Some(stages::depth_attachment(ctx, true));
         let spec = RenderPassSpec::new("forward", &color, depth);

@@ -126,7 +126,12 @@ pub struct ForwardMultiPassMode {
     /// Alpha-blended draws: one forward pass over every light after the resolve (additive
     /// per-light passes cannot blend "over").
     transparent: crate::render::forward::transparent::ForwardTransparent,
+    /// This frame's plain, textured and resolve pipelines ([`ForwardMultiPassMode::select`]).
+    chosen: Chosen,
 }
+
+type Set = Option<(Pipelines, bool)>;
+type Chosen = (Set, Set, Option<wgpu::RenderPipeline>);
 
 fn target(
     blend: Option<wgpu::BlendState>,
@@ -201,6 +206,7 @@ impl ForwardMultiPassMode {
             aabbs: HashMap::new(),
             built: false,
             transparent: Default::default(),
+            chosen: Default::default(),
         }
     }
 
@@ -442,29 +448,14 @@ impl ForwardMultiPassMode {
         ready
     }
 
-    /// The frame:
-    /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
-    /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
-    ///    `light mod 4`, depth `Equal`, no write (multisampled with MSAA);
-    /// 3. `resolve`: the accumulators' sum into HDR (with MSAA per sample, into the MSAA HDR
-    ///    target resolved into HDR);
-    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
-    ///
-    /// Without `Workarounds::multipass_accumulators` the one "accumulator" is the HDR target
-    /// (through the MSAA target with MSAA) and there is no `resolve`.
-    ///
-    /// The pairs are built before (`prepare`, from `Modes::prepare`).
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        // The lean shadow build when the frame allows it.
+    /// The frame's variant choice, before any pass is recorded: the MSAA switch-over, the
+    /// plain and textured pipeline sets (the lean shadow build when the frame allows it), the
+    /// resolve's, the warm set, and the report's `pipeline_key` and stand-in count.
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let shadow = stages::shadow_features(ctx);
-        let shadows = !shadow.is_empty();
         let any_textured = ctx.any_textured();
         pipeline_variants::msaa_until_ready(ctx, |ctx| self.msaa_ready(ctx, shadow, any_textured));
         let samples = ctx.msaa_samples;
-        let direct = self.slots == 1;
-        if !direct {
-            self.ensure_accumulators(ctx.device, ctx.size(), samples);
-        }
         let key = pipeline_variants::forward_key(ctx, false);
         let plain = self.pipelines(ctx, (key, shadow, samples));
         let textured = any_textured
@@ -477,8 +468,31 @@ impl ForwardMultiPassMode {
             .flatten();
         self.warm(ctx, any_textured);
         pipeline_variants::count(ctx, [&plain, &textured]);
-        ctx.report.pipeline_key = label(key, shadows);
-        let resolve = (!direct).then(|| self.resolve(ctx, samples)).flatten();
+        ctx.report.pipeline_key = label(key, !shadow.is_empty());
+        let resolve = (self.slots > 1)
+            .then(|| self.resolve(ctx, samples))
+            .flatten();
+        self.chosen = (plain, textured, resolve);
+    }
+
+    /// The frame, with the pipelines [`ForwardMultiPassMode::select`] chose:
+    /// 1. `base`: every mesh, emitted + ambient, into accumulator 0; writes depth;
+    /// 2. `lights`: one additive draw per (mesh, light touching it) into accumulator
+    ///    `light mod 4`, depth `Equal`, no write (multisampled with MSAA);
+    /// 3. `resolve`: the accumulators' sum into HDR (with MSAA per sample, into the MSAA HDR
+    ///    target resolved into HDR);
+    /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.
+    ///
+    /// Without `Workarounds::multipass_accumulators` the one "accumulator" is the HDR target
+    /// (through the MSAA target with MSAA) and there is no `resolve`.
+    ///
+    /// The pairs are built before (`prepare`, from `Modes::prepare`).
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let (plain, textured, resolve) = std::mem::take(&mut self.chosen);
+        let direct = self.slots == 1;
+        if !direct {
+            self.ensure_accumulators(ctx.device, ctx.size(), ctx.msaa_samples);
+        }
         // A pipeline that failed to compile (reported): nothing drawn.
         let Some(plain) = plain.map(|(p, _)| (p.base, p.light)) else {
             return;

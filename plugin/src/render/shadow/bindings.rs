@@ -12,6 +12,16 @@ use super::{
 };
 use crate::render::shaders::ShaderDefs;
 
+/// The frame's shadow shader features (`FrameCtx::shadow_defs`), known from
+/// `ShadowStage::prepare` on, so a mode chooses its pipeline variants before any pass records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowDefs {
+    /// [`ShadowBindings::features`].
+    pub features: ShaderDefs,
+    /// [`ShadowBindings::light_loop_features`].
+    pub light_loop: ShaderDefs,
+}
+
 /// What a mode binds to sample shadows (`FrameCtx::shadow`, set when the frame has them).
 #[derive(Clone, Copy)]
 pub struct ShadowBindings<'a> {

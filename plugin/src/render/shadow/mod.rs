@@ -113,7 +113,7 @@
 //! untextured draws after the first textured one).
 
 mod bindings;
-pub use bindings::ShadowBindings;
+pub use bindings::{ShadowBindings, ShadowDefs};
 mod data;
 mod depth;
 mod prepare;
@@ -398,6 +398,15 @@ impl ShadowStage {
     /// The atlas texture (tests, debug views).
     pub fn atlas(&self) -> Option<&wgpu::Texture> {
         self.atlas.as_ref().map(|a| &a.texture)
+    }
+
+    /// The frame's shadow features once [`ShadowStage::prepare`] ran (`None`: no shadows), for
+    /// `FrameCtx::shadow_defs`: what the modes choose their variants by before any pass records.
+    pub fn defs(&self) -> Option<ShadowDefs> {
+        self.bindings().map(|b| ShadowDefs {
+            features: b.features(),
+            light_loop: b.light_loop_features(),
+        })
     }
 
     /// Records `plan` (from [`ShadowStage::prepare`]): the depth tiles, their moments and the

@@ -75,6 +75,12 @@ pub struct TiledDeferredMode {
     transparent: Option<super::forward::TransparentTiles>,
     debug_layout: wgpu::BindGroupLayout,
     debug: crate::render::deferred::debug::GBufferDebug,
+    /// This frame's G-buffer pipelines and shading pipeline (`.1`: built for the shaped frame
+    /// group), chosen by [`TiledDeferredMode::select`].
+    chosen: (
+        pipeline_variants::Chosen,
+        Option<((wgpu::ComputePipeline, bool), bool)>,
+    ),
 }
 
 /// The tiled G-buffer pass's WGSL (only the unlit kinds matter: ambient, environment,
@@ -219,6 +225,7 @@ impl TiledDeferredMode {
             transparent: None,
             debug_layout,
             debug: Default::default(),
+            chosen: Default::default(),
         }
     }
 
@@ -401,23 +408,16 @@ impl TiledDeferredMode {
         });
     }
 
-    /// The frame:
-    /// 1. `tiled g-buffer`: meshes → base+metallic, normal+roughness+reflectance, depth, and
-    ///    exposed emitted + ambient radiance into the HDR target (MRT);
-    /// 2. `tile cull + shade` (compute): per 16×16 tile, cull the punctual lights into
-    ///    workgroup memory, then shade the tile's pixels (HDR + lights, each times its shadow
-    ///    visibility on receivers when the frame has shadows) → lit texture;
-    /// 3. `tiled deferred copy`: lit texture → HDR target (full-screen triangle);
-    /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): tiled
-    ///    forward over lists culled from the camera (`forward::TransparentTiles`).
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        self.upload_frame(ctx);
-        self.ensure_textures(ctx);
+    /// The frame's variant choice, before any pass is recorded: the plain and textured
+    /// G-buffer pipelines, the tile cull + shade pipeline (the lean shadow build when the
+    /// frame allows it), the warm set, the stand-in count and, when both passes can run, the
+    /// report's `pipeline_key`.
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let shadows = ctx.shadow.is_some();
+        let shadows = ctx.shadowed();
         let plain = self.gbuffer_pipeline(ctx, key, shadows);
         let textured = ctx
             .any_textured()
@@ -433,15 +433,33 @@ impl TiledDeferredMode {
         self.warm(ctx);
         pipeline_variants::count(ctx, [&plain, &textured]);
         pipeline_variants::count(ctx, [&shade]);
+        if plain.is_some() && shade.is_some() {
+            ctx.report.pipeline_key =
+                key.label_shadowed(shadows)
+                    .replacen("forward", "tiled-deferred", 1);
+        }
+        self.chosen = (pipeline_variants::Chosen { plain, textured }, shade);
+    }
+
+    /// The frame, with the pipelines [`TiledDeferredMode::select`] chose:
+    /// 1. `tiled g-buffer`: meshes → base+metallic, normal+roughness+reflectance, depth, and
+    ///    exposed emitted + ambient radiance into the HDR target (MRT);
+    /// 2. `tile cull + shade` (compute): per 16×16 tile, cull the punctual lights into
+    ///    workgroup memory, then shade the tile's pixels (HDR + lights, each times its shadow
+    ///    visibility on receivers when the frame has shadows) → lit texture;
+    /// 3. `tiled deferred copy`: lit texture → HDR target (full-screen triangle);
+    /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): tiled
+    ///    forward over lists culled from the camera (`forward::TransparentTiles`).
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.upload_frame(ctx);
+        self.ensure_textures(ctx);
+        let (chosen, shade) = std::mem::take(&mut self.chosen);
         // A pipeline that failed to compile (reported): nothing drawn.
-        let (Some((plain, _)), Some((shade, _))) = (plain, shade) else {
+        let (Some((plain, _)), Some((shade, _))) = (chosen.plain, shade) else {
             return;
         };
-        let textured = textured.map(|(t, _)| t);
+        let textured = chosen.textured.map(|(t, _)| t);
         self.counter.begin(ctx, encoder);
-        ctx.report.pipeline_key =
-            key.label_shadowed(shadows)
-                .replacen("forward", "tiled-deferred", 1);
         let textures = self.textures.as_ref().expect("textures were just made");
 
         let clear = |view| pass::color(view, Some(wgpu::Color::TRANSPARENT));

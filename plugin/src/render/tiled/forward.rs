@@ -282,6 +282,9 @@ pub struct TiledForwardMode {
     transparent: Option<TransparentTiles>,
     /// By key, shadow features (`stages::shadow_features`), samples and instrumentation.
     pipelines: Variants<PipelineKey, wgpu::RenderPipeline>,
+    /// This frame's depth pre-pass pipeline and opaque pipelines ([`TiledForwardMode::select`];
+    /// no pre-pass: nothing drawn).
+    chosen: (Option<wgpu::RenderPipeline>, pipeline_variants::Chosen),
 }
 
 /// An opaque pipeline's key: permutation, shadow features, MSAA samples, instrumentation.
@@ -305,6 +308,7 @@ impl TiledForwardMode {
                 |k| stages::with_shadow_features(k.0.features(), k.1),
                 |c, k| (c.0.base_color_texture, c.2, c.3) == (k.0.base_color_texture, k.2, k.3),
             ),
+            chosen: Default::default(),
         }
     }
 
@@ -387,39 +391,28 @@ impl TiledForwardMode {
             .warm_once(ctx, keys, |key| self.pipeline_build(ctx, key));
     }
 
-    /// The frame:
-    /// 1. `depth pre-pass`: opaque depth into the shared depth buffer (the multisampled one
-    ///    with MSAA);
-    /// 2. `tile cull` (compute): per 16×16 tile and then per 8×8 list tile, the punctual
-    ///    lights touching it → lists (with MSAA the depth bounds span every sample);
-    /// 3. `tiled forward`: meshes again (depth `GreaterEqual`, no write), each fragment shaded
-    ///    by the directional lights and its list tile's list (times their shadow visibility
-    ///    when the frame has shadows), into HDR (multisampled and resolved with MSAA);
-    /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): see
-    ///    [`TransparentTiles`].
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        // The lean shadow build when the frame allows it (`stages::shadow_features`).
+    /// The frame's variant choice, before any pass is recorded: the MSAA switch-over, the
+    /// depth pre-pass pipeline for the frame's samples and (when there is one) the plain and
+    /// textured opaque pipelines (the lean shadow build when the frame allows it,
+    /// `stages::shadow_features`), the warm set, the stand-in count and, when the plain one
+    /// compiled, the report's `pipeline_key`.
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let shadow = stages::shadow_features(ctx);
         let count = stages::Instrument::of(ctx);
         pipeline_variants::msaa_until_ready(ctx, |ctx| self.msaa_ready(ctx, shadow, count));
         let samples = ctx.msaa_samples;
-        let Some(prepass) = self
+        let prepass = self
             .prepass
-            .pipeline(ctx, samples, Self::prepass_build(ctx, samples))
-        else {
+            .pipeline(ctx, samples, Self::prepass_build(ctx, samples));
+        if prepass.is_none() {
+            self.chosen = Default::default();
             return;
-        };
-        stages::record_depth_prepass(ctx, encoder, &prepass);
-
-        self.cull.record(ctx, encoder, "tile cull");
-        ctx.report.light_list_overflow = self.cull.culler.overflow.last;
-
+        }
         let key = ForwardKey {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
         let shadows = !shadow.is_empty();
-        self.cull.counter.begin(ctx, encoder);
         let plain = self.pipeline(ctx, (key, shadow, samples, count));
         let textured = ctx
             .any_textured()
@@ -437,12 +430,37 @@ impl TiledForwardMode {
             .flatten();
         self.warm(ctx);
         pipeline_variants::count(ctx, [&plain, &textured]);
-        // A pipeline that failed to compile (reported): nothing drawn.
-        let Some((plain, _)) = plain else {
+        if plain.is_some() {
+            ctx.report.pipeline_key = label(key, shadows);
+        }
+        self.chosen = (prepass, pipeline_variants::Chosen { plain, textured });
+    }
+
+    /// The frame, with the pipelines [`TiledForwardMode::select`] chose:
+    /// 1. `depth pre-pass`: opaque depth into the shared depth buffer (the multisampled one
+    ///    with MSAA);
+    /// 2. `tile cull` (compute): per 16×16 tile and then per 8×8 list tile, the punctual
+    ///    lights touching it → lists (with MSAA the depth bounds span every sample);
+    /// 3. `tiled forward`: meshes again (depth `GreaterEqual`, no write), each fragment shaded
+    ///    by the directional lights and its list tile's list (times their shadow visibility
+    ///    when the frame has shadows), into HDR (multisampled and resolved with MSAA);
+    /// 4. `transparent tile cull` + `transparent` (only with alpha-blended draws): see
+    ///    [`TransparentTiles`].
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        let (prepass, chosen) = std::mem::take(&mut self.chosen);
+        let Some(prepass) = prepass else {
             return;
         };
-        let textured = textured.map(|(t, _)| t);
-        ctx.report.pipeline_key = label(key, shadows);
+        stages::record_depth_prepass(ctx, encoder, &prepass);
+
+        self.cull.record(ctx, encoder, "tile cull");
+        ctx.report.light_list_overflow = self.cull.culler.overflow.last;
+        self.cull.counter.begin(ctx, encoder);
+        // A pipeline that failed to compile (reported): nothing drawn.
+        let Some((plain, _)) = chosen.plain else {
+            return;
+        };
+        let textured = chosen.textured.map(|(t, _)| t);
         let color = [Some(stages::hdr_attachment(ctx, true))];
         let depth = Some(stages::depth_attachment(ctx, false));
         let (_, lists_group) = self.cull.lists().expect("the cull pass made the lists");

@@ -39,7 +39,7 @@ use crate::shadow::planar::{
 };
 use crate::shadow::{PlanarMode, ShadowTechnique};
 
-/// The WGSL of the writer (self-contained).
+/// The WGSL of the writer (imports the types module; no defs).
 pub const SOURCE: &str = include_str!("planar.wgsl");
 
 /// The writer's shader (no defs: one variant), composed like every other.

@@ -1,7 +1,7 @@
 // Planar projected shadows into the screen-space shadow mask (render/shadow/planar.rs).
-// Self-contained: no includes, no preprocessor lines. GpuView and GpuDraw mirror
-// render/gpu_types.rs (a test checks them against it with naga); GpuPlanarProjection mirrors
-// render/shadow/planar.rs.
+// No defs (one variant); GpuView and GpuDraw come from the types module (checked against
+// render/gpu_types.rs there); GpuPlanarProjection mirrors render/shadow/planar.rs (a test
+// checks it with naga).
 //
 // vs_scene: the frame's mesh transform only (the planar depth pre-pass and the receiver
 // marking use this one function, so the marking's depth `Equal` test meets the pre-pass bit
@@ -10,27 +10,7 @@
 // where x is not on the light's side of the plane; writes V = 0. vs_fullscreen/fs_darken:
 // the cheap variant's alpha-blended darkening.
 
-struct GpuView {
-    clip_from_world: mat4x4<f32>,
-    world_from_clip: mat4x4<f32>,
-    camera_position: vec3<f32>,
-    exposure: f32,
-    ambient: vec3<f32>,
-    light_count: u32,
-    viewport: vec4<f32>,
-}
-
-struct GpuDraw {
-    world_from_local: mat4x4<f32>,
-    normal_from_local: mat3x3<f32>,
-    base_color: vec4<f32>,
-    emissive: vec3<f32>,
-    metallic: f32,
-    perceptual_roughness: f32,
-    reflectance: f32,
-    normal_scale: f32,
-    _pad: f32,
-}
+#import antumbra::types::{GpuDraw, GpuView}
 
 struct GpuPlanarProjection {
     // S, rebased to the render origin, scaled so its largest entry is 1.

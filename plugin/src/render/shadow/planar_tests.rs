@@ -5,7 +5,6 @@ use glam::{DVec3, DVec4, Mat4, Vec3, Vec4};
 
 use super::*;
 use crate::light::ExtractedLight;
-use crate::render::gpu_types::{GpuDraw, GpuView};
 
 /// (member name, offset) of struct `name` in `module`, and its size.
 fn layout(module: &naga::Module, name: &str) -> (Vec<(String, usize)>, usize) {
@@ -36,45 +35,9 @@ macro_rules! offsets {
 #[test]
 fn planar_wgsl_validates_and_its_structs_match_rust() {
     let module = crate::render::tests::validate("planar shadows", &super::source());
-    assert!(
-        !SOURCE.contains("#include") && !SOURCE.contains("#if"),
-        "self-contained"
-    );
     assert_eq!(
         layout(&module, "GpuPlanarProjection"),
         offsets!(GpuPlanarProjection, [shadow_from_world, plane, params])
-    );
-    assert_eq!(
-        layout(&module, "GpuView"),
-        offsets!(
-            GpuView,
-            [
-                clip_from_world,
-                world_from_clip,
-                camera_position,
-                exposure,
-                ambient,
-                light_count,
-                viewport
-            ]
-        )
-    );
-    assert_eq!(
-        layout(&module, "GpuDraw"),
-        offsets!(
-            GpuDraw,
-            [
-                world_from_local,
-                normal_from_local,
-                base_color,
-                emissive,
-                metallic,
-                perceptual_roughness,
-                reflectance,
-                normal_scale,
-                _pad
-            ]
-        )
     );
 }
 

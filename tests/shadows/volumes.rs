@@ -16,6 +16,17 @@ use super::*;
 /// The bound on the fraction of compared pixels with |ΔV| > 0.5.
 const MAX_FRAC_OVER_HALF: f32 = 0.002;
 
+/// The tests' camera: EV100 6, at `eye` looking at `at`.
+fn spawn_camera(world: &mut World, eye: Vec3, at: Vec3) {
+    world.spawn((
+        Camera {
+            exposure: Exposure::Ev100(6.0),
+            ..Default::default()
+        },
+        Transform::looking_at(eye, at, Vec3::Y),
+    ));
+}
+
 fn volume() -> ShadowSettings {
     ShadowSettings {
         technique: ShadowTechnique::Volume,
@@ -270,13 +281,7 @@ fn camera_inside_a_volume_and_a_volume_across_the_near_plane() {
             lambert(0.5),
             Transform::from_translation(Vec3::new(1.5, 0.6, -6.0)),
         );
-        world.spawn((
-            Camera {
-                exposure: Exposure::Ev100(6.0),
-                ..Default::default()
-            },
-            Transform::looking_at(eye, at, Vec3::Y),
-        ));
+        spawn_camera(&mut world, eye, at);
         let light = world
             .spawn((
                 DirectionalLight {
@@ -317,13 +322,7 @@ fn a_light_inside_a_closed_caster_shadows_everything_outside() {
         lambert(0.5),
         Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
     );
-    world.spawn((
-        Camera {
-            exposure: Exposure::Ev100(6.0),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO, Vec3::Y),
-    ));
+    spawn_camera(&mut world, Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO);
     let inside = world
         .spawn((
             PointLight {
@@ -376,13 +375,7 @@ fn overlapping_casters_and_intersecting_volumes() {
             Transform::from_translation(Vec3::new(1.0, 1.0 + 0.6 * i as f32, 0.2 * i as f32)),
         );
     }
-    world.spawn((
-        Camera {
-            exposure: Exposure::Ev100(6.0),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(0.0, 6.0, 6.0), Vec3::ZERO, Vec3::Y),
-    ));
+    spawn_camera(&mut world, Vec3::new(0.0, 6.0, 6.0), Vec3::ZERO);
     let light = world
         .spawn((
             PointLight {
@@ -449,13 +442,7 @@ fn open_meshes_are_shadowed_correctly() {
                 ..Default::default()
             },
         );
-        world.spawn((
-            Camera {
-                exposure: Exposure::Ev100(6.0),
-                ..Default::default()
-            },
-            Transform::looking_at(Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO, Vec3::Y),
-        ));
+        spawn_camera(&mut world, Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO);
         let light = if kind == "spot" {
             let (spot, at) = stage_spot();
             world.spawn((spot, at, volume())).id()
@@ -542,13 +529,7 @@ fn stack(n: u32) -> Vec<VolumeCheck> {
         lambert(0.5),
         Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
     );
-    world.spawn((
-        Camera {
-            exposure: Exposure::Ev100(6.0),
-            ..Default::default()
-        },
-        Transform::looking_at(Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO, Vec3::Y),
-    ));
+    spawn_camera(&mut world, Vec3::new(0.0, 5.0, 6.0), Vec3::ZERO);
     let light = world
         .spawn((
             DirectionalLight {

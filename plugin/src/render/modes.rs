@@ -92,24 +92,41 @@ impl Modes {
         }
     }
 
+    /// The state of `mode`, created on first use (`Auto` is the forward state: the caller
+    /// resolves `Auto` before recording, so only reports ask for it).
+    fn state<'a>(&'a mut self, mode: RenderMode, ctx: &FrameCtx) -> &'a mut dyn ModeState {
+        let (d, layouts, w) = (ctx.device, ctx.layouts, self.workarounds);
+        match mode {
+            RenderMode::ForwardMultiPass => self
+                .forward_multi_pass
+                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, layouts, w)),
+            RenderMode::Forward | RenderMode::Auto => {
+                self.forward.get_or_insert_with(Default::default)
+            }
+            RenderMode::Deferred => self
+                .deferred
+                .get_or_insert_with(|| deferred::DeferredMode::new(d, layouts, w)),
+            RenderMode::DeferredLighting => self
+                .deferred_lighting
+                .get_or_insert_with(|| deferred_lighting::DeferredLightingMode::new(d, layouts)),
+            RenderMode::TiledForward => self
+                .tiled_forward
+                .get_or_insert_with(|| tiled::TiledForwardMode::new(d, layouts)),
+            RenderMode::TiledDeferred => self
+                .tiled_deferred
+                .get_or_insert_with(|| tiled::TiledDeferredMode::new(d, layouts)),
+            RenderMode::Clustered => self
+                .clustered
+                .get_or_insert_with(|| clustered::ClusteredMode::new(d, layouts)),
+        }
+    }
+
     /// `mode`'s prepare step (creates its state on first use): the CPU work its passes read,
     /// done before any pass of the frame is recorded — the clustered light lists
     /// (`clustered::assign`) and the multi-pass (draw, light) pairs (`multipass::pairs`), each
     /// rebuilt only when its inputs changed. The other modes cull on the GPU.
     pub fn prepare(&mut self, mode: RenderMode, ctx: &FrameCtx) {
-        let d = ctx.device;
-        let w = self.workarounds;
-        match mode {
-            RenderMode::ForwardMultiPass => self
-                .forward_multi_pass
-                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts, w))
-                .prepare(ctx),
-            RenderMode::Clustered => self
-                .clustered
-                .get_or_insert_with(|| clustered::ClusteredMode::new(d, ctx.layouts))
-                .prepare(ctx),
-            _ => {}
-        }
+        self.state(mode, ctx).prepare(ctx);
     }
 
     /// `mode`'s variant choice (creates its state on first use), after the shadow stage's
@@ -118,38 +135,7 @@ impl Modes {
     /// `ctx.msaa_samples`), the pipelines its passes draw with, its warm set and the report's
     /// `pipeline_key` and stand-in count. Its `record` then only records.
     pub fn select(&mut self, mode: RenderMode, ctx: &mut FrameCtx) {
-        let d = ctx.device;
-        let w = self.workarounds;
-        match mode {
-            RenderMode::ForwardMultiPass => self
-                .forward_multi_pass
-                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts, w))
-                .select(ctx),
-            RenderMode::Forward | RenderMode::Auto => self
-                .forward
-                .get_or_insert_with(Default::default)
-                .select(ctx),
-            RenderMode::Deferred => self
-                .deferred
-                .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts, w))
-                .select(ctx),
-            RenderMode::DeferredLighting => self
-                .deferred_lighting
-                .get_or_insert_with(|| deferred_lighting::DeferredLightingMode::new(d, ctx.layouts))
-                .select(ctx),
-            RenderMode::TiledForward => self
-                .tiled_forward
-                .get_or_insert_with(|| tiled::TiledForwardMode::new(d, ctx.layouts))
-                .select(ctx),
-            RenderMode::TiledDeferred => self
-                .tiled_deferred
-                .get_or_insert_with(|| tiled::TiledDeferredMode::new(d, ctx.layouts))
-                .select(ctx),
-            RenderMode::Clustered => self
-                .clustered
-                .get_or_insert_with(|| clustered::ClusteredMode::new(d, ctx.layouts))
-                .select(ctx),
-        }
+        self.state(mode, ctx).select(ctx);
     }
 
     /// Records `mode`'s passes (`mode` is concrete: `Auto` was resolved by the caller), from
@@ -160,37 +146,42 @@ impl Modes {
         ctx: &mut FrameCtx,
         encoder: &mut wgpu::CommandEncoder,
     ) {
-        let d = ctx.device;
-        let w = self.workarounds;
-        match mode {
-            RenderMode::ForwardMultiPass => self
-                .forward_multi_pass
-                .get_or_insert_with(|| multipass::ForwardMultiPassMode::new(d, ctx.layouts, w))
-                .record(ctx, encoder),
-            RenderMode::Forward | RenderMode::Auto => self
-                .forward
-                .get_or_insert_with(Default::default)
-                .record(ctx, encoder),
-            RenderMode::Deferred => self
-                .deferred
-                .get_or_insert_with(|| deferred::DeferredMode::new(d, ctx.layouts, w))
-                .record(ctx, encoder),
-            RenderMode::DeferredLighting => self
-                .deferred_lighting
-                .get_or_insert_with(|| deferred_lighting::DeferredLightingMode::new(d, ctx.layouts))
-                .record(ctx, encoder),
-            RenderMode::TiledForward => self
-                .tiled_forward
-                .get_or_insert_with(|| tiled::TiledForwardMode::new(d, ctx.layouts))
-                .record(ctx, encoder),
-            RenderMode::TiledDeferred => self
-                .tiled_deferred
-                .get_or_insert_with(|| tiled::TiledDeferredMode::new(d, ctx.layouts))
-                .record(ctx, encoder),
-            RenderMode::Clustered => self
-                .clustered
-                .get_or_insert_with(|| clustered::ClusteredMode::new(d, ctx.layouts))
-                .record(ctx, encoder),
-        }
+        self.state(mode, ctx).record(ctx, encoder);
     }
+}
+
+/// What [`Modes`] calls on a mode's state, in frame order: `prepare` (CPU work, only the
+/// modes that cull or pair on the CPU), `select` (pipeline variants), `record` (passes).
+trait ModeState {
+    fn prepare(&mut self, _ctx: &FrameCtx) {}
+    fn select(&mut self, ctx: &mut FrameCtx);
+    fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder);
+}
+
+/// Implements [`ModeState`] by the mode's own inherent methods (`prepare` where it has one).
+macro_rules! mode_state {
+    ($($mode:ty $(, prepare: $prep:tt)?;)*) => {$(
+        impl ModeState for $mode {
+            $(fn prepare(&mut self, ctx: &FrameCtx) {
+                mode_state!(@$prep self, ctx)
+            })?
+            fn select(&mut self, ctx: &mut FrameCtx) {
+                <$mode>::select(self, ctx)
+            }
+            fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+                <$mode>::record(self, ctx, encoder)
+            }
+        }
+    )*};
+    (@yes $self:ident, $ctx:ident) => { Self::prepare($self, $ctx) };
+}
+
+mode_state! {
+    multipass::ForwardMultiPassMode, prepare: yes;
+    forward::ForwardMode;
+    deferred::DeferredMode;
+    deferred_lighting::DeferredLightingMode;
+    tiled::TiledForwardMode;
+    tiled::TiledDeferredMode;
+    clustered::ClusteredMode, prepare: yes;
 }

@@ -258,3 +258,75 @@ fn without_supersets_first_use_draws_the_frame_without_the_feature() {
         assert!(errors.is_empty(), "{mode:?}: {errors:?}");
     }
 }
+
+/// The pass names of one frame.
+fn passes(r: &mut Renderer, world: &mut World, schedule: &mut Schedule) -> Vec<&'static str> {
+    frame(r, world, schedule);
+    world.resource::<FrameStats>().pass_names.clone()
+}
+
+/// A new shadowed light in a game's renderer: the frame that creates the atlas only clears it
+/// (one `shadows` pass, no view drawn, the light unshadowed), and the six faces follow two per
+/// frame; the image then equals a headless renderer's, which draws every view at once.
+#[test]
+fn the_frame_that_creates_the_atlas_only_clears_it() {
+    let mut r = renderer(RenderMode::Forward);
+    let (mut world, mut schedule, point) = scene();
+    frame(&mut r, &mut world, &mut schedule);
+    r.finish_pipelines();
+    world.entity_mut(point).insert(ShadowSettings::default());
+    let mut rendered = Vec::new();
+    for _ in 0..5 {
+        let names = passes(&mut r, &mut world, &mut schedule);
+        let stats = world.resource::<FrameStats>();
+        rendered.push((
+            stats.shadow_views_rendered,
+            names.iter().filter(|n| **n == "shadows").count(),
+        ));
+        r.finish_pipelines();
+    }
+    assert_eq!(rendered, [(0, 1), (2, 1), (2, 1), (2, 1), (0, 0)]);
+    let spread = r
+        .render_world_to_image(&mut world, SIZE.x, SIZE.y)
+        .expect("render");
+    let mut headless = Renderer::headless().expect("adapter");
+    headless.set_mode(RenderMode::Forward);
+    let at_once = headless
+        .render_world_to_image(&mut world, SIZE.x, SIZE.y)
+        .expect("render");
+    assert_eq!(
+        spread.as_raw(),
+        at_once.as_raw(),
+        "spread views give the same image"
+    );
+}
+
+/// Where a pipeline's first draw compiles (a CPU adapter: lavapipe), the sky pipeline warmed
+/// at load is drawn once into a scratch target (`sky warm draw`) when it is ready, before any
+/// environment needs it; frames with an environment draw the real sky and no warm draw.
+#[test]
+fn the_sky_is_drawn_once_before_an_environment_needs_it() {
+    let mut r = renderer(RenderMode::Forward);
+    r.set_pipeline_first_draw_compiles(true);
+    let (mut world, mut schedule, _) = scene();
+    let mut warm_draws = 0;
+    for _ in 0..4 {
+        let names = passes(&mut r, &mut world, &mut schedule);
+        warm_draws += names.iter().filter(|n| **n == "sky warm draw").count();
+        r.finish_pipelines();
+    }
+    assert_eq!(
+        warm_draws, 1,
+        "one warm draw once the sky pipeline is ready"
+    );
+    world.spawn(EnvironmentLight::new(
+        &maps::dusk_sky(64, 32),
+        Window::None,
+        EnvironmentDiffuse::Sh9,
+    ));
+    let names = passes(&mut r, &mut world, &mut schedule);
+    assert!(names.contains(&"sky"), "{names:?}");
+    assert!(!names.contains(&"sky warm draw"), "{names:?}");
+    let errors = r.validation_errors();
+    assert!(errors.lock().unwrap().is_empty());
+}

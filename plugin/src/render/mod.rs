@@ -498,6 +498,7 @@ impl Renderer {
                 ctx.shadow = self.shadow.bindings();
             }
             self.modes.record(mode, &mut ctx, &mut encoder);
+            self.sky.warm_draw(&mut ctx, &mut encoder, wants_sky);
             // 4. Tonemap: exposed HDR → the game's target.
             let clear = order != views::ViewOrder::SharedTarget;
             self.tonemap.record(

@@ -115,6 +115,9 @@ pub struct PipelineCompiler {
     compilation: Compilation,
     /// Whether superset variants stand in (`pipeline_fallback::supersets_pay`).
     supersets: bool,
+    /// Whether the driver compiles a pipeline's code on its first draw
+    /// (`pipeline_fallback::first_draw_compiles`).
+    first_draw_compiles: bool,
 }
 
 impl Default for PipelineCompiler {
@@ -129,6 +132,7 @@ impl PipelineCompiler {
             shared: Default::default(),
             compilation,
             supersets: true,
+            first_draw_compiles: false,
         }
     }
 
@@ -136,6 +140,9 @@ impl PipelineCompiler {
     pub fn for_device(device: &wgpu::Device) -> Self {
         Self {
             supersets: super::pipeline_fallback::supersets_pay(&device.adapter_info()),
+            first_draw_compiles: super::pipeline_fallback::first_draw_compiles(
+                &device.adapter_info(),
+            ),
             ..Self::new(Compilation::Background)
         }
     }
@@ -144,6 +151,13 @@ impl PipelineCompiler {
     /// an equivalent build does, and the warm set is the next likely exact variants).
     pub fn supersets(&self) -> bool {
         self.supersets
+    }
+
+    /// Whether a ready pipeline still compiles code on its first draw on this adapter: then
+    /// passes a frame may first need soon are drawn once into a scratch target when their
+    /// pipeline becomes ready (`sky::SkyPass::warm_draw`).
+    pub fn first_draw_compiles(&self) -> bool {
+        self.first_draw_compiles
     }
 
     /// Overrides the probe (tests: superset stand-ins on lavapipe, to check every mode's).
@@ -591,6 +605,13 @@ impl super::Renderer {
     #[doc(hidden)]
     pub fn set_pipeline_supersets(&mut self, supersets: bool) {
         self.pipelines.set_supersets(supersets);
+    }
+
+    /// Whether ready pipelines are drawn once into a scratch target before a frame needs them
+    /// (default: `pipeline_fallback::first_draw_compiles`, on a CPU adapter); tests force it.
+    #[doc(hidden)]
+    pub fn set_pipeline_first_draw_compiles(&mut self, compiles: bool) {
+        self.pipelines.first_draw_compiles = compiles;
     }
 }
 

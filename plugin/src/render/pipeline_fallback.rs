@@ -66,6 +66,14 @@ fn leanness(defs: ShaderDefs) -> u32 {
     }
 }
 
+/// Whether the driver compiles part of a pipeline on its first draw rather than at creation:
+/// a CPU rasterizer (lavapipe/llvmpipe builds its fragment code for the pipeline's state on
+/// first use; the sky's first draw measured 10–15 ms against 2 ms steady on lavapipe,
+/// docs/pipeline-compilation.md). GPU drivers compile at pipeline creation.
+pub fn first_draw_compiles(adapter: &wgpu::AdapterInfo) -> bool {
+    adapter.device_type == wgpu::DeviceType::Cpu
+}
+
 /// The cost of drawing a frame that needs `needed` with the variant `candidate` (defs compiled
 /// in beyond the need, plus the shadow build's extra generality), or `None` when the image
 /// would differ.

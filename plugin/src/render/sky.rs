@@ -8,7 +8,7 @@
 //! without an environment, and debug views, draw no sky (the background stays black).
 
 use crate::render::frame::FrameCtx;
-use crate::render::pass::{self, RenderPassSpec};
+use crate::render::pass::{self, RenderPassSpec, Timing};
 use crate::render::pipeline_cache::Compilation;
 use crate::render::pipeline_variants::Variants;
 use crate::render::shaders::{ShaderDefs, ShaderSpec};
@@ -29,12 +29,15 @@ pub fn source() -> ShaderSpec {
 /// no sky (the background stays black, one stand-in counted).
 pub struct SkyPass {
     pipelines: Variants<u32, wgpu::RenderPipeline>,
+    /// Sample counts whose pipeline has been drawn once (for real or by [`SkyPass::warm_draw`]).
+    drawn: Vec<u32>,
 }
 
 impl Default for SkyPass {
     fn default() -> Self {
         Self {
             pipelines: Variants::exact("sky").warm_on_cpu(),
+            drawn: Vec::new(),
         }
     }
 }
@@ -58,6 +61,84 @@ impl SkyPass {
             ctx.report.fallback_pipelines += 1;
         }
         pipeline
+    }
+
+    /// Where the driver compiles on a pipeline's first draw (`PipelineCompiler::
+    /// first_draw_compiles`, a CPU adapter) and the frame draws no sky: once the warmed
+    /// pipeline is ready, draws it into a 1×1 scratch target (pass `sky warm draw`, untimed),
+    /// so the frame an environment first appears on does not pay that compile. `drew_sky`:
+    /// this frame draws the sky itself.
+    pub fn warm_draw(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        drew_sky: bool,
+    ) {
+        let samples = ctx.msaa_samples;
+        if self.drawn.contains(&samples) {
+            return;
+        }
+        if drew_sky && ctx.sky.is_some() {
+            self.drawn.push(samples);
+            return;
+        }
+        if drew_sky
+            || !ctx.pipelines.first_draw_compiles()
+            || ctx.pipelines.compilation() != Compilation::Background
+        {
+            return;
+        }
+        let Some(pipeline) = self
+            .pipelines
+            .if_ready(ctx, samples, Self::build_of(ctx, samples))
+        else {
+            return;
+        };
+        self.drawn.push(samples);
+        let scratch = |label, format| {
+            ctx.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: 1,
+                        height: 1,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let hdr = scratch("antumbra sky warm-draw colour", targets::HDR_FORMAT);
+        let depth = scratch("antumbra sky warm-draw depth", targets::DEPTH_FORMAT);
+        let color = [Some(wgpu::RenderPassColorAttachment {
+            view: &hdr,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Discard,
+            },
+        })];
+        let depth = wgpu::RenderPassDepthStencilAttachment {
+            view: &depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        };
+        let spec = RenderPassSpec::new("sky warm draw", &color, Some(depth)).timing(Timing::Off);
+        pass::render(ctx, encoder, spec, |pass, ctx| {
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, ctx.frame_group, &[]);
+            pass.draw(0..3, 0..1);
+            1
+        });
     }
 
     /// Requests the frame's sample count in the background, once.

@@ -435,7 +435,8 @@ impl ShadowStage {
         if plan.clear_all {
             self.content.clear();
         }
-        if !todo.is_empty() {
+        // A fresh atlas is cleared even when no view is drawn into it this frame.
+        if !todo.is_empty() || plan.clear_all {
             self.render_depth(ctx, encoder, &todo, plan.clear_all);
         }
 

@@ -81,9 +81,13 @@ impl ShadowStage {
         // Which views to render (the one decision about the atlas cache, `schedule`). A
         // game's renderer (`Compilation::Background`) spreads a new light's first views over
         // frames; headless renderers draw every frame complete.
+        // The frame that creates the atlas only clears it (a full-texture clear costs about
+        // as much as the views on a software rasterizer, docs/pipeline-compilation.md), and
+        // the new views start on the next frame.
         let spread = ctx.pipelines.compilation() == Compilation::Background;
+        let new_views = if fresh { 0 } else { NEW_VIEWS_PER_FRAME };
         self.schedule
-            .set_new_view_limit(spread.then_some(NEW_VIEWS_PER_FRAME));
+            .set_new_view_limit(spread.then_some(new_views));
         let origin = ctx.prepared.origin;
         let scheduled = self.schedule.plan(shadows, &self.content, origin);
 

@@ -11,7 +11,7 @@ use crate::render::forward::ForwardKey;
 use crate::render::frame::FrameCtx;
 use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
-use crate::render::pipeline_variants::{self, Variants};
+use crate::render::pipeline_variants::{self, Chosen, Variants};
 use crate::render::stages;
 
 /// "Over" blending of a premultiplied-by-nothing colour with its alpha: rgb = α·src +
@@ -123,6 +123,8 @@ type Key = (ForwardKey, bool, u32);
 /// new light kind, IES profile or cookie where supersets pay.
 pub struct TransparentPipelines {
     pipelines: Variants<Key, wgpu::RenderPipeline>,
+    /// The frame's pipelines, from `select` to `record`.
+    chosen: Chosen,
 }
 
 impl Default for TransparentPipelines {
@@ -133,6 +135,7 @@ impl Default for TransparentPipelines {
                 |k| stages::with_shadows(k.0.features(), k.1),
                 |c, k| (c.0.base_color_texture, c.2) == (k.0.base_color_texture, k.2),
             ),
+            chosen: Chosen::default(),
         }
     }
 }
@@ -164,20 +167,15 @@ impl TransparentPipelines {
         shader: &TransparentShader,
         key: ForwardKey,
     ) -> Option<(wgpu::RenderPipeline, bool)> {
-        let key = (key, ctx.shadow.is_some(), ctx.msaa_samples);
+        let key = (key, ctx.shadowed(), ctx.msaa_samples);
         self.pipelines.get(ctx, key, build(ctx, shader, key))
     }
 
-    /// Records the `transparent` pass with `shader`'s permutations (plain, and textured when
-    /// the frame has textured draws); `bind` sets the mode's group 2. Nothing without blended
-    /// draws.
-    pub fn record(
-        &mut self,
-        ctx: &mut FrameCtx,
-        encoder: &mut wgpu::CommandEncoder,
-        shader: &TransparentShader,
-        bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
-    ) {
+    /// Chooses the `transparent` pass's pipelines with `shader`'s permutations (plain, and
+    /// textured when the frame has textured draws), before any pass is recorded (the mode's
+    /// `select`); requests the warm set and counts stand-ins. Nothing without blended draws.
+    pub fn select(&mut self, ctx: &mut FrameCtx, shader: &TransparentShader) {
+        self.chosen = Chosen::default();
         if !ctx.any_transparent() {
             return;
         }
@@ -201,7 +199,19 @@ impl TransparentPipelines {
         self.pipelines
             .warm_once(ctx, keys, |key| build(ctx, shader, key));
         pipeline_variants::count(ctx, [&plain, &textured]);
-        // A pipeline that failed to compile (reported): nothing drawn.
+        self.chosen = Chosen { plain, textured };
+    }
+
+    /// Records the `transparent` pass with what [`TransparentPipelines::select`] chose; `bind`
+    /// sets the mode's group 2. Nothing without blended draws, or when the pipeline failed to
+    /// compile (reported).
+    pub fn record(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        bind: &dyn Fn(&mut wgpu::RenderPass<'_>),
+    ) {
+        let Chosen { plain, textured } = std::mem::take(&mut self.chosen);
         let Some((plain, _)) = plain else {
             return;
         };

@@ -407,6 +407,12 @@ impl ClusteredMode {
         pipeline_variants::count(ctx, [&plain, &textured]);
         ctx.report.pipeline_key = label(key, shadows);
         self.chosen = pipeline_variants::Chosen { plain, textured };
+        let shader = crate::render::transparent::TransparentShader {
+            group2: Some(&self.layout),
+            label,
+            source: transparent_source,
+        };
+        self.transparent.select(ctx, &shader);
     }
 
     /// The frame, with the pipelines [`ClusteredMode::select`] chose:
@@ -442,15 +448,9 @@ impl ClusteredMode {
             }
         });
 
-        let shader = crate::render::transparent::TransparentShader {
-            group2: Some(&self.layout),
-            label,
-            source: transparent_source,
-        };
         crate::render::sky::record_sky(ctx, encoder);
-        self.transparent.record(ctx, encoder, &shader, &|pass| {
-            pass.set_bind_group(2, group, &[])
-        });
+        self.transparent
+            .record(ctx, encoder, &|pass| pass.set_bind_group(2, group, &[]));
     }
 
     /// The `COUNT_EVALS` counter (`Renderer::light_evaluations`).

@@ -382,6 +382,7 @@ impl DeferredMode {
             let shadow = stages::shadow_features(ctx);
             self.volumes.select(ctx, shadow, kinds);
         }
+        self.transparent.select(ctx);
     }
 
     /// The frame, with the pipelines [`DeferredMode::select`] chose:

@@ -391,6 +391,7 @@ impl DeferredLightingMode {
             normals,
             normals_textured,
         };
+        self.transparent.select(ctx);
     }
 
     /// The frame, with the pipelines [`DeferredLightingMode::select`] chose:

@@ -271,6 +271,7 @@ impl ForwardMode {
             ctx.report.pipeline_key.push_str("+defer");
         }
         self.chosen = pipeline_variants::Chosen { plain, textured };
+        self.transparent.select(ctx);
     }
 
     /// The frame, with the pipelines [`ForwardMode::select`] chose:

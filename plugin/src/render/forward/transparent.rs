@@ -39,14 +39,19 @@ pub struct ForwardTransparent {
 }
 
 impl ForwardTransparent {
-    /// Records the `transparent` pass (nothing when the frame has no blended draws).
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+    /// Chooses the `transparent` pass's pipelines (the mode's `select`).
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let shader = TransparentShader {
             group2: None,
             label: |key, shadows| key.label_shadowed(shadows),
             source,
         };
-        self.pipelines.record(ctx, encoder, &shader, &|_| {});
+        self.pipelines.select(ctx, &shader);
+    }
+
+    /// Records the `transparent` pass (nothing when the frame has no blended draws).
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.pipelines.record(ctx, encoder, &|_| {});
     }
 }
 

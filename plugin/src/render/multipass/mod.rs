@@ -473,6 +473,7 @@ impl ForwardMultiPassMode {
             .then(|| self.resolve(ctx, samples))
             .flatten();
         self.chosen = (plain, textured, resolve);
+        self.transparent.select(ctx);
     }
 
     /// The frame, with the pipelines [`ForwardMultiPassMode::select`] chose:

@@ -22,7 +22,8 @@ use super::resources::write_grow;
 
 impl ShadowStage {
     /// The `shadows` pass: `todo`'s views into their depth tiles (`clear_all`: the whole atlas
-    /// is cleared first, else each tile is).
+    /// is cleared first, else each tile is), with the caster and clear pipelines
+    /// [`ShadowStage::prepare`] looked up.
     pub(super) fn render_depth(
         &mut self,
         ctx: &mut FrameCtx,
@@ -68,12 +69,6 @@ impl ShadowStage {
                         }),
                     }],
                 }));
-        }
-        for (_, _, bias, _, _) in todo {
-            self.caster_pipeline(ctx, *bias);
-        }
-        if !clear_all && self.clear.is_none() {
-            self.clear = self.clear_pipeline(ctx);
         }
 
         let atlas = self.atlas.as_ref().expect("atlas created above");

@@ -203,6 +203,13 @@ impl ShadowStage {
         let clear_all = fresh
             || (todo.len() == flat as usize
                 && 2 * tiles >= u64::from(size[0]) * u64::from(size[1]));
+        // The pipelines the `shadows` pass draws with, looked up before any pass is recorded.
+        for &(_, l, _, _) in &todo {
+            self.caster_pipeline(ctx, shadows.lights[l].bias);
+        }
+        if !clear_all && !todo.is_empty() && self.clear.is_none() {
+            self.clear = self.clear_pipeline(ctx);
+        }
         Some(ShadowPlan {
             format,
             todo,

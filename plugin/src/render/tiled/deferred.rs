@@ -439,6 +439,11 @@ impl TiledDeferredMode {
                     .replacen("forward", "tiled-deferred", 1);
         }
         self.chosen = (pipeline_variants::Chosen { plain, textured }, shade);
+        if ctx.any_transparent() {
+            self.transparent
+                .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))
+                .select(ctx);
+        }
     }
 
     /// The frame, with the pipelines [`TiledDeferredMode::select`] chose:
@@ -516,10 +521,8 @@ impl TiledDeferredMode {
             true,
         );
         crate::render::sky::record_sky(ctx, encoder);
-        if ctx.any_transparent() {
-            self.transparent
-                .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))
-                .record(ctx, encoder);
+        if let Some(transparent) = self.transparent.as_mut().filter(|_| ctx.any_transparent()) {
+            transparent.record(ctx, encoder);
         }
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`).
         let textures = self.textures.as_ref().expect("textures exist");

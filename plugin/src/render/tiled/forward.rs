@@ -257,20 +257,25 @@ impl TransparentTiles {
         }
     }
 
-    /// Records `transparent tile cull` and `transparent` (the caller checked that the frame
-    /// has blended draws).
-    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
-        self.cull.record(ctx, encoder, "transparent tile cull");
-        ctx.report.light_list_overflow += self.cull.culler.overflow.last;
+    /// Chooses the `transparent` pass's pipelines (the mode's `select`; the caller checked
+    /// that the frame has blended draws).
+    pub fn select(&mut self, ctx: &mut FrameCtx) {
         let shader = crate::render::transparent::TransparentShader {
             group2: Some(self.cull.read_layout()),
             label,
             source: transparent_source,
         };
+        self.pipelines.select(ctx, &shader);
+    }
+
+    /// Records `transparent tile cull` and `transparent` with what
+    /// [`TransparentTiles::select`] chose.
+    pub fn record(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {
+        self.cull.record(ctx, encoder, "transparent tile cull");
+        ctx.report.light_list_overflow += self.cull.culler.overflow.last;
         let (_, group) = self.cull.lists().expect("the cull pass made the lists");
-        self.pipelines.record(ctx, encoder, &shader, &|pass| {
-            pass.set_bind_group(2, group, &[])
-        });
+        self.pipelines
+            .record(ctx, encoder, &|pass| pass.set_bind_group(2, group, &[]));
     }
 }
 
@@ -434,6 +439,11 @@ impl TiledForwardMode {
             ctx.report.pipeline_key = label(key, shadows);
         }
         self.chosen = (prepass, pipeline_variants::Chosen { plain, textured });
+        if ctx.any_transparent() {
+            self.transparent
+                .get_or_insert_with(|| TransparentTiles::new(ctx.device))
+                .select(ctx);
+        }
     }
 
     /// The frame, with the pipelines [`TiledForwardMode::select`] chose:
@@ -471,10 +481,8 @@ impl TiledForwardMode {
             stages::draw_meshes(pass, ctx, &plain, textured.as_ref())
         });
         crate::render::sky::record_sky(ctx, encoder);
-        if ctx.any_transparent() {
-            self.transparent
-                .get_or_insert_with(|| TransparentTiles::new(ctx.device))
-                .record(ctx, encoder);
+        if let Some(transparent) = self.transparent.as_mut().filter(|_| ctx.any_transparent()) {
+            transparent.record(ctx, encoder);
         }
     }
 }

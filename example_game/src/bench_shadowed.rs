@@ -172,8 +172,10 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
         if technique == ShadowTechnique::Volume {
             let c = r.shadow_volume_counts();
             let fill = r.shadow_volume_fill().unwrap_or(f64::NAN);
+            let hd = crate::bench_shadows::stencil_fills(&mut r, &mut game, TIME_SIZE)
+                .map_or(f64::NAN, |f| f.1);
             println!(
-                "  volumes spots={s} points={p} lights={} pairs_zpass={} pairs_zfail={} pairs_open={} vertex_capacity={} stencil_fill={fill:.2}",
+                "  volumes spots={s} points={p} lights={} pairs_zpass={} pairs_zfail={} pairs_open={} vertex_capacity={} stencil_fill={fill:.2} stencil_fill_1920x1080={hd:.2}",
                 c.lights, c.zpass, c.zfail, c.open, c.vertex_capacity
             );
         }

@@ -12,7 +12,12 @@
 //! `moments`) and the shading overhead (the `forward` pass minus the same pass with shadows
 //! off, measured in the same run). Prints one row per scene × technique × setting, writes
 //! `bench_shadows.csv` and `bench_shadows.png` (mean |ΔV| over the scenes vs GPU ms, Pareto
-//! front marked). `--quick`: one setting per technique on the sphere scene.
+//! front marked). `--quick`: one setting per technique on the sphere scene. The exact
+//! hard-shadow families are rows too: `volume` (stencil shadow volumes), `planar` and
+//! `planar-cheap` (the scenes' floors are `PlanarShadowReceiver`s; everything else reads a
+//! planar light unshadowed, so their error counts the missed self- and wall shadows);
+//! their shadow passes are the writers' (`SHADOW_PASSES`), and `volume` rows add the
+//! stencil fill at 960×540 and 1920×1080 (a `stencil_fill` line, two CSV columns).
 //!
 //! **Shadowed scene**: (S, P) = (0,0), (4,0), (16,0), (4,4), PCF 3×3, caching off then on, each
 //! with shadows off in the same run: 5 warm-up + 30 frames, medians, one line each.
@@ -25,7 +30,7 @@ use antumbra::prelude::*;
 use antumbra::reference::{self, ReferenceOptions};
 use antumbra::render::{RenderMode, Renderer};
 use antumbra::scene::SceneDesc;
-use antumbra::shadow::{FrameShadows, MomentFormat, ShadowConfig, ShadowSettings};
+use antumbra::shadow::{FrameShadows, MomentFormat, PlanarMode, ShadowConfig, ShadowSettings};
 use bevy_ecs::prelude::*;
 use glam::UVec2;
 
@@ -35,6 +40,20 @@ use crate::bench_shadows_scenes as scenes;
 use crate::setup::Game;
 
 const ERROR_SIZE: UVec2 = UVec2::new(192, 192);
+/// The passes a technique's shadows cost: the maps' (`shadows`, `moments`), the stencil
+/// volumes' and the planar writer's (`render::shadow::volume`, `render::shadow::planar`).
+pub(crate) const SHADOW_PASSES: [&str; 8] = [
+    "shadows",
+    "moments",
+    "shadow volume depth",
+    "shadow volume extrude",
+    "shadow volume stencil",
+    "planar depth",
+    "planar shadow",
+    "planar shadow cheap",
+];
+/// The second resolution of the stencil-fill read-back (issue 17 asks for both).
+pub(crate) const FILL_SIZE_HD: UVec2 = UVec2::new(1920, 1080);
 pub(crate) const TIME_SIZE: UVec2 = UVec2::new(960, 540);
 
 /// One technique × setting.
@@ -95,6 +114,22 @@ pub fn settings(quick: bool) -> Vec<Setting> {
             "bias=3e-5 res=1024".into(),
         ),
         with(pcss(8), 1024, "max=8 res=1024".into()),
+        // The exact hard-shadow families (issue 17): no map, so no resolution.
+        with(ShadowTechnique::Volume, 1024, "stencil".into()),
+        with(
+            ShadowTechnique::Planar {
+                mode: PlanarMode::Correct,
+            },
+            1024,
+            "correct floor".into(),
+        ),
+        with(
+            ShadowTechnique::Planar {
+                mode: PlanarMode::Cheap { opacity: 0.75 },
+            },
+            1024,
+            "cheap opacity=0.75 floor".into(),
+        ),
     ];
     if quick {
         return out;
@@ -173,6 +208,9 @@ pub struct Row {
     pub peter_panning: f32,
     pub shadow_ms: f64,
     pub shading_ms: f64,
+    /// `Volume` rows: the stencil fill (volume pixels per screen pixel) at `TIME_SIZE` and
+    /// at `FILL_SIZE_HD` (`Renderer::shadow_volume_fill`); `None` for the others.
+    pub fill: Option<(f64, f64)>,
 }
 
 type SceneFn = fn(ShadowSettings) -> SceneDesc;
@@ -230,7 +268,7 @@ fn time_passes(r: &mut Renderer, game: &mut Game, frames: usize) -> (f64, f64) {
                     .map(|p| p.1)
                     .sum()
             };
-            shadow.push(sum(&["shadows", "moments"]));
+            shadow.push(sum(&SHADOW_PASSES));
             forward.push(sum(&["forward"]));
         }
     }
@@ -327,6 +365,9 @@ fn measure(
     game.world.resource_mut::<ShadowConfig>().static_caching = false;
     let (shadow_ms, forward_ms) = time_passes(r, game, frames);
     game.world.resource_mut::<ShadowConfig>().static_caching = true;
+    let fill = (s.technique == ShadowTechnique::Volume)
+        .then(|| stencil_fills(r, game, ERROR_SIZE))
+        .transpose()?;
     Ok(Row {
         scene: "",
         technique: s.technique.name(),
@@ -338,7 +379,31 @@ fn measure(
         peter_panning: frac(|v| v <= 0.01, |g| g > 0.5),
         shadow_ms,
         shading_ms: forward_ms - forward_off_ms,
+        fill,
     })
+}
+
+/// The stencil fill of one frame at `TIME_SIZE` and one at `FILL_SIZE_HD` (volume pixels the
+/// stencil passes rasterize per screen pixel, read back from the volumes).
+/// The viewport is `restore` afterwards.
+pub(crate) fn stencil_fills(
+    r: &mut Renderer,
+    game: &mut Game,
+    restore: UVec2,
+) -> Result<(f64, f64), String> {
+    let mut at = |size: UVec2| -> Result<f64, String> {
+        game.set_viewport(size);
+        let view = crate::bench::offscreen_view(r, size, "bench shadows fill target");
+        game.advance(0.0);
+        r.render_world(&mut game.world, &view, size.x, size.y)
+            .map_err(|e| e.to_string())?;
+        r.wait_idle();
+        r.shadow_volume_fill()
+            .ok_or_else(|| "no shadow-volume frame to read the fill of".to_string())
+    };
+    let fills = (at(TIME_SIZE)?, at(FILL_SIZE_HD)?);
+    game.set_viewport(restore);
+    Ok(fills)
 }
 
 pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
@@ -396,6 +461,12 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 row.shadow_ms,
                 row.shading_ms
             );
+            if let Some((sd, hd)) = row.fill {
+                println!(
+                    "  stencil_fill {} {}x{}={sd:.3} {}x{}={hd:.3} (volume pixels per screen pixel)",
+                    row.scene, TIME_SIZE.x, TIME_SIZE.y, FILL_SIZE_HD.x, FILL_SIZE_HD.y
+                );
+            }
             rows.push(row);
         }
     }
@@ -403,13 +474,13 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     let mut csv = std::fs::File::create(csv_path).map_err(|e| e.to_string())?;
     writeln!(
         csv,
-        "scene,technique,setting,tile,mean_abs_dv,frac_dv_over_half,acne_frac,peter_panning_frac,shadow_gpu_ms,shading_overhead_ms"
+        "scene,technique,setting,tile,mean_abs_dv,frac_dv_over_half,acne_frac,peter_panning_frac,shadow_gpu_ms,shading_overhead_ms,stencil_fill_960x540,stencil_fill_1920x1080"
     )
     .map_err(|e| e.to_string())?;
     for r in &rows {
         writeln!(
             csv,
-            "{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.3},{:.3}",
+            "{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{},{}",
             r.scene,
             r.technique,
             r.setting,
@@ -419,7 +490,9 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
             r.acne,
             r.peter_panning,
             r.shadow_ms,
-            r.shading_ms
+            r.shading_ms,
+            r.fill.map_or(String::new(), |f| format!("{:.3}", f.0)),
+            r.fill.map_or(String::new(), |f| format!("{:.3}", f.1)),
         )
         .map_err(|e| e.to_string())?;
     }

@@ -27,6 +27,18 @@ fn object(name: &str, mesh: MeshDesc, position: Vec3, grey: f32) -> ObjectDesc {
     }
 }
 
+/// `object` as a planar shadow receiver (for `Planar` lights; ignored by every other
+/// technique): the local plane y = `top_m` (its top face).
+fn planar(mut object: ObjectDesc, top_m: f32) -> ObjectDesc {
+    object.planar_receiver = Some(antumbra::shadow::PlanarShadowReceiver {
+        plane: Some(antumbra::shadow::ReceiverPlane {
+            normal: Vec3::Y,
+            offset_m: top_m,
+        }),
+    });
+    object
+}
+
 fn camera(position: Vec3, look_at: Vec3, ev100: f32) -> CameraDesc {
     CameraDesc {
         position,
@@ -59,7 +71,10 @@ pub fn sphere_over_plane(s: ShadowSettings) -> SceneDesc {
         ambient: None,
         lights: vec![spot(Vec3::new(1.5, 5.0, 1.0), Vec3::ZERO, 2000.0, 15.0, s)],
         objects: vec![
-            object("floor", MeshDesc::Plane(20.0, 20.0), Vec3::ZERO, 0.7),
+            planar(
+                object("floor", MeshDesc::Plane(20.0, 20.0), Vec3::ZERO, 0.7),
+                0.0,
+            ),
             object(
                 "sphere",
                 MeshDesc::Sphere(1.0),
@@ -83,11 +98,14 @@ pub fn sphere_over_plane(s: ShadowSettings) -> SceneDesc {
 /// ceiling spot (`point == false`) or a point light.
 pub fn room(point: bool, s: ShadowSettings) -> SceneDesc {
     let mut objects = vec![
-        object(
-            "floor",
-            MeshDesc::Cube(8.0, 0.1, 6.0),
-            Vec3::new(0.0, -0.05, 0.0),
-            0.7,
+        planar(
+            object(
+                "floor",
+                MeshDesc::Cube(8.0, 0.1, 6.0),
+                Vec3::new(0.0, -0.05, 0.0),
+                0.7,
+            ),
+            0.05,
         ),
         object(
             "ceiling",
@@ -183,7 +201,10 @@ pub fn room(point: bool, s: ShadowSettings) -> SceneDesc {
 /// middle, a low sun; the camera looks down its length (cascades out to 120 m).
 pub fn courtyard(s: ShadowSettings) -> SceneDesc {
     let mut objects = vec![
-        object("ground", MeshDesc::Plane(30.0, 140.0), Vec3::ZERO, 0.7),
+        planar(
+            object("ground", MeshDesc::Plane(30.0, 140.0), Vec3::ZERO, 0.7),
+            0.0,
+        ),
         object(
             "wall_w",
             MeshDesc::Cube(1.0, 6.0, 140.0),

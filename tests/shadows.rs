@@ -28,6 +28,8 @@ mod range;
 mod techniques;
 #[path = "shadows/volumes.rs"]
 mod volumes;
+#[path = "shadows/writer_pipelines.rs"]
+mod writer_pipelines;
 
 const SIZE: UVec2 = UVec2::new(128, 128);
 

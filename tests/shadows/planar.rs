@@ -26,7 +26,7 @@ fn planar(mode: PlanarMode) -> ShadowSettings {
 
 /// The stage lit by one light `kind` ("point", "spot", "directional", "low": a point light
 /// 0.25 m over the floor, below the cube's top and the sphere).
-fn stage(kind: &str, settings: ShadowSettings) -> (World, Schedule, Entity) {
+pub(super) fn stage(kind: &str, settings: ShadowSettings) -> (World, Schedule, Entity) {
     let (mut world, schedule) = world(PLANAR_SIZE);
     let floor = spawn_mesh(
         &mut world,

@@ -75,6 +75,11 @@ pub trait ShadowMaskWriter: Send + Sync {
         encoder: &mut wgpu::CommandEncoder,
         layers: &[MaskLayer],
     );
+
+    /// Called every frame before its passes (with or without masked lights): request in the
+    /// background (`FrameCtx::pipelines`) the pipelines this writer will need, e.g. when the
+    /// frame's scene has lights of its technique. Default: nothing.
+    fn warm(&self, _ctx: &FrameCtx) {}
 }
 
 impl super::ShadowStage {
@@ -159,6 +164,24 @@ impl MaskStage {
             builtin: builtin_writers(),
             writers: Vec::new(),
             volumes: Default::default(),
+        }
+    }
+
+    /// Background compilation of the built-in writers' pipelines, from the first frame
+    /// whose scene has their lights (`ShadowStage::warm`, before the frame's passes).
+    pub(super) fn warm(&self, ctx: &FrameCtx) {
+        let Some(shadows) = ctx.input.shadows else {
+            return;
+        };
+        if shadows
+            .lights
+            .iter()
+            .any(|l| l.technique == crate::shadow::ShadowTechnique::Volume)
+        {
+            self.volumes.warm(ctx);
+        }
+        for writer in &self.builtin {
+            writer.warm(ctx);
         }
     }
 

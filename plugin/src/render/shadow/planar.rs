@@ -23,6 +23,11 @@
 //! and no polygon offset for the casters: the stencil says where the receiver is, so there is
 //! no z-fighting. A receiver never casts onto its own plane.
 //!
+//! Pipelines: one set, compiled by the renderer's pipeline compiler (`Variants::exact("planar
+//! shadows")`), warmed from the first frame with a planar light and a receiver
+//! ([`ShadowMaskWriter::warm`]); until it is ready (`Compilation::Background` only) the planar
+//! lights are drawn unshadowed (their layers stay 1).
+//!
 //! Why through the mask: every render mode reads it, so one writer serves all seven. The
 //! native variants (stencil-tested light passes in forward multi-pass and deferred light
 //! volumes) are not built; see docs/planar-shadows.md.
@@ -34,6 +39,7 @@ use super::mask::{MaskLayer, ShadowMaskWriter};
 use crate::light::{ExtractedLight, ExtractedLightKind};
 use crate::render::frame::FrameCtx;
 use crate::render::pass::{self, RenderPassSpec};
+use crate::render::pipeline_variants::Variants;
 use crate::shadow::planar::{
     MIN_CASTER_HEIGHT_M, light_vector, normalized_projection, orient_toward_light, rebase_plane,
 };
@@ -89,6 +95,9 @@ pub fn pack_projection(
     })
 }
 
+/// The writer's pipelines and its projection layout (cheap clones: the pipeline cache
+/// hands out copies).
+#[derive(Clone)]
 struct Pipelines {
     layout: wgpu::BindGroupLayout,
     prepass: wgpu::RenderPipeline,
@@ -275,13 +284,29 @@ impl Pipelines {
 }
 
 /// The planar writer (registered by the mask stage; it writes only `Planar` lights' layers).
-#[derive(Default)]
 pub struct PlanarMaskWriter {
-    pipelines: Option<Pipelines>,
+    /// The one pipeline set (key `()`), through the renderer's compiler.
+    pipelines: Variants<(), Pipelines>,
     /// The depth-stencil target and its size.
     depth: Option<([u32; 2], wgpu::TextureView)>,
     /// The projections' uniform buffer, its capacity in entries and its bind group.
     uniforms: Option<(usize, wgpu::Buffer, wgpu::BindGroup)>,
+}
+
+impl Default for PlanarMaskWriter {
+    fn default() -> Self {
+        Self {
+            pipelines: Variants::exact("planar shadows").warm_on_cpu(),
+            depth: None,
+            uniforms: None,
+        }
+    }
+}
+
+/// The pipelines' build, for the compiling thread.
+fn build(ctx: &FrameCtx) -> impl FnOnce() -> Pipelines + Send + 'static {
+    let (device, frame) = (ctx.device.clone(), ctx.layouts.frame.clone());
+    move || Pipelines::new(&device, &frame)
 }
 
 /// One planar light's work: its layer, mode, and (receiver index, projection entry) pairs.
@@ -329,11 +354,15 @@ impl PlanarMaskWriter {
     }
 
     /// Uploads `entries` at the device's uniform offset alignment; returns that stride.
-    fn upload(&mut self, ctx: &FrameCtx, entries: &[GpuPlanarProjection]) -> u64 {
+    fn upload(
+        &mut self,
+        ctx: &FrameCtx,
+        pipelines: &Pipelines,
+        entries: &[GpuPlanarProjection],
+    ) -> u64 {
         let align = ctx.device.limits().min_uniform_buffer_offset_alignment as u64;
         let size = std::mem::size_of::<GpuPlanarProjection>() as u64;
         let stride = size.div_ceil(align) * align;
-        let pipelines = self.pipelines.as_ref().expect("made before upload");
         if self.uniforms.as_ref().is_none_or(|u| u.0 < entries.len()) {
             let capacity = entries.len().next_power_of_two();
             let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -369,6 +398,21 @@ impl PlanarMaskWriter {
 }
 
 impl ShadowMaskWriter for PlanarMaskWriter {
+    /// Requests the pipelines in the background, once, from the first frame whose scene has a
+    /// `Planar` light and a receiver (every adapter: small pipelines).
+    fn warm(&self, ctx: &FrameCtx) {
+        let Some(shadows) = ctx.input.shadows else {
+            return;
+        };
+        let planar_light = shadows
+            .lights
+            .iter()
+            .any(|l| matches!(l.technique, ShadowTechnique::Planar { .. }));
+        if planar_light && !shadows.planar.receivers.is_empty() {
+            self.pipelines.warm_once(ctx, [()], |()| build(ctx));
+        }
+    }
+
     fn write(
         &mut self,
         ctx: &mut FrameCtx,
@@ -407,14 +451,14 @@ impl ShadowMaskWriter for PlanarMaskWriter {
         if jobs.is_empty() {
             return;
         }
-        if self.pipelines.is_none() {
-            self.pipelines = Some(Pipelines::new(ctx.device, &ctx.layouts.frame));
-        }
+        // Compiling (Background only): the planar lights unshadowed this frame.
+        let Some(p) = self.pipelines.if_ready(ctx, (), build(ctx)) else {
+            return;
+        };
         self.ensure_depth(ctx.device, ctx.size());
-        let stride = self.upload(ctx, &entries);
-        let (Some(p), Some((_, depth)), Some((_, _, group))) =
-            (&self.pipelines, &self.depth, &self.uniforms)
-        else {
+        let stride = self.upload(ctx, &p, &entries);
+        let p = &p;
+        let (Some((_, depth)), Some((_, _, group))) = (&self.depth, &self.uniforms) else {
             return;
         };
         let ds = |depth_clear: Option<f32>| wgpu::RenderPassDepthStencilAttachment {

@@ -221,9 +221,11 @@ impl ShadowStage {
 
     /// Background compilation, from the renderer's first frame on, of what a first shadowed
     /// light needs: the caster pipeline of a default `ShadowSettings`' bias, the tile clear and
-    /// the moment passes (every adapter: small pipelines).
+    /// the moment passes (every adapter: small pipelines); and from the first frame whose
+    /// scene has `Volume` or `Planar` lights, their mask writers' pipelines.
     pub fn warm(&self, ctx: &FrameCtx) {
         self.moments.warm(ctx);
+        self.masks.warm(ctx);
         let s = crate::shadow::ShadowSettings::default();
         let key = bias_key(s.bias.for_technique(&s.technique));
         self.caster_cache

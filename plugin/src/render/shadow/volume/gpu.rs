@@ -169,7 +169,8 @@ pub fn stencil_source() -> ShaderSpec {
     shaders::compose(STENCIL_WGSL, ShaderDefs::empty())
 }
 
-/// Every pipeline of the stage.
+/// Every pipeline of the stage (cheap clones: the pipeline cache hands out copies).
+#[derive(Clone)]
 pub struct Pipelines {
     pub layout: wgpu::BindGroupLayout,
     pub extrude: wgpu::ComputePipeline,

@@ -18,6 +18,12 @@
 //!    (`draw_indirect`, counts from the compute pass's atomics), then a full-screen triangle
 //!    writing 0 where the stencil is not 0.
 //!
+//! Pipelines: one set (`gpu::Pipelines`), compiled by the renderer's pipeline compiler
+//! (`Variants::exact("shadow volumes")`), warmed from the first frame whose scene has a
+//! `Volume` light ([`VolumeStage::warm`]); until it is ready (`Compilation::Background` only)
+//! the volume lights are drawn unshadowed (their layers stay 1), as other features' stand-ins
+//! draw the frame without the feature (docs/pipeline-compilation.md).
+//!
 //! Invariants: a mesh's edge list is built once, at its first use (`edges::VolumeMesh`), and
 //! appended to its mesh store's shared lists (`gpu::SharedMeshes`);
 //! open meshes are shadowed correctly by per-triangle volumes, with a warning naming them,
@@ -46,6 +52,7 @@ use crate::mesh::MeshId;
 use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::{LIGHT_DIRECTIONAL, LIGHT_FLAG_UNBOUNDED};
 use crate::render::pass::{self, RenderPassSpec};
+use crate::render::pipeline_variants::Variants;
 use crate::render::shadow::mask::MaskLayer;
 use crate::shadow::ShadowTechnique;
 
@@ -89,9 +96,9 @@ struct LightPass<'a> {
 }
 
 /// The shadow-volume writer (run by the mask stage for `Volume` lights).
-#[derive(Default)]
 pub struct VolumeStage {
-    pipelines: Option<Pipelines>,
+    /// The one pipeline set (key `()`), through the renderer's compiler.
+    pipelines: Variants<(), Pipelines>,
     /// Per (mesh store, mesh): the edge list and where it starts in `shared` (`None`: no
     /// triangles, or too big for the shared lists).
     meshes: HashMap<(u64, MeshId), Option<Arc<Mesh>>>,
@@ -104,6 +111,21 @@ pub struct VolumeStage {
     /// The last frame's draw arguments (`fill::fill` reads them back).
     last_args: Option<wgpu::Buffer>,
     pub counts: VolumeCounts,
+}
+
+impl Default for VolumeStage {
+    fn default() -> Self {
+        Self {
+            pipelines: Variants::exact("shadow volumes").warm_on_cpu(),
+            meshes: HashMap::new(),
+            shared: HashMap::new(),
+            warned: HashSet::new(),
+            depth: None,
+            vertices: None,
+            last_args: None,
+            counts: VolumeCounts::default(),
+        }
+    }
 }
 
 /// The world box of a local box under `m`.
@@ -127,6 +149,18 @@ fn sphere_meets_box(center: Vec3, radius: f32, (lo, hi): (Vec3, Vec3)) -> bool {
 }
 
 impl VolumeStage {
+    /// The pipelines' build, for the compiling thread.
+    fn build(ctx: &FrameCtx) -> impl FnOnce() -> Pipelines + Send + 'static {
+        let (device, frame) = (ctx.device.clone(), ctx.layouts.frame.clone());
+        move || Pipelines::new(&device, &frame)
+    }
+
+    /// Requests the pipelines in the background, once (the mask stage calls it from the first
+    /// frame whose scene has a `Volume` light; every adapter: small pipelines).
+    pub fn warm(&self, ctx: &FrameCtx) {
+        self.pipelines.warm_once(ctx, [()], |()| Self::build(ctx));
+    }
+
     /// The edge list of `mesh`, built and uploaded at its first use.
     fn mesh(&mut self, ctx: &FrameCtx, id: MeshId) -> Option<Arc<Mesh>> {
         let key = (ctx.input.meshes.store_id(), id);
@@ -179,6 +213,11 @@ impl VolumeStage {
         if mine.is_empty() {
             return;
         }
+        // Compiling (Background only): the volume lights unshadowed this frame.
+        let Some(pipelines) = self.pipelines.if_ready(ctx, (), Self::build(ctx)) else {
+            return;
+        };
+        let pipelines = &pipelines;
         let view = &ctx.prepared.view;
         let size = ctx.size();
         let eye = view.position.as_vec3();
@@ -277,9 +316,6 @@ impl VolumeStage {
         };
 
         let device = ctx.device;
-        let pipelines = self
-            .pipelines
-            .get_or_insert_with(|| Pipelines::new(device, &ctx.layouts.frame));
         if self.depth.as_ref().map(|d| d.0) != Some(size) {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("antumbra volume depth-stencil"),

@@ -1,11 +1,12 @@
 //! Stencil shadow volumes (`ShadowTechnique::Volume`, `render::shadow::volume`) against the
 //! reference's ray-traced hard shadows, through the screen-space mask every mode reads.
 //!
-//! GPU V of a light L per pixel = (S − A) / (U − A): S the frame with L's volumes, U with L
-//! unshadowed, A without L — so other lights, ambient and sky cancel and one scene can test
-//! each of its lights. Compared where L contributes (U − A above the dark threshold and the
-//! reference's unshadowed radiance lit), outside the reference's silhouette edges ±1 px
-//! (`metrics::edge_mask`). The bound: |ΔV| > 0.5 on at most 0.2 % of those pixels.
+//! Measured with `metrics::visibility_mismatch_against` (the measure `compare --technique`
+//! prints): GPU V of a light L per pixel = (A − D) / (U − D), A the frame with L's volumes, U
+//! with L unshadowed, D without L — so other lights, ambient and sky cancel and one scene can
+//! test each of its lights; compared where L contributes (U − D above the dark threshold),
+//! outside the reference's silhouette edges ±1 px (`metrics::edge_mask`). The bound:
+//! |ΔV| > 0.5 on at most 0.2 % of those pixels.
 //! Every scene asserts it has shadow to get right and, where it matters, which counting
 //! method (z-pass / z-fail) the pass chose.
 
@@ -34,31 +35,6 @@ fn volume() -> ShadowSettings {
     }
 }
 
-/// Takes the light's component off (`on = false`) or puts it back.
-fn set_light_on(world: &mut World, light: Entity, saved: &mut Option<LightComponent>, on: bool) {
-    let mut e = world.entity_mut(light);
-    if on {
-        match saved.take() {
-            Some(LightComponent::Directional(l)) => e.insert(l),
-            Some(LightComponent::Point(l)) => e.insert(l),
-            Some(LightComponent::Spot(l)) => e.insert(l),
-            None => &mut e,
-        };
-    } else {
-        *saved = e
-            .take::<DirectionalLight>()
-            .map(LightComponent::Directional)
-            .or_else(|| e.take::<PointLight>().map(LightComponent::Point))
-            .or_else(|| e.take::<SpotLight>().map(LightComponent::Spot));
-    }
-}
-
-enum LightComponent {
-    Directional(DirectionalLight),
-    Point(PointLight),
-    Spot(SpotLight),
-}
-
 fn frame_in(
     r: &mut Renderer,
     mode: RenderMode,
@@ -74,9 +50,13 @@ fn frame_in(
 }
 
 /// One light in one mode against the reference.
+#[derive(Clone)]
 struct VolumeCheck {
     mode: RenderMode,
-    vis: VisibilityReport,
+    light: Entity,
+    /// `metrics::visibility_mismatch`'s comparison of that light (fraction |ΔV| > 0.5,
+    /// mean |ΔV|, compared pixels).
+    vis: metrics::LightMismatch,
     /// Fraction of the compared pixels the reference has in shadow.
     shadowed: f32,
     counts: antumbra::render::shadow::volume::VolumeCounts,
@@ -89,84 +69,81 @@ fn check_light(
     light: Entity,
     modes: &[RenderMode],
 ) -> Vec<VolumeCheck> {
-    // Volumes cast the hard shadow of a point (or a direction): the reference's light gets
-    // no size, so its V is the hard shadow too.
-    if let Some(mut l) = world.get_mut::<DirectionalLight>(light) {
-        l.angular_diameter_rad = 0.0;
-    }
-    if let Some(mut l) = world.get_mut::<PointLight>(light) {
-        l.radius_m = 0.0;
-    }
-    if let Some(mut l) = world.get_mut::<SpotLight>(light) {
-        l.radius_m = 0.0;
+    check_lights(world, schedule, &[light], modes)
+}
+
+/// Measures each of `lights` (already `Volume`) in each of `modes` against the reference, with
+/// `metrics::visibility_mismatch_against` (GPU V = (A − D)/(U − D) from the frame as is, with
+/// the light unshadowed and without it; compared where the light contributes, outside the
+/// silhouettes ±1 px): one reference, one metric run per mode for every light. Checks in mode
+/// order, then light order.
+fn check_lights(
+    world: &mut World,
+    schedule: &mut Schedule,
+    lights: &[Entity],
+    modes: &[RenderMode],
+) -> Vec<VolumeCheck> {
+    // Volumes cast the hard shadow of a point (or a direction): the reference's lights get
+    // no size, so their V is the hard shadow too.
+    for &light in lights {
+        if let Some(mut l) = world.get_mut::<DirectionalLight>(light) {
+            l.angular_diameter_rad = 0.0;
+        }
+        if let Some(mut l) = world.get_mut::<PointLight>(light) {
+            l.radius_m = 0.0;
+        }
+        if let Some(mut l) = world.get_mut::<SpotLight>(light) {
+            l.radius_m = 0.0;
+        }
     }
     schedule.run(world);
     let size = world.resource::<ViewportSize>().0;
-    let reference = reference::render_world(
-        world,
+    let scene = reference::ReferenceScene::from_world(world).expect("reference scene");
+    let image = reference::trace(
+        &scene,
         &ReferenceOptions {
             width: size.x,
             height: size.y,
             samples_per_light: 1,
             shadows: true,
         },
-    )
-    .expect("reference");
-    let li = reference
-        .light_entities
-        .iter()
-        .position(|e| *e == Some(light))
-        .expect("light traced");
-    let dark = 1e-3 / reference.exposure;
+    );
     let mut r = renderer();
     let mut out = Vec::new();
     for &mode in modes {
-        let shadowed = frame_in(&mut r, mode, world, schedule);
+        // The counts of the frame as it is (the metric's last frame has a light taken off).
+        frame_in(&mut r, mode, world, schedule);
         let counts = r.shadow_volume_counts();
-        set_shadows(world, light, false);
-        let unshadowed = frame_in(&mut r, mode, world, schedule);
-        set_shadows(world, light, true);
-        let mut saved = None;
-        set_light_on(world, light, &mut saved, false);
-        let absent = frame_in(&mut r, mode, world, schedule);
-        set_light_on(world, light, &mut saved, true);
-        let mut mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
-        let gpu_v: Vec<f32> = (0..mask.len())
-            .map(|i| {
-                let a = metrics::luminance(absent.rgb[i]);
-                let (s, u) = (
-                    metrics::luminance(shadowed.rgb[i]) - a,
-                    metrics::luminance(unshadowed.rgb[i]) - a,
-                );
-                if metrics::luminance(reference.unshadowed[i]) < dark || u < dark {
-                    mask[i] = true;
-                }
-                if u > 0.0 {
-                    (s / u).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        let vis = metrics::visibility_error(&reference.visibility[li], &gpu_v, Some(&mask));
-        dump(size, &reference.visibility[li], &gpu_v, &mask);
-        let in_shadow = (0..mask.len())
-            .filter(|&i| !mask[i] && reference.visibility[li][i] < 0.5)
-            .count();
-        out.push(VolumeCheck {
-            mode,
-            vis,
-            shadowed: in_shadow as f32 / vis.pixels.max(1) as f32,
-            counts,
-        });
+        let mut run = |w: &mut World| schedule.run(w);
+        let m = metrics::visibility_mismatch_against(&mut r, world, &mut run, &scene, &image)
+            .expect("visibility mismatch");
+        for &light in lights {
+            let vis = m
+                .lights
+                .iter()
+                .find(|l| l.light == light)
+                .cloned()
+                .expect("light compared");
+            dump(size, &vis.reference_v, &vis.gpu_v, &vis.compared);
+            let in_shadow = (0..vis.compared.len())
+                .filter(|&i| vis.compared[i] && vis.reference_v[i] < 0.5)
+                .count();
+            out.push(VolumeCheck {
+                mode,
+                light,
+                shadowed: in_shadow as f32 / vis.pixels.max(1) as f32,
+                vis,
+                counts,
+            });
+        }
     }
     r.set_mode(RenderMode::Forward);
     out
 }
 
 /// With `ANTUMBRA_VOLUME_DUMP=DIR`: writes reference V | GPU V | mismatches (red: |ΔV| >
-/// 0.5, blue: excluded) as one PNG per call, for looking at a failure.
-fn dump(size: UVec2, reference: &[f32], gpu: &[f32], excluded: &[bool]) {
+/// 0.5, blue: not compared) as one PNG per call, for looking at a failure.
+fn dump(size: UVec2, reference: &[f32], gpu: &[f32], compared: &[bool]) {
     let Ok(dir) = std::env::var("ANTUMBRA_VOLUME_DUMP") else {
         return;
     };
@@ -179,7 +156,7 @@ fn dump(size: UVec2, reference: &[f32], gpu: &[f32], excluded: &[bool]) {
             let g = |v: f32| image::Rgb([(v * 255.0) as u8; 3]);
             img.put_pixel(x, y, g(reference[i]));
             img.put_pixel(x + size.x, y, g(gpu[i]));
-            let d = if excluded[i] {
+            let d = if !compared[i] {
                 image::Rgb([0, 0, 90])
             } else if (reference[i] - gpu[i]).abs() > 0.5 {
                 image::Rgb([255, 0, 0])
@@ -198,9 +175,10 @@ fn assert_checks(name: &str, checks: &[VolumeCheck], min_pixels: usize, shadowed
     let mut failures = Vec::new();
     for c in checks {
         println!(
-            "volume {name} {:?}: vis_frac_over_half {:.5} mean_abs {:.5} pixels {} in_shadow {:.3} zpass {} zfail {} open {}",
+            "volume {name} {:?} {:?}: vis_frac_over_half {:.5} mean_abs {:.5} pixels {} in_shadow {:.3} zpass {} zfail {} open {}",
             c.mode,
-            c.vis.frac_over_half,
+            c.light,
+            c.vis.fraction,
             c.vis.mean_abs,
             c.vis.pixels,
             c.shadowed,
@@ -208,13 +186,13 @@ fn assert_checks(name: &str, checks: &[VolumeCheck], min_pixels: usize, shadowed
             c.counts.zfail,
             c.counts.open
         );
-        if c.vis.frac_over_half > MAX_FRAC_OVER_HALF
+        if c.vis.fraction > MAX_FRAC_OVER_HALF
             || c.vis.pixels < min_pixels
             || !(shadowed.0..=shadowed.1).contains(&c.shadowed)
         {
             failures.push(format!(
-                "{:?}: frac {} pixels {} shadowed {}",
-                c.mode, c.vis.frac_over_half, c.vis.pixels, c.shadowed
+                "{:?} {:?}: frac {} pixels {} shadowed {}",
+                c.mode, c.light, c.vis.fraction, c.vis.pixels, c.shadowed
             ));
         }
     }
@@ -482,16 +460,14 @@ fn showcase_with_volumes_matches_the_reference() {
     for &l in &lights {
         world.get_mut::<ShadowSettings>(l).unwrap().technique = ShadowTechnique::Volume;
     }
+    let modes = [RenderMode::Forward, RenderMode::Deferred];
+    let checks = check_lights(&mut world, &mut schedule, &lights, &modes);
+    assert_eq!(checks.len(), lights.len() * modes.len());
     let mut shadowed_somewhere = 0;
     for &l in &lights {
-        let checks = check_light(
-            &mut world,
-            &mut schedule,
-            l,
-            &[RenderMode::Forward, RenderMode::Deferred],
-        );
-        shadowed_somewhere += u32::from(checks[0].shadowed > 0.01);
-        assert_checks(&format!("showcase {l:?}"), &checks, 300, (0.0, 1.0));
+        let of_light: Vec<VolumeCheck> = checks.iter().filter(|c| c.light == l).cloned().collect();
+        shadowed_somewhere += u32::from(of_light[0].shadowed > 0.01);
+        assert_checks(&format!("showcase {l:?}"), &of_light, 300, (0.0, 1.0));
     }
     assert!(
         shadowed_somewhere >= 2,
@@ -554,10 +530,10 @@ fn stencil_counts_wrap_at_256_overlapping_volumes() {
     let wrapped = stack(256);
     println!(
         "volume stack 256: vis_frac_over_half {:.4} in_shadow {:.3}",
-        wrapped[0].vis.frac_over_half, wrapped[0].shadowed
+        wrapped[0].vis.fraction, wrapped[0].shadowed
     );
     assert!(
-        wrapped[0].vis.frac_over_half > 0.5 * wrapped[0].shadowed,
+        wrapped[0].vis.fraction > 0.5 * wrapped[0].shadowed,
         "256 volumes wrap to 0: the stack's shadow reads lit"
     );
 }

@@ -23,7 +23,7 @@ use super::ShaderDefs;
 
 /// Every composable module, in import order (a module imports only earlier ones): the name
 /// after `antumbra::` in `#import` lines, and its source.
-pub const MODULES: [(&str, &str); 20] = [
+pub const MODULES: [(&str, &str); 21] = [
     ("types", include_str!("types.inc.wgsl")),
     ("frame", include_str!("frame.inc.wgsl")),
     ("brdf", include_str!("brdf.inc.wgsl")),
@@ -53,6 +53,7 @@ pub const MODULES: [(&str, &str); 20] = [
     ),
     ("tiled", include_str!("../tiled/tiled.inc.wgsl")),
     ("tile_cull", include_str!("../tiled/tile_cull.inc.wgsl")),
+    ("fullscreen", include_str!("fullscreen.inc.wgsl")),
 ];
 
 /// The source of module `name` (`antumbra::name`).

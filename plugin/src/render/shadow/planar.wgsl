@@ -11,6 +11,7 @@
 // the cheap variant's alpha-blended darkening.
 
 #import antumbra::types::{GpuDraw, GpuView}
+#import antumbra::fullscreen::fullscreen_clip
 
 struct GpuPlanarProjection {
     // S, rebased to the render origin, scaled so its largest entry is 1.
@@ -75,8 +76,7 @@ fn fs_caster(in: CasterOut) -> @location(0) vec4<f32> {
 
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+    return fullscreen_clip(i);
 }
 
 @fragment

@@ -1,7 +1,9 @@
-// Shadow-volume stencil passes. Self-contained: no #include, no #if.
+// Shadow-volume stencil passes. No #if; the full-screen triangle is the shared one.
 // `vs_volume` draws the extruded clip-space triangles of `silhouette.wgsl` (depth test
 // against the scene's depth, stencil counted, colour masked off: `fs_none`); `vs_fullscreen`
 // + `fs_shadow` write V = 0 into the light's mask layer where the stencil count is not 0.
+
+#import antumbra::fullscreen::fullscreen_clip
 
 @vertex
 fn vs_volume(@location(0) clip: vec4<f32>) -> @builtin(position) vec4<f32> {
@@ -15,8 +17,7 @@ fn fs_none() -> @location(0) vec4<f32> {
 
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.5, 1.0);
+    return fullscreen_clip(i);
 }
 
 @fragment

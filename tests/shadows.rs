@@ -20,6 +20,8 @@ use glam::{UVec2, Vec3};
 mod lean;
 #[path = "shadows/mask.rs"]
 mod mask;
+#[path = "shadows/native.rs"]
+mod native;
 #[path = "shadows/planar.rs"]
 mod planar;
 #[path = "shadows/range.rs"]

@@ -447,6 +447,14 @@ impl Renderer {
         let wants_sky = input.lights.kinds.environment.is_some()
             && debug_view == mode::DebugView::None
             && !self.shaping.is_unbound();
+        let native_stencil = mode == RenderMode::ForwardMultiPass
+            && samples == 1
+            && self.shadow.volume_stage().native_allowed()
+            && input.shadows.is_some_and(|s| {
+                s.lights
+                    .iter()
+                    .any(|l| l.technique == crate::shadow::ShadowTechnique::Volume)
+            });
         let names = {
             let mut ctx = frame::FrameCtx {
                 device: &self.device,
@@ -476,6 +484,8 @@ impl Renderer {
                 debug_view,
                 sky: None,
                 pipelines: &self.pipelines,
+                native_stencil,
+                native_volumes: None,
             };
             // The sky's pipeline (chosen before the mode records, for the frame's samples),
             // and what the next first-use features need, compiled in the background.
@@ -496,6 +506,9 @@ impl Renderer {
             if let Some(plan) = plan {
                 self.shadow.record(&mut ctx, &mut encoder, plan);
                 ctx.shadow = self.shadow.bindings();
+            }
+            if ctx.native_stencil {
+                ctx.native_volumes = self.shadow.volume_stage().native();
             }
             self.modes.record(mode, &mut ctx, &mut encoder);
             // 4. Tonemap: exposed HDR → the game's target.

@@ -11,6 +11,12 @@
 //! `[k, k+1)`) to find its draw and light. Pairs are rebuilt only when lights or draws changed.
 //! Both passes share one `@invariant` vertex function, so `Equal` holds.
 //!
+//! **Native stencil shadow volumes** (`render::shadow::volume::native`, 1× frames with a
+//! `Volume` light): those lights' pairs leave the `lights` pass; per such light the volume
+//! stage's stencil pass, then its pairs drawn with the key's `light_stencil` pipelines against
+//! the volume stage's depth-stencil (depth `Equal` on its pre-pass depth, stencil `Equal 0`)
+//! — `light_pass.rs`. The image equals the mask path's (tests/shadows/native.rs).
+//!
 //! **Accumulation.** lavapipe's f16 blending truncates: summing every light into the one
 //! `Rgba16Float` HDR target came out 0.16 % dark on average on many_lights N = 256 (FLIP mean
 //! 0.0056 against Forward, over the 0.005 bound). So light `i` adds into accumulator `i mod 4`
@@ -36,6 +42,7 @@
 //! draw re-rasterises its mesh and reshades one light, and the floor is touched by every light
 //! (measured times: `docs/benchmarks.md`, `bench modes`).
 
+mod light_pass;
 pub mod pairs;
 mod pairs_gpu;
 #[cfg(test)]
@@ -52,6 +59,7 @@ use crate::render::pass::{self, RenderPassSpec};
 use crate::render::pipeline_fallback;
 use crate::render::pipeline_variants::{self, Variants};
 use crate::render::shaders::{self, ShaderDefs, ShaderSpec};
+use crate::render::shadow::volume::native::NativeVolumes;
 use crate::render::stages;
 use crate::render::targets::HDR_FORMAT;
 use pairs_gpu::pairs_buffer;
@@ -84,14 +92,18 @@ pub fn label(key: ForwardKey, shadows: bool) -> String {
     format!("forward-multi-pass[{}]", features.label())
 }
 
-/// A pipeline key: permutation, shadow features, MSAA samples.
-type PipelineKey = (ForwardKey, ShaderDefs, u32);
+/// A pipeline key: permutation, shadow features, MSAA samples, and whether the set has the
+/// native volume lights' stencil-testing light pipelines (`FrameCtx::native_stencil`).
+type PipelineKey = (ForwardKey, ShaderDefs, u32, bool);
 
 #[derive(Clone)]
 struct Pipelines {
     base: wgpu::RenderPipeline,
     /// One per accumulator (the only layer its write mask lets through).
     light: Vec<wgpu::RenderPipeline>,
+    /// `light` with the native volume lights' depth-stencil state
+    /// (`NativeVolumes::light_depth_stencil`); empty unless the key asks for them.
+    light_stencil: Vec<wgpu::RenderPipeline>,
 }
 
 /// The accumulator layers and what reads them.
@@ -324,7 +336,7 @@ impl ForwardMultiPassMode {
     fn pipelines_build(
         &self,
         ctx: &FrameCtx,
-        (key, shadow, samples): PipelineKey,
+        (key, shadow, samples, native): PipelineKey,
     ) -> impl FnOnce() -> Pipelines + Send + 'static {
         let (device, layouts) = (ctx.device.clone(), ctx.layouts.clone());
         let (own, slots) = (self.layout.clone(), self.slots);
@@ -380,26 +392,30 @@ impl ForwardMultiPassMode {
                 })
             };
             let base_depth = stages::depth_state(true, wgpu::CompareFunction::Greater);
-            let light = (0..slots)
-                .map(|slot| {
-                    let targets: Vec<_> = (0..slots)
-                        .map(|i| {
-                            let mask = if i == slot {
-                                wgpu::ColorWrites::COLOR
-                            } else {
-                                wgpu::ColorWrites::empty()
-                            };
-                            target(Some(stages::ADDITIVE), mask)
-                        })
-                        .collect();
-                    make(
-                        "vs_light",
-                        "fs_light",
-                        &targets,
-                        stages::depth_state(false, wgpu::CompareFunction::Equal),
-                    )
-                })
-                .collect();
+            let lights = |depth: &wgpu::DepthStencilState| -> Vec<wgpu::RenderPipeline> {
+                (0..slots)
+                    .map(|slot| {
+                        let targets: Vec<_> = (0..slots)
+                            .map(|i| {
+                                let mask = if i == slot {
+                                    wgpu::ColorWrites::COLOR
+                                } else {
+                                    wgpu::ColorWrites::empty()
+                                };
+                                target(Some(stages::ADDITIVE), mask)
+                            })
+                            .collect();
+                        make("vs_light", "fs_light", &targets, depth.clone())
+                    })
+                    .collect()
+            };
+            let light = lights(&stages::depth_state(false, wgpu::CompareFunction::Equal));
+            let light_stencil = if native {
+                let format = crate::render::shadow::volume::gpu::depth_stencil_format(&device);
+                lights(&NativeVolumes::light_depth_stencil(format))
+            } else {
+                Vec::new()
+            };
             Pipelines {
                 base: make(
                     "vs_base",
@@ -408,6 +424,7 @@ impl ForwardMultiPassMode {
                     base_depth,
                 ),
                 light,
+                light_stencil,
             }
         }
     }
@@ -426,7 +443,7 @@ impl ForwardMultiPassMode {
 
     /// Background compilation of [`pipeline_fallback::warm_keys`] (1×, as `ForwardMode`).
     fn warm(&self, ctx: &FrameCtx, textured: bool) {
-        let keys = pipeline_fallback::warm_keys(ctx, textured).map(|(k, f)| (k, f, 1));
+        let keys = pipeline_fallback::warm_keys(ctx, textured).map(|(k, f)| (k, f, 1, false));
         self.pipelines
             .warm_once(ctx, keys, |key| self.pipelines_build(ctx, key));
     }
@@ -440,7 +457,12 @@ impl ForwardMultiPassMode {
             self.resolve.ready(ctx, samples, build)
         };
         for t in [false, textured] {
-            let key = (pipeline_variants::forward_key(ctx, t), shadow, samples);
+            let key = (
+                pipeline_variants::forward_key(ctx, t),
+                shadow,
+                samples,
+                false,
+            );
             ready &= self
                 .pipelines
                 .ready(ctx, key, self.pipelines_build(ctx, key));
@@ -456,14 +478,13 @@ impl ForwardMultiPassMode {
         let any_textured = ctx.any_textured();
         pipeline_variants::msaa_until_ready(ctx, |ctx| self.msaa_ready(ctx, shadow, any_textured));
         let samples = ctx.msaa_samples;
+        let native = ctx.native_stencil && samples == 1;
         let key = pipeline_variants::forward_key(ctx, false);
-        let plain = self.pipelines(ctx, (key, shadow, samples));
+        let plain = self.pipelines(ctx, (key, shadow, samples, native));
         let textured = any_textured
             .then(|| {
-                self.pipelines(
-                    ctx,
-                    (pipeline_variants::forward_key(ctx, true), shadow, samples),
-                )
+                let key = pipeline_variants::forward_key(ctx, true);
+                self.pipelines(ctx, (key, shadow, samples, native))
             })
             .flatten();
         self.warm(ctx, any_textured);
@@ -494,10 +515,18 @@ impl ForwardMultiPassMode {
             self.ensure_accumulators(ctx.device, ctx.size(), ctx.msaa_samples);
         }
         // A pipeline that failed to compile (reported): nothing drawn.
-        let Some(plain) = plain.map(|(p, _)| (p.base, p.light)) else {
+        let Some((plain, _)) = plain else {
             return;
         };
-        let textured = textured.map(|(p, _)| (p.base, p.light));
+        let textured = textured.map(|(p, _)| p);
+        // Native volume lights, when the chosen sets have their pipelines (a stand-in without
+        // them draws those lights through the mask, which then reads 1: unshadowed).
+        let native = ctx.native_volumes.filter(|_| {
+            !plain.light_stencil.is_empty()
+                && textured
+                    .as_ref()
+                    .is_none_or(|t| !t.light_stencil.is_empty())
+        });
         let acc = self.accumulators.as_ref().filter(|_| !direct);
         let hdr = [false, true].map(|clear| stages::hdr_attachment(ctx, clear));
         let layer = |i: usize, clear: bool| {
@@ -527,59 +556,24 @@ impl ForwardMultiPassMode {
             RenderPassSpec::new("base", &base, depth),
             |pass, ctx| {
                 bind(pass, ctx);
-                stages::draw_meshes(pass, ctx, &plain.0, textured.as_ref().map(|t| &t.0))
+                stages::draw_meshes(pass, ctx, &plain.base, textured.as_ref().map(|t| &t.base))
             },
         );
 
         let attachments: Vec<_> = (0..self.slots).map(|i| layer(i, i > 0)).collect();
         let depth = Some(stages::depth_attachment(ctx, false));
         let pairs = &self.pairs;
-        let slots = self.slots;
+        let sets = (&plain, textured.as_ref());
         let spec = RenderPassSpec::new("lights", &attachments, depth);
         pass::render(ctx, encoder, spec, |pass, ctx| {
             bind(pass, ctx);
-            let mut calls = 0;
-            // (accumulator, textured) of the bound pipeline; draw of the bound buffers.
-            let (mut bound_pipeline, mut bound_draw) = (None, None);
-            for (k, &[draw, light]) in pairs.iter().enumerate() {
-                let Some(item) = ctx
-                    .input
-                    .draws
-                    .items
-                    .get(draw as usize)
-                    .filter(|i| !i.blend)
-                else {
-                    continue;
-                };
-                let Some(mesh) = ctx.assets.uploaded_mesh(item.mesh) else {
-                    continue;
-                };
-                let texture = textured
-                    .as_ref()
-                    .and(ctx.assets.uploaded_material(item.mesh, item.textures));
-                let slot = light as usize % slots;
-                let wanted = (slot, texture.is_some());
-                if bound_pipeline != Some(wanted) {
-                    let set = match &textured {
-                        Some(t) if wanted.1 => &t.1,
-                        _ => &plain.1,
-                    };
-                    pass.set_pipeline(&set[slot]);
-                    bound_pipeline = Some(wanted);
-                }
-                if bound_draw != Some(draw) {
-                    if let Some(group) = texture {
-                        pass.set_bind_group(1, group, &[]);
-                    }
-                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    bound_draw = Some(draw);
-                }
-                pass.draw_indexed(0..mesh.index_count, 0, k as u32..k as u32 + 1);
-                calls += 1;
-            }
-            calls
+            let keep = |l: u32| native.is_none_or(|n| !n.has(l));
+            light_pass::draw_pairs(pass, ctx, pairs, sets, light_pass::Kind::Light, &keep)
         });
+        if native.is_some() {
+            let loaded: Vec<_> = (0..self.slots).map(|i| layer(i, false)).collect();
+            light_pass::record_native(ctx, encoder, &loaded, pairs, sets, &bind);
+        }
 
         if let (Some(resolve), Some(acc)) = (&resolve, acc) {
             stages::record_fullscreen_to_hdr(

@@ -98,6 +98,10 @@ impl super::ShadowStage {
         &self.masks.volumes
     }
 
+    pub(crate) fn volume_stage_mut(&mut self) -> &mut super::volume::VolumeStage {
+        &mut self.masks.volumes
+    }
+
     /// The screen-space mask texture while the frame has masked lights (tests, debug views).
     pub fn mask(&self) -> Option<&wgpu::Texture> {
         self.masks.size.map(|_| &self.masks.texture)

@@ -67,6 +67,44 @@ pub fn fill(vertices: &[[f32; 4]], size: (u32, u32)) -> f64 {
     area / (size.0 as f64 * size.1 as f64).max(1.0)
 }
 
+impl super::VolumeStage {
+    /// Volume pixels the last frame's stencil passes rasterized per screen pixel
+    /// ([`fill`]; reads the volumes back, blocking). `None` before any volume frame.
+    pub fn read_fill(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<f64> {
+        let (args, (_, vertices), (size, _)) = (
+            self.last_args.as_ref()?,
+            self.vertices.as_ref()?,
+            self.depth.as_ref()?,
+        );
+        let read = |src: &wgpu::Buffer| {
+            let staging = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("antumbra volume fill readback"),
+                size: src.size(),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            let mut encoder = device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(src, 0, &staging, 0, src.size());
+            queue.submit([encoder.finish()]);
+            crate::render::readback::read_buffer(device, &staging).ok()
+        };
+        let args: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&read(args)?);
+        let vertices: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read(vertices)?);
+        let drawn: Vec<[f32; 4]> = args
+            .iter()
+            .flat_map(|a| {
+                let (n, first) = (a[0] as usize, a[2] as usize);
+                vertices
+                    .get(first..first + n)
+                    .unwrap_or(&[])
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        Some(fill(&drawn, *size))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,7 +16,10 @@
 //! 3. per light, `shadow volume stencil`: stencil cleared, scissored to the light's reach,
 //!    the z-pass volumes then the z-fail volumes drawn two-sided in one pass
 //!    (`draw_indirect`, counts from the compute pass's atomics), then a full-screen triangle
-//!    writing 0 where the stencil is not 0.
+//!    writing 0 where the stencil is not 0. In a native frame (`FrameCtx::native_stencil`:
+//!    forward multi-pass at 1×) this step is left to the mode: [`native::NativeVolumes`]
+//!    records each light's stencil before that light's stencil-tested draws, and the layers
+//!    stay 1.
 //!
 //! Pipelines: one set (`gpu::Pipelines`), compiled by the renderer's pipeline compiler
 //! (`Variants::exact("shadow volumes")`), warmed from the first frame whose scene has a
@@ -38,6 +41,7 @@ pub mod choice;
 pub mod edges;
 pub mod fill;
 pub mod gpu;
+pub mod native;
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
@@ -74,6 +78,8 @@ pub struct VolumeCounts {
     pub open: u32,
     /// Vertices the volume buffer can hold (the worst case of every pair).
     pub vertex_capacity: u64,
+    /// Of `lights`, those shadowed natively by the mode's stencil test (`native`).
+    pub native: u32,
 }
 
 struct Mesh {
@@ -111,6 +117,10 @@ pub struct VolumeStage {
     /// The last frame's draw arguments (`fill::fill` reads them back).
     last_args: Option<wgpu::Buffer>,
     pub counts: VolumeCounts,
+    /// This frame's natively shadowed lights (`FrameCtx::native_stencil` frames).
+    native: Option<native::NativeVolumes>,
+    /// `Renderer::set_native_stencil` (default on).
+    native_allowed: bool,
 }
 
 impl Default for VolumeStage {
@@ -124,6 +134,8 @@ impl Default for VolumeStage {
             vertices: None,
             last_args: None,
             counts: VolumeCounts::default(),
+            native: None,
+            native_allowed: true,
         }
     }
 }
@@ -203,6 +215,7 @@ impl VolumeStage {
         layers: &[MaskLayer],
     ) {
         self.counts = VolumeCounts::default();
+        self.native = None;
         let mine: Vec<&MaskLayer> = layers
             .iter()
             .filter(|l| l.technique == ShadowTechnique::Volume)
@@ -313,6 +326,7 @@ impl VolumeStage {
             zfail: jobs.iter().filter(|j| j.method == Method::ZFail).count() as u32,
             open: jobs.iter().filter(|j| !j.mesh.data.closed).count() as u32,
             vertex_capacity: total,
+            native: 0,
         };
 
         let device = ctx.device;
@@ -496,6 +510,30 @@ impl VolumeStage {
             }
         });
         self.last_args = Some(args.clone());
+        if ctx.native_stencil {
+            // The mode records each light's stencil before that light's draws.
+            self.counts.native = passes.len() as u32;
+            self.native = Some(native::NativeVolumes {
+                pipelines: pipelines.clone(),
+                vertices: vertices.clone(),
+                args: args.clone(),
+                depth: depth_view.clone(),
+                format: gpu::depth_stencil_format(device),
+                lights: passes
+                    .iter()
+                    .enumerate()
+                    .map(|(slot, p)| {
+                        native::NativeLight::new(
+                            p.layer.frame_light,
+                            slot as u32,
+                            p.scissor,
+                            p.layer.view.clone(),
+                        )
+                    })
+                    .collect(),
+            });
+            return;
+        }
         for (slot, light) in passes.iter().enumerate() {
             let color = [Some(pass::color(light.layer.view, None))];
             let spec = RenderPassSpec::new(
@@ -517,44 +555,6 @@ impl VolumeStage {
                 3
             });
         }
-    }
-}
-
-impl VolumeStage {
-    /// Volume pixels the last frame's stencil passes rasterized per screen pixel
-    /// ([`fill::fill`]; reads the volumes back, blocking). `None` before any volume frame.
-    pub fn read_fill(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<f64> {
-        let (args, (_, vertices), (size, _)) = (
-            self.last_args.as_ref()?,
-            self.vertices.as_ref()?,
-            self.depth.as_ref()?,
-        );
-        let read = |src: &wgpu::Buffer| {
-            let staging = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("antumbra volume fill readback"),
-                size: src.size(),
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
-            let mut encoder = device.create_command_encoder(&Default::default());
-            encoder.copy_buffer_to_buffer(src, 0, &staging, 0, src.size());
-            queue.submit([encoder.finish()]);
-            crate::render::readback::read_buffer(device, &staging).ok()
-        };
-        let args: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&read(args)?);
-        let vertices: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read(vertices)?);
-        let drawn: Vec<[f32; 4]> = args
-            .iter()
-            .flat_map(|a| {
-                let (n, first) = (a[0] as usize, a[2] as usize);
-                vertices
-                    .get(first..first + n)
-                    .unwrap_or(&[])
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        Some(fill::fill(&drawn, *size))
     }
 }
 

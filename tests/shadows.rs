@@ -20,6 +20,8 @@ use glam::{UVec2, Vec3};
 mod lean;
 #[path = "shadows/mask.rs"]
 mod mask;
+#[path = "shadows/native.rs"]
+mod native;
 #[path = "shadows/planar.rs"]
 mod planar;
 #[path = "shadows/range.rs"]
@@ -28,6 +30,8 @@ mod range;
 mod techniques;
 #[path = "shadows/volumes.rs"]
 mod volumes;
+#[path = "shadows/writer_pipelines.rs"]
+mod writer_pipelines;
 
 const SIZE: UVec2 = UVec2::new(128, 128);
 

@@ -142,6 +142,29 @@ pub enum BenchTarget {
     /// Our frame times beside a peer engine's on the bench scenes, alternated in one run:
     /// `versus case=… ours_ms=… peer_ms=… ratio=…`, bench_versus.csv.
     Versus(BenchVersusArgs),
+    /// CPU ms per frame of the plugin's systems and the renderer's prepare on the many-lights
+    /// scene, every light changed, one thread: `cpu step=… lights=N ms=…`, `cpu total …`.
+    Cpu(BenchCpuArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_override_self = true)]
+pub struct BenchCpuArgs {
+    /// Light counts (default 1024,4096,10000).
+    #[arg(long, value_name = "LIST", value_parser = parse_lights)]
+    pub lights: Option<::std::vec::Vec<usize>>,
+    /// Image size (the cluster grid's).
+    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = parse_size)]
+    pub size: UVec2,
+    /// Timed frames per light count (medians).
+    #[arg(long, default_value_t = 15)]
+    pub frames: usize,
+    /// Frames run before timing.
+    #[arg(long, default_value_t = 3)]
+    pub warmup: usize,
+    /// Rayon threads for the steps that use it.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
 }
 
 #[derive(Args, Debug)]

@@ -6,6 +6,7 @@
 
 mod args;
 mod bench;
+mod bench_cpu;
 mod bench_hitch;
 mod bench_lights;
 mod bench_modes;
@@ -51,6 +52,7 @@ fn main() {
             Some(BenchTarget::Hitch(a)) => bench_hitch::run(a),
             Some(BenchTarget::Variants(a)) => bench_variants::run(a),
             Some(BenchTarget::Versus(a)) => bench_versus::run(a),
+            Some(BenchTarget::Cpu(a)) => bench_cpu::run(a),
         },
         Some(Command::Compare(a)) => compare::run(a),
         Some(Command::SceneInfo(a)) => scene_info::run(&a.file),

@@ -13,11 +13,11 @@
 //! formula; spheres are widened by 10⁻⁴ of their distance so its rounding cannot lose a light.
 
 use glam::{Mat4, UVec2, Vec2, Vec3};
-use rayon::prelude::*;
 
+pub use super::binning::ClusterAssigner;
 use crate::camera::ExtractedView;
 use crate::light::spot_bounding_sphere;
-use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
+use crate::render::gpu_types::{GpuLight, LIGHT_POINT, LIGHT_SPOT};
 
 /// Pixels per side of a cluster's screen tile, at most [`MAX_TILES`] across: larger targets
 /// get tiles of a multiple of this size, so the grid (and its CPU cost and memory) stays that
@@ -111,7 +111,7 @@ impl ClusterGrid {
 
     /// NDC x of the left edges of the columns (`dims[0] + 1` values) and y of the top edges
     /// of the rows (`dims[1] + 1`), clamped to the screen.
-    fn edges(&self) -> (Vec<f32>, Vec<f32>) {
+    pub(super) fn edges(&self) -> (Vec<f32>, Vec<f32>) {
         let xs = (0..=self.dims[0])
             .map(|i| (-1.0 + i as f32 * self.tile_ndc.x).min(1.0))
             .collect();
@@ -167,7 +167,7 @@ pub fn light_sphere(light: &GpuLight) -> Option<(Vec3, f32)> {
 
 /// View-space sphere `(x, y, depth)` and radius, widened by a hair so that fragments binned
 /// into a neighbouring cluster by GPU rounding still find every light that reaches them.
-fn view_sphere(view: &ClusterView, light: &GpuLight) -> Option<(Vec3, f32)> {
+pub(super) fn view_sphere(view: &ClusterView, light: &GpuLight) -> Option<(Vec3, f32)> {
     let (center, radius) = light_sphere(light)?;
     let c = view.view_from_world.transform_point3(center);
     let c = Vec3::new(c.x, c.y, -c.z);
@@ -234,7 +234,10 @@ pub fn sphere_touches_aabb(center: Vec3, radius: f32, lo: Vec3, hi: Vec3) -> boo
 /// The depth range `(start, far)` the slices span for these view spheres (`view_sphere`): the
 /// nearest and deepest reach of any sphere, clamped to `near…` (`far` at least `2·near`,
 /// `start` below `far`).
-fn light_depth_range(near: f32, spheres: impl Iterator<Item = (Vec3, f32)>) -> (f32, f32) {
+pub(super) fn light_depth_range(
+    near: f32,
+    spheres: impl Iterator<Item = (Vec3, f32)>,
+) -> (f32, f32) {
     let (lo, hi) = spheres
         .filter(|(c, r)| c.z + r >= near)
         .fold((f32::INFINITY, 0.0f32), |(lo, hi), (c, r)| {
@@ -258,136 +261,34 @@ fn light_depth_range(near: f32, spheres: impl Iterator<Item = (Vec3, f32)>) -> (
 /// that or past the index budget (spent slice by slice, tile by tile) are dropped and counted
 /// in `overflow`.
 ///
-/// Slices are binned in parallel (rayon): a slice's clusters are contiguous in the table, so
-/// each slice sorts its own few thousand clusters and the slices are concatenated in order;
-/// lights are visited in list order, so each cluster's lights come out ascending.
+/// A new [`ClusterAssigner`] each call; the renderer keeps one (and the lists) between frames.
 pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid) -> ClusterLists {
-    let [gx, gy, gz] = grid.dims;
-    // Each light's view sphere once: the depth range and the binning both need it.
-    let spheres: Vec<Option<(Vec3, f32)>> = lights.iter().map(|l| view_sphere(view, l)).collect();
-    let (start, far) = light_depth_range(view.near, spheres.iter().flatten().copied());
-    let mut lists = ClusterLists {
-        start,
-        far,
-        directional: lights
-            .iter()
-            .take_while(|l| l.kind == LIGHT_DIRECTIONAL)
-            .count() as u32,
-        ..Default::default()
-    };
-    let scale = lists.slice_scale(gz);
-    let slice_depths: Vec<f32> = (0..=gz).map(|k| slice_depth(k, start, far, gz)).collect();
-    let edges = grid.edges();
-    // Per light in list order: its view sphere and slice span (`None`: in every cluster).
-    let spans: Vec<(u32, Option<(Vec3, f32)>, u32, u32)> = lights
-        .iter()
-        .zip(&spheres)
-        .enumerate()
-        .skip(lists.directional as usize)
-        .filter_map(|(li, (light, &sphere))| match sphere {
-            None => (light.kind == LIGHT_DIRECTIONAL).then_some((li as u32, None, 0, gz - 1)),
-            Some((c, r)) if c.z + r >= view.near => Some((
-                li as u32,
-                Some((c, r)),
-                slice_of((c.z - r).max(start), start, scale, gz),
-                slice_of(c.z + r, start, scale, gz),
-            )),
-            Some(_) => None,
-        })
-        .collect();
-    let tiles = (gx * gy) as usize;
-    let slices: Vec<SliceLists> = (0..gz)
-        .into_par_iter()
-        .map(|k| {
-            let boxes = SliceBoxes::new(
-                view,
-                &edges,
-                slice_depths[k as usize],
-                slice_depths[k as usize + 1],
-            );
-            let mut pairs: Vec<(u32, u32)> = Vec::new();
-            for &(li, sphere, k0, k1) in &spans {
-                if k < k0 || k > k1 {
-                    continue;
-                }
-                match sphere {
-                    Some((c, r)) => boxes.bin(c, r, |t| pairs.push((t, li))),
-                    None => pairs.extend((0..tiles as u32).map(|t| (t, li))),
-                }
-            }
-            SliceLists::sort(pairs, tiles, grid.max_per_cluster)
-        })
-        .collect();
-    let mut offset = 0u32;
-    lists.offsets_counts.reserve(grid.count());
-    lists
-        .indices
-        .reserve(slices.iter().map(|s| s.indices.len()).sum());
-    for slice in &slices {
-        lists.overflow += slice.dropped;
-        let mut pos = 0usize;
-        for &n in &slice.counts {
-            let kept = n.min(grid.index_budget - offset);
-            lists.overflow += n - kept;
-            lists.offsets_counts.push([offset, kept]);
-            lists
-                .indices
-                .extend_from_slice(&slice.indices[pos..pos + kept as usize]);
-            pos += n as usize;
-            offset += kept;
-        }
-    }
+    let mut lists = ClusterLists::default();
+    ClusterAssigner::default().assign(view, lights, grid, &mut lists);
     lists
 }
 
-/// One slice's lists: per tile a count (capped), the indices tile by tile, and the entries
-/// the cap dropped.
-struct SliceLists {
-    counts: Vec<u32>,
-    indices: Vec<u32>,
-    dropped: u32,
-}
-
-impl SliceLists {
-    /// Counting sort of `(tile, light)` pairs (lights ascending per tile as given), keeping at
-    /// most `cap` per tile.
-    fn sort(pairs: Vec<(u32, u32)>, tiles: usize, cap: u32) -> Self {
-        let mut counts = vec![0u32; tiles];
-        for &(t, _) in &pairs {
-            counts[t as usize] += 1;
-        }
-        let mut dropped = 0;
-        let mut next = vec![0u32; tiles];
-        let mut total = 0u32;
-        for (t, n) in counts.iter_mut().enumerate() {
-            dropped += n.saturating_sub(cap);
-            *n = (*n).min(cap);
-            next[t] = total;
-            total += *n;
-        }
-        let mut indices = vec![0u32; total as usize];
-        let ends: Vec<u32> = next.iter().zip(&counts).map(|(o, n)| o + n).collect();
-        for (t, li) in pairs {
-            let slot = &mut next[t as usize];
-            if *slot < ends[t as usize] {
-                indices[*slot as usize] = li;
-                *slot += 1;
-            }
-        }
-        Self {
-            counts,
-            indices,
-            dropped,
-        }
-    }
+/// [`assign_lights`] into `out` (its allocations reused) with a fresh [`ClusterAssigner`].
+pub fn assign_lights_into(
+    view: &ClusterView,
+    lights: &[GpuLight],
+    grid: &ClusterGrid,
+    out: &mut ClusterLists,
+) {
+    ClusterAssigner::default().assign(view, lights, grid, out);
 }
 
 /// The view-space AABBs of one slice's clusters, per column (x range) and per row (y range),
 /// computed once per slice for every light tested against it. Ranges grow with the column and
-/// shrink with the row (rows run down the screen).
-struct SliceBoxes {
+/// shrink with the row (rows run down the screen). Reusable: [`SliceBoxes::set`] refills the
+/// allocations.
+#[derive(Clone, Debug, Default)]
+pub(super) struct SliceBoxes {
     zn: f32,
     zf: f32,
+    /// `proj_scale`, and 1 / the tile's NDC size (the searches' starting guesses).
+    scale: Vec2,
+    inv_tile: Vec2,
     col_lo: Vec<f32>,
     col_hi: Vec<f32>,
     row_lo: Vec<f32>,
@@ -395,35 +296,61 @@ struct SliceBoxes {
 }
 
 impl SliceBoxes {
-    fn new(view: &ClusterView, (xs, ys): &(Vec<f32>, Vec<f32>), zn: f32, zf: f32) -> Self {
+    pub(super) fn new(view: &ClusterView, edges: &(Vec<f32>, Vec<f32>), zn: f32, zf: f32) -> Self {
+        let mut boxes = Self::default();
+        boxes.set(view, edges, zn, zf);
+        boxes
+    }
+
+    /// The boxes of the slice `zn..zf` of the grid with these column and row `edges`
+    /// ([`ClusterGrid::edges`]).
+    pub(super) fn set(
+        &mut self,
+        view: &ClusterView,
+        (xs, ys): &(Vec<f32>, Vec<f32>),
+        zn: f32,
+        zf: f32,
+    ) {
         let (sx, sy) = (view.proj_scale.x, view.proj_scale.y);
         let lo = |n: f32, s: f32| (n * zn).min(n * zf) / s;
         let hi = |n: f32, s: f32| (n * zn).max(n * zf) / s;
         let (gx, gy) = (xs.len() - 1, ys.len() - 1);
-        Self {
-            zn,
-            zf,
-            col_lo: (0..gx).map(|i| lo(xs[i], sx)).collect(),
-            col_hi: (0..gx).map(|i| hi(xs[i + 1], sx)).collect(),
-            row_lo: (0..gy).map(|j| lo(ys[j + 1], sy)).collect(),
-            row_hi: (0..gy).map(|j| hi(ys[j], sy)).collect(),
-        }
+        (self.zn, self.zf) = (zn, zf);
+        self.scale = view.proj_scale;
+        // Tile sizes from the first edges (the last tile may be cut: the guesses only).
+        self.inv_tile = Vec2::new(1.0 / (xs[1] - xs[0]), 1.0 / (ys[0] - ys[1]));
+        let refill = |v: &mut Vec<f32>, n: usize, f: &dyn Fn(usize) -> f32| {
+            v.clear();
+            v.extend((0..n).map(f));
+        };
+        refill(&mut self.col_lo, gx, &|i| lo(xs[i], sx));
+        refill(&mut self.col_hi, gx, &|i| hi(xs[i + 1], sx));
+        refill(&mut self.row_lo, gy, &|j| lo(ys[j + 1], sy));
+        refill(&mut self.row_hi, gy, &|j| hi(ys[j], sy));
     }
 
-    /// Calls `push(tile)` (tile = row · columns + column) for every cluster of this slice whose
-    /// AABB the view sphere (`c`, `r`) touches: per row, the squared radius left after the
-    /// row's y and the slice's z distance gives the x interval, and the columns whose boxes
-    /// overlap it are a contiguous run (the same test as [`sphere_touches_aabb`] per cluster).
-    fn bin(&self, c: Vec3, r: f32, mut push: impl FnMut(u32)) {
+    /// Calls `push(first_tile, count)` once per tile row for the run of consecutive clusters of
+    /// that row (tile = row · columns + column) whose AABB the view sphere (`c`, `r`) touches,
+    /// rows top to bottom: per row, the squared radius left after the row's y and the slice's z
+    /// distance gives the x interval, and the columns whose boxes overlap it are a contiguous
+    /// run (the same test as [`sphere_touches_aabb`] per cluster). Empty runs are not pushed.
+    pub(super) fn bin_runs(&self, c: Vec3, r: f32, mut push: impl FnMut(u32, u32)) {
         let dz = (self.zn - c.z).max(c.z - self.zf).max(0.0);
         let rem_z = r * r - dz * dz;
         if rem_z < 0.0 {
             return;
         }
         let gx = self.col_lo.len();
+        // Where the search starts: the tile under a view-space x (y) at the sphere's depth
+        // within the slice. Only a guess (a rounding away from the exact boundary, or a cut
+        // last tile, costs a step or two): `seek_*` walk from it to the exact `partition_point`.
+        let depth = c.z.clamp(self.zn, self.zf);
+        let (kx, ky) = (self.scale.x / depth, self.scale.y / depth);
+        let col = |x: f32| (x * kx + 1.0) * self.inv_tile.x;
+        let row = |y: f32| (1.0 - y * ky) * self.inv_tile.y;
         // Rows whose y range reaches c.y ± r: row_hi descends, row_lo descends.
-        let j0 = self.row_lo.partition_point(|&lo| lo > c.y + r);
-        let j1 = self.row_hi.partition_point(|&hi| hi >= c.y - r);
+        let j0 = seek(&self.row_lo, row(c.y + r), |lo| lo > c.y + r);
+        let j1 = seek(&self.row_hi, row(c.y - r) + 1.0, |hi| hi >= c.y - r);
         for j in j0..j1 {
             let dy = (self.row_lo[j] - c.y).max(c.y - self.row_hi[j]).max(0.0);
             let rem = rem_z - dy * dy;
@@ -431,15 +358,36 @@ impl SliceBoxes {
                 continue;
             }
             let rx = rem.sqrt();
-            let i0 = self.col_hi.partition_point(|&hi| hi < c.x - rx);
-            let i1 = self.col_lo.partition_point(|&lo| lo <= c.x + rx).min(gx);
-            for i in i0..i1 {
-                push((j * gx + i) as u32);
+            let (x0, x1) = (c.x - rx, c.x + rx);
+            let i0 = seek(&self.col_hi, col(x0), |hi| hi < x0);
+            let i1 = seek(&self.col_lo, col(x1) + 1.0, |lo| lo <= x1).min(gx);
+            if i1 > i0 {
+                push((j * gx + i0) as u32, (i1 - i0) as u32);
             }
         }
     }
 }
 
+/// `a.partition_point(pred)` (`pred` true on a prefix of `a`, false after), found by walking
+/// from `guess` (any value: clamped, NaN is 0) instead of bisecting: the binning's guesses are
+/// within a step or two, and this is its inner loop.
+#[inline(always)]
+fn seek(a: &[f32], guess: f32, pred: impl Fn(f32) -> bool) -> usize {
+    let mut i = (guess.max(0.0) as usize).min(a.len());
+    while i > 0 && !pred(a[i - 1]) {
+        i -= 1;
+    }
+    while i < a.len() && pred(a[i]) {
+        i += 1;
+    }
+    i
+}
+
+/// The assignment before [`ClusterAssigner`]: the tests' oracle and `bench cpu --compare`'s
+/// "before" (not for rendering).
+#[doc(hidden)]
+#[path = "assign_reference.rs"]
+pub mod reference;
 #[cfg(test)]
 #[path = "assign_tests.rs"]
 mod tests;

@@ -43,6 +43,7 @@
 //! ([`DEPTH_PREPASS_DEFAULT`]).
 
 pub mod assign;
+mod binning;
 #[cfg(test)]
 pub(crate) mod tests;
 
@@ -165,6 +166,9 @@ pub struct ClusteredMode {
     /// The view and target size the uploaded lists were built for.
     built_for: Option<(ClusterView, glam::UVec2)>,
     overflow: u32,
+    /// The assignment's scratch and its last lists, kept so a rebuild allocates nothing.
+    assigner: assign::ClusterAssigner,
+    lists: assign::ClusterLists,
 }
 
 impl ClusteredMode {
@@ -225,6 +229,8 @@ impl ClusteredMode {
             built_for: None,
             overflow: 0,
             chosen: Default::default(),
+            assigner: Default::default(),
+            lists: Default::default(),
         }
     }
 
@@ -314,7 +320,8 @@ impl ClusteredMode {
             return;
         }
         let lights = &ctx.prepared.lights;
-        let lists = assign::assign_lights(&view, lights, &grid);
+        self.assigner.assign(&view, lights, &grid, &mut self.lists);
+        let lists = &self.lists;
         self.overflow = lists.overflow;
         let index_bytes = (lists.indices.len() * 4) as u64;
         let table_bytes = (lists.offsets_counts.len() * 8) as u64;

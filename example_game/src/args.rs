@@ -165,6 +165,10 @@ pub struct BenchCpuArgs {
     /// Rayon threads for the steps that use it.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Also time the clustered assignment as it was before (same run, alternated) and check
+    /// that both give the same lists.
+    #[arg(long)]
+    pub compare: bool,
 }
 
 #[derive(Args, Debug)]

@@ -2,9 +2,9 @@
 //! step on the many-lights scene (shared/bench/many-lights-scene.md) with N visible lights, on
 //! one thread by default (a one-thread rayon pool; the ECS schedule is single-threaded).
 //!
-//! Each timed frame is the worst case: every point light's `Transform` is marked changed, so
-//! the ECS re-extracts every light (`cull_and_collect_lights`) and the renderer repacks and
-//! rebuilds every light list. The steps, each timed on its own (median of `--frames` frames
+//! Each timed frame is the worst case: every point light moves (1 mm up or down), so the ECS
+//! re-extracts every light (`cull_and_collect_lights`; `light_list_rebuilt=` counts the frames
+//! where it did) and the renderer repacks and rebuilds every light list. The steps, each timed on its own (median of `--frames` frames
 //! after `--warmup`):
 //!
 //! - `ecs`: one run of the plugin's schedule (transforms, bounds, light collection, draws,
@@ -14,7 +14,10 @@
 //!   (`clustered::assign::ClusterAssigner`, its scratch and lists kept between frames as the
 //!   mode keeps them);
 //! - `prepare.tiled_spheres`: the tiled modes' per-light view spheres (`tiled::cull::cull_spheres`);
-//! - `prepare.multipass_pairs`: the multi-pass mode's (draw, light) pairs.
+//! - `prepare.multipass_pairs`: the multi-pass mode's (draw, light) pairs;
+//! - with `--compare`, `prepare.clustered_assign_before`: the assignment `ClusterAssigner`
+//!   replaced (`assign::reference`), run every frame alternately before and after the new one
+//!   in the same process (a same-run A/B), its lists checked equal (`cpu compare … identical_lists=`).
 //!
 //! Prints `cpu step=NAME lights=N ms=…` per step and `cpu total mode=MODE lights=N ms=…` (ECS +
 //! pack + that mode's own list step) for clustered, tiled and multipass. No GPU is needed: the
@@ -31,12 +34,11 @@ use antumbra::mesh::{MeshStore, TextureStore};
 use antumbra::prelude::*;
 use antumbra::render::FrameInput;
 use antumbra::render::clustered::assign::{
-    ClusterAssigner, ClusterGrid, ClusterLists, ClusterView,
+    ClusterAssigner, ClusterGrid, ClusterLists, ClusterView, reference,
 };
 use antumbra::render::multipass::pairs;
 use antumbra::render::prepare::Prepared;
 use antumbra::render::tiled::cull;
-use bevy_ecs::change_detection::DetectChangesMut;
 use bevy_ecs::prelude::With;
 use glam::Mat4;
 
@@ -96,16 +98,24 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
     let mut assigner = ClusterAssigner::default();
     let mut steps = Steps(Vec::new());
     let mut visible = 0;
+    let mut identical = true;
+    let mut rebuilt = 0;
     let (mut entries, mut overflow, mut pair_count) = (0usize, 0u32, 0usize);
     for frame in 0..args.warmup + args.frames {
         let timed = frame >= args.warmup;
-        // Every light moved (as far as change detection can tell): full re-extraction.
+        // Every light moves (by a millimetre, up and down on alternate frames), so the
+        // transforms, bounds and the light list are all rebuilt, as when every light animates.
+        let dy = if frame % 2 == 0 { 1e-3 } else { -1e-3 };
         let mut q = game
             .world
             .query_filtered::<&mut Transform, With<PointLight>>();
         for mut t in q.iter_mut(&mut game.world) {
-            t.set_changed();
+            t.translation.y += dy;
         }
+        let rebuilds_before = game
+            .world
+            .resource::<antumbra::stats::FrameStats>()
+            .light_list_rebuilds;
         let start = Instant::now();
         game.advance(1.0 / 60.0);
         let ecs = ms_since(start);
@@ -131,11 +141,26 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
         prepared.prepare(&input);
         let pack = ms_since(start);
 
-        let start = Instant::now();
         let cview = ClusterView::new(&prepared.view);
         let grid = ClusterGrid::for_viewport(size);
+        // With --compare, the assignment it replaced, alternately before and after it.
+        let before = |first: bool| {
+            (args.compare && frame % 2 == usize::from(first)).then(|| {
+                let start = Instant::now();
+                let old = reference::assign_lights_reference(&cview, &prepared.lights, &grid);
+                (ms_since(start), old)
+            })
+        };
+        let old_first = before(true);
+        let start = Instant::now();
         assigner.assign(&cview, &prepared.lights, &grid, &mut lists);
         let clustered = ms_since(start);
+        if let Some((ms, old)) = old_first.or_else(|| before(false)) {
+            identical &= old == lists;
+            if timed {
+                steps.push("prepare.clustered_assign_before", ms);
+            }
+        }
         entries = lists.indices.len();
         overflow = lists.overflow;
 
@@ -165,6 +190,7 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
         if timed {
             steps.push("ecs", ecs);
             let stats = world.resource::<antumbra::stats::FrameStats>();
+            rebuilt += usize::from(stats.light_list_rebuilds > rebuilds_before);
             for &(system, ms) in &stats.cpu_ms {
                 if system != "render" {
                     steps.push(system, ms);
@@ -185,18 +211,30 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
         println!("cpu step={label} lights={n} ms={:.3}", steps.median(name));
     }
     let base = steps.median("ecs") + steps.median("prepare.pack");
-    for (mode, step) in [
+    let before = args
+        .compare
+        .then_some(("clustered_before", "prepare.clustered_assign_before"));
+    for (mode, step) in before.into_iter().chain([
         ("clustered", "prepare.clustered_assign"),
         ("tiled", "prepare.tiled_spheres"),
         ("multipass", "prepare.multipass_pairs"),
-    ] {
+    ]) {
         println!(
             "cpu total mode={mode} lights={n} ms={:.3}",
             base + steps.median(step)
         );
     }
     println!(
-        "cpu lists lights={n} visible={visible} cluster_entries={entries} overflow={overflow} multipass_pairs={pair_count}"
+        "cpu lists lights={n} visible={visible} cluster_entries={entries} overflow={overflow} multipass_pairs={pair_count} light_list_rebuilt={rebuilt}/{}",
+        args.frames
     );
+    if args.compare {
+        println!("cpu compare lights={n} identical_lists={identical}");
+        if !identical {
+            return Err(format!(
+                "N = {n}: the cluster lists differ from the old assignment's"
+            ));
+        }
+    }
     Ok(())
 }

@@ -1,8 +1,8 @@
 //! Unit tests of the froxel assignment (brute-force oracles over random light sets).
 
 use super::*;
-use crate::render::gpu_types::LIGHT_DIRECTIONAL;
 use crate::camera::Camera;
+use crate::render::gpu_types::LIGHT_DIRECTIONAL;
 use crate::transform::{GlobalTransform, Transform};
 use glam::UVec2;
 

@@ -22,7 +22,11 @@
 //! **Assignment** ([`assign`], CPU, rayon over slices): each point/spot light's bounding
 //! sphere (spot: `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB
 //! it touches; per slice and tile row the radius left after the row's and slice's distances
-//! gives a contiguous run of columns, so the cost is per entry, not per cluster tested.
+//! gives a contiguous run of columns, so the cost is per entry, not per cluster tested. The
+//! runs are counted per tile (a difference array) and each entry is written once, straight
+//! into the flat list, by an [`assign::ClusterAssigner`] the mode keeps with its lists between
+//! frames (`binning.rs`; 2.0–2.9× faster than the pair sort it replaced, identical lists:
+//! `bench cpu`, docs/performance.md "CPU per frame").
 //! Directional lights lead the frame's light list and are in no list: the shader loops over
 //! them for every fragment. Capacity: 512 lights per cluster, 2^23 indices in all; entries
 //! past either limit are dropped (the cluster keeps its first lights in list order) and

@@ -45,6 +45,10 @@ const INTERFACE: &[(&str, &[&str])] = &[
         ],
     ),
     (
+        "bench cpu",
+        &["lights", "size", "frames", "warmup", "threads", "compare"],
+    ),
+    (
         "compare",
         &[
             "scene",
@@ -232,6 +236,22 @@ fn bench_targets_parse_with_their_defaults() {
         panic!("bench variants")
     };
     assert_eq!(v.size, UVec2::new(512, 512));
+    let cli = parse(&["bench", "cpu", "--lights", "16,10000", "--compare"]).unwrap();
+    let Some(Command::Bench(Bench {
+        target: Some(BenchTarget::Cpu(c)),
+        ..
+    })) = cli.command
+    else {
+        panic!("bench cpu")
+    };
+    assert_eq!(c.lights, Some(vec![16, 10_000]));
+    assert!(c.compare);
+    assert_eq!(
+        (c.threads, c.frames, c.warmup),
+        (1, 15, 3),
+        "one thread by default"
+    );
+    assert_eq!(c.size, UVec2::new(960, 540));
 }
 
 #[test]

@@ -37,7 +37,10 @@
 //!
 //! **Memory.** Cluster table 8 B per cluster (1.5 MiB at 960×540); index list 4 B per
 //! (cluster, light) entry, grown by powers of two, at most 32 MiB (many_lights at 960×540:
-//! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters.
+//! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters. On the
+//! CPU the mode keeps the last lists (the same sizes) and the assigner's runs, 12 B per
+//! (light, slice, tile row) run (N = 1024: 0.18 M runs, 2.2 MiB), so a rebuild allocates
+//! nothing once they have grown.
 //!
 //! **CPU or GPU assignment.** Only CPU assignment is implemented: it runs only when lights or
 //! the view change, and costs less than the tiled modes' comparable culling compute pass up to

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::camera::Camera;
+use crate::render::gpu_types::LIGHT_DIRECTIONAL;
 use crate::transform::{GlobalTransform, Transform};
 use glam::UVec2;
 

@@ -22,7 +22,11 @@
 //! **Assignment** ([`assign`], CPU, rayon over slices): each point/spot light's bounding
 //! sphere (spot: `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB
 //! it touches; per slice and tile row the radius left after the row's and slice's distances
-//! gives a contiguous run of columns, so the cost is per entry, not per cluster tested.
+//! gives a contiguous run of columns, so the cost is per entry, not per cluster tested. The
+//! runs are counted per tile (a difference array) and each entry is written once, straight
+//! into the flat list, by an [`assign::ClusterAssigner`] the mode keeps with its lists between
+//! frames (`binning.rs`; 2.0–2.9× faster than the pair sort it replaced, identical lists:
+//! `bench cpu`, docs/performance.md "CPU per frame").
 //! Directional lights lead the frame's light list and are in no list: the shader loops over
 //! them for every fragment. Capacity: 512 lights per cluster, 2^23 indices in all; entries
 //! past either limit are dropped (the cluster keeps its first lights in list order) and
@@ -33,7 +37,10 @@
 //!
 //! **Memory.** Cluster table 8 B per cluster (1.5 MiB at 960×540); index list 4 B per
 //! (cluster, light) entry, grown by powers of two, at most 32 MiB (many_lights at 960×540:
-//! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters.
+//! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters. On the
+//! CPU the mode keeps the last lists (the same sizes) and the assigner's runs, 12 B per
+//! (light, slice, tile row) run (N = 1024: 0.18 M runs, 2.2 MiB), so a rebuild allocates
+//! nothing once they have grown.
 //!
 //! **CPU or GPU assignment.** Only CPU assignment is implemented: it runs only when lights or
 //! the view change, and costs less than the tiled modes' comparable culling compute pass up to
@@ -43,6 +50,7 @@
 //! ([`DEPTH_PREPASS_DEFAULT`]).
 
 pub mod assign;
+mod binning;
 #[cfg(test)]
 pub(crate) mod tests;
 
@@ -165,6 +173,9 @@ pub struct ClusteredMode {
     /// The view and target size the uploaded lists were built for.
     built_for: Option<(ClusterView, glam::UVec2)>,
     overflow: u32,
+    /// The assignment's scratch and its last lists, kept so a rebuild allocates nothing.
+    assigner: assign::ClusterAssigner,
+    lists: assign::ClusterLists,
 }
 
 impl ClusteredMode {
@@ -225,6 +236,8 @@ impl ClusteredMode {
             built_for: None,
             overflow: 0,
             chosen: Default::default(),
+            assigner: Default::default(),
+            lists: Default::default(),
         }
     }
 
@@ -314,7 +327,8 @@ impl ClusteredMode {
             return;
         }
         let lights = &ctx.prepared.lights;
-        let lists = assign::assign_lights(&view, lights, &grid);
+        self.assigner.assign(&view, lights, &grid, &mut self.lists);
+        let lists = &self.lists;
         self.overflow = lists.overflow;
         let index_bytes = (lists.indices.len() * 4) as u64;
         let table_bytes = (lists.offsets_counts.len() * 8) as u64;

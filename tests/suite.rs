@@ -5,6 +5,8 @@
 
 mod accuracy;
 mod analytic;
+mod area_lights;
+mod area_mirror;
 mod environment_specular;
 mod features;
 mod first_use;

@@ -58,6 +58,9 @@ pub enum Command {
     /// Validate every shader variant the renderer can request with naga (lavapipe's and a
     /// downlevel adapter's capabilities); prints `variants reachable=N validated=N`.
     Variants,
+    /// Fit the area lights' LTC table to the plugin's GGX BRDF (docs/area-lights.md) and write
+    /// it to FILE (the committed one is plugin/src/shading/ltc_table.bin).
+    FitLtc(FileArgs),
 }
 
 // The window / headless run.

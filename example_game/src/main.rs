@@ -60,9 +60,26 @@ fn main() {
         Some(Command::Fuzz(a)) => fuzz::run(a),
         Some(Command::Memory(a)) => memory::run(a),
         Some(Command::Variants) => variants::run(),
+        Some(Command::FitLtc(a)) => fit_ltc(&a.file),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
+}
+
+/// `fit-ltc FILE`: fits the LTC table (`antumbra::shading::ltc_fit`) and writes it to FILE.
+fn fit_ltc(path: &std::path::Path) -> Result<(), String> {
+    let start = std::time::Instant::now();
+    let table = antumbra::shading::ltc_fit::fit_table();
+    let bytes = antumbra::shading::ltc_fit::table_bytes(&table);
+    std::fs::write(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!(
+        "ltc entries={} bytes={} seconds={:.1} file={}",
+        table.len(),
+        bytes.len(),
+        start.elapsed().as_secs_f32(),
+        path.display()
+    );
+    Ok(())
 }

@@ -4,8 +4,10 @@
 //! `light kind=spot pos=x,y,z dir=x,y,z color=r,g,b intensity_cd=… range_m=… inner_deg=… outer_deg=…`
 //! (`intensity_lux=… range_m=inf` for directional lights, which have no position). A glTF light
 //! without `range` is unbounded (KHR_lights_punctual: infinite, pure inverse-square) and prints
-//! `range_m=inf`, as does a RON light with `range_m: inf`. A bad file prints the error and
-//! exits non-zero.
+//! `range_m=inf`, as does a RON light with `range_m: inf`. Area lights print
+//! `light kind=rect pos=… dir=… color=… luminance_nits=… lumens=… width_m=… height_m=… range_m=…`
+//! and `light kind=disk … radius_m=… range_m=…` (lumens = π·L·A; `dir` the emission
+//! direction). A bad file prints the error and exits non-zero.
 
 use std::path::Path;
 
@@ -135,6 +137,39 @@ pub fn describe(path: &Path) -> Result<Vec<String>, String> {
             ),
         ));
     }
+    let mut q = world.query::<(Entity, &antumbra::light::RectLight, &GlobalTransform)>();
+    for (e, l, t) in q.iter(world) {
+        lines.push((
+            e,
+            format!(
+                "light kind=rect pos={} dir={} color={} luminance_nits={} lumens={} width_m={} height_m={} range_m={}",
+                v3(t.translation()),
+                v3(t.forward()),
+                v3(l.color),
+                num(l.luminance_nits()),
+                num(std::f32::consts::PI * l.luminance_nits() * l.area_m2()),
+                num(l.width_m),
+                num(l.height_m),
+                num(l.range_m),
+            ),
+        ));
+    }
+    let mut q = world.query::<(Entity, &antumbra::light::DiskLight, &GlobalTransform)>();
+    for (e, l, t) in q.iter(world) {
+        lines.push((
+            e,
+            format!(
+                "light kind=disk pos={} dir={} color={} luminance_nits={} lumens={} radius_m={} range_m={}",
+                v3(t.translation()),
+                v3(t.forward()),
+                v3(l.color),
+                num(l.luminance_nits()),
+                num(std::f32::consts::PI * l.luminance_nits() * l.area_m2()),
+                num(l.radius_m),
+                num(l.range_m),
+            ),
+        ));
+    }
     let mut out = Vec::new();
     let mut q = world.query::<&AmbientLight>();
     for a in q.iter(world) {
@@ -145,9 +180,14 @@ pub fn describe(path: &Path) -> Result<Vec<String>, String> {
         ));
     }
     // ` shadow=NAME` (`ShadowTechnique::name`) on the lights whose shadows are on.
+    // Area lights are not shadowed yet: their settings are ignored (` shadow=ignored`).
     for (e, line) in &mut lines {
         if let Some(s) = world.get::<ShadowSettings>(*e).filter(|s| s.enabled) {
-            line.push_str(&format!(" shadow={}", s.technique.name()));
+            if line.starts_with("light kind=rect") || line.starts_with("light kind=disk") {
+                line.push_str(" shadow=ignored");
+            } else {
+                line.push_str(&format!(" shadow={}", s.technique.name()));
+            }
         }
     }
     lines.sort_by_key(|(e, _)| (order.iter().position(|o| o == e).unwrap_or(usize::MAX), *e));
@@ -230,6 +270,50 @@ mod tests {
             "{lines:#?}"
         );
         assert!(!lines[1].contains("shadow="), "{lines:#?}");
+    }
+
+    /// Area lights print their size, luminance and power (Φ = π·L·A); their shadow settings
+    /// are reported as ignored.
+    #[test]
+    fn area_lights_print_size_and_units() {
+        let text = "(camera: (position: (0, 2, 6), look_at: (0, 0, 0)), lights: [\
+             Rect(name: \"panel\", position: (0, 3, 0), orientation: LookAt(0, 0, 0), \
+             intensity: Nits(100), width_m: 2, height_m: 0.5, range_m: 6, shadows: ()),\
+             Disk(name: \"disk\", position: (1, 3, 0), orientation: LookAt(1, 0, 0), \
+             intensity: Lumens(1000), radius_m: 0.25, range_m: inf)],\
+             objects: [(name: \"floor\", mesh: Plane(4, 4))])";
+        let path = std::env::temp_dir().join(format!("antumbra-area-{}.ron", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let lines = describe(&path);
+        let _ = std::fs::remove_file(&path);
+        let lines = lines.unwrap();
+        assert_eq!(
+            lines[0],
+            "light kind=rect pos=0.0000,3.0000,0.0000 dir=0.0000,-1.0000,0.0000 \
+             color=1.0000,1.0000,1.0000 luminance_nits=100.0000 lumens=314.1593 width_m=2.0000 \
+             height_m=0.5000 range_m=6.0000 shadow=ignored",
+            "{lines:#?}"
+        );
+        assert!(
+            lines[1].starts_with("light kind=disk pos=1.0000,3.0000,0.0000 ")
+                && lines[1].ends_with(" radius_m=0.2500 range_m=inf"),
+            "{lines:#?}"
+        );
+        let field = |name: &str| -> f32 {
+            let start = lines[1].find(name).unwrap() + name.len();
+            lines[1][start..]
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        // L = Φ / (π·A) = 1000 / (π² · 0.0625) = 1621.14 nits, and back to 1000 lm.
+        assert!(
+            (field(" luminance_nits=") - 1621.14).abs() < 0.01,
+            "{lines:#?}"
+        );
+        assert!((field(" lumens=") - 1000.0).abs() < 0.01, "{lines:#?}");
     }
 
     /// RON's `inf` literal is an unbounded light, the same as a glTF light without `range`;

@@ -63,8 +63,8 @@ pub mod prelude {
     };
     pub use crate::draws::FrameDraws;
     pub use crate::light::{
-        AmbientLight, DirectionalLight, FrameLights, InvalidLight, LuminousIntensity, PointLight,
-        SpotLight, SpotMode,
+        AmbientLight, AreaIntensity, DirectionalLight, DiskLight, FrameLights, InvalidLight,
+        LuminousIntensity, PointLight, RectLight, SpotLight, SpotMode,
     };
     pub use crate::mesh::{Material, Mesh3d, MeshData, MeshStore, TextureStore};
     pub use crate::shadow::{

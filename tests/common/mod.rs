@@ -227,6 +227,17 @@ pub fn run_mirror_kernel<I: bytemuck::Pod, O: bytemuck::Pod>(
     wgsl: &'static str,
     samples: &[I],
 ) -> Vec<O> {
+    run_mirror_kernel_with(label, wgsl, samples, false)
+}
+
+/// [`run_mirror_kernel`] with, when `ltc`, the area lights' LTC table at group 0 binding
+/// `antumbra::render::shaping::LTC_BINDING` (as the renderer uploads it).
+pub fn run_mirror_kernel_with<I: bytemuck::Pod, O: bytemuck::Pod>(
+    label: &str,
+    wgsl: &'static str,
+    samples: &[I],
+    ltc: bool,
+) -> Vec<O> {
     use wgpu::util::DeviceExt;
     let r = renderer();
     let (device, queue) = (&r.device, &r.queue);
@@ -266,19 +277,50 @@ pub fn run_mirror_kernel<I: bytemuck::Pod, O: bytemuck::Pod>(
         "mirror staging",
         wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
     );
+    let n = antumbra::shading::area::LTC_SIZE as u32;
+    let table = ltc.then(|| {
+        device
+            .create_texture_with_data(
+                queue,
+                &wgpu::TextureDescriptor {
+                    label: Some("mirror ltc table"),
+                    size: wgpu::Extent3d {
+                        width: 2 * n,
+                        height: n,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                },
+                wgpu::util::TextureDataOrder::LayerMajor,
+                bytemuck::cast_slice(&antumbra::render::shaping::ltc_texels()),
+            )
+            .create_view(&Default::default())
+    });
+    let mut entries = vec![
+        wgpu::BindGroupEntry {
+            binding: 0,
+            resource: input.as_entire_binding(),
+        },
+        wgpu::BindGroupEntry {
+            binding: 1,
+            resource: output.as_entire_binding(),
+        },
+    ];
+    if let Some(view) = &table {
+        entries.push(wgpu::BindGroupEntry {
+            binding: antumbra::render::shaping::LTC_BINDING,
+            resource: wgpu::BindingResource::TextureView(view),
+        });
+    }
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("mirror group"),
         layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: input.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: output.as_entire_binding(),
-            },
-        ],
+        entries: &entries,
     });
     let mut enc = device.create_command_encoder(&Default::default());
     {

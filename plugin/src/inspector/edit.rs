@@ -10,7 +10,8 @@ use glam::{EulerRot, Quat, Vec3};
 
 use crate::camera::{Camera, Exposure};
 use crate::light::{
-    AmbientLight, DirectionalLight, LightError, LuminousIntensity, PointLight, SpotLight, SpotMode,
+    AmbientLight, AreaIntensity, DirectionalLight, DiskLight, LightError, LuminousIntensity,
+    PointLight, RectLight, SpotLight, SpotMode,
 };
 use crate::transform::Transform;
 
@@ -24,6 +25,8 @@ pub enum LightKind {
     Directional,
     Point,
     Spot,
+    Rect,
+    Disk,
 }
 
 impl LightKind {
@@ -37,6 +40,8 @@ impl LightKind {
             LightKind::Directional => "directional",
             LightKind::Point => "point",
             LightKind::Spot => "spot",
+            LightKind::Rect => "rect",
+            LightKind::Disk => "disk",
         }
     }
 }
@@ -50,7 +55,7 @@ pub enum IntensityUnit {
     Candela,
     /// Directional: illuminance.
     Lux,
-    /// Ambient: luminance.
+    /// Ambient and area lights: luminance.
     Nits,
 }
 
@@ -72,6 +77,8 @@ pub enum LightValue {
     Directional(DirectionalLight),
     Point(PointLight),
     Spot(SpotLight),
+    Rect(RectLight),
+    Disk(DiskLight),
 }
 
 impl LightValue {
@@ -82,6 +89,8 @@ impl LightValue {
             LightKind::Directional => LightValue::Directional(DirectionalLight::default()),
             LightKind::Point => LightValue::Point(PointLight::default()),
             LightKind::Spot => LightValue::Spot(SpotLight::default()),
+            LightKind::Rect => LightValue::Rect(RectLight::default()),
+            LightKind::Disk => LightValue::Disk(DiskLight::default()),
         }
     }
 
@@ -91,6 +100,8 @@ impl LightValue {
             LightValue::Directional(_) => LightKind::Directional,
             LightValue::Point(_) => LightKind::Point,
             LightValue::Spot(_) => LightKind::Spot,
+            LightValue::Rect(_) => LightKind::Rect,
+            LightValue::Disk(_) => LightKind::Disk,
         }
     }
 
@@ -101,6 +112,8 @@ impl LightValue {
             LightValue::Directional(l) => l.validate(),
             LightValue::Point(l) => l.validate(),
             LightValue::Spot(l) => l.validate(),
+            LightValue::Rect(l) => l.validate(),
+            LightValue::Disk(l) => l.validate(),
         }
     }
 
@@ -111,6 +124,8 @@ impl LightValue {
             LightValue::Directional(l) => l.color,
             LightValue::Point(l) => l.color,
             LightValue::Spot(l) => l.color,
+            LightValue::Rect(l) => l.color,
+            LightValue::Disk(l) => l.color,
         }
     }
 
@@ -121,6 +136,8 @@ impl LightValue {
             LightValue::Directional(l) => (l.illuminance_lux, IntensityUnit::Lux),
             LightValue::Point(PointLight { intensity, .. })
             | LightValue::Spot(SpotLight { intensity, .. }) => split_intensity(*intensity),
+            LightValue::Rect(RectLight { intensity, .. })
+            | LightValue::Disk(DiskLight { intensity, .. }) => split_area(*intensity),
         }
     }
 
@@ -133,7 +150,63 @@ impl LightValue {
             LightValue::Point(_) | LightValue::Spot(_) => {
                 &[IntensityUnit::Lumens, IntensityUnit::Candela]
             }
+            LightValue::Rect(_) | LightValue::Disk(_) => {
+                &[IntensityUnit::Lumens, IntensityUnit::Nits]
+            }
         }
+    }
+
+    /// An area light's emitting area, m² (0 for other kinds).
+    pub fn area_m2(&self) -> f32 {
+        match self {
+            LightValue::Rect(l) => l.area_m2(),
+            LightValue::Disk(l) => l.area_m2(),
+            _ => 0.0,
+        }
+    }
+}
+
+fn split_area(i: AreaIntensity) -> (f32, IntensityUnit) {
+    match i {
+        AreaIntensity::Lumens(v) => (v, IntensityUnit::Lumens),
+        AreaIntensity::Nits(v) => (v, IntensityUnit::Nits),
+    }
+}
+
+/// An area light's intensity in `unit` (lm or nits, Φ = π·L·A), or why not.
+fn set_area_intensity(
+    target: &mut AreaIntensity,
+    value: f32,
+    unit: IntensityUnit,
+) -> Result<(), LightError> {
+    *target = match unit {
+        IntensityUnit::Lumens => AreaIntensity::Lumens(value),
+        IntensityUnit::Nits => AreaIntensity::Nits(value),
+        other => {
+            return Err(LightError {
+                field: "intensity",
+                reason: format!("area lights take lm or nits, not {}", other.symbol()),
+            });
+        }
+    };
+    Ok(())
+}
+
+/// The same area light intensity written in `unit` (Φ = π·L·A for an emitter of `area_m2`).
+pub fn convert_area_intensity(
+    i: AreaIntensity,
+    unit: IntensityUnit,
+    area_m2: f32,
+) -> Option<AreaIntensity> {
+    let pi_a = std::f32::consts::PI * area_m2;
+    match (i, unit) {
+        (AreaIntensity::Lumens(_), IntensityUnit::Nits) => {
+            Some(AreaIntensity::Nits(i.nits(area_m2)))
+        }
+        (AreaIntensity::Nits(l), IntensityUnit::Lumens) => Some(AreaIntensity::Lumens(l * pi_a)),
+        (i @ AreaIntensity::Lumens(_), IntensityUnit::Lumens)
+        | (i @ AreaIntensity::Nits(_), IntensityUnit::Nits) => Some(i),
+        _ => None,
     }
 }
 
@@ -182,6 +255,9 @@ pub enum LightEdit {
     SpotMode(SpotMode),
     /// Directional: angular diameter of the source.
     AngularDiameterDeg(f32),
+    /// Rect: the emitter's size (a disk's size is `RadiusM`).
+    WidthM(f32),
+    HeightM(f32),
 }
 
 impl LightEdit {
@@ -196,6 +272,8 @@ impl LightEdit {
             LightEdit::OuterDeg(_) => "outer_angle",
             LightEdit::SpotMode(_) => "mode",
             LightEdit::AngularDiameterDeg(_) => "angular_diameter_rad",
+            LightEdit::WidthM(_) => "width_m",
+            LightEdit::HeightM(_) => "height_m",
         }
     }
 }
@@ -238,6 +316,30 @@ pub fn apply_edit(light: &LightValue, edit: LightEdit) -> Result<LightValue, Lig
         (LightValue::Directional(l), LightEdit::Color(c)) => l.color = c,
         (LightValue::Point(l), LightEdit::Color(c)) => l.color = c,
         (LightValue::Spot(l), LightEdit::Color(c)) => l.color = c,
+        (LightValue::Rect(l), LightEdit::Color(c)) => l.color = c,
+        (LightValue::Disk(l), LightEdit::Color(c)) => l.color = c,
+        (LightValue::Rect(RectLight { intensity, .. }), LightEdit::Intensity { value, unit })
+        | (LightValue::Disk(DiskLight { intensity, .. }), LightEdit::Intensity { value, unit }) => {
+            set_area_intensity(intensity, value, unit)?
+        }
+        (LightValue::Rect(_) | LightValue::Disk(_), LightEdit::SwitchUnit(unit)) => {
+            let area = light.area_m2();
+            let (LightValue::Rect(RectLight { intensity, .. })
+            | LightValue::Disk(DiskLight { intensity, .. })) = &mut next
+            else {
+                return refuse();
+            };
+            *intensity =
+                convert_area_intensity(*intensity, unit, area).ok_or_else(|| LightError {
+                    field: "intensity",
+                    reason: format!("cannot convert to {}", unit.symbol()),
+                })?
+        }
+        (LightValue::Rect(RectLight { range_m, .. }), LightEdit::RangeM(v))
+        | (LightValue::Disk(DiskLight { range_m, .. }), LightEdit::RangeM(v)) => *range_m = v,
+        (LightValue::Rect(l), LightEdit::WidthM(v)) => l.width_m = v,
+        (LightValue::Rect(l), LightEdit::HeightM(v)) => l.height_m = v,
+        (LightValue::Disk(l), LightEdit::RadiusM(v)) => l.radius_m = v,
         (LightValue::Ambient(l), LightEdit::Intensity { value, unit }) => {
             if unit != IntensityUnit::Nits {
                 return refuse();

@@ -250,7 +250,8 @@ fn light_fields(ui: &mut Ui, state: &InspectorState, v: &LightValue, edit: &mut 
             ui.label(unit.symbol());
         }
     });
-    if unit == IntensityUnit::Lumens || unit == IntensityUnit::Candela {
+    let punctual = matches!(v, LightValue::Point(_) | LightValue::Spot(_));
+    if punctual && (unit == IntensityUnit::Lumens || unit == IntensityUnit::Candela) {
         let (lm, cd) = match unit {
             IntensityUnit::Lumens => (value, value / (4.0 * std::f32::consts::PI)),
             _ => (value * 4.0 * std::f32::consts::PI, value),
@@ -308,6 +309,7 @@ fn light_fields(ui: &mut Ui, state: &InspectorState, v: &LightValue, edit: &mut 
                 },
             );
         }
+        LightValue::Rect(_) | LightValue::Disk(_) => area_rows(ui, state, v, &mut set),
         LightValue::Ambient(_) => {}
     }
     if let LightValue::Spot(s) = v {
@@ -390,4 +392,51 @@ fn transform_fields(
             *edit = Some(TransformEdit::Scale(s));
         }
     });
+}
+
+/// An area light's luminance ↔ power line, range and size rows (Φ = π·L·A).
+fn area_rows(ui: &mut Ui, state: &InspectorState, v: &LightValue, set: &mut impl FnMut(LightEdit)) {
+    let (intensity, range, area) = match v {
+        LightValue::Rect(l) => (l.intensity, l.range_m, l.area_m2()),
+        LightValue::Disk(l) => (l.intensity, l.range_m, l.area_m2()),
+        _ => return,
+    };
+    let nits = intensity.nits(area);
+    ui.label("");
+    ui.weak(format!(
+        "= {:.1} lm = {nits:.1} nits (one-sided, π·L·A)",
+        std::f32::consts::PI * nits * area
+    ));
+    ui.end_row();
+    row(ui, state, "Range (m)", "range_m", |ui, id| {
+        let mut x = range;
+        if range.is_finite() && drag(ui, id, &mut x, 0.05).changed() {
+            set(LightEdit::RangeM(x));
+        }
+    });
+    match v {
+        LightValue::Rect(l) => {
+            row(ui, state, "Width (m)", "width_m", |ui, id| {
+                let mut x = l.width_m;
+                if drag(ui, id, &mut x, 0.01).changed() {
+                    set(LightEdit::WidthM(x));
+                }
+            });
+            row(ui, state, "Height (m)", "height_m", |ui, id| {
+                let mut x = l.height_m;
+                if drag(ui, id, &mut x, 0.01).changed() {
+                    set(LightEdit::HeightM(x));
+                }
+            });
+        }
+        LightValue::Disk(l) => {
+            row(ui, state, "Radius (m)", "radius_m", |ui, id| {
+                let mut x = l.radius_m;
+                if drag(ui, id, &mut x, 0.005).changed() {
+                    set(LightEdit::RadiusM(x));
+                }
+            });
+        }
+        _ => {}
+    }
 }

@@ -83,6 +83,10 @@ pub(super) fn shadow_editor(
     if kind == LightKind::Ambient {
         return;
     }
+    if matches!(kind, LightKind::Rect | LightKind::Disk) {
+        ui.weak("Area lights are not shadowed yet (ray-traced area shadows: issue #18).");
+        return;
+    }
     let current = world.get::<ShadowSettings>(e).copied();
     let mut on = current.is_some_and(|s| s.enabled);
     let mut edit: Option<Box<dyn FnOnce(&mut ShadowSettings)>> = None;

@@ -358,3 +358,45 @@ fn shadow_edits_reach_the_saved_scene() {
             .casts_shadows
     );
 }
+
+/// Area lights are edited like the others: lm ↔ nits keeps the power (Φ = π·L·A), sizes and
+/// ranges are validated, and a field another kind has is refused.
+#[test]
+fn area_light_edits_keep_the_power_and_validate() {
+    use crate::light::{AreaIntensity, DiskLight, RectLight};
+    let rect = LightValue::Rect(RectLight {
+        intensity: AreaIntensity::Lumens(1000.0),
+        width_m: 2.0,
+        height_m: 0.5,
+        ..Default::default()
+    });
+    let LightValue::Rect(r) =
+        apply_edit(&rect, LightEdit::SwitchUnit(IntensityUnit::Nits)).unwrap()
+    else {
+        panic!("kind changed")
+    };
+    let AreaIntensity::Nits(l) = r.intensity else {
+        panic!("{:?}", r.intensity)
+    };
+    assert!(
+        (l * std::f32::consts::PI * 1.0 - 1000.0).abs() < 1e-2,
+        "{l}"
+    );
+    assert_eq!(
+        apply_edit(&rect, LightEdit::WidthM(0.0)).unwrap_err().field,
+        "width_m"
+    );
+    assert_eq!(
+        apply_edit(&rect, LightEdit::InnerDeg(10.0))
+            .unwrap_err()
+            .field,
+        "inner_angle"
+    );
+    let disk = LightValue::Disk(DiskLight::default());
+    let LightValue::Disk(d) = apply_edit(&disk, LightEdit::RadiusM(0.5)).unwrap() else {
+        panic!("kind changed")
+    };
+    assert_eq!(d.radius_m, 0.5);
+    assert!(apply_edit(&disk, LightEdit::RadiusM(-1.0)).is_err());
+    assert_eq!(disk.units(), &[IntensityUnit::Lumens, IntensityUnit::Nits]);
+}

@@ -18,12 +18,13 @@ use glam::Vec3;
 use super::edit::{LightKind, LightValue};
 use crate::camera::Camera;
 use crate::light::{
-    AmbientLight, DirectionalLight, FrameLights, InvalidLight, PointLight, SpotLight,
+    AmbientLight, DirectionalLight, DiskLight, FrameLights, InvalidLight, PointLight, RectLight,
+    SpotLight,
 };
 use crate::render::RenderMode;
 use crate::scene::{
-    AmbientDesc, CameraDesc, DirectionalDesc, LightDesc, MeshDesc, Orientation, PointDesc,
-    SceneDesc, SpotDesc, scene_to_ron, validate_scene,
+    AmbientDesc, CameraDesc, DirectionalDesc, DiskDesc, LightDesc, MeshDesc, Orientation,
+    PointDesc, RectDesc, SceneDesc, SpotDesc, scene_to_ron, validate_scene,
 };
 use crate::shadow::ShadowSettings;
 use crate::transform::{GlobalTransform, Transform};
@@ -90,6 +91,12 @@ pub fn read_light(world: &World, e: Entity) -> Option<(LightValue, bool)> {
     if let Some(l) = entity.get::<SpotLight>() {
         return Some((LightValue::Spot(*l), true));
     }
+    if let Some(l) = entity.get::<RectLight>() {
+        return Some((LightValue::Rect(*l), true));
+    }
+    if let Some(l) = entity.get::<DiskLight>() {
+        return Some((LightValue::Disk(*l), true));
+    }
     entity.get::<DisabledLight>().map(|d| (d.0, false))
 }
 
@@ -100,6 +107,8 @@ pub fn list_lights(world: &mut World) -> Vec<LightEntry> {
         With<DirectionalLight>,
         With<PointLight>,
         With<SpotLight>,
+        With<RectLight>,
+        With<DiskLight>,
         With<DisabledLight>,
     )>>();
     let mut entities: Vec<Entity> = q.iter(world).collect();
@@ -169,6 +178,8 @@ pub fn write_light(world: &mut World, e: Entity, value: LightValue) {
         LightValue::Directional(l) => set(world, e, l),
         LightValue::Point(l) => set(world, e, l),
         LightValue::Spot(l) => set(world, e, l),
+        LightValue::Rect(l) => set(world, e, l),
+        LightValue::Disk(l) => set(world, e, l),
     }
 }
 
@@ -179,6 +190,8 @@ fn insert_light(world: &mut World, e: Entity, value: LightValue) {
         LightValue::Directional(l) => entity.insert(l),
         LightValue::Point(l) => entity.insert(l),
         LightValue::Spot(l) => entity.insert(l),
+        LightValue::Rect(l) => entity.insert(l),
+        LightValue::Disk(l) => entity.insert(l),
     };
 }
 
@@ -200,6 +213,8 @@ pub fn set_enabled(world: &mut World, e: Entity, enabled: bool) {
             LightKind::Directional => entity.remove::<DirectionalLight>(),
             LightKind::Point => entity.remove::<PointLight>(),
             LightKind::Spot => entity.remove::<SpotLight>(),
+            LightKind::Rect => entity.remove::<RectLight>(),
+            LightKind::Disk => entity.remove::<DiskLight>(),
         };
         entity.remove::<InvalidLight>();
         entity.insert(DisabledLight(value));
@@ -248,7 +263,9 @@ pub fn add_light(world: &mut World, kind: LightKind) -> Entity {
     let focus = focus_point(position, forward);
     let transform = match kind {
         LightKind::Point | LightKind::Ambient => Transform::from_translation(focus + Vec3::Y),
-        LightKind::Spot => Transform::looking_at(focus + Vec3::Y, focus, Vec3::Z),
+        LightKind::Spot | LightKind::Rect | LightKind::Disk => {
+            Transform::looking_at(focus + Vec3::Y, focus, Vec3::Z)
+        }
         LightKind::Directional => Transform::looking_at(focus, focus + forward, Vec3::Y),
     };
     let name = Name::new(unique_name(world, kind.name()));
@@ -357,6 +374,8 @@ pub fn scene_from_world(
                     LightDesc::Directional(d) => d.shadows = shadows,
                     LightDesc::Point(p) => p.shadows = shadows,
                     LightDesc::Spot(s) => s.shadows = shadows,
+                    LightDesc::Rect(r) => r.shadows = shadows,
+                    LightDesc::Disk(d) => d.shadows = shadows,
                 }
                 lights.push((order, desc))
             }
@@ -515,6 +534,41 @@ fn light_desc(value: LightValue, t: &Transform, name: &str, from: Option<&LightD
                 inner_angle_deg: keep_deg(base.inner_angle_deg, s.inner_angle_rad),
                 outer_angle_deg: keep_deg(base.outer_angle_deg, s.outer_angle_rad),
                 mode: s.mode,
+                ..base
+            })
+        }
+        LightValue::Rect(r) => {
+            let base = match from {
+                Some(LightDesc::Rect(b)) => b.clone(),
+                _ => RectDesc::default(),
+            };
+            let (position, orientation) = placement(t, Some((base.position, base.orientation)));
+            LightDesc::Rect(RectDesc {
+                name,
+                position,
+                orientation,
+                color: r.color,
+                intensity: r.intensity,
+                width_m: r.width_m,
+                height_m: r.height_m,
+                range_m: r.range_m,
+                ..base
+            })
+        }
+        LightValue::Disk(d) => {
+            let base = match from {
+                Some(LightDesc::Disk(b)) => b.clone(),
+                _ => DiskDesc::default(),
+            };
+            let (position, orientation) = placement(t, Some((base.position, base.orientation)));
+            LightDesc::Disk(DiskDesc {
+                name,
+                position,
+                orientation,
+                color: d.color,
+                intensity: d.intensity,
+                radius_m: d.radius_m,
+                range_m: d.range_m,
                 ..base
             })
         }

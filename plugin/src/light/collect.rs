@@ -23,6 +23,8 @@ pub(super) type LightChanged = Or<(
     Changed<DirectionalLight>,
     Changed<PointLight>,
     Changed<SpotLight>,
+    Changed<RectLight>,
+    Changed<DiskLight>,
     Changed<GlobalTransform>,
     Changed<LightBounds>,
     Changed<InvalidLight>,
@@ -69,7 +71,26 @@ type Removed<'w, 's> = (
     RemovedComponents<'w, 's, Cookie>,
     RemovedComponents<'w, 's, EnvironmentLight>,
     RemovedComponents<'w, 's, crate::irradiance::IrradianceVolume>,
+    RemovedComponents<'w, 's, RectLight>,
+    RemovedComponents<'w, 's, DiskLight>,
 );
+
+type AreaQuery<'w, 's, L> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static L,
+        &'static GlobalTransform,
+        &'static LightBounds,
+        Has<crate::shadow::ShadowSettings>,
+    ),
+    (
+        Without<InvalidLight>,
+        Without<PointLight>,
+        Without<SpotLight>,
+    ),
+>;
 
 /// A directional light travelling along `forward`.
 pub fn extract_directional(
@@ -149,7 +170,9 @@ fn anything_changed(
         + removed.4.read().count()
         + removed.5.read().count()
         + removed.6.read().count()
-        + removed.7.read().count();
+        + removed.7.read().count()
+        + removed.8.read().count()
+        + removed.9.read().count();
     !changed.is_empty() || removed != 0 || view_changed || frame_added || scrolling
 }
 
@@ -199,6 +222,39 @@ fn collect_punctual<L: Component>(
     }
 }
 
+/// Step 5b: the valid rectangle and disk lights whose bounds meet the view, rectangles first,
+/// each group in entity order (after the spots: `GpuLight::kind` order). A `ShadowSettings` on
+/// one is warned about once per entity: area lights are unshadowed until the ray-traced path.
+fn collect_area<L: Component>(
+    lights: &AreaQuery<L>,
+    view: &ExtractedViews,
+    next: &mut FrameLights,
+    warned: &mut std::collections::HashSet<Entity>,
+    extract: impl Fn(&L, &GlobalTransform) -> Option<ExtractedLight>,
+) {
+    let mut sorted: Vec<_> = lights.iter().collect();
+    sorted.sort_by_key(|(e, ..)| *e);
+    for (e, light, transform, bounds, shadowed) in sorted {
+        if shadowed && warned.insert(e) {
+            log::warn!(
+                "light {e}: area lights are not shadowed yet (ray-traced area shadows are \
+                 issue #18's next part); its ShadowSettings is ignored"
+            );
+        }
+        next.total += 1;
+        if !view.sphere_visible(bounds.center, bounds.radius) {
+            next.culled += 1;
+            continue;
+        }
+        // A degenerate transform (no local X) has no emitter: left out like a NaN light.
+        let Some(l) = extract(light, transform) else {
+            continue;
+        };
+        next.entities.push(e);
+        next.lights.push(l);
+    }
+}
+
 /// Culls punctual lights against the view frustum and collects the survivors into
 /// `FrameLights` (see the module docs for the steps). Skipped entirely when nothing that
 /// affects the result changed.
@@ -213,6 +269,7 @@ pub fn cull_and_collect_lights(
     clock: Res<CookieClock>,
     point: PunctualQuery<PointLight>,
     spot: PunctualQuery<SpotLight>,
+    area: (AreaQuery<RectLight>, AreaQuery<DiskLight>),
     environment: (
         Query<(Entity, &EnvironmentLight)>,
         Query<(
@@ -224,7 +281,7 @@ pub fn cull_and_collect_lights(
     invalid: Query<(), With<InvalidLight>>,
     mut frame: ResMut<FrameLights>,
     mut stats: ResMut<FrameStats>,
-    mut cache: Local<ShapingCache>,
+    mut cache: Local<(ShapingCache, std::collections::HashSet<Entity>)>,
 ) {
     // 1. The clock matters only while a tiled cookie scrolls.
     let scrolling = clock.is_changed() && frame.kinds.cookie_tiled;
@@ -274,13 +331,18 @@ pub fn cull_and_collect_lights(
         |l, t, intensity, shape| extract_spot(l, t.translation(), t.forward(), intensity, shape),
     );
     next.kinds.spot = next.lights.len() > before;
+    let before = next.lights.len();
+    let (cache, warned) = &mut *cache;
+    collect_area(&area.0, &view, &mut next, warned, |l, t| l.extract(t));
+    collect_area(&area.1, &view, &mut next, warned, |l, t| l.extract(t));
+    next.kinds.area = next.lights.len() > before;
     // 6. Last guard: nothing non-finite reaches the GPU; dropped lights count as invalid.
     let dropped = sanitize_frame_lights(&mut next.lights, &mut next.entities);
     next.ambient_nits = crate::shading::sanitize::sanitize_ambient(next.ambient_nits);
     // 7. Shaping, environment, volumes.
     let env = first_environment(&environment.0).map(|light| FrameEnvironment { light });
     next.kinds.environment = env.as_ref().map(|e| e.light.diffuse);
-    next.shaping = shaping.finish(&mut cache, env);
+    next.shaping = shaping.finish(cache, env);
     next.shaping.volumes = crate::irradiance::FrameVolumes::collect(
         environment
             .1
@@ -289,6 +351,7 @@ pub fn cull_and_collect_lights(
             .collect(),
     );
     next.kinds.irradiance_volume = !next.shaping.volumes.volumes.is_empty();
+    next.kinds.area = next.lights.iter().any(ExtractedLight::is_area);
     next.kinds.ies = next.shaping.has_ies();
     next.kinds.cookie_projected = next.shaping.has_cookie(CookieKind::Projected);
     next.kinds.cookie_cube = next.shaping.has_cookie(CookieKind::Cube);

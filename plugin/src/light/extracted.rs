@@ -31,6 +31,19 @@ pub enum ExtractedLightKind {
         /// `SpotMode::Hard`: a binary cone edge.
         hard: bool,
     },
+    /// A one-sided rectangle (`RectLight`) centred on `position`, emitting along `direction`.
+    Rect {
+        half_width_m: f32,
+        half_height_m: f32,
+        /// Unit local X of the light (the width's axis), perpendicular to `direction`.
+        tangent: Vec3,
+    },
+    /// A one-sided disk (`DiskLight`) centred on `position`, emitting along `direction`.
+    Disk {
+        radius_m: f32,
+        /// Unit local X of the light, perpendicular to `direction`.
+        tangent: Vec3,
+    },
 }
 
 /// One light of `FrameLights`, in world space and physical units.
@@ -89,6 +102,62 @@ impl ExtractedLight {
         self.kind == ExtractedLightKind::Directional
     }
 
+    /// A rectangle or disk light (`light::area`).
+    pub fn is_area(&self) -> bool {
+        matches!(
+            self.kind,
+            ExtractedLightKind::Rect { .. } | ExtractedLightKind::Disk { .. }
+        )
+    }
+
+    /// An area light's emitter (`shading::area`), at its f32 world position.
+    pub fn area_geometry(&self) -> Option<shading::area::AreaGeometry> {
+        let (half_size, tangent, disk) = match self.kind {
+            ExtractedLightKind::Rect {
+                half_width_m,
+                half_height_m,
+                tangent,
+            } => (glam::Vec2::new(half_width_m, half_height_m), tangent, false),
+            ExtractedLightKind::Disk { radius_m, tangent } => {
+                (glam::Vec2::splat(radius_m), tangent, true)
+            }
+            _ => return None,
+        };
+        Some(shading::area::AreaGeometry {
+            center: self.position.as_vec3(),
+            normal: self.direction,
+            tangent,
+            half_size,
+            disk,
+        })
+    }
+
+    /// Half-diagonal (rectangle) or radius (disk) of an area light, metres; 0 otherwise.
+    pub fn area_extent_m(&self) -> f32 {
+        match self.kind {
+            ExtractedLightKind::Rect {
+                half_width_m,
+                half_height_m,
+                ..
+            } => half_width_m.hypot(half_height_m),
+            ExtractedLightKind::Disk { radius_m, .. } => radius_m,
+            _ => 0.0,
+        }
+    }
+
+    /// Emitting area of an area light, m² (0 otherwise).
+    pub fn area_m2(&self) -> f32 {
+        match self.kind {
+            ExtractedLightKind::Rect {
+                half_width_m,
+                half_height_m,
+                ..
+            } => 4.0 * half_width_m * half_height_m,
+            ExtractedLightKind::Disk { radius_m, .. } => std::f32::consts::PI * radius_m * radius_m,
+            _ => 0.0,
+        }
+    }
+
     /// The spot cone `(inner, outer)` half-angles in radians, for spot lights.
     pub fn spot_angles_rad(&self) -> Option<(f32, f32)> {
         match self.kind {
@@ -137,8 +206,22 @@ pub fn sanitize_light(mut l: ExtractedLight) -> Option<ExtractedLight> {
         // An unbounded light (range +∞): no window on the GPU and, for culling, the finite
         // radius where its brightest channel falls to the cut-off illuminance.
         if l.range_m == f32::INFINITY {
-            l.range_m = shading::unbounded_cull_radius_m(l.intensity.max_element());
+            // An area light's intensity is a luminance: its peak intensity is L·A (cd).
+            let peak = if l.is_area() {
+                l.intensity.max_element() * l.area_m2()
+            } else {
+                l.intensity.max_element()
+            };
+            l.range_m = shading::unbounded_cull_radius_m(peak);
             l.unbounded = true;
+        }
+    }
+    if let ExtractedLightKind::Rect { tangent, .. } | ExtractedLightKind::Disk { tangent, .. } =
+        l.kind
+    {
+        let sizes_ok = l.area_extent_m().is_finite() && l.area_m2() > 0.0;
+        if !(tangent.is_finite() && tangent.length_squared() > 0.5 && sizes_ok) {
+            return None;
         }
     }
     if let ExtractedLightKind::Spot {

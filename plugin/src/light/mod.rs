@@ -6,6 +6,7 @@
 //! the valid lights that can affect any view (`collect`). When no light, transform or view
 //! changed, `FrameLights` is left untouched (its change tick does not move).
 
+mod area;
 mod bounds;
 mod collect;
 mod components;
@@ -16,6 +17,9 @@ pub mod shaping;
 mod shaping_frame;
 mod shaping_tiled;
 
+pub use area::{
+    AreaIntensity, DiskLight, RectLight, area_bounding_sphere, area_frame, extract_area,
+};
 pub use bounds::spot_bounding_sphere;
 pub use collect::{cull_and_collect_lights, extract_directional, extract_point, extract_spot};
 pub use components::*;
@@ -39,6 +43,8 @@ pub struct LightKinds {
     pub directional: bool,
     pub point: bool,
     pub spot: bool,
+    /// Some rectangle or disk light (`RectLight`, `DiskLight`): the LTC code is compiled in.
+    pub area: bool,
     /// Some light has an IES profile (`LightProfile`).
     pub ies: bool,
     /// Some spot light has a projected cookie.
@@ -57,6 +63,12 @@ impl LightKinds {
     /// Whether any light-shaping feature (IES, cookies) is on.
     pub fn shaped(&self) -> bool {
         self.ies || self.cookie_projected || self.cookie_cube || self.cookie_tiled
+    }
+
+    /// Whether a light pass binds the per-light resources (shaping records, IES, cookies and
+    /// the area lights' LTC table): some shaping, or an area light.
+    pub fn light_bindings(&self) -> bool {
+        self.shaped() || self.area
     }
 
     /// The per-light parts only (kinds, IES, cookies): what a light pass evaluates; the
@@ -110,6 +122,10 @@ pub fn validate_lights(
     directional: Query<(Entity, &DirectionalLight, Has<InvalidLight>), Changed<DirectionalLight>>,
     point: Query<(Entity, &PointLight, Has<InvalidLight>), Changed<PointLight>>,
     spot: Query<(Entity, &SpotLight, Has<InvalidLight>), Changed<SpotLight>>,
+    area: (
+        Query<(Entity, &RectLight, Has<InvalidLight>), Changed<RectLight>>,
+        Query<(Entity, &DiskLight, Has<InvalidLight>), Changed<DiskLight>>,
+    ),
 ) {
     let mut apply = |e: Entity, result: Result<(), LightError>, was_invalid: bool| match result {
         Ok(()) if was_invalid => {
@@ -133,6 +149,12 @@ pub fn validate_lights(
     for (e, l, bad) in &spot {
         apply(e, l.validate(), bad);
     }
+    for (e, l, bad) in &area.0 {
+        apply(e, l.validate(), bad);
+    }
+    for (e, l, bad) in &area.1 {
+        apply(e, l.validate(), bad);
+    }
 }
 
 /// Keeps each punctual light's world-space bounding sphere current.
@@ -146,6 +168,23 @@ pub fn compute_light_bounds(
         (
             Or<(Changed<SpotLight>, Changed<GlobalTransform>)>,
             Without<PointLight>,
+        ),
+    >,
+    mut rect: Query<
+        (&RectLight, &GlobalTransform, &mut LightBounds),
+        (
+            Or<(Changed<RectLight>, Changed<GlobalTransform>)>,
+            Without<PointLight>,
+            Without<SpotLight>,
+        ),
+    >,
+    mut disk: Query<
+        (&DiskLight, &GlobalTransform, &mut LightBounds),
+        (
+            Or<(Changed<DiskLight>, Changed<GlobalTransform>)>,
+            Without<PointLight>,
+            Without<SpotLight>,
+            Without<RectLight>,
         ),
     >,
 ) {
@@ -168,6 +207,17 @@ pub fn compute_light_bounds(
                 light.outer_angle_rad,
             )
         };
+        bounds.set_if_neq(LightBounds { center, radius });
+    }
+    // Area lights: every lit point is within range of the emitter (infinite: unbounded).
+    for (light, transform, mut bounds) in &mut rect {
+        let (center, radius) =
+            area_bounding_sphere(transform.translation(), light.extent_m(), light.range_m);
+        bounds.set_if_neq(LightBounds { center, radius });
+    }
+    for (light, transform, mut bounds) in &mut disk {
+        let (center, radius) =
+            area_bounding_sphere(transform.translation(), light.extent_m(), light.range_m);
         bounds.set_if_neq(LightBounds { center, radius });
     }
 }

@@ -52,8 +52,8 @@ pub use scene::{
     ReferenceScene, ReferenceTriangle, sample_bilinear,
 };
 pub use trace::{
-    diffuse_irradiance, direct_light, light_visibility, primary_ray, shape_factor, trace,
-    trace_radiance,
+    AREA_SAMPLES, area_light_reference, area_point, diffuse_irradiance, direct_light,
+    light_visibility, primary_ray, shape_factor, trace, trace_radiance,
 };
 
 use bevy_ecs::prelude::*;

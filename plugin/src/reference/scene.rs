@@ -18,9 +18,9 @@ use glam::{Mat3, Mat4, UVec2, Vec2, Vec3, Vec4};
 use crate::camera::ExtractedView;
 use crate::draws::FrameDraws;
 use crate::light::{
-    AmbientLight, Cookie, DirectionalLight, EnvironmentLight, FrameEnvironment, FrameShaping,
-    InvalidLight, LightProfile, PointLight, ShapingBuilder, ShapingCache, SpotCone, SpotLight,
-    SpotMode,
+    AmbientLight, Cookie, DirectionalLight, DiskLight, EnvironmentLight, FrameEnvironment,
+    FrameShaping, InvalidLight, LightProfile, PointLight, RectLight, ShapingBuilder, ShapingCache,
+    SpotCone, SpotLight, SpotMode,
 };
 use crate::mesh::{MeshData, MeshId, MeshStore, TextureData, TextureId, TextureStore};
 use crate::shading::srgb_decode;
@@ -142,13 +142,22 @@ pub enum ReferenceLightKind {
         cos_inner: f32,
         hard: bool,
     },
+    /// A one-sided rectangle or disk (`RectLight`, `DiskLight`) of uniform luminance
+    /// (`ReferenceLight::intensity` is colour × nits), integrated by sampling its area
+    /// ([`super::trace::area_light_reference`]); `range` windows it on the distance to the
+    /// emitter, as on the GPU.
+    Area {
+        geometry: crate::shading::area::AreaGeometry,
+        range: f32,
+    },
 }
 
 /// One light (ambient lights are summed into [`ReferenceScene::ambient_nits`] instead).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceLight {
     pub entity: Option<Entity>,
-    /// Linear colour × intensity: lux for directional, candela for point/spot.
+    /// Linear colour × intensity: lux for directional, candela for point/spot, nits for
+    /// area lights.
     pub intensity: Vec3,
     pub kind: ReferenceLightKind,
     /// Index into `ReferenceScene::shaping.shapes` (IES profile / cookie), as on the GPU.
@@ -399,6 +408,47 @@ impl ReferenceScene {
                         l.inner_angle_rad.cos()
                     },
                     hard,
+                },
+            });
+        }
+        // Rectangles, then disks (the GPU's kind order), each in entity order.
+        let mut area: Vec<(Entity, crate::light::ExtractedLight)> = Vec::new();
+        let mut q = world.query_filtered::<(Entity, &RectLight, &GlobalTransform), (
+            Without<InvalidLight>,
+            Without<PointLight>,
+            Without<SpotLight>,
+        )>();
+        let mut rects: Vec<_> = q
+            .iter(world)
+            .filter(|(_, l, _)| l.validate().is_ok())
+            .filter_map(|(e, l, t)| Some((e, l.extract(t)?)))
+            .collect();
+        rects.sort_by_key(|(e, _)| *e);
+        area.extend(rects);
+        let mut q = world.query_filtered::<(Entity, &DiskLight, &GlobalTransform), (
+            Without<InvalidLight>,
+            Without<PointLight>,
+            Without<SpotLight>,
+            Without<RectLight>,
+        )>();
+        let mut disks: Vec<_> = q
+            .iter(world)
+            .filter(|(_, l, _)| l.validate().is_ok())
+            .filter_map(|(e, l, t)| Some((e, l.extract(t)?)))
+            .collect();
+        disks.sort_by_key(|(e, _)| *e);
+        area.extend(disks);
+        for (e, l) in area {
+            let Some(geometry) = l.area_geometry() else {
+                continue;
+            };
+            self.lights.push(ReferenceLight {
+                entity: Some(e),
+                intensity: l.intensity,
+                shape: None,
+                kind: ReferenceLightKind::Area {
+                    geometry,
+                    range: l.range_m,
                 },
             });
         }

@@ -28,6 +28,12 @@ impl From<&crate::mesh::Vertex> for GpuVertex {
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
+/// Area lights (`light::area`): the `spot_cos_outer, spot_cos_inner, radius` slots hold the
+/// emitter's local X scaled by its half width (a disk: by its radius) and `shaping` the bits
+/// of its half height (a disk: its radius), see [`GpuLight::area_half_x`]. An area light has no
+/// shaping, so the 64-byte layout stays and frames without area lights pay nothing.
+pub const LIGHT_RECT: u32 = 3;
+pub const LIGHT_DISK: u32 = 4;
 
 /// `GpuLight::flags` bits. Must match `LIGHT_FLAG_*` in types.inc.wgsl.
 pub const LIGHT_FLAG_SPOT_HARD: u32 = 1;
@@ -58,6 +64,33 @@ pub struct GpuLight {
     /// Index of the light's `GpuLightShaping` record when `flags` has `LIGHT_FLAG_SHAPED`
     /// (render/shaping/gpu.rs), else 0.
     pub shaping: u32,
+}
+
+impl GpuLight {
+    /// An area light's local X × half width (`LIGHT_RECT` / `LIGHT_DISK` only).
+    pub fn area_half_x(&self) -> [f32; 3] {
+        [self.spot_cos_outer, self.spot_cos_inner, self.radius]
+    }
+    /// An area light's half height (a disk: its radius).
+    pub fn area_half_y(&self) -> f32 {
+        f32::from_bits(self.shaping)
+    }
+    pub fn is_area(&self) -> bool {
+        self.kind == LIGHT_RECT || self.kind == LIGHT_DISK
+    }
+    /// Culling sphere of an area light: its centre, range + half-diagonal (`None` otherwise).
+    pub fn area_sphere(&self) -> Option<(glam::Vec3, f32)> {
+        if !self.is_area() {
+            return None;
+        }
+        let hx = glam::Vec3::from_array(self.area_half_x()).length();
+        let extent = if self.kind == LIGHT_DISK {
+            hx
+        } else {
+            hx.hypot(self.area_half_y())
+        };
+        Some((glam::Vec3::from_array(self.position), self.range + extent))
+    }
 }
 
 /// Per-frame view constants (uniform).

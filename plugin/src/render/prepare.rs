@@ -20,8 +20,8 @@ use crate::irradiance::FrameVolumes;
 use crate::light::{ExtractedLight, ExtractedLightKind, FrameShaping};
 use crate::render::FrameInput;
 use crate::render::gpu_types::{
-    GpuDraw, GpuLight, LIGHT_DIRECTIONAL, LIGHT_FLAG_SPOT_HARD, LIGHT_FLAG_UNBOUNDED, LIGHT_POINT,
-    LIGHT_SPOT,
+    GpuDraw, GpuLight, LIGHT_DIRECTIONAL, LIGHT_DISK, LIGHT_FLAG_SPOT_HARD, LIGHT_FLAG_UNBOUNDED,
+    LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT,
 };
 use crate::render::shaping::gpu::{
     GpuIrradianceVolumes, GpuLightShaping, LIGHT_FLAG_SHAPED, pack_shape, pack_volume_records,
@@ -86,6 +86,23 @@ pub fn pack_light(l: &ExtractedLight, origin: DVec3) -> GpuLight {
                 spot_cos_inner: inner_angle_rad.cos().max(cos_outer).min(1.0),
                 radius: l.radius_m,
                 flags: if hard { LIGHT_FLAG_SPOT_HARD } else { 0 } | shaped | unbounded,
+                ..base
+            }
+        }
+        ExtractedLightKind::Rect { .. } | ExtractedLightKind::Disk { .. } => {
+            // See `LIGHT_RECT`: local X × half width in the spot/radius slots, the half
+            // height's bits in `shaping`.
+            let g = l.area_geometry().expect("an area kind");
+            let half_x = g.tangent * g.half_size.x;
+            GpuLight {
+                position,
+                range: l.range_m,
+                kind: if g.disk { LIGHT_DISK } else { LIGHT_RECT },
+                spot_cos_outer: half_x.x,
+                spot_cos_inner: half_x.y,
+                radius: half_x.z,
+                flags: unbounded,
+                shaping: g.half_size.y.to_bits(),
                 ..base
             }
         }

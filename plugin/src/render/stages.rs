@@ -16,6 +16,7 @@ pub fn light_features(kinds: LightKinds) -> ShaderDefs {
         (kinds.directional, ShaderDefs::LIGHT_DIRECTIONAL),
         (kinds.point, ShaderDefs::LIGHT_POINT),
         (kinds.spot, ShaderDefs::LIGHT_SPOT),
+        (kinds.area, ShaderDefs::AREA_LIGHTS),
     ] {
         f.set(def, on);
     }

@@ -11,7 +11,8 @@ use serde::{Deserialize, Serialize};
 pub use super::format_shaping::*;
 use crate::camera::{Camera, Exposure};
 use crate::light::{
-    AmbientLight, DirectionalLight, LuminousIntensity, PointLight, SpotLight, SpotMode,
+    AmbientLight, AreaIntensity, DirectionalLight, DiskLight, LuminousIntensity, PointLight,
+    RectLight, SpotLight, SpotMode,
 };
 use crate::mesh::Material;
 use crate::transform::Transform;
@@ -160,6 +161,10 @@ pub enum LightDesc {
     Directional(DirectionalDesc),
     Point(PointDesc),
     Spot(SpotDesc),
+    /// A one-sided rectangle (becomes `RectLight`).
+    Rect(RectDesc),
+    /// A one-sided disk (becomes `DiskLight`).
+    Disk(DiskDesc),
 }
 
 impl LightDesc {
@@ -169,6 +174,8 @@ impl LightDesc {
             LightDesc::Directional(d) => d.shadows.as_ref(),
             LightDesc::Point(p) => p.shadows.as_ref(),
             LightDesc::Spot(s) => s.shadows.as_ref(),
+            LightDesc::Rect(r) => r.shadows.as_ref(),
+            LightDesc::Disk(d) => d.shadows.as_ref(),
         }
     }
 
@@ -178,13 +185,14 @@ impl LightDesc {
             LightDesc::Directional(d) => d.cookie.as_ref(),
             LightDesc::Point(p) => p.cookie.as_ref(),
             LightDesc::Spot(s) => s.cookie.as_ref(),
+            LightDesc::Rect(_) | LightDesc::Disk(_) => None,
         }
     }
 
     /// The light's IES profile, if any (directional lights have none).
     pub fn profile(&self) -> Option<&ProfileDesc> {
         match self {
-            LightDesc::Directional(_) => None,
+            LightDesc::Directional(_) | LightDesc::Rect(_) | LightDesc::Disk(_) => None,
             LightDesc::Point(p) => p.profile.as_ref(),
             LightDesc::Spot(s) => s.profile.as_ref(),
         }
@@ -195,6 +203,8 @@ impl LightDesc {
             LightDesc::Directional(l) => &l.name,
             LightDesc::Point(l) => &l.name,
             LightDesc::Spot(l) => &l.name,
+            LightDesc::Rect(l) => &l.name,
+            LightDesc::Disk(l) => &l.name,
         }
     }
 }
@@ -369,6 +379,114 @@ impl SpotDesc {
             inner_angle_rad: self.inner_angle_deg.to_radians(),
             outer_angle_rad: self.outer_angle_deg.to_radians(),
             mode: self.mode,
+        }
+    }
+}
+
+/// A rectangular area light (becomes `RectLight`): `width_m` along its local X, `height_m`
+/// along local Y, emitting along its orientation's forward from one side.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RectDesc {
+    /// Default "".
+    pub name: String,
+    /// Centre, metres. Default (0, 0, 0).
+    pub position: Vec3,
+    /// The direction of emission. Default: along −Z.
+    pub orientation: Orientation,
+    /// Linear RGB. Default (1, 1, 1).
+    pub color: Vec3,
+    /// `Lumens(f)` (L = Φ / (π·A), a one-sided Lambertian emitter) or `Nits(f)`. Default
+    /// `Lumens(2000)`.
+    pub intensity: AreaIntensity,
+    /// Metres (> 0). Default 1.
+    pub width_m: f32,
+    /// Metres (> 0). Default 0.5.
+    pub height_m: f32,
+    /// Distance from the rectangle where the light fades to 0, metres (> 0, or `inf`).
+    /// Default 10.
+    pub range_m: f32,
+    /// Accepted, but area lights are not shadowed yet (a warning says so). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<crate::shadow::ShadowSettings>,
+}
+
+impl Default for RectDesc {
+    fn default() -> Self {
+        let d = RectLight::default();
+        Self {
+            name: String::new(),
+            position: Vec3::ZERO,
+            orientation: Orientation::default(),
+            color: d.color,
+            intensity: d.intensity,
+            width_m: d.width_m,
+            height_m: d.height_m,
+            range_m: d.range_m,
+            shadows: None,
+        }
+    }
+}
+
+impl RectDesc {
+    pub fn to_component(&self) -> RectLight {
+        RectLight {
+            color: self.color,
+            intensity: self.intensity,
+            width_m: self.width_m,
+            height_m: self.height_m,
+            range_m: self.range_m,
+        }
+    }
+}
+
+/// A disk area light (becomes `DiskLight`), in its local XY plane, emitting along its
+/// orientation's forward from one side.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiskDesc {
+    /// Default "".
+    pub name: String,
+    /// Centre, metres. Default (0, 0, 0).
+    pub position: Vec3,
+    /// The direction of emission. Default: along −Z.
+    pub orientation: Orientation,
+    /// Linear RGB. Default (1, 1, 1).
+    pub color: Vec3,
+    /// `Lumens(f)` (L = Φ / (π·A)) or `Nits(f)`. Default `Lumens(2000)`.
+    pub intensity: AreaIntensity,
+    /// Metres (> 0). Default 0.3.
+    pub radius_m: f32,
+    /// Metres (> 0, or `inf`). Default 10.
+    pub range_m: f32,
+    /// Accepted, but area lights are not shadowed yet (a warning says so). Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<crate::shadow::ShadowSettings>,
+}
+
+impl Default for DiskDesc {
+    fn default() -> Self {
+        let d = DiskLight::default();
+        Self {
+            name: String::new(),
+            position: Vec3::ZERO,
+            orientation: Orientation::default(),
+            color: d.color,
+            intensity: d.intensity,
+            radius_m: d.radius_m,
+            range_m: d.range_m,
+            shadows: None,
+        }
+    }
+}
+
+impl DiskDesc {
+    pub fn to_component(&self) -> DiskLight {
+        DiskLight {
+            color: self.color,
+            intensity: self.intensity,
+            radius_m: self.radius_m,
+            range_m: self.range_m,
         }
     }
 }

@@ -27,8 +27,10 @@
 //! - `lights`: `Directional(...)` (`illuminance_lux`, `angular_diameter_deg`), `Point(...)`
 //!   and `Spot(...)` (`intensity: Lumens(f)` with cd = lm/4π, or `Candela(f)`; `range_m`
 //!   (`inf`: unbounded, pure inverse-square), `radius_m`; spots also `inner_angle_deg` ≤
-//!   `outer_angle_deg` < 90 and `mode: Hard|Smooth`).
-//!   All have `name`, `color`, `position`; directional and spot lights an `orientation`.
+//!   `outer_angle_deg` < 90 and `mode: Hard|Smooth`), `Rect(...)` (`width_m`, `height_m`) and
+//!   `Disk(...)` (`radius_m`): one-sided area lights emitting along their orientation, with
+//!   `intensity: Lumens(f)` (L = Φ / (π·A)) or `Nits(f)` and `range_m` (from the emitter).
+//!   All have `name`, `color`, `position`; all but point lights an `orientation`.
 //! - `orientation` (lights and objects): `LookAt(x, y, z)` (a target point), `Direction(x, y,
 //!   z)` or `YawPitchRollDeg(yaw, pitch, roll)`; see [`Orientation`]. Default: facing −Z.
 //! - `objects`: `name`, `mesh`, `material`, `position`, `orientation`, `scale`. `mesh` is

@@ -127,6 +127,26 @@ fn light_rules() {
             "got -5",
         ),
         (
+            "        Rect(width_m: 2, @height_m: 0),\n",
+            "lights[0].height_m",
+            "got 0",
+        ),
+        (
+            "        Rect(@intensity: Nits(-1)),\n",
+            "lights[0].intensity",
+            "got -1",
+        ),
+        (
+            "        Disk(@radius_m: -0.5),\n",
+            "lights[0].radius_m",
+            "got -0.5",
+        ),
+        (
+            "        Disk(radius_m: 0.5, @range_m: 0),\n",
+            "lights[0].range_m",
+            "got 0",
+        ),
+        (
             "        Point(@color: (NaN, 0, 0)),\n",
             "lights[0].color",
             "NaN",

@@ -179,7 +179,10 @@ pub(crate) fn prepare(scene: &SceneDesc, root: &Path) -> Result<ShapingPlan, Sce
                 let kind = match light {
                     LightDesc::Directional(_) => CookieKind::Tiled,
                     LightDesc::Point(_) => CookieKind::Cube,
-                    LightDesc::Spot(_) => CookieKind::Projected,
+                    // Area lights have no cookie (`LightDesc::cookie` is None for them).
+                    LightDesc::Spot(_) | LightDesc::Rect(_) | LightDesc::Disk(_) => {
+                        CookieKind::Projected
+                    }
                 };
                 let cookie = Cookie::load(&root.join(&c.path), kind)
                     .map_err(|e| cx.asset("cookie.path", &c.path, problem(e)))?;

@@ -391,6 +391,12 @@ fn commit(world: &mut World, scene: &SceneDesc, plan: Plan) -> SpawnedScene {
             LightDesc::Spot(s) => {
                 world.spawn((s.to_component(), placed(s.position, &s.orientation), name))
             }
+            LightDesc::Rect(r) => {
+                world.spawn((r.to_component(), placed(r.position, &r.orientation), name))
+            }
+            LightDesc::Disk(d) => {
+                world.spawn((d.to_component(), placed(d.position, &d.orientation), name))
+            }
         };
         let mut id = id;
         if let Some(shadows) = light.shadows() {

@@ -205,6 +205,16 @@ fn validate_light(light: &LightDesc, cx: &Ctx) -> Result<(), SceneError> {
             cx.orientation(s.position, &s.orientation)?;
             s.to_component().validate().map_err(|e| cx.light(e))
         }
+        LightDesc::Rect(r) => {
+            cx.finite3("position", r.position)?;
+            cx.orientation(r.position, &r.orientation)?;
+            r.to_component().validate().map_err(|e| cx.light(e))
+        }
+        LightDesc::Disk(d) => {
+            cx.finite3("position", d.position)?;
+            cx.orientation(d.position, &d.orientation)?;
+            d.to_component().validate().map_err(|e| cx.light(e))
+        }
     }
 }
 

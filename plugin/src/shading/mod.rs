@@ -295,7 +295,9 @@ pub fn srgb_decode(x: f32) -> f32 {
     }
 }
 
+pub mod area;
 pub mod ibl;
+pub mod ltc_fit;
 pub mod sanitize;
 
 #[cfg(test)]

@@ -332,6 +332,10 @@ fn collect_candidates(
             }
             continue;
         }
+        // Area lights are unshadowed until the ray-traced path (light::collect warns once).
+        if light.is_area() {
+            continue;
+        }
         let pos = light.position_f32();
         let (kind, extent, views) = match light.kind {
             ExtractedLightKind::Directional => (
@@ -358,6 +362,7 @@ fn collect_candidates(
                     1,
                 )
             }
+            ExtractedLightKind::Rect { .. } | ExtractedLightKind::Disk { .. } => continue,
         };
         candidates.push(Candidate {
             entity: e,

@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 use crate::camera::ExtractedView;
 use crate::light::spot_bounding_sphere;
+use crate::render::clustered::area_bounds::AreaBox;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 
 /// Pixels per side of a cluster's screen tile, at most [`MAX_TILES`] across: larger targets
@@ -148,7 +149,7 @@ impl ClusterLists {
     }
 }
 
-/// World-space bounding sphere of a point or spot light; `None` for directional lights.
+/// World-space bounding sphere of a point, spot or area light; `None` for directional lights.
 pub fn light_sphere(light: &GpuLight) -> Option<(Vec3, f32)> {
     let position = Vec3::from_array(light.position);
     match light.kind {
@@ -161,6 +162,8 @@ pub fn light_sphere(light: &GpuLight) -> Option<(Vec3, f32)> {
             light.range,
             light.spot_cos_outer.min(1.0).acos(),
         )),
+        // Area lights: around the centre, range + half-diagonal.
+        _ if light.is_area() => light.area_sphere(),
         _ => None,
     }
 }
@@ -249,8 +252,9 @@ fn light_depth_range(near: f32, spheres: impl Iterator<Item = (Vec3, f32)>) -> (
     (start.min(far / 1.01), far)
 }
 
-/// Assigns every point/spot light to each cluster its bounding sphere touches (sphere vs the
-/// cluster's view-space AABB), testing per depth slice only the tiles under the sphere's
+/// Assigns every point/spot/area light to each cluster its bounding sphere touches (sphere vs
+/// the cluster's view-space AABB; an area light's cluster must also touch its range box,
+/// `area_bounds::AreaBox`), testing per depth slice only the tiles under the sphere's
 /// cross-section in that slice (the disc of radius √(r² − d²), d the distance from the centre
 /// to the slice's nearest depth). Directional lights lead the list and go in no cluster list
 /// (`directional` counts them); a directional light out of that order is put in every
@@ -296,6 +300,18 @@ pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid
         })
         .collect();
     let tiles = (gx * gy) as usize;
+    // Area lights: their range box in view space (x, y, depth), widened like the spheres.
+    let area_boxes: Vec<Option<AreaBox>> = lights
+        .iter()
+        .map(|l| {
+            let b = AreaBox::of(l)?.transformed(&view.view_from_world, true);
+            let widen = 1e-4 * (b.half.max_element() + b.center.length());
+            Some(AreaBox {
+                half: b.half + Vec3::splat(widen),
+                ..b
+            })
+        })
+        .collect();
     let slices: Vec<SliceLists> = (0..gz)
         .into_par_iter()
         .map(|k| {
@@ -310,9 +326,15 @@ pub fn assign_lights(view: &ClusterView, lights: &[GpuLight], grid: &ClusterGrid
                 if k < k0 || k > k1 {
                     continue;
                 }
-                match sphere {
-                    Some((c, r)) => boxes.bin(c, r, |t| pairs.push((t, li))),
-                    None => pairs.extend((0..tiles as u32).map(|t| (t, li))),
+                match (sphere, &area_boxes[li as usize]) {
+                    (Some((c, r)), Some(area)) => boxes.bin(c, r, |t| {
+                        let (lo, hi) = boxes.tile_box(t);
+                        if area.touches_aabb(lo, hi) {
+                            pairs.push((t, li));
+                        }
+                    }),
+                    (Some((c, r)), None) => boxes.bin(c, r, |t| pairs.push((t, li))),
+                    (None, _) => pairs.extend((0..tiles as u32).map(|t| (t, li))),
                 }
             }
             SliceLists::sort(pairs, tiles, grid.max_per_cluster)
@@ -408,6 +430,16 @@ impl SliceBoxes {
             row_lo: (0..gy).map(|j| lo(ys[j + 1], sy)).collect(),
             row_hi: (0..gy).map(|j| hi(ys[j], sy)).collect(),
         }
+    }
+
+    /// View-space AABB (`x, y, depth`) of tile `t`'s cluster in this slice.
+    fn tile_box(&self, t: u32) -> (Vec3, Vec3) {
+        let gx = self.col_lo.len();
+        let (i, j) = (t as usize % gx, t as usize / gx);
+        (
+            Vec3::new(self.col_lo[i], self.row_lo[j], self.zn),
+            Vec3::new(self.col_hi[i], self.row_hi[j], self.zf),
+        )
     }
 
     /// Calls `push(tile)` (tile = row · columns + column) for every cluster of this slice whose

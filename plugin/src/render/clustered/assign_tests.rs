@@ -291,3 +291,76 @@ fn large_targets_keep_the_grid_of_960_by_540() {
         [1, 1, SLICES]
     );
 }
+
+/// An area light (a 2 × 1 m panel facing down, range 1.5 m) is listed in every cluster a
+/// point it can light falls in (points of its range box that are within range of the panel,
+/// in front of it), and in no cluster outside its range box, though many such clusters touch
+/// its bounding sphere (behind the panel and beyond its side).
+#[test]
+fn area_lights_are_listed_where_they_light_and_not_outside_their_box() {
+    use crate::light::{ExtractedLight, RectLight};
+    let (ev, grid) = (view(), grid());
+    let cv = ClusterView::new(&ev);
+    let rect = RectLight {
+        width_m: 2.0,
+        height_m: 1.0,
+        range_m: 1.5,
+        ..Default::default()
+    };
+    let t = Transform::looking_at(
+        Vec3::new(0.0, 2.5, -3.0),
+        Vec3::new(0.0, 0.0, -3.0),
+        Vec3::Z,
+    );
+    let extracted: ExtractedLight = rect.extract(&GlobalTransform(t.to_affine())).unwrap();
+    let light = crate::render::prepare::pack_light(&extracted, glam::DVec3::ZERO);
+    let g = extracted.area_geometry().unwrap();
+    let lists = assign_lights(&cv, &[light], &grid);
+    let mut rng = Rng(0xa4ea_0001);
+    let mut lit = 0;
+    for _ in 0..20_000 {
+        let p = g.center
+            + Vec3::new(
+                rng.range(-2.6, 2.6),
+                rng.range(-1.6, 0.0),
+                rng.range(-2.1, 2.1),
+            );
+        let reached = g.distance_sq(p) < 1.5 * 1.5 && (p - g.center).dot(g.normal) > 0.0;
+        let v = ev.view_from_world.transform_point3(p);
+        if let (true, Some(cluster)) = (reached, bin(&cv, &lists, Vec3::new(v.x, v.y, -v.z))) {
+            assert_eq!(
+                list(&lists, cluster),
+                &[0],
+                "a lit point's cluster {cluster}"
+            );
+            lit += 1;
+        }
+    }
+    assert!(lit > 2000, "{lit}");
+    // Clusters whose AABB misses the range box get nothing, and there are such clusters
+    // inside the sphere (which is what a sphere-only test would list).
+    let area = AreaBox::of(&light)
+        .unwrap()
+        .transformed(&cv.view_from_world, true);
+    let (c, r) = view_sphere(&cv, &light).unwrap();
+    let [gx, gy, gz] = grid.dims;
+    let mut saved = 0;
+    for k in 0..gz {
+        let zn = slice_depth(k, lists.start, lists.far, gz);
+        let zf = slice_depth(k + 1, lists.start, lists.far, gz);
+        for y in 0..gy {
+            for x in 0..gx {
+                let (lo, hi) = cluster_aabb(&cv, &grid, x, y, zn, zf);
+                let listed = !list(&lists, grid.index(x, y, k)).is_empty();
+                if !area.touches_aabb(lo, hi) {
+                    assert!(!listed, "cluster ({x}, {y}, {k}) outside the box");
+                    saved += u32::from(sphere_touches_aabb(c, r, lo, hi));
+                }
+            }
+        }
+    }
+    assert!(
+        saved > 50,
+        "clusters inside the sphere but outside the box: {saved}"
+    );
+}

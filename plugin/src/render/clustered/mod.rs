@@ -42,6 +42,7 @@
 //! rasterizer rejects occluded fragments before shading), so it is off by default
 //! ([`DEPTH_PREPASS_DEFAULT`]).
 
+pub mod area_bounds;
 pub mod assign;
 #[cfg(test)]
 pub(crate) mod tests;
@@ -86,7 +87,7 @@ pub fn features(key: ForwardKey, shadows: bool) -> ShaderDefs {
 /// when the frame allows it).
 pub fn features_with(key: ForwardKey, shadow: ShaderDefs) -> ShaderDefs {
     let mut f = stages::with_shadow_features(key.features(), shadow);
-    if key.kinds.point || key.kinds.spot {
+    if key.kinds.point || key.kinds.spot || key.kinds.area {
         f.insert(ShaderDefs::PUNCTUAL);
     }
     f

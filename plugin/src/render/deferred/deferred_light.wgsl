@@ -15,7 +15,10 @@
 #import antumbra::receives::{gbuffer_receives, gbuffer_unpack}
 #import antumbra::octahedral::{oct_decode}
 #import antumbra::split_sum::{split_hi}
-#import antumbra::light_volume::{VolumeOut, volume_fullscreen, volume_point, volume_spot_cone, volume_spot_sphere, world_at_pixel}
+#import antumbra::light_volume::{VolumeOut, volume_area, volume_fullscreen, volume_point, volume_spot_cone, volume_spot_sphere, world_at_pixel}
+#ifdef AREA_LIGHTS
+#import antumbra::area::{shade_area}
+#endif
 #ifdef SHADOWS
 #endif
 
@@ -52,6 +55,9 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 #ifdef LIGHT_SPOT
     c = shade_spot(light, s, p, n, v);
+#endif
+#ifdef AREA_LIGHTS
+    c = shade_area(light, s, p, n, v);
 #endif
 #ifdef SHADOWS
     if gbuffer_receives(nr.w) && any(c > vec3<f32>(0.0)) {
@@ -98,5 +104,12 @@ fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -
 @vertex
 fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
     return volume_spot_sphere(unit, i);
+}
+#endif
+
+#ifdef AREA_LIGHTS
+@vertex
+fn vs_area(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_area(unit, i);
 }
 #endif

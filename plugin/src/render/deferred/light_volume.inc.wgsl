@@ -1,5 +1,5 @@
 #define_import_path antumbra::light_volume
-#import antumbra::types::{GpuLight}
+#import antumbra::types::{GpuLight, LIGHT_DISK}
 #import antumbra::frame::{lights, view}
 
 // Light volumes: vertex stages that place a unit mesh around one light of `lights` (instance
@@ -58,6 +58,18 @@ fn volume_fullscreen(vertex: u32, light: u32) -> VolumeOut {
 fn volume_point(unit: vec3<f32>, i: u32) -> VolumeOut {
     let l = lights[i];
     return volume_vertex(l.position + unit * (l.range * VOLUME_MARGIN), i);
+}
+#endif
+
+#ifdef AREA_LIGHTS
+// The unit icosphere scaled to an area light's culling sphere: range + half-diagonal (a disk:
+// its radius) around the centre (gpu_types.rs `GpuLight::area_sphere`).
+fn volume_area(unit: vec3<f32>, i: u32) -> VolumeOut {
+    let l = lights[i];
+    let hx = length(vec3<f32>(l.spot_cos_outer, l.spot_cos_inner, l.radius));
+    let hy = bitcast<f32>(l.shaping);
+    let extent = select(sqrt(hx * hx + hy * hy), hx, l.kind == LIGHT_DISK);
+    return volume_vertex(l.position + unit * ((l.range + extent) * VOLUME_MARGIN), i);
 }
 #endif
 

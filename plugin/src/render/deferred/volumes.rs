@@ -26,7 +26,7 @@ use crate::render::pipeline_variants::Variants;
 use wgpu::util::DeviceExt;
 
 use crate::light::LightKinds;
-use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
 use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 
@@ -46,14 +46,17 @@ pub(crate) enum VolumeDraw {
     SpotCone,
     /// Bounding sphere of wide spots (the same instances; each vertex stage skips the others).
     SpotSphere,
+    /// Icosphere around an area light's culling sphere (range + half-diagonal).
+    Area,
 }
 
 impl VolumeDraw {
-    pub(crate) const ALL: [VolumeDraw; 4] = [
+    pub(crate) const ALL: [VolumeDraw; 5] = [
         VolumeDraw::Directional,
         VolumeDraw::Point,
         VolumeDraw::SpotCone,
         VolumeDraw::SpotSphere,
+        VolumeDraw::Area,
     ];
 
     /// The one light-kind feature its shader module is composed with.
@@ -62,6 +65,7 @@ impl VolumeDraw {
             VolumeDraw::Directional => ShaderDefs::LIGHT_DIRECTIONAL,
             VolumeDraw::Point => ShaderDefs::LIGHT_POINT,
             VolumeDraw::SpotCone | VolumeDraw::SpotSphere => ShaderDefs::LIGHT_SPOT,
+            VolumeDraw::Area => ShaderDefs::AREA_LIGHTS,
         }
     }
 
@@ -84,6 +88,8 @@ impl VolumeDraw {
                 cookie_projected: kinds.cookie_projected,
                 ..Default::default()
             },
+            // Area lights have no shaping.
+            VolumeDraw::Area => LightKinds::default(),
         }
     }
 
@@ -93,6 +99,7 @@ impl VolumeDraw {
             VolumeDraw::Point => "vs_point",
             VolumeDraw::SpotCone => "vs_spot_cone",
             VolumeDraw::SpotSphere => "vs_spot_sphere",
+            VolumeDraw::Area => "vs_area",
         }
     }
 }
@@ -228,15 +235,17 @@ pub(crate) fn unit_spot_pyramid() -> (Vec<[f32; 3]>, Vec<u16>) {
     (positions, indices)
 }
 
-/// Start of each kind's range in a sorted light list: `[directional, point, spot, end]`.
-pub(crate) fn kind_ranges(lights: &[GpuLight]) -> [u32; 4] {
+/// Start of each kind's range in a sorted light list: `[directional, point, spot, area, end]`
+/// (rectangles and disks are one range: one volume draw shades both).
+pub(crate) fn kind_ranges(lights: &[GpuLight]) -> [u32; 5] {
     debug_assert!(
         lights.is_sorted_by_key(|l| l.kind),
         "FrameLights are sorted by kind"
     );
     let dir_end = lights.partition_point(|l| l.kind == LIGHT_DIRECTIONAL) as u32;
     let point_end = lights.partition_point(|l| l.kind <= LIGHT_POINT) as u32;
-    [0, dir_end, point_end, lights.len() as u32]
+    let spot_end = lights.partition_point(|l| l.kind <= LIGHT_SPOT) as u32;
+    [0, dir_end, point_end, spot_end, lights.len() as u32]
 }
 
 /// The light pass of a deferred mode: volume meshes and pipelines built lazily per
@@ -255,7 +264,7 @@ pub(crate) struct LightVolumes {
     /// draw (`VolumeDraw::shaping_of`); a superset of the shaping stands in (`pipeline_variants`).
     pipelines: Variants<VolumeKey, wgpu::RenderPipeline>,
     /// This frame's pipeline per draw ([`LightVolumes::select`], in `VolumeDraw::ALL` order).
-    selected: [Option<wgpu::RenderPipeline>; 4],
+    selected: [Option<wgpu::RenderPipeline>; 5],
 }
 
 /// A volume pipeline's key: draw, shadow features, the draw's shaping kinds.
@@ -398,8 +407,8 @@ impl LightVolumes {
     /// (`pipeline_fallback::warm_keys`: the superset shaping where supersets pay, unshadowed
     /// and with the lean shadow build).
     pub(crate) fn select(&mut self, ctx: &mut FrameCtx, shadow: ShaderDefs, kinds: LightKinds) {
-        let [dir, point, spot, end] = kind_ranges(&ctx.prepared.lights);
-        let ranges = [dir..point, point..spot, spot..end, spot..end];
+        let [dir, point, spot, area, end] = kind_ranges(&ctx.prepared.lights);
+        let ranges = [dir..point, point..spot, spot..area, spot..area, area..end];
         let mut fallbacks = 0;
         for (i, draw) in VolumeDraw::ALL.into_iter().enumerate() {
             let selected = (!ranges[i].is_empty())
@@ -438,13 +447,14 @@ impl LightVolumes {
         _shadow: ShaderDefs,
         _kinds: LightKinds,
     ) -> u32 {
-        let [dir, point, spot, end] = kind_ranges(lights);
+        let [dir, point, spot, area, end] = kind_ranges(lights);
         let mut calls = 0;
         for (draw, instances) in [
             (VolumeDraw::Directional, dir..point),
             (VolumeDraw::Point, point..spot),
-            (VolumeDraw::SpotCone, spot..end),
-            (VolumeDraw::SpotSphere, spot..end),
+            (VolumeDraw::SpotCone, spot..area),
+            (VolumeDraw::SpotSphere, spot..area),
+            (VolumeDraw::Area, area..end),
         ] {
             if instances.is_empty() {
                 continue;
@@ -460,7 +470,7 @@ impl LightVolumes {
                     calls += 1;
                     continue;
                 }
-                VolumeDraw::Point | VolumeDraw::SpotSphere => &self.sphere,
+                VolumeDraw::Point | VolumeDraw::SpotSphere | VolumeDraw::Area => &self.sphere,
                 VolumeDraw::SpotCone => &self.cone,
             };
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
@@ -538,8 +548,10 @@ mod tests {
             kind,
             ..Default::default()
         };
-        assert_eq!(kind_ranges(&[l(0), l(1), l(1), l(2)]), [0, 1, 3, 4]);
-        assert_eq!(kind_ranges(&[l(2), l(2)]), [0, 0, 0, 2]);
-        assert_eq!(kind_ranges(&[]), [0, 0, 0, 0]);
+        assert_eq!(kind_ranges(&[l(0), l(1), l(1), l(2)]), [0, 1, 3, 4, 4]);
+        assert_eq!(kind_ranges(&[l(2), l(2)]), [0, 0, 0, 2, 2]);
+        assert_eq!(kind_ranges(&[]), [0, 0, 0, 0, 0]);
+        // Rectangles and disks are one range after the spots.
+        assert_eq!(kind_ranges(&[l(1), l(2), l(3), l(4)]), [0, 0, 1, 2, 4]);
     }
 }

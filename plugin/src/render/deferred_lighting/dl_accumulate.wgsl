@@ -11,7 +11,7 @@
 
 #import antumbra::types::{GpuLight, LIGHT_FLAG_SPOT_HARD}
 #import antumbra::frame::{lights, view}
-#import antumbra::brdf::{SurfaceParams, clamp_hdr, d_ggx, f_schlick, light_unbounded, punctual_attenuation, spot_factor, surface_alpha, v_smith_ggx_correlated}
+#import antumbra::brdf::{PI, SurfaceParams, clamp_hdr, d_ggx, f_schlick, light_unbounded, punctual_attenuation, range_window, spot_factor, surface_alpha, v_smith_ggx_correlated}
 #ifdef SHAPING_ANY
 #import antumbra::shaping::{light_shaping_factor}
 #endif
@@ -21,7 +21,10 @@
 #endif
 #import antumbra::receives::{gbuffer_receives, gbuffer_unpack}
 #import antumbra::octahedral::{oct_decode}
-#import antumbra::light_volume::{VolumeOut, volume_fullscreen, volume_point, volume_spot_cone, volume_spot_sphere, world_at_pixel}
+#import antumbra::light_volume::{VolumeOut, volume_area, volume_fullscreen, volume_point, volume_spot_cone, volume_spot_sphere, world_at_pixel}
+#ifdef AREA_LIGHTS
+#import antumbra::area::{area_distance_sq, area_form_factors, area_geometry}
+#endif
 #import antumbra::dl_common::{luminance}
 #ifdef SHADOWS
 #endif
@@ -100,6 +103,20 @@ fn fs_main(in: VolumeOut) -> LightOut {
         t = light_terms(shaped_intensity(light, p) * att, l, n, v, alpha, f0_y);
     }
 #endif
+#ifdef AREA_LIGHTS
+    // LTC (area.inc.wgsl): irradiance π·L·(form factor), specular L·(F0_y·n1 + f90·n2)·(the
+    // LTC form factor), both times the range window; one-sided.
+    let ag = area_geometry(light);
+    if dot(p - ag.center, ag.normal) > 0.0 {
+        let window = range_window(area_distance_sq(ag, p), light.range, light_unbounded(light));
+        if window > 0.0 {
+            let ff = area_form_factors(SurfaceParams(vec3<f32>(0.0), 0.0, g.z, 0.0), ag, p, n, v);
+            let e = light.intensity * window;
+            let f90 = clamp(f0_y * 50.0 * 0.33, 0.0, 1.0);
+            t = LightTerms(e * (PI * ff.x), e * ((f0_y * ff.z + f90 * ff.w) * ff.y));
+        }
+    }
+#endif
 #ifdef SHADOWS
     if gbuffer_receives(g.w) && (any(t.diffuse > vec3<f32>(0.0)) || any(t.specular > vec3<f32>(0.0))) {
         shadow_at_pixel(vec2<u32>(px));
@@ -143,5 +160,12 @@ fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -
 @vertex
 fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
     return volume_spot_sphere(unit, i);
+}
+#endif
+
+#ifdef AREA_LIGHTS
+@vertex
+fn vs_area(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
+    return volume_area(unit, i);
 }
 #endif

@@ -2,6 +2,7 @@
 
 use glam::{Mat4, Vec3};
 
+use crate::render::clustered::area_bounds::AreaBox;
 use crate::render::clustered::assign::{light_sphere, sphere_touches_aabb};
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL};
 
@@ -22,12 +23,16 @@ pub fn world_aabb(world_from_local: &Mat4, (lo, hi): (Vec3, Vec3)) -> (Vec3, Vec
 /// bounds (`None` bounds: the draw is skipped). Directional lights touch everything.
 pub fn object_light_pairs(bounds: &[Option<(Vec3, Vec3)>], lights: &[GpuLight]) -> Vec<[u32; 2]> {
     let spheres: Vec<_> = lights.iter().map(light_sphere).collect();
+    let boxes: Vec<_> = lights.iter().map(AreaBox::of).collect();
     let mut pairs = Vec::new();
     for (di, b) in bounds.iter().enumerate() {
         let Some((lo, hi)) = b else { continue };
         for (li, (light, sphere)) in lights.iter().zip(&spheres).enumerate() {
             let touches = match sphere {
-                Some((c, r)) => sphere_touches_aabb(*c, *r, *lo, *hi),
+                Some((c, r)) => {
+                    sphere_touches_aabb(*c, *r, *lo, *hi)
+                        && boxes[li].is_none_or(|b| b.touches_aabb(*lo, *hi))
+                }
                 None => light.kind == LIGHT_DIRECTIONAL,
             };
             if touches {

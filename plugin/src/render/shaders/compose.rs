@@ -23,12 +23,13 @@ use super::ShaderDefs;
 
 /// Every composable module, in import order (a module imports only earlier ones): the name
 /// after `antumbra::` in `#import` lines, and its source.
-pub const MODULES: [(&str, &str); 20] = [
+pub const MODULES: [(&str, &str); 21] = [
     ("types", include_str!("types.inc.wgsl")),
     ("frame", include_str!("frame.inc.wgsl")),
     ("brdf", include_str!("brdf.inc.wgsl")),
     ("ibl", include_str!("ibl.inc.wgsl")),
     ("shaping", include_str!("../shaping/shaping.inc.wgsl")),
+    ("area", include_str!("area.inc.wgsl")),
     ("lighting", include_str!("lighting.inc.wgsl")),
     ("mesh", include_str!("mesh.inc.wgsl")),
     ("shadow_types", include_str!("shadow_types.inc.wgsl")),

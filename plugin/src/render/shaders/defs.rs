@@ -63,6 +63,8 @@ bitflags::bitflags! {
         const SRGB_ENCODE = 1 << 36;
         /// Deferred without the remainder target (`render::workarounds`: blends round).
         const NO_REMAINDER = 1 << 37;
+        /// Rectangle or disk lights present (`shading::area`'s LTC mirror, the LTC table).
+        const AREA_LIGHTS = 1 << 38;
     }
 }
 

@@ -1,18 +1,22 @@
 #define_import_path antumbra::light_loop
-#import antumbra::types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT}
+#import antumbra::types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_DISK, LIGHT_POINT, LIGHT_RECT, LIGHT_SPOT}
 #import antumbra::frame::{lights, view}
 #import antumbra::brdf::{PI, surface_diffuse_color}
 #ifdef SHAPING_ANY
 #import antumbra::shaping::{diffuse_irradiance, environment_specular}
 #endif
 #import antumbra::lighting::{shade_directional, shade_point, shade_spot}
+#ifdef AREA_LIGHTS
+#import antumbra::area::{shade_area}
+#endif
 #import antumbra::mesh::{SurfacePoint}
 #ifdef SHADOWS
 #import antumbra::shadow::{shadow_factor, shadow_is_shadowed, shadow_light, shadow_light_source}
 #endif
 
 // One light's reflected radiance, dispatched on its kind. Only the kinds present in the frame
-// are compiled in (LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT), so absent kinds cost no branch.
+// are compiled in (LIGHT_DIRECTIONAL / LIGHT_POINT / LIGHT_SPOT / AREA_LIGHTS), so absent kinds
+// cost no branch.
 
 fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
     var c = vec3<f32>(0.0);
@@ -29,6 +33,12 @@ fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
 #ifdef LIGHT_SPOT
     if light.kind == LIGHT_SPOT {
         c = shade_spot(light, sp.s, sp.p, sp.n, sp.v);
+    }
+#endif
+#ifdef AREA_LIGHTS
+    // Rectangles and disks (LTC, unshadowed: their GpuShadowLight has no views).
+    if light.kind == LIGHT_RECT || light.kind == LIGHT_DISK {
+        c = shade_area(light, sp.s, sp.p, sp.n, sp.v);
     }
 #endif
     return c;

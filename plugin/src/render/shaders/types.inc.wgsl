@@ -6,6 +6,9 @@
 const LIGHT_DIRECTIONAL: u32 = 0u;
 const LIGHT_POINT: u32 = 1u;
 const LIGHT_SPOT: u32 = 2u;
+// Area lights (area.inc.wgsl; layout in gpu_types.rs LIGHT_RECT).
+const LIGHT_RECT: u32 = 3u;
+const LIGHT_DISK: u32 = 4u;
 const LIGHT_FLAG_SPOT_HARD: u32 = 1u;
 // No range window (an infinite range); `range` is then the culling radius. Bit 2 is
 // LIGHT_FLAG_SHAPED (shaping.inc.wgsl).

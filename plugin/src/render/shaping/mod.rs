@@ -46,6 +46,39 @@ pub mod specular;
 
 /// First binding of group 0 used here.
 pub const FIRST_BINDING: u32 = 3;
+/// Group-0 binding of the area lights' LTC table (`shading::area`; read under `AREA_LIGHTS`):
+/// Rgba32Float, `2·LTC_SIZE` × `LTC_SIZE`, texel (i, j) the inverse matrix `a b c d` of entry
+/// (i, j) and texel (`LTC_SIZE` + i, j) its magnitudes. Uploaded once (64 KiB) and bound in
+/// every frame, like the placeholders: a frame without area lights reads nothing.
+pub const LTC_BINDING: u32 = 13;
+
+/// The LTC table as texture bytes (see [`LTC_BINDING`]).
+pub fn ltc_texels() -> Vec<f32> {
+    use crate::shading::area::{LTC_SIZE, ltc_table};
+    let t = ltc_table();
+    let mut out = Vec::with_capacity(8 * LTC_SIZE * LTC_SIZE);
+    for j in 0..LTC_SIZE {
+        for half in 0..2 {
+            for i in 0..LTC_SIZE {
+                out.extend_from_slice(&t[j * LTC_SIZE + i][half].to_array());
+            }
+        }
+    }
+    out
+}
+
+fn ltc_layout_entry(visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: LTC_BINDING,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
 
 /// Feature names of the frame's shaping and environment (see shaping.inc.wgsl).
 pub fn features(kinds: LightKinds) -> ShaderDefs {
@@ -179,13 +212,15 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
     ]
     .into_iter()
     .chain(specular::layout_entries(visibility))
+    .chain([ltc_layout_entry(visibility)])
     .collect()
 }
 
-/// Layout entries 3–5 (see [`ShapingGpu::light_entries`]).
+/// Layout entries 3–5 and the LTC table (see [`ShapingGpu::light_entries`]).
 pub fn light_layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
     let mut e = layout_entries(visibility);
     e.truncate(3);
+    e.push(ltc_layout_entry(visibility));
     e
 }
 
@@ -200,6 +235,10 @@ pub struct ShapingGpu {
     probes: wgpu::TextureView,
     /// Bindings 10–12: the environment's radiance cube, DFG table and sampler.
     specular: specular::SpecularGpu,
+    /// Binding 13: the LTC table, written by the first `upload`.
+    ltc: wgpu::Texture,
+    ltc_view: wgpu::TextureView,
+    ltc_uploaded: bool,
     /// What is uploaded, by identity (re-uploaded only when another table arrives).
     uploaded_ies: Option<Arc<IesAtlas>>,
     uploaded_cookies: Option<Arc<CookieArray>>,
@@ -289,6 +328,14 @@ impl ShapingGpu {
             })
         };
         let one = (1, 1, 1);
+        let n = crate::shading::area::LTC_SIZE as u32;
+        let ltc = texture(
+            device,
+            "antumbra ltc table",
+            (2 * n, n, 1),
+            1,
+            wgpu::TextureFormat::Rgba32Float,
+        );
         Self {
             records: buffer(
                 "antumbra light shaping",
@@ -337,6 +384,9 @@ impl ShapingGpu {
             )
             .create_view(&Default::default()),
             specular: specular::SpecularGpu::new(device),
+            ltc: ltc.clone(),
+            ltc_view: ltc.create_view(&Default::default()),
+            ltc_uploaded: false,
             uploaded_ies: None,
             uploaded_cookies: None,
             uploaded_map: None,
@@ -351,12 +401,20 @@ impl ShapingGpu {
         self.generation
     }
 
-    /// Bind-group entries 3–5 (the per-light records, IES atlas, cookies): what a light
-    /// pass with its own group 0 binds.
+    /// Bind-group entries 3–5 (the per-light records, IES atlas, cookies) and the LTC table:
+    /// what a light pass with its own group 0 binds.
     pub fn light_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
         let mut e = self.entries();
         e.truncate(3);
+        e.push(self.ltc_entry());
         e
+    }
+
+    fn ltc_entry(&self) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry {
+            binding: LTC_BINDING,
+            resource: wgpu::BindingResource::TextureView(&self.ltc_view),
+        }
     }
 
     /// Uploads what changed; returns true when a resource was replaced (the frame bind group
@@ -370,6 +428,20 @@ impl ShapingGpu {
         prepared: &crate::render::prepare::Prepared,
     ) -> bool {
         let mut regroup = false;
+        if !self.ltc_uploaded {
+            let n = crate::shading::area::LTC_SIZE as u32;
+            write(
+                queue,
+                &self.ltc,
+                0,
+                0,
+                2 * n,
+                n,
+                16,
+                bytemuck::cast_slice(&ltc_texels()),
+            );
+            self.ltc_uploaded = true;
+        }
         let records = &prepared.shaping;
         if !records.is_empty() {
             let bytes = std::mem::size_of_val(records.as_slice()) as u64;
@@ -563,6 +635,7 @@ impl ShapingGpu {
         ]
         .into_iter()
         .chain(self.specular.entries())
+        .chain([self.ltc_entry()])
         .collect()
     }
 }

@@ -100,7 +100,7 @@ pub fn cull_spheres(lights: &[GpuLight], view_from_world: Mat4) -> Vec<[f32; 4]>
                     l.spot_cos_outer.clamp(-1.0, 1.0).acos(),
                 ),
                 LIGHT_DIRECTIONAL => (Vec3::ZERO, 3.0e38),
-                _ => (Vec3::from(l.position), l.range),
+                _ => l.area_sphere().unwrap_or((Vec3::from(l.position), l.range)),
             };
             view_from_world
                 .transform_point3(centre)

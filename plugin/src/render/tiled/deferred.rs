@@ -218,7 +218,7 @@ impl TiledDeferredMode {
             shade_pipelines: Variants::new(
                 "tile cull + shade",
                 |k| stages::with_shadow_features(stages::light_features(k.0), k.1),
-                |c, k| c.2 == k.2 && (!c.0.shaped() || k.0.shaped()),
+                |c, k| c.2 == k.2 && (!c.0.light_bindings() || k.0.light_bindings()),
             ),
             counter: stages::EvalCounter::new(device),
             blit,
@@ -272,7 +272,7 @@ impl TiledDeferredMode {
         }
         let frame = self.frame.as_mut().expect("frame copy was just made");
         let generation = ctx.shaping.generation();
-        if shade_kinds(ctx.kinds()).shaped()
+        if shade_kinds(ctx.kinds()).light_bindings()
             && frame.shaped.as_ref().is_none_or(|(g, _)| *g != generation)
         {
             let mut entries = vec![

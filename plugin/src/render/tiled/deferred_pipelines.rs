@@ -70,7 +70,7 @@ impl TiledDeferredMode {
         (kinds, shadow, count): ShadeKey,
     ) -> impl FnOnce() -> (wgpu::ComputePipeline, bool) + Send + 'static {
         let shadows = !shadow.is_empty();
-        let shaped = kinds.shaped();
+        let shaped = kinds.light_bindings();
         // Group 1 is the culling inputs in both permutations (never empty), the shadow group
         // (compute-visible) follows the mode's group 2.
         let frame_layout = if shaped {

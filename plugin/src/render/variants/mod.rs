@@ -40,7 +40,7 @@ pub struct Variant {
 
 /// Every `LightKinds` a frame can have: ambient × environment mode × volumes (16 unlit
 /// combinations) × each of directional, point, spot absent / present / present with its
-/// cookie kind × IES (only with a point or spot light).
+/// cookie kind × IES (only with a point or spot light) × area lights absent / present.
 pub fn reachable_light_kinds() -> Vec<LightKinds> {
     let envs = [
         None,
@@ -57,7 +57,9 @@ pub fn reachable_light_kinds() -> Vec<LightKinds> {
                 for (directional, cookie_tiled) in light {
                     for (point, cookie_cube) in light {
                         for (spot, cookie_projected) in light {
-                            for ies in [false, true] {
+                            for (ies, area) in
+                                [(false, false), (true, false), (false, true), (true, true)]
+                            {
                                 if ies && !(point || spot) {
                                     continue;
                                 }
@@ -66,6 +68,7 @@ pub fn reachable_light_kinds() -> Vec<LightKinds> {
                                     directional,
                                     point,
                                     spot,
+                                    area,
                                     ies,
                                     cookie_projected,
                                     cookie_cube,
@@ -151,12 +154,13 @@ pub fn reachable() -> Vec<Variant> {
 /// A covering subset of [`reachable_light_kinds`] for `cargo test`: each of the 51
 /// per-light combinations (kinds, IES, cookies) once, the i-th with the (i mod 16)-th unlit
 /// combination (ambient, environment mode, volume), so every per-light and every unlit
-/// combination occurs, each with the full product of the other key dimensions.
+/// combination occurs, each with the full product of the other key dimensions; area lights on
+/// every other entry and once alone (52 entries).
 pub fn covering_light_kinds() -> Vec<LightKinds> {
     let all = reachable_light_kinds();
     let mut lights: Vec<LightKinds> = Vec::new();
     let mut unlit: Vec<LightKinds> = Vec::new();
-    for k in &all {
+    for k in all.iter().filter(|k| !k.area) {
         if !lights.contains(&k.lights_only()) {
             lights.push(k.lights_only());
         }
@@ -164,6 +168,12 @@ pub fn covering_light_kinds() -> Vec<LightKinds> {
             unlit.push(k.unlit_only());
         }
     }
+    // Area lights (their own `AREA_LIGHTS` code, independent of the other kinds' and of the
+    // shaping) on every other combination, and once alone.
+    let only_area = LightKinds {
+        area: true,
+        ..Default::default()
+    };
     lights
         .iter()
         .enumerate()
@@ -173,9 +183,11 @@ pub fn covering_light_kinds() -> Vec<LightKinds> {
                 ambient: u.ambient,
                 environment: u.environment,
                 irradiance_volume: u.irradiance_volume,
+                area: i % 2 == 1,
                 ..*l
             }
         })
+        .chain([only_area])
         .collect()
 }
 

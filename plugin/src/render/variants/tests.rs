@@ -29,24 +29,30 @@ fn covering_kinds_are_reachable_and_cover_every_light_and_unlit_combination() {
     let all: HashSet<_> = reachable_light_kinds().into_iter().collect();
     let cover = covering_light_kinds();
     assert!(cover.iter().all(|k| all.contains(k)));
-    let lights: HashSet<_> = all.iter().map(|k| k.lights_only()).collect();
+    // Per-light combinations other than the area flag (which rides on every other entry).
+    let no_area = |k: &LightKinds| LightKinds {
+        area: false,
+        ..k.lights_only()
+    };
+    let lights: HashSet<_> = all.iter().map(no_area).collect();
     let unlit: HashSet<_> = all.iter().map(|k| k.unlit_only()).collect();
     assert_eq!((lights.len(), unlit.len()), (51, 16));
     for l in &lights {
-        assert!(cover.iter().any(|k| k.lights_only() == *l));
+        assert!(cover.iter().any(|k| no_area(k) == *l));
     }
     for u in &unlit {
         assert!(cover.iter().any(|k| k.unlit_only() == *u));
     }
-    assert_eq!(cover.len(), 51);
+    assert!(cover.iter().filter(|k| k.area).count() >= 26);
+    assert_eq!(cover.len(), 52);
 }
 
 #[test]
 fn reachable_light_kinds_respect_what_a_frame_can_have() {
     let kinds = reachable_light_kinds();
     // 16 unlit combinations × (3 × 3 × 3 light states, IES doubling the 24 with a point or
-    // spot light): 16 × (3 + 24 × 2) = 816.
-    assert_eq!(kinds.len(), 816);
+    // spot light) × area lights absent / present: 16 × (3 + 24 × 2) × 2 = 1632.
+    assert_eq!(kinds.len(), 1632);
     let distinct: HashSet<_> = kinds.iter().collect();
     assert_eq!(distinct.len(), kinds.len());
     for k in &kinds {

@@ -163,8 +163,10 @@ fn compare(cases: &[Case], gpu: &[Output]) -> [f32; 4] {
                 let (a, b) = (e.0[row][k], g.0[row][k]);
                 let scale = a.abs().max(floors[row]);
                 let err = (a - b).abs() / scale;
-                if !(err <= worst[row]) {
-                    worst[row] = if err.is_nan() { f32::INFINITY } else { err };
+                if err.is_nan() {
+                    worst[row] = f32::INFINITY;
+                } else if err > worst[row] {
+                    worst[row] = err;
                 }
             }
         }

@@ -60,6 +60,7 @@ pub fn decode_table(bytes: &[u8]) -> Vec<[Vec4; 2]> {
 
 /// Table coordinates (in entries) of a surface: x from the perceptual roughness (clamped as
 /// the BRDF clamps it), y from √(1 − N·V).
+#[allow(clippy::manual_clamp)] // max/min (not clamp): NaN becomes the floor, as in the WGSL
 pub fn ltc_coords(perceptual_roughness: f32, n_dot_v: f32) -> Vec2 {
     let r = perceptual_roughness
         .max(super::MIN_PERCEPTUAL_ROUGHNESS)

@@ -58,7 +58,7 @@ pub fn ltc_texels() -> Vec<f32> {
     let t = ltc_table();
     let mut out = Vec::with_capacity(8 * LTC_SIZE * LTC_SIZE);
     for j in 0..LTC_SIZE {
-        for half in 0..2 {
+        for half in [0usize, 1] {
             for i in 0..LTC_SIZE {
                 out.extend_from_slice(&t[j * LTC_SIZE + i][half].to_array());
             }

@@ -118,9 +118,21 @@ fn area_lights_match_the_reference() {
     let mut failures = Vec::new();
     for (name, roughness, disk, floor, limits) in [
         ("rect, sphere roughness 0.2", 0.2, false, 0.0, LAMBERT_FLOOR),
-        ("rect, sphere roughness 0.6", 0.6, false, 0.0, LAMBERT_FLOOR_ROUGH_SPHERE),
+        (
+            "rect, sphere roughness 0.6",
+            0.6,
+            false,
+            0.0,
+            LAMBERT_FLOOR_ROUGH_SPHERE,
+        ),
         ("disk, sphere roughness 0.2", 0.2, true, 0.0, LAMBERT_FLOOR),
-        ("disk, sphere roughness 0.6", 0.6, true, 0.0, LAMBERT_FLOOR_ROUGH_SPHERE),
+        (
+            "disk, sphere roughness 0.6",
+            0.6,
+            true,
+            0.0,
+            LAMBERT_FLOOR_ROUGH_SPHERE,
+        ),
         (
             "rect, glossy floor, sphere 0.2",
             0.2,

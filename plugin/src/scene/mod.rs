@@ -86,6 +86,7 @@
 #![allow(clippy::result_large_err)]
 
 pub mod format;
+mod format_area;
 mod format_shaping;
 pub mod gltf;
 pub mod locate;

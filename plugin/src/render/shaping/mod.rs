@@ -42,43 +42,13 @@ use crate::render::shaders::ShaderDefs;
 use gpu::{GpuEnvironment, GpuLightShaping};
 
 pub mod gpu;
+mod ltc;
 pub mod specular;
 
 /// First binding of group 0 used here.
 pub const FIRST_BINDING: u32 = 3;
-/// Group-0 binding of the area lights' LTC table (`shading::area`; read under `AREA_LIGHTS`):
-/// Rgba32Float, `2·LTC_SIZE` × `LTC_SIZE`, texel (i, j) the inverse matrix `a b c d` of entry
-/// (i, j) and texel (`LTC_SIZE` + i, j) its magnitudes. Uploaded once (64 KiB) and bound in
-/// every frame, like the placeholders: a frame without area lights reads nothing.
-pub const LTC_BINDING: u32 = 13;
-
-/// The LTC table as texture bytes (see [`LTC_BINDING`]).
-pub fn ltc_texels() -> Vec<f32> {
-    use crate::shading::area::{LTC_SIZE, ltc_table};
-    let t = ltc_table();
-    let mut out = Vec::with_capacity(8 * LTC_SIZE * LTC_SIZE);
-    for j in 0..LTC_SIZE {
-        for half in [0usize, 1] {
-            for i in 0..LTC_SIZE {
-                out.extend_from_slice(&t[j * LTC_SIZE + i][half].to_array());
-            }
-        }
-    }
-    out
-}
-
-fn ltc_layout_entry(visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding: LTC_BINDING,
-        visibility,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
+use ltc::ltc_layout_entry;
+pub use ltc::{LTC_BINDING, ltc_texels};
 
 /// Feature names of the frame's shaping and environment (see shaping.inc.wgsl).
 pub fn features(kinds: LightKinds) -> ShaderDefs {
@@ -328,14 +298,7 @@ impl ShapingGpu {
             })
         };
         let one = (1, 1, 1);
-        let n = crate::shading::area::LTC_SIZE as u32;
-        let ltc = texture(
-            device,
-            "antumbra ltc table",
-            (2 * n, n, 1),
-            1,
-            wgpu::TextureFormat::Rgba32Float,
-        );
+        let ltc = ltc::table_texture(device);
         Self {
             records: buffer(
                 "antumbra light shaping",
@@ -429,17 +392,7 @@ impl ShapingGpu {
     ) -> bool {
         let mut regroup = false;
         if !self.ltc_uploaded {
-            let n = crate::shading::area::LTC_SIZE as u32;
-            write(
-                queue,
-                &self.ltc,
-                0,
-                0,
-                2 * n,
-                n,
-                16,
-                bytemuck::cast_slice(&ltc_texels()),
-            );
+            ltc::write_table(queue, &self.ltc);
             self.ltc_uploaded = true;
         }
         let records = &prepared.shaping;

@@ -72,11 +72,17 @@ fn light_volume_permutations_validate(light_source: fn(ShaderDefs) -> ShaderSpec
         validate(&format!("deferred light {draw:?}"), &source);
         assert!(!source.contains("shadow_atlas"));
         // One kind per module: the other kinds' code is absent.
-        for other in ["= shade_directional(", "= shade_point(", "= shade_spot("] {
+        for other in [
+            "= shade_directional(",
+            "= shade_point(",
+            "= shade_spot(",
+            "= shade_area(",
+        ] {
             let here = match draw {
                 VolumeDraw::Directional => "= shade_directional(",
                 VolumeDraw::Point => "= shade_point(",
-                _ => "= shade_spot(",
+                VolumeDraw::Area => "= shade_area(",
+                VolumeDraw::SpotCone | VolumeDraw::SpotSphere => "= shade_spot(",
             };
             assert_eq!(source.contains(other), other == here, "{draw:?}");
         }

@@ -63,6 +63,7 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("fuzz", &["count", "seed"]),
     ("memory", &["size"]),
     ("variants", &[]),
+    ("fit-ltc", &[]),
 ];
 
 #[test]

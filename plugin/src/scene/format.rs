@@ -8,6 +8,7 @@
 use glam::{EulerRot, Quat, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
+pub use super::format_area::*;
 pub use super::format_shaping::*;
 use crate::camera::{Camera, Exposure};
 use crate::light::{
@@ -160,6 +161,10 @@ pub enum LightDesc {
     Directional(DirectionalDesc),
     Point(PointDesc),
     Spot(SpotDesc),
+    /// A one-sided rectangle (becomes `RectLight`).
+    Rect(RectDesc),
+    /// A one-sided disk (becomes `DiskLight`).
+    Disk(DiskDesc),
 }
 
 impl LightDesc {
@@ -169,6 +174,8 @@ impl LightDesc {
             LightDesc::Directional(d) => d.shadows.as_ref(),
             LightDesc::Point(p) => p.shadows.as_ref(),
             LightDesc::Spot(s) => s.shadows.as_ref(),
+            LightDesc::Rect(r) => r.shadows.as_ref(),
+            LightDesc::Disk(d) => d.shadows.as_ref(),
         }
     }
 
@@ -178,13 +185,14 @@ impl LightDesc {
             LightDesc::Directional(d) => d.cookie.as_ref(),
             LightDesc::Point(p) => p.cookie.as_ref(),
             LightDesc::Spot(s) => s.cookie.as_ref(),
+            LightDesc::Rect(_) | LightDesc::Disk(_) => None,
         }
     }
 
     /// The light's IES profile, if any (directional lights have none).
     pub fn profile(&self) -> Option<&ProfileDesc> {
         match self {
-            LightDesc::Directional(_) => None,
+            LightDesc::Directional(_) | LightDesc::Rect(_) | LightDesc::Disk(_) => None,
             LightDesc::Point(p) => p.profile.as_ref(),
             LightDesc::Spot(s) => s.profile.as_ref(),
         }
@@ -195,6 +203,8 @@ impl LightDesc {
             LightDesc::Directional(l) => &l.name,
             LightDesc::Point(l) => &l.name,
             LightDesc::Spot(l) => &l.name,
+            LightDesc::Rect(l) => &l.name,
+            LightDesc::Disk(l) => &l.name,
         }
     }
 }

@@ -148,7 +148,7 @@ impl ClusterLists {
     }
 }
 
-/// World-space bounding sphere of a point or spot light; `None` for directional lights.
+/// World-space bounding sphere of a point, spot or area light; `None` for directional lights.
 pub fn light_sphere(light: &GpuLight) -> Option<(Vec3, f32)> {
     let position = Vec3::from_array(light.position);
     match light.kind {
@@ -161,6 +161,8 @@ pub fn light_sphere(light: &GpuLight) -> Option<(Vec3, f32)> {
             light.range,
             light.spot_cos_outer.min(1.0).acos(),
         )),
+        // Area lights: around the centre, range + half-diagonal.
+        _ if light.is_area() => light.area_sphere(),
         _ => None,
     }
 }
@@ -252,8 +254,9 @@ pub(super) fn light_depth_range(
     (start.min(far / 1.01), far)
 }
 
-/// Assigns every point/spot light to each cluster its bounding sphere touches (sphere vs the
-/// cluster's view-space AABB), testing per depth slice only the tiles under the sphere's
+/// Assigns every point/spot/area light to each cluster its bounding sphere touches (sphere vs
+/// the cluster's view-space AABB; an area light's cluster must also touch its range box,
+/// `area_bounds::AreaBox`), testing per depth slice only the tiles under the sphere's
 /// cross-section in that slice (the disc of radius √(r² − d²), d the distance from the centre
 /// to the slice's nearest depth). Directional lights lead the list and go in no cluster list
 /// (`directional` counts them); a directional light out of that order is put in every
@@ -327,6 +330,16 @@ impl SliceBoxes {
         refill(&mut self.col_hi, gx, &|i| hi(xs[i + 1], sx));
         refill(&mut self.row_lo, gy, &|j| lo(ys[j + 1], sy));
         refill(&mut self.row_hi, gy, &|j| hi(ys[j], sy));
+    }
+
+    /// View-space AABB (`x, y, depth`) of tile `t`'s cluster in this slice.
+    pub(super) fn tile_box(&self, t: u32) -> (Vec3, Vec3) {
+        let gx = self.col_lo.len();
+        let (i, j) = (t as usize % gx, t as usize / gx);
+        (
+            Vec3::new(self.col_lo[i], self.row_lo[j], self.zn),
+            Vec3::new(self.col_hi[i], self.row_hi[j], self.zf),
+        )
     }
 
     /// Calls `push(first_tile, count)` once per tile row for the run of consecutive clusters of

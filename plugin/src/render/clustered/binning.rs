@@ -28,6 +28,7 @@ use super::assign::{
     ClusterGrid, ClusterLists, ClusterView, SliceBoxes, light_depth_range, slice_depth, slice_of,
     view_sphere,
 };
+use crate::render::clustered::area_bounds::AreaBox;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL};
 
 /// `len` consecutive tiles of one slice from `tile`, all touched by light `light`.
@@ -65,6 +66,9 @@ struct SliceWork {
 #[derive(Default)]
 pub struct ClusterAssigner {
     spheres: Vec<Option<(Vec3, f32)>>,
+    /// Per light, an area light's range box in view space (x, y, depth), widened like the
+    /// spheres: its runs are trimmed to the clusters that touch it.
+    area_boxes: Vec<Option<AreaBox>>,
     spans: Vec<Span>,
     slices: Vec<SliceWork>,
 }
@@ -85,6 +89,15 @@ impl ClusterAssigner {
         self.spheres.clear();
         self.spheres
             .extend(lights.iter().map(|l| view_sphere(view, l)));
+        self.area_boxes.clear();
+        self.area_boxes.extend(lights.iter().map(|l| {
+            let b = AreaBox::of(l)?.transformed(&view.view_from_world, true);
+            let widen = 1e-4 * (b.half.max_element() + b.center.length());
+            Some(AreaBox {
+                half: b.half + Vec3::splat(widen),
+                ..b
+            })
+        }));
         let (start, far) = light_depth_range(view.near, self.spheres.iter().flatten().copied());
         out.start = start;
         out.far = far;
@@ -125,7 +138,7 @@ impl ClusterAssigner {
         }
         // 2. Runs and counts, slice by slice.
         let edges = grid.edges();
-        let spans = &self.spans;
+        let (spans, area_boxes) = (&self.spans, &self.area_boxes);
         self.slices.par_iter_mut().enumerate().for_each(|(k, s)| {
             let k = k as u32;
             s.boxes.set(
@@ -137,11 +150,37 @@ impl ClusterAssigner {
             s.runs.clear();
             for &si in &s.lights {
                 let (light, sphere, _, _) = spans[si as usize];
-                match sphere {
-                    Some((c, r)) => s
+                match (sphere, &area_boxes[light as usize]) {
+                    // A row's clusters share their y and depth extent, so those touching the
+                    // (convex) box are consecutive: the run is trimmed at both ends.
+                    (Some((c, r)), Some(area)) => {
+                        let boxes = &s.boxes;
+                        let touches = |t: u32| {
+                            let (lo, hi) = boxes.tile_box(t);
+                            area.touches_aabb(lo, hi)
+                        };
+                        let runs = &mut s.runs;
+                        boxes.bin_runs(c, r, |tile, len| {
+                            let (mut lo, mut hi) = (tile, tile + len);
+                            while lo < hi && !touches(lo) {
+                                lo += 1;
+                            }
+                            while hi > lo && !touches(hi - 1) {
+                                hi -= 1;
+                            }
+                            if hi > lo {
+                                runs.push(Run {
+                                    tile: lo,
+                                    len: hi - lo,
+                                    light,
+                                });
+                            }
+                        })
+                    }
+                    (Some((c, r)), None) => s
                         .boxes
                         .bin_runs(c, r, |tile, len| s.runs.push(Run { tile, len, light })),
-                    None => s.runs.push(Run {
+                    (None, _) => s.runs.push(Run {
                         tile: 0,
                         len: tiles as u32,
                         light,

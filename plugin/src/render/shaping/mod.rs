@@ -42,10 +42,13 @@ use crate::render::shaders::ShaderDefs;
 use gpu::{GpuEnvironment, GpuLightShaping};
 
 pub mod gpu;
+mod ltc;
 pub mod specular;
 
 /// First binding of group 0 used here.
 pub const FIRST_BINDING: u32 = 3;
+use ltc::ltc_layout_entry;
+pub use ltc::{LTC_BINDING, ltc_texels};
 
 /// Feature names of the frame's shaping and environment (see shaping.inc.wgsl).
 pub fn features(kinds: LightKinds) -> ShaderDefs {
@@ -179,13 +182,15 @@ pub fn layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayo
     ]
     .into_iter()
     .chain(specular::layout_entries(visibility))
+    .chain([ltc_layout_entry(visibility)])
     .collect()
 }
 
-/// Layout entries 3–5 (see [`ShapingGpu::light_entries`]).
+/// Layout entries 3–5 and the LTC table (see [`ShapingGpu::light_entries`]).
 pub fn light_layout_entries(visibility: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
     let mut e = layout_entries(visibility);
     e.truncate(3);
+    e.push(ltc_layout_entry(visibility));
     e
 }
 
@@ -200,6 +205,10 @@ pub struct ShapingGpu {
     probes: wgpu::TextureView,
     /// Bindings 10–12: the environment's radiance cube, DFG table and sampler.
     specular: specular::SpecularGpu,
+    /// Binding 13: the LTC table, written by the first `upload`.
+    ltc: wgpu::Texture,
+    ltc_view: wgpu::TextureView,
+    ltc_uploaded: bool,
     /// What is uploaded, by identity (re-uploaded only when another table arrives).
     uploaded_ies: Option<Arc<IesAtlas>>,
     uploaded_cookies: Option<Arc<CookieArray>>,
@@ -289,6 +298,7 @@ impl ShapingGpu {
             })
         };
         let one = (1, 1, 1);
+        let ltc = ltc::table_texture(device);
         Self {
             records: buffer(
                 "antumbra light shaping",
@@ -337,6 +347,9 @@ impl ShapingGpu {
             )
             .create_view(&Default::default()),
             specular: specular::SpecularGpu::new(device),
+            ltc: ltc.clone(),
+            ltc_view: ltc.create_view(&Default::default()),
+            ltc_uploaded: false,
             uploaded_ies: None,
             uploaded_cookies: None,
             uploaded_map: None,
@@ -351,12 +364,20 @@ impl ShapingGpu {
         self.generation
     }
 
-    /// Bind-group entries 3–5 (the per-light records, IES atlas, cookies): what a light
-    /// pass with its own group 0 binds.
+    /// Bind-group entries 3–5 (the per-light records, IES atlas, cookies) and the LTC table:
+    /// what a light pass with its own group 0 binds.
     pub fn light_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
         let mut e = self.entries();
         e.truncate(3);
+        e.push(self.ltc_entry());
         e
+    }
+
+    fn ltc_entry(&self) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry {
+            binding: LTC_BINDING,
+            resource: wgpu::BindingResource::TextureView(&self.ltc_view),
+        }
     }
 
     /// Uploads what changed; returns true when a resource was replaced (the frame bind group
@@ -370,6 +391,10 @@ impl ShapingGpu {
         prepared: &crate::render::prepare::Prepared,
     ) -> bool {
         let mut regroup = false;
+        if !self.ltc_uploaded {
+            ltc::write_table(queue, &self.ltc);
+            self.ltc_uploaded = true;
+        }
         let records = &prepared.shaping;
         if !records.is_empty() {
             let bytes = std::mem::size_of_val(records.as_slice()) as u64;
@@ -563,6 +588,7 @@ impl ShapingGpu {
         ]
         .into_iter()
         .chain(self.specular.entries())
+        .chain([self.ltc_entry()])
         .collect()
     }
 }

@@ -22,6 +22,16 @@ use super::scene::ReferenceTriangle;
 /// silhouette grows by ~1e-6 of a triangle, far below a pixel.
 const BARY_EPS: f32 = 1e-6;
 
+/// `d` with every −0.0 component made +0.0. obvhs' CWBVH node test takes the ray's octant
+/// from `d < 0` (false for −0.0) but its inverse direction from `signum` (−1 for −0.0), so a
+/// direction with a −0.0 component (e.g. `-Vec3::Y` negated from a light's travel) swaps
+/// that axis' slab bounds and misses every box. Adding +0.0 maps −0.0 to +0.0 and leaves
+/// every other value unchanged (IEEE 754, round to nearest).
+#[inline(always)]
+fn positive_zeros(d: Vec3A) -> Vec3A {
+    d + Vec3A::ZERO
+}
+
 /// Precomputed Möller–Trumbore edges of one triangle.
 #[derive(Clone, Copy, Debug)]
 struct Tri {
@@ -143,7 +153,7 @@ impl SceneBvh {
     /// Closest front-facing triangle hit by the ray `origin + t·dir`, `0 < t < tmax`.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
-        let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
+        let (o, d) = (Vec3A::from(origin), positive_zeros(Vec3A::from(dir)));
         let mut hit = RayHit::none();
         let ray = Ray::new(o, d, 0.0, tmax);
         bvh.ray_traverse(ray, &mut hit, |ray, id| {
@@ -172,7 +182,8 @@ impl SceneBvh {
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
-        let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, tmax);
+        let d = positive_zeros(Vec3A::from(dir));
+        let ray = Ray::new(Vec3A::from(origin), d, 0.0, tmax);
         !bvh.ray_traverse_miss(ray, |ray, id| {
             if !self.casts_shadow[id] {
                 return f32::INFINITY;
@@ -235,5 +246,25 @@ mod tests {
         );
         assert!(!two.occluded(Vec3::ZERO, Vec3::NEG_Z, 4.0));
         assert!(two.occluded(Vec3::ZERO, Vec3::NEG_Z, 6.0));
+    }
+
+    /// A direction with a −0.0 component (a sun's travel negated) used to miss every box
+    /// (docs/shadow-volumes.md, "Found on the way"): a slab under the light must block it.
+    #[test]
+    fn negative_zero_direction_components_still_hit() {
+        let slab = SceneBvh::build(&[tri(-2.0, true), tri(-4.0, true)]);
+        for dir in [
+            Vec3::new(-0.0, 0.0, -1.0),
+            Vec3::new(0.0, -0.0, -1.0),
+            Vec3::new(-0.0, -0.0, -1.0),
+            -Vec3::new(0.0, 0.0, 1.0),
+        ] {
+            assert!(slab.occluded(Vec3::ZERO, dir, 10.0), "{dir:?} occluded");
+            let hit = slab.closest_hit(Vec3::ZERO, dir, f32::INFINITY);
+            assert!(hit.is_some_and(|h| (h.t - 2.0).abs() < 1e-6), "{dir:?} hit");
+        }
+        // Off-axis rays with −0.0 in one component and a real slope in another.
+        let d = Vec3::new(-0.0, 0.1, -1.0).normalize();
+        assert!(slab.occluded(Vec3::ZERO, d, 10.0));
     }
 }

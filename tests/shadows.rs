@@ -24,6 +24,8 @@ mod mask;
 mod planar;
 #[path = "shadows/range.rs"]
 mod range;
+#[path = "shadows/raytraced.rs"]
+mod raytraced;
 #[path = "shadows/techniques.rs"]
 mod techniques;
 #[path = "shadows/volumes.rs"]

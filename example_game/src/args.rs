@@ -281,7 +281,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub no_mask: bool,
     /// Override the technique of every shadowed light of the scene (hard, pcf, vsm, esm,
-    /// evsm, msm, pcss, mask, planar, planar-cheap, volume: `antumbra::shadow::TECHNIQUES_BY_NAME`).
+    /// evsm, msm, pcss, mask, planar, planar-cheap, volume, raytraced: `antumbra::shadow::TECHNIQUES_BY_NAME`).
     #[arg(long, value_name = "NAME", value_parser = parse_technique)]
     pub technique: Option<antumbra::shadow::ShadowTechnique>,
 }

@@ -97,6 +97,65 @@ fn views_line(t: &Timing) -> String {
         .join(" ")
 }
 
+/// The casters' BVH of the ray-traced shadows built and refit from the frame's draws on the
+/// CPU, medians of 5 (what the writer does when the caster set changes / when casters move).
+fn bvh_costs(world: &bevy_ecs::world::World, s: usize, p: usize) -> String {
+    use antumbra::render::shadow::raytrace::bvh_gpu::{Caster, SceneBvhGpu};
+    let draws = world.resource::<FrameDraws>();
+    let meshes = world.resource::<MeshStore>();
+    let shadows = world.resource::<antumbra::shadow::FrameShadows>();
+    let casters: Vec<Caster> = draws
+        .items
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| shadows.casts_shadow.get(*i).copied().unwrap_or(true))
+        .filter_map(|(_, item)| {
+            Some(Caster {
+                mesh: meshes.get(item.mesh)?,
+                world_from_local: item.world_from_local,
+            })
+        })
+        .collect();
+    let origin = glam::DVec3::ZERO;
+    let mut bvh = SceneBvhGpu::build(&casters, origin);
+    let (mut build, mut refit) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        build.push(SceneBvhGpu::build(&casters, origin).last.as_secs_f64() * 1e3);
+        bvh.refit(&casters, origin);
+        refit.push(bvh.last.as_secs_f64() * 1e3);
+    }
+    format!(
+        "raytrace_bvh spots={s} points={p} casters={} triangles={} nodes={} depth={} build_ms={:.2} refit_ms={:.2} (CPU, this build's profile)",
+        casters.len(),
+        bvh.triangles.len(),
+        bvh.nodes.len(),
+        bvh.depth,
+        median(build),
+        median(refit)
+    )
+}
+
+/// The ray tracer's line: its BVH (size, build and refit ms) and its passes, with the rays
+/// per second of the trace pass (the dispatch's ray budget over its median GPU ms).
+fn raytrace_line(r: &Renderer, on: &Timing, s: usize, p: usize, cache: &str) -> String {
+    let st = r.raytrace_stats();
+    let ms = |name: &str| on.passes.get(name).copied().unwrap_or(f64::NAN);
+    let trace = ms("raytrace shadows");
+    format!(
+        "raytrace spots={s} points={p} cache={cache} lights={} triangles={} nodes={} depth={} build_ms={:.2} refit_ms={:.2} surfaces_ms={:.1} trace_ms={trace:.1} resolve_ms={:.1} ray_budget={} rays_per_s={:.3e}",
+        st.lights,
+        st.triangles,
+        st.nodes,
+        st.depth,
+        st.build_ms,
+        st.refit_ms,
+        ms("raytrace surfaces"),
+        ms("raytrace resolve"),
+        st.ray_budget,
+        st.ray_budget as f64 / (trace * 1e-3)
+    )
+}
+
 pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     let mut r = Renderer::headless().map_err(|e| e.to_string())?;
     let mode = args.mode.unwrap_or(RenderMode::Forward);
@@ -104,6 +163,10 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     let technique = match args.technique.as_str() {
         "mask" => ShadowTechnique::ScreenMask,
         "volume" => ShadowTechnique::Volume,
+        "raytraced" => ShadowTechnique::Raytraced {
+            rays: 1,
+            denoise: false,
+        },
         _ => ShadowTechnique::Pcf { kernel: 3 },
     };
     let (warmup, frames) = if args.quick { (2, 7) } else { (5, 30) };
@@ -168,6 +231,12 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 on.gpu - off.gpu,
                 on.wall / off.wall
             );
+            if let ShadowTechnique::Raytraced { .. } = technique {
+                println!("  {}", raytrace_line(&r, on, s, p, cache_word));
+            }
+        }
+        if let ShadowTechnique::Raytraced { .. } = technique {
+            println!("  {}", bvh_costs(&game.world, s, p));
         }
         if technique == ShadowTechnique::Volume {
             let c = r.shadow_volume_counts();

@@ -57,6 +57,7 @@ fn with(technique: ShadowTechnique, resolution: u32, label: String) -> Setting {
 
 /// The settings swept (`quick`: the default-like one per technique).
 pub fn settings(quick: bool) -> Vec<Setting> {
+    let raytraced = |rays, denoise| ShadowTechnique::Raytraced { rays, denoise };
     let pcss = |max: u32| ShadowTechnique::Pcss {
         light_size: 0.0,
         blocker_samples: 16,
@@ -95,9 +96,24 @@ pub fn settings(quick: bool) -> Vec<Setting> {
             "bias=3e-5 res=1024".into(),
         ),
         with(pcss(8), 1024, "max=8 res=1024".into()),
+        with(raytraced(8, true), 1024, "rays=8 denoise=on".into()),
     ];
     if quick {
         return out;
+    }
+    // The ray tracer: 1 (hard), 2, 4, 8, 16 rays, with and without the spatial denoiser.
+    for rays in [1, 2, 4, 8, 16] {
+        for denoise in [false, true] {
+            if (rays, denoise) == (8, true) || (rays == 1 && denoise) {
+                continue; // in the quick list / the denoiser skips one-ray lights
+            }
+            let word = if denoise { "on" } else { "off" };
+            out.push(with(
+                raytraced(rays, denoise),
+                1024,
+                format!("rays={rays} denoise={word}"),
+            ));
+        }
     }
     for res in [512, 2048, 4096] {
         out.push(with(ShadowTechnique::Hard, res, format!("res={res}")));
@@ -230,7 +246,13 @@ fn time_passes(r: &mut Renderer, game: &mut Game, frames: usize) -> (f64, f64) {
                     .map(|p| p.1)
                     .sum()
             };
-            shadow.push(sum(&["shadows", "moments"]));
+            shadow.push(sum(&[
+                "shadows",
+                "moments",
+                "raytrace surfaces",
+                "raytrace shadows",
+                "raytrace resolve",
+            ]));
             forward.push(sum(&["forward"]));
         }
     }
@@ -396,6 +418,17 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 row.shadow_ms,
                 row.shading_ms
             );
+            if row.technique == "raytraced" {
+                // The last frame drawn was a timing frame: the stats are at TIME_SIZE.
+                let st = r.raytrace_stats();
+                println!(
+                    "  raytrace scene={name} {} triangles={} ray_budget={} rays_per_s={:.3e} (ray budget / GPU ms of the ray-traced passes)",
+                    row.setting.replace(' ', ","),
+                    st.triangles,
+                    st.ray_budget,
+                    st.ray_budget as f64 / (row.shadow_ms * 1e-3)
+                );
+            }
             rows.push(row);
         }
     }

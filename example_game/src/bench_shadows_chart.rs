@@ -82,7 +82,16 @@ pub fn time_vs_error(path: &str, points: &[Point]) -> Result<(), String> {
             .y_desc("mean |dV| vs reference (mean of scenes)")
             .draw()
             .map_err(|e| e.to_string())?;
-        let techniques = ["hard", "pcf", "vsm", "esm", "evsm", "msm", "pcss"];
+        let techniques = [
+            "hard",
+            "pcf",
+            "vsm",
+            "esm",
+            "evsm",
+            "msm",
+            "pcss",
+            "raytraced",
+        ];
         for (i, t) in techniques.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
             let pts: Vec<(f64, f64)> = points

@@ -19,7 +19,7 @@ use crate::shadow::{
 };
 
 /// Each technique with the parameters it starts with when picked in the panel.
-pub const TECHNIQUES: [ShadowTechnique; 11] = [
+pub const TECHNIQUES: [ShadowTechnique; 12] = [
     ShadowTechnique::Hard,
     ShadowTechnique::Pcf { kernel: 3 },
     ShadowTechnique::Vsm {
@@ -46,6 +46,10 @@ pub const TECHNIQUES: [ShadowTechnique; 11] = [
         mode: PlanarMode::Cheap { opacity: 0.75 },
     },
     ShadowTechnique::Volume,
+    ShadowTechnique::Raytraced {
+        rays: 1,
+        denoise: false,
+    },
 ];
 
 /// Applies `edit` to a copy of `current` (the defaults when the light has none) and validates
@@ -235,6 +239,18 @@ fn technique_rows(ui: &mut Ui, t: ShadowTechnique) -> Option<ShadowTechnique> {
             *blocker_samples = b.unwrap_or(*blocker_samples);
             *filter_samples = c.unwrap_or(*filter_samples);
             *max_penumbra_texels = d.unwrap_or(*max_penumbra_texels);
+        }
+        ShadowTechnique::Raytraced { rays, denoise } => {
+            let r = drag_row(ui, "Rays per pixel", *rays, 0.1);
+            ui.label("Denoise");
+            let mut d = *denoise;
+            let toggled = ui.checkbox(&mut d, "").changed();
+            ui.end_row();
+            if r.is_none() && !toggled {
+                return None;
+            }
+            *rays = r.unwrap_or(*rays);
+            *denoise = d;
         }
     }
     Some(next)

@@ -107,6 +107,8 @@ mod planar_tests;
 #[cfg(test)]
 mod position_tests;
 #[cfg(test)]
+mod raytraced_tests;
+#[cfg(test)]
 mod shaping_tests;
 #[cfg(test)]
 mod tests;

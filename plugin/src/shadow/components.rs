@@ -96,7 +96,23 @@ pub enum ShadowTechnique {
     /// the stencil, written into the light's screen-space mask layer
     /// (`render::shadow::volume`, docs/shadow-volumes.md). No shadow-map tiles.
     Volume,
+    /// **Ray-traced shadows** on the GPU (`render::shadow::raytrace`,
+    /// docs/raytraced-shadows.md): a compute pass traces, from every pixel's surface
+    /// (reconstructed from the depth buffer), any-hit shadow rays through a BVH of the
+    /// casters into the light's screen-space mask layer. `rays == 1`: one ray to the light's
+    /// centre (hard shadows, the exact V of a point light or a sun of zero size); `rays > 1`
+    /// (≤ [`MAX_RAYTRACED_RAYS`]): that many stratified rays over the light's disc (point
+    /// and spot `radius_m`, the sun's `angular_diameter_rad`) averaged into a soft V, then,
+    /// with `denoise`, a spatial filter that respects depth and normal edges.
+    Raytraced {
+        rays: u32,
+        #[serde(default)]
+        denoise: bool,
+    },
 }
+
+/// The most rays per pixel and light of `ShadowTechnique::Raytraced`.
+pub const MAX_RAYTRACED_RAYS: u32 = 64;
 
 /// Which of the seed's two planar-shadow recipes (`ShadowTechnique::Planar`).
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
@@ -121,7 +137,7 @@ impl Default for ShadowTechnique {
 
 impl ShadowTechnique {
     /// Short name used by benchmarks and logs (`hard`, `pcf`, `vsm`, `esm`, `evsm`, `msm`, `pcss`,
-    /// `mask`, `planar`, `planar-cheap`).
+    /// `mask`, `planar`, `planar-cheap`, `volume`, `raytraced`).
     pub fn name(&self) -> &'static str {
         match self {
             ShadowTechnique::Hard => "hard",
@@ -139,6 +155,7 @@ impl ShadowTechnique {
                 mode: PlanarMode::Cheap { .. },
             } => "planar-cheap",
             ShadowTechnique::Volume => "volume",
+            ShadowTechnique::Raytraced { .. } => "raytraced",
         }
     }
 
@@ -147,7 +164,10 @@ impl ShadowTechnique {
     pub fn uses_screen_mask(&self) -> bool {
         matches!(
             self,
-            ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. } | ShadowTechnique::Volume
+            ShadowTechnique::ScreenMask
+                | ShadowTechnique::Planar { .. }
+                | ShadowTechnique::Volume
+                | ShadowTechnique::Raytraced { .. }
         )
     }
 
@@ -178,7 +198,8 @@ impl ShadowTechnique {
             } => max_penumbra_texels + 1,
             ShadowTechnique::ScreenMask
             | ShadowTechnique::Planar { .. }
-            | ShadowTechnique::Volume => 0,
+            | ShadowTechnique::Volume
+            | ShadowTechnique::Raytraced { .. } => 0,
         }
     }
 
@@ -255,6 +276,16 @@ impl ShadowTechnique {
                 Ok(())
             }
             ShadowTechnique::ScreenMask | ShadowTechnique::Volume => Ok(()),
+            ShadowTechnique::Raytraced { rays, .. } => {
+                if (1..=MAX_RAYTRACED_RAYS).contains(&rays) {
+                    Ok(())
+                } else {
+                    Err(err(
+                        "raytraced.rays",
+                        format!("must be in 1..={MAX_RAYTRACED_RAYS}, got {rays}"),
+                    ))
+                }
+            }
             ShadowTechnique::Planar { mode } => match mode {
                 PlanarMode::Correct => Ok(()),
                 PlanarMode::Cheap { opacity } => {
@@ -509,6 +540,14 @@ mod tests {
                 mode: PlanarMode::Cheap { opacity: 0.75 },
             },
             ShadowTechnique::Volume,
+            ShadowTechnique::Raytraced {
+                rays: 1,
+                denoise: false,
+            },
+            ShadowTechnique::Raytraced {
+                rays: 16,
+                denoise: true,
+            },
         ] {
             t.validate().unwrap();
         }

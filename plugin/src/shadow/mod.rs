@@ -154,6 +154,9 @@ pub struct ShadowedLight {
     /// The light's layer of the frame's screen-space shadow mask when its technique
     /// [`uses_screen_mask`](ShadowTechnique::uses_screen_mask) ([`assign_mask_layers`]).
     pub mask_layer: Option<u32>,
+    /// The light's own size: `radius_m` of a point or spot light, `angular_diameter_rad` of
+    /// a directional one (≥ 0; what soft ray-traced shadows sample).
+    pub source_size: f32,
 }
 
 /// Gives each screen-mask light (in `lights` order) the next mask layer, 0, 1, …, and every

@@ -196,6 +196,14 @@ pub fn prepare_shadow_views(
                 view: v,
             })
             .collect();
+        let light = &frame_lights.lights[c.frame_light];
+        let own_size = match c.kind {
+            ShadowLightKind::Directional => markers
+                .2
+                .get(c.entity)
+                .map_or(0.0, |l| l.angular_diameter_rad),
+            _ => light.radius_m,
+        };
         if c.settings.technique.uses_screen_mask() {
             // No atlas tiles: the layer comes from `assign_mask_layers` below.
             light_shadow[c.frame_light] = Some(lights_out.len() as u32);
@@ -208,6 +216,7 @@ pub fn prepare_shadow_views(
                 importance: c.importance,
                 views: Vec::new(),
                 mask_layer: None,
+                source_size: own_size.max(0.0),
             });
             continue;
         }
@@ -217,14 +226,6 @@ pub fn prepare_shadow_views(
             .collect::<Option<Vec<_>>>()
         else {
             continue; // dropped by the allocator (whole lights are dropped)
-        };
-        let light = &frame_lights.lights[c.frame_light];
-        let own_size = match c.kind {
-            ShadowLightKind::Directional => markers
-                .2
-                .get(c.entity)
-                .map_or(0.0, |l| l.angular_diameter_rad),
-            _ => light.radius_m,
         };
         let technique = resolve_light_size(c.settings.technique.clamped(), own_size);
         let mut on_built = |key, casters: Vec<Entity>| {
@@ -269,6 +270,7 @@ pub fn prepare_shadow_views(
             importance: c.importance,
             views,
             mask_layer: None,
+            source_size: own_size.max(0.0),
         });
     }
     assign_mask_layers(&mut lights_out);

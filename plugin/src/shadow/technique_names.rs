@@ -51,6 +51,13 @@ pub const TECHNIQUES_BY_NAME: &[(&str, ShadowTechnique)] = &[
         },
     ),
     ("volume", ShadowTechnique::Volume),
+    (
+        "raytraced",
+        ShadowTechnique::Raytraced {
+            rays: 1,
+            denoise: false,
+        },
+    ),
 ];
 
 /// The technique named `name` (case-insensitive), or an error naming the valid ones.

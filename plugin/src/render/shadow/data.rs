@@ -77,9 +77,10 @@ pub fn gpu_technique(t: ShadowTechnique, f16_moments: bool) -> (u32, u32, [f32; 
                 blocker_samples.max(1) as f32,
             ],
         ),
-        ShadowTechnique::ScreenMask | ShadowTechnique::Planar { .. } | ShadowTechnique::Volume => {
-            (SHADOW_TECHNIQUE_MASK, 1, [0.0; 3])
-        }
+        ShadowTechnique::ScreenMask
+        | ShadowTechnique::Planar { .. }
+        | ShadowTechnique::Volume
+        | ShadowTechnique::Raytraced { .. } => (SHADOW_TECHNIQUE_MASK, 1, [0.0; 3]),
     }
 }
 

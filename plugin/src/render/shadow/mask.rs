@@ -17,8 +17,8 @@
 //! ## Each frame (in `ShadowStage::record`, before the mode's passes)
 //! Debug group `shadow masks`: every layer is cleared to 1 (one render pass per layer,
 //! named `shadow mask clear`, untimed), so a layer no writer touches reads lit, never last
-//! frame's or garbage; then the renderer's own writers (`planar`: `ShadowTechnique::Planar`
-//! lights), then each registered writer, in registration order, is called once with every
+//! frame's or garbage; then the renderer's own writers (shadow volumes, ray-traced shadows,
+//! `planar`: `ShadowTechnique::Planar` lights), then each registered writer, in registration order, is called once with every
 //! masked light's [`MaskLayer`] and writes the layers it owns (by technique or entity),
 //! recording into the frame's encoder. Its passes go through `render::pass` like the
 //! renderer's (debug group, label, timestamps and counters come with it).
@@ -93,6 +93,11 @@ impl super::ShadowStage {
         &self.masks.volumes
     }
 
+    /// The built-in ray-traced shadow writer (its stats).
+    pub fn raytrace_stage(&self) -> &super::raytrace::RaytraceStage {
+        &self.masks.raytrace
+    }
+
     /// The screen-space mask texture while the frame has masked lights (tests, debug views).
     pub fn mask(&self) -> Option<&wgpu::Texture> {
         self.masks.size.map(|_| &self.masks.texture)
@@ -112,6 +117,8 @@ pub(super) struct MaskStage {
     writers: Vec<Box<dyn ShadowMaskWriter>>,
     /// The built-in writer of `ShadowTechnique::Volume` lights (runs before `writers`).
     volumes: super::volume::VolumeStage,
+    /// The built-in writer of `ShadowTechnique::Raytraced` lights (runs after `volumes`).
+    raytrace: super::raytrace::RaytraceStage,
 }
 
 /// The renderer's writers, one per mask technique (each writes only its technique's
@@ -159,6 +166,7 @@ impl MaskStage {
             builtin: builtin_writers(),
             writers: Vec::new(),
             volumes: Default::default(),
+            raytrace: Default::default(),
         }
     }
 
@@ -211,7 +219,8 @@ impl MaskStage {
         if self.layers.is_empty() {
             return;
         }
-        let (builtin, writers, volumes) = (&mut self.builtin, &mut self.writers, &mut self.volumes);
+        let (builtin, writers) = (&mut self.builtin, &mut self.writers);
+        let (volumes, raytrace) = (&mut self.volumes, &mut self.raytrace);
         let (views, texture) = (&self.layers, &self.texture);
         pass::group(ctx, encoder, "shadow masks", |ctx, encoder| {
             for view in views {
@@ -235,6 +244,7 @@ impl MaskStage {
                 })
                 .collect();
             volumes.write(ctx, encoder, &layers);
+            raytrace.write(ctx, encoder, &layers);
             for writer in builtin.iter_mut().chain(writers.iter_mut()) {
                 writer.write(ctx, encoder, &layers);
             }

@@ -122,6 +122,7 @@ use prepare::{content_clip, content_of};
 pub mod mask;
 pub mod moments;
 pub mod planar;
+pub mod raytrace;
 mod resources;
 pub(crate) mod schedule;
 pub mod table;

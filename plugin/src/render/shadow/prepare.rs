@@ -98,6 +98,7 @@ impl ShadowStage {
                         | crate::shadow::ShadowTechnique::ScreenMask
                         | crate::shadow::ShadowTechnique::Planar { .. }
                         | crate::shadow::ShadowTechnique::Volume
+                        | crate::shadow::ShadowTechnique::Raytraced { .. }
                 )
             });
         self.pcf3 = shadows.lights.iter().all(|l| match l.technique {

@@ -54,6 +54,7 @@ fn frame(n: u32, budget: u32) -> FrameShadows {
                 importance: i as f32,
                 views: vec![view(i, None)],
                 mask_layer: None,
+                source_size: 0.0,
             })
             .collect(),
         caching: ShadowCaching {

@@ -117,6 +117,7 @@ fn pack_indexes_records_by_frame_light_and_packs_technique_parameters() {
         importance: 1.0,
         views,
         mask_layer: None,
+        source_size: 0.0,
     };
     let shadows = FrameShadows {
         atlas_size: 256,
@@ -402,6 +403,7 @@ fn screen_mask_lights_get_layers_in_order_and_pack_them() {
         views: Vec::new(),
         // A stale layer is overwritten.
         mask_layer: Some(9),
+        source_size: 0.0,
     };
     let mut lights = vec![
         light(0, ShadowTechnique::ScreenMask),

@@ -253,9 +253,9 @@ pub struct BenchShadowsArgs {
     #[arg(long, value_name = "NAME")]
     pub mode: Option<RenderMode>,
     /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3), `mask` (a
-    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`) or `volume`
-    /// (stencil shadow volumes).
-    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume"])]
+    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`), `volume`
+    /// (stencil shadow volumes) or `raytraced` (GPU shadow rays, one per pixel and light).
+    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume", "raytraced"])]
     pub technique: String,
 }
 

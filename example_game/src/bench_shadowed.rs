@@ -142,7 +142,7 @@ fn raytrace_line(r: &Renderer, on: &Timing, s: usize, p: usize, cache: &str) -> 
     let ms = |name: &str| on.passes.get(name).copied().unwrap_or(f64::NAN);
     let trace = ms("raytrace shadows");
     format!(
-        "raytrace spots={s} points={p} cache={cache} lights={} triangles={} nodes={} depth={} build_ms={:.2} refit_ms={:.2} surfaces_ms={:.1} trace_ms={trace:.1} resolve_ms={:.1} ray_budget={} rays_per_s={:.3e}",
+        "raytrace spots={s} points={p} cache={cache} lights={} triangles={} nodes={} depth={} build_ms={:.2} refit_ms={:.2} surfaces_ms={:.1} trace_ms={trace:.1} resolve_ms={:.1} denoise_ms={:.1} ray_budget={} rays_per_s={:.3e}",
         st.lights,
         st.triangles,
         st.nodes,
@@ -151,6 +151,7 @@ fn raytrace_line(r: &Renderer, on: &Timing, s: usize, p: usize, cache: &str) -> 
         st.refit_ms,
         ms("raytrace surfaces"),
         ms("raytrace resolve"),
+        ms("raytrace denoise"),
         st.ray_budget,
         st.ray_budget as f64 / (trace * 1e-3)
     )

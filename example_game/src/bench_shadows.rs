@@ -252,6 +252,7 @@ fn time_passes(r: &mut Renderer, game: &mut Game, frames: usize) -> (f64, f64) {
                 "raytrace surfaces",
                 "raytrace shadows",
                 "raytrace resolve",
+                "raytrace denoise",
             ]));
             forward.push(sum(&["forward"]));
         }

@@ -96,14 +96,10 @@ pub enum ShadowTechnique {
     /// the stencil, written into the light's screen-space mask layer
     /// (`render::shadow::volume`, docs/shadow-volumes.md). No shadow-map tiles.
     Volume,
-    /// **Ray-traced shadows** on the GPU (`render::shadow::raytrace`,
-    /// docs/raytraced-shadows.md): a compute pass traces, from every pixel's surface
-    /// (reconstructed from the depth buffer), any-hit shadow rays through a BVH of the
-    /// casters into the light's screen-space mask layer. `rays == 1`: one ray to the light's
-    /// centre (hard shadows, the exact V of a point light or a sun of zero size); `rays > 1`
-    /// (≤ [`MAX_RAYTRACED_RAYS`]): that many stratified rays over the light's disc (point
-    /// and spot `radius_m`, the sun's `angular_diameter_rad`) averaged into a soft V, then,
-    /// with `denoise`, a spatial filter that respects depth and normal edges.
+    /// **Ray-traced shadows** (`render::shadow::raytrace`, docs/raytraced-shadows.md): GPU
+    /// shadow rays from each pixel's surface through a BVH of the casters, into the mask.
+    /// `rays == 1`: one ray to the light's centre (hard); up to [`MAX_RAYTRACED_RAYS`]: rays
+    /// over the light's `radius_m` / `angular_diameter_rad` (soft), `denoise`d on request.
     Raytraced {
         rays: u32,
         #[serde(default)]

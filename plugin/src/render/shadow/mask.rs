@@ -18,8 +18,8 @@
 //! Debug group `shadow masks`: every layer is cleared to 1 (one render pass per layer,
 //! named `shadow mask clear`, untimed), so a layer no writer touches reads lit, never last
 //! frame's or garbage; then the renderer's own writers (shadow volumes, ray-traced shadows,
-//! `planar`: `ShadowTechnique::Planar` lights), then each registered writer, in registration order, is called once with every
-//! masked light's [`MaskLayer`] and writes the layers it owns (by technique or entity),
+//! `planar`: `ShadowTechnique::Planar` lights), then each registered writer, in registration
+//! order, is called once with every masked light's [`MaskLayer`] and writes the layers it owns (by technique or entity),
 //! recording into the frame's encoder. Its passes go through `render::pass` like the
 //! renderer's (debug group, label, timestamps and counters come with it).
 //!

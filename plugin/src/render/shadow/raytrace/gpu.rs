@@ -1,6 +1,6 @@
 //! GPU side of the ray-traced shadows: the per-frame records ([`GpuRtParams`],
 //! [`GpuRtLight`], checked against `trace.wgsl` with naga), the pipelines (surface pre-pass,
-//! `trace_main`, `resolve_main`) and their one bind group layout.
+//! `trace_main`, `resolve_main`, `denoise_main`) and their one bind group layout.
 //!
 //! Consumes the device and the frame layout (group 0 of the pre-pass); produces
 //! [`Pipelines`]. Invariants: both compute entry points share one layout (binding 6 `raw`
@@ -98,6 +98,7 @@ pub struct Pipelines {
     pub surfaces: wgpu::RenderPipeline,
     pub trace: wgpu::ComputePipeline,
     pub resolve: wgpu::ComputePipeline,
+    pub denoise: wgpu::ComputePipeline,
 }
 
 fn buffer_entry(binding: u32, read_only: bool, uniform: bool) -> wgpu::BindGroupLayoutEntry {
@@ -166,6 +167,7 @@ impl Pipelines {
         };
         let trace = compute("antumbra raytrace trace", "trace_main");
         let resolve = compute("antumbra raytrace resolve", "resolve_main");
+        let denoise = compute("antumbra raytrace denoise", "denoise_main");
         let receivers_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("antumbra raytrace receivers"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -207,6 +209,7 @@ impl Pipelines {
             surfaces,
             trace,
             resolve,
+            denoise,
         }
     }
 }

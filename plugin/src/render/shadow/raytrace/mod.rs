@@ -12,8 +12,9 @@
 //!    surface point reconstructed from the depth (camera-relative), pushed off along the
 //!    normal as the reference does, `rays` any-hit shadow rays through the casters' BVH
 //!    ([`bvh_gpu`]), V into a storage buffer (f32 per pixel and light);
-//! 3. `raytrace resolve` (compute): V, filtered by the edge-aware spatial denoiser where the
-//!    light asks for it, packed to 8 bits in 256-byte-aligned rows;
+//! 3. `raytrace resolve` / `raytrace denoise` (compute, each only when a light needs it): V,
+//!    as traced / filtered by the edge-aware spatial denoiser (lights with `denoise` and more
+//!    than one ray), packed to 8 bits in 256-byte-aligned rows;
 //! 4. one `copy_buffer_to_texture` per light into its mask layer (R8Unorm is not a storage
 //!    format in core WebGPU).
 //!
@@ -470,15 +471,23 @@ impl RaytraceStage {
                     n,
                 );
             });
-            pass::compute(ctx, encoder, "raytrace resolve", |pass, _| {
-                pass.set_pipeline(&p.resolve);
-                pass.set_bind_group(0, &group, &[]);
-                pass.dispatch_workgroups(
-                    size[0].div_ceil(4).div_ceil(RESOLVE_GROUP.0),
-                    size[1].div_ceil(RESOLVE_GROUP.1),
-                    n,
-                );
-            });
+            let resolve_groups = (
+                size[0].div_ceil(4).div_ceil(RESOLVE_GROUP.0),
+                size[1].div_ceil(RESOLVE_GROUP.1),
+            );
+            for (name, pipeline, filtered) in [
+                ("raytrace resolve", &p.resolve, false),
+                ("raytrace denoise", &p.denoise, true),
+            ] {
+                if !jobs.iter().any(|(_, l)| denoised(l) == filtered) {
+                    continue;
+                }
+                pass::compute(ctx, encoder, name, |pass, _| {
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, &group, &[]);
+                    pass.dispatch_workgroups(resolve_groups.0, resolve_groups.1, n);
+                });
+            }
             pass::group(ctx, encoder, "raytrace mask copy", |_, encoder| {
                 for (layer, light) in &jobs {
                     encoder.copy_buffer_to_texture(
@@ -512,6 +521,11 @@ impl RaytraceStage {
             });
         });
     }
+}
+
+/// Does `resolve`'s denoising entry point write this light (`trace.wgsl` `resolve`)?
+fn denoised(l: &GpuRtLight) -> bool {
+    l.flags & FLAG_DENOISE != 0 && l.rays > 1
 }
 
 fn ms(d: Duration) -> f64 {

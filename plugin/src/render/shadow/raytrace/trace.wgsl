@@ -8,8 +8,8 @@
 // receiver flag (w). Shadow rays leave from p + n·eps, eps = 1e-5·(1 + max|p| + distance to
 // the eye) as the reference's (reference/trace.rs SHADOW_OFFSET_REL), and stop at the first
 // hit (any-hit) in the casters' BVH2. V goes to `raw` (f32 per pixel and light).
-// resolve_main: one thread per 4 pixels of a row: V (denoised where the light asks for it)
-// quantised to 8 bits and packed into `packed`, rows padded to 256 bytes, for
+// resolve_main / denoise_main: one thread per 4 pixels of a row: V (denoise_main: filtered,
+// for the lights that ask for it) quantised to 8 bits and packed into `packed`, rows padded to 256 bytes, for
 // copy_buffer_to_texture into the light's R8Unorm mask layer.
 
 struct GpuBvhNode {
@@ -316,13 +316,18 @@ fn denoised(x: i32, y: i32, slot: u32) -> f32 {
     return sum / weight;
 }
 
-@compute @workgroup_size(16, 4, 1)
-fn resolve_main(@builtin(global_invocation_id) id: vec3<u32>) {
+// One thread per 4 pixels of a row, for the lights whose denoising is `denoise` (the others
+// are the other entry point's: CPU drivers run both sides of a branch, so the filter is not
+// behind one).
+fn resolve(id: vec3<u32>, denoise: bool) {
     if id.x * 4u >= params.size.x || id.y >= params.size.y || id.z >= params.light_count {
         return;
     }
     let l = lights[id.z];
-    let filtered = (l.flags & FLAG_DENOISE) != 0u && l.rays > 1u && params.denoise_radius > 0u;
+    let wants = (l.flags & FLAG_DENOISE) != 0u && l.rays > 1u && params.denoise_radius > 0u;
+    if wants != denoise {
+        return;
+    }
     var word = 0u;
     for (var k = 0u; k < 4u; k++) {
         let x = id.x * 4u + k;
@@ -330,7 +335,7 @@ fn resolve_main(@builtin(global_invocation_id) id: vec3<u32>) {
             break;
         }
         var v: f32;
-        if filtered {
+        if denoise {
             v = denoised(i32(x), i32(id.y), l.slot);
         } else {
             v = raw[l.slot * params.layer_pixels + id.y * params.size.x + x];
@@ -339,4 +344,14 @@ fn resolve_main(@builtin(global_invocation_id) id: vec3<u32>) {
         word |= q << (8u * k);
     }
     packed[l.slot * params.layer_words + id.y * params.row_words + id.x] = word;
+}
+
+@compute @workgroup_size(16, 4, 1)
+fn resolve_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    resolve(id, false);
+}
+
+@compute @workgroup_size(16, 4, 1)
+fn denoise_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    resolve(id, true);
 }

@@ -26,6 +26,8 @@ mod native;
 mod planar;
 #[path = "shadows/range.rs"]
 mod range;
+#[path = "shadows/raytraced.rs"]
+mod raytraced;
 #[path = "shadows/techniques.rs"]
 mod techniques;
 #[path = "shadows/volumes.rs"]

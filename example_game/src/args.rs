@@ -283,9 +283,9 @@ pub struct BenchShadowsArgs {
     #[arg(long, value_name = "NAME")]
     pub mode: Option<RenderMode>,
     /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3), `mask` (a
-    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`) or `volume`
-    /// (stencil shadow volumes).
-    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume"])]
+    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`), `volume`
+    /// (stencil shadow volumes) or `raytraced` (GPU shadow rays, one per pixel and light).
+    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume", "raytraced"])]
     pub technique: String,
 }
 
@@ -311,7 +311,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub no_mask: bool,
     /// Override the technique of every shadowed light of the scene (hard, pcf, vsm, esm,
-    /// evsm, msm, pcss, mask, planar, planar-cheap, volume: `antumbra::shadow::TECHNIQUES_BY_NAME`).
+    /// evsm, msm, pcss, mask, planar, planar-cheap, volume, raytraced: `antumbra::shadow::TECHNIQUES_BY_NAME`).
     #[arg(long, value_name = "NAME", value_parser = parse_technique)]
     pub technique: Option<antumbra::shadow::ShadowTechnique>,
 }

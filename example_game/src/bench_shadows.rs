@@ -42,9 +42,13 @@ use crate::setup::Game;
 const ERROR_SIZE: UVec2 = UVec2::new(192, 192);
 /// The passes a technique's shadows cost: the maps' (`shadows`, `moments`), the stencil
 /// volumes' and the planar writer's (`render::shadow::volume`, `render::shadow::planar`).
-pub(crate) const SHADOW_PASSES: [&str; 8] = [
+pub(crate) const SHADOW_PASSES: [&str; 12] = [
     "shadows",
     "moments",
+    "raytrace surfaces",
+    "raytrace shadows",
+    "raytrace resolve",
+    "raytrace denoise",
     "shadow volume depth",
     "shadow volume extrude",
     "shadow volume stencil",
@@ -76,6 +80,7 @@ fn with(technique: ShadowTechnique, resolution: u32, label: String) -> Setting {
 
 /// The settings swept (`quick`: the default-like one per technique).
 pub fn settings(quick: bool) -> Vec<Setting> {
+    let raytraced = |rays, denoise| ShadowTechnique::Raytraced { rays, denoise };
     let pcss = |max: u32| ShadowTechnique::Pcss {
         light_size: 0.0,
         blocker_samples: 16,
@@ -130,9 +135,24 @@ pub fn settings(quick: bool) -> Vec<Setting> {
             1024,
             "cheap opacity=0.75 floor".into(),
         ),
+        with(raytraced(8, true), 1024, "rays=8 denoise=on".into()),
     ];
     if quick {
         return out;
+    }
+    // The ray tracer: 1 (hard), 2, 4, 8, 16 rays, with and without the spatial denoiser.
+    for rays in [1, 2, 4, 8, 16] {
+        for denoise in [false, true] {
+            if (rays, denoise) == (8, true) || (rays == 1 && denoise) {
+                continue; // in the quick list / the denoiser skips one-ray lights
+            }
+            let word = if denoise { "on" } else { "off" };
+            out.push(with(
+                raytraced(rays, denoise),
+                1024,
+                format!("rays={rays} denoise={word}"),
+            ));
+        }
     }
     for res in [512, 2048, 4096] {
         out.push(with(ShadowTechnique::Hard, res, format!("res={res}")));
@@ -465,6 +485,17 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 println!(
                     "  stencil_fill {} {}x{}={sd:.3} {}x{}={hd:.3} (volume pixels per screen pixel)",
                     row.scene, TIME_SIZE.x, TIME_SIZE.y, FILL_SIZE_HD.x, FILL_SIZE_HD.y
+                );
+            }
+            if row.technique == "raytraced" {
+                // The last frame drawn was a timing frame: the stats are at TIME_SIZE.
+                let st = r.raytrace_stats();
+                println!(
+                    "  raytrace scene={name} {} triangles={} ray_budget={} rays_per_s={:.3e} (ray budget / GPU ms of the ray-traced passes)",
+                    row.setting.replace(' ', ","),
+                    st.triangles,
+                    st.ray_budget,
+                    st.ray_budget as f64 / (row.shadow_ms * 1e-3)
                 );
             }
             rows.push(row);

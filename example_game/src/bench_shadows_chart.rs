@@ -93,6 +93,7 @@ pub fn time_vs_error(path: &str, points: &[Point]) -> Result<(), String> {
             "volume",
             "planar",
             "planar-cheap",
+            "raytraced",
         ];
         for (i, t) in techniques.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();

@@ -3,6 +3,7 @@
 use super::*;
 use crate::camera::Camera;
 use crate::render::gpu_types::LIGHT_DIRECTIONAL;
+use crate::render::clustered::area_bounds::AreaBox;
 use crate::transform::{GlobalTransform, Transform};
 use glam::UVec2;
 

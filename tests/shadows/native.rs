@@ -1,6 +1,7 @@
-//! Native stencil shadow volumes in forward multi-pass (`render::shadow::volume::native`):
-//! each `Volume` light's additive draws stencil-tested against its volumes' counts, instead of
-//! the volumes writing V into the screen-space mask the light shader reads. Same scene, same
+//! Native stencil shadow volumes in forward multi-pass and deferred
+//! (`render::shadow::volume::native`): each `Volume` light's additive draws (multi-pass) or
+//! its light volume (deferred) stencil-tested against its volumes' counts, instead of the
+//! volumes writing V into the screen-space mask the light shader reads. Same scene, same
 //! renderer, native against mask path: the images agree (HDR and ꟻLIP, bounds from the
 //! measured values) and `metrics::visibility_mismatch` against the reference is unchanged,
 //! for a point, a spot and a directional light.
@@ -17,14 +18,15 @@ fn volume() -> ShadowSettings {
     }
 }
 
-/// The frame (LDR and HDR) in forward multi-pass.
-fn frame_multipass(
+/// The frame (LDR and HDR) in `mode`.
+fn frame_in(
     r: &mut Renderer,
     world: &mut World,
     schedule: &mut Schedule,
+    mode: RenderMode,
 ) -> (image::RgbaImage, HdrImage) {
     schedule.run(world);
-    r.set_mode(RenderMode::ForwardMultiPass);
+    r.set_mode(mode);
     let ldr = r
         .render_world_to_image(world, SIZE.x, SIZE.y)
         .expect("render");
@@ -33,6 +35,54 @@ fn frame_multipass(
 
 #[test]
 fn native_stencil_in_multipass_equals_the_mask_path() {
+    native_equals_mask_path(RenderMode::ForwardMultiPass);
+}
+
+#[test]
+fn native_stencil_in_deferred_equals_the_mask_path() {
+    native_equals_mask_path(RenderMode::Deferred);
+}
+
+/// Two unshadowed lights of `kind` beside the `Volume` one, so deferred's instanced draw of
+/// that kind is split around the native light (for spots: a narrow one, drawn as a cone, and
+/// a wide one, drawn as a sphere).
+fn spawn_unshadowed_neighbours(world: &mut World, kind: &str) {
+    for (i, at) in [Vec3::new(-2.5, 4.0, 2.0), Vec3::new(2.5, 3.0, -2.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let aim = Transform::looking_at(at, Vec3::ZERO, Vec3::Y);
+        match kind {
+            "point" => world.spawn((
+                PointLight {
+                    intensity: LuminousIntensity::Lumens(3000.0),
+                    range_m: 10.0,
+                    ..Default::default()
+                },
+                aim,
+            )),
+            "spot" => world.spawn((
+                SpotLight {
+                    intensity: LuminousIntensity::Candela(600.0),
+                    range_m: 12.0,
+                    inner_angle_rad: (20.0 + 45.0 * i as f32).to_radians(),
+                    outer_angle_rad: (30.0 + 45.0 * i as f32).to_radians(),
+                    ..Default::default()
+                },
+                aim,
+            )),
+            _ => world.spawn((
+                DirectionalLight {
+                    illuminance_lux: 60.0,
+                    ..Default::default()
+                },
+                aim,
+            )),
+        };
+    }
+}
+
+fn native_equals_mask_path(mode: RenderMode) {
     let mut failures = Vec::new();
     for kind in ["point", "spot", "directional"] {
         let (mut world, mut schedule, light, _) = sphere_over_plane(kind, volume());
@@ -46,10 +96,13 @@ fn native_stencil_in_multipass_equals_the_mask_path() {
         if let Some(mut l) = world.get_mut::<SpotLight>(light) {
             l.radius_m = 0.0;
         }
+        if mode == RenderMode::Deferred {
+            spawn_unshadowed_neighbours(&mut world, kind);
+        }
         let mut r = renderer();
         let mut measure = |r: &mut Renderer, native: bool| {
             r.set_native_stencil(native);
-            let (ldr, hdr) = frame_multipass(r, &mut world, &mut schedule);
+            let (ldr, hdr) = frame_in(r, &mut world, &mut schedule, mode);
             let counts = r.shadow_volume_counts();
             let mut run = |w: &mut World| schedule.run(w);
             let m = visibility_mismatch(r, &mut world, &mut run, SIZE, 1).expect("measured");
@@ -69,7 +122,7 @@ fn native_stencil_in_multipass_equals_the_mask_path() {
         }
         let flip = flip_mean(&m_ldr, &n_ldr);
         println!(
-            "native {kind}: native lights {} / mask {}, hdr largest rel diff {largest:.5}, pixels > 1e-3 {differing}, flip mean {flip:.5}, visibility_mismatch native {:.5} ({} of {}) mask {:.5} ({} of {})",
+            "native {mode:?} {kind}: native lights {} / mask {}, hdr largest rel diff {largest:.5}, pixels > 1e-3 {differing}, flip mean {flip:.5}, visibility_mismatch native {:.5} ({} of {}) mask {:.5} ({} of {})",
             n_counts.native,
             m_counts.native,
             n_m.fraction,

@@ -447,7 +447,7 @@ impl Renderer {
         let wants_sky = input.lights.kinds.environment.is_some()
             && debug_view == mode::DebugView::None
             && !self.shaping.is_unbound();
-        let native_stencil = mode == RenderMode::ForwardMultiPass
+        let native_stencil = matches!(mode, RenderMode::ForwardMultiPass | RenderMode::Deferred)
             && samples == 1
             && self.shadow.volume_stage().native_allowed()
             && input.shadows.is_some_and(|s| {

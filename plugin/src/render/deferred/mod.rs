@@ -381,6 +381,9 @@ impl DeferredMode {
             let kinds = ctx.kinds();
             let shadow = stages::shadow_features(ctx);
             self.volumes.select(ctx, shadow, kinds);
+            self.volumes.select_native(ctx, shadow, kinds);
+        } else {
+            ctx.native_stencil = false;
         }
         self.transparent.select(ctx);
     }
@@ -455,18 +458,62 @@ impl DeferredMode {
         let color = &color[..1 + g.lo.is_some() as usize];
         // Read-only: the volumes test against it while the shader loads it.
         let depth = Some(read_only_depth(ctx));
-        let volumes = &mut self.volumes;
-        let spec = RenderPassSpec::new("lights", color, depth);
-        pass::render(ctx, encoder, spec, |pass, ctx| {
+        let volumes = &self.volumes;
+        let bind = |pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx| {
             pass.set_bind_group(0, ctx.frame_group, &[]);
             pass.set_bind_group(1, &g.group, &[]);
             if let Some(s) = ctx.shadow {
                 pass.set_bind_group(crate::render::shadow::GROUP, s.group, &[]);
             }
-            // The lean shadow build when the frame allows it.
-            let shadow = stages::shadow_features(ctx);
-            volumes.draw(ctx.device, pass, lights, shadow, ctx.kinds())
-        });
+        };
+        // Native `Volume` lights (`volumes/native.rs`): each drawn alone after its stencil
+        // pass, at its place in the mask path's order (the plain lights around it in `lights`
+        // passes, resumed after it), so the sums round alike.
+        let Some(native) = ctx.native_volumes.filter(|_| volumes.has_native()) else {
+            let spec = RenderPassSpec::new("lights", color, depth);
+            pass::render(ctx, encoder, spec, |pass, ctx| {
+                bind(pass, ctx);
+                // The lean shadow build when the frame allows it.
+                let shadow = stages::shadow_features(ctx);
+                volumes.draw(ctx.device, pass, lights, shadow, ctx.kinds())
+            });
+            return;
+        };
+        let mut skip: Vec<u32> = native.lights.iter().map(|l| l.frame_light).collect();
+        skip.sort_unstable();
+        let steps = volumes::plan(lights, &skip);
+        let mut rest = steps.as_slice();
+        let mut first = true;
+        loop {
+            let n = rest
+                .iter()
+                .position(|s| matches!(s, volumes::Step::Native(..)))
+                .unwrap_or(rest.len());
+            let (batches, after) = rest.split_at(n);
+            if first || !batches.is_empty() {
+                let depth = Some(read_only_depth(ctx));
+                let spec = RenderPassSpec::new("lights", color, depth);
+                pass::render(ctx, encoder, spec, |pass, ctx| {
+                    bind(pass, ctx);
+                    volumes.draw_batches(pass, batches)
+                });
+            }
+            first = false;
+            let Some(&volumes::Step::Native(light, draw)) = after.first() else {
+                break;
+            };
+            rest = &after[1..];
+            let Some(i) = native.lights.iter().position(|l| l.frame_light == light) else {
+                continue;
+            };
+            native.record_stencil(ctx, encoder, i);
+            let spec = RenderPassSpec::new("lights stencil", color, Some(native.attachment()));
+            pass::render(ctx, encoder, spec, |pass, ctx| {
+                bind(pass, ctx);
+                pass.set_stencil_reference(0);
+                volumes.draw_native(pass, light, draw)
+            });
+        }
     }
 
     fn record_resolve(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {

@@ -28,9 +28,13 @@ use wgpu::util::DeviceExt;
 use crate::light::LightKinds;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::render::shaders::{ShaderDefs, ShaderSpec};
+use crate::render::shadow::volume::native::NativeVolumes;
 use crate::render::stages;
 
 pub(crate) use crate::render::shaders::compose;
+
+mod native;
+pub(crate) use native::{Step, plan};
 
 /// Sides of the spot pyramid (its faces are tangent to the true cone).
 const SPOT_SIDES: u32 = 16;
@@ -256,10 +260,14 @@ pub(crate) struct LightVolumes {
     pipelines: Variants<VolumeKey, wgpu::RenderPipeline>,
     /// This frame's pipeline per draw ([`LightVolumes::select`], in `VolumeDraw::ALL` order).
     selected: [Option<wgpu::RenderPipeline>; 4],
+    /// This frame's stencil-testing pipeline per draw for its native `Volume` lights
+    /// (`select_native`, `volumes/native.rs`); all `None` unless the frame is native.
+    selected_native: [Option<wgpu::RenderPipeline>; 4],
 }
 
-/// A volume pipeline's key: draw, shadow features, the draw's shaping kinds.
-type VolumeKey = (VolumeDraw, ShaderDefs, LightKinds);
+/// A volume pipeline's key: draw, shadow features, the draw's shaping kinds, and whether it
+/// tests the volume stage's stencil (`NativeVolumes::stencil_tested`: native frames only).
+type VolumeKey = (VolumeDraw, ShaderDefs, LightKinds, bool);
 
 impl LightVolumes {
     /// `layouts`: group 0 = frame, group 1 = the mode's G-buffer reads; `shadow`: the shadow
@@ -295,13 +303,16 @@ impl LightVolumes {
             cone: VolumeMesh::new(device, "light volume: spot pyramid", unit_spot_pyramid()),
             pipelines: Variants::new(
                 "light volume",
-                |(draw, shadow, shaping)| {
+                |(draw, shadow, shaping, _)| {
                     let f = draw.feature() | crate::render::shaping::features(*shaping);
                     stages::with_shadow_features(f, *shadow)
                 },
-                |c, k| c.0 == k.0,
+                // A stencil-testing pipeline has another depth-stencil format: never a
+                // stand-in for a plain one, nor the reverse.
+                |c, k| (c.0, c.3) == (k.0, k.3),
             ),
             selected: Default::default(),
+            selected_native: Default::default(),
         }
     }
 
@@ -334,7 +345,7 @@ impl LightVolumes {
     fn build(
         &self,
         device: &wgpu::Device,
-        (draw, shadow, shaping): VolumeKey,
+        (draw, shadow, shaping, native): VolumeKey,
     ) -> impl FnOnce() -> wgpu::RenderPipeline + Send + 'static {
         let shadows = !shadow.is_empty();
         let (label, compose, targets) = (self.label, self.compose, self.targets.clone());
@@ -345,12 +356,21 @@ impl LightVolumes {
         };
         let device = device.clone();
         move || {
-            let label = format!("{label}: {draw:?}{}", if shadows { "+shadows" } else { "" });
+            let label = format!(
+                "{label}: {draw:?}{}{}",
+                if shadows { "+shadows" } else { "" },
+                if native { "+stencil" } else { "" }
+            );
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(&label),
                 source: Self::source_with(compose, draw, shadow, shaping).wgpu_source(),
             });
             let fullscreen = draw == VolumeDraw::Directional;
+            let depth = if fullscreen {
+                wgpu::CompareFunction::Less
+            } else {
+                wgpu::CompareFunction::LessEqual
+            };
             let positions = wgpu::VertexBufferLayout {
                 array_stride: 12,
                 step_mode: wgpu::VertexStepMode::Vertex,
@@ -371,14 +391,12 @@ impl LightVolumes {
                     cull_mode: (!fullscreen).then_some(wgpu::Face::Front),
                     ..Default::default()
                 },
-                depth_stencil: Some(stages::depth_state(
-                    false,
-                    if fullscreen {
-                        wgpu::CompareFunction::Less
-                    } else {
-                        wgpu::CompareFunction::LessEqual
-                    },
-                )),
+                depth_stencil: Some(if native {
+                    let format = crate::render::shadow::volume::gpu::depth_stencil_format(&device);
+                    NativeVolumes::stencil_tested(format, depth)
+                } else {
+                    stages::depth_state(false, depth)
+                }),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
@@ -404,7 +422,7 @@ impl LightVolumes {
         for (i, draw) in VolumeDraw::ALL.into_iter().enumerate() {
             let selected = (!ranges[i].is_empty())
                 .then(|| {
-                    let key = (draw, shadow, draw.shaping_of(kinds));
+                    let key = (draw, shadow, draw.shaping_of(kinds), false);
                     self.pipelines.get(ctx, key, self.build(ctx.device, key))
                 })
                 .flatten()
@@ -419,7 +437,7 @@ impl LightVolumes {
         let keys = VolumeDraw::ALL.into_iter().flat_map(|draw| {
             warm[..2]
                 .iter()
-                .map(move |(k, f)| (draw, *f, draw.shaping_of(k.kinds)))
+                .map(move |(k, f)| (draw, *f, draw.shaping_of(k.kinds), false))
         });
         let device = ctx.device;
         self.pipelines
@@ -431,7 +449,7 @@ impl LightVolumes {
     /// 0 and 1 — and 3 when `shadow` is not empty — and began a pass with a read-only depth
     /// attachment). Returns the draw calls.
     pub(crate) fn draw(
-        &mut self,
+        &self,
         _device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
         lights: &[GpuLight],
@@ -446,30 +464,40 @@ impl LightVolumes {
             (VolumeDraw::SpotCone, spot..end),
             (VolumeDraw::SpotSphere, spot..end),
         ] {
-            if instances.is_empty() {
-                continue;
-            }
             // A pipeline that failed to compile (reported): that kind is not drawn.
             let Some(pipeline) = self.selected[draw as usize].as_ref() else {
                 continue;
             };
-            pass.set_pipeline(pipeline);
-            let mesh = match draw {
-                VolumeDraw::Directional => {
-                    pass.draw(0..3, instances);
-                    calls += 1;
-                    continue;
-                }
-                VolumeDraw::Point | VolumeDraw::SpotSphere => &self.sphere,
-                VolumeDraw::SpotCone => &self.cone,
-            };
-            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint16);
-            // instance_index starts at `instances.start`: the vertex stage reads lights[i].
-            pass.draw_indexed(0..mesh.index_count, 0, instances);
-            calls += 1;
+            calls += self.draw_instances(pass, draw, pipeline, instances);
         }
         calls
+    }
+
+    /// One instanced draw of `draw`'s volume with `pipeline` (none for an empty range).
+    fn draw_instances(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        draw: VolumeDraw,
+        pipeline: &wgpu::RenderPipeline,
+        instances: std::ops::Range<u32>,
+    ) -> u32 {
+        if instances.is_empty() {
+            return 0;
+        }
+        pass.set_pipeline(pipeline);
+        let mesh = match draw {
+            VolumeDraw::Directional => {
+                pass.draw(0..3, instances);
+                return 1;
+            }
+            VolumeDraw::Point | VolumeDraw::SpotSphere => &self.sphere,
+            VolumeDraw::SpotCone => &self.cone,
+        };
+        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint16);
+        // instance_index starts at `instances.start`: the vertex stage reads lights[i].
+        pass.draw_indexed(0..mesh.index_count, 0, instances);
+        1
     }
 }
 

@@ -13,11 +13,17 @@
 //! clip position), stencil `Equal 0` — lit exactly where the count is 0, where the mask path
 //! writes V = 1.
 //!
-//! Invariants: chosen per frame (`FrameCtx::native_stencil`: forward multi-pass, 1×, a
-//! `Volume` light, `Renderer::set_native_stencil` on); the lights' mask layers are then not
-//! written (they stay 1, so the light shader multiplies by 1) and the scene pays for the
-//! stencil only while such a light exists (the stage's depth-stencil exists only then, as for
-//! the mask path). MSAA frames and every other mode take the mask path.
+//! Deferred (`render::deferred`) does the same with its light volumes: per native light its
+//! stencil, then that light's volume draw alone with a [`NativeVolumes::stencil_tested`]
+//! variant of its kind's pipeline (the volumes' own depth test, stencil `Equal 0`).
+//!
+//! Invariants: chosen per frame (`FrameCtx::native_stencil`: forward multi-pass at 1× or
+//! deferred, a `Volume` light, `Renderer::set_native_stencil` on; deferred turns it off in
+//! `select` while its stencil-testing pipelines compile, so the mask path stands in); the
+//! lights' mask layers are then not written (they stay 1, so the light shader multiplies by
+//! 1) and the scene pays for the stencil only while such a light exists (the stage's
+//! depth-stencil exists only then, as for the mask path). MSAA frames and every other mode
+//! take the mask path.
 
 use super::choice::Scissor;
 use super::gpu::Pipelines;
@@ -75,6 +81,17 @@ impl NativeVolumes {
     /// The light draws' depth-stencil state: depth `Equal` (no write) against the pre-pass
     /// depth, stencil `Equal` to the reference 0 (no write): lit where no volume counts.
     pub fn light_depth_stencil(format: wgpu::TextureFormat) -> wgpu::DepthStencilState {
+        Self::stencil_tested(format, wgpu::CompareFunction::Equal)
+    }
+
+    /// A light draw's depth-stencil state with depth test `depth` (no write) against the
+    /// stage's pre-pass depth and stencil `Equal` to the reference 0 (no write): deferred's
+    /// light volumes keep their own depth test (`LessEqual` on back faces, `Less` for the
+    /// full-screen triangle), which needs no bit-exact depth.
+    pub fn stencil_tested(
+        format: wgpu::TextureFormat,
+        depth: wgpu::CompareFunction,
+    ) -> wgpu::DepthStencilState {
         let face = wgpu::StencilFaceState {
             compare: wgpu::CompareFunction::Equal,
             fail_op: wgpu::StencilOperation::Keep,
@@ -84,7 +101,7 @@ impl NativeVolumes {
         wgpu::DepthStencilState {
             format,
             depth_write_enabled: Some(false),
-            depth_compare: Some(wgpu::CompareFunction::Equal),
+            depth_compare: Some(depth),
             stencil: wgpu::StencilState {
                 front: face,
                 back: face,
@@ -150,7 +167,7 @@ impl super::VolumeStage {
         self.native.as_ref()
     }
 
-    /// Whether a forward multi-pass frame may shadow its volume lights natively.
+    /// Whether a forward multi-pass or deferred frame may shadow its volume lights natively.
     pub fn native_allowed(&self) -> bool {
         self.native_allowed
     }
@@ -161,8 +178,8 @@ impl super::VolumeStage {
 }
 
 impl crate::render::Renderer {
-    /// Whether forward multi-pass shadows `Volume` lights natively — each light's additive
-    /// draws stencil-tested against its volumes' counts (default) — or through the
+    /// Whether forward multi-pass and deferred shadow `Volume` lights natively — each light's
+    /// additive draws stencil-tested against its volumes' counts (default) — or through the
     /// screen-space mask like every other mode (`volume::native`; tests compare the two).
     pub fn set_native_stencil(&mut self, on: bool) {
         self.shadow.volume_stage_mut().set_native_allowed(on);

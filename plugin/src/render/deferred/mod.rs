@@ -393,7 +393,9 @@ impl DeferredMode {
     ///    depth, and unlit radiance into HDR (cleared);
     /// 2. `lights`: per light kind one instanced volume draw, additive into HDR + remainder,
     ///    reading the G-buffer at the pixel, times the light's shadow visibility on receivers
-    ///    when the frame has shadows (skipped without lights);
+    ///    when the frame has shadows (skipped without lights); a native `Volume` light
+    ///    (`volumes/native.rs`) leaves its kind's draw: at its place, `shadow volume stencil`
+    ///    then `lights stencil` (its volume alone, stencil `Equal 0`), then `lights` resumes;
     /// 3. `resolve`: full-screen, adds the split-sum remainder to HDR once (with
     ///    `Workarounds::deferred_remainder` only);
     /// 4. `transparent`: alpha-blended meshes, forward over every light, back to front.

@@ -16,6 +16,10 @@
 //! stencil pass would remove it at the price of a pass per light). Sky pixels (depth 0) fail
 //! every test. Full-screen triangles (directional lights) sit at depth 0 and test `Less`, so
 //! they shade every pixel but the sky.
+//!
+//! Natively stencil-shadowed `Volume` lights (deferred only, `volumes/native.rs`): drawn alone
+//! after their own stencil pass with the `native` variant of their draw's pipeline (same depth
+//! test, plus stencil `Equal 0` against the volume stage's depth-stencil).
 
 use std::collections::HashMap;
 

@@ -20,8 +20,8 @@
 //! Invariants: chosen per frame (`FrameCtx::native_stencil`: forward multi-pass at 1× or
 //! deferred, a `Volume` light, `Renderer::set_native_stencil` on; deferred turns it off in
 //! `select` while its stencil-testing pipelines compile, so the mask path stands in); the
-//! lights' mask layers are then not written (they stay 1, so the light shader multiplies by
-//! 1) and the scene pays for the stencil only while such a light exists (the stage's
+//! lights' mask layers are then not written (they stay 1, so the light shader multiplies
+//! by one) and the scene pays for the stencil only while such a light exists (the stage's
 //! depth-stencil exists only then, as for the mask path). MSAA frames and every other mode
 //! take the mask path.
 

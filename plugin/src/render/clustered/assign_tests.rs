@@ -2,8 +2,8 @@
 
 use super::*;
 use crate::camera::Camera;
-use crate::render::gpu_types::LIGHT_DIRECTIONAL;
 use crate::render::clustered::area_bounds::AreaBox;
+use crate::render::gpu_types::LIGHT_DIRECTIONAL;
 use crate::transform::{GlobalTransform, Transform};
 use glam::UVec2;
 

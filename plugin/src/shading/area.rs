@@ -39,7 +39,7 @@ pub fn ltc_table() -> &'static [[Vec4; 2]] {
     TABLE.get_or_init(|| decode_table(LTC_BYTES))
 }
 
-/// Decodes a table file (see [`LTC_BYTES`]); a file of the wrong size gives the identity LTC
+/// Decodes a table file (the layout `ltc_table.bin` has); a file of the wrong size gives the identity LTC
 /// (a Lambertian lobe) everywhere, which a test refuses.
 pub fn decode_table(bytes: &[u8]) -> Vec<[Vec4; 2]> {
     let n = LTC_SIZE * LTC_SIZE;

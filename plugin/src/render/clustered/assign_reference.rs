@@ -1,4 +1,4 @@
-//! The froxel assignment as it was before [`super::ClusterAssigner`] (2026-12-25): per slice, every
+//! The froxel assignment as it was before `binning::ClusterAssigner`: per slice, every
 //! (tile, light) pair pushed, then a counting sort per slice and a copy into the flat list. Kept
 //! as the tests' oracle: the new assignment must produce exactly these lists (bit for bit, so
 //! every mode's image stays what it was); `bench cpu --compare` times it beside the new one in

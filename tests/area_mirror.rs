@@ -23,26 +23,7 @@ struct Sample([[f32; 4]; 8]);
 #[derive(Clone, Copy, Pod, Zeroable, Default, Debug)]
 struct Output([[f32; 4]; 4]);
 
-struct Rng(u32);
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 17;
-        self.0 ^= self.0 << 5;
-        (self.0 >> 8) as f32 / 16_777_216.0
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = Vec3::new(self.next(), self.next(), self.next()) * 2.0 - 1.0;
-            if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
-                return v.normalize();
-            }
-        }
-    }
-}
+use antumbra_tests::MirrorRng as Rng;
 
 struct Case {
     g: AreaGeometry,

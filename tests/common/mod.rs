@@ -219,6 +219,33 @@ pub fn render_hdr_mode(
     img
 }
 
+/// The mirror tests' random inputs: xorshift32, 24-bit uniform floats in [0, 1). Seeded per
+/// test, so the inputs (and the tolerances measured on them) are the same every run.
+pub struct MirrorRng(pub u32);
+
+impl MirrorRng {
+    pub fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 17;
+        self.0 ^= self.0 << 5;
+        (self.0 >> 8) as f32 / 16_777_216.0
+    }
+
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next()
+    }
+
+    /// A uniformly distributed unit vector (rejection from the cube).
+    pub fn unit(&mut self) -> glam::Vec3 {
+        loop {
+            let v = glam::Vec3::new(self.next(), self.next(), self.next()) * 2.0 - 1.0;
+            if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+}
+
 /// Runs a mirror test's compute shader (`wgsl`, composed like the renderer's, entry `main`,
 /// group 0: binding 0 the inputs, binding 1 one output per input, 64 per workgroup) on the
 /// shared renderer's device and reads the outputs back.

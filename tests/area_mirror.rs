@@ -70,13 +70,13 @@ fn cases() -> Vec<Case> {
             0 => 0.0,
             1 => 1.0,
             2 => rng.range(0.0, 0.1),
-            _ => rng.next(),
+            _ => rng.uniform(),
         };
         let s = SurfaceParams {
-            base_color: Vec3::new(rng.next(), rng.next(), rng.next()),
-            metallic: if i % 4 == 0 { 1.0 } else { rng.next() * 0.2 },
+            base_color: Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()),
+            metallic: if i % 4 == 0 { 1.0 } else { rng.uniform() * 0.2 },
             perceptual_roughness: roughness,
-            reflectance: rng.next(),
+            reflectance: rng.uniform(),
         };
         out.push(Case {
             g: AreaGeometry {

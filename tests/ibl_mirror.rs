@@ -30,9 +30,9 @@ fn samples() -> Vec<Sample> {
         let roughness = match i % 5 {
             0 => 0.0,
             1 => 1.0,
-            _ => rng.next(),
+            _ => rng.uniform(),
         };
-        let n_dot_v = if i % 7 == 0 { 0.0 } else { rng.next() };
+        let n_dot_v = if i % 7 == 0 { 0.0 } else { rng.uniform() };
         let n = match i % 11 {
             0 => Vec3::Z,
             1 => Vec3::NEG_Z,
@@ -40,17 +40,22 @@ fn samples() -> Vec<Sample> {
         };
         let local = rng.unit();
         let v = rng.unit();
-        let base = Vec3::new(rng.next(), rng.next(), rng.next());
-        let metallic = if i % 2 == 0 { rng.next() } else { 0.0 };
-        let reflectance = if i % 6 == 0 { 0.0 } else { rng.next() };
-        let radiance = Vec3::new(rng.next(), rng.next(), rng.next()) * 1000.0;
+        let base = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+        let metallic = if i % 2 == 0 { rng.uniform() } else { 0.0 };
+        let reflectance = if i % 6 == 0 { 0.0 } else { rng.uniform() };
+        let radiance = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 1000.0;
         let count = 1 + i % 300;
         out.push(Sample([
-            [n_dot_v, roughness, rng.next(), rng.next()],
-            [n.x, n.y, n.z, ibl::ibl_alpha(rng.next())],
+            [n_dot_v, roughness, rng.uniform(), rng.uniform()],
+            [n.x, n.y, n.z, ibl::ibl_alpha(rng.uniform())],
             [local.x, local.y, local.z, (1 + i % 8) as f32],
             [base.x, base.y, base.z, metallic],
-            [reflectance, rng.next(), rng.next(), (i % count) as f32],
+            [
+                reflectance,
+                rng.uniform(),
+                rng.uniform(),
+                (i % count) as f32,
+            ],
             [radiance.x, radiance.y, radiance.z, count as f32],
             [v.x, v.y, v.z, 0.0],
         ]));

@@ -33,7 +33,7 @@ fn samples() -> Vec<Sample> {
         };
         let radius = if i % 3 == 0 { 0.0 } else { rng.range(0.0, 0.5) };
         let outer = rng.range(0.001f32.to_radians(), 89.9f32.to_radians());
-        let inner = outer * rng.next();
+        let inner = outer * rng.uniform();
         let (co, ci) = (outer.cos(), inner.cos());
         // Spot cosines clustered at the cone edges.
         let cd = match i % 4 {
@@ -45,7 +45,7 @@ fn samples() -> Vec<Sample> {
             0 => 0.0,
             1 => 1.0,
             2 => rng.range(0.0, 0.06),
-            _ => rng.next(),
+            _ => rng.uniform(),
         };
         let alpha = roughness
             .clamp(shading::MIN_PERCEPTUAL_ROUGHNESS, 1.0)
@@ -63,9 +63,9 @@ fn samples() -> Vec<Sample> {
             // Grazing: nearly perpendicular to n.
             l = (l - n * l.dot(n) + n * 1e-4).normalize();
         }
-        let base = Vec3::new(rng.next(), rng.next(), rng.next());
-        let metallic = if i % 2 == 0 { rng.next() } else { 0.0 };
-        let reflectance = if i % 6 == 0 { 0.0 } else { rng.next() };
+        let base = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+        let metallic = if i % 2 == 0 { rng.uniform() } else { 0.0 };
+        let reflectance = if i % 6 == 0 { 0.0 } else { rng.uniform() };
         let tone = Vec3::new(
             rng.range(0.0, 20.0),
             rng.range(0.0, 2.0),
@@ -84,12 +84,12 @@ fn samples() -> Vec<Sample> {
             [
                 rng.range(1e-4, 1.0),
                 rng.range(1e-4, 1.0),
-                rng.next(),
+                rng.uniform(),
                 roughness,
             ],
             [base.x, base.y, base.z, metallic],
             [n.x, n.y, n.z, reflectance],
-            [v.x, v.y, v.z, rng.next()],
+            [v.x, v.y, v.z, rng.uniform()],
             [l.x, l.y, l.z, 0.0],
             [tone.x, tone.y, tone.z, 0.0],
             {

@@ -224,7 +224,7 @@ pub fn render_hdr_mode(
 pub struct MirrorRng(pub u32);
 
 impl MirrorRng {
-    pub fn next(&mut self) -> f32 {
+    pub fn uniform(&mut self) -> f32 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 17;
         self.0 ^= self.0 << 5;
@@ -232,13 +232,13 @@ impl MirrorRng {
     }
 
     pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
+        lo + (hi - lo) * self.uniform()
     }
 
     /// A uniformly distributed unit vector (rejection from the cube).
     pub fn unit(&mut self) -> glam::Vec3 {
         loop {
-            let v = glam::Vec3::new(self.next(), self.next(), self.next()) * 2.0 - 1.0;
+            let v = glam::Vec3::new(self.uniform(), self.uniform(), self.uniform()) * 2.0 - 1.0;
             if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
                 return v.normalize();
             }

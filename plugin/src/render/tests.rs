@@ -66,7 +66,8 @@ pub(crate) fn wgsl_member(name: &str) -> &str {
         .unwrap_or(name)
 }
 
-/// (field name, Rust offset) for each field, checked against naga's member offsets.
+/// (field name, Rust offset) for each field, checked against naga's member offsets (and the
+/// struct's size), for every `#[repr(C)]` GPU struct and its WGSL mirror.
 macro_rules! check_layout {
     ($module:expr, $ty:ident, [$($field:ident),* $(,)?]) => {{
         let module = &$module;
@@ -83,11 +84,12 @@ macro_rules! check_layout {
         let rust: Vec<(&str, usize)> = vec![$((stringify!($field), std::mem::offset_of!($ty, $field))),*];
         assert_eq!(members.len(), rust.len(), "{} field count", stringify!($ty));
         for (m, (name, offset)) in members.iter().zip(rust) {
-            assert_eq!(m.name.as_deref().map(wgsl_member), Some(name), "{} field order", stringify!($ty));
+            assert_eq!(m.name.as_deref().map($crate::render::tests::wgsl_member), Some(name), "{} field order", stringify!($ty));
             assert_eq!(m.offset as usize, offset, "{}.{} offset", stringify!($ty), name);
         }
     }};
 }
+pub(crate) use check_layout;
 
 #[test]
 fn gpu_structs_match_wgsl_layout() {

@@ -5,39 +5,15 @@ use glam::{DVec3, DVec4, Mat4, Vec3, Vec4};
 
 use super::*;
 use crate::light::ExtractedLight;
-
-/// (member name, offset) of struct `name` in `module`, and its size.
-fn layout(module: &naga::Module, name: &str) -> (Vec<(String, usize)>, usize) {
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
-    let (handle, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("{name} not in planar.wgsl"));
-    let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-        panic!("{name} is not a struct")
-    };
-    let fields = members
-        .iter()
-        .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
-        .collect();
-    (fields, layouter[handle].size as usize)
-}
-
-macro_rules! offsets {
-    ($ty:ident, [$($field:ident),*]) => {
-        (vec![$((stringify!($field).to_owned(), std::mem::offset_of!($ty, $field))),*],
-         std::mem::size_of::<$ty>())
-    };
-}
+use crate::render::tests::check_layout;
 
 #[test]
 fn planar_wgsl_validates_and_its_structs_match_rust() {
     let module = crate::render::tests::validate("planar shadows", &super::source());
-    assert_eq!(
-        layout(&module, "GpuPlanarProjection"),
-        offsets!(GpuPlanarProjection, [shadow_from_world, plane, params])
+    check_layout!(
+        module,
+        GpuPlanarProjection,
+        [shadow_from_world, plane, params]
     );
 }
 

@@ -7,72 +7,37 @@ use glam::{DVec3, Mat4, Quat, Vec3};
 use super::bvh_gpu::{Caster, GpuBvhNode, GpuRtTriangle, SceneBvhGpu, intersect};
 use super::gpu::{GpuRtLight, GpuRtParams};
 use crate::mesh::{MeshData, primitives};
-
-/// (member name, offset) of struct `name` in `module`, and its size.
-fn layout(module: &naga::Module, name: &str) -> (Vec<(String, usize)>, usize) {
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
-    let (handle, ty) = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("{name} not in trace.wgsl"));
-    let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-        panic!("{name} is not a struct")
-    };
-    let fields = members
-        .iter()
-        .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
-        .collect();
-    (fields, layouter[handle].size as usize)
-}
-
-macro_rules! offsets {
-    ($ty:ident, [$($field:ident),*]) => {
-        (vec![$((stringify!($field).to_owned(), std::mem::offset_of!($ty, $field))),*],
-         std::mem::size_of::<$ty>())
-    };
-}
+use crate::render::tests::check_layout;
 
 #[test]
 fn raytrace_shaders_validate_and_their_structs_match_rust() {
     let module = crate::render::tests::validate("raytrace", &super::gpu::trace_source());
-    assert_eq!(
-        layout(&module, "GpuBvhNode"),
-        offsets!(GpuBvhNode, [min, first, max, count])
-    );
+    check_layout!(module, GpuBvhNode, [min, first, max, count]);
     assert_eq!(std::mem::size_of::<GpuBvhNode>(), 32);
-    assert_eq!(
-        layout(&module, "GpuRtTriangle"),
-        offsets!(GpuRtTriangle, [v0, e1, e2])
+    check_layout!(module, GpuRtTriangle, [v0, e1, e2]);
+    check_layout!(
+        module,
+        GpuRtParams,
+        [
+            world_from_clip,
+            eye,
+            light_count,
+            size,
+            row_words,
+            node_count,
+            seed,
+            layer_pixels,
+            layer_words,
+            denoise_radius
+        ]
     );
-    assert_eq!(
-        layout(&module, "GpuRtParams"),
-        offsets!(
-            GpuRtParams,
-            [
-                world_from_clip,
-                eye,
-                light_count,
-                size,
-                row_words,
-                node_count,
-                seed,
-                layer_pixels,
-                layer_words,
-                denoise_radius
-            ]
-        )
-    );
-    assert_eq!(
-        layout(&module, "GpuRtLight"),
-        offsets!(
-            GpuRtLight,
-            [
-                position, kind, direction, range, radius, sin_max, cos_outer, rays, slot, flags,
-                pad_a, pad_b
-            ]
-        )
+    check_layout!(
+        module,
+        GpuRtLight,
+        [
+            position, kind, direction, range, radius, sin_max, cos_outer, rays, slot, flags, pad_a,
+            pad_b
+        ]
     );
     crate::render::tests::validate("raytrace surfaces", &super::gpu::surfaces_source());
 }

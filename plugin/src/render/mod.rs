@@ -33,6 +33,7 @@ pub mod mode;
 mod modes;
 pub mod multipass;
 pub mod pass;
+mod pipeline_api;
 pub mod pipeline_cache;
 pub mod pipeline_fallback;
 pub mod pipeline_variants;

@@ -403,4 +403,4 @@ fn seek(a: &[f32], guess: f32, pred: impl Fn(f32) -> bool) -> usize {
 pub mod reference;
 #[cfg(test)]
 #[path = "assign_tests.rs"]
-mod tests;
+pub(crate) mod tests;

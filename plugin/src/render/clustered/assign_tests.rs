@@ -7,15 +7,16 @@ use crate::render::gpu_types::LIGHT_DIRECTIONAL;
 use crate::transform::{GlobalTransform, Transform};
 use glam::UVec2;
 
-struct Rng(u32);
+/// The clustered tests' seeded xorshift32 (also `binning_tests`).
+pub(crate) struct Rng(pub(crate) u32);
 impl Rng {
-    fn next(&mut self) -> f32 {
+    pub(crate) fn next(&mut self) -> f32 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 17;
         self.0 ^= self.0 << 5;
         (self.0 >> 8) as f32 / (1u32 << 24) as f32
     }
-    fn range(&mut self, a: f32, b: f32) -> f32 {
+    pub(crate) fn range(&mut self, a: f32, b: f32) -> f32 {
         a + (b - a) * self.next()
     }
 }
@@ -26,6 +27,11 @@ fn grid() -> ClusterGrid {
 }
 
 fn view() -> ExtractedView {
+    view_of_size(UVec2::new(320, 180))
+}
+
+/// The clustered tests' camera (also `binning_tests`) for a target of `size`.
+pub(crate) fn view_of_size(size: UVec2) -> ExtractedView {
     let t = Transform::looking_at(
         Vec3::new(1.0, 6.0, 12.0),
         Vec3::new(0.0, 0.0, -3.0),
@@ -36,7 +42,7 @@ fn view() -> ExtractedView {
         near_m: 0.1,
         ..Default::default()
     };
-    ExtractedView::new(&cam, &GlobalTransform(t.to_affine()), UVec2::new(320, 180))
+    ExtractedView::new(&cam, &GlobalTransform(t.to_affine()), size)
 }
 
 fn random_lights(rng: &mut Rng, n: usize) -> Vec<GpuLight> {

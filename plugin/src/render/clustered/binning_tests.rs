@@ -6,40 +6,12 @@
 use glam::{UVec2, Vec3};
 
 use super::ClusterAssigner;
-use crate::camera::{Camera, ExtractedView};
 use crate::render::clustered::assign::reference::assign_lights_reference;
+use crate::render::clustered::assign::tests::{Rng, view_of_size as view};
 use crate::render::clustered::assign::{
     ClusterGrid, ClusterLists, ClusterView, assign_lights, slice_depth,
 };
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
-use crate::transform::{GlobalTransform, Transform};
-
-struct Rng(u32);
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 17;
-        self.0 ^= self.0 << 5;
-        (self.0 >> 8) as f32 / (1u32 << 24) as f32
-    }
-    fn range(&mut self, a: f32, b: f32) -> f32 {
-        a + (b - a) * self.next()
-    }
-}
-
-fn view(size: UVec2) -> ExtractedView {
-    let t = Transform::looking_at(
-        Vec3::new(1.0, 6.0, 12.0),
-        Vec3::new(0.0, 0.0, -3.0),
-        Vec3::Y,
-    );
-    let cam = Camera {
-        fov_y_rad: 55f32.to_radians(),
-        near_m: 0.1,
-        ..Default::default()
-    };
-    ExtractedView::new(&cam, &GlobalTransform(t.to_affine()), size)
-}
 
 /// A random light: point or spot (narrow to wider than a hemisphere), range from 10⁻⁴ m to
 /// 200 m, anywhere around and behind the camera.

@@ -5,8 +5,7 @@
 //! Unshadowed on both sides (area lights have no shadows yet; the reference traces with
 //! shadows off). Metrics exclude the edge mask, as tests/accuracy.rs. Issue #18's bound:
 //! HDR relative error p99 ≤ 2 % on a floor under a rect light with a glossy sphere of
-//! roughness 0.2 and 0.6; the limits below are the measured values with a margin (measured
-//! numbers next to each, lavapipe).
+//! roughness 0.2 and 0.6; every case below holds it (measured numbers next to each, lavapipe).
 
 use antumbra::light::{AreaIntensity, DiskLight, RectLight};
 use antumbra::mesh::primitives;
@@ -19,18 +18,19 @@ use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3, Vec4};
 
 /// (HDR rel p99, FLIP mean) with a Lambertian floor (its light is the exact form factor) and
-/// the glossy sphere of roughness 0.2: the issue's bound. Measured 0.0044 / 0.0021 (rect),
-/// 0.0045 / 0.0021 (disk).
+/// the glossy sphere of roughness 0.2: the issue's bound. Measured 0.0045 / 0.0021 (rect),
+/// 0.0044 / 0.0021 (disk).
 const LAMBERT_FLOOR: (f32, f32) = (0.02, 0.01);
-/// The same with the sphere at roughness 0.6: measured 0.0248 / 0.0035 (rect), 0.0255 / 0.0033
-/// (disk), above the issue's 2 % (the sphere's rougher lobe shows LTC's lobe-averaged Fresnel
-/// and tail shape, below); the bound is the measured value with a margin.
-const LAMBERT_FLOOR_ROUGH_SPHERE: (f32, f32) = (0.03, 0.01);
-/// The same with a rough dielectric floor (roughness 0.8, F0 0.04) seen at grazing angles,
-/// where LTC's approximations show (the lobe's Fresnel averaged over the lobe, ~10 % shape
-/// error in the tails of rough lobes). Measured 0.0352 / 0.0118 (sphere 0.2) and
-/// 0.0357 / 0.0131 (sphere 0.6).
-const GLOSSY_FLOOR: (f32, f32) = (0.04, 0.015);
+/// The same with the sphere at roughness 0.6, the issue's bound too. Measured 0.0118 / 0.0027
+/// (rect), 0.0130 / 0.0027 (disk). With a single LTC per entry (the table before the
+/// cosine mixture, docs/area-lights.md) this failed: 0.0248 and 0.0255, from the LTC's
+/// missing tail on the view's side.
+const LAMBERT_FLOOR_ROUGH_SPHERE: (f32, f32) = (0.02, 0.01);
+/// The same with a rough dielectric floor (roughness 0.8, F0 0.04) seen at grazing angles.
+/// Measured 0.0113 / 0.0117 (sphere 0.2) and 0.0121 / 0.0123 (sphere 0.6); FLIP's bound is
+/// the measured value with a margin (the far floor's tonemapped contrast), the HDR one the
+/// issue's. A single LTC gave 0.0352 and 0.0357.
+const GLOSSY_FLOOR: (f32, f32) = (0.02, 0.015);
 
 /// A floor (rough, of `floor_reflectance`: 0 is Lambertian), a glossy dielectric sphere of
 /// `roughness` and one area light (`disk`: a disk of

@@ -129,7 +129,7 @@ fn expected(c: &Case) -> Output {
         radiance.extend(c.g.distance_sq(c.p)).to_array(),
         [d, s, mag.x, mag.y],
         m.to_array(),
-        [magnitude.x, magnitude.y, edge, 0.0],
+        [magnitude.x, magnitude.y, edge, magnitude.z],
     ])
 }
 

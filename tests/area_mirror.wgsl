@@ -19,7 +19,7 @@ struct Result {
     radiance: vec4<f32>, // area_light_radiance, distance_sq
     ff: vec4<f32>,       // area_form_factors
     ltc_m: vec4<f32>,    // ltc_lookup(roughness, n·v).m
-    extra: vec4<f32>,    // magnitude, edge_integral(p, n), -
+    extra: vec4<f32>,    // magnitude, edge_integral(p, n), cosine weight
 }
 
 @group(0) @binding(0) var<storage, read> samples: array<Sample>;
@@ -42,6 +42,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     r.ff = area_form_factors(surface, g, s.p.xyz, s.n.xyz, s.v.xyz);
     let ltc = ltc_lookup(s.size.z, dot(s.n.xyz, s.v.xyz));
     r.ltc_m = ltc.m;
-    r.extra = vec4<f32>(ltc.magnitude, edge_integral(s.p.xyz, s.n.xyz), 0.0);
+    r.extra = vec4<f32>(ltc.magnitude, edge_integral(s.p.xyz, s.n.xyz), ltc.cosine_weight);
     results[id.x] = r;
 }

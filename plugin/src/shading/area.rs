@@ -6,8 +6,10 @@
 //! produces reflected radiance (nits), unshadowed. Diffuse is the exact form factor of the
 //! emitter's polygon clipped to the surface's horizon; GGX specular is the same integral over
 //! the polygon after the inverse LTC matrix of the table ([`ltc_lookup`], fitted to this
-//! plugin's own BRDF by [`super::ltc_fit`]) times the BRDF's directional albedo split into its
-//! F0 and F90 parts (the table's magnitudes), as Schlick's Fresnel needs. A disk is the regular
+//! plugin's own BRDF by [`super::ltc_fit`]) blended with the diffuse form factor by the
+//! table's cosine weight w (the fit is the mixture (1 − w)·LTC + w·cos/π, which gives rough
+//! lobes their tail at no cost), times the BRDF's directional albedo split into its F0 and
+//! F90 parts (the table's magnitudes), as Schlick's Fresnel needs. A disk is the regular
 //! [`DISK_SIDES`]-gon of the same area (its error is measured in docs/area-lights.md).
 //!
 //! Invariants: the emitter is one-sided (points on or behind its plane get 0); the range window
@@ -30,7 +32,7 @@ pub const MIN_N_DOT_V: f32 = 1e-4;
 /// The committed table (`ltc_table.bin`, written by `example_game fit-ltc`): `LTC_SIZE²`
 /// entries, row `j` (√(1 − N·V)) major, 8 little-endian f32 each: the inverse matrix's
 /// `a b c d` (rows `[a 0 b; 0 c 0; d 0 1]`), then the magnitudes `n1 n2` (∫f·cos·(1 − F_c)
-/// and ∫f·cos·F_c with F = 1 and F_c = (1 − V·H)⁵) and two zeros.
+/// and ∫f·cos·F_c with F = 1 and F_c = (1 − V·H)⁵), the cosine weight `w` and a zero.
 static LTC_BYTES: &[u8] = include_bytes!("ltc_table.bin");
 
 /// The table as `[matrix, magnitudes]` per entry.
@@ -70,8 +72,9 @@ pub fn ltc_coords(perceptual_roughness: f32, n_dot_v: f32) -> Vec2 {
     Vec2::new(r * m, (1.0 - c).sqrt() * m)
 }
 
-/// Bilinear lookup of the table: (inverse matrix `a b c d`, magnitudes `n1 n2`).
-pub fn ltc_lookup(perceptual_roughness: f32, n_dot_v: f32) -> (Vec4, Vec2) {
+/// Bilinear lookup of the table: (inverse matrix `a b c d`, magnitudes `n1 n2` and the cosine
+/// weight `w`).
+pub fn ltc_lookup(perceptual_roughness: f32, n_dot_v: f32) -> (Vec4, Vec3) {
     let t = ltc_table();
     let xy = ltc_coords(perceptual_roughness, n_dot_v);
     let m = LTC_SIZE - 1;
@@ -87,7 +90,7 @@ pub fn ltc_lookup(perceptual_roughness: f32, n_dot_v: f32) -> (Vec4, Vec2) {
         let b = at(x0, y1)[k] + (at(x1, y1)[k] - at(x0, y1)[k]) * tx;
         a + (b - a) * ty
     };
-    (lerp(0), lerp(1).truncate().truncate())
+    (lerp(0), lerp(1).truncate())
 }
 
 /// The inverse LTC matrix `[a 0 b; 0 c 0; d 0 1]` times `w`.
@@ -250,8 +253,9 @@ pub fn area_light_radiance(
     luminance * window * (surface.diffuse_color() * diffuse_ff + specular)
 }
 
-/// The emitter's diffuse form factor (∫cos/π over the clipped polygon), its LTC-transformed
-/// counterpart (the fraction of the GGX lobe it covers) and the lobe's magnitudes.
+/// The emitter's diffuse form factor (∫cos/π over the clipped polygon), the fraction of the
+/// GGX lobe it covers (`(1 − w)` × the LTC-transformed polygon's form factor + `w` × the
+/// diffuse one) and the lobe's magnitudes.
 pub fn area_form_factors(
     surface: &SurfaceParams,
     g: &AreaGeometry,
@@ -265,21 +269,27 @@ pub fn area_form_factors(
     let t1 = normalize_or(v - n * n.dot(v), any_tangent(n));
     let t2 = n.cross(t1);
     let local = |w: Vec3| Vec3::new(w.dot(t1), w.dot(t2), w.dot(n));
-    let count = g.vertex_count();
-    let first = local(g.vertex(0) - p);
+    let (diffuse, specular) =
+        lobe_form_factors(m, magnitude.z, g.vertex_count(), |k| local(g.vertex(k) - p));
+    (diffuse, specular, magnitude.truncate())
+}
+
+/// The form factors of a polygon of `count` vertices (`vertex(k)`, relative to the shading
+/// point in the LTC frame: x toward the view, z the normal), each clipped to its horizon:
+/// (diffuse, the lobe's fraction `(1 − w)` × LTC-transformed by `m` + `w` × diffuse). The
+/// shading above and the fit (`ltc_fit`) both use it.
+pub fn lobe_form_factors(m: Vec4, w: f32, count: u32, vertex: impl Fn(u32) -> Vec3) -> (f32, f32) {
+    let first = vertex(0);
     let (mut diffuse, mut specular) = (ClipSum::default(), ClipSum::default());
     let mut prev = first;
     for k in 1..=count {
-        let cur = if k == count {
-            first
-        } else {
-            local(g.vertex(k) - p)
-        };
+        let cur = if k == count { first } else { vertex(k) };
         diffuse.edge(prev, cur);
         specular.edge(ltc_apply(m, prev), ltc_apply(m, cur));
         prev = cur;
     }
-    (diffuse.finish(), specular.finish(), magnitude)
+    let diffuse = diffuse.finish();
+    (diffuse, specular.finish() * (1.0 - w) + diffuse * w)
 }
 
 #[cfg(test)]

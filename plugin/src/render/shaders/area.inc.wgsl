@@ -13,7 +13,8 @@ const DISK_SIDES: u32 = 16u;
 const MIN_N_DOT_V: f32 = 1e-4;
 const AREA_MIN_PERCEPTUAL_ROUGHNESS: f32 = 0.045;
 
-// Texel (i, j): inverse matrix a b c d of entry (i, j); texel (LTC_SIZE + i, j): magnitudes.
+// Texel (i, j): inverse matrix a b c d of entry (i, j); texel (LTC_SIZE + i, j): magnitudes
+// n1 n2 and the cosine weight w.
 @group(0) @binding(13) var ltc_table: texture_2d<f32>;
 
 struct AreaGeometry {
@@ -27,6 +28,8 @@ struct AreaGeometry {
 struct Ltc {
     m: vec4<f32>,
     magnitude: vec2<f32>,
+    // The fit's cosine weight: specular = (1 − w)·LTC + w·diffuse form factor.
+    cosine_weight: f32,
 }
 
 fn area_geometry(light: GpuLight) -> AreaGeometry {
@@ -68,7 +71,9 @@ fn ltc_lookup(perceptual_roughness: f32, n_dot_v: f32) -> Ltc {
     let t = vec2<f32>(xy.x - f32(x0), xy.y - f32(y0));
     var out: Ltc;
     out.m = ltc_bilinear(x0, y0, x1, y1, t, 0u);
-    out.magnitude = ltc_bilinear(x0, y0, x1, y1, t, 1u).xy;
+    let magnitudes = ltc_bilinear(x0, y0, x1, y1, t, 1u);
+    out.magnitude = magnitudes.xy;
+    out.cosine_weight = magnitudes.z;
     return out;
 }
 
@@ -173,7 +178,7 @@ fn clip_new() -> ClipSum {
     return ClipSum(0.0, vec3<f32>(0.0), vec3<f32>(0.0), false, false);
 }
 
-// (diffuse form factor, LTC form factor, magnitudes n1, n2).
+// (diffuse form factor, the lobe's fraction ((1 − w)·LTC + w·diffuse), magnitudes n1, n2).
 fn area_form_factors(s: SurfaceParams, g: AreaGeometry, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec4<f32> {
     let n_dot_v = clamp(dot(n, v), MIN_N_DOT_V, 1.0);
     let ltc = ltc_lookup(s.perceptual_roughness, n_dot_v);
@@ -195,7 +200,9 @@ fn area_form_factors(s: SurfaceParams, g: AreaGeometry, p: vec3<f32>, n: vec3<f3
         clip_edge(&specular, ltc_apply(ltc.m, prev), ltc_apply(ltc.m, cur));
         prev = cur;
     }
-    return vec4<f32>(clip_finish(diffuse), clip_finish(specular), ltc.magnitude);
+    let diffuse_ff = clip_finish(diffuse);
+    let w = ltc.cosine_weight;
+    return vec4<f32>(diffuse_ff, clip_finish(specular) * (1.0 - w) + diffuse_ff * w, ltc.magnitude);
 }
 
 // Radiance (nits) from an emitter of `luminance` (colour × nits), unshadowed; `unbounded`

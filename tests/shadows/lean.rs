@@ -3,6 +3,7 @@
 //! loop, linear blend), on the same maps: `Renderer::set_shadow_lean`.
 
 use super::*;
+use antumbra::render::RenderMode;
 
 /// Mean and largest |ΔL| / mean L between two HDR images.
 fn relative_difference(a: &HdrImage, b: &HdrImage) -> (f32, f32) {
@@ -53,15 +54,30 @@ fn cheap_pcf_matches_the_tap_by_tap_kernel() {
     }
 }
 
-/// Forward's deferred light loop (`SHADOW_DEFER`: shadowed lights looked up only where they
-/// light the pixel) against the loop that looks every shadowed light up at every pixel, on the
-/// sphere over a plane under a shadowed spot, point and sun together (so the deferred loop is
-/// chosen). The same lights and lookups, only summed in another order. Measured on lavapipe
-/// (2026-12), mean / largest |ΔL| relative to the mean luminance, 128×128: lean 0.00000 /
-/// 0.0000, general 0.00000 / 0.0000. Limits 1e-5 / 1e-3.
+/// One frame of `world` in `mode` (as `frame`, which renders Forward), read back as HDR.
+fn frame_in(r: &mut Renderer, world: &mut World, schedule: &mut Schedule, mode: RenderMode) -> HdrImage {
+    schedule.run(world);
+    r.set_mode(mode);
+    r.render_world_to_image(world, SIZE.x, SIZE.y)
+        .expect("render");
+    r.read_hdr().expect("hdr readback")
+}
+
+/// Forward's and Clustered's deferred light loops (`SHADOW_DEFER`: shadowed lights looked up
+/// only where they light the pixel) against the loops that look every shadowed light up at
+/// every pixel, on the sphere over a plane under a shadowed spot, point and sun together (so
+/// the deferred loop is chosen). The same lights and lookups, only summed in another order.
+/// Measured on lavapipe (2026-12), mean / largest |ΔL| relative to the mean luminance,
+/// 128×128: Forward lean 0.00000 / 0.0000, general 0.00000 / 0.0000; Clustered the same
+/// (2026-12-25). Limits 1e-5 / 1e-3.
 #[test]
 fn deferred_light_loop_matches_the_plain_one() {
-    for lean in [true, false] {
+    for (mode, lean) in [
+        (RenderMode::Forward, true),
+        (RenderMode::Forward, false),
+        (RenderMode::Clustered, true),
+        (RenderMode::Clustered, false),
+    ] {
         let (mut world, mut schedule, _, _) = sphere_over_plane("spot", pcf());
         world.spawn((
             PointLight {
@@ -83,17 +99,20 @@ fn deferred_light_loop_matches_the_plain_one() {
         let mut r = renderer();
         r.set_shadow_lean(lean);
         r.set_shadow_defer(true);
-        let deferred = frame(&mut r, &mut world, &mut schedule);
+        let deferred = frame_in(&mut r, &mut world, &mut schedule, mode);
         let key = world.resource::<FrameStats>().pipeline_key.clone();
-        assert!(key.ends_with("+shadows+defer"), "lean {lean}: {key}");
+        let forward = mode == RenderMode::Forward;
+        let want = if forward { "+shadows+defer" } else { "+defer" };
+        assert!(key.ends_with(want), "{mode:?} lean {lean}: {key}");
         r.set_shadow_defer(false);
-        let plain = frame(&mut r, &mut world, &mut schedule);
+        let plain = frame_in(&mut r, &mut world, &mut schedule, mode);
         let key = world.resource::<FrameStats>().pipeline_key.clone();
-        assert!(key.ends_with("+shadows"), "lean {lean}: {key}");
+        let plain_key = !key.contains("defer") && (!forward || key.ends_with("+shadows"));
+        assert!(plain_key, "{mode:?} lean {lean}: {key}");
         r.set_shadow_defer(true);
         r.set_shadow_lean(true);
         let (mean, max) = relative_difference(&deferred, &plain);
-        println!("deferred vs plain light loop: lean {lean} mean {mean:.5} max {max:.4}");
-        assert!(mean <= 1e-5 && max <= 1e-3, "lean {lean}: {mean} {max}");
+        println!("deferred vs plain light loop: {mode:?} lean {lean} mean {mean:.5} max {max:.4}");
+        assert!(mean <= 1e-5 && max <= 1e-3, "{mode:?} lean {lean}: {mean} {max}");
     }
 }

@@ -3,14 +3,16 @@
 // Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
 // spot lights present; without it no cluster list is read), SHADOWS (bind group 3: each light
 // times its shadow visibility on draws that receive shadows), TRANSPARENT (the transparent
-// pass: alpha out, blended over the opaque frame), COUNT_EVALS (benchmarks: counts the
-// punctual-light evaluations).
+// pass: alpha out, blended over the opaque frame), SHADOW_DEFER (with SHADOWS, opaque pass: the
+// shadowed lights' lookups run in a second loop over only the lights that light the pixel, as
+// Forward's; light_loop.inc.wgsl), COUNT_EVALS (benchmarks: counts the punctual-light
+// evaluations).
 
 #import antumbra::mesh::{VertexIn, VertexOut, exposed, mesh_vertex, surface_point}
 #ifdef SHADOWS
 #import antumbra::shadow::{shadow_at_pixel, shadow_receives}
 #endif
-#import antumbra::light_loop::{shade_light_index, unlit_radiance}
+#import antumbra::light_loop::{shade_deferred_lights, shade_light_index, shade_light_or_defer, unlit_radiance}
 #import antumbra::opacity::{opacity}
 #import antumbra::heat::{heat}
 
@@ -65,9 +67,19 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #else
     let receives = false;
 #endif
+#ifdef SHADOW_DEFER
+    // Bit i: FrameLights entry i is shadowed and lights this pixel (every shadowed light is
+    // an entry below 32 when the renderer picks SHADOW_DEFER). Without it llvmpipe runs every
+    // listed shadowed light's whole lookup at every pixel of the cluster, in its cone or not.
+    var deferred = 0u;
+#endif
 #ifdef LIGHT_DIRECTIONAL
     for (var i = 0u; i < cluster_params.grid.w; i++) {
+#ifdef SHADOW_DEFER
+        color += shade_light_or_defer(i, sp, receives, &deferred);
+#else
         color += shade_light_index(i, sp, receives);
+#endif
     }
 #endif
 #ifdef DEBUG_HEATMAP
@@ -85,8 +97,15 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(heat(list.y), 1.0);
 #endif
     for (var k = 0u; k < list.y; k++) {
+#ifdef SHADOW_DEFER
+        color += shade_light_or_defer(cluster_light_indices[list.x + k], sp, receives, &deferred);
+#else
         color += shade_light_index(cluster_light_indices[list.x + k], sp, receives);
+#endif
     }
+#endif
+#ifdef SHADOW_DEFER
+    color += shade_deferred_lights(sp, deferred);
 #endif
 #ifdef TRANSPARENT
     return vec4<f32>(exposed(color).rgb, alpha);

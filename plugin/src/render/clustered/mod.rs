@@ -388,7 +388,11 @@ impl ClusteredMode {
             kinds: ctx.kinds(),
             base_color_texture: false,
         };
-        let shadow = stages::shadow_features(ctx);
+        // Forward's light-loop set: with SHADOW_DEFER when the frame allows it (the shadowed
+        // lights' lookups only where they light the pixel; the transparent pass never defers).
+        let shadow = ctx
+            .shadow_defs
+            .map_or(ShaderDefs::empty(), |s| s.light_loop);
         let shadows = !shadow.is_empty();
         let count = stages::Instrument::of(ctx);
         let any_textured = ctx.any_textured();
@@ -421,6 +425,9 @@ impl ClusteredMode {
         self.warm(ctx, any_textured);
         pipeline_variants::count(ctx, [&plain, &textured]);
         ctx.report.pipeline_key = label(key, shadows);
+        if shadow.contains(crate::render::shadow::DEFER_FEATURE) {
+            ctx.report.pipeline_key.push_str("+defer");
+        }
         self.chosen = pipeline_variants::Chosen { plain, textured };
         let shader = crate::render::transparent::TransparentShader {
             group2: Some(&self.layout),

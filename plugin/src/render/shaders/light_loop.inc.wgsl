@@ -79,8 +79,8 @@ fn shade_light_index(i: u32, sp: SurfacePoint, receives: bool) -> vec3<f32> {
 }
 
 #ifdef SHADOW_DEFER
-// Forward's light loop with several shadowed lights (`SHADOW_DEFER`, chosen by the renderer
-// when the frame has 2 or more shadowed lights, all FrameLights entries below 32; see
+// Forward's and Clustered's light loops with several shadowed lights (`SHADOW_DEFER`, chosen by
+// the renderer when the frame has 2 or more shadowed lights, all FrameLights entries below 32; see
 // render/shadow/mod.rs "Cost"). llvmpipe runs both sides of every `if` and at least one
 // iteration of every loop, so the `if` in `shade_light_index` skips nothing: every shadowed
 // light pays its whole lookup at every pixel, even outside its cone or range. A loop's trip

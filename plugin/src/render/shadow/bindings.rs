@@ -33,7 +33,8 @@ pub struct ShadowBindings<'a> {
     pub pcf_only: bool,
     /// With `pcf_only`: every PCF kernel is ≤ 3.
     pub pcf3: bool,
-    /// Forward may defer the lookups ([`DEFER_FEATURE`](super::DEFER_FEATURE)) this frame.
+    /// Forward and Clustered may defer the lookups ([`DEFER_FEATURE`](super::DEFER_FEATURE))
+    /// this frame.
     pub defer: bool,
 }
 
@@ -50,7 +51,8 @@ impl ShadowBindings<'_> {
     }
 
     /// [`ShadowBindings::features`] plus [`DEFER_FEATURE`](super::DEFER_FEATURE) when the frame allows it: for
-    /// shaders with Forward's light loop over every light (forward.wgsl).
+    /// shaders with Forward's light loop over every light (forward.wgsl) and Clustered's over
+    /// each cluster's list (clustered.wgsl; their opaque passes only).
     pub fn light_loop_features(&self) -> ShaderDefs {
         match (self.pcf_only, self.pcf3, self.defer) {
             (true, true, true) => FEATURES_PCF3_DEFER,

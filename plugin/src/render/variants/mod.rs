@@ -249,7 +249,8 @@ pub fn reachable_with(kinds: &[LightKinds]) -> Vec<Variant> {
     // Clustered and TiledForward: opaque pass by key × shadow defs × instrumentation × early
     // depth; their own transparent passes; the tile cull by transparency × MSAA.
     for &key in &keys {
-        for &shadow in &binding_sets {
+        // Clustered's opaque pass has Forward's deferred shadowed loop too.
+        for shadow in light_loop_shadow_sets() {
             for count in Instrument::ALL {
                 for early in [false, true] {
                     let defs = crate::render::stages::early_depth_for(
@@ -261,6 +262,12 @@ pub fn reachable_with(kinds: &[LightKinds]) -> Vec<Variant> {
                         defs,
                         clustered::pipeline_source(key, shadow, count, early),
                     );
+                }
+            }
+        }
+        for &shadow in &binding_sets {
+            for count in Instrument::ALL {
+                for early in [false, true] {
                     let defs = crate::render::stages::early_depth_for(
                         count.apply(key.features() | shadow),
                         early,

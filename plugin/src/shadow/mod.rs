@@ -41,6 +41,7 @@ mod bounds;
 pub mod cascades;
 mod changes;
 mod components;
+pub mod footprint;
 mod frustum;
 pub mod importance;
 pub mod planar;
@@ -61,6 +62,7 @@ use glam::{Mat4, Vec3};
 
 pub use atlas::{AtlasConfig, AtlasLayout, AtlasRect, Lowered, TileKey};
 pub use components::*;
+pub use footprint::Footprint;
 pub use planar::{FramePlanar, PlanarReceiver, PlanarShadowReceiver, ReceiverPlane};
 pub use systems::prepare_shadow_views;
 pub use technique_names::{TECHNIQUES_BY_NAME, technique_by_name};
@@ -129,6 +131,9 @@ pub struct ShadowView {
     pub camera: Option<Entity>,
     /// Indices into `FrameDraws::items` of the casters whose world AABB meets this view.
     pub casters: Vec<u32>,
+    /// The tile's cells those casters can write ([`footprint`]): the renderer clears only
+    /// these and the last render's (`Footprint::FULL` when unknown).
+    pub footprint: Footprint,
     /// Its light, its caster set or a caster in it (now or last frame) changed since last
     /// frame (a new view counts as changed). The renderer's atlas cache reads it; whether the
     /// view is rendered is the renderer's decision (`render::shadow::schedule`).

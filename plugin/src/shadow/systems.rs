@@ -463,6 +463,11 @@ fn light_views(
             .filter(|&i| useful[i] && frustum.intersects_aabb(bounds[i].0, bounds[i].1))
             .map(|i| i as u32)
             .collect();
+        let footprint = super::footprint::caster_footprint(
+            &g.clip_from_world,
+            rect.size,
+            casters.iter().map(|&i| bounds[i as usize]),
+        );
         let entities: Vec<Entity> = casters
             .iter()
             .map(|&i| draws.items[i as usize].entity)
@@ -486,6 +491,7 @@ fn light_views(
             cascade: g.cascade,
             camera: inputs.camera,
             casters,
+            footprint,
             changed,
         });
     }

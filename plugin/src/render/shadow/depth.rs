@@ -3,6 +3,10 @@
 //! Consumes the views chosen by `ShadowStage::record`; produces the atlas depth and the
 //! stage's record of what each tile holds.
 //!
+//! A re-rendered tile is cleared only in the cells its casters may write now or wrote at its
+//! last render (`crate::shadow::footprint`; the whole tile when that is unknown: a new or
+//! moved tile, or one drawn over), as scissored clear triangles.
+//!
 //! One render pass holds all views: on a software rasterizer a render pass on the atlas costs
 //! per *atlas* texel whatever it draws, so per-view passes would multiply that cost. A view's
 //! casters of one mesh at consecutive draw indices are one instanced draw. Tried and not
@@ -16,11 +20,54 @@ use super::{PASS_SLOT, ShadowStage, Todo, bias_key, content_clip};
 use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::GpuShadowPassView;
 use crate::render::pass::{self, RenderPassSpec, Timing};
-use crate::shadow::ShadowLightKind;
+use crate::shadow::footprint::{CELLS, Footprint};
+use crate::shadow::{ShadowLightKind, ShadowView};
 
 use super::resources::write_grow;
 
+/// At most this many scissored clears per tile (`Footprint::rects` coarsens the grid above).
+const MAX_CLEAR_RECTS: usize = 24;
+/// A clear draw's fixed cost in texels cleared, for choosing between the tiles' clears and one
+/// `LoadOp::Clear` of the whole atlas (an estimate: a scissored full-tile triangle ≈ 10 µs on
+/// lavapipe, at 0.75 ns per texel cleared).
+const CLEAR_DRAW_TEXELS: u64 = 16384;
+
 impl ShadowStage {
+    /// The cells of `v`'s tile its render must clear: its footprint and the one its tile was
+    /// last rendered with, or every cell when the tile's last content is unknown.
+    pub(super) fn clear_cells(&self, v: &ShadowView) -> Footprint {
+        let known = self.content.get(&v.key).is_some_and(|c| c.0 == v.rect)
+            && v.rect.size % CELLS == 0;
+        match self.drawn.get(&v.key).filter(|_| known) {
+            Some(last) => last.union(v.footprint),
+            None => Footprint::FULL,
+        }
+    }
+
+    /// What clearing `v`'s tile costs, in texels: the texels its clear rectangles cover plus
+    /// [`CLEAR_DRAW_TEXELS`] per rectangle.
+    pub(super) fn clear_texels(&self, v: &ShadowView) -> u64 {
+        self.clear_rects(v)
+            .iter()
+            .map(|r| u64::from(r[2]) * u64::from(r[3]) + CLEAR_DRAW_TEXELS)
+            .sum()
+    }
+
+    /// The scissor rectangles (atlas texels: x, y, width, height) that clear `v`'s tile.
+    pub(super) fn clear_rects(&self, v: &ShadowView) -> Vec<[u32; 4]> {
+        let r = v.rect;
+        let cells = self.clear_cells(v);
+        if cells == Footprint::FULL || r.size % CELLS != 0 {
+            return vec![[r.x, r.y, r.size, r.size]];
+        }
+        let c = r.size / CELLS;
+        cells
+            .rects(MAX_CLEAR_RECTS)
+            .into_iter()
+            .map(|[x0, y0, x1, y1]| [r.x + x0 * c, r.y + y0 * c, (x1 - x0) * c, (y1 - y0) * c])
+            .collect()
+    }
+
     /// The `shadows` pass: `todo`'s views into their depth tiles (`clear_all`: the whole atlas
     /// is cleared first, else each tile is), with the caster and clear pipelines
     /// [`ShadowStage::prepare`] looked up.
@@ -75,6 +122,13 @@ impl ShadowStage {
         let pass_group = self.pass_group.as_ref().expect("created above");
         let items = &ctx.input.draws.items;
         let clear = self.clear.as_ref().filter(|_| !clear_all);
+        let clears: Vec<Vec<[u32; 4]>> = todo
+            .iter()
+            .map(|t| match clear {
+                Some(_) => self.clear_rects(t.1),
+                None => Vec::new(),
+            })
+            .collect();
         // Normally one pass for every view; profiling: a timed pass per view part (its
         // tile clear, its casters), named "shadow clear|casters KIND INDEX".
         let parts: Vec<(std::ops::Range<usize>, Part, String)> = if self.profile {
@@ -118,6 +172,7 @@ impl ShadowStage {
             first = false;
             let spec = RenderPassSpec::new("shadows", &[], Some(depth)).timing(Timing::As(&name));
             let casters = &self.casters;
+            let clears = &clears;
             pass::render(ctx, encoder, spec, |pass, ctx| {
                 let mut calls = 0;
                 for slot in range {
@@ -131,15 +186,22 @@ impl ShadowStage {
                         0.0,
                         1.0,
                     );
-                    pass.set_scissor_rect(r.x, r.y, r.size, r.size);
                     if let Some(clear) = clear.filter(|_| part != Part::Casters) {
-                        pass.set_pipeline(clear);
-                        pass.draw(0..3, 0..1);
-                        calls += 1;
+                        let rects = &clears[slot];
+                        if !rects.is_empty() {
+                            pass.set_pipeline(clear);
+                        }
+                        // The full-tile triangle, scissored to each rectangle.
+                        for &[x, y, w, h] in rects {
+                            pass.set_scissor_rect(x, y, w, h);
+                            pass.draw(0..3, 0..1);
+                            calls += 1;
+                        }
                     }
                     if part == Part::Clear {
                         continue;
                     }
+                    pass.set_scissor_rect(r.x, r.y, r.size, r.size);
                     let Some(pipeline) = casters.get(&bias_key(*bias)) else {
                         continue;
                     };
@@ -172,7 +234,11 @@ impl ShadowStage {
             self.content
                 .retain(|k, (old, _)| *k == v.key || !old.overlaps(&r));
             self.content.insert(v.key, *content);
+            self.drawn.insert(v.key, v.footprint);
         }
+        // A footprint is only trusted while its tile's content entry is (`clear_cells`).
+        let content = &self.content;
+        self.drawn.retain(|k, _| content.contains_key(k));
     }
 }
 

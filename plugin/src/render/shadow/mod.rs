@@ -85,8 +85,10 @@
 //!   masked), so every shadowed light costs its whole lookup at every pixel: the
 //!   `SHADOW_PCF_ONLY` build is straight-line (arithmetic view choice, dithered cascade
 //!   blend, gathered PCF). Two more permutations: `SHADOW_PCF3` (every kernel ≤ 3: the
-//!   gathers' loops get constant bounds and unroll) and, Forward only, `SHADOW_DEFER` (2 or
-//!   more shadowed lights, all `FrameLights` entries < 32): the light loop marks the shadowed
+//!   gathers' loops get constant bounds and unroll) and, in Forward and Clustered's opaque
+//!   pass, `SHADOW_DEFER` (2 or more shadowed lights, all `FrameLights` entries < 32; in
+//!   Clustered a light of a cluster's list marks its `FrameLights` bit the same way): the
+//!   light loop marks the shadowed
 //!   lights that light each pixel and a second loop looks only those up — a loop's trip count
 //!   is the one thing llvmpipe does not run regardless (the most any lane needs).
 //! - The lookups read their records from textures ([`table`]) because llvmpipe fetches a
@@ -243,6 +245,9 @@ pub struct ShadowStage {
     clear: Option<wgpu::RenderPipeline>,
     clear_cache: crate::render::pipeline_variants::Variants<(), wgpu::RenderPipeline>,
     content: HashMap<TileKey, Content>,
+    /// The footprint each tile of `content` was last rendered with (`depth`: which cells of a
+    /// re-rendered tile need clearing).
+    drawn: HashMap<TileKey, crate::shadow::Footprint>,
     schedule: schedule::Schedule,
     /// The tiles rendered by the last view's plan.
     rendered: Vec<TileKey>,
@@ -319,6 +324,7 @@ impl ShadowStage {
             clear_cache: crate::render::pipeline_variants::Variants::exact("shadow tile clear")
                 .warm_on_cpu(),
             content: HashMap::new(),
+            drawn: HashMap::new(),
             schedule: schedule::Schedule::default(),
             rendered: Vec::new(),
             moments: moments::MomentStage::new(device),

@@ -197,10 +197,15 @@ impl ShadowStage {
                 flat += 1;
             }
         }
-        // When every view is re-rendered and their tiles fill at least half the atlas, one
-        // `LoadOp::Clear` of the whole atlas replaces the per-tile clear triangles (on lavapipe
-        // a triangle clear costs about as much per texel as the casters; see `Cost` above).
-        let tiles: u64 = todo.iter().map(|t| u64::from(t.3.0.size).pow(2)).sum();
+        // When every view is re-rendered and the texels their tiles' clears would cover (the
+        // cells of the last and this footprint, `clear_cells`; the whole tile when unknown)
+        // fill at least half the atlas, one `LoadOp::Clear` of the whole atlas replaces the
+        // per-tile clear triangles (on lavapipe a triangle clear costs about as much per texel
+        // as the casters, `LoadOp::Clear` about half; see `Cost` above).
+        let tiles: u64 = todo
+            .iter()
+            .map(|&(_, l, i, _)| self.clear_texels(&shadows.lights[l].views[i]))
+            .sum();
         let clear_all = fresh
             || (todo.len() == flat as usize
                 && 2 * tiles >= u64::from(size[0]) * u64::from(size[1]));

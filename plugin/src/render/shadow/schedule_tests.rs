@@ -35,6 +35,7 @@ fn view(light: u32, camera: Option<Entity>) -> ShadowView {
         cascade: None,
         camera,
         casters: vec![0],
+        footprint: crate::shadow::Footprint::FULL,
         changed: true,
     }
 }

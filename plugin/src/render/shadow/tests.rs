@@ -82,6 +82,7 @@ fn view(cascade: Option<CascadeRange>, x: u32) -> ShadowView {
         cascade,
         camera: None,
         casters: vec![0],
+        footprint: crate::shadow::Footprint::FULL,
         changed: true,
     }
 }

@@ -42,6 +42,14 @@ pub(super) fn content_clip(content: &Content) -> glam::Mat4 {
     glam::Mat4::from_cols_array(&content.1.map(f32::from_bits))
 }
 
+/// Scissored tile clears are used only while they cover less than 1/this of the atlas, else
+/// one `LoadOp::Clear` of it. Measured on lavapipe (2026-12-25, `bench shadows --scene
+/// shadowed`, caching off, medians of the `shadows` pass over 3 alternated runs): (0, 0),
+/// whose clears would cover 35 % of its 4096² atlas, 24.8 ms with `LoadOp::Clear` against
+/// 28.0 with the clears (not faster); (16, 0), 18 % of 12288 × 8192: 90.2 ms with the clears
+/// against 161.0 with `LoadOp::Clear`.
+const CLEAR_ALL_RATIO: u64 = 3;
+
 impl ShadowStage {
     /// The prepare step (before any pass is recorded): the atlas, the shader variant, the
     /// sampling data (packed relative to the render origin) uploaded, and which views to
@@ -198,17 +206,16 @@ impl ShadowStage {
             }
         }
         // When every view is re-rendered and the texels their tiles' clears would cover (the
-        // cells of the last and this footprint, `clear_cells`; the whole tile when unknown)
-        // fill at least half the atlas, one `LoadOp::Clear` of the whole atlas replaces the
-        // per-tile clear triangles (on lavapipe a triangle clear costs about as much per texel
-        // as the casters, `LoadOp::Clear` about half; see `Cost` above).
+        // cells of the last and this footprint, `clear_cells`, plus a fixed cost per clear
+        // draw; the whole tile when unknown) reach 1/CLEAR_ALL_RATIO of the atlas, one
+        // `LoadOp::Clear` of the whole atlas replaces the per-tile clear triangles.
         let tiles: u64 = todo
             .iter()
             .map(|&(_, l, i, _)| self.clear_texels(&shadows.lights[l].views[i]))
             .sum();
         let clear_all = fresh
             || (todo.len() == flat as usize
-                && 2 * tiles >= u64::from(size[0]) * u64::from(size[1]));
+                && CLEAR_ALL_RATIO * tiles >= u64::from(size[0]) * u64::from(size[1]));
         // The pipelines the `shadows` pass draws with, looked up before any pass is recorded.
         for &(_, l, _, _) in &todo {
             self.caster_pipeline(ctx, shadows.lights[l].bias);

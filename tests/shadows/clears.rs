@@ -24,8 +24,7 @@ fn a_moved_caster_leaves_no_depth_behind() {
         let after = frame(&mut r, &mut world, &mut schedule);
         drop(r);
 
-        let (mut fresh_world, mut fresh_schedule, _, fresh_sphere) =
-            sphere_over_plane(kind, pcf());
+        let (mut fresh_world, mut fresh_schedule, _, fresh_sphere) = sphere_over_plane(kind, pcf());
         fresh_world.resource_mut::<ShadowConfig>().static_caching = false;
         fresh_world
             .get_mut::<Transform>(fresh_sphere)
@@ -42,8 +41,11 @@ fn a_moved_caster_leaves_no_depth_behind() {
                 .map(|(x, y)| (lum(x) - lum(y)).abs() / mean.max(1e-12))
                 .fold(0.0, f32::max)
         };
-        let (moved_vs_fresh, moved_vs_before) = (largest(&after, &reference), largest(&after, &before));
-        println!("{kind}: after move vs fresh {moved_vs_fresh:.6}, vs before the move {moved_vs_before:.4}");
+        let (moved_vs_fresh, moved_vs_before) =
+            (largest(&after, &reference), largest(&after, &before));
+        println!(
+            "{kind}: after move vs fresh {moved_vs_fresh:.6}, vs before the move {moved_vs_before:.4}"
+        );
         // The move is visible (the test can fail), and nothing of the old position is left.
         assert!(moved_vs_before > 0.05, "{kind}: the move changed nothing");
         assert!(moved_vs_fresh <= 1e-4, "{kind}: {moved_vs_fresh}");

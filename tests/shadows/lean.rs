@@ -55,7 +55,12 @@ fn cheap_pcf_matches_the_tap_by_tap_kernel() {
 }
 
 /// One frame of `world` in `mode` (as `frame`, which renders Forward), read back as HDR.
-fn frame_in(r: &mut Renderer, world: &mut World, schedule: &mut Schedule, mode: RenderMode) -> HdrImage {
+fn frame_in(
+    r: &mut Renderer,
+    world: &mut World,
+    schedule: &mut Schedule,
+    mode: RenderMode,
+) -> HdrImage {
     schedule.run(world);
     r.set_mode(mode);
     r.render_world_to_image(world, SIZE.x, SIZE.y)
@@ -113,6 +118,9 @@ fn deferred_light_loop_matches_the_plain_one() {
         r.set_shadow_lean(true);
         let (mean, max) = relative_difference(&deferred, &plain);
         println!("deferred vs plain light loop: {mode:?} lean {lean} mean {mean:.5} max {max:.4}");
-        assert!(mean <= 1e-5 && max <= 1e-3, "{mode:?} lean {lean}: {mean} {max}");
+        assert!(
+            mean <= 1e-5 && max <= 1e-3,
+            "{mode:?} lean {lean}: {mean} {max}"
+        );
     }
 }

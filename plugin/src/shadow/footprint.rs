@@ -176,7 +176,11 @@ pub fn caster_footprint(
             return Footprint::FULL;
         }
         let to_cell = |t: f64, up: bool| {
-            let c = if up { (t / cell).ceil() } else { (t / cell).floor() };
+            let c = if up {
+                (t / cell).ceil()
+            } else {
+                (t / cell).floor()
+            };
             c.clamp(0.0, f64::from(CELLS)) as u32
         };
         out.mark(
@@ -260,7 +264,14 @@ mod tests {
             DVec4::new(0.0, 0.0, 0.0, -1.0),
             DVec4::new(0.0, 0.0, 0.1, 0.0),
         );
-        let front = caster_footprint(&clip, 512, [(Vec3::new(-0.1, -0.1, -5.0), Vec3::splat(0.1) - Vec3::Z * 4.0)]);
+        let front = caster_footprint(
+            &clip,
+            512,
+            [(
+                Vec3::new(-0.1, -0.1, -5.0),
+                Vec3::splat(0.1) - Vec3::Z * 4.0,
+            )],
+        );
         assert!(!front.is_empty() && front != Footprint::FULL);
         let across = caster_footprint(&clip, 512, [(Vec3::splat(-1.0), Vec3::splat(1.0))]);
         assert_eq!(across, Footprint::FULL);

@@ -36,8 +36,8 @@ impl ShadowStage {
     /// The cells of `v`'s tile its render must clear: its footprint and the one its tile was
     /// last rendered with, or every cell when the tile's last content is unknown.
     pub(super) fn clear_cells(&self, v: &ShadowView) -> Footprint {
-        let known = self.content.get(&v.key).is_some_and(|c| c.0 == v.rect)
-            && v.rect.size % CELLS == 0;
+        let known =
+            self.content.get(&v.key).is_some_and(|c| c.0 == v.rect) && v.rect.size % CELLS == 0;
         match self.drawn.get(&v.key).filter(|_| known) {
             Some(last) => last.union(v.footprint),
             None => Footprint::FULL,

@@ -36,8 +36,8 @@ impl ShadowStage {
     /// The cells of `v`'s tile its render must clear: its footprint and the one its tile was
     /// last rendered with, or every cell when the tile's last content is unknown.
     pub(super) fn clear_cells(&self, v: &ShadowView) -> Footprint {
-        let known =
-            self.content.get(&v.key).is_some_and(|c| c.0 == v.rect) && v.rect.size % CELLS == 0;
+        let known = self.content.get(&v.key).is_some_and(|c| c.0 == v.rect)
+            && v.rect.size.is_multiple_of(CELLS);
         match self.drawn.get(&v.key).filter(|_| known) {
             Some(last) => last.union(v.footprint),
             None => Footprint::FULL,
@@ -57,7 +57,7 @@ impl ShadowStage {
     pub(super) fn clear_rects(&self, v: &ShadowView) -> Vec<[u32; 4]> {
         let r = v.rect;
         let cells = self.clear_cells(v);
-        if cells == Footprint::FULL || r.size % CELLS != 0 {
+        if cells == Footprint::FULL || !r.size.is_multiple_of(CELLS) {
             return vec![[r.x, r.y, r.size, r.size]];
         }
         let c = r.size / CELLS;

@@ -330,3 +330,48 @@ fn the_sky_is_drawn_once_before_an_environment_needs_it() {
     let errors = r.validation_errors();
     assert!(errors.lock().unwrap().is_empty());
 }
+
+/// Where a pipeline's first draw compiles (a CPU adapter), the shadow caster and tile-clear
+/// pipelines warmed at load are drawn once into a scratch target (`shadow warm draw`) as soon
+/// as both are ready, before any light is shadowed; frames that render shadow views then draw
+/// no warm draw, and the images equal those of a renderer that never warm-draws (the GPU
+/// policy), with no validation error.
+#[test]
+fn the_shadow_casters_are_drawn_once_before_a_shadowed_light_needs_them() {
+    let run = |warm: bool| {
+        let mut r = renderer(RenderMode::Forward);
+        r.set_pipeline_first_draw_compiles(warm);
+        let (mut world, mut schedule, point) = scene();
+        let mut warm_draws = Vec::new();
+        let count = |names: &[&str]| names.iter().filter(|n| **n == "shadow warm draw").count();
+        for _ in 0..4 {
+            warm_draws.push(count(&passes(&mut r, &mut world, &mut schedule)));
+            r.finish_pipelines();
+        }
+        world.entity_mut(point).insert(ShadowSettings::default());
+        let mut shadow_passes = 0;
+        for _ in 0..5 {
+            let names = passes(&mut r, &mut world, &mut schedule);
+            warm_draws.push(count(&names));
+            shadow_passes += names.iter().filter(|n| **n == "shadows").count();
+            r.finish_pipelines();
+        }
+        let image = r
+            .render_world_to_image(&mut world, SIZE.x, SIZE.y)
+            .expect("render");
+        assert!(shadow_passes >= 4, "the point light's views were rendered");
+        let errors = r.validation_errors();
+        assert!(errors.lock().unwrap().is_empty());
+        (warm_draws, image)
+    };
+    let (warm_draws, warmed) = run(true);
+    assert_eq!(
+        warm_draws.iter().sum::<usize>(),
+        1,
+        "one warm draw, before the light is shadowed: {warm_draws:?}"
+    );
+    assert_eq!(warm_draws[4..].iter().sum::<usize>(), 0, "{warm_draws:?}");
+    let (none, unwarmed) = run(false);
+    assert_eq!(none.iter().sum::<usize>(), 0, "no warm draw on the GPU policy");
+    assert_eq!(warmed.as_raw(), unwarmed.as_raw(), "the warm draw changes no pixel");
+}

@@ -504,6 +504,9 @@ impl Renderer {
             ctx.shadow_defs = self.shadow.defs();
             // The mode's pipeline variants (and MSAA switch-over), chosen before any pass.
             self.modes.select(mode, &mut ctx);
+            // Where the first draw compiles: the warmed caster pipeline drawn once, off the
+            // frame that first renders a shadow view (`shadow::warm_draw`).
+            self.shadow.warm_draw(&mut ctx, &mut encoder);
             if let Some(plan) = plan {
                 self.shadow.record(&mut ctx, &mut encoder, plan);
                 ctx.shadow = self.shadow.bindings();

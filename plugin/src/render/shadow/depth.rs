@@ -101,6 +101,8 @@ impl ShadowStage {
         } else {
             vec![(0..todo.len(), Part::Both, "shadows".into())]
         };
+        // The casters' first draw is this pass's (no warm draw needed after it).
+        self.warm_drawn |= !todo.is_empty();
         let mut first = true;
         for (range, part, name) in parts {
             let depth = wgpu::RenderPassDepthStencilAttachment {

@@ -129,6 +129,7 @@ pub mod table;
 #[cfg(test)]
 mod tests;
 pub mod volume;
+mod warm_draw;
 
 use std::collections::{HashMap, HashSet};
 
@@ -256,6 +257,8 @@ pub struct ShadowStage {
     profile: bool,
     lean: bool,
     defer_allowed: bool,
+    /// The caster and clear pipelines were drawn once (`warm_draw`, or the `shadows` pass).
+    warm_drawn: bool,
 }
 
 impl ShadowStage {
@@ -331,6 +334,7 @@ impl ShadowStage {
             profile: false,
             lean: true,
             defer_allowed: true,
+            warm_drawn: false,
         }
     }
 

@@ -169,7 +169,7 @@ impl ShadowStage {
     }
 
     /// The build of the caster pipeline of one bias key, on the compiling thread.
-    fn caster_build(
+    pub(super) fn caster_build(
         &self,
         ctx: &FrameCtx,
         (constant, slope): (i32, u32),
@@ -245,7 +245,7 @@ impl ShadowStage {
             .pipeline(ctx, (), move || Self::clear_build(&device))
     }
 
-    fn clear_build(device: &wgpu::Device) -> wgpu::RenderPipeline {
+    pub(super) fn clear_build(device: &wgpu::Device) -> wgpu::RenderPipeline {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shadow tile clear"),
             source: pass_source().wgpu_source(),

@@ -12,29 +12,14 @@ pub(crate) fn pipeline_key(name: &str, kinds: LightKinds, shadows: bool) -> Stri
     format!("{name}[{}]{suffix}", stages::light_features(kinds).label())
 }
 
-/// A `TEXTURE_BINDING` render target of the current size.
+/// A `TEXTURE_BINDING` render target of the current size (`targets::sampled_target`).
 pub(crate) fn screen_texture(
     device: &wgpu::Device,
     label: &str,
     (width, height): (u32, u32),
     format: wgpu::TextureFormat,
 ) -> (wgpu::Texture, wgpu::TextureView) {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&Default::default());
-    (texture, view)
+    crate::render::targets::sampled_target(device, label, [width, height], format)
 }
 
 /// Screen-sized targets ([`screen_texture`]) of the current size, one per (label, format).

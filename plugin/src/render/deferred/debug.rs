@@ -42,26 +42,26 @@ fn feature(view: DebugView, thin: bool) -> Option<ShaderDefs> {
 /// Pipelines by view, compiled on first use (off the frame in `Background`).
 pub struct GBufferDebug {
     pipelines: Variants<DebugView, wgpu::RenderPipeline>,
+    /// This frame's pipeline ([`GBufferDebug::select`]; `None`: no G-buffer debug view, or
+    /// its pipeline is compiling or failed to compile).
+    chosen: Option<wgpu::RenderPipeline>,
 }
 
 impl Default for GBufferDebug {
     fn default() -> Self {
         Self {
             pipelines: Variants::exact("gbuffer debug"),
+            chosen: None,
         }
     }
 }
 
 impl GBufferDebug {
-    /// Records `gbuffer debug` when the frame's debug view is a G-buffer channel.
-    pub fn record(
-        &mut self,
-        ctx: &mut FrameCtx,
-        encoder: &mut wgpu::CommandEncoder,
-        layout: &wgpu::BindGroupLayout,
-        group: &wgpu::BindGroup,
-        thin: bool,
-    ) {
+    /// The mode's `select`: the pipeline of the frame's debug view when it is a G-buffer
+    /// channel and ready (requested otherwise: the frame shows the lit image, one stand-in
+    /// counted in `Background`). `layout`: the mode's G-buffer bind group layout.
+    pub fn select(&mut self, ctx: &mut FrameCtx, layout: &wgpu::BindGroupLayout, thin: bool) {
+        self.chosen = None;
         let view = ctx.debug_view;
         if feature(view, thin).is_none() {
             return;
@@ -76,13 +76,32 @@ impl GBufferDebug {
                 &[Some(HDR_FORMAT.into())],
             )
         };
-        let Some(pipeline) = self.pipelines.if_ready(ctx, view, build) else {
+        self.chosen = self.pipelines.if_ready(ctx, view, build);
+        if self.chosen.is_none() {
             // Compiling (the lit image stays this frame) or failed to compile (reported).
             ctx.report.fallback_pipelines +=
                 u32::from(ctx.pipelines.compilation() == Compilation::Background);
-            return;
-        };
-        stages::record_fullscreen_to_hdr(ctx, encoder, "gbuffer debug", &pipeline, group, true);
+        }
+    }
+
+    /// Records `gbuffer debug` with what [`GBufferDebug::select`] chose (nothing without it).
+    /// `group`: the mode's G-buffer bind group.
+    pub fn record(
+        &mut self,
+        ctx: &mut FrameCtx,
+        encoder: &mut wgpu::CommandEncoder,
+        group: &wgpu::BindGroup,
+    ) {
+        if let Some(pipeline) = self.chosen.take() {
+            stages::record_fullscreen_to_hdr(
+                ctx,
+                encoder,
+                "gbuffer debug",
+                &pipeline,
+                group,
+                true,
+            );
+        }
     }
 }
 

@@ -19,8 +19,6 @@
 #ifdef AREA_LIGHTS
 #import antumbra::area::{shade_area}
 #endif
-#ifdef SHADOWS
-#endif
 
 // Group 1, not 2: light shaders have no material texture, and a gap at group 1 is what
 // wgpu 30 re-binds wrongly (see deferred_lighting's material pass).
@@ -74,42 +72,4 @@ fn fs_main(in: VolumeOut) -> LightOut {
 #endif
 }
 
-@vertex
-fn vs_main(in: VertexIn) -> VertexOut {
-    return mesh_vertex(in);
-}
-
-#ifdef LIGHT_DIRECTIONAL
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) vertex: u32, @builtin(instance_index) light: u32) -> VolumeOut {
-    return volume_fullscreen(vertex, light);
-}
-#endif
-
-#ifdef LIGHT_POINT
-@vertex
-fn vs_point(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_point(unit, i);
-}
-#endif
-
-#ifdef LIGHT_SPOT
-@vertex
-fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_spot_cone(unit, i);
-}
-#endif
-
-#ifdef LIGHT_SPOT
-@vertex
-fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_spot_sphere(unit, i);
-}
-#endif
-
-#ifdef AREA_LIGHTS
-@vertex
-fn vs_area(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_area(unit, i);
-}
-#endif
+// The vertex entry points: light_volume_entries.wgsl, appended to this file (see there).

@@ -56,7 +56,11 @@ use common::*;
 use volumes::LightVolumes;
 
 pub const GBUFFER_SOURCE: &str = include_str!("deferred_gbuffer.wgsl");
-pub const LIGHT_SOURCE: &str = include_str!("deferred_light.wgsl");
+/// The light pass with the shared light-volume entry points appended (see there).
+pub const LIGHT_SOURCE: &str = concat!(
+    include_str!("deferred_light.wgsl"),
+    include_str!("light_volume_entries.wgsl")
+);
 pub const RESOLVE_SOURCE: &str = include_str!("deferred_resolve.wgsl");
 /// RT0: base colour + metallic.
 pub const BASE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -386,6 +390,7 @@ impl DeferredMode {
             ctx.native_stencil = false;
         }
         self.transparent.select(ctx);
+        self.debug.select(ctx, &self.gbuffer_layout, false);
     }
 
     /// The frame, with the pipelines [`DeferredMode::select`] chose:
@@ -413,8 +418,7 @@ impl DeferredMode {
         self.transparent.record(ctx, encoder);
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`): the channel over HDR.
         let g = self.gbuffer.as_ref().expect("G-buffer exists");
-        self.debug
-            .record(ctx, encoder, &self.gbuffer_layout, &g.group, false);
+        self.debug.record(ctx, encoder, &g.group);
     }
 
     fn record_gbuffer(&mut self, ctx: &mut FrameCtx, encoder: &mut wgpu::CommandEncoder) {

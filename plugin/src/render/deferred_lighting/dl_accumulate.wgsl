@@ -26,8 +26,6 @@
 #import antumbra::area::{area_distance_sq, area_form_factors, area_geometry}
 #endif
 #import antumbra::dl_common::{luminance}
-#ifdef SHADOWS
-#endif
 
 @group(1) @binding(0) var thin_gbuffer: texture_2d<f32>;
 @group(1) @binding(1) var gbuffer_depth: texture_depth_2d;
@@ -130,42 +128,4 @@ fn fs_main(in: VolumeOut) -> LightOut {
     return LightOut(vec4<f32>(d, luminance(sp)), sp.rb);
 }
 
-@vertex
-fn vs_main(in: VertexIn) -> VertexOut {
-    return mesh_vertex(in);
-}
-
-#ifdef LIGHT_DIRECTIONAL
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) vertex: u32, @builtin(instance_index) light: u32) -> VolumeOut {
-    return volume_fullscreen(vertex, light);
-}
-#endif
-
-#ifdef LIGHT_POINT
-@vertex
-fn vs_point(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_point(unit, i);
-}
-#endif
-
-#ifdef LIGHT_SPOT
-@vertex
-fn vs_spot_cone(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_spot_cone(unit, i);
-}
-#endif
-
-#ifdef LIGHT_SPOT
-@vertex
-fn vs_spot_sphere(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_spot_sphere(unit, i);
-}
-#endif
-
-#ifdef AREA_LIGHTS
-@vertex
-fn vs_area(@location(0) unit: vec3<f32>, @builtin(instance_index) i: u32) -> VolumeOut {
-    return volume_area(unit, i);
-}
-#endif
+// The vertex entry points: light_volume_entries.wgsl, appended to this file (see there).

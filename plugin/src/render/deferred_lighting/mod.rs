@@ -48,7 +48,11 @@ use crate::render::shaders::{ShaderDefs, ShaderSpec};
 use crate::render::stages;
 
 pub const NORMALS_SOURCE: &str = include_str!("dl_normals.wgsl");
-pub const ACCUMULATE_SOURCE: &str = include_str!("dl_accumulate.wgsl");
+/// The accumulation pass with Deferred's light-volume entry points appended (see there).
+pub const ACCUMULATE_SOURCE: &str = concat!(
+    include_str!("dl_accumulate.wgsl"),
+    include_str!("../deferred/light_volume_entries.wgsl")
+);
 pub const MATERIAL_SOURCE: &str = include_str!("dl_material.wgsl");
 /// Thin G-buffer: octahedral normal, perceptual roughness.
 pub const THIN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -392,6 +396,7 @@ impl DeferredLightingMode {
             normals_textured,
         };
         self.transparent.select(ctx);
+        self.debug.select(ctx, &self.thin_layout, true);
     }
 
     /// The frame, with the pipelines [`DeferredLightingMode::select`] chose:
@@ -457,7 +462,6 @@ impl DeferredLightingMode {
         self.transparent.record(ctx, encoder);
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`).
         let b = self.buffers.as_ref().expect("buffers exist");
-        self.debug
-            .record(ctx, encoder, &self.thin_layout, &b.thin_group, true);
+        self.debug.record(ctx, encoder, &b.thin_group);
     }
 }

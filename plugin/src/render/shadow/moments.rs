@@ -37,6 +37,7 @@ use crate::render::gpu_types::GpuMomentTile;
 use crate::render::pass::{self, RenderPassSpec, Timing};
 use crate::render::pipeline_variants::Variants;
 use crate::render::shaders;
+use crate::render::targets::sampled_target as texture;
 use crate::shadow::{ShadowTechnique, ShadowView, TileKey};
 
 /// Blur radius of ESM, EVSM and MSM tiles, texels (VSM has its own setting).
@@ -109,33 +110,12 @@ pub struct MomentStage {
     /// so the first moment-shadowed frame finds them ready; otherwise that frame waits (a
     /// moment tile has no stand-in: unconverted, it would hold the last contents).
     pipelines: Variants<wgpu::TextureFormat, (wgpu::RenderPipeline, wgpu::RenderPipeline)>,
+    /// This frame's pipelines for the atlas format ([`MomentStage::select`], in the shadow
+    /// stage's prepare step; `None`: no moment atlas, or they failed to compile).
+    chosen: Option<(wgpu::RenderPipeline, wgpu::RenderPipeline)>,
     content: HashMap<TileKey, Content>,
     pub(super) f32_filterable: bool,
     warned: bool,
-}
-
-fn texture(
-    device: &wgpu::Device,
-    label: &str,
-    size: [u32; 2],
-    format: wgpu::TextureFormat,
-) -> (wgpu::Texture, wgpu::TextureView) {
-    let t = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: size[0],
-            height: size[1],
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let v = t.create_view(&Default::default());
-    (t, v)
 }
 
 impl MomentStage {
@@ -209,6 +189,7 @@ impl MomentStage {
                 wgpu::BufferUsages::UNIFORM,
             ),
             pipelines: Variants::exact("shadow moments").warm_on_cpu(),
+            chosen: None,
             content: HashMap::new(),
             f32_filterable,
             warned: false,
@@ -260,6 +241,16 @@ impl MomentStage {
             }
         });
         true
+    }
+
+    /// Chooses the frame's moment pipelines for the atlas format (after [`MomentStage::ensure`],
+    /// before any pass is recorded): a frame with a moment light waits for them unless warmed
+    /// (no stand-in, see `pipelines`).
+    pub fn select(&mut self, ctx: &FrameCtx) {
+        self.chosen = self.format().and_then(|format| {
+            self.pipelines
+                .pipeline(ctx, format, self.build(ctx, format))
+        });
     }
 
     /// Whether the atlas already holds `content` for `key` (then no conversion is needed).
@@ -328,11 +319,8 @@ impl MomentStage {
         };
         let group_h = group(&self.layout_h, 1, depth);
         let group_v = group(&self.layout_v, 2, scratch);
-        // A pipeline that failed to compile (reported): no tile converted.
-        let Some((h, v)) = self
-            .pipelines
-            .pipeline(ctx, format, self.build(ctx, format))
-        else {
+        // Chosen by `select`; a pipeline that failed to compile (reported): no tile converted.
+        let Some((h, v)) = self.chosen.clone() else {
             return;
         };
         // One timestamp span over all the moment passes: begin on the first, end on the last.

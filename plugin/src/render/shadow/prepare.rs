@@ -128,6 +128,7 @@ impl ShadowStage {
             moments::moment_format(techniques(), true) == Some(wgpu::TextureFormat::Rgba32Float);
         let mut regroup = self.sample_group.is_none();
         regroup |= self.moments.ensure(device, format, size, wants_f32);
+        self.moments.select(ctx);
         regroup |= self
             .masks
             .ensure(device, ctx.size(), shadows.mask_layer_count());

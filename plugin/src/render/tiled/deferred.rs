@@ -444,6 +444,7 @@ impl TiledDeferredMode {
                 .get_or_insert_with(|| super::forward::TransparentTiles::new(ctx.device))
                 .select(ctx);
         }
+        self.debug.select(ctx, &self.debug_layout, false);
     }
 
     /// The frame, with the pipelines [`TiledDeferredMode::select`] chose:
@@ -526,12 +527,6 @@ impl TiledDeferredMode {
         }
         // 5. `gbuffer debug` (only with a G-buffer `DebugView`).
         let textures = self.textures.as_ref().expect("textures exist");
-        self.debug.record(
-            ctx,
-            encoder,
-            &self.debug_layout,
-            &textures.debug_group,
-            false,
-        );
+        self.debug.record(ctx, encoder, &textures.debug_group);
     }
 }

@@ -27,6 +27,8 @@ pub struct ListCull {
     lists: Option<(TileLists, wgpu::BindGroup, wgpu::BindGroup)>,
     /// Light evaluations of the `COUNT_EVALS` permutation (read group, binding 3).
     pub counter: stages::EvalCounter,
+    /// This frame's cull pipeline, for its depth samples ([`ListCull::select`]).
+    chosen: Option<wgpu::ComputePipeline>,
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
@@ -77,6 +79,7 @@ impl ListCull {
             read_layout,
             lists: None,
             counter: stages::EvalCounter::new(device),
+            chosen: None,
         }
     }
 
@@ -128,6 +131,12 @@ impl ListCull {
         self.pipelines.ready(ctx, samples, build)
     }
 
+    /// The mode's `select` (after the MSAA switch-over): the cull pipeline for the frame's
+    /// depth samples, which [`ListCull::record`] then dispatches.
+    pub fn select(&mut self, ctx: &FrameCtx) {
+        self.chosen = Some(self.pipeline(ctx.device, ctx.msaa_samples));
+    }
+
     /// The cull pipeline for `samples`: ready (1× from creation, 4× once
     /// [`ListCull::msaa_ready`] said so), else built here.
     fn pipeline(&mut self, device: &wgpu::Device, samples: u32) -> wgpu::ComputePipeline {
@@ -170,7 +179,7 @@ impl ListCull {
     }
 
     /// Records the culling compute pass over the frame's depth (single- or multisampled) as
-    /// the frame's pass `name` (`render::pass`).
+    /// the frame's pass `name` (`render::pass`), with the pipeline [`ListCull::select`] chose.
     pub fn record(
         &mut self,
         ctx: &mut FrameCtx,
@@ -184,7 +193,8 @@ impl ListCull {
             lights: &ctx.prepared.lights,
             depth: stages::depth_texture(ctx),
         };
-        let (pipeline, inputs) = self.begin(source, encoder);
+        let chosen = self.chosen.take();
+        let (pipeline, inputs) = self.begin(source, encoder, chosen);
         pass::compute(ctx, encoder, name, |pass, _| {
             self.dispatch(pass, &pipeline, &inputs)
         });
@@ -194,18 +204,20 @@ impl ListCull {
     /// [`ListCull::record`] outside a frame (the tile-list readback): untimed, not counted.
     pub fn record_outside_frame(&mut self, source: CullSource, encoder: &mut wgpu::CommandEncoder) {
         let labels = pass::Labels::for_device(source.device);
-        let (pipeline, inputs) = self.begin(source, encoder);
+        let (pipeline, inputs) = self.begin(source, encoder, None);
         let mut pass = pass::begin_compute(encoder, labels, "tile cull");
         self.dispatch(&mut pass, &pipeline, &inputs);
         drop(pass);
         self.culler.overflow.end(encoder);
     }
 
-    /// Before the pass: the overflow counter cleared, the inputs, lists and pipeline.
+    /// Before the pass: the overflow counter cleared, the inputs, lists and pipeline (`chosen`
+    /// by `select` in a frame; outside one, the depth's ready one or built now).
     fn begin(
         &mut self,
         s: CullSource,
         encoder: &mut wgpu::CommandEncoder,
+        chosen: Option<wgpu::ComputePipeline>,
     ) -> (wgpu::ComputePipeline, wgpu::BindGroup) {
         self.culler.overflow.begin(s.device, encoder);
         let inputs = self
@@ -213,7 +225,9 @@ impl ListCull {
             .prepare(s.device, s.queue, s.view, s.lights, s.depth)
             .clone();
         self.ensure_lists(s.device);
-        (self.pipeline(s.device, s.depth.sample_count()), inputs)
+        let pipeline =
+            chosen.unwrap_or_else(|| self.pipeline(s.device, s.depth.sample_count()));
+        (pipeline, inputs)
     }
 
     fn dispatch(
@@ -266,6 +280,7 @@ impl TransparentTiles {
             source: transparent_source,
         };
         self.pipelines.select(ctx, &shader);
+        self.cull.select(ctx);
     }
 
     /// Records `transparent tile cull` and `transparent` with what
@@ -439,6 +454,7 @@ impl TiledForwardMode {
             ctx.report.pipeline_key = label(key, shadows);
         }
         self.chosen = (prepass, pipeline_variants::Chosen { plain, textured });
+        self.cull.select(ctx);
         if ctx.any_transparent() {
             self.transparent
                 .get_or_insert_with(|| TransparentTiles::new(ctx.device))

@@ -127,28 +127,14 @@ fn non_empty(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     }
 }
 
+/// A sampled render target's view (`targets::sampled_target`).
 fn texture(
     device: &wgpu::Device,
     label: &str,
     size: [u32; 2],
     format: wgpu::TextureFormat,
 ) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        })
-        .create_view(&Default::default())
+    crate::render::targets::sampled_target(device, label, size, format).1
 }
 
 impl RaytraceStage {

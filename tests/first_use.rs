@@ -372,6 +372,14 @@ fn the_shadow_casters_are_drawn_once_before_a_shadowed_light_needs_them() {
     );
     assert_eq!(warm_draws[4..].iter().sum::<usize>(), 0, "{warm_draws:?}");
     let (none, unwarmed) = run(false);
-    assert_eq!(none.iter().sum::<usize>(), 0, "no warm draw on the GPU policy");
-    assert_eq!(warmed.as_raw(), unwarmed.as_raw(), "the warm draw changes no pixel");
+    assert_eq!(
+        none.iter().sum::<usize>(),
+        0,
+        "no warm draw on the GPU policy"
+    );
+    assert_eq!(
+        warmed.as_raw(),
+        unwarmed.as_raw(),
+        "the warm draw changes no pixel"
+    );
 }

@@ -95,24 +95,7 @@ impl SkyPass {
             return;
         };
         self.drawn.push(samples);
-        let scratch = |label, format| {
-            ctx.device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: 1,
-                        height: 1,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                    view_formats: &[],
-                })
-                .create_view(&Default::default())
-        };
+        let scratch = |label, format| targets::scratch_target(ctx.device, label, format, samples);
         let hdr = scratch("antumbra sky warm-draw colour", targets::HDR_FORMAT);
         let depth = scratch("antumbra sky warm-draw depth", targets::DEPTH_FORMAT);
         let color = [Some(wgpu::RenderPassColorAttachment {
@@ -124,14 +107,7 @@ impl SkyPass {
                 store: wgpu::StoreOp::Discard,
             },
         })];
-        let depth = wgpu::RenderPassDepthStencilAttachment {
-            view: &depth,
-            depth_ops: Some(wgpu::Operations {
-                load: wgpu::LoadOp::Clear(0.0),
-                store: wgpu::StoreOp::Discard,
-            }),
-            stencil_ops: None,
-        };
+        let depth = targets::discarded_depth(&depth);
         let spec = RenderPassSpec::new("sky warm draw", &color, Some(depth)).timing(Timing::Off);
         pass::render(ctx, encoder, spec, |pass, ctx| {
             pass.set_pipeline(&pipeline);

@@ -39,6 +39,46 @@ pub(crate) fn sampled_target(
     (texture, view)
 }
 
+/// A 1×1 `RENDER_ATTACHMENT` view of `format` with `samples` samples: the scratch target of a
+/// warm draw (`sky::SkyPass::warm_draw`, `shadow::warm_draw`), never read.
+pub(crate) fn scratch_target(
+    device: &wgpu::Device,
+    label: &str,
+    format: wgpu::TextureFormat,
+    samples: u32,
+) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
+/// A depth attachment cleared to the far plane (0, reverse Z) and discarded: a warm draw's.
+pub(crate) fn discarded_depth(
+    view: &wgpu::TextureView,
+) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: wgpu::LoadOp::Clear(0.0),
+            store: wgpu::StoreOp::Discard,
+        }),
+        stencil_ops: None,
+    }
+}
+
 /// The multisampled colour and depth attachments.
 pub struct MsaaTargets {
     pub samples: u32,

@@ -93,14 +93,7 @@ impl GBufferDebug {
         group: &wgpu::BindGroup,
     ) {
         if let Some(pipeline) = self.chosen.take() {
-            stages::record_fullscreen_to_hdr(
-                ctx,
-                encoder,
-                "gbuffer debug",
-                &pipeline,
-                group,
-                true,
-            );
+            stages::record_fullscreen_to_hdr(ctx, encoder, "gbuffer debug", &pipeline, group, true);
         }
     }
 }

@@ -19,6 +19,7 @@ use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::GpuShadowPassView;
 use crate::render::pass::{self, RenderPassSpec, Timing};
 use crate::render::pipeline_cache::Compilation;
+use crate::render::targets;
 use glam::{Mat4, Vec4};
 
 /// The scratch triangle's local positions (the standard vertex layout, only `position` read).
@@ -77,11 +78,9 @@ impl ShadowStage {
         };
         self.warm_drawn = true;
         let device = ctx.device;
-        let world_from_local = ctx
-            .prepared
-            .draws
-            .first()
-            .map_or(Mat4::IDENTITY, |d| Mat4::from_cols_array_2d(&d.world_from_local));
+        let world_from_local = ctx.prepared.draws.first().map_or(Mat4::IDENTITY, |d| {
+            Mat4::from_cols_array_2d(&d.world_from_local)
+        });
         let view = GpuShadowPassView {
             clip_from_world: covering_clip(world_from_local).to_cols_array_2d(),
         };
@@ -120,30 +119,9 @@ impl ShadowStage {
             wgpu::BufferUsages::VERTEX,
         );
         ctx.queue.write_buffer(&vertex_buffer, 0, vertex_bytes);
-        let depth = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("antumbra shadow warm-draw depth"),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: ATLAS_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
-        let depth = wgpu::RenderPassDepthStencilAttachment {
-            view: &depth,
-            depth_ops: Some(wgpu::Operations {
-                load: wgpu::LoadOp::Clear(0.0),
-                store: wgpu::StoreOp::Discard,
-            }),
-            stencil_ops: None,
-        };
+        let depth =
+            targets::scratch_target(device, "antumbra shadow warm-draw depth", ATLAS_FORMAT, 1);
+        let depth = targets::discarded_depth(&depth);
         let spec = RenderPassSpec::new("shadow warm draw", &[], Some(depth)).timing(Timing::Off);
         pass::render(ctx, encoder, spec, |pass, ctx| {
             pass.set_viewport(0.0, 0.0, 1.0, 1.0, 0.0, 1.0);

@@ -225,8 +225,7 @@ impl ListCull {
             .prepare(s.device, s.queue, s.view, s.lights, s.depth)
             .clone();
         self.ensure_lists(s.device);
-        let pipeline =
-            chosen.unwrap_or_else(|| self.pipeline(s.device, s.depth.sample_count()));
+        let pipeline = chosen.unwrap_or_else(|| self.pipeline(s.device, s.depth.sample_count()));
         (pipeline, inputs)
     }
 

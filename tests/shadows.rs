@@ -22,6 +22,8 @@ mod lean;
 mod mask;
 #[path = "shadows/native.rs"]
 mod native;
+#[path = "shadows/native_planar.rs"]
+mod native_planar;
 #[path = "shadows/planar.rs"]
 mod planar;
 #[path = "shadows/range.rs"]

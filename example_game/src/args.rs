@@ -269,8 +269,9 @@ pub struct BenchShadowsArgs {
     #[arg(long)]
     pub quick: bool,
     /// `shadowed`: the shadow cost on the shadowed-lights scene instead of the accuracy table;
+    /// `sphere`: the same cost lines on the accuracy table's sphere-over-plane scene (one spot);
     /// `planar`: planar shadows against shadow maps on assets/scenes/planar.ron.
-    #[arg(long, value_name = "SCENE", value_parser = ["shadowed", "planar"])]
+    #[arg(long, value_name = "SCENE", value_parser = ["shadowed", "sphere", "planar"])]
     pub scene: Option<String>,
     /// CSV of the accuracy table.
     #[arg(long, value_name = "PATH", default_value = "bench_shadows.csv")]
@@ -282,11 +283,18 @@ pub struct BenchShadowsArgs {
     /// With --scene shadowed: the render mode (default forward).
     #[arg(long, value_name = "NAME")]
     pub mode: Option<RenderMode>,
-    /// With --scene shadowed: every shadowed light's technique, `pcf` (3×3), `mask` (a
-    /// screen-space mask, left half shadowed, written by an `ImageMaskWriter`), `volume`
-    /// (stencil shadow volumes) or `raytraced` (GPU shadow rays, one per pixel and light).
-    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume", "raytraced"])]
+    /// With --scene shadowed or sphere: every shadowed light's technique, `pcf` (3×3), `mask`
+    /// (a screen-space mask, left half shadowed, written by an `ImageMaskWriter`), `volume`
+    /// (stencil shadow volumes), `planar` (planar `Correct`, the floor the receiver) or
+    /// `raytraced` (GPU shadow rays, one per pixel and light).
+    #[arg(long, value_name = "NAME", default_value = "pcf", value_parser = ["pcf", "mask", "volume", "planar", "raytraced"])]
     pub technique: String,
+    /// With --scene shadowed or sphere: how forward multi-pass and deferred shadow `volume`
+    /// and `planar` lights: `native` (the stencil test of their own light draws) or `mask`
+    /// (through the screen-space mask, as every other mode); `Renderer::set_native_stencil`.
+    /// Printed as `stencil=` on the cost lines.
+    #[arg(long, value_name = "HOW", default_value = "native", value_parser = ["native", "mask"])]
+    pub stencil: String,
 }
 
 #[derive(Args, Debug)]

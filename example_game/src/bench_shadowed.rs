@@ -1,7 +1,11 @@
-//! `bench shadows --scene shadowed`: the shadow cost on shared/bench/shadowed-scene.md.
+//! `bench shadows --scene shadowed`: the shadow cost on shared/bench/shadowed-scene.md
+//! (`--scene sphere`: the same lines on the accuracy table's sphere-over-plane scene, one spot).
 //!
 //! (S, P) = (0,0), (4,0), (16,0), (4,4) (`--lights S,P` runs one), PCF 3×3 (`--technique
-//! mask`: screen-space masks, half shadowed, from one `ImageMaskWriter` each), caching off then
+//! mask`: screen-space masks, half shadowed, from one `ImageMaskWriter` each; `volume`;
+//! `planar`: `Correct`, the floor the receiver; `raytraced`). `--stencil native|mask` says how
+//! forward multi-pass and deferred shadow volume and planar lights (the lines' `stencil=`;
+//! `native_lights=` counts the lights the last frame shadowed natively). Caching off then
 //! on, each with shadows off in the same run: 5 warm-up + 30 frames (`--quick`: 2 + 7), medians,
 //! one line each in the format. After each shadows-on line a `breakdown` line gives the
 //! median GPU ms of every pass of the same frames (`shadows`, `moments`, `forward`, …, and the
@@ -164,6 +168,9 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     let technique = match args.technique.as_str() {
         "mask" => ShadowTechnique::ScreenMask,
         "volume" => ShadowTechnique::Volume,
+        "planar" => ShadowTechnique::Planar {
+            mode: PlanarMode::Correct,
+        },
         "raytraced" => ShadowTechnique::Raytraced {
             rays: 1,
             denoise: false,
@@ -171,14 +178,19 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
         _ => ShadowTechnique::Pcf { kernel: 3 },
     };
     let (warmup, frames) = if args.quick { (2, 7) } else { (5, 30) };
+    r.set_native_stencil(args.stencil == "native");
+    let stencil = &args.stencil;
+    let sphere = args.scene.as_deref() == Some("sphere");
+    let scene = if sphere { "sphere" } else { "shadowed" };
     println!(
-        "bench shadows --scene shadowed: adapter {} {}x{} mode {mode:?} technique {}, {warmup} warm-up + {frames} frames, medians",
+        "bench shadows --scene {scene}: adapter {} {}x{} mode {mode:?} technique {} stencil {stencil}, {warmup} warm-up + {frames} frames, medians",
         r.adapter_name(),
         TIME_SIZE.x,
         TIME_SIZE.y,
         technique.name()
     );
     let configs: Vec<(usize, usize)> = match &args.lights {
+        _ if sphere => vec![(1, 0)],
         Some(l) if l.len() == 2 => vec![(l[0], l[1])],
         Some(l) => {
             return Err(format!(
@@ -189,7 +201,15 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
     };
     let lighting = lighting_pass(mode);
     for (s, p) in configs {
-        let mut game = shadowed_game(s, p, technique)?;
+        let mut game = if sphere {
+            let settings = ShadowSettings {
+                technique,
+                ..Default::default()
+            };
+            spawn(&scenes::sphere_over_plane(settings), TIME_SIZE)?
+        } else {
+            shadowed_game(s, p, technique)?
+        };
         let side = game.world.resource::<ShadowConfig>().atlas.size;
         if technique == ShadowTechnique::ScreenMask {
             add_half_masks(&mut r, &mut game.world);
@@ -203,7 +223,7 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 let t = time_frames(&mut r, &mut game, warmup, frames);
                 let stats = game.world.resource::<FrameStats>();
                 println!(
-                    "shadowed spots={s} points={p} technique={} cache={cache_word} shadows={} wall_ms={:.1} gpu_ms={:.1} views={} lowered={} dropped={}",
+                    "{scene} spots={s} points={p} technique={} stencil={stencil} cache={cache_word} shadows={} wall_ms={:.1} gpu_ms={:.1} views={} lowered={} dropped={}",
                     technique.name(),
                     if shadows { "on" } else { "off" },
                     t.wall,
@@ -223,11 +243,12 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
             let overhead = on.passes.get(lighting).copied().unwrap_or(f64::NAN)
                 - off.passes.get(lighting).copied().unwrap_or(f64::NAN);
             println!(
-                "  breakdown spots={s} points={p} cache={cache_word} gpu_ms: {} shading_overhead={overhead:.1}",
+                "  breakdown spots={s} points={p} stencil={stencil} cache={cache_word} gpu_ms: {} shading_overhead={overhead:.1}",
                 passes.join(" ")
             );
             println!(
-                "shadowed spots={s} points={p} cache={cache_word} shadow_cost_wall_ms={:.1} shadow_cost_gpu_ms={:.1} ratio_on_off_wall={:.2}",
+                "{scene} spots={s} points={p} stencil={stencil} cache={cache_word} native_lights={} shadow_cost_wall_ms={:.1} shadow_cost_gpu_ms={:.1} ratio_on_off_wall={:.2}",
+                r.native_planar_lights() + r.shadow_volume_counts().native,
                 on.wall - off.wall,
                 on.gpu - off.gpu,
                 on.wall / off.wall

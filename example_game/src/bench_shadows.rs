@@ -427,7 +427,7 @@ pub(crate) fn stencil_fills(
 }
 
 pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
-    if args.scene.as_deref() == Some("shadowed") {
+    if matches!(args.scene.as_deref(), Some("shadowed" | "sphere")) {
         return crate::bench_shadowed::run(args);
     }
     if args.scene.as_deref() == Some("planar") {

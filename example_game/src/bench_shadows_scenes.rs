@@ -289,6 +289,12 @@ fn hsv_to_rgb(hue_deg: f32, s: f32, v: f32) -> Vec3 {
 /// huge so importance never lowers a tile below its stated size.
 pub fn shadowed(spots: usize, points: usize, technique: ShadowTechnique) -> SceneDesc {
     let mut scene = many_lights_scene(0);
+    if let ShadowTechnique::Planar { .. } = technique {
+        // The floor receives the planar lights' shadows (its plane fitted: it is flat).
+        for o in scene.objects.iter_mut().filter(|o| o.name == "floor") {
+            o.planar_receiver = Some(Default::default());
+        }
+    }
     let settings = |resolution| ShadowSettings {
         technique,
         resolution,

@@ -19,7 +19,7 @@ fn volume() -> ShadowSettings {
 }
 
 /// The frame (LDR and HDR) in `mode`.
-fn frame_in(
+pub(super) fn frame_in(
     r: &mut Renderer,
     world: &mut World,
     schedule: &mut Schedule,
@@ -46,7 +46,7 @@ fn native_stencil_in_deferred_equals_the_mask_path() {
 /// Two unshadowed lights of `kind` beside the `Volume` one, so deferred's instanced draw of
 /// that kind is split around the native light (for spots: a narrow one, drawn as a cone, and
 /// a wide one, drawn as a sphere).
-fn spawn_unshadowed_neighbours(world: &mut World, kind: &str) {
+pub(super) fn spawn_unshadowed_neighbours(world: &mut World, kind: &str) {
     for (i, at) in [Vec3::new(-2.5, 4.0, 2.0), Vec3::new(2.5, 3.0, -2.0)]
         .into_iter()
         .enumerate()

@@ -62,12 +62,13 @@ pub struct FrameCtx<'a> {
     /// The renderer's pipeline compiler (`render::pipeline_cache`): modes look their pipelines
     /// up in their `PipelineCache` with it.
     pub pipelines: &'a crate::render::pipeline_cache::PipelineCompiler,
-    /// Whether this frame's `Volume` lights are shadowed natively (forward multi-pass at 1× or
-    /// deferred, `Renderer::set_native_stencil`; `render::shadow::volume::native`), set
-    /// before `select` (deferred's `select` turns it off while its pipelines compile).
+    /// Whether this frame's `Volume` and planar `Correct` lights are shadowed natively
+    /// (forward multi-pass at 1× or deferred, `Renderer::set_native_stencil`;
+    /// `render::shadow::native`), set before `select` (deferred's `select` turns it off
+    /// while its pipelines compile).
     pub native_stencil: bool,
-    /// The volume stage's natively shadowed lights, after the shadow stage recorded.
-    pub native_volumes: Option<&'a crate::render::shadow::volume::native::NativeVolumes>,
+    /// The natively shadowed lights of both stencil stages, after the shadow stage recorded.
+    pub native: crate::render::shadow::native::NativeStencil<'a>,
 }
 
 impl FrameCtx<'_> {

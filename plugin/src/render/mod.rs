@@ -451,11 +451,9 @@ impl Renderer {
         let native_stencil = matches!(mode, RenderMode::ForwardMultiPass | RenderMode::Deferred)
             && samples == 1
             && self.shadow.volume_stage().native_allowed()
-            && input.shadows.is_some_and(|s| {
-                s.lights
-                    .iter()
-                    .any(|l| l.technique == crate::shadow::ShadowTechnique::Volume)
-            });
+            && input
+                .shadows
+                .is_some_and(|s| s.lights.iter().any(|l| l.technique.native_stencil()));
         let names = {
             let mut ctx = frame::FrameCtx {
                 device: &self.device,
@@ -486,7 +484,7 @@ impl Renderer {
                 sky: None,
                 pipelines: &self.pipelines,
                 native_stencil,
-                native_volumes: None,
+                native: Default::default(),
             };
             // The sky's pipeline (chosen before the mode records, for the frame's samples),
             // and what the next first-use features need, compiled in the background.
@@ -507,9 +505,9 @@ impl Renderer {
             if let Some(plan) = plan {
                 self.shadow.record(&mut ctx, &mut encoder, plan);
                 ctx.shadow = self.shadow.bindings();
-            }
-            if ctx.native_stencil {
-                ctx.native_volumes = self.shadow.volume_stage().native();
+                if ctx.native_stencil {
+                    ctx.native = self.shadow.native();
+                }
             }
             self.modes.record(mode, &mut ctx, &mut encoder);
             self.sky.warm_draw(&mut ctx, &mut encoder, wants_sky);

@@ -155,6 +155,18 @@ impl ShadowTechnique {
         }
     }
 
+    /// Can forward multi-pass and deferred shadow this light natively, by the stencil test of
+    /// its own light draws (`Volume`, planar `Correct`; `render::shadow::native`)?
+    pub fn native_stencil(&self) -> bool {
+        matches!(
+            self,
+            ShadowTechnique::Volume
+                | ShadowTechnique::Planar {
+                    mode: PlanarMode::Correct
+                }
+        )
+    }
+
     /// Does this light take its visibility from a screen-space mask instead of shadow maps
     /// (no atlas tiles; a mask layer instead)?
     pub fn uses_screen_mask(&self) -> bool {

@@ -471,7 +471,7 @@ impl DeferredMode {
         // Native `Volume` lights (`volumes/native.rs`): each drawn alone after its stencil
         // pass, at its place in the mask path's order (the plain lights around it in `lights`
         // passes, resumed after it), so the sums round alike.
-        let Some(native) = ctx.native_volumes.filter(|_| volumes.has_native()) else {
+        let Some(native) = Some(ctx.native).filter(|n| n.any() && volumes.has_native()) else {
             let spec = RenderPassSpec::new("lights", color, depth);
             pass::render(ctx, encoder, spec, |pass, ctx| {
                 bind(pass, ctx);
@@ -481,7 +481,7 @@ impl DeferredMode {
             });
             return;
         };
-        let mut skip: Vec<u32> = native.lights.iter().map(|l| l.frame_light).collect();
+        let mut skip: Vec<u32> = native.lights().collect();
         skip.sort_unstable();
         let steps = volumes::plan(lights, &skip);
         let mut rest = steps.as_slice();
@@ -505,11 +505,10 @@ impl DeferredMode {
                 break;
             };
             rest = &after[1..];
-            let Some(i) = native.lights.iter().position(|l| l.frame_light == light) else {
+            let Some(stencil) = native.record_stencil(ctx, encoder, light) else {
                 continue;
             };
-            native.record_stencil(ctx, encoder, i);
-            let spec = RenderPassSpec::new("lights stencil", color, Some(native.attachment()));
+            let spec = RenderPassSpec::new("lights stencil", color, Some(stencil));
             pass::render(ctx, encoder, spec, |pass, ctx| {
                 bind(pass, ctx);
                 pass.set_stencil_reference(0);

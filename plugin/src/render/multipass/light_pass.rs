@@ -95,15 +95,14 @@ pub(super) fn record_native(
     sets: (&Pipelines, Option<&Pipelines>),
     bind: &dyn Fn(&mut wgpu::RenderPass<'_>, &FrameCtx),
 ) {
-    let Some(native) = ctx.native_volumes else {
-        return;
-    };
-    for (i, light) in native.lights.iter().enumerate() {
-        native.record_stencil(ctx, encoder, i);
-        let spec = RenderPassSpec::new("lights stencil", attachments, Some(native.attachment()));
+    let native = ctx.native;
+    for frame_light in native.lights() {
+        let Some(stencil) = native.record_stencil(ctx, encoder, frame_light) else {
+            continue;
+        };
+        let spec = RenderPassSpec::new("lights stencil", attachments, Some(stencil));
         // Not scissored: outside the light's reach its stencil is 0 (cleared whole), lit as
         // in the mask path.
-        let frame_light = light.frame_light;
         pass::render(ctx, encoder, spec, |pass, ctx| {
             bind(pass, ctx);
             pass.set_stencil_reference(0);

@@ -522,8 +522,9 @@ impl ForwardMultiPassMode {
         let textured = textured.map(|(p, _)| p);
         // Native volume lights, when the chosen sets have their pipelines (a stand-in without
         // them draws those lights through the mask, which then reads 1: unshadowed).
-        let native = ctx.native_volumes.filter(|_| {
-            !plain.light_stencil.is_empty()
+        let native = Some(ctx.native).filter(|n| {
+            n.any()
+                && !plain.light_stencil.is_empty()
                 && textured
                     .as_ref()
                     .is_none_or(|t| !t.light_stencil.is_empty())

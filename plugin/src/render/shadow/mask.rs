@@ -121,19 +121,14 @@ pub(super) struct MaskStage {
     layers: Vec<wgpu::TextureView>,
     /// (width, height, layers); `None` for the placeholder.
     size: Option<[u32; 3]>,
-    /// The renderer's own writers, by technique ([`builtin_writers`]); run first.
-    builtin: Vec<Box<dyn ShadowMaskWriter>>,
+    /// The built-in writer of `ShadowTechnique::Planar` lights (runs after `raytrace`, before
+    /// `writers`; its native lights are the mode's: `planar::native`).
+    pub(super) planar: super::planar::PlanarMaskWriter,
     writers: Vec<Box<dyn ShadowMaskWriter>>,
     /// The built-in writer of `ShadowTechnique::Volume` lights (runs before `writers`).
-    volumes: super::volume::VolumeStage,
+    pub(super) volumes: super::volume::VolumeStage,
     /// The built-in writer of `ShadowTechnique::Raytraced` lights (runs after `volumes`).
     raytrace: super::raytrace::RaytraceStage,
-}
-
-/// The renderer's writers, one per mask technique (each writes only its technique's
-/// layers): planar shadows. One line per technique.
-fn builtin_writers() -> Vec<Box<dyn ShadowMaskWriter>> {
-    vec![Box::new(super::planar::PlanarMaskWriter::default())]
 }
 
 fn texture(device: &wgpu::Device, size: [u32; 3], label: &str) -> wgpu::Texture {
@@ -172,7 +167,7 @@ impl MaskStage {
             texture: placeholder,
             layers: Vec::new(),
             size: None,
-            builtin: builtin_writers(),
+            planar: Default::default(),
             writers: Vec::new(),
             volumes: Default::default(),
             raytrace: Default::default(),
@@ -192,9 +187,7 @@ impl MaskStage {
         {
             self.volumes.warm(ctx);
         }
-        for writer in &self.builtin {
-            writer.warm(ctx);
-        }
+        self.planar.warm(ctx);
     }
 
     /// The binding (all layers, or the placeholder).
@@ -243,10 +236,12 @@ impl MaskStage {
         encoder: &mut wgpu::CommandEncoder,
         shadows: &FrameShadows,
     ) {
+        // Last frame's native planar lights are never this frame's.
+        self.planar.clear_native();
         if self.layers.is_empty() {
             return;
         }
-        let (builtin, writers) = (&mut self.builtin, &mut self.writers);
+        let (planar, writers) = (&mut self.planar, &mut self.writers);
         let (volumes, raytrace) = (&mut self.volumes, &mut self.raytrace);
         let (views, texture) = (&self.layers, &self.texture);
         pass::group(ctx, encoder, "shadow masks", |ctx, encoder| {
@@ -272,7 +267,8 @@ impl MaskStage {
                 .collect();
             volumes.write(ctx, encoder, &layers);
             raytrace.write(ctx, encoder, &layers);
-            for writer in builtin.iter_mut().chain(writers.iter_mut()) {
+            planar.write(ctx, encoder, &layers);
+            for writer in writers.iter_mut() {
                 writer.write(ctx, encoder, &layers);
             }
         });

@@ -121,6 +121,7 @@ pub use prepare::ShadowPlan;
 use prepare::{content_clip, content_of};
 pub mod mask;
 pub mod moments;
+pub mod native;
 pub mod planar;
 pub mod raytrace;
 mod resources;

@@ -9,7 +9,7 @@
 //!
 //! | pass | when | what |
 //! |---|---|---|
-//! | `planar depth` | once per frame with a `Correct` light | depth pre-pass of every opaque draw into the writer's own `Depth24PlusStencil8` texture |
+//! | `planar depth` | once per frame with a `Correct` light | depth pre-pass of every opaque draw into the writer's own depth-stencil texture (the volume stage's format) |
 //! | `planar shadow` | per `Correct` light | stencil cleared; each receiver drawn depth-`Equal` writing its stencil id (r + 1); then per receiver every caster but itself projected by `S` with stencil `Equal r + 1`, pass op `Zero`: each receiver pixel written once, V = 0 |
 //! | `planar shadow cheap` | per `Cheap` light | stencil cleared; the casters projected once per receiver with no depth or receiver test, stencil `Replace 1`; one full-screen triangle blended `SrcAlpha, OneMinusSrcAlpha` with (0, opacity) where the stencil is 1 |
 //!
@@ -28,9 +28,10 @@
 //! ([`ShadowMaskWriter::warm`]); until it is ready (`Compilation::Background` only) the planar
 //! lights are drawn unshadowed (their layers stay 1).
 //!
-//! Why through the mask: every render mode reads it, so one writer serves all seven. The
-//! native variants (stencil-tested light passes in forward multi-pass and deferred light
-//! volumes) are not built; see docs/planar-shadows.md.
+//! Why through the mask: every render mode reads it, so one writer serves all seven. In a
+//! native frame (`FrameCtx::native_stencil`: forward multi-pass at 1× or deferred) the
+//! `Correct` lights' per-light pass is left to the mode instead: [`native::NativePlanar`]
+//! records it into the stencil its light draws test (docs/planar-shadows.md).
 
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, DVec4};
@@ -52,9 +53,6 @@ pub const SOURCE: &str = include_str!("planar.wgsl");
 pub fn source() -> crate::render::shaders::ShaderSpec {
     crate::render::shaders::compose(SOURCE, crate::render::shaders::ShaderDefs::empty())
 }
-
-/// The writer's depth-stencil format (core WebGPU, stencil 8 bits).
-pub const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 
 /// One (light, receiver) projection as `planar.wgsl` reads it (group 1, binding 0, dynamic
 /// offset). Must match `GpuPlanarProjection` there (checked with naga).
@@ -95,193 +93,11 @@ pub fn pack_projection(
     })
 }
 
-/// The writer's pipelines and its projection layout (cheap clones: the pipeline cache
-/// hands out copies).
-#[derive(Clone)]
-struct Pipelines {
-    layout: wgpu::BindGroupLayout,
-    prepass: wgpu::RenderPipeline,
-    mark: wgpu::RenderPipeline,
-    caster: wgpu::RenderPipeline,
-    cheap_caster: wgpu::RenderPipeline,
-    darken: wgpu::RenderPipeline,
-}
+mod native;
+mod pipelines;
 
-fn stencil(compare: wgpu::CompareFunction, pass_op: wgpu::StencilOperation) -> wgpu::StencilState {
-    let face = wgpu::StencilFaceState {
-        compare,
-        fail_op: wgpu::StencilOperation::Keep,
-        depth_fail_op: wgpu::StencilOperation::Keep,
-        pass_op,
-    };
-    wgpu::StencilState {
-        front: face,
-        back: face,
-        read_mask: 0xff,
-        write_mask: 0xff,
-    }
-}
-
-struct PipelineDesc<'a> {
-    label: &'a str,
-    vertex: &'a str,
-    fragment: Option<&'a str>,
-    depth_write: bool,
-    depth: wgpu::CompareFunction,
-    stencil: wgpu::StencilState,
-    cull: Option<wgpu::Face>,
-    color: Option<wgpu::ColorTargetState>,
-    mesh: bool,
-}
-
-impl Pipelines {
-    fn new(device: &wgpu::Device, frame: &wgpu::BindGroupLayout) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("antumbra planar shadows"),
-            source: source().wgpu_source(),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("antumbra planar projection layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: true,
-                    min_binding_size: wgpu::BufferSize::new(
-                        std::mem::size_of::<GpuPlanarProjection>() as u64,
-                    ),
-                },
-                count: None,
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("antumbra planar shadows"),
-            bind_group_layouts: &[Some(frame), Some(&layout)],
-            immediate_size: 0,
-        });
-        let make = |d: PipelineDesc| {
-            let vertex_layout = wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<crate::mesh::Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &[wgpu::VertexAttribute {
-                    format: wgpu::VertexFormat::Float32x3,
-                    offset: 0,
-                    shader_location: 0,
-                }],
-            };
-            let buffers = [Some(vertex_layout)];
-            let targets = [d.color.clone()];
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(d.label),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some(d.vertex),
-                    compilation_options: Default::default(),
-                    buffers: if d.mesh { &buffers } else { &[] },
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: d.cull,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_STENCIL_FORMAT,
-                    depth_write_enabled: Some(d.depth_write),
-                    depth_compare: Some(d.depth),
-                    stencil: d.stencil,
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: d.fragment.map(|entry| wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: if d.color.is_some() { &targets } else { &[] },
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        use wgpu::{CompareFunction as C, StencilOperation as S};
-        let mask = |write, blend| {
-            Some(wgpu::ColorTargetState {
-                format: super::mask::MASK_FORMAT,
-                blend,
-                write_mask: write,
-            })
-        };
-        let keep = wgpu::StencilState::default();
-        let prepass = make(PipelineDesc {
-            label: "antumbra planar depth",
-            vertex: "vs_scene",
-            fragment: None,
-            depth_write: true,
-            depth: C::Greater,
-            stencil: keep.clone(),
-            cull: Some(wgpu::Face::Back),
-            color: None,
-            mesh: true,
-        });
-        // The receiver marking runs in the light's pass, which has the mask layer attached:
-        // its colour target is there with no writes.
-        let mark = make(PipelineDesc {
-            label: "antumbra planar receivers",
-            vertex: "vs_scene",
-            fragment: Some("fs_mark"),
-            depth_write: false,
-            depth: C::Equal,
-            stencil: stencil(C::Always, S::Replace),
-            cull: Some(wgpu::Face::Back),
-            color: mask(wgpu::ColorWrites::empty(), None),
-            mesh: true,
-        });
-        let caster = make(PipelineDesc {
-            label: "antumbra planar casters",
-            vertex: "vs_caster",
-            fragment: Some("fs_caster"),
-            depth_write: false,
-            depth: C::Always,
-            stencil: stencil(C::Equal, S::Zero),
-            cull: None,
-            color: mask(wgpu::ColorWrites::RED, None),
-            mesh: true,
-        });
-        let cheap_caster = make(PipelineDesc {
-            label: "antumbra planar casters cheap",
-            vertex: "vs_caster",
-            fragment: Some("fs_caster"),
-            depth_write: false,
-            depth: C::Always,
-            stencil: stencil(C::Always, S::Replace),
-            cull: None,
-            color: mask(wgpu::ColorWrites::empty(), None),
-            mesh: true,
-        });
-        let darken = make(PipelineDesc {
-            label: "antumbra planar darken",
-            vertex: "vs_fullscreen",
-            fragment: Some("fs_darken"),
-            depth_write: false,
-            depth: C::Always,
-            stencil: stencil(C::Equal, S::Keep),
-            cull: None,
-            color: mask(
-                wgpu::ColorWrites::RED,
-                Some(wgpu::BlendState::ALPHA_BLENDING),
-            ),
-            mesh: false,
-        });
-        Self {
-            layout,
-            prepass,
-            mark,
-            caster,
-            cheap_caster,
-            darken,
-        }
-    }
-}
+pub use native::NativePlanar;
+use pipelines::Pipelines;
 
 /// The planar writer (registered by the mask stage; it writes only `Planar` lights' layers).
 pub struct PlanarMaskWriter {
@@ -291,6 +107,8 @@ pub struct PlanarMaskWriter {
     depth: Option<([u32; 2], wgpu::TextureView)>,
     /// The projections' uniform buffer, its capacity in entries and its bind group.
     uniforms: Option<(usize, wgpu::Buffer, wgpu::BindGroup)>,
+    /// This frame's natively shadowed `Correct` lights (`FrameCtx::native_stencil` frames).
+    native: Option<NativePlanar>,
 }
 
 impl Default for PlanarMaskWriter {
@@ -299,6 +117,7 @@ impl Default for PlanarMaskWriter {
             pipelines: Variants::exact("planar shadows").warm_on_cpu(),
             depth: None,
             uniforms: None,
+            native: None,
         }
     }
 }
@@ -330,6 +149,16 @@ fn draw_one(pass: &mut wgpu::RenderPass<'_>, ctx: &FrameCtx, draw: u32) -> u32 {
 }
 
 impl PlanarMaskWriter {
+    /// This frame's natively shadowed lights, if the frame is a native one.
+    pub fn native(&self) -> Option<&NativePlanar> {
+        self.native.as_ref()
+    }
+
+    /// Forgets the last frame's native lights (every frame, before the writers run).
+    pub fn clear_native(&mut self) {
+        self.native = None;
+    }
+
     fn ensure_depth(&mut self, device: &wgpu::Device, size: (u32, u32)) {
         let want = [size.0.max(1), size.1.max(1)];
         if self.depth.as_ref().map(|d| d.0) == Some(want) {
@@ -345,7 +174,8 @@ impl PlanarMaskWriter {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_STENCIL_FORMAT,
+            // The volume stage's format, so the modes' native light pipelines fit both.
+            format: super::volume::gpu::depth_stencil_format(device),
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
@@ -419,6 +249,7 @@ impl ShadowMaskWriter for PlanarMaskWriter {
         encoder: &mut wgpu::CommandEncoder,
         layers: &[MaskLayer],
     ) {
+        self.native = None;
         let Some(shadows) = ctx.input.shadows else {
             return;
         };
@@ -461,6 +292,9 @@ impl ShadowMaskWriter for PlanarMaskWriter {
         let (Some((_, depth)), Some((_, _, group))) = (&self.depth, &self.uniforms) else {
             return;
         };
+        // A native frame leaves its `Correct` lights' stencil to the mode (`native.rs`).
+        let native = ctx.native_stencil;
+        let masked = |job: &&Job| !(native && job.mode == PlanarMode::Correct);
         let ds = |depth_clear: Option<f32>| wgpu::RenderPassDepthStencilAttachment {
             view: depth,
             depth_ops: Some(wgpu::Operations {
@@ -485,7 +319,7 @@ impl ShadowMaskWriter for PlanarMaskWriter {
                         .sum()
                 });
             }
-            for job in &jobs {
+            for job in jobs.iter().filter(masked) {
                 // Stencil ids are 8-bit: receivers go 255 to a pass (the stencil is cleared).
                 for chunk in job.pairs.chunks(255) {
                     let color = [Some(pass::color(job.layer.view, None))];
@@ -536,6 +370,28 @@ impl ShadowMaskWriter for PlanarMaskWriter {
                 }
             }
         });
+        if native {
+            let lights: Vec<_> = jobs
+                .iter()
+                .filter(|j| j.mode == PlanarMode::Correct)
+                .map(|j| {
+                    let pairs = j.pairs.iter();
+                    native::NativePlanarLight {
+                        frame_light: j.layer.frame_light,
+                        layer: j.layer.view.clone(),
+                        pairs: pairs.map(|&(r, e)| (planar.receivers[r].draw, e)).collect(),
+                    }
+                })
+                .collect();
+            let (depth, group) = (depth.clone(), group.clone());
+            self.native = (!lights.is_empty()).then(|| NativePlanar {
+                pipelines: p.clone(),
+                depth,
+                group,
+                stride,
+                lights,
+            });
+        }
     }
 }
 

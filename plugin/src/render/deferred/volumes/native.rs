@@ -21,7 +21,6 @@ use crate::light::LightKinds;
 use crate::render::frame::FrameCtx;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::render::shaders::ShaderDefs;
-use crate::shadow::ShadowTechnique;
 
 /// The draws a light of `kind` is drawn with (spots: the cone and the wide-spot sphere, each
 /// vertex stage skipping the other's lights).
@@ -55,7 +54,7 @@ impl LightVolumes {
             let Some(gpu) = lights.get(light.frame_light as usize) else {
                 continue;
             };
-            if light.technique == ShadowTechnique::Volume {
+            if light.technique.native_stencil() {
                 for draw in draws_of(gpu.kind) {
                     needed[*draw as usize] = true;
                 }

@@ -9,7 +9,7 @@
 //! on, each with shadows off in the same run: 5 warm-up + 30 frames (`--quick`: 2 + 7), medians,
 //! one line each in the format. After each shadows-on line a `breakdown` line gives the
 //! median GPU ms of every pass of the same frames (`shadows`, `moments`, `forward`, …, and the
-//! shading overhead = the lighting pass minus the same pass with shadows off), then a
+//! shading overhead = the lighting pass, with its `lights stencil` passes, minus the same with shadows off), then a
 //! `views` line from extra frames rendered with one timed pass per shadow view
 //! (`Renderer::set_shadow_profile`): the tile clears and the casters of the sun's cascades,
 //! the spots and the point lights' cube faces, and the texels rendered.
@@ -240,8 +240,12 @@ pub fn run(args: &BenchShadowsArgs) -> Result<(), String> {
                 .iter()
                 .map(|(k, v)| format!("{}={v:.1}", k.replace(' ', "_")))
                 .collect();
-            let overhead = on.passes.get(lighting).copied().unwrap_or(f64::NAN)
-                - off.passes.get(lighting).copied().unwrap_or(f64::NAN);
+            // Native stencil lights are shaded in `lights stencil` passes (0 when none).
+            let lit = |t: &Timing| {
+                t.passes.get(lighting).copied().unwrap_or(f64::NAN)
+                    + t.passes.get("lights stencil").copied().unwrap_or(0.0)
+            };
+            let overhead = lit(on) - lit(off);
             println!(
                 "  breakdown spots={s} points={p} stencil={stencil} cache={cache_word} gpu_ms: {} shading_overhead={overhead:.1}",
                 passes.join(" ")

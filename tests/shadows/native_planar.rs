@@ -166,3 +166,70 @@ fn native_planar_in_deferred_equals_the_mask_path() {
     cases.push(mixed());
     compare(RenderMode::Deferred, cases);
 }
+
+/// The shipped showcase with its floor a `PlanarShadowReceiver` and every shadowed light
+/// switched to planar `Correct` (zero-size lights: hard shadows in the reference too): each
+/// light's V on the floor against the reference, through the mask (Forward) and natively
+/// (forward multi-pass, deferred), ≤ 0.2 % each (issue 17: "the shadowed showcase").
+#[test]
+fn showcase_with_planar_shadows_matches_the_reference() {
+    let scenes = assets_dir().join("scenes");
+    let mut desc =
+        antumbra::scene::load_scene_file(&scenes.join("showcase.ron")).expect("showcase loads");
+    let floor = desc.objects.iter_mut().find(|o| o.name == "floor");
+    floor.expect("the showcase has a floor").planar_receiver = Some(Default::default());
+    let (mut world, mut schedule) = world(SIZE);
+    antumbra::scene::spawn_scene(&mut world, &desc, &scenes).expect("showcase spawns");
+    let lights: Vec<Entity> = world
+        .query::<(Entity, &ShadowSettings)>()
+        .iter(&world)
+        .filter(|(_, s)| s.enabled)
+        .map(|(e, _)| e)
+        .collect();
+    assert!(lights.len() >= 4, "the showcase shadows several lights");
+    for &l in &lights {
+        world.get_mut::<ShadowSettings>(l).unwrap().technique = correct().technique;
+        if let Some(mut d) = world.get_mut::<DirectionalLight>(l) {
+            d.angular_diameter_rad = 0.0;
+        }
+        if let Some(mut p) = world.get_mut::<PointLight>(l) {
+            p.radius_m = 0.0;
+        }
+        if let Some(mut s) = world.get_mut::<SpotLight>(l) {
+            s.radius_m = 0.0;
+        }
+    }
+    let mut r = renderer();
+    let mut failures = Vec::new();
+    let modes = [
+        RenderMode::Forward,
+        RenderMode::ForwardMultiPass,
+        RenderMode::Deferred,
+    ];
+    for mode in modes {
+        frame_in(&mut r, &mut world, &mut schedule, mode);
+        let native = r.native_planar_lights();
+        let mut run = |w: &mut World| schedule.run(w);
+        let m = visibility_mismatch(&mut r, &mut world, &mut run, SIZE, 1).expect("measured");
+        let shadowed: usize = m
+            .lights
+            .iter()
+            .map(|l| (0..l.compared.len()).filter(|&i| l.compared[i] && l.reference_v[i] < 0.5))
+            .map(Iterator::count)
+            .sum();
+        println!(
+            "planar showcase {mode:?}: native lights {native}, visibility_mismatch {:.5} ({} of {} px, {shadowed} shadowed in the reference)",
+            m.fraction, m.mismatched, m.pixels
+        );
+        let want_native = if mode == RenderMode::Forward {
+            0
+        } else {
+            lights.len() as u32
+        };
+        if native != want_native || m.fraction > 0.002 || m.pixels < 3000 || shadowed < 300 {
+            failures.push(format!("{mode:?}: native {native}, {}", m.line()));
+        }
+    }
+    r.set_mode(RenderMode::Forward);
+    assert!(failures.is_empty(), "{failures:#?}");
+}

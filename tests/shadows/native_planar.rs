@@ -175,7 +175,7 @@ fn native_planar_in_deferred_equals_the_mask_path() {
 fn showcase_with_planar_shadows_matches_the_reference() {
     let scenes = assets_dir().join("scenes");
     let mut desc =
-        antumbra::scene::load_scene_file(&scenes.join("showcase.ron")).expect("showcase loads");
+        antumbra::scene::load_scene_file(scenes.join("showcase.ron")).expect("showcase loads");
     let floor = desc.objects.iter_mut().find(|o| o.name == "floor");
     floor.expect("the showcase has a floor").planar_receiver = Some(Default::default());
     let (mut world, mut schedule) = world(SIZE);

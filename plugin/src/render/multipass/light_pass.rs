@@ -1,13 +1,14 @@
 //! The multi-pass light draws: one additive draw per (draw, light) pair, and the natively
-//! stencil-shadowed `Volume` lights' passes (`render::shadow::volume::native`).
+//! stencil-shadowed `Volume` and planar `Correct` lights' passes (`render::shadow::native`).
 //!
 //! Consumes the mode's pairs (accumulator-major, then draw, then light), the chosen light
 //! pipelines per accumulator (plain and textured; with `light_stencil` the depth-stencil
-//! variants for the volume stage's target), and the frame's `NativeVolumes`; produces the
-//! `lights` pass (every pair whose light is not native) and per native light a `shadow volume
-//! stencil` pass then a `lights stencil` pass drawing that light's pairs where its stencil
-//! count is 0. Invariant: every pair is drawn exactly once, so the image equals the mask
-//! path's wherever the two visibilities agree (tests/shadows/native.rs).
+//! variants for the stencil stages' targets), and the frame's `NativeStencil`; produces the
+//! `lights` pass (every pair whose light is not native) and per native light its stencil pass
+//! (`shadow volume stencil` or `planar stencil`) then a `lights stencil` pass drawing that
+//! light's pairs where its stencil is 0. Invariant: every pair is drawn exactly once, so the
+//! image equals the mask path's wherever the two visibilities agree (tests/shadows/native.rs,
+//! tests/shadows/native_planar.rs).
 
 use super::Pipelines;
 use crate::render::frame::FrameCtx;

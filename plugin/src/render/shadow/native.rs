@@ -49,11 +49,11 @@ impl<'a> NativeStencil<'a> {
         encoder: &mut wgpu::CommandEncoder,
         light: u32,
     ) -> Option<wgpu::RenderPassDepthStencilAttachment<'a>> {
-        if let Some(v) = self.volumes {
-            if let Some(i) = v.lights.iter().position(|l| l.frame_light == light) {
-                v.record_stencil(ctx, encoder, i);
-                return Some(v.attachment());
-            }
+        if let Some(v) = self.volumes
+            && let Some(i) = v.lights.iter().position(|l| l.frame_light == light)
+        {
+            v.record_stencil(ctx, encoder, i);
+            return Some(v.attachment());
         }
         let p = self.planar?;
         let i = p.lights.iter().position(|l| l.frame_light == light)?;

@@ -34,7 +34,15 @@ const INTERFACE: &[(&str, &[&str])] = &[
     ("bench modes", &["quick", "mode", "lights", "size"]),
     (
         "bench shadows",
-        &["quick", "scene", "csv", "lights", "mode", "technique", "stencil"],
+        &[
+            "quick",
+            "scene",
+            "csv",
+            "lights",
+            "mode",
+            "technique",
+            "stencil",
+        ],
     ),
     ("bench variants", &["size"]),
     ("bench hitch", &["mode", "size", "csv", "trace"]),

@@ -1,13 +1,14 @@
 //! The multi-pass light draws: one additive draw per (draw, light) pair, and the natively
-//! stencil-shadowed `Volume` lights' passes (`render::shadow::volume::native`).
+//! stencil-shadowed `Volume` and planar `Correct` lights' passes (`render::shadow::native`).
 //!
 //! Consumes the mode's pairs (accumulator-major, then draw, then light), the chosen light
 //! pipelines per accumulator (plain and textured; with `light_stencil` the depth-stencil
-//! variants for the volume stage's target), and the frame's `NativeVolumes`; produces the
-//! `lights` pass (every pair whose light is not native) and per native light a `shadow volume
-//! stencil` pass then a `lights stencil` pass drawing that light's pairs where its stencil
-//! count is 0. Invariant: every pair is drawn exactly once, so the image equals the mask
-//! path's wherever the two visibilities agree (tests/shadows/native.rs).
+//! variants for the stencil stages' targets), and the frame's `NativeStencil`; produces the
+//! `lights` pass (every pair whose light is not native) and per native light its stencil pass
+//! (`shadow volume stencil` or `planar stencil`) then a `lights stencil` pass drawing that
+//! light's pairs where its stencil is 0. Invariant: every pair is drawn exactly once, so the
+//! image equals the mask path's wherever the two visibilities agree (tests/shadows/native.rs,
+//! tests/shadows/native_planar.rs).
 
 use super::Pipelines;
 use crate::render::frame::FrameCtx;
@@ -95,15 +96,14 @@ pub(super) fn record_native(
     sets: (&Pipelines, Option<&Pipelines>),
     bind: &dyn Fn(&mut wgpu::RenderPass<'_>, &FrameCtx),
 ) {
-    let Some(native) = ctx.native_volumes else {
-        return;
-    };
-    for (i, light) in native.lights.iter().enumerate() {
-        native.record_stencil(ctx, encoder, i);
-        let spec = RenderPassSpec::new("lights stencil", attachments, Some(native.attachment()));
+    let native = ctx.native;
+    for frame_light in native.lights() {
+        let Some(stencil) = native.record_stencil(ctx, encoder, frame_light) else {
+            continue;
+        };
+        let spec = RenderPassSpec::new("lights stencil", attachments, Some(stencil));
         // Not scissored: outside the light's reach its stencil is 0 (cleared whole), lit as
         // in the mask path.
-        let frame_light = light.frame_light;
         pass::render(ctx, encoder, spec, |pass, ctx| {
             bind(pass, ctx);
             pass.set_stencil_reference(0);

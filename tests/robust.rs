@@ -7,7 +7,8 @@
 use antumbra::light::FrameLights;
 use antumbra::prelude::*;
 use antumbra::render::RenderMode;
-use antumbra::render::clustered::assign::{ClusterGrid, ClusterView, assign_lights, slice_depth};
+use antumbra::render::clustered::assign::{ClusterGrid, ClusterView, slice_depth, slice_of};
+use antumbra::render::clustered::zbin::{ZBINS, ZBinLists, ZBinner};
 use antumbra::render::gpu_types::{GpuLight, LIGHT_POINT, LIGHT_SPOT};
 use antumbra::render::prepare::pack_lights;
 use antumbra_tests::{flip_mean, lambert, renderer, spawn_mesh, world};
@@ -326,9 +327,9 @@ proptest! {
         prop_assert!(view.clip_from_world.is_finite());
     }
 
-    /// Clustered assignment never misses a light that a brute-force oracle says lights a point
-    /// of the cluster (points sampled inside each froxel, tested against the exact range sphere
-    /// and cone).
+    /// The clustered mode's z-binned lists never miss a light that a brute-force oracle says
+    /// lights a point (points sampled inside each cell of a small grid, each walked from its
+    /// tile and depth bin, tested against the exact range sphere and cone).
     #[test]
     fn cluster_lists_never_miss_a_touching_light(
         lights in prop::collection::vec(light_case(), 1..10),
@@ -347,29 +348,31 @@ proptest! {
         let view = w.resource::<ExtractedView>().clone();
         let lights: Vec<GpuLight> = pack_lights(&w.resource::<FrameLights>().lights, DVec3::ZERO);
         let cv = ClusterView::new(&view);
-        // A small grid keeps the oracle cheap; capacities as in the renderer.
+        // A small grid keeps the oracle cheap.
         let grid = ClusterGrid::uniform([8, 6, 8]);
-        let lists = assign_lights(&cv, &lights, &grid);
-        prop_assume!(lists.overflow == 0);
+        let mut lists = ZBinLists::default();
+        ZBinner::default().bin(&cv, &lights, &grid, &mut lists);
         let [gx, gy, gz] = grid.dims;
+        let scale = lists.bin_scale();
         for z in 0..gz {
             let (zn, zf) = (slice_depth(z, lists.start, lists.far, gz), slice_depth(z + 1, lists.start, lists.far, gz));
             for y in 0..gy {
                 for x in 0..gx {
-                    let [off, count] = lists.offsets_counts[grid.index(x, y, z)];
-                    let list = &lists.indices[off as usize..(off + count) as usize];
                     for (fx, fy, fz) in [(0.25, 0.25, 0.25), (0.75, 0.75, 0.75), (0.5, 0.5, 0.5), (0.1, 0.9, 0.6)] {
                         let nx = -1.0 + 2.0 * (x as f32 + fx) / gx as f32;
                         let ny = 1.0 - 2.0 * (y as f32 + fy) / gy as f32;
                         let depth = zn + (zf - zn) * fz;
                         let p = Vec3::new(nx * depth / cv.proj_scale.x, ny * depth / cv.proj_scale.y, -depth);
+                        // The shader's tile and depth bin of that point.
+                        let bin = slice_of(depth, lists.start, scale, ZBINS);
+                        let list: Vec<u32> = lists.walk(y * gx + x, bin).collect();
                         for (i, l) in lights.iter().enumerate() {
                             if (l.kind == LIGHT_POINT || l.kind == LIGHT_SPOT)
                                 && light_touches(l, p, cv.view_from_world)
                             {
                                 prop_assert!(
                                     list.contains(&(i as u32)),
-                                    "cluster ({x},{y},{z}) misses light {i} {l:?} at view point {p}"
+                                    "tile ({x},{y}) bin {bin} misses light {i} {l:?} at view point {p}"
                                 );
                             }
                         }

@@ -10,14 +10,15 @@
 //! - `ecs`: one run of the plugin's schedule (transforms, bounds, light collection, draws,
 //!   shadow views); `ecs.SYSTEM` lines give the systems' own `FrameStats::cpu_ms`;
 //! - `prepare.pack`: `render::prepare::Prepared::prepare` (light, draw and shaping packing);
-//! - `prepare.clustered_assign`: the clustered mode's froxel lists
-//!   (`clustered::assign::ClusterAssigner`, its scratch and lists kept between frames as the
-//!   mode keeps them);
+//! - `prepare.clustered_assign`: the clustered mode's z-binned lists
+//!   (`clustered::zbin::ZBinner`, its scratch and lists kept between frames as the mode keeps
+//!   them);
 //! - `prepare.tiled_spheres`: the tiled modes' per-light view spheres (`tiled::cull::cull_spheres`);
 //! - `prepare.multipass_pairs`: the multi-pass mode's (draw, light) pairs;
-//! - with `--compare`, `prepare.clustered_assign_before`: the assignment `ClusterAssigner`
-//!   replaced (`assign::reference`), run every frame alternately before and after the new one
-//!   in the same process (a same-run A/B), its lists checked equal (`cpu compare … identical_lists=`).
+//! - with `--compare`, `prepare.clustered_assign_before`: the froxel assignment the z-binning
+//!   replaced (`clustered::assign::ClusterAssigner`, its lists capped at 2^23 entries), run
+//!   every frame alternately before and after the new one in the same process (a same-run
+//!   A/B); `cpu compare` prints the entries it dropped.
 //!
 //! Prints `cpu step=NAME lights=N ms=…` per step and `cpu total mode=MODE lights=N ms=…` (ECS +
 //! pack + that mode's own list step) for clustered, tiled and multipass. No GPU is needed: the
@@ -34,8 +35,9 @@ use antumbra::mesh::{MeshStore, TextureStore};
 use antumbra::prelude::*;
 use antumbra::render::FrameInput;
 use antumbra::render::clustered::assign::{
-    ClusterAssigner, ClusterGrid, ClusterLists, ClusterView, reference,
+    ClusterAssigner, ClusterGrid, ClusterLists, ClusterView,
 };
+use antumbra::render::clustered::zbin::{ZBinLists, ZBinner};
 use antumbra::render::multipass::pairs;
 use antumbra::render::prepare::Prepared;
 use antumbra::render::tiled::cull;
@@ -94,13 +96,14 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
     let size = args.size;
     let mut game = Game::many_lights(n, size)?;
     let mut prepared = Prepared::default();
-    let mut lists = ClusterLists::default();
-    let mut assigner = ClusterAssigner::default();
+    let mut lists = ZBinLists::default();
+    let mut binner = ZBinner::default();
+    let (mut old_lists, mut old_assigner) = (ClusterLists::default(), ClusterAssigner::default());
     let mut steps = Steps(Vec::new());
     let mut visible = 0;
-    let mut identical = true;
+    let mut dropped_before = 0;
     let mut rebuilt = 0;
-    let (mut entries, mut overflow, mut pair_count) = (0usize, 0u32, 0usize);
+    let (mut entries, mut pair_count) = (0usize, 0usize);
     for frame in 0..args.warmup + args.frames {
         let timed = frame >= args.warmup;
         // Every light moves (by a millimetre, up and down on alternate frames), so the
@@ -144,25 +147,25 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
         let cview = ClusterView::new(&prepared.view);
         let grid = ClusterGrid::for_viewport(size);
         // With --compare, the assignment it replaced, alternately before and after it.
-        let before = |first: bool| {
+        let mut before = |first: bool| {
             (args.compare && frame % 2 == usize::from(first)).then(|| {
                 let start = Instant::now();
-                let old = reference::assign_lights_reference(&cview, &prepared.lights, &grid);
-                (ms_since(start), old)
+                old_assigner.assign(&cview, &prepared.lights, &grid, &mut old_lists);
+                let ms = ms_since(start);
+                dropped_before = old_lists.overflow;
+                ms
             })
         };
         let old_first = before(true);
         let start = Instant::now();
-        assigner.assign(&cview, &prepared.lights, &grid, &mut lists);
+        binner.bin(&cview, &prepared.lights, &grid, &mut lists);
         let clustered = ms_since(start);
-        if let Some((ms, old)) = old_first.or_else(|| before(false)) {
-            identical &= old == lists;
+        if let Some(ms) = old_first.or_else(|| before(false)) {
             if timed {
                 steps.push("prepare.clustered_assign_before", ms);
             }
         }
-        entries = lists.indices.len();
-        overflow = lists.overflow;
+        entries = lists.words.len();
 
         let start = Instant::now();
         let spheres = cull::cull_spheres(&prepared.lights, prepared.view.view_from_world);
@@ -225,16 +228,11 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
         );
     }
     println!(
-        "cpu lists lights={n} visible={visible} cluster_entries={entries} overflow={overflow} multipass_pairs={pair_count} light_list_rebuilt={rebuilt}/{}",
+        "cpu lists lights={n} visible={visible} zbin_words={entries} overflow=0 multipass_pairs={pair_count} light_list_rebuilt={rebuilt}/{}",
         args.frames
     );
     if args.compare {
-        println!("cpu compare lights={n} identical_lists={identical}");
-        if !identical {
-            return Err(format!(
-                "N = {n}: the cluster lists differ from the old assignment's"
-            ));
-        }
+        println!("cpu compare lights={n} froxel_entries_dropped_before={dropped_before}");
     }
     Ok(())
 }

@@ -1,7 +1,9 @@
-// Clustered forward shading: each fragment finds its froxel (16×16-pixel screen tiles × 96
-// exponential depth slices) and loops over the directional lights plus that cluster's point/spot lights.
+// Clustered forward shading with z-binned light lists (zbin.rs): each fragment finds its
+// 16×16-pixel screen tile and its exponential depth bin, and loops over the directional lights
+// plus the lights whose bit is set in the tile's words between the bin's first and last
+// (depth-sorted) light.
 // Permutations: the forward ones (LIGHT_* / AMBIENT / BASE_COLOR_TEXTURE) plus PUNCTUAL (point or
-// spot lights present; without it no cluster list is read), SHADOWS (bind group 3: each light
+// spot lights present; without it no list is read), SHADOWS (bind group 3: each light
 // times its shadow visibility on draws that receive shadows), TRANSPARENT (the transparent
 // pass: alpha out, blended over the opaque frame), COUNT_EVALS (benchmarks: counts the
 // punctual-light evaluations).
@@ -16,9 +18,9 @@
 
 // Mirrors `GpuClusterParams` in clustered/mod.rs.
 struct ClusterParams {
-    // Grid size x, y, slices; w: number of directional lights (they lead the light list).
+    // Screen tiles x, y, depth bins; w: number of directional lights (they lead the light list).
     grid: vec4<u32>,
-    // slices / ln(far / start), and ln(near / start) · slice_scale (start: where slice 0 begins).
+    // bins / ln(far / start), and ln(near / start) · bin_scale (start: where bin 0 begins).
     slice_scale: f32,
     slice_bias: f32,
     // 1 / (tile width, height) in pixels.
@@ -26,25 +28,55 @@ struct ClusterParams {
 }
 
 @group(2) @binding(0) var<uniform> cluster_params: ClusterParams;
-// Per cluster: offset into cluster_light_indices, count.
-@group(2) @binding(1) var<storage, read> cluster_lists: array<vec2<u32>>;
-@group(2) @binding(2) var<storage, read> cluster_light_indices: array<u32>;
+// Per depth bin: first and last sorted position of the lights touching it (x > y: none).
+@group(2) @binding(1) var<storage, read> zbin_ranges: array<vec2<u32>>;
+// Per (word w, tile t) at w · tiles + t: bit b set when sorted light 32w + b touches tile t.
+@group(2) @binding(2) var<storage, read> tile_light_bits: array<u32>;
 #ifdef COUNT_EVALS
 // Benchmarks: (fragment, punctual light) evaluations (stages::EvalCounter).
 @group(2) @binding(3) var<storage, read_write> eval_count: atomic<u32>;
 #endif
+// Sorted position → index into the frame's light list.
+@group(2) @binding(4) var<storage, read> zbin_light_order: array<u32>;
 
-// The cluster of a fragment (`frag` = @builtin(position)); mirrors assign.rs.
-fn cluster_index(frag: vec4<f32>) -> u32 {
+// The screen tile of a fragment (`frag` = @builtin(position)); mirrors assign.rs.
+fn cluster_tile(frag: vec4<f32>) -> u32 {
     let g = cluster_params.grid;
     let x = min(u32(frag.x * cluster_params.inv_tile_px.x), g.x - 1u);
     let y = min(u32(frag.y * cluster_params.inv_tile_px.y), g.y - 1u);
+    return y * g.x + x;
+}
+
+// The depth bin's light range of a fragment; mirrors zbin.rs (`slice_of`).
+fn cluster_range(frag: vec4<f32>) -> vec2<u32> {
+    let g = cluster_params.grid;
     // Infinite reverse Z: depth = near / view depth, so ln(view depth / start)
     // = −ln(depth) + ln(near / start).
     let s = floor(-log(max(frag.z, 1e-30)) * cluster_params.slice_scale + cluster_params.slice_bias);
-    let z = u32(clamp(s, 0.0, f32(g.z - 1u)));
-    return (z * g.y + y) * g.x + x;
+    return zbin_ranges[u32(clamp(s, 0.0, f32(g.z - 1u)))];
 }
+
+// Word `w` of `tile`, its bits outside the sorted range `range` cleared.
+fn tile_word(tile: u32, range: vec2<u32>, w: u32) -> u32 {
+    let lo = select(0u, range.x & 31u, w == range.x >> 5u);
+    let hi = select(31u, range.y & 31u, w == range.y >> 5u);
+    let g = cluster_params.grid;
+    let mask = (0xffffffffu << lo) & (0xffffffffu >> (31u - hi));
+    return tile_light_bits[w * g.x * g.y + tile] & mask;
+}
+
+#ifdef PUNCTUAL
+// The number of lights a fragment of `tile` with bin range `range` shades (counting, heat map).
+fn cluster_count(tile: u32, range: vec2<u32>) -> u32 {
+    var n = 0u;
+    if range.x <= range.y {
+        for (var w = range.x >> 5u; w <= range.y >> 5u; w++) {
+            n += countOneBits(tile_word(tile, range, w));
+        }
+    }
+    return n;
+}
+#endif
 
 #ifdef FORCE_EARLY_DEPTH
 @early_depth_test(force)
@@ -76,16 +108,24 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 #endif
 #endif
 #ifdef PUNCTUAL
-    let list = cluster_lists[cluster_index(in.clip)];
+    let tile = cluster_tile(in.clip);
+    let range = cluster_range(in.clip);
 #ifdef COUNT_EVALS
-    atomicAdd(&eval_count, list.y);
+    atomicAdd(&eval_count, cluster_count(tile, range));
 #endif
 #ifdef DEBUG_HEATMAP
-    // DebugView::ClusterLightCount: the cluster's list length instead of the shading.
-    return vec4<f32>(heat(list.y), 1.0);
+    // DebugView::ClusterLightCount: the fragment's light count instead of the shading.
+    return vec4<f32>(heat(cluster_count(tile, range)), 1.0);
 #endif
-    for (var k = 0u; k < list.y; k++) {
-        color += shade_light_index(cluster_light_indices[list.x + k], sp, receives);
+    if range.x <= range.y {
+        for (var w = range.x >> 5u; w <= range.y >> 5u; w++) {
+            var bits = tile_word(tile, range, w);
+            while bits != 0u {
+                let b = firstTrailingBit(bits);
+                bits &= bits - 1u;
+                color += shade_light_index(zbin_light_order[w * 32u + b], sp, receives);
+            }
+        }
     }
 #endif
 #ifdef TRANSPARENT

@@ -1,50 +1,43 @@
-//! Clustered forward shading: light lists per froxel, built on the CPU, and one forward pass in
-//! which each fragment shades the directional lights and only its cluster's point/spot lights.
+//! Clustered forward shading: z-binned light lists built on the CPU, and one forward pass in
+//! which each fragment shades the directional lights and only the point/spot/area lights of
+//! its screen tile and depth bin.
 //!
 //! **Grid.** 16×16-pixel screen tiles (60 × 34 at 960×540; the last row and column cut by the
-//! edge) × 96 depth slices: 195,840 clusters at 960×540. Larger targets get tiles of a multiple
-//! of 16 px so the grid stays within 60 × 34 (1920×1080: 32-px tiles): a tile's share of the
-//! screen, which is what sets the evaluations per pair, stays that of 960×540, and the CPU
-//! cost and memory do not grow with the resolution. Slices are exponential in view depth:
-//! slice k covers `start·(far/start)^(k/96) … start·(far/start)^((k+1)/96)`. The range is
-//! fitted to the lights each frame rather than fixed: `far` is the deepest and `start` the
-//! nearest (≥ camera near) reach of any point/spot bounding sphere. Beyond `far` and before
-//! `start` no punctual light reaches, so depths past `far` fall into the last slice and depths
-//! before `start` into the first at no loss, and every slice is spent where lights are
-//! (slicing from the camera's near plane instead spends slices where no light reaches).
+//! edge) × 512 exponential depth bins. Larger targets get tiles of a multiple of 16 px so the
+//! grid stays within 60 × 34 (1920×1080: 32-px tiles): the CPU cost and memory do not grow
+//! with the resolution. Bins are exponential in view depth: bin k covers
+//! `start·(far/start)^(k/512) … start·(far/start)^((k+1)/512)`, the range fitted to the
+//! lights each frame: `far` is the deepest and `start` the nearest (≥ camera near) reach of
+//! any light's bounding sphere. Beyond `far` and before `start` no punctual light reaches, so
+//! depths past `far` fall into the last bin and depths before `start` into the first at no
+//! loss.
 //!
-//! *Why so fine.* A cluster lists every light touching its box, but a pixel only needs the
-//! lights reaching its surface point, and the floor seen at a slant crosses a box in a thin
-//! layer: finer froxels bring the light evaluations per (covered pixel, light within range)
-//! pair close to 1. The finer grid costs CPU time and memory (below), not GPU time. The
-//! measured evaluations per pair by grid are in `docs/performance.md`.
-//!
-//! **Assignment** ([`assign`], CPU, rayon over slices): each point/spot light's bounding
-//! sphere (spot: `light::spot_bounding_sphere`) goes into every cluster whose view-space AABB
-//! it touches; per slice and tile row the radius left after the row's and slice's distances
-//! gives a contiguous run of columns, so the cost is per entry, not per cluster tested. The
-//! runs are counted per tile (a difference array) and each entry is written once, straight
-//! into the flat list, by an [`assign::ClusterAssigner`] the mode keeps with its lists between
-//! frames (`binning.rs`; 2.0–2.9× faster than the pair sort it replaced, identical lists:
-//! `bench cpu`, docs/performance.md "CPU per frame").
+//! **Light lists: z-binning** ([`zbin`], CPU; Drobot, SIGGRAPH 2017). The depth slices
+//! above are only where the fragment looks up its *depth bin* ([`zbin::ZBINS`] of them): the
+//! point/spot/area lights are sorted by view depth, each bin keeps the first and last sorted
+//! light whose depth range touches it, and each 2D screen tile keeps one bit per sorted light
+//! whose sphere (an area light's also its range box) touches the tile's frustum. A fragment
+//! walks its tile's words between its bin's first and last light, shading the set bits
+//! (exact zeros for lights in range of neither): every light reaching it is shaded, at any
+//! light count. Memory is `4 · tiles · ⌈lights / 32⌉` bytes of bits plus 8 B per bin and 4 B
+//! per light (10,000 lights at 960×540: 2.5 MiB), independent of how much the lights
+//! overlap, grown by powers of two; nothing is dropped (the froxel lists this replaced, at most
+//! 2^23 entries, dropped 9.2 M of 17.6 M at 10,000 lights). CPU work is per (light, tile row)
+//! run, by 32-light word in parallel. The froxel assignment (`assign`, `binning.rs`) stays as
+//! the tests' oracle: every light of a froxel's list is in what its fragments walk.
 //! Directional lights lead the frame's light list and are in no list: the shader loops over
-//! them for every fragment. Capacity: 512 lights per cluster, 2^23 indices in all; entries
-//! past either limit are dropped (the cluster keeps its first lights in list order) and
-//! counted in `RenderReport::light_list_overflow` (the bench scene at N = 4096 fits: fullest
-//! cluster 307, 7.3 M entries; test `the_bench_scene_fits_the_cluster_capacity`). Lists are
-//! rebuilt and uploaded only when `FrameLights` changed (`FrameInput::lights_changed`), the
-//! view did (view matrix, projection, near) or the target size did.
+//! them for every fragment. Lists are rebuilt and uploaded only when `FrameLights` changed
+//! (`FrameInput::lights_changed`), the view did (view matrix, projection, near) or the target
+//! size did.
 //!
-//! **Memory.** Cluster table 8 B per cluster (1.5 MiB at 960×540); index list 4 B per
-//! (cluster, light) entry, grown by powers of two, at most 32 MiB (many_lights at 960×540:
-//! N = 1024 1.88 M entries = 7.2 MiB, N = 4096 7.3 M = 28 MiB); 32 B of parameters. On the
-//! CPU the mode keeps the last lists (the same sizes) and the assigner's runs, 12 B per
-//! (light, slice, tile row) run (N = 1024: 0.18 M runs, 2.2 MiB), so a rebuild allocates
-//! nothing once they have grown.
+//! **Memory.** Bits as above, bins 4 KiB, order 4 B per light, 32 B of parameters; on the CPU
+//! the mode keeps the last lists (the same sizes) and the binner's scratch, so a rebuild
+//! allocates nothing once they have grown. The bits are one storage binding: past the
+//! device's `max_storage_buffer_binding_size` (128 MiB by default: 500,000 lights at 960×540)
+//! the last lights are left out and counted in `RenderReport::light_list_overflow`.
 //!
-//! **CPU or GPU assignment.** Only CPU assignment is implemented: it runs only when lights or
-//! the view change, and costs less than the tiled modes' comparable culling compute pass up to
-//! a few thousand lights (measured in `docs/performance.md`). A depth pre-pass
+//! **CPU or GPU assignment.** Only CPU binning is implemented: it runs only when lights or
+//! the view change (measured in `docs/performance.md`, `bench cpu`). A depth pre-pass
 //! (`ANTUMBRA_CLUSTERED_PREPASS=1`) did not help on the bench scenes (little overdraw, and a
 //! rasterizer rejects occluded fragments before shading), so it is off by default
 //! ([`DEPTH_PREPASS_DEFAULT`]).
@@ -54,6 +47,7 @@ pub mod assign;
 mod binning;
 #[cfg(test)]
 pub(crate) mod tests;
+pub mod zbin;
 
 use bytemuck::{Pod, Zeroable};
 
@@ -75,11 +69,11 @@ pub const DEPTH_PREPASS_DEFAULT: bool = false;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuClusterParams {
-    /// Grid x, y, slices, and the number of leading directional lights.
+    /// Screen tiles x, y, depth bins, and the number of leading directional lights.
     pub grid: [u32; 4],
-    /// `slices / ln(far / start)`.
+    /// `bins / ln(far / start)`.
     pub slice_scale: f32,
-    /// `ln(near / start) · slice_scale`.
+    /// `ln(near / start) · slice_scale` (bin 0 starts at `start`).
     pub slice_bias: f32,
     /// 1 / (tile width, height) in pixels: a fragment's tile is `floor(position.xy · this)`.
     pub inv_tile_px: [f32; 2],
@@ -155,11 +149,12 @@ fn buffer(
 type PipelineKey = (ForwardKey, ShaderDefs, u32, stages::Instrument);
 
 pub struct ClusteredMode {
-    /// Group 2: parameters, cluster table, index list.
+    /// Group 2: parameters, depth bins, tile bits, (counter), sorted order.
     layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
-    table: wgpu::Buffer,
-    indices: wgpu::Buffer,
+    bins: wgpu::Buffer,
+    bits: wgpu::Buffer,
+    order: wgpu::Buffer,
     group: wgpu::BindGroup,
     /// By permutation, shadow features (`stages::shadow_features`), MSAA samples and counting.
     pipelines: Variants<PipelineKey, wgpu::RenderPipeline>,
@@ -174,9 +169,9 @@ pub struct ClusteredMode {
     /// The view and target size the uploaded lists were built for.
     built_for: Option<(ClusterView, glam::UVec2)>,
     overflow: u32,
-    /// The assignment's scratch and its last lists, kept so a rebuild allocates nothing.
-    assigner: assign::ClusterAssigner,
-    lists: assign::ClusterLists,
+    /// The binning's scratch and its last lists, kept so a rebuild allocates nothing.
+    binner: zbin::ZBinner,
+    lists: zbin::ZBinLists,
 }
 
 impl ClusteredMode {
@@ -199,6 +194,7 @@ impl ClusteredMode {
                 entry(1, storage),
                 entry(2, storage),
                 entry(3, wgpu::BufferBindingType::Storage { read_only: false }),
+                entry(4, storage),
             ],
         });
         let params = buffer(
@@ -207,15 +203,18 @@ impl ClusteredMode {
             std::mem::size_of::<GpuClusterParams>() as u64,
             wgpu::BufferUsages::UNIFORM,
         );
-        let table = buffer(device, "clustered table", 4096, wgpu::BufferUsages::STORAGE);
-        let indices = buffer(
-            device,
-            "clustered light indices",
-            4096,
-            wgpu::BufferUsages::STORAGE,
+        let storage_buffer = |label| buffer(device, label, 4096, wgpu::BufferUsages::STORAGE);
+        let (bins, bits, order) = (
+            storage_buffer("clustered depth bins"),
+            storage_buffer("clustered tile bits"),
+            storage_buffer("clustered light order"),
         );
         let counter = stages::EvalCounter::new(device);
-        let group = Self::make_group(device, &layout, &params, &table, &indices, &counter.buffer);
+        let group = Self::make_group(
+            device,
+            &layout,
+            [&params, &bins, &bits, &counter.buffer, &order],
+        );
         let prepass_on = std::env::var("ANTUMBRA_CLUSTERED_PREPASS")
             .map(|v| v == "1")
             .unwrap_or(DEPTH_PREPASS_DEFAULT);
@@ -223,8 +222,9 @@ impl ClusteredMode {
             prepass: prepass_on.then(|| stages::depth_prepass_pipeline(device, &layouts.frame)),
             layout,
             params,
-            table,
-            indices,
+            bins,
+            bits,
+            order,
             group,
             pipelines: Variants::<PipelineKey, _>::new(
                 "clustered",
@@ -237,7 +237,7 @@ impl ClusteredMode {
             built_for: None,
             overflow: 0,
             chosen: Default::default(),
-            assigner: Default::default(),
+            binner: Default::default(),
             lists: Default::default(),
         }
     }
@@ -245,12 +245,9 @@ impl ClusteredMode {
     fn make_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        params: &wgpu::Buffer,
-        table: &wgpu::Buffer,
-        indices: &wgpu::Buffer,
-        counter: &wgpu::Buffer,
+        buffers: [&wgpu::Buffer; 5],
     ) -> wgpu::BindGroup {
-        let entries: Vec<_> = [params, table, indices, counter]
+        let entries: Vec<_> = buffers
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
@@ -328,52 +325,69 @@ impl ClusteredMode {
             return;
         }
         let lights = &ctx.prepared.lights;
-        self.assigner.assign(&view, lights, &grid, &mut self.lists);
-        let lists = &self.lists;
-        self.overflow = lists.overflow;
-        let index_bytes = (lists.indices.len() * 4) as u64;
-        let table_bytes = (lists.offsets_counts.len() * 8) as u64;
-        if index_bytes > self.indices.size() || table_bytes > self.table.size() {
-            if index_bytes > self.indices.size() {
-                self.indices = buffer(
-                    ctx.device,
-                    "clustered light indices",
-                    index_bytes.next_power_of_two(),
-                    wgpu::BufferUsages::STORAGE,
-                );
+        self.binner.bin(&view, lights, &grid, &mut self.lists);
+        let lists = &mut self.lists;
+        // The bits are one binding: past the device's limit the last lights are left out.
+        let limit = ctx.device.limits().max_storage_buffer_binding_size as usize;
+        let tiles = lists.tiles.max(1) as usize;
+        let fit = (limit / 4 / tiles * 32).min(lists.order.len());
+        self.overflow = (lists.order.len() - fit) as u32;
+        if fit < lists.order.len() {
+            lists.order.truncate(fit);
+            lists.words.truncate(fit.div_ceil(32) * tiles);
+            for b in &mut lists.bins {
+                b[1] = b[1].min(fit.saturating_sub(1) as u32);
+                if fit == 0 {
+                    *b = [u32::MAX, 0];
+                }
             }
-            if table_bytes > self.table.size() {
-                self.table = buffer(
-                    ctx.device,
-                    "clustered table",
-                    table_bytes.next_power_of_two(),
-                    wgpu::BufferUsages::STORAGE,
-                );
+        }
+        let mut grown = false;
+        for (buf, label, bytes) in [
+            (&mut self.bins, "clustered depth bins", lists.bins.len() * 8),
+            (&mut self.bits, "clustered tile bits", lists.words.len() * 4),
+            (
+                &mut self.order,
+                "clustered light order",
+                lists.order.len() * 4,
+            ),
+        ] {
+            if bytes as u64 > buf.size() {
+                let size = (bytes as u64).next_power_of_two().min(limit as u64);
+                *buf = buffer(ctx.device, label, size, wgpu::BufferUsages::STORAGE);
+                grown = true;
             }
+        }
+        if grown {
             self.group = Self::make_group(
                 ctx.device,
                 &self.layout,
-                &self.params,
-                &self.table,
-                &self.indices,
-                &self.counter.buffer,
+                [
+                    &self.params,
+                    &self.bins,
+                    &self.bits,
+                    &self.counter.buffer,
+                    &self.order,
+                ],
             );
         }
-        let [gx, gy, gz] = grid.dims;
+        let [gx, gy, _] = grid.dims;
         let inv_tile_px = grid.tile_ndc * size.as_vec2() * 0.5;
+        let scale = lists.bin_scale();
         let params = GpuClusterParams {
-            grid: [gx, gy, gz, lists.directional],
-            slice_scale: lists.slice_scale(gz),
-            slice_bias: (view.near / lists.start).ln() * lists.slice_scale(gz),
+            grid: [gx, gy, zbin::ZBINS, lists.directional],
+            slice_scale: scale,
+            slice_bias: (view.near / lists.start).ln() * scale,
             inv_tile_px: inv_tile_px.recip().to_array(),
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         ctx.queue
-            .write_buffer(&self.table, 0, bytemuck::cast_slice(&lists.offsets_counts));
-        if !lists.indices.is_empty() {
-            ctx.queue
-                .write_buffer(&self.indices, 0, bytemuck::cast_slice(&lists.indices));
+            .write_buffer(&self.bins, 0, bytemuck::cast_slice(&lists.bins));
+        for (buf, data) in [(&self.bits, &lists.words), (&self.order, &lists.order)] {
+            if !data.is_empty() {
+                ctx.queue.write_buffer(buf, 0, bytemuck::cast_slice(data));
+            }
         }
         self.built_for = Some((view, size));
     }
@@ -431,7 +445,7 @@ impl ClusteredMode {
     }
 
     /// The frame, with the pipelines [`ClusteredMode::select`] chose:
-    /// 1. `assign` (CPU, in [`ClusteredMode::prepare`] before any pass is recorded): froxel
+    /// 1. `zbin` (CPU, in [`ClusteredMode::prepare`] before any pass is recorded): z-binned
     ///    light lists, rebuilt and uploaded only when lights/view moved;
     /// 2. `depth pre-pass` (only with `ANTUMBRA_CLUSTERED_PREPASS=1`);
     /// 3. `clustered`: opaque meshes, each fragment shaded by its cluster's lights (times their

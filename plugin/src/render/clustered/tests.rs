@@ -28,7 +28,7 @@ fn every_clustered_permutation_validates() {
         validate(&label(key, shadows), &src);
         let punctual = key.kinds.point || key.kinds.spot;
         assert_eq!(
-            src.contains("cluster_index(in.clip)"),
+            src.contains("cluster_tile(in.clip)"),
             punctual,
             "{}",
             label(key, shadows)
@@ -187,27 +187,79 @@ fn clustered_shows_light_changes_in_the_next_frame() {
 }
 
 #[cfg(feature = "scene")]
-/// The renderer's grid holds the benchmark's densest case without dropping a light: at
-/// N = 4096 on the many-lights scene at 960×540 (about 200 lights reach each floor point)
-/// no cluster reaches its capacity (512 lights) and the index list stays inside its budget.
+/// The many-lights scene's packed lights and cluster view at `size`.
+fn scene_lights(n: usize, size: UVec2) -> (ClusterView, Vec<crate::render::gpu_types::GpuLight>) {
+    let (world, _) = scene_world(Some(n), size);
+    let view = ClusterView::new(world.resource::<ExtractedView>());
+    let lights = crate::render::prepare::pack_lights(
+        &world.resource::<FrameLights>().lights,
+        glam::DVec3::ZERO,
+    );
+    (view, lights)
+}
+
+#[cfg(feature = "scene")]
+/// At 10,000 lights (the bench scene) the froxel lists this mode used to upload drop entries
+/// (capped at 512 per cluster and 2^23 in all: 9.2 M of 17.6 M at 960×540), while the
+/// z-binned lists walk every light of every (tile, z-bin) cell of an uncapped froxel oracle.
 #[test]
-fn the_bench_scene_fits_the_cluster_capacity() {
-    for n in [1024, 4096] {
-        let (world, _) = scene_world(Some(n), UVec2::new(960, 540));
-        let view = ClusterView::new(world.resource::<ExtractedView>());
-        let lights = &crate::render::prepare::pack_lights(
-            &world.resource::<FrameLights>().lights,
-            glam::DVec3::ZERO,
-        );
-        let grid = ClusterGrid::for_viewport(UVec2::new(960, 540));
-        let lists = assign::assign_lights(&view, lights, &grid);
-        let fullest = lists.offsets_counts.iter().map(|oc| oc[1]).max().unwrap();
-        println!(
-            "N = {n}: {} entries (budget {}), fullest cluster {fullest}",
-            lists.indices.len(),
-            grid.index_budget
-        );
-        assert_eq!(lists.overflow, 0, "N = {n}");
-        assert!(fullest < grid.max_per_cluster, "N = {n}: {fullest}");
-    }
+fn no_light_is_dropped_at_10000_lights() {
+    let size = UVec2::new(320, 180);
+    let (view, lights) = scene_lights(10_000, size);
+    let old = assign::assign_lights(&view, &lights, &ClusterGrid::for_viewport(size));
+    println!(
+        "froxel lists: {} entries, {} dropped",
+        old.indices.len(),
+        old.overflow
+    );
+    assert!(old.overflow > 0, "the old lists drop entries here");
+    let grid = zbin::tests::cell_grid(size);
+    let oracle = assign::assign_lights(&view, &lights, &grid);
+    let lists = {
+        let mut out = zbin::ZBinLists::default();
+        zbin::ZBinner::default().bin(&view, &lights, &grid, &mut out);
+        out
+    };
+    println!("{} lights, {} sorted in", lights.len(), lists.order.len());
+    let (walked, entries) = zbin::tests::check_covers(&lists, &oracle, lights.len(), "N = 10000");
+    println!("walked {walked}, oracle entries {entries}");
+}
+
+#[cfg(all(feature = "scene", feature = "metrics"))]
+/// The clustered image at 10,000 lights equals Forward's (the thresholds of the light-change
+/// test); the froxel lists it used to shade from drop entries at this size (asserted), which
+/// left whole tiles darker.
+#[test]
+fn clustered_matches_forward_at_10000_lights() {
+    let size = UVec2::new(128, 72);
+    let (view, lights) = scene_lights(10_000, size);
+    let old = assign::assign_lights(&view, &lights, &ClusterGrid::for_viewport(size));
+    assert!(old.overflow > 0, "the old lists drop entries here");
+    let mut r = Renderer::headless().expect("adapter");
+    let (mut world, mut schedule) = scene_world(Some(10_000), size);
+    let mut hdr = |r: &mut Renderer, mode| {
+        r.set_mode(mode);
+        schedule.run(&mut world);
+        r.render_world_to_image(&mut world, size.x, size.y)
+            .expect("render");
+        let overflow = world
+            .resource::<crate::stats::FrameStats>()
+            .light_list_overflow;
+        (r.read_hdr().expect("read"), overflow)
+    };
+    let (clustered, overflow) = hdr(&mut r, RenderMode::Clustered);
+    assert_eq!(overflow, 0, "nothing dropped");
+    let (forward, _) = hdr(&mut r, RenderMode::Forward);
+    let exposure = world.resource::<ExtractedView>().exposure;
+    let options = crate::metrics::CompareOptions::new(exposure);
+    let c = crate::metrics::compare(size.x, size.y, &forward.rgb, &clustered.rgb, &options);
+    println!(
+        "N = 10000: flip_mean {:.5} hdr_rel_p99 {:.5} max {:.5}",
+        c.flip_mean, c.hdr_rel_p99, c.hdr_rel_max
+    );
+    assert!(
+        c.flip_mean <= 0.005 && c.hdr_rel_p99 <= 0.01 && c.hdr_rel_max <= 1e-3,
+        "clustered differs from forward at 10,000 lights: max rel {}",
+        c.hdr_rel_max
+    );
 }

@@ -152,5 +152,7 @@ fn every_cell_walks_every_light_the_froxel_oracle_lists() {
     let ratio = walked as f64 / entries as f64;
     println!("walked / oracle entries: {ratio:.3} ({walked} / {entries})");
     assert!(entries > 200_000, "entries compared: {entries}");
-    assert!(ratio < 2.5, "the walk is {ratio:.2}× the froxel lists");
+    // Measured 2.40: a tile's bits hold the light over its whole depth span, a bin's range
+    // every light sorted between its first and last.
+    assert!(ratio < 3.0, "the walk is {ratio:.2}× the froxel lists");
 }

@@ -22,8 +22,10 @@
 //! independent of how much the lights overlap, and the renderer grows its buffers to fit.
 //!
 //! CPU work: a sort of the lights, one pass over each light's depth span (filled once per bin
-//! through a skip list), and per (light, tile row) one run of columns whose bits are set;
-//! the words of 32 lights are independent, so they are built in parallel (rayon) by word.
+//! through a skip list), per (light, tile row) one run of columns (its bit marked where the
+//! run starts and ends), and one sweep per word along each row that carries the marked bits
+//! into the words; the words of 32 lights are independent, so they are built in parallel
+//! (rayon) by word.
 //! Invariants: spheres come from `assign::view_sphere` (widened so GPU rounding cannot lose a
 //! light), tile edges are `ClusterGrid::edges`, and bins use `slice_of`'s formula, which the
 //! shader mirrors.
@@ -222,29 +224,51 @@ impl ZBinner {
                 }
             }
         }
-        // 4. The tile bits, 32 lights (one word per tile) at a time.
-        let words = self.sorted.len().div_ceil(32);
-        out.words.clear();
-        out.words.resize(words * tiles, 0);
+        // 4. The tile bits, 32 lights (one word per tile) at a time: per tile row, each
+        // light's run of columns marks its bit where the run starts and where it ends, and a
+        // sweep along the row carries the bits between (cost per (light, row) and per word,
+        // not per (light, tile)).
+        // Every word is written below: a longer list from an earlier frame is only cut.
+        let words = self.sorted.len().div_ceil(32) * tiles;
+        if out.words.len() < words {
+            out.words.resize(words, 0);
+        } else {
+            out.words.truncate(words);
+        }
         let screen = TileRuns::new(view, grid);
         let (sorted, area_boxes) = (&self.sorted, &self.area_boxes);
+        let (gx, row) = (gx as usize, gx as usize + 1);
         out.words
             .par_chunks_mut(tiles.max(1))
             .enumerate()
-            .for_each(|(w, chunk)| {
-                let lights = &sorted[w * 32..(w * 32 + 32).min(sorted.len())];
-                for (b, l) in lights.iter().enumerate() {
-                    let bit = 1u32 << b;
-                    let Some((c, r)) = l.sphere else {
-                        chunk.iter_mut().for_each(|word| *word |= bit);
-                        continue;
-                    };
-                    let area = area_boxes[l.light as usize].as_ref();
-                    screen.runs(c, r, l.depths, area, |t0, t1| {
-                        chunk[t0..t1].iter_mut().for_each(|word| *word |= bit);
-                    });
-                }
-            });
+            .for_each_init(
+                || vec![0u32; 2 * row * gy as usize],
+                |marks, (w, chunk)| {
+                    marks.fill(0);
+                    let (starts, ends) = marks.split_at_mut(row * gy as usize);
+                    let lights = &sorted[w * 32..(w * 32 + 32).min(sorted.len())];
+                    let mut everywhere = 0u32;
+                    for (b, l) in lights.iter().enumerate() {
+                        let bit = 1u32 << b;
+                        let Some((c, r)) = l.sphere else {
+                            everywhere |= bit;
+                            continue;
+                        };
+                        let area = area_boxes[l.light as usize].as_ref();
+                        screen.runs(c, r, l.depths, area, |j, i0, i1| {
+                            starts[j * row + i0] |= bit;
+                            ends[j * row + i1] |= bit;
+                        });
+                    }
+                    for (j, words) in chunk.chunks_mut(gx).enumerate() {
+                        let mut on = everywhere;
+                        for (i, word) in words.iter_mut().enumerate() {
+                            on = (on & !ends[j * row + i]) | starts[j * row + i];
+                            *word = on;
+                        }
+                    }
+                },
+            );
     }
 }
 
@@ -282,7 +306,7 @@ impl TileRuns {
         (min, max)
     }
 
-    /// Calls `push(first_tile, end_tile)` per tile row for the columns whose frustum (between
+    /// Calls `push(row, first_column, end_column)` per tile row for the columns whose frustum (between
     /// depths `depths`) the sphere `c`, `r` (and `area`'s box) may touch: every tile holding a
     /// point of the sphere within those depths is in a run. Per row, the row's view-space y
     /// range over the depths leaves the radius `√(r² − dy² − dz²)` in x, whose NDC extent
@@ -293,7 +317,7 @@ impl TileRuns {
         r: f32,
         depths: [f32; 2],
         area: Option<&AreaBox>,
-        mut push: impl FnMut(usize, usize),
+        mut push: impl FnMut(usize, usize, usize),
     ) {
         let [zn, zf] = depths;
         let dz = (zn - c.z).max(c.z - zf).max(0.0);
@@ -336,7 +360,7 @@ impl TileRuns {
                 }
             }
             if i1 > i0 {
-                push(j * self.gx + i0, j * self.gx + i1);
+                push(j, i0, i1);
             }
         }
     }

@@ -110,7 +110,7 @@ pub struct ZBinner {
 /// An f32's bits as a u32 that orders like the float (negative below positive).
 fn ordered_bits(v: f32) -> u32 {
     let b = v.to_bits();
-    if b >> 31 == 1 { !b } else { b | 1 << 31 }
+    if b >> 31 == 1 { !b } else { b | (1 << 31) }
 }
 
 impl ZBinner {
@@ -189,7 +189,7 @@ impl ZBinner {
         self.keys
             .extend(self.binned.iter().enumerate().map(|(i, b)| {
                 let depth = b.sphere.map_or(f32::NEG_INFINITY, |(c, _)| c.z);
-                (ordered_bits(depth) as u64) << 32 | i as u64
+                ((ordered_bits(depth) as u64) << 32) | i as u64
             }));
         self.keys.sort_unstable();
         self.sorted.clear();

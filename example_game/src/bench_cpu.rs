@@ -160,10 +160,10 @@ fn run_n(args: &BenchCpuArgs, n: usize) -> Result<(), String> {
         let start = Instant::now();
         binner.bin(&cview, &prepared.lights, &grid, &mut lists);
         let clustered = ms_since(start);
-        if let Some(ms) = old_first.or_else(|| before(false)) {
-            if timed {
-                steps.push("prepare.clustered_assign_before", ms);
-            }
+        if let Some(ms) = old_first.or_else(|| before(false))
+            && timed
+        {
+            steps.push("prepare.clustered_assign_before", ms);
         }
         entries = lists.words.len();
 

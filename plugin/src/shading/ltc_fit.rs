@@ -396,9 +396,15 @@ pub fn fit_entry(i: usize, j: usize, start: Option<Start>) -> ([f32; 8], Start) 
         400,
     );
     let single = [p[0], p[1], p[2], 0.0];
+    // The first row has no previous result: it also starts from two cosine weights, so rough
+    // lobes at normal incidence find the mixture the next rows continue.
     let mixed = match start {
         Some((_, previous)) => fit_polygons(frame, &lobe, &[single, previous]),
-        None => fit_polygons(frame, &lobe, &[single]),
+        None => fit_polygons(
+            frame,
+            &lobe,
+            &[single, [p[0], p[1], p[2], 0.3], [p[0], p[1], p[2], 0.6]],
+        ),
     };
     let m = table_matrix(frame, [mixed[0], mixed[1], mixed[2]])
         .expect("the fit keeps the matrix invertible");

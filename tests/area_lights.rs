@@ -223,10 +223,11 @@ fn area_lights_draw_in_every_mode() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// A `ShadowSettings` on an area light is ignored (with a warning): the image is the
-/// unshadowed one, and the frame has no shadow views for it.
+/// A `ShadowSettings` whose technique cannot shadow an area light (a shadow volume; area
+/// lights take `Raytraced` and the shadow maps, tests/shadows/area.rs) is ignored with a
+/// warning: the image is the unshadowed one, and the frame has no shadow for it.
 #[test]
-fn shadow_settings_on_an_area_light_are_ignored() {
+fn unsupported_shadow_settings_on_an_area_light_are_ignored() {
     let (mut world, mut schedule) = scene(0.6, false, 0.5);
     let plain = render_hdr(&mut world, &mut schedule);
     let light: Entity = world
@@ -234,7 +235,10 @@ fn shadow_settings_on_an_area_light_are_ignored() {
         .iter(&world)
         .next()
         .unwrap();
-    world.entity_mut(light).insert(ShadowSettings::default());
+    world.entity_mut(light).insert(ShadowSettings {
+        technique: ShadowTechnique::Volume,
+        ..Default::default()
+    });
     let with = render_hdr(&mut world, &mut schedule);
     assert_eq!(plain.rgb, with.rgb);
     let shadows = world.resource::<antumbra::shadow::FrameShadows>();

@@ -16,6 +16,8 @@ use antumbra_tests::*;
 use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3};
 
+#[path = "shadows/area.rs"]
+mod area;
 #[path = "shadows/lean.rs"]
 mod lean;
 #[path = "shadows/mask.rs"]

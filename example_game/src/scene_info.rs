@@ -180,10 +180,12 @@ pub fn describe(path: &Path) -> Result<Vec<String>, String> {
         ));
     }
     // ` shadow=NAME` (`ShadowTechnique::name`) on the lights whose shadows are on.
-    // Area lights are not shadowed yet: their settings are ignored (` shadow=ignored`).
+    // An area light whose technique cannot shadow it prints ` shadow=ignored`
+    // (`shadow::area::area_technique_supported`).
     for (e, line) in &mut lines {
         if let Some(s) = world.get::<ShadowSettings>(*e).filter(|s| s.enabled) {
-            if line.starts_with("light kind=rect") || line.starts_with("light kind=disk") {
+            let area = line.starts_with("light kind=rect") || line.starts_with("light kind=disk");
+            if area && !antumbra::shadow::area::area_technique_supported(s.technique) {
                 line.push_str(" shadow=ignored");
             } else {
                 line.push_str(&format!(" shadow={}", s.technique.name()));
@@ -272,15 +274,19 @@ mod tests {
         assert!(!lines[1].contains("shadow="), "{lines:#?}");
     }
 
-    /// Area lights print their size, luminance and power (Φ = π·L·A); their shadow settings
-    /// are reported as ignored.
+    /// Area lights print their size, luminance and power (Φ = π·L·A) and their shadow
+    /// technique; one that cannot shadow an area light (a shadow volume) is reported ignored.
     #[test]
     fn area_lights_print_size_and_units() {
         let text = "(camera: (position: (0, 2, 6), look_at: (0, 0, 0)), lights: [\
              Rect(name: \"panel\", position: (0, 3, 0), orientation: LookAt(0, 0, 0), \
-             intensity: Nits(100), width_m: 2, height_m: 0.5, range_m: 6, shadows: ()),\
+             intensity: Nits(100), width_m: 2, height_m: 0.5, range_m: 6, \
+             shadows: (technique: Raytraced(rays: 4))),\
              Disk(name: \"disk\", position: (1, 3, 0), orientation: LookAt(1, 0, 0), \
-             intensity: Lumens(1000), radius_m: 0.25, range_m: inf)],\
+             intensity: Lumens(1000), radius_m: 0.25, range_m: inf),\
+             Rect(name: \"vol\", position: (0, 3, 2), orientation: LookAt(0, 0, 2), \
+             intensity: Nits(100), width_m: 1, height_m: 1, range_m: 6, \
+             shadows: (technique: Volume))],\
              objects: [(name: \"floor\", mesh: Plane(4, 4))])";
         let path = std::env::temp_dir().join(format!("antumbra-area-{}.ron", std::process::id()));
         std::fs::write(&path, text).unwrap();
@@ -291,7 +297,13 @@ mod tests {
             lines[0],
             "light kind=rect pos=0.0000,3.0000,0.0000 dir=0.0000,-1.0000,0.0000 \
              color=1.0000,1.0000,1.0000 luminance_nits=100.0000 lumens=314.1593 width_m=2.0000 \
-             height_m=0.5000 range_m=6.0000 shadow=ignored",
+             height_m=0.5000 range_m=6.0000 shadow=raytraced",
+            "{lines:#?}"
+        );
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.contains("pos=0.0000,3.0000,2.0000") && l.ends_with(" shadow=ignored")),
             "{lines:#?}"
         );
         assert!(

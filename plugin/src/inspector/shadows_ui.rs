@@ -88,8 +88,7 @@ pub(super) fn shadow_editor(
         return;
     }
     if matches!(kind, LightKind::Rect | LightKind::Disk) {
-        ui.weak("Area lights are not shadowed yet (ray-traced area shadows: issue #18).");
-        return;
+        ui.weak("Area lights: raytraced or a shadow-map technique (maps: PCSS-sized by the emitter).");
     }
     let current = world.get::<ShadowSettings>(e).copied();
     let mut on = current.is_some_and(|s| s.enabled);

@@ -83,7 +83,7 @@ type AreaQuery<'w, 's, L> = Query<
         &'static L,
         &'static GlobalTransform,
         &'static LightBounds,
-        Has<crate::shadow::ShadowSettings>,
+        Option<&'static crate::shadow::ShadowSettings>,
     ),
     (
         Without<InvalidLight>,
@@ -223,8 +223,9 @@ fn collect_punctual<L: Component>(
 }
 
 /// Step 5b: the valid rectangle and disk lights whose bounds meet the view, rectangles first,
-/// each group in entity order (after the spots: `GpuLight::kind` order). A `ShadowSettings` on
-/// one is warned about once per entity: area lights are unshadowed until the ray-traced path.
+/// each group in entity order (after the spots: `GpuLight::kind` order). A `ShadowSettings`
+/// whose technique cannot shadow an area light (`shadow::area::area_technique_supported`: the
+/// screen-mask techniques other than `Raytraced`) is warned about once per entity and ignored.
 fn collect_area<L: Component>(
     lights: &AreaQuery<L>,
     view: &ExtractedViews,
@@ -234,11 +235,15 @@ fn collect_area<L: Component>(
 ) {
     let mut sorted: Vec<_> = lights.iter().collect();
     sorted.sort_by_key(|(e, ..)| *e);
-    for (e, light, transform, bounds, shadowed) in sorted {
-        if shadowed && warned.insert(e) {
+    for (e, light, transform, bounds, shadow) in sorted {
+        if let Some(s) = shadow.filter(|s| s.enabled)
+            && !crate::shadow::area::area_technique_supported(s.technique)
+            && warned.insert(e)
+        {
             log::warn!(
-                "light {e}: area lights are not shadowed yet (ray-traced area shadows are \
-                 issue #18's next part); its ShadowSettings is ignored"
+                "light {e}: area lights are shadowed by `raytraced` or a shadow-map technique, \
+                 not `{}`; its ShadowSettings is ignored",
+                s.technique.name()
             );
         }
         next.total += 1;

@@ -72,6 +72,8 @@ enum Taken {
     Directional(DirectionalLight),
     Point(PointLight),
     Spot(SpotLight),
+    Rect(crate::light::RectLight),
+    Disk(crate::light::DiskLight),
 }
 
 fn take_light(world: &mut World, e: Entity) -> Option<Taken> {
@@ -82,7 +84,13 @@ fn take_light(world: &mut World, e: Entity) -> Option<Taken> {
     if let Some(l) = entity.take::<PointLight>() {
         return Some(Taken::Point(l));
     }
-    entity.take::<SpotLight>().map(Taken::Spot)
+    if let Some(l) = entity.take::<SpotLight>() {
+        return Some(Taken::Spot(l));
+    }
+    if let Some(l) = entity.take::<crate::light::RectLight>() {
+        return Some(Taken::Rect(l));
+    }
+    entity.take::<crate::light::DiskLight>().map(Taken::Disk)
 }
 
 fn put_light(world: &mut World, e: Entity, light: Taken) {
@@ -91,6 +99,8 @@ fn put_light(world: &mut World, e: Entity, light: Taken) {
         Taken::Directional(l) => entity.insert(l),
         Taken::Point(l) => entity.insert(l),
         Taken::Spot(l) => entity.insert(l),
+        Taken::Rect(l) => entity.insert(l),
+        Taken::Disk(l) => entity.insert(l),
     };
 }
 

@@ -35,6 +35,7 @@
 //! # Ok::<(), antumbra::reference::ReferenceError>(())
 //! ```
 
+pub mod area_shadow;
 pub mod bake;
 mod bvh;
 pub mod rebake;

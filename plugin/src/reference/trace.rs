@@ -280,19 +280,38 @@ fn shade(
             continue;
         }
         unshadowed += contribution;
+        let mut weighted = Vec3::ONE;
         if trace_shadows {
             let mut rng = Pcg32::new(pixel_seed(px, py, i as u32));
-            let (visibility, rays) = light_visibility(
-                ctx.bvh,
-                light,
-                shadow_origin,
-                ctx.options.samples_per_light,
-                &mut rng,
-            );
+            let (visibility, rays) = if let ReferenceLightKind::Area { geometry, .. } = &light.kind
+            {
+                // V·L integrated together over the emitter (`area_shadow`).
+                let a = super::area_shadow::area_visibility(
+                    ctx.bvh,
+                    geometry,
+                    &surface,
+                    (p, n, v),
+                    shadow_origin,
+                    ctx.options.samples_per_light,
+                    &mut rng,
+                );
+                weighted = a.weighted;
+                (a.v, a.rays)
+            } else {
+                let (visibility, rays) = light_visibility(
+                    ctx.bvh,
+                    light,
+                    shadow_origin,
+                    ctx.options.samples_per_light,
+                    &mut rng,
+                );
+                weighted = Vec3::splat(visibility);
+                (visibility, rays)
+            };
             vis[i] = visibility;
             out.shadow_rays += rays;
         }
-        radiance += contribution * vis[i];
+        radiance += contribution * weighted;
     }
     out.radiance = radiance;
     out.unshadowed = unshadowed;

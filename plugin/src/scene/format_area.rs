@@ -33,7 +33,8 @@ pub struct RectDesc {
     /// Distance from the rectangle where the light fades to 0, metres (> 0, or `inf`).
     /// Default 10.
     pub range_m: f32,
-    /// Accepted, but area lights are not shadowed yet (a warning says so). Default: none.
+    /// `raytraced` or a shadow-map technique (docs/area-lights.md "Shadows"; the other
+    /// screen-mask techniques are ignored with a warning). Default: none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shadows: Option<crate::shadow::ShadowSettings>,
 }
@@ -86,7 +87,8 @@ pub struct DiskDesc {
     pub radius_m: f32,
     /// Metres (> 0, or `inf`). Default 10.
     pub range_m: f32,
-    /// Accepted, but area lights are not shadowed yet (a warning says so). Default: none.
+    /// `raytraced` or a shadow-map technique (docs/area-lights.md "Shadows"; the other
+    /// screen-mask techniques are ignored with a warning). Default: none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shadows: Option<crate::shadow::ShadowSettings>,
 }

@@ -36,6 +36,7 @@
 //! grows downward), depth compared `GreaterEqual`, reverse-Z (see `views` for the depth
 //! conventions and how each view's depth range is chosen).
 
+pub mod area;
 pub mod atlas;
 mod bounds;
 pub mod cascades;
@@ -76,6 +77,9 @@ pub struct ShadowConfig {
     pub update_budget: u32,
     /// Off: every view is re-rendered every frame (for benchmarks' "cache=off").
     pub static_caching: bool,
+    /// Off: `Raytraced` lights use PCSS with their own size this frame (`area::frame_technique`;
+    /// a quality setting, or set from `Renderer::supports_raytraced_shadows`). Default on.
+    pub raytracing: bool,
 }
 
 impl Default for ShadowConfig {
@@ -84,6 +88,7 @@ impl Default for ShadowConfig {
             atlas: AtlasConfig::default(),
             update_budget: 32,
             static_caching: true,
+            raytracing: true,
         }
     }
 }

@@ -137,8 +137,13 @@ pub fn prepare_shadow_views(
     }
 
     // 2. Shadowed lights in FrameLights order, with importance and desired tile size.
-    let (candidates, invalid) =
-        collect_candidates(&frame_lights, &settings, &changed_lights, &views.views);
+    let (candidates, invalid) = collect_candidates(
+        &frame_lights,
+        &settings,
+        &changed_lights,
+        &views.views,
+        config.raytracing,
+    );
 
     // 3. Atlas tiles, keeping last frame's rects where sizes are unchanged.
     let requests: Vec<TileRequest> = candidates
@@ -202,6 +207,8 @@ pub fn prepare_shadow_views(
                 .2
                 .get(c.entity)
                 .map_or(0.0, |l| l.angular_diameter_rad),
+            // An area light's size is its emitter's extent (half diagonal, a disk's radius).
+            _ if light.is_area() => light.area_extent_m(),
             _ => light.radius_m,
         };
         if c.settings.technique.uses_screen_mask() {
@@ -312,6 +319,7 @@ fn collect_candidates(
     settings: &Query<&ShadowSettings>,
     changed_lights: &HashSet<Entity>,
     cameras: &[ExtractedView],
+    raytracing: bool,
 ) -> (Vec<Candidate>, u32) {
     let mut candidates = Vec::new();
     let mut seen = HashSet::new();
@@ -334,8 +342,15 @@ fn collect_candidates(
             }
             continue;
         }
-        // Area lights are unshadowed until the ray-traced path (light::collect warns once).
-        if light.is_area() {
+        // `Raytraced` becomes PCSS where the frame turns ray tracing off (`area`).
+        let settings = ShadowSettings {
+            technique: area::frame_technique(s.technique, raytracing),
+            ..*s
+        };
+        let s = &settings;
+        // Area lights take `Raytraced` and the shadow-map techniques (light::collect warns
+        // once about the others).
+        if light.is_area() && !area::area_technique_supported(s.technique) {
             continue;
         }
         let pos = light.position_f32();
@@ -364,7 +379,16 @@ fn collect_candidates(
                     1,
                 )
             }
-            ExtractedLightKind::Rect { .. } | ExtractedLightKind::Disk { .. } => continue,
+            // One wide perspective view from the emitter's centre along its emission
+            // direction (`view_geometry`), bounded like the light's culling sphere.
+            ExtractedLightKind::Rect { .. } | ExtractedLightKind::Disk { .. } => (
+                ShadowLightKind::Spot,
+                LightExtent::Sphere {
+                    center: pos,
+                    radius: light.range_m + light.area_extent_m(),
+                },
+                1,
+            ),
         };
         candidates.push(Candidate {
             entity: e,
@@ -508,8 +532,19 @@ fn view_geometry(
     let (scene, receivers) = fit;
     let pos = light.position_f32();
     let dir = light.direction;
-    // The cone as extracted (radians; never decoded from a cosine).
-    let outer_angle_rad = light.spot_angles_rad().map_or(0.0, |(_, outer)| outer);
+    // The cone as extracted (radians; never decoded from a cosine); an area light's view is
+    // the wide frustum of `area` and reaches its range beyond the emitter's edge.
+    let (outer_angle_rad, range_m) = if light.is_area() {
+        (
+            area::AREA_SHADOW_HALF_ANGLE_RAD,
+            light.range_m + light.area_extent_m(),
+        )
+    } else {
+        (
+            light.spot_angles_rad().map_or(0.0, |(_, outer)| outer),
+            light.range_m,
+        )
+    };
     let perspective = |v: views::PerspectiveView, res: u32| Geometry {
         light_from_world: v.light_from_world,
         clip_from_world: v.clip_from_world,
@@ -523,7 +558,7 @@ fn view_geometry(
         ShadowLightKind::Spot => {
             let res = rects[0].size;
             vec![perspective(
-                spot_view(pos, dir, outer_angle_rad, light.range_m, res, pad, boxes),
+                spot_view(pos, dir, outer_angle_rad, range_m, res, pad, boxes),
                 res,
             )]
         }

@@ -70,14 +70,16 @@ pub struct GpuRtParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuRtLight {
-    /// Camera-relative (point, spot).
+    /// Camera-relative (point, spot; an area light's centre).
     pub position: [f32; 3],
-    /// `KIND_DIRECTIONAL`, `LIGHT_POINT` or `LIGHT_SPOT`.
+    /// `KIND_DIRECTIONAL`, `LIGHT_POINT`, `LIGHT_SPOT`, `LIGHT_RECT` or `LIGHT_DISK`.
     pub kind: u32,
-    /// Unit direction the light travels (spot axis; the sun's rays).
+    /// Unit direction the light travels (spot axis; the sun's rays; an area light's emission
+    /// direction, its normal).
     pub direction: [f32; 3],
+    /// Range (an area light's: its range plus its extent, measured from the centre).
     pub range: f32,
-    /// Sphere radius, metres (point, spot).
+    /// Sphere radius, metres (point, spot); an area light's half width (a disk's radius).
     pub radius: f32,
     /// Sine of the sun's angular radius (directional).
     pub sin_max: f32,
@@ -89,6 +91,10 @@ pub struct GpuRtLight {
     pub flags: u32,
     pub pad_a: u32,
     pub pad_b: u32,
+    /// An area light's unit local X (the width's axis).
+    pub tangent: [f32; 3],
+    /// An area light's half height (a disk: its radius).
+    pub half_height: f32,
 }
 
 pub struct Pipelines {

@@ -308,20 +308,35 @@ impl RaytraceStage {
                 .find(|l| l.entity == layer.entity)
                 .map_or(0.0, |l| l.source_size);
             let directional = light.kind == LIGHT_DIRECTIONAL;
+            let area = light.is_area();
             let rays = rays.clamp(1, crate::shadow::MAX_RAYTRACED_RAYS);
             let mut flags = if denoise { FLAG_DENOISE } else { 0 };
             if !directional && light.flags & LIGHT_FLAG_UNBOUNDED == 0 {
                 flags |= FLAG_BOUNDED;
             }
+            // An area light: its emitter (`GpuLight::area_half_x`), the range test from the
+            // centre grown by the emitter's extent (conservative).
+            let half_x = glam::Vec3::from_array(light.area_half_x());
+            let (tangent, half_width, half_height, range) = match light.area_sphere() {
+                Some((_, reach)) => (
+                    half_x.normalize_or_zero().to_array(),
+                    half_x.length(),
+                    light.area_half_y(),
+                    reach,
+                ),
+                None => ([0.0; 3], 0.0, 0.0, light.range),
+            };
             jobs.push((
                 layer,
                 GpuRtLight {
                     position: light.position,
                     kind: light.kind,
                     direction: light.direction,
-                    range: light.range,
+                    range,
                     radius: if directional {
                         0.0
+                    } else if area {
+                        half_width
                     } else {
                         light.radius.max(0.0)
                     },
@@ -340,6 +355,8 @@ impl RaytraceStage {
                     flags,
                     pad_a: 0,
                     pad_b: 0,
+                    tangent,
+                    half_height,
                 },
             ));
         }
@@ -537,6 +554,23 @@ impl crate::render::Renderer {
     /// (tests, benchmarks).
     pub fn raytrace_stats(&self) -> RaytraceStats {
         self.shadow.raytrace_stage().stats
+    }
+
+    /// Can this device run the compute tracer (compute shaders, where the renderer made its
+    /// own device and so knows the adapter; 5 storage buffers and 2 sampled textures per
+    /// stage)? Where it cannot, a game sets `ShadowConfig::raytracing = false` and
+    /// `Raytraced` lights use PCSS (`shadow::area::frame_technique`).
+    pub fn supports_raytraced_shadows(&self) -> bool {
+        let limits = self.device.limits();
+        let compute = self.context.as_ref().is_none_or(|c| {
+            c.adapter
+                .get_downlevel_capabilities()
+                .flags
+                .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+        });
+        compute
+            && limits.max_storage_buffers_per_shader_stage >= 5
+            && limits.max_sampled_textures_per_shader_stage >= 2
     }
 }
 

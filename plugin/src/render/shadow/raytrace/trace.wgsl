@@ -51,10 +51,15 @@ struct GpuRtLight {
     flags: u32,
     pad_a: u32,
     pad_b: u32,
+    tangent: vec3<f32>,
+    half_height: f32,
 }
 
 const KIND_DIRECTIONAL: u32 = 0u;
 const KIND_SPOT: u32 = 2u;
+const KIND_RECT: u32 = 3u;
+const KIND_DISK: u32 = 4u;
+const GOLDEN_FRACTION: f32 = 0.618033989;
 const FLAG_BOUNDED: u32 = 1u;
 const FLAG_DENOISE: u32 = 2u;
 const STACK_SIZE: u32 = 64u;
@@ -167,6 +172,9 @@ fn basis(n: vec3<f32>) -> mat3x3<f32> {
 // u stratified with a per-pixel jitter), rotated per pixel, each ending where it meets the light's sphere (or at infinity for
 // the sun).
 fn light_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
+    if l.kind == KIND_RECT || l.kind == KIND_DISK {
+        return area_visibility(l, origin, pixel);
+    }
     var axis: vec3<f32>;
     var dist = FAR;
     var sin_max = l.sin_max;
@@ -216,6 +224,48 @@ fn light_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
     return f32(lit) / f32(l.rays);
 }
 
+// Fraction of an area light's emitter seen from `origin` (reference/trace.rs
+// `light_visibility`, `Area`): rays ending at points of the emitter (at 1 − 1e-4 of the way,
+// as the reference's). One ray: its centre. More: `rays` points uniform in area, stratified —
+// a rectangle's Fibonacci lattice ((i + ½)/N, i·φ⁻¹) shifted toroidally per pixel, a disk's
+// Vogel spiral (r = R·√((i + jitter)/N), golden-angle turns) rotated per pixel — so the
+// estimate is unbiased, seeded by the pixel and the light's slot only. The caller has
+// checked that `origin` is in front of the emitter (one-sided: every point of a plane
+// emitter faces it then).
+fn area_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
+    if l.rays <= 1u {
+        let to = l.position - origin;
+        let d = length(to);
+        return select(1.0, 0.0, d > 0.0 && occluded(origin, to / d, d * (1.0 - 1e-4)));
+    }
+    let bt = cross(l.tangent, l.direction);
+    let seed = pcg(pixel.x + pcg(pixel.y + pcg(l.slot + pcg(params.seed))));
+    let shift = vec2<f32>(random01(seed), random01(pcg(seed)));
+    let n = f32(l.rays);
+    var lit = 0u;
+    for (var i = 0u; i < l.rays; i++) {
+        var a: f32;
+        var b: f32;
+        if l.kind == KIND_DISK {
+            let r = l.radius * sqrt((f32(i) + shift.x) / n);
+            let phi = f32(i) * GOLDEN_ANGLE + shift.y * TWO_PI;
+            a = r * cos(phi);
+            b = r * sin(phi);
+        } else {
+            let u = fract((f32(i) + 0.5) / n + shift.x);
+            let v = fract(f32(i) * GOLDEN_FRACTION + shift.y);
+            a = (2.0 * u - 1.0) * l.radius;
+            b = (2.0 * v - 1.0) * l.half_height;
+        }
+        let to = l.position + l.tangent * a + bt * b - origin;
+        let d = length(to);
+        if d <= 0.0 || !occluded(origin, to / d, d * (1.0 - 1e-4)) {
+            lit += 1u;
+        }
+    }
+    return f32(lit) / n;
+}
+
 // The camera-relative surface point in pixel `px` at reverse-Z depth `depth`.
 fn surface_position(px: vec2<u32>, depth: f32) -> vec3<f32> {
     let size = vec2<f32>(params.size);
@@ -251,6 +301,11 @@ fn trace_main(@builtin(global_invocation_id) id: vec3<u32>) {
             return;
         }
         if l.kind == KIND_SPOT && dot(-normalize(to), l.direction) < l.cos_outer {
+            raw[index] = 1.0;
+            return;
+        }
+        // On or behind a one-sided emitter's plane: it lights nothing there.
+        if (l.kind == KIND_RECT || l.kind == KIND_DISK) && dot(-to, l.direction) <= 0.0 {
             raw[index] = 1.0;
             return;
         }

@@ -3,7 +3,7 @@
 //! fallback a frame gets with `ShadowConfig::raytracing = false` (a shadow map from the
 //! emitter's centre, PCSS sized by its extent).
 //!
-//! Stage: a floor, a cube on it and a slab floating over it, under a 1.2 × 0.6 m rectangle
+//! Stage: a floor, a cube on it and a slab floating over it, under a 1 × 0.5 m rectangle
 //! (or a disk of the same area) 2.4 m up, tilted: wide penumbrae that widen away from the
 //! contact. The reference casts 64 rays per pixel to stratified points of the emitter
 //! (`reference::area_shadow`: V and the radiance-weighted V_w from the same points). Metrics:
@@ -19,15 +19,16 @@ use antumbra::render::RenderMode;
 
 use super::*;
 
-const AREA_SIZE: UVec2 = UVec2::new(128, 96);
+const AREA_SIZE: UVec2 = UVec2::new(160, 120);
 /// Reference rays per pixel (points of the emitter).
 const REFERENCE_RAYS: u32 = 64;
 
 /// `Raytraced`, 16 rays, every mode: (mismatch fraction, mean |ΔV| over the penumbra).
-/// Measured (lavapipe): rect 0.0000–0.0003 / 0.045, disk 0.0002 / 0.047.
-const RAYTRACED_LIMITS: (f32, f32) = (0.003, 0.07);
-/// The PCSS fallback (1024² map, 16 + 16 taps): measured rect 0.012 / 0.10, disk 0.013 / 0.10.
-const PCSS_LIMITS: (f32, f32) = (0.03, 0.15);
+/// Measured (lavapipe, every mode the same): rect 0 / 0.0264, disk 0 / 0.0326.
+const RAYTRACED_LIMITS: (f32, f32) = (0.002, 0.045);
+/// The PCSS fallback (1024² map, 16 + 16 taps), every mode: measured rect 0.0038 / 0.0651,
+/// disk 0.0038 / 0.0388. (The control measures 0.018 / 0.22 raytraced, 0.023 / 0.25 PCSS.)
+const PCSS_LIMITS: (f32, f32) = (0.008, 0.09);
 
 fn raytraced(rays: u32, denoise: bool) -> ShadowSettings {
     ShadowSettings {
@@ -54,16 +55,16 @@ fn stage(disk: bool, settings: ShadowSettings) -> (World, Schedule, Entity) {
     );
     let slab = spawn_mesh(
         &mut world,
-        primitives::cuboid(Vec3::new(0.9, 0.1, 0.6)),
+        primitives::cuboid(Vec3::new(1.4, 0.1, 1.0)),
         lambert(0.5),
-        Transform::from_translation(Vec3::new(-0.6, 0.9, -0.2)),
+        Transform::from_translation(Vec3::new(-0.7, 0.7, -0.3)),
     );
     world.spawn((
         Camera {
             exposure: Exposure::Ev100(5.0),
             ..Default::default()
         },
-        Transform::looking_at(Vec3::new(0.0, 4.0, 4.5), Vec3::new(0.0, 0.2, 0.0), Vec3::Y),
+        Transform::looking_at(Vec3::new(0.0, 3.4, 3.6), Vec3::new(-0.1, 0.2, -0.2), Vec3::Y),
     ));
     let at = Transform::looking_at(Vec3::new(0.2, 2.4, 0.3), Vec3::new(0.0, 0.0, -0.2), Vec3::X);
     let intensity = AreaIntensity::Lumens(6000.0);
@@ -71,7 +72,7 @@ fn stage(disk: bool, settings: ShadowSettings) -> (World, Schedule, Entity) {
         world.spawn((
             DiskLight {
                 intensity,
-                radius_m: (0.72 / std::f32::consts::PI).sqrt(),
+                radius_m: (0.5 / std::f32::consts::PI).sqrt(),
                 range_m: 12.0,
                 ..Default::default()
             },
@@ -82,8 +83,8 @@ fn stage(disk: bool, settings: ShadowSettings) -> (World, Schedule, Entity) {
         world.spawn((
             RectLight {
                 intensity,
-                width_m: 1.2,
-                height_m: 0.6,
+                width_m: 1.0,
+                height_m: 0.5,
                 range_m: 12.0,
                 ..Default::default()
             },
@@ -203,8 +204,9 @@ fn area_light_shadows_match_the_reference_raytraced_and_pcss_in_every_mode() {
 
 /// Rays 1, 4, 16 with and without the denoiser (Forward, the rectangle): the penumbra's
 /// error falls with the ray count and the denoiser lowers it at 4 rays; one ray is the hard
-/// shadow of the centre. Measured (lavapipe), penumbra mean |ΔV| / mismatch: see
-/// docs/area-lights.md "Shadows".
+/// shadow of the centre. Measured (lavapipe), penumbra mean |ΔV| (mismatch): 1 ray 0.270
+/// (0.0043), 4 rays 0.103 (0), 4 denoised 0.039 (0), 16 rays 0.026 (0), 16 denoised 0.038 (0;
+/// the filter blurs what 16 rays already resolve); docs/area-lights.md "Shadows".
 #[test]
 fn raytraced_area_shadows_approach_the_reference_with_more_rays() {
     let (mut world, mut schedule, _) = stage(false, raytraced(4, false));
@@ -294,5 +296,6 @@ fn area_shadow_split_sum_error_is_small() {
         errors.len()
     );
     assert!(errors.len() > 300);
-    assert!(mean < 0.05 && p99 < 0.2, "mean {mean} p99 {p99}");
+    // Measured (lavapipe): mean 0.0198, p99 0.0516 over 444 px.
+    assert!(mean < 0.03 && p99 < 0.08, "mean {mean} p99 {p99}");
 }

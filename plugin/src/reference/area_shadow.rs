@@ -3,8 +3,9 @@
 //!
 //! Consumes the scene's BVH, an area light's emitter (`shading::area::AreaGeometry`), the
 //! surface and the shading point; produces, from the same stratified points of the emitter
-//! (the ones `trace::light_visibility` draws, so `V` is that function's), the fraction `V` of
-//! the points the shadow origin sees and the radiance-weighted visibility
+//! (the ones `trace::light_visibility` draws), the fraction `V` of the points above the
+//! receiver's horizon (its geometric normal, as the GPU tracer's) that the shadow origin sees
+//! (1 where none is above: the light adds nothing there) and the radiance-weighted visibility
 //! `V_w = Σ c_k·V_k / Σ c_k`, with `c_k = f·(n·l)·(−l·n_e)/r²` each point's share of the
 //! light's reflected radiance (per channel).
 //!
@@ -28,7 +29,7 @@ use crate::shading::{self, SurfaceParams};
 /// What [`area_visibility`] returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AreaVisibility {
-    /// Fraction of the points seen (the mask's quantity).
+    /// Fraction of the points above the horizon seen (the mask's quantity).
     pub v: f32,
     /// Radiance-weighted visibility, per channel (`V` where no point lights the surface).
     pub weighted: Vec3,
@@ -36,26 +37,30 @@ pub struct AreaVisibility {
 }
 
 /// `samples` (≥ 1) stratified points of the emitter `g` seen from `origin` (the shadow origin,
-/// pushed off the surface), weighted for the surface at `p` with normal `n`, view `v`.
-#[allow(clippy::too_many_arguments)]
+/// pushed off the surface along `ng`, the geometric normal on the camera's side), weighted
+/// for the surface at `p` with shading normal `n`, view `v`.
 pub fn area_visibility(
     bvh: &SceneBvh,
     g: &AreaGeometry,
     surface: &SurfaceParams,
     (p, n, v): (Vec3, Vec3, Vec3),
-    origin: Vec3,
+    (origin, ng): (Vec3, Vec3),
     samples: u32,
     rng: &mut Pcg32,
 ) -> AreaVisibility {
     let count = samples.max(1);
     let rot = rng.next_f32();
-    let (mut seen, mut total, mut lit) = (0u32, Vec3::ZERO, Vec3::ZERO);
+    let (mut seen, mut above, mut total, mut lit) = (0u32, 0u32, Vec3::ZERO, Vec3::ZERO);
     for i in 0..count {
         let (a, b) = stratified_2d(i, count, rng.next_f32(), rot);
         let q = area_point(g, a, b);
         let to = q - origin;
+        if to.dot(ng) <= 0.0 {
+            continue; // below the horizon: lights nothing, blocked by the surface itself
+        }
+        above += 1;
         let d = to.length();
-        let visible = d <= 0.0 || !bvh.occluded(origin, to / d, d * (1.0 - 1e-4));
+        let visible = !bvh.occluded(origin, to / d, d * (1.0 - 1e-4));
         seen += u32::from(visible);
         let from_p = q - p;
         let r2 = from_p.length_squared();
@@ -73,7 +78,11 @@ pub fn area_visibility(
             lit += c;
         }
     }
-    let frac = seen as f32 / count as f32;
+    let frac = if above == 0 {
+        1.0
+    } else {
+        seen as f32 / above as f32
+    };
     let weighted = Vec3::select(total.cmpgt(Vec3::ZERO), lit / total, Vec3::splat(frac));
     AreaVisibility {
         v: frac,

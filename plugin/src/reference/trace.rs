@@ -291,7 +291,7 @@ fn shade(
                     geometry,
                     &surface,
                     (p, n, v),
-                    shadow_origin,
+                    (shadow_origin, ng_view),
                     ctx.options.samples_per_light,
                     &mut rng,
                 );

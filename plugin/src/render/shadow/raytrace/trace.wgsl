@@ -172,9 +172,6 @@ fn basis(n: vec3<f32>) -> mat3x3<f32> {
 // u stratified with a per-pixel jitter), rotated per pixel, each ending where it meets the light's sphere (or at infinity for
 // the sun).
 fn light_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
-    if l.kind == KIND_RECT || l.kind == KIND_DISK {
-        return area_visibility(l, origin, pixel);
-    }
     var axis: vec3<f32>;
     var dist = FAR;
     var sin_max = l.sin_max;
@@ -229,10 +226,12 @@ fn light_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
 // as the reference's). One ray: its centre. More: `rays` points uniform in area, stratified —
 // a rectangle's Fibonacci lattice ((i + ½)/N, i·φ⁻¹) shifted toroidally per pixel, a disk's
 // Vogel spiral (r = R·√((i + jitter)/N), golden-angle turns) rotated per pixel — so the
-// estimate is unbiased, seeded by the pixel and the light's slot only. The caller has
-// checked that `origin` is in front of the emitter (one-sided: every point of a plane
-// emitter faces it then).
-fn area_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
+// estimate is unbiased, seeded by the pixel and the light's slot only. Only points above the
+// receiver's horizon (n = its geometric normal) count: the others light nothing, and the
+// surface itself would block them (V is then the fraction of the emitter's lighting part
+// that is seen; 1 where none is). The caller has checked that `origin` is in front of the
+// emitter (one-sided: every point of a plane emitter faces it then).
+fn area_visibility(l: GpuRtLight, origin: vec3<f32>, n_surface: vec3<f32>, pixel: vec2<u32>) -> f32 {
     if l.rays <= 1u {
         let to = l.position - origin;
         let d = length(to);
@@ -243,6 +242,7 @@ fn area_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
     let shift = vec2<f32>(random01(seed), random01(pcg(seed)));
     let n = f32(l.rays);
     var lit = 0u;
+    var above = 0u;
     for (var i = 0u; i < l.rays; i++) {
         var a: f32;
         var b: f32;
@@ -258,12 +258,16 @@ fn area_visibility(l: GpuRtLight, origin: vec3<f32>, pixel: vec2<u32>) -> f32 {
             b = (2.0 * v - 1.0) * l.half_height;
         }
         let to = l.position + l.tangent * a + bt * b - origin;
+        if dot(to, n_surface) <= 0.0 {
+            continue;
+        }
+        above += 1u;
         let d = length(to);
-        if d <= 0.0 || !occluded(origin, to / d, d * (1.0 - 1e-4)) {
+        if !occluded(origin, to / d, d * (1.0 - 1e-4)) {
             lit += 1u;
         }
     }
-    return f32(lit) / n;
+    return select(f32(lit) / f32(above), 1.0, above == 0u);
 }
 
 // The camera-relative surface point in pixel `px` at reverse-Z depth `depth`.
@@ -313,7 +317,11 @@ fn trace_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = normalize(surface.xyz);
     let a = abs(p);
     let eps = SHADOW_OFFSET_REL * (1.0 + max(max(a.x, a.y), a.z) + distance(p, params.eye));
-    raw[index] = light_visibility(l, p + n * eps, id.xy);
+    if l.kind == KIND_RECT || l.kind == KIND_DISK {
+        raw[index] = area_visibility(l, p + n * eps, n, id.xy);
+    } else {
+        raw[index] = light_visibility(l, p + n * eps, id.xy);
+    }
 }
 
 // V at (x, y) of slot `slot`, averaged over the (2r+1)² neighbours on the same surface:

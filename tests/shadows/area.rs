@@ -64,7 +64,11 @@ fn stage(disk: bool, settings: ShadowSettings) -> (World, Schedule, Entity) {
             exposure: Exposure::Ev100(5.0),
             ..Default::default()
         },
-        Transform::looking_at(Vec3::new(0.0, 3.4, 3.6), Vec3::new(-0.1, 0.2, -0.2), Vec3::Y),
+        Transform::looking_at(
+            Vec3::new(0.0, 3.4, 3.6),
+            Vec3::new(-0.1, 0.2, -0.2),
+            Vec3::Y,
+        ),
     ));
     let at = Transform::looking_at(Vec3::new(0.2, 2.4, 0.3), Vec3::new(0.0, 0.0, -0.2), Vec3::X);
     let intensity = AreaIntensity::Lumens(6000.0);
@@ -227,7 +231,11 @@ fn raytraced_area_shadows_approach_the_reference_with_more_rays() {
             RenderMode::Forward,
             &reference,
         );
-        let _ = check(&format!("rect rays {rays} denoise {denoise}"), &m, (1.0, 1.0));
+        let _ = check(
+            &format!("rect rays {rays} denoise {denoise}"),
+            &m,
+            (1.0, 1.0),
+        );
         penumbra(&m).0
     };
     let mut e = std::collections::HashMap::new();
@@ -238,7 +246,10 @@ fn raytraced_area_shadows_approach_the_reference_with_more_rays() {
     }
     assert!(e[&(16, false)] < e[&(4, false)], "{e:?}");
     assert!(e[&(4, false)] < e[&(1, false)], "{e:?}");
-    assert!(e[&(4, true)] < e[&(4, false)], "the denoiser helps at 4 rays: {e:?}");
+    assert!(
+        e[&(4, true)] < e[&(4, false)],
+        "the denoiser helps at 4 rays: {e:?}"
+    );
 }
 
 /// The control: the slab moved 0.4 m after the reference was traced. The same measurement

@@ -88,7 +88,9 @@ pub(super) fn shadow_editor(
         return;
     }
     if matches!(kind, LightKind::Rect | LightKind::Disk) {
-        ui.weak("Area lights: raytraced or a shadow-map technique (maps: PCSS-sized by the emitter).");
+        ui.weak(
+            "Area lights: raytraced or a shadow-map technique (maps: PCSS-sized by the emitter).",
+        );
     }
     let current = world.get::<ShadowSettings>(e).copied();
     let mut on = current.is_some_and(|s| s.enabled);

@@ -36,7 +36,7 @@ fn shade_light(light: GpuLight, sp: SurfacePoint) -> vec3<f32> {
     }
 #endif
 #ifdef AREA_LIGHTS
-    // Rectangles and disks (LTC, unshadowed: their GpuShadowLight has no views).
+    // Rectangles and disks (LTC; shadowed like the others, by shade_light_index: L · V).
     if light.kind == LIGHT_RECT || light.kind == LIGHT_DISK {
         c = shade_area(light, sp.s, sp.p, sp.n, sp.v);
     }

@@ -542,7 +542,9 @@ pub fn light_visibility(
             (-direction, f32::INFINITY, 0.0, s, c)
         }
         ReferenceLightKind::Area { geometry, .. } => {
-            // Rays toward stratified points of the emitter, each ending there.
+            // Rays toward stratified points of the emitter, each ending there (every point;
+            // the tracer's shading uses `area_shadow::area_visibility`, which keeps those
+            // above the receiver's horizon and weights V by radiance).
             let n = samples.max(1);
             let rot = rng.next_f32();
             let mut unoccluded = 0u32;

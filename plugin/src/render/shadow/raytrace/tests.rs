@@ -35,8 +35,20 @@ fn raytrace_shaders_validate_and_their_structs_match_rust() {
         module,
         GpuRtLight,
         [
-            position, kind, direction, range, radius, sin_max, cos_outer, rays, slot, flags, pad_a,
-            pad_b
+            position,
+            kind,
+            direction,
+            range,
+            radius,
+            sin_max,
+            cos_outer,
+            rays,
+            slot,
+            flags,
+            pad_a,
+            pad_b,
+            tangent,
+            half_height
         ]
     );
     crate::render::tests::validate("raytrace surfaces", &super::gpu::surfaces_source());

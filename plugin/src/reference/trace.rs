@@ -280,19 +280,38 @@ fn shade(
             continue;
         }
         unshadowed += contribution;
+        let mut weighted = Vec3::ONE;
         if trace_shadows {
             let mut rng = Pcg32::new(pixel_seed(px, py, i as u32));
-            let (visibility, rays) = light_visibility(
-                ctx.bvh,
-                light,
-                shadow_origin,
-                ctx.options.samples_per_light,
-                &mut rng,
-            );
+            let (visibility, rays) = if let ReferenceLightKind::Area { geometry, .. } = &light.kind
+            {
+                // V·L integrated together over the emitter (`area_shadow`).
+                let a = super::area_shadow::area_visibility(
+                    ctx.bvh,
+                    geometry,
+                    &surface,
+                    (p, n, v),
+                    (shadow_origin, ng_view),
+                    ctx.options.samples_per_light,
+                    &mut rng,
+                );
+                weighted = a.weighted;
+                (a.v, a.rays)
+            } else {
+                let (visibility, rays) = light_visibility(
+                    ctx.bvh,
+                    light,
+                    shadow_origin,
+                    ctx.options.samples_per_light,
+                    &mut rng,
+                );
+                weighted = Vec3::splat(visibility);
+                (visibility, rays)
+            };
             vis[i] = visibility;
             out.shadow_rays += rays;
         }
-        radiance += contribution * vis[i];
+        radiance += contribution * weighted;
     }
     out.radiance = radiance;
     out.unshadowed = unshadowed;
@@ -523,7 +542,9 @@ pub fn light_visibility(
             (-direction, f32::INFINITY, 0.0, s, c)
         }
         ReferenceLightKind::Area { geometry, .. } => {
-            // Rays toward stratified points of the emitter, each ending there.
+            // Rays toward stratified points of the emitter, each ending there (every point;
+            // the tracer's shading uses `area_shadow::area_visibility`, which keeps those
+            // above the receiver's horizon and weights V by radiance).
             let n = samples.max(1);
             let rot = rng.next_f32();
             let mut unoccluded = 0u32;

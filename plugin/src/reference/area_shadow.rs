@@ -20,9 +20,9 @@
 
 use glam::Vec3;
 
+use super::area_light::area_point;
 use super::bvh::SceneBvh;
 use super::sampling::{Pcg32, stratified_2d};
-use super::trace::area_point;
 use crate::shading::area::AreaGeometry;
 use crate::shading::{self, SurfaceParams};
 

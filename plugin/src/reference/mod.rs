@@ -35,6 +35,7 @@
 //! # Ok::<(), antumbra::reference::ReferenceError>(())
 //! ```
 
+mod area_light;
 pub mod area_shadow;
 pub mod bake;
 mod bvh;
@@ -46,6 +47,7 @@ mod trace;
 #[cfg(test)]
 mod tests;
 
+pub use area_light::{AREA_SAMPLES, area_light_reference, area_point};
 pub use bvh::{Hit, SceneBvh};
 pub use sampling::Pcg32;
 pub use scene::{
@@ -53,8 +55,8 @@ pub use scene::{
     ReferenceScene, ReferenceTriangle, sample_bilinear,
 };
 pub use trace::{
-    AREA_SAMPLES, area_light_reference, area_point, diffuse_irradiance, direct_light,
-    light_visibility, primary_ray, shape_factor, trace, trace_radiance,
+    diffuse_irradiance, direct_light, light_visibility, primary_ray, shape_factor, trace,
+    trace_radiance,
 };
 
 use bevy_ecs::prelude::*;

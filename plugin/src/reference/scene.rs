@@ -144,7 +144,7 @@ pub enum ReferenceLightKind {
     },
     /// A one-sided rectangle or disk (`RectLight`, `DiskLight`) of uniform luminance
     /// (`ReferenceLight::intensity` is colour × nits), integrated by sampling its area
-    /// ([`super::trace::area_light_reference`]); `range` windows it on the distance to the
+    /// ([`super::area_light::area_light_reference`]); `range` windows it on the distance to the
     /// emitter, as on the GPU.
     Area {
         geometry: crate::shading::area::AreaGeometry,

@@ -26,7 +26,7 @@ use super::ShadowTechnique;
 pub const AREA_SHADOW_HALF_ANGLE_RAD: f32 = 65.0 * std::f32::consts::PI / 180.0;
 
 /// The PCSS a `Raytraced` light falls back to when ray tracing is off (`light_size` 0: the
-/// light's own size, `systems::resolve_light_size`).
+/// light's own size, `view_geometry::resolve_light_size`).
 pub const RAYTRACE_FALLBACK: ShadowTechnique = ShadowTechnique::Pcss {
     light_size: 0.0,
     blocker_samples: 16,

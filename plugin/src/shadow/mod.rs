@@ -49,6 +49,7 @@ pub mod planar;
 mod reach;
 mod systems;
 pub mod technique_names;
+mod view_geometry;
 pub mod views;
 
 #[cfg(test)]

@@ -86,18 +86,7 @@ impl ClusterAssigner {
         let [gx, gy, gz] = grid.dims;
         let tiles = (gx * gy) as usize;
         // 1. View spheres, the depth range, spans, and each slice's lights.
-        self.spheres.clear();
-        self.spheres
-            .extend(lights.iter().map(|l| view_sphere(view, l)));
-        self.area_boxes.clear();
-        self.area_boxes.extend(lights.iter().map(|l| {
-            let b = AreaBox::of(l)?.transformed(&view.view_from_world, true);
-            let widen = 1e-4 * (b.half.max_element() + b.center.length());
-            Some(AreaBox {
-                half: b.half + Vec3::splat(widen),
-                ..b
-            })
-        }));
+        view_bounds(view, lights, &mut self.spheres, &mut self.area_boxes);
         let (start, far) = light_depth_range(view.near, self.spheres.iter().flatten().copied());
         out.start = start;
         out.far = far;
@@ -266,6 +255,29 @@ impl ClusterAssigner {
                 }
             });
     }
+}
+
+/// Every light's view-space culling sphere and, for an area light, its range box in view space
+/// (widened by 1e-4 of its size and distance, so f32 rounding of the transform never trims a
+/// lit cluster): the bounds both clustered builders (`ClusterAssigner`, `zbin::ZBinner`) test,
+/// written into `spheres` and `area_boxes` (cleared first, allocations reused).
+pub(super) fn view_bounds(
+    view: &ClusterView,
+    lights: &[GpuLight],
+    spheres: &mut Vec<Option<(Vec3, f32)>>,
+    area_boxes: &mut Vec<Option<AreaBox>>,
+) {
+    spheres.clear();
+    spheres.extend(lights.iter().map(|l| view_sphere(view, l)));
+    area_boxes.clear();
+    area_boxes.extend(lights.iter().map(|l| {
+        let b = AreaBox::of(l)?.transformed(&view.view_from_world, true);
+        let widen = 1e-4 * (b.half.max_element() + b.center.length());
+        Some(AreaBox {
+            half: b.half + Vec3::splat(widen),
+            ..b
+        })
+    }));
 }
 
 #[cfg(test)]

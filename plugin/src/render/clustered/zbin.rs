@@ -34,9 +34,8 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::area_bounds::AreaBox;
-use super::assign::{
-    ClusterGrid, ClusterView, light_depth_range, slice_depth, slice_of, view_sphere,
-};
+use super::assign::{ClusterGrid, ClusterView, light_depth_range, slice_depth, slice_of};
+use super::binning::view_bounds;
 use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL};
 
 /// Exponential depth bins (8 bytes each on the GPU).
@@ -125,18 +124,7 @@ impl ZBinner {
     ) {
         let [gx, gy, _] = grid.dims;
         let tiles = (gx * gy) as usize;
-        self.spheres.clear();
-        self.spheres
-            .extend(lights.iter().map(|l| view_sphere(view, l)));
-        self.area_boxes.clear();
-        self.area_boxes.extend(lights.iter().map(|l| {
-            let b = AreaBox::of(l)?.transformed(&view.view_from_world, true);
-            let widen = 1e-4 * (b.half.max_element() + b.center.length());
-            Some(AreaBox {
-                half: b.half + Vec3::splat(widen),
-                ..b
-            })
-        }));
+        view_bounds(view, lights, &mut self.spheres, &mut self.area_boxes);
         let (start, far) = light_depth_range(view.near, self.spheres.iter().flatten().copied());
         out.start = start;
         out.far = far;

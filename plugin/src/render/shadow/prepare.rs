@@ -43,11 +43,9 @@ pub(super) fn content_clip(content: &Content) -> glam::Mat4 {
 }
 
 /// Scissored tile clears are used only while they cover less than 1/this of the atlas, else
-/// one `LoadOp::Clear` of it. Measured on lavapipe (2026-12-25, `bench shadows --scene
-/// shadowed`, caching off, medians of the `shadows` pass over 3 alternated runs): (0, 0),
-/// whose clears would cover 35 % of its 4096² atlas, 24.8 ms with `LoadOp::Clear` against
-/// 28.0 with the clears (not faster); (16, 0), 18 % of 12288 × 8192: 90.2 ms with the clears
-/// against 161.0 with `LoadOp::Clear`.
+/// one `LoadOp::Clear` of it: on the shadowed bench scene the clears were not faster at 35 %
+/// coverage and took half the whole clear's time at 18 % (the measurements are in
+/// docs/performance.md, "The shadowed scene in `auto`").
 const CLEAR_ALL_RATIO: u64 = 3;
 
 impl ShadowStage {

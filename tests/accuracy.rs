@@ -9,9 +9,8 @@
 //! printed and recorded next to each test.
 
 use antumbra::mesh::primitives;
-use antumbra::metrics::{self, CompareOptions, CompareReport};
+use antumbra::metrics::CompareReport;
 use antumbra::prelude::*;
-use antumbra::reference::{self, ReferenceOptions};
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
 use glam::{UVec2, Vec3, Vec4};
@@ -31,25 +30,6 @@ const SPHERE_PLANE_LIMITS: Limits = Limits {
 struct Limits {
     flip_mean: f32,
     hdr_rel_p99: f32,
-}
-
-fn gpu_vs_reference(world: &mut World, schedule: &mut Schedule) -> CompareReport {
-    let gpu = render_hdr(world, schedule);
-    let size = world.resource::<ViewportSize>().0;
-    let reference = reference::render_world(
-        world,
-        &ReferenceOptions {
-            width: size.x,
-            height: size.y,
-            samples_per_light: 1,
-            shadows: false,
-        },
-    )
-    .expect("reference");
-    let mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
-    let mut options = CompareOptions::new(reference.exposure);
-    options.exclude = Some(&mask);
-    metrics::compare(size.x, size.y, &reference.radiance, &gpu.rgb, &options)
 }
 
 fn assert_within(name: &str, r: &CompareReport, limits: &Limits) {

@@ -9,9 +9,8 @@
 
 use antumbra::light::{AreaIntensity, DiskLight, RectLight};
 use antumbra::mesh::primitives;
-use antumbra::metrics::{self, CompareOptions, CompareReport};
+use antumbra::metrics::{self, CompareOptions};
 use antumbra::prelude::*;
-use antumbra::reference::{self, ReferenceOptions};
 use antumbra::render::RenderMode;
 use antumbra_tests::*;
 use bevy_ecs::prelude::*;
@@ -92,25 +91,6 @@ fn scene(roughness: f32, disk: bool, floor_reflectance: f32) -> (World, Schedule
         ));
     }
     (world, schedule)
-}
-
-fn gpu_vs_reference(world: &mut World, schedule: &mut Schedule) -> CompareReport {
-    let gpu = render_hdr(world, schedule);
-    let size = world.resource::<ViewportSize>().0;
-    let reference = reference::render_world(
-        world,
-        &ReferenceOptions {
-            width: size.x,
-            height: size.y,
-            samples_per_light: 1,
-            shadows: false,
-        },
-    )
-    .expect("reference");
-    let mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
-    let mut options = CompareOptions::new(reference.exposure);
-    options.exclude = Some(&mask);
-    metrics::compare(size.x, size.y, &reference.radiance, &gpu.rgb, &options)
 }
 
 #[test]

@@ -372,3 +372,30 @@ pub fn run_mirror_kernel_with<I: bytemuck::Pod, O: bytemuck::Pod>(
     let data = slice.get_mapped_range().unwrap();
     bytemuck::cast_slice(&data).to_vec()
 }
+
+/// The world rendered by the GPU (`render_hdr`) against the CPU reference, unshadowed, one
+/// sample per light, with the reference's edge mask excluded (silhouettes, where a pixel's
+/// footprint straddles surfaces): what tests/accuracy.rs and tests/area_lights.rs measure.
+pub fn gpu_vs_reference(
+    world: &mut World,
+    schedule: &mut Schedule,
+) -> antumbra::metrics::CompareReport {
+    use antumbra::metrics::{self, CompareOptions};
+    use antumbra::reference::{self, ReferenceOptions};
+    let gpu = render_hdr(world, schedule);
+    let size = world.resource::<ViewportSize>().0;
+    let reference = reference::render_world(
+        world,
+        &ReferenceOptions {
+            width: size.x,
+            height: size.y,
+            samples_per_light: 1,
+            shadows: false,
+        },
+    )
+    .expect("reference");
+    let mask = metrics::edge_mask(size.x, size.y, &reference.hit_id);
+    let mut options = CompareOptions::new(reference.exposure);
+    options.exclude = Some(&mask);
+    metrics::compare(size.x, size.y, &reference.radiance, &gpu.rgb, &options)
+}

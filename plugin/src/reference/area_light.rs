@@ -52,10 +52,7 @@ pub fn area_light_reference(
     v: Vec3,
     samples: u32,
 ) -> Vec3 {
-    if (p - g.center).dot(g.normal) <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let window = shading::range_window(g.distance_sq(p), range);
+    let window = g.window_at(p, range);
     if window <= 0.0 {
         return Vec3::ZERO;
     }

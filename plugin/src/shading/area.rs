@@ -148,6 +148,16 @@ impl AreaGeometry {
         }
     }
 
+    /// The light's weight at `p` before its integral: 0 on or behind the emitting plane
+    /// (one-sided), else the range window on the distance to the emitter (`range = +∞`: 1).
+    /// The shading and the reference's area integral both start from it.
+    pub fn window_at(&self, p: Vec3, range: f32) -> f32 {
+        if (p - self.center).dot(self.normal) <= 0.0 {
+            return 0.0;
+        }
+        range_window(self.distance_sq(p), range)
+    }
+
     /// Squared distance from `p` to the nearest point of the emitter (rectangle or disk).
     pub fn distance_sq(&self, p: Vec3) -> f32 {
         let q = p - self.center;
@@ -238,11 +248,7 @@ pub fn area_light_radiance(
     n: Vec3,
     v: Vec3,
 ) -> Vec3 {
-    // One-sided: nothing on or behind the emitting plane.
-    if (p - g.center).dot(g.normal) <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let window = range_window(g.distance_sq(p), range);
+    let window = g.window_at(p, range);
     if window <= 0.0 {
         return Vec3::ZERO;
     }

@@ -30,6 +30,36 @@ fn view() -> ExtractedView {
     view_of_size(UVec2::new(320, 180))
 }
 
+/// A random point or spot light (a spot's cone narrow to wider than a hemisphere) anywhere
+/// around and behind the camera, its range drawn from `ranges`: the short band (10 %), the
+/// long band (10 %) and the typical one (80 %). The clustered builders' tests share it.
+pub(crate) fn random_point_or_spot(rng: &mut Rng, ranges: [(f32, f32); 3]) -> GpuLight {
+    let spot = rng.next() < 0.4;
+    let [short, long, typical] = ranges;
+    let range = match rng.next() {
+        u if u < 0.1 => rng.range(short.0, short.1),
+        u if u < 0.2 => rng.range(long.0, long.1),
+        _ => rng.range(typical.0, typical.1),
+    };
+    let dir = Vec3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    );
+    GpuLight {
+        position: [
+            rng.range(-20.0, 20.0),
+            rng.range(-5.0, 10.0),
+            rng.range(-40.0, 16.0),
+        ],
+        range,
+        direction: dir.normalize_or(Vec3::NEG_Y).to_array(),
+        kind: if spot { LIGHT_SPOT } else { LIGHT_POINT },
+        spot_cos_outer: rng.range(0.02, 2.0).cos(),
+        ..Default::default()
+    }
+}
+
 /// The clustered tests' camera (also `binning_tests`) for a target of `size`.
 pub(crate) fn view_of_size(size: UVec2) -> ExtractedView {
     let t = Transform::looking_at(

@@ -7,39 +7,11 @@ use glam::{UVec2, Vec3};
 
 use super::ClusterAssigner;
 use crate::render::clustered::assign::reference::assign_lights_reference;
-use crate::render::clustered::assign::tests::{Rng, view_of_size as view};
+use crate::render::clustered::assign::tests::{Rng, random_point_or_spot, view_of_size as view};
 use crate::render::clustered::assign::{
     ClusterGrid, ClusterLists, ClusterView, assign_lights, slice_depth,
 };
-use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT};
-
-/// A random light: point or spot (narrow to wider than a hemisphere), range from 10⁻⁴ m to
-/// 200 m, anywhere around and behind the camera.
-fn random_light(rng: &mut Rng) -> GpuLight {
-    let spot = rng.next() < 0.4;
-    let range = match rng.next() {
-        u if u < 0.1 => rng.range(1e-4, 1e-2),
-        u if u < 0.2 => rng.range(30.0, 200.0),
-        _ => rng.range(0.2, 8.0),
-    };
-    let dir = Vec3::new(
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-    );
-    GpuLight {
-        position: [
-            rng.range(-20.0, 20.0),
-            rng.range(-5.0, 10.0),
-            rng.range(-40.0, 16.0),
-        ],
-        range,
-        direction: dir.normalize_or(Vec3::NEG_Y).to_array(),
-        kind: if spot { LIGHT_SPOT } else { LIGHT_POINT },
-        spot_cos_outer: rng.range(0.02, 2.0).cos(),
-        ..Default::default()
-    }
-}
+use crate::render::gpu_types::{GpuLight, LIGHT_DIRECTIONAL, LIGHT_POINT};
 
 /// Lights centred on tile edges (NDC multiples of the tile size) at depths on the slice
 /// boundaries of `lists`, with radii that end on the next edge or are tiny.
@@ -129,7 +101,10 @@ fn runs_give_the_pair_sorts_lists_bit_for_bit() {
             };
             case % 3
         ];
-        lights.extend((0..n).map(|_| random_light(&mut rng)));
+        lights
+            .extend((0..n).map(|_| {
+                random_point_or_spot(&mut rng, [(1e-4, 1e-2), (30.0, 200.0), (0.2, 8.0)])
+            }));
         if case % 5 == 4 {
             // A directional light out of order goes in every cluster.
             lights.insert(

@@ -3,12 +3,11 @@
 //! cell and no capacity limit: every light the oracle puts in a cell is walked by the cell's
 //! fragments (so nothing is dropped), and the walk stays within a small factor of the oracle.
 
-use glam::{UVec2, Vec3};
+use glam::UVec2;
 
 use super::*;
-use crate::render::clustered::assign::tests::{Rng, view_of_size as view};
+use crate::render::clustered::assign::tests::{Rng, random_point_or_spot, view_of_size as view};
 use crate::render::clustered::assign::{ClusterAssigner, ClusterLists};
-use crate::render::gpu_types::{LIGHT_POINT, LIGHT_SPOT};
 
 /// The renderer's tiles with one froxel slice per z-bin and no capacity limits.
 pub(crate) fn cell_grid(size: UVec2) -> ClusterGrid {
@@ -77,33 +76,6 @@ pub(crate) fn check_covers(
     (walked, oracle.indices.len())
 }
 
-/// A random point or spot light (ranges from 1 cm to 40 m) around and behind the camera.
-fn random_light(rng: &mut Rng) -> GpuLight {
-    let spot = rng.next() < 0.4;
-    let range = match rng.next() {
-        u if u < 0.1 => rng.range(1e-2, 0.1),
-        u if u < 0.2 => rng.range(10.0, 40.0),
-        _ => rng.range(0.2, 6.0),
-    };
-    let dir = Vec3::new(
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-    );
-    GpuLight {
-        position: [
-            rng.range(-20.0, 20.0),
-            rng.range(-5.0, 10.0),
-            rng.range(-40.0, 16.0),
-        ],
-        range,
-        direction: dir.normalize_or(Vec3::NEG_Y).to_array(),
-        kind: if spot { LIGHT_SPOT } else { LIGHT_POINT },
-        spot_cos_outer: rng.range(0.02, 2.0).cos(),
-        ..Default::default()
-    }
-}
-
 #[test]
 fn every_cell_walks_every_light_the_froxel_oracle_lists() {
     let mut rng = Rng(0x5eed_2b17);
@@ -130,7 +102,9 @@ fn every_cell_walks_every_light_the_froxel_oracle_lists() {
             };
             case % 2
         ];
-        lights.extend((0..n).map(|_| random_light(&mut rng)));
+        lights.extend(
+            (0..n).map(|_| random_point_or_spot(&mut rng, [(1e-2, 0.1), (10.0, 40.0), (0.2, 6.0)])),
+        );
         if case == 4 {
             // A directional light out of order: in every tile and bin.
             lights.insert(
